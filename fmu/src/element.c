@@ -1,0 +1,60 @@
+/* element.c -- dispatch of element wrenches, and the point load (gravity). */
+#include "element.h"
+
+#include "joint.h"
+#include "linalg.h"
+#include "spring.h"
+#include "tyre.h"
+
+/* Adds force F applied at world point x to the wrench slot w (force, moment about p). */
+void kc_wrench_add(double w[6], const double p[3], const double x[3], const double F[3])
+{
+    double r[3], m[3];
+    v3_sub(r, x, p);
+    v3_cross(m, r, F);
+    v3_axpy(&w[0], 1.0, F);
+    v3_axpy(&w[3], 1.0, m);
+}
+
+int kc_element_rows(int kind)
+{
+    switch (kind) {
+    case KC_EL_BALL: return 3;
+    case KC_EL_INLINE: return 2;
+    case KC_EL_REVOLUTE: return 5;
+    case KC_EL_DISTANCE: return 1;
+    default: return 0;
+    }
+}
+
+void kc_element_eval(KcElement *e, const KcBody *bodies, double w[12], double *g, int want_results)
+{
+    double gdummy[5];
+    if (!g) g = gdummy;
+    for (int i = 0; i < 12; i++) w[i] = 0.0;
+    const KcBody *bi = &bodies[e->bi];
+    const KcBody *bj = (e->bj >= 0) ? &bodies[e->bj] : 0;
+    switch (e->kind) {
+    case KC_EL_BALL: kc_joint_ball(e, bi, bj, w, g); break;
+    case KC_EL_INLINE: kc_joint_inline(e, bi, bj, w, g); break;
+    case KC_EL_REVOLUTE: kc_joint_revolute(e, bi, bj, w, g); break;
+    case KC_EL_DISTANCE: kc_joint_distance(e, bi, bj, w, g); break;
+    case KC_EL_SPRING: kc_spring_axial(e, bi, bj, w, want_results); break;
+    case KC_EL_TORSION: kc_spring_torsion(e, bi, bj, w, want_results); break;
+    case KC_EL_TYRE: kc_tyre_vertical(e, bi, w, want_results); break;
+    case KC_EL_POINTLOAD: {
+        double x[3];
+        kc_body_point(bi, e->ri, x);
+        kc_wrench_add(w, bi->p, x, e->ai);
+        break;
+    }
+    default: break;
+    }
+}
+
+double kc_stop_force(double d, double k, double w)
+{
+    if (d <= 0.0) return 0.0;
+    if (d < w) return 0.5 * k * d * d / w;
+    return k * (d - 0.5 * w);
+}

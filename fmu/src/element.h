@@ -1,0 +1,64 @@
+/* element.h -- force elements between two bodies (or one body and the ground).
+ *
+ * Every connection of the model is an element that computes, from the poses of its
+ * bodies, the wrench it applies to each of them. Ideal joints are elements too: they add
+ * constraint equations g = 0 and Lagrange multipliers (their reaction loads), and their
+ * wrench is G^T lambda. A joint becomes a compliant bushing (issue 3) by changing its kind,
+ * not the assembly. */
+#ifndef KC_ELEMENT_H
+#define KC_ELEMENT_H
+
+#include "body.h"
+
+typedef enum {
+    KC_EL_BALL = 1,   /* joint, 3 rows: point rj of j coincides with point ri (+ off) of i */
+    KC_EL_INLINE,     /* joint, 2 rows: point rj of j lies on the line of i through ri along ai */
+    KC_EL_REVOLUTE,   /* joint, 5 rows: ball at ri/rj, and j turns relative to i only about ai */
+    KC_EL_DISTANCE,   /* joint, 1 row: |x_j - x_i| = L0 (two-force member: tie rod, drop link) */
+    KC_EL_SPRING,     /* axial element between two points with a force law (see KcSpringLaw) */
+    KC_EL_TORSION,    /* torsion spring between i and j about i's axis ai; rate k (N.m/rad) */
+    KC_EL_TYRE,       /* stand-still tyre, vertical: wheel on body i (centre ri, axle ai) on a pad at z = w */
+    KC_EL_POINTLOAD   /* constant world force (ai, N) at point ri of body i: gravity */
+} KcElementKind;
+
+typedef enum {
+    KC_LAW_LINEAR = 0, /* tension = k (L - L0): coil springs, tie rods, drop links */
+    KC_LAW_BUMP,       /* compression stop touching at length L0, rate k, quadratic onset over w */
+    KC_LAW_REBOUND     /* extension stop touching at length L0, rate k, quadratic onset over w */
+} KcSpringLaw;
+
+typedef struct KcElement {
+    char name[KC_NAME_LEN];
+    int kind;
+    int law;
+    int bi, bj;     /* body indices; bj = -1 for single-body elements */
+    double ri[3];   /* point on body i, body i axes */
+    double rj[3];   /* point on body j, body j axes */
+    double ai[3];   /* axis in body i axes (line, torsion axis, axle) or force (point load) */
+    double ui[3];   /* torsion reference vectors, perpendicular to the axis */
+    double uj[3];
+    double off[3];  /* ball, distance: offset of i's point in body i axes (rack travel) */
+    double e1[3];   /* inline: line normals in body i axes; revolute: normals to the axis in body j axes */
+    double e2[3];
+    double k, L0, w, eps;
+    int rows;       /* joints: number of constraint rows (0 for force elements) */
+    int row0;       /* joints: index of the first multiplier among the unknowns */
+    double lambda[5]; /* joints: Lagrange multipliers (N; N.m for the revolute's axis rows) */
+    /* Results at the last call of kc_element_eval with want_results. */
+    double force;   /* spring: tension (N); torsion: torque (N.m); tyre: Fz (N); joints: |force| */
+    double length;  /* spring: length (m); torsion: twist (rad); tyre: deflection (m) */
+    double point[3];/* tyre: contact point (world) */
+} KcElement;
+
+/* Wrench of element e on body i (w[0..5]: force, moment about p_i) and body j (w[6..11]).
+ * For joints the wrench is that of the multipliers in e->lambda, and g (when not null)
+ * receives the e->rows constraint values. */
+void kc_element_eval(KcElement *e, const KcBody *bodies, double w[12], double *g, int want_results);
+
+/* Number of constraint rows of an element kind. */
+int kc_element_rows(int kind);
+
+/* Smooth one-sided stop force for penetration d: 0 for d <= 0, k d^2 / (2 w) up to w, then linear. */
+double kc_stop_force(double d, double k, double w);
+
+#endif

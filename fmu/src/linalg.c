@@ -1,0 +1,193 @@
+/* linalg.c -- small dense kernels for the equilibrium solver. */
+#include "linalg.h"
+
+#include <math.h>
+
+void v3_set(double out[3], double x, double y, double z) { out[0] = x; out[1] = y; out[2] = z; }
+void v3_copy(double out[3], const double a[3]) { out[0] = a[0]; out[1] = a[1]; out[2] = a[2]; }
+void v3_add(double out[3], const double a[3], const double b[3])
+{
+    out[0] = a[0] + b[0]; out[1] = a[1] + b[1]; out[2] = a[2] + b[2];
+}
+void v3_sub(double out[3], const double a[3], const double b[3])
+{
+    out[0] = a[0] - b[0]; out[1] = a[1] - b[1]; out[2] = a[2] - b[2];
+}
+void v3_scale(double out[3], const double a[3], double s) { out[0] = s * a[0]; out[1] = s * a[1]; out[2] = s * a[2]; }
+void v3_axpy(double out[3], double s, const double a[3]) { out[0] += s * a[0]; out[1] += s * a[1]; out[2] += s * a[2]; }
+double v3_dot(const double a[3], const double b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+void v3_cross(double out[3], const double a[3], const double b[3])
+{
+    double x = a[1] * b[2] - a[2] * b[1];
+    double y = a[2] * b[0] - a[0] * b[2];
+    double z = a[0] * b[1] - a[1] * b[0];
+    out[0] = x; out[1] = y; out[2] = z;
+}
+double v3_norm(const double a[3]) { return sqrt(v3_dot(a, a)); }
+double v3_dist(const double a[3], const double b[3])
+{
+    double d[3];
+    v3_sub(d, a, b);
+    return v3_norm(d);
+}
+int v3_normalize(double out[3], const double a[3])
+{
+    double n = v3_norm(a);
+    if (!(n > 0.0)) return -1;
+    v3_scale(out, a, 1.0 / n);
+    return 0;
+}
+
+void m3_identity(double m[9])
+{
+    for (int i = 0; i < 9; i++) m[i] = (i % 4 == 0) ? 1.0 : 0.0;
+}
+void m3_mul(double out[9], const double a[9], const double b[9])
+{
+    double t[9];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            t[3 * i + j] = a[3 * i] * b[j] + a[3 * i + 1] * b[3 + j] + a[3 * i + 2] * b[6 + j];
+    for (int i = 0; i < 9; i++) out[i] = t[i];
+}
+void m3_mul_vec(double out[3], const double m[9], const double v[3])
+{
+    double x = m[0] * v[0] + m[1] * v[1] + m[2] * v[2];
+    double y = m[3] * v[0] + m[4] * v[1] + m[5] * v[2];
+    double z = m[6] * v[0] + m[7] * v[1] + m[8] * v[2];
+    out[0] = x; out[1] = y; out[2] = z;
+}
+void m3_tmul_vec(double out[3], const double m[9], const double v[3])
+{
+    double x = m[0] * v[0] + m[3] * v[1] + m[6] * v[2];
+    double y = m[1] * v[0] + m[4] * v[1] + m[7] * v[2];
+    double z = m[2] * v[0] + m[5] * v[1] + m[8] * v[2];
+    out[0] = x; out[1] = y; out[2] = z;
+}
+void m3_transpose(double out[9], const double m[9])
+{
+    double t[9];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) t[3 * i + j] = m[3 * j + i];
+    for (int i = 0; i < 9; i++) out[i] = t[i];
+}
+void m3_rot_x(double m[9], double a)
+{
+    double c = cos(a), s = sin(a);
+    m[0] = 1; m[1] = 0; m[2] = 0;
+    m[3] = 0; m[4] = c; m[5] = -s;
+    m[6] = 0; m[7] = s; m[8] = c;
+}
+void m3_rot_y(double m[9], double a)
+{
+    double c = cos(a), s = sin(a);
+    m[0] = c; m[1] = 0; m[2] = s;
+    m[3] = 0; m[4] = 1; m[5] = 0;
+    m[6] = -s; m[7] = 0; m[8] = c;
+}
+void m3_rot_z(double m[9], double a)
+{
+    double c = cos(a), s = sin(a);
+    m[0] = c; m[1] = -s; m[2] = 0;
+    m[3] = s; m[4] = c; m[5] = 0;
+    m[6] = 0; m[7] = 0; m[8] = 1;
+}
+void m3_exp(double m[9], const double th[3])
+{
+    double a2 = v3_dot(th, th);
+    double a = sqrt(a2);
+    double s, c; /* sin(a)/a and (1-cos(a))/a^2, by series near zero for accuracy */
+    if (a < 1e-4) {
+        s = 1.0 - a2 / 6.0 + a2 * a2 / 120.0;
+        c = 0.5 - a2 / 24.0 + a2 * a2 / 720.0;
+    } else {
+        s = sin(a) / a;
+        c = (1.0 - cos(a)) / a2;
+    }
+    double x = th[0], y = th[1], z = th[2];
+    m[0] = 1.0 - c * (y * y + z * z);
+    m[1] = -s * z + c * x * y;
+    m[2] = s * y + c * x * z;
+    m[3] = s * z + c * x * y;
+    m[4] = 1.0 - c * (x * x + z * z);
+    m[5] = -s * x + c * y * z;
+    m[6] = -s * y + c * x * z;
+    m[7] = s * x + c * y * z;
+    m[8] = 1.0 - c * (x * x + y * y);
+}
+void m3_log(double th[3], const double m[9])
+{
+    double tr = m[0] + m[4] + m[8];
+    double cosa = 0.5 * (tr - 1.0);
+    if (cosa > 1.0) cosa = 1.0;
+    if (cosa < -1.0) cosa = -1.0;
+    double w[3] = {m[7] - m[5], m[2] - m[6], m[3] - m[1]}; /* 2 sin(a) * axis */
+    double sina = 0.5 * v3_norm(w);
+    double a = atan2(sina, cosa);
+    double f = (a < 1e-6) ? 0.5 * (1.0 + a * a / 6.0) : 0.5 * a / sin(a);
+    v3_scale(th, w, f);
+}
+void m3_orthonormalize(double m[9])
+{
+    double *r0 = &m[0], *r1 = &m[3], *r2 = &m[6];
+    v3_normalize(r0, r0);
+    double d = v3_dot(r0, r1);
+    v3_axpy(r1, -d, r0);
+    v3_normalize(r1, r1);
+    v3_cross(r2, r0, r1);
+}
+
+int lu_factor(double *a, int n, int ld, int *piv)
+{
+    double scale = 0.0;
+    for (int i = 0; i < n * ld; i++) {
+        double v = fabs(a[i]);
+        if (v > scale) scale = v;
+    }
+    double tiny = scale * 1e-15;
+    for (int k = 0; k < n; k++) {
+        int p = k;
+        double best = fabs(a[k * ld + k]);
+        for (int i = k + 1; i < n; i++) {
+            double v = fabs(a[i * ld + k]);
+            if (v > best) { best = v; p = i; }
+        }
+        piv[k] = p;
+        if (!(best > tiny)) return k;
+        if (p != k) {
+            double *rk = &a[k * ld], *rp = &a[p * ld];
+            for (int j = 0; j < n; j++) { double t = rk[j]; rk[j] = rp[j]; rp[j] = t; }
+        }
+        double inv = 1.0 / a[k * ld + k];
+        const double *rk = &a[k * ld];
+        for (int i = k + 1; i < n; i++) {
+            double *ri = &a[i * ld];
+            double l = ri[k];
+            if (l == 0.0) continue; /* block sparsity: corners couple only through a few bodies */
+            l *= inv;
+            ri[k] = l;
+            for (int j = k + 1; j < n; j++) ri[j] -= l * rk[j];
+        }
+    }
+    return -1;
+}
+
+void lu_solve(const double *lu, int n, int ld, const int *piv, double *b)
+{
+    for (int k = 0; k < n; k++) {
+        int p = piv[k];
+        if (p != k) { double t = b[k]; b[k] = b[p]; b[p] = t; }
+    }
+    for (int i = 1; i < n; i++) {
+        const double *ri = &lu[i * ld];
+        double s = b[i];
+        for (int j = 0; j < i; j++) s -= ri[j] * b[j];
+        b[i] = s;
+    }
+    for (int i = n - 1; i >= 0; i--) {
+        const double *ri = &lu[i * ld];
+        double s = b[i];
+        for (int j = i + 1; j < n; j++) s -= ri[j] * b[j];
+        b[i] = s / ri[i];
+    }
+}

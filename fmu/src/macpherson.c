@@ -1,0 +1,163 @@
+/* macpherson.c -- MacPherson strut template. */
+#include "macpherson.h"
+
+#include <math.h>
+#include <stdio.h>
+
+#include "linalg.h"
+
+#define HP(name) v->front_hardpoints_##name
+#define KEY(name) "front.hardpoints." #name
+
+static int check_geometry(KcBuildContext *c, const KcVehicleParams *v)
+{
+    const double *left[] = {HP(lca_front), HP(lca_rear), HP(lca_outer), HP(strut_top), HP(strut_lower),
+                            HP(spring_lower_seat), HP(tierod_inner), HP(tierod_outer), HP(wheel_center),
+                            HP(arb_pivot), HP(arb_arm_end), HP(droplink_upper)};
+    const char *keys[] = {KEY(lca_front), KEY(lca_rear), KEY(lca_outer), KEY(strut_top), KEY(strut_lower),
+                          KEY(spring_lower_seat), KEY(tierod_inner), KEY(tierod_outer), KEY(wheel_center),
+                          KEY(arb_pivot), KEY(arb_arm_end), KEY(droplink_upper)};
+    for (size_t i = 0; i < sizeof(left) / sizeof(left[0]); i++)
+        if (kc_check_left(c, left[i], keys[i])) return -1;
+    if (kc_check_distinct(c, HP(lca_front), KEY(lca_front), HP(lca_rear), KEY(lca_rear), 0.01,
+                          "the lower control arm pivot axis")) return -1;
+    if (kc_check_distinct(c, HP(strut_top), KEY(strut_top), HP(strut_lower), KEY(strut_lower), 0.01,
+                          "the strut axis")) return -1;
+    if (kc_check_distinct(c, HP(tierod_inner), KEY(tierod_inner), HP(tierod_outer), KEY(tierod_outer), 0.01,
+                          "the tie rod")) return -1;
+    if (kc_check_distinct(c, HP(strut_top), KEY(strut_top), HP(spring_lower_seat), KEY(spring_lower_seat), 0.01,
+                          "the coil spring")) return -1;
+    if (kc_check_distinct(c, HP(arb_arm_end), KEY(arb_arm_end), HP(droplink_upper), KEY(droplink_upper), 0.001,
+                          "the drop link")) return -1;
+    /* The ball joint must lie off the pivot axis, or the arm cannot hold the upright. */
+    double axis[3], rel[3], perp[3];
+    v3_sub(axis, HP(lca_rear), HP(lca_front));
+    v3_normalize(axis, axis);
+    v3_sub(rel, HP(lca_outer), HP(lca_front));
+    v3_cross(perp, axis, rel);
+    if (v3_norm(perp) < 0.02) {
+        snprintf(c->err, c->errlen,
+                 "key '%s': the ball joint is %.1f mm from the lower control arm pivot axis (expected at least "
+                 "20 mm): the linkage cannot be assembled", KEY(lca_outer), v3_norm(perp) * 1e3);
+        return -1;
+    }
+    /* The bar arm end must lie off the bar axis (parallel to y). */
+    double arm = hypot(HP(arb_arm_end)[0] - HP(arb_pivot)[0], HP(arb_arm_end)[2] - HP(arb_pivot)[2]);
+    if (v->front_anti_roll_bar_torsional_rate > 0.0 && arm < 0.01) {
+        snprintf(c->err, c->errlen, "key '%s': the anti-roll bar arm is %.1f mm long about the bar axis "
+                 "(expected at least 10 mm)", KEY(arb_arm_end), arm * 1e3);
+        return -1;
+    }
+    /* The drop link must be able to turn the bar: its line must pass the bar axis at a distance. */
+    double link[3], r[3], ey[3] = {0.0, 1.0, 0.0}, t[3];
+    v3_sub(link, HP(droplink_upper), HP(arb_arm_end));
+    v3_normalize(link, link);
+    v3_sub(r, HP(arb_arm_end), HP(arb_pivot));
+    v3_cross(t, ey, r);
+    if (fabs(v3_dot(link, t)) < 0.005) {
+        snprintf(c->err, c->errlen, "keys '%s', '%s' and '%s': the drop link passes %.1f mm from the anti-roll bar "
+                 "axis (expected at least 5 mm): the bar cannot be assembled", KEY(arb_pivot), KEY(arb_arm_end),
+                 KEY(droplink_upper), fabs(v3_dot(link, t)) * 1e3);
+        return -1;
+    }
+    if (v->front_bump_stop_length >= v->front_rebound_stop_length) {
+        snprintf(c->err, c->errlen, "keys 'front.bump_stop.length_mm' (%.1f) and 'front.rebound_stop.length_mm' "
+                 "(%.1f): expected the bump stop length below the rebound stop length",
+                 v->front_bump_stop_length * 1e3, v->front_rebound_stop_length * 1e3);
+        return -1;
+    }
+    return 0;
+}
+
+static int build_corner(KcBuildContext *c, const KcVehicleParams *v, int side, int arb_half, KcCorner *corner,
+                        int *tie_rod)
+{
+    const char *sfx = side > 0 ? "_FL" : "_FR";
+    char nm[KC_NAME_LEN];
+    double lf[3], lr[3], lo[3], st[3], sl[3], ss[3], ti[3], to[3], wc[3], du[3], ae[3], ref[3];
+    kc_mirror(lf, HP(lca_front), side);
+    kc_mirror(lr, HP(lca_rear), side);
+    kc_mirror(lo, HP(lca_outer), side);
+    kc_mirror(st, HP(strut_top), side);
+    kc_mirror(sl, HP(strut_lower), side);
+    kc_mirror(ss, HP(spring_lower_seat), side);
+    kc_mirror(ti, HP(tierod_inner), side);
+    kc_mirror(to, HP(tierod_outer), side);
+    kc_mirror(wc, HP(wheel_center), side);
+    kc_mirror(du, HP(droplink_upper), side);
+    kc_mirror(ae, HP(arb_arm_end), side);
+
+    for (int i = 0; i < 3; i++) ref[i] = (lf[i] + lr[i] + lo[i]) / 3.0;
+    snprintf(nm, sizeof nm, "lca%s", sfx);
+    int lca = kc_add_body(c, nm, ref);
+    snprintf(nm, sizeof nm, "upright%s", sfx);
+    int up = kc_add_body(c, nm, wc);
+    if (lca < 0 || up < 0) return -1;
+
+    double strut_dir[3], lca_axis[3];
+    v3_sub(strut_dir, st, sl);
+    v3_sub(lca_axis, lf, lr);
+    int ok = 0;
+    snprintf(nm, sizeof nm, "lca_pivots%s", sfx); ok |= kc_add_revolute(c, nm, c->chassis, lca, lf, lca_axis) < 0;
+    snprintf(nm, sizeof nm, "lca_ball_joint%s", sfx); ok |= kc_add_ball(c, nm, lca, up, lo) < 0;
+    snprintf(nm, sizeof nm, "strut_top_mount%s", sfx);
+    ok |= kc_add_inline(c, nm, up, c->chassis, sl, strut_dir, st) < 0;
+    snprintf(nm, sizeof nm, "tie_rod%s", sfx);
+    *tie_rod = kc_add_distance(c, nm, c->chassis, up, ti, to);
+    ok |= *tie_rod < 0;
+    snprintf(nm, sizeof nm, "coil_spring%s", sfx);
+    corner->spring = kc_add_spring(c, nm, c->chassis, up, st, ss, KC_LAW_LINEAR, v->front_spring_rate,
+                                   v->front_spring_free_length, 0.0);
+    snprintf(nm, sizeof nm, "bump_stop%s", sfx);
+    corner->bump = kc_add_spring(c, nm, c->chassis, up, st, ss, KC_LAW_BUMP, v->front_bump_stop_rate,
+                                 v->front_bump_stop_length, v->front_bump_stop_progression);
+    snprintf(nm, sizeof nm, "rebound_stop%s", sfx);
+    corner->rebound = kc_add_spring(c, nm, c->chassis, up, st, ss, KC_LAW_REBOUND, v->front_rebound_stop_rate,
+                                    v->front_rebound_stop_length, v->front_rebound_stop_progression);
+    kc_axle_from_toe_camber(corner->axle_local, v->front_wheel_toe, v->front_wheel_camber, side);
+    snprintf(nm, sizeof nm, "tyre%s", sfx);
+    corner->tyre = kc_add_tyre(c, nm, up, wc, corner->axle_local, v->front_tyre_unloaded_radius,
+                               v->front_tyre_vertical_rate);
+    snprintf(nm, sizeof nm, "drop_link%s", sfx);
+    ok |= kc_add_distance(c, nm, arb_half, up, ae, du) < 0;
+    snprintf(nm, sizeof nm, "weight_upright%s", sfx);
+    ok |= kc_add_weight(c, nm, up, wc, v->front_unsprung_mass) < 0;
+    snprintf(nm, sizeof nm, "weight_lca%s", sfx);
+    ok |= kc_add_weight(c, nm, lca, ref, v->front_lca_mass) < 0;
+    if (ok || corner->spring < 0 || corner->bump < 0 || corner->rebound < 0 || corner->tyre < 0) return -1;
+    corner->side = side;
+    corner->carrier = up;
+    v3_copy(corner->wc_design, wc);
+    return 0;
+}
+
+int kc_macpherson_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner corners[2], KcSteering *steer)
+{
+    if (check_geometry(c, v)) return -1;
+    /* Steering left turns the front of the left wheel to +y. With the steering arm behind the
+     * wheel centre the rack must then move to -y, in front of it to +y. */
+    double arm_dir = (HP(tierod_outer)[0] < HP(wheel_center)[0]) ? -1.0 : 1.0;
+    steer->travel_per_rad = arm_dir * v->front_steering_rack_travel_per_rev / (2.0 * KC_PI);
+
+    /* Anti-roll bar halves: each pivots on the body about the bar axis (a line parallel to y
+     * through arb_pivot and its mirror image), through its body bushing and the bar centre. */
+    int half[2];
+    double yaxis[3] = {0.0, 1.0, 0.0}, xref[3] = {1.0, 0.0, 0.0};
+    for (int k = 0; k < 2; k++) {
+        int side = k == 0 ? 1 : -1;
+        char nm[KC_NAME_LEN];
+        double piv[3];
+        kc_mirror(piv, HP(arb_pivot), side);
+        snprintf(nm, sizeof nm, "arb_half%s", side > 0 ? "_FL" : "_FR");
+        half[k] = kc_add_body(c, nm, piv);
+        if (half[k] < 0) return -1;
+        snprintf(nm, sizeof nm, "arb_bushing%s", side > 0 ? "_FL" : "_FR");
+        if (kc_add_revolute(c, nm, c->chassis, half[k], piv, yaxis) < 0) return -1;
+    }
+    if (kc_add_torsion(c, "anti_roll_bar_F", half[0], half[1], yaxis, xref,
+                       v->front_anti_roll_bar_torsional_rate) < 0) return -1;
+
+    if (build_corner(c, v, 1, half[0], &corners[0], &steer->tie_rod[0])) return -1;
+    if (build_corner(c, v, -1, half[1], &corners[1], &steer->tie_rod[1])) return -1;
+    return 0;
+}

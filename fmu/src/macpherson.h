@@ -1,0 +1,20 @@
+/* macpherson.h -- MacPherson strut axle with rack-and-pinion steering and anti-roll bar. */
+#ifndef KC_MACPHERSON_H
+#define KC_MACPHERSON_H
+
+#include "kc_vehicle_schema.h"
+#include "suspension.h"
+
+typedef struct KcSteering {
+    int tie_rod[2];              /* tie rods (left, right); their body-side offset is the rack travel */
+    double travel_per_rad;       /* rack travel (m, + left) per handwheel angle (rad, + left) */
+} KcSteering;
+
+/* Builds the front axle: per side a lower control arm (revolute to the body through its two
+ * pivots, ball joint to the upright), an upright whose strut axis passes through the top mount,
+ * a tie rod from the rack (whose travel is prescribed along the body's y axis), coil spring with
+ * bump and rebound stops on the strut, tyre; the anti-roll bar (two halves pivoting on the body,
+ * joined by a torsion spring, drop links to the struts). corners[0] left, corners[1] right. */
+int kc_macpherson_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner corners[2], KcSteering *steer);
+
+#endif

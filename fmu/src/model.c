@@ -1,0 +1,167 @@
+/* model.c -- the model hooks of model_api.h: vehicle loading, set-up, one equilibrium per step. */
+#include "model.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "linalg.h"
+#include "vehicle_file.h"
+
+size_t kc_model_size(void) { return sizeof(KcModel); }
+
+KcValues *kc_model_values(KcModel *m) { return &m->v; }
+
+void kc_model_reset(KcModel *m)
+{
+    /* The shim has zeroed everything but the start values; nothing else to prepare until the
+     * vehicle file is known at initialisation. */
+    m->initialized = 0;
+}
+
+static void read_modes(KcModel *m)
+{
+    m->rig.mode[0] = m->v.integer[VR_TABLE_Z_MODE];
+    m->rig.mode[1] = m->v.integer[VR_TABLE_ROLL_MODE];
+    m->rig.mode[2] = m->v.integer[VR_TABLE_PITCH_MODE];
+}
+
+static KcSolverOptions solver_options(const KcModel *m)
+{
+    KcSolverOptions o;
+    o.tol = m->v.real[VR_SOLVER_TOLERANCE];
+    o.max_iterations = m->v.integer[VR_SOLVER_MAX_ITERATIONS];
+    o.contraction = 0.2;
+    o.step_tol = 1e-10;
+    return o;
+}
+
+static void apply_inputs(KcModel *m)
+{
+    kc_rig_apply_table(&m->rig, &m->veh, &m->v);
+    kc_vehicle_set_rack(&m->veh, m->veh.steering.travel_per_rad * m->v.real[VR_HANDWHEEL_ANGLE]);
+}
+
+static void write_outputs(KcModel *m)
+{
+    kc_rig_outputs(&m->rig, &m->veh, &m->v);
+    m->v.real[VR_STEERING_HANDWHEEL_ANGLE] = m->v.real[VR_HANDWHEEL_ANGLE];
+    m->v.real[VR_STEERING_RACK_TRAVEL] = m->veh.steering.travel_per_rad * m->v.real[VR_HANDWHEEL_ANGLE];
+    m->v.integer[VR_SOLVER_ITERATIONS] = m->solver.iterations;
+    m->v.real[VR_SOLVER_RESIDUAL] = m->solver.residual;
+}
+
+static int resolve_vehicle_path(const KcModel *m, const char *resource_dir, char *path, size_t len,
+                                const KcLog *log)
+{
+    const char *given = m->v.string[VR_VEHICLE_FILE];
+    if (given[0] == '\0') {
+        if (resource_dir[0] == '\0') {
+            kc_log(log, KC_ERROR, "parameter 'vehicle_file' is empty and the FMU's resource location is unknown: "
+                   "expected a path to a vehicle JSON file");
+            return -1;
+        }
+        if ((size_t)snprintf(path, len, "%s/vehicle.json", resource_dir) >= len) {
+            kc_log(log, KC_ERROR, "resource path too long");
+            return -1;
+        }
+        return 0;
+    }
+    if (strncmp(given, "file:", 5) == 0) {
+        if (kc_uri_to_path(given, path, len) != 0) {
+            kc_log(log, KC_ERROR, "parameter 'vehicle_file': expected a path or a file: URI, got '%s'", given);
+            return -1;
+        }
+        return 0;
+    }
+    if ((size_t)snprintf(path, len, "%s", given) >= len) {
+        kc_log(log, KC_ERROR, "parameter 'vehicle_file': path too long");
+        return -1;
+    }
+    return 0;
+}
+
+int kc_model_initialize(KcModel *m, double t_start, const char *resource_dir, const KcLog *log)
+{
+    char path[KC_STRING_CAPACITY + 64], err[1024];
+    if (resolve_vehicle_path(m, resource_dir, path, sizeof path, log)) return KC_ERROR;
+    if (kc_vehicle_load_file(path, &m->params, err, sizeof err) != 0) {
+        kc_log(log, KC_ERROR, "%s", err);
+        return KC_ERROR;
+    }
+    if (kc_vehicle_build(&m->veh, &m->params, err, sizeof err) != 0) {
+        kc_log(log, KC_ERROR, "vehicle file '%s': %s", path, err);
+        return KC_ERROR;
+    }
+    memset(&m->rig, 0, sizeof m->rig);
+    memset(&m->solver, 0, sizeof m->solver);
+    read_modes(m);
+    if (kc_sys_number_dofs(&m->veh.sys, m->veh.chassis, kc_rig_free_mask(&m->rig))) {
+        kc_log(log, KC_ERROR, "vehicle file '%s': model too large (more than %d unknowns)", path, KC_MAX_DOF);
+        return KC_ERROR;
+    }
+    apply_inputs(m);
+    KcSolverOptions opt = solver_options(m);
+    opt.max_iterations = opt.max_iterations < 200 ? 200 : opt.max_iterations; /* settling from design */
+    if (kc_solve(&m->veh.sys, &m->solver, &opt, err, sizeof err) != 0) {
+        kc_log(log, KC_ERROR, "vehicle file '%s': the vehicle cannot settle to static equilibrium on the rig: %s",
+               path, err);
+        return KC_ERROR;
+    }
+    kc_solver_invalidate(&m->solver);
+    /* Provisional references until coord_system_set rises; a set-up already requested locks now. */
+    m->rig.coord_prev = m->v.boolean[VR_COORD_SYSTEM_SET];
+    kc_rig_store_references(&m->rig, &m->veh, m->rig.coord_prev);
+    write_outputs(m);
+    kc_log(log, KC_OK, "vehicle '%s' settled: %d unknowns, %d elements, %d iterations", m->params.name,
+           m->veh.sys.ndof, m->veh.sys.nel, m->solver.iterations);
+    m->time = t_start;
+    m->last_step = 0.0;
+    m->initialized = 1;
+    return KC_OK;
+}
+
+int kc_model_do_step(KcModel *m, double t_end, const KcLog *log)
+{
+    if (!m->initialized) {
+        kc_log(log, KC_ERROR, "doStep before initialisation");
+        return KC_ERROR;
+    }
+    KcSysSnapshot saved;
+    KcRig saved_rig = m->rig;
+    kc_sys_snapshot(&m->veh.sys, &saved);
+
+    /* Set-up: references come from the equilibrium at the start of the step in which
+     * coord_system_set rises, so the same step may already switch the table modes. */
+    int cs = m->v.boolean[VR_COORD_SYSTEM_SET];
+    int event = 0;
+    if (cs && !m->rig.coord_prev) { kc_rig_store_references(&m->rig, &m->veh, 1); event = 1; }
+    m->rig.coord_prev = cs;
+
+    int old_mask = kc_rig_free_mask(&m->rig);
+    read_modes(m);
+    if (kc_rig_free_mask(&m->rig) != old_mask) {
+        (void)kc_sys_number_dofs(&m->veh.sys, m->veh.chassis, kc_rig_free_mask(&m->rig)); /* fewer than at init */
+        kc_solver_invalidate(&m->solver);
+        event = 1;
+    }
+    apply_inputs(m);
+    double h = t_end - m->time;
+    if (!event && m->last_step > 0.0) kc_solver_predict(&m->veh.sys, &m->solver, h / m->last_step);
+
+    char err[512];
+    KcSolverOptions opt = solver_options(m);
+    int rc = kc_solve(&m->veh.sys, &m->solver, &opt, err, sizeof err);
+    if (rc != 0) {
+        kc_sys_restore(&m->veh.sys, &saved);
+        m->rig = saved_rig;
+        (void)kc_sys_number_dofs(&m->veh.sys, m->veh.chassis, kc_rig_free_mask(&m->rig));
+        kc_solver_invalidate(&m->solver);
+        kc_log(log, KC_ERROR, "t = %.6g s: %s", t_end, err);
+        return KC_ERROR;
+    }
+    write_outputs(m);
+    m->time = t_end;
+    m->last_step = h;
+    return KC_OK;
+}

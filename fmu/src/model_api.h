@@ -1,0 +1,70 @@
+/*
+ * model_api.h -- the contract between the FMI 2.0 shim (fmi2_shim.c) and a model.
+ *
+ * The model never sees FMI types. The shim owns the instance, the call-sequence
+ * state machine, the logger and every fmi2* entry point; the model implements
+ * the kc_model_* hooks below. All model state lives in one plain struct
+ * (KcModel, defined by the model's model.h) without pointers, so saving and
+ * restoring the FMU state is a memcpy.
+ */
+#ifndef KC_MODEL_API_H
+#define KC_MODEL_API_H
+
+#include <stddef.h>
+#include "kc_variables.h" /* generated from fmu/variables.csv */
+
+#define KC_STRING_CAPACITY 4096
+
+/* Return codes of model hooks (KINSOL style): 0 ok, > 0 recoverable, < 0 fatal. */
+#define KC_OK 0
+#define KC_WARNING 1 /* result usable, something worth a log line */
+#define KC_DISCARD 2 /* step not taken (e.g. no convergence); state unchanged, retry possible */
+#define KC_ERROR (-1)
+
+/* Every variable value of the FMU, indexed by value reference (per type). */
+typedef struct KcValues {
+    double real[KC_N_REAL];
+    int integer[KC_N_INTEGER];
+    int boolean[KC_N_BOOLEAN];
+    char string[KC_N_STRING][KC_STRING_CAPACITY];
+} KcValues;
+
+/* Logger handed to the model: emit(ctx, status, message) with status one of KC_OK..KC_ERROR. */
+typedef struct KcLog {
+    void (*emit)(void *ctx, int status, const char *message);
+    void *ctx;
+} KcLog;
+
+/* printf-style helper implemented by the shim; never fails, truncates long messages. */
+void kc_log(const KcLog *log, int status, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+
+/* Converts an FMI resource location or a file path to a plain path.
+ * Accepts "file:///C:/x%20y", "file:/home/x", "file://localhost/home/x" and plain paths;
+ * percent-decodes. Returns 0 on success, -1 if it does not fit in outlen or is not a file URI/path. */
+int kc_uri_to_path(const char *uri, char *out, size_t outlen);
+
+typedef struct KcModel KcModel; /* plain data; first member is `KcValues v` */
+
+/* Size of KcModel in bytes (the shim allocates and copies it). */
+size_t kc_model_size(void);
+
+/* Called after the shim has written start values into m->v and zeroed the rest of m
+ * (at instantiation and at fmi2Reset). */
+void kc_model_reset(KcModel *m);
+
+/* Values of the variables, for the shim's get/set. */
+KcValues *kc_model_values(KcModel *m);
+
+/* fmi2ExitInitializationMode: load the vehicle (parameters in m->v, resource_dir is a plain path
+ * of the FMU's resources folder or "" when unknown) and solve the initial equilibrium at t_start. */
+int kc_model_initialize(KcModel *m, double t_start, const char *resource_dir, const KcLog *log);
+
+/* fmi2DoStep: inputs in m->v hold the values for time t_end; compute the state at t_end
+ * and write every output into m->v. On KC_DISCARD or KC_ERROR the model leaves m unchanged. */
+int kc_model_do_step(KcModel *m, double t_end, const KcLog *log);
+
+#endif

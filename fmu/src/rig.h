@@ -1,0 +1,36 @@
+/* rig.h -- the virtual rig around the vehicle: table modes, set-up references, axes. */
+#ifndef KC_RIG_H
+#define KC_RIG_H
+
+#include "model_api.h"
+#include "vehicle_model.h"
+
+enum { KC_TABLE_RELEASED = 0, KC_TABLE_POSITION = 1 };
+
+typedef struct KcRig {
+    int mode[3];              /* table bounce, roll, pitch: KC_TABLE_* */
+    int locked;               /* coord_system_set has risen */
+    int coord_prev;           /* last seen value of coord_system_set */
+    double q_ref[3];          /* table reference pose (from the design pose) */
+    /* Axes. Ground axes: level (z normal to the pads), origin on the ground centred between the
+     * contact points; floating until set-up, then fixed. Vehicle axes: equal to the ground axes at
+     * set-up and carried by the body afterwards (origin and orientation stored in body axes). */
+    double origin_body[3];    /* vehicle-axes origin in body axes */
+    double body_R_lock[9];    /* body orientation at set-up */
+    double ground_origin[3];  /* ground-axes origin, rig frame (= vehicle-file design frame) */
+    /* Set-up references. */
+    double wc_ref[KC_NCORNER][3];
+    double fz_ref[KC_NCORNER];
+    double carrier_ref[KC_NCORNER][9]; /* carrier orientation in vehicle axes */
+} KcRig;
+
+/* Free-coordinate mask of the table from its modes (bit set = unknown). */
+int kc_rig_free_mask(const KcRig *rig);
+/* Sets the prescribed table coordinates from the inputs. */
+void kc_rig_apply_table(const KcRig *rig, KcVehicleModel *vm, const KcValues *v);
+/* Stores the set-up references from the current state; lock = 1 also freezes the axes. */
+void kc_rig_store_references(KcRig *rig, KcVehicleModel *vm, int lock);
+/* Writes every output variable from the current (converged) state. */
+void kc_rig_outputs(const KcRig *rig, KcVehicleModel *vm, KcValues *v);
+
+#endif

@@ -1,0 +1,45 @@
+/* solver.h -- warm-started modified Newton on the equilibrium of a KcSystem. */
+#ifndef KC_SOLVER_H
+#define KC_SOLVER_H
+
+#include <stddef.h>
+
+#include "system.h"
+
+typedef struct KcSolver {
+    int n;                                 /* size the factorisation belongs to */
+    int lu_valid;                          /* factors still usable (modified Newton) */
+    double lu[KC_MAX_DOF * KC_MAX_DOF];
+    int piv[KC_MAX_DOF];
+    double r[KC_MAX_DOF];
+    double dx[KC_MAX_DOF];
+    double step_dx[KC_MAX_DOF];            /* sum of the increments of the last solve (predictor) */
+    double prev_dx[KC_MAX_DOF];
+    int have_prev;
+    int predicted;                         /* step_dx already holds the predictor's move */
+    int contraction_ok;                    /* the current factors were seen to contract fast */
+    /* statistics */
+    int iterations;                        /* last solve */
+    double residual;                       /* last solve: max |r| */
+    long total_iterations, factorisations, solves;
+} KcSolver;
+
+typedef struct KcSolverOptions {
+    double tol;                            /* max |r| accepted (N, N.m) */
+    int max_iterations;
+    double contraction;                    /* refresh the tangent when |r| falls by less than this */
+    double step_tol;                       /* accept a stale-tangent step smaller than this (m, rad) */
+} KcSolverOptions;
+
+/* Resets the factorisation and the predictor (after a change of the unknowns). */
+void kc_solver_invalidate(KcSolver *sv);
+
+/* Solves for equilibrium from the system's current state. On success returns 0 and leaves the
+ * system at equilibrium. On failure returns > 0 (no convergence) or < 0 (singular tangent),
+ * restores the starting state and writes a message naming the worst residual and its element. */
+int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, char *msg, size_t msglen);
+
+/* Applies the last solve's increment scaled by `scale` as a predictor for the next one. */
+void kc_solver_predict(KcSystem *s, KcSolver *sv, double scale);
+
+#endif

@@ -1,0 +1,187 @@
+/* suspension.c -- helpers shared by the suspension templates. */
+#include "suspension.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "linalg.h"
+
+void kc_mirror(double out[3], const double left[3], int side)
+{
+    out[0] = left[0];
+    out[1] = side * left[1];
+    out[2] = left[2];
+}
+
+void kc_local(const KcBuildContext *c, int b, const double x[3], double out[3])
+{
+    const KcBody *body = &c->sys->body[b];
+    double d[3];
+    v3_sub(d, x, body->p);
+    m3_tmul_vec(out, body->R, d);
+}
+
+static int add(KcBuildContext *c, KcElement *e)
+{
+    int idx = kc_sys_add_element(c->sys, e);
+    if (idx < 0) snprintf(c->err, c->errlen, "model too large: more than %d elements", KC_MAX_ELEMENTS);
+    return idx;
+}
+
+static void init_element(KcElement *e, const char *name, int kind, int bi, int bj)
+{
+    memset(e, 0, sizeof(*e));
+    strncpy(e->name, name, KC_NAME_LEN - 1);
+    e->kind = kind;
+    e->bi = bi;
+    e->bj = bj;
+}
+
+int kc_add_ball(KcBuildContext *c, const char *name, int bi, int bj, const double x[3])
+{
+    KcElement e;
+    init_element(&e, name, KC_EL_BALL, bi, bj);
+    kc_local(c, bi, x, e.ri);
+    kc_local(c, bj, x, e.rj);
+    return add(c, &e);
+}
+
+/* Two unit vectors completing the unit vector a to an orthonormal basis. */
+static void normals(const double a[3], double n1[3], double n2[3])
+{
+    double t[3] = {1.0, 0.0, 0.0};
+    if (a[0] * a[0] > 0.5) v3_set(t, 0.0, 1.0, 0.0);
+    v3_cross(n1, a, t);
+    v3_normalize(n1, n1);
+    v3_cross(n2, a, n1);
+}
+
+int kc_add_revolute(KcBuildContext *c, const char *name, int bi, int bj, const double x[3], const double axis[3])
+{
+    KcElement e;
+    double a[3], n1[3], n2[3];
+    init_element(&e, name, KC_EL_REVOLUTE, bi, bj);
+    kc_local(c, bi, x, e.ri);
+    kc_local(c, bj, x, e.rj);
+    v3_normalize(a, axis);
+    normals(a, n1, n2);
+    m3_tmul_vec(e.ai, c->sys->body[bi].R, a);
+    m3_tmul_vec(e.e1, c->sys->body[bj].R, n1);
+    m3_tmul_vec(e.e2, c->sys->body[bj].R, n2);
+    return add(c, &e);
+}
+
+int kc_add_distance(KcBuildContext *c, const char *name, int bi, int bj, const double xi[3], const double xj[3])
+{
+    KcElement e;
+    init_element(&e, name, KC_EL_DISTANCE, bi, bj);
+    kc_local(c, bi, xi, e.ri);
+    kc_local(c, bj, xj, e.rj);
+    e.L0 = v3_dist(xi, xj);
+    return add(c, &e);
+}
+
+int kc_add_inline(KcBuildContext *c, const char *name, int bi, int bj, const double x_line[3],
+                  const double dir[3], const double x_point[3])
+{
+    KcElement e;
+    double u[3], n1[3], n2[3];
+    init_element(&e, name, KC_EL_INLINE, bi, bj);
+    kc_local(c, bi, x_line, e.ri);
+    v3_normalize(u, dir);
+    normals(u, n1, n2);
+    m3_tmul_vec(e.ai, c->sys->body[bi].R, u);
+    m3_tmul_vec(e.e1, c->sys->body[bi].R, n1);
+    m3_tmul_vec(e.e2, c->sys->body[bi].R, n2);
+    kc_local(c, bj, x_point, e.rj);
+    return add(c, &e);
+}
+
+int kc_add_spring(KcBuildContext *c, const char *name, int bi, int bj, const double xi[3], const double xj[3],
+                  int law, double k, double L0, double w)
+{
+    KcElement e;
+    init_element(&e, name, KC_EL_SPRING, bi, bj);
+    e.law = law;
+    kc_local(c, bi, xi, e.ri);
+    kc_local(c, bj, xj, e.rj);
+    e.k = k;
+    e.L0 = L0;
+    e.w = w;
+    return add(c, &e);
+}
+
+int kc_add_torsion(KcBuildContext *c, const char *name, int bi, int bj, const double axis[3], const double ref[3],
+                   double k)
+{
+    KcElement e;
+    double a[3], u[3];
+    init_element(&e, name, KC_EL_TORSION, bi, bj);
+    v3_normalize(a, axis);
+    /* Reference vector: ref made perpendicular to the axis, the same in both bodies at design. */
+    v3_copy(u, ref);
+    v3_axpy(u, -v3_dot(u, a), a);
+    v3_normalize(u, u);
+    m3_tmul_vec(e.ai, c->sys->body[bi].R, a);
+    m3_tmul_vec(e.ui, c->sys->body[bi].R, u);
+    m3_tmul_vec(e.uj, c->sys->body[bj].R, u);
+    e.k = k;
+    return add(c, &e);
+}
+
+int kc_add_tyre(KcBuildContext *c, const char *name, int carrier, const double wc[3], const double axle[3],
+                double radius, double rate)
+{
+    KcElement e;
+    init_element(&e, name, KC_EL_TYRE, carrier, -1);
+    kc_local(c, carrier, wc, e.ri);
+    m3_tmul_vec(e.ai, c->sys->body[carrier].R, axle);
+    e.L0 = radius;
+    e.k = rate;
+    e.w = 0.0;     /* pad surface at ground height */
+    e.eps = 1e-4;  /* lift-off regularisation (m): force error below 1e-5 of the static load */
+    return add(c, &e);
+}
+
+int kc_add_weight(KcBuildContext *c, const char *name, int b, const double x[3], double mass)
+{
+    KcElement e;
+    init_element(&e, name, KC_EL_POINTLOAD, b, -1);
+    kc_local(c, b, x, e.ri);
+    v3_set(e.ai, 0.0, 0.0, -mass * c->gravity);
+    return add(c, &e);
+}
+
+int kc_add_body(KcBuildContext *c, const char *name, const double ref[3])
+{
+    int b = kc_sys_add_body(c->sys, name, KC_BODY_FREE, ref);
+    if (b < 0) snprintf(c->err, c->errlen, "model too large: more than %d bodies", KC_MAX_BODIES);
+    return b;
+}
+
+void kc_axle_from_toe_camber(double out[3], double toe, double camber, int side)
+{
+    out[0] = sin(toe) * cos(camber);
+    out[1] = side * cos(toe) * cos(camber);
+    out[2] = -sin(camber);
+}
+
+int kc_check_distinct(KcBuildContext *c, const double a[3], const char *key_a, const double b[3],
+                      const char *key_b, double min_dist, const char *what)
+{
+    double d = v3_dist(a, b);
+    if (d >= min_dist) return 0;
+    snprintf(c->err, c->errlen, "keys '%s' and '%s': %s has length %.3f mm (expected at least %.1f mm)",
+             key_a, key_b, what, d * 1e3, min_dist * 1e3);
+    return -1;
+}
+
+int kc_check_left(KcBuildContext *c, const double p[3], const char *key)
+{
+    if (p[1] > 0.0) return 0;
+    snprintf(c->err, c->errlen,
+             "key '%s': expected a left-side point (y > 0 mm; the right side is mirrored), got y = %.3f mm",
+             key, p[1] * 1e3);
+    return -1;
+}

@@ -1,0 +1,59 @@
+/* suspension.h -- what every suspension template builds, and the helpers they share.
+ *
+ * A template turns named left-side hardpoints (design frame, SI) into bodies and elements,
+ * mirrored for the right side, and records per corner which bodies and elements the rig
+ * reads its outputs from. */
+#ifndef KC_SUSPENSION_H
+#define KC_SUSPENSION_H
+
+#include <stddef.h>
+
+#include "system.h"
+
+typedef struct KcCorner {
+    int side;            /* +1 left, -1 right */
+    int carrier;         /* body carrying the wheel (upright or trailing arm) */
+    int spring, bump, rebound, tyre; /* element indices */
+    double axle_local[3];/* outward axle in the carrier's axes */
+    double wc_design[3]; /* wheel centre, design frame */
+} KcCorner;
+
+typedef struct KcBuildContext {
+    KcSystem *sys;
+    int chassis;         /* table body (vehicle body clamped to the table) */
+    double gravity;      /* m/s^2 */
+    char *err;
+    size_t errlen;
+} KcBuildContext;
+
+/* Mirror a left-side design point: y -> side * y. */
+void kc_mirror(double out[3], const double left[3], int side);
+/* Local coordinates of design point x on body b (bodies start at identity orientation). */
+void kc_local(const KcBuildContext *c, int b, const double x[3], double out[3]);
+/* Element builders; each returns the element index or -1 (with err set). Names get the corner suffix. */
+int kc_add_ball(KcBuildContext *c, const char *name, int bi, int bj, const double x[3]);
+/* Revolute joint at x about axis (both design frame). */
+int kc_add_revolute(KcBuildContext *c, const char *name, int bi, int bj, const double x[3], const double axis[3]);
+/* Point x_point of body j on the line of body i through x_line along dir. */
+int kc_add_inline(KcBuildContext *c, const char *name, int bi, int bj, const double x_line[3],
+                  const double dir[3], const double x_point[3]);
+/* Two-force member between xi on body i and xj on body j, its design length kept. */
+int kc_add_distance(KcBuildContext *c, const char *name, int bi, int bj, const double xi[3], const double xj[3]);
+int kc_add_spring(KcBuildContext *c, const char *name, int bi, int bj, const double xi[3], const double xj[3],
+                  int law, double k, double L0, double w);
+int kc_add_torsion(KcBuildContext *c, const char *name, int bi, int bj, const double axis[3], const double ref[3],
+                   double k);
+int kc_add_tyre(KcBuildContext *c, const char *name, int carrier, const double wc[3], const double axle[3],
+                double radius, double rate);
+int kc_add_weight(KcBuildContext *c, const char *name, int b, const double x[3], double mass);
+int kc_add_body(KcBuildContext *c, const char *name, const double ref[3]);
+
+/* Outward axle from static toe (+ in) and camber (+ top out): (sin t cos c, side cos t cos c, -sin c). */
+void kc_axle_from_toe_camber(double out[3], double toe, double camber, int side);
+
+/* Geometry checks that name the vehicle-file keys involved; return -1 and set err on failure. */
+int kc_check_distinct(KcBuildContext *c, const double a[3], const char *key_a, const double b[3],
+                      const char *key_b, double min_dist, const char *what);
+int kc_check_left(KcBuildContext *c, const double p[3], const char *key);
+
+#endif

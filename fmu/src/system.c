@@ -1,0 +1,200 @@
+/* system.c -- assembly of the equilibrium residual and its tangent.
+ *
+ * Unknowns x = (body coordinates, scaled multipliers mu); lambda = KC_CONSTRAINT_SCALE * mu.
+ * Residual r = (generalised forces f(x) + G^T lambda, KC_CONSTRAINT_SCALE * g(x)). The tangent is
+ * symmetric in structure: [A, c G^T; c G, 0] with A = d(f + G^T lambda)/dx. */
+#include "system.h"
+
+#include <stdio.h>
+#include <string.h>
+
+#include "linalg.h"
+
+int kc_sys_add_body(KcSystem *s, const char *name, int kind, const double p[3])
+{
+    if (s->nbody >= KC_MAX_BODIES) return -1;
+    KcBody *b = &s->body[s->nbody];
+    memset(b, 0, sizeof(*b));
+    strncpy(b->name, name, KC_NAME_LEN - 1);
+    b->kind = kind;
+    v3_copy(b->p, p);
+    v3_copy(b->centre, p);
+    m3_identity(b->R);
+    for (int k = 0; k < 6; k++) b->dof[k] = -1;
+    return s->nbody++;
+}
+
+int kc_sys_add_element(KcSystem *s, const KcElement *e)
+{
+    if (s->nel >= KC_MAX_ELEMENTS) return -1;
+    s->el[s->nel] = *e;
+    s->el[s->nel].rows = kc_element_rows(e->kind);
+    return s->nel++;
+}
+
+int kc_sys_number_dofs(KcSystem *s, int table_body, int table_free_mask)
+{
+    int n = 0;
+    for (int b = 0; b < s->nbody; b++) {
+        KcBody *body = &s->body[b];
+        int nc = kc_body_ncoord(body);
+        for (int k = 0; k < 6; k++) body->dof[k] = -1;
+        for (int k = 0; k < nc; k++) {
+            int is_free = (body->kind == KC_BODY_FREE) || (b == table_body && (table_free_mask >> k) & 1);
+            if (!is_free) continue;
+            if (n >= KC_MAX_DOF) return -1;
+            body->dof[k] = n;
+            s->dof_body[n] = b;
+            s->dof_coord[n] = k;
+            n++;
+        }
+    }
+    s->nbdof = n;
+    for (int e = 0; e < s->nel; e++) {
+        KcElement *el = &s->el[e];
+        el->row0 = n;
+        for (int k = 0; k < el->rows; k++) {
+            if (n >= KC_MAX_DOF) return -1;
+            s->dof_body[n] = -1;
+            s->dof_coord[n] = e;
+            n++;
+        }
+    }
+    s->ndof = n;
+    return 0;
+}
+
+void kc_sys_dof_name(const KcSystem *s, int i, char *out, unsigned long len)
+{
+    if (i < 0 || i >= s->ndof) { snprintf(out, len, "?"); return; }
+    if (s->dof_body[i] >= 0) {
+        const KcBody *b = &s->body[s->dof_body[i]];
+        snprintf(out, len, "%s %s", b->name, kc_body_coord_name(b, s->dof_coord[i]));
+    } else {
+        const KcElement *e = &s->el[s->dof_coord[i]];
+        snprintf(out, len, "%s constraint %d", e->name, i - e->row0 + 1);
+    }
+}
+
+static void scatter(const KcBody *b, const double w[6], double *r)
+{
+    double g[6];
+    kc_body_genforce(b, &w[0], &w[3], g);
+    for (int k = 0; k < 6; k++)
+        if (b->dof[k] >= 0) r[b->dof[k]] += g[k];
+}
+
+void kc_sys_residual(KcSystem *s, double *r)
+{
+    double w[12], g[5];
+    for (int i = 0; i < s->ndof; i++) r[i] = 0.0;
+    for (int e = 0; e < s->nel; e++) {
+        KcElement *el = &s->el[e];
+        kc_element_eval(el, s->body, w, g, 0);
+        scatter(&s->body[el->bi], &w[0], r);
+        if (el->bj >= 0) scatter(&s->body[el->bj], &w[6], r);
+        for (int k = 0; k < el->rows; k++) r[el->row0 + k] = KC_CONSTRAINT_SCALE * g[k];
+    }
+}
+
+/* Generalised forces of element el on the coordinates of its two bodies, packed [i, j], and its
+ * constraint values. */
+static void element_genforce(KcSystem *s, KcElement *el, double gf[12], double g[5])
+{
+    double w[12];
+    kc_element_eval(el, s->body, w, g, 0);
+    kc_body_genforce(&s->body[el->bi], &w[0], &w[3], &gf[0]);
+    if (el->bj >= 0) kc_body_genforce(&s->body[el->bj], &w[6], &w[9], &gf[6]);
+    else for (int k = 6; k < 12; k++) gf[k] = 0.0;
+}
+
+void kc_sys_tangent(KcSystem *s, double *A, int ld)
+{
+    const double h = s->fd_step > 0.0 ? s->fd_step : 1e-6;
+    const double c = KC_CONSTRAINT_SCALE;
+    for (int i = 0; i < s->ndof; i++) memset(&A[i * ld], 0, sizeof(double) * (size_t)s->ndof);
+    for (int e = 0; e < s->nel; e++) {
+        KcElement *el = &s->el[e];
+        int bodies[2] = {el->bi, el->bj};
+        for (int side = 0; side < 2; side++) {
+            if (bodies[side] < 0) continue;
+            KcBody *b = &s->body[bodies[side]];
+            for (int k = 0; k < 6; k++) {
+                int col = b->dof[k];
+                if (col < 0) continue;
+                KcBody saved = *b;
+                double gp[12], gm[12], cp[5], cm[5];
+                kc_body_move(b, k, h);
+                element_genforce(s, el, gp, cp);
+                *b = saved;
+                kc_body_move(b, k, -h);
+                element_genforce(s, el, gm, cm);
+                *b = saved;
+                for (int t = 0; t < 2; t++) {
+                    if (bodies[t] < 0) continue;
+                    const KcBody *bt = &s->body[bodies[t]];
+                    for (int m = 0; m < 6; m++) {
+                        int row = bt->dof[m];
+                        if (row >= 0) A[row * ld + col] += (gp[6 * t + m] - gm[6 * t + m]) / (2.0 * h);
+                    }
+                }
+                for (int q = 0; q < el->rows; q++) {
+                    double dg = (cp[q] - cm[q]) / (2.0 * h);
+                    A[(el->row0 + q) * ld + col] += c * dg;  /* c G */
+                    A[col * ld + el->row0 + q] += c * dg;    /* d(G^T lambda)/dmu = c G^T */
+                }
+            }
+        }
+    }
+}
+
+void kc_sys_apply(KcSystem *s, const double *dx, double scale)
+{
+    for (int b = 0; b < s->nbody; b++) {
+        KcBody *body = &s->body[b];
+        if (body->kind == KC_BODY_FREE) {
+            double th[3] = {0.0, 0.0, 0.0}, e[9];
+            int any = 0;
+            for (int k = 0; k < 3; k++) {
+                if (body->dof[k] >= 0) body->p[k] += scale * dx[body->dof[k]];
+                if (body->dof[3 + k] >= 0) { th[k] = scale * dx[body->dof[3 + k]]; any = 1; }
+            }
+            if (any) {
+                m3_exp(e, th);
+                m3_mul(body->R, e, body->R);
+                m3_orthonormalize(body->R);
+            }
+        } else if (body->kind == KC_BODY_TABLE) {
+            int any = 0;
+            for (int k = 0; k < 3; k++)
+                if (body->dof[k] >= 0) { body->q[k] += scale * dx[body->dof[k]]; any = 1; }
+            if (any) kc_body_table_pose(body);
+        }
+    }
+    for (int e = 0; e < s->nel; e++) {
+        KcElement *el = &s->el[e];
+        for (int k = 0; k < el->rows; k++) el->lambda[k] += scale * KC_CONSTRAINT_SCALE * dx[el->row0 + k];
+    }
+}
+
+void kc_sys_update_results(KcSystem *s)
+{
+    double w[12], g[5];
+    for (int e = 0; e < s->nel; e++) kc_element_eval(&s->el[e], s->body, w, g, 1);
+}
+
+void kc_sys_snapshot(const KcSystem *s, KcSysSnapshot *snap)
+{
+    memcpy(snap->body, s->body, sizeof(KcBody) * (size_t)s->nbody);
+    int n = 0;
+    for (int e = 0; e < s->nel; e++)
+        for (int k = 0; k < s->el[e].rows; k++) snap->lambda[n++] = s->el[e].lambda[k];
+}
+
+void kc_sys_restore(KcSystem *s, const KcSysSnapshot *snap)
+{
+    memcpy(s->body, snap->body, sizeof(KcBody) * (size_t)s->nbody);
+    int n = 0;
+    for (int e = 0; e < s->nel; e++)
+        for (int k = 0; k < s->el[e].rows; k++) s->el[e].lambda[k] = snap->lambda[n++];
+}

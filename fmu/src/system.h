@@ -1,0 +1,57 @@
+/* system.h -- the multibody system: bodies, elements, unknowns, residual and tangent. */
+#ifndef KC_SYSTEM_H
+#define KC_SYSTEM_H
+
+#include "body.h"
+#include "element.h"
+
+#define KC_MAX_BODIES 16
+#define KC_MAX_ELEMENTS 96
+#define KC_MAX_DOF 128
+
+/* Constraint rows are scaled by this factor (and multipliers by its inverse) so that the
+ * equilibrium matrix has entries of one size: a residual of 1e-4 on a constraint row is 1e-9 m. */
+#define KC_CONSTRAINT_SCALE 1e5
+
+typedef struct KcSystem {
+    KcBody body[KC_MAX_BODIES];
+    KcElement el[KC_MAX_ELEMENTS];
+    int nbody, nel;
+    int ndof;                  /* all unknowns: body coordinates, then multipliers */
+    int nbdof;                 /* body coordinates among them */
+    int dof_body[KC_MAX_DOF];  /* which body and coordinate each unknown is (multipliers: -1, element) */
+    int dof_coord[KC_MAX_DOF];
+    double fd_step;            /* central-difference step for the tangent (m and rad) */
+} KcSystem;
+
+/* What a Newton step changes: body poses and multipliers (for undoing a step). */
+typedef struct KcSysSnapshot {
+    KcBody body[KC_MAX_BODIES];
+    double lambda[KC_MAX_DOF];
+} KcSysSnapshot;
+
+void kc_sys_snapshot(const KcSystem *s, KcSysSnapshot *snap);
+void kc_sys_restore(KcSystem *s, const KcSysSnapshot *snap);
+
+/* Adds a body / element; returns its index or -1 when the table is full. */
+int kc_sys_add_body(KcSystem *s, const char *name, int kind, const double p[3]);
+int kc_sys_add_element(KcSystem *s, const KcElement *e);
+
+/* Numbers the unknowns: body coordinates (free bodies all six; the table those of its coordinates
+ * whose bit is set in table_free_mask: bit 0 bounce, 1 roll, 2 pitch), then each joint's multipliers.
+ * Returns -1 when there are more than KC_MAX_DOF unknowns. */
+int kc_sys_number_dofs(KcSystem *s, int table_body, int table_free_mask);
+/* Name of unknown i for messages ("upright_FL force z", "tie_rod_FL constraint 1"). */
+void kc_sys_dof_name(const KcSystem *s, int i, char *out, unsigned long len);
+
+/* Residual r = generalised forces on the unknowns (zero at equilibrium). */
+void kc_sys_residual(KcSystem *s, double *r);
+/* Tangent A = dr/dx (row-major ndof x ndof, leading dimension ld) by element-wise central
+ * differences: each element is perturbed only in the coordinates of its own bodies. */
+void kc_sys_tangent(KcSystem *s, double *A, int ld);
+/* x <- x + scale * dx over all unknowns. */
+void kc_sys_apply(KcSystem *s, const double *dx, double scale);
+/* Recomputes every element's result fields at the current state. */
+void kc_sys_update_results(KcSystem *s);
+
+#endif

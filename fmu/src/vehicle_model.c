@@ -1,0 +1,53 @@
+/* vehicle_model.c -- assembles the vehicle body, both axles and the mass distribution. */
+#include "vehicle_model.h"
+
+#include <stdio.h>
+#include <string.h>
+
+#include "linalg.h"
+#include "twistbeam.h"
+
+int kc_vehicle_build(KcVehicleModel *vm, const KcVehicleParams *p, char *err, size_t errlen)
+{
+    memset(vm, 0, sizeof(*vm));
+    KcSystem *s = &vm->sys;
+    s->fd_step = 1e-6;
+
+    if (p->front_template != KC_FRONT_TEMPLATE_MACPHERSONSTRUT || p->rear_template != KC_REAR_TEMPLATE_TWISTBEAM) {
+        snprintf(err, errlen, "keys 'front.template'/'rear.template': unsupported suspension template");
+        return -1;
+    }
+    /* Rig centre: midway between the axles, on the centre line, at ground height. */
+    double centre[3] = {0.5 * (p->front_hardpoints_wheel_center[0] + p->rear_hardpoints_wheel_center[0]), 0.0, 0.0};
+    vm->chassis = kc_sys_add_body(s, "body", KC_BODY_TABLE, centre);
+    KcBuildContext c = {s, vm->chassis, KC_GRAVITY, err, errlen};
+    if (kc_macpherson_build(&c, p, &vm->corner[KC_FL], &vm->steering)) return -1;
+    if (kc_twistbeam_build(&c, p, &vm->corner[KC_RL])) return -1;
+
+    /* Sprung mass and its centre of gravity follow from the whole-vehicle values. */
+    double m_unsprung = 0.0, moment[3] = {0.0, 0.0, 0.0};
+    for (int e = 0; e < s->nel; e++) {
+        const KcElement *el = &s->el[e];
+        if (el->kind != KC_EL_POINTLOAD) continue;
+        double x[3], m = -el->ai[2] / KC_GRAVITY;
+        kc_body_point(&s->body[el->bi], el->ri, x);
+        m_unsprung += m;
+        v3_axpy(moment, m, x);
+    }
+    vm->total_mass = p->mass_total;
+    vm->sprung_mass = p->mass_total - m_unsprung;
+    if (vm->sprung_mass <= 0.05 * p->mass_total) {
+        snprintf(err, errlen, "key 'mass.total_kg': %.1f kg leaves %.1f kg for the body after the unsprung and arm "
+                 "masses (expected a body mass of at least 5 %% of the total)", p->mass_total, vm->sprung_mass);
+        return -1;
+    }
+    double cog[3] = {p->mass_cog_x, p->mass_cog_y, p->mass_cog_z};
+    for (int i = 0; i < 3; i++) vm->sprung_cog[i] = (p->mass_total * cog[i] - moment[i]) / vm->sprung_mass;
+    if (kc_add_weight(&c, "weight_body", vm->chassis, vm->sprung_cog, vm->sprung_mass) < 0) return -1;
+    return 0;
+}
+
+void kc_vehicle_set_rack(KcVehicleModel *vm, double travel)
+{
+    for (int k = 0; k < 2; k++) v3_set(vm->sys.el[vm->steering.tie_rod[k]].off, 0.0, travel, 0.0);
+}

@@ -1,0 +1,33 @@
+/* vehicle_model.h -- the full vehicle on the rig: body on the table, front and rear axles. */
+#ifndef KC_VEHICLE_MODEL_H
+#define KC_VEHICLE_MODEL_H
+
+#include <stddef.h>
+
+#include "kc_vehicle_schema.h"
+#include "macpherson.h"
+#include "suspension.h"
+#include "system.h"
+
+#define KC_GRAVITY 9.80665
+
+enum { KC_FL = 0, KC_FR = 1, KC_RL = 2, KC_RR = 3, KC_NCORNER = 4 };
+
+typedef struct KcVehicleModel {
+    KcSystem sys;
+    int chassis;               /* table body; local axes = design axes about the rig centre */
+    KcCorner corner[KC_NCORNER];
+    KcSteering steering;
+    double total_mass;         /* kg */
+    double sprung_mass;        /* kg */
+    double sprung_cog[3];      /* design frame (m) */
+} KcVehicleModel;
+
+/* Builds the vehicle from validated parameters; checks the geometry and the mass split.
+ * Returns 0, or -1 with a message naming the vehicle-file keys involved. */
+int kc_vehicle_build(KcVehicleModel *vm, const KcVehicleParams *p, char *err, size_t errlen);
+
+/* Rack travel (m, + left): moves the tie rods' inner joints along the body's y axis. */
+void kc_vehicle_set_rack(KcVehicleModel *vm, double travel);
+
+#endif

@@ -1,0 +1,42 @@
+"""kcengine: the Python engine of kcrig, a virtual kinematics & compliance (K&C) test rig.
+
+Runs K&C test schedules on the VirtualKCRig FMU (FMI 2.0 co-simulation) and returns results as
+numbered channels in engineering units::
+
+    from kcengine import VirtualKCTestRig
+    from kcengine.schedules import bounce_schedule
+    from kcengine.metrics import bounce_metrics
+
+    with VirtualKCTestRig() as rig:
+        result = rig.run(bounce_schedule())
+    toe = result.get_channel("FL toe")          # deg, also get_channel(4) or "FrontLHwheeltoeindeg"
+    print(bounce_metrics(result))
+"""
+
+import logging as _logging
+
+from .channels import CHANNELS, Channel, channel_table
+from .errors import ChannelError, FmuError, KcrigError, ScheduleError, VehicleFileError
+from .result import KCResult
+from .rig import VirtualKCTestRig
+from .schedule import Schedule, Segment
+from .vehicle import Vehicle, load_vehicle
+
+_logging.getLogger(__name__).addHandler(_logging.NullHandler())  # the application decides what is shown
+
+__all__ = [
+    "CHANNELS",
+    "Channel",
+    "ChannelError",
+    "FmuError",
+    "KCResult",
+    "KcrigError",
+    "Schedule",
+    "ScheduleError",
+    "Segment",
+    "Vehicle",
+    "VehicleFileError",
+    "VirtualKCTestRig",
+    "channel_table",
+    "load_vehicle",
+]

@@ -1,0 +1,144 @@
+"""Command line: ``kcrig demo`` and ``kcrig channels`` (also ``python -m kcengine``).
+
+``kcrig demo [--out DIR]`` runs the set-up, a bounce test and a roll test on the example vehicle
+with the real FMU, prints a short K&C summary (bump steer, bump camber, wheel rate and ride rate
+per corner, roll stiffness per axle) and writes the results as CSV into DIR (default ``out/``):
+``setup.csv``, ``bounce.csv``, ``roll.csv`` and ``metrics.csv``.
+
+``kcrig channels`` prints the channel table.
+
+Errors of kcengine (:class:`~kcengine.errors.KcrigError`) are printed as their message and give
+exit status 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import math
+import sys
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import pandas as pd
+
+from .channels import CHANNELS
+from .errors import KcrigError
+from .metrics import bounce_metrics, roll_metrics
+from .rig import VirtualKCTestRig
+from .schedules import bounce_schedule, roll_schedule, setup_schedule
+
+__all__ = ["main", "run_demo", "summary_table"]
+
+
+def summary_table(metrics: pd.DataFrame) -> pd.DataFrame:
+    """Metrics pivoted for printing: one row per metric (with unit), one column per corner or axle."""
+    frame = metrics.assign(metric=metrics["metric"] + " [" + metrics["unit"] + "]")
+    table = frame.pivot_table(index="metric", columns="location", values="value", sort=False, dropna=False)
+    order = [c for c in ("FL", "FR", "RL", "RR", "F", "R", "total") if c in table.columns]
+    return table[order]
+
+
+def run_demo(
+    out: Path,
+    fmu_path: Path | None = None,
+    vehicle: Path | None = None,
+    sample_rate: float = 100.0,
+    period_s: float = 45.0,
+    echo: Callable[[str], object] = print,
+) -> pd.DataFrame:
+    """Run set-up, bounce and roll; write CSVs into ``out``; return the metrics DataFrame."""
+    out.mkdir(parents=True, exist_ok=True)
+    with VirtualKCTestRig(fmu_path, vehicle=vehicle) as rig:
+        echo(f"FMU {rig.fmu_path} (GUID {rig.guid}), vehicle: {rig.vehicle_name or '(unnamed)'}")
+        results = {}
+        for name, schedule in (
+            ("setup", setup_schedule(sample_rate)),
+            ("bounce", bounce_schedule(period_s=period_s, sample_rate=sample_rate)),
+            ("roll", roll_schedule(period_s=period_s, sample_rate=sample_rate)),
+        ):
+            started = time.perf_counter()
+            results[name] = rig.run(schedule)
+            path = results[name].to_csv(out / f"{name}.csv")
+            echo(f"  {name}: {schedule.n_samples} samples in {time.perf_counter() - started:.2f} s -> {path}")
+    metrics = pd.concat([bounce_metrics(results["bounce"]), roll_metrics(results["roll"])], ignore_index=True)
+    metrics.to_csv(out / "metrics.csv", index=False)
+    echo(f"  metrics -> {out / 'metrics.csv'}")
+    return metrics
+
+
+def _format_value(value: float) -> str:
+    return "" if not math.isfinite(value) else f"{value:.4g}"
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    metrics = run_demo(Path(args.out), args.fmu, args.vehicle, args.sample_rate, args.period)
+    print()
+    print(f"K&C summary (definitions and sign conventions: {Path(args.out) / 'metrics.csv'})")
+    print(summary_table(metrics).to_string(float_format=_format_value, na_rep=""))
+    return 0
+
+
+def _cmd_channels(args: argparse.Namespace) -> int:
+    frame = CHANNELS.to_dataframe()
+    if args.csv:
+        frame.to_csv(sys.stdout)
+        return 0
+    columns = ["name", "rig_name", "unit", "fmu_variable", "setup_variable"]
+    with pd.option_context("display.max_rows", None, "display.width", 200, "display.max_colwidth", 60):
+        print(frame[columns].to_string())
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="kcrig", description="kcrig virtual K&C test rig")
+    sub = parser.add_subparsers(dest="command", required=True)
+    demo = sub.add_parser(
+        "demo", help="run set-up, bounce and roll on the example vehicle; print a K&C summary"
+    )
+    demo.add_argument("--out", default="out", help="folder for the result CSV files (default: out)")
+    demo.add_argument(
+        "--fmu", type=Path, default=None, help="FMU file (default: $KCRIG_FMU or fmu/build/VirtualKCRig.fmu)"
+    )
+    demo.add_argument(
+        "--vehicle", type=Path, default=None, help="vehicle file (default: the FMU's example vehicle)"
+    )
+    demo.add_argument("--sample-rate", type=float, default=100.0, help="sample rate in Hz (default: 100)")
+    demo.add_argument(
+        "--period", type=float, default=45.0, help="bounce and roll cycle period in s (default: 45)"
+    )
+    demo.set_defaults(func=_cmd_demo)
+    channels = sub.add_parser("channels", help="print the channel table")
+    channels.add_argument("--csv", action="store_true", help="print as CSV")
+    channels.set_defaults(func=_cmd_channels)
+    return parser
+
+
+class _BelowError(logging.Filter):
+    """Lets FMU warnings through; errors reach the user in the exception message instead."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return record.levelno < logging.ERROR
+
+
+def _setup_logging() -> logging.Handler:
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setLevel(logging.WARNING)
+    handler.addFilter(_BelowError())
+    handler.setFormatter(logging.Formatter("kcrig: %(message)s"))
+    logging.getLogger("kcengine").addHandler(handler)
+    return handler
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point; returns the exit status."""
+    args = build_parser().parse_args(argv)
+    handler = _setup_logging()
+    try:
+        return int(args.func(args))
+    except KcrigError as exc:
+        print(f"kcrig {args.command}: error: {exc}", file=sys.stderr)
+        return 1
+    finally:
+        logging.getLogger("kcengine").removeHandler(handler)

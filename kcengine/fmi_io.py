@@ -1,0 +1,248 @@
+"""Fast per-step I/O over FMPy's ``FMU2Slave`` and capture of the FMU's log.
+
+FMPy's ``getReal``/``setReal`` build ctypes arrays and Python lists on every call. Here each block
+of variables gets its value-reference array once and its values live in numpy memory passed to
+``fmu.fmi2SetReal(fmu.component, vr, n, values)`` (and the Integer/Boolean/String variants)
+directly; a run can even point the call at a row of a preallocated input or output table, so a
+step costs a handful of C calls and no Python lists.
+
+FMPy raises ``FMICallException`` for a status worse than warning; :func:`fmi_call` turns it into
+:class:`~kcengine.errors.FmuError` carrying the function, status, time and the lines the FMU
+logged during the call (captured by :class:`FmuLog`).
+
+Log routing: FMPy formats the FMU's variadic log messages in a small native proxy that forwards to
+ONE Python logger per process. kcengine installs a single dispatcher as that logger and tells the
+FMU instances apart by the ``componentEnvironment`` pointer each instance gets; messages from
+instances that kcengine did not create are printed as FMPy would.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import itertools
+import logging
+import threading
+from collections import deque
+from collections.abc import Callable, Sequence
+from ctypes import POINTER, byref, c_char_p, c_double, c_int, c_uint, c_void_p
+from typing import Any
+
+import numpy as np
+from fmpy import calloc, free
+from fmpy.fmi1 import FMICallException, printLogMessage
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
+
+from .errors import FMI2_STATUS_NAMES, FmuError
+
+__all__ = [
+    "FmuLog",
+    "StringBlock",
+    "ValueBlock",
+    "fmi_call",
+    "make_callbacks",
+    "release_callbacks",
+    "row_pointer",
+]
+
+_log = logging.getLogger("kcengine.fmu")
+
+P_DOUBLE = POINTER(c_double)
+P_INT = POINTER(c_int)
+
+_CTYPE = {
+    "Real": (c_double, np.float64, P_DOUBLE),
+    "Integer": (c_int, np.int32, P_INT),
+    "Boolean": (c_int, np.int32, P_INT),
+}
+
+
+class FmuLog:
+    """Lines logged by one FMU instance: a bounded history plus a running count.
+
+    Every line is kept (up to ``maxlen``, oldest dropped); lines with status warning or worse are
+    also sent to the ``kcengine.fmu`` Python logger, and all lines when ``forward`` is true.
+    """
+
+    def __init__(self, forward: bool = False, maxlen: int = 2000) -> None:
+        self.forward = forward
+        self.lines: deque[str] = deque(maxlen=maxlen)
+        self.count = 0
+        self._lock = threading.Lock()
+
+    def __call__(self, instance_name: str, status: int, category: str, message: str) -> None:
+        label = FMI2_STATUS_NAMES[status] if 0 <= status < len(FMI2_STATUS_NAMES) else str(status)
+        line = f"[{label}] {category}: {message}" if category else f"[{label}] {message}"
+        with self._lock:
+            self.lines.append(line)
+            self.count += 1
+        if status >= 1 or self.forward:
+            level = logging.INFO if status == 0 else (logging.WARNING if status <= 2 else logging.ERROR)
+            _log.log(level, "%s: %s", instance_name, line)
+
+    def mark(self) -> int:
+        """A position in the log; :meth:`since` returns the lines logged after it."""
+        return self.count
+
+    def since(self, mark: int) -> list[str]:
+        """Lines logged after ``mark`` (as many as the history still holds)."""
+        with self._lock:
+            n = min(self.count - mark, len(self.lines))
+            return list(itertools.islice(self.lines, len(self.lines) - n, None)) if n > 0 else []
+
+    def tail(self, n: int = 20) -> list[str]:
+        """The last ``n`` lines."""
+        with self._lock:
+            return list(self.lines)[-n:]
+
+
+_REGISTRY: dict[int, FmuLog] = {}
+_REGISTRY_LOCK = threading.Lock()
+_NEXT_ID = itertools.count(1)
+
+
+def _decode(value: bytes | None) -> str:
+    return value.decode("utf-8", "replace") if value else ""
+
+
+def _dispatch(env: Any, instance_name: bytes, status: int, category: bytes, message: bytes) -> None:
+    try:
+        key = env if isinstance(env, int) else getattr(env, "value", None)
+        target = _REGISTRY.get(key) if key is not None else None
+        if target is None:
+            printLogMessage(env, instance_name, status, category, message)
+        else:
+            target(_decode(instance_name), int(status), _decode(category), _decode(message))
+    except Exception:  # noqa: BLE001 -- a logger callback must never raise into C
+        _log.exception("kcengine FMU logger failed")
+
+
+_DISPATCH = fmi2CallbackLoggerTYPE(_dispatch)  # kept alive for the life of the process
+_ALLOCATE = fmi2CallbackAllocateMemoryTYPE(calloc)
+_FREE = fmi2CallbackFreeMemoryTYPE(free)
+
+
+def make_callbacks(log: FmuLog) -> tuple[fmi2CallbackFunctions, int]:
+    """Callbacks for ``fmi2Instantiate`` routing this instance's messages to ``log``.
+
+    Returns the struct (keep a reference while the instance lives) and the registry key to pass
+    to :func:`release_callbacks` when the instance is freed.
+    """
+    with _REGISTRY_LOCK:
+        key = next(_NEXT_ID)
+        _REGISTRY[key] = log
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = _DISPATCH
+    callbacks.allocateMemory = _ALLOCATE
+    callbacks.freeMemory = _FREE
+    callbacks.componentEnvironment = c_void_p(key)
+    try:
+        from fmpy.logging import addLoggerProxy
+
+        addLoggerProxy(byref(callbacks))
+    except (ImportError, OSError, AttributeError) as exc:  # without the proxy, messages stay unformatted
+        _log.warning("FMPy logger proxy unavailable (%s); FMU messages are not formatted", exc)
+    return callbacks, key
+
+
+def release_callbacks(key: int) -> None:
+    """Forget the log of a freed instance."""
+    with _REGISTRY_LOCK:
+        _REGISTRY.pop(key, None)
+
+
+def fmi_call(
+    log: FmuLog | None,
+    function: str,
+    call: Callable[..., Any],
+    *args: Any,
+    time: float | None = None,
+    detail: str = "",
+) -> Any:
+    """Call an FMI function; on a status worse than warning raise :class:`FmuError` with the log."""
+    mark = log.mark() if log is not None else 0
+    try:
+        return call(*args)
+    except FMICallException as exc:
+        messages = log.since(mark) if log is not None else []
+        if not messages and log is not None:
+            messages = log.tail(10)
+        raise FmuError(function, exc.status, time, messages, detail) from None
+
+
+def row_pointer(base: int, row_bytes: int, k: int, ptype: Any) -> Any:
+    """Pointer to row ``k`` of a C-contiguous array whose data starts at address ``base``."""
+    return ctypes.cast(base + k * row_bytes, ptype)
+
+
+class ValueBlock:
+    """A fixed set of Real, Integer or Boolean variables read or written with one FMI call.
+
+    ``values`` is a numpy array (float64 for Real, int32 for Integer/Boolean) whose memory is
+    passed to the FMU. :meth:`set_ptr`/:meth:`get_ptr` take a pointer to other memory of the same
+    layout (e.g. a row of a table; see :func:`row_pointer`).
+    """
+
+    def __init__(self, fmu: FMU2Slave, type_: str, value_references: Sequence[int]) -> None:
+        if type_ not in _CTYPE:
+            raise ValueError(f"ValueBlock: unsupported type {type_!r}")
+        _, dtype, ptype = _CTYPE[type_]
+        self.type = type_
+        self.fmu = fmu
+        self.n = len(value_references)
+        self.vr = (c_uint * max(self.n, 1))(*value_references)
+        self.values = np.zeros(max(self.n, 1), dtype=dtype)[: self.n]
+        self.ptype = ptype
+        self.dtype = dtype
+        self._ptr = self.values.ctypes.data_as(ptype) if self.n else None
+        self._set = getattr(fmu, f"fmi2Set{type_}")
+        self._get = getattr(fmu, f"fmi2Get{type_}")
+        self.set_name = f"fmi2Set{type_}"
+        self.get_name = f"fmi2Get{type_}"
+
+    def set(self) -> None:
+        """Write ``values`` to the FMU (FMPy raises on error; wrap with :func:`fmi_call`)."""
+        if self.n:
+            self._set(self.fmu.component, self.vr, self.n, self._ptr)
+
+    def get(self) -> np.ndarray:
+        """Read the FMU's values into ``values`` and return it."""
+        if self.n:
+            self._get(self.fmu.component, self.vr, self.n, self._ptr)
+        return self.values
+
+    def set_ptr(self, ptr: Any) -> None:
+        if self.n:
+            self._set(self.fmu.component, self.vr, self.n, ptr)
+
+    def get_ptr(self, ptr: Any) -> None:
+        if self.n:
+            self._get(self.fmu.component, self.vr, self.n, ptr)
+
+
+class StringBlock:
+    """String variables (parameters such as ``vehicle_file``), set and read by value reference."""
+
+    def __init__(self, fmu: FMU2Slave, value_references: Sequence[int]) -> None:
+        self.fmu = fmu
+        self.n = len(value_references)
+        self.vr = (c_uint * max(self.n, 1))(*value_references)
+
+    def set(self, values: Sequence[str]) -> None:
+        if len(values) != self.n:
+            raise ValueError(f"StringBlock.set: expected {self.n} values, got {len(values)}")
+        if self.n:
+            buf = (c_char_p * self.n)(*(v.encode("utf-8") for v in values))
+            self.fmu.fmi2SetString(self.fmu.component, self.vr, self.n, buf)
+
+    def get(self) -> list[str]:
+        if not self.n:
+            return []
+        buf = (c_char_p * self.n)()
+        self.fmu.fmi2GetString(self.fmu.component, self.vr, self.n, buf)
+        return [_decode(v) for v in buf]

@@ -1,0 +1,581 @@
+"""The virtual K&C test rig: runs schedules on the VirtualKCRig FMU and returns KCResult objects.
+
+The FMU is extracted and instantiated once per :class:`VirtualKCTestRig`; each :meth:`run` resets
+the instance (``fmi2Reset``), sets the parameters (``vehicle_file``), initialises and steps through
+the schedule at its sample rate.
+
+Alignment (the model is quasi-static: ``fmi2DoStep(t_k, h)`` computes the equilibrium at
+``t_k + h`` with the inputs set before the call):
+
+- sample 0 is read after ``fmi2ExitInitializationMode`` with the inputs at ``t_0`` set during
+  initialisation;
+- before ``fmi2DoStep(t_k, h)`` the inputs are set to their values at ``t_{k+1}``, and sample
+  ``k+1`` is read after it, so each output sample comes from the inputs at the same time;
+- Integer/Boolean events take effect at the first sample time at or after the event time (they
+  are written only when their value changes).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import datetime as _dt
+import json
+import math
+import os
+import shutil
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any, Self
+
+import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Slave
+
+from .channels import CHANNELS, Channel
+from .errors import FmuError, KcrigError, ScheduleError
+from .fmi_io import (
+    P_DOUBLE,
+    P_INT,
+    FmuLog,
+    StringBlock,
+    ValueBlock,
+    fmi_call,
+    make_callbacks,
+    release_callbacks,
+)
+from .fmi_io import row_pointer as _row_ptr
+from .result import KCResult
+from .schedule import Schedule
+from .schedules import setup_schedule
+from .variables import (
+    Variable,
+    VariableCatalog,
+    catalog_from_model_description,
+    default_fmu_path,
+)
+from .vehicle import Vehicle, load_vehicle
+
+__all__ = ["MODEL_IDENTIFIER", "VirtualKCTestRig"]
+
+MODEL_IDENTIFIER = "VirtualKCRig"
+
+
+def _to_path(value: str | os.PathLike[str]) -> Path:
+    return Path(value).expanduser()
+
+
+class VirtualKCTestRig:
+    """A virtual K&C rig around one instance of the VirtualKCRig FMU.
+
+    Args:
+        fmu_path: the FMU file; default ``$KCRIG_FMU`` or ``fmu/build/VirtualKCRig.fmu`` in the
+            checkout kcengine lives in.
+        vehicle: a vehicle file (checked with :func:`load_vehicle` here, passed to the FMU as the
+            ``vehicle_file`` parameter), a loaded :class:`Vehicle`, or None for the FMU's built-in
+            ``resources/vehicle.json``.
+        logging: turn on the FMU's debug logging and forward every FMU log line to the
+            ``kcengine.fmu`` Python logger (warnings and errors are always forwarded and kept).
+        parameters: other parameter values by FMU variable name (SI), e.g. ``{"solver_tolerance": 1e-6}``.
+        max_substeps: when the FMU discards a step (``fmi2Discard``, e.g. no convergence), retry it
+            in up to this many smaller steps with interpolated inputs (0 or 1: no retry, fail).
+
+    Use as a context manager (or call :meth:`close`) to free the instance and the extracted files.
+    """
+
+    def __init__(
+        self,
+        fmu_path: str | os.PathLike[str] | None = None,
+        vehicle: str | os.PathLike[str] | Vehicle | None = None,
+        logging: bool = False,
+        parameters: Mapping[str, float | int] | None = None,
+        max_substeps: int = 16,
+    ) -> None:
+        self._fmu: FMU2Slave | None = None
+        self._unzipdir: str | None = None
+        self._callbacks: Any = None
+        self._log_key: int | None = None
+        self._instantiated = False
+        self._needs_reset = False  # a run has used the instance since it was instantiated or reset
+        self._stepping = False  # between fmi2ExitInitializationMode and fmi2Terminate
+        self.logging = bool(logging)
+        self.log = FmuLog(forward=self.logging)
+        self.max_substeps = int(max_substeps)
+        self._discarded_steps = 0
+        self._substeps = 0
+
+        self.fmu_path = _to_path(fmu_path) if fmu_path is not None else default_fmu_path()
+        if not self.fmu_path.is_file():
+            hint = (
+                "build it with '.venv/bin/python fmu/build.py', or pass fmu_path / set KCRIG_FMU"
+                if fmu_path is None
+                else "check the path"
+            )
+            raise FmuError("open FMU", detail=f"FMU file {self.fmu_path} not found; {hint}")
+        try:
+            self.model_description = read_model_description(str(self.fmu_path))
+        except Exception as exc:  # fmpy raises plain Exception / lxml / zipfile errors
+            raise FmuError("read modelDescription.xml", detail=f"{self.fmu_path}: {exc}") from exc
+        md = self.model_description
+        if md.fmiVersion != "2.0" or md.coSimulation is None:
+            raise FmuError(
+                "open FMU",
+                detail=f"{self.fmu_path}: expected an FMI 2.0 co-simulation FMU, got FMI {md.fmiVersion}"
+                + ("" if md.coSimulation is not None else " without co-simulation"),
+            )
+        self.catalog: VariableCatalog = catalog_from_model_description(md, source=str(self.fmu_path))
+
+        if isinstance(vehicle, Vehicle):
+            self.vehicle: Vehicle | None = vehicle
+        elif vehicle is not None:
+            self.vehicle = load_vehicle(vehicle)
+        else:
+            self.vehicle = None
+        self.parameters = self._check_parameters(parameters or {})
+
+        self._plan_io()
+        try:
+            self._unzipdir = extract(str(self.fmu_path))
+            self._instantiate()
+        except BaseException:
+            self.close()
+            raise
+        self.vehicle_name = self.vehicle.name if self.vehicle is not None else self._builtin_vehicle_name()
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def fmu_version(self) -> str:
+        """The model version declared in the FMU's modelDescription.xml ('' if none)."""
+        return self.model_description.version or ""
+
+    @property
+    def fmi_version(self) -> str:
+        """The FMI version of the model description (``"2.0"``)."""
+        return self.model_description.fmiVersion
+
+    @property
+    def guid(self) -> str:
+        return self.model_description.guid
+
+    @property
+    def channels(self) -> tuple[Channel, ...]:
+        """The channels this rig records (the table's channels whose FMU variable exists)."""
+        return self._channels
+
+    # ------------------------------------------------------------------ set-up of the I/O blocks
+    def _check_parameters(self, parameters: Mapping[str, float | int]) -> dict[str, float | int]:
+        out: dict[str, float | int] = {}
+        for name, value in parameters.items():
+            var = self.catalog.get(name)
+            if var is None or var.causality != "parameter" or var.type not in ("Real", "Integer"):
+                names = [v.name for v in self.catalog.select("parameter") if v.type in ("Real", "Integer")]
+                raise ScheduleError(
+                    name,
+                    f"a Real or Integer parameter of the FMU (one of: {', '.join(names)})",
+                    "unknown name" if var is None else f"a {var.causality} {var.type}",
+                )
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ScheduleError(name, "a finite number", repr(value))
+            lo = -math.inf if var.min is None else var.min
+            hi = math.inf if var.max is None else var.max
+            if not lo <= value <= hi:
+                raise ScheduleError(
+                    name, f"a value within [{lo:g}, {hi:g}] {var.unit}".rstrip(), f"{value:g}"
+                )
+            out[name] = int(value) if var.type == "Integer" else float(value)
+        return out
+
+    def _plan_io(self) -> None:
+        cat = self.catalog
+        self._real_inputs = cat.select("input", "Real")
+        self._int_inputs = cat.select("input", "Integer")
+        self._bool_inputs = cat.select("input", "Boolean")
+        vf = cat.get("vehicle_file")
+        self._vehicle_var: Variable | None = vf if vf is not None and vf.type == "String" else None
+
+        channels = [ch for ch in CHANNELS if ch.fmu_variable in cat]
+        self._channels = tuple(channels)
+        self._missing_channels = tuple(ch for ch in CHANNELS if ch.fmu_variable not in cat)
+        recorded: list[str] = []
+        for ch in channels:
+            for name in (ch.fmu_variable, ch.setup_variable):
+                if name and name in cat and name not in recorded:
+                    recorded.append(name)
+        self._recorded = {
+            t: [cat[n] for n in recorded if cat[n].type == t] for t in ("Real", "Integer", "Boolean")
+        }
+        for name in recorded:
+            if cat[name].type not in ("Real", "Integer", "Boolean"):
+                raise FmuError(
+                    "open FMU", detail=f"channel variable {name!r} has unsupported type {cat[name].type}"
+                )
+
+    def _instantiate(self) -> None:
+        md = self.model_description
+        self._fmu = FMU2Slave(
+            guid=md.guid,
+            unzipDirectory=self._unzipdir,
+            modelIdentifier=md.coSimulation.modelIdentifier,
+            instanceName="kcrig",
+        )
+        self._callbacks, self._log_key = make_callbacks(self.log)
+        mark = self.log.mark()
+        try:
+            self._fmu.instantiate(callbacks=self._callbacks, loggingOn=self.logging)
+        except Exception as exc:  # noqa: BLE001 -- FMPy raises a bare Exception when fmi2Instantiate fails
+            raise FmuError("fmi2Instantiate", 3, None, self.log.since(mark), str(exc)) from None
+        self._instantiated = True
+        self._needs_reset = False
+        fmu = self._fmu
+        self._in_real = ValueBlock(fmu, "Real", [v.value_reference for v in self._real_inputs])
+        self._in_int = ValueBlock(fmu, "Integer", [v.value_reference for v in self._int_inputs])
+        self._in_bool = ValueBlock(fmu, "Boolean", [v.value_reference for v in self._bool_inputs])
+        self._out = {
+            t: ValueBlock(fmu, t, [v.value_reference for v in vs]) for t, vs in self._recorded.items()
+        }
+        params = [self.catalog[n] for n in self.parameters]
+        self._par_real = ValueBlock(fmu, "Real", [v.value_reference for v in params if v.type == "Real"])
+        self._par_real.values[:] = [self.parameters[v.name] for v in params if v.type == "Real"]
+        self._par_int = ValueBlock(fmu, "Integer", [v.value_reference for v in params if v.type == "Integer"])
+        self._par_int.values[:] = [self.parameters[v.name] for v in params if v.type == "Integer"]
+        self._par_str = StringBlock(fmu, [self._vehicle_var.value_reference] if self._vehicle_var else [])
+
+    def _free_instance(self) -> None:
+        fmu, self._fmu = self._fmu, None
+        if fmu is not None:
+            with contextlib.suppress(Exception):
+                if self._instantiated:
+                    fmu.fmi2FreeInstance(fmu.component)
+            with contextlib.suppress(Exception):
+                fmu.freeLibrary()
+        self._instantiated = False
+        if self._log_key is not None:
+            release_callbacks(self._log_key)
+            self._log_key = None
+        self._callbacks = None
+
+    def _builtin_vehicle_name(self) -> str:
+        path = Path(self._unzipdir or "", "resources", "vehicle.json")
+        try:
+            return str(json.loads(path.read_text(encoding="utf-8")).get("name", ""))
+        except (OSError, ValueError, AttributeError):
+            return ""
+
+    # ------------------------------------------------------------------ life cycle
+    def close(self) -> None:
+        """Free the FMU instance, unload the library and delete the extracted files (idempotent)."""
+        try:
+            if self._fmu is not None and self._instantiated and self._stepping:
+                with contextlib.suppress(Exception):
+                    self._fmu.terminate()
+        finally:
+            self._stepping = False
+            self._free_instance()
+            if self._unzipdir is not None:
+                shutil.rmtree(self._unzipdir, ignore_errors=True)
+                self._unzipdir = None
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __del__(self) -> None:
+        with contextlib.suppress(Exception):
+            self.close()
+
+    def __repr__(self) -> str:
+        state = "open" if self._fmu is not None else "closed"
+        return f"VirtualKCTestRig({str(self.fmu_path)!r}, vehicle {self.vehicle_name!r}, {state})"
+
+    # ------------------------------------------------------------------ running
+    def settle(self, sample_rate: float = 100.0, duration_s: float = 0.1) -> KCResult:
+        """Run the set-up only (see :func:`kcengine.schedules.setup_schedule`)."""
+        return self.run(setup_schedule(sample_rate, duration_s))
+
+    def run(self, schedule: Schedule, record_inputs: bool = False) -> KCResult:
+        """Run ``schedule`` from a freshly reset FMU and return the recorded channels.
+
+        ``record_inputs=True`` also reads back every input from the FMU after each step into
+        ``result.inputs`` (SI), to check what the model was given.
+        """
+        if self._unzipdir is None:
+            raise KcrigError("VirtualKCTestRig.run: the rig is closed")
+        if not isinstance(schedule, Schedule):
+            raise ScheduleError("schedule", "a kcengine.Schedule", type(schedule).__name__)
+        schedule.validate(self.catalog)
+        times = schedule.times
+        n = schedule.n_steps
+        h = schedule.step_size
+        real_in = np.ascontiguousarray(
+            schedule.real_values([v.name for v in self._real_inputs], [_start(v) for v in self._real_inputs])
+        )
+        int_in = np.ascontiguousarray(
+            schedule.discrete_values(
+                [v.name for v in self._int_inputs], [int(_start(v)) for v in self._int_inputs]
+            )
+        )
+        bool_in = np.ascontiguousarray(
+            schedule.discrete_values(
+                [v.name for v in self._bool_inputs], [int(_start(v)) for v in self._bool_inputs]
+            )
+        )
+        int_changes = np.zeros(n + 1, dtype=bool)
+        bool_changes = np.zeros(n + 1, dtype=bool)
+        if n:
+            int_changes[1:] = np.any(int_in[1:] != int_in[:-1], axis=1)
+            bool_changes[1:] = np.any(bool_in[1:] != bool_in[:-1], axis=1)
+        outputs = {t: np.zeros((n + 1, block.n), dtype=block.dtype) for t, block in self._out.items()}
+        recorded_inputs = (
+            {
+                t: np.zeros((n + 1, block.n), dtype=block.dtype)
+                for t, block in (
+                    ("Real", self._in_real),
+                    ("Integer", self._in_int),
+                    ("Boolean", self._in_bool),
+                )
+            }
+            if record_inputs
+            else None
+        )
+
+        self._prepare_instance()
+        self._discarded_steps = 0
+        self._substeps = 0
+        run_mark = self.log.mark()
+        started = _dt.datetime.now(_dt.UTC)
+        self._needs_reset = True
+        try:
+            self._initialize(schedule, real_in, int_in, bool_in, outputs, recorded_inputs)
+            self._stepping = True
+            self._step_loop(
+                times, h, real_in, int_in, bool_in, int_changes, bool_changes, outputs, recorded_inputs
+            )
+            self._stepping = False
+            fmi_call(self.log, "fmi2Terminate", self._fmu.terminate, time=float(times[-1]))
+        except FmuError as exc:
+            self._stepping = False  # after an error only fmi2Reset or fmi2FreeInstance are allowed
+            if exc.status is not None and exc.status >= 4:  # fatal: the instance is unusable
+                self._free_instance()
+            raise
+        return self._make_result(schedule, started, outputs, recorded_inputs, self.log.since(run_mark))
+
+    def _prepare_instance(self) -> None:
+        if self._fmu is None:
+            self._instantiate()
+            return
+        if not self._needs_reset:
+            return
+        try:
+            fmi_call(self.log, "fmi2Reset", self._fmu.reset)
+            self._needs_reset = False
+        except FmuError:
+            self._free_instance()
+            self._instantiate()
+
+    def _initialize(self, schedule, real_in, int_in, bool_in, outputs, recorded_inputs) -> None:
+        fmu = self._fmu
+        log = self.log
+        t0 = schedule.start_time
+        fmi_call(log, "fmi2SetupExperiment", fmu.setupExperiment, None, t0, schedule.stop_time, time=t0)
+        if self._par_str.n:
+            path = str(self.vehicle.path) if self.vehicle is not None else ""
+            fmi_call(
+                log, "fmi2SetString", self._par_str.set, [path], time=t0, detail="parameter vehicle_file"
+            )
+        fmi_call(log, "fmi2SetReal", self._par_real.set, time=t0, detail="parameters")
+        fmi_call(log, "fmi2SetInteger", self._par_int.set, time=t0, detail="parameters")
+        fmi_call(log, "fmi2EnterInitializationMode", fmu.enterInitializationMode, time=t0)
+        self._in_real.values[:] = real_in[0]
+        self._in_int.values[:] = int_in[0]
+        self._in_bool.values[:] = bool_in[0]
+        fmi_call(log, "fmi2SetReal", self._in_real.set, time=t0, detail="inputs at t0")
+        fmi_call(log, "fmi2SetInteger", self._in_int.set, time=t0, detail="inputs at t0")
+        fmi_call(log, "fmi2SetBoolean", self._in_bool.set, time=t0, detail="inputs at t0")
+        fmi_call(
+            log,
+            "fmi2ExitInitializationMode",
+            fmu.exitInitializationMode,
+            time=t0,
+            detail="loading the vehicle and solving the initial equilibrium",
+        )
+        for t, block in self._out.items():
+            outputs[t][0] = fmi_call(log, block.get_name, block.get, time=t0)
+        if recorded_inputs is not None:
+            for t, block in (("Real", self._in_real), ("Integer", self._in_int), ("Boolean", self._in_bool)):
+                recorded_inputs[t][0] = fmi_call(log, block.get_name, block.get, time=t0)
+
+    def _step_loop(
+        self, times, h, real_in, int_in, bool_in, int_changes, bool_changes, outputs, recorded_inputs
+    ):
+        fmu = self._fmu
+        component = fmu.component
+        do_step = fmu.fmi2DoStep
+        t_list = times.tolist()
+        n = len(t_list) - 1
+        in_real, in_int, in_bool = self._in_real, self._in_int, self._in_bool
+        real_base, real_row = real_in.ctypes.data, real_in.strides[0]
+        int_base, int_row = int_in.ctypes.data, int_in.strides[0]
+        bool_base, bool_row = bool_in.ctypes.data, bool_in.strides[0]
+        out_blocks = [
+            (block, arr.ctypes.data, arr.strides[0], block.ptype)
+            for t, block in self._out.items()
+            if block.n
+            for arr in (outputs[t],)
+        ]
+        int_ch = np.flatnonzero(int_changes).tolist()
+        bool_ch = np.flatnonzero(bool_changes).tolist()
+        int_set = set(int_ch)
+        bool_set = set(bool_ch)
+        ptr = _row_ptr
+        log = self.log
+        k = 0
+        step_mark = log.count
+        function = "fmi2SetReal"
+        try:
+            for k in range(n):
+                k1 = k + 1
+                step_mark = log.count
+                function = "fmi2SetReal"
+                in_real.set_ptr(ptr(real_base, real_row, k1, P_DOUBLE))
+                if k1 in int_set:
+                    function = "fmi2SetInteger"
+                    in_int.set_ptr(ptr(int_base, int_row, k1, P_INT))
+                if k1 in bool_set:
+                    function = "fmi2SetBoolean"
+                    in_bool.set_ptr(ptr(bool_base, bool_row, k1, P_INT))
+                function = "fmi2DoStep"
+                try:
+                    do_step(component, t_list[k], h, 1)
+                except FMICallException as exc:
+                    if exc.status != 2 or self.max_substeps < 2:
+                        raise
+                    self._retry_step(k, t_list, real_in)
+                for block, base, row, ptype in out_blocks:
+                    function = block.get_name
+                    block.get_ptr(ptr(base, row, k1, ptype))
+                if recorded_inputs is not None:
+                    function = "fmi2Get (inputs)"
+                    for t, block in (("Real", in_real), ("Integer", in_int), ("Boolean", in_bool)):
+                        recorded_inputs[t][k1] = block.get()
+        except FMICallException as exc:
+            detail = (
+                f"step {k + 1} of {n}, from t = {t_list[k]:.6g} s to t = {t_list[k + 1]:.6g} s"
+                if function == "fmi2DoStep"
+                else f"sample {k + 1} of {n} (t = {t_list[k + 1]:.6g} s)"
+            )
+            messages = log.since(step_mark) or log.tail(10)
+            raise FmuError(function, exc.status, t_list[k], messages, detail) from None
+
+    def _retry_step(self, k: int, t_list: list[float], real_in: np.ndarray) -> None:
+        """After fmi2Discard of the step t_k -> t_k+1: reach t_k+1 in smaller steps.
+
+        The FMU's time stays at the start of a discarded step, so the remaining interval is split
+        into 2, 4, ... up to ``max_substeps`` pieces, with the Real inputs interpolated linearly
+        between samples k and k+1 (Integer/Boolean inputs already hold their sample k+1 values).
+        """
+        fmu = self._fmu
+        t0, t1 = t_list[k], t_list[k + 1]
+        row0, row1 = real_in[k], real_in[k + 1]
+        current = t0
+        pieces = 2
+        eps = 1e-9 * max(1.0, abs(t1))
+        while current < t1 - eps:
+            end = min(current + (t1 - t0) / pieces, t1)
+            if t1 - end < eps:
+                end = t1
+            self._in_real.values[:] = row0 + (row1 - row0) * ((end - t0) / (t1 - t0))
+            self._in_real.set()
+            try:
+                fmu.fmi2DoStep(fmu.component, current, end - current, 1)
+            except FMICallException:
+                pieces *= 2
+                if pieces > self.max_substeps:
+                    raise
+                continue
+            self._substeps += 1
+            current = end
+        self._discarded_steps += 1
+
+    def _make_result(self, schedule, started, outputs, recorded_inputs, log_lines) -> KCResult:
+        n_samples = schedule.n_samples
+        columns: dict[str, np.ndarray] = {}
+        for t, variables in self._recorded.items():
+            for j, var in enumerate(variables):
+                columns[var.name] = outputs[t][:, j].astype(np.float64)
+        data = np.empty((n_samples, len(self._channels)), dtype=np.float64)
+        for j, ch in enumerate(self._channels):
+            np.multiply(columns[ch.fmu_variable], ch.scale, out=data[:, j])
+
+        lock_index = self._lock_index(schedule, columns)
+        offsets: dict[str, float] = {}
+        for ch in self._channels:
+            if ch.setup_variable and ch.setup_variable in columns:
+                offsets[ch.name] = (
+                    float(columns[ch.setup_variable][lock_index] * ch.scale)
+                    if lock_index is not None
+                    else math.nan
+                )
+        inputs: dict[str, np.ndarray] = {}
+        if recorded_inputs is not None:
+            for t, variables in (
+                ("Real", self._real_inputs),
+                ("Integer", self._int_inputs),
+                ("Boolean", self._bool_inputs),
+            ):
+                for j, var in enumerate(variables):
+                    inputs[var.name] = recorded_inputs[t][:, j].astype(np.float64)
+        warnings = sum(1 for line in log_lines if line.startswith("[Warning]"))
+        metadata = {
+            "vehicle": self.vehicle_name,
+            "vehicle_file": str(self.vehicle.path)
+            if self.vehicle is not None
+            else "(FMU resources/vehicle.json)",
+            "schedule": schedule.name,
+            "start_time": schedule.start_time,
+            "stop_time": schedule.stop_time,
+            "sample_rate": schedule.sample_rate,
+            "fmu": str(self.fmu_path),
+            "fmu_guid": self.guid,
+            "fmu_version": self.fmu_version,
+            "fmu_generation_tool": self.model_description.generationTool or "",
+            "parameters": dict(self.parameters),
+            "date": started.isoformat(timespec="seconds"),
+            "setup_sample": lock_index,
+            "fmu_warnings": warnings,
+            "discarded_steps": self._discarded_steps,
+        }
+        return KCResult(
+            schedule.times,
+            data,
+            self._channels,
+            setup_offsets=offsets,
+            phases=schedule.phases,
+            vehicle_name=self.vehicle_name,
+            metadata=metadata,
+            log=log_lines,
+            inputs=inputs,
+        )
+
+    @staticmethod
+    def _lock_index(schedule: Schedule, columns: Mapping[str, np.ndarray]) -> int | None:
+        """The sample at which the set-up references are stored.
+
+        The first sample with ``setup.locked`` true when the FMU has that output, else the first
+        sample at which ``coord_system_set`` is true; None if neither happens.
+        """
+        locked = columns.get("setup.locked")
+        if locked is not None:
+            hits = np.flatnonzero(locked != 0)
+            if hits.size:
+                return int(hits[0])
+        values = schedule.discrete_values(["coord_system_set"], [0])[:, 0]
+        hits = np.flatnonzero(values != 0)
+        return int(hits[0]) if hits.size else None
+
+
+def _start(var: Variable) -> float:
+    if var.start is None or isinstance(var.start, str):
+        return 0.0
+    return float(var.start)

@@ -1,0 +1,518 @@
+"""Vehicle files: load, check against ``kcengine/data/vehicle_schema.csv``, convert to SI.
+
+The schema (one row per dotted key: type, file unit, range, required, description) is the single
+source of truth shared with the FMU's C loader. :func:`load_vehicle` applies the same rules and
+raises :class:`~kcengine.errors.VehicleFileError` naming the key, with the C loader's wording
+(``fmu/src/vehicle_file.c``) and in its order:
+
+1. a file that cannot be read, is too large or is not valid JSON (key None), including a member
+   name given twice in an object;
+2. a top level that is not an object;
+3. member names, recursively: an unknown key (with the nearest valid name at that level as a
+   suggestion), a dotted member name, a group (e.g. ``front.spring``) that is not an object;
+4. missing required keys (the first one, and how many more);
+5. each key's value in schema order: wrong JSON type (number, string, vec3 = array of 3 numbers),
+   a non-finite number (NaN or Infinity, which JSON does not have, or a number beyond a double),
+   a number outside the schema range (range and unit in the message), an enum value not in the
+   list, a string too long.
+
+Geometry (whether the hardpoints assemble) is checked only by the FMU, in one implementation;
+``check_assembly=True`` asks the FMU and turns its error into :class:`VehicleFileError`.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from functools import lru_cache
+from importlib import resources
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any, Self
+
+from .errors import FmuError, VehicleFileError
+
+__all__ = ["UNIT_TO_SI", "SchemaKey", "Vehicle", "load_vehicle", "vehicle_schema"]
+
+UNIT_TO_SI: Mapping[str, float] = MappingProxyType(
+    {
+        "-": 1.0,
+        "kg": 1.0,
+        "mm": 1e-3,
+        "deg": math.pi / 180.0,
+        "N/mm": 1e3,
+        "N.m/deg": 180.0 / math.pi,
+        "mm/rev": 1e-3,
+    }
+)
+"""Factor from each file unit of the schema to SI (m, rad, N/m, N.m/rad, m/rev)."""
+
+
+@dataclass(frozen=True)
+class SchemaKey:
+    """One row of the vehicle schema."""
+
+    key: str
+    type: str  # string | number | vec3 | enum
+    unit: str
+    min: float | None
+    max: float | None
+    required: bool
+    description: str
+    choices: tuple[str, ...] = ()
+
+
+def _num(text: str) -> float | None:
+    text = text.strip()
+    return float(text) if text else None
+
+
+def parse_schema(text: str, source: str = "vehicle_schema.csv") -> dict[str, SchemaKey]:
+    """Parse schema CSV text (comment lines start with '#')."""
+    lines = [line for line in text.splitlines() if line.strip() and not line.lstrip().startswith("#")]
+    out: dict[str, SchemaKey] = {}
+    for row in csv.DictReader(lines):
+        key = row["key"].strip()
+        type_ = row["type"].strip()
+        choices: tuple[str, ...] = ()
+        if type_.startswith("enum:"):
+            choices = tuple(c.strip() for c in type_[5:].split("|") if c.strip())
+            type_ = "enum"
+        if type_ not in ("string", "number", "vec3", "enum"):
+            raise ValueError(f"{source}: key {key!r}: unknown type {row['type']!r}")
+        unit = row["unit"].strip() or "-"
+        if unit not in UNIT_TO_SI:
+            raise ValueError(f"{source}: key {key!r}: unknown unit {unit!r}")
+        if key in out:
+            raise ValueError(f"{source}: key {key!r} listed twice")
+        out[key] = SchemaKey(
+            key=key,
+            type=type_,
+            unit=unit,
+            min=_num(row.get("min") or ""),
+            max=_num(row.get("max") or ""),
+            required=(row.get("required") or "").strip().lower() in ("yes", "true", "1"),
+            description=(row.get("description") or "").strip(),
+            choices=choices,
+        )
+    return out
+
+
+@lru_cache(maxsize=1)
+def vehicle_schema() -> Mapping[str, SchemaKey]:
+    """The packaged schema (``kcengine/data/vehicle_schema.csv``) by key, in file order."""
+    text = resources.files("kcengine").joinpath("data", "vehicle_schema.csv").read_text(encoding="utf-8")
+    return MappingProxyType(parse_schema(text, "kcengine/data/vehicle_schema.csv"))
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """A checked vehicle file.
+
+    ``values`` holds every key's value in its file unit (as written), ``si`` the same in SI
+    (vec3 as a 3-tuple); ``raw`` is the parsed JSON.
+    """
+
+    name: str
+    source: str
+    path: Path
+    raw: Mapping[str, Any] = field(repr=False)
+    values: Mapping[str, Any] = field(repr=False)
+    si: Mapping[str, Any] = field(repr=False)
+
+    def __getitem__(self, key: str) -> Any:
+        """The SI value of ``key``."""
+        return self.si[key]
+
+
+KEY_PATH_MAX = 256  # as the C loader: longer dotted keys are unknown
+STRING_CAPACITY = 1024  # bytes of a string value, with its NUL, as the C loader
+MAX_FILE_SIZE = 1024 * 1024  # bytes, as the C loader
+SHOW_MAX = 80  # characters of a name or value from the file shown in a message
+
+
+class _Number(float):
+    """A JSON number that remembers how it was written (for "got ..." in messages)."""
+
+    text: str
+
+    def __new__(cls, text: str) -> Self:
+        self = super().__new__(cls, float(text))
+        self.text = text
+        return self
+
+
+class _NonFinite:
+    """NaN or Infinity in the file (not JSON; Python's parser accepts them, the C loader does not)."""
+
+    def __init__(self, text: str) -> None:
+        self.text = text
+
+
+class _Object(dict):
+    """A JSON object that remembers member names given more than once."""
+
+    duplicates: list[str]
+
+
+def _pairs(pairs: list[tuple[str, Any]]) -> _Object:
+    obj = _Object()
+    obj.duplicates = []
+    for key, value in pairs:
+        if key in obj:
+            obj.duplicates.append(key)
+        obj[key] = value
+    return obj
+
+
+def _show(text: str, limit: int = SHOW_MAX) -> str:
+    text = "".join(c if 32 <= ord(c) < 127 else "?" for c in text)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _type_name(value: Any) -> str:
+    """The C loader's names of JSON types."""
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return "a boolean"
+    if isinstance(value, (int, float, _NonFinite)):
+        return "a number"
+    if isinstance(value, str):
+        return "a string"
+    if isinstance(value, list):
+        return "an array"
+    if isinstance(value, dict):
+        return "an object"
+    return "an unknown value"
+
+
+def _describe_got(value: Any) -> str:
+    """What a value of the file is: the number as written, "an array of 2 values", "a string", ..."""
+    if isinstance(value, _Number):
+        return _show(value.text)
+    if isinstance(value, _NonFinite):
+        return value.text
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return f"{value:.10g}"
+    if isinstance(value, list):
+        if not value:
+            return "an empty array"
+        return f"an array of {len(value)} value{'' if len(value) == 1 else 's'}"
+    return _type_name(value)
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _edit_distance(a: str, b: str) -> int:
+    """Optimal string alignment distance (edits and adjacent transpositions), as the C loader."""
+    before = [0] * (len(b) + 1)
+    prev = list(range(len(b) + 1))
+    for i in range(1, len(a) + 1):
+        cur = [i] + [0] * len(b)
+        for j in range(1, len(b) + 1):
+            cost = 0 if a[i - 1] == b[j - 1] else 1
+            v = min(prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + cost)
+            if i > 1 and j > 1 and a[i - 1] == b[j - 2] and a[i - 2] == b[j - 1]:
+                v = min(v, before[j - 2] + 1)
+            cur[j] = v
+        before, prev = prev, cur
+    return prev[len(b)]
+
+
+def _unit_text(spec: SchemaKey) -> str:
+    return "" if spec.unit == "-" else spec.unit
+
+
+def _describe_kind(spec: SchemaKey) -> str:
+    """What a key holds, for "missing key" messages (C: describe_kind)."""
+    unit = _unit_text(spec)
+    if spec.type == "string":
+        return "a string"
+    if spec.type == "enum":
+        return "one of " + ", ".join(f"'{c}'" for c in spec.choices)
+    what = "a number" if spec.type == "number" else "an array of 3 numbers"
+    return what + (f" in {unit}" if unit else "")
+
+
+def _describe_number(spec: SchemaKey) -> str:
+    """The accepted numbers of a key (C: describe_number)."""
+    unit = _unit_text(spec)
+    sep = " " if unit else ""
+    if spec.min is not None and spec.max is not None:
+        return f"a number in [{spec.min:.10g}, {spec.max:.10g}]{sep}{unit}"
+    if spec.min is not None:
+        return f"a number >= {spec.min:.10g}{sep}{unit}"
+    if spec.max is not None:
+        return f"a number <= {spec.max:.10g}{sep}{unit}"
+    return f"a number in {unit}" if unit else "a number"
+
+
+class _Checker:
+    """The C loader's rules, in its order: top level, member names (recursively), missing keys,
+    then each key's value in schema order."""
+
+    def __init__(self, path: Path, schema: Mapping[str, SchemaKey]) -> None:
+        self.path = path
+        self.schema = schema
+        self.values: dict[str, Any] = {}
+        self.si: dict[str, Any] = {}
+
+    def fail(self, key: str | None, expected: str, got: str, text: str | None = None) -> VehicleFileError:
+        return VehicleFileError(str(self.path), key, expected, got, text)
+
+    def classify(self, path: str) -> tuple[str, str]:
+        """("key", "") for a schema key, ("object", example key) for a group, ("unknown", "")."""
+        if len(path) >= KEY_PATH_MAX:
+            return "unknown", ""
+        if path in self.schema:
+            return "key", ""
+        for key in self.schema:
+            if key.startswith(path + "."):
+                return "object", key
+        return "unknown", ""
+
+    def suggest(self, parent: str, name: str) -> str:
+        """The valid name at the level below ``parent`` nearest to ``name``, as a full dotted key."""
+        best, out = None, ""
+        for key in self.schema:
+            if parent:
+                if not key.startswith(parent + "."):
+                    continue
+                rest = key[len(parent) + 1 :]
+            else:
+                rest = key
+            segment = rest.split(".", 1)[0]
+            d = _edit_distance(name, segment)
+            if best is None or d < best:
+                best, out = d, (f"{parent}.{segment}" if parent else segment)
+        return out
+
+    def members(self, obj: _Object, parent: str) -> None:
+        for name in getattr(obj, "duplicates", []):
+            full = f"{parent}.{name}" if parent else name
+            where = f" in '{parent}'" if parent else ""
+            raise self.fail(
+                full, "each member name once", "it twice", f"duplicate member name '{_show(name, 64)}'{where}"
+            )
+        for name, value in obj.items():
+            full = f"{parent}.{name}" if parent else name
+            if "." in name:
+                where = f" in '{parent}'" if parent else ""
+                raise self.fail(
+                    full,
+                    "nested objects",
+                    "a dotted member name",
+                    f"member name '{_show(name)}'{where} contains '.': write the dotted key as nested "
+                    "objects",
+                )
+            kind, example = self.classify(full)
+            if kind == "unknown":
+                near = self.suggest(parent, name)
+                hint = f" (did you mean '{near}'?)" if near else ""
+                raise self.fail(
+                    full,
+                    "a key of the vehicle schema" + hint,
+                    "an unknown key",
+                    f"unknown key '{_show(full, KEY_PATH_MAX)}'{hint}",
+                )
+            if kind == "object":
+                if not isinstance(value, dict):
+                    raise self.fail(full, f"an object (holding keys such as '{example}')", _type_name(value))
+                self.members(value, full)
+
+    def missing(self, data: dict) -> None:
+        missing = [k for k, spec in self.schema.items() if spec.required and _lookup(data, k) is _ABSENT]
+        if missing:
+            spec = self.schema[missing[0]]
+            what = f"{spec.description}: {_describe_kind(spec)}"
+            more = f", and {len(missing) - 1} more required keys are missing" if len(missing) > 1 else ""
+            raise self.fail(
+                spec.key,
+                _describe_kind(spec),
+                "nothing (the key is missing)",
+                f"missing key '{spec.key}' ({what}){more}",
+            )
+
+    def read(self, data: dict) -> None:
+        for key, spec in self.schema.items():
+            value = _lookup(data, key)
+            if value is not _ABSENT:
+                self.read_key(spec, value)
+
+    def read_key(self, spec: SchemaKey, value: Any) -> None:
+        key = spec.key
+        if spec.type == "string":
+            if not isinstance(value, str):
+                raise self.fail(key, "a string", _type_name(value))
+            if "\0" in value:
+                raise self.fail(
+                    key,
+                    "a string without NUL characters",
+                    f"one with \\u0000 at byte {len(value[: value.index(chr(0))].encode())}",
+                )
+            size = len(value.encode("utf-8"))
+            if size >= STRING_CAPACITY:
+                raise self.fail(key, f"a string of at most {STRING_CAPACITY - 1} bytes", f"{size} bytes")
+            self.values[key] = self.si[key] = value
+            return
+        if spec.type == "enum":
+            choices = ", ".join(f"'{c}'" for c in spec.choices)
+            if not isinstance(value, str):
+                raise self.fail(key, f"one of {choices}", _type_name(value))
+            if value not in spec.choices:
+                raise self.fail(key, f"one of {choices}", f"'{_show(value)}'")
+            self.values[key] = self.si[key] = value
+            return
+        factor = UNIT_TO_SI[spec.unit]
+        if spec.type == "number":
+            number = self.read_number(spec, value, "")
+            self.values[key] = number
+            self.si[key] = number * factor
+            return
+        if not isinstance(value, list) or len(value) != 3:
+            unit = _unit_text(spec)
+            raise self.fail(
+                key, "an array of 3 numbers" + (f" ({unit})" if unit else ""), _describe_got(value)
+            )
+        numbers = tuple(
+            self.read_number(spec, v, f", component {i + 1} ({'xyz'[i]})") for i, v in enumerate(value)
+        )
+        self.values[key] = numbers
+        self.si[key] = tuple(v * factor for v in numbers)
+
+    def read_number(self, spec: SchemaKey, value: Any, where: str) -> float:
+        expect = _describe_number(spec)
+        got = _describe_got(value)
+
+        def fail(expected: str, got_text: str) -> VehicleFileError:
+            text = f"key '{spec.key}'{where}: expected {expected}, got {got_text}" if where else None
+            return self.fail(spec.key, expected, got_text + (f" ({where[2:]})" if where else ""), text)
+
+        if isinstance(value, _NonFinite):
+            raise fail("a finite number", f"{value.text} (JSON has no NaN or Infinity)")
+        if not _is_number(value):
+            raise fail(expect, got)
+        if not math.isfinite(value):
+            raise fail("a finite number", f"{got} (beyond the range of a double)")
+        lo = -math.inf if spec.min is None else spec.min
+        hi = math.inf if spec.max is None else spec.max
+        if not lo <= value <= hi:
+            raise fail(expect, got)
+        return float(value)
+
+
+_ABSENT = object()
+
+
+def _lookup(data: Any, key: str) -> Any:
+    """The value at a dotted key, ``_ABSENT`` if absent (or an object on the way is not an object)."""
+    node = data
+    for part in key.split("."):
+        if not isinstance(node, dict) or part not in node:
+            return _ABSENT
+        node = node[part]
+    return node
+
+
+def _read_json(path: Path) -> Any:
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        reason = exc.strerror or str(exc)
+        raise VehicleFileError(
+            str(path), None, "a readable file", reason, f"cannot open the file ({reason})"
+        ) from None
+    if len(raw) > MAX_FILE_SIZE:
+        raise VehicleFileError(
+            str(path),
+            None,
+            f"at most {MAX_FILE_SIZE} bytes",
+            f"{len(raw)} bytes",
+            f"too large ({len(raw)} bytes; a vehicle file may have at most {MAX_FILE_SIZE} bytes)",
+        )
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise VehicleFileError(
+            str(path),
+            None,
+            "UTF-8 text",
+            str(exc),
+            f"JSON syntax error: not UTF-8 text ({exc.reason} at byte {exc.start})",
+        ) from None
+    try:
+        return json.loads(
+            text, object_pairs_hook=_pairs, parse_float=_Number, parse_int=_Number, parse_constant=_NonFinite
+        )
+    except json.JSONDecodeError as exc:
+        raise VehicleFileError(
+            str(path),
+            None,
+            "valid JSON",
+            exc.msg,
+            f"JSON syntax error at line {exc.lineno}, column {exc.colno}: {exc.msg}",
+        ) from None
+    except RecursionError:
+        raise VehicleFileError(
+            str(path), None, "valid JSON", "nesting too deep", "JSON syntax error: nesting too deep"
+        ) from None
+
+
+def load_vehicle(
+    path: str | os.PathLike[str],
+    check_assembly: bool = False,
+    fmu_path: str | os.PathLike[str] | None = None,
+) -> Vehicle:
+    """Load and check a vehicle file; raise :class:`VehicleFileError` naming the key on any problem.
+
+    With ``check_assembly=True`` the FMU (``fmu_path`` or the default one) is also instantiated and
+    initialised with this file, and an FMU error (its logged message) becomes a VehicleFileError;
+    the key is the schema key named in the FMU's message, if any.
+    """
+    path = Path(path)
+    data = _read_json(path)
+    checker = _Checker(path, vehicle_schema())
+    if not isinstance(data, dict):
+        raise checker.fail(
+            None,
+            "a JSON object at the top level",
+            _type_name(data),
+            f"expected a JSON object at the top level, got {_type_name(data)}",
+        )
+    checker.members(data, "")
+    checker.missing(data)
+    checker.read(data)
+    vehicle = Vehicle(
+        name=checker.values.get("name", ""),
+        source=checker.values.get("source", ""),
+        path=path.resolve(),
+        raw=data,
+        values=MappingProxyType(checker.values),
+        si=MappingProxyType(checker.si),
+    )
+    if check_assembly:
+        _check_assembly(vehicle, fmu_path)
+    return vehicle
+
+
+def _check_assembly(vehicle: Vehicle, fmu_path: str | os.PathLike[str] | None) -> None:
+    from .rig import VirtualKCTestRig
+    from .schedule import Schedule
+
+    try:
+        with VirtualKCTestRig(fmu_path, vehicle=vehicle) as rig:
+            rig.run(Schedule(stop_time=0.01, sample_rate=100.0, name="assembly check", variables=rig.catalog))
+    except FmuError as exc:
+        text = " ".join(exc.messages) or exc.detail or str(exc)
+        keys = [k for k in vehicle_schema() if k in text]
+        key = max(keys, key=len) if keys else None
+        raise VehicleFileError(
+            str(vehicle.path), key, "a vehicle the FMU can assemble", f"{exc.function} failed: {text}"
+        ) from exc

@@ -1,0 +1,162 @@
+"""A thin FMPy driver for the physics tests: the real FMU, stepped by hand.
+
+The physics tests talk to the FMU through FMPy directly (not through kcengine), so that a
+fault in the engine cannot hide or fake a fault in the model.
+"""
+
+from __future__ import annotations
+
+import shutil
+import tempfile
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+
+import numpy as np
+from fmpy import calloc, extract, free, read_model_description
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+    fmi2StepFinishedTYPE,
+)
+
+ROOT = Path(__file__).resolve().parents[1]
+FMU_PATH = ROOT / "fmu" / "build" / "VirtualKCRig.fmu"
+VEHICLE = ROOT / "vehicles" / "compact_car.json"
+CORNERS = ("FL", "FR", "RL", "RR")
+
+
+class FmuRun:
+    """One instantiated FMU, initialised (settled) and ready to step."""
+
+    def __init__(
+        self,
+        vehicle_file: str | Path | None = None,
+        parameters: Mapping[str, float | int] | None = None,
+        inputs: Mapping[str, float | int | bool] | None = None,
+        fmu_path: Path = FMU_PATH,
+        log: list[str] | None = None,
+    ) -> None:
+        self.md = read_model_description(str(fmu_path))
+        self.vars = {v.name: v for v in self.md.modelVariables}
+        self._dir = extract(str(fmu_path))
+        self.log = log if log is not None else []
+
+        def logger(env, name, status, category, message):  # noqa: ANN001
+            self.log.append(message.decode(errors="replace"))
+
+        callbacks = fmi2CallbackFunctions()
+        callbacks.logger = fmi2CallbackLoggerTYPE(logger)
+        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        callbacks.stepFinished = fmi2StepFinishedTYPE()
+        self._callbacks = callbacks
+        self.fmu = FMU2Slave(
+            guid=self.md.guid,
+            unzipDirectory=self._dir,
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName="physics",
+        )
+        self.fmu.instantiate(callbacks=callbacks, loggingOn=True)
+        self.fmu.setupExperiment(startTime=0.0)
+        self.fmu.enterInitializationMode()
+        if vehicle_file is not None:
+            self.set("vehicle_file", str(vehicle_file))
+        for k, v in (parameters or {}).items():
+            self.set(k, v)
+        for k, v in (inputs or {}).items():
+            self.set(k, v)
+        self.fmu.exitInitializationMode()
+        self.time = 0.0
+        self.step_count = 0
+        self.h = 0.01
+
+    def close(self) -> None:
+        try:
+            self.fmu.terminate()
+            self.fmu.freeInstance()
+        finally:
+            shutil.rmtree(self._dir, ignore_errors=True)
+
+    def __enter__(self) -> FmuRun:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def set(self, name: str, value: float | int | bool | str) -> None:
+        v = self.vars[name]
+        vr = [v.valueReference]
+        if v.type == "Real":
+            self.fmu.setReal(vr, [float(value)])
+        elif v.type == "Integer":
+            self.fmu.setInteger(vr, [int(value)])
+        elif v.type == "Boolean":
+            self.fmu.setBoolean(vr, [bool(value)])
+        else:
+            self.fmu.setString(vr, [str(value)])
+
+    def get(self, name: str) -> float:
+        v = self.vars[name]
+        vr = [v.valueReference]
+        if v.type == "Real":
+            return self.fmu.getReal(vr)[0]
+        if v.type == "Integer":
+            return self.fmu.getInteger(vr)[0]
+        if v.type == "Boolean":
+            return self.fmu.getBoolean(vr)[0]
+        return self.fmu.getString(vr)[0]
+
+    def get_many(self, names: Iterable[str]) -> dict[str, float]:
+        return {n: self.get(n) for n in names}
+
+    def step(self, **inputs: float | int | bool) -> None:
+        """Sets inputs (values for the end of the step) and advances one communication step."""
+        for k, v in inputs.items():
+            self.set(k, v)
+        self.fmu.doStep(currentCommunicationPoint=self.time, communicationStepSize=self.h)
+        self.step_count += 1
+        self.time = self.step_count * self.h
+
+    def setup(self) -> None:
+        """Set-up: settle (done at initialisation), lock axes and references, hold the table."""
+        self.step(coord_system_set=True, table_z_mode=1, table_roll_mode=1, table_pitch_mode=1)
+
+    def sweep(self, name: str, values: Iterable[float], outputs: Iterable[str]) -> dict[str, np.ndarray]:
+        """Steps through values of one input, recording outputs after each step."""
+        outs = list(outputs)
+        rec: dict[str, list[float]] = {o: [] for o in outs}
+        for val in values:
+            self.step(**{name: val})
+            for o in outs:
+                rec[o].append(self.get(o))
+        return {k: np.asarray(v) for k, v in rec.items()}
+
+
+def corner_names(quantity: str) -> list[str]:
+    return [f"{c}.{quantity}" for c in CORNERS]
+
+
+def temp_vehicle(modify: Mapping[str, object] | None = None, drop: Iterable[str] = ()) -> Path:
+    """A copy of the example vehicle with dotted keys replaced or removed, in a temp dir."""
+    import json
+
+    data = json.loads(VEHICLE.read_text())
+    for key, value in (modify or {}).items():
+        node = data
+        parts = key.split(".")
+        for p in parts[:-1]:
+            node = node[p]
+        node[parts[-1]] = value
+    for key in drop:
+        node = data
+        parts = key.split(".")
+        for p in parts[:-1]:
+            node = node[p]
+        del node[parts[-1]]
+    d = Path(tempfile.mkdtemp(prefix="kcrig_vehicle_"))
+    p = d / "vehicle.json"
+    p.write_text(json.dumps(data, indent=1))
+    return p
