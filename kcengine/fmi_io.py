@@ -44,6 +44,7 @@ __all__ = [
     "FmuLog",
     "StringBlock",
     "ValueBlock",
+    "claim_logger",
     "fmi_call",
     "make_callbacks",
     "release_callbacks",
@@ -148,6 +149,21 @@ def make_callbacks(log: FmuLog) -> tuple[fmi2CallbackFunctions, int]:
     except (ImportError, OSError, AttributeError) as exc:  # without the proxy, messages stay unformatted
         _log.warning("FMPy logger proxy unavailable (%s); FMU messages are not formatted", exc)
     return callbacks, key
+
+
+def claim_logger() -> None:
+    """Make kcengine's dispatcher FMPy's process-wide logger again.
+
+    FMPy's native proxy forwards to the Python logger registered last; another FMPy user
+    (``simulate_fmu(logger=...)``) may have replaced it. Called at the start of every run.
+    """
+    try:
+        from fmpy.logging import addLoggerProxy
+    except (ImportError, OSError, AttributeError):
+        return
+    probe = fmi2CallbackFunctions()
+    probe.logger = _DISPATCH
+    addLoggerProxy(byref(probe))
 
 
 def release_callbacks(key: int) -> None:

@@ -86,6 +86,23 @@ class KCResult:
             {k: _readonly(np.asarray(v, dtype=float)) for k, v in (inputs or {}).items()}
         )
 
+    def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
+        """Pickle by the constructor arguments (the mappings are read-only views)."""
+        return (
+            KCResult,
+            (
+                np.array(self._time),
+                np.array(self._data),
+                list(self._channels),
+                dict(self._setup_offsets),
+                dict(self._phases),
+                self.vehicle_name,
+                dict(self.metadata),
+                list(self.log),
+                {k: np.array(v) for k, v in self.inputs.items()},
+            ),
+        )
+
     # ------------------------------------------------------------------ construction helpers
     @classmethod
     def from_channels(
@@ -165,7 +182,7 @@ class KCResult:
                 known = CHANNELS.lookup(query)  # type: ignore[arg-type]
                 raise ChannelError(
                     query, [f"channel {known.number} ({known.name}) is not recorded in this result"]
-                )
+                ) from None
             raise ChannelError(
                 query, CHANNELS._suggest(str(query)) if isinstance(query, str) else ()
             ) from None

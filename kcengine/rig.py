@@ -40,6 +40,7 @@ from .fmi_io import (
     FmuLog,
     StringBlock,
     ValueBlock,
+    claim_logger,
     fmi_call,
     make_callbacks,
     release_callbacks,
@@ -290,7 +291,7 @@ class VirtualKCTestRig:
         return f"VirtualKCTestRig({str(self.fmu_path)!r}, vehicle {self.vehicle_name!r}, {state})"
 
     # ------------------------------------------------------------------ running
-    def settle(self, sample_rate: float = 100.0, duration_s: float = 0.1) -> KCResult:
+    def settle(self, sample_rate: float = 100.0, duration_s: float | None = None) -> KCResult:
         """Run the set-up only (see :func:`kcengine.schedules.setup_schedule`)."""
         return self.run(setup_schedule(sample_rate, duration_s))
 
@@ -362,6 +363,7 @@ class VirtualKCTestRig:
         return self._make_result(schedule, started, outputs, recorded_inputs, self.log.since(run_mark))
 
     def _prepare_instance(self) -> None:
+        claim_logger()
         if self._fmu is None:
             self._instantiate()
             return
@@ -419,10 +421,9 @@ class VirtualKCTestRig:
         int_base, int_row = int_in.ctypes.data, int_in.strides[0]
         bool_base, bool_row = bool_in.ctypes.data, bool_in.strides[0]
         out_blocks = [
-            (block, arr.ctypes.data, arr.strides[0], block.ptype)
+            (block, outputs[t].ctypes.data, outputs[t].strides[0], block.ptype)
             for t, block in self._out.items()
             if block.n
-            for arr in (outputs[t],)
         ]
         int_ch = np.flatnonzero(int_changes).tolist()
         bool_ch = np.flatnonzero(bool_changes).tolist()
@@ -489,7 +490,9 @@ class VirtualKCTestRig:
             self._in_real.set()
             try:
                 fmu.fmi2DoStep(fmu.component, current, end - current, 1)
-            except FMICallException:
+            except FMICallException as exc:
+                if exc.status != 2:
+                    raise
                 pieces *= 2
                 if pieces > self.max_substeps:
                     raise
@@ -545,6 +548,7 @@ class VirtualKCTestRig:
             "setup_sample": lock_index,
             "fmu_warnings": warnings,
             "discarded_steps": self._discarded_steps,
+            "substeps": self._substeps,
         }
         return KCResult(
             schedule.times,

@@ -215,6 +215,22 @@ class Schedule:
                         name, f"an integer within [{_fmt(lo)}, {_fmt(hi)}]", f"{value} at t = {_fmt(time)} s"
                     )
 
+    def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
+        """Pickle by the constructor arguments (the mappings are read-only views)."""
+        return (
+            Schedule,
+            (
+                self.stop_time,
+                self.sample_rate,
+                {k: (np.array(t), np.array(v)) for k, (t, v) in self.inputs.items()},
+                list(self.events),
+                dict(self.phases),
+                self.start_time,
+                self.name,
+                self.variables,
+            ),
+        )
+
     # ------------------------------------------------------------------ the time grid
     @property
     def n_steps(self) -> int:

@@ -31,19 +31,28 @@ TABLE_MODES = ("table_z_mode", "table_roll_mode", "table_pitch_mode")
 """The table DOF mode inputs (0 released, 1 position)."""
 
 DEFAULT_SAMPLE_RATE = 100.0
-DEFAULT_SETUP_S = 0.1
+DEFAULT_SETUP_S = 0.1  # or 3 samples, whichever is longer
 DEFAULT_PERIOD_S = 45.0
 
 
 def setup_segments(
-    sample_rate: float = DEFAULT_SAMPLE_RATE, duration_s: float = DEFAULT_SETUP_S
+    sample_rate: float = DEFAULT_SAMPLE_RATE, duration_s: float | None = None
 ) -> list[Segment]:
     """The set-up phase as segments (all named ``"setup"``), at least three samples long.
 
     Sample 0: table released (modes 0), ``coord_system_set`` false. Sample 1: ``coord_system_set``
-    true. Sample 2 on: table modes 1 (position), holding the settled pose.
+    true. Sample 2 on: table modes 1 (position), holding the settled pose. ``duration_s`` None
+    gives 0.1 s or 3 samples, whichever is longer.
     """
+    if (
+        isinstance(sample_rate, bool)
+        or not isinstance(sample_rate, (int, float))
+        or not 0 < sample_rate < math.inf
+    ):
+        raise ScheduleError("sample_rate", "a finite rate > 0 Hz", repr(sample_rate))
     dt = 1.0 / sample_rate
+    if duration_s is None:
+        duration_s = max(3, math.ceil(DEFAULT_SETUP_S * sample_rate - 1e-9)) * dt
     n = round(duration_s * sample_rate)
     if n < 3 or abs(n - duration_s * sample_rate) > 1e-6 * max(1.0, n):
         raise ScheduleError(
@@ -61,7 +70,7 @@ def setup_segments(
     ]
 
 
-def setup_schedule(sample_rate: float = DEFAULT_SAMPLE_RATE, duration_s: float = DEFAULT_SETUP_S) -> Schedule:
+def setup_schedule(sample_rate: float = DEFAULT_SAMPLE_RATE, duration_s: float | None = None) -> Schedule:
     """Set-up only: settle, lock the axes, hold the table in position (see :func:`setup_segments`)."""
     return Schedule.segments(setup_segments(sample_rate, duration_s), sample_rate, name="setup")
 
@@ -110,7 +119,7 @@ def _test(
     cycles: int,
     sample_rate: float,
     waveform: str,
-    setup_s: float,
+    setup_s: float | None,
 ) -> Schedule:
     segments = setup_segments(sample_rate, setup_s)
     segments += sweep_segments(phase, input_name, amplitude, period_s, cycles, waveform)
@@ -123,7 +132,7 @@ def bounce_schedule(
     cycles: int = 1,
     sample_rate: float = DEFAULT_SAMPLE_RATE,
     waveform: str = "triangle",
-    setup_s: float = DEFAULT_SETUP_S,
+    setup_s: float | None = None,
 ) -> Schedule:
     """Bounce (heave): set-up, then ``table_z`` 0 -> +A -> -A -> 0 (phase ``"bounce"``), table in position.
 
@@ -138,7 +147,7 @@ def roll_schedule(
     cycles: int = 1,
     sample_rate: float = DEFAULT_SAMPLE_RATE,
     waveform: str = "triangle",
-    setup_s: float = DEFAULT_SETUP_S,
+    setup_s: float | None = None,
 ) -> Schedule:
     """Roll: set-up, then ``table_roll`` 0 -> +A -> -A -> 0 (phase ``"roll"``, + left side up).
 
@@ -155,7 +164,7 @@ def steering_schedule(
     cycles: int = 1,
     sample_rate: float = DEFAULT_SAMPLE_RATE,
     waveform: str = "triangle",
-    setup_s: float = DEFAULT_SETUP_S,
+    setup_s: float | None = None,
 ) -> Schedule:
     """Steering: set-up, then ``handwheel_angle`` 0 -> +A -> -A -> 0 (phase ``"steering"``, + left), table held."""
     return _test(

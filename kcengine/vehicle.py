@@ -128,6 +128,9 @@ class Vehicle:
         """The SI value of ``key``."""
         return self.si[key]
 
+    def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
+        return (Vehicle, (self.name, self.source, self.path, self.raw, dict(self.values), dict(self.si)))
+
 
 KEY_PATH_MAX = 256  # as the C loader: longer dotted keys are unknown
 STRING_CAPACITY = 1024  # bytes of a string value, with its NUL, as the C loader
@@ -411,6 +414,19 @@ class _Checker:
 _ABSENT = object()
 
 
+def _plain(value: Any) -> Any:
+    """The parsed JSON with plain dict/list/float values (no parser helper types)."""
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_plain(v) for v in value]
+    if isinstance(value, _Number):
+        return float(value)
+    if isinstance(value, _NonFinite):
+        return float("nan")
+    return value
+
+
 def _lookup(data: Any, key: str) -> Any:
     """The value at a dotted key, ``_ABSENT`` if absent (or an object on the way is not an object)."""
     node = data
@@ -493,7 +509,7 @@ def load_vehicle(
         name=checker.values.get("name", ""),
         source=checker.values.get("source", ""),
         path=path.resolve(),
-        raw=data,
+        raw=_plain(data),
         values=MappingProxyType(checker.values),
         si=MappingProxyType(checker.si),
     )

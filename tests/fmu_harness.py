@@ -44,7 +44,7 @@ class FmuRun:
         self._dir = extract(str(fmu_path))
         self.log = log if log is not None else []
 
-        def logger(env, name, status, category, message):  # noqa: ANN001
+        def logger(env, name, status, category, message):
             self.log.append(message.decode(errors="replace"))
 
         callbacks = fmi2CallbackFunctions()
@@ -86,7 +86,7 @@ class FmuRun:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
-    def set(self, name: str, value: float | int | bool | str) -> None:
+    def set(self, name: str, value: float | bool | str) -> None:
         v = self.vars[name]
         vr = [v.valueReference]
         if v.type == "Real":
@@ -112,7 +112,7 @@ class FmuRun:
     def get_many(self, names: Iterable[str]) -> dict[str, float]:
         return {n: self.get(n) for n in names}
 
-    def step(self, **inputs: float | int | bool) -> None:
+    def step(self, **inputs: float | bool) -> None:
         """Sets inputs (values for the end of the step) and advances one communication step."""
         for k, v in inputs.items():
             self.set(k, v)

@@ -41,7 +41,9 @@ def test_numbers_and_names_unique_and_positive():
 
 def test_every_channel_variable_exists_with_consistent_unit_and_scale(variables):
     for ch in CHANNELS:
-        assert ch.fmu_variable in variables, f"channel {ch.number} ({ch.name}): no FMU variable {ch.fmu_variable}"
+        assert ch.fmu_variable in variables, (
+            f"channel {ch.number} ({ch.name}): no FMU variable {ch.fmu_variable}"
+        )
         var = variables[ch.fmu_variable]
         assert var.causality == "output", ch.name
         assert ch.unit in UNIT_RULES, f"channel {ch.number}: unit {ch.unit!r} has no rule"
@@ -81,7 +83,12 @@ def test_corner_layout_is_the_same_for_every_corner():
 
 def test_lookup_by_number_name_rig_name_fmu_variable_and_case():
     ch = CHANNELS.lookup(4)
-    assert (ch.name, ch.rig_name, ch.fmu_variable, ch.unit) == ("FL toe", "FrontLHwheeltoeindeg", "FL.toe", "deg")
+    assert (ch.name, ch.rig_name, ch.fmu_variable, ch.unit) == (
+        "FL toe",
+        "FrontLHwheeltoeindeg",
+        "FL.toe",
+        "deg",
+    )
     assert CHANNELS.lookup("FL toe") is ch
     assert CHANNELS.lookup("FrontLHwheeltoeindeg") is ch
     assert CHANNELS.lookup("FL.toe") is ch
@@ -103,7 +110,9 @@ def test_unknown_channel_lists_close_matches():
 
 
 def test_loading_rejects_duplicate_numbers_and_names():
-    header = "number,name,rig_name,unit,fmu_variable,scale,setup_variable,relative_to_setup,kind,description\n"
+    header = (
+        "number,name,rig_name,unit,fmu_variable,scale,setup_variable,relative_to_setup,kind,description\n"
+    )
     row1 = "1,A,RA,mm,x.a,1000,,no,continuous,\n"
     with pytest.raises(ValueError, match="number 1 used twice"):
         load_channel_table(header + row1 + "1,B,RB,mm,x.b,1000,,no,continuous,\n")
@@ -126,7 +135,9 @@ def test_channel_table_dataframe():
     frame = channel_table()
     assert list(frame.index) == [ch.number for ch in CHANNELS]
     assert frame.loc[4, "name"] == "FL toe"
-    assert {"rig_name", "unit", "fmu_variable", "scale", "setup_variable", "description"} <= set(frame.columns)
+    assert {"rig_name", "unit", "fmu_variable", "scale", "setup_variable", "description"} <= set(
+        frame.columns
+    )
 
 
 def test_variables_csv_matches_the_generated_model_description(variables):

@@ -55,7 +55,11 @@ def test_demo_plumbing_with_the_empty_fmu(tmp_path, capsys, empty_fmu):
 
 def test_python_dash_m_entry_point():
     run = subprocess.run(
-        [sys.executable, "-m", "kcengine", "channels", "--csv"], cwd=REPO, capture_output=True, text=True, check=False
+        [sys.executable, "-m", "kcengine", "channels", "--csv"],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        check=False,
     )
     assert run.returncode == 0, run.stderr
     assert "FrontLHwheeltoeindeg" in run.stdout

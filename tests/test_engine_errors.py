@@ -14,8 +14,12 @@ from kcengine.errors import (
 
 EXAMPLES = [
     VehicleFileError("car.json", "mass.total_kg", "a number in [100, 10000] kg", "50"),
-    VehicleFileError("car.json", "front.spring", "x", "y", text="unknown key 'front.sprng' (did you mean 'front.spring'?)"),
-    VehicleFileError("car.json", None, "valid JSON", "Expecting value", text="JSON syntax error at line 1, column 1"),
+    VehicleFileError(
+        "car.json", "front.spring", "x", "y", text="unknown key 'front.sprng' (did you mean 'front.spring'?)"
+    ),
+    VehicleFileError(
+        "car.json", None, "valid JSON", "Expecting value", text="JSON syntax error at line 1, column 1"
+    ),
     FmuError("fmi2DoStep", 3, 1.25, ["[Error] logStatusError: no convergence"], "step 3 of 10"),
     FmuError("open FMU", detail="file missing"),
     ScheduleError("table_z", "values within [-0.3, 0.3] m", "0.5 m at t = 1 s"),
@@ -42,7 +46,10 @@ def test_builtin_bases():
 
 def test_vehicle_file_error_message_names_file_key_expected_got():
     error = EXAMPLES[0]
-    assert str(error) == "vehicle file 'car.json': key 'mass.total_kg': expected a number in [100, 10000] kg, got 50"
+    assert (
+        str(error)
+        == "vehicle file 'car.json': key 'mass.total_kg': expected a number in [100, 10000] kg, got 50"
+    )
     assert (error.path, error.key, error.expected, error.got) == (
         "car.json",
         "mass.total_kg",
@@ -63,7 +70,9 @@ def test_fmu_error_message_has_function_status_time_and_log():
 
 
 def test_schedule_and_channel_error_messages():
-    assert str(EXAMPLES[5]) == "schedule 'table_z': expected values within [-0.3, 0.3] m, got 0.5 m at t = 1 s"
+    assert (
+        str(EXAMPLES[5]) == "schedule 'table_z': expected values within [-0.3, 0.3] m, got 0.5 m at t = 1 s"
+    )
     text = str(EXAMPLES[6])
     assert text == "unknown channel 'FL too'; close matches: 'FL toe' (4)"
     assert not text.startswith('"')  # KeyError would quote the whole message

@@ -160,4 +160,6 @@ def test_roll_metrics_without_the_phase_are_nan():
 
 def test_every_metric_is_registered_with_unit_and_description():
     for info in METRICS.values():
-        assert info.unit and info.description and "+" in info.description or info.name.endswith("distribution")
+        assert (
+            info.unit and info.description and "+" in info.description or info.name.endswith("distribution")
+        )

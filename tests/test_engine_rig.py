@@ -61,11 +61,15 @@ def test_sample_k_gets_the_inputs_at_t_k(rig, catalog):
     result = rig.run(schedule, record_inputs=True)
     t = schedule.times
     np.testing.assert_array_equal(result.time, t)
-    np.testing.assert_allclose(result.inputs["table_z"], np.interp(t, times, [0.0, 0.05, -0.02, 0.01]), atol=0)
+    np.testing.assert_allclose(
+        result.inputs["table_z"], np.interp(t, times, [0.0, 0.05, -0.02, 0.01]), atol=0
+    )
     np.testing.assert_allclose(result.inputs["handwheel_angle"], 2.0 * t, atol=1e-15)
     assert np.all(result.inputs["table_z_mode"] == 1)  # event at t0: already set for sample 0
     roll_mode = result.inputs["table_roll_mode"]
-    assert np.all(roll_mode[t < 0.45 - 1e-9] == 0) and np.all(roll_mode[t >= 0.45 - 1e-9] == 1)  # 0.42 -> 0.45
+    assert np.all(roll_mode[t < 0.45 - 1e-9] == 0) and np.all(
+        roll_mode[t >= 0.45 - 1e-9] == 1
+    )  # 0.42 -> 0.45
     lock = result.inputs["coord_system_set"]
     assert np.all(lock[:10] == 0) and np.all(lock[10:] == 1)  # exactly on sample 10
     assert np.all(result.inputs["table_roll"] == 0.0) and np.all(result.inputs["table_pitch"] == 0.0)
@@ -130,7 +134,9 @@ def rig_schedule(rig):
 
 
 def test_parameters_are_checked_and_set(fmu_path):
-    with VirtualKCTestRig(fmu_path, parameters={"solver_tolerance": 1e-6, "solver_max_iterations": 50}) as rig:
+    with VirtualKCTestRig(
+        fmu_path, parameters={"solver_tolerance": 1e-6, "solver_max_iterations": 50}
+    ) as rig:
         rig.run(rig_schedule(rig))
         vr = rig.catalog["solver_tolerance"].value_reference
         assert rig._fmu.getReal([vr]) == [1e-6]
@@ -252,10 +258,12 @@ def test_discard_without_retry_fails(fmu_path, monkeypatch):
 
 
 def test_logging_forwards_fmu_messages(fmu_path, caplog):
-    with caplog.at_level(logging.INFO, logger="kcengine.fmu"):
-        with VirtualKCTestRig(fmu_path, logging=True) as rig:
-            rig.run(rig_schedule(rig))
-            assert any("fmi2Instantiate" in line for line in rig.log.lines)
+    with (
+        caplog.at_level(logging.INFO, logger="kcengine.fmu"),
+        VirtualKCTestRig(fmu_path, logging=True) as rig,
+    ):
+        rig.run(rig_schedule(rig))
+        assert any("fmi2Instantiate" in line for line in rig.log.lines)
     assert any("fmi2Instantiate" in r.getMessage() for r in caplog.records)
 
 
@@ -268,3 +276,40 @@ def test_io_is_fast_enough(rig):
     rig.run(schedule)
     per_step = (time.perf_counter() - started) / schedule.n_steps
     assert per_step < 200e-6
+
+
+def test_log_capture_survives_another_fmpy_logger(fmu_path):
+    from ctypes import byref
+
+    from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+    from fmpy.logging import addLoggerProxy
+
+    foreign = []
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(lambda *args: foreign.append(args))
+    with VirtualKCTestRig(fmu_path, logging=True) as rig:
+        addLoggerProxy(byref(callbacks))  # someone else takes FMPy's process-wide logger
+        rig.run(rig_schedule(rig))  # claims it back
+        fmu = rig._fmu
+        with pytest.raises(FmuError) as info:  # fmi2DoStep after fmi2Terminate: illegal, logged
+            fmi_call(rig.log, "fmi2DoStep", fmu.fmi2DoStep, fmu.component, 0.02, 0.01, 1)
+        assert info.value.messages and "fmi2DoStep" in info.value.messages[-1]
+    assert foreign == []
+
+
+def test_results_and_schedules_pickle(rig):
+    import pickle
+
+    schedule = bounce_schedule(period_s=1.0, sample_rate=20.0)  # set-up: 3 samples of 0.05 s
+    copy = pickle.loads(pickle.dumps(schedule))
+    np.testing.assert_array_equal(copy.times, schedule.times)
+    assert copy.phases == schedule.phases and copy.events == schedule.events
+    result = rig.run(schedule, record_inputs=True)
+    back = pickle.loads(pickle.dumps(result))
+    np.testing.assert_array_equal(back.get_channel("FL toe"), result.get_channel("FL toe"))
+    assert back.metadata == result.metadata and dict(back.setup_offsets) == dict(result.setup_offsets)
+    np.testing.assert_array_equal(back.inputs["table_z"], result.inputs["table_z"])
+    vehicle = load_vehicle(VEHICLE)
+    again = pickle.loads(pickle.dumps(vehicle))
+    assert again.si == vehicle.si and again.raw == vehicle.raw
+    assert type(again.raw["mass"]["total_kg"]) is float

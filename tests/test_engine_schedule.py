@@ -138,7 +138,11 @@ def test_segments_timeline_ramps_holds_and_phases():
         name="demo",
     )
     assert schedule.stop_time == pytest.approx(1.0) and schedule.n_steps == 10
-    assert schedule.phases == {"setup": (0.0, 0.2), "up": (pytest.approx(0.2), 1.0), "hold": (pytest.approx(0.6), pytest.approx(0.8))}
+    assert schedule.phases == {
+        "setup": (0.0, 0.2),
+        "up": (pytest.approx(0.2), 1.0),
+        "hold": (pytest.approx(0.6), pytest.approx(0.8)),
+    }
     z = schedule.real_values(["table_z"], [0.0])[:, 0]
     np.testing.assert_allclose(z, [0, 0, 0, 0.005, 0.01, 0.015, 0.02, 0.02, 0.02, 0.01, 0.0], atol=1e-15)
     roll = schedule.real_values(["table_roll"], [0.0])[:, 0]

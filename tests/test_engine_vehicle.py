@@ -57,7 +57,9 @@ def test_example_loads_with_si_values():
 def test_missing_key(tmp_path):
     error = error_for(tmp_path, lambda d: d["front"]["spring"].pop("rate_N_per_mm"))
     assert error.key == "front.spring.rate_N_per_mm"
-    assert str(error).endswith("missing key 'front.spring.rate_N_per_mm' (Coil spring rate: a number in N/mm)")
+    assert str(error).endswith(
+        "missing key 'front.spring.rate_N_per_mm' (Coil spring rate: a number in N/mm)"
+    )
 
 
 def test_several_missing_keys_reports_the_first_and_the_count(tmp_path):
@@ -70,7 +72,9 @@ def test_several_missing_keys_reports_the_first_and_the_count(tmp_path):
 def test_unknown_key_with_suggestion(tmp_path):
     error = error_for(tmp_path, lambda d: d["front"]["spring"].update(rate_N_per_mn=1.0))
     assert error.key == "front.spring.rate_N_per_mn"
-    assert str(error).endswith("unknown key 'front.spring.rate_N_per_mn' (did you mean 'front.spring.rate_N_per_mm'?)")
+    assert str(error).endswith(
+        "unknown key 'front.spring.rate_N_per_mn' (did you mean 'front.spring.rate_N_per_mm'?)"
+    )
     error = error_for(tmp_path, lambda d: d.update(frnt={}))
     assert "(did you mean 'front'?)" in str(error)
 
@@ -82,14 +86,20 @@ def test_wrong_types(tmp_path):
     error = error_for(tmp_path, lambda d: d["mass"].update(total_kg=True))
     assert error.got == "a boolean"
     error = error_for(tmp_path, lambda d: d["front"]["hardpoints"].update(lca_front=[1.0, 2.0]))
-    assert str(error).endswith("key 'front.hardpoints.lca_front': expected an array of 3 numbers (mm), got an array of 2 values")
+    assert str(error).endswith(
+        "key 'front.hardpoints.lca_front': expected an array of 3 numbers (mm), got an array of 2 values"
+    )
     error = error_for(tmp_path, lambda d: d["front"]["hardpoints"].update(lca_front=[1.0, "a", 3.0]))
-    assert str(error).endswith("key 'front.hardpoints.lca_front', component 2 (y): expected a number in [-10000, 10000] mm, got a string")
+    assert str(error).endswith(
+        "key 'front.hardpoints.lca_front', component 2 (y): expected a number in [-10000, 10000] mm, got a string"
+    )
     error = error_for(tmp_path, lambda d: d.update(name=5))
     assert str(error).endswith("key 'name': expected a string, got a number")
     error = error_for(tmp_path, lambda d: d["front"].update(spring=28.0))
     assert error.key == "front.spring"
-    assert "expected an object (holding keys such as 'front.spring.rate_N_per_mm'), got a number" in str(error)
+    assert "expected an object (holding keys such as 'front.spring.rate_N_per_mm'), got a number" in str(
+        error
+    )
     error = error_for(tmp_path, text="[1, 2]")
     assert error.key is None and "expected a JSON object at the top level, got an array" in str(error)
 
@@ -105,7 +115,9 @@ def test_out_of_range_gives_range_and_unit(tmp_path):
 def test_enum(tmp_path):
     error = error_for(tmp_path, lambda d: d["front"].update(template="DoubleWishbone"))
     assert error.key == "front.template"
-    assert str(error).endswith("key 'front.template': expected one of 'MacPhersonStrut', got 'DoubleWishbone'")
+    assert str(error).endswith(
+        "key 'front.template': expected one of 'MacPhersonStrut', got 'DoubleWishbone'"
+    )
 
 
 def test_non_finite(tmp_path):
@@ -145,7 +157,9 @@ def test_check_assembly_turns_an_fmu_error_into_a_vehicle_file_error(monkeypatch
             "fmi2ExitInitializationMode",
             3,
             0.0,
-            ["[Error] logStatusError: front.hardpoints.tierod_outer: the tie rod cannot reach the steering arm"],
+            [
+                "[Error] logStatusError: front.hardpoints.tierod_outer: the tie rod cannot reach the steering arm"
+            ],
         )
 
     monkeypatch.setattr(VirtualKCTestRig, "run", failing_run)

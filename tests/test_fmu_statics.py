@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from tests.fmu_harness import CORNERS, VEHICLE, FmuRun, corner_names, temp_vehicle
+from tests.fmu_harness import VEHICLE, FmuRun, corner_names, temp_vehicle
 from tests.reference import macpherson
 
 G = 9.80665

@@ -3,41 +3,6 @@
 
 #include <math.h>
 
-void v3_set(double out[3], double x, double y, double z) { out[0] = x; out[1] = y; out[2] = z; }
-void v3_copy(double out[3], const double a[3]) { out[0] = a[0]; out[1] = a[1]; out[2] = a[2]; }
-void v3_add(double out[3], const double a[3], const double b[3])
-{
-    out[0] = a[0] + b[0]; out[1] = a[1] + b[1]; out[2] = a[2] + b[2];
-}
-void v3_sub(double out[3], const double a[3], const double b[3])
-{
-    out[0] = a[0] - b[0]; out[1] = a[1] - b[1]; out[2] = a[2] - b[2];
-}
-void v3_scale(double out[3], const double a[3], double s) { out[0] = s * a[0]; out[1] = s * a[1]; out[2] = s * a[2]; }
-void v3_axpy(double out[3], double s, const double a[3]) { out[0] += s * a[0]; out[1] += s * a[1]; out[2] += s * a[2]; }
-double v3_dot(const double a[3], const double b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-void v3_cross(double out[3], const double a[3], const double b[3])
-{
-    double x = a[1] * b[2] - a[2] * b[1];
-    double y = a[2] * b[0] - a[0] * b[2];
-    double z = a[0] * b[1] - a[1] * b[0];
-    out[0] = x; out[1] = y; out[2] = z;
-}
-double v3_norm(const double a[3]) { return sqrt(v3_dot(a, a)); }
-double v3_dist(const double a[3], const double b[3])
-{
-    double d[3];
-    v3_sub(d, a, b);
-    return v3_norm(d);
-}
-int v3_normalize(double out[3], const double a[3])
-{
-    double n = v3_norm(a);
-    if (!(n > 0.0)) return -1;
-    v3_scale(out, a, 1.0 / n);
-    return 0;
-}
-
 void m3_identity(double m[9])
 {
     for (int i = 0; i < 9; i++) m[i] = (i % 4 == 0) ? 1.0 : 0.0;
@@ -49,20 +14,6 @@ void m3_mul(double out[9], const double a[9], const double b[9])
         for (int j = 0; j < 3; j++)
             t[3 * i + j] = a[3 * i] * b[j] + a[3 * i + 1] * b[3 + j] + a[3 * i + 2] * b[6 + j];
     for (int i = 0; i < 9; i++) out[i] = t[i];
-}
-void m3_mul_vec(double out[3], const double m[9], const double v[3])
-{
-    double x = m[0] * v[0] + m[1] * v[1] + m[2] * v[2];
-    double y = m[3] * v[0] + m[4] * v[1] + m[5] * v[2];
-    double z = m[6] * v[0] + m[7] * v[1] + m[8] * v[2];
-    out[0] = x; out[1] = y; out[2] = z;
-}
-void m3_tmul_vec(double out[3], const double m[9], const double v[3])
-{
-    double x = m[0] * v[0] + m[3] * v[1] + m[6] * v[2];
-    double y = m[1] * v[0] + m[4] * v[1] + m[7] * v[2];
-    double z = m[2] * v[0] + m[5] * v[1] + m[8] * v[2];
-    out[0] = x; out[1] = y; out[2] = z;
 }
 void m3_transpose(double out[9], const double m[9])
 {
@@ -188,6 +139,40 @@ void lu_solve(const double *lu, int n, int ld, const int *piv, double *b)
         const double *ri = &lu[i * ld];
         double s = b[i];
         for (int j = i + 1; j < n; j++) s -= ri[j] * b[j];
+        b[i] = s / ri[i];
+    }
+}
+
+void lu_profile(const double *lu, int n, int ld, int *lstart, int *uend)
+{
+    for (int i = 0; i < n; i++) {
+        const double *ri = &lu[i * ld];
+        int j = 0;
+        while (j < i && ri[j] == 0.0) j++;
+        lstart[i] = j;
+        int e = n;
+        while (e > i + 1 && ri[e - 1] == 0.0) e--;
+        uend[i] = e;
+    }
+}
+
+void lu_solve_profile(const double *lu, int n, int ld, const int *piv, const int *lstart, const int *uend,
+                      double *b)
+{
+    for (int k = 0; k < n; k++) {
+        int p = piv[k];
+        if (p != k) { double t = b[k]; b[k] = b[p]; b[p] = t; }
+    }
+    for (int i = 1; i < n; i++) {
+        const double *ri = &lu[i * ld];
+        double s = b[i];
+        for (int j = lstart[i]; j < i; j++) s -= ri[j] * b[j];
+        b[i] = s;
+    }
+    for (int i = n - 1; i >= 0; i--) {
+        const double *ri = &lu[i * ld];
+        double s = b[i];
+        for (int j = i + 1; j < uend[i]; j++) s -= ri[j] * b[j];
         b[i] = s / ri[i];
     }
 }

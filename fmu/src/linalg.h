@@ -2,25 +2,64 @@
 #ifndef KC_LINALG_H
 #define KC_LINALG_H
 
+#include <math.h>
+
 #define KC_PI 3.14159265358979323846
 
 /* Row-major 3x3 matrices: m[3*i + j]. */
-void v3_set(double out[3], double x, double y, double z);
-void v3_copy(double out[3], const double a[3]);
-void v3_add(double out[3], const double a[3], const double b[3]);
-void v3_sub(double out[3], const double a[3], const double b[3]);
-void v3_scale(double out[3], const double a[3], double s);
-void v3_axpy(double out[3], double s, const double a[3]); /* out += s*a */
-double v3_dot(const double a[3], const double b[3]);
-void v3_cross(double out[3], const double a[3], const double b[3]);
-double v3_norm(const double a[3]);
-double v3_dist(const double a[3], const double b[3]);
-int v3_normalize(double out[3], const double a[3]); /* -1 if |a| is zero */
+/* Small vector kernels, inline: they sit in every element's inner loop. */
+static inline void v3_set(double out[3], double x, double y, double z) { out[0] = x; out[1] = y; out[2] = z; }
+static inline void v3_copy(double out[3], const double a[3]) { out[0] = a[0]; out[1] = a[1]; out[2] = a[2]; }
+static inline void v3_add(double out[3], const double a[3], const double b[3])
+{
+    out[0] = a[0] + b[0]; out[1] = a[1] + b[1]; out[2] = a[2] + b[2];
+}
+static inline void v3_sub(double out[3], const double a[3], const double b[3])
+{
+    out[0] = a[0] - b[0]; out[1] = a[1] - b[1]; out[2] = a[2] - b[2];
+}
+static inline void v3_scale(double out[3], const double a[3], double s) { out[0] = s * a[0]; out[1] = s * a[1]; out[2] = s * a[2]; }
+static inline void v3_axpy(double out[3], double s, const double a[3]) { out[0] += s * a[0]; out[1] += s * a[1]; out[2] += s * a[2]; }
+static inline double v3_dot(const double a[3], const double b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+static inline void v3_cross(double out[3], const double a[3], const double b[3])
+{
+    double x = a[1] * b[2] - a[2] * b[1];
+    double y = a[2] * b[0] - a[0] * b[2];
+    double z = a[0] * b[1] - a[1] * b[0];
+    out[0] = x; out[1] = y; out[2] = z;
+}
+static inline double v3_norm(const double a[3]) { return sqrt(v3_dot(a, a)); }
+static inline double v3_dist(const double a[3], const double b[3])
+{
+    double d[3];
+    v3_sub(d, a, b);
+    return v3_norm(d);
+}
+static inline int v3_normalize(double out[3], const double a[3])
+{
+    double n = v3_norm(a);
+    if (!(n > 0.0)) { out[0] = out[1] = out[2] = 0.0; return -1; }
+    v3_scale(out, a, 1.0 / n);
+    return 0;
+}
+
+static inline void m3_mul_vec(double out[3], const double m[9], const double v[3])
+{
+    double x = m[0] * v[0] + m[1] * v[1] + m[2] * v[2];
+    double y = m[3] * v[0] + m[4] * v[1] + m[5] * v[2];
+    double z = m[6] * v[0] + m[7] * v[1] + m[8] * v[2];
+    out[0] = x; out[1] = y; out[2] = z;
+}
+static inline void m3_tmul_vec(double out[3], const double m[9], const double v[3])
+{
+    double x = m[0] * v[0] + m[3] * v[1] + m[6] * v[2];
+    double y = m[1] * v[0] + m[4] * v[1] + m[7] * v[2];
+    double z = m[2] * v[0] + m[5] * v[1] + m[8] * v[2];
+    out[0] = x; out[1] = y; out[2] = z;
+}
 
 void m3_identity(double m[9]);
 void m3_mul(double out[9], const double a[9], const double b[9]);
-void m3_mul_vec(double out[3], const double m[9], const double v[3]);
-void m3_tmul_vec(double out[3], const double m[9], const double v[3]); /* m^T v */
 void m3_transpose(double out[9], const double m[9]);
 void m3_rot_x(double m[9], double angle);
 void m3_rot_y(double m[9], double angle);
@@ -37,5 +76,10 @@ void m3_orthonormalize(double m[9]);
 int lu_factor(double *a, int n, int ld, int *piv);
 /* Solves A x = b in place (b becomes x) with factors from lu_factor. */
 void lu_solve(const double *lu, int n, int ld, const int *piv, double *b);
+/* Row profiles of the factors: L row i is zero before lstart[i], U row i zero from uend[i] on. */
+void lu_profile(const double *lu, int n, int ld, int *lstart, int *uend);
+/* lu_solve restricted to the profiles (same result, fewer operations on sparse factors). */
+void lu_solve_profile(const double *lu, int n, int ld, const int *piv, const int *lstart, const int *uend,
+                      double *b);
 
 #endif

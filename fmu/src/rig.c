@@ -24,6 +24,16 @@ void kc_rig_apply_table(const KcRig *rig, KcVehicleModel *vm, const KcValues *v)
     kc_body_table_pose(t);
 }
 
+/* Refreshes the result fields of the elements the outputs read (tyres, springs), not all of them. */
+static void update_corner_results(KcVehicleModel *vm)
+{
+    double w[12], g[5];
+    for (int c = 0; c < KC_NCORNER; c++) {
+        kc_element_eval(&vm->sys.el[vm->corner[c].tyre], vm->sys.body, w, g, 1);
+        kc_element_eval(&vm->sys.el[vm->corner[c].spring], vm->sys.body, w, g, 1);
+    }
+}
+
 /* Floating ground origin: the centre of the four contact points, on the pad plane. */
 static void floating_origin(const KcVehicleModel *vm, double o[3])
 {
@@ -64,7 +74,7 @@ static void carrier_in_v(const KcVehicleModel *vm, const double Rv[9], int c, do
 
 void kc_rig_store_references(KcRig *rig, KcVehicleModel *vm, int lock)
 {
-    kc_sys_update_results(&vm->sys);
+    update_corner_results(vm);
     const KcBody *t = &vm->sys.body[vm->chassis];
     double origin[3], Rv[9], d[3];
     floating_origin(vm, origin);
@@ -86,7 +96,7 @@ void kc_rig_store_references(KcRig *rig, KcVehicleModel *vm, int lock)
 
 void kc_rig_outputs(const KcRig *rig, KcVehicleModel *vm, KcValues *v)
 {
-    kc_sys_update_results(&vm->sys);
+    update_corner_results(vm);
     double *r = v->real;
     double origin[3], Rv[9], ground[3];
     vehicle_axes(rig, vm, origin, Rv);

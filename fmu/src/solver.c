@@ -28,7 +28,8 @@ static double max_abs(const double *r, int n, int *where)
 static double step_limit(const KcSystem *s, const double *dx)
 {
     double scale = 1.0;
-    for (int i = 0; i < s->nbdof; i++) {
+    for (int i = 0; i < s->ndof; i++) {
+        if (s->dof_body[i] < 0) continue;
         const KcBody *b = &s->body[s->dof_body[i]];
         int k = s->dof_coord[i];
         int is_rot = (b->kind == KC_BODY_FREE) ? (k >= 3) : (k >= 1);
@@ -41,7 +42,10 @@ static double step_limit(const KcSystem *s, const double *dx)
 
 static double max_body_step(const KcSystem *s, const double *dx)
 {
-    return max_abs(dx, s->nbdof, 0);
+    double m = 0.0;
+    for (int i = 0; i < s->ndof; i++)
+        if (s->dof_body[i] >= 0 && fabs(dx[i]) > m) m = fabs(dx[i]);
+    return m;
 }
 
 void kc_solver_invalidate(KcSolver *sv)
@@ -112,11 +116,12 @@ int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, char *msg, s
                 kc_sys_restore(s, &start);
                 return -1;
             }
+            lu_profile(sv->lu, n, KC_MAX_DOF, sv->lstart, sv->uend);
             sv->lu_valid = 1;
             fresh = 1;
         }
         for (int i = 0; i < n; i++) sv->dx[i] = -sv->r[i];
-        lu_solve(sv->lu, n, KC_MAX_DOF, sv->piv, sv->dx);
+        lu_solve_profile(sv->lu, n, KC_MAX_DOF, sv->piv, sv->lstart, sv->uend, sv->dx);
         kc_sys_snapshot(s, &before);
         double lam = step_limit(s, sv->dx);
         kc_sys_apply(s, sv->dx, lam);

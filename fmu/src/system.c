@@ -34,7 +34,11 @@ int kc_sys_add_element(KcSystem *s, const KcElement *e)
 
 int kc_sys_number_dofs(KcSystem *s, int table_body, int table_free_mask)
 {
-    int n = 0;
+    /* Each joint's multipliers follow the coordinates of the later of its two bodies, so that the
+     * equilibrium matrix is nearly banded and its LU factors stay sparse (corners couple only
+     * through the body, the bar and the beam). */
+    int n = 0, nb = 0;
+    for (int e = 0; e < s->nel; e++) s->el[e].row0 = -1;
     for (int b = 0; b < s->nbody; b++) {
         KcBody *body = &s->body[b];
         int nc = kc_body_ncoord(body);
@@ -47,19 +51,22 @@ int kc_sys_number_dofs(KcSystem *s, int table_body, int table_free_mask)
             s->dof_body[n] = b;
             s->dof_coord[n] = k;
             n++;
+            nb++;
+        }
+        for (int e = 0; e < s->nel; e++) {
+            KcElement *el = &s->el[e];
+            int last = el->bi > el->bj ? el->bi : el->bj;
+            if (el->rows == 0 || last != b) continue;
+            el->row0 = n;
+            for (int k = 0; k < el->rows; k++) {
+                if (n >= KC_MAX_DOF) return -1;
+                s->dof_body[n] = -1;
+                s->dof_coord[n] = e;
+                n++;
+            }
         }
     }
-    s->nbdof = n;
-    for (int e = 0; e < s->nel; e++) {
-        KcElement *el = &s->el[e];
-        el->row0 = n;
-        for (int k = 0; k < el->rows; k++) {
-            if (n >= KC_MAX_DOF) return -1;
-            s->dof_body[n] = -1;
-            s->dof_coord[n] = e;
-            n++;
-        }
-    }
+    s->nbdof = nb;
     s->ndof = n;
     return 0;
 }

@@ -271,13 +271,13 @@ static int check_members(const Reader *r, const KcJsonNode *obj, char *path, siz
             cls = classify(path, full, &example);
         }
         if (cls == PATH_UNKNOWN) {
-            char near[KC_VEHICLE_PATH_MAX];
-            suggest(path, plen, name, nlen, near, sizeof near);
-            if (near[0] == '\0') {
+            char nearest[KC_VEHICLE_PATH_MAX];
+            suggest(path, plen, name, nlen, nearest, sizeof nearest);
+            if (nearest[0] == '\0') {
                 return report(r, "unknown key '%.*s%s%s'", (int)plen, path, sep ? "." : "", shown);
             }
             return report(r, "unknown key '%.*s%s%s' (did you mean '%s'?)", (int)plen, path, sep ? "." : "",
-                          shown, near);
+                          shown, nearest);
         }
         if (cls == PATH_OBJECT) {
             if (m->type != KC_JSON_OBJECT) {

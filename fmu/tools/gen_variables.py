@@ -297,7 +297,7 @@ def model_guid(variables_csv: Path, vehicle_schema_csv: Path) -> str:
 # C code
 
 def _c_string(text: str) -> str:
-    out = text.replace("\\", "\\\\").replace('"', '\\"')
+    out = text.replace("\\", "\\\\").replace('"', '\\"').replace("?", "\\?")  # no trigraphs in C99
     return f'"{out}"'
 
 

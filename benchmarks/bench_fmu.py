@@ -1,0 +1,76 @@
+#!/usr/bin/env python3
+"""FMU benchmark: cost per communication step and real-time factor, printed as ratios.
+
+Measured side by side in one run, alternating the FMUs, best of several repeats (the machine is
+shared and noisy, so absolute times wander while the ratios hold):
+
+- per-doStep cost of the full vehicle through FMPy (kcengine's step loop) against the empty FMU
+  built by the same chain with the same variables (the floor: FMPy and I/O cost only);
+- real-time factor of a 45 s bounce test sampled at 100 Hz, end to end through
+  ``VirtualKCTestRig.run`` (set-up included), against the issue's target (500x) and the product
+  goal (2000x).
+
+Usage: python benchmarks/bench_fmu.py [--repeats N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from kcengine import VirtualKCTestRig  # noqa: E402
+from kcengine.schedules import bounce_schedule  # noqa: E402
+
+FULL = ROOT / "fmu" / "build" / "VirtualKCRig.fmu"
+EMPTY = ROOT / "fmu" / "build" / "VirtualKCRigEmpty.fmu"
+TARGET_RTF = 500.0
+GOAL_RTF = 2000.0
+
+
+def time_run(rig: VirtualKCTestRig, schedule) -> float:
+    t0 = time.perf_counter()
+    rig.run(schedule)
+    return time.perf_counter() - t0
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--repeats", type=int, default=7, help="runs of each FMU (best is kept)")
+    args = ap.parse_args(argv)
+    for p in (FULL, EMPTY):
+        if not p.exists():
+            print(f"missing {p}: run python fmu/build.py --variant all", file=sys.stderr)
+            return 1
+
+    schedule = bounce_schedule(amplitude_m=0.05, period_s=45.0, cycles=1, sample_rate=100.0)
+    steps = schedule.n_samples - 1
+    duration = steps / 100.0
+    best = {"full": float("inf"), "empty": float("inf")}
+    with VirtualKCTestRig(FULL) as full, VirtualKCTestRig(EMPTY) as empty:
+        for rig in (full, empty):  # warm-up: extraction, first instantiation, caches
+            rig.run(schedule)
+        for _ in range(args.repeats):
+            best["full"] = min(best["full"], time_run(full, schedule))
+            best["empty"] = min(best["empty"], time_run(empty, schedule))
+
+    per_full = best["full"] / steps * 1e6
+    per_empty = best["empty"] / steps * 1e6
+    rtf = duration / best["full"]
+    print(f"bounce test: {duration:.1f} s at 100 Hz = {steps} communication steps, best of {args.repeats} runs")
+    print(f"  per step, full vehicle : {per_full:8.2f} us")
+    print(f"  per step, empty FMU    : {per_empty:8.2f} us   (FMPy + I/O floor)")
+    print(f"  ratio full / empty     : {per_full / per_empty:8.2f}")
+    print(f"  model share of a step  : {per_full - per_empty:8.2f} us")
+    print(f"  real-time factor       : {rtf:8.0f} x   (target {TARGET_RTF:.0f} x: ratio {rtf / TARGET_RTF:.2f};"
+          f" goal {GOAL_RTF:.0f} x: ratio {rtf / GOAL_RTF:.2f})")
+    print(f"  empty-FMU real-time    : {duration / best['empty']:8.0f} x   (the most any model could reach here)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,7 @@
+#!/usr/bin/env bash
+# Benchmarks (set-up first): per-step cost against the empty-FMU floor and the real-time factor.
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$ROOT"
+bash scripts/bootstrap.sh
+exec .venv/bin/python benchmarks/bench_fmu.py "$@"
