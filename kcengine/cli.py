@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import logging
 import math
+import os
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -140,5 +141,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KcrigError as exc:
         print(f"kcrig {args.command}: error: {exc}", file=sys.stderr)
         return 1
+    except BrokenPipeError:  # output piped into e.g. head
+        sys.stdout = open(os.devnull, "w")  # noqa: SIM115 -- stays open until exit, as Python's docs advise
+        return 0
     finally:
         logging.getLogger("kcengine").removeHandler(handler)

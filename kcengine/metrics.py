@@ -90,9 +90,9 @@ METRICS: dict[str, MetricInfo] = {
         MetricInfo(
             "roll stiffness",
             "N.m/deg",
-            "-d(Mx)/d(table roll) in the roll test, Mx = sum over the axle's two pads of y * pad Fz (y = contact-point "
-            "y in ground axes), i.e. the restoring roll moment of the pad loads about the ground x axis per degree "
-            "of body roll relative to the ground, tyres included; + = resists roll",
+            "-d(Mx)/d(table roll) in the roll test, Mx = sum over the axle's two pads of (y * pad Fz + pad Mx) "
+            "(y = contact-point y in ground axes), i.e. the roll moment of the pad loads on the vehicle about the "
+            "ground x axis per degree of body roll relative to the ground, tyres included; + = resists roll",
         ),
         MetricInfo(
             "roll stiffness distribution",
@@ -198,6 +198,14 @@ def _phase_samples(result: ResultLike, phase: str) -> np.ndarray | None:
     return mask if np.any(mask) else None
 
 
+def _optional(result: ResultLike, channel: str, mask: np.ndarray) -> np.ndarray | float:
+    """A channel's samples, or 0 if the result does not have it."""
+    try:
+        return result.get_channel(channel)[mask]
+    except ChannelError:
+        return 0.0
+
+
 def _contact_y_m(result: ResultLike, corner: str) -> np.ndarray:
     """Contact-point y of a corner in m (see :func:`roll_metrics`)."""
     try:
@@ -268,7 +276,8 @@ def roll_metrics(
 ) -> pd.DataFrame:
     """Roll stiffness per axle, total, and its distribution from a roll test.
 
-    Mx per axle = sum of y * Fz over its two pads, with y the contact-point y in ground axes
+    Mx per axle = sum of y * Fz + Mx over its two pads (pad forces and moments on the tyres; Fy acts
+    in the ground plane and adds nothing about the ground x axis), with y the contact-point y in ground axes
     (channel ``<corner> contact point y``; if the result lacks it, the wheel-centre y in vehicle
     axes, ``<corner> wheel centre y`` plus ``<corner> wheel centre y setup``, i.e. the contact
     point taken below the wheel centre); roll stiffness = -dMx/d(table roll) over ``window_deg``,
@@ -284,6 +293,7 @@ def roll_metrics(
         moment = np.zeros(int(np.count_nonzero(mask)))
         for c in corners:
             moment += _contact_y_m(result, c)[mask] * result.get_channel(f"{c} Fz")[mask]
+            moment += _optional(result, f"{c} Mx", mask)
         stiffness[axle] = -linear_gradient(roll, moment, window_deg).slope
     total = stiffness["F"] + stiffness["R"]
     rows = [_row("roll stiffness", axle, value) for axle, value in stiffness.items()]

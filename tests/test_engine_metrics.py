@@ -163,3 +163,14 @@ def test_every_metric_is_registered_with_unit_and_description():
         assert (
             info.unit and info.description and "+" in info.description or info.name.endswith("distribution")
         )
+
+
+def test_roll_moment_includes_pad_mx():
+    base = synthetic_roll(k_front=800.0, k_rear=500.0)
+    values = {ch.name: base.get_channel(ch.number) for ch in base.channels}
+    roll = values["table roll"]
+    values["FL Mx"] = -50.0 * roll  # an extra restoring pad moment of 50 N.m/deg on the front axle
+    result = KCResult.from_channels(base.time, values, phases=base.phases)
+    frame = roll_metrics(result)
+    front = frame[(frame.metric == "roll stiffness") & (frame.location == "F")]["value"].item()
+    assert front == pytest.approx(850.0, rel=1e-6)

@@ -1,0 +1,117 @@
+"""The full vehicle FMU as importers see it: validation, simulate_fmu, independent instances, exact
+state save/restore, and the model code under AddressSanitizer/UBSan."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import extract, simulate_fmu
+from fmpy.validation import validate_fmu
+
+from tests.fmu_harness import FMU_PATH, FmuRun, corner_names, temp_vehicle
+
+ROOT = Path(__file__).resolve().parents[1]
+GEN = ROOT / "fmu" / "build" / "gen"
+ASAN_FMU = ROOT / "fmu" / "build" / "VirtualKCRig-asan.fmu"
+SAN_FLAGS = ["-std=c99", "-g", "-O1", "-fsanitize=address,undefined", "-fno-omit-frame-pointer",
+             "-Wall", "-Wextra", "-Werror"]
+
+
+def _c_code() -> Path:
+    import fmpy
+
+    return Path(fmpy.__file__).parent / "c-code"
+
+
+def test_full_fmu_validates():
+    assert validate_fmu(str(FMU_PATH)) == []
+
+
+def test_simulate_fmu_runs_the_full_vehicle():
+    res = simulate_fmu(str(FMU_PATH), stop_time=0.5, output_interval=0.05,
+                       output=["FL.Fz", "RR.Fz", "FL.toe", "body.z"])
+    assert len(res) == 11
+    assert np.all(res["FL.Fz"] > 1000.0) and np.all(np.isfinite(res["FL.toe"]))
+
+
+def test_instances_are_independent():
+    """Two instances with different vehicles, stepped interleaved, equal the same runs done alone."""
+    heavy = temp_vehicle({"mass.total_kg": 1500.0})
+    names = corner_names("Fz") + corner_names("toe")
+
+    def drive(run: FmuRun, k: int) -> None:
+        run.step(table_z=0.02 * np.sin(0.3 * k), handwheel_angle=0.5 * np.sin(0.2 * k))
+
+    alone = []
+    for path in (None, heavy):
+        with FmuRun(vehicle_file=path) as run:
+            run.setup()
+            for k in range(20):
+                drive(run, k)
+            alone.append(run.get_many(names))
+    with FmuRun() as a, FmuRun(vehicle_file=heavy) as b:
+        a.setup()
+        b.setup()
+        for k in range(20):
+            drive(a, k)
+            drive(b, k)
+        together = [a.get_many(names), b.get_many(names)]
+    assert together == alone
+    assert alone[0]["FL.Fz"] != pytest.approx(alone[1]["FL.Fz"], rel=0.01)
+
+
+def test_state_restore_reproduces_the_run_bit_for_bit():
+    with FmuRun() as run:
+        run.setup()
+        for k in range(10):
+            run.step(table_roll=0.002 * k)
+        state = run.fmu.getFMUstate()
+        blob = run.fmu.serializeFMUstate(state)
+        t_saved, n_saved = run.time, run.step_count
+
+        def rest() -> list[float]:
+            for k in range(10, 30):
+                run.step(table_roll=0.002 * k, handwheel_angle=0.05 * k)
+            return [run.get(n) for n in corner_names("toe") + corner_names("Fz")]
+
+        first = rest()
+        run.fmu.setFMUstate(state)
+        run.time, run.step_count = t_saved, n_saved
+        second = rest()
+        restored = run.fmu.deSerializeFMUstate(blob)
+        run.fmu.setFMUstate(restored)
+        run.time, run.step_count = t_saved, n_saved
+        third = rest()
+        run.fmu.freeFMUstate(state)
+        run.fmu.freeFMUstate(restored)
+    assert first == second == third
+
+
+@pytest.fixture(scope="module")
+def asan_build(tmp_path_factory) -> Path:
+    subprocess.run([sys.executable, str(ROOT / "fmu" / "build.py"), "--variant", "full", "--sanitize"], check=True,
+                   capture_output=True)
+    d = tmp_path_factory.mktemp("asan full")
+    extract(str(ASAN_FMU), str(d))
+    return d
+
+
+def test_model_cycles_under_sanitizers(asan_build, tmp_path):
+    """1000 cycles: instantiate, settle (or refuse a bad vehicle file), set-up, 60 steps, state replay, free."""
+    exe = tmp_path / "model_cycles"
+    subprocess.run(["gcc", *SAN_FLAGS, f"-I{GEN}", f"-I{_c_code()}", str(ROOT / "tests" / "c" / "model_cycles.c"),
+                    "-ldl", "-lm", "-o", str(exe)], check=True)
+    bad = temp_vehicle({"front.spring.rate_N_per_mm": -1.0})
+    env = dict(os.environ, ASAN_OPTIONS="detect_leaks=1:halt_on_error=1", UBSAN_OPTIONS="print_stacktrace=1")
+    env.pop("LD_PRELOAD", None)
+    res = subprocess.run([str(exe), str(asan_build / "binaries" / "linux64" / "VirtualKCRig.so"),
+                          (asan_build / "resources").as_uri(), str(bad), "1000"],
+                         capture_output=True, text=True, env=env, timeout=900)
+    assert res.returncode == 0, res.stdout + res.stderr[-3000:]
+    assert "1000 passed, 0 failed" in res.stdout
+    assert "AddressSanitizer" not in res.stderr and "runtime error" not in res.stderr
