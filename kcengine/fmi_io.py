@@ -191,6 +191,38 @@ def fmi_call(
         raise FmuError(function, exc.status, time, messages, detail) from None
 
 
+def raw_function(fmu: FMU2Slave, name: str) -> Callable[..., int]:
+    """The bare ctypes function behind FMPy's wrapper ``fmu.<name>``, returning the FMI status.
+
+    FMPy's wrapper adds two Python call levels and a dictionary look-up per call; in the per-step
+    loop that is a fifth of the floor cost, so the loop calls the C function directly and checks
+    the status itself (:func:`check_status`). Falls back to the wrapper (which raises by itself and
+    returns the status) when this FMPy version keeps its functions elsewhere.
+    """
+    functions = getattr(fmu, "_functions", None)
+    if isinstance(functions, dict) and name in functions:
+        return functions[name]
+    return getattr(fmu, name)
+
+
+def _address_function(fmu: FMU2Slave, name: str) -> Callable[..., int]:
+    """A second ctypes handle on fmi2Get/Set<Type> whose value array is a plain address.
+
+    The per-step loop passes rows of preallocated numpy tables; taking the address as an integer
+    avoids building a ctypes pointer object for every row (about a microsecond each).
+    """
+    fn = fmu.dll[name]
+    fn.argtypes = [ctypes.c_void_p, ctypes.POINTER(c_uint), ctypes.c_size_t, ctypes.c_void_p]
+    fn.restype = ctypes.c_int
+    return fn
+
+
+def check_status(function: str, status: int) -> None:
+    """Raise FMPy's exception for a status worse than fmi2Warning, as its wrapper would."""
+    if status > 1:
+        raise FMICallException(function=function, status=status)
+
+
 def row_pointer(base: int, row_bytes: int, k: int, ptype: Any) -> Any:
     """Pointer to row ``k`` of a C-contiguous array whose data starts at address ``base``."""
     return ctypes.cast(base + k * row_bytes, ptype)
@@ -216,29 +248,41 @@ class ValueBlock:
         self.ptype = ptype
         self.dtype = dtype
         self._ptr = self.values.ctypes.data_as(ptype) if self.n else None
-        self._set = getattr(fmu, f"fmi2Set{type_}")
-        self._get = getattr(fmu, f"fmi2Get{type_}")
         self.set_name = f"fmi2Set{type_}"
         self.get_name = f"fmi2Get{type_}"
+        self._set = raw_function(fmu, self.set_name)
+        self._get = raw_function(fmu, self.get_name)
+        self._set_addr = _address_function(fmu, self.set_name)
+        self._get_addr = _address_function(fmu, self.get_name)
 
     def set(self) -> None:
-        """Write ``values`` to the FMU (FMPy raises on error; wrap with :func:`fmi_call`)."""
+        """Write ``values`` to the FMU (raises FMICallException on error; wrap with :func:`fmi_call`)."""
         if self.n:
-            self._set(self.fmu.component, self.vr, self.n, self._ptr)
+            check_status(self.set_name, self._set(self.fmu.component, self.vr, self.n, self._ptr))
 
     def get(self) -> np.ndarray:
         """Read the FMU's values into ``values`` and return it."""
         if self.n:
-            self._get(self.fmu.component, self.vr, self.n, self._ptr)
+            check_status(self.get_name, self._get(self.fmu.component, self.vr, self.n, self._ptr))
         return self.values
+
+    def set_at(self, address: int) -> None:
+        """Write the values stored at a raw memory address (a row of a table) to the FMU."""
+        if self.n:
+            check_status(self.set_name, self._set_addr(self.fmu.component, self.vr, self.n, address))
+
+    def get_at(self, address: int) -> None:
+        """Read the FMU's values into memory at a raw address (a row of a table)."""
+        if self.n:
+            check_status(self.get_name, self._get_addr(self.fmu.component, self.vr, self.n, address))
 
     def set_ptr(self, ptr: Any) -> None:
         if self.n:
-            self._set(self.fmu.component, self.vr, self.n, ptr)
+            check_status(self.set_name, self._set(self.fmu.component, self.vr, self.n, ptr))
 
     def get_ptr(self, ptr: Any) -> None:
         if self.n:
-            self._get(self.fmu.component, self.vr, self.n, ptr)
+            check_status(self.get_name, self._get(self.fmu.component, self.vr, self.n, ptr))
 
 
 class StringBlock:

@@ -35,17 +35,16 @@ from fmpy.fmi2 import FMU2Slave
 from .channels import CHANNELS, Channel
 from .errors import FmuError, KcrigError, ScheduleError
 from .fmi_io import (
-    P_DOUBLE,
-    P_INT,
     FmuLog,
     StringBlock,
     ValueBlock,
+    check_status,
     claim_logger,
     fmi_call,
     make_callbacks,
+    raw_function,
     release_callbacks,
 )
-from .fmi_io import row_pointer as _row_ptr
 from .result import KCResult
 from .schedule import Schedule
 from .schedules import setup_schedule
@@ -413,7 +412,7 @@ class VirtualKCTestRig:
     ):
         fmu = self._fmu
         component = fmu.component
-        do_step = fmu.fmi2DoStep
+        do_step = raw_function(fmu, "fmi2DoStep")
         t_list = times.tolist()
         n = len(t_list) - 1
         in_real, in_int, in_bool = self._in_real, self._in_int, self._in_bool
@@ -421,7 +420,7 @@ class VirtualKCTestRig:
         int_base, int_row = int_in.ctypes.data, int_in.strides[0]
         bool_base, bool_row = bool_in.ctypes.data, bool_in.strides[0]
         out_blocks = [
-            (block, outputs[t].ctypes.data, outputs[t].strides[0], block.ptype)
+            (block, outputs[t].ctypes.data, outputs[t].strides[0])
             for t, block in self._out.items()
             if block.n
         ]
@@ -429,7 +428,6 @@ class VirtualKCTestRig:
         bool_ch = np.flatnonzero(bool_changes).tolist()
         int_set = set(int_ch)
         bool_set = set(bool_ch)
-        ptr = _row_ptr
         log = self.log
         k = 0
         step_mark = log.count
@@ -439,23 +437,23 @@ class VirtualKCTestRig:
                 k1 = k + 1
                 step_mark = log.count
                 function = "fmi2SetReal"
-                in_real.set_ptr(ptr(real_base, real_row, k1, P_DOUBLE))
+                in_real.set_at(real_base + real_row * k1)
                 if k1 in int_set:
                     function = "fmi2SetInteger"
-                    in_int.set_ptr(ptr(int_base, int_row, k1, P_INT))
+                    in_int.set_at(int_base + int_row * k1)
                 if k1 in bool_set:
                     function = "fmi2SetBoolean"
-                    in_bool.set_ptr(ptr(bool_base, bool_row, k1, P_INT))
+                    in_bool.set_at(bool_base + bool_row * k1)
                 function = "fmi2DoStep"
                 try:
-                    do_step(component, t_list[k], h, 1)
+                    check_status("fmi2DoStep", do_step(component, t_list[k], h, 1))
                 except FMICallException as exc:
                     if exc.status != 2 or self.max_substeps < 2:
                         raise
                     self._retry_step(k, t_list, real_in)
-                for block, base, row, ptype in out_blocks:
+                for block, base, row in out_blocks:
                     function = block.get_name
-                    block.get_ptr(ptr(base, row, k1, ptype))
+                    block.get_at(base + row * k1)
                 if recorded_inputs is not None:
                     function = "fmi2Get (inputs)"
                     for t, block in (("Real", in_real), ("Integer", in_int), ("Boolean", in_bool)):
