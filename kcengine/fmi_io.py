@@ -200,6 +200,8 @@ def raw_function(fmu: FMU2Slave, name: str) -> Callable[..., int]:
     returns the status) when this FMPy version keeps its functions elsewhere.
     """
     functions = getattr(fmu, "_functions", None)
+    if name in vars(fmu):  # a replacement set on the instance (a wrapper or test double) wins
+        return getattr(fmu, name)
     if isinstance(functions, dict) and name in functions:
         return functions[name]
     return getattr(fmu, name)
