@@ -1,7 +1,8 @@
 """Full-vehicle kinematics of the real FMU against independent calculations.
 
 The reference is a separately coded rigid-constraint solve (tests/reference/macpherson.py) and a
-closed-form planar case (tests/reference/planar.py); the FMU is a penalty-joint multibody model, so
+closed-form planar case (tests/reference/planar.py); the FMU is a multibody model with 6-DOF bodies and
+joint multipliers, so
 agreement checks both the formulation and the output conventions (toe, camber, steer, axes).
 """
 
