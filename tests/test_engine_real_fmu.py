@@ -17,6 +17,7 @@ import pytest
 from kcengine import FmuError, KCResult, Schedule, Vehicle, VehicleFileError, VirtualKCTestRig, load_vehicle
 from kcengine.cli import main
 from kcengine.schedules import bounce_schedule
+from tests.conftest import require_built
 
 REPO = Path(__file__).resolve().parents[1]
 REAL_FMU = REPO / "fmu" / "build" / "VirtualKCRig.fmu"
@@ -25,9 +26,7 @@ EXAMPLE = REPO / "vehicles" / "compact_car.json"
 
 @pytest.fixture(scope="module")
 def real_fmu():
-    if not REAL_FMU.is_file():
-        pytest.fail(f"the real FMU {REAL_FMU} is missing: build it with '.venv/bin/python fmu/build.py'")
-    return REAL_FMU
+    return require_built(REAL_FMU, ".venv/bin/python fmu/build.py")
 
 
 @pytest.fixture(scope="module")

@@ -16,6 +16,7 @@ from fmpy.fmi1 import FMICallException
 from kcengine import CHANNELS, FmuError, KcrigError, Schedule, ScheduleError, VirtualKCTestRig, load_vehicle
 from kcengine.fmi_io import fmi_call
 from kcengine.schedules import bounce_schedule, setup_schedule
+from tests.conftest import require_built
 
 REPO = Path(__file__).resolve().parents[1]
 EMPTY_FMU = REPO / "fmu" / "build" / "VirtualKCRigEmpty.fmu"
@@ -24,9 +25,7 @@ VEHICLE = REPO / "vehicles" / "compact_car.json"
 
 @pytest.fixture(scope="module")
 def fmu_path():
-    if not EMPTY_FMU.is_file():
-        pytest.fail(f"{EMPTY_FMU} not built: run '.venv/bin/python fmu/build.py --variant empty'")
-    return EMPTY_FMU
+    return require_built(EMPTY_FMU, ".venv/bin/python fmu/build.py --variant empty")
 
 
 @pytest.fixture(scope="module")

@@ -123,26 +123,6 @@ int lu_factor(double *a, int n, int ld, int *piv)
     return -1;
 }
 
-void lu_solve(const double *lu, int n, int ld, const int *piv, double *b)
-{
-    for (int k = 0; k < n; k++) {
-        int p = piv[k];
-        if (p != k) { double t = b[k]; b[k] = b[p]; b[p] = t; }
-    }
-    for (int i = 1; i < n; i++) {
-        const double *ri = &lu[i * ld];
-        double s = b[i];
-        for (int j = 0; j < i; j++) s -= ri[j] * b[j];
-        b[i] = s;
-    }
-    for (int i = n - 1; i >= 0; i--) {
-        const double *ri = &lu[i * ld];
-        double s = b[i];
-        for (int j = i + 1; j < n; j++) s -= ri[j] * b[j];
-        b[i] = s / ri[i];
-    }
-}
-
 void lu_profile(const double *lu, int n, int ld, int *lstart, int *uend)
 {
     for (int i = 0; i < n; i++) {

@@ -74,11 +74,9 @@ void m3_orthonormalize(double m[9]);
 /* Dense LU with partial pivoting, in place, row-major n x n with leading dimension ld.
  * Returns -1 on success or the 0-based column of the first zero (or negligible) pivot. */
 int lu_factor(double *a, int n, int ld, int *piv);
-/* Solves A x = b in place (b becomes x) with factors from lu_factor. */
-void lu_solve(const double *lu, int n, int ld, const int *piv, double *b);
 /* Row profiles of the factors: L row i is zero before lstart[i], U row i zero from uend[i] on. */
 void lu_profile(const double *lu, int n, int ld, int *lstart, int *uend);
-/* lu_solve restricted to the profiles (same result, fewer operations on sparse factors). */
+/* Solves A x = b in place (b becomes x) with factors from lu_factor, along their row profiles. */
 void lu_solve_profile(const double *lu, int n, int ld, const int *piv, const int *lstart, const int *uend,
                       double *b);
 
