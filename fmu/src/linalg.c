@@ -36,13 +36,6 @@ void m3_rot_y(double m[9], double a)
     m[3] = 0; m[4] = 1; m[5] = 0;
     m[6] = -s; m[7] = 0; m[8] = c;
 }
-void m3_rot_z(double m[9], double a)
-{
-    double c = cos(a), s = sin(a);
-    m[0] = c; m[1] = -s; m[2] = 0;
-    m[3] = s; m[4] = c; m[5] = 0;
-    m[6] = 0; m[7] = 0; m[8] = 1;
-}
 void m3_exp(double m[9], const double th[3])
 {
     double a2 = v3_dot(th, th);

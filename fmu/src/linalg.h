@@ -63,7 +63,6 @@ void m3_mul(double out[9], const double a[9], const double b[9]);
 void m3_transpose(double out[9], const double m[9]);
 void m3_rot_x(double m[9], double angle);
 void m3_rot_y(double m[9], double angle);
-void m3_rot_z(double m[9], double angle);
 /* Rotation matrix of a rotation vector (Rodrigues). */
 void m3_exp(double m[9], const double theta[3]);
 /* Rotation vector of a rotation matrix (inverse of m3_exp for angles below pi). */

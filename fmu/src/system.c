@@ -184,12 +184,6 @@ void kc_sys_apply(KcSystem *s, const double *dx, double scale)
     }
 }
 
-void kc_sys_update_results(KcSystem *s)
-{
-    double w[12], g[5];
-    for (int e = 0; e < s->nel; e++) kc_element_eval(&s->el[e], s->body, w, g, 1);
-}
-
 void kc_sys_snapshot(const KcSystem *s, KcSysSnapshot *snap)
 {
     memcpy(snap->body, s->body, sizeof(KcBody) * (size_t)s->nbody);

@@ -51,7 +51,5 @@ void kc_sys_residual(KcSystem *s, double *r);
 void kc_sys_tangent(KcSystem *s, double *A, int ld);
 /* x <- x + scale * dx over all unknowns. */
 void kc_sys_apply(KcSystem *s, const double *dx, double scale);
-/* Recomputes every element's result fields at the current state. */
-void kc_sys_update_results(KcSystem *s);
 
 #endif
