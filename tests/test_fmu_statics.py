@@ -51,11 +51,15 @@ def test_settle_split_matches_cog_by_moment_balance(cog_x_mm, cog_y_mm):
         fz = np.array([run.get(n) for n in corner_names("Fz")])
         cx = np.array([run.get(n) for n in corner_names("cp_x")])
         cy = np.array([run.get(n) for n in corner_names("cp_y")])
+        mx = np.array([run.get(n) for n in corner_names("Mx")])
+        my = np.array([run.get(n) for n in corner_names("My")])
         cog = _rigid_cog_ground(run, v)
     weight = v["mass"]["total_kg"] * G
-    # Moment balance about the ground-axes origin: sum Fz_i * x_i = W * x_cg (and the same in y).
-    assert np.dot(fz, cx) == pytest.approx(weight * cog[0], abs=1e-4 * weight)
-    assert np.dot(fz, cy) == pytest.approx(weight * cog[1], abs=1e-4 * weight)
+    # Moment balance about the ground-axes origin (the pads float: no horizontal loads; the table is
+    # released in bounce, roll and pitch): sum Fz_i x_i - My_i = W x_cg and sum Fz_i y_i + Mx_i = W y_cg,
+    # the pad moments being the stand-still tyres' lean stiffness.
+    assert np.dot(fz, cx) - my.sum() == pytest.approx(weight * cog[0], abs=1e-4 * weight)
+    assert np.dot(fz, cy) + mx.sum() == pytest.approx(weight * cog[1], abs=1e-4 * weight)
     # Front/rear split from the lever rule on the axle contact positions.
     xf, xr = cx[:2].mean(), cx[2:].mean()
     front_share = (cog[0] - xr) / (xf - xr)

@@ -41,11 +41,13 @@ void kc_element_eval(KcElement *e, const KcBody *bodies, double w[12], double *g
     case KC_EL_DISTANCE: kc_joint_distance(e, bi, bj, w, g); break;
     case KC_EL_SPRING: kc_spring_axial(e, bi, bj, w, want_results); break;
     case KC_EL_TORSION: kc_spring_torsion(e, bi, bj, w, want_results); break;
-    case KC_EL_TYRE: kc_tyre_vertical(e, bi, w, want_results); break;
-    case KC_EL_POINTLOAD: {
+    case KC_EL_TYRE: kc_tyre_eval(e, bi, w, want_results); break;
+    case KC_EL_POINTLOAD:
+    case KC_EL_HUBLOAD: {
         double x[3];
         kc_body_point(bi, e->ri, x);
         kc_wrench_add(w, bi->p, x, e->ai);
+        if (e->kind == KC_EL_HUBLOAD) v3_axpy(&w[3], 1.0, e->off);
         break;
     }
     default: break;

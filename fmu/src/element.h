@@ -17,8 +17,9 @@ typedef enum {
     KC_EL_DISTANCE,   /* joint, 1 row: |x_j - x_i| = L0 (two-force member: tie rod, drop link) */
     KC_EL_SPRING,     /* axial element between two points with a force law (see KcSpringLaw) */
     KC_EL_TORSION,    /* torsion spring between i and j about i's axis ai; rate k (N.m/rad) */
-    KC_EL_TYRE,       /* stand-still tyre, vertical: wheel on body i (centre ri, axle ai) on a pad at z = w */
-    KC_EL_POINTLOAD   /* constant world force (ai, N) at point ri of body i: gravity */
+    KC_EL_TYRE,       /* stand-still tyre: wheel on body i (centre ri, outward axle ai) on its pad (see tyre.h) */
+    KC_EL_POINTLOAD,  /* constant world force (ai, N) at point ri of body i: gravity */
+    KC_EL_HUBLOAD     /* world force (ai, N) and moment (off, N.m) at point ri of body i: the hub clamp */
 } KcElementKind;
 
 typedef enum {
@@ -44,6 +45,15 @@ typedef struct KcElement {
     int rows;       /* joints: number of constraint rows (0 for force elements) */
     int row0;       /* joints: index of the first multiplier among the unknowns */
     double lambda[5]; /* joints: Lagrange multipliers (N; N.m for the revolute's axis rows) */
+    /* Stand-still tyre and its pad (tyre.h). */
+    int side;            /* +1 left, -1 right: turns the outward axle into the axle pointing left */
+    int tyre_mode;       /* 0 all components, 1 vertical only, 2 no aligning moment */
+    int pad_mode[3];     /* x, y, yaw: 0 force/torque-controlled, 1 position-controlled */
+    double rate[6];      /* x, y, z (N/m), about x (lean), y (unused), z (yaw) (N.m/rad) */
+    double pad_pos[3];   /* pad x, y (m, rig frame) and yaw (rad) in position mode */
+    double pad_cmd[3];   /* pad Fx, Fy (N) and Mz (N.m) in force mode */
+    double lean_ref;     /* wheel lean (rad) at which the tyre carries no lean moment */
+    double wrench_cp[6]; /* results: pad on tyre, force and moment about the contact point (rig frame) */
     /* Results at the last call of kc_element_eval with want_results. */
     double force;   /* spring: tension (N); torsion: torque (N.m); tyre: Fz (N); joints: |force| */
     double length;  /* spring: length (m); torsion: twist (rad); tyre: deflection (m) */

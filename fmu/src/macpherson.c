@@ -116,8 +116,10 @@ static int build_corner(KcBuildContext *c, const KcVehicleParams *v, int side, i
                                     v->front_rebound_stop_length, v->front_rebound_stop_progression);
     kc_axle_from_toe_camber(corner->axle_local, v->front_wheel_toe, v->front_wheel_camber, side);
     snprintf(nm, sizeof nm, "tyre%s", sfx);
-    corner->tyre = kc_add_tyre(c, nm, up, wc, corner->axle_local, v->front_tyre_unloaded_radius,
-                               v->front_tyre_vertical_rate);
+    double rates[6] = {v->front_tyre_longitudinal_rate, v->front_tyre_lateral_rate, v->front_tyre_vertical_rate,
+                       v->front_tyre_lean_rate, 0.0, v->front_tyre_yaw_rate};
+    corner->tyre = kc_add_tyre(c, nm, up, side, wc, corner->axle_local, v->front_tyre_unloaded_radius, rates);
+    corner->hub = corner->tyre + 1;
     snprintf(nm, sizeof nm, "drop_link%s", sfx);
     ok |= kc_add_distance(c, nm, arb_half, up, ae, du) < 0;
     snprintf(nm, sizeof nm, "weight_upright%s", sfx);

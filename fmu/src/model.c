@@ -19,13 +19,6 @@ void kc_model_reset(KcModel *m)
     m->initialized = 0;
 }
 
-static void read_modes(KcModel *m)
-{
-    m->rig.mode[0] = m->v.integer[VR_TABLE_Z_MODE];
-    m->rig.mode[1] = m->v.integer[VR_TABLE_ROLL_MODE];
-    m->rig.mode[2] = m->v.integer[VR_TABLE_PITCH_MODE];
-}
-
 static KcSolverOptions solver_options(const KcModel *m)
 {
     KcSolverOptions o;
@@ -95,7 +88,11 @@ int kc_model_initialize(KcModel *m, double t_start, const char *resource_dir, co
     }
     memset(&m->rig, 0, sizeof m->rig);
     memset(&m->solver, 0, sizeof m->solver);
-    read_modes(m);
+    m->veh.sys.table = m->veh.chassis;
+    m->rig.lever[0] = m->rig.lever[1] = m->rig.lever[2] = 1.0;
+    m->rig.ctrl_kind = m->v.integer[VR_CTRL_KIND];
+    kc_rig_store_references(&m->rig, &m->veh, 0); /* provisional: pads and control references at design */
+    (void)kc_rig_read_inputs(&m->rig, &m->veh, &m->v);
     if (kc_sys_number_dofs(&m->veh.sys, m->veh.chassis, kc_rig_free_mask(&m->rig))) {
         kc_log(log, KC_ERROR, "vehicle file '%s': model too large (more than %d unknowns)", path, KC_MAX_DOF);
         return KC_ERROR;
@@ -111,6 +108,7 @@ int kc_model_initialize(KcModel *m, double t_start, const char *resource_dir, co
     kc_solver_invalidate(&m->solver);
     /* Provisional references until coord_system_set rises; a set-up already requested locks now. */
     m->rig.coord_prev = m->v.boolean[VR_COORD_SYSTEM_SET];
+    m->rig.ctrl_ref_prev = m->v.boolean[VR_CTRL_REFERENCE_SET];
     kc_rig_store_references(&m->rig, &m->veh, m->rig.coord_prev);
     write_outputs(m);
     kc_log(log, KC_OK, "vehicle '%s' settled: %d unknowns, %d elements, %d iterations", m->params.name,
@@ -137,16 +135,18 @@ int kc_model_do_step(KcModel *m, double t_end, const KcLog *log)
     int event = 0;
     if (cs && !m->rig.coord_prev) { kc_rig_store_references(&m->rig, &m->veh, 1); event = 1; }
     m->rig.coord_prev = cs;
+    int crs = m->v.boolean[VR_CTRL_REFERENCE_SET];
+    if (crs && !m->rig.ctrl_ref_prev) kc_rig_store_control_references(&m->rig, &m->veh);
+    m->rig.ctrl_ref_prev = crs;
 
-    int old_mask = kc_rig_free_mask(&m->rig);
-    read_modes(m);
-    if (kc_rig_free_mask(&m->rig) != old_mask) {
+    double h = t_end - m->time;
+    if (kc_rig_read_inputs(&m->rig, &m->veh, &m->v)) {
         (void)kc_sys_number_dofs(&m->veh.sys, m->veh.chassis, kc_rig_free_mask(&m->rig)); /* fewer than at init */
         kc_solver_invalidate(&m->solver);
         event = 1;
     }
+    kc_rig_pi_update(&m->rig, &m->veh, &m->v, h);
     apply_inputs(m);
-    double h = t_end - m->time;
     if (!event && m->last_step > 0.0) kc_solver_predict(&m->veh.sys, &m->solver, h / m->last_step);
 
     char err[512];

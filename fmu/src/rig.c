@@ -5,23 +5,100 @@
 #include <string.h>
 
 #include "linalg.h"
+#include "tyre.h"
 
 static const int table_input_vr[3] = {VR_TABLE_Z, VR_TABLE_ROLL, VR_TABLE_PITCH};
+
+static const int table_mode_vr[3] = {VR_TABLE_Z_MODE, VR_TABLE_ROLL_MODE, VR_TABLE_PITCH_MODE};
 
 int kc_rig_free_mask(const KcRig *rig)
 {
     int mask = 0;
     for (int k = 0; k < 3; k++)
-        if (rig->mode[k] == KC_TABLE_RELEASED) mask |= 1 << k;
+        if (rig->mode[k] == KC_TABLE_RELEASED || (rig->mode[k] == KC_TABLE_CONTROLLED && rig->ctrl_kind == KC_CTRL_IDEAL))
+            mask |= 1 << k;
     return mask;
 }
 
 void kc_rig_apply_table(const KcRig *rig, KcVehicleModel *vm, const KcValues *v)
 {
     KcBody *t = &vm->sys.body[vm->chassis];
-    for (int k = 0; k < 3; k++)
+    for (int k = 0; k < 3; k++) {
         if (rig->mode[k] == KC_TABLE_POSITION) t->q[k] = rig->q_ref[k] + v->real[table_input_vr[k]];
+        else if (rig->mode[k] == KC_TABLE_CONTROLLED && rig->ctrl_kind == KC_CTRL_PI) t->q[k] = rig->q_cmd[k];
+    }
     kc_body_table_pose(t);
+}
+
+int kc_rig_read_inputs(KcRig *rig, KcVehicleModel *vm, const KcValues *v)
+{
+    int old_mask = kc_rig_free_mask(rig), old_mode[3], old_kind = rig->ctrl_kind;
+    for (int k = 0; k < 3; k++) { old_mode[k] = rig->mode[k]; rig->mode[k] = v->integer[table_mode_vr[k]]; }
+    rig->ctrl_kind = v->integer[VR_CTRL_KIND];
+    KcControl *ctrl = &vm->sys.ctrl;
+    for (int k = 0; k < 3; k++) {
+        ctrl->ideal[k] = rig->mode[k] == KC_TABLE_CONTROLLED && rig->ctrl_kind == KC_CTRL_IDEAL;
+        int now_pi = rig->mode[k] == KC_TABLE_CONTROLLED && rig->ctrl_kind == KC_CTRL_PI;
+        int was_pi = old_mode[k] == KC_TABLE_CONTROLLED && old_kind == KC_CTRL_PI;
+        if (now_pi && !was_pi) {
+            /* Bumpless start: the command begins where the table is, the error history now. */
+            double e[3];
+            kc_control_dof_errors(ctrl, &vm->sys, e);
+            rig->q_cmd[k] = vm->sys.body[vm->chassis].q[k];
+            rig->e_prev[k] = e[k];
+        }
+    }
+    for (int c = 0; c < KC_NCORNER; c++) {
+        ctrl->M[c][0] = v->real[VR_FL_CTRL_Z + c];
+        ctrl->M[c][1] = v->real[VR_FL_CTRL_ROLL + c];
+        ctrl->M[c][2] = v->real[VR_FL_CTRL_PITCH + c];
+        ctrl->quantity[c] = v->integer[VR_FL_CTRL_QUANTITY + c];
+        KcElement *ty = &vm->sys.el[vm->corner[c].tyre];
+        ty->tyre_mode = v->integer[VR_TYRE_MODE];
+        ty->pad_mode[0] = v->integer[VR_FL_PAD_X_MODE + c];
+        ty->pad_mode[1] = v->integer[VR_FL_PAD_Y_MODE + c];
+        ty->pad_mode[2] = v->integer[VR_FL_PAD_YAW_MODE + c];
+        ty->pad_pos[0] = rig->pad_ref[c][0] + v->real[VR_FL_PAD_X + c];
+        ty->pad_pos[1] = rig->pad_ref[c][1] + v->real[VR_FL_PAD_Y + c];
+        ty->pad_pos[2] = rig->pad_ref[c][2] + v->real[VR_FL_PAD_YAW + c];
+        ty->pad_cmd[0] = v->real[VR_FL_PAD_FX + c];
+        ty->pad_cmd[1] = v->real[VR_FL_PAD_FY + c];
+        ty->pad_cmd[2] = v->real[VR_FL_PAD_MZ + c];
+        KcElement *hub = &vm->sys.el[vm->corner[c].hub];
+        v3_set(hub->ai, v->real[VR_FL_HUB_FX + c], v->real[VR_FL_HUB_FY + c], v->real[VR_FL_HUB_FZ + c]);
+        v3_set(hub->off, v->real[VR_FL_HUB_MX + c], v->real[VR_FL_HUB_MY + c], v->real[VR_FL_HUB_MZ + c]);
+    }
+    ctrl->force_scale = v->real[VR_CTRL_FORCE_SCALE];
+    ctrl->travel_scale = v->real[VR_CTRL_TRAVEL_SCALE];
+    return kc_rig_free_mask(rig) != old_mask;
+}
+
+void kc_rig_pi_update(KcRig *rig, KcVehicleModel *vm, const KcValues *v, double h)
+{
+    double e[3];
+    int any = 0;
+    for (int k = 0; k < 3; k++) any |= rig->mode[k] == KC_TABLE_CONTROLLED && rig->ctrl_kind == KC_CTRL_PI;
+    if (!any) return;
+    kc_control_dof_errors(&vm->sys.ctrl, &vm->sys, e);
+    double kp = v->real[VR_CTRL_KP], ki = v->real[VR_CTRL_KI];
+    for (int k = 0; k < 3; k++) {
+        if (!(rig->mode[k] == KC_TABLE_CONTROLLED && rig->ctrl_kind == KC_CTRL_PI)) continue;
+        /* Velocity form: the command moves by the change of the P part plus the I part's increment. */
+        rig->q_cmd[k] += (kp * (e[k] - rig->e_prev[k]) + ki * h * e[k]) / rig->lever[k];
+        rig->e_prev[k] = e[k];
+    }
+}
+
+void kc_rig_store_control_references(KcRig *rig, KcVehicleModel *vm)
+{
+    (void)rig;
+    KcControl *ctrl = &vm->sys.ctrl;
+    double w[12], g[5];
+    for (int c = 0; c < KC_NCORNER; c++) {
+        kc_element_eval(&vm->sys.el[vm->corner[c].tyre], vm->sys.body, w, g, 0);
+        ctrl->ref_load[c] = w[2];
+        ctrl->ref_travel[c] = kc_control_wheel_z(ctrl, &vm->sys, c);
+    }
 }
 
 /* Refreshes the result fields of the elements the outputs read (tyres, springs), not all of them. */
@@ -88,6 +165,26 @@ void kc_rig_store_references(KcRig *rig, KcVehicleModel *vm, int lock)
         rig->fz_ref[c] = vm->sys.el[vm->corner[c].tyre].force;
         carrier_in_v(vm, Rv, c, rig->carrier_ref[c]);
     }
+    /* Pads: where they are now (a force-controlled pad sits at the contact point plus its spring's give). */
+    for (int c = 0; c < KC_NCORNER; c++) {
+        const KcElement *ty = &vm->sys.el[vm->corner[c].tyre];
+        double a[3];
+        m3_mul_vec(a, vm->sys.body[vm->corner[c].carrier].R, vm->corner[c].axle_local);
+        for (int k = 0; k < 2; k++)
+            rig->pad_ref[c][k] = ty->pad_mode[k] ? ty->pad_pos[k]
+                               : ty->point[k] + (ty->rate[k] > 0.0 ? ty->wrench_cp[k] / ty->rate[k] : 0.0);
+        rig->pad_ref[c][2] = ty->pad_mode[2] ? ty->pad_pos[2] : kc_tyre_yaw(a, ty->side);
+    }
+    /* Levers of the table DOFs at the wheels: 1, half the mean track, half the wheelbase. */
+    const KcElement *fl = &vm->sys.el[vm->corner[KC_FL].tyre], *fr = &vm->sys.el[vm->corner[KC_FR].tyre];
+    const KcElement *rl = &vm->sys.el[vm->corner[KC_RL].tyre], *rr = &vm->sys.el[vm->corner[KC_RR].tyre];
+    rig->lever[0] = 1.0;
+    rig->lever[1] = 0.25 * ((fl->point[1] - fr->point[1]) + (rl->point[1] - rr->point[1]));
+    rig->lever[2] = 0.25 * ((fl->point[0] + fr->point[0]) - (rl->point[0] + rr->point[0]));
+    KcControl *ctrl = &vm->sys.ctrl;
+    v3_copy(ctrl->origin_body, rig->origin_body);
+    memcpy(ctrl->R_lock, rig->body_R_lock, sizeof ctrl->R_lock);
+    kc_rig_store_control_references(rig, vm);
     if (lock) {
         for (int k = 0; k < 3; k++) rig->q_ref[k] = t->q[k];
         rig->locked = 1;
@@ -133,12 +230,25 @@ void kc_rig_outputs(const KcRig *rig, KcVehicleModel *vm, KcValues *v)
 
         /* Pad on tyre, ground axes (level, so rig-frame components carry over). */
         const KcElement *ty = &vm->sys.el[cn->tyre];
-        r[VR_FL_FX + c] = 0.0; /* part 1: the pads float in x, y and yaw, the tyre is vertical only */
-        r[VR_FL_FY + c] = 0.0;
-        r[VR_FL_FZ + c] = ty->force;
-        r[VR_FL_MX + c] = 0.0; /* a vertical force at the contact point has no moment about it */
-        r[VR_FL_MY + c] = 0.0;
-        r[VR_FL_MZ + c] = 0.0;
+        r[VR_FL_FX + c] = ty->wrench_cp[0];
+        r[VR_FL_FY + c] = ty->wrench_cp[1];
+        r[VR_FL_FZ + c] = ty->wrench_cp[2];
+        r[VR_FL_MX + c] = ty->wrench_cp[3];
+        r[VR_FL_MY + c] = ty->wrench_cp[4];
+        r[VR_FL_MZ + c] = ty->wrench_cp[5];
+        {
+            double ay[3], pad[3];
+            m3_mul_vec(ay, vm->sys.body[cn->carrier].R, cn->axle_local);
+            for (int k = 0; k < 2; k++)
+                pad[k] = ty->pad_mode[k] ? ty->pad_pos[k]
+                       : ty->point[k] + (ty->rate[k] > 0.0 ? ty->wrench_cp[k] / ty->rate[k] : 0.0);
+            pad[2] = ty->pad_mode[2] ? ty->pad_pos[2] : kc_tyre_yaw(ay, ty->side);
+            r[VR_FL_PAD_X_POS + c] = pad[0] - rig->pad_ref[c][0];
+            r[VR_FL_PAD_Y_POS + c] = pad[1] - rig->pad_ref[c][1];
+            r[VR_FL_PAD_YAW_POS + c] = pad[2] - rig->pad_ref[c][2];
+            const KcControl *ctrl = &vm->sys.ctrl;
+            r[VR_FL_CTRL_REF + c] = ctrl->quantity[c] == KC_CTRL_TRAVEL ? ctrl->ref_travel[c] : ctrl->ref_load[c];
+        }
         r[VR_FL_FZ_SETUP + c] = rig->fz_ref[c];
         r[VR_FL_CP_X + c] = ty->point[0] - ground[0];
         r[VR_FL_CP_Y + c] = ty->point[1] - ground[1];
@@ -153,6 +263,13 @@ void kc_rig_outputs(const KcRig *rig, KcVehicleModel *vm, KcValues *v)
     r[VR_TABLE_POSE_Z] = t->q[0] - rig->q_ref[0];
     r[VR_TABLE_POSE_ROLL] = t->q[1] - rig->q_ref[1];
     r[VR_TABLE_POSE_PITCH] = t->q[2] - rig->q_ref[2];
+    {
+        double e[3];
+        kc_control_dof_errors(&vm->sys.ctrl, &vm->sys, e);
+        r[VR_CTRL_ERROR_Z] = e[0];
+        r[VR_CTRL_ERROR_ROLL] = e[1];
+        r[VR_CTRL_ERROR_PITCH] = e[2];
+    }
     r[VR_SETUP_ORIGIN_X] = ground[0];
     r[VR_SETUP_ORIGIN_Y] = ground[1];
     v->boolean[VR_SETUP_LOCKED] = rig->locked;

@@ -5,10 +5,17 @@
 #include "model_api.h"
 #include "vehicle_model.h"
 
-enum { KC_TABLE_RELEASED = 0, KC_TABLE_POSITION = 1 };
+enum { KC_TABLE_RELEASED = 0, KC_TABLE_POSITION = 1, KC_TABLE_CONTROLLED = 2 };
+enum { KC_CTRL_PI = 0, KC_CTRL_IDEAL = 1 };
 
 typedef struct KcRig {
     int mode[3];              /* table bounce, roll, pitch: KC_TABLE_* */
+    int ctrl_kind;            /* KC_CTRL_PI or KC_CTRL_IDEAL for controlled DOFs */
+    int ctrl_ref_prev;        /* last seen value of ctrl_reference_set */
+    double q_cmd[3];          /* PI: commanded table coordinates */
+    double e_prev[3];         /* PI: DOF errors at the previous update */
+    double lever[3];          /* table travel at the wheels per unit DOF: 1, half track, half wheelbase */
+    double pad_ref[KC_NCORNER][3]; /* pad x, y (rig frame) and yaw at set-up */
     int locked;               /* coord_system_set has risen */
     int coord_prev;           /* last seen value of coord_system_set */
     double q_ref[3];          /* table reference pose (from the design pose) */
@@ -24,8 +31,16 @@ typedef struct KcRig {
     double carrier_ref[KC_NCORNER][9]; /* carrier orientation in vehicle axes */
 } KcRig;
 
-/* Free-coordinate mask of the table from its modes (bit set = unknown). */
+/* Free-coordinate mask of the table from its modes (bit set = unknown): released DOFs and, with the
+ * ideal controller, controlled ones. */
 int kc_rig_free_mask(const KcRig *rig);
+/* Reads the rig inputs (table modes, controller, pads, tyre mode, hub loads, control matrix) into
+ * the rig and the model's elements. Returns 1 when the set of unknowns changed. */
+int kc_rig_read_inputs(KcRig *rig, KcVehicleModel *vm, const KcValues *v);
+/* PI controller: one update of the commanded table coordinates from the current state. */
+void kc_rig_pi_update(KcRig *rig, KcVehicleModel *vm, const KcValues *v, double h);
+/* Stores the control references (corner loads and wheel travels) from the current state. */
+void kc_rig_store_control_references(KcRig *rig, KcVehicleModel *vm);
 /* Sets the prescribed table coordinates from the inputs. */
 void kc_rig_apply_table(const KcRig *rig, KcVehicleModel *vm, const KcValues *v);
 /* Stores the set-up references from the current state; lock = 1 also freezes the axes. */

@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "linalg.h"
+#include "tyre.h"
 
 void kc_mirror(double out[3], const double left[3], int side)
 {
@@ -32,7 +33,7 @@ static int add(KcBuildContext *c, KcElement *e)
 static void init_element(KcElement *e, const char *name, int kind, int bi, int bj)
 {
     memset(e, 0, sizeof(*e));
-    strncpy(e->name, name, KC_NAME_LEN - 1);
+    snprintf(e->name, sizeof e->name, "%s", name);
     e->kind = kind;
     e->bi = bi;
     e->bj = bj;
@@ -130,18 +131,29 @@ int kc_add_torsion(KcBuildContext *c, const char *name, int bi, int bj, const do
     return add(c, &e);
 }
 
-int kc_add_tyre(KcBuildContext *c, const char *name, int carrier, const double wc[3], const double axle[3],
-                double radius, double rate)
+int kc_add_tyre(KcBuildContext *c, const char *name, int carrier, int side, const double wc[3],
+                const double axle[3], double radius, const double rates[6])
 {
     KcElement e;
     init_element(&e, name, KC_EL_TYRE, carrier, -1);
     kc_local(c, carrier, wc, e.ri);
     m3_tmul_vec(e.ai, c->sys->body[carrier].R, axle);
     e.L0 = radius;
-    e.k = rate;
+    for (int k = 0; k < 6; k++) e.rate[k] = rates[k];
+    e.side = side;
     e.w = 0.0;     /* pad surface at ground height */
     e.eps = 1e-4;  /* lift-off regularisation (m): force error below 1e-5 of the static load */
-    return add(c, &e);
+    e.lean_ref = kc_tyre_lean(axle, side);
+    for (int k = 0; k < 2; k++) e.pad_pos[k] = wc[k];
+    e.pad_pos[2] = kc_tyre_yaw(axle, side);
+    int idx = add(c, &e);
+    if (idx < 0) return -1;
+    char hub[KC_NAME_LEN];
+    snprintf(hub, sizeof hub, "hub_clamp%s", name + (strlen(name) > 3 ? strlen(name) - 3 : 0));
+    init_element(&e, hub, KC_EL_HUBLOAD, carrier, -1);
+    kc_local(c, carrier, wc, e.ri);
+    if (add(c, &e) < 0) return -1;
+    return idx;
 }
 
 int kc_add_weight(KcBuildContext *c, const char *name, int b, const double x[3], double mass)

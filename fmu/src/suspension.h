@@ -13,7 +13,7 @@
 typedef struct KcCorner {
     int side;            /* +1 left, -1 right */
     int carrier;         /* body carrying the wheel (upright or trailing arm) */
-    int spring, bump, rebound, tyre; /* element indices */
+    int spring, bump, rebound, tyre, hub; /* element indices */
     double axle_local[3];/* outward axle in the carrier's axes */
     double wc_design[3]; /* wheel centre, design frame */
 } KcCorner;
@@ -43,8 +43,10 @@ int kc_add_spring(KcBuildContext *c, const char *name, int bi, int bj, const dou
                   int law, double k, double L0, double w);
 int kc_add_torsion(KcBuildContext *c, const char *name, int bi, int bj, const double axis[3], const double ref[3],
                    double k);
-int kc_add_tyre(KcBuildContext *c, const char *name, int carrier, const double wc[3], const double axle[3],
-                double radius, double rate);
+/* Stand-still tyre; rates: longitudinal, lateral, vertical (N/m), lean, -, yaw (N.m/rad). Also adds
+ * the corner's hub-clamp load element; returns the tyre's index (the hub load is the next one). */
+int kc_add_tyre(KcBuildContext *c, const char *name, int carrier, int side, const double wc[3],
+                const double axle[3], double radius, const double rates[6]);
 int kc_add_weight(KcBuildContext *c, const char *name, int b, const double x[3], double mass);
 int kc_add_body(KcBuildContext *c, const char *name, const double ref[3]);
 

@@ -91,6 +91,54 @@ static void scatter(const KcBody *b, const double w[6], double *r)
         if (b->dof[k] >= 0) r[b->dof[k]] += g[k];
 }
 
+/* Ideal-controlled table DOFs: their equation is the control target, not their force balance
+ * (the table actuator supplies whatever force that takes). */
+static int any_ideal(const KcSystem *s)
+{
+    const KcBody *t = &s->body[s->table];
+    for (int k = 0; k < 3; k++)
+        if (s->ctrl.ideal[k] && t->dof[k] >= 0) return 1;
+    return 0;
+}
+
+static void control_rows(KcSystem *s, double *r)
+{
+    if (!any_ideal(s)) return;
+    double e[3];
+    kc_control_dof_errors(&s->ctrl, s, e);
+    const KcBody *t = &s->body[s->table];
+    for (int k = 0; k < 3; k++)
+        if (s->ctrl.ideal[k] && t->dof[k] >= 0) r[t->dof[k]] = KC_CTRL_ROW_SCALE * e[k];
+}
+
+/* Rows of the ideal control equations in the tangent, by central differences over all body
+ * coordinates (the errors depend on the wheel carriers and the table only; the rest give zeros). */
+static void control_tangent(KcSystem *s, double *A, int ld)
+{
+    if (!any_ideal(s)) return;
+    const double h = s->fd_step > 0.0 ? s->fd_step : 1e-6;
+    int rows[3], nr = 0, which[3];
+    const KcBody *t = &s->body[s->table];
+    for (int k = 0; k < 3; k++)
+        if (s->ctrl.ideal[k] && t->dof[k] >= 0) { rows[nr] = t->dof[k]; which[nr] = k; nr++; }
+    for (int q = 0; q < nr; q++) memset(&A[rows[q] * ld], 0, sizeof(double) * (size_t)s->ndof);
+    for (int col = 0; col < s->ndof; col++) {
+        int b = s->dof_body[col];
+        if (b < 0) continue;
+        KcBody *body = &s->body[b];
+        KcBody saved = *body;
+        double ep[3], em[3];
+        kc_body_move(body, s->dof_coord[col], h);
+        kc_control_dof_errors(&s->ctrl, s, ep);
+        *body = saved;
+        kc_body_move(body, s->dof_coord[col], -h);
+        kc_control_dof_errors(&s->ctrl, s, em);
+        *body = saved;
+        for (int q = 0; q < nr; q++)
+            A[rows[q] * ld + col] = KC_CTRL_ROW_SCALE * (ep[which[q]] - em[which[q]]) / (2.0 * h);
+    }
+}
+
 void kc_sys_residual(KcSystem *s, double *r)
 {
     double w[12], g[5];
@@ -102,6 +150,7 @@ void kc_sys_residual(KcSystem *s, double *r)
         if (el->bj >= 0) scatter(&s->body[el->bj], &w[6], r);
         for (int k = 0; k < el->rows; k++) r[el->row0 + k] = KC_CONSTRAINT_SCALE * g[k];
     }
+    control_rows(s, r);
 }
 
 /* Generalised forces of element el on the coordinates of its two bodies, packed [i, j], and its
@@ -153,6 +202,7 @@ void kc_sys_tangent(KcSystem *s, double *A, int ld)
             }
         }
     }
+    control_tangent(s, A, ld);
 }
 
 void kc_sys_apply(KcSystem *s, const double *dx, double scale)

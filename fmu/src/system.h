@@ -4,6 +4,7 @@
 
 #include "body.h"
 #include "element.h"
+#include "table_control.h"
 
 #define KC_MAX_BODIES 16
 #define KC_MAX_ELEMENTS 96
@@ -22,6 +23,8 @@ typedef struct KcSystem {
     int dof_body[KC_MAX_DOF];  /* which body and coordinate each unknown is (multipliers: -1, element) */
     int dof_coord[KC_MAX_DOF];
     double fd_step;            /* central-difference step for the tangent (m and rad) */
+    int table;                 /* the table body (controlled DOFs take their equation from ctrl) */
+    KcControl ctrl;
 } KcSystem;
 
 /* What a Newton step changes: body poses and multipliers (for undoing a step). */

@@ -59,8 +59,10 @@ int kc_twistbeam_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner cor
                                         v->rear_rebound_stop_progression);
         kc_axle_from_toe_camber(corner->axle_local, v->rear_wheel_toe, v->rear_wheel_camber, side);
         snprintf(nm, sizeof nm, "tyre%s", sfx);
-        corner->tyre = kc_add_tyre(c, nm, arm[k], wc, corner->axle_local, v->rear_tyre_unloaded_radius,
-                                   v->rear_tyre_vertical_rate);
+        double rates[6] = {v->rear_tyre_longitudinal_rate, v->rear_tyre_lateral_rate, v->rear_tyre_vertical_rate,
+                           v->rear_tyre_lean_rate, 0.0, v->rear_tyre_yaw_rate};
+        corner->tyre = kc_add_tyre(c, nm, arm[k], side, wc, corner->axle_local, v->rear_tyre_unloaded_radius, rates);
+        corner->hub = corner->tyre + 1;
         snprintf(nm, sizeof nm, "weight_arm%s", sfx);
         bad |= kc_add_weight(c, nm, arm[k], wc, v->rear_unsprung_mass) < 0;
         if (bad || corner->spring < 0 || corner->bump < 0 || corner->rebound < 0 || corner->tyre < 0) return -1;

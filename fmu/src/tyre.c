@@ -1,4 +1,4 @@
-/* tyre.c -- stand-still tyre, vertical component. */
+/* tyre.c -- stand-still tyre: six-direction spring between wheel and pad. */
 #include "tyre.h"
 
 #include <math.h>
@@ -6,25 +6,90 @@
 #include "joint.h"
 #include "linalg.h"
 
-void kc_tyre_vertical(KcElement *e, const KcBody *bi, double w[12], int want_results)
+double kc_tyre_yaw(const double a_out[3], int side)
 {
-    double c[3], a[3], d[3], x[3], F[3];
+    /* Heading = axle-pointing-left x e_z = (a_y, -a_x, 0) with a = side * a_out. */
+    return atan2(-side * a_out[0], side * a_out[1]);
+}
+
+double kc_tyre_lean(const double a_out[3], int side)
+{
+    double az = side * a_out[2];
+    return asin(az > 1.0 ? 1.0 : (az < -1.0 ? -1.0 : az));
+}
+
+void kc_tyre_eval(KcElement *e, const KcBody *bi, double w[12], int want_results)
+{
+    double c[3], a[3], u[3], d[3], cp[3], F[3] = {0.0, 0.0, 0.0}, M[3] = {0.0, 0.0, 0.0};
     kc_body_point(bi, e->ri, c);
     m3_mul_vec(a, bi->R, e->ai);
-    /* Direction from the centre to the lowest point of the wheel plane. */
-    v3_set(d, 0.0, 0.0, -1.0);
-    v3_axpy(d, a[2], a);
-    if (v3_normalize(d, d) != 0) v3_set(d, 0.0, 0.0, -1.0);
-    v3_copy(x, c);
-    v3_axpy(x, e->L0, d);
-    double pen = e->w - x[2];
-    double fz = 0.5 * e->k * (pen + sqrt(pen * pen + e->eps * e->eps));
-    v3_set(F, 0.0, 0.0, fz);
-    x[2] = e->w; /* the load acts on the pad surface; a vertical force has the same moment anywhere on its line */
-    kc_wrench_add(&w[0], bi->p, x, F);
+    /* Lowest point of the wheel plane: d = (-e_z + a_z a) / s, s = sqrt(1 - a_z^2). */
+    double az = a[2];
+    double s2 = 1.0 - az * az;
+    double s = sqrt(s2 > 1e-12 ? s2 : 1e-12);
+    v3_set(u, az * a[0], az * a[1], -1.0 + az * az);
+    v3_scale(d, u, 1.0 / s);
+    v3_copy(cp, c);
+    v3_axpy(cp, e->L0, d);
+
+    /* Forces of the pad on the tyre at the contact point. */
+    double pen = e->w - cp[2];
+    F[2] = 0.5 * e->rate[2] * (pen + sqrt(pen * pen + e->eps * e->eps));
+    int horizontal = e->tyre_mode != 1;
+    for (int k = 0; k < 2; k++) {
+        if (!horizontal) break;
+        F[k] = e->pad_mode[k] ? e->rate[k] * (e->pad_pos[k] - cp[k]) : e->pad_cmd[k];
+    }
+    /* Generalised moment of F at cp: (c - p) x F + L0 D^T F, with D = dd/dtheta (cp is not a
+     * material point: it stays at the bottom of the wheel as the wheel turns). */
+    double r[3], m[3];
+    v3_sub(r, c, bi->p);
+    v3_cross(m, r, F);
+    {
+        double g[3] = {a[1], -a[0], 0.0}; /* d(a_z)/dtheta */
+        double ta[3];                     /* D^T F = (a.F) g / s - a_z (a x F)... computed term by term */
+        double aF = v3_dot(a, F), uF = v3_dot(u, F);
+        double axF[3];
+        v3_cross(axF, a, F);
+        /* d(a_z a)/dtheta = a g^T - a_z [a]x ;  ds/dtheta = -a_z g / s */
+        for (int i = 0; i < 3; i++) ta[i] = (aF * g[i] + az * axF[i]) / s + uF * az * g[i] / (s * s * s);
+        v3_axpy(m, e->L0, ta);
+    }
+    v3_add(M, M, m);
+    /* Yaw and lean springs (pure moments). */
+    if (horizontal) {
+        double rho2 = a[0] * a[0] + a[1] * a[1];
+        if (e->tyre_mode == 0) {
+            double mz;
+            if (e->pad_mode[2]) {
+                double dy = kc_tyre_yaw(a, e->side) - e->pad_pos[2];
+                dy = atan2(sin(dy), cos(dy));
+                mz = -e->rate[5] * dy;
+            } else {
+                mz = e->pad_cmd[2];
+            }
+            /* d(yaw)/dtheta = e_z - (a_z / rho^2)(a_x, a_y, 0) */
+            M[0] += mz * (-az * a[0] / rho2);
+            M[1] += mz * (-az * a[1] / rho2);
+            M[2] += mz;
+        }
+        double lean = kc_tyre_lean(a, e->side);
+        double ml = -e->rate[3] * (lean - e->lean_ref);
+        /* d(lean)/dtheta = side * (a_y, -a_x, 0) / sqrt(1 - a_z^2) */
+        M[0] += ml * e->side * a[1] / s;
+        M[1] -= ml * e->side * a[0] / s;
+    }
+    v3_axpy(&w[0], 1.0, F);
+    v3_axpy(&w[3], 1.0, M);
     if (want_results) {
-        e->force = fz;
+        double rc[3], mc[3];
+        e->force = F[2];
         e->length = pen;
-        v3_copy(e->point, x);
+        v3_copy(e->point, cp);
+        e->point[2] = e->w;
+        /* Pad on tyre about the contact point: moment about p minus the moment of F about p. */
+        v3_sub(rc, e->point, bi->p);
+        v3_cross(mc, rc, F);
+        for (int k = 0; k < 3; k++) { e->wrench_cp[k] = F[k]; e->wrench_cp[3 + k] = M[k] - mc[k]; }
     }
 }

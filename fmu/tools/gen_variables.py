@@ -83,6 +83,7 @@ UNITS = {
     "N.m": UnitInfo("N.m", (("kg", 1), ("m", 2), ("s", -2)), "Torque", "Torque"),
     "N/m": UnitInfo("N/m", (("kg", 1), ("s", -2)), "TranslationalStiffness", "TranslationalStiffness"),
     "s": UnitInfo("s", (("s", 1),), "Time", "Time"),
+    "m/s": UnitInfo("m/s", (("m", 1), ("s", -1)), "Velocity", "Velocity", "mm/s", 1000.0),
     "1": UnitInfo("1", (), "Dimensionless", "Dimensionless"),
 }
 ALWAYS_DEFINED_UNITS = ("m", "rad", "N", "N.m", "N/m", "s")
