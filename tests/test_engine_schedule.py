@@ -39,7 +39,7 @@ def make(**kwargs):
         ({"inputs": {"table_z_mode": ([0, 1], [0, 1])}}, "table_z_mode", "use events"),
         ({"inputs": {"FL.toe": ([0, 1], [0, 0])}}, "FL.toe", "input of the FMU"),
         ({"events": [(0.5, "table_z", 1)]}, "table_z", "Integer or Boolean input"),
-        ({"events": [(0.5, "table_z_mode", 2)]}, "table_z_mode", "within [0, 1]"),
+        ({"events": [(0.5, "table_z_mode", 3)]}, "table_z_mode", "within [0, 2]"),
         ({"events": [(0.5, "coord_system_set", 3)]}, "coord_system_set", "boolean"),
         ({"events": [(0.5, "table_z_mode", 0.5)]}, "table_z_mode", "integer or boolean event value"),
         ({"events": [(2.0, "table_z_mode", 1)]}, "events[0] (table_z_mode)", "within [0, 1] s"),

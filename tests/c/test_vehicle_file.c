@@ -267,9 +267,9 @@ static void test_errors(T *t, const char *base)
     snprintf(msg, sizeof msg, "missing key 'name' (Vehicle name shown in results and reports: a string), and %lu "
              "more required keys are missing", (unsigned long)(required - 1));
     CHECK(t, fails_with("{}", msg, 0));
-    CHECK(t, edit_fails_with(base, "\"tyre\": {\"unloaded_radius_mm\": 316.0, \"vertical_rate_N_per_mm\": 220.0},",
+    CHECK(t, edit_fails_with(base, "\"tyre\": {\"unloaded_radius_mm\": 316.0, \"vertical_rate_N_per_mm\": 220.0, \"longitudinal_rate_N_per_mm\": 150.0, \"lateral_rate_N_per_mm\": 120.0, \"yaw_rate_Nm_per_deg\": 25.0, \"lean_rate_Nm_per_deg\": 40.0},",
                              "", "missing key 'front.tyre.unloaded_radius_mm' (Tyre unloaded radius: a number in mm), "
-                             "and 1 more required keys are missing", 0));
+                             "and 5 more required keys are missing", 0));
 
     /* unknown keys, with the nearest valid key */
     CHECK(t, edit_fails_with(base, "\"rate_N_per_mm\": 28.0, ", "\"rat_N_per_mm\": 28.0, ",
@@ -441,9 +441,9 @@ static void test_errors(T *t, const char *base)
     CHECK(t, edit_fails_with(base, "\"cog_y_mm\": 0.0,", "\"cog_y_mm\": 0.0, \"cog_y_mm\": 1.0,",
                              "JSON syntax error at line 7, column 22: duplicate member name 'cog_y_mm' in an object "
                              "(first given at line 7)", 0));
-    CHECK(t, edit_fails_with(base, "\"tyre\": {\"unloaded_radius_mm\": 316.0, \"vertical_rate_N_per_mm\": 220.0},",
-                             "\"tyre\": {\"unloaded_radius_mm\": 316.0, \"vertical_rate_N_per_mm\": 220.0,},",
-                             "JSON syntax error at line 33, column 75: expected a member name (a string in double "
+    CHECK(t, edit_fails_with(base, "\"tyre\": {\"unloaded_radius_mm\": 316.0, \"vertical_rate_N_per_mm\": 220.0, \"longitudinal_rate_N_per_mm\": 150.0, \"lateral_rate_N_per_mm\": 120.0, \"yaw_rate_Nm_per_deg\": 25.0, \"lean_rate_Nm_per_deg\": 40.0},",
+                             "\"tyre\": {\"unloaded_radius_mm\": 316.0, \"vertical_rate_N_per_mm\": 220.0, \"longitudinal_rate_N_per_mm\": 150.0, \"lateral_rate_N_per_mm\": 120.0, \"yaw_rate_Nm_per_deg\": 25.0, \"lean_rate_Nm_per_deg\": 40.0,},",
+                             "JSON syntax error at line 33, column 203: expected a member name (a string in double "
                              "quotes) after ',', got '}' (trailing commas are not allowed)", 0));
     CHECK(t, fails_with("", "JSON syntax error at line 1, column 1: no JSON value", 1));
     CHECK(t, fails_with("{\"name\": \"x\",\n \"source\": 'y'}", "JSON syntax error at line 2, column 12: ", 1));
