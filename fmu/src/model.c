@@ -89,6 +89,12 @@ int kc_model_initialize(KcModel *m, double t_start, const char *resource_dir, co
     memset(&m->rig, 0, sizeof m->rig);
     memset(&m->solver, 0, sizeof m->solver);
     m->veh.sys.table = m->veh.chassis;
+    KcControl *ctrl = &m->veh.sys.ctrl;
+    ctrl->chassis = m->veh.chassis;
+    for (int c = 0; c < KC_NCORNER; c++) {
+        ctrl->tyre[c] = m->veh.corner[c].tyre;
+        ctrl->carrier[c] = m->veh.corner[c].carrier;
+    }
     m->rig.lever[0] = m->rig.lever[1] = m->rig.lever[2] = 1.0;
     m->rig.ctrl_kind = m->v.integer[VR_CTRL_KIND];
     kc_rig_store_references(&m->rig, &m->veh, 0); /* provisional: pads and control references at design */
