@@ -313,6 +313,46 @@ class KCResult:
             metadata=metadata,
         )
 
+    # ------------------------------------------------------------------ XML, MATLAB and MDF4 files
+    def save_xml(self, path: str | os.PathLike[str]) -> Path:
+        """Write the result as kcrig XML (docs/result-files.md), atomically; returns the path."""
+        from .io_xml import write_xml
+
+        return write_xml(self, path)
+
+    @classmethod
+    def load_xml(cls, path: str | os.PathLike[str]) -> KCResult:
+        """Read a file written by :meth:`save_xml` (bit-exact)."""
+        from .io_xml import read_xml
+
+        return read_xml(path, cls)
+
+    def save_mat(self, path: str | os.PathLike[str]) -> Path:
+        """Write the result as MATLAB .mat, one variable per channel by rig name; returns the path."""
+        from .io_mat import write_mat
+
+        return write_mat(self, path)
+
+    @classmethod
+    def load_mat(cls, path: str | os.PathLike[str]) -> KCResult:
+        """Read a file written by :meth:`save_mat` (bit-exact)."""
+        from .io_mat import read_mat
+
+        return read_mat(path, cls)
+
+    def save_mdf(self, path: str | os.PathLike[str]) -> Path:
+        """Write the result as ASAM MDF4 (.mf4), time as master, atomically; returns the path."""
+        from .io_mdf import write_mdf
+
+        return write_mdf(self, path)
+
+    @classmethod
+    def load_mdf(cls, path: str | os.PathLike[str]) -> KCResult:
+        """Read a file written by :meth:`save_mdf` (bit-exact)."""
+        from .io_mdf import read_mdf
+
+        return read_mdf(path, cls)
+
 
 def _fmt_num(value: float | None) -> str:
     return "" if value is None else f"{value:.10g}"
