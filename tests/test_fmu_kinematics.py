@@ -23,7 +23,8 @@ TOL_ANGLE = 0.001 * DEG  # the issue's bar: 0.001 deg
 
 def _held_at_design(vehicle_path=None) -> FmuRun:
     """Table held at the design pose from the start, so vehicle axes coincide with the design frame."""
-    run = FmuRun(vehicle_file=vehicle_path, inputs={"table_z_mode": 1, "table_roll_mode": 1, "table_pitch_mode": 1})
+    run = FmuRun(vehicle_file=vehicle_path, parameters={"kinematic": True},
+                 inputs={"table_z_mode": 1, "table_roll_mode": 1, "table_pitch_mode": 1})
     run.setup()
     return run
 

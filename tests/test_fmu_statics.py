@@ -67,7 +67,8 @@ def test_settle_split_matches_cog_by_moment_balance(cog_x_mm, cog_y_mm):
 
 
 def _roll_run(vehicle_path, roll: float) -> dict[str, float]:
-    with FmuRun(vehicle_file=vehicle_path) as run:
+    """Prescribed roll of the kinematic vehicle (the independent rates assume ideal joints)."""
+    with FmuRun(vehicle_file=vehicle_path, parameters={"kinematic": True}) as run:
         run.setup()
         names = corner_names("Fz") + corner_names("wc_z") + corner_names("cp_y") + corner_names("wheel_travel")
         for k in range(1, 11):

@@ -5,6 +5,7 @@
 #include "linalg.h"
 #include "spring.h"
 #include "tyre.h"
+#include "bushing.h"
 
 /* Adds force F applied at world point x to the wrench slot w (force, moment about p). */
 void kc_wrench_add(double w[6], const double p[3], const double x[3], const double F[3])
@@ -40,8 +41,10 @@ void kc_element_eval(KcElement *e, const KcBody *bodies, double w[12], double *g
     case KC_EL_REVOLUTE: kc_joint_revolute(e, bi, bj, w, g); break;
     case KC_EL_DISTANCE: kc_joint_distance(e, bi, bj, w, g); break;
     case KC_EL_SPRING: kc_spring_axial(e, bi, bj, w, want_results); break;
-    case KC_EL_TORSION: kc_spring_torsion(e, bi, bj, w, want_results); break;
     case KC_EL_TYRE: kc_tyre_eval(e, bi, w, want_results); break;
+    case KC_EL_BUSHING: kc_bushing_eval(e, bi, bj, w, want_results); break;
+    case KC_EL_INLINE_SPRING: kc_inline_spring_eval(e, bi, bj, w, want_results); break;
+    case KC_EL_FRICTION: kc_friction_eval(e, bi, bj, w, want_results); break;
     case KC_EL_POINTLOAD:
     case KC_EL_HUBLOAD: {
         double x[3];
@@ -52,6 +55,11 @@ void kc_element_eval(KcElement *e, const KcBody *bodies, double w[12], double *g
     }
     default: break;
     }
+}
+
+void kc_element_commit(KcElement *e, const KcBody *bodies)
+{
+    if (e->kind == KC_EL_FRICTION) kc_friction_commit(e, &bodies[e->bi], &bodies[e->bj]);
 }
 
 double kc_stop_force(double d, double k, double w)

@@ -16,10 +16,12 @@ typedef enum {
     KC_EL_REVOLUTE,   /* joint, 5 rows: ball at ri/rj, and j turns relative to i only about ai */
     KC_EL_DISTANCE,   /* joint, 1 row: |x_j - x_i| = L0 (two-force member: tie rod, drop link) */
     KC_EL_SPRING,     /* axial element between two points with a force law (see KcSpringLaw) */
-    KC_EL_TORSION,    /* torsion spring between i and j about i's axis ai; rate k (N.m/rad) */
     KC_EL_TYRE,       /* stand-still tyre: wheel on body i (centre ri, outward axle ai) on its pad (see tyre.h) */
     KC_EL_POINTLOAD,  /* constant world force (ai, N) at point ri of body i: gravity */
-    KC_EL_HUBLOAD     /* world force (ai, N) and moment (off, N.m) at point ri of body i: the hub clamp */
+    KC_EL_HUBLOAD,    /* world force (ai, N) and moment (off, N.m) at point ri of body i: the hub clamp */
+    KC_EL_BUSHING,    /* 6-DOF linear bushing, axes frame_i in body i; rates rate[0..2] (N/m), rate[3..5] (N.m/rad) */
+    KC_EL_INLINE_SPRING, /* point rj of j held near the line of i (through ri along ai) by rate k: a compliant top mount */
+    KC_EL_FRICTION    /* Dahl friction along the line of i (through ri, along ai) at point rj of j: strut slide */
 } KcElementKind;
 
 typedef enum {
@@ -54,6 +56,12 @@ typedef struct KcElement {
     double pad_cmd[3];   /* pad Fx, Fy (N) and Mz (N.m) in force mode */
     double lean_ref;     /* wheel lean (rad) at which the tyre carries no lean moment */
     double wrench_cp[6]; /* results: pad on tyre, force and moment about the contact point (rig frame) */
+    /* Bushing. */
+    double frame_i[9];   /* bushing axes (columns) in body i axes: x = the bushing's axis */
+    double frame_j[9];   /* the same axes in body j axes at design (zero deflection there) */
+    /* Friction (Dahl): committed state at the last accepted step. */
+    double slide_n;      /* slide coordinate (m) */
+    double force_n;      /* friction force (N), + opposing an increase of the slide coordinate */
     /* Results at the last call of kc_element_eval with want_results. */
     double force;   /* spring: tension (N); torsion: torque (N.m); tyre: Fz (N); joints: |force| */
     double length;  /* spring: length (m); torsion: twist (rad); tyre: deflection (m) */
@@ -67,6 +75,9 @@ void kc_element_eval(KcElement *e, const KcBody *bodies, double w[12], double *g
 
 /* Number of constraint rows of an element kind. */
 int kc_element_rows(int kind);
+
+/* After an accepted step: elements with history (friction) take the current state as committed. */
+void kc_element_commit(KcElement *e, const KcBody *bodies);
 
 /* Smooth one-sided stop force for penetration d: 0 for d <= 0, k d^2 / (2 w) up to w, then linear. */
 double kc_stop_force(double d, double k, double w);

@@ -8,6 +8,7 @@
 
 #define HP(name) v->front_hardpoints_##name
 #define KEY(name) "front.hardpoints." #name
+#define BU(which, rate) v->front_bushings_##which##_##rate
 
 static int check_geometry(KcBuildContext *c, const KcVehicleParams *v)
 {
@@ -98,12 +99,40 @@ static int build_corner(KcBuildContext *c, const KcVehicleParams *v, int side, i
     v3_sub(strut_dir, st, sl);
     v3_sub(lca_axis, lf, lr);
     int ok = 0;
-    snprintf(nm, sizeof nm, "lca_pivots%s", sfx); ok |= kc_add_revolute(c, nm, c->chassis, lca, lf, lca_axis) < 0;
+    /* Lower control arm pivots: bushings, or an ideal revolute (both ideal) or ball (one ideal). */
+    int bf = kc_is_compliant(c, BU(lca_front, axial), BU(lca_front, radial), BU(lca_front, torsional),
+                             BU(lca_front, conical));
+    int br = kc_is_compliant(c, BU(lca_rear, axial), BU(lca_rear, radial), BU(lca_rear, torsional),
+                             BU(lca_rear, conical));
+    if (!bf && !br) {
+        snprintf(nm, sizeof nm, "lca_pivots%s", sfx); ok |= kc_add_revolute(c, nm, c->chassis, lca, lf, lca_axis) < 0;
+    } else {
+        snprintf(nm, sizeof nm, "lca_front_bushing%s", sfx);
+        ok |= (bf ? kc_add_bushing(c, nm, c->chassis, lca, lf, lca_axis, BU(lca_front, axial), BU(lca_front, radial),
+                                   BU(lca_front, torsional), BU(lca_front, conical))
+                  : kc_add_ball(c, nm, c->chassis, lca, lf)) < 0;
+        snprintf(nm, sizeof nm, "lca_rear_bushing%s", sfx);
+        ok |= (br ? kc_add_bushing(c, nm, c->chassis, lca, lr, lca_axis, BU(lca_rear, axial), BU(lca_rear, radial),
+                                   BU(lca_rear, torsional), BU(lca_rear, conical))
+                  : kc_add_ball(c, nm, c->chassis, lca, lr)) < 0;
+    }
     snprintf(nm, sizeof nm, "lca_ball_joint%s", sfx); ok |= kc_add_ball(c, nm, lca, up, lo) < 0;
     snprintf(nm, sizeof nm, "strut_top_mount%s", sfx);
-    ok |= kc_add_inline(c, nm, up, c->chassis, sl, strut_dir, st) < 0;
+    if (kc_is_compliant(c, v->front_bushings_top_mount_radial, 0.0, 0.0, 0.0))
+        ok |= kc_add_inline_spring(c, nm, up, c->chassis, sl, strut_dir, st, v->front_bushings_top_mount_radial) < 0;
+    else
+        ok |= kc_add_inline(c, nm, up, c->chassis, sl, strut_dir, st) < 0;
+    if (v->front_strut_friction > 0.0) {
+        snprintf(nm, sizeof nm, "strut_friction%s", sfx);
+        ok |= kc_add_friction(c, nm, up, c->chassis, sl, strut_dir, st, v->front_strut_friction,
+                              v->front_strut_friction_rate) < 0;
+    }
     snprintf(nm, sizeof nm, "tie_rod%s", sfx);
-    *tie_rod = kc_add_distance(c, nm, c->chassis, up, ti, to);
+    if (kc_is_compliant(c, v->front_steering_tie_rod_rate, 0.0, 0.0, 0.0))
+        *tie_rod = kc_add_spring(c, nm, c->chassis, up, ti, to, KC_LAW_LINEAR, v->front_steering_tie_rod_rate,
+                                 v3_dist(ti, to), 0.0);
+    else
+        *tie_rod = kc_add_distance(c, nm, c->chassis, up, ti, to);
     ok |= *tie_rod < 0;
     snprintf(nm, sizeof nm, "coil_spring%s", sfx);
     corner->spring = kc_add_spring(c, nm, c->chassis, up, st, ss, KC_LAW_LINEAR, v->front_spring_rate,
@@ -154,7 +183,11 @@ int kc_macpherson_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner co
         half[k] = kc_add_body(c, nm, piv);
         if (half[k] < 0) return -1;
         snprintf(nm, sizeof nm, "arb_bushing%s", side > 0 ? "_FL" : "_FR");
-        if (kc_add_revolute(c, nm, c->chassis, half[k], piv, yaxis) < 0) return -1;
+        int idx = kc_is_compliant(c, BU(arb, axial), BU(arb, radial), BU(arb, torsional), BU(arb, conical))
+                      ? kc_add_bushing(c, nm, c->chassis, half[k], piv, yaxis, BU(arb, axial), BU(arb, radial),
+                                       BU(arb, torsional), BU(arb, conical))
+                      : kc_add_revolute(c, nm, c->chassis, half[k], piv, yaxis);
+        if (idx < 0) return -1;
     }
     if (kc_add_torsion(c, "anti_roll_bar_F", half[0], half[1], yaxis, xref,
                        v->front_anti_roll_bar_torsional_rate) < 0) return -1;

@@ -82,7 +82,7 @@ int kc_model_initialize(KcModel *m, double t_start, const char *resource_dir, co
         kc_log(log, KC_ERROR, "%s", err);
         return KC_ERROR;
     }
-    if (kc_vehicle_build(&m->veh, &m->params, err, sizeof err) != 0) {
+    if (kc_vehicle_build(&m->veh, &m->params, m->v.boolean[VR_KINEMATIC], err, sizeof err) != 0) {
         kc_log(log, KC_ERROR, "vehicle file '%s': %s", path, err);
         return KC_ERROR;
     }
@@ -112,6 +112,7 @@ int kc_model_initialize(KcModel *m, double t_start, const char *resource_dir, co
         return KC_ERROR;
     }
     kc_solver_invalidate(&m->solver);
+    kc_sys_commit(&m->veh.sys);
     /* Provisional references until coord_system_set rises; a set-up already requested locks now. */
     m->rig.coord_prev = m->v.boolean[VR_COORD_SYSTEM_SET];
     m->rig.ctrl_ref_prev = m->v.boolean[VR_CTRL_REFERENCE_SET];
@@ -166,6 +167,7 @@ int kc_model_do_step(KcModel *m, double t_end, const KcLog *log)
         kc_log(log, KC_ERROR, "t = %.6g s: %s", t_end, err);
         return KC_ERROR;
     }
+    kc_sys_commit(&m->veh.sys);
     write_outputs(m);
     m->time = t_end;
     m->last_step = h;

@@ -147,6 +147,20 @@ int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, char *msg, s
                 kc_sys_residual(s, sv->r);
                 rn_new = max_abs(sv->r, n, &worst);
             }
+            /* Far from equilibrium (a settle from the design position) a full step can overshoot a
+             * soft mode and cycle: from the second fresh step of a solve on, backtrack while the
+             * residual grows. */
+            if (it > 2) {
+                int tries = 0;
+                while (!(rn_new < rn) && tries < 6) {
+                    kc_sys_restore(s, &before);
+                    lam *= 0.5;
+                    kc_sys_apply(s, sv->dx, lam);
+                    kc_sys_residual(s, sv->r);
+                    rn_new = max_abs(sv->r, n, &worst);
+                    tries++;
+                }
+            }
             fresh = 0;
             sv->contraction_ok = 0;
         } else if (rn_new < opt->contraction * rn) {

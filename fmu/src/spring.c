@@ -17,8 +17,9 @@ static double axial_tension(const KcElement *e, double L)
 
 void kc_spring_axial(KcElement *e, const KcBody *bi, const KcBody *bj, double w[12], int want_results)
 {
-    double xi[3], xj[3], d[3], F[3];
-    kc_body_point(bi, e->ri, xi);
+    double xi[3], xj[3], d[3], F[3], local[3];
+    v3_add(local, e->ri, e->off); /* off: the rack travel moves a tie rod's inner joint */
+    kc_body_point(bi, local, xi);
     kc_body_point(bj, e->rj, xj);
     v3_sub(d, xj, xi);
     double L = v3_norm(d);
@@ -30,23 +31,5 @@ void kc_spring_axial(KcElement *e, const KcBody *bi, const KcBody *bj, double w[
     if (want_results) {
         e->force = T;
         e->length = L;
-    }
-}
-
-void kc_spring_torsion(KcElement *e, const KcBody *bi, const KcBody *bj, double w[12], int want_results)
-{
-    double a[3], u[3], v[3], c[3], M[3];
-    m3_mul_vec(a, bi->R, e->ai);
-    m3_mul_vec(u, bi->R, e->ui);
-    m3_mul_vec(v, bj->R, e->uj);
-    v3_cross(c, u, v);
-    double twist = atan2(v3_dot(a, c), v3_dot(u, v)); /* rotation of j relative to i about a */
-    double tau = e->k * twist;
-    v3_scale(M, a, tau);
-    v3_axpy(&w[3], 1.0, M);
-    v3_axpy(&w[9], -1.0, M);
-    if (want_results) {
-        e->force = tau;
-        e->length = twist;
     }
 }

@@ -116,19 +116,13 @@ int kc_add_spring(KcBuildContext *c, const char *name, int bi, int bj, const dou
 int kc_add_torsion(KcBuildContext *c, const char *name, int bi, int bj, const double axis[3], const double ref[3],
                    double k)
 {
-    KcElement e;
-    double a[3], u[3];
-    init_element(&e, name, KC_EL_TORSION, bi, bj);
-    v3_normalize(a, axis);
-    /* Reference vector: ref made perpendicular to the axis, the same in both bodies at design. */
-    v3_copy(u, ref);
-    v3_axpy(u, -v3_dot(u, a), a);
-    v3_normalize(u, u);
-    m3_tmul_vec(e.ai, c->sys->body[bi].R, a);
-    m3_tmul_vec(e.ui, c->sys->body[bi].R, u);
-    m3_tmul_vec(e.uj, c->sys->body[bj].R, u);
-    e.k = k;
-    return add(c, &e);
+    /* A bushing with only a torsional rate: its twist is the axial part of the relative rotation
+     * (log map), exact gradient and all, so bar and beam stay conservative and mirror-symmetric
+     * when their ends also tilt in compliant bushings. */
+    (void)ref;
+    double x[3];
+    v3_copy(x, c->sys->body[bi].p);
+    return kc_add_bushing(c, name, bi, bj, x, axis, 0.0, 0.0, k, 0.0);
 }
 
 int kc_add_tyre(KcBuildContext *c, const char *name, int carrier, int side, const double wc[3],
@@ -196,4 +190,63 @@ int kc_check_left(KcBuildContext *c, const double p[3], const char *key)
              "key '%s': expected a left-side point (y > 0 mm; the right side is mirrored), got y = %.3f mm",
              key, p[1] * 1e3);
     return -1;
+}
+
+int kc_is_compliant(const KcBuildContext *c, double a, double b, double t, double k)
+{
+    return !c->kinematic && (a > 0.0 || b > 0.0 || t > 0.0 || k > 0.0);
+}
+
+int kc_add_bushing(KcBuildContext *c, const char *name, int bi, int bj, const double x[3], const double axis[3],
+                   double axial, double radial, double torsional, double conical)
+{
+    KcElement e;
+    double a[3], n1[3], n2[3], F[9];
+    init_element(&e, name, KC_EL_BUSHING, bi, bj);
+    kc_local(c, bi, x, e.ri);
+    kc_local(c, bj, x, e.rj);
+    v3_normalize(a, axis);
+    normals(a, n1, n2);
+    for (int r = 0; r < 3; r++) { F[3 * r] = a[r]; F[3 * r + 1] = n1[r]; F[3 * r + 2] = n2[r]; }
+    double ti[9], tj[9];
+    m3_transpose(ti, c->sys->body[bi].R);
+    m3_transpose(tj, c->sys->body[bj].R);
+    m3_mul(e.frame_i, ti, F);
+    m3_mul(e.frame_j, tj, F);
+    e.rate[0] = axial;
+    e.rate[1] = e.rate[2] = radial;
+    e.rate[3] = torsional;
+    e.rate[4] = e.rate[5] = conical;
+    return add(c, &e);
+}
+
+int kc_add_inline_spring(KcBuildContext *c, const char *name, int bi, int bj, const double x_line[3],
+                         const double dir[3], const double x_point[3], double rate)
+{
+    KcElement e;
+    double u[3];
+    init_element(&e, name, KC_EL_INLINE_SPRING, bi, bj);
+    kc_local(c, bi, x_line, e.ri);
+    v3_normalize(u, dir);
+    m3_tmul_vec(e.ai, c->sys->body[bi].R, u);
+    kc_local(c, bj, x_point, e.rj);
+    e.k = rate;
+    return add(c, &e);
+}
+
+int kc_add_friction(KcBuildContext *c, const char *name, int bi, int bj, const double x_line[3],
+                    const double dir[3], const double x_point[3], double coulomb, double stick_rate)
+{
+    KcElement e;
+    double u[3], d[3];
+    init_element(&e, name, KC_EL_FRICTION, bi, bj);
+    kc_local(c, bi, x_line, e.ri);
+    v3_normalize(u, dir);
+    m3_tmul_vec(e.ai, c->sys->body[bi].R, u);
+    kc_local(c, bj, x_point, e.rj);
+    e.k = coulomb;
+    e.w = stick_rate;
+    v3_sub(d, x_point, x_line);
+    e.slide_n = v3_dot(d, u);
+    return add(c, &e);
 }

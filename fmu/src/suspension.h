@@ -22,6 +22,7 @@ typedef struct KcBuildContext {
     KcSystem *sys;
     int chassis;         /* table body (vehicle body clamped to the table) */
     double gravity;      /* m/s^2 */
+    int kinematic;       /* 1: every compliant connection is built as its ideal joint */
     char *err;
     size_t errlen;
 } KcBuildContext;
@@ -41,12 +42,23 @@ int kc_add_inline(KcBuildContext *c, const char *name, int bi, int bj, const dou
 int kc_add_distance(KcBuildContext *c, const char *name, int bi, int bj, const double xi[3], const double xj[3]);
 int kc_add_spring(KcBuildContext *c, const char *name, int bi, int bj, const double xi[3], const double xj[3],
                   int law, double k, double L0, double w);
+/* Torsion spring between i and j about axis (rate k, N.m/rad); ref is unused (kept for callers). */
 int kc_add_torsion(KcBuildContext *c, const char *name, int bi, int bj, const double axis[3], const double ref[3],
                    double k);
 /* Stand-still tyre; rates: longitudinal, lateral, vertical (N/m), lean, -, yaw (N.m/rad). Also adds
  * the corner's hub-clamp load element; returns the tyre's index (the hub load is the next one). */
 int kc_add_tyre(KcBuildContext *c, const char *name, int carrier, int side, const double wc[3],
                 const double axle[3], double radius, const double rates[6]);
+/* 6-DOF bushing at x with its axis along `axis`; rates: axial, radial (N/m), torsional, conical
+ * (N.m/rad). */
+int kc_add_bushing(KcBuildContext *c, const char *name, int bi, int bj, const double x[3], const double axis[3],
+                   double axial, double radial, double torsional, double conical);
+/* A connection that is a bushing unless the vehicle is kinematic or all its rates are zero. */
+int kc_is_compliant(const KcBuildContext *c, double a, double b, double t, double k);
+int kc_add_inline_spring(KcBuildContext *c, const char *name, int bi, int bj, const double x_line[3],
+                         const double dir[3], const double x_point[3], double rate);
+int kc_add_friction(KcBuildContext *c, const char *name, int bi, int bj, const double x_line[3],
+                    const double dir[3], const double x_point[3], double coulomb, double stick_rate);
 int kc_add_weight(KcBuildContext *c, const char *name, int b, const double x[3], double mass);
 int kc_add_body(KcBuildContext *c, const char *name, const double ref[3]);
 

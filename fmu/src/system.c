@@ -249,3 +249,8 @@ void kc_sys_restore(KcSystem *s, const KcSysSnapshot *snap)
     for (int e = 0; e < s->nel; e++)
         for (int k = 0; k < s->el[e].rows; k++) s->el[e].lambda[k] = snap->lambda[n++];
 }
+
+void kc_sys_commit(KcSystem *s)
+{
+    for (int e = 0; e < s->nel; e++) kc_element_commit(&s->el[e], s->body);
+}

@@ -33,6 +33,9 @@ typedef struct KcSysSnapshot {
     double lambda[KC_MAX_DOF];
 } KcSysSnapshot;
 
+/* After an accepted step: elements with history (friction) commit their state. */
+void kc_sys_commit(KcSystem *s);
+
 void kc_sys_snapshot(const KcSystem *s, KcSysSnapshot *snap);
 void kc_sys_restore(KcSystem *s, const KcSysSnapshot *snap);
 

@@ -7,6 +7,7 @@
 
 #define HP(name) v->rear_hardpoints_##name
 #define KEY(name) "rear.hardpoints." #name
+#define BU(rate) v->rear_bushings_pivot_##rate
 
 static int check_geometry(KcBuildContext *c, const KcVehicleParams *v)
 {
@@ -46,7 +47,12 @@ int kc_twistbeam_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner cor
         if (arm[k] < 0) return -1;
         int bad = 0;
         double yaxis[3] = {0.0, 1.0, 0.0};
-        snprintf(nm, sizeof nm, "arm_pivot%s", sfx); bad |= kc_add_revolute(c, nm, c->chassis, arm[k], pv, yaxis) < 0;
+        snprintf(nm, sizeof nm, "arm_pivot%s", sfx);
+        if (kc_is_compliant(c, BU(axial), BU(radial), BU(torsional), BU(conical)))
+            bad |= kc_add_bushing(c, nm, c->chassis, arm[k], pv, yaxis, BU(axial), BU(radial), BU(torsional),
+                                  BU(conical)) < 0;
+        else
+            bad |= kc_add_revolute(c, nm, c->chassis, arm[k], pv, yaxis) < 0;
         snprintf(nm, sizeof nm, "coil_spring%s", sfx);
         corner->spring = kc_add_spring(c, nm, c->chassis, arm[k], su, sl, KC_LAW_LINEAR, v->rear_spring_rate,
                                        v->rear_spring_free_length, 0.0);

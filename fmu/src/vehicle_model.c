@@ -7,7 +7,7 @@
 #include "linalg.h"
 #include "twistbeam.h"
 
-int kc_vehicle_build(KcVehicleModel *vm, const KcVehicleParams *p, char *err, size_t errlen)
+int kc_vehicle_build(KcVehicleModel *vm, const KcVehicleParams *p, int kinematic, char *err, size_t errlen)
 {
     memset(vm, 0, sizeof(*vm));
     KcSystem *s = &vm->sys;
@@ -20,7 +20,7 @@ int kc_vehicle_build(KcVehicleModel *vm, const KcVehicleParams *p, char *err, si
     /* Rig centre: midway between the axles, on the centre line, at ground height. */
     double centre[3] = {0.5 * (p->front_hardpoints_wheel_center[0] + p->rear_hardpoints_wheel_center[0]), 0.0, 0.0};
     vm->chassis = kc_sys_add_body(s, "body", KC_BODY_TABLE, centre);
-    KcBuildContext c = {s, vm->chassis, KC_GRAVITY, err, errlen};
+    KcBuildContext c = {s, vm->chassis, KC_GRAVITY, kinematic, err, errlen};
     if (kc_macpherson_build(&c, p, &vm->corner[KC_FL], &vm->steering)) return -1;
     if (kc_twistbeam_build(&c, p, &vm->corner[KC_RL])) return -1;
 

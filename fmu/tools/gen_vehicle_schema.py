@@ -57,6 +57,7 @@ UNITS: dict[str, Unit] = {
     "N/mm": Unit("1e3", 1e3, "N/m"),
     "N.m/deg": Unit(f"(180.0 / {PI_LITERAL})", 180.0 / math.pi, "N.m/rad"),
     "mm/rev": Unit("1e-3", 1e-3, "m/rev"),
+    "N": Unit("1.0", 1.0, "N"),
     "-": Unit("1.0", 1.0, "-"),
 }
 
@@ -68,6 +69,7 @@ UNIT_SUFFIXES: tuple[tuple[str, frozenset[str]], ...] = (
     ("_kg", frozenset({"kg"})),
     ("_mm", frozenset({"mm", "mm/rev"})),
     ("_deg", frozenset({"deg"})),
+    ("_N", frozenset({"N"})),
 )
 
 C_TYPES = {"string": "KC_VEHICLE_STRING", "number": "KC_VEHICLE_NUMBER", "vec3": "KC_VEHICLE_VEC3",

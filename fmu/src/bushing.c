@@ -1,0 +1,109 @@
+/* bushing.c -- compliant connections. */
+#include "bushing.h"
+
+#include <math.h>
+
+#include "joint.h"
+#include "linalg.h"
+
+/* out = J_l^{-T}(psi) v: (I + 1/2 [psi]x + beta [psi]x^2) v. */
+static void inv_left_jacobian_t(const double psi[3], const double v[3], double out[3])
+{
+    double th2 = v3_dot(psi, psi), th = sqrt(th2), beta;
+    if (th < 1e-4) beta = 1.0 / 12.0 + th2 / 720.0;
+    else beta = (1.0 - 0.5 * th * cos(0.5 * th) / sin(0.5 * th)) / th2;
+    double c1[3], c2[3];
+    v3_cross(c1, psi, v);
+    v3_cross(c2, psi, c1);
+    for (int k = 0; k < 3; k++) out[k] = v[k] + 0.5 * c1[k] + beta * c2[k];
+}
+
+void kc_bushing_eval(KcElement *e, const KcBody *bi, const KcBody *bj, double w[12], int want_results)
+{
+    double A[9], Bj[9], At[9], Rrel[9], xi[3], xj[3], dx[3], d[3], fb[3], F[3], psi[3], tau[3], mt[3], m[3];
+    m3_mul(A, bi->R, e->frame_i);
+    m3_mul(Bj, bj->R, e->frame_j);
+    kc_body_point(bi, e->ri, xi);
+    kc_body_point(bj, e->rj, xj);
+    v3_sub(dx, xj, xi);
+    m3_tmul_vec(d, A, dx);
+    for (int k = 0; k < 3; k++) fb[k] = -e->rate[k] * d[k];
+    m3_mul_vec(F, A, fb); /* on j */
+    kc_wrench_add(&w[6], bj->p, xj, F);
+    v3_scale(F, F, -1.0);
+    kc_wrench_add(&w[0], bi->p, xj, F); /* the axes turn with body i: its force acts at x_j */
+    m3_transpose(At, A);
+    m3_mul(Rrel, At, Bj);
+    m3_log(psi, Rrel);
+    for (int k = 0; k < 3; k++) tau[k] = e->rate[3 + k] * psi[k];
+    inv_left_jacobian_t(psi, tau, mt);
+    m3_mul_vec(m, A, mt);
+    v3_axpy(&w[9], -1.0, m);
+    v3_axpy(&w[3], 1.0, m);
+    if (want_results) {
+        e->force = v3_norm(fb);
+        e->length = v3_norm(d);
+    }
+}
+
+void kc_inline_spring_eval(KcElement *e, const KcBody *bi, const KcBody *bj, double w[12], int want_results)
+{
+    double xi[3], xj[3], a[3], d[3], q[3], F[3];
+    kc_body_point(bi, e->ri, xi);
+    kc_body_point(bj, e->rj, xj);
+    m3_mul_vec(a, bi->R, e->ai);
+    v3_sub(d, xj, xi);
+    double s = v3_dot(d, a);
+    v3_axpy(d, -s, a); /* deviation perpendicular to the line */
+    v3_copy(q, xi);
+    v3_axpy(q, s, a);  /* foot of the point on the line: where body i feels the force (exact gradient) */
+    v3_scale(F, d, e->k);
+    kc_wrench_add(&w[0], bi->p, q, F);
+    v3_scale(F, F, -1.0);
+    kc_wrench_add(&w[6], bj->p, xj, F);
+    if (want_results) {
+        e->force = v3_norm(F);
+        e->length = v3_norm(d);
+    }
+}
+
+static double slide(const KcElement *e, const KcBody *bi, const KcBody *bj, double a[3], double xj[3])
+{
+    double xi[3], d[3];
+    kc_body_point(bi, e->ri, xi);
+    kc_body_point(bj, e->rj, xj);
+    m3_mul_vec(a, bi->R, e->ai);
+    v3_sub(d, xj, xi);
+    return v3_dot(d, a);
+}
+
+static double dahl(const KcElement *e, double s)
+{
+    double fc = e->k, sigma = e->w, ds = s - e->slide_n;
+    if (!(fc > 0.0)) return 0.0;
+    if (ds >= 0.0) return fc - (fc - e->force_n) * exp(-sigma * ds / fc);
+    return -fc + (e->force_n + fc) * exp(sigma * ds / fc);
+}
+
+void kc_friction_eval(KcElement *e, const KcBody *bi, const KcBody *bj, double w[12], int want_results)
+{
+    double a[3], xj[3], F[3];
+    double s = slide(e, bi, bj, a, xj);
+    double f = dahl(e, s);
+    v3_scale(F, a, -f); /* on j: against an increase of the slide */
+    kc_wrench_add(&w[6], bj->p, xj, F);
+    v3_scale(F, F, -1.0);
+    kc_wrench_add(&w[0], bi->p, xj, F);
+    if (want_results) {
+        e->force = f;
+        e->length = s;
+    }
+}
+
+void kc_friction_commit(KcElement *e, const KcBody *bi, const KcBody *bj)
+{
+    double a[3], xj[3];
+    double s = slide(e, bi, bj, a, xj);
+    e->force_n = dahl(e, s);
+    e->slide_n = s;
+}

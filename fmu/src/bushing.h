@@ -1,0 +1,24 @@
+/* bushing.h -- compliant connections: 6-DOF bushing, compliant top mount, strut friction. */
+#ifndef KC_BUSHING_H
+#define KC_BUSHING_H
+
+#include "element.h"
+
+/* 6-DOF linear bushing between point ri of body i and point rj of body j (the same point at
+ * design). Translation d = A^T (x_j - x_i) and rotation psi = log(A^T R_j F_j) in the bushing axes
+ * A = R_i F_i; potential 0.5 d^T Kt d + 0.5 psi^T Kr psi. The wrench is its exact gradient (the
+ * rotation through the inverse left Jacobian of SO(3)), so the bushing is conservative and the
+ * compliance matrix it gives is symmetric, also for large rotations about a soft axis. */
+void kc_bushing_eval(KcElement *e, const KcBody *bi, const KcBody *bj, double w[12], int want_results);
+
+/* Point rj of body j held near the line of body i (through ri along ai) by a radial rate k. */
+void kc_inline_spring_eval(KcElement *e, const KcBody *bi, const KcBody *bj, double w[12], int want_results);
+
+/* Dahl friction along the line of body i at point rj of body j: rate-independent, the force
+ * follows the slide s from its committed state (slide_n, force_n) as
+ *   ds > 0: F = Fc - (Fc - F_n) exp(-sigma ds / Fc);  ds < 0: F = -Fc + (F_n + Fc) exp(sigma ds / Fc)
+ * with Fc = e->k (Coulomb level) and sigma = e->w (stick rate), and opposes the slide. */
+void kc_friction_eval(KcElement *e, const KcBody *bi, const KcBody *bj, double w[12], int want_results);
+void kc_friction_commit(KcElement *e, const KcBody *bi, const KcBody *bj);
+
+#endif
