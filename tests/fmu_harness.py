@@ -6,6 +6,7 @@ fault in the engine cannot hide or fake a fault in the model.
 
 from __future__ import annotations
 
+import contextlib
 import shutil
 import tempfile
 from collections.abc import Iterable, Mapping
@@ -13,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 from fmpy import calloc, extract, free, read_model_description
+from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (
     FMU2Slave,
     fmi2CallbackAllocateMemoryTYPE,
@@ -75,7 +77,8 @@ class FmuRun:
 
     def close(self) -> None:
         try:
-            self.fmu.terminate()
+            with contextlib.suppress(FMICallException):  # an instance in the error state only frees (FMI 2.0)
+                self.fmu.terminate()
             self.fmu.freeInstance()
         finally:
             shutil.rmtree(self._dir, ignore_errors=True)

@@ -103,7 +103,7 @@ def test_unknown_channel_lists_close_matches():
         CHANNELS.lookup("FL too")
     assert any("FL toe" in m for m in info.value.close_matches)
     with pytest.raises(ChannelError) as info:
-        CHANNELS.lookup(29)
+        CHANNELS.lookup(30)
     assert info.value.close_matches  # nearest numbers
     with pytest.raises(KeyError):
         CHANNELS.lookup(True)

@@ -459,7 +459,7 @@ def test_xml_contents_are_checked(synthetic, tmp_path):
 
     error = load_edited('name="FL toe"', 'name="FL tie"')
     assert "'FL toe'" in error.expected and "'FL tie'" in error.got
-    assert "the table does not have" in load_edited('number="4"', 'number="29"').got
+    assert "the table does not have" in load_edited('number="4"', 'number="30"').got
     error = load_edited('unit="N"', 'unit="kN"')
     assert "'N'" in error.expected and error.got == "'kN'"
     assert "values of channel 4" in load_edited('<values channel="4">-0.0 ', '<values channel="4">').expected

@@ -227,6 +227,9 @@ void kc_rig_outputs(const KcRig *rig, KcVehicleModel *vm, KcValues *v)
         m3_log(psi, dR);
         v3_scale(left, a, (double)cn->side);
         r[VR_FL_SPIN + c] = v3_dot(psi, left);
+        r[VR_FL_ROT_X + c] = psi[0];
+        r[VR_FL_ROT_Y + c] = psi[1];
+        r[VR_FL_ROT_Z + c] = psi[2];
 
         /* Pad on tyre, ground axes (level, so rig-frame components carry over). */
         const KcElement *ty = &vm->sys.el[cn->tyre];
