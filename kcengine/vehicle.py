@@ -48,6 +48,7 @@ UNIT_TO_SI: Mapping[str, float] = MappingProxyType(
         "N.m/deg": 180.0 / math.pi,
         "mm/rev": 1e-3,
         "N": 1.0,
+        "N.m": 1.0,
     }
 )
 """Factor from each file unit of the schema to SI (m, rad, N/m, N.m/rad, m/rev)."""

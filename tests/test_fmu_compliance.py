@@ -44,7 +44,8 @@ def compliance_matrix(run: FmuRun, corners=("FL", "FR"), df: float = 50.0, dm: f
 
 @pytest.fixture(scope="module")
 def front_compliance() -> np.ndarray:
-    with FmuRun(parameters={"solver_tolerance": 1e-9}, inputs={"tyre_mode": 1}) as run:
+    # Power assist is an actuator, not an elastic element: off, the vehicle is conservative.
+    with FmuRun(parameters={"solver_tolerance": 1e-9}, inputs={"tyre_mode": 1, "power_assist": False}) as run:
         run.setup()
         return compliance_matrix(run)
 
@@ -69,6 +70,7 @@ def test_compliance_matrix_mirrors_left_to_right(front_compliance):
 def _stiff_linkage_vehicle(tie_rod_rate: float):
     """Every front connection ideal except the tie rods; no bar, no tyre moments."""
     mod = {"front.steering.tie_rod_rate_N_per_mm": tie_rod_rate, "front.bushings.top_mount_radial_N_per_mm": 0.0,
+           "front.steering.column_rate_Nm_per_deg": 0.0,
            "front.anti_roll_bar.torsional_rate_Nm_per_deg": 0.0, "front.tyre.lean_rate_Nm_per_deg": 0.0,
            "front.tyre.yaw_rate_Nm_per_deg": 0.0}
     for b in ("lca_front", "lca_rear", "arb"):

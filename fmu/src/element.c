@@ -6,6 +6,7 @@
 #include "spring.h"
 #include "tyre.h"
 #include "bushing.h"
+#include "steering.h"
 
 /* Adds force F applied at world point x to the wrench slot w (force, moment about p). */
 void kc_wrench_add(double w[6], const double p[3], const double x[3], const double F[3])
@@ -24,6 +25,8 @@ int kc_element_rows(int kind)
     case KC_EL_INLINE: return 2;
     case KC_EL_REVOLUTE: return 5;
     case KC_EL_DISTANCE: return 1;
+    case KC_EL_PRISMATIC: return 5;
+    case KC_EL_RACK_DRIVE: return 1;
     default: return 0;
     }
 }
@@ -33,6 +36,11 @@ void kc_element_eval(KcElement *e, const KcBody *bodies, double w[12], double *g
     double gdummy[5];
     if (!g) g = gdummy;
     for (int i = 0; i < 12; i++) w[i] = 0.0;
+    if (e->inactive) {
+        /* Disconnected: nothing acts; a joint's rows only pull its multipliers to zero. */
+        for (int k = 0; k < e->rows; k++) g[k] = 1e-10 * e->lambda[k];
+        return;
+    }
     const KcBody *bi = &bodies[e->bi];
     const KcBody *bj = (e->bj >= 0) ? &bodies[e->bj] : 0;
     switch (e->kind) {
@@ -45,6 +53,8 @@ void kc_element_eval(KcElement *e, const KcBody *bodies, double w[12], double *g
     case KC_EL_BUSHING: kc_bushing_eval(e, bi, bj, w, want_results); break;
     case KC_EL_INLINE_SPRING: kc_inline_spring_eval(e, bi, bj, w, want_results); break;
     case KC_EL_FRICTION: kc_friction_eval(e, bi, bj, w, want_results); break;
+    case KC_EL_PRISMATIC: kc_joint_prismatic(e, bi, bj, w, g); break;
+    case KC_EL_RACK_DRIVE: kc_rack_drive_eval(e, bi, bj, w, g, want_results); break;
     case KC_EL_POINTLOAD:
     case KC_EL_HUBLOAD: {
         double x[3];

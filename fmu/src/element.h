@@ -21,7 +21,9 @@ typedef enum {
     KC_EL_HUBLOAD,    /* world force (ai, N) and moment (off, N.m) at point ri of body i: the hub clamp */
     KC_EL_BUSHING,    /* 6-DOF linear bushing, axes frame_i in body i; rates rate[0..2] (N/m), rate[3..5] (N.m/rad) */
     KC_EL_INLINE_SPRING, /* point rj of j held near the line of i (through ri along ai) by rate k: a compliant top mount */
-    KC_EL_FRICTION    /* Dahl friction along the line of i (through ri, along ai) at point rj of j: strut slide */
+    KC_EL_FRICTION,   /* Dahl friction along the line of i (through ri, along ai) at point rj of j: strut slide */
+    KC_EL_PRISMATIC,  /* joint, 5 rows: j slides along i's axis ai through ri (rack in its housing) */
+    KC_EL_RACK_DRIVE  /* steering column, pinion and assist acting on the rack's slide (see steering.h) */
 } KcElementKind;
 
 typedef enum {
@@ -62,6 +64,11 @@ typedef struct KcElement {
     /* Friction (Dahl): committed state at the last accepted step. */
     double slide_n;      /* slide coordinate (m) */
     double force_n;      /* friction force (N), + opposing an increase of the slide coordinate */
+    /* Switches and drives. */
+    int inactive;        /* disconnected: no wrench; a joint's multipliers are driven to zero */
+    int brake_on;        /* tyre: wheel spin locked (else no longitudinal pad force) */
+    int mode;            /* rack drive: steering mode */
+    double input[4];     /* rack drive: handwheel angle, handwheel torque, assist on, locked slide */
     /* Results at the last call of kc_element_eval with want_results. */
     double force;   /* spring: tension (N); torsion: torque (N.m); tyre: Fz (N); joints: |force| */
     double length;  /* spring: length (m); torsion: twist (rad); tyre: deflection (m) */

@@ -73,3 +73,27 @@ void kc_joint_distance(KcElement *e, const KcBody *bi, const KcBody *bj, double 
     v3_scale(F, F, -1.0);
     kc_wrench_add(&w[0], bi->p, xi, F);
 }
+
+void kc_joint_prismatic(KcElement *e, const KcBody *bi, const KcBody *bj, double w[12], double *g)
+{
+    /* Rows 0-1: j's point on i's line (as the inline joint, normals e1, e2 in body i). Rows 2-4: no
+     * relative rotation: (n1_i . n2_j, n2_i . a_j, a_i . n1_j) = 0 with the frame (a, n1, n2). */
+    kc_joint_inline(e, bi, bj, w, g);
+    double a_i[3], n1_i[3], n2_i[3], a_j[3], n1_j[3], n2_j[3], c[3];
+    m3_mul_vec(a_i, bi->R, e->ai);
+    m3_mul_vec(n1_i, bi->R, e->e1);
+    m3_mul_vec(n2_i, bi->R, e->e2);
+    double fa[3] = {e->frame_j[0], e->frame_j[3], e->frame_j[6]}; /* the same axes in body j: columns */
+    double f1[3] = {e->frame_j[1], e->frame_j[4], e->frame_j[7]};
+    double f2[3] = {e->frame_j[2], e->frame_j[5], e->frame_j[8]};
+    m3_mul_vec(a_j, bj->R, fa);
+    m3_mul_vec(n1_j, bj->R, f1);
+    m3_mul_vec(n2_j, bj->R, f2);
+    const double *pi[3] = {n1_i, n2_i, a_i}, *pj[3] = {n2_j, a_j, n1_j};
+    for (int k = 0; k < 3; k++) {
+        g[2 + k] = v3_dot(pi[k], pj[k]);
+        v3_cross(c, pi[k], pj[k]);
+        v3_axpy(&w[3], e->lambda[2 + k], c);
+        v3_axpy(&w[9], -e->lambda[2 + k], c);
+    }
+}

@@ -12,6 +12,7 @@ void kc_wrench_add(double w[6], const double p[3], const double x[3], const doub
 void kc_joint_ball(KcElement *e, const KcBody *bi, const KcBody *bj, double w[12], double *g);
 void kc_joint_inline(KcElement *e, const KcBody *bi, const KcBody *bj, double w[12], double *g);
 void kc_joint_revolute(KcElement *e, const KcBody *bi, const KcBody *bj, double w[12], double *g);
+void kc_joint_prismatic(KcElement *e, const KcBody *bi, const KcBody *bj, double w[12], double *g);
 void kc_joint_distance(KcElement *e, const KcBody *bi, const KcBody *bj, double w[12], double *g);
 
 #endif

@@ -70,8 +70,8 @@ static int check_geometry(KcBuildContext *c, const KcVehicleParams *v)
     return 0;
 }
 
-static int build_corner(KcBuildContext *c, const KcVehicleParams *v, int side, int arb_half, KcCorner *corner,
-                        int *tie_rod)
+static int build_corner(KcBuildContext *c, const KcVehicleParams *v, int side, int arb_half, int rack,
+                        KcCorner *corner, int *tie_rod, int *drop_link)
 {
     const char *sfx = side > 0 ? "_FL" : "_FR";
     char nm[KC_NAME_LEN];
@@ -129,10 +129,10 @@ static int build_corner(KcBuildContext *c, const KcVehicleParams *v, int side, i
     }
     snprintf(nm, sizeof nm, "tie_rod%s", sfx);
     if (kc_is_compliant(c, v->front_steering_tie_rod_rate, 0.0, 0.0, 0.0))
-        *tie_rod = kc_add_spring(c, nm, c->chassis, up, ti, to, KC_LAW_LINEAR, v->front_steering_tie_rod_rate,
+        *tie_rod = kc_add_spring(c, nm, rack, up, ti, to, KC_LAW_LINEAR, v->front_steering_tie_rod_rate,
                                  v3_dist(ti, to), 0.0);
     else
-        *tie_rod = kc_add_distance(c, nm, c->chassis, up, ti, to);
+        *tie_rod = kc_add_distance(c, nm, rack, up, ti, to);
     ok |= *tie_rod < 0;
     snprintf(nm, sizeof nm, "coil_spring%s", sfx);
     corner->spring = kc_add_spring(c, nm, c->chassis, up, st, ss, KC_LAW_LINEAR, v->front_spring_rate,
@@ -150,7 +150,8 @@ static int build_corner(KcBuildContext *c, const KcVehicleParams *v, int side, i
     corner->tyre = kc_add_tyre(c, nm, up, side, wc, corner->axle_local, v->front_tyre_unloaded_radius, rates);
     corner->hub = corner->tyre + 1;
     snprintf(nm, sizeof nm, "drop_link%s", sfx);
-    ok |= kc_add_distance(c, nm, arb_half, up, ae, du) < 0;
+    *drop_link = kc_add_distance(c, nm, arb_half, up, ae, du);
+    ok |= *drop_link < 0;
     snprintf(nm, sizeof nm, "weight_upright%s", sfx);
     ok |= kc_add_weight(c, nm, up, wc, v->front_unsprung_mass) < 0;
     snprintf(nm, sizeof nm, "weight_lca%s", sfx);
@@ -192,7 +193,21 @@ int kc_macpherson_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner co
     if (kc_add_torsion(c, "anti_roll_bar_F", half[0], half[1], yaxis, xref,
                        v->front_anti_roll_bar_torsional_rate) < 0) return -1;
 
-    if (build_corner(c, v, 1, half[0], &corners[0], &steer->tie_rod[0])) return -1;
-    if (build_corner(c, v, -1, half[1], &corners[1], &steer->tie_rod[1])) return -1;
+    /* Rack: slides in its housing on the body, driven by the column, pinion and assist. */
+    double rack_ref[3] = {HP(tierod_inner)[0], 0.0, HP(tierod_inner)[2]};
+    int rack = kc_add_body(c, "rack", rack_ref);
+    if (rack < 0) return -1;
+    steer->rack = rack;
+    steer->housing = kc_add_prismatic(c, "rack_housing", c->chassis, rack, rack_ref, yaxis);
+    steer->drive = kc_add_rack_drive(c, "steering_column", c->chassis, rack, rack_ref, yaxis,
+                                     v->front_steering_column_rate, steer->travel_per_rad,
+                                     v->front_steering_assist_force, v->front_steering_assist_torque);
+    if (steer->housing < 0 || steer->drive < 0) return -1;
+    /* A disconnected bar would turn freely: a token rate to the body keeps its halves parked. */
+    for (int k = 0; k < 2; k++)
+        if (kc_add_torsion(c, k == 0 ? "arb_park_FL" : "arb_park_FR", c->chassis, half[k], yaxis, xref, 1.0) < 0)
+            return -1;
+    if (build_corner(c, v, 1, half[0], rack, &corners[0], &steer->tie_rod[0], &steer->drop_link[0])) return -1;
+    if (build_corner(c, v, -1, half[1], rack, &corners[1], &steer->tie_rod[1], &steer->drop_link[1])) return -1;
     return 0;
 }

@@ -6,7 +6,11 @@
 #include "suspension.h"
 
 typedef struct KcSteering {
-    int tie_rod[2];              /* tie rods (left, right); their body-side offset is the rack travel */
+    int rack;                    /* rack body */
+    int housing;                 /* prismatic joint of the rack on the body */
+    int drive;                   /* column, pinion and assist (steering.h) */
+    int tie_rod[2];              /* tie rods (left, right) */
+    int drop_link[2];            /* anti-roll bar drop links (left, right) */
     double travel_per_rad;       /* rack travel (m, + left) per handwheel angle (rad, + left) */
 } KcSteering;
 

@@ -32,14 +32,11 @@ static KcSolverOptions solver_options(const KcModel *m)
 static void apply_inputs(KcModel *m)
 {
     kc_rig_apply_table(&m->rig, &m->veh, &m->v);
-    kc_vehicle_set_rack(&m->veh, m->veh.steering.travel_per_rad * m->v.real[VR_HANDWHEEL_ANGLE]);
 }
 
 static void write_outputs(KcModel *m)
 {
     kc_rig_outputs(&m->rig, &m->veh, &m->v);
-    m->v.real[VR_STEERING_HANDWHEEL_ANGLE] = m->v.real[VR_HANDWHEEL_ANGLE];
-    m->v.real[VR_STEERING_RACK_TRAVEL] = m->veh.steering.travel_per_rad * m->v.real[VR_HANDWHEEL_ANGLE];
     m->v.integer[VR_SOLVER_ITERATIONS] = m->solver.iterations;
     m->v.real[VR_SOLVER_RESIDUAL] = m->solver.residual;
 }

@@ -6,6 +6,7 @@
 
 #include "linalg.h"
 #include "tyre.h"
+#include "steering.h"
 
 static const int table_input_vr[3] = {VR_TABLE_Z, VR_TABLE_ROLL, VR_TABLE_PITCH};
 
@@ -70,7 +71,31 @@ int kc_rig_read_inputs(KcRig *rig, KcVehicleModel *vm, const KcValues *v)
     }
     ctrl->force_scale = v->real[VR_CTRL_FORCE_SCALE];
     ctrl->travel_scale = v->real[VR_CTRL_TRAVEL_SCALE];
-    return kc_rig_free_mask(rig) != old_mask;
+
+    /* Steering: mode, inputs, assist; a rack that becomes locked stays where it is. */
+    int changed = 0;
+    KcSteering *st = &vm->steering;
+    KcElement *drive = &vm->sys.el[st->drive];
+    int mode = v->integer[VR_STEERING_MODE];
+    if (mode == 2 && drive->mode != 2)
+        drive->input[3] = kc_rack_drive_slide(drive, &vm->sys.body[drive->bi], &vm->sys.body[drive->bj]);
+    drive->mode = mode;
+    drive->input[0] = v->real[VR_HANDWHEEL_ANGLE];
+    drive->input[1] = v->real[VR_HANDWHEEL_TORQUE];
+    drive->input[2] = v->boolean[VR_POWER_ASSIST] ? 1.0 : 0.0;
+    int rows = kc_rack_drive_rows(drive);
+    if (rows != drive->rows) { drive->rows = rows; changed = 1; }
+    /* Switches: anti-roll bar drop links, tie rods, brakes. */
+    for (int k = 0; k < 2; k++) {
+        KcElement *dl = &vm->sys.el[st->drop_link[k]];
+        int off = !v->boolean[VR_ARB_CONNECTED_F];
+        if (dl->inactive != off) { dl->inactive = off; changed = 1; }
+        KcElement *tr = &vm->sys.el[st->tie_rod[k]];
+        int tr_off = !v->boolean[VR_FL_TIE_ROD_CONNECTED + k];
+        if (tr->inactive != tr_off) { tr->inactive = tr_off; changed = 1; }
+    }
+    for (int c = 0; c < KC_NCORNER; c++) vm->sys.el[vm->corner[c].tyre].brake_on = v->boolean[VR_FL_BRAKE_ON + c];
+    return changed || kc_rig_free_mask(rig) != old_mask;
 }
 
 void kc_rig_pi_update(KcRig *rig, KcVehicleModel *vm, const KcValues *v, double h)
@@ -259,6 +284,25 @@ void kc_rig_outputs(const KcRig *rig, KcVehicleModel *vm, KcValues *v)
         const KcElement *sp = &vm->sys.el[cn->spring];
         r[VR_FL_SPRING_LENGTH + c] = sp->length;
         r[VR_FL_SPRING_FORCE + c] = -sp->force;
+    }
+    {
+        const KcSteering *st = &vm->steering;
+        KcElement *drive = &vm->sys.el[st->drive];
+        double w[12], g[5], torque, assist, angle;
+        double slide = kc_rack_drive_slide(drive, &vm->sys.body[drive->bi], &vm->sys.body[drive->bj]);
+        kc_rack_drive_results(drive, slide, &torque, &assist, &angle);
+        double rack_force = 0.0, ey[3];
+        m3_mul_vec(ey, t->R, drive->ai);
+        for (int k = 0; k < 2; k++) {
+            KcElement *tr = &vm->sys.el[st->tie_rod[k]];
+            kc_element_eval(tr, vm->sys.body, w, g, 0);
+            rack_force += v3_dot(&w[0], ey); /* the tie rods act on the rack through slot i */
+        }
+        r[VR_STEERING_HANDWHEEL_ANGLE] = angle;
+        r[VR_STEERING_RACK_TRAVEL] = slide;
+        r[VR_STEERING_HANDWHEEL_TORQUE] = torque;
+        r[VR_STEERING_RACK_FORCE] = rack_force;
+        r[VR_STEERING_ASSIST_FORCE] = assist;
     }
     r[VR_BODY_Z] = t->q[0];
     r[VR_BODY_ROLL] = t->q[1];

@@ -250,3 +250,38 @@ int kc_add_friction(KcBuildContext *c, const char *name, int bi, int bj, const d
     e.slide_n = v3_dot(d, u);
     return add(c, &e);
 }
+
+int kc_add_prismatic(KcBuildContext *c, const char *name, int bi, int bj, const double x[3], const double axis[3])
+{
+    int idx = kc_add_inline(c, name, bi, bj, x, axis, x);
+    if (idx < 0) return -1;
+    KcElement *e = &c->sys->el[idx];
+    e->kind = KC_EL_PRISMATIC;
+    e->rows = kc_element_rows(KC_EL_PRISMATIC);
+    double a[3], n1[3], n2[3], F[9], tj[9];
+    v3_normalize(a, axis);
+    normals(a, n1, n2);
+    for (int r = 0; r < 3; r++) { F[3 * r] = a[r]; F[3 * r + 1] = n1[r]; F[3 * r + 2] = n2[r]; }
+    m3_transpose(tj, c->sys->body[bj].R);
+    m3_mul(e->frame_j, tj, F);
+    return idx;
+}
+
+int kc_add_rack_drive(KcBuildContext *c, const char *name, int chassis, int rack, const double x[3],
+                      const double axis[3], double column_rate, double travel_per_rad, double assist_force,
+                      double assist_torque)
+{
+    KcElement e;
+    double u[3];
+    init_element(&e, name, KC_EL_RACK_DRIVE, chassis, rack);
+    kc_local(c, chassis, x, e.ri);
+    kc_local(c, rack, x, e.rj);
+    v3_normalize(u, axis);
+    m3_tmul_vec(e.ai, c->sys->body[chassis].R, u);
+    e.k = c->kinematic ? 0.0 : column_rate;
+    e.L0 = travel_per_rad;
+    e.w = assist_force;
+    e.eps = assist_torque;
+    e.input[2] = 1.0;
+    return add(c, &e);
+}

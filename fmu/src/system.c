@@ -202,6 +202,12 @@ void kc_sys_tangent(KcSystem *s, double *A, int ld)
             }
         }
     }
+    /* Disconnected joints: each row is 1e-10 lambda, a unit diagonal in the scaled unknowns. */
+    for (int e = 0; e < s->nel; e++) {
+        KcElement *el = &s->el[e];
+        if (!el->inactive) continue;
+        for (int q = 0; q < el->rows; q++) A[(el->row0 + q) * ld + el->row0 + q] = 1e-10 * c * c;
+    }
     control_tangent(s, A, ld);
 }
 

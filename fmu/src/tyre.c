@@ -40,6 +40,17 @@ void kc_tyre_eval(KcElement *e, const KcBody *bi, double w[12], int want_results
         if (!horizontal) break;
         F[k] = e->pad_mode[k] ? e->rate[k] * (e->pad_pos[k] - cp[k]) : e->pad_cmd[k];
     }
+    if (horizontal && !e->brake_on) {
+        /* Brake released: the wheel rolls until the tread carries no force along its heading. */
+        double hx = e->side * a[1], hy = -e->side * a[0], hn = sqrt(hx * hx + hy * hy);
+        if (hn > 0.0) {
+            hx /= hn;
+            hy /= hn;
+            double fh = F[0] * hx + F[1] * hy;
+            F[0] -= fh * hx;
+            F[1] -= fh * hy;
+        }
+    }
     /* Generalised moment of F at cp: (c - p) x F + L0 D^T F, with D = dd/dtheta (cp is not a
      * material point: it stays at the bottom of the wheel as the wheel turns). */
     double r[3], m[3];

@@ -46,8 +46,3 @@ int kc_vehicle_build(KcVehicleModel *vm, const KcVehicleParams *p, int kinematic
     if (kc_add_weight(&c, "weight_body", vm->chassis, vm->sprung_cog, vm->sprung_mass) < 0) return -1;
     return 0;
 }
-
-void kc_vehicle_set_rack(KcVehicleModel *vm, double travel)
-{
-    for (int k = 0; k < 2; k++) v3_set(vm->sys.el[vm->steering.tie_rod[k]].off, 0.0, travel, 0.0);
-}

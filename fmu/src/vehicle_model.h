@@ -27,7 +27,5 @@ typedef struct KcVehicleModel {
  * Returns 0, or -1 with a message naming the vehicle-file keys involved. */
 int kc_vehicle_build(KcVehicleModel *vm, const KcVehicleParams *p, int kinematic, char *err, size_t errlen);
 
-/* Rack travel (m, + left): moves the tie rods' inner joints along the body's y axis. */
-void kc_vehicle_set_rack(KcVehicleModel *vm, double travel);
 
 #endif

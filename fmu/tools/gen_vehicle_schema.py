@@ -58,6 +58,7 @@ UNITS: dict[str, Unit] = {
     "N.m/deg": Unit(f"(180.0 / {PI_LITERAL})", 180.0 / math.pi, "N.m/rad"),
     "mm/rev": Unit("1e-3", 1e-3, "m/rev"),
     "N": Unit("1.0", 1.0, "N"),
+    "N.m": Unit("1.0", 1.0, "N.m"),
     "-": Unit("1.0", 1.0, "-"),
 }
 
@@ -65,6 +66,7 @@ UNITS: dict[str, Unit] = {
 # stand for (a key named ..._N_per_mm must have the unit N/mm).
 UNIT_SUFFIXES: tuple[tuple[str, frozenset[str]], ...] = (
     ("_Nm_per_deg", frozenset({"N.m/deg"})),
+    ("_Nm", frozenset({"N.m"})),
     ("_N_per_mm", frozenset({"N/mm"})),
     ("_kg", frozenset({"kg"})),
     ("_mm", frozenset({"mm", "mm/rev"})),

@@ -1,0 +1,28 @@
+/* steering.h -- the steering column, pinion and power assist acting on the rack.
+ *
+ * The rack slides in its housing (a prismatic joint on the body); s is its travel along the body's
+ * y axis and r = e->L0 the rack travel per pinion radian (signed so that + handwheel steers left).
+ * Modes (e->mode):
+ *   0 handwheel angle: the column (rate k = e->k, N.m/rad) twists by delta - s/r and its torque T
+ *     acts on the rack as T/r; with a rigid column (k = 0) the rack follows s = r delta exactly
+ *     (a constraint row whose multiplier is the rack force);
+ *   1 handwheel torque: T is the input;
+ *   2 rack locked: s stays at e->input[3].
+ * Power assist (e->input[2] != 0) adds a rack force along T: F = F_ref (T / T_ref) |T / T_ref|
+ * (F_ref = e->w, T_ref = e->eps), parabolic so that it is smooth through zero. */
+#ifndef KC_STEERING_H
+#define KC_STEERING_H
+
+#include "element.h"
+
+/* Rows the drive needs in its current mode: 1 for a rigid column or a locked rack, else 0. */
+int kc_rack_drive_rows(const KcElement *e);
+void kc_rack_drive_eval(KcElement *e, const KcBody *bi, const KcBody *bj, double w[12], double *g, int want_results);
+/* Rack travel (m) of the drive's current state. */
+double kc_rack_drive_slide(const KcElement *e, const KcBody *bi, const KcBody *bj);
+
+/* Results of the drive at the current state: handwheel torque (N.m), assist force (N), handwheel
+ * angle (rad). */
+void kc_rack_drive_results(const KcElement *e, double slide, double *torque, double *assist, double *angle);
+
+#endif
