@@ -7,21 +7,6 @@ void m3_identity(double m[9])
 {
     for (int i = 0; i < 9; i++) m[i] = (i % 4 == 0) ? 1.0 : 0.0;
 }
-void m3_mul(double out[9], const double a[9], const double b[9])
-{
-    double t[9];
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++)
-            t[3 * i + j] = a[3 * i] * b[j] + a[3 * i + 1] * b[3 + j] + a[3 * i + 2] * b[6 + j];
-    for (int i = 0; i < 9; i++) out[i] = t[i];
-}
-void m3_transpose(double out[9], const double m[9])
-{
-    double t[9];
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++) t[3 * i + j] = m[3 * j + i];
-    for (int i = 0; i < 9; i++) out[i] = t[i];
-}
 void m3_rot_x(double m[9], double a)
 {
     double c = cos(a), s = sin(a);

@@ -8,6 +8,21 @@
 
 /* Row-major 3x3 matrices: m[3*i + j]. */
 /* Small vector kernels, inline: they sit in every element's inner loop. */
+static inline void m3_transpose(double out[9], const double m[9])
+{
+    double t[9];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) t[3 * i + j] = m[3 * j + i];
+    for (int i = 0; i < 9; i++) out[i] = t[i];
+}
+static inline void m3_mul(double out[9], const double a[9], const double b[9])
+{
+    double t[9];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            t[3 * i + j] = a[3 * i] * b[j] + a[3 * i + 1] * b[3 + j] + a[3 * i + 2] * b[6 + j];
+    for (int i = 0; i < 9; i++) out[i] = t[i];
+}
 static inline void v3_set(double out[3], double x, double y, double z) { out[0] = x; out[1] = y; out[2] = z; }
 static inline void v3_copy(double out[3], const double a[3]) { out[0] = a[0]; out[1] = a[1]; out[2] = a[2]; }
 static inline void v3_add(double out[3], const double a[3], const double b[3])
@@ -59,8 +74,6 @@ static inline void m3_tmul_vec(double out[3], const double m[9], const double v[
 }
 
 void m3_identity(double m[9]);
-void m3_mul(double out[9], const double a[9], const double b[9]);
-void m3_transpose(double out[9], const double m[9]);
 void m3_rot_x(double m[9], double angle);
 void m3_rot_y(double m[9], double angle);
 /* Rotation matrix of a rotation vector (Rodrigues). */

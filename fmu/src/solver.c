@@ -183,16 +183,20 @@ int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, char *msg, s
     sv->iterations = it;
     sv->residual = rn;
     sv->total_iterations += it;
+    memcpy(sv->prev2_dx, sv->prev_dx, sizeof(double) * (size_t)n);
     memcpy(sv->prev_dx, sv->step_dx, sizeof(double) * (size_t)n);
-    sv->have_prev = 1;
+    sv->have_prev = sv->have_prev < 2 ? sv->have_prev + 1 : 2;
     return 0;
 }
 
 void kc_solver_predict(KcSystem *s, KcSolver *sv, double scale)
 {
     if (!sv->have_prev || sv->n != s->ndof) return;
-    kc_sys_apply(s, sv->prev_dx, scale);
+    /* Second order when two increments are known: x + q d1 + q (q + 1) / 2 (d1 - d2), q the step
+     * ratio; smooth sweeps then start Newton within round-off of the answer. */
+    double c2 = sv->have_prev >= 2 ? 0.5 * scale * (scale + 1.0) : 0.0;
+    for (int i = 0; i < sv->n; i++) sv->step_dx[i] = scale * sv->prev_dx[i] + c2 * (sv->prev_dx[i] - sv->prev2_dx[i]);
+    kc_sys_apply(s, sv->step_dx, 1.0);
     /* The predicted move is part of this step's motion, so the next prediction includes it. */
-    for (int i = 0; i < sv->n; i++) sv->step_dx[i] = scale * sv->prev_dx[i];
     sv->predicted = 1;
 }

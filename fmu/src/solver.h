@@ -17,7 +17,8 @@ typedef struct KcSolver {
     double dx[KC_MAX_DOF];
     double step_dx[KC_MAX_DOF];            /* sum of the increments of the last solve (predictor) */
     double prev_dx[KC_MAX_DOF];
-    int have_prev;
+    double prev2_dx[KC_MAX_DOF];           /* the increment before that (second-order predictor) */
+    int have_prev;                         /* 0, 1 or 2 previous increments known */
     int predicted;                         /* step_dx already holds the predictor's move */
     int contraction_ok;                    /* the current factors were seen to contract fast */
     /* statistics */
