@@ -49,6 +49,7 @@ UNIT_TO_SI: Mapping[str, float] = MappingProxyType(
         "mm/rev": 1e-3,
         "N": 1.0,
         "N.m": 1.0,
+        "s": 1.0,
     }
 )
 """Factor from each file unit of the schema to SI (m, rad, N/m, N.m/rad, m/rev)."""

@@ -40,8 +40,8 @@ SANITIZER_ENV = {
 }
 # Independent statement of the rules of the brief: SI factor per file unit, unit suffixes of field names.
 UNIT_FACTORS = {"mm": 1e-3, "deg": math.pi / 180.0, "kg": 1.0, "N/mm": 1e3, "N.m/deg": 180.0 / math.pi,
-                "mm/rev": 1e-3, "-": 1.0, "N": 1.0, "N.m": 1.0}
-FIELD_SUFFIXES = ("_Nm_per_deg", "_Nm", "_N_per_mm", "_kg", "_mm", "_deg", "_N")
+                "mm/rev": 1e-3, "-": 1.0, "N": 1.0, "N.m": 1.0, "s": 1.0}
+FIELD_SUFFIXES = ("_Nm_per_deg", "_Nm", "_N_per_mm", "_kg", "_mm", "_deg", "_N", "_s")
 
 
 @dataclass(frozen=True)

@@ -136,11 +136,16 @@ def test_lateral_force_compliance_steer_of_a_compliant_tie_rod():
     assert d_toe_fmu == pytest.approx(d_toe_ref, rel=0.02), (d_toe_fmu, d_toe_ref)
 
 
-def _bounce_loop(friction_n: float) -> tuple[np.ndarray, np.ndarray]:
-    path = temp_vehicle({"front.strut.friction_N": friction_n, "front.strut.friction_rate_N_per_mm": 500.0})
+NO_DAMPING = {f"{b}.damping_time_s": 0.0 for b in ("front.bushings.lca_front", "front.bushings.lca_rear",
+                                                     "front.bushings.arb", "rear.bushings.pivot")}
+
+
+def _bounce_loop(friction_n: float, damping: dict | None = None, n: int = 400) -> tuple[np.ndarray, np.ndarray]:
+    """Two bounce cycles of n steps at 100 Hz; the second cycle's FL pad load against wheel travel."""
+    mod = {"front.strut.friction_N": friction_n, "front.strut.friction_rate_N_per_mm": 500.0}
+    path = temp_vehicle(mod | (NO_DAMPING if damping is None else damping))
     with FmuRun(vehicle_file=path) as run:
         run.setup()
-        n = 400
         z = -0.03 * np.sin(2 * math.pi * np.arange(1, 2 * n + 1) / n)  # two cycles, table down = bump
         rec = run.sweep("table_z", z, ["FL.Fz", "FL.wheel_travel"])
     half = slice(n, 2 * n + 1)  # the second cycle, after the first transient
@@ -150,6 +155,15 @@ def _bounce_loop(friction_n: float) -> tuple[np.ndarray, np.ndarray]:
 def _loop_area(x: np.ndarray, y: np.ndarray) -> float:
     xc, yc = np.append(x, x[0]), np.append(y, y[0])
     return float(np.sum(0.5 * (yc[1:] + yc[:-1]) * np.diff(xc)))
+
+
+def test_bushing_damping_makes_a_rate_dependent_loop():
+    """Kelvin-Voigt damping: the loop's area grows in proportion to the rate (a 4x faster cycle, 4x)."""
+    damped = {k: 0.02 for k in NO_DAMPING}
+    slow = _loop_area(*_bounce_loop(0.0, damped, n=800))
+    fast = _loop_area(*_bounce_loop(0.0, damped, n=200))
+    assert slow > 0 and fast > 0
+    assert fast / slow == pytest.approx(4.0, rel=0.05)
 
 
 def test_friction_makes_a_hysteresis_loop():

@@ -18,24 +18,38 @@ static void inv_left_jacobian_t(const double psi[3], const double v[3], double o
     for (int k = 0; k < 3; k++) out[k] = v[k] + 0.5 * c1[k] + beta * c2[k];
 }
 
-void kc_bushing_eval(KcElement *e, const KcBody *bi, const KcBody *bj, double w[12], int want_results)
+static void deflection(const KcElement *e, const KcBody *bi, const KcBody *bj, double A[9], double xj[3],
+                       double d[3], double psi[3])
 {
-    double A[9], Bj[9], At[9], Rrel[9], xi[3], xj[3], dx[3], d[3], fb[3], F[3], psi[3], tau[3], mt[3], m[3];
+    double Bj[9], At[9], Rrel[9], xi[3], dx[3];
     m3_mul(A, bi->R, e->frame_i);
     m3_mul(Bj, bj->R, e->frame_j);
     kc_body_point(bi, e->ri, xi);
     kc_body_point(bj, e->rj, xj);
     v3_sub(dx, xj, xi);
     m3_tmul_vec(d, A, dx);
-    for (int k = 0; k < 3; k++) fb[k] = -e->rate[k] * d[k];
+    m3_transpose(At, A);
+    m3_mul(Rrel, At, Bj);
+    m3_log(psi, Rrel);
+}
+
+void kc_bushing_commit(KcElement *e, const KcBody *bi, const KcBody *bj)
+{
+    double A[9], xj[3];
+    deflection(e, bi, bj, A, xj, &e->hist[0], &e->hist[3]);
+}
+
+void kc_bushing_eval(KcElement *e, const KcBody *bi, const KcBody *bj, double w[12], int want_results)
+{
+    double A[9], xj[3], d[3], fb[3], F[3], psi[3], tau[3], mt[3], m[3];
+    deflection(e, bi, bj, A, xj, d, psi);
+    double damp = (e->tau > 0.0 && e->step > 0.0) ? e->tau / e->step : 0.0;
+    for (int k = 0; k < 3; k++) fb[k] = -e->rate[k] * (d[k] + damp * (d[k] - e->hist[k]));
     m3_mul_vec(F, A, fb); /* on j */
     kc_wrench_add(&w[6], bj->p, xj, F);
     v3_scale(F, F, -1.0);
     kc_wrench_add(&w[0], bi->p, xj, F); /* the axes turn with body i: its force acts at x_j */
-    m3_transpose(At, A);
-    m3_mul(Rrel, At, Bj);
-    m3_log(psi, Rrel);
-    for (int k = 0; k < 3; k++) tau[k] = e->rate[3 + k] * psi[k];
+    for (int k = 0; k < 3; k++) tau[k] = e->rate[3 + k] * (psi[k] + damp * (psi[k] - e->hist[3 + k]));
     inv_left_jacobian_t(psi, tau, mt);
     m3_mul_vec(m, A, mt);
     v3_axpy(&w[9], -1.0, m);

@@ -10,6 +10,9 @@
  * rotation through the inverse left Jacobian of SO(3)), so the bushing is conservative and the
  * compliance matrix it gives is symmetric, also for large rotations about a soft axis. */
 void kc_bushing_eval(KcElement *e, const KcBody *bi, const KcBody *bj, double w[12], int want_results);
+/* Damping (tau > 0): each axis adds rate * tau * (deflection - deflection at the last accepted step) / step,
+ * the Kelvin-Voigt rate term over the communication step; kc_bushing_commit stores the deflection. */
+void kc_bushing_commit(KcElement *e, const KcBody *bi, const KcBody *bj);
 
 /* Point rj of body j held near the line of body i (through ri along ai) by a radial rate k. */
 void kc_inline_spring_eval(KcElement *e, const KcBody *bi, const KcBody *bj, double w[12], int want_results);

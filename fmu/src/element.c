@@ -70,6 +70,7 @@ void kc_element_eval(KcElement *e, const KcBody *bodies, double w[12], double *g
 void kc_element_commit(KcElement *e, const KcBody *bodies)
 {
     if (e->kind == KC_EL_FRICTION) kc_friction_commit(e, &bodies[e->bi], &bodies[e->bj]);
+    if (e->kind == KC_EL_BUSHING && e->tau > 0.0) kc_bushing_commit(e, &bodies[e->bi], &bodies[e->bj]);
 }
 
 double kc_stop_force(double d, double k, double w)

@@ -61,6 +61,9 @@ typedef struct KcElement {
     /* Bushing. */
     double frame_i[9];   /* bushing axes (columns) in body i axes: x = the bushing's axis */
     double frame_j[9];   /* the same axes in body j axes at design (zero deflection there) */
+    double tau;          /* damping time constant (s): damping = rate * tau on every axis */
+    double step;         /* current communication step (s); 0 = static (no damping) */
+    double hist[6];      /* deflection (d, psi) at the last accepted step */
     /* Friction (Dahl): committed state at the last accepted step. */
     double slide_n;      /* slide coordinate (m) */
     double force_n;      /* friction force (N), + opposing an increase of the slide coordinate */

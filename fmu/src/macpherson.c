@@ -109,11 +109,11 @@ static int build_corner(KcBuildContext *c, const KcVehicleParams *v, int side, i
     } else {
         snprintf(nm, sizeof nm, "lca_front_bushing%s", sfx);
         ok |= (bf ? kc_add_bushing(c, nm, c->chassis, lca, lf, lca_axis, BU(lca_front, axial), BU(lca_front, radial),
-                                   BU(lca_front, torsional), BU(lca_front, conical))
+                                   BU(lca_front, torsional), BU(lca_front, conical), BU(lca_front, damping_time))
                   : kc_add_ball(c, nm, c->chassis, lca, lf)) < 0;
         snprintf(nm, sizeof nm, "lca_rear_bushing%s", sfx);
         ok |= (br ? kc_add_bushing(c, nm, c->chassis, lca, lr, lca_axis, BU(lca_rear, axial), BU(lca_rear, radial),
-                                   BU(lca_rear, torsional), BU(lca_rear, conical))
+                                   BU(lca_rear, torsional), BU(lca_rear, conical), BU(lca_rear, damping_time))
                   : kc_add_ball(c, nm, c->chassis, lca, lr)) < 0;
     }
     snprintf(nm, sizeof nm, "lca_ball_joint%s", sfx); ok |= kc_add_ball(c, nm, lca, up, lo) < 0;
@@ -186,7 +186,7 @@ int kc_macpherson_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner co
         snprintf(nm, sizeof nm, "arb_bushing%s", side > 0 ? "_FL" : "_FR");
         int idx = kc_is_compliant(c, BU(arb, axial), BU(arb, radial), BU(arb, torsional), BU(arb, conical))
                       ? kc_add_bushing(c, nm, c->chassis, half[k], piv, yaxis, BU(arb, axial), BU(arb, radial),
-                                       BU(arb, torsional), BU(arb, conical))
+                                       BU(arb, torsional), BU(arb, conical), BU(arb, damping_time))
                       : kc_add_revolute(c, nm, c->chassis, half[k], piv, yaxis);
         if (idx < 0) return -1;
     }

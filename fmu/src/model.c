@@ -150,6 +150,7 @@ int kc_model_do_step(KcModel *m, double t_end, const KcLog *log)
         event = 1;
     }
     kc_rig_pi_update(&m->rig, &m->veh, &m->v, h);
+    kc_sys_set_step(&m->veh.sys, h);
     apply_inputs(m);
     if (!event && m->last_step > 0.0) kc_solver_predict(&m->veh.sys, &m->solver, h / m->last_step);
 

@@ -122,7 +122,7 @@ int kc_add_torsion(KcBuildContext *c, const char *name, int bi, int bj, const do
     (void)ref;
     double x[3];
     v3_copy(x, c->sys->body[bi].p);
-    return kc_add_bushing(c, name, bi, bj, x, axis, 0.0, 0.0, k, 0.0);
+    return kc_add_bushing(c, name, bi, bj, x, axis, 0.0, 0.0, k, 0.0, 0.0);
 }
 
 int kc_add_tyre(KcBuildContext *c, const char *name, int carrier, int side, const double wc[3],
@@ -198,7 +198,7 @@ int kc_is_compliant(const KcBuildContext *c, double a, double b, double t, doubl
 }
 
 int kc_add_bushing(KcBuildContext *c, const char *name, int bi, int bj, const double x[3], const double axis[3],
-                   double axial, double radial, double torsional, double conical)
+                   double axial, double radial, double torsional, double conical, double damping_time)
 {
     KcElement e;
     double a[3], n1[3], n2[3], F[9];
@@ -217,6 +217,7 @@ int kc_add_bushing(KcBuildContext *c, const char *name, int bi, int bj, const do
     e.rate[1] = e.rate[2] = radial;
     e.rate[3] = torsional;
     e.rate[4] = e.rate[5] = conical;
+    e.tau = damping_time;
     return add(c, &e);
 }
 

@@ -52,7 +52,7 @@ int kc_add_tyre(KcBuildContext *c, const char *name, int carrier, int side, cons
 /* 6-DOF bushing at x with its axis along `axis`; rates: axial, radial (N/m), torsional, conical
  * (N.m/rad). */
 int kc_add_bushing(KcBuildContext *c, const char *name, int bi, int bj, const double x[3], const double axis[3],
-                   double axial, double radial, double torsional, double conical);
+                   double axial, double radial, double torsional, double conical, double damping_time);
 /* A connection that is a bushing unless the vehicle is kinematic or all its rates are zero. */
 int kc_is_compliant(const KcBuildContext *c, double a, double b, double t, double k);
 int kc_add_inline_spring(KcBuildContext *c, const char *name, int bi, int bj, const double x_line[3],

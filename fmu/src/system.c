@@ -260,3 +260,8 @@ void kc_sys_commit(KcSystem *s)
 {
     for (int e = 0; e < s->nel; e++) kc_element_commit(&s->el[e], s->body);
 }
+
+void kc_sys_set_step(KcSystem *s, double h)
+{
+    for (int e = 0; e < s->nel; e++) s->el[e].step = h;
+}

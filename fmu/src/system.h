@@ -35,6 +35,8 @@ typedef struct KcSysSnapshot {
 
 /* After an accepted step: elements with history (friction) commit their state. */
 void kc_sys_commit(KcSystem *s);
+/* The communication step the next solve spans (rate-dependent elements: bushing damping); 0 = static. */
+void kc_sys_set_step(KcSystem *s, double h);
 
 void kc_sys_snapshot(const KcSystem *s, KcSysSnapshot *snap);
 void kc_sys_restore(KcSystem *s, const KcSysSnapshot *snap);

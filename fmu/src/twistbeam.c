@@ -50,7 +50,7 @@ int kc_twistbeam_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner cor
         snprintf(nm, sizeof nm, "arm_pivot%s", sfx);
         if (kc_is_compliant(c, BU(axial), BU(radial), BU(torsional), BU(conical)))
             bad |= kc_add_bushing(c, nm, c->chassis, arm[k], pv, yaxis, BU(axial), BU(radial), BU(torsional),
-                                  BU(conical)) < 0;
+                                  BU(conical), BU(damping_time)) < 0;
         else
             bad |= kc_add_revolute(c, nm, c->chassis, arm[k], pv, yaxis) < 0;
         snprintf(nm, sizeof nm, "coil_spring%s", sfx);

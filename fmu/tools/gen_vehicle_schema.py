@@ -59,6 +59,7 @@ UNITS: dict[str, Unit] = {
     "mm/rev": Unit("1e-3", 1e-3, "m/rev"),
     "N": Unit("1.0", 1.0, "N"),
     "N.m": Unit("1.0", 1.0, "N.m"),
+    "s": Unit("1.0", 1.0, "s"),
     "-": Unit("1.0", 1.0, "-"),
 }
 
@@ -72,6 +73,7 @@ UNIT_SUFFIXES: tuple[tuple[str, frozenset[str]], ...] = (
     ("_mm", frozenset({"mm", "mm/rev"})),
     ("_deg", frozenset({"deg"})),
     ("_N", frozenset({"N"})),
+    ("_s", frozenset({"s"})),
 )
 
 C_TYPES = {"string": "KC_VEHICLE_STRING", "number": "KC_VEHICLE_NUMBER", "vec3": "KC_VEHICLE_VEC3",
