@@ -5,7 +5,8 @@ Measured side by side in one run, alternating the FMUs, best of several repeats 
 shared and noisy, so absolute times wander while the ratios hold):
 
 - per-doStep cost of the full vehicle through FMPy (kcengine's step loop) against the empty FMU
-  built by the same chain with the same variables (the floor: FMPy and I/O cost only);
+  built by the same chain with the same variables (the floor: FMPy and I/O cost only), and the
+  floor of kcengine's Python step loop beside it (the C loop of ``kcengine.native`` is the default);
 - real-time factor of a 45 s bounce test sampled at 100 Hz, end to end through
   ``VirtualKCTestRig.run`` (set-up included), against the issue's target (500x) and the product
   goal (2000x).
@@ -23,12 +24,13 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from kcengine import VirtualKCTestRig  # noqa: E402
+from kcengine import VirtualKCTestRig, native  # noqa: E402
 from kcengine.schedules import bounce_schedule  # noqa: E402
 
 FULL = ROOT / "fmu" / "build" / "VirtualKCRig.fmu"
 EMPTY = ROOT / "fmu" / "build" / "VirtualKCRigEmpty.fmu"
-TARGET_RTF = 500.0
+TARGET_KINEMATIC = 500.0   # issue 2: the kinematic full vehicle
+TARGET_COMPLIANT = 1000.0  # issue 3: the compliant full vehicle (bushings, column, friction element)
 GOAL_RTF = 2000.0
 
 
@@ -50,24 +52,38 @@ def main(argv: list[str] | None = None) -> int:
     schedule = bounce_schedule(amplitude_m=0.05, period_s=45.0, cycles=1, sample_rate=100.0)
     steps = schedule.n_samples - 1
     duration = steps / 100.0
-    best = {"full": float("inf"), "empty": float("inf")}
-    with VirtualKCTestRig(FULL) as full, VirtualKCTestRig(EMPTY) as empty:
-        for rig in (full, empty):  # warm-up: extraction, first instantiation, caches
+    best = {"full": float("inf"), "kinematic": float("inf"), "empty": float("inf"), "python": float("inf")}
+    with VirtualKCTestRig(FULL) as full, VirtualKCTestRig(FULL, parameters={"kinematic": True}) as kin, \
+            VirtualKCTestRig(EMPTY) as empty, VirtualKCTestRig(EMPTY) as python:
+        python.native_loop = False
+        rigs = {"full": full, "kinematic": kin, "empty": empty, "python": python}
+        for rig in rigs.values():  # warm-up: extraction, first instantiation, caches
             rig.run(schedule)
-        for _ in range(args.repeats):
-            best["full"] = min(best["full"], time_run(full, schedule))
-            best["empty"] = min(best["empty"], time_run(empty, schedule))
+        for _ in range(args.repeats):  # alternate, so that load on the machine hits all alike
+            for key, rig in rigs.items():
+                best[key] = min(best[key], time_run(rig, schedule))
 
     per_full = best["full"] / steps * 1e6
     per_empty = best["empty"] / steps * 1e6
+    per_python = best["python"] / steps * 1e6
+    loop = (
+        f"C loop: {per_python / per_empty:.2f} x faster"
+        if native.load() is not None
+        else f"C loop unavailable, both are the Python loop: {native.unavailable_reason()}"
+    )
     rtf = duration / best["full"]
+    rtf_kin = duration / best["kinematic"]
     print(f"bounce test: {duration:.1f} s at 100 Hz = {steps} communication steps, best of {args.repeats} runs")
-    print(f"  per step, full vehicle : {per_full:8.2f} us")
+    print(f"  per step, kinematic    : {best['kinematic'] / steps * 1e6:8.2f} us   (ideal joints, kinematic=true)")
+    print(f"  per step, full vehicle : {per_full:8.2f} us   (compliant: bushings, column, assist)")
     print(f"  per step, empty FMU    : {per_empty:8.2f} us   (FMPy + I/O floor)")
+    print(f"  per step, empty, Python: {per_python:8.2f} us   (the Python step loop's floor; {loop})")
     print(f"  ratio full / empty     : {per_full / per_empty:8.2f}")
     print(f"  model share of a step  : {per_full - per_empty:8.2f} us")
-    print(f"  real-time factor       : {rtf:8.0f} x   (target {TARGET_RTF:.0f} x: ratio {rtf / TARGET_RTF:.2f};"
-          f" goal {GOAL_RTF:.0f} x: ratio {rtf / GOAL_RTF:.2f})")
+    print(f"  real-time factor, kin. : {rtf_kin:8.0f} x   (target {TARGET_KINEMATIC:.0f} x: ratio"
+          f" {rtf_kin / TARGET_KINEMATIC:.2f}; goal {GOAL_RTF:.0f} x: ratio {rtf_kin / GOAL_RTF:.2f})")
+    print(f"  real-time factor       : {rtf:8.0f} x   (target {TARGET_COMPLIANT:.0f} x: ratio"
+          f" {rtf / TARGET_COMPLIANT:.2f}; goal {GOAL_RTF:.0f} x: ratio {rtf / GOAL_RTF:.2f})")
     print(f"  empty-FMU real-time    : {duration / best['empty']:8.0f} x   (the most any model could reach here)")
     return 0
 

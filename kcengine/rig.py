@@ -32,6 +32,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 
+from . import native
 from .channels import CHANNELS, Channel
 from .errors import FmuError, KcrigError, ScheduleError
 from .fmi_io import (
@@ -60,6 +61,16 @@ __all__ = ["MODEL_IDENTIFIER", "VirtualKCTestRig"]
 
 MODEL_IDENTIFIER = "VirtualKCRig"
 
+_NATIVE_CHUNK = 1024
+"""Steps per call of the C loop: Python gets control back this often (to see Ctrl-C, for one)."""
+
+_CALL_NAMES = {
+    native.CALL_SET_REAL: "fmi2SetReal",
+    native.CALL_SET_INTEGER: "fmi2SetInteger",
+    native.CALL_SET_BOOLEAN: "fmi2SetBoolean",
+    native.CALL_DO_STEP: "fmi2DoStep",
+}
+
 
 def _to_path(value: str | os.PathLike[str]) -> Path:
     return Path(value).expanduser()
@@ -82,6 +93,10 @@ class VirtualKCTestRig:
 
     Use as a context manager (or call :meth:`close`) to free the instance and the extracted files.
     """
+
+    native_loop = True
+    """Step in the C loop of :mod:`kcengine.native` when it can be used (same results, a fraction of
+    the cost per step); set False on an instance to force the Python loop."""
 
     def __init__(
         self,
@@ -167,13 +182,18 @@ class VirtualKCTestRig:
         out: dict[str, float | int] = {}
         for name, value in parameters.items():
             var = self.catalog.get(name)
-            if var is None or var.causality != "parameter" or var.type not in ("Real", "Integer"):
-                names = [v.name for v in self.catalog.select("parameter") if v.type in ("Real", "Integer")]
+            if var is None or var.causality != "parameter" or var.type not in ("Real", "Integer", "Boolean"):
+                names = [v.name for v in self.catalog.select("parameter") if v.type in ("Real", "Integer", "Boolean")]
                 raise ScheduleError(
                     name,
-                    f"a Real or Integer parameter of the FMU (one of: {', '.join(names)})",
+                    f"a Real, Integer or Boolean parameter of the FMU (one of: {', '.join(names)})",
                     "unknown name" if var is None else f"a {var.causality} {var.type}",
                 )
+            if var.type == "Boolean":
+                if not isinstance(value, bool):
+                    raise ScheduleError(name, "True or False", repr(value))
+                out[name] = value
+                continue
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise ScheduleError(name, "a finite number", repr(value))
             lo = -math.inf if var.min is None else var.min
@@ -238,6 +258,8 @@ class VirtualKCTestRig:
         self._par_real.values[:] = [self.parameters[v.name] for v in params if v.type == "Real"]
         self._par_int = ValueBlock(fmu, "Integer", [v.value_reference for v in params if v.type == "Integer"])
         self._par_int.values[:] = [self.parameters[v.name] for v in params if v.type == "Integer"]
+        self._par_bool = ValueBlock(fmu, "Boolean", [v.value_reference for v in params if v.type == "Boolean"])
+        self._par_bool.values[:] = [int(self.parameters[v.name]) for v in params if v.type == "Boolean"]
         self._par_str = StringBlock(fmu, [self._vehicle_var.value_reference] if self._vehicle_var else [])
 
     def _free_instance(self) -> None:
@@ -387,6 +409,7 @@ class VirtualKCTestRig:
             )
         fmi_call(log, "fmi2SetReal", self._par_real.set, time=t0, detail="parameters")
         fmi_call(log, "fmi2SetInteger", self._par_int.set, time=t0, detail="parameters")
+        fmi_call(log, "fmi2SetBoolean", self._par_bool.set, time=t0, detail="parameters")
         fmi_call(log, "fmi2EnterInitializationMode", fmu.enterInitializationMode, time=t0)
         self._in_real.values[:] = real_in[0]
         self._in_int.values[:] = int_in[0]
@@ -408,6 +431,103 @@ class VirtualKCTestRig:
                 recorded_inputs[t][0] = fmi_call(log, block.get_name, block.get, time=t0)
 
     def _step_loop(
+        self, times, h, real_in, int_in, bool_in, int_changes, bool_changes, outputs, recorded_inputs
+    ):
+        """Steps 0 .. n-1: the C loop of :mod:`kcengine.native` when it can be used, else the Python one."""
+        loop = self._native_plan(
+            times, h, real_in, int_in, bool_in, int_changes, bool_changes, outputs, recorded_inputs
+        )
+        if loop is None:
+            self._python_step_loop(
+                times, h, real_in, int_in, bool_in, int_changes, bool_changes, outputs, recorded_inputs
+            )
+        else:
+            self._native_step_loop(loop, times, real_in)
+
+    def _native_plan(
+        self, times, h, real_in, int_in, bool_in, int_changes, bool_changes, outputs, recorded_inputs
+    ) -> native.StepLoop | None:
+        """The plan of this run for the C loop, or None when the Python loop must run it.
+
+        The C loop makes exactly the calls of :meth:`_python_step_loop`, in the same order on the same
+        memory, so results are identical bit for bit. It is used when ``native_loop`` is true, the
+        library loads, the time grid is ``t_0 + k * h`` (what the C loop computes), no FMI function it
+        calls has been replaced on the FMPy instance (a wrapper or test double, as in
+        :func:`~kcengine.fmi_io.raw_function`), and debug logging is off: the C loop hands back after
+        every step with a warning, so FMU log lines stay attributed to their step, but with debug
+        logging the FMU also logs at fmi2OK.
+        """
+        fmu = self._fmu
+        if not self.native_loop or self.logging or any(name in vars(fmu) for name in native.FMI_FUNCTIONS):
+            return None
+        n = len(times) - 1
+        if n < 1 or not np.array_equal(times, times[0] + np.arange(n + 1) * h):
+            return None
+        lib = native.load()
+        if lib is None:
+            return None
+        gets = [(t, block.vr, block.n, outputs[t]) for t, block in self._out.items()]
+        if recorded_inputs is not None:
+            gets += [
+                (t, block.vr, block.n, recorded_inputs[t])
+                for t, block in (("Real", self._in_real), ("Integer", self._in_int), ("Boolean", self._in_bool))
+            ]
+        return native.StepLoop(
+            lib,
+            native.function_addresses(fmu.dll),
+            fmu.component,
+            float(times[0]),
+            float(h),
+            n,
+            [
+                ("Real", self._in_real.vr, self._in_real.n, real_in, None),
+                ("Integer", self._in_int.vr, self._in_int.n, int_in, np.flatnonzero(int_changes)),
+                ("Boolean", self._in_bool.vr, self._in_bool.n, bool_in, np.flatnonzero(bool_changes)),
+            ],
+            gets,
+        )
+
+    def _native_step_loop(self, loop: native.StepLoop, times: np.ndarray, real_in: np.ndarray) -> None:
+        """Run ``loop``; on fmi2Discard of a step retry it here (:meth:`_retry_step`) and resume."""
+        n = loop.n_steps
+        get_names = [block.get_name for block in self._out.values()] + ["fmi2Get (inputs)"] * 3
+        log = self.log
+        t_list: list[float] | None = None
+        first = 0
+        while first < n:
+            mark = log.count
+            report = loop.run(first, min(first + _NATIVE_CHUNK, n))
+            if not report.failed:
+                first = report.next_step
+                continue
+            k = report.next_step
+            if t_list is None:
+                t_list = times.tolist()
+            if report.call == native.CALL_DO_STEP and report.status == 2 and self.max_substeps >= 2:
+                try:
+                    self._retry_step(k, t_list, real_in)
+                except FMICallException as exc:
+                    raise self._step_error("fmi2DoStep", exc.status, k, n, t_list, mark) from None
+                report = loop.read_sample(k + 1)
+                if not report.failed:
+                    first = k + 1
+                    continue
+            function = get_names[report.block] if report.call == native.CALL_GET else _CALL_NAMES[report.call]
+            raise self._step_error(function, report.status, k, n, t_list, mark)
+
+    def _step_error(
+        self, function: str, status: int, k: int, n: int, t_list: list[float], mark: int
+    ) -> FmuError:
+        """The error of a failed call in step k (t_k -> t_k+1) with the lines logged since ``mark``."""
+        detail = (
+            f"step {k + 1} of {n}, from t = {t_list[k]:.6g} s to t = {t_list[k + 1]:.6g} s"
+            if function == "fmi2DoStep"
+            else f"sample {k + 1} of {n} (t = {t_list[k + 1]:.6g} s)"
+        )
+        messages = self.log.since(mark) or self.log.tail(10)
+        return FmuError(function, status, t_list[k], messages, detail)
+
+    def _python_step_loop(
         self, times, h, real_in, int_in, bool_in, int_changes, bool_changes, outputs, recorded_inputs
     ):
         fmu = self._fmu
@@ -459,13 +579,7 @@ class VirtualKCTestRig:
                     for t, block in (("Real", in_real), ("Integer", in_int), ("Boolean", in_bool)):
                         recorded_inputs[t][k1] = block.get()
         except FMICallException as exc:
-            detail = (
-                f"step {k + 1} of {n}, from t = {t_list[k]:.6g} s to t = {t_list[k + 1]:.6g} s"
-                if function == "fmi2DoStep"
-                else f"sample {k + 1} of {n} (t = {t_list[k + 1]:.6g} s)"
-            )
-            messages = log.since(step_mark) or log.tail(10)
-            raise FmuError(function, exc.status, t_list[k], messages, detail) from None
+            raise self._step_error(function, exc.status, k, n, t_list, step_mark) from None
 
     def _retry_step(self, k: int, t_list: list[float], real_in: np.ndarray) -> None:
         """After fmi2Discard of the step t_k -> t_k+1: reach t_k+1 in smaller steps.

@@ -41,3 +41,4 @@ if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ] || ! .venv/bin/python -
 fi
 
 .venv/bin/python fmu/build.py --variant all
+.venv/bin/python tools/build_native.py

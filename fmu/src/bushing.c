@@ -6,20 +6,20 @@
 #include "joint.h"
 #include "linalg.h"
 
-/* out = J_l^{-T}(psi) v: (I + 1/2 [psi]x + beta [psi]x^2) v. */
-static void inv_left_jacobian_t(const double psi[3], const double v[3], double out[3])
+/* out = J_l^{-T}(psi) v: (I + 1/2 [psi]x + beta [psi]x^2) v; th, s, c: angle of psi, its sine, cosine. */
+static void inv_left_jacobian_t(const double psi[3], double th, double s, double c, const double v[3], double out[3])
 {
-    double th2 = v3_dot(psi, psi), th = sqrt(th2), beta;
+    double th2 = th * th, beta;
     if (th < 1e-4) beta = 1.0 / 12.0 + th2 / 720.0;
-    else beta = (1.0 - 0.5 * th * cos(0.5 * th) / sin(0.5 * th)) / th2;
+    else beta = (1.0 - 0.5 * th * (1.0 + c) / s) / th2; /* cot(th/2) = (1 + cos th) / sin th */
     double c1[3], c2[3];
     v3_cross(c1, psi, v);
     v3_cross(c2, psi, c1);
     for (int k = 0; k < 3; k++) out[k] = v[k] + 0.5 * c1[k] + beta * c2[k];
 }
 
-static void deflection(const KcElement *e, const KcBody *bi, const KcBody *bj, double A[9], double xj[3],
-                       double d[3], double psi[3])
+static double deflection(const KcElement *e, const KcBody *bi, const KcBody *bj, double A[9], double xj[3],
+                         double d[3], double psi[3], double *s, double *c)
 {
     double Bj[9], At[9], Rrel[9], xi[3], dx[3];
     m3_mul(A, bi->R, e->frame_i);
@@ -30,19 +30,19 @@ static void deflection(const KcElement *e, const KcBody *bi, const KcBody *bj, d
     m3_tmul_vec(d, A, dx);
     m3_transpose(At, A);
     m3_mul(Rrel, At, Bj);
-    m3_log(psi, Rrel);
+    return m3_log_sc(psi, Rrel, s, c);
 }
 
 void kc_bushing_commit(KcElement *e, const KcBody *bi, const KcBody *bj)
 {
-    double A[9], xj[3];
-    deflection(e, bi, bj, A, xj, &e->hist[0], &e->hist[3]);
+    double A[9], xj[3], sa, ca;
+    (void)deflection(e, bi, bj, A, xj, &e->hist[0], &e->hist[3], &sa, &ca);
 }
 
 void kc_bushing_eval(KcElement *e, const KcBody *bi, const KcBody *bj, double w[12], int want_results)
 {
-    double A[9], xj[3], d[3], fb[3], F[3], psi[3], tau[3], mt[3], m[3];
-    deflection(e, bi, bj, A, xj, d, psi);
+    double A[9], xj[3], d[3], fb[3], F[3], psi[3], tau[3], mt[3], m[3], sa, ca;
+    double th = deflection(e, bi, bj, A, xj, d, psi, &sa, &ca);
     double damp = (e->tau > 0.0 && e->step > 0.0) ? e->tau / e->step : 0.0;
     for (int k = 0; k < 3; k++) fb[k] = -e->rate[k] * (d[k] + damp * (d[k] - e->hist[k]));
     m3_mul_vec(F, A, fb); /* on j */
@@ -50,7 +50,7 @@ void kc_bushing_eval(KcElement *e, const KcBody *bi, const KcBody *bj, double w[
     v3_scale(F, F, -1.0);
     kc_wrench_add(&w[0], bi->p, xj, F); /* the axes turn with body i: its force acts at x_j */
     for (int k = 0; k < 3; k++) tau[k] = e->rate[3 + k] * (psi[k] + damp * (psi[k] - e->hist[3 + k]));
-    inv_left_jacobian_t(psi, tau, mt);
+    inv_left_jacobian_t(psi, th, sa, ca, tau, mt);
     m3_mul_vec(m, A, mt);
     v3_axpy(&w[9], -1.0, m);
     v3_axpy(&w[3], 1.0, m);

@@ -835,13 +835,14 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
         CHECK(check_vr(inst, "fmi2SetReal", "Real", i, vr[i], KC_N_REAL));
         var = &kc_real_vars[vr[i]];
         CHECK(check_settable(inst, "fmi2SetReal", var->name, var->causality, var->variability));
-        format_real_range(range, sizeof range, var);
         if (!isfinite(value[i])) {
+            format_real_range(range, sizeof range, var); /* only on the error path: this loop is per step */
             shim_log(inst, fmi2Error, "fmi2SetReal: %s = %g is not a finite number: expected a value in %s",
                      var->name, value[i], range);
             CHECK(fmi2Error);
         }
         if (value[i] < var->min || value[i] > var->max) {
+            format_real_range(range, sizeof range, var);
             shim_log(inst, fmi2Error, "fmi2SetReal: %s = %.10g is out of range: expected a value in %s", var->name,
                      value[i], range);
             CHECK(fmi2Error);

@@ -44,7 +44,7 @@ void m3_exp(double m[9], const double th[3])
     m[7] = s * x + c * y * z;
     m[8] = 1.0 - c * (x * x + y * y);
 }
-void m3_log(double th[3], const double m[9])
+double m3_log_sc(double th[3], const double m[9], double *sin_a, double *cos_a)
 {
     double tr = m[0] + m[4] + m[8];
     double cosa = 0.5 * (tr - 1.0);
@@ -53,9 +53,14 @@ void m3_log(double th[3], const double m[9])
     double w[3] = {m[7] - m[5], m[2] - m[6], m[3] - m[1]}; /* 2 sin(a) * axis */
     double sina = 0.5 * v3_norm(w);
     double a = atan2(sina, cosa);
-    double f = (a < 1e-6) ? 0.5 * (1.0 + a * a / 6.0) : 0.5 * a / sin(a);
+    double f = (a < 1e-6) ? 0.5 * (1.0 + a * a / 6.0) : 0.5 * a / sina;
     v3_scale(th, w, f);
+    if (sin_a) *sin_a = sina;
+    if (cos_a) *cos_a = cosa;
+    return a;
 }
+
+void m3_log(double th[3], const double m[9]) { (void)m3_log_sc(th, m, 0, 0); }
 void m3_orthonormalize(double m[9])
 {
     double *r0 = &m[0], *r1 = &m[3], *r2 = &m[6];

@@ -80,6 +80,8 @@ void m3_rot_y(double m[9], double angle);
 void m3_exp(double m[9], const double theta[3]);
 /* Rotation vector of a rotation matrix (inverse of m3_exp for angles below pi). */
 void m3_log(double theta[3], const double m[9]);
+/* The same, also giving the angle (returned) and its sine and cosine. */
+double m3_log_sc(double theta[3], const double m[9], double *sin_a, double *cos_a);
 /* Re-orthonormalise a rotation matrix that has drifted (Gram-Schmidt on rows). */
 void m3_orthonormalize(double m[9]);
 

@@ -311,8 +311,11 @@ void kc_rig_outputs(const KcRig *rig, KcVehicleModel *vm, KcValues *v)
     r[VR_TABLE_POSE_ROLL] = t->q[1] - rig->q_ref[1];
     r[VR_TABLE_POSE_PITCH] = t->q[2] - rig->q_ref[2];
     {
-        double e[3];
-        kc_control_dof_errors(&vm->sys.ctrl, &vm->sys, e);
+        double e[3] = {0.0, 0.0, 0.0};
+        int used = 0;
+        for (int c = 0; c < KC_NCORNER; c++)
+            for (int k = 0; k < 3; k++) used |= vm->sys.ctrl.M[c][k] != 0.0;
+        if (used) kc_control_dof_errors(&vm->sys.ctrl, &vm->sys, e); /* all zero without a matrix */
         r[VR_CTRL_ERROR_Z] = e[0];
         r[VR_CTRL_ERROR_ROLL] = e[1];
         r[VR_CTRL_ERROR_PITCH] = e[2];

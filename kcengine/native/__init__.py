@@ -1,0 +1,359 @@
+"""The C step loop (``steploop.c``): finds, builds and loads ``libkcsteploop.so`` and wraps its plan.
+
+:meth:`VirtualKCTestRig.run <kcengine.VirtualKCTestRig.run>` spends most of a step of a cheap model
+in Python: a handful of ctypes calls per step cost several microseconds. ``steploop.c`` runs the
+same calls (set the input rows, ``fmi2DoStep``, read the output rows) for a whole run in C, through
+the addresses of the FMU's own FMI functions, and stops at the first call worse than fmi2Warning, and
+after any step in which a call warned, so that the caller can report or retry that step itself.
+
+:func:`load` returns the library, compiling it first (``gcc``, :data:`CFLAGS`) when the ``.so`` is
+missing or older than ``steploop.c``; when that cannot be done it returns None once and for all, logs
+why on the ``kcengine.native`` logger, and kcengine keeps its Python loop. ``tools/build_native.py``
+builds it ahead of time (``scripts/bootstrap.sh`` does).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import logging
+import os
+import shutil
+import subprocess
+import tempfile
+import threading
+from collections.abc import Mapping, Sequence
+from ctypes import POINTER, byref, c_double, c_int, c_size_t, c_void_p
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import KcrigError
+
+__all__ = [
+    "ABI",
+    "CALL_DO_STEP",
+    "CALL_GET",
+    "CALL_NONE",
+    "CALL_SET_BOOLEAN",
+    "CALL_SET_INTEGER",
+    "CALL_SET_REAL",
+    "CFLAGS",
+    "FMI_FUNCTIONS",
+    "LIBRARY",
+    "SOURCE",
+    "NativeBuildError",
+    "StepLoop",
+    "StepReport",
+    "build",
+    "function_addresses",
+    "load",
+    "load_library",
+    "unavailable_reason",
+]
+
+_log = logging.getLogger("kcengine.native")
+
+HERE = Path(__file__).resolve().parent
+SOURCE = HERE / "steploop.c"
+LIBRARY = HERE / "libkcsteploop.so"
+CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror")
+ABI = 1  # KC_STEPLOOP_ABI in steploop.c: the layout of the structures below
+
+BLOCK_REAL, BLOCK_INTEGER, BLOCK_BOOLEAN = 0, 1, 2
+CALL_NONE, CALL_SET_REAL, CALL_SET_INTEGER, CALL_SET_BOOLEAN, CALL_DO_STEP, CALL_GET = range(6)
+BAD_PLAN = -1
+
+FMI_FUNCTIONS = (
+    "fmi2SetReal",
+    "fmi2SetInteger",
+    "fmi2SetBoolean",
+    "fmi2GetReal",
+    "fmi2GetInteger",
+    "fmi2GetBoolean",
+    "fmi2DoStep",
+)
+"""The FMI functions the loop calls, in the order of the plan's function fields."""
+
+_KINDS = {"Real": (BLOCK_REAL, np.float64), "Integer": (BLOCK_INTEGER, np.int32), "Boolean": (BLOCK_BOOLEAN, np.int32)}
+
+
+class NativeBuildError(KcrigError, RuntimeError):
+    """``steploop.c`` could not be compiled (the message carries the command and its output)."""
+
+
+class _Block(ctypes.Structure):
+    _fields_ = [
+        ("kind", c_int),
+        ("n", c_size_t),
+        ("vr", c_void_p),
+        ("table", c_void_p),
+        ("row_bytes", c_size_t),
+    ]
+
+
+class _Plan(ctypes.Structure):
+    _fields_ = [
+        ("component", c_void_p),
+        ("set_real", c_void_p),
+        ("set_integer", c_void_p),
+        ("set_boolean", c_void_p),
+        ("get_real", c_void_p),
+        ("get_integer", c_void_p),
+        ("get_boolean", c_void_p),
+        ("do_step", c_void_p),
+        ("t0", c_double),
+        ("h", c_double),
+        ("n_steps", c_size_t),
+        ("real_in", _Block),
+        ("int_in", _Block),
+        ("int_changes", c_void_p),
+        ("n_int_changes", c_size_t),
+        ("bool_in", _Block),
+        ("bool_changes", c_void_p),
+        ("n_bool_changes", c_size_t),
+        ("gets", POINTER(_Block)),
+        ("n_gets", c_size_t),
+    ]
+
+
+class _Report(ctypes.Structure):
+    _fields_ = [
+        ("next_step", c_size_t),
+        ("status", c_int),
+        ("call", c_int),
+        ("block", c_size_t),
+    ]
+
+
+@dataclass(frozen=True)
+class StepReport:
+    """Where a call of the loop stopped.
+
+    ``next_step``: the first step not completed (the failing step; ``n_steps`` when all are done);
+    ``status``: fmi2OK, fmi2Warning (step ``next_step - 1`` completed with a warning: resume at
+    ``next_step``) or the status of the failing call; ``call``: which call failed (``CALL_*``);
+    ``block``: with ``CALL_GET``, the index of the failing get block.
+    """
+
+    next_step: int
+    status: int
+    call: int
+    block: int
+
+    @property
+    def failed(self) -> bool:
+        return self.status > 1 or self.status < 0
+
+
+def _compiler() -> str | None:
+    return os.environ.get("CC") or shutil.which("gcc")
+
+
+def build(output: str | os.PathLike[str] = LIBRARY, extra_flags: Sequence[str] = ()) -> Path:
+    """Compile ``steploop.c`` into ``output`` (atomically: other processes see the old or the new file).
+
+    ``extra_flags`` are appended to :data:`CFLAGS` (e.g. ``-fsanitize=address,undefined``). Raises
+    :class:`NativeBuildError` when there is no compiler or it fails.
+    """
+    output = Path(output)
+    cc = _compiler()
+    if cc is None:
+        raise NativeBuildError("building the native step loop: no C compiler (gcc not on PATH, CC not set)")
+    output.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=output.name + ".", suffix=".tmp", dir=output.parent)
+    os.close(fd)
+    command = [cc, *CFLAGS, *extra_flags, "-o", tmp, str(SOURCE)]
+    try:
+        proc = subprocess.run(command, capture_output=True, text=True, check=False)
+        if proc.returncode != 0:
+            raise NativeBuildError(
+                f"building the native step loop failed (exit {proc.returncode}): {' '.join(command)}\n"
+                + (proc.stdout + proc.stderr).strip()
+            )
+        os.chmod(tmp, 0o755)
+        os.replace(tmp, output)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return output
+
+
+def _stale(library: Path) -> bool:
+    try:
+        return library.stat().st_mtime < SOURCE.stat().st_mtime
+    except FileNotFoundError:
+        return True
+
+
+def load_library(path: str | os.PathLike[str]) -> ctypes.CDLL:
+    """Load a built library and declare its functions; :class:`NativeBuildError` if its ABI differs."""
+    lib = ctypes.CDLL(str(path))
+    lib.kc_steploop_abi.argtypes = []
+    lib.kc_steploop_abi.restype = c_int
+    abi = lib.kc_steploop_abi()
+    if abi != ABI:
+        raise NativeBuildError(
+            f"native step loop {path}: ABI {abi}, expected {ABI}; rebuild it with tools/build_native.py"
+        )
+    lib.kc_step_loop.argtypes = [POINTER(_Plan), c_size_t, c_size_t, POINTER(_Report)]
+    lib.kc_step_loop.restype = c_int
+    lib.kc_read_sample.argtypes = [POINTER(_Plan), c_size_t, POINTER(_Report)]
+    lib.kc_read_sample.restype = c_int
+    return lib
+
+
+_LOCK = threading.Lock()
+_STATE: dict[str, Any] = {}
+
+
+def load() -> ctypes.CDLL | None:
+    """The step-loop library of this package, built first if missing or stale; None if unavailable.
+
+    Tried once per process; :func:`unavailable_reason` says why it is None.
+    """
+    with _LOCK:
+        if "lib" not in _STATE:
+            lib = None
+            reason = ""
+            try:
+                if _stale(LIBRARY):
+                    build(LIBRARY)
+                lib = load_library(LIBRARY)
+            except (NativeBuildError, OSError) as exc:
+                reason = str(exc)
+                _log.warning("native step loop unavailable, using the Python loop: %s", reason)
+            _STATE["lib"] = lib
+            _STATE["reason"] = reason
+        return _STATE["lib"]
+
+
+def unavailable_reason() -> str:
+    """Why :func:`load` returned None ('' if it did not, or was not called yet)."""
+    return str(_STATE.get("reason", ""))
+
+
+def function_addresses(dll: Any) -> dict[str, int]:
+    """Addresses of :data:`FMI_FUNCTIONS` in a loaded FMU library (``FMU2Slave.dll``)."""
+    out = {}
+    for name in FMI_FUNCTIONS:
+        address = ctypes.cast(getattr(dll, name), c_void_p).value
+        if not address:
+            raise NativeBuildError(f"the FMU library has no {name}")
+        out[name] = address
+    return out
+
+
+def _table_block(type_: str, vr: Any, n: int, table: np.ndarray, rows: int, keep: list[Any]) -> _Block:
+    """A block over ``table`` (rows x n, C-contiguous, of the type's dtype); checked, as C trusts it."""
+    kind, dtype = _KINDS[type_]
+    block = _Block(kind, n, None, None, 0)
+    if n == 0:
+        return block
+    if (
+        table.dtype != dtype
+        or table.ndim != 2
+        or table.shape[0] < rows
+        or table.shape[1] != n
+        or not table.flags.c_contiguous
+        or len(vr) < n
+    ):
+        raise ValueError(
+            f"StepLoop: a {type_} table of {rows} x {n} C-contiguous {np.dtype(dtype).name} values, "
+            f"got {table.shape} {table.dtype}" + ("" if table.flags.c_contiguous else " (not contiguous)")
+        )
+    keep.extend((vr, table))
+    block.vr = ctypes.addressof(vr)
+    block.table = table.ctypes.data
+    block.row_bytes = table.strides[0]
+    return block
+
+
+def _changes(samples: np.ndarray, keep: list[Any]) -> tuple[int | None, int]:
+    array = np.ascontiguousarray(samples, dtype=np.uintp)
+    if array.size > 1 and not np.all(array[1:] > array[:-1]):
+        raise ValueError("StepLoop: change samples must be strictly increasing")
+    keep.append(array)
+    return (array.ctypes.data if array.size else None), int(array.size)
+
+
+class StepLoop:
+    """One run's plan for the C loop; the tables are shared with the caller (nothing is copied).
+
+    Args:
+        lib: from :func:`load` or :func:`load_library`.
+        functions: :func:`function_addresses` of the FMU library.
+        component: the FMU instance (``FMU2Slave.component``).
+        t0, h, n_steps: step k goes from ``t0 + k * h`` to ``t0 + (k + 1) * h``.
+        inputs: ``(type, vr, n, table, changes)`` for "Real", "Integer" and "Boolean" (exactly one
+            each): ``vr`` a ctypes array of value references, ``table`` of ``n_steps + 1`` rows, and
+            ``changes`` the samples at which the block is set (None: every sample; Real only).
+        gets: ``(type, vr, n, table)`` read after each step, in order, into row k + 1.
+    """
+
+    def __init__(
+        self,
+        lib: ctypes.CDLL,
+        functions: Mapping[str, int],
+        component: Any,
+        t0: float,
+        h: float,
+        n_steps: int,
+        inputs: Sequence[tuple[str, Any, int, np.ndarray, np.ndarray | None]],
+        gets: Sequence[tuple[str, Any, int, np.ndarray]],
+    ) -> None:
+        self._lib = lib
+        self._keep: list[Any] = []
+        rows = n_steps + 1
+        plan = _Plan()
+        plan.component = component.value if isinstance(component, c_void_p) else component
+        for field, name in zip(
+            ("set_real", "set_integer", "set_boolean", "get_real", "get_integer", "get_boolean", "do_step"),
+            FMI_FUNCTIONS,
+            strict=True,
+        ):
+            setattr(plan, field, functions[name])
+        plan.t0 = t0
+        plan.h = h
+        plan.n_steps = n_steps
+        by_type = {entry[0]: entry for entry in inputs}
+        if sorted(by_type) != ["Boolean", "Integer", "Real"] or len(inputs) != 3:
+            raise ValueError("StepLoop: expected one Real, one Integer and one Boolean input block")
+        type_, vr, n, table, changes = by_type["Real"]
+        if changes is not None:
+            raise ValueError("StepLoop: the Real inputs are set at every sample")
+        plan.real_in = _table_block(type_, vr, n, table, rows, self._keep)
+        for type_, field, count in (("Integer", "int", "n_int"), ("Boolean", "bool", "n_bool")):
+            _, vr, n, table, changes = by_type[type_]
+            setattr(plan, f"{field}_in", _table_block(type_, vr, n, table, rows, self._keep))
+            address, size = _changes(np.arange(1, rows) if changes is None else changes, self._keep)
+            setattr(plan, f"{field}_changes", address)
+            setattr(plan, f"{count}_changes", size)
+        blocks = (_Block * max(len(gets), 1))(
+            *(_table_block(type_, vr, n, table, rows, self._keep) for type_, vr, n, table in gets)
+        )
+        self._keep.append(blocks)
+        plan.gets = ctypes.cast(blocks, POINTER(_Block))
+        plan.n_gets = len(gets)
+        self._plan = plan
+        self.n_steps = n_steps
+
+    def _report(self, raw: _Report) -> StepReport:
+        if raw.status == BAD_PLAN:
+            raise ValueError("StepLoop: the C loop rejected the plan")
+        return StepReport(int(raw.next_step), int(raw.status), int(raw.call), int(raw.block))
+
+    def run(self, first_step: int = 0, end_step: int | None = None) -> StepReport:
+        """Do steps ``first_step`` .. ``end_step - 1`` (default: to the end) until done, a warning or a
+        failing call."""
+        raw = _Report()
+        end = self.n_steps if end_step is None else end_step
+        self._lib.kc_step_loop(byref(self._plan), first_step, end, byref(raw))
+        return self._report(raw)
+
+    def read_sample(self, sample: int) -> StepReport:
+        """Only the gets of ``sample`` (after the caller completed step ``sample - 1`` itself)."""
+        raw = _Report()
+        self._lib.kc_read_sample(byref(self._plan), sample, byref(raw))
+        return self._report(raw)
