@@ -203,10 +203,12 @@ int kc_macpherson_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner co
                                      v->front_steering_column_rate, steer->travel_per_rad,
                                      v->front_steering_assist_force, v->front_steering_assist_torque);
     if (steer->housing < 0 || steer->drive < 0) return -1;
-    /* A disconnected bar would turn freely: a token rate to the body keeps its halves parked. */
-    for (int k = 0; k < 2; k++)
-        if (kc_add_torsion(c, k == 0 ? "arb_park_FL" : "arb_park_FR", c->chassis, half[k], yaxis, xref, 1.0) < 0)
-            return -1;
+    /* A disconnected bar on ideal bushings would turn freely: a token rate to the body keeps its halves
+     * parked (compliant bushings have a torsional rate of their own). */
+    if (!kc_is_compliant(c, BU(arb, axial), BU(arb, radial), BU(arb, torsional), BU(arb, conical)))
+        for (int k = 0; k < 2; k++)
+            if (kc_add_torsion(c, k == 0 ? "arb_park_FL" : "arb_park_FR", c->chassis, half[k], yaxis, xref, 1.0) < 0)
+                return -1;
     if (build_corner(c, v, 1, half[0], rack, &corners[0], &steer->tie_rod[0], &steer->drop_link[0])) return -1;
     if (build_corner(c, v, -1, half[1], rack, &corners[1], &steer->tie_rod[1], &steer->drop_link[1])) return -1;
     return 0;

@@ -225,7 +225,6 @@ void kc_sys_apply(KcSystem *s, const double *dx, double scale)
             if (any) {
                 m3_exp(e, th);
                 m3_mul(body->R, e, body->R);
-                m3_orthonormalize(body->R);
             }
         } else if (body->kind == KC_BODY_TABLE) {
             int any = 0;
@@ -258,6 +257,9 @@ void kc_sys_restore(KcSystem *s, const KcSysSnapshot *snap)
 
 void kc_sys_commit(KcSystem *s)
 {
+    /* Products of rotations drift from orthonormal by round-off; once per accepted step is enough. */
+    for (int b = 0; b < s->nbody; b++)
+        if (s->body[b].kind == KC_BODY_FREE) m3_orthonormalize(s->body[b].R);
     for (int e = 0; e < s->nel; e++) kc_element_commit(&s->el[e], s->body);
 }
 
