@@ -126,11 +126,14 @@ int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, char *msg, s
         double lam = step_limit(s, sv->dx);
         kc_sys_apply(s, sv->dx, lam);
         it++;
-        if (lam == 1.0 && sv->contraction_ok && max_body_step(s, sv->dx) <= opt->step_tol) {
-            /* A step this small from a tangent known to contract fast leaves an error far below
-             * it: accept without another residual evaluation. */
+        int small = max_body_step(s, sv->dx) <= opt->step_tol;
+        /* The residual after a step from factors measured to contract by rho is about rho times the
+         * one before: far enough below the tolerance, it need not be evaluated (every 16th solve still
+         * checks, which keeps rho current). */
+        int predicted_ok = sv->rho * rn < 0.1 * opt->tol && (sv->solves & 15) != 0;
+        if (lam == 1.0 && sv->contraction_ok && (small || predicted_ok)) {
             for (int i = 0; i < n; i++) sv->step_dx[i] += sv->dx[i];
-            rn = 0.0;
+            rn = small ? 0.0 : sv->rho * rn;
             converged = 1;
             break;
         }
@@ -163,12 +166,15 @@ int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, char *msg, s
             }
             fresh = 0;
             sv->contraction_ok = 0;
+            sv->rho = 1.0;
         } else if (rn_new < opt->contraction * rn) {
             sv->contraction_ok = 1;
+            sv->rho = rn > 0.0 ? rn_new / rn : 1.0;
         } else {
             /* The stale tangent contracts too slowly: refresh it; undo the step if it made things worse. */
             sv->lu_valid = 0;
             sv->contraction_ok = 0;
+            sv->rho = 1.0;
             if (!(rn_new < rn)) {
                 kc_sys_restore(s, &before);
                 kc_sys_residual(s, sv->r);

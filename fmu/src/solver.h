@@ -21,6 +21,7 @@ typedef struct KcSolver {
     int have_prev;                         /* 0, 1 or 2 previous increments known */
     int predicted;                         /* step_dx already holds the predictor's move */
     int contraction_ok;                    /* the current factors were seen to contract fast */
+    double rho;                            /* their last measured contraction (|r| after / before a step) */
     /* statistics */
     int iterations;                        /* last solve */
     double residual;                       /* last solve: max |r| */
