@@ -198,7 +198,13 @@ int kc_macpherson_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner co
     int rack = kc_add_body(c, "rack", rack_ref);
     if (rack < 0) return -1;
     steer->rack = rack;
-    steer->housing = kc_add_prismatic(c, "rack_housing", c->chassis, rack, rack_ref, yaxis);
+    /* The housing on its mounts: a bushing free along the rack axis (the slide is the drive's), or
+     * an ideal prismatic joint. The housing's own axial give is lumped into the column. */
+    if (kc_is_compliant(c, BU(rack_mounts, radial), BU(rack_mounts, torsional), BU(rack_mounts, conical), 0.0))
+        steer->housing = kc_add_bushing(c, "rack_mounts", c->chassis, rack, rack_ref, yaxis, 0.0, BU(rack_mounts, radial),
+                                        BU(rack_mounts, torsional), BU(rack_mounts, conical), 0.0);
+    else
+        steer->housing = kc_add_prismatic(c, "rack_housing", c->chassis, rack, rack_ref, yaxis);
     steer->drive = kc_add_rack_drive(c, "steering_column", c->chassis, rack, rack_ref, yaxis,
                                      v->front_steering_column_rate, steer->travel_per_rad,
                                      v->front_steering_assist_force, v->front_steering_assist_torque);
