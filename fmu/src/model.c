@@ -103,7 +103,7 @@ int kc_model_initialize(KcModel *m, double t_start, const char *resource_dir, co
     apply_inputs(m);
     KcSolverOptions opt = solver_options(m);
     opt.max_iterations = opt.max_iterations < 200 ? 200 : opt.max_iterations; /* settling from design */
-    if (kc_solve(&m->veh.sys, &m->solver, &opt, err, sizeof err) != 0) {
+    if (kc_solve(&m->veh.sys, &m->solver, &opt, 0, err, sizeof err) != 0) {
         kc_log(log, KC_ERROR, "vehicle file '%s': the vehicle cannot settle to static equilibrium on the rig: %s",
                path, err);
         return KC_ERROR;
@@ -156,7 +156,7 @@ int kc_model_do_step(KcModel *m, double t_end, const KcLog *log)
 
     char err[512];
     KcSolverOptions opt = solver_options(m);
-    int rc = kc_solve(&m->veh.sys, &m->solver, &opt, err, sizeof err);
+    int rc = kc_solve(&m->veh.sys, &m->solver, &opt, &saved, err, sizeof err);
     if (rc != 0) {
         kc_sys_restore(&m->veh.sys, &saved);
         m->rig = saved_rig;

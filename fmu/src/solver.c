@@ -83,11 +83,13 @@ static void describe(KcSystem *s, int i, double value, const char *what, char *m
              name, e >= 0 ? s->el[e].name : "none");
 }
 
-int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, char *msg, size_t msglen)
+int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, const KcSysSnapshot *restore_to, char *msg,
+             size_t msglen)
 {
     const int n = s->ndof;
-    KcSysSnapshot start, before;
-    kc_sys_snapshot(s, &start);
+    KcSysSnapshot own, before;
+    const KcSysSnapshot *start = restore_to;
+    if (!start) { kc_sys_snapshot(s, &own); start = &own; }
     if (sv->n != n) { sv->n = n; kc_solver_invalidate(sv); }
     if (!sv->predicted) for (int i = 0; i < n; i++) sv->step_dx[i] = 0.0;
     sv->predicted = 0;
@@ -102,7 +104,7 @@ int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, char *msg, s
             char what[96];
             snprintf(what, sizeof what, "no equilibrium after %d iterations", it);
             describe(s, worst, rn, what, msg, msglen);
-            kc_sys_restore(s, &start);
+            kc_sys_restore(s, start);
             sv->lu_valid = 0;
             return 1;
         }
@@ -113,7 +115,7 @@ int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, char *msg, s
             if (sing >= 0) {
                 describe(s, sing, 0.0, "singular equilibrium equations (the linkage is not determinate)",
                          msg, msglen);
-                kc_sys_restore(s, &start);
+                kc_sys_restore(s, start);
                 return -1;
             }
             lu_profile(sv->lu, n, KC_MAX_DOF, sv->lstart, sv->uend);
@@ -122,7 +124,7 @@ int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, char *msg, s
         }
         for (int i = 0; i < n; i++) sv->dx[i] = -sv->r[i];
         lu_solve_profile(sv->lu, n, KC_MAX_DOF, sv->piv, sv->lstart, sv->uend, sv->dx);
-        kc_sys_snapshot(s, &before);
+        if (fresh) kc_sys_snapshot(s, &before); /* only a fresh step may backtrack; a stale one undoes by -dx */
         double lam = step_limit(s, sv->dx);
         kc_sys_apply(s, sv->dx, lam);
         it++;
@@ -170,13 +172,15 @@ int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, char *msg, s
         } else if (rn_new < opt->contraction * rn) {
             sv->contraction_ok = 1;
             sv->rho = rn > 0.0 ? rn_new / rn : 1.0;
+        } else if (rn_new <= opt->tol) {
+            /* Converged: a poor ratio between residuals this small is round-off, not a stale tangent. */
         } else {
             /* The stale tangent contracts too slowly: refresh it; undo the step if it made things worse. */
             sv->lu_valid = 0;
             sv->contraction_ok = 0;
             sv->rho = 1.0;
             if (!(rn_new < rn)) {
-                kc_sys_restore(s, &before);
+                kc_sys_apply(s, sv->dx, -lam);
                 kc_sys_residual(s, sv->r);
                 rn_new = max_abs(sv->r, n, &worst);
                 lam = 0.0;

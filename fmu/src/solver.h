@@ -40,8 +40,10 @@ void kc_solver_invalidate(KcSolver *sv);
 
 /* Solves for equilibrium from the system's current state. On success returns 0 and leaves the
  * system at equilibrium. On failure returns > 0 (no convergence) or < 0 (singular tangent),
- * restores the starting state and writes a message naming the worst residual and its element. */
-int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, char *msg, size_t msglen);
+ * restores restore_to (or, when it is null, the starting state) and writes a message naming the
+ * worst residual and its element. */
+int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, const KcSysSnapshot *restore_to, char *msg,
+             size_t msglen);
 
 /* Applies the last solve's increment scaled by `scale` as a predictor for the next one. */
 void kc_solver_predict(KcSystem *s, KcSolver *sv, double scale);
