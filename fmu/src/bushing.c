@@ -81,16 +81,6 @@ void kc_inline_spring_eval(KcElement *e, const KcBody *bi, const KcBody *bj, dou
     }
 }
 
-static double slide(const KcElement *e, const KcBody *bi, const KcBody *bj, double a[3], double xj[3])
-{
-    double xi[3], d[3];
-    kc_body_point(bi, e->ri, xi);
-    kc_body_point(bj, e->rj, xj);
-    m3_mul_vec(a, bi->R, e->ai);
-    v3_sub(d, xj, xi);
-    return v3_dot(d, a);
-}
-
 static double dahl(const KcElement *e, double s)
 {
     double fc = e->k, sigma = e->w, ds = s - e->slide_n;
@@ -102,7 +92,7 @@ static double dahl(const KcElement *e, double s)
 void kc_friction_eval(KcElement *e, const KcBody *bi, const KcBody *bj, double w[12], int want_results)
 {
     double a[3], xj[3], F[3];
-    double s = slide(e, bi, bj, a, xj);
+    double s = kc_element_slide(e, bi, bj, a, xj);
     double f = dahl(e, s);
     v3_scale(F, a, -f); /* on j: against an increase of the slide */
     kc_wrench_add(&w[6], bj->p, xj, F);
@@ -117,7 +107,7 @@ void kc_friction_eval(KcElement *e, const KcBody *bi, const KcBody *bj, double w
 void kc_friction_commit(KcElement *e, const KcBody *bi, const KcBody *bj)
 {
     double a[3], xj[3];
-    double s = slide(e, bi, bj, a, xj);
+    double s = kc_element_slide(e, bi, bj, a, xj);
     e->force_n = dahl(e, s);
     e->slide_n = s;
 }

@@ -79,3 +79,13 @@ double kc_stop_force(double d, double k, double w)
     if (d < w) return 0.5 * k * d * d / w;
     return k * (d - 0.5 * w);
 }
+
+double kc_element_slide(const KcElement *e, const KcBody *bi, const KcBody *bj, double a[3], double xj[3])
+{
+    double xi[3], d[3];
+    kc_body_point(bi, e->ri, xi);
+    kc_body_point(bj, e->rj, xj);
+    m3_mul_vec(a, bi->R, e->ai);
+    v3_sub(d, xj, xi);
+    return v3_dot(d, a);
+}

@@ -89,6 +89,10 @@ int kc_element_rows(int kind);
 /* After an accepted step: elements with history (friction) take the current state as committed. */
 void kc_element_commit(KcElement *e, const KcBody *bodies);
 
+/* Coordinate of point rj of body j along the line of body i through ri along ai; also gives the
+ * line's direction a and the point x_j (world). */
+double kc_element_slide(const KcElement *e, const KcBody *bi, const KcBody *bj, double a[3], double xj[3]);
+
 /* Smooth one-sided stop force for penetration d: 0 for d <= 0, k d^2 / (2 w) up to w, then linear. */
 double kc_stop_force(double d, double k, double w);
 

@@ -13,12 +13,8 @@ int kc_rack_drive_rows(const KcElement *e)
 
 double kc_rack_drive_slide(const KcElement *e, const KcBody *bi, const KcBody *bj)
 {
-    double xi[3], xj[3], a[3], d[3];
-    kc_body_point(bi, e->ri, xi);
-    kc_body_point(bj, e->rj, xj);
-    m3_mul_vec(a, bi->R, e->ai);
-    v3_sub(d, xj, xi);
-    return v3_dot(d, a);
+    double a[3], xj[3];
+    return kc_element_slide(e, bi, bj, a, xj);
 }
 
 static double column_torque(const KcElement *e, double s)
