@@ -9,6 +9,7 @@ numbered channels in engineering units::
 
     with VirtualKCTestRig() as rig:
         result = rig.run(bounce_schedule())
+        lateral = rig.run(CreateKCTest("1.1"))   # a row of workbooks/KC_TestSpec.xlsx
     toe = result.get_channel("FL toe")          # deg, also get_channel(4) or "FrontLHwheeltoeindeg"
     print(bounce_metrics(result))
 """
@@ -20,6 +21,7 @@ from .errors import ChannelError, FmuError, KcrigError, ScheduleError, VehicleFi
 from .result import KCResult
 from .rig import VirtualKCTestRig
 from .schedule import Schedule, Segment
+from .testspec import CreateKCTest, KCTest, TestSpecError, list_tests, run_test
 from .vehicle import Vehicle, load_vehicle
 
 _logging.getLogger(__name__).addHandler(_logging.NullHandler())  # the application decides what is shown
@@ -28,15 +30,20 @@ __all__ = [
     "CHANNELS",
     "Channel",
     "ChannelError",
+    "CreateKCTest",
     "FmuError",
     "KCResult",
+    "KCTest",
     "KcrigError",
     "Schedule",
     "ScheduleError",
     "Segment",
+    "TestSpecError",
     "Vehicle",
     "VehicleFileError",
     "VirtualKCTestRig",
     "channel_table",
+    "list_tests",
     "load_vehicle",
+    "run_test",
 ]

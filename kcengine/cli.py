@@ -81,6 +81,30 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_list(args: argparse.Namespace) -> int:
+    from .testspec import list_tests
+
+    for number, name in list_tests(args.workbook).items():
+        print(f"{number:>6}  {name}")
+    return 0
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from . import resultfiles
+    from .testspec import CreateKCTest
+
+    tests = [CreateKCTest(no, workbook=args.workbook) for no in args.tests]  # all validated before any run
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    with VirtualKCTestRig(args.fmu, vehicle=args.vehicle) as rig:
+        for k, test in enumerate(tests, 1):
+            result = rig.run(test)
+            path = out / f"test_{test.test_no}.{args.format}"
+            resultfiles.save(result, path)
+            print(f"[{k}/{len(tests)}] {test.test_no} {test.name}: {len(result.time)} samples -> {path}")
+    return 0
+
+
 def _cmd_channels(args: argparse.Namespace) -> int:
     frame = CHANNELS.to_dataframe()
     if args.csv:
@@ -110,6 +134,18 @@ def build_parser() -> argparse.ArgumentParser:
         "--period", type=float, default=45.0, help="bounce and roll cycle period in s (default: 45)"
     )
     demo.set_defaults(func=_cmd_demo)
+    lst = sub.add_parser("list", help="list the tests of a test-spec workbook")
+    lst.add_argument("workbook", type=Path, nargs="?", default=None,
+                     help="workbook (default: workbooks/KC_TestSpec.xlsx)")
+    lst.set_defaults(func=_cmd_list)
+    run = sub.add_parser("run", help="run tests of a test-spec workbook and write their results")
+    run.add_argument("workbook", type=Path, help="test-spec workbook (.xlsx)")
+    run.add_argument("--tests", nargs="+", required=True, help="test numbers, e.g. 1.1 4.1 5.1")
+    run.add_argument("--out", default="out", help="folder for the result files (default: out)")
+    run.add_argument("--format", default="csv", choices=["csv", "xml", "mat", "mf4"], help="result file format")
+    run.add_argument("--fmu", type=Path, default=None, help="FMU file (default: fmu/build/VirtualKCRig.fmu)")
+    run.add_argument("--vehicle", type=Path, default=None, help="vehicle file (default: the FMU's example)")
+    run.set_defaults(func=_cmd_run)
     channels = sub.add_parser("channels", help="print the channel table")
     channels.add_argument("--csv", action="store_true", help="print as CSV")
     channels.set_defaults(func=_cmd_channels)

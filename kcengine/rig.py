@@ -25,7 +25,7 @@ import os
 import shutil
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Self
+from typing import TYPE_CHECKING, Any, Self
 
 import numpy as np
 from fmpy import extract, read_model_description
@@ -56,6 +56,9 @@ from .variables import (
     default_fmu_path,
 )
 from .vehicle import Vehicle, load_vehicle
+
+if TYPE_CHECKING:
+    from .testspec import KCTest
 
 __all__ = ["MODEL_IDENTIFIER", "VirtualKCTestRig"]
 
@@ -316,14 +319,19 @@ class VirtualKCTestRig:
         """Run the set-up only (see :func:`kcengine.schedules.setup_schedule`)."""
         return self.run(setup_schedule(sample_rate, duration_s))
 
-    def run(self, schedule: Schedule, record_inputs: bool = False) -> KCResult:
-        """Run ``schedule`` from a freshly reset FMU and return the recorded channels.
+    def run(self, schedule: Schedule | KCTest, record_inputs: bool = False) -> KCResult:
+        """Run ``schedule`` (or a test read from the workbook with ``CreateKCTest``) from a freshly
+        reset FMU and return the recorded channels.
 
         ``record_inputs=True`` also reads back every input from the FMU after each step into
         ``result.inputs`` (SI), to check what the model was given.
         """
         if self._unzipdir is None:
             raise KcrigError("VirtualKCTestRig.run: the rig is closed")
+        from .testspec import KCTest, run_test  # the test-spec layer builds on the rig, not the other way
+
+        if isinstance(schedule, KCTest):
+            return run_test(self, schedule, record_inputs=record_inputs)
         if not isinstance(schedule, Schedule):
             raise ScheduleError("schedule", "a kcengine.Schedule", type(schedule).__name__)
         schedule.validate(self.catalog)

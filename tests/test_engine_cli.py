@@ -63,3 +63,19 @@ def test_python_dash_m_entry_point():
     )
     assert run.returncode == 0, run.stderr
     assert "FrontLHwheeltoeindeg" in run.stdout
+
+
+def test_cli_list_and_run_workbook_tests(tmp_path, capsys):
+    from kcengine import KCResult
+    from kcengine.cli import main as cli_main
+
+    assert cli_main(["list"]) == 0
+    listed = capsys.readouterr().out
+    assert "1.1" in listed and "5.1" in listed
+    out = tmp_path / "results"
+    assert cli_main(["run", "workbooks/KC_TestSpec.xlsx", "--tests", "4.1", "--out", str(out), "--format", "xml"]) == 0
+    result = KCResult.load_xml(out / "test_4.1.xml")
+    assert result.metadata["test_no"] == "4.1" and len(result.time) > 100
+    # An unknown test number fails before anything runs, with the valid numbers in the message.
+    assert cli_main(["run", "workbooks/KC_TestSpec.xlsx", "--tests", "99.9", "--out", str(out)]) == 1
+    assert "1.1" in capsys.readouterr().err
