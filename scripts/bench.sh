@@ -4,4 +4,5 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 bash scripts/bootstrap.sh
-exec .venv/bin/python benchmarks/bench_fmu.py "$@"
+.venv/bin/python benchmarks/bench_fmu.py "$@"
+exec .venv/bin/python benchmarks/bench_suite.py
