@@ -174,7 +174,7 @@ int kc_macpherson_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner co
     /* Anti-roll bar halves: each pivots on the body about the bar axis (a line parallel to y
      * through arb_pivot and its mirror image), through its body bushing and the bar centre. */
     int half[2];
-    double yaxis[3] = {0.0, 1.0, 0.0}, xref[3] = {1.0, 0.0, 0.0};
+    double yaxis[3] = {0.0, 1.0, 0.0};
     for (int k = 0; k < 2; k++) {
         int side = k == 0 ? 1 : -1;
         char nm[KC_NAME_LEN];
@@ -190,7 +190,7 @@ int kc_macpherson_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner co
                       : kc_add_revolute(c, nm, c->chassis, half[k], piv, yaxis);
         if (idx < 0) return -1;
     }
-    if (kc_add_torsion(c, "anti_roll_bar_F", half[0], half[1], yaxis, xref,
+    if (kc_add_torsion(c, "anti_roll_bar_F", half[0], half[1], yaxis,
                        v->front_anti_roll_bar_torsional_rate) < 0) return -1;
 
     /* Rack: slides in its housing on the body, driven by the column, pinion and assist. */
@@ -213,7 +213,7 @@ int kc_macpherson_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner co
      * parked (compliant bushings have a torsional rate of their own). */
     if (!kc_is_compliant(c, BU(arb, axial), BU(arb, radial), BU(arb, torsional), BU(arb, conical)))
         for (int k = 0; k < 2; k++)
-            if (kc_add_torsion(c, k == 0 ? "arb_park_FL" : "arb_park_FR", c->chassis, half[k], yaxis, xref, 1.0) < 0)
+            if (kc_add_torsion(c, k == 0 ? "arb_park_FL" : "arb_park_FR", c->chassis, half[k], yaxis, 1.0) < 0)
                 return -1;
     if (build_corner(c, v, 1, half[0], rack, &corners[0], &steer->tie_rod[0], &steer->drop_link[0])) return -1;
     if (build_corner(c, v, -1, half[1], rack, &corners[1], &steer->tie_rod[1], &steer->drop_link[1])) return -1;

@@ -113,13 +113,11 @@ int kc_add_spring(KcBuildContext *c, const char *name, int bi, int bj, const dou
     return add(c, &e);
 }
 
-int kc_add_torsion(KcBuildContext *c, const char *name, int bi, int bj, const double axis[3], const double ref[3],
-                   double k)
+int kc_add_torsion(KcBuildContext *c, const char *name, int bi, int bj, const double axis[3], double k)
 {
     /* A bushing with only a torsional rate: its twist is the axial part of the relative rotation
      * (log map), exact gradient and all, so bar and beam stay conservative and mirror-symmetric
      * when their ends also tilt in compliant bushings. */
-    (void)ref;
     double x[3];
     v3_copy(x, c->sys->body[bi].p);
     return kc_add_bushing(c, name, bi, bj, x, axis, 0.0, 0.0, k, 0.0, 0.0);

@@ -42,9 +42,8 @@ int kc_add_inline(KcBuildContext *c, const char *name, int bi, int bj, const dou
 int kc_add_distance(KcBuildContext *c, const char *name, int bi, int bj, const double xi[3], const double xj[3]);
 int kc_add_spring(KcBuildContext *c, const char *name, int bi, int bj, const double xi[3], const double xj[3],
                   int law, double k, double L0, double w);
-/* Torsion spring between i and j about axis (rate k, N.m/rad); ref is unused (kept for callers). */
-int kc_add_torsion(KcBuildContext *c, const char *name, int bi, int bj, const double axis[3], const double ref[3],
-                   double k);
+/* Torsion spring between i and j about axis (rate k, N.m/rad). */
+int kc_add_torsion(KcBuildContext *c, const char *name, int bi, int bj, const double axis[3], double k);
 /* Stand-still tyre; rates: longitudinal, lateral, vertical (N/m), lean, -, yaw (N.m/rad). Also adds
  * the corner's hub-clamp load element; returns the tyre's index (the hub load is the next one). */
 int kc_add_tyre(KcBuildContext *c, const char *name, int carrier, int side, const double wc[3],

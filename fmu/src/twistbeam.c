@@ -76,8 +76,8 @@ int kc_twistbeam_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner cor
         corner->carrier = arm[k];
         v3_copy(corner->wc_design, wc);
     }
-    double yaxis[3] = {0.0, 1.0, 0.0}, xref[3] = {1.0, 0.0, 0.0};
-    if (kc_add_torsion(c, "twist_beam_R", arm[0], arm[1], yaxis, xref, v->rear_twist_beam_torsional_rate) < 0)
+    double yaxis[3] = {0.0, 1.0, 0.0};
+    if (kc_add_torsion(c, "twist_beam_R", arm[0], arm[1], yaxis, v->rear_twist_beam_torsional_rate) < 0)
         return -1;
     return 0;
 }
