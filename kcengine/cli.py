@@ -105,6 +105,24 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_metrics(args: argparse.Namespace) -> int:
+    from . import resultfiles
+
+    try:
+        result = resultfiles.load(args.result)
+    except OSError as exc:
+        print(f"kcrig metrics: error: {args.result}: {exc.strerror or exc}", file=sys.stderr)
+        return 1
+    frame = result.metrics()
+    if frame.empty:
+        print(f"{args.result}: no metrics (test {result.metadata.get('test_no', '?')}, phases "
+              f"{', '.join(result.phases) or 'none'})")
+        return 0
+    with pd.option_context("display.max_rows", None, "display.width", 250, "display.max_colwidth", 120):
+        print(frame.to_string(index=False, float_format=_format_value, na_rep="NaN"))
+    return 0
+
+
 def _cmd_channels(args: argparse.Namespace) -> int:
     frame = CHANNELS.to_dataframe()
     if args.csv:
@@ -146,6 +164,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--fmu", type=Path, default=None, help="FMU file (default: fmu/build/VirtualKCRig.fmu)")
     run.add_argument("--vehicle", type=Path, default=None, help="vehicle file (default: the FMU's example)")
     run.set_defaults(func=_cmd_run)
+    met = sub.add_parser("metrics", help="print the K&C metrics of a result file (csv, xml, mat or mf4)")
+    met.add_argument("result", type=Path, help="result file")
+    met.set_defaults(func=_cmd_metrics)
     channels = sub.add_parser("channels", help="print the channel table")
     channels.add_argument("--csv", action="store_true", help="print as CSV")
     channels.set_defaults(func=_cmd_channels)

@@ -353,6 +353,15 @@ class KCResult:
 
         return read_mdf(path, cls)
 
+    # ------------------------------------------------------------------ metrics
+    def metrics(self) -> pd.DataFrame:
+        """The K&C metrics of the standard test this result is of (:func:`kcengine.metrics.standard_metrics`):
+        chosen by the metadata ``test_no``, else by the phases; columns metric, location, value, unit,
+        description (NaN where the test that yields a metric was not run)."""
+        from .metrics import standard_metrics
+
+        return standard_metrics(self)
+
 
 def _fmt_num(value: float | None) -> str:
     return "" if value is None else f"{value:.10g}"
