@@ -150,6 +150,8 @@ class VirtualKCTestRig:
         else:
             self.vehicle = None
         self.parameters = self._check_parameters(parameters or {})
+        self._setup_cache: dict[tuple, tuple] = {}
+        self._setup_reused = False
 
         self._plan_io()
         try:
@@ -266,6 +268,7 @@ class VirtualKCTestRig:
         self._par_str = StringBlock(fmu, [self._vehicle_var.value_reference] if self._vehicle_var else [])
 
     def _free_instance(self) -> None:
+        self._clear_setup_cache()  # saved states belong to the instance
         fmu, self._fmu = self._fmu, None
         if fmu is not None:
             with contextlib.suppress(Exception):
@@ -377,11 +380,37 @@ class VirtualKCTestRig:
         started = _dt.datetime.now(_dt.UTC)
         self._needs_reset = True
         try:
-            self._initialize(schedule, real_in, int_in, bool_in, outputs, recorded_inputs)
-            self._stepping = True
-            self._step_loop(
-                times, h, real_in, int_in, bool_in, int_changes, bool_changes, outputs, recorded_inputs
-            )
+            loop_args = (times, h, real_in, int_in, bool_in, int_changes, bool_changes, outputs, recorded_inputs)
+            k_setup = self._setup_steps(schedule)
+            key = self._setup_key(schedule, real_in, int_in, bool_in, k_setup, record_inputs) if k_setup else None
+            cached = self._setup_cache.get(key) if key is not None else None
+            if cached is not None:
+                # The same vehicle, parameters and set-up as an earlier run: continue from the state
+                # saved after its set-up instead of settling again.
+                state, prefix_out, prefix_in = cached
+                fmi_call(self.log, "fmi2SetFMUstate", self._fmu.setFMUstate, state, time=float(times[k_setup]))
+                for t, arr in prefix_out.items():
+                    outputs[t][: k_setup + 1] = arr
+                if recorded_inputs is not None and prefix_in is not None:
+                    for t, arr in prefix_in.items():
+                        recorded_inputs[t][: k_setup + 1] = arr
+                self._setup_reused = True
+                self._stepping = True
+                self._step_loop(*loop_args, first=k_setup)
+            else:
+                self._setup_reused = False
+                self._initialize(schedule, real_in, int_in, bool_in, outputs, recorded_inputs)
+                self._stepping = True
+                if key is not None:
+                    self._step_loop(*loop_args, first=0, end=k_setup)
+                    state = fmi_call(self.log, "fmi2GetFMUstate", self._fmu.getFMUstate, time=float(times[k_setup]))
+                    self._setup_cache[key] = (
+                        state,
+                        {t: arr[: k_setup + 1].copy() for t, arr in outputs.items()},
+                        None if recorded_inputs is None
+                        else {t: arr[: k_setup + 1].copy() for t, arr in recorded_inputs.items()},
+                    )
+                self._step_loop(*loop_args, first=k_setup if key is not None else 0)
             self._stepping = False
             fmi_call(self.log, "fmi2Terminate", self._fmu.terminate, time=float(times[-1]))
         except FmuError as exc:
@@ -390,6 +419,30 @@ class VirtualKCTestRig:
                 self._free_instance()
             raise
         return self._make_result(schedule, started, outputs, recorded_inputs, self.log.since(run_mark))
+
+    @staticmethod
+    def _setup_steps(schedule: Schedule) -> int:
+        """Number of steps of the schedule's "setup" phase when it starts the schedule, else 0."""
+        phase = schedule.phases.get("setup") if schedule.phases else None
+        if phase is None or abs(phase[0] - schedule.start_time) > 1e-12:
+            return 0
+        k = int(round((phase[1] - schedule.start_time) / schedule.step_size))
+        return k if 0 < k < schedule.n_steps else 0
+
+    @staticmethod
+    def _setup_key(schedule, real_in, int_in, bool_in, k: int, record_inputs: bool) -> tuple:
+        """What decides the state after the set-up: its inputs sample by sample and its time grid."""
+        rows = slice(0, k + 1)
+        return (schedule.start_time, schedule.step_size, k, record_inputs,
+                real_in[rows].tobytes(), int_in[rows].tobytes(), bool_in[rows].tobytes())
+
+    def _clear_setup_cache(self) -> None:
+        fmu, cache = self._fmu, getattr(self, "_setup_cache", {})
+        for state, _, _ in cache.values():
+            if fmu is not None:
+                with contextlib.suppress(Exception):
+                    fmu.freeFMUstate(state)
+        self._setup_cache = {}
 
     def _prepare_instance(self) -> None:
         claim_logger()
@@ -409,7 +462,8 @@ class VirtualKCTestRig:
         fmu = self._fmu
         log = self.log
         t0 = schedule.start_time
-        fmi_call(log, "fmi2SetupExperiment", fmu.setupExperiment, None, t0, schedule.stop_time, time=t0)
+        # No stop time: a state saved after one run's set-up serves runs of any length.
+        fmi_call(log, "fmi2SetupExperiment", fmu.setupExperiment, None, t0, None, time=t0)
         if self._par_str.n:
             path = str(self.vehicle.path) if self.vehicle is not None else ""
             fmi_call(
@@ -439,18 +493,24 @@ class VirtualKCTestRig:
                 recorded_inputs[t][0] = fmi_call(log, block.get_name, block.get, time=t0)
 
     def _step_loop(
-        self, times, h, real_in, int_in, bool_in, int_changes, bool_changes, outputs, recorded_inputs
+        self, times, h, real_in, int_in, bool_in, int_changes, bool_changes, outputs, recorded_inputs,
+        first: int = 0, end: int | None = None,
     ):
-        """Steps 0 .. n-1: the C loop of :mod:`kcengine.native` when it can be used, else the Python one."""
+        """Steps first .. end-1 (default all): the C loop of :mod:`kcengine.native` when it can be
+        used, else the Python one."""
+        n = len(times) - 1
+        end = n if end is None else end
+        if first >= end:
+            return
         loop = self._native_plan(
             times, h, real_in, int_in, bool_in, int_changes, bool_changes, outputs, recorded_inputs
         )
         if loop is None:
             self._python_step_loop(
-                times, h, real_in, int_in, bool_in, int_changes, bool_changes, outputs, recorded_inputs
+                times, h, real_in, int_in, bool_in, int_changes, bool_changes, outputs, recorded_inputs, first, end
             )
         else:
-            self._native_step_loop(loop, times, real_in)
+            self._native_step_loop(loop, times, real_in, first, end)
 
     def _native_plan(
         self, times, h, real_in, int_in, bool_in, int_changes, bool_changes, outputs, recorded_inputs
@@ -495,16 +555,19 @@ class VirtualKCTestRig:
             gets,
         )
 
-    def _native_step_loop(self, loop: native.StepLoop, times: np.ndarray, real_in: np.ndarray) -> None:
-        """Run ``loop``; on fmi2Discard of a step retry it here (:meth:`_retry_step`) and resume."""
+    def _native_step_loop(
+        self, loop: native.StepLoop, times: np.ndarray, real_in: np.ndarray, first: int = 0, end: int | None = None
+    ) -> None:
+        """Run ``loop`` over steps first .. end-1; on fmi2Discard of a step retry it here
+        (:meth:`_retry_step`) and resume."""
         n = loop.n_steps
+        end = n if end is None else end
         get_names = [block.get_name for block in self._out.values()] + ["fmi2Get (inputs)"] * 3
         log = self.log
         t_list: list[float] | None = None
-        first = 0
-        while first < n:
+        while first < end:
             mark = log.count
-            report = loop.run(first, min(first + _NATIVE_CHUNK, n))
+            report = loop.run(first, min(first + _NATIVE_CHUNK, end))
             if not report.failed:
                 first = report.next_step
                 continue
@@ -536,7 +599,8 @@ class VirtualKCTestRig:
         return FmuError(function, status, t_list[k], messages, detail)
 
     def _python_step_loop(
-        self, times, h, real_in, int_in, bool_in, int_changes, bool_changes, outputs, recorded_inputs
+        self, times, h, real_in, int_in, bool_in, int_changes, bool_changes, outputs, recorded_inputs,
+        first: int = 0, end: int | None = None,
     ):
         fmu = self._fmu
         component = fmu.component
@@ -561,7 +625,7 @@ class VirtualKCTestRig:
         step_mark = log.count
         function = "fmi2SetReal"
         try:
-            for k in range(n):
+            for k in range(first, n if end is None else end):
                 k1 = k + 1
                 step_mark = log.count
                 function = "fmi2SetReal"
@@ -664,6 +728,7 @@ class VirtualKCTestRig:
             "fmu_version": self.fmu_version,
             "fmu_generation_tool": self.model_description.generationTool or "",
             "parameters": dict(self.parameters),
+            "setup_reused": self._setup_reused,
             "date": started.isoformat(timespec="seconds"),
             "setup_sample": lock_index,
             "fmu_warnings": warnings,
