@@ -21,7 +21,7 @@ from .errors import ChannelError, FmuError, KcrigError, ScheduleError, VehicleFi
 from .result import KCResult
 from .rig import VirtualKCTestRig
 from .schedule import Schedule, Segment
-from .testspec import CreateKCTest, KCTest, TestSpecError, list_tests, run_test
+from .testspec import CreateKCTest, KCTest, TestSpecError, list_tests, run_sequence, run_test
 from .vehicle import Vehicle, load_vehicle
 
 _logging.getLogger(__name__).addHandler(_logging.NullHandler())  # the application decides what is shown
@@ -45,5 +45,6 @@ __all__ = [
     "channel_table",
     "list_tests",
     "load_vehicle",
+    "run_sequence",
     "run_test",
 ]

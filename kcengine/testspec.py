@@ -1352,6 +1352,62 @@ def run_test(rig: VirtualKCTestRig, test: KCTest, record_inputs: bool = False) -
     return result
 
 
+def sequence_schedule(
+    tests: Sequence[KCTest],
+    setup: SetupValues | Mapping[str, float] | None = None,
+    catalog: VariableCatalog | None = None,
+) -> Schedule:
+    """Several tests chained in one run, state kept: the first test's set-up, then for each test a
+    hold (a sample for its switches and control matrix, one for its modes, then its hold time) and
+    its excitation. Phases are named ``"<test no> <phase>"``. All tests need the same sample rate.
+    """
+    if not tests:
+        raise TestSpecError(None, None, None, "at least one test", "none")
+    first = tests[0]
+    values = _setup_values(setup)
+    rate = first.sample_rate
+    segments, matrix = first._setup_part()
+    for t in tests:
+        t.validate(catalog)
+        if t.sample_rate != rate:
+            raise TestSpecError(None, None, "Sample rate", f"{rate:g} Hz, as test {first.test_no}",
+                                f"{t.sample_rate:g} Hz", test_no=t.test_no)
+        if t.excitation == "none":
+            continue
+        amps = t._amplitudes(values)
+        entries = {f"{c}.ctrl_{d}": float(getattr(t, f"ctrl_{d}_{c}")) for c in CORNERS for d in ("z", "roll", "pitch")}
+        dt = 1.0 / rate
+        # Switches and the control matrix first, then the modes: a controlled DOF must never see a
+        # matrix column that is still zero (its control equation would be empty).
+        segments.append(Segment(f"{t.test_no} hold", dt, {**t._initial_events(), **entries}))
+        segments.append(Segment(f"{t.test_no} hold", dt, t._test_modes()))
+        if t.hold_time > 2 * dt:
+            segments.append(Segment(f"{t.test_no} hold", t.hold_time - 2 * dt, {}))
+        for seg in _sweep_segments(t.phase, amps, t.cycle_time, t.cycles, t.waveform):
+            segments.append(Segment(f"{t.test_no} {seg.name}", seg.duration, seg.targets))
+    name = "sequence " + " ".join(t.test_no for t in tests)
+    try:
+        return Schedule.segments(segments, rate, initial=matrix, name=name, variables=catalog)
+    except ScheduleError as exc:
+        raise TestSpecError(None, None, None, "tests that chain into a valid schedule", str(exc)) from exc
+
+
+def run_sequence(rig: VirtualKCTestRig, tests: Sequence[KCTest], record_inputs: bool = False) -> KCResult:
+    """Run several tests as one chain of events (one set-up, state carried from test to test: the
+    settled position, stored references, friction and damping history). Each test starts with a hold:
+    one sample for its switches and control matrix, one for its modes, then its hold time. Set-up
+    values for relative
+    amplitudes come from the first test's set-up. Metadata gains ``sequence`` (the test numbers)."""
+    for t in tests:
+        t.validate(rig.catalog)
+    setup = None
+    if any(t.needs_setup_values for t in tests):
+        setup = SetupValues.from_result(rig.run(tests[0].setup_schedule()))
+    result = rig.run(sequence_schedule(tests, setup, catalog=rig.catalog), record_inputs=record_inputs)
+    result.metadata["sequence"] = [t.test_no for t in tests]
+    return result
+
+
 def _check_fields_match_columns() -> None:
     names = [f.name for f in dataclasses.fields(KCTest) if f.init]
     if names != list(COLUMNS):
