@@ -233,8 +233,7 @@ class KCResult:
             for key, value in self.metadata.items():
                 if key == "vehicle":
                     continue
-                text = value if isinstance(value, str) else json.dumps(value, default=str)
-                writer.writerow([f"#{key}", text])
+                writer.writerow([f"#{key}", json.dumps(value, default=str)])  # strings too: "4.1" stays text
             for name, (t0, t1) in self._phases.items():
                 writer.writerow(["#phase", name, repr(t0), repr(t1)])
             writer.writerow(["#channel", *(ch.number for ch in self._channels)])
@@ -244,7 +243,7 @@ class KCResult:
             writer.writerow(["time", *(ch.name for ch in self._channels)])
             writer.writerow(["s", *(ch.unit for ch in self._channels)])
             table = np.column_stack([self._time, self._data]) if self._data.size else self._time[:, None]
-            np.savetxt(f, table, delimiter=",", fmt="%.10g")
+            np.savetxt(f, table, delimiter=",", fmt="%.17g")  # 17 digits: every double reads back exactly
         return path
 
     @classmethod
@@ -364,7 +363,7 @@ class KCResult:
 
 
 def _fmt_num(value: float | None) -> str:
-    return "" if value is None else f"{value:.10g}"
+    return "" if value is None else repr(float(value))
 
 
 def _maybe_json(text: str) -> Any:

@@ -97,7 +97,7 @@ def test_csv_layout_readable_by_pandas(result, tmp_path):
     numbers = next(line for line in lines if line.startswith("#channel,")).split(",")
     offsets = next(line for line in lines if line.startswith("#setup_offset,")).split(",")
     assert numbers[1:] == ["2", "4", "10", "24", "121"]
-    assert offsets[1] == "740" and offsets[3] == "3000"  # aligned with their columns
+    assert float(offsets[1]) == 740.0 and float(offsets[3]) == 3000.0  # aligned with their columns
     frame = pd.read_csv(path, comment="#", header=[0, 1])
     assert frame.shape == (11, 6)
     assert frame[("FL Fz", "N")].iloc[0] == pytest.approx(3000.0)

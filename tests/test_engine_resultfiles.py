@@ -168,25 +168,25 @@ def test_save_and_load_dispatch_on_the_suffix(suffix, synthetic, tmp_path):
 
 
 def test_csv_through_save_and_load(real, tmp_path):
-    """CSV is KCResult.to_csv/read_csv: channels, numbers, units, offsets and phases come back;
-    values to the writer's 10 significant digits (exact for values that have no more)."""
+    """CSV is KCResult.to_csv/read_csv: channels, numbers, units, offsets and phases come back, and the
+    data bit for bit (17 significant digits); text metadata stays text ("4.1" is not a number)."""
     short = KCResult.from_channels(
         [0.0, 0.25, 0.5],
         {"FL toe": [0.125, -0.0, 1e-3], 10: [3000.5, 3001.0, 2999.75]},
         phases={"bounce": (0.0, 0.5)},
         setup_offsets={"FL Fz": 3000.25},
         vehicle_name="car",
-        metadata={"vehicle": "car", "schedule": "bounce", "sample_rate": 4.0},
+        metadata={"vehicle": "car", "schedule": "bounce", "sample_rate": 4.0, "test_no": "4.1"},
     )
     assert_same(resultfiles.load(resultfiles.save(short, tmp_path / "short.csv")), short)
     back = resultfiles.load(resultfiles.save(real, tmp_path / "real.csv"))
     assert back.channels == real.channels
-    np.testing.assert_allclose(back.time, real.time, rtol=1e-9)
+    np.testing.assert_array_equal(_bits(back.time), _bits(real.time))
     for ch in real.channels:
-        np.testing.assert_allclose(
-            back.get_channel(ch.number), real.get_channel(ch.number), rtol=1e-9, atol=1e-300
-        )
+        np.testing.assert_array_equal(_bits(back.get_channel(ch.number)), _bits(real.get_channel(ch.number)))
     assert back.setup_offsets.keys() == real.setup_offsets.keys()
+    for name, value in real.setup_offsets.items():
+        assert _bits(back.setup_offsets[name]) == _bits(value)
     assert back.phases == real.phases and back.vehicle_name == real.vehicle_name
 
 
