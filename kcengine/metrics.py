@@ -129,6 +129,28 @@ METRICS: dict[str, MetricInfo] = {
             "d(camber)/d(wheel travel) in the bounce test; + = top of the wheel outward as the wheel moves up",
         ),
         MetricInfo(
+            "recession",
+            "mm/m",
+            "d(wheel-centre x)/d(wheel travel) in the bounce test; + = the wheel centre moves forward in bump",
+        ),
+        MetricInfo(
+            "track change",
+            "mm/m",
+            "d(wheel-centre y, outward)/d(wheel travel) in the bounce test, per wheel; + = the wheel centre moves "
+            "outward in bump",
+        ),
+        MetricInfo(
+            "roll steer",
+            "deg/deg",
+            "d(toe)/d(table roll) in the roll test, per wheel; + = toe-in as the body rolls left side up",
+        ),
+        MetricInfo(
+            "roll camber",
+            "deg/deg",
+            "d(camber)/d(table roll) in the roll test, per wheel, camber relative to the body; + = top outward as "
+            "the body rolls left side up",
+        ),
+        MetricInfo(
             "wheel rate",
             "N/mm",
             "d(pad Fz)/d(wheel travel) in the bounce test: the suspension's vertical rate at the wheel centre "
@@ -286,6 +308,15 @@ def _optional(result: ResultLike, channel: str, mask: np.ndarray) -> np.ndarray 
         return 0.0
 
 
+def _slope_or_nan(result: ResultLike, x: np.ndarray, channel: str, mask: np.ndarray, window: tuple[float, float]) -> float:
+    """Slope of a channel against x over the window, or NaN when the result does not record it."""
+    try:
+        y = result.get_channel(channel)[mask]
+    except ChannelError:
+        return math.nan
+    return linear_gradient(x, y, window).slope
+
+
 def _contact_y_m(result: ResultLike, corner: str) -> np.ndarray:
     """Contact-point y of a corner in m (see :func:`roll_metrics`)."""
     try:
@@ -328,7 +359,9 @@ def bounce_metrics(
     rows: list[dict[str, object]] = []
     for c in CORNERS:
         if mask is None:
-            values = dict.fromkeys(("bump steer", "bump camber", "wheel rate", "ride rate"), math.nan)
+            values = dict.fromkeys(
+                ("bump steer", "bump camber", "recession", "track change", "wheel rate", "ride rate"), math.nan
+            )
         else:
             travel = result.get_channel(f"{c} wheel travel")[mask]
             fz = result.get_channel(f"{c} Fz")[mask]
@@ -340,11 +373,15 @@ def bounce_metrics(
                     travel, result.get_channel(f"{c} camber")[mask], window_mm
                 ).slope
                 * 1000.0,
+                "recession": _slope_or_nan(result, travel, f"{c} wheel centre x", mask, window_mm) * 1000.0,
+                "track change": (1.0 if c.endswith("L") else -1.0)
+                * _slope_or_nan(result, travel, f"{c} wheel centre y", mask, window_mm)
+                * 1000.0,
                 "wheel rate": linear_gradient(travel, fz, window_mm).slope,
                 "ride rate": -linear_gradient(table_z, fz, window_mm).slope,
             }
         rows += [_row(name, c, value) for name, value in values.items()]
-    order = ["bump steer", "bump camber", "wheel rate", "ride rate"]
+    order = ["bump steer", "bump camber", "recession", "track change", "wheel rate", "ride rate"]
     rows.sort(key=lambda r: (order.index(str(r["metric"])), CORNERS.index(str(r["location"]))))
     return _frame(rows)
 
@@ -380,6 +417,12 @@ def roll_metrics(
     rows.append(_row("roll stiffness", "total", total))
     share = 100.0 * stiffness["F"] / total if total and math.isfinite(total) else math.nan
     rows.append(_row("roll stiffness distribution", "F", share))
+    for name, channel in (("roll steer", "toe"), ("roll camber", "camber")):
+        for c in CORNERS:
+            value = math.nan
+            if mask is not None:
+                value = _slope_or_nan(result, result.get_channel("table roll")[mask], f"{c} {channel}", mask, window_deg)
+            rows.append(_row(name, c, value))
     return _frame(rows)
 
 

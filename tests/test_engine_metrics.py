@@ -100,7 +100,12 @@ def synthetic_bounce():
         values[f"{c} Fz"] = fz
         values[f"{c} toe"] = 0.1 + steer / 1000.0 * travel + hysteresis
         values[f"{c} camber"] = -0.5 + camber / 1000.0 * travel
+        values[f"{c} wheel centre x"] = RECESSION * travel / 1000.0  # mm per m of travel
+        values[f"{c} wheel centre y"] = (1.0 if c.endswith("L") else -1.0) * TRACK_CHANGE * travel / 1000.0
     return KCResult.from_channels(t, values, phases={"setup": (0.0, 0.09), "bounce": (0.09, t[-1])})
+
+
+RECESSION, TRACK_CHANGE = -12.5, 7.25  # mm/m: known answers
 
 
 def test_bounce_metrics_recover_the_known_gradients():
@@ -110,15 +115,18 @@ def test_bounce_metrics_recover_the_known_gradients():
     for c, expected in CORNER_COEFFS.items():
         for name, value in zip(("bump steer", "bump camber", "wheel rate", "ride rate"), expected):
             assert got[(name, c)] == pytest.approx(value, rel=1e-6), (name, c)
+        assert got[("recession", c)] == pytest.approx(RECESSION, rel=1e-9)
+        assert got[("track change", c)] == pytest.approx(TRACK_CHANGE, rel=1e-9)  # + outward on both sides
     units = dict(zip(frame.metric, frame.unit))
-    assert units == {"bump steer": "deg/m", "bump camber": "deg/m", "wheel rate": "N/mm", "ride rate": "N/mm"}
-    assert len(frame) == 16
+    assert units == {"bump steer": "deg/m", "bump camber": "deg/m", "recession": "mm/m", "track change": "mm/m",
+                     "wheel rate": "N/mm", "ride rate": "N/mm"}
+    assert len(frame) == 24
 
 
 def test_bounce_metrics_without_the_phase_are_nan():
     result = synthetic_bounce()
     frame = bounce_metrics(result, phase="not run")
-    assert frame["value"].isna().all() and len(frame) == 16
+    assert frame["value"].isna().all() and len(frame) == 24
 
 
 # ---------------------------------------------------------------------- roll metrics
@@ -137,7 +145,21 @@ def synthetic_roll(k_front=800.0, k_rear=500.0, with_contact_point=True):
             else:
                 values[f"{corner} wheel centre y"] = np.full(roll.size, 0.3)
                 values[f"{corner} wheel centre y setup"] = np.full(roll.size, y_mm - 0.3)
+            values[f"{corner} toe"] = 0.1 + ROLL_STEER * roll
+            values[f"{corner} camber"] = -0.5 + sign * ROLL_CAMBER * roll
     return KCResult.from_channels(t, values, phases={"roll": (0.1, t[-1])})
+
+
+ROLL_STEER, ROLL_CAMBER = 0.021, 0.35  # deg/deg: known answers
+
+
+def test_roll_steer_and_roll_camber_recover_the_known_gradients():
+    frame = roll_metrics(synthetic_roll())
+    got = {(row.metric, row.location): row.value for row in frame.itertuples()}
+    for c in ("FL", "FR", "RL", "RR"):
+        assert got[("roll steer", c)] == pytest.approx(ROLL_STEER, rel=1e-9)
+        sign = 1.0 if c.endswith("L") else -1.0
+        assert got[("roll camber", c)] == pytest.approx(sign * ROLL_CAMBER, rel=1e-9)
 
 
 @pytest.mark.parametrize("with_contact_point", [True, False])
