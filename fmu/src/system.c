@@ -166,12 +166,17 @@ static void element_genforce(KcSystem *s, KcElement *el, double gf[12], double g
 
 void kc_sys_tangent(KcSystem *s, double *A, int ld)
 {
+    /* Forward differences: the factors only steer Newton (the residual decides convergence), and a
+     * relative error of the order of the step (1e-6) costs nothing in contraction while halving the
+     * evaluations of a central difference. */
     const double h = s->fd_step > 0.0 ? s->fd_step : 1e-6;
     const double c = KC_CONSTRAINT_SCALE;
     for (int i = 0; i < s->ndof; i++) memset(&A[i * ld], 0, sizeof(double) * (size_t)s->ndof);
     for (int e = 0; e < s->nel; e++) {
         KcElement *el = &s->el[e];
         int bodies[2] = {el->bi, el->bj};
+        double g0[12], c0[5];
+        element_genforce(s, el, g0, c0);
         for (int side = 0; side < 2; side++) {
             if (bodies[side] < 0) continue;
             KcBody *b = &s->body[bodies[side]];
@@ -179,23 +184,20 @@ void kc_sys_tangent(KcSystem *s, double *A, int ld)
                 int col = b->dof[k];
                 if (col < 0) continue;
                 KcBody saved = *b;
-                double gp[12], gm[12], cp[5], cm[5];
+                double gp[12], cp[5];
                 kc_body_move(b, k, h);
                 element_genforce(s, el, gp, cp);
-                *b = saved;
-                kc_body_move(b, k, -h);
-                element_genforce(s, el, gm, cm);
                 *b = saved;
                 for (int t = 0; t < 2; t++) {
                     if (bodies[t] < 0) continue;
                     const KcBody *bt = &s->body[bodies[t]];
                     for (int m = 0; m < 6; m++) {
                         int row = bt->dof[m];
-                        if (row >= 0) A[row * ld + col] += (gp[6 * t + m] - gm[6 * t + m]) / (2.0 * h);
+                        if (row >= 0) A[row * ld + col] += (gp[6 * t + m] - g0[6 * t + m]) / h;
                     }
                 }
                 for (int q = 0; q < el->rows; q++) {
-                    double dg = (cp[q] - cm[q]) / (2.0 * h);
+                    double dg = (cp[q] - c0[q]) / h;
                     A[(el->row0 + q) * ld + col] += c * dg;  /* c G */
                     A[col * ld + el->row0 + q] += c * dg;    /* d(G^T lambda)/dmu = c G^T */
                 }
