@@ -317,15 +317,21 @@ def _slope_or_nan(result: ResultLike, x: np.ndarray, channel: str, mask: np.ndar
     return linear_gradient(x, y, window).slope
 
 
-def _contact_y_m(result: ResultLike, corner: str) -> np.ndarray:
-    """Contact-point y of a corner in m (see :func:`roll_metrics`)."""
+def _contact_m(result: ResultLike, corner: str, axis: str) -> np.ndarray:
+    """Contact-point x or y of a corner in m, ground axes; without the contact-point channel, the
+    wheel-centre position in vehicle axes (channel plus its set-up value), i.e. the contact point taken
+    below the wheel centre (see :func:`roll_metrics`)."""
     try:
-        return result.get_channel(f"{corner} contact point y") / 1000.0
+        return result.get_channel(f"{corner} contact point {axis}") / 1000.0
     except ChannelError:
-        wc_y = result.get_channel(f"{corner} wheel centre y") + result.get_channel(
-            f"{corner} wheel centre y setup"
+        wc = result.get_channel(f"{corner} wheel centre {axis}") + result.get_channel(
+            f"{corner} wheel centre {axis} setup"
         )
-        return wc_y / 1000.0
+        return wc / 1000.0
+
+
+def _contact_y_m(result: ResultLike, corner: str) -> np.ndarray:
+    return _contact_m(result, corner, "y")
 
 
 def _row(metric: str, location: str, value: float) -> dict[str, object]:
@@ -644,13 +650,7 @@ def steering_metrics(
 
 
 def _contact_x_m(result: ResultLike, corner: str) -> np.ndarray:
-    try:
-        return result.get_channel(f"{corner} contact point x") / 1000.0
-    except ChannelError:
-        wc_x = result.get_channel(f"{corner} wheel centre x") + result.get_channel(
-            f"{corner} wheel centre x setup"
-        )
-        return wc_x / 1000.0
+    return _contact_m(result, corner, "x")
 
 
 def pitch_metrics(

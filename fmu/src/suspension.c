@@ -39,6 +39,17 @@ static void init_element(KcElement *e, const char *name, int kind, int bi, int b
     e->bj = bj;
 }
 
+/* An element between a line of body i (through x_line along dir) and a point of body j; u: unit dir. */
+static void init_line_element(KcBuildContext *c, KcElement *e, const char *name, int kind, int bi, int bj,
+                              const double x_line[3], const double dir[3], const double x_point[3], double u[3])
+{
+    init_element(e, name, kind, bi, bj);
+    kc_local(c, bi, x_line, e->ri);
+    v3_normalize(u, dir);
+    m3_tmul_vec(e->ai, c->sys->body[bi].R, u);
+    kc_local(c, bj, x_point, e->rj);
+}
+
 int kc_add_ball(KcBuildContext *c, const char *name, int bi, int bj, const double x[3])
 {
     KcElement e;
@@ -88,14 +99,10 @@ int kc_add_inline(KcBuildContext *c, const char *name, int bi, int bj, const dou
 {
     KcElement e;
     double u[3], n1[3], n2[3];
-    init_element(&e, name, KC_EL_INLINE, bi, bj);
-    kc_local(c, bi, x_line, e.ri);
-    v3_normalize(u, dir);
+    init_line_element(c, &e, name, KC_EL_INLINE, bi, bj, x_line, dir, x_point, u);
     normals(u, n1, n2);
-    m3_tmul_vec(e.ai, c->sys->body[bi].R, u);
     m3_tmul_vec(e.e1, c->sys->body[bi].R, n1);
     m3_tmul_vec(e.e2, c->sys->body[bi].R, n2);
-    kc_local(c, bj, x_point, e.rj);
     return add(c, &e);
 }
 
@@ -224,11 +231,7 @@ int kc_add_inline_spring(KcBuildContext *c, const char *name, int bi, int bj, co
 {
     KcElement e;
     double u[3];
-    init_element(&e, name, KC_EL_INLINE_SPRING, bi, bj);
-    kc_local(c, bi, x_line, e.ri);
-    v3_normalize(u, dir);
-    m3_tmul_vec(e.ai, c->sys->body[bi].R, u);
-    kc_local(c, bj, x_point, e.rj);
+    init_line_element(c, &e, name, KC_EL_INLINE_SPRING, bi, bj, x_line, dir, x_point, u);
     e.k = rate;
     return add(c, &e);
 }
@@ -238,11 +241,7 @@ int kc_add_friction(KcBuildContext *c, const char *name, int bi, int bj, const d
 {
     KcElement e;
     double u[3], d[3];
-    init_element(&e, name, KC_EL_FRICTION, bi, bj);
-    kc_local(c, bi, x_line, e.ri);
-    v3_normalize(u, dir);
-    m3_tmul_vec(e.ai, c->sys->body[bi].R, u);
-    kc_local(c, bj, x_point, e.rj);
+    init_line_element(c, &e, name, KC_EL_FRICTION, bi, bj, x_line, dir, x_point, u);
     e.k = coulomb;
     e.w = stick_rate;
     v3_sub(d, x_point, x_line);
