@@ -14,7 +14,11 @@ raises :class:`~kcengine.errors.VehicleFileError` naming the key, with the C loa
 5. each key's value in schema order: wrong JSON type (number, string, vec3 = array of 3 numbers),
    a non-finite number (NaN or Infinity, which JSON does not have, or a number beyond a double),
    a number outside the schema range (range and unit in the message), an enum value not in the
-   list, a string too long.
+   list, a string too long, a force-deflection table (curve) that is not 2 to 32 pairs, whose
+   deflections or forces do not increase, or that does not pass through [0, 0].
+
+A curve's ``values`` entry is its pairs as written; its ``si`` entry the pairs in SI, a half table
+(first point [0, 0]) mirrored about zero as the FMU stores it; both are ``()`` when the key is absent.
 
 Geometry (whether the hardpoints assemble) is checked only by the FMU, in one implementation;
 ``check_assembly=True`` asks the FMU and turns its error into :class:`VehicleFileError`.
@@ -36,7 +40,7 @@ from typing import Any, Self
 
 from .errors import FmuError, VehicleFileError
 
-__all__ = ["UNIT_TO_SI", "SchemaKey", "Vehicle", "load_vehicle", "vehicle_schema"]
+__all__ = ["CURVE_POINTS", "CURVE_UNITS", "UNIT_TO_SI", "SchemaKey", "Vehicle", "load_vehicle", "vehicle_schema"]
 
 UNIT_TO_SI: Mapping[str, float] = MappingProxyType(
     {
@@ -54,13 +58,19 @@ UNIT_TO_SI: Mapping[str, float] = MappingProxyType(
 )
 """Factor from each file unit of the schema to SI (m, rad, N/m, N.m/rad, m/rev)."""
 
+CURVE_UNITS: Mapping[str, tuple[str, str]] = MappingProxyType({"mm->N": ("mm", "N"), "deg->N.m": ("deg", "N.m")})
+"""Units of a curve key: deflection unit -> force unit, each one of UNIT_TO_SI."""
+
+CURVE_POINTS = 32
+"""Pairs a force-deflection table of the file may have (C: KC_VEHICLE_CURVE_POINTS)."""
+
 
 @dataclass(frozen=True)
 class SchemaKey:
     """One row of the vehicle schema."""
 
     key: str
-    type: str  # string | number | vec3 | enum
+    type: str  # string | number | vec3 | enum | curve
     unit: str
     min: float | None
     max: float | None
@@ -85,10 +95,10 @@ def parse_schema(text: str, source: str = "vehicle_schema.csv") -> dict[str, Sch
         if type_.startswith("enum:"):
             choices = tuple(c.strip() for c in type_[5:].split("|") if c.strip())
             type_ = "enum"
-        if type_ not in ("string", "number", "vec3", "enum"):
+        if type_ not in ("string", "number", "vec3", "enum", "curve"):
             raise ValueError(f"{source}: key {key!r}: unknown type {row['type']!r}")
         unit = row["unit"].strip() or "-"
-        if unit not in UNIT_TO_SI:
+        if unit not in (CURVE_UNITS if type_ == "curve" else UNIT_TO_SI):
             raise ValueError(f"{source}: key {key!r}: unknown unit {unit!r}")
         if key in out:
             raise ValueError(f"{source}: key {key!r} listed twice")
@@ -243,8 +253,16 @@ def _describe_kind(spec: SchemaKey) -> str:
         return "a string"
     if spec.type == "enum":
         return "one of " + ", ".join(f"'{c}'" for c in spec.choices)
+    if spec.type == "curve":
+        return _describe_curve(spec)
     what = "a number" if spec.type == "number" else "an array of 3 numbers"
     return what + (f" in {unit}" if unit else "")
+
+
+def _describe_curve(spec: SchemaKey) -> str:
+    """What a curve key holds (C: describe_curve)."""
+    x_unit, f_unit = CURVE_UNITS[spec.unit]
+    return f"a table of 2 to {CURVE_POINTS} [deflection, force] pairs ({x_unit}, {f_unit})"
 
 
 def _describe_number(spec: SchemaKey) -> str:
@@ -351,6 +369,8 @@ class _Checker:
             value = _lookup(data, key)
             if value is not _ABSENT:
                 self.read_key(spec, value)
+            elif spec.type == "curve":  # no table: the axis uses its rate (C: n = 0)
+                self.values[key] = self.si[key] = ()
 
     def read_key(self, spec: SchemaKey, value: Any) -> None:
         key = spec.key
@@ -376,6 +396,9 @@ class _Checker:
                 raise self.fail(key, f"one of {choices}", f"'{_show(value)}'")
             self.values[key] = self.si[key] = value
             return
+        if spec.type == "curve":
+            self.read_curve(spec, value)
+            return
         factor = UNIT_TO_SI[spec.unit]
         if spec.type == "number":
             number = self.read_number(spec, value, "")
@@ -392,6 +415,56 @@ class _Checker:
         )
         self.values[key] = numbers
         self.si[key] = tuple(v * factor for v in numbers)
+
+    def read_curve(self, spec: SchemaKey, value: Any) -> None:
+        """A force-deflection table (C: read_curve): pairs checked in file units, stored in SI."""
+        key = spec.key
+        x_unit, f_unit = CURVE_UNITS[spec.unit]
+        if not isinstance(value, list) or not 2 <= len(value) <= CURVE_POINTS:
+            raise self.fail(key, _describe_curve(spec), _describe_got(value))
+        points: list[tuple[float, float]] = []
+        for i, pair in enumerate(value, start=1):
+            if not isinstance(pair, list) or len(pair) != 2:
+                raise self.point_fail(key, i, f"a pair [deflection, force] ({x_unit}, {f_unit})", _describe_got(pair))
+            x = self.read_curve_number(key, pair[0], i, "deflection", x_unit)
+            f = self.read_curve_number(key, pair[1], i, "force", f_unit)
+            if points and not x > points[-1][0]:
+                got = f"{x:.10g} {x_unit} after {points[-1][0]:.10g} {x_unit}"
+                raise self.point_fail(key, i, "deflections increasing from point to point", got,
+                                      f"deflections must increase from point to point, got {got}")
+            if points and not f > points[-1][1]:
+                got = f"{f:.10g} {f_unit} after {points[-1][1]:.10g} {f_unit}"
+                raise self.point_fail(key, i, "forces increasing with the deflection", got,
+                                      "forces must increase with the deflection (a positive rate everywhere), "
+                                      f"got {got}")
+            points.append((x, f))
+        must = "the table must pass through [0, 0] (no load at zero deflection)"
+        zero = next((i for i, (x, _) in enumerate(points) if x == 0.0), None)
+        if zero is None:
+            raise self.fail(key, "a point [0, 0]", "no point at deflection 0",
+                            f"key '{key}': {must}, but no point has deflection 0")
+        if points[zero][1] != 0.0:
+            got = f"{points[zero][1]:.10g} {f_unit} at deflection 0"
+            raise self.point_fail(key, zero + 1, "force 0 at deflection 0", got, f"{must}, got {got}")
+        full = [(-x, -f) for x, f in reversed(points[1:])] + points if zero == 0 else points
+        sx, sf = UNIT_TO_SI[x_unit], UNIT_TO_SI[f_unit]
+        self.values[key] = tuple(points)
+        self.si[key] = tuple((x * sx, f * sf) for x, f in full)
+
+    def point_fail(self, key: str, point: int, expected: str, got: str, what: str | None = None) -> VehicleFileError:
+        """An error at one point of a curve: "key 'k', point 3: <what>" (what: "expected ..., got ...")."""
+        what = what or f"expected {expected}, got {got}"
+        return self.fail(key, expected, got, f"key '{key}', point {point}: {what}")
+
+    def read_curve_number(self, key: str, value: Any, point: int, what: str, unit: str) -> float:
+        """One number of a curve point (C: read_curve_number)."""
+        if isinstance(value, _NonFinite):
+            raise self.point_fail(key, point, "a finite number", f"{value.text} (JSON has no NaN or Infinity)")
+        if not _is_number(value):
+            raise self.point_fail(key, point, f"a number in {unit} (the {what})", _describe_got(value))
+        if not math.isfinite(value):
+            raise self.point_fail(key, point, "a finite number", f"{_describe_got(value)} (beyond the range of a double)")
+        return float(value)
 
     def read_number(self, spec: SchemaKey, value: Any, where: str) -> float:
         expect = _describe_number(spec)

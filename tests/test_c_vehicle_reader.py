@@ -169,6 +169,8 @@ def test_generated_fields_follow_the_naming_rule(build: Build) -> None:
             decl = f"double {field}[3];"
         elif row.type == "number":
             decl = f"double {field};"
+        elif row.type == "curve":
+            decl = f"KcVehicleCurve {field};"
         else:
             decl = f"int {field};"
         assert re.search(rf"^\s+{re.escape(decl)}$", header, re.MULTILINE), f"{row.key}: no '{decl}'"
@@ -298,9 +300,16 @@ def _expect_number(row: Row) -> str:
     return f"a number in {row.unit}" if row.unit != "-" else "a number"
 
 
+def _curve_units(row: Row) -> tuple[str, str]:
+    x_unit, f_unit = row.unit.split("->")
+    return x_unit, f_unit
+
+
 def _expect_kind(row: Row) -> str:
     if row.type == "string":
         return "a string"
+    if row.type == "curve":
+        return "a table of 2 to 32 [deflection, force] pairs ({}, {})".format(*_curve_units(row))
     if row.type == "number":
         return f"a number in {row.unit}" if row.unit != "-" else "a number"
     if row.type == "vec3":
@@ -316,6 +325,8 @@ def _expect_wrong_type(row: Row, got: str) -> str:
     if row.type == "vec3":
         unit = f" ({row.unit})" if row.unit != "-" else ""
         return f"key '{row.key}': expected an array of 3 numbers{unit}, got {got}"
+    if row.type == "curve":
+        return f"key '{row.key}': expected {_expect_kind(row)}, got {got}"
     return f"key '{row.key}': expected {_expect_kind(row)}, got {got}"
 
 
@@ -438,6 +449,9 @@ def test_si_values_of_every_key(build: Build, tmp_path: Path, source: str) -> No
     assert list(dumped) == [row.key for row in rows]
     for row in rows:
         kind, values = dumped[row.key]
+        if row.type == "curve":  # optional: not in the example vehicle; see test_curve_tables_in_si
+            assert (kind, values) == ("curve", ["0"]), row.key
+            continue
         value = _get(doc, row.key)
         if row.type == "string":
             assert kind == "string" and " ".join(values) == value
@@ -451,3 +465,89 @@ def test_si_values_of_every_key(build: Build, tmp_path: Path, source: str) -> No
             assert kind == "vec3"
             expect = [v * UNIT_FACTORS[row.unit] for v in value]
             assert [float(v) for v in values] == pytest.approx(expect, rel=1e-15, abs=0.0), row.key
+
+
+# --- force-deflection tables (curve keys) ----------------------------------------------------------
+
+
+def _curve_rows() -> list[Row]:
+    rows = [row for row in schema_rows() if row.type == "curve"]
+    assert rows, "the schema has no curve keys"
+    return rows
+
+
+def _mirror(points: list[list[float]]) -> list[list[float]]:
+    """The full table of a half table (first point [0, 0]), by odd symmetry; others as given."""
+    if points[0][0] != 0:
+        return points
+    return [[-x, -f] for x, f in reversed(points[1:])] + points
+
+
+def test_curve_tables_in_si(build: Build, tmp_path: Path) -> None:
+    """Every curve key: a half table is mirrored about zero, a full table kept; both in SI."""
+    base = json.loads(COMPACT_CAR.read_text(encoding="utf-8"))
+    doc = copy.deepcopy(base)
+    tables: dict[str, list[list[float]]] = {}
+    for i, row in enumerate(_curve_rows()):
+        if i % 2 == 0:
+            tables[row.key] = [[0, 0], [1 + i, 1000.5 + i], [2.5 + i, 4000 + 7 * i]]
+        else:
+            tables[row.key] = [[-3, -6000 - i], [-0.5, -400], [0, 0], [0.25 * (i + 1), 300.0 + i]]
+        _set(doc, row.key, tables[row.key])
+    dumped = _dump(build, tmp_path, doc, "curves.json")
+    for row in _curve_rows():
+        kind, values = dumped[row.key]
+        x_unit, f_unit = _curve_units(row)
+        expect = [(x * UNIT_FACTORS[x_unit], f * UNIT_FACTORS[f_unit]) for x, f in _mirror(tables[row.key])]
+        assert kind == "curve" and int(values[0]) == len(expect), row.key
+        got = [float(v) for v in values[1:]]
+        flat = [v for point in expect for v in point]
+        assert got == pytest.approx(flat, rel=1e-15, abs=0.0), row.key
+
+
+def _curve_cases(base: dict[str, Any]) -> Iterator[tuple[dict[str, Any], str]]:
+    """(document, expected message) for each way a table can be wrong, on every curve key."""
+    for row in _curve_rows():
+        x_unit, f_unit = _curve_units(row)
+        k = row.key
+        bad: list[tuple[Any, str]] = [
+            ([[0, 0]], _expect_wrong_type(row, "an array of 1 value")),
+            ([[0, 0]] * 33, _expect_wrong_type(row, "an array of 33 values")),
+            ([], _expect_wrong_type(row, "an empty array")),
+            ([[0, 0], 5], f"key '{k}', point 2: expected a pair [deflection, force] ({x_unit}, {f_unit}), got 5"),
+            ([[0, 0], [1, 2, 3]], f"key '{k}', point 2: expected a pair [deflection, force] ({x_unit}, {f_unit}), "
+                                  "got an array of 3 values"),
+            ([[0, 0], ["1", 2]], f"key '{k}', point 2: expected a number in {x_unit} (the deflection), got a string"),
+            ([[0, 0], [1, None]], f"key '{k}', point 2: expected a number in {f_unit} (the force), got null"),
+            ([[0, 0], [2, 10], [2, 20]], f"key '{k}', point 3: deflections must increase from point to point, "
+                                         f"got 2 {x_unit} after 2 {x_unit}"),
+            ([[0, 0], [2, 10], [3, 9.5]], f"key '{k}', point 3: forces must increase with the deflection (a positive "
+                                          f"rate everywhere), got 9.5 {f_unit} after 10 {f_unit}"),
+            ([[-1, -5], [1, 5]], f"key '{k}': the table must pass through [0, 0] (no load at zero deflection), but "
+                                 "no point has deflection 0"),
+            ([[-1, -5], [0, 1], [1, 5]], f"key '{k}', point 2: the table must pass through [0, 0] (no load at zero "
+                                         f"deflection), got 1 {f_unit} at deflection 0"),
+        ]
+        for value, message in bad:
+            doc = copy.deepcopy(base)
+            _set(doc, k, value)
+            yield doc, message
+
+
+def test_curve_errors_name_the_key_and_point(build: Build, tmp_path: Path) -> None:
+    """The C reader and kcengine.load_vehicle give the same message for every bad table."""
+    from kcengine.errors import VehicleFileError
+    from kcengine.vehicle import load_vehicle
+
+    base = json.loads(COMPACT_CAR.read_text(encoding="utf-8"))
+    cases = list(_curve_cases(base))
+    results = _check_files(build, tmp_path, [doc for doc, _ in cases])
+    wrong = []
+    for i, ((_, expect), got) in enumerate(zip(cases, results, strict=True)):
+        path = tmp_path / f"case_{i:03d}.json"
+        with pytest.raises(VehicleFileError) as info:
+            load_vehicle(path)
+        python = str(info.value).removeprefix(f"vehicle file '{path}': ")
+        if got != expect or python != expect:
+            wrong.append(f"  expected: {expect}\n  C:        {got}\n  Python:   {python}")
+    assert not wrong, f"{len(wrong)} of {len(cases)} cases differ:\n" + "\n".join(wrong[:10])

@@ -65,7 +65,7 @@ def test_missing_key(tmp_path):
 def test_several_missing_keys_reports_the_first_and_the_count(tmp_path):
     error = error_for(tmp_path, lambda d: d.pop("rear"))
     assert error.key == "rear.template"
-    n_rear = sum(1 for key in vehicle_schema() if key.startswith("rear."))
+    n_rear = sum(1 for key, spec in vehicle_schema().items() if key.startswith("rear.") and spec.required)
     assert f"and {n_rear - 1} more required keys are missing" in str(error)
 
 

@@ -28,8 +28,9 @@ FMU's C loader and `kcengine.load_vehicle` are generated from / read the same ta
 ## Conventions
 
 - Keys are nested JSON objects; the dotted paths below name them (`front.spring.rate_N_per_mm` is
-  `{"front": {"spring": {"rate_N_per_mm": ...}}}`). Every key is required; an unknown key is an error
-  (with the nearest valid key suggested), so a typo never goes unnoticed.
+  `{"front": {"spring": {"rate_N_per_mm": ...}}}`). Every key is required except the force-deflection
+  tables (type `curve`); an unknown key is an error (with the nearest valid key suggested), so a typo
+  never goes unnoticed.
 - Coordinates: ISO 8855 design frame, x forward, y left, z up, origin on the ground plane (the rig's
   pads are at z = 0), vehicle at its design (loaded) position. Hardpoints are given for the **left**
   side (y > 0) and mirrored for the right.
@@ -40,6 +41,26 @@ FMU's C loader and `kcengine.load_vehicle` are generated from / read the same ta
   arm's pivot axis, a drop link that cannot turn the bar, bump stop length above rebound stop length,
   right-side points where left ones are expected, unsprung masses exceeding the total, and a vehicle
   that cannot settle to static equilibrium.
+
+## Force-deflection tables
+
+A bushing axis is linear (its rate key) unless its `..._curve` key gives a table of measured points,
+`[[deflection, force], ...]` in the units of the table below (`mm->N`: deflection in mm, force in N;
+`deg->N.m`: rotation in deg, moment in N.m), for example
+
+```json
+"radial_curve": [[0, 0], [1, 1500], [2, 3200], [3, 5600], [4, 9500]]
+```
+
+- 2 to 32 pairs; deflections and forces strictly increasing (a positive rate everywhere, so the
+  equilibrium stays unique); the table passes through `[0, 0]` (the design position is unloaded).
+- A table whose first point is `[0, 0]` is a half table: the FMU mirrors it (the bushing is the same
+  both ways). Give negative deflections as well for an asymmetric bushing.
+- The FMU interpolates with a monotone cubic (Fritsch-Butland slopes: smooth, no overshoot) and goes
+  on past the last point along the end segment's rate. The rate key of that axis is then not used
+  for the restoring force; the damping uses the table's local rate times `damping_time_s`.
+- A radial (or conical) table acts on each of the two radial (tilt) axes of the bushing's own frame,
+  as a per-axis bushing in Adams does. `kinematic = true` still makes the bushing an ideal joint.
 
 ## Keys
 
@@ -61,6 +82,8 @@ def allowed(row: dict[str, str]) -> str:
         return f"3 numbers, each in [{lo}, {hi}]" if lo or hi else "3 numbers"
     if row["type"] == "string":
         return "text"
+    if row["type"] == "curve":
+        return "optional; 2 to 32 [deflection, force] pairs"
     return f"[{lo}, {hi}]" if lo or hi else "any finite number"
 
 

@@ -39,17 +39,27 @@ void kc_bushing_commit(KcElement *e, const KcBody *bi, const KcBody *bj)
     (void)deflection(e, bi, bj, A, xj, &e->hist[0], &e->hist[3], &sa, &ca);
 }
 
-void kc_bushing_eval(KcElement *e, const KcBody *bi, const KcBody *bj, double w[12], int want_results)
+/* Restoring force (or moment) of axis k at deflection x, plus the damping term over the step: the
+ * linear rate, or the axis's table. */
+static double axis_load(const KcElement *e, const KcCurve *curves, int k, double x, double damp)
+{
+    double rate = e->rate[k], f = rate * x;
+    if (e->curve[k] > 0) f = kc_curve_eval(&curves[e->curve[k] - 1], x, &rate);
+    return f + damp * rate * (x - e->hist[k]);
+}
+
+void kc_bushing_eval(KcElement *e, const KcBody *bi, const KcBody *bj, const KcCurve *curves, double w[12],
+                     int want_results)
 {
     double A[9], xj[3], d[3], fb[3], F[3], psi[3], tau[3], mt[3], m[3], sa, ca;
     double th = deflection(e, bi, bj, A, xj, d, psi, &sa, &ca);
     double damp = (e->tau > 0.0 && e->step > 0.0) ? e->tau / e->step : 0.0;
-    for (int k = 0; k < 3; k++) fb[k] = -e->rate[k] * (d[k] + damp * (d[k] - e->hist[k]));
+    for (int k = 0; k < 3; k++) fb[k] = -axis_load(e, curves, k, d[k], damp);
     m3_mul_vec(F, A, fb); /* on j */
     kc_wrench_add(&w[6], bj->p, xj, F);
     v3_scale(F, F, -1.0);
     kc_wrench_add(&w[0], bi->p, xj, F); /* the axes turn with body i: its force acts at x_j */
-    for (int k = 0; k < 3; k++) tau[k] = e->rate[3 + k] * (psi[k] + damp * (psi[k] - e->hist[3 + k]));
+    for (int k = 0; k < 3; k++) tau[k] = axis_load(e, curves, 3 + k, psi[k], damp);
     inv_left_jacobian_t(psi, th, sa, ca, tau, mt);
     m3_mul_vec(m, A, mt);
     v3_axpy(&w[9], -1.0, m);

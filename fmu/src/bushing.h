@@ -2,16 +2,21 @@
 #ifndef KC_BUSHING_H
 #define KC_BUSHING_H
 
+#include "curve.h"
 #include "element.h"
 
-/* 6-DOF linear bushing between point ri of body i and point rj of body j (the same point at
- * design). Translation d = A^T (x_j - x_i) and rotation psi = log(A^T R_j F_j) in the bushing axes
- * A = R_i F_i; potential 0.5 d^T Kt d + 0.5 psi^T Kr psi. The wrench is its exact gradient (the
- * rotation through the inverse left Jacobian of SO(3)), so the bushing is conservative and the
- * compliance matrix it gives is symmetric, also for large rotations about a soft axis. */
-void kc_bushing_eval(KcElement *e, const KcBody *bi, const KcBody *bj, double w[12], int want_results);
-/* Damping (tau > 0): each axis adds rate * tau * (deflection - deflection at the last accepted step) / step,
- * the Kelvin-Voigt rate term over the communication step; kc_bushing_commit stores the deflection. */
+/* 6-DOF bushing between point ri of body i and point rj of body j (the same point at design).
+ * Translation d = A^T (x_j - x_i) and rotation psi = log(A^T R_j F_j) in the bushing axes A = R_i F_i;
+ * potential sum_k E_k(q_k) over the six components q = (d, psi), with E_k = 0.5 rate_k q_k^2 for a
+ * linear axis and the integral of its table for an axis with a force-deflection table (curve.h). The
+ * wrench is the exact gradient (the rotation through the inverse left Jacobian of SO(3)), so the
+ * bushing is conservative and the compliance matrix it gives is symmetric, also for large rotations
+ * about a soft axis and on the nonlinear part of a table. curves: the system's tables (KcElement.curve). */
+void kc_bushing_eval(KcElement *e, const KcBody *bi, const KcBody *bj, const KcCurve *curves, double w[12],
+                     int want_results);
+/* Damping (tau > 0): each axis adds its local rate * tau * (deflection - deflection at the last accepted
+ * step) / step, the Kelvin-Voigt rate term over the communication step; kc_bushing_commit stores the
+ * deflection. */
 void kc_bushing_commit(KcElement *e, const KcBody *bi, const KcBody *bj);
 
 /* Point rj of body j held near the line of body i (through ri along ai) by a radial rate k. */

@@ -1,6 +1,8 @@
 /* element.c -- dispatch of element wrenches, and the point load (gravity). */
 #include "element.h"
 
+#include "system.h"
+
 #include "joint.h"
 #include "linalg.h"
 #include "spring.h"
@@ -31,8 +33,9 @@ int kc_element_rows(int kind)
     }
 }
 
-void kc_element_eval(KcElement *e, const KcBody *bodies, double w[12], double *g, int want_results)
+void kc_element_eval(KcElement *e, const KcSystem *s, double w[12], double *g, int want_results)
 {
+    const KcBody *bodies = s->body;
     double gdummy[5];
     if (!g) g = gdummy;
     for (int i = 0; i < 12; i++) w[i] = 0.0;
@@ -50,7 +53,7 @@ void kc_element_eval(KcElement *e, const KcBody *bodies, double w[12], double *g
     case KC_EL_DISTANCE: kc_joint_distance(e, bi, bj, w, g); break;
     case KC_EL_SPRING: kc_spring_axial(e, bi, bj, w, want_results); break;
     case KC_EL_TYRE: kc_tyre_eval(e, bi, w, want_results); break;
-    case KC_EL_BUSHING: kc_bushing_eval(e, bi, bj, w, want_results); break;
+    case KC_EL_BUSHING: kc_bushing_eval(e, bi, bj, s->curve, w, want_results); break;
     case KC_EL_INLINE_SPRING: kc_inline_spring_eval(e, bi, bj, w, want_results); break;
     case KC_EL_FRICTION: kc_friction_eval(e, bi, bj, w, want_results); break;
     case KC_EL_PRISMATIC: kc_joint_prismatic(e, bi, bj, w, g); break;
@@ -67,8 +70,9 @@ void kc_element_eval(KcElement *e, const KcBody *bodies, double w[12], double *g
     }
 }
 
-void kc_element_commit(KcElement *e, const KcBody *bodies)
+void kc_element_commit(KcElement *e, const KcSystem *s)
 {
+    const KcBody *bodies = s->body;
     if (e->kind == KC_EL_FRICTION) kc_friction_commit(e, &bodies[e->bi], &bodies[e->bj]);
     if (e->kind == KC_EL_BUSHING && e->tau > 0.0) kc_bushing_commit(e, &bodies[e->bi], &bodies[e->bj]);
 }

@@ -10,6 +10,8 @@
 
 #include "body.h"
 
+struct KcSystem;
+
 typedef enum {
     KC_EL_BALL = 1,   /* joint, 3 rows: point rj of j coincides with point ri (+ off) of i */
     KC_EL_INLINE,     /* joint, 2 rows: point rj of j lies on the line of i through ri along ai */
@@ -19,7 +21,7 @@ typedef enum {
     KC_EL_TYRE,       /* stand-still tyre: wheel on body i (centre ri, outward axle ai) on its pad (see tyre.h) */
     KC_EL_POINTLOAD,  /* constant world force (ai, N) at point ri of body i: gravity */
     KC_EL_HUBLOAD,    /* world force (ai, N) and moment (off, N.m) at point ri of body i: the hub clamp */
-    KC_EL_BUSHING,    /* 6-DOF linear bushing, axes frame_i in body i; rates rate[0..2] (N/m), rate[3..5] (N.m/rad) */
+    KC_EL_BUSHING,    /* 6-DOF bushing, axes frame_i in body i; rates rate[0..2] (N/m), rate[3..5] (N.m/rad) or tables */
     KC_EL_INLINE_SPRING, /* point rj of j held near the line of i (through ri along ai) by rate k: a compliant top mount */
     KC_EL_FRICTION,   /* Dahl friction along the line of i (through ri, along ai) at point rj of j: strut slide */
     KC_EL_PRISMATIC,  /* joint, 5 rows: j slides along i's axis ai through ri (rack in its housing) */
@@ -61,7 +63,8 @@ typedef struct KcElement {
     /* Bushing. */
     double frame_i[9];   /* bushing axes (columns) in body i axes: x = the bushing's axis */
     double frame_j[9];   /* the same axes in body j axes at design (zero deflection there) */
-    double tau;          /* damping time constant (s): damping = rate * tau on every axis */
+    int curve[6];        /* force-deflection table per axis: 1 + index into the system's curves; 0 = rate[k] */
+    double tau;          /* damping time constant (s): damping = local rate * tau on every axis */
     double step;         /* current communication step (s); 0 = static (no damping) */
     double hist[6];      /* deflection (d, psi) at the last accepted step */
     /* Friction (Dahl): committed state at the last accepted step. */
@@ -81,13 +84,13 @@ typedef struct KcElement {
 /* Wrench of element e on body i (w[0..5]: force, moment about p_i) and body j (w[6..11]).
  * For joints the wrench is that of the multipliers in e->lambda, and g (when not null)
  * receives the e->rows constraint values. */
-void kc_element_eval(KcElement *e, const KcBody *bodies, double w[12], double *g, int want_results);
+void kc_element_eval(KcElement *e, const struct KcSystem *s, double w[12], double *g, int want_results);
 
 /* Number of constraint rows of an element kind. */
 int kc_element_rows(int kind);
 
 /* After an accepted step: elements with history (friction) take the current state as committed. */
-void kc_element_commit(KcElement *e, const KcBody *bodies);
+void kc_element_commit(KcElement *e, const struct KcSystem *s);
 
 /* Coordinate of point rj of body j along the line of body i through ri along ai; also gives the
  * line's direction a and the point x_j (world). */

@@ -100,25 +100,23 @@ static int build_corner(KcBuildContext *c, const KcVehicleParams *v, int side, i
     v3_sub(lca_axis, lf, lr);
     int ok = 0;
     /* Lower control arm pivots: bushings, or an ideal revolute (both ideal) or ball (one ideal). */
-    int bf = kc_is_compliant(c, BU(lca_front, axial), BU(lca_front, radial), BU(lca_front, torsional),
-                             BU(lca_front, conical));
-    int br = kc_is_compliant(c, BU(lca_rear, axial), BU(lca_rear, radial), BU(lca_rear, torsional),
-                             BU(lca_rear, conical));
+    KcBushingSpec front_spec = KC_BUSHING_SPEC(v->front_bushings_lca_front);
+    KcBushingSpec rear_spec = KC_BUSHING_SPEC(v->front_bushings_lca_rear);
+    int bf = kc_is_compliant(c, &front_spec);
+    int br = kc_is_compliant(c, &rear_spec);
     if (!bf && !br) {
         snprintf(nm, sizeof nm, "lca_pivots%s", sfx); ok |= kc_add_revolute(c, nm, c->chassis, lca, lf, lca_axis) < 0;
     } else {
         snprintf(nm, sizeof nm, "lca_front_bushing%s", sfx);
-        ok |= (bf ? kc_add_bushing(c, nm, c->chassis, lca, lf, lca_axis, BU(lca_front, axial), BU(lca_front, radial),
-                                   BU(lca_front, torsional), BU(lca_front, conical), BU(lca_front, damping_time))
+        ok |= (bf ? kc_add_bushing(c, nm, c->chassis, lca, lf, lca_axis, &front_spec)
                   : kc_add_ball(c, nm, c->chassis, lca, lf)) < 0;
         snprintf(nm, sizeof nm, "lca_rear_bushing%s", sfx);
-        ok |= (br ? kc_add_bushing(c, nm, c->chassis, lca, lr, lca_axis, BU(lca_rear, axial), BU(lca_rear, radial),
-                                   BU(lca_rear, torsional), BU(lca_rear, conical), BU(lca_rear, damping_time))
+        ok |= (br ? kc_add_bushing(c, nm, c->chassis, lca, lr, lca_axis, &rear_spec)
                   : kc_add_ball(c, nm, c->chassis, lca, lr)) < 0;
     }
     snprintf(nm, sizeof nm, "lca_ball_joint%s", sfx); ok |= kc_add_ball(c, nm, lca, up, lo) < 0;
     snprintf(nm, sizeof nm, "strut_top_mount%s", sfx);
-    if (kc_is_compliant(c, v->front_bushings_top_mount_radial, 0.0, 0.0, 0.0))
+    if (kc_is_compliant_rate(c, v->front_bushings_top_mount_radial))
         ok |= kc_add_inline_spring(c, nm, up, c->chassis, sl, strut_dir, st, v->front_bushings_top_mount_radial) < 0;
     else
         ok |= kc_add_inline(c, nm, up, c->chassis, sl, strut_dir, st) < 0;
@@ -128,7 +126,7 @@ static int build_corner(KcBuildContext *c, const KcVehicleParams *v, int side, i
                               v->front_strut_friction_rate) < 0;
     }
     snprintf(nm, sizeof nm, "tie_rod%s", sfx);
-    if (kc_is_compliant(c, v->front_steering_tie_rod_rate, 0.0, 0.0, 0.0))
+    if (kc_is_compliant_rate(c, v->front_steering_tie_rod_rate))
         *tie_rod = kc_add_spring(c, nm, rack, up, ti, to, KC_LAW_LINEAR, v->front_steering_tie_rod_rate,
                                  v3_dist(ti, to), 0.0);
     else
@@ -184,10 +182,9 @@ int kc_macpherson_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner co
         half[k] = kc_add_body(c, nm, piv);
         if (half[k] < 0) return -1;
         snprintf(nm, sizeof nm, "arb_bushing%s", side > 0 ? "_FL" : "_FR");
-        int idx = kc_is_compliant(c, BU(arb, axial), BU(arb, radial), BU(arb, torsional), BU(arb, conical))
-                      ? kc_add_bushing(c, nm, c->chassis, half[k], piv, yaxis, BU(arb, axial), BU(arb, radial),
-                                       BU(arb, torsional), BU(arb, conical), BU(arb, damping_time))
-                      : kc_add_revolute(c, nm, c->chassis, half[k], piv, yaxis);
+        KcBushingSpec arb_spec = KC_BUSHING_SPEC(v->front_bushings_arb);
+        int idx = kc_is_compliant(c, &arb_spec) ? kc_add_bushing(c, nm, c->chassis, half[k], piv, yaxis, &arb_spec)
+                                                : kc_add_revolute(c, nm, c->chassis, half[k], piv, yaxis);
         if (idx < 0) return -1;
     }
     if (kc_add_torsion(c, "anti_roll_bar_F", half[0], half[1], yaxis,
@@ -200,9 +197,12 @@ int kc_macpherson_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner co
     steer->rack = rack;
     /* The housing on its mounts: a bushing free along the rack axis (the slide is the drive's), or
      * an ideal prismatic joint. The housing's own axial give is lumped into the column. */
-    if (kc_is_compliant(c, BU(rack_mounts, radial), BU(rack_mounts, torsional), BU(rack_mounts, conical), 0.0))
-        steer->housing = kc_add_bushing(c, "rack_mounts", c->chassis, rack, rack_ref, yaxis, 0.0, BU(rack_mounts, radial),
-                                        BU(rack_mounts, torsional), BU(rack_mounts, conical), 0.0);
+    KcBushingSpec mounts = {{0.0, BU(rack_mounts, radial), BU(rack_mounts, torsional), BU(rack_mounts, conical)},
+                            {NULL, &BU(rack_mounts, radial_curve), &BU(rack_mounts, torsional_curve),
+                             &BU(rack_mounts, conical_curve)},
+                            0.0};
+    if (kc_is_compliant(c, &mounts))
+        steer->housing = kc_add_bushing(c, "rack_mounts", c->chassis, rack, rack_ref, yaxis, &mounts);
     else
         steer->housing = kc_add_prismatic(c, "rack_housing", c->chassis, rack, rack_ref, yaxis);
     steer->drive = kc_add_rack_drive(c, "steering_column", c->chassis, rack, rack_ref, yaxis,
@@ -211,7 +211,8 @@ int kc_macpherson_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner co
     if (steer->housing < 0 || steer->drive < 0) return -1;
     /* A disconnected bar on ideal bushings would turn freely: a token rate to the body keeps its halves
      * parked (compliant bushings have a torsional rate of their own). */
-    if (!kc_is_compliant(c, BU(arb, axial), BU(arb, radial), BU(arb, torsional), BU(arb, conical)))
+    KcBushingSpec arb_spec = KC_BUSHING_SPEC(v->front_bushings_arb);
+    if (!kc_is_compliant(c, &arb_spec))
         for (int k = 0; k < 2; k++)
             if (kc_add_torsion(c, k == 0 ? "arb_park_FL" : "arb_park_FR", c->chassis, half[k], yaxis, 1.0) < 0)
                 return -1;

@@ -120,7 +120,7 @@ void kc_rig_store_control_references(KcRig *rig, KcVehicleModel *vm)
     KcControl *ctrl = &vm->sys.ctrl;
     double w[12], g[5];
     for (int c = 0; c < KC_NCORNER; c++) {
-        kc_element_eval(&vm->sys.el[vm->corner[c].tyre], vm->sys.body, w, g, 0);
+        kc_element_eval(&vm->sys.el[vm->corner[c].tyre], &vm->sys, w, g, 0);
         ctrl->ref_load[c] = w[2];
         ctrl->ref_travel[c] = kc_control_wheel_z(ctrl, &vm->sys, c);
     }
@@ -131,8 +131,8 @@ static void update_corner_results(KcVehicleModel *vm)
 {
     double w[12], g[5];
     for (int c = 0; c < KC_NCORNER; c++) {
-        kc_element_eval(&vm->sys.el[vm->corner[c].tyre], vm->sys.body, w, g, 1);
-        kc_element_eval(&vm->sys.el[vm->corner[c].spring], vm->sys.body, w, g, 1);
+        kc_element_eval(&vm->sys.el[vm->corner[c].tyre], &vm->sys, w, g, 1);
+        kc_element_eval(&vm->sys.el[vm->corner[c].spring], &vm->sys, w, g, 1);
     }
 }
 
@@ -295,7 +295,7 @@ void kc_rig_outputs(const KcRig *rig, KcVehicleModel *vm, KcValues *v)
         m3_mul_vec(ey, t->R, drive->ai);
         for (int k = 0; k < 2; k++) {
             KcElement *tr = &vm->sys.el[st->tie_rod[k]];
-            kc_element_eval(tr, vm->sys.body, w, g, 0);
+            kc_element_eval(tr, &vm->sys, w, g, 0);
             rack_force += v3_dot(&w[0], ey); /* the tie rods act on the rack through slot i */
         }
         r[VR_STEERING_HANDWHEEL_ANGLE] = angle;

@@ -67,7 +67,7 @@ static int worst_element(KcSystem *s, int i)
         int side = (el->bi == b) ? 0 : (el->bj == b ? 1 : -1);
         if (side < 0) continue;
         double gf[6];
-        kc_element_eval(el, s->body, w, g, 0);
+        kc_element_eval(el, s, w, g, 0);
         kc_body_genforce(&s->body[b], &w[6 * side], &w[6 * side + 3], gf);
         if (fabs(gf[k]) > bestv) { bestv = fabs(gf[k]); best = e; }
     }

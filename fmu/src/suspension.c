@@ -127,7 +127,8 @@ int kc_add_torsion(KcBuildContext *c, const char *name, int bi, int bj, const do
      * when their ends also tilt in compliant bushings. */
     double x[3];
     v3_copy(x, c->sys->body[bi].p);
-    return kc_add_bushing(c, name, bi, bj, x, axis, 0.0, 0.0, k, 0.0, 0.0);
+    KcBushingSpec torsion = {{0.0, 0.0, k, 0.0}, {NULL, NULL, NULL, NULL}, 0.0};
+    return kc_add_bushing(c, name, bi, bj, x, axis, &torsion);
 }
 
 int kc_add_tyre(KcBuildContext *c, const char *name, int carrier, int side, const double wc[3],
@@ -197,14 +198,43 @@ int kc_check_left(KcBuildContext *c, const double p[3], const char *key)
     return -1;
 }
 
-int kc_is_compliant(const KcBuildContext *c, double a, double b, double t, double k)
+static int has_curve(const KcVehicleCurve *curve)
 {
-    return !c->kinematic && (a > 0.0 || b > 0.0 || t > 0.0 || k > 0.0);
+    return curve != NULL && curve->n > 0;
+}
+
+int kc_is_compliant(const KcBuildContext *c, const KcBushingSpec *b)
+{
+    if (c->kinematic) return 0;
+    for (int k = 0; k < 4; k++)
+        if (b->rate[k] > 0.0 || has_curve(b->curve[k])) return 1;
+    return 0;
+}
+
+int kc_is_compliant_rate(const KcBuildContext *c, double rate)
+{
+    return !c->kinematic && rate > 0.0;
+}
+
+/* 1 + index of a vehicle table in the system's curves, copied there on first use; -1 when full. */
+static int curve_ref(KcBuildContext *c, const KcVehicleCurve *curve)
+{
+    KcSystem *s = c->sys;
+    for (int k = 0; k < s->ncurve; k++)
+        if (c->curve_src[k] == curve) return k + 1;
+    if (s->ncurve >= KC_MAX_CURVES) {
+        snprintf(c->err, c->errlen, "model too large: more than %d force-deflection tables", KC_MAX_CURVES);
+        return -1;
+    }
+    kc_curve_init(&s->curve[s->ncurve], curve->x, curve->f, curve->n);
+    c->curve_src[s->ncurve] = curve;
+    return ++s->ncurve;
 }
 
 int kc_add_bushing(KcBuildContext *c, const char *name, int bi, int bj, const double x[3], const double axis[3],
-                   double axial, double radial, double torsional, double conical, double damping_time)
+                   const KcBushingSpec *b)
 {
+    static const int axis_of[6] = {0, 1, 1, 2, 3, 3}; /* axial, radial twice, torsional, conical twice */
     KcElement e;
     double a[3], n1[3], n2[3], F[9];
     init_element(&e, name, KC_EL_BUSHING, bi, bj);
@@ -218,11 +248,12 @@ int kc_add_bushing(KcBuildContext *c, const char *name, int bi, int bj, const do
     m3_transpose(tj, c->sys->body[bj].R);
     m3_mul(e.frame_i, ti, F);
     m3_mul(e.frame_j, tj, F);
-    e.rate[0] = axial;
-    e.rate[1] = e.rate[2] = radial;
-    e.rate[3] = torsional;
-    e.rate[4] = e.rate[5] = conical;
-    e.tau = damping_time;
+    for (int k = 0; k < 6; k++) {
+        const KcVehicleCurve *curve = b->curve[axis_of[k]];
+        e.rate[k] = b->rate[axis_of[k]];
+        if (has_curve(curve) && (e.curve[k] = curve_ref(c, curve)) < 0) return -1;
+    }
+    e.tau = b->damping_time;
     return add(c, &e);
 }
 

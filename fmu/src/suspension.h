@@ -8,6 +8,7 @@
 
 #include <stddef.h>
 
+#include "kc_vehicle_schema.h"
 #include "system.h"
 
 typedef struct KcCorner {
@@ -25,6 +26,7 @@ typedef struct KcBuildContext {
     int kinematic;       /* 1: every compliant connection is built as its ideal joint */
     char *err;
     size_t errlen;
+    const KcVehicleCurve *curve_src[KC_MAX_CURVES]; /* vehicle tables already copied into sys->curve */
 } KcBuildContext;
 
 /* Mirror a left-side design point: y -> side * y. */
@@ -48,12 +50,26 @@ int kc_add_torsion(KcBuildContext *c, const char *name, int bi, int bj, const do
  * the corner's hub-clamp load element; returns the tyre's index (the hub load is the next one). */
 int kc_add_tyre(KcBuildContext *c, const char *name, int carrier, int side, const double wc[3],
                 const double axle[3], double radius, const double rates[6]);
-/* 6-DOF bushing at x with its axis along `axis`; rates: axial, radial (N/m), torsional, conical
- * (N.m/rad). */
+/* A bushing of the vehicle file: rates axial, radial (N/m), torsional, conical (N.m/rad); the
+ * force-deflection table of each (NULL or n = 0: the rate); damping time constant (s). */
+typedef struct KcBushingSpec {
+    double rate[4];
+    const KcVehicleCurve *curve[4];
+    double damping_time;
+} KcBushingSpec;
+/* The spec of bushing `prefix` of the vehicle file (e.g. v->front_bushings_lca_front). */
+#define KC_BUSHING_SPEC(prefix)                                                                              \
+    ((KcBushingSpec){{prefix##_axial, prefix##_radial, prefix##_torsional, prefix##_conical},              \
+                     {&prefix##_axial_curve, &prefix##_radial_curve, &prefix##_torsional_curve,               \
+                      &prefix##_conical_curve},                                                              \
+                     prefix##_damping_time})
+/* 6-DOF bushing at x with its axis along `axis`. */
 int kc_add_bushing(KcBuildContext *c, const char *name, int bi, int bj, const double x[3], const double axis[3],
-                   double axial, double radial, double torsional, double conical, double damping_time);
-/* A connection that is a bushing unless the vehicle is kinematic or all its rates are zero. */
-int kc_is_compliant(const KcBuildContext *c, double a, double b, double t, double k);
+                   const KcBushingSpec *b);
+/* A connection that is a bushing unless the vehicle is kinematic or it has neither a rate nor a table. */
+int kc_is_compliant(const KcBuildContext *c, const KcBushingSpec *b);
+/* A one-rate connection (tie rod, top mount) that is compliant unless kinematic or of rate 0. */
+int kc_is_compliant_rate(const KcBuildContext *c, double rate);
 int kc_add_inline_spring(KcBuildContext *c, const char *name, int bi, int bj, const double x_line[3],
                          const double dir[3], const double x_point[3], double rate);
 int kc_add_friction(KcBuildContext *c, const char *name, int bi, int bj, const double x_line[3],

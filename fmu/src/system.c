@@ -145,7 +145,7 @@ void kc_sys_residual(KcSystem *s, double *r)
     for (int i = 0; i < s->ndof; i++) r[i] = 0.0;
     for (int e = 0; e < s->nel; e++) {
         KcElement *el = &s->el[e];
-        kc_element_eval(el, s->body, w, g, 0);
+        kc_element_eval(el, s, w, g, 0);
         scatter(&s->body[el->bi], &w[0], r);
         if (el->bj >= 0) scatter(&s->body[el->bj], &w[6], r);
         for (int k = 0; k < el->rows; k++) r[el->row0 + k] = KC_CONSTRAINT_SCALE * g[k];
@@ -158,7 +158,7 @@ void kc_sys_residual(KcSystem *s, double *r)
 static void element_genforce(KcSystem *s, KcElement *el, double gf[12], double g[5])
 {
     double w[12];
-    kc_element_eval(el, s->body, w, g, 0);
+    kc_element_eval(el, s, w, g, 0);
     kc_body_genforce(&s->body[el->bi], &w[0], &w[3], &gf[0]);
     if (el->bj >= 0) kc_body_genforce(&s->body[el->bj], &w[6], &w[9], &gf[6]);
     else for (int k = 6; k < 12; k++) gf[k] = 0.0;
@@ -262,7 +262,7 @@ void kc_sys_commit(KcSystem *s)
     /* Products of rotations drift from orthonormal by round-off; once per accepted step is enough. */
     for (int b = 0; b < s->nbody; b++)
         if (s->body[b].kind == KC_BODY_FREE) m3_orthonormalize(s->body[b].R);
-    for (int e = 0; e < s->nel; e++) kc_element_commit(&s->el[e], s->body);
+    for (int e = 0; e < s->nel; e++) kc_element_commit(&s->el[e], s);
 }
 
 void kc_sys_set_step(KcSystem *s, double h)

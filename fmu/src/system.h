@@ -3,12 +3,14 @@
 #define KC_SYSTEM_H
 
 #include "body.h"
+#include "curve.h"
 #include "element.h"
 #include "table_control.h"
 
 #define KC_MAX_BODIES 16
 #define KC_MAX_ELEMENTS 96
 #define KC_MAX_DOF 128
+#define KC_MAX_CURVES 24 /* force-deflection tables in use (bushing axes of the vehicle file) */
 
 /* Constraint rows are scaled by this factor (and multipliers by its inverse) so that the
  * equilibrium matrix has entries of one size: a residual of 1e-4 on a constraint row is 1e-9 m. */
@@ -23,6 +25,8 @@ typedef struct KcSystem {
     int dof_body[KC_MAX_DOF];  /* which body and coordinate each unknown is (multipliers: -1, element) */
     int dof_coord[KC_MAX_DOF];
     double fd_step;            /* central-difference step for the tangent (m and rad) */
+    KcCurve curve[KC_MAX_CURVES];  /* tables the bushings refer to (KcElement.curve) */
+    int ncurve;
     int table;                 /* the table body (controlled DOFs take their equation from ctrl) */
     KcControl ctrl;
 } KcSystem;

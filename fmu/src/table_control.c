@@ -24,7 +24,7 @@ void kc_control_corner_errors(const KcControl *c, KcSystem *s, double err[KC_CTR
             err[k] = (kc_control_wheel_z(c, s, k) - c->ref_travel[k]) / c->travel_scale;
         } else {
             KcElement *ty = &s->el[c->tyre[k]];
-            kc_element_eval(ty, s->body, w, g, 0);
+            kc_element_eval(ty, s, w, g, 0);
             err[k] = (w[2] - c->ref_load[k]) / c->force_scale; /* w[2]: vertical pad force on the wheel */
         }
     }

@@ -48,9 +48,9 @@ int kc_twistbeam_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner cor
         int bad = 0;
         double yaxis[3] = {0.0, 1.0, 0.0};
         snprintf(nm, sizeof nm, "arm_pivot%s", sfx);
-        if (kc_is_compliant(c, BU(axial), BU(radial), BU(torsional), BU(conical)))
-            bad |= kc_add_bushing(c, nm, c->chassis, arm[k], pv, yaxis, BU(axial), BU(radial), BU(torsional),
-                                  BU(conical), BU(damping_time)) < 0;
+        KcBushingSpec spec = KC_BUSHING_SPEC(v->rear_bushings_pivot);
+        if (kc_is_compliant(c, &spec))
+            bad |= kc_add_bushing(c, nm, c->chassis, arm[k], pv, yaxis, &spec) < 0;
         else
             bad |= kc_add_revolute(c, nm, c->chassis, arm[k], pv, yaxis) < 0;
         snprintf(nm, sizeof nm, "coil_spring%s", sfx);

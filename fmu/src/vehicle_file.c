@@ -69,6 +69,23 @@ static void enum_list(const KcVehicleKey *k, char *buf, size_t n)
     }
 }
 
+/* The deflection and force units of a curve key ("mm->N": "mm" and "N"). */
+static void curve_units(const KcVehicleKey *k, char *xu, char *fu, size_t n)
+{
+    const char *arrow = strstr(k->unit, "->");
+    size_t len = arrow != NULL ? (size_t)(arrow - k->unit) : strlen(k->unit);
+    snprintf(xu, n, "%.*s", (int)len, k->unit);
+    snprintf(fu, n, "%s", arrow != NULL ? arrow + 2 : "");
+}
+
+/* "a table of 2 to 32 [deflection, force] pairs (mm, N)". */
+static void describe_curve(const KcVehicleKey *k, char *buf, size_t n)
+{
+    char xu[16], fu[16];
+    curve_units(k, xu, fu, sizeof xu);
+    snprintf(buf, n, "a table of 2 to %d [deflection, force] pairs (%s, %s)", KC_VEHICLE_CURVE_POINTS, xu, fu);
+}
+
 /* What a key holds, for "missing key" messages: "a number in N/mm", "an array of 3 numbers in mm", ... */
 static void describe_kind(const KcVehicleKey *k, char *buf, size_t n)
 {
@@ -86,6 +103,9 @@ static void describe_kind(const KcVehicleKey *k, char *buf, size_t n)
     case KC_VEHICLE_ENUM:
         enum_list(k, list, sizeof list);
         snprintf(buf, n, "one of %s", list);
+        break;
+    case KC_VEHICLE_CURVE:
+        describe_curve(k, buf, n);
         break;
     }
 }
@@ -335,6 +355,85 @@ static int read_number(const Reader *r, const KcVehicleKey *k, const KcJsonNode 
     return 0;
 }
 
+/* One number of a curve point (what: "deflection" or "force"), in file units. */
+static int read_curve_number(const Reader *r, const KcVehicleKey *k, const KcJsonNode *v, int point,
+                             const char *what, const char *unit, double *out)
+{
+    char got[KC_VEHICLE_SHOW_MAX + 8];
+    describe_got(r, v, got, sizeof got);
+    if (v->type != KC_JSON_NUMBER) {
+        return report(r, "key '%s', point %d: expected a number in %s (the %s), got %s", k->key, point, unit, what,
+                      got);
+    }
+    if (!isfinite(v->number)) {
+        return report(r, "key '%s', point %d: expected a finite number, got %s (beyond the range of a double)",
+                      k->key, point, got);
+    }
+    *out = v->number;
+    return 0;
+}
+
+/* A force-deflection table: points checked in file units, stored in SI, a half table mirrored. */
+static int read_curve(const Reader *r, const KcVehicleKey *k, const KcJsonNode *v, KcVehicleCurve *c)
+{
+    char got[KC_VEHICLE_SHOW_MAX + 8], what[128], xu[16], fu[16];
+    double x[KC_VEHICLE_CURVE_POINTS], f[KC_VEHICLE_CURVE_POINTS];
+    size_t count = v->type == KC_JSON_ARRAY ? kc_json_count(v) : 0;
+    int n, i, zero = -1;
+    curve_units(k, xu, fu, sizeof xu);
+    if (v->type != KC_JSON_ARRAY || count < 2 || count > KC_VEHICLE_CURVE_POINTS) {
+        describe_curve(k, what, sizeof what);
+        describe_got(r, v, got, sizeof got);
+        return report(r, "key '%s': expected %s, got %s", k->key, what, got);
+    }
+    n = (int)count;
+    for (i = 0; i < n; i++) {
+        const KcJsonNode *pt = kc_json_at(r->doc, v, (size_t)i);
+        if (pt->type != KC_JSON_ARRAY || kc_json_count(pt) != 2) {
+            describe_got(r, pt, got, sizeof got);
+            return report(r, "key '%s', point %d: expected a pair [deflection, force] (%s, %s), got %s", k->key,
+                          i + 1, xu, fu, got);
+        }
+        if (read_curve_number(r, k, kc_json_at(r->doc, pt, 0), i + 1, "deflection", xu, &x[i]) != 0
+            || read_curve_number(r, k, kc_json_at(r->doc, pt, 1), i + 1, "force", fu, &f[i]) != 0) {
+            return -1;
+        }
+        if (i > 0 && !(x[i] > x[i - 1])) {
+            return report(r, "key '%s', point %d: deflections must increase from point to point, got %.10g %s "
+                          "after %.10g %s", k->key, i + 1, x[i], xu, x[i - 1], xu);
+        }
+        if (i > 0 && !(f[i] > f[i - 1])) {
+            return report(r, "key '%s', point %d: forces must increase with the deflection (a positive rate "
+                          "everywhere), got %.10g %s after %.10g %s", k->key, i + 1, f[i], fu, f[i - 1], fu);
+        }
+        if (x[i] == 0.0) {
+            zero = i;
+        }
+    }
+    if (zero < 0) {
+        return report(r, "key '%s': the table must pass through [0, 0] (no load at zero deflection), but no "
+                      "point has deflection 0", k->key);
+    }
+    if (f[zero] != 0.0) {
+        return report(r, "key '%s', point %d: the table must pass through [0, 0] (no load at zero deflection), "
+                      "got %.10g %s at deflection 0", k->key, zero + 1, f[zero], fu);
+    }
+    memset(c, 0, sizeof *c);
+    if (zero == 0) { /* a half table: the bushing is the same both ways */
+        for (i = n - 1; i > 0; i--) {
+            c->x[c->n] = -x[i] * k->to_si;
+            c->f[c->n] = -f[i] * k->force_to_si;
+            c->n++;
+        }
+    }
+    for (i = 0; i < n; i++) {
+        c->x[c->n] = x[i] * k->to_si;
+        c->f[c->n] = f[i] * k->force_to_si;
+        c->n++;
+    }
+    return 0;
+}
+
 static int read_key(const Reader *r, const KcVehicleKey *k, const KcJsonNode *v, char *field)
 {
     char got[KC_VEHICLE_SHOW_MAX + 8];
@@ -403,6 +502,14 @@ static int read_key(const Reader *r, const KcVehicleKey *k, const KcJsonNode *v,
         }
         kc_json_printable(got, sizeof got, s, len, KC_VEHICLE_SHOW_MAX);
         return report(r, "key '%s': expected one of %s, got '%s'", k->key, list, got);
+    }
+    case KC_VEHICLE_CURVE: {
+        KcVehicleCurve c;
+        if (read_curve(r, k, v, &c) != 0) {
+            return -1;
+        }
+        memcpy(field, &c, sizeof c);
+        return 0;
     }
     }
     return report(r, "key '%s': unsupported schema type %d", k->key, (int)k->type);

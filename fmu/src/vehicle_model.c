@@ -20,7 +20,8 @@ int kc_vehicle_build(KcVehicleModel *vm, const KcVehicleParams *p, int kinematic
     /* Rig centre: midway between the axles, on the centre line, at ground height. */
     double centre[3] = {0.5 * (p->front_hardpoints_wheel_center[0] + p->rear_hardpoints_wheel_center[0]), 0.0, 0.0};
     vm->chassis = kc_sys_add_body(s, "body", KC_BODY_TABLE, centre);
-    KcBuildContext c = {s, vm->chassis, KC_GRAVITY, kinematic, err, errlen};
+    KcBuildContext c = {.sys = s, .chassis = vm->chassis, .gravity = KC_GRAVITY, .kinematic = kinematic,
+                        .err = err, .errlen = errlen};
     if (kc_macpherson_build(&c, p, &vm->corner[KC_FL], &vm->steering)) return -1;
     if (kc_twistbeam_build(&c, p, &vm->corner[KC_RL])) return -1;
 

@@ -9,6 +9,10 @@ script writes into an output directory (default fmu/build/gen):
 - ``kc_vehicle_schema.c``: the key table ``kc_vehicle_keys[]`` (key, type, file unit, factor to SI,
   min/max in file units, required flag, enum values, description, offset into ``KcVehicleParams``).
 
+A ``curve`` key is a force-deflection table, ``[[deflection, force], ...]``; its unit names both columns
+(``mm->N``, ``deg->N.m``) and it is stored as a ``KcVehicleCurve`` (points in SI, mirrored about zero when
+the file gives only the positive half).
+
 Usage::
 
     python fmu/tools/gen_vehicle_schema.py [OUTDIR] [--schema CSV]
@@ -38,6 +42,7 @@ HEADER_NAME = "kc_vehicle_schema.h"
 SOURCE_NAME = "kc_vehicle_schema.c"
 COLUMNS = ["key", "type", "unit", "min", "max", "required", "description"]
 STRING_CAPACITY = 1024
+CURVE_POINTS = 32  # pairs a curve of the file may have
 PI_LITERAL = "3.14159265358979323846"
 
 
@@ -63,6 +68,9 @@ UNITS: dict[str, Unit] = {
     "-": Unit("1.0", 1.0, "-"),
 }
 
+# Units of curve keys: deflection unit -> force unit, each one of UNITS.
+CURVE_UNITS: dict[str, tuple[str, str]] = {"mm->N": ("mm", "N"), "deg->N.m": ("deg", "N.m")}
+
 # Unit suffixes stripped from the key to form the field name (longest first), with the units they may
 # stand for (a key named ..._N_per_mm must have the unit N/mm).
 UNIT_SUFFIXES: tuple[tuple[str, frozenset[str]], ...] = (
@@ -77,7 +85,7 @@ UNIT_SUFFIXES: tuple[tuple[str, frozenset[str]], ...] = (
 )
 
 C_TYPES = {"string": "KC_VEHICLE_STRING", "number": "KC_VEHICLE_NUMBER", "vec3": "KC_VEHICLE_VEC3",
-           "enum": "KC_VEHICLE_ENUM"}
+           "enum": "KC_VEHICLE_ENUM", "curve": "KC_VEHICLE_CURVE"}
 SEGMENT_RE = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
 ENUM_VALUE_RE = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
 
@@ -101,7 +109,7 @@ class SchemaKey:
 
     line: int
     key: str
-    kind: str  # string | number | vec3 | enum
+    kind: str  # string | number | vec3 | enum | curve
     enum_values: tuple[str, ...]
     unit: str
     min: float | None
@@ -116,8 +124,19 @@ class SchemaKey:
 
     @property
     def si_unit(self) -> str:
-        """Unit of the value stored in KcVehicleParams."""
+        """Unit of the value stored in KcVehicleParams (a curve's as "m->N")."""
+        if self.kind == "curve":
+            x, f = CURVE_UNITS[self.unit]
+            return f"{UNITS[x].si}->{UNITS[f].si}"
         return UNITS[self.unit].si
+
+    @property
+    def factors(self) -> tuple[Unit, Unit]:
+        """Units of the value (a curve: of its deflections) and of a curve's forces (else unit "-")."""
+        if self.kind == "curve":
+            x, f = CURVE_UNITS[self.unit]
+            return UNITS[x], UNITS[f]
+        return UNITS[self.unit], UNITS["-"]
 
 
 def field_name(key: str) -> str:
@@ -178,13 +197,20 @@ def _check_row(path: Path, line: int, row: dict[str, str]) -> SchemaKey:
                                               "(letters, digits and '_', starting with a letter)")
         if len(set(enum_values)) != len(enum_values):
             raise SchemaError(path, line, f"key '{key}': enum values repeat in '{type_text}'")
-    elif type_text in ("string", "number", "vec3"):
+    elif type_text in ("string", "number", "vec3", "curve"):
         kind = type_text
     else:
         raise SchemaError(path, line, f"key '{key}': unknown type '{type_text}' "
-                                      "(expected string, number, vec3 or enum:A|B)")
+                                      "(expected string, number, vec3, curve or enum:A|B)")
     unit = row["unit"]
-    if unit not in UNITS:
+    if kind == "curve":
+        if unit not in CURVE_UNITS:
+            raise SchemaError(path, line, f"key '{key}': a curve key needs a unit 'deflection->force' "
+                                          "(known: " + ", ".join(CURVE_UNITS) + f"), got '{unit}'")
+        if row["min"] != "" or row["max"] != "":
+            raise SchemaError(path, line, f"key '{key}': a curve key takes no min/max (its points are "
+                                          "checked for increasing deflection and force)")
+    elif unit not in UNITS:
         raise SchemaError(path, line, f"key '{key}': unknown unit '{unit}' (known units: "
                                       + ", ".join(UNITS) + ")")
     if kind in ("string", "enum") and unit != "-":
@@ -312,7 +338,16 @@ def render_header(keys: Sequence[SchemaKey], schema_path: Path = DEFAULT_SCHEMA_
     out: list[str] = [_banner(schema_path)]
     out.append("#ifndef KC_VEHICLE_SCHEMA_H\n#define KC_VEHICLE_SCHEMA_H\n\n#include <stddef.h>\n\n")
     out.append(f"#define KC_VEHICLE_STRING_CAPACITY {STRING_CAPACITY} /* bytes of a string, with NUL */\n")
-    out.append(f"#define KC_VEHICLE_N_KEYS {len(keys)}\n\n")
+    out.append(f"#define KC_VEHICLE_N_KEYS {len(keys)}\n")
+    out.append(f"#define KC_VEHICLE_CURVE_POINTS {CURVE_POINTS} /* pairs a curve of the file may have */\n\n")
+    out.append(
+        "/* A force-deflection table in SI (m or rad -> N or N.m), deflections and forces strictly increasing\n"
+        " * and (0, 0) among the points; a half table of the file is mirrored about zero. n = 0: not given. */\n"
+        "typedef struct KcVehicleCurve {\n"
+        "    int n;\n"
+        "    double x[2 * KC_VEHICLE_CURVE_POINTS - 1];\n"
+        "    double f[2 * KC_VEHICLE_CURVE_POINTS - 1];\n"
+        "} KcVehicleCurve;\n\n")
     for k in keys:
         if k.kind != "enum":
             continue
@@ -329,6 +364,9 @@ def render_header(keys: Sequence[SchemaKey], schema_path: Path = DEFAULT_SCHEMA_
         elif k.kind == "enum":
             decl = f"int {k.field};"
             what = f"{k.key}, KC_{k.field.upper()}_*"
+        elif k.kind == "curve":
+            decl = f"KcVehicleCurve {k.field};"
+            what = f"{k.key} [{k.si_unit}; file: {k.unit}], optional"
         elif k.kind == "vec3":
             decl = f"double {k.field}[3];"
             what = f"{k.key} [{k.si_unit}; file: {k.unit}]"
@@ -343,7 +381,8 @@ def render_header(keys: Sequence[SchemaKey], schema_path: Path = DEFAULT_SCHEMA_
         "    KC_VEHICLE_STRING = 0, /* char[KC_VEHICLE_STRING_CAPACITY] */\n"
         "    KC_VEHICLE_NUMBER = 1, /* double */\n"
         "    KC_VEHICLE_VEC3 = 2,   /* double[3] */\n"
-        "    KC_VEHICLE_ENUM = 3    /* int, index into enum_values */\n"
+        "    KC_VEHICLE_ENUM = 3,   /* int, index into enum_values */\n"
+        "    KC_VEHICLE_CURVE = 4   /* KcVehicleCurve */\n"
         "} KcVehicleKeyType;\n\n"
         "/* One key of the vehicle file. */\n"
         "typedef struct KcVehicleKey {\n"
@@ -352,7 +391,8 @@ def render_header(keys: Sequence[SchemaKey], schema_path: Path = DEFAULT_SCHEMA_
         "    KcVehicleKeyType type;\n"
         "    const char *unit;        /* unit in the file (\"-\" when none) */\n"
         "    const char *si_unit;     /* unit of the stored value */\n"
-        "    double to_si;            /* stored value = file value * to_si */\n"
+        "    double to_si;            /* stored value = file value * to_si (a curve: its deflections) */\n"
+        "    double force_to_si;      /* a curve's stored forces = file forces * force_to_si (else 1) */\n"
         "    double min;              /* allowed range in file units; -HUGE_VAL when open */\n"
         "    double max;              /* +HUGE_VAL when open */\n"
         "    int required;            /* 1: the key must be present */\n"
@@ -374,10 +414,11 @@ def render_source(keys: Sequence[SchemaKey], schema_path: Path = DEFAULT_SCHEMA_
     out.append("#include \"kc_vehicle_schema.h\"\n\n#include <math.h>\n#include <stddef.h>\n\n")
     out.append("const KcVehicleKey kc_vehicle_keys[KC_VEHICLE_N_KEYS] = {\n")
     for k in keys:
-        unit = UNITS[k.unit]
+        unit, force_unit = k.factors
         lines = [
             ", ".join([c_string(k.key), c_string(k.field), C_TYPES[k.kind]]),
-            ", ".join([c_string(k.unit), c_string(unit.si), unit.c_factor, _c_double(k.min, "-HUGE_VAL"),
+            ", ".join([c_string(k.unit), c_string(k.si_unit), unit.c_factor, force_unit.c_factor,
+                       _c_double(k.min, "-HUGE_VAL"),
                        _c_double(k.max, "HUGE_VAL"), "1" if k.required else "0",
                        c_string("|".join(k.enum_values))]),
             c_string(k.description),

@@ -600,6 +600,15 @@ static int run_dump(const char *file)
             memcpy(&e, field, sizeof e);
             printf("%s enum %d\n", k->key, e);
             break;
+        case KC_VEHICLE_CURVE: {
+            KcVehicleCurve c;
+            int j;
+            memcpy(&c, field, sizeof c);
+            printf("%s curve %d", k->key, c.n);
+            for (j = 0; j < c.n; j++) printf(" %.17g %.17g", c.x[j], c.f[j]);
+            printf("\n");
+            break;
+        }
         }
     }
     free(p);
