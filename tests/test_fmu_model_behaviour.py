@@ -102,15 +102,22 @@ def asan_build(tmp_path_factory) -> Path:
 
 
 def test_model_cycles_under_sanitizers(asan_build, tmp_path):
-    """1000 cycles: instantiate, settle (or refuse a bad vehicle file), set-up, 60 steps, state replay, free."""
+    """1000 cycles: instantiate, settle (or refuse a bad vehicle file, or load one with force-deflection
+    tables), set-up, 60 steps, state replay, free."""
     exe = tmp_path / "model_cycles"
     subprocess.run(["gcc", *SAN_FLAGS, f"-I{GEN}", f"-I{_c_code()}", str(ROOT / "tests" / "c" / "model_cycles.c"),
                     "-ldl", "-lm", "-o", str(exe)], check=True)
     bad = temp_vehicle({"front.spring.rate_N_per_mm": -1.0})
+    # Every tenth cycle another vehicle: force-deflection tables on every axis of every bushing.
+    tables = {f"{b}.{axis}_curve": [[0, 0], [0.5, 400], [1, 1200], [3, 9000]]
+              for b in ("front.bushings.lca_front", "front.bushings.lca_rear", "front.bushings.arb",
+                        "rear.bushings.pivot", "front.bushings.rack_mounts")
+              for axis in ("axial", "radial", "torsional", "conical") if not (b.endswith("rack_mounts") and axis == "axial")}
+    other = temp_vehicle(tables)
     env = dict(os.environ, ASAN_OPTIONS="detect_leaks=1:halt_on_error=1", UBSAN_OPTIONS="print_stacktrace=1")
     env.pop("LD_PRELOAD", None)
     res = subprocess.run([str(exe), str(asan_build / "binaries" / "linux64" / "VirtualKCRig.so"),
-                          (asan_build / "resources").as_uri(), str(bad), "1000"],
+                          (asan_build / "resources").as_uri(), str(bad), "1000", str(other)],
                          capture_output=True, text=True, env=env, timeout=900)
     assert res.returncode == 0, res.stdout + res.stderr[-3000:]
     assert "1000 passed, 0 failed" in res.stdout

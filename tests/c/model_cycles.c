@@ -28,7 +28,10 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status sta
 
 int main(int argc, char **argv)
 {
-    if (argc != 5) { fprintf(stderr, "usage: %s BINARY.so RESOURCE_URI BAD_VEHICLE CYCLES\n", argv[0]); return 2; }
+    if (argc != 5 && argc != 6) {
+        fprintf(stderr, "usage: %s BINARY.so RESOURCE_URI BAD_VEHICLE CYCLES [OTHER_VEHICLE]\n", argv[0]);
+        return 2;
+    }
     void *lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
     if (!lib) { fprintf(stderr, "%s\n", dlerror()); return 2; }
     fmi2InstantiateTYPE *instantiate = LOAD(Instantiate);
@@ -64,6 +67,11 @@ int main(int argc, char **argv)
             free_instance(c);
             if (ok) passed++; else failed++;
             continue;
+        }
+        if (argc == 6 && (k % 10) == 4) { /* another good vehicle (force-deflection tables) */
+            fmi2ValueReference vr = VR_VEHICLE_FILE;
+            fmi2String path = argv[5];
+            ok &= set_string(c, &vr, 1, &path) == fmi2OK;
         }
         ok &= exit_init(c) == fmi2OK;
         fmi2ValueReference vb = VR_COORD_SYSTEM_SET, vi[3] = {VR_TABLE_Z_MODE, VR_TABLE_ROLL_MODE, VR_TABLE_PITCH_MODE};
