@@ -17,7 +17,7 @@ typedef enum {
     KC_EL_INLINE,     /* joint, 2 rows: point rj of j lies on the line of i through ri along ai */
     KC_EL_REVOLUTE,   /* joint, 5 rows: ball at ri/rj, and j turns relative to i only about ai */
     KC_EL_DISTANCE,   /* joint, 1 row: |x_j - x_i| = L0 (two-force member: tie rod, drop link) */
-    KC_EL_SPRING,     /* axial element between two points with a force law (see KcSpringLaw) */
+    KC_EL_SPRING,     /* axial spring between two points, with bump and rebound stops on its line (see KcStop) */
     KC_EL_TYRE,       /* stand-still tyre: wheel on body i (centre ri, outward axle ai) on its pad (see tyre.h) */
     KC_EL_POINTLOAD,  /* constant world force (ai, N) at point ri of body i: gravity */
     KC_EL_HUBLOAD,    /* world force (ai, N) and moment (off, N.m) at point ri of body i: the hub clamp */
@@ -28,16 +28,16 @@ typedef enum {
     KC_EL_RACK_DRIVE  /* steering column, pinion and assist acting on the rack's slide (see steering.h) */
 } KcElementKind;
 
-typedef enum {
-    KC_LAW_LINEAR = 0, /* tension = k (L - L0): coil springs, tie rods, drop links */
-    KC_LAW_BUMP,       /* compression stop touching at length L0, rate k, quadratic onset over w */
-    KC_LAW_REBOUND     /* extension stop touching at length L0, rate k, quadratic onset over w */
-} KcSpringLaw;
+/* A stop on a spring's line: touching at `length` (a bump stop below it, a rebound stop above it),
+ * rate `rate` reached over `onset` (quadratic onset, kc_stop_force); rate 0: no stop. The stops share
+ * the spring's element: one length serves spring and stops (the three act along the same line). */
+typedef struct KcStop {
+    double length, rate, onset;
+} KcStop;
 
 typedef struct KcElement {
     char name[KC_NAME_LEN];
     int kind;
-    int law;
     int bi, bj;     /* body indices; bj = -1 for single-body elements */
     double ri[3];   /* point on body i, body i axes */
     double rj[3];   /* point on body j, body j axes */
@@ -48,6 +48,7 @@ typedef struct KcElement {
     double e1[3];   /* inline: line normals in body i axes; revolute: normals to the axis in body j axes */
     double e2[3];
     double k, L0, w, eps;
+    KcStop bump, rebound; /* spring: its stops */
     int rows;       /* joints: number of constraint rows (0 for force elements) */
     int row0;       /* joints: index of the first multiplier among the unknowns */
     double lambda[5]; /* joints: Lagrange multipliers (N; N.m for the revolute's axis rows) */
@@ -76,7 +77,8 @@ typedef struct KcElement {
     int mode;            /* rack drive: steering mode */
     double input[4];     /* rack drive: handwheel angle, handwheel torque, assist on, locked slide */
     /* Results at the last call of kc_element_eval with want_results. */
-    double force;   /* spring: tension (N); torsion: torque (N.m); tyre: Fz (N); joints: |force| */
+    double force;   /* spring: tension of the spring alone (N); torsion: torque (N.m); tyre: Fz (N); joints: |force| */
+    double stop_force; /* spring: tension of its stops (N, < 0 on the bump stop) */
     double length;  /* spring: length (m); torsion: twist (rad); tyre: deflection (m) */
     double point[3];/* tyre: contact point (world) */
 } KcElement;

@@ -1,6 +1,8 @@
 /* linalg.c -- small dense kernels for the equilibrium solver. */
 #include "linalg.h"
 
+#include <string.h>
+
 #include <math.h>
 
 void m3_identity(double m[9])
@@ -106,36 +108,50 @@ int lu_factor(double *a, int n, int ld, int *piv)
     return -1;
 }
 
-void lu_profile(const double *lu, int n, int ld, int *lstart, int *uend)
+void lu_pack(double *lu, int n, int ld, int *lstart, int *uend, int *rowptr)
 {
+    int off = 0;
     for (int i = 0; i < n; i++) {
         const double *ri = &lu[i * ld];
         int j = 0;
         while (j < i && ri[j] == 0.0) j++;
-        lstart[i] = j;
         int e = n;
         while (e > i + 1 && ri[e - 1] == 0.0) e--;
+        lstart[i] = j;
         uend[i] = e;
+        /* Row i moves to off <= i * ld + j: never over a row not yet packed. */
+        memmove(&lu[off], &ri[j], sizeof(double) * (size_t)(e - j));
+        rowptr[i] = off;
+        off += e - j;
     }
 }
 
-void lu_solve_profile(const double *lu, int n, int ld, const int *piv, const int *lstart, const int *uend,
-                      double *b)
+/* sum_k a[k] b[k], k < len, in four interleaved partial sums: a plain loop is one chain of dependent
+ * multiply-adds (the compiler may not reorder a floating-point sum) and waits on each add. */
+static double dot_n(const double *a, const double *b, int len)
+{
+    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int k = 0;
+    for (; k + 4 <= len; k += 4) {
+        s0 += a[k] * b[k];
+        s1 += a[k + 1] * b[k + 1];
+        s2 += a[k + 2] * b[k + 2];
+        s3 += a[k + 3] * b[k + 3];
+    }
+    for (; k < len; k++) s0 += a[k] * b[k];
+    return (s0 + s1) + (s2 + s3);
+}
+
+void lu_solve_packed(const double *pk, int n, const int *piv, const int *lstart, const int *uend, const int *rowptr,
+                     double *b)
 {
     for (int k = 0; k < n; k++) {
         int p = piv[k];
         if (p != k) { double t = b[k]; b[k] = b[p]; b[p] = t; }
     }
-    for (int i = 1; i < n; i++) {
-        const double *ri = &lu[i * ld];
-        double s = b[i];
-        for (int j = lstart[i]; j < i; j++) s -= ri[j] * b[j];
-        b[i] = s;
-    }
+    for (int i = 1; i < n; i++) b[i] -= dot_n(&pk[rowptr[i]], &b[lstart[i]], i - lstart[i]);
     for (int i = n - 1; i >= 0; i--) {
-        const double *ri = &lu[i * ld];
-        double s = b[i];
-        for (int j = i + 1; j < uend[i]; j++) s -= ri[j] * b[j];
-        b[i] = s / ri[i];
+        const double *diag = &pk[rowptr[i] + i - lstart[i]];
+        b[i] = (b[i] - dot_n(diag + 1, &b[i + 1], uend[i] - i - 1)) / diag[0];
     }
 }

@@ -88,10 +88,13 @@ void m3_orthonormalize(double m[9]);
 /* Dense LU with partial pivoting, in place, row-major n x n with leading dimension ld.
  * Returns -1 on success or the 0-based column of the first zero (or negligible) pivot. */
 int lu_factor(double *a, int n, int ld, int *piv);
-/* Row profiles of the factors: L row i is zero before lstart[i], U row i zero from uend[i] on. */
-void lu_profile(const double *lu, int n, int ld, int *lstart, int *uend);
-/* Solves A x = b in place (b becomes x) with factors from lu_factor, along their row profiles. */
-void lu_solve_profile(const double *lu, int n, int ld, const int *piv, const int *lstart, const int *uend,
-                      double *b);
+/* Packs the factors in place along their row profiles (L row i is zero before lstart[i], U row i zero
+ * from uend[i] on): row i's columns lstart[i] .. uend[i] - 1 follow one another from lu[rowptr[i]], so
+ * a solve reads one short contiguous array (a few kB) instead of rows ld apart. lu is then only
+ * good for lu_solve_packed. */
+void lu_pack(double *lu, int n, int ld, int *lstart, int *uend, int *rowptr);
+/* Solves A x = b in place (b becomes x) with the factors of lu_factor packed by lu_pack. */
+void lu_solve_packed(const double *pk, int n, const int *piv, const int *lstart, const int *uend, const int *rowptr,
+                     double *b);
 
 #endif

@@ -127,20 +127,15 @@ static int build_corner(KcBuildContext *c, const KcVehicleParams *v, int side, i
     }
     snprintf(nm, sizeof nm, "tie_rod%s", sfx);
     if (kc_is_compliant_rate(c, v->front_steering_tie_rod_rate))
-        *tie_rod = kc_add_spring(c, nm, rack, up, ti, to, KC_LAW_LINEAR, v->front_steering_tie_rod_rate,
-                                 v3_dist(ti, to), 0.0);
+        *tie_rod = kc_add_spring(c, nm, rack, up, ti, to, v->front_steering_tie_rod_rate, v3_dist(ti, to), NULL, NULL);
     else
         *tie_rod = kc_add_distance(c, nm, rack, up, ti, to);
     ok |= *tie_rod < 0;
     snprintf(nm, sizeof nm, "coil_spring%s", sfx);
-    corner->spring = kc_add_spring(c, nm, c->chassis, up, st, ss, KC_LAW_LINEAR, v->front_spring_rate,
-                                   v->front_spring_free_length, 0.0);
-    snprintf(nm, sizeof nm, "bump_stop%s", sfx);
-    corner->bump = kc_add_spring(c, nm, c->chassis, up, st, ss, KC_LAW_BUMP, v->front_bump_stop_rate,
-                                 v->front_bump_stop_length, v->front_bump_stop_progression);
-    snprintf(nm, sizeof nm, "rebound_stop%s", sfx);
-    corner->rebound = kc_add_spring(c, nm, c->chassis, up, st, ss, KC_LAW_REBOUND, v->front_rebound_stop_rate,
-                                    v->front_rebound_stop_length, v->front_rebound_stop_progression);
+    KcStop bump = {v->front_bump_stop_length, v->front_bump_stop_rate, v->front_bump_stop_progression};
+    KcStop rebound = {v->front_rebound_stop_length, v->front_rebound_stop_rate, v->front_rebound_stop_progression};
+    corner->spring = kc_add_spring(c, nm, c->chassis, up, st, ss, v->front_spring_rate, v->front_spring_free_length,
+                                   &bump, &rebound);
     kc_axle_from_toe_camber(corner->axle_local, v->front_wheel_toe, v->front_wheel_camber, side);
     snprintf(nm, sizeof nm, "tyre%s", sfx);
     double rates[6] = {v->front_tyre_longitudinal_rate, v->front_tyre_lateral_rate, v->front_tyre_vertical_rate,
@@ -154,7 +149,7 @@ static int build_corner(KcBuildContext *c, const KcVehicleParams *v, int side, i
     ok |= kc_add_weight(c, nm, up, wc, v->front_unsprung_mass) < 0;
     snprintf(nm, sizeof nm, "weight_lca%s", sfx);
     ok |= kc_add_weight(c, nm, lca, ref, v->front_lca_mass) < 0;
-    if (ok || corner->spring < 0 || corner->bump < 0 || corner->rebound < 0 || corner->tyre < 0) return -1;
+    if (ok || corner->spring < 0 || corner->tyre < 0) return -1;
     corner->side = side;
     corner->carrier = up;
     v3_copy(corner->wc_design, wc);

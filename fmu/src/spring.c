@@ -6,13 +6,12 @@
 #include "joint.h"
 #include "linalg.h"
 
-static double axial_tension(const KcElement *e, double L)
+static double stop_tension(const KcElement *e, double L)
 {
-    switch (e->law) {
-    case KC_LAW_BUMP: return -kc_stop_force(e->L0 - L, e->k, e->w);
-    case KC_LAW_REBOUND: return kc_stop_force(L - e->L0, e->k, e->w);
-    default: return e->k * (L - e->L0);
-    }
+    double t = 0.0;
+    if (e->bump.rate > 0.0) t -= kc_stop_force(e->bump.length - L, e->bump.rate, e->bump.onset);
+    if (e->rebound.rate > 0.0) t += kc_stop_force(L - e->rebound.length, e->rebound.rate, e->rebound.onset);
+    return t;
 }
 
 void kc_spring_axial(KcElement *e, const KcBody *bi, const KcBody *bj, double w[12], int want_results)
@@ -23,13 +22,14 @@ void kc_spring_axial(KcElement *e, const KcBody *bi, const KcBody *bj, double w[
     kc_body_point(bj, e->rj, xj);
     v3_sub(d, xj, xi);
     double L = v3_norm(d);
-    double T = axial_tension(e, L);
+    double Ts = e->k * (L - e->L0), Tstop = stop_tension(e, L), T = Ts + Tstop;
     if (L > 0.0) v3_scale(F, d, T / L); else v3_set(F, 0.0, 0.0, 0.0);
     kc_wrench_add(&w[0], bi->p, xi, F);
     v3_scale(F, F, -1.0);
     kc_wrench_add(&w[6], bj->p, xj, F);
     if (want_results) {
-        e->force = T;
+        e->force = Ts;
+        e->stop_force = Tstop;
         e->length = L;
     }
 }

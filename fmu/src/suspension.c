@@ -107,16 +107,16 @@ int kc_add_inline(KcBuildContext *c, const char *name, int bi, int bj, const dou
 }
 
 int kc_add_spring(KcBuildContext *c, const char *name, int bi, int bj, const double xi[3], const double xj[3],
-                  int law, double k, double L0, double w)
+                  double k, double L0, const KcStop *bump, const KcStop *rebound)
 {
     KcElement e;
     init_element(&e, name, KC_EL_SPRING, bi, bj);
-    e.law = law;
     kc_local(c, bi, xi, e.ri);
     kc_local(c, bj, xj, e.rj);
     e.k = k;
     e.L0 = L0;
-    e.w = w;
+    if (bump) e.bump = *bump;
+    if (rebound) e.rebound = *rebound;
     return add(c, &e);
 }
 

@@ -14,7 +14,7 @@
 typedef struct KcCorner {
     int side;            /* +1 left, -1 right */
     int carrier;         /* body carrying the wheel (upright or trailing arm) */
-    int spring, bump, rebound, tyre, hub; /* element indices */
+    int spring, tyre, hub; /* element indices (the spring element carries the bump and rebound stops) */
     double axle_local[3];/* outward axle in the carrier's axes */
     double wc_design[3]; /* wheel centre, design frame */
 } KcCorner;
@@ -42,8 +42,10 @@ int kc_add_inline(KcBuildContext *c, const char *name, int bi, int bj, const dou
                   const double dir[3], const double x_point[3]);
 /* Two-force member between xi on body i and xj on body j, its design length kept. */
 int kc_add_distance(KcBuildContext *c, const char *name, int bi, int bj, const double xi[3], const double xj[3]);
+/* Axial spring of rate k and free length L0 between xi on body i and xj on body j, with its stops
+ * (NULL: none). */
 int kc_add_spring(KcBuildContext *c, const char *name, int bi, int bj, const double xi[3], const double xj[3],
-                  int law, double k, double L0, double w);
+                  double k, double L0, const KcStop *bump, const KcStop *rebound);
 /* Torsion spring between i and j about axis (rate k, N.m/rad). */
 int kc_add_torsion(KcBuildContext *c, const char *name, int bi, int bj, const double axis[3], double k);
 /* Stand-still tyre; rates: longitudinal, lateral, vertical (N/m), lean, -, yaw (N.m/rad). Also adds

@@ -54,15 +54,10 @@ int kc_twistbeam_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner cor
         else
             bad |= kc_add_revolute(c, nm, c->chassis, arm[k], pv, yaxis) < 0;
         snprintf(nm, sizeof nm, "coil_spring%s", sfx);
-        corner->spring = kc_add_spring(c, nm, c->chassis, arm[k], su, sl, KC_LAW_LINEAR, v->rear_spring_rate,
-                                       v->rear_spring_free_length, 0.0);
-        snprintf(nm, sizeof nm, "bump_stop%s", sfx);
-        corner->bump = kc_add_spring(c, nm, c->chassis, arm[k], su, sl, KC_LAW_BUMP, v->rear_bump_stop_rate,
-                                     v->rear_bump_stop_length, v->rear_bump_stop_progression);
-        snprintf(nm, sizeof nm, "rebound_stop%s", sfx);
-        corner->rebound = kc_add_spring(c, nm, c->chassis, arm[k], su, sl, KC_LAW_REBOUND,
-                                        v->rear_rebound_stop_rate, v->rear_rebound_stop_length,
-                                        v->rear_rebound_stop_progression);
+        KcStop bump = {v->rear_bump_stop_length, v->rear_bump_stop_rate, v->rear_bump_stop_progression};
+        KcStop rebound = {v->rear_rebound_stop_length, v->rear_rebound_stop_rate, v->rear_rebound_stop_progression};
+        corner->spring = kc_add_spring(c, nm, c->chassis, arm[k], su, sl, v->rear_spring_rate, v->rear_spring_free_length,
+                                       &bump, &rebound);
         kc_axle_from_toe_camber(corner->axle_local, v->rear_wheel_toe, v->rear_wheel_camber, side);
         snprintf(nm, sizeof nm, "tyre%s", sfx);
         double rates[6] = {v->rear_tyre_longitudinal_rate, v->rear_tyre_lateral_rate, v->rear_tyre_vertical_rate,
@@ -71,7 +66,7 @@ int kc_twistbeam_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner cor
         corner->hub = corner->tyre + 1;
         snprintf(nm, sizeof nm, "weight_arm%s", sfx);
         bad |= kc_add_weight(c, nm, arm[k], wc, v->rear_unsprung_mass) < 0;
-        if (bad || corner->spring < 0 || corner->bump < 0 || corner->rebound < 0 || corner->tyre < 0) return -1;
+        if (bad || corner->spring < 0 || corner->tyre < 0) return -1;
         corner->side = side;
         corner->carrier = arm[k];
         v3_copy(corner->wc_design, wc);
