@@ -64,7 +64,7 @@ def test_every_numeric_output_has_a_channel(variables):
 
 
 def test_corner_layout_is_the_same_for_every_corner():
-    fl = {ch.number: ch for ch in CHANNELS if ch.corner == "FL"}
+    fl = {ch.number: ch for ch in CHANNELS if ch.corner == "FL" and ch.number <= 29}
     assert fl and max(fl) <= 29
     for k, corner in enumerate(CORNERS):
         for number, ch in fl.items():
@@ -72,6 +72,14 @@ def test_corner_layout_is_the_same_for_every_corner():
             assert other.fmu_variable == ch.fmu_variable.replace("FL.", f"{corner}.", 1)
             assert other.name == ch.name.replace("FL ", f"{corner} ", 1)
             assert other.unit == ch.unit and other.scale == ch.scale
+    # Front steering axis and strut: FL 151-159, FR the same layout + 10; no other corner channels.
+    steering_axis = {ch.number: ch for ch in CHANNELS if ch.corner == "FL" and ch.number > 29}
+    assert steering_axis and set(steering_axis) <= set(range(151, 160))
+    for number, ch in steering_axis.items():
+        other = CHANNELS.lookup(number + 10)
+        assert other.fmu_variable == ch.fmu_variable.replace("FL.", "FR.", 1)
+        assert other.unit == ch.unit and other.scale == ch.scale
+    assert not [ch.name for ch in CHANNELS if ch.corner in ("RL", "RR") and ch.number > 119]
     groups = {"body": range(121, 131), "table_pose": range(121, 131), "steering": range(131, 141)}
     for ch in CHANNELS:
         head = ch.fmu_variable.split(".", 1)[0]

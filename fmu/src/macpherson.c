@@ -119,9 +119,12 @@ static int build_corner(KcBuildContext *c, const KcVehicleParams *v, int side, i
     snprintf(nm, sizeof nm, "lca_ball_joint%s", sfx); ok |= kc_add_ball(c, nm, lca, up, lo) < 0;
     snprintf(nm, sizeof nm, "strut_top_mount%s", sfx);
     if (kc_is_compliant(c, v->front_bushings_top_mount_radial, 0.0, 0.0, 0.0))
-        ok |= kc_add_inline_spring(c, nm, up, c->chassis, sl, strut_dir, st, v->front_bushings_top_mount_radial) < 0;
+        corner->top_mount = kc_add_inline_spring(c, nm, up, c->chassis, sl, strut_dir, st,
+                                                 v->front_bushings_top_mount_radial);
     else
-        ok |= kc_add_inline(c, nm, up, c->chassis, sl, strut_dir, st) < 0;
+        corner->top_mount = kc_add_inline(c, nm, up, c->chassis, sl, strut_dir, st);
+    ok |= corner->top_mount < 0;
+    kc_local(c, up, lo, corner->ball_local);
     if (v->front_strut_friction > 0.0) {
         snprintf(nm, sizeof nm, "strut_friction%s", sfx);
         ok |= kc_add_friction(c, nm, up, c->chassis, sl, strut_dir, st, v->front_strut_friction,

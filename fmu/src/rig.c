@@ -216,6 +216,43 @@ void kc_rig_store_references(KcRig *rig, KcVehicleModel *vm, int lock)
     }
 }
 
+/* Steering axis and strut of a MacPherson corner: out = caster, KPI (rad, vehicle axes), scrub radius,
+ * trail (m, ground plane, wheel axes) and damper length (m). The axis runs from the lower ball joint to the
+ * top mount; with a compliant mount the body's mount point sits off the strut axis, so its point on the
+ * upright's strut axis is used (the upright turns about that line, not about a point on the body). */
+static void steering_axis(const KcVehicleModel *vm, const double Rv[9], int c, double out[5])
+{
+    const KcCorner *cn = &vm->corner[c];
+    const KcElement *tm = &vm->sys.el[cn->top_mount];
+    const KcBody *up = &vm->sys.body[tm->bi], *body = &vm->sys.body[tm->bj];
+    double lower[3], dir[3], mount[3], d[3], top[3], ball[3], sw[3], s[3];
+    kc_body_point(up, tm->ri, lower);
+    m3_mul_vec(dir, up->R, tm->ai);
+    kc_body_point(body, tm->rj, mount);
+    v3_sub(d, mount, lower);
+    double slide = v3_dot(d, dir); /* strut_lower to the top mount along the strut: the damper length */
+    v3_copy(top, lower);
+    v3_axpy(top, slide, dir);
+    kc_body_point(up, cn->ball_local, ball);
+    v3_sub(d, top, ball);
+    v3_normalize(sw, d);
+    m3_tmul_vec(s, Rv, sw);
+    double side = (double)cn->side;
+    out[0] = atan2(-s[0], s[2]);        /* + = top rearward */
+    out[1] = atan2(-side * s[1], s[2]); /* + = top inboard */
+    /* Ground intercept (pads at z = 0) against the contact point, along the wheel's heading and inboard. */
+    double g[3], a[3], f[3], r[3];
+    v3_copy(g, ball);
+    v3_axpy(g, -ball[2] / sw[2], sw);
+    v3_sub(r, g, vm->sys.el[cn->tyre].point);
+    m3_mul_vec(a, vm->sys.body[cn->carrier].R, cn->axle_local);
+    v3_set(f, side * a[1], -side * a[0], 0.0); /* (axle pointing left) x z: the wheel's forward direction */
+    v3_normalize(f, f);
+    out[2] = -side * (-f[1] * r[0] + f[0] * r[1]); /* inboard component: -side * ((z x f) . r) */
+    out[3] = f[0] * r[0] + f[1] * r[1];
+    out[4] = slide;
+}
+
 void kc_rig_outputs(const KcRig *rig, KcVehicleModel *vm, KcValues *v)
 {
     update_corner_results(vm);
@@ -284,6 +321,17 @@ void kc_rig_outputs(const KcRig *rig, KcVehicleModel *vm, KcValues *v)
         const KcElement *sp = &vm->sys.el[cn->spring];
         r[VR_FL_SPRING_LENGTH + c] = sp->length;
         r[VR_FL_SPRING_FORCE + c] = -sp->force;
+    }
+    {
+        static const int vr[2][5] = {
+            {VR_FL_CASTER, VR_FL_KPI, VR_FL_SCRUB_RADIUS, VR_FL_TRAIL, VR_FL_DAMPER_LENGTH},
+            {VR_FR_CASTER, VR_FR_KPI, VR_FR_SCRUB_RADIUS, VR_FR_TRAIL, VR_FR_DAMPER_LENGTH},
+        };
+        for (int c = 0; c < 2; c++) {
+            double g[5] = {0.0, 0.0, 0.0, 0.0, 0.0};
+            if (vm->corner[c].top_mount >= 0) steering_axis(vm, Rv, c, g);
+            for (int k = 0; k < 5; k++) r[vr[c][k]] = g[k];
+        }
     }
     {
         const KcSteering *st = &vm->steering;

@@ -16,6 +16,11 @@ typedef struct KcCorner {
     int spring, bump, rebound, tyre, hub; /* element indices */
     double axle_local[3];/* outward axle in the carrier's axes */
     double wc_design[3]; /* wheel centre, design frame */
+    /* Steering axis (MacPherson): the top mount element (its line is the strut axis of the carrier, its
+     * point the mount on the body) and the lower ball joint in the carrier's axes; top_mount = -1 where
+     * the corner has no steering axis (twist beam). */
+    int top_mount;
+    double ball_local[3];
 } KcCorner;
 
 typedef struct KcBuildContext {

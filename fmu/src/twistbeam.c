@@ -74,6 +74,7 @@ int kc_twistbeam_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner cor
         if (bad || corner->spring < 0 || corner->bump < 0 || corner->rebound < 0 || corner->tyre < 0) return -1;
         corner->side = side;
         corner->carrier = arm[k];
+        corner->top_mount = -1; /* a trailing arm has no steering axis */
         v3_copy(corner->wc_design, wc);
     }
     double yaxis[3] = {0.0, 1.0, 0.0};
