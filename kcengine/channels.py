@@ -14,6 +14,9 @@ for later additions:
 121-130   body and table (z, roll, pitch)
 131-140   steering (handwheel angle, rack travel)
 141-150   solver and status (iterations, residual, set-up locked, ground-axes origin)
+151-159   FL steering axis and strut (the corner block is full): 151 caster, 152 KPI, 153 scrub
+          radius, 154 trail, 155 damper length, 156-159 free
+161-169   FR, same layout (FL number + 10); the twist-beam rear has no steering axis or damper
 ========  ==============================================================================
 
 A channel's value in its unit is the FMU's SI value times ``scale`` (1000 for m -> mm, 180/pi for

@@ -107,17 +107,28 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _cmd_metrics(args: argparse.Namespace) -> int:
     from . import resultfiles
+    from .metrics import suite_metrics
 
-    try:
-        result = resultfiles.load(args.result)
-    except OSError as exc:
-        print(f"kcrig metrics: error: {args.result}: {exc.strerror or exc}", file=sys.stderr)
-        return 1
-    frame = result.metrics()
+    results = {}
+    for path in args.results:
+        try:
+            result = resultfiles.load(path)
+        except OSError as exc:
+            print(f"kcrig metrics: error: {path}: {exc.strerror or exc}", file=sys.stderr)
+            return 1
+        label = str(result.metadata.get("test_no") or path.stem)
+        results[label if label not in results else str(path)] = result
+    frame = suite_metrics(results)
     if frame.empty:
-        print(f"{args.result}: no metrics (test {result.metadata.get('test_no', '?')}, phases "
-              f"{', '.join(result.phases) or 'none'})")
+        for label, result in results.items():
+            print(f"{label}: no metrics (test {result.metadata.get('test_no', '?')}, phases "
+                  f"{', '.join(result.phases) or 'none'})")
         return 0
+    if args.out is not None:
+        frame.to_csv(args.out, index=False)
+        print(f"metrics -> {args.out}")
+    if len(results) == 1:
+        frame = frame.drop(columns="test")  # one file: the table as before
     with pd.option_context("display.max_rows", None, "display.width", 250, "display.max_colwidth", 120):
         print(frame.to_string(index=False, float_format=_format_value, na_rep="NaN"))
     return 0
@@ -164,8 +175,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--fmu", type=Path, default=None, help="FMU file (default: fmu/build/VirtualKCRig.fmu)")
     run.add_argument("--vehicle", type=Path, default=None, help="vehicle file (default: the FMU's example)")
     run.set_defaults(func=_cmd_run)
-    met = sub.add_parser("metrics", help="print the K&C metrics of a result file (csv, xml, mat or mf4)")
-    met.add_argument("result", type=Path, help="result file")
+    met = sub.add_parser("metrics", help="print the K&C metrics of result files (csv, xml, mat or mf4) as one table")
+    met.add_argument("results", type=Path, nargs="+", help="result files (one row group per test)")
+    met.add_argument("--out", type=Path, default=None, help="also write the table as CSV to this file")
     met.set_defaults(func=_cmd_metrics)
     channels = sub.add_parser("channels", help="print the channel table")
     channels.add_argument("--csv", action="store_true", help="print as CSV")

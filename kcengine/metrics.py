@@ -3,8 +3,15 @@
 Bounce and roll (:func:`bounce_metrics`, :func:`roll_metrics`), and the other standard tests:
 lateral, longitudinal (braking and traction) and aligning torque compliance, steering ratio and
 Ackermann, pitch stiffness, single wheel rate; :func:`standard_metrics` (``KCResult.metrics()``)
-picks the set by the result's test number or phases. The standard-test metrics leave out the first
-transient (see :func:`_keep_from`) before the gradient fit.
+picks the set by the result's test number or phases, :func:`suite_metrics` puts the metrics of several
+results into one table with a test column. The standard-test metrics leave out the first transient
+(see :func:`_keep_from`) before the gradient fit.
+
+The bounce test also gives the motion ratios, ride frequency, steering-axis geometry at set-up (caster,
+KPI, scrub radius, trail) and bump caster, the kinematic roll-centre height (swing-arm method) and the
+side-view anti-dive / anti-lift / anti-squat; the in-phase lateral test gives the force roll-centre
+height. Ride frequency and the anti metrics read masses and the CoG height from the vehicle file the
+result names (:func:`_vehicle_data`); the brake and drive split are parameters (the file has neither).
 
 Every metric is registered once in :data:`METRICS` with its unit, sign convention and definition.
 Metric functions return a pandas DataFrame with columns ``metric``, ``location`` (corner FL/FR/RL/RR,
@@ -21,10 +28,13 @@ that some branch covers. The result is the slope and the intercept at ``x0``.
 
 from __future__ import annotations
 
+import json
 import math
-from collections.abc import Sequence
+import zipfile
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, NamedTuple, Protocol
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
 
 import numpy as np
 
@@ -48,6 +58,8 @@ __all__ = [
     "single_wheel_metrics",
     "standard_metrics",
     "steering_metrics",
+    "suite_metrics",
+    "unsprung_mass",
 ]
 
 CORNERS = ("FL", "FR", "RL", "RR")
@@ -88,6 +100,77 @@ def _info(name: str, unit: str, location: str, definition: str, sign: str) -> Me
     return MetricInfo(name, unit, f"{definition}; {sign}", location, sign)
 
 
+def _bounce_infos() -> list[MetricInfo]:
+    """Bounce-test metrics beyond bump steer/camber, recession, track change and the rates."""
+    anti = ("{what}: {share} * tan(theta) * L / h * 100, tan(theta) = the mean over the axle's corners of the "
+            "{angle} (side-view angle {which}), L = wheelbase at set-up, h = CoG height of the vehicle file, "
+            "{share} = the parameter of bounce_metrics (default {default}; the vehicle file has no {lacks})")
+    return [
+        _info("bump caster", "deg/m", "corner", "d(caster)/d(wheel travel) in the bounce test (front corners)",
+              "+ = the top of the steering axis leans further rearward in bump"),
+        _info("spring motion ratio", "-", "corner",
+              "-d(spring length)/d(wheel travel) in the bounce test (spring length between its seats)",
+              "+ = the spring is compressed as the wheel moves up"),
+        _info("damper motion ratio", "-", "corner",
+              "-d(damper length)/d(wheel travel) in the bounce test (front: the strut; the twist-beam rear has no "
+              "damper in the vehicle file)",
+              "+ = the damper is compressed as the wheel moves up"),
+        _info("ride frequency", "Hz", "corner",
+              "sqrt(k / m) / (2 pi) with k = ride rate (bounce test) and m = the sprung mass on the corner = set-up "
+              "pad Fz / g - unsprung mass (vehicle file: front unsprung_mass_kg + half the lca_mass_kg, the arm "
+              "moving with the wheel at its inner end fixed; rear unsprung_mass_kg)",
+              "always >= 0; NaN without the vehicle file or with a ride rate <= 0"),
+        _info("kinematic roll centre height", "mm", "axle",
+              "swing-arm method in the bounce test: per corner h = d(contact-point y, outward)/d(wheel travel) * "
+              "(contact-point |y| at set-up), the front-view line from the contact point normal to its path "
+              "(through the instant centre) meeting the centre line; the mean of the axle's two corners",
+              "+ = above the ground (the contact point moves outward in bump)"),
+        _info("side-view angle, braking", "deg", "corner",
+              "atan(dx/d(wheel travel)) of the wheel's material point at the contact patch in the bounce test: "
+              "dx = d(wheel-centre x) - R d(spin), R = wheel-centre height at set-up (outboard brakes: the brake "
+              "force on the tyre is reacted by the upright, so the point that carries it moves with the upright)",
+              "+ = the contact patch moves forward in bump"),
+        _info("side-view angle, drive", "deg", "corner",
+              "atan(d(wheel-centre x)/d(wheel travel)) in the bounce test (drive force at the wheel centre, "
+              "drive torque reacted by the body through the shafts)",
+              "+ = the wheel centre moves forward in bump"),
+        _info("anti-dive", "%", "axle",
+              anti.format(what="front, braking", share="brake_front", angle="braking side-view angle tangent",
+                          which="+", default="0.7", lacks="brake balance"),
+              "+ = the front suspension carries that share of the braking load transfer (100 = no dive)"),
+        _info("anti-lift", "%", "axle",
+              anti.format(what="rear, braking", share="(1 - brake_front)",
+                          angle="braking side-view angle tangent", which="taken - at the rear", default="0.7",
+                          lacks="brake balance"),
+              "+ = the rear suspension carries that share of the rear's unloading under braking (100 = no lift)"),
+        _info("anti-squat", "%", "axle",
+              anti.format(what="rear, drive", share="(1 - drive_front)", angle="drive side-view angle tangent",
+                          which="taken - at the rear", default="1.0, front-wheel drive, so 0 at the rear",
+                          lacks="driveline"),
+              "+ = the rear suspension carries that share of the rear's load transfer under drive (100 = no squat)"),
+        _info("anti-lift (drive)", "%", "axle",
+              anti.format(what="front, drive", share="drive_front", angle="drive side-view angle tangent",
+                          which="+", default="1.0, front-wheel drive", lacks="driveline"),
+              "+ = the front suspension carries that share of the front's unloading under drive (100 = no lift)"),
+    ]
+
+
+def _steering_geometry_infos() -> list[MetricInfo]:
+    """Steering-axis geometry at set-up: the bounce fit's value at zero wheel travel (FMU outputs 151-165)."""
+    at = "at set-up (the bounce test's fit at zero wheel travel); the steering axis runs from the lower ball joint to the top mount"
+    return [
+        _info("caster", "deg", "corner", f"caster angle in side view, vehicle axes, {at}", "+ = top of the axis rearward"),
+        _info("KPI", "deg", "corner", f"kingpin inclination in front view, vehicle axes, {at}", "+ = top of the axis inboard"),
+        _info("scrub radius", "mm", "corner",
+              f"ground intercept of the steering axis from the contact point across the wheel's heading, {at}",
+              "+ = intercept inboard of the contact point"),
+        _info("trail", "mm", "corner",
+              f"mechanical trail: ground intercept of the steering axis from the contact point along the wheel's "
+              f"heading, {at}",
+              "+ = intercept ahead of the contact point"),
+    ]
+
+
 def _compliance_infos() -> list[MetricInfo]:
     """The compliance metrics, one per load case (test x.1 in phase ... x.4 right wheels)."""
     base = [
@@ -97,6 +180,13 @@ def _compliance_infos() -> list[MetricInfo]:
          "+ = top of the wheel outward per kN of pad force to the left (+y)"),
         ("lateral compliance", "mm/kN", "d(wheel centre y)/d(pad Fy) in the lateral compliance test",
          "+ = wheel centre moves left (+y) under a pad force to the left"),
+        ("lateral compliance at contact patch", "mm/kN", "d(contact point y)/d(pad Fy) in the lateral compliance "
+         "test: the wheel's contact point (rim side; the tyre's own deflection is not in it)",
+         "+ = contact point moves left (+y) under a pad force to the left"),
+        ("lateral stiffness", "N/mm", "1 / lateral compliance (at the wheel centre) in the lateral compliance test",
+         "+ = wheel centre moves the way the pad pushes"),
+        ("lateral stiffness at contact patch", "N/mm", "1 / lateral compliance at the contact patch in the lateral "
+         "compliance test", "+ = contact point moves the way the pad pushes"),
         ("braking force toe", "deg/kN", "d(toe)/d(pad Fx) in the braking compliance test (force at the "
          "contact patch, brakes on)", "+ = toe-in per kN of pad force forward (+x; braking is -x)"),
         ("braking compliance", "mm/kN", "d(wheel centre x)/d(pad Fx) in the braking compliance test",
@@ -194,6 +284,28 @@ METRICS: dict[str, MetricInfo] = {
             "(x = contact-point x in ground axes): the pitch moment of the pad loads on the vehicle per degree "
             "of table pitch, tyres included",
             "+ = resists pitch",
+        ),
+        *_bounce_infos(),
+        *_steering_geometry_infos(),
+        _info(
+            "force roll centre height", "mm", "axle",
+            "in the in-phase lateral compliance test: h = -(t/2) d(Fz_left - Fz_right)/d(Fy_left + Fy_right), "
+            "t = the axle's contact-point track at set-up: the height above the ground at which the axle's pad "
+            "loads (lateral forces plus the vertical load change) act on the body as one lateral force",
+            "+ = above the ground",
+        ),
+        _info(
+            "rack travel per handwheel turn", "mm/rev", "axle",
+            "360 * d(rack travel)/d(handwheel angle) around centre in the steering test (the c-factor with a "
+            "rigid column; column wind-up and tie-rod compliance lower it when the tyres are loaded)",
+            "+ = the rack moves left (+y) as the handwheel turns counter-clockwise",
+        ),
+        _info(
+            "instantaneous steering ratio", "-", "axle",
+            "in the steering test at the stated handwheel angle (mean of the left and the right turn): "
+            "1 / d(mean of the axle's two road-wheel steer angles)/d(handwheel angle), the local slope over +-5 deg "
+            "of handwheel",
+            "+ = the road wheels steer the way the handwheel turns",
         ),
         _info(
             "single wheel rate", "N/mm", "corner",
@@ -351,44 +463,182 @@ def _frame(rows: list[dict[str, object]]) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=["metric", "location", "value", "unit", "description"])
 
 
+_BOUNCE_BASE = ("bump steer", "bump camber", "recession", "track change", "wheel rate", "ride rate")
+_FRONT = ("FL", "FR")
+GRAVITY = 9.80665  # m/s^2, as the FMU
+MM = 1e-3
+
+
+def _vehicle_data(result: ResultLike, vehicle: object = None) -> Mapping[str, Any] | None:
+    """The vehicle file's raw data (file units): ``vehicle`` (a :class:`~kcengine.Vehicle` or the parsed
+    dict) if given, else the file named in the result's metadata ``vehicle_file``, else the
+    ``resources/vehicle.json`` of the FMU named in ``fmu``; None when none of them can be read."""
+    if vehicle is not None:
+        return getattr(vehicle, "raw", vehicle)  # type: ignore[return-value]
+    metadata = getattr(result, "metadata", {}) or {}
+    try:
+        path = Path(str(metadata.get("vehicle_file", "")))
+        if metadata.get("vehicle_file") and path.is_file():
+            return json.loads(path.read_text(encoding="utf-8"))
+        fmu = Path(str(metadata.get("fmu", "")))
+        if metadata.get("fmu") and fmu.is_file():
+            with zipfile.ZipFile(fmu) as archive:
+                return json.loads(archive.read("resources/vehicle.json"))
+    except (OSError, ValueError, KeyError, zipfile.BadZipFile):
+        return None
+    return None
+
+
+def _vehicle_number(data: Mapping[str, Any] | None, dotted: str) -> float:
+    """A number of the vehicle data by dotted key, NaN when absent."""
+    node: Any = data
+    for part in dotted.split("."):
+        if not isinstance(node, Mapping) or part not in node:
+            return math.nan
+        node = node[part]
+    try:
+        return float(node)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def unsprung_mass(data: Mapping[str, Any] | None, corner: str) -> float:
+    """Unsprung mass of one corner (kg) from the vehicle data: front ``unsprung_mass_kg`` plus half the
+    ``lca_mass_kg`` (the arm's outer end moves with the wheel, its inner end with the body), rear
+    ``unsprung_mass_kg``; NaN without the data."""
+    if corner.startswith("F"):
+        return _vehicle_number(data, "front.unsprung_mass_kg") + 0.5 * _vehicle_number(data, "front.lca_mass_kg")
+    return _vehicle_number(data, "rear.unsprung_mass_kg")
+
+
+def _base_bounce_values(result: ResultLike, c: str, mask: np.ndarray, window: tuple[float, float]) -> dict[str, float]:
+    travel = result.get_channel(f"{c} wheel travel")[mask]
+    fz = result.get_channel(f"{c} Fz")[mask]
+    table_z = result.get_channel("table z")[mask]
+    outward = 1.0 if c.endswith("L") else -1.0
+    return {
+        "bump steer": linear_gradient(travel, result.get_channel(f"{c} toe")[mask], window).slope * 1000.0,
+        "bump camber": linear_gradient(travel, result.get_channel(f"{c} camber")[mask], window).slope * 1000.0,
+        "recession": _slope_or_nan(result, travel, f"{c} wheel centre x", mask, window) * 1000.0,
+        "track change": outward * _slope_or_nan(result, travel, f"{c} wheel centre y", mask, window) * 1000.0,
+        "wheel rate": linear_gradient(travel, fz, window).slope,
+        "ride rate": -linear_gradient(table_z, fz, window).slope,
+    }
+
+
+def _fit_or_nan(result: ResultLike, x: np.ndarray, channel: str, mask: np.ndarray, window: tuple[float, float]) -> Gradient:
+    try:
+        return linear_gradient(x, result.get_channel(channel)[mask], window)
+    except ChannelError:
+        return _NAN_GRADIENT
+
+
+def _setup_value(result: ResultLike, channel: str) -> float:
+    getter = getattr(result, "setup_offset", None)
+    try:
+        value = getter(channel) if getter is not None else None
+    except ChannelError:
+        value = None
+    return math.nan if value is None else float(value)
+
+
+def _ride_frequency(ride_rate_n_per_mm: float, fz_setup: float, m_unsprung: float) -> float:
+    mass = fz_setup / GRAVITY - m_unsprung
+    if not (ride_rate_n_per_mm > 0 and mass > 0):
+        return math.nan
+    return math.sqrt(ride_rate_n_per_mm * 1000.0 / mass) / (2.0 * math.pi)
+
+
+def _corner_geometry(
+    result: ResultLike, c: str, mask: np.ndarray, window: tuple[float, float], data: Mapping[str, Any] | None,
+    ride_rate: float,
+) -> dict[str, float]:
+    """Motion ratios, ride frequency, side-view angles, steering axis and the roll-centre term of one corner."""
+    travel = result.get_channel(f"{c} wheel travel")[mask]
+    values = {
+        "spring motion ratio": -_fit_or_nan(result, travel, f"{c} spring length", mask, window).slope,
+        "ride frequency": _ride_frequency(ride_rate, _setup_value(result, f"{c} Fz"), unsprung_mass(data, c)),
+    }
+    # Side view: the material point at the contact patch moves with the wheel centre less R times the
+    # wheel's pitch (spin), R the wheel-centre height at set-up; both per mm of travel.
+    dx_wc = _fit_or_nan(result, travel, f"{c} wheel centre x", mask, window).slope
+    dspin = math.radians(_fit_or_nan(result, travel, f"{c} spin", mask, window).slope)
+    radius = _setup_value(result, f"{c} wheel centre z")
+    values["side-view angle, braking"] = math.degrees(math.atan(dx_wc - radius * dspin))
+    values["side-view angle, drive"] = math.degrees(math.atan(dx_wc))
+    if c in _FRONT:
+        values["damper motion ratio"] = -_fit_or_nan(result, travel, f"{c} damper length", mask, window).slope
+        values["bump caster"] = _fit_or_nan(result, travel, f"{c} caster", mask, window).slope * 1000.0
+        for name, channel in (("caster", "caster"), ("KPI", "KPI"), ("scrub radius", "scrub radius"), ("trail", "trail")):
+            values[name] = _fit_or_nan(result, travel, f"{c} {channel}", mask, window).intercept
+    cp_y = _fit_or_nan(result, travel, f"{c} contact point y", mask, window)
+    outward = 1.0 if c.endswith("L") else -1.0
+    values["_roll centre"] = outward * cp_y.slope * abs(cp_y.intercept)
+    return values
+
+
+def _anti_rows(corner_values: dict[str, dict[str, float]], wheelbase: float, cog_height: float,
+               brake_front: float, drive_front: float) -> list[dict[str, object]]:
+    """Anti-dive, anti-lift and anti-squat per axle from the corners' side-view angles (see METRICS)."""
+    def tan_mean(axle: str, name: str) -> float:
+        return float(np.mean([math.tan(math.radians(corner_values[c][name])) for c in AXLES[axle]]))
+
+    lever = wheelbase / cog_height if cog_height > 0 else math.nan
+    return [
+        _row("anti-dive", "F", 100.0 * brake_front * tan_mean("F", "side-view angle, braking") * lever),
+        _row("anti-lift", "R", -100.0 * (1.0 - brake_front) * tan_mean("R", "side-view angle, braking") * lever),
+        _row("anti-squat", "R", -100.0 * (1.0 - drive_front) * tan_mean("R", "side-view angle, drive") * lever),
+        _row("anti-lift (drive)", "F", 100.0 * drive_front * tan_mean("F", "side-view angle, drive") * lever),
+    ]
+
+
+_FRONT_ONLY = ("damper motion ratio", "bump caster", "caster", "KPI", "scrub radius", "trail")
+
+
+def _corner_geometry_names(c: str) -> list[str]:
+    """The per-corner geometry metrics a corner has: the steering axis and the damper only at the front."""
+    return [name for name in _CORNER_GEOMETRY if c in _FRONT or name not in _FRONT_ONLY]
+
+
+_CORNER_GEOMETRY = ("spring motion ratio", "damper motion ratio", "ride frequency", "bump caster", "caster", "KPI",
+                    "scrub radius", "trail", "side-view angle, braking", "side-view angle, drive")
+
+
 def bounce_metrics(
     result: ResultLike,
     window_mm: tuple[float, float] = (-20.0, 20.0),
     phase: str = "bounce",
+    vehicle: object = None,
+    brake_front: float = 0.7,
+    drive_front: float = 1.0,
 ) -> pd.DataFrame:
-    """Bump steer, bump camber, wheel rate and ride rate per corner from a bounce test.
+    """The bounce-test metrics per corner and axle (see :data:`METRICS` for each definition).
 
-    Fits over ``window_mm`` of wheel travel (ride rate: of table z) around the set-up position,
-    using only the samples of ``phase``.
+    Per corner: bump steer, bump camber, recession, track change, wheel rate, ride rate, spring and
+    damper motion ratios, ride frequency, side-view angles; front corners also bump caster and the
+    steering-axis geometry at set-up (caster, KPI, scrub radius, trail). Per axle: kinematic roll-centre
+    height, anti-dive / anti-lift (braking, front share ``brake_front``) and anti-squat / anti-lift
+    (drive, front share ``drive_front``). Fits over ``window_mm`` of wheel travel (ride rate: of table
+    z) around the set-up position, using only the samples of ``phase``. Ride frequency and the anti
+    metrics need the vehicle file (masses, CoG height): ``vehicle`` or the one the result names
+    (see :func:`_vehicle_data`); NaN without it.
     """
     mask = _phase_samples(result, phase)
-    rows: list[dict[str, object]] = []
-    for c in CORNERS:
-        if mask is None:
-            values = dict.fromkeys(
-                ("bump steer", "bump camber", "recession", "track change", "wheel rate", "ride rate"), math.nan
-            )
-        else:
-            travel = result.get_channel(f"{c} wheel travel")[mask]
-            fz = result.get_channel(f"{c} Fz")[mask]
-            table_z = result.get_channel("table z")[mask]
-            values = {
-                "bump steer": linear_gradient(travel, result.get_channel(f"{c} toe")[mask], window_mm).slope
-                * 1000.0,
-                "bump camber": linear_gradient(
-                    travel, result.get_channel(f"{c} camber")[mask], window_mm
-                ).slope
-                * 1000.0,
-                "recession": _slope_or_nan(result, travel, f"{c} wheel centre x", mask, window_mm) * 1000.0,
-                "track change": (1.0 if c.endswith("L") else -1.0)
-                * _slope_or_nan(result, travel, f"{c} wheel centre y", mask, window_mm)
-                * 1000.0,
-                "wheel rate": linear_gradient(travel, fz, window_mm).slope,
-                "ride rate": -linear_gradient(table_z, fz, window_mm).slope,
-            }
-        rows += [_row(name, c, value) for name, value in values.items()]
-    order = ["bump steer", "bump camber", "recession", "track change", "wheel rate", "ride rate"]
-    rows.sort(key=lambda r: (order.index(str(r["metric"])), CORNERS.index(str(r["location"]))))
+    data = _vehicle_data(result, vehicle) if mask is not None else None
+    if mask is None:
+        base = {c: dict.fromkeys(_BOUNCE_BASE, math.nan) for c in CORNERS}
+        geometry = {c: dict.fromkeys((*_corner_geometry_names(c), "_roll centre"), math.nan) for c in CORNERS}
+    else:
+        base = {c: _base_bounce_values(result, c, mask, window_mm) for c in CORNERS}
+        geometry = {c: _corner_geometry(result, c, mask, window_mm, data, base[c]["ride rate"]) for c in CORNERS}
+    rows = [_row(name, c, base[c][name]) for name in _BOUNCE_BASE for c in CORNERS]
+    rows += [_row(name, c, geometry[c][name]) for name in _CORNER_GEOMETRY for c in CORNERS if name in geometry[c]]
+    for axle, corners in AXLES.items():
+        rows.append(_row("kinematic roll centre height", axle,
+                         float(np.mean([geometry[c]["_roll centre"] for c in corners]))))
+    wheelbase, _ = _setup_geometry(result) if mask is not None else (math.nan, math.nan)
+    cog_height = _vehicle_number(data, "mass.cog_z_mm") * MM
+    rows += _anti_rows(geometry, wheelbase, cog_height, brake_front, drive_front)
     return _frame(rows)
 
 
@@ -478,6 +728,11 @@ def _load_case(peaks: dict[str, float]) -> str:
     return "in phase"
 
 
+def _first_extremes(loads: dict[str, np.ndarray]) -> dict[str, float]:
+    """Each corner's signed load at its largest magnitude (what :func:`_load_case` reads)."""
+    return {c: float(v[int(np.argmax(np.abs(v)))]) if v.size else 0.0 for c, v in loads.items()}
+
+
 def _hub_fx_kn(result: ResultLike, mask: np.ndarray) -> dict[str, np.ndarray] | None:
     """Hub Fx per corner (kN) in the samples of ``mask``: from the recorded inputs when the run kept
     them, else from the schedule of the result's test (metadata ``test_no`` and ``setup_values``)."""
@@ -518,15 +773,15 @@ def _compliance(
         for base, _, _ in responses:
             rows += [_row(f"{base} ({case or 'in phase'})", c, math.nan) for c in CORNERS]
         return _frame(rows)
-    first = {c: float(v[int(np.argmax(np.abs(v)))]) if v.size else 0.0 for c, v in loads.items()}
+    first = _first_extremes(loads)
     case = case or _load_case(first)
     biggest = max(abs(v) for v in first.values())
     loaded = [c for c in CORNERS if biggest > 0 and abs(first[c]) > 0.05 * biggest]
     for base, channel, scale in responses:
         for c in loaded:
             x = loads[c]
-            y = result.get_channel(f"{c} {channel}")[mask]
-            rows.append(_row(f"{base} ({case})", c, _fit(x, y, _rel_window(x, window_fraction)).slope * scale))
+            fit = _fit_channel(result, x, f"{c} {channel}", mask, _rel_window(x, window_fraction))
+            rows.append(_row(f"{base} ({case})", c, fit.slope * scale))
     return _frame(rows)
 
 
@@ -541,16 +796,58 @@ def _pad(result: ResultLike, quantity: str, mask: np.ndarray | None, scale: floa
 def lateral_compliance_metrics(
     result: ResultLike, window_fraction: float = 0.5, phase: str = "lateral", case: str | None = None
 ) -> pd.DataFrame:
-    """Lateral force toe and camber (deg/kN) and lateral wheel-centre compliance (mm/kN) per loaded corner.
+    """Lateral force toe and camber (deg/kN), lateral compliance (mm/kN) and stiffness (N/mm) at the wheel
+    centre and at the contact patch per loaded corner; in phase also the force roll-centre height per axle.
 
     x = the corner's pad Fy in kN; the fit window is +-``window_fraction`` of that corner's load
     amplitude around set-up. ``case`` (``in phase``, ``anti phase``, ``left wheels``, ``right
     wheels``) is found from the signs of the loads when None.
     """
+    import pandas as pd
+
     mask = _phase_samples(result, phase)
+    loads = _pad(result, "Fy", mask, 1e-3)
     responses = [("lateral force toe", "toe", 1.0), ("lateral force camber", "camber", 1.0),
-                 ("lateral compliance", "wheel centre y", 1.0)]
-    return _compliance(result, phase, _pad(result, "Fy", mask, 1e-3), mask, responses, window_fraction, case)
+                 ("lateral compliance", "wheel centre y", 1.0),
+                 ("lateral compliance at contact patch", "contact point y", 1.0)]
+    frame = _compliance(result, phase, loads, mask, responses, window_fraction, case)
+    stiffness = _lateral_stiffness(frame)
+    frames = [frame, stiffness]
+    if mask is not None and loads is not None and (case or _load_case(_first_extremes(loads))) == "in phase":
+        frames.append(_frame([_row("force roll centre height", axle, _force_roll_centre(result, mask, loads, axle,
+                                                                                         window_fraction))
+                              for axle in AXLES]))
+    return pd.concat(frames, ignore_index=True)
+
+
+def _lateral_stiffness(compliance: pd.DataFrame) -> pd.DataFrame:
+    """Lateral stiffness rows (N/mm = 1000 / (mm/kN)) from the lateral compliance rows."""
+    rows = []
+    for metric, location, value in compliance[["metric", "location", "value"]].itertuples(index=False):
+        for base, name in (("lateral compliance (", "lateral stiffness ("),
+                           ("lateral compliance at contact patch (", "lateral stiffness at contact patch (")):
+            if str(metric).startswith(base):
+                v = float(value)
+                # Below 1e-6 mm/kN the compliance is round-off of a rigid (kinematic) suspension: infinite.
+                stiff = math.nan if not math.isfinite(v) else (math.inf if abs(v) < 1e-6 else 1000.0 / v)
+                rows.append(_row(name + str(metric)[len(base):], str(location), stiff))
+    return _frame(rows)
+
+
+def _force_roll_centre(
+    result: ResultLike, mask: np.ndarray, loads: dict[str, np.ndarray], axle: str, window_fraction: float
+) -> float:
+    """h (mm) = -(t/2) d(Fz_left - Fz_right)/d(Fy_left + Fy_right) of one axle (see METRICS)."""
+    left, right = AXLES[axle]
+    total = loads[left] + loads[right]  # kN
+    try:
+        diff = result.get_channel(f"{left} Fz")[mask] - result.get_channel(f"{right} Fz")[mask]  # N
+    except ChannelError:
+        return math.nan
+    window = _rel_window(total, window_fraction)
+    half_track = 0.5 * (_fit(total, _contact_y_m(result, left)[mask], window).intercept
+                        - _fit(total, _contact_y_m(result, right)[mask], window).intercept)  # m
+    return -half_track * _fit(total, diff, window).slope  # m * N/kN = mm
 
 
 def longitudinal_compliance_metrics(
@@ -619,24 +916,29 @@ def steering_metrics(
     ackermann_at_deg: float = 60.0,
     phase: str = "steering",
 ) -> pd.DataFrame:
-    """Overall steering ratio around centre and Ackermann % at ``ackermann_at_deg`` of handwheel.
+    """Overall steering ratio and rack travel per handwheel turn around centre; Ackermann % and the
+    instantaneous steering ratio at ``ackermann_at_deg`` of handwheel.
 
     Steering ratio = 1 / slope of the mean front road-wheel steer against handwheel angle over
     ``window_deg``. Ackermann: the steer angles at +-``ackermann_at_deg`` are the averaged branches'
     values there (a fit over +-5 deg of handwheel around it), counted from straight ahead (minus the
     same fit at 0 deg); in a left turn (+) the inner wheel is FL, in a right turn FR; the result is the
-    mean of both turns.
+    mean of both turns. The instantaneous ratio is 1 / the slope of that fit of the mean steer, the mean
+    of both turns. Rack travel per turn = 360 * the slope of rack travel (mm) against handwheel (deg).
     """
+    names = ("steering ratio", "Ackermann", "rack travel per handwheel turn", "instantaneous steering ratio")
     mask = _phase_samples(result, phase)
     if mask is None:
-        return _frame([_row("steering ratio", "F", math.nan), _row("Ackermann", "F", math.nan)])
+        return _frame([_row(name, "F", math.nan) for name in names])
     hw = result.get_channel("handwheel angle")[mask]
     fl = result.get_channel("FL steer")[mask]
     fr = result.get_channel("FR steer")[mask]
-    slope = _fit(hw, 0.5 * (fl + fr), window_deg).slope
-    ratio = 1.0 / slope if slope and math.isfinite(slope) else math.nan
-    wheelbase, track = _setup_geometry(result)
+    mean = 0.5 * (fl + fr)
+    ratio = _inverse(_fit(hw, mean, window_deg).slope)
+    rack = 360.0 * _fit_channel(result, hw, "rack travel", mask, window_deg).slope
     a = float(ackermann_at_deg)
+    local = [_inverse(_fit(hw, mean, (at - 5.0, at + 5.0), at).slope) for at in (a, -a)]
+    wheelbase, track = _setup_geometry(result)
     values = []
     # Steer is counted from straight ahead: static toe sets the wheels apart by twice the toe there.
     centre = {id(w): _fit(hw, w, (-5.0, 5.0), 0.0).intercept for w in (fl, fr)}
@@ -646,7 +948,23 @@ def steering_metrics(
         d_in = sign * (_fit(hw, inner, win, at).intercept - centre[id(inner)])
         d_out = sign * (_fit(hw, outer, win, at).intercept - centre[id(outer)])
         values.append(_ackermann(d_in, d_out, wheelbase, track))
-    return _frame([_row("steering ratio", "F", ratio), _row("Ackermann", "F", float(np.mean(values)))])
+    return _frame([_row("steering ratio", "F", ratio), _row("Ackermann", "F", float(np.mean(values))),
+                   _row("rack travel per handwheel turn", "F", rack),
+                   _row("instantaneous steering ratio", "F", float(np.mean(local)))])
+
+
+def _inverse(slope: float) -> float:
+    return 1.0 / slope if slope and math.isfinite(slope) else math.nan
+
+
+def _fit_channel(result: ResultLike, x: np.ndarray, channel: str, mask: np.ndarray,
+                 window: tuple[float, float]) -> Gradient:
+    """:func:`_fit` of a channel against x, NaN when the result does not record the channel."""
+    try:
+        y = result.get_channel(channel)[mask]
+    except ChannelError:
+        return _NAN_GRADIENT
+    return _fit(x, y, window)
 
 
 def _contact_x_m(result: ResultLike, corner: str) -> np.ndarray:
@@ -701,6 +1019,30 @@ _BY_PHASE = {
     "lateral": "1", "braking": "2", "traction": "2", "aligning": "3", "bounce": "4", "roll": "5",
     "pitch": "6", "steering": "7", "single_wheel": "8",
 }
+
+
+def _test_label(result: ResultLike, index: int) -> str:
+    metadata = getattr(result, "metadata", {}) or {}
+    return str(metadata.get("test_no") or metadata.get("schedule") or index)
+
+
+def suite_metrics(results: Iterable[ResultLike] | Mapping[str, ResultLike]) -> pd.DataFrame:
+    """The metrics of several results in one table: :func:`standard_metrics` of each, with a first
+    column ``test`` (the key of a mapping, else the result's metadata ``test_no``, else its schedule
+    name, else its position from 1), in the order given."""
+    import pandas as pd
+
+    items = list(results.items()) if isinstance(results, Mapping) else [
+        (None, r) for r in results
+    ]
+    frames = []
+    for k, (key, result) in enumerate(items, 1):
+        frame = standard_metrics(result)
+        frame.insert(0, "test", str(key) if key is not None else _test_label(result, k))
+        frames.append(frame)
+    if not frames:
+        return _frame([]).assign(test=[])[["test", "metric", "location", "value", "unit", "description"]]
+    return pd.concat(frames, ignore_index=True)
 
 
 def standard_metrics(result: ResultLike) -> pd.DataFrame:

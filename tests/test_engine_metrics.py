@@ -118,15 +118,18 @@ def test_bounce_metrics_recover_the_known_gradients():
         assert got[("recession", c)] == pytest.approx(RECESSION, rel=1e-9)
         assert got[("track change", c)] == pytest.approx(TRACK_CHANGE, rel=1e-9)  # + outward on both sides
     units = dict(zip(frame.metric, frame.unit))
-    assert units == {"bump steer": "deg/m", "bump camber": "deg/m", "recession": "mm/m", "track change": "mm/m",
-                     "wheel rate": "N/mm", "ride rate": "N/mm"}
-    assert len(frame) == 24
+    assert {k: units[k] for k in ("bump steer", "bump camber", "recession", "track change", "wheel rate",
+                                  "ride rate")} == {"bump steer": "deg/m", "bump camber": "deg/m",
+                                                    "recession": "mm/m", "track change": "mm/m",
+                                                    "wheel rate": "N/mm", "ride rate": "N/mm"}
+    # 6 x 4 corner rows as before; 10 geometry rows per front corner, 4 per rear corner; 6 axle rows.
+    assert len(frame) == 24 + 2 * 10 + 2 * 4 + 6
 
 
 def test_bounce_metrics_without_the_phase_are_nan():
     result = synthetic_bounce()
     frame = bounce_metrics(result, phase="not run")
-    assert frame["value"].isna().all() and len(frame) == 24
+    assert frame["value"].isna().all() and len(frame) == 24 + 2 * 10 + 2 * 4 + 6
 
 
 # ---------------------------------------------------------------------- roll metrics

@@ -64,15 +64,32 @@ def test_lateral_compliance_from_a_hysteresis_loop(weights, case):
         values[f"{c} toe"] = 0.1 + toe_k * fy / 1000 + friction
         values[f"{c} camber"] = -0.5 + camber_k * fy / 1000 + friction
         values[f"{c} wheel centre y"] = y_k * fy / 1000 + 10 * friction
+        # contact point: half track 750 mm (F) / 740 mm (R) plus 1.5 x the wheel-centre motion
+        values[f"{c} contact point y"] = (1 if c[1] == "L" else -1) * (750.0 if c[0] == "F" else 740.0) \
+            + 1.5 * y_k * fy / 1000 + 10 * friction
+    roll_centre = {"F": 100.0, "R": 40.0}  # mm: known answers of the in-phase case
+    for axle, (left, right) in (("F", ("FL", "FR")), ("R", ("RL", "RR"))):
+        total_kn = (values[f"{left} Fy"] + values[f"{right} Fy"]) / 1000
+        half_track = 0.75 if axle == "F" else 0.74
+        transfer = -roll_centre[axle] / half_track * total_kn  # Fz_left - Fz_right, N
+        values[f"{left} Fz"] = 3500.0 + 0.5 * transfer
+        values[f"{right} Fz"] = 3500.0 - 0.5 * transfer
     frame = lateral_compliance_metrics(make(values, "lateral", base.size))
     loaded = [c for c, w in zip(CORNERS, weights) if w]
-    assert sorted(set(frame["location"])) == sorted(loaded)
+    axles = ["F", "R"] if case == "in phase" else []
+    assert sorted(set(frame["location"])) == sorted(loaded + axles)
     for c in loaded:
         toe_k, camber_k, y_k = slopes[c]
         assert value(frame, f"lateral force toe ({case})", c) == pytest.approx(toe_k, rel=1e-6)
         assert value(frame, f"lateral force camber ({case})", c) == pytest.approx(camber_k, rel=1e-6)
         assert value(frame, f"lateral compliance ({case})", c) == pytest.approx(y_k, rel=1e-6)
-    assert set(frame["unit"]) == {"deg/kN", "mm/kN"}
+        assert value(frame, f"lateral compliance at contact patch ({case})", c) == pytest.approx(1.5 * y_k, rel=1e-6)
+        assert value(frame, f"lateral stiffness ({case})", c) == pytest.approx(1000 / y_k, rel=1e-6)
+        assert value(frame, f"lateral stiffness at contact patch ({case})", c) == pytest.approx(
+            1000 / (1.5 * y_k), rel=1e-6)
+    for axle in axles:
+        assert value(frame, "force roll centre height", axle) == pytest.approx(roll_centre[axle], rel=1e-3)
+    assert set(frame["unit"]) == {"deg/kN", "mm/kN", "N/mm"} | ({"mm"} if axles else set())
 
 
 def test_the_first_transient_is_left_out_when_later_cycles_cover_the_window():
