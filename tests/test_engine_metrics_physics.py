@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from kcengine import VirtualKCTestRig
+from kcengine import CreateKCTest, VirtualKCTestRig
 from kcengine.metrics import bounce_metrics, roll_metrics
 from kcengine.schedules import bounce_schedule, roll_schedule
 from tests.fmu_harness import VEHICLE, temp_vehicle
@@ -71,3 +71,179 @@ def test_roll_stiffness_metric_matches_springs_bar_and_tyres():
         k_wheel = _series(k_spring + k_bar, V[key]["tyre"]["vertical_rate_N_per_mm"] * 1e3)
         expected = 2.0 * half_track**2 * k_wheel * math.pi / 180.0  # N.m/deg
         assert _value(metrics, "roll stiffness", axle) == pytest.approx(expected, rel=0.12 if axle == "F" else 0.06)
+
+
+# ------------------------------------------------------------------ geometry at set-up from the reference solve
+G = 9.80665
+HALF = 1e-3  # m, central-difference half step of the reference kinematics
+
+
+def _body_transform(result):
+    """Design (body) frame -> rig frame at the set-up sample: the table pitches about the rig centre (midway
+    between the axles on the ground) and bounces; roll is zero by symmetry."""
+    i = result.metadata["setup_sample"]
+    pitch = math.radians(result.get_channel("body pitch")[i])
+    lift = result.get_channel("body z")[i] * 1e-3
+    centre = np.array([0.5e-3 * (V["front"]["hardpoints"]["wheel_center"][0]
+                                 + V["rear"]["hardpoints"]["wheel_center"][0]), 0.0, 0.0])
+    c, s = math.cos(pitch), math.sin(pitch)
+    rot = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])  # Ry(pitch), + nose down
+    return (lambda p: rot @ (np.asarray(p) - centre) + centre + np.array([0.0, 0.0, lift])), rot
+
+
+def _setup_travel(result, to_rig) -> float:
+    """The reference's wheel travel (body frame) that puts the FL wheel centre at its set-up height."""
+    height = result.setup_offsets["FL wheel centre z"] * 1e-3
+
+    def miss(t: float) -> float:
+        return to_rig(macpherson.solve_corner(V, t, side="left")["wheel_center"])[2] - height
+
+    t0 = height - V["front"]["hardpoints"]["wheel_center"][2] * 1e-3
+    t1 = t0 + 1e-4
+    for _ in range(6):  # secant: the wheel-centre height is nearly linear in travel
+        f0, f1 = miss(t0), miss(t1)
+        if f1 == f0:
+            break
+        t0, t1 = t1, t1 - f1 * (t1 - t0) / (f1 - f0)
+    return t1
+
+
+def _steering_axis_by_hand(sol, to_rig, rot):
+    """Caster, KPI (deg), scrub radius and trail (mm) of the left corner, closed form from the points."""
+    ball = to_rig(sol["points"]["lca_outer"])
+    axis = to_rig(sol["points"]["strut_top"]) - ball
+    axis /= np.linalg.norm(axis)
+    caster = math.degrees(math.atan(-axis[0] / axis[2]))
+    kpi = math.degrees(math.atan(-axis[1] / axis[2]))  # left: inboard is -y
+    ground = ball - ball[2] / axis[2] * axis  # where the axis meets the pads (z = 0)
+    axle = rot @ sol["axle"]
+    down = np.array([0.0, 0.0, -1.0]) + axle[2] * axle  # lowest point of the wheel circle
+    contact = to_rig(sol["wheel_center"]) + V["front"]["tyre"]["unloaded_radius_mm"] * 1e-3 * down / np.linalg.norm(down)
+    heading = np.array([axle[1], -axle[0]]) / math.hypot(axle[0], axle[1])
+    offset = (ground - contact)[:2]
+    trail = float(heading @ offset)
+    scrub = -float(np.array([-heading[1], heading[0]]) @ offset)
+    return caster, kpi, scrub * 1e3, trail * 1e3
+
+
+def test_steering_axis_at_set_up_matches_the_hardpoints_by_hand(bounce):
+    """Closed form from the reference points at the set-up travel, placed where the FMU's body settled."""
+    metrics = bounce_metrics(bounce, window_mm=(-2.0, 2.0))
+    to_rig, rot = _body_transform(bounce)
+    sol = macpherson.solve_corner(V, _setup_travel(bounce, to_rig), side="left")
+    caster, kpi, scrub, trail = _steering_axis_by_hand(sol, to_rig, rot)
+    for corner in ("FL", "FR"):  # the right corner is the mirror image
+        assert _value(metrics, "caster", corner) == pytest.approx(caster, abs=2e-3)
+        assert _value(metrics, "KPI", corner) == pytest.approx(kpi, abs=2e-3)
+        assert _value(metrics, "scrub radius", corner) == pytest.approx(scrub, abs=0.02)
+        assert _value(metrics, "trail", corner) == pytest.approx(trail, abs=0.02)
+    # At design (no settling) the same closed form on the raw hardpoints: the set-up differs by the
+    # settled pitch and travel only, so caster stays within the pitch (0.2 deg) of it.
+    hp = {k: np.array(p) for k, p in V["front"]["hardpoints"].items()}
+    axis = hp["strut_top"] - hp["lca_outer"]
+    assert _value(metrics, "caster", "FL") == pytest.approx(math.degrees(math.atan(-axis[0] / axis[2])), abs=0.2)
+
+
+def test_bump_caster_and_motion_ratios_match_the_reference_kinematics(bounce):
+    metrics = bounce_metrics(bounce, window_mm=(-2.0, 2.0))
+    to_rig, rot = _body_transform(bounce)
+    t0 = _setup_travel(bounce, to_rig)
+    lo, hi = (macpherson.solve_corner(V, t0 + d, side="left") for d in (-HALF, HALF))
+    spring = -(hi["spring_length"] - lo["spring_length"]) / (2 * HALF)
+
+    def damper(sol):
+        return np.linalg.norm(sol["points"]["strut_top"] - sol["points"]["strut_lower"])
+
+    caster = (_steering_axis_by_hand(hi, to_rig, rot)[0] - _steering_axis_by_hand(lo, to_rig, rot)[0]) / (2 * HALF)
+    assert _value(metrics, "spring motion ratio", "FL") == pytest.approx(spring, rel=0.005)
+    assert _value(metrics, "damper motion ratio", "FL") == pytest.approx(-(damper(hi) - damper(lo)) / (2 * HALF),
+                                                                          rel=0.005)
+    assert _value(metrics, "bump caster", "FL") == pytest.approx(caster, rel=0.02)
+    # Twist beam: the arm turns about the pivot axis (y); the spring runs from the body to the arm.
+    hp = {k: np.array(p) * 1e-3 for k, p in V["rear"]["hardpoints"].items()}
+    r_wheel, r_seat = hp["wheel_center"] - hp["pivot"], hp["spring_lower"] - hp["pivot"]
+    unit = (hp["spring_lower"] - hp["spring_upper"]) / np.linalg.norm(hp["spring_lower"] - hp["spring_upper"])
+    per_angle = np.cross([0.0, 1.0, 0.0], r_seat) @ unit  # spring length per arm angle
+    wheel_per_angle = np.cross([0.0, 1.0, 0.0], r_wheel)[2]
+    assert _value(metrics, "spring motion ratio", "RL") == pytest.approx(-per_angle / wheel_per_angle, rel=0.02)
+
+
+def test_ride_frequency_is_sqrt_k_over_m(bounce):
+    """k: the spring's rate along the reference kinematics in series with the tyre; m: the set-up pad
+    load over g less the unsprung mass of the vehicle file (half the LCA counts as unsprung)."""
+    metrics = bounce_metrics(bounce)
+    travel0 = bounce.setup_offsets["FL wheel centre z"] * 1e-3 - V["front"]["hardpoints"]["wheel_center"][2] * 1e-3
+    lengths = tuple(macpherson.solve_corner(V, travel0 + z, side="left")["spring_length"] for z in (-HALF, 0.0, HALF))
+    spring = V["front"]["spring"]
+    k_front = _spring_wheel_rate(spring["rate_N_per_mm"] * 1e3, spring["free_length_mm"] * 1e-3, lengths, HALF)
+    k_rear, _ = _rear_rates(V)
+    for corner, k, key, unsprung in (
+        ("FL", k_front, "front", V["front"]["unsprung_mass_kg"] + 0.5 * V["front"]["lca_mass_kg"]),
+        ("RL", k_rear, "rear", V["rear"]["unsprung_mass_kg"]),
+    ):
+        ride = _series(k, V[key]["tyre"]["vertical_rate_N_per_mm"] * 1e3)
+        mass = bounce.setup_offsets[f"{corner} Fz"] / G - unsprung
+        assert _value(metrics, "ride frequency", corner) == pytest.approx(
+            math.sqrt(ride / mass) / (2 * math.pi), rel=0.02)
+
+
+def test_anti_dive_and_anti_lift_match_the_side_view_swing_arm(bounce):
+    """tan(theta): the forward motion per wheel travel of the upright's material point at the contact
+    patch (on the pads, below the wheel centre) from the reference kinematics; front share 0.7 of the
+    braking, L and h from the vehicle file. Rear: the trailing arm turns about its pivot, so
+    tan(theta) = -(pivot height above the contact point) / (pivot ahead of it), closed form."""
+    metrics = bounce_metrics(bounce, window_mm=(-2.0, 2.0))
+    to_rig, rot = _body_transform(bounce)
+    t0 = _setup_travel(bounce, to_rig)
+    sols = {d: macpherson.solve_corner(V, t0 + d, side="left") for d in (-HALF, 0.0, HALF)}
+    from scipy.spatial.transform import Rotation
+
+    def upright(sol):
+        return Rotation.from_rotvec(sol["upright_rotvec"]).as_matrix()
+
+    wc0 = to_rig(sols[0.0]["wheel_center"])
+    patch = rot.T @ (np.array([wc0[0], wc0[1], 0.0]) - wc0) + sols[0.0]["wheel_center"]  # body frame
+    local = upright(sols[0.0]).T @ (patch - sols[0.0]["points"]["lca_outer"])
+    # In the rig frame: the vehicle axes are level at set-up, the settled body (design frame) is not.
+    x = {d: to_rig(sol["points"]["lca_outer"] + upright(sol) @ local)[0] for d, sol in sols.items()}
+    z = {d: to_rig(sol["wheel_center"])[2] for d, sol in sols.items()}
+    tan_front = (x[HALF] - x[-HALF]) / (z[HALF] - z[-HALF])
+    wheelbase = (V["front"]["hardpoints"]["wheel_center"][0] - V["rear"]["hardpoints"]["wheel_center"][0]) * 1e-3
+    lever = wheelbase / (V["mass"]["cog_z_mm"] * 1e-3)
+    assert _value(metrics, "anti-dive", "F") == pytest.approx(100 * 0.7 * tan_front * lever, rel=0.02)
+    hp = {k: np.array(p) * 1e-3 for k, p in V["rear"]["hardpoints"].items()}
+    tan_rear = -hp["pivot"][2] / (hp["pivot"][0] - hp["wheel_center"][0])
+    assert _value(metrics, "side-view angle, braking", "RL") == pytest.approx(math.degrees(math.atan(tan_rear)),
+                                                                               abs=0.5)
+    assert _value(metrics, "anti-lift", "R") == pytest.approx(-100 * 0.3 * tan_rear * lever, rel=0.02)
+
+
+# ------------------------------------------------------------------ roll centre: kinematic against force-based
+def _kinematic_runs(vehicle=None):
+    with VirtualKCTestRig(vehicle=vehicle, parameters={"kinematic": True}) as rig:
+        return rig.run(bounce_schedule(amplitude_m=0.03, period_s=12.0)), rig.run(CreateKCTest("1.1"))
+
+
+def test_force_roll_centre_equals_the_kinematic_one_with_rigid_tyres():
+    """A lateral force at the contact patch does work Fy dy on the wheel's travel, so with the wheels held
+    (rigid tyres, kinematic suspension) the pads take the jacking force dFz = -Fy dy/dz on each wheel:
+    exactly the swing-arm roll centre. (With real tyres see the next test.)"""
+    stiff = temp_vehicle({"front.tyre.vertical_rate_N_per_mm": 5000.0, "rear.tyre.vertical_rate_N_per_mm": 5000.0})
+    bounce, lateral = _kinematic_runs(stiff)
+    kinematic, force = bounce_metrics(bounce), lateral.metrics()
+    front = _value(kinematic, "kinematic roll centre height", "F")
+    assert front > 100.0  # the example's MacPherson front: a high roll centre (long front-view swing arm)
+    assert _value(force, "force roll centre height", "F") == pytest.approx(front, rel=0.02)
+    assert _value(force, "force roll centre height", "R") == pytest.approx(
+        _value(kinematic, "kinematic roll centre height", "R"), abs=2.0)  # twist beam: about the ground
+
+
+def test_force_roll_centre_with_compliant_tyres_is_lowered_by_the_tyre_share():
+    """With compliant tyres the jacking force also moves the wheels (opposite on the two sides, a roll
+    mode), so springs and bar take part: dFz = -Fy q k_t / (k_t + k_roll), k_roll = spring plus bar rate
+    per wheel from the reference kinematics (test_fmu_statics)."""
+    bounce, lateral = _kinematic_runs()
+    k_spring, k_bar = _front_rates(V)
+    k_tyre = V["front"]["tyre"]["vertical_rate_N_per_mm"] * 1e3
+    expected = _value(bounce_metrics(bounce), "kinematic roll centre height", "F") * k_tyre / (k_tyre + k_spring + k_bar)
+    assert _value(lateral.metrics(), "force roll centre height", "F") == pytest.approx(expected, rel=0.04)
