@@ -517,8 +517,8 @@ def _base_bounce_values(result: ResultLike, c: str, mask: np.ndarray, window: tu
     table_z = result.get_channel("table z")[mask]
     outward = 1.0 if c.endswith("L") else -1.0
     return {
-        "bump steer": linear_gradient(travel, result.get_channel(f"{c} toe")[mask], window).slope * 1000.0,
-        "bump camber": linear_gradient(travel, result.get_channel(f"{c} camber")[mask], window).slope * 1000.0,
+        "bump steer": _slope_or_nan(result, travel, f"{c} toe", mask, window) * 1000.0,
+        "bump camber": _slope_or_nan(result, travel, f"{c} camber", mask, window) * 1000.0,
         "recession": _slope_or_nan(result, travel, f"{c} wheel centre x", mask, window) * 1000.0,
         "track change": outward * _slope_or_nan(result, travel, f"{c} wheel centre y", mask, window) * 1000.0,
         "wheel rate": linear_gradient(travel, fz, window).slope,

@@ -247,3 +247,52 @@ def test_force_roll_centre_with_compliant_tyres_is_lowered_by_the_tyre_share():
     k_tyre = V["front"]["tyre"]["vertical_rate_N_per_mm"] * 1e3
     expected = _value(bounce_metrics(bounce), "kinematic roll centre height", "F") * k_tyre / (k_tyre + k_spring + k_bar)
     assert _value(lateral.metrics(), "force roll centre height", "F") == pytest.approx(expected, rel=0.04)
+
+
+def test_contact_patch_lateral_compliance_adds_the_camber_lever():
+    """The contact point is the lowest point of the wheel circle (unloaded radius R): for the left wheel
+    y_cp = y_wc - R sin(camber), so d(y_cp) = d(y_wc) - R cos(camber) d(camber), fitted here on the raw
+    channels of the in-phase lateral test."""
+    _, lateral = _kinematic_runs()
+    mask = lateral.phase_mask("lateral")
+    fy = lateral.get_channel("FL Fy")[mask] / 1000.0
+    near = np.abs(fy) <= 0.5 * np.max(np.abs(fy))
+
+    def slope(channel):
+        return np.polyfit(fy[near], lateral.get_channel(channel)[mask][near], 1)[0]
+
+    camber = lateral.get_channel("FL camber")[mask][near].mean()
+    radius = V["front"]["tyre"]["unloaded_radius_mm"]
+    expected = slope("FL wheel centre y") - radius * math.cos(math.radians(camber)) * math.radians(slope("FL camber"))
+    metrics = lateral.metrics()
+    assert abs(expected) > 0.1  # mm/kN: the camber lever is not negligible here
+    assert _value(metrics, "lateral compliance at contact patch (in phase)", "FL") == pytest.approx(expected, rel=0.02)
+    assert _value(metrics, "lateral stiffness at contact patch (in phase)", "FL") == pytest.approx(1000 / expected,
+                                                                                                   rel=0.02)
+
+
+def test_rack_travel_per_turn_and_instantaneous_ratio_match_the_geometry():
+    """Rigid column: the rack moves the vehicle file's c-factor per handwheel turn, to the right for a
+    left turn when the steering arms sit behind the wheel centres. The instantaneous ratio at 60 deg of
+    handwheel from the reference kinematics: d(mean road-wheel steer)/d(rack) times the c-factor."""
+    with VirtualKCTestRig(parameters={"kinematic": True}) as rig:
+        steering = rig.run(CreateKCTest("7.1"))
+    metrics = steering.metrics()
+    hp = V["front"]["hardpoints"]
+    c_factor = V["front"]["steering"]["rack_travel_per_rev_mm"]
+    direction = -1.0 if hp["tierod_outer"][0] < hp["wheel_center"][0] else 1.0
+    assert _value(metrics, "rack travel per handwheel turn", "F") == pytest.approx(direction * c_factor, rel=1e-6)
+    to_rig, _ = _body_transform(steering)
+    t0 = _setup_travel(steering, to_rig)
+
+    def mean_steer(rack_m: float) -> float:
+        return 0.5 * math.degrees(macpherson.solve_corner(V, t0, rack_m, "left")["steer"]
+                                  + macpherson.solve_corner(V, t0, rack_m, "right")["steer"])
+
+    ratios = []
+    for hw in (60.0, -60.0):
+        rack = direction * c_factor * hw / 360.0 * 1e-3  # m
+        step = 0.5e-3
+        per_rack = (mean_steer(rack + step) - mean_steer(rack - step)) / (2 * step)  # deg/m
+        ratios.append(1.0 / (per_rack * direction * c_factor * 1e-3 / 360.0))
+    assert _value(metrics, "instantaneous steering ratio", "F") == pytest.approx(float(np.mean(ratios)), rel=0.002)

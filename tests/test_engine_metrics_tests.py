@@ -4,6 +4,7 @@ travel) on synthetic results with known answers, and one consistency check on th
 import math
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from kcengine import KCResult
@@ -11,12 +12,14 @@ from kcengine.cli import main
 from kcengine.metrics import (
     METRICS,
     aligning_torque_metrics,
+    bounce_metrics,
     lateral_compliance_metrics,
     longitudinal_compliance_metrics,
     pitch_metrics,
     single_wheel_metrics,
     standard_metrics,
     steering_metrics,
+    suite_metrics,
 )
 
 CORNERS = ("FL", "FR", "RL", "RR")
@@ -318,3 +321,126 @@ def test_in_phase_lateral_force_toe_matches_static_load_steps_on_the_fmu():
         expected = (toe[1.0][c] - toe[-1.0][c]) / (fy[1.0][c] - fy[-1.0][c])
         assert abs(expected) > 1e-3
         assert value(frame, "lateral force toe (in phase)", c) == pytest.approx(expected, rel=0.02), c
+
+
+# ------------------------------------------------------------------------------ bounce geometry, suite table
+GEOMETRY = {  # known answers per front / rear corner
+    "spring MR": {"F": 0.92, "R": 0.78}, "damper MR": 0.95, "bump caster": 7.5,  # -, -, deg/m
+    "roll centre q": {"F": 0.3, "R": 0.01},  # d(contact-point y outward)/d(travel)
+    "recession": {"F": 0.025, "R": -0.06}, "spin": {"F": 0.008, "R": -0.004},  # mm/mm, deg/mm
+    "ride rate": {"F": 23.0, "R": 16.0},  # N/mm
+}
+VEHICLE_DATA = {"mass": {"cog_z_mm": 540.0}, "front": {"unsprung_mass_kg": 38.0, "lca_mass_kg": 4.0},
+                "rear": {"unsprung_mass_kg": 35.0}}
+
+
+def _geometry_bounce():
+    travel = triangle(30.0)  # mm, the same at every corner
+    values: dict[str, np.ndarray] = {}
+    offsets: dict[str, float] = {}
+    for c in CORNERS:
+        axle, outward = c[0], (1.0 if c[1] == "L" else -1.0)
+        ride_rate = GEOMETRY["ride rate"][axle]
+        values[f"{c} wheel travel"] = travel
+        values[f"{c} Fz"] = 3500.0 + ride_rate * travel
+        values["table z"] = -travel  # the body goes down as the wheels go up (rigid tyres)
+        values[f"{c} spring length"] = 280.0 - GEOMETRY["spring MR"][axle] * travel
+        values[f"{c} wheel centre x"] = GEOMETRY["recession"][axle] * travel
+        values[f"{c} spin"] = GEOMETRY["spin"][axle] * travel
+        values[f"{c} contact point y"] = outward * (750.0 + GEOMETRY["roll centre q"][axle] * travel)
+        values[f"{c} wheel centre y"] = values[f"{c} wheel centre z"] = 0.0 * travel  # only their set-up offsets
+        offsets |= {f"{c} Fz": 3500.0, f"{c} wheel centre z": 300.0,
+                    f"{c} wheel centre x": 0.0 if axle == "F" else -2550.0, f"{c} wheel centre y": outward * 740.0}
+        if axle == "F":
+            values[f"{c} damper length"] = 466.0 - GEOMETRY["damper MR"] * travel
+            values[f"{c} caster"] = 3.0 + GEOMETRY["bump caster"] / 1000 * travel
+            values[f"{c} KPI"] = 11.0 + 0.01 * travel
+            values[f"{c} scrub radius"] = 12.0 - 0.02 * travel
+            values[f"{c} trail"] = 8.0 + 0.03 * travel
+    return make(values, "bounce", travel.size, setup_offsets=offsets)
+
+
+def test_bounce_geometry_metrics_recover_the_known_answers():
+    frame = bounce_metrics(_geometry_bounce(), vehicle=VEHICLE_DATA)
+    for c in CORNERS:
+        axle = c[0]
+        assert value(frame, "spring motion ratio", c) == pytest.approx(GEOMETRY["spring MR"][axle], rel=1e-9)
+        ride_rate = GEOMETRY["ride rate"][axle]
+        unsprung = 38.0 + 2.0 if axle == "F" else 35.0
+        expected = math.sqrt(ride_rate * 1000 / (3500.0 / 9.80665 - unsprung)) / (2 * math.pi)
+        assert value(frame, "ride frequency", c) == pytest.approx(expected, rel=1e-6)
+        tan_braking = GEOMETRY["recession"][axle] - 300.0 * math.radians(GEOMETRY["spin"][axle])
+        assert value(frame, "side-view angle, braking", c) == pytest.approx(math.degrees(math.atan(tan_braking)))
+    for c in ("FL", "FR"):
+        assert value(frame, "damper motion ratio", c) == pytest.approx(0.95, rel=1e-9)
+        assert value(frame, "bump caster", c) == pytest.approx(7.5, rel=1e-9)
+        for name, at_setup in (("caster", 3.0), ("KPI", 11.0), ("scrub radius", 12.0), ("trail", 8.0)):
+            assert value(frame, name, c) == pytest.approx(at_setup, rel=1e-9)
+    for c in ("RL", "RR"):  # no steering axis, no damper at the twist-beam rear: no rows
+        assert frame[(frame["location"] == c) & frame["metric"].isin(["caster", "damper motion ratio"])].empty
+    for axle in ("F", "R"):
+        assert value(frame, "kinematic roll centre height", axle) == pytest.approx(
+            GEOMETRY["roll centre q"][axle] * 750.0, rel=1e-9)
+    lever = 2.55 / 0.54
+    tan_f = GEOMETRY["recession"]["F"] - 300.0 * math.radians(GEOMETRY["spin"]["F"])
+    tan_r = GEOMETRY["recession"]["R"] - 300.0 * math.radians(GEOMETRY["spin"]["R"])
+    assert value(frame, "anti-dive", "F") == pytest.approx(100 * 0.7 * tan_f * lever, rel=1e-9)
+    assert value(frame, "anti-lift", "R") == pytest.approx(-100 * 0.3 * tan_r * lever, rel=1e-9)
+    assert value(frame, "anti-lift (drive)", "F") == pytest.approx(100 * GEOMETRY["recession"]["F"] * lever, rel=1e-9)
+    assert value(frame, "anti-squat", "R") == 0.0  # front-wheel drive by default
+    rear_drive = bounce_metrics(_geometry_bounce(), vehicle=VEHICLE_DATA, drive_front=0.0)
+    assert value(rear_drive, "anti-squat", "R") == pytest.approx(-100 * GEOMETRY["recession"]["R"] * lever, rel=1e-9)
+    assert set(frame["unit"]) >= {"-", "Hz", "deg", "deg/m", "mm", "%"}
+
+
+def test_bounce_geometry_without_vehicle_data_gives_nan_for_what_needs_it():
+    frame = bounce_metrics(_geometry_bounce())  # no vehicle and no file named in the metadata
+    assert math.isnan(value(frame, "ride frequency", "FL")) and math.isnan(value(frame, "anti-dive", "F"))
+    assert value(frame, "spring motion ratio", "FL") == pytest.approx(0.92)
+
+
+def test_rack_travel_per_turn_and_instantaneous_ratio():
+    hw = triangle(120.0)
+    mean = hw / 16.0 + 2e-6 * hw**3  # progressive: the ratio falls off centre
+    values = {"handwheel angle": hw, "FL steer": mean, "FR steer": mean, "rack travel": -48.0 / 360.0 * hw}
+    frame = steering_metrics(make(values, "steering", hw.size), ackermann_at_deg=60.0)
+    assert value(frame, "rack travel per handwheel turn", "F") == pytest.approx(-48.0, rel=1e-9)
+    # least-squares slope of the cubic over +-5 deg around 60: derivative plus a * 3 h^2 / 5
+    local = 1 / 16.0 + 3 * 2e-6 * 60.0**2 + 2e-6 * 3 * 25.0 / 5
+    assert value(frame, "instantaneous steering ratio", "F") == pytest.approx(1 / local, rel=1e-3)
+
+
+def _suite_results():
+    travel = triangle(33.0)
+    values = {f"{c} wheel travel": (travel if c == "FL" else 0 * travel) for c in CORNERS}
+    values |= {f"{c} Fz": 3000 + (31.0 * travel if c == "FL" else 0 * travel) for c in CORNERS}
+    single = make(values, "single_wheel", travel.size, metadata={"test_no": "8.1"})
+    pitch = triangle(1.5)
+    values = {"table pitch": pitch}
+    for c in CORNERS:
+        values[f"{c} Fz"] = 3000.0 + (1 if c[0] == "F" else -1) * 100 * pitch
+        values[f"{c} contact point x"] = np.full(pitch.size, 1000.0 if c[0] == "F" else -1000.0)
+    return single, make(values, "pitch", pitch.size, metadata={"test_no": "6.1"})
+
+
+def test_suite_metrics_concatenates_with_a_test_column():
+    single, pitch = _suite_results()
+    frame = suite_metrics([single, pitch])
+    assert list(frame.columns) == ["test", "metric", "location", "value", "unit", "description"]
+    assert list(dict.fromkeys(frame["test"])) == ["8.1", "6.1"]
+    assert frame[frame["test"] == "8.1"]["value"].iloc[0] == pytest.approx(31.0, rel=1e-6)
+    assert frame[frame["test"] == "6.1"]["value"].iloc[0] == pytest.approx(400.0, rel=1e-6)
+    keyed = suite_metrics({"a": single})
+    assert set(keyed["test"]) == {"a"}
+    assert suite_metrics([]).empty
+
+
+def test_cli_metrics_takes_several_files_into_one_table(tmp_path, capsys):
+    single, pitch = _suite_results()
+    paths = [single.to_csv(tmp_path / "single.csv"), pitch.to_csv(tmp_path / "pitch.csv")]
+    out = tmp_path / "suite.csv"
+    assert main(["metrics", *map(str, paths), "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "single wheel rate" in printed and "pitch stiffness" in printed and "8.1" in printed
+    table = pd.read_csv(out, dtype={"test": str})
+    assert list(table["test"]) == ["8.1", "6.1"] and list(table["metric"]) == ["single wheel rate", "pitch stiffness"]
