@@ -43,6 +43,8 @@ from .errors import ChannelError
 if TYPE_CHECKING:
     import pandas as pd
 
+    from .vehicle import Vehicle
+
 __all__ = [
     "METRICS",
     "Gradient",
@@ -469,7 +471,7 @@ GRAVITY = 9.80665  # m/s^2, as the FMU
 MM = 1e-3
 
 
-def _vehicle_data(result: ResultLike, vehicle: object = None) -> Mapping[str, Any] | None:
+def _vehicle_data(result: ResultLike, vehicle: Vehicle | Mapping[str, Any] | None = None) -> Mapping[str, Any] | None:
     """The vehicle file's raw data (file units): ``vehicle`` (a :class:`~kcengine.Vehicle` or the parsed
     dict) if given, else the file named in the result's metadata ``vehicle_file``, else the
     ``resources/vehicle.json`` of the FMU named in ``fmu``; None when none of them can be read."""
@@ -569,11 +571,11 @@ def _corner_geometry(
     if c in _FRONT:
         values["damper motion ratio"] = -_fit_or_nan(result, travel, f"{c} damper length", mask, window).slope
         values["bump caster"] = _fit_or_nan(result, travel, f"{c} caster", mask, window).slope * 1000.0
-        for name, channel in (("caster", "caster"), ("KPI", "KPI"), ("scrub radius", "scrub radius"), ("trail", "trail")):
-            values[name] = _fit_or_nan(result, travel, f"{c} {channel}", mask, window).intercept
+        for name in ("caster", "KPI", "scrub radius", "trail"):  # at set-up: the fit's value at zero travel
+            values[name] = _fit_or_nan(result, travel, f"{c} {name}", mask, window).intercept
     cp_y = _fit_or_nan(result, travel, f"{c} contact point y", mask, window)
     outward = 1.0 if c.endswith("L") else -1.0
-    values["_roll centre"] = outward * cp_y.slope * abs(cp_y.intercept)
+    values["_roll centre"] = outward * cp_y.slope * abs(cp_y.intercept)  # mm; averaged per axle, not a row
     return values
 
 
@@ -592,6 +594,8 @@ def _anti_rows(corner_values: dict[str, dict[str, float]], wheelbase: float, cog
     ]
 
 
+_CORNER_GEOMETRY = ("spring motion ratio", "damper motion ratio", "ride frequency", "bump caster", "caster", "KPI",
+                    "scrub radius", "trail", "side-view angle, braking", "side-view angle, drive")
 _FRONT_ONLY = ("damper motion ratio", "bump caster", "caster", "KPI", "scrub radius", "trail")
 
 
@@ -600,15 +604,11 @@ def _corner_geometry_names(c: str) -> list[str]:
     return [name for name in _CORNER_GEOMETRY if c in _FRONT or name not in _FRONT_ONLY]
 
 
-_CORNER_GEOMETRY = ("spring motion ratio", "damper motion ratio", "ride frequency", "bump caster", "caster", "KPI",
-                    "scrub radius", "trail", "side-view angle, braking", "side-view angle, drive")
-
-
 def bounce_metrics(
     result: ResultLike,
     window_mm: tuple[float, float] = (-20.0, 20.0),
     phase: str = "bounce",
-    vehicle: object = None,
+    vehicle: Vehicle | Mapping[str, Any] | None = None,
     brake_front: float = 0.7,
     drive_front: float = 1.0,
 ) -> pd.DataFrame:
@@ -620,8 +620,9 @@ def bounce_metrics(
     height, anti-dive / anti-lift (braking, front share ``brake_front``) and anti-squat / anti-lift
     (drive, front share ``drive_front``). Fits over ``window_mm`` of wheel travel (ride rate: of table
     z) around the set-up position, using only the samples of ``phase``. Ride frequency and the anti
-    metrics need the vehicle file (masses, CoG height): ``vehicle`` or the one the result names
-    (see :func:`_vehicle_data`); NaN without it.
+    metrics need the vehicle file (masses, CoG height): ``vehicle`` (a loaded vehicle or its parsed
+    JSON), else the file the result's metadata names (``vehicle_file``, else the FMU's built-in one);
+    NaN without it.
     """
     mask = _phase_samples(result, phase)
     data = _vehicle_data(result, vehicle) if mask is not None else None

@@ -397,6 +397,12 @@ def test_bounce_geometry_without_vehicle_data_gives_nan_for_what_needs_it():
     frame = bounce_metrics(_geometry_bounce())  # no vehicle and no file named in the metadata
     assert math.isnan(value(frame, "ride frequency", "FL")) and math.isnan(value(frame, "anti-dive", "F"))
     assert value(frame, "spring motion ratio", "FL") == pytest.approx(0.92)
+    from kcengine import load_vehicle
+    from tests.fmu_harness import VEHICLE
+
+    loaded = bounce_metrics(_geometry_bounce(), vehicle=load_vehicle(VEHICLE))  # a Vehicle: its raw data
+    expected = math.sqrt(23.0e3 / (3500.0 / 9.80665 - 40.0)) / (2 * math.pi)  # the example's masses
+    assert value(loaded, "ride frequency", "FL") == pytest.approx(expected, rel=1e-6)
 
 
 def test_rack_travel_per_turn_and_instantaneous_ratio():
