@@ -106,7 +106,7 @@ def _bounce_infos() -> list[MetricInfo]:
     """Bounce-test metrics beyond bump steer/camber, recession, track change and the rates."""
     anti = ("{what}: {share} * tan(theta) * L / h * 100, tan(theta) = the mean over the axle's corners of the "
             "{angle} (side-view angle {which}), L = wheelbase at set-up, h = CoG height of the vehicle file, "
-            "{share} = the parameter of bounce_metrics (default {default}; the vehicle file has no {lacks})")
+            "{share} = the vehicle file's {source} (or the parameter of bounce_metrics)")
     return [
         _info("bump caster", "deg/m", "corner", "d(caster)/d(wheel travel) in the bounce test (front corners)",
               "+ = the top of the steering axis leans further rearward in bump"),
@@ -138,21 +138,20 @@ def _bounce_infos() -> list[MetricInfo]:
               "+ = the wheel centre moves forward in bump"),
         _info("anti-dive", "%", "axle",
               anti.format(what="front, braking", share="brake_front", angle="braking side-view angle tangent",
-                          which="+", default="0.7", lacks="brake balance"),
+                          which="+", source="brakes.front_share"),
               "+ = the front suspension carries that share of the braking load transfer (100 = no dive)"),
         _info("anti-lift", "%", "axle",
               anti.format(what="rear, braking", share="(1 - brake_front)",
-                          angle="braking side-view angle tangent", which="taken - at the rear", default="0.7",
-                          lacks="brake balance"),
+                          angle="braking side-view angle tangent", which="taken - at the rear",
+                          source="brakes.front_share"),
               "+ = the rear suspension carries that share of the rear's unloading under braking (100 = no lift)"),
         _info("anti-squat", "%", "axle",
               anti.format(what="rear, drive", share="(1 - drive_front)", angle="drive side-view angle tangent",
-                          which="taken - at the rear", default="1.0, front-wheel drive, so 0 at the rear",
-                          lacks="driveline"),
+                          which="taken - at the rear", source="driveline.front_share"),
               "+ = the rear suspension carries that share of the rear's load transfer under drive (100 = no squat)"),
         _info("anti-lift (drive)", "%", "axle",
               anti.format(what="front, drive", share="drive_front", angle="drive side-view angle tangent",
-                          which="+", default="1.0, front-wheel drive", lacks="driveline"),
+                          which="+", source="driveline.front_share"),
               "+ = the front suspension carries that share of the front's unloading under drive (100 = no lift)"),
     ]
 
@@ -609,16 +608,17 @@ def bounce_metrics(
     window_mm: tuple[float, float] = (-20.0, 20.0),
     phase: str = "bounce",
     vehicle: Vehicle | Mapping[str, Any] | None = None,
-    brake_front: float = 0.7,
-    drive_front: float = 1.0,
+    brake_front: float | None = None,
+    drive_front: float | None = None,
 ) -> pd.DataFrame:
     """The bounce-test metrics per corner and axle (see :data:`METRICS` for each definition).
 
     Per corner: bump steer, bump camber, recession, track change, wheel rate, ride rate, spring and
     damper motion ratios, ride frequency, side-view angles; front corners also bump caster and the
     steering-axis geometry at set-up (caster, KPI, scrub radius, trail). Per axle: kinematic roll-centre
-    height, anti-dive / anti-lift (braking, front share ``brake_front``) and anti-squat / anti-lift
-    (drive, front share ``drive_front``). Fits over ``window_mm`` of wheel travel (ride rate: of table
+    height, anti-dive / anti-lift (braking, front share ``brake_front``, else the vehicle file's
+    ``brakes.front_share``) and anti-squat / anti-lift (drive, front share ``drive_front``, else
+    ``driveline.front_share``). Fits over ``window_mm`` of wheel travel (ride rate: of table
     z) around the set-up position, using only the samples of ``phase``. Ride frequency and the anti
     metrics need the vehicle file (masses, CoG height): ``vehicle`` (a loaded vehicle or its parsed
     JSON), else the file the result's metadata names (``vehicle_file``, else the FMU's built-in one);
@@ -639,6 +639,10 @@ def bounce_metrics(
                          float(np.mean([geometry[c]["_roll centre"] for c in corners]))))
     wheelbase, _ = _setup_geometry(result) if mask is not None else (math.nan, math.nan)
     cog_height = _vehicle_number(data, "mass.cog_z_mm") * MM
+    if brake_front is None:
+        brake_front = _vehicle_number(data, "brakes.front_share")
+    if drive_front is None:
+        drive_front = _vehicle_number(data, "driveline.front_share")
     rows += _anti_rows(geometry, wheelbase, cog_height, brake_front, drive_front)
     return _frame(rows)
 

@@ -331,7 +331,7 @@ GEOMETRY = {  # known answers per front / rear corner
     "ride rate": {"F": 23.0, "R": 16.0},  # N/mm
 }
 VEHICLE_DATA = {"mass": {"cog_z_mm": 540.0}, "front": {"unsprung_mass_kg": 38.0, "lca_mass_kg": 4.0},
-                "rear": {"unsprung_mass_kg": 35.0}}
+                "rear": {"unsprung_mass_kg": 35.0}, "brakes": {"front_share": 0.7}, "driveline": {"front_share": 1.0}}
 
 
 def _geometry_bounce():
@@ -387,9 +387,15 @@ def test_bounce_geometry_metrics_recover_the_known_answers():
     assert value(frame, "anti-dive", "F") == pytest.approx(100 * 0.7 * tan_f * lever, rel=1e-9)
     assert value(frame, "anti-lift", "R") == pytest.approx(-100 * 0.3 * tan_r * lever, rel=1e-9)
     assert value(frame, "anti-lift (drive)", "F") == pytest.approx(100 * GEOMETRY["recession"]["F"] * lever, rel=1e-9)
-    assert value(frame, "anti-squat", "R") == 0.0  # front-wheel drive by default
+    assert value(frame, "anti-squat", "R") == 0.0  # the vehicle data: front-wheel drive
     rear_drive = bounce_metrics(_geometry_bounce(), vehicle=VEHICLE_DATA, drive_front=0.0)
     assert value(rear_drive, "anti-squat", "R") == pytest.approx(-100 * GEOMETRY["recession"]["R"] * lever, rel=1e-9)
+    # Brake balance and driveline come from the vehicle data when not given.
+    other = {**VEHICLE_DATA, "brakes": {"front_share": 0.6}, "driveline": {"front_share": 0.4}}
+    mixed = bounce_metrics(_geometry_bounce(), vehicle=other)
+    assert value(mixed, "anti-dive", "F") == pytest.approx(100 * 0.6 * tan_f * lever, rel=1e-9)
+    assert value(mixed, "anti-lift", "R") == pytest.approx(-100 * 0.4 * tan_r * lever, rel=1e-9)
+    assert value(mixed, "anti-squat", "R") == pytest.approx(-100 * 0.6 * GEOMETRY["recession"]["R"] * lever, rel=1e-9)
     assert set(frame["unit"]) >= {"-", "Hz", "deg", "deg/m", "mm", "%"}
 
 
