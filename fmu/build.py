@@ -58,7 +58,7 @@ DOCS = (REPO_ROOT / "docs" / "vehicle-file.md",)  # copied into documentation/ w
 
 MODEL_IDENTIFIER = "VirtualKCRig"
 BASE_FLAGS = ["-std=c99", "-fPIC", "-shared", "-fvisibility=hidden", "-Wall", "-Wextra", "-Werror"]
-RELEASE_FLAGS = ["-O3", "-fno-math-errno"]
+RELEASE_FLAGS = ["-O3", "-fno-math-errno", "-flto=auto"]  # LTO: the small vector and body helpers inline across files
 SANITIZE_FLAGS = ["-O1", "-g", "-fno-omit-frame-pointer", "-fsanitize=address,undefined",
                   "-fno-sanitize-recover=all"]
 LIBS = ["-lm"]

@@ -108,50 +108,46 @@ int lu_factor(double *a, int n, int ld, int *piv)
     return -1;
 }
 
-void lu_pack(double *lu, int n, int ld, int *lstart, int *uend, int *rowptr)
+void lu_pack(const double *lu, int n, int ld, KcPackedLU *pk)
 {
     int off = 0;
-    for (int i = 0; i < n; i++) {
-        const double *ri = &lu[i * ld];
-        int j = 0;
-        while (j < i && ri[j] == 0.0) j++;
-        int e = n;
-        while (e > i + 1 && ri[e - 1] == 0.0) e--;
-        lstart[i] = j;
-        uend[i] = e;
-        /* Row i moves to off <= i * ld + j: never over a row not yet packed. */
-        memmove(&lu[off], &ri[j], sizeof(double) * (size_t)(e - j));
-        rowptr[i] = off;
-        off += e - j;
+    pk->n = n;
+    for (int j = 0; j < n; j++) {
+        int end = n;
+        while (end > j + 1 && lu[(end - 1) * ld + j] == 0.0) end--;
+        pk->lptr[j] = off;
+        pk->llen[j] = end - j - 1;
+        for (int i = j + 1; i < end; i++) pk->v[off++] = lu[i * ld + j];
+    }
+    for (int j = 0; j < n; j++) {
+        int start = 0;
+        while (start < j && lu[start * ld + j] == 0.0) start++;
+        pk->uptr[j] = off;
+        pk->ustart[j] = start;
+        for (int i = start; i < j; i++) pk->v[off++] = lu[i * ld + j];
+        pk->inv_diag[j] = 1.0 / lu[j * ld + j];
     }
 }
 
-/* sum_k a[k] b[k], k < len, in four interleaved partial sums: a plain loop is one chain of dependent
- * multiply-adds (the compiler may not reorder a floating-point sum) and waits on each add. */
-static double dot_n(const double *a, const double *b, int len)
+void lu_solve_packed(const KcPackedLU *pk, const int *piv, double *b)
 {
-    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
-    int k = 0;
-    for (; k + 4 <= len; k += 4) {
-        s0 += a[k] * b[k];
-        s1 += a[k + 1] * b[k + 1];
-        s2 += a[k + 2] * b[k + 2];
-        s3 += a[k + 3] * b[k + 3];
-    }
-    for (; k < len; k++) s0 += a[k] * b[k];
-    return (s0 + s1) + (s2 + s3);
-}
-
-void lu_solve_packed(const double *pk, int n, const int *piv, const int *lstart, const int *uend, const int *rowptr,
-                     double *b)
-{
+    const int n = pk->n;
     for (int k = 0; k < n; k++) {
         int p = piv[k];
         if (p != k) { double t = b[k]; b[k] = b[p]; b[p] = t; }
     }
-    for (int i = 1; i < n; i++) b[i] -= dot_n(&pk[rowptr[i]], &b[lstart[i]], i - lstart[i]);
-    for (int i = n - 1; i >= 0; i--) {
-        const double *diag = &pk[rowptr[i] + i - lstart[i]];
-        b[i] = (b[i] - dot_n(diag + 1, &b[i + 1], uend[i] - i - 1)) / diag[0];
+    /* By columns: once b[j] is known it updates the rows below (above) it, independent updates the
+     * compiler can vectorise, where a row-by-row solve is a chain of dependent sums. */
+    for (int j = 0; j < n; j++) {
+        const double bj = b[j], *c = &pk->v[pk->lptr[j]];
+        double *x = &b[j + 1];
+        if (bj != 0.0)
+            for (int k = 0; k < pk->llen[j]; k++) x[k] -= c[k] * bj;
+    }
+    for (int j = n - 1; j >= 0; j--) {
+        const double bj = (b[j] *= pk->inv_diag[j]), *c = &pk->v[pk->uptr[j]];
+        double *x = &b[pk->ustart[j]];
+        if (bj != 0.0)
+            for (int k = 0; k < j - pk->ustart[j]; k++) x[k] -= c[k] * bj;
     }
 }

@@ -5,6 +5,7 @@
 #include <math.h>
 
 #define KC_PI 3.14159265358979323846
+#define KC_LU_MAX 128 /* largest system lu_pack holds */
 
 /* Row-major 3x3 matrices: m[3*i + j]. */
 /* Small vector kernels, inline: they sit in every element's inner loop. */
@@ -88,13 +89,18 @@ void m3_orthonormalize(double m[9]);
 /* Dense LU with partial pivoting, in place, row-major n x n with leading dimension ld.
  * Returns -1 on success or the 0-based column of the first zero (or negligible) pivot. */
 int lu_factor(double *a, int n, int ld, int *piv);
-/* Packs the factors in place along their row profiles (L row i is zero before lstart[i], U row i zero
- * from uend[i] on): row i's columns lstart[i] .. uend[i] - 1 follow one another from lu[rowptr[i]], so
- * a solve reads one short contiguous array (a few kB) instead of rows ld apart. lu is then only
- * good for lu_solve_packed. */
-void lu_pack(double *lu, int n, int ld, int *lstart, int *uend, int *rowptr);
-/* Solves A x = b in place (b becomes x) with the factors of lu_factor packed by lu_pack. */
-void lu_solve_packed(const double *pk, int n, const int *piv, const int *lstart, const int *uend, const int *rowptr,
-                     double *b);
+/* The factors of lu_factor packed by columns along their envelopes: column j of L (below the unit
+ * diagonal) holds rows j + 1 .. j + llen[j] from v[lptr[j]], column j of U above the diagonal rows
+ * ustart[j] .. j - 1 from v[uptr[j]]; the diagonal of U as reciprocals. A solve then reads one short
+ * contiguous array instead of rows ld apart. */
+typedef struct KcPackedLU {
+    int n;
+    int lptr[KC_LU_MAX], llen[KC_LU_MAX], uptr[KC_LU_MAX], ustart[KC_LU_MAX];
+    double inv_diag[KC_LU_MAX];
+    double v[KC_LU_MAX * KC_LU_MAX];
+} KcPackedLU;
+void lu_pack(const double *lu, int n, int ld, KcPackedLU *pk);
+/* Solves A x = b in place (b becomes x) with the row pivots of lu_factor and the packed factors. */
+void lu_solve_packed(const KcPackedLU *pk, const int *piv, double *b);
 
 #endif

@@ -118,12 +118,12 @@ int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, const KcSysS
                 kc_sys_restore(s, start);
                 return -1;
             }
-            lu_pack(sv->lu, n, KC_MAX_DOF, sv->lstart, sv->uend, sv->rowptr);
+            lu_pack(sv->lu, n, KC_MAX_DOF, &sv->packed);
             sv->lu_valid = 1;
             fresh = 1;
         }
         for (int i = 0; i < n; i++) sv->dx[i] = -sv->r[i];
-        lu_solve_packed(sv->lu, n, sv->piv, sv->lstart, sv->uend, sv->rowptr, sv->dx);
+        lu_solve_packed(&sv->packed, sv->piv, sv->dx);
         if (fresh) kc_sys_snapshot(s, &before); /* only a fresh step may backtrack; a stale one undoes by -dx */
         double lam = step_limit(s, sv->dx);
         kc_sys_apply(s, sv->dx, lam);

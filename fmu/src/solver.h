@@ -4,16 +4,18 @@
 
 #include <stddef.h>
 
+#include "linalg.h"
 #include "system.h"
+
+/* The packed factors must hold the largest system. */
+typedef char kc_lu_holds_the_system[(KC_MAX_DOF <= KC_LU_MAX) ? 1 : -1];
 
 typedef struct KcSolver {
     int n;                                 /* size the factorisation belongs to */
     int lu_valid;                          /* factors still usable (modified Newton) */
-    double lu[KC_MAX_DOF * KC_MAX_DOF];   /* tangent, then its factors packed by lu_pack */
+    double lu[KC_MAX_DOF * KC_MAX_DOF];   /* tangent, then its factors (dense) */
     int piv[KC_MAX_DOF];
-    int lstart[KC_MAX_DOF];                /* per row: first nonzero of L, last nonzero of U + 1 */
-    int uend[KC_MAX_DOF];
-    int rowptr[KC_MAX_DOF];                /* per row: where its profile starts in the packed factors */
+    KcPackedLU packed;                     /* the factors, packed for the solves */
     double r[KC_MAX_DOF];
     double dx[KC_MAX_DOF];
     double step_dx[KC_MAX_DOF];            /* sum of the increments of the last solve (predictor) */

@@ -133,7 +133,7 @@ static void describe_number(const KcVehicleKey *k, char *buf, size_t n)
 /* What a value of the file is, for "got ..." in messages: "-5", "a string", "an array of 2 values". */
 static void describe_got(const Reader *r, const KcJsonNode *v, char *buf, size_t n)
 {
-    size_t len;
+    size_t len = 0;
     const char *text;
     if (v->type == KC_JSON_NUMBER) {
         text = kc_json_number_text(r->doc, v, &len);
@@ -268,7 +268,7 @@ static int check_members(const Reader *r, const KcJsonNode *obj, char *path, siz
 {
     const KcJsonNode *m;
     for (m = kc_json_first(r->doc, obj); m != NULL; m = kc_json_next(r->doc, m)) {
-        size_t nlen;
+        size_t nlen = 0;
         const char *name = kc_json_key(r->doc, m, &nlen);
         size_t sep = plen > 0 ? 1 : 0;
         size_t full = plen + sep + nlen;
