@@ -16,7 +16,7 @@ amplitude codes on ``Amplitude codes``. This is the one module that knows that l
         result = run_test(rig, test)
 
 Amplitudes relative to set-up values (code ``FZS``: a fraction of each corner's static tyre load;
-``MMTF``/``MMTR``/``MMWB``: wheel travel across a track or the wheelbase) are resolved when the
+``MMTF``/``MMTR``/``MMWB``: body motion across a track or the wheelbase) are resolved when the
 schedule is built, from the :class:`SetupValues` of a set-up run: :func:`run_test` runs the test's
 set-up alone first (:meth:`KCTest.setup_schedule`), reads the static loads and wheel-centre positions,
 builds the whole schedule (:meth:`KCTest.to_schedule`) and runs it; that run starts with the very same
@@ -356,6 +356,9 @@ EXCITATIONS: Mapping[str, Excitation] = MappingProxyType(
             Excitation("hub_Mz", "moment", "{c}.hub_Mz"),
             Excitation("handwheel_angle", "angle", "handwheel_angle"),
             Excitation("handwheel_torque", "moment", "handwheel_torque"),
+            # The commanded wheel-to-body travel of wheel-travel-controlled corners: a controlled
+            # table DOF moves the body until the wheel reaches it, tyre deflection included.
+            Excitation("wheel_travel", "length", "{c}.ctrl_travel"),
         )
     }
 )
@@ -850,6 +853,8 @@ class KCTest:
                         self.tyre_mode,
                     )
                 )
+        if exc.name == "wheel_travel":
+            out.extend(self._wheel_travel_errors())
         # table modes and control matrix
         if exc.name in _TABLE_DOF:
             dof = _TABLE_DOF[exc.name]
@@ -917,6 +922,34 @@ class KCTest:
         # absolute amplitudes within the FMU's input ranges
         if not out and not code.reference and exc.name != "none":
             out.extend(self._range_errors(self._amplitudes(None), catalog))
+        return out
+
+    def _wheel_travel_errors(self) -> list[TestSpecError]:
+        """A wheel-travel excitation needs travel control at each loaded corner, fed to a controlled DOF."""
+        out: list[TestSpecError] = []
+        for c in self.loaded_corners():
+            if getattr(self, f"ctrl_quantity_{c}") != 1:
+                out.append(
+                    self._error(
+                        f"ctrl_quantity_{c}",
+                        f"1 (travel) for excitation wheel_travel at {c}",
+                        getattr(self, f"ctrl_quantity_{c}"),
+                    )
+                )
+            fed = [
+                dof
+                for dof in ("z", "roll", "pitch")
+                if getattr(self, f"table_{dof}_mode") == 2 and getattr(self, f"ctrl_{dof}_{c}") != 0
+            ]
+            if not fed:
+                out.append(
+                    self._error(
+                        f"ctrl_roll_{c}",
+                        f"a nonzero control-matrix entry of {c} on a controlled table DOF (mode 2) for "
+                        f"excitation wheel_travel at {c} (otherwise nothing moves the wheel)",
+                        "none",
+                    )
+                )
         return out
 
     def _range_errors(

@@ -241,11 +241,16 @@ def test_schedule_mapping_of_roll_and_wheel_travel():
         assert np.ptp(roll.inputs[name][1]) == 0.0  # constant through the run
     assert CreateKCTest("5.1").amplitudes()["table_roll"] == pytest.approx(math.radians(3.0))
 
-    single = CreateKCTest("8.1")
-    assert single.amplitudes(SETUP)["table_roll"] == pytest.approx(0.040 / 1.480)
-    events = {name: v for t, name, v in single.to_schedule(SETUP).events if t > 0.05}
-    assert events["FR.ctrl_quantity"] == 1 and events["FL.ctrl_quantity"] == 0
-    assert CreateKCTest("8.2").amplitudes(SETUP)["table_roll"] == pytest.approx(0.040 / 1.460)
+    single = CreateKCTest("8.1")  # the commanded wheel travel at FL, FR held at its reference
+    assert single.amplitudes() == pytest.approx({"FL.ctrl_travel": 0.040})
+    events = {name: v for t, name, v in single.to_schedule().events if t > 0.05}
+    assert events["FR.ctrl_quantity"] == 1 and events["FL.ctrl_quantity"] == 1
+    assert events["table_roll_mode"] == 2 and events["table_z_mode"] == 2
+    assert CreateKCTest("8.4").amplitudes() == pytest.approx({"RL.ctrl_travel": 0.040, "RR.ctrl_travel": -0.040})
+    # a table roll given as relative body motion across the track (code MMTF) is resolved at set-up
+    across = CreateKCTest("5.1")
+    across.amplitude_code, across.amplitude = "MMTF", 40.0
+    assert across.amplitudes(SETUP)["table_roll"] == pytest.approx(0.040 / 1.480)
 
 
 def test_a_kctest_can_be_changed_after_reading():
@@ -374,8 +379,10 @@ def test_relative_amplitudes_need_set_up_values():
     assert test.needs_setup_values
     with pytest.raises(TestSpecError, match="run_test"):
         test.to_schedule()
+    across = CreateKCTest("5.1")
+    across.amplitude_code, across.amplitude = "MMTF", 40.0
     with pytest.raises(KcrigError, match="wheel-centre positions"):
-        CreateKCTest("8.1").to_schedule({"FL": 1.0, "FR": 1.0, "RL": 1.0, "RR": 1.0})
+        across.to_schedule({"FL": 1.0, "FR": 1.0, "RL": 1.0, "RR": 1.0})
     test.amplitude = 20.0  # 20 x static load: beyond the pad's force range
     with pytest.raises(TestSpecError, match=r"FL.pad_Fy.*x static load 3739 N") as info:
         test.to_schedule(SETUP)
@@ -476,7 +483,7 @@ def test_single_wheel_travel_holds_the_other_wheel_of_the_axle(rig):
     result = run_test(rig, CreateKCTest("8.1"))
     mask = result.phase_mask("single_wheel")
     assert np.abs(result.get_channel("FR wheel travel")[mask]).max() < 1e-3  # mm
-    assert np.abs(result.get_channel("FL wheel travel")[mask]).max() > 25.0
+    assert np.abs(result.get_channel("FL wheel travel")[mask]).max() == pytest.approx(40.0, abs=1e-3)
 
 
 def test_the_whole_standard_library_runs(rig):

@@ -187,7 +187,7 @@ def make_workbook(tests: list[ts.KCTest]) -> Workbook:
         "corner. front_track / rear_track: 1 / wheel-centre y distance left - right at set-up (m). wheelbase: "
         "1 / (mean front - mean rear wheel-centre x at set-up) (m).",
         "Codes with a reference are resolved when the test runs, from its own set-up (kcengine.testspec.run_test).",
-        "The quantity of the code must match the excitation: length (table_z, pad_x, pad_y), angle (table_roll, "
+        "The quantity of the code must match the excitation: length (table_z, pad_x, pad_y, wheel_travel), angle (table_roll, "
         "table_pitch, pad_yaw, handwheel_angle), force (pad_Fx, pad_Fy, hub_Fx, hub_Fy, hub_Fz), moment (pad_Mz, "
         "hub_Mx, hub_My, hub_Mz, handwheel_torque).",
     ]

@@ -54,6 +54,7 @@ int kc_rig_read_inputs(KcRig *rig, KcVehicleModel *vm, const KcValues *v)
         ctrl->M[c][1] = v->real[VR_FL_CTRL_ROLL + c];
         ctrl->M[c][2] = v->real[VR_FL_CTRL_PITCH + c];
         ctrl->quantity[c] = v->integer[VR_FL_CTRL_QUANTITY + c];
+        ctrl->target_travel[c] = v->real[VR_FL_CTRL_TRAVEL + c];
         KcElement *ty = &vm->sys.el[vm->corner[c].tyre];
         ty->tyre_mode = v->integer[VR_TYRE_MODE];
         ty->pad_mode[0] = v->integer[VR_FL_PAD_X_MODE + c];

@@ -21,7 +21,7 @@ void kc_control_corner_errors(const KcControl *c, KcSystem *s, double err[KC_CTR
     double w[12], g[5];
     for (int k = 0; k < KC_CTRL_CORNERS; k++) {
         if (c->quantity[k] == KC_CTRL_TRAVEL) {
-            err[k] = (kc_control_wheel_z(c, s, k) - c->ref_travel[k]) / c->travel_scale;
+            err[k] = (kc_control_wheel_z(c, s, k) - c->ref_travel[k] - c->target_travel[k]) / c->travel_scale;
         } else {
             KcElement *ty = &s->el[c->tyre[k]];
             kc_element_eval(ty, s->body, w, g, 0);

@@ -1,7 +1,7 @@
 /* table_control.h -- the rig table's control matrix: corner errors to table DOFs.
  *
- * Each corner's error is its vertical pad load or its wheel travel against a stored reference,
- * scaled (force_scale, travel_scale) so that one set of gains serves both. The error of table DOF k
+ * Each corner's error is its vertical pad load or its wheel travel against a stored reference
+ * (for travel, plus a commanded travel, so that a controlled DOF can move one wheel), scaled (force_scale, travel_scale) so that one set of gains serves both. The error of table DOF k
  * is e_k = sum over corners of M[c][k] * scaled error of c. A controlled DOF is driven to e_k = 0,
  * either by a PI update once per communication step (like the physical rig) or exactly, as an
  * extra equation in the equilibrium solve (ideal). */
@@ -21,6 +21,7 @@ typedef struct KcControl {
     int quantity[KC_CTRL_CORNERS];      /* KC_CTRL_LOAD or KC_CTRL_TRAVEL */
     double ref_load[KC_CTRL_CORNERS];   /* N */
     double ref_travel[KC_CTRL_CORNERS]; /* wheel-centre z in vehicle axes (m) */
+    double target_travel[KC_CTRL_CORNERS]; /* commanded wheel travel from the reference (m, + bump) */
     double force_scale, travel_scale;
     int tyre[KC_CTRL_CORNERS];          /* element indices */
     int carrier[KC_CTRL_CORNERS];       /* body indices */
