@@ -10,6 +10,7 @@ Layout (format version 1)::
         <software name="kcrig" version="0.1.0"/>
         <fmu version="0.1.0" guid="{...}"/>
         <sampleRate unit="Hz">100.0</sampleRate>
+        <sampling mode="per loop" samplesPerLoop="1024" loopTime="60.0"/>  mode "rate": no loop attributes
       </header>
       <metadata><entry key="schedule">"bounce"</entry> ...</metadata>   JSON value per key
       <phases><phase name="bounce" t0="1.0" t1="3.0"/> ...</phases>      s
@@ -106,6 +107,7 @@ def _tree(result: KCResult, path: Path) -> ET.ElementTree:
     sub(header, "fmu", version=head["fmu_version"], guid=head["fmu_guid"])
     rate = head["sample_rate"]
     sub(header, "sampleRate", "" if math.isnan(rate) else repr_float(rate), unit="Hz")
+    sub(header, "sampling", **_sampling_attributes(result.metadata))
 
     metadata = sub(root, "metadata")
     for key, value in result.metadata.items():
@@ -190,6 +192,14 @@ def _array(path: Path, element: ET.Element, what: str, samples: int) -> np.ndarr
     return values
 
 
+def _sampling_attributes(meta: dict[str, Any]) -> dict[str, str]:
+    """The <sampling> header attributes: per loop (samples per loop, loop time in s) or at a rate."""
+    n, loop = meta.get("samples_per_loop"), meta.get("loop_time")
+    if meta.get("sampling") == "per loop" and n and loop:
+        return {"mode": "per loop", "samplesPerLoop": str(int(n)), "loopTime": repr_float(float(loop))}
+    return {"mode": "rate"}
+
+
 def _metadata_from_header(header: ET.Element | None) -> dict[str, Any]:
     """Metadata for a file without a <metadata> element: the header fields that are filled in."""
     if header is None:
@@ -216,6 +226,12 @@ def _metadata_from_header(header: ET.Element | None) -> dict[str, Any]:
     if rate:
         with contextlib.suppress(ValueError):
             meta["sample_rate"] = float(rate)
+    sampling = header.find("sampling")
+    if sampling is not None and sampling.get("mode") == "per loop":
+        with contextlib.suppress(TypeError, ValueError):
+            meta["samples_per_loop"] = int(sampling.get("samplesPerLoop"))
+            meta["loop_time"] = float(sampling.get("loopTime"))
+            meta["sampling"] = "per loop"
     return meta
 
 

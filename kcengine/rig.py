@@ -723,6 +723,9 @@ class VirtualKCTestRig:
             "start_time": schedule.start_time,
             "stop_time": schedule.stop_time,
             "sample_rate": schedule.sample_rate,
+            "sampling": schedule.sampling["mode"],  # "rate" or "per loop"
+            "samples_per_loop": schedule.sampling["samples_per_loop"],
+            "loop_time": schedule.sampling["loop_time"],
             "fmu": str(self.fmu_path),
             "fmu_guid": self.guid,
             "fmu_version": self.fmu_version,

@@ -6,6 +6,11 @@ and the sample rate (the communication and output rate). :meth:`Schedule.segment
 named segments, as Simscape's ``sm_car_maneuverdata_knc`` does: the timeline is the cumulative sum
 of the durations and each segment ramps its inputs linearly to its targets.
 
+Sampling is at a rate, or per loop as on a physical rig: ``samples_per_loop = N`` records that the
+rate was chosen as N / (the excitation's cycle time), so that each cycle has exactly N samples at
+its phase points ``t0 + k T / N``. The grid is the same uniform one either way; ``samples_per_loop``
+says how it was chosen (:attr:`Schedule.sampling`, copied into the result's metadata).
+
 Timing rules (the runner relies on them):
 
 - sample times are ``t_k = start_time + k * dt`` with ``dt = 1 / sample_rate`` computed from the
@@ -71,6 +76,8 @@ class Schedule:
         name: a label for results and files.
         variables: the FMU variables to check names and ranges against; None uses
             :func:`kcengine.variables.default_catalog` (the runner checks again against its FMU).
+        samples_per_loop: 0 for sampling at ``sample_rate``; N > 0 when the rate is N samples per
+            excitation cycle (loop), i.e. the loop lasts N / ``sample_rate`` s.
     """
 
     stop_time: float
@@ -81,9 +88,16 @@ class Schedule:
     start_time: float = 0.0
     name: str = ""
     variables: VariableCatalog | None = field(default=None, repr=False)
+    samples_per_loop: int = 0
 
     # ------------------------------------------------------------------ construction and checks
     def __post_init__(self) -> None:
+        spl = self.samples_per_loop
+        if isinstance(spl, np.integer):
+            spl = int(spl)
+        if isinstance(spl, bool) or not isinstance(spl, int) or spl < 0:
+            raise ScheduleError("samples_per_loop", "an integer >= 0 (0: sampling at the sample rate)", repr(spl))
+        object.__setattr__(self, "samples_per_loop", spl)
         for attr in ("stop_time", "sample_rate", "start_time"):
             value = getattr(self, attr)
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
@@ -228,10 +242,27 @@ class Schedule:
                 self.start_time,
                 self.name,
                 self.variables,
+                self.samples_per_loop,
             ),
         )
 
     # ------------------------------------------------------------------ the time grid
+    @property
+    def loop_time(self) -> float | None:
+        """Length of one loop (s) for per-loop sampling, None for sampling at a rate."""
+        return self.samples_per_loop / self.sample_rate if self.samples_per_loop else None
+
+    @property
+    def sampling(self) -> dict[str, Any]:
+        """How the samples were chosen, for result metadata: ``mode`` ("rate" or "per loop"),
+        ``sample_rate`` (Hz), ``samples_per_loop`` and ``loop_time`` (s; None at a rate)."""
+        return {
+            "mode": "per loop" if self.samples_per_loop else "rate",
+            "sample_rate": self.sample_rate,
+            "samples_per_loop": self.samples_per_loop or None,
+            "loop_time": self.loop_time,
+        }
+
     @property
     def n_steps(self) -> int:
         """Number of communication steps (samples - 1)."""
@@ -291,7 +322,9 @@ class Schedule:
         inputs = ", ".join(self.inputs) or "none"
         return (
             f"Schedule({self.name!r}, {_fmt(self.start_time)}..{_fmt(self.stop_time)} s at "
-            f"{_fmt(self.sample_rate)} Hz, inputs: {inputs}, {len(self.events)} events, "
+            f"{_fmt(self.sample_rate)} Hz"
+            + (f" ({self.samples_per_loop} per {_fmt(self.loop_time or 0.0)} s loop)" if self.samples_per_loop else "")
+            + f", inputs: {inputs}, {len(self.events)} events, "
             f"phases: {', '.join(self.phases) or 'none'})"
         )
 
@@ -307,6 +340,7 @@ class Schedule:
         start_time: float = 0.0,
         name: str = "",
         variables: VariableCatalog | None = None,
+        samples_per_loop: int = 0,
     ) -> Schedule:
         """Build a schedule from named segments (name, duration in s, targets).
 
@@ -318,7 +352,7 @@ class Schedule:
         catalog); without any catalog, bool and int targets are events and float targets ramps.
         Each segment name becomes a phase; a name used more than once gets the span from the start
         of its first segment to the end of its last. ``initial`` overrides the start values of Real
-        inputs (otherwise the FMU's start values, or 0).
+        inputs (otherwise the FMU's start values, or 0). ``samples_per_loop``: see :class:`Schedule`.
         """
         catalog = variables if variables is not None else default_catalog()
         segs = [s if isinstance(s, Segment) else Segment(*s) for s in segments]
@@ -413,6 +447,7 @@ class Schedule:
             start_time=start_time,
             name=name,
             variables=variables,
+            samples_per_loop=samples_per_loop,
         )
 
 

@@ -28,6 +28,11 @@ phase ``hold`` (``hold_time``) with the test's table, pad, controller and steeri
 and no excitation; then the excitation's cycles in the phase named by the row (``bounce``, ``roll``,
 ...), 0 -> +A -> -A -> 0 per cycle. The set-up test (excitation ``none``) is the set-up alone, for its
 cycle time.
+
+Sampling: at the row's sample rate, or per loop (``samples_per_loop`` N > 0, as on a physical rig
+that records 1024 samples a loop): the whole run is then sampled at N / cycle time, so every cycle
+has exactly N samples at its phase points; the hold is rounded up to whole samples. The result's
+metadata records which (``sampling``, ``samples_per_loop``, ``loop_time``).
 """
 
 from __future__ import annotations
@@ -581,6 +586,7 @@ class KCTest:
     waveform: str = _col("waveform")
     cycles: int = _col("cycles")
     sample_rate: float = _col("sample_rate")
+    samples_per_loop: int = _col("samples_per_loop")
     hold_time: float = _col("hold_time")
     table_z_mode: int = _col("table_z_mode")
     table_roll_mode: int = _col("table_roll_mode")
@@ -684,6 +690,24 @@ class KCTest:
     def loaded_corners(self) -> tuple[str, ...]:
         """Corners with a nonzero weight (the corners a pad or hub excitation acts on)."""
         return tuple(c for c in CORNERS if self.weight(c) != 0)
+
+    @property
+    def per_loop(self) -> bool:
+        """True when the test samples per loop (``samples_per_loop`` > 0) rather than at a rate."""
+        return self.samples_per_loop > 0
+
+    @property
+    def rate(self) -> float:
+        """The run's sample rate (Hz): ``samples_per_loop / cycle_time`` per loop, else ``sample_rate``."""
+        return self.samples_per_loop / self.cycle_time if self.per_loop else self.sample_rate
+
+    @property
+    def hold_duration(self) -> float:
+        """The hold phase's length (s): ``hold_time``, rounded up to whole samples when sampling per
+        loop (the loop rate seldom divides a hold time typed in seconds)."""
+        if not self.per_loop:
+            return self.hold_time
+        return math.ceil(self.hold_time * self.rate - 1e-9) / self.rate
 
     @property
     def code(self) -> AmplitudeCode:
@@ -817,7 +841,7 @@ class KCTest:
                     out.append(
                         self._error(
                             f"weight_{c}",
-                            f"0 (corner weights apply to pad and hub excitations, not {exc.name})",
+                            f"0 (corner weights apply to pad, hub and wheel_travel excitations, not {exc.name})",
                             self.weight(c),
                         )
                     )
@@ -888,7 +912,32 @@ class KCTest:
                     self.steering_mode,
                 )
             )
-        # timing: whole numbers of samples
+        out.extend(self._timing_errors(exc))
+        # absolute amplitudes within the FMU's input ranges
+        if not out and not code.reference and exc.name != "none":
+            out.extend(self._range_errors(self._amplitudes(None), catalog))
+        return out
+
+    def _timing_errors(self, exc: Excitation) -> list[TestSpecError]:
+        """Sampling per loop or at a rate; set-up, cycles and hold in whole numbers of samples."""
+        out: list[TestSpecError] = []
+        n_loop = self.samples_per_loop
+        if n_loop:
+            if exc.name == "none":
+                return [
+                    self._error(
+                        "samples_per_loop", "0 for a set-up test (excitation none has no loop)", n_loop
+                    )
+                ]
+            if n_loop % 4:
+                out.append(
+                    self._error(
+                        "samples_per_loop",
+                        "a multiple of 4, so that samples fall on the +A and -A points of each loop, or 0",
+                        n_loop,
+                    )
+                )
+            return out  # the rate makes cycles whole; the hold is rounded up to whole samples
         rate = self.sample_rate
         if exc.name == "none":
             n = self.cycle_time * rate
@@ -900,28 +949,25 @@ class KCTest:
                         f"{_fmt(self.cycle_time)} s ({n:.6g} samples)",
                     )
                 )
-        else:
-            n = self.cycle_time * self.cycles * rate
-            if not _whole(n):
-                out.append(
-                    self._error(
-                        "cycle_time",
-                        f"cycles x cycle time a whole number of samples at {_fmt(rate)} Hz",
-                        f"{_fmt(self.cycle_time)} s ({n:.6g} samples)",
-                    )
+            return out
+        n = self.cycle_time * self.cycles * rate
+        if not _whole(n):
+            out.append(
+                self._error(
+                    "cycle_time",
+                    f"cycles x cycle time a whole number of samples at {_fmt(rate)} Hz",
+                    f"{_fmt(self.cycle_time)} s ({n:.6g} samples)",
                 )
-            n = self.hold_time * rate
-            if not _whole(n):
-                out.append(
-                    self._error(
-                        "hold_time",
-                        f"a whole number of samples at {_fmt(rate)} Hz",
-                        f"{_fmt(self.hold_time)} s ({n:.6g} samples)",
-                    )
+            )
+        n = self.hold_time * rate
+        if not _whole(n):
+            out.append(
+                self._error(
+                    "hold_time",
+                    f"a whole number of samples at {_fmt(rate)} Hz",
+                    f"{_fmt(self.hold_time)} s ({n:.6g} samples)",
                 )
-        # absolute amplitudes within the FMU's input ranges
-        if not out and not code.reference and exc.name != "none":
-            out.extend(self._range_errors(self._amplitudes(None), catalog))
+            )
         return out
 
     def _wheel_travel_errors(self) -> list[TestSpecError]:
@@ -1054,7 +1100,7 @@ class KCTest:
         return out
 
     def _setup_part(self) -> tuple[list[Segment], dict[str, float]]:
-        rate = self.sample_rate
+        rate = self.rate
         duration = self.cycle_time if self.excitation == "none" else None
         segments = setup_segments(rate, duration)
         matrix = self._matrix()
@@ -1072,7 +1118,13 @@ class KCTest:
         set-up values relative amplitudes refer to."""
         self.validate()
         segments, matrix = self._setup_part()
-        return Schedule.segments(segments, self.sample_rate, initial=matrix, name=f"{self._label()} (set-up)")
+        return Schedule.segments(
+            segments,
+            self.rate,
+            initial=matrix,
+            name=f"{self._label()} (set-up)",
+            samples_per_loop=self.samples_per_loop,
+        )
 
     def to_schedule(
         self,
@@ -1104,19 +1156,31 @@ class KCTest:
         modes = self._test_modes()
         if self.excitation != "none":
             sweep = _sweep_segments(self.phase, amps, self.cycle_time, self.cycles, self.waveform)
-            if self.hold_time > 0:
-                segments.append(Segment("hold", self.hold_time, modes))
+            if self.hold_duration > 0:
+                segments.append(Segment("hold", self.hold_duration, modes))
             else:
                 sweep[0] = Segment(sweep[0].name, sweep[0].duration, {**modes, **sweep[0].targets})
             segments += sweep
         try:
             return Schedule.segments(
-                segments, self.sample_rate, initial=matrix, name=self._label(), variables=catalog
+                segments,
+                self.rate,
+                initial=matrix,
+                name=self._label(),
+                variables=catalog,
+                samples_per_loop=self.samples_per_loop,
             )
         except ScheduleError as exc:
             raise TestSpecError(
                 None, None, None, "a test that makes a valid schedule", str(exc), test_no=self.test_no
             ) from exc
+
+
+def _sampling_words(test: KCTest) -> str:
+    """How ``test`` is sampled, for messages: ``" (1024 samples per 60 s loop)"`` or ``""``."""
+    if not test.per_loop:
+        return ""
+    return f" ({test.samples_per_loop} samples per {_fmt(test.cycle_time)} s loop)"
 
 
 def _setup_values(setup: SetupValues | Mapping[str, float] | None) -> SetupValues | None:
@@ -1392,19 +1456,21 @@ def sequence_schedule(
 ) -> Schedule:
     """Several tests chained in one run, state kept: the first test's set-up, then for each test a
     hold (a sample for its switches and control matrix, one for its modes, then its hold time) and
-    its excitation. Phases are named ``"<test no> <phase>"``. All tests need the same sample rate.
+    its excitation. Phases are named ``"<test no> <phase>"``. All tests need the same sample rate
+    (per loop: the same samples per loop and cycle time, or a per-loop rate equal to the others' rate).
     """
     if not tests:
         raise TestSpecError(None, None, None, "at least one test", "none")
     first = tests[0]
     values = _setup_values(setup)
-    rate = first.sample_rate
+    rate = first.rate
     segments, matrix = first._setup_part()
     for t in tests:
         t.validate(catalog)
-        if t.sample_rate != rate:
-            raise TestSpecError(None, None, "Sample rate", f"{rate:g} Hz, as test {first.test_no}",
-                                f"{t.sample_rate:g} Hz", test_no=t.test_no)
+        if not math.isclose(t.rate, rate, rel_tol=1e-12):
+            column = COLUMNS["samples_per_loop" if t.per_loop else "sample_rate"].heading
+            raise TestSpecError(None, None, column, f"a sample rate of {rate:.6g} Hz, as test {first.test_no}",
+                                f"{t.rate:.6g} Hz{_sampling_words(t)}", test_no=t.test_no)
         if t.excitation == "none":
             continue
         amps = t._amplitudes(values)
@@ -1414,13 +1480,17 @@ def sequence_schedule(
         # matrix column that is still zero (its control equation would be empty).
         segments.append(Segment(f"{t.test_no} hold", dt, {**t._initial_events(), **entries}))
         segments.append(Segment(f"{t.test_no} hold", dt, t._test_modes()))
-        if t.hold_time > 2 * dt:
-            segments.append(Segment(f"{t.test_no} hold", t.hold_time - 2 * dt, {}))
+        if t.hold_duration > 2 * dt:
+            segments.append(Segment(f"{t.test_no} hold", t.hold_duration - 2 * dt, {}))
         for seg in _sweep_segments(t.phase, amps, t.cycle_time, t.cycles, t.waveform):
             segments.append(Segment(f"{t.test_no} {seg.name}", seg.duration, seg.targets))
     name = "sequence " + " ".join(t.test_no for t in tests)
+    loops = {(t.samples_per_loop, t.cycle_time) for t in tests if t.excitation != "none"}
+    per_loop = next(iter(loops))[0] if len(loops) == 1 else 0  # one loop length for all, or none
     try:
-        return Schedule.segments(segments, rate, initial=matrix, name=name, variables=catalog)
+        return Schedule.segments(
+            segments, rate, initial=matrix, name=name, variables=catalog, samples_per_loop=per_loop
+        )
     except ScheduleError as exc:
         raise TestSpecError(None, None, None, "tests that chain into a valid schedule", str(exc)) from exc
 

@@ -123,6 +123,8 @@ def test_workbook_layout_units_and_data_validation():
         3600.0,
     )
     assert rules[letter["cycles"]].type == "whole"
+    per_loop = rules[letter["samples_per_loop"]]  # 0 (at the sample rate) or N samples per loop
+    assert (per_loop.type, float(per_loop.formula1), float(per_loop.formula2)) == ("whole", 0.0, 100000.0)
     # every column but free text carries validation, down to the spare rows
     free = {"test_no", "name", "amplitude_description", "phase"}
     assert set(letter[k] for k in ts.COLUMNS if k not in free) <= set(rules)
@@ -295,10 +297,13 @@ BAD_CELLS = [
     ("4.1", "sequence", 5, "4, the first field of test number 4.1"),
     ("2.1", "brake_on_FR", 0, "1 (on) for excitation pad_Fx at FR"),
     ("3.1", "tyre_mode", 2, "a tyre mode that carries pad_Mz"),
-    ("4.1", "weight_RL", 1, "corner weights apply to pad and hub excitations"),
+    ("4.1", "weight_RL", 1, "corner weights apply to pad, hub and wheel_travel excitations"),
     ("4.1", "amplitude", 400, "within the range of the FMU input table_z"),
     ("6.1", "table_pitch_mode", 2, "1 (position) for excitation table_pitch"),
     ("1.1", "cycle_time", 45.001, "a whole number of samples at 100 Hz"),
+    ("4.1", "samples_per_loop", 1.5, "an integer within [0, 100000] samples"),
+    ("4.1", "samples_per_loop", 1022, "a multiple of 4"),
+    ("8.1", "ctrl_quantity_FL", 0, "1 (travel) for excitation wheel_travel at FL"),
 ]
 
 
