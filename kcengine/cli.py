@@ -7,6 +7,10 @@ per corner, roll stiffness per axle) and writes the results as CSV into DIR (def
 
 ``kcrig channels`` prints the channel table.
 
+``kcrig run WORKBOOK --tests ...`` shows a progress line on stderr while it runs (the test, ``[k/n]``,
+and the simulated time within it), when stderr is a terminal; ``--quiet`` turns it off, ``--progress``
+forces it on (e.g. into a log file). stdout gets one line per finished test either way.
+
 Errors of kcengine (:class:`~kcengine.errors.KcrigError`) are printed as their message and give
 exit status 1.
 """
@@ -27,6 +31,7 @@ import pandas as pd
 from .channels import CHANNELS
 from .errors import KcrigError
 from .metrics import bounce_metrics, roll_metrics
+from .progress import ProgressLine, wants_progress
 from .rig import VirtualKCTestRig
 from .schedules import bounce_schedule, roll_schedule, setup_schedule
 
@@ -89,6 +94,16 @@ def _cmd_list(args: argparse.Namespace) -> int:
     return 0
 
 
+def _run_progress(args: argparse.Namespace) -> ProgressLine:
+    """The progress line of ``kcrig run`` on stderr (see :func:`kcengine.progress.wants_progress`),
+    made known to the log handler so that a warning does not land in the middle of it."""
+    line = ProgressLine(sys.stderr, enabled=wants_progress(sys.stderr, args.quiet, args.progress))
+    for handler in logging.getLogger("kcengine").handlers:
+        if isinstance(handler, _StderrHandler):
+            handler.progress = line
+    return line
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     from . import resultfiles
     from .testspec import CreateKCTest
@@ -96,12 +111,19 @@ def _cmd_run(args: argparse.Namespace) -> int:
     tests = [CreateKCTest(no, workbook=args.workbook) for no in args.tests]  # all validated before any run
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    with VirtualKCTestRig(args.fmu, vehicle=args.vehicle) as rig:
-        for k, test in enumerate(tests, 1):
-            result = rig.run(test)
-            path = out / f"test_{test.test_no}.{args.format}"
-            resultfiles.save(result, path)
-            print(f"[{k}/{len(tests)}] {test.test_no} {test.name}: {len(result.time)} samples -> {path}")
+    line = _run_progress(args)
+    try:
+        with VirtualKCTestRig(args.fmu, vehicle=args.vehicle) as rig:
+            for k, test in enumerate(tests, 1):
+                label = f"[{k}/{len(tests)}] {test.test_no} {test.name}"
+                line.start(label)
+                result = rig.run(test, progress=line.update)
+                path = out / f"test_{test.test_no}.{args.format}"
+                resultfiles.save(result, path)
+                line.finish()  # before stdout: on a terminal both share the screen
+                print(f"{label}: {len(result.time)} samples -> {path}", flush=True)
+    finally:
+        line.finish()
     return 0
 
 
@@ -163,6 +185,11 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--format", default="csv", choices=["csv", "xml", "mat", "mf4"], help="result file format")
     run.add_argument("--fmu", type=Path, default=None, help="FMU file (default: fmu/build/VirtualKCRig.fmu)")
     run.add_argument("--vehicle", type=Path, default=None, help="vehicle file (default: the FMU's example)")
+    shown = run.add_mutually_exclusive_group()
+    shown.add_argument("-q", "--quiet", action="store_true", help="no progress line on stderr")
+    shown.add_argument(
+        "--progress", action="store_true", help="progress line on stderr even when it is not a terminal"
+    )
     run.set_defaults(func=_cmd_run)
     met = sub.add_parser("metrics", help="print the K&C metrics of a result file (csv, xml, mat or mf4)")
     met.add_argument("result", type=Path, help="result file")
@@ -180,8 +207,19 @@ class _BelowError(logging.Filter):
         return record.levelno < logging.ERROR
 
 
+class _StderrHandler(logging.StreamHandler):
+    """The CLI's log handler: clears a progress line on stderr before writing a message."""
+
+    progress: ProgressLine | None = None
+
+    def emit(self, record: logging.LogRecord) -> None:
+        if self.progress is not None:
+            self.progress.clear()
+        super().emit(record)
+
+
 def _setup_logging() -> logging.Handler:
-    handler = logging.StreamHandler(sys.stderr)
+    handler = _StderrHandler(sys.stderr)
     handler.setLevel(logging.WARNING)
     handler.addFilter(_BelowError())
     handler.setFormatter(logging.Formatter("kcrig: %(message)s"))

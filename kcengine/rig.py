@@ -23,7 +23,7 @@ import json
 import math
 import os
 import shutil
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Self
 
@@ -66,6 +66,12 @@ MODEL_IDENTIFIER = "VirtualKCRig"
 
 _NATIVE_CHUNK = 1024
 """Steps per call of the C loop: Python gets control back this often (to see Ctrl-C, for one)."""
+
+_PYTHON_PROGRESS_STEPS = 256
+"""Steps of the Python loop between progress reports."""
+
+ProgressCallback = Callable[[float, float], None]
+"""Called during a run with (simulated time done, total simulated time), both in s from the start."""
 
 _CALL_NAMES = {
     native.CALL_SET_REAL: "fmi2SetReal",
@@ -121,6 +127,7 @@ class VirtualKCTestRig:
         self.max_substeps = int(max_substeps)
         self._discarded_steps = 0
         self._substeps = 0
+        self._progress: ProgressCallback | None = None
 
         self.fmu_path = _to_path(fmu_path) if fmu_path is not None else default_fmu_path()
         if not self.fmu_path.is_file():
@@ -322,21 +329,40 @@ class VirtualKCTestRig:
         """Run the set-up only (see :func:`kcengine.schedules.setup_schedule`)."""
         return self.run(setup_schedule(sample_rate, duration_s))
 
-    def run(self, schedule: Schedule | KCTest, record_inputs: bool = False) -> KCResult:
+    def run(
+        self,
+        schedule: Schedule | KCTest,
+        record_inputs: bool = False,
+        progress: ProgressCallback | None = None,
+    ) -> KCResult:
         """Run ``schedule`` (or a test read from the workbook with ``CreateKCTest``) from a freshly
         reset FMU and return the recorded channels.
 
         ``record_inputs=True`` also reads back every input from the FMU after each step into
-        ``result.inputs`` (SI), to check what the model was given.
+        ``result.inputs`` (SI), to check what the model was given. ``progress`` is called now and then
+        with (simulated time done, total), in s from the start (e.g. :meth:`kcengine.progress.ProgressLine.update`).
         """
         if self._unzipdir is None:
             raise KcrigError("VirtualKCTestRig.run: the rig is closed")
         from .testspec import KCTest, run_test  # the test-spec layer builds on the rig, not the other way
 
         if isinstance(schedule, KCTest):
-            return run_test(self, schedule, record_inputs=record_inputs)
+            return run_test(self, schedule, record_inputs=record_inputs, progress=progress)
         if not isinstance(schedule, Schedule):
             raise ScheduleError("schedule", "a kcengine.Schedule", type(schedule).__name__)
+        self._progress = progress
+        try:
+            return self._run_schedule(schedule, record_inputs)
+        finally:
+            self._progress = None
+
+    def _report(self, times: np.ndarray, k: int) -> None:
+        """Tell the progress callback that sample ``k`` is done."""
+        if self._progress is not None:
+            self._progress(float(times[k] - times[0]), float(times[-1] - times[0]))
+
+    def _run_schedule(self, schedule: Schedule, record_inputs: bool) -> KCResult:
+        """:meth:`run` of a schedule."""
         schedule.validate(self.catalog)
         times = schedule.times
         n = schedule.n_steps
@@ -396,6 +422,7 @@ class VirtualKCTestRig:
                         recorded_inputs[t][: k_setup + 1] = arr
                 self._setup_reused = True
                 self._stepping = True
+                self._report(times, k_setup)
                 self._step_loop(*loop_args, first=k_setup)
             else:
                 self._setup_reused = False
@@ -570,6 +597,7 @@ class VirtualKCTestRig:
             report = loop.run(first, min(first + _NATIVE_CHUNK, end))
             if not report.failed:
                 first = report.next_step
+                self._report(times, first)
                 continue
             k = report.next_step
             if t_list is None:
@@ -646,6 +674,8 @@ class VirtualKCTestRig:
                 for block, base, row in out_blocks:
                     function = block.get_name
                     block.get_at(base + row * k1)
+                if k1 % _PYTHON_PROGRESS_STEPS == 0 or k1 == n:
+                    self._report(times, k1)
                 if recorded_inputs is not None:
                     function = "fmi2Get (inputs)"
                     for t, block in (("Real", in_real), ("Integer", in_int), ("Boolean", in_bool)):

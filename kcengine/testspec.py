@@ -1416,19 +1416,25 @@ def read_source_tests(path: str | os.PathLike[str] | None = None) -> list[KCTest
 
 
 # ---------------------------------------------------------------------------------------------- running
-def run_test(rig: VirtualKCTestRig, test: KCTest, record_inputs: bool = False) -> KCResult:
+def run_test(
+    rig: VirtualKCTestRig,
+    test: KCTest,
+    record_inputs: bool = False,
+    progress: Callable[[float, float], None] | None = None,
+) -> KCResult:
     """Run ``test`` on ``rig``: validate it; when its amplitude refers to set-up values, run its set-up
     alone and measure them; then run the whole schedule (which starts with the same set-up).
 
     The result's metadata gains ``test_no``, ``test_name`` and ``setup_values`` (what the amplitudes
-    were resolved with: static loads in N, wheel-centre positions in m).
+    were resolved with: static loads in N, wheel-centre positions in m). ``progress``: called with
+    (simulated s done, total s) during the whole run (see :meth:`VirtualKCTestRig.run`).
     """
     test.validate(rig.catalog)
     setup = None
     if test.needs_setup_values:
         setup = SetupValues.from_result(rig.run(test.setup_schedule()))
     schedule = test.to_schedule(setup, catalog=rig.catalog)
-    result = rig.run(schedule, record_inputs=record_inputs)
+    result = rig.run(schedule, record_inputs=record_inputs, progress=progress)
     if setup is not None:
         measured = SetupValues.from_result(result).fz
         for c in CORNERS:
@@ -1495,7 +1501,12 @@ def sequence_schedule(
         raise TestSpecError(None, None, None, "tests that chain into a valid schedule", str(exc)) from exc
 
 
-def run_sequence(rig: VirtualKCTestRig, tests: Sequence[KCTest], record_inputs: bool = False) -> KCResult:
+def run_sequence(
+    rig: VirtualKCTestRig,
+    tests: Sequence[KCTest],
+    record_inputs: bool = False,
+    progress: Callable[[float, float], None] | None = None,
+) -> KCResult:
     """Run several tests as one chain of events (one set-up, state carried from test to test: the
     settled position, stored references, friction and damping history). Each test starts with a hold:
     one sample for its switches and control matrix, one for its modes, then its hold time. Set-up
@@ -1506,7 +1517,9 @@ def run_sequence(rig: VirtualKCTestRig, tests: Sequence[KCTest], record_inputs: 
     setup = None
     if any(t.needs_setup_values for t in tests):
         setup = SetupValues.from_result(rig.run(tests[0].setup_schedule()))
-    result = rig.run(sequence_schedule(tests, setup, catalog=rig.catalog), record_inputs=record_inputs)
+    result = rig.run(
+        sequence_schedule(tests, setup, catalog=rig.catalog), record_inputs=record_inputs, progress=progress
+    )
     result.metadata["sequence"] = [t.test_no for t in tests]
     return result
 
