@@ -92,13 +92,23 @@ HEADER_ROW = 1
 FIRST_ROW = 2
 """The first test row of the Tests sheet."""
 
-SOURCE_DIR = Path(__file__).resolve().parent.parent / "workbooks" / "src"
-"""The workbook's text sources: ``columns.csv``, ``amplitude_codes.csv`` and ``tests.csv``."""
+
+def _workbooks_dir() -> Path:
+    """The folder of the workbook and its sources: ``kcengine/workbooks`` when kcrig is installed
+    (pyproject maps the checkout's ``workbooks/`` there), else ``workbooks/`` of the checkout."""
+    here = Path(__file__).resolve().parent
+    installed = here / "workbooks"
+    return installed if installed.is_dir() else here.parent / "workbooks"
+
+
+SOURCE_DIR = _workbooks_dir() / "src"
+"""The workbook's text sources: ``columns.csv``, ``amplitude_codes.csv`` and ``tests.csv`` (the first
+two are read on import: they define the columns and the amplitude codes)."""
 
 
 def default_workbook() -> Path:
-    """``workbooks/KC_TestSpec.xlsx`` of the checkout kcengine lives in."""
-    return Path(__file__).resolve().parent.parent / "workbooks" / "KC_TestSpec.xlsx"
+    """``workbooks/KC_TestSpec.xlsx`` of the checkout kcengine lives in, or the copy installed with it."""
+    return _workbooks_dir() / "KC_TestSpec.xlsx"
 
 
 # ---------------------------------------------------------------------------------------------- errors
@@ -390,7 +400,7 @@ def _read_csv_rows(path: Path) -> list[tuple[int, dict[str, str]]]:
             path.name,
             None,
             None,
-            "the workbook's text source (workbooks/src/ of the checkout)",
+            "the workbook's text source (workbooks/src/ of the checkout, kcengine/workbooks/src/ installed)",
             "no such file",
         )
     lines = path.read_text(encoding="utf-8").splitlines()
