@@ -16,7 +16,7 @@ amplitude codes on ``Amplitude codes``. This is the one module that knows that l
         result = run_test(rig, test)
 
 Amplitudes relative to set-up values (code ``FZS``: a fraction of each corner's static tyre load;
-``MMTF``/``MMTR``/``MMWB``: wheel travel across a track or the wheelbase) are resolved when the
+``MMTF``/``MMTR``/``MMWB``: body motion across a track or the wheelbase) are resolved when the
 schedule is built, from the :class:`SetupValues` of a set-up run: :func:`run_test` runs the test's
 set-up alone first (:meth:`KCTest.setup_schedule`), reads the static loads and wheel-centre positions,
 builds the whole schedule (:meth:`KCTest.to_schedule`) and runs it; that run starts with the very same
@@ -28,6 +28,11 @@ phase ``hold`` (``hold_time``) with the test's table, pad, controller and steeri
 and no excitation; then the excitation's cycles in the phase named by the row (``bounce``, ``roll``,
 ...), 0 -> +A -> -A -> 0 per cycle. The set-up test (excitation ``none``) is the set-up alone, for its
 cycle time.
+
+Sampling: at the row's sample rate, or per loop (``samples_per_loop`` N > 0, as on a physical rig
+that records 1024 samples a loop): the whole run is then sampled at N / cycle time, so every cycle
+has exactly N samples at its phase points; the hold is rounded up to whole samples. The result's
+metadata records which (``sampling``, ``samples_per_loop``, ``loop_time``).
 """
 
 from __future__ import annotations
@@ -87,13 +92,23 @@ HEADER_ROW = 1
 FIRST_ROW = 2
 """The first test row of the Tests sheet."""
 
-SOURCE_DIR = Path(__file__).resolve().parent.parent / "workbooks" / "src"
-"""The workbook's text sources: ``columns.csv``, ``amplitude_codes.csv`` and ``tests.csv``."""
+
+def _workbooks_dir() -> Path:
+    """The folder of the workbook and its sources: ``kcengine/workbooks`` when kcrig is installed
+    (pyproject maps the checkout's ``workbooks/`` there), else ``workbooks/`` of the checkout."""
+    here = Path(__file__).resolve().parent
+    installed = here / "workbooks"
+    return installed if installed.is_dir() else here.parent / "workbooks"
+
+
+SOURCE_DIR = _workbooks_dir() / "src"
+"""The workbook's text sources: ``columns.csv``, ``amplitude_codes.csv`` and ``tests.csv`` (the first
+two are read on import: they define the columns and the amplitude codes)."""
 
 
 def default_workbook() -> Path:
-    """``workbooks/KC_TestSpec.xlsx`` of the checkout kcengine lives in."""
-    return Path(__file__).resolve().parent.parent / "workbooks" / "KC_TestSpec.xlsx"
+    """``workbooks/KC_TestSpec.xlsx`` of the checkout kcengine lives in, or the copy installed with it."""
+    return _workbooks_dir() / "KC_TestSpec.xlsx"
 
 
 # ---------------------------------------------------------------------------------------------- errors
@@ -356,6 +371,9 @@ EXCITATIONS: Mapping[str, Excitation] = MappingProxyType(
             Excitation("hub_Mz", "moment", "{c}.hub_Mz"),
             Excitation("handwheel_angle", "angle", "handwheel_angle"),
             Excitation("handwheel_torque", "moment", "handwheel_torque"),
+            # The commanded wheel-to-body travel of wheel-travel-controlled corners: a controlled
+            # table DOF moves the body until the wheel reaches it, tyre deflection included.
+            Excitation("wheel_travel", "length", "{c}.ctrl_travel"),
         )
     }
 )
@@ -382,7 +400,7 @@ def _read_csv_rows(path: Path) -> list[tuple[int, dict[str, str]]]:
             path.name,
             None,
             None,
-            "the workbook's text source (workbooks/src/ of the checkout)",
+            "the workbook's text source (workbooks/src/ of the checkout, kcengine/workbooks/src/ installed)",
             "no such file",
         )
     lines = path.read_text(encoding="utf-8").splitlines()
@@ -578,6 +596,7 @@ class KCTest:
     waveform: str = _col("waveform")
     cycles: int = _col("cycles")
     sample_rate: float = _col("sample_rate")
+    samples_per_loop: int = _col("samples_per_loop")
     hold_time: float = _col("hold_time")
     table_z_mode: int = _col("table_z_mode")
     table_roll_mode: int = _col("table_roll_mode")
@@ -681,6 +700,24 @@ class KCTest:
     def loaded_corners(self) -> tuple[str, ...]:
         """Corners with a nonzero weight (the corners a pad or hub excitation acts on)."""
         return tuple(c for c in CORNERS if self.weight(c) != 0)
+
+    @property
+    def per_loop(self) -> bool:
+        """True when the test samples per loop (``samples_per_loop`` > 0) rather than at a rate."""
+        return self.samples_per_loop > 0
+
+    @property
+    def rate(self) -> float:
+        """The run's sample rate (Hz): ``samples_per_loop / cycle_time`` per loop, else ``sample_rate``."""
+        return self.samples_per_loop / self.cycle_time if self.per_loop else self.sample_rate
+
+    @property
+    def hold_duration(self) -> float:
+        """The hold phase's length (s): ``hold_time``, rounded up to whole samples when sampling per
+        loop (the loop rate seldom divides a hold time typed in seconds)."""
+        if not self.per_loop:
+            return self.hold_time
+        return math.ceil(self.hold_time * self.rate - 1e-9) / self.rate
 
     @property
     def code(self) -> AmplitudeCode:
@@ -814,7 +851,7 @@ class KCTest:
                     out.append(
                         self._error(
                             f"weight_{c}",
-                            f"0 (corner weights apply to pad and hub excitations, not {exc.name})",
+                            f"0 (corner weights apply to pad, hub and wheel_travel excitations, not {exc.name})",
                             self.weight(c),
                         )
                     )
@@ -850,6 +887,8 @@ class KCTest:
                         self.tyre_mode,
                     )
                 )
+        if exc.name == "wheel_travel":
+            out.extend(self._wheel_travel_errors())
         # table modes and control matrix
         if exc.name in _TABLE_DOF:
             dof = _TABLE_DOF[exc.name]
@@ -883,7 +922,32 @@ class KCTest:
                     self.steering_mode,
                 )
             )
-        # timing: whole numbers of samples
+        out.extend(self._timing_errors(exc))
+        # absolute amplitudes within the FMU's input ranges
+        if not out and not code.reference and exc.name != "none":
+            out.extend(self._range_errors(self._amplitudes(None), catalog))
+        return out
+
+    def _timing_errors(self, exc: Excitation) -> list[TestSpecError]:
+        """Sampling per loop or at a rate; set-up, cycles and hold in whole numbers of samples."""
+        out: list[TestSpecError] = []
+        n_loop = self.samples_per_loop
+        if n_loop:
+            if exc.name == "none":
+                return [
+                    self._error(
+                        "samples_per_loop", "0 for a set-up test (excitation none has no loop)", n_loop
+                    )
+                ]
+            if n_loop % 4:
+                out.append(
+                    self._error(
+                        "samples_per_loop",
+                        "a multiple of 4, so that samples fall on the +A and -A points of each loop, or 0",
+                        n_loop,
+                    )
+                )
+            return out  # the rate makes cycles whole; the hold is rounded up to whole samples
         rate = self.sample_rate
         if exc.name == "none":
             n = self.cycle_time * rate
@@ -895,28 +959,53 @@ class KCTest:
                         f"{_fmt(self.cycle_time)} s ({n:.6g} samples)",
                     )
                 )
-        else:
-            n = self.cycle_time * self.cycles * rate
-            if not _whole(n):
+            return out
+        n = self.cycle_time * self.cycles * rate
+        if not _whole(n):
+            out.append(
+                self._error(
+                    "cycle_time",
+                    f"cycles x cycle time a whole number of samples at {_fmt(rate)} Hz",
+                    f"{_fmt(self.cycle_time)} s ({n:.6g} samples)",
+                )
+            )
+        n = self.hold_time * rate
+        if not _whole(n):
+            out.append(
+                self._error(
+                    "hold_time",
+                    f"a whole number of samples at {_fmt(rate)} Hz",
+                    f"{_fmt(self.hold_time)} s ({n:.6g} samples)",
+                )
+            )
+        return out
+
+    def _wheel_travel_errors(self) -> list[TestSpecError]:
+        """A wheel-travel excitation needs travel control at each loaded corner, fed to a controlled DOF."""
+        out: list[TestSpecError] = []
+        for c in self.loaded_corners():
+            if getattr(self, f"ctrl_quantity_{c}") != 1:
                 out.append(
                     self._error(
-                        "cycle_time",
-                        f"cycles x cycle time a whole number of samples at {_fmt(rate)} Hz",
-                        f"{_fmt(self.cycle_time)} s ({n:.6g} samples)",
+                        f"ctrl_quantity_{c}",
+                        f"1 (travel) for excitation wheel_travel at {c}",
+                        getattr(self, f"ctrl_quantity_{c}"),
                     )
                 )
-            n = self.hold_time * rate
-            if not _whole(n):
+            fed = [
+                dof
+                for dof in ("z", "roll", "pitch")
+                if getattr(self, f"table_{dof}_mode") == 2 and getattr(self, f"ctrl_{dof}_{c}") != 0
+            ]
+            if not fed:
                 out.append(
                     self._error(
-                        "hold_time",
-                        f"a whole number of samples at {_fmt(rate)} Hz",
-                        f"{_fmt(self.hold_time)} s ({n:.6g} samples)",
+                        f"ctrl_roll_{c}",
+                        f"a nonzero control-matrix entry of {c} on a controlled table DOF (mode 2) for "
+                        f"excitation wheel_travel at {c} (otherwise nothing moves the wheel)",
+                        "none",
                     )
                 )
-        # absolute amplitudes within the FMU's input ranges
-        if not out and not code.reference and exc.name != "none":
-            out.extend(self._range_errors(self._amplitudes(None), catalog))
         return out
 
     def _range_errors(
@@ -1021,7 +1110,7 @@ class KCTest:
         return out
 
     def _setup_part(self) -> tuple[list[Segment], dict[str, float]]:
-        rate = self.sample_rate
+        rate = self.rate
         duration = self.cycle_time if self.excitation == "none" else None
         segments = setup_segments(rate, duration)
         matrix = self._matrix()
@@ -1039,7 +1128,13 @@ class KCTest:
         set-up values relative amplitudes refer to."""
         self.validate()
         segments, matrix = self._setup_part()
-        return Schedule.segments(segments, self.sample_rate, initial=matrix, name=f"{self._label()} (set-up)")
+        return Schedule.segments(
+            segments,
+            self.rate,
+            initial=matrix,
+            name=f"{self._label()} (set-up)",
+            samples_per_loop=self.samples_per_loop,
+        )
 
     def to_schedule(
         self,
@@ -1071,19 +1166,31 @@ class KCTest:
         modes = self._test_modes()
         if self.excitation != "none":
             sweep = _sweep_segments(self.phase, amps, self.cycle_time, self.cycles, self.waveform)
-            if self.hold_time > 0:
-                segments.append(Segment("hold", self.hold_time, modes))
+            if self.hold_duration > 0:
+                segments.append(Segment("hold", self.hold_duration, modes))
             else:
                 sweep[0] = Segment(sweep[0].name, sweep[0].duration, {**modes, **sweep[0].targets})
             segments += sweep
         try:
             return Schedule.segments(
-                segments, self.sample_rate, initial=matrix, name=self._label(), variables=catalog
+                segments,
+                self.rate,
+                initial=matrix,
+                name=self._label(),
+                variables=catalog,
+                samples_per_loop=self.samples_per_loop,
             )
         except ScheduleError as exc:
             raise TestSpecError(
                 None, None, None, "a test that makes a valid schedule", str(exc), test_no=self.test_no
             ) from exc
+
+
+def _sampling_words(test: KCTest) -> str:
+    """How ``test`` is sampled, for messages: ``" (1024 samples per 60 s loop)"`` or ``""``."""
+    if not test.per_loop:
+        return ""
+    return f" ({test.samples_per_loop} samples per {_fmt(test.cycle_time)} s loop)"
 
 
 def _setup_values(setup: SetupValues | Mapping[str, float] | None) -> SetupValues | None:
@@ -1319,19 +1426,25 @@ def read_source_tests(path: str | os.PathLike[str] | None = None) -> list[KCTest
 
 
 # ---------------------------------------------------------------------------------------------- running
-def run_test(rig: VirtualKCTestRig, test: KCTest, record_inputs: bool = False) -> KCResult:
+def run_test(
+    rig: VirtualKCTestRig,
+    test: KCTest,
+    record_inputs: bool = False,
+    progress: Callable[[float, float], None] | None = None,
+) -> KCResult:
     """Run ``test`` on ``rig``: validate it; when its amplitude refers to set-up values, run its set-up
     alone and measure them; then run the whole schedule (which starts with the same set-up).
 
     The result's metadata gains ``test_no``, ``test_name`` and ``setup_values`` (what the amplitudes
-    were resolved with: static loads in N, wheel-centre positions in m).
+    were resolved with: static loads in N, wheel-centre positions in m). ``progress``: called with
+    (simulated s done, total s) during the whole run (see :meth:`VirtualKCTestRig.run`).
     """
     test.validate(rig.catalog)
     setup = None
     if test.needs_setup_values:
         setup = SetupValues.from_result(rig.run(test.setup_schedule()))
     schedule = test.to_schedule(setup, catalog=rig.catalog)
-    result = rig.run(schedule, record_inputs=record_inputs)
+    result = rig.run(schedule, record_inputs=record_inputs, progress=progress)
     if setup is not None:
         measured = SetupValues.from_result(result).fz
         for c in CORNERS:
@@ -1359,19 +1472,21 @@ def sequence_schedule(
 ) -> Schedule:
     """Several tests chained in one run, state kept: the first test's set-up, then for each test a
     hold (a sample for its switches and control matrix, one for its modes, then its hold time) and
-    its excitation. Phases are named ``"<test no> <phase>"``. All tests need the same sample rate.
+    its excitation. Phases are named ``"<test no> <phase>"``. All tests need the same sample rate
+    (per loop: the same samples per loop and cycle time, or a per-loop rate equal to the others' rate).
     """
     if not tests:
         raise TestSpecError(None, None, None, "at least one test", "none")
     first = tests[0]
     values = _setup_values(setup)
-    rate = first.sample_rate
+    rate = first.rate
     segments, matrix = first._setup_part()
     for t in tests:
         t.validate(catalog)
-        if t.sample_rate != rate:
-            raise TestSpecError(None, None, "Sample rate", f"{rate:g} Hz, as test {first.test_no}",
-                                f"{t.sample_rate:g} Hz", test_no=t.test_no)
+        if not math.isclose(t.rate, rate, rel_tol=1e-12):
+            column = COLUMNS["samples_per_loop" if t.per_loop else "sample_rate"].heading
+            raise TestSpecError(None, None, column, f"a sample rate of {rate:.6g} Hz, as test {first.test_no}",
+                                f"{t.rate:.6g} Hz{_sampling_words(t)}", test_no=t.test_no)
         if t.excitation == "none":
             continue
         amps = t._amplitudes(values)
@@ -1381,18 +1496,27 @@ def sequence_schedule(
         # matrix column that is still zero (its control equation would be empty).
         segments.append(Segment(f"{t.test_no} hold", dt, {**t._initial_events(), **entries}))
         segments.append(Segment(f"{t.test_no} hold", dt, t._test_modes()))
-        if t.hold_time > 2 * dt:
-            segments.append(Segment(f"{t.test_no} hold", t.hold_time - 2 * dt, {}))
+        if t.hold_duration > 2 * dt:
+            segments.append(Segment(f"{t.test_no} hold", t.hold_duration - 2 * dt, {}))
         for seg in _sweep_segments(t.phase, amps, t.cycle_time, t.cycles, t.waveform):
             segments.append(Segment(f"{t.test_no} {seg.name}", seg.duration, seg.targets))
     name = "sequence " + " ".join(t.test_no for t in tests)
+    loops = {(t.samples_per_loop, t.cycle_time) for t in tests if t.excitation != "none"}
+    per_loop = next(iter(loops))[0] if len(loops) == 1 else 0  # one loop length for all, or none
     try:
-        return Schedule.segments(segments, rate, initial=matrix, name=name, variables=catalog)
+        return Schedule.segments(
+            segments, rate, initial=matrix, name=name, variables=catalog, samples_per_loop=per_loop
+        )
     except ScheduleError as exc:
         raise TestSpecError(None, None, None, "tests that chain into a valid schedule", str(exc)) from exc
 
 
-def run_sequence(rig: VirtualKCTestRig, tests: Sequence[KCTest], record_inputs: bool = False) -> KCResult:
+def run_sequence(
+    rig: VirtualKCTestRig,
+    tests: Sequence[KCTest],
+    record_inputs: bool = False,
+    progress: Callable[[float, float], None] | None = None,
+) -> KCResult:
     """Run several tests as one chain of events (one set-up, state carried from test to test: the
     settled position, stored references, friction and damping history). Each test starts with a hold:
     one sample for its switches and control matrix, one for its modes, then its hold time. Set-up
@@ -1403,7 +1527,9 @@ def run_sequence(rig: VirtualKCTestRig, tests: Sequence[KCTest], record_inputs: 
     setup = None
     if any(t.needs_setup_values for t in tests):
         setup = SetupValues.from_result(rig.run(tests[0].setup_schedule()))
-    result = rig.run(sequence_schedule(tests, setup, catalog=rig.catalog), record_inputs=record_inputs)
+    result = rig.run(
+        sequence_schedule(tests, setup, catalog=rig.catalog), record_inputs=record_inputs, progress=progress
+    )
     result.metadata["sequence"] = [t.test_no for t in tests]
     return result
 

@@ -123,6 +123,8 @@ def test_workbook_layout_units_and_data_validation():
         3600.0,
     )
     assert rules[letter["cycles"]].type == "whole"
+    per_loop = rules[letter["samples_per_loop"]]  # 0 (at the sample rate) or N samples per loop
+    assert (per_loop.type, float(per_loop.formula1), float(per_loop.formula2)) == ("whole", 0.0, 100000.0)
     # every column but free text carries validation, down to the spare rows
     free = {"test_no", "name", "amplitude_description", "phase"}
     assert set(letter[k] for k in ts.COLUMNS if k not in free) <= set(rules)
@@ -241,11 +243,16 @@ def test_schedule_mapping_of_roll_and_wheel_travel():
         assert np.ptp(roll.inputs[name][1]) == 0.0  # constant through the run
     assert CreateKCTest("5.1").amplitudes()["table_roll"] == pytest.approx(math.radians(3.0))
 
-    single = CreateKCTest("8.1")
-    assert single.amplitudes(SETUP)["table_roll"] == pytest.approx(0.040 / 1.480)
-    events = {name: v for t, name, v in single.to_schedule(SETUP).events if t > 0.05}
-    assert events["FR.ctrl_quantity"] == 1 and events["FL.ctrl_quantity"] == 0
-    assert CreateKCTest("8.2").amplitudes(SETUP)["table_roll"] == pytest.approx(0.040 / 1.460)
+    single = CreateKCTest("8.1")  # the commanded wheel travel at FL, FR held at its reference
+    assert single.amplitudes() == pytest.approx({"FL.ctrl_travel": 0.040})
+    events = {name: v for t, name, v in single.to_schedule().events if t > 0.05}
+    assert events["FR.ctrl_quantity"] == 1 and events["FL.ctrl_quantity"] == 1
+    assert events["table_roll_mode"] == 2 and events["table_z_mode"] == 2
+    assert CreateKCTest("8.4").amplitudes() == pytest.approx({"RL.ctrl_travel": 0.040, "RR.ctrl_travel": -0.040})
+    # a table roll given as relative body motion across the track (code MMTF) is resolved at set-up
+    across = CreateKCTest("5.1")
+    across.amplitude_code, across.amplitude = "MMTF", 40.0
+    assert across.amplitudes(SETUP)["table_roll"] == pytest.approx(0.040 / 1.480)
 
 
 def test_a_kctest_can_be_changed_after_reading():
@@ -290,10 +297,13 @@ BAD_CELLS = [
     ("4.1", "sequence", 5, "4, the first field of test number 4.1"),
     ("2.1", "brake_on_FR", 0, "1 (on) for excitation pad_Fx at FR"),
     ("3.1", "tyre_mode", 2, "a tyre mode that carries pad_Mz"),
-    ("4.1", "weight_RL", 1, "corner weights apply to pad and hub excitations"),
+    ("4.1", "weight_RL", 1, "corner weights apply to pad, hub and wheel_travel excitations"),
     ("4.1", "amplitude", 400, "within the range of the FMU input table_z"),
     ("6.1", "table_pitch_mode", 2, "1 (position) for excitation table_pitch"),
     ("1.1", "cycle_time", 45.001, "a whole number of samples at 100 Hz"),
+    ("4.1", "samples_per_loop", 1.5, "an integer within [0, 100000] samples"),
+    ("4.1", "samples_per_loop", 1022, "a multiple of 4"),
+    ("8.1", "ctrl_quantity_FL", 0, "1 (travel) for excitation wheel_travel at FL"),
 ]
 
 
@@ -374,8 +384,10 @@ def test_relative_amplitudes_need_set_up_values():
     assert test.needs_setup_values
     with pytest.raises(TestSpecError, match="run_test"):
         test.to_schedule()
+    across = CreateKCTest("5.1")
+    across.amplitude_code, across.amplitude = "MMTF", 40.0
     with pytest.raises(KcrigError, match="wheel-centre positions"):
-        CreateKCTest("8.1").to_schedule({"FL": 1.0, "FR": 1.0, "RL": 1.0, "RR": 1.0})
+        across.to_schedule({"FL": 1.0, "FR": 1.0, "RL": 1.0, "RR": 1.0})
     test.amplitude = 20.0  # 20 x static load: beyond the pad's force range
     with pytest.raises(TestSpecError, match=r"FL.pad_Fy.*x static load 3739 N") as info:
         test.to_schedule(SETUP)
@@ -476,7 +488,7 @@ def test_single_wheel_travel_holds_the_other_wheel_of_the_axle(rig):
     result = run_test(rig, CreateKCTest("8.1"))
     mask = result.phase_mask("single_wheel")
     assert np.abs(result.get_channel("FR wheel travel")[mask]).max() < 1e-3  # mm
-    assert np.abs(result.get_channel("FL wheel travel")[mask]).max() > 25.0
+    assert np.abs(result.get_channel("FL wheel travel")[mask]).max() == pytest.approx(40.0, abs=1e-3)
 
 
 def test_the_whole_standard_library_runs(rig):
