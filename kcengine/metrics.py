@@ -310,8 +310,14 @@ METRICS: dict[str, MetricInfo] = {
         ),
         _info(
             "single wheel rate", "N/mm", "corner",
-            "d(pad Fz)/d(wheel travel) of the travelled corner in the single (or opposite) wheel travel test, "
+            "d(pad Fz)/d(wheel travel) of the travelled corner in the single wheel travel test (8.1, 8.2), "
             "the other corners held as the test says",
+            "+ = load rises in bump",
+        ),
+        _info(
+            "opposite wheel rate", "N/mm", "corner",
+            "d(pad Fz)/d(wheel travel) of each wheel in the opposite wheel travel test (8.3, 8.4): the wheels "
+            "of an axle moving against each other, so the anti-roll bar (or twist beam) adds to the springs",
             "+ = load rises in bump",
         ),
     )
@@ -991,19 +997,28 @@ def pitch_metrics(
     return _frame([_row("pitch stiffness", "total", -_fit(pitch, moment, window_deg).slope)])
 
 
+_WHEEL_TRAVEL_PHASES = {"single_wheel": "single wheel rate", "opposite_wheel": "opposite wheel rate"}
+
+
 def single_wheel_metrics(
-    result: ResultLike, window_mm: tuple[float, float] = (-20.0, 20.0), phase: str = "single_wheel"
+    result: ResultLike, window_mm: tuple[float, float] = (-20.0, 20.0), phase: str | None = None
 ) -> pd.DataFrame:
     """Wheel rate (N/mm) of each travelled corner: those whose wheel-travel range is at least 90 %
-    of the largest (FL in test 8.1, RL in 8.2, both wheels of the axle in 8.3 and 8.4)."""
+    of the largest (FL in test 8.1, RL in 8.2, both wheels of the axle in 8.3 and 8.4). The phase
+    (default: the first of ``single_wheel`` and ``opposite_wheel`` the result has) names the metric:
+    single wheel rate, or opposite wheel rate (the wheels moving against each other, the anti-roll
+    bar or twist beam working)."""
+    if phase is None:
+        phase = next((p for p in _WHEEL_TRAVEL_PHASES if p in result.phases), "single_wheel")
+    name = _WHEEL_TRAVEL_PHASES.get(phase, "single wheel rate")
     mask = _phase_samples(result, phase)
     if mask is None:
-        return _frame([_row("single wheel rate", c, math.nan) for c in CORNERS])
+        return _frame([_row(name, c, math.nan) for c in CORNERS])
     travel = {c: result.get_channel(f"{c} wheel travel")[mask] for c in CORNERS}
     span = {c: float(np.ptp(v)) for c, v in travel.items()}
     top = max(span.values())
     rows = [
-        _row("single wheel rate", c, _fit(travel[c], result.get_channel(f"{c} Fz")[mask], window_mm).slope)
+        _row(name, c, _fit(travel[c], result.get_channel(f"{c} Fz")[mask], window_mm).slope)
         for c in CORNERS
         if top > 0 and span[c] >= 0.9 * top
     ]
@@ -1022,7 +1037,7 @@ _BY_SEQUENCE = {
 }
 _BY_PHASE = {
     "lateral": "1", "braking": "2", "traction": "2", "aligning": "3", "bounce": "4", "roll": "5",
-    "pitch": "6", "steering": "7", "single_wheel": "8",
+    "pitch": "6", "steering": "7", "single_wheel": "8", "opposite_wheel": "8",
 }
 
 

@@ -296,3 +296,29 @@ def test_rack_travel_per_turn_and_instantaneous_ratio_match_the_geometry():
         per_rack = (mean_steer(rack + step) - mean_steer(rack - step)) / (2 * step)  # deg/m
         ratios.append(1.0 / (per_rack * direction * c_factor * 1e-3 / 360.0))
     assert _value(metrics, "instantaneous steering ratio", "F") == pytest.approx(float(np.mean(ratios)), rel=0.002)
+
+
+# ------------------------------------------------------------------ single and opposite wheel travel (8.1, 8.3)
+def test_opposite_wheel_rate_adds_the_bar_twice_what_single_wheel_travel_does():
+    """Front axle: in single wheel travel (8.1, the other wheel held) the bar twists with one wheel's
+    travel, in opposite wheel travel (8.3) with both, so by superposition
+    opposite - single (bar on) = single (bar on) - single (bar off), and without the bar both tests give
+    the same rate (nothing else couples the front wheels)."""
+    from kcengine.metrics import single_wheel_metrics
+    from kcengine.testspec import run_test
+
+    rates = {}
+    with VirtualKCTestRig(parameters={"kinematic": True}) as rig:
+        for test_no in ("8.1", "8.3"):
+            for bar in (True, False):
+                test = CreateKCTest(test_no)
+                test.cycle_time = 8.0
+                test.arb_connected_F = bar
+                frame = single_wheel_metrics(run_test(rig, test))
+                name = "single wheel rate" if test_no == "8.1" else "opposite wheel rate"
+                rates[test_no, bar] = _value(frame, name, "FL")
+    single_on, single_off = rates["8.1", True], rates["8.1", False]
+    opposite_on, opposite_off = rates["8.3", True], rates["8.3", False]
+    assert single_on > single_off > 0
+    assert opposite_off == pytest.approx(single_off, rel=0.01)
+    assert opposite_on - single_on == pytest.approx(single_on - single_off, rel=0.05)
