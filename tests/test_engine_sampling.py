@@ -130,3 +130,22 @@ def test_a_sequence_needs_one_rate():
     same = _bounce(samples_per_loop=64, cycle_time=4.0)
     schedule = sequence_schedule([per_loop, same])
     assert schedule.samples_per_loop == 64 and schedule.sample_rate == pytest.approx(16.0)
+
+
+def test_the_pi_controller_holds_the_axle_loads_at_a_coarse_per_loop_sampling(rig):
+    """1024 samples per 30 s loop is a 29 ms communication step, longer than the PI controller's
+    10 ms period: the FMU takes it in controller steps, and roll with constant axle load (5.1) still
+    holds both axle loads within 0.5 % of their set-up values (the issue's criterion)."""
+    test = CreateKCTest("5.1")
+    test.ctrl_kind = 0
+    test.cycle_time = 30.0
+    test.samples_per_loop = 1024
+    result = run_test(rig, test)
+    p0, p1 = result.phases[test.phase]
+    inside = (result.time >= p0) & (result.time <= p1)
+    assert np.diff(result.time[inside]).min() > 0.02
+    for axle in ("F", "R"):
+        load = result.get_channel(f"{axle}L Fz") + result.get_channel(f"{axle}R Fz")
+        ref = result.setup_offsets[f"{axle}L Fz"] + result.setup_offsets[f"{axle}R Fz"]
+        assert np.abs(load[inside] / ref - 1).max() < 0.005, axle
+    assert np.ptp(result.get_channel("table roll")[inside]) > 1.0  # deg: the roll was done

@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from fmpy.fmi1 import FMICallException
 
 from tests.fmu_harness import CORNERS, FmuRun, corner_names
 
@@ -98,3 +99,40 @@ def test_hub_load_reaches_the_pads():
         run.step(**{"FL.hub_Fz": -500.0})
         after = sum(run.get(n) for n in corner_names("Fz"))
     assert after - before == pytest.approx(500.0, abs=1e-3)
+
+
+def _pi_roll(step: float, period: float, duration: float = 3.0) -> np.ndarray:
+    """Axle loads (front, rear sums) at every 0.06 s of a PI-controlled roll ramp to 2 deg and back,
+    taken at communication step `step` with the controller's period `period`."""
+    inputs = _matrix_inputs(ROLL_MATRIX) | {"ctrl_kind": 0}
+    with FmuRun(inputs=inputs, parameters={"ctrl_period": period, "solver_tolerance": 1e-7}) as run:
+        run.h = step
+        run.step(coord_system_set=True, table_z_mode=2, table_roll_mode=1, table_pitch_mode=2)
+        t0 = run.time
+        out = []
+        for k in range(1, round(duration / step) + 1):
+            t = k * step  # from the end of the set-up step
+            # Piecewise linear between the points of the coarsest grid, so every run sees the same input.
+            run.step(table_roll=2 * DEG * (1 - abs(2 * t / duration - 1)))
+            if abs(t / 0.06 - round(t / 0.06)) < 1e-9:
+                fz = np.array([run.get(f) for f in corner_names("Fz")])
+                out.append((fz[:2].sum(), fz[2:].sum(), run.time - t0))
+        return np.array(out)
+
+
+def test_the_pi_controller_updates_at_its_own_period_whatever_the_sampling():
+    """A communication step of 60 ms is taken in 10 ms controller steps with the inputs on straight
+    lines: the same loads as sampling a 10 ms run every sixth point. Updated only once per 60 ms
+    instead, the same PI gains follow the roll far worse."""
+    fine = _pi_roll(step=0.01, period=0.01)
+    coarse = _pi_roll(step=0.06, period=0.01)
+    np.testing.assert_allclose(coarse[:, 2], fine[:, 2], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(coarse[:, :2], fine[:, :2], rtol=1e-7)
+    # Once per 60 ms the loop gain is six times larger: the controller overshoots until the solve fails,
+    # or at best holds the loads far worse than at its own period.
+    try:
+        once = _pi_roll(step=0.06, period=0.06)
+    except FMICallException:
+        return
+    setup = fine[0, :2]
+    assert np.abs(once[:, :2] - setup).max() > 3 * np.abs(fine[:, :2] - setup).max()

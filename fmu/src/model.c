@@ -34,6 +34,30 @@ static void apply_inputs(KcModel *m)
     kc_rig_apply_table(&m->rig, &m->veh, &m->v);
 }
 
+/* Steps the communication step h is taken in: 1, or enough for the PI table controller to update at
+ * least every ctrl_period when it controls a table DOF (a discrete controller's stability and lag depend
+ * on its update period, which the physical rig's controller keeps whatever the data sampling). */
+static int control_substeps(const KcModel *m, double h)
+{
+    static const int mode_vr[3] = {VR_TABLE_Z_MODE, VR_TABLE_ROLL_MODE, VR_TABLE_PITCH_MODE};
+    int pi = 0;
+    for (int k = 0; k < 3; k++) pi |= m->v.integer[mode_vr[k]] == KC_TABLE_CONTROLLED;
+    pi &= m->v.integer[VR_CTRL_KIND] == KC_CTRL_PI;
+    double period = m->v.real[VR_CTRL_PERIOD];
+    if (!pi || !(h > period * (1.0 + 1e-9))) return 1;
+    double n = ceil(h / period * (1.0 - 1e-12));
+    return n > 100000.0 ? 100000 : (int)n;
+}
+
+/* Real inputs of sub-step i of n on straight lines from the last communication point to `target`. */
+static void blend_inputs(KcModel *m, const double *target, int i, int n)
+{
+    double f = (double)i / n;
+    for (int k = 0; k < KC_N_REAL; k++)
+        if (kc_real_vars[k].causality == KC_CAUSALITY_INPUT)
+            m->v.real[k] = i == n ? target[k] : m->prev_real[k] + f * (target[k] - m->prev_real[k]);
+}
+
 static void write_outputs(KcModel *m)
 {
     kc_rig_outputs(&m->rig, &m->veh, &m->v);
@@ -120,6 +144,7 @@ int kc_model_initialize(KcModel *m, double t_start, const char *resource_dir, co
     m->time = t_start;
     m->last_step = 0.0;
     m->initialized = 1;
+    memcpy(m->prev_real, m->v.real, sizeof m->prev_real);
     return KC_OK;
 }
 
@@ -144,30 +169,41 @@ int kc_model_do_step(KcModel *m, double t_end, const KcLog *log)
     m->rig.ctrl_ref_prev = crs;
 
     double h = t_end - m->time;
-    if (kc_rig_read_inputs(&m->rig, &m->veh, &m->v)) {
-        (void)kc_sys_number_dofs(&m->veh.sys, m->veh.chassis, kc_rig_free_mask(&m->rig)); /* fewer than at init */
-        kc_solver_invalidate(&m->solver);
-        event = 1;
-    }
-    kc_rig_pi_update(&m->rig, &m->veh, &m->v, h);
-    kc_sys_set_step(&m->veh.sys, h);
-    apply_inputs(m);
-    if (!event && m->last_step > 0.0) kc_solver_predict(&m->veh.sys, &m->solver, h / m->last_step);
-
-    char err[512];
+    int n = control_substeps(m, h);
+    double target[KC_N_REAL];
+    memcpy(target, m->v.real, sizeof target);
     KcSolverOptions opt = solver_options(m);
-    int rc = kc_solve(&m->veh.sys, &m->solver, &opt, &saved, err, sizeof err);
-    if (rc != 0) {
-        kc_sys_restore(&m->veh.sys, &saved);
-        m->rig = saved_rig;
-        (void)kc_sys_number_dofs(&m->veh.sys, m->veh.chassis, kc_rig_free_mask(&m->rig));
-        kc_solver_invalidate(&m->solver);
-        kc_log(log, KC_ERROR, "t = %.6g s: %s", t_end, err);
-        return KC_ERROR;
+    for (int i = 1; i <= n; i++) {
+        double hs = h / n;
+        if (n > 1) blend_inputs(m, target, i, n);
+        if (kc_rig_read_inputs(&m->rig, &m->veh, &m->v)) {
+            (void)kc_sys_number_dofs(&m->veh.sys, m->veh.chassis, kc_rig_free_mask(&m->rig)); /* fewer than at init */
+            kc_solver_invalidate(&m->solver);
+            event = 1;
+        }
+        kc_rig_pi_update(&m->rig, &m->veh, &m->v, hs);
+        kc_sys_set_step(&m->veh.sys, hs);
+        apply_inputs(m);
+        if (!event && m->last_step > 0.0) kc_solver_predict(&m->veh.sys, &m->solver, hs / m->last_step);
+
+        char err[512];
+        int rc = kc_solve(&m->veh.sys, &m->solver, &opt, &saved, err, sizeof err);
+        if (rc != 0) {
+            memcpy(m->v.real, target, sizeof target);
+            kc_sys_restore(&m->veh.sys, &saved);
+            m->rig = saved_rig;
+            (void)kc_sys_number_dofs(&m->veh.sys, m->veh.chassis, kc_rig_free_mask(&m->rig));
+            kc_solver_invalidate(&m->solver);
+            kc_log(log, KC_ERROR, "t = %.6g s: %s", m->time + i * hs, err);
+            return KC_ERROR;
+        }
+        kc_sys_commit(&m->veh.sys);
+        m->last_step = hs;
+        event = 0;
     }
-    kc_sys_commit(&m->veh.sys);
+    memcpy(m->v.real, target, sizeof target);
     write_outputs(m);
+    memcpy(m->prev_real, m->v.real, sizeof m->prev_real);
     m->time = t_end;
-    m->last_step = h;
     return KC_OK;
 }

@@ -15,7 +15,9 @@ struct KcModel {
     KcSolver solver;
     KcRig rig;
     double time;
-    double last_step;         /* size of the previous communication step (predictor scaling) */
+    double last_step;         /* size of the previous solver step (predictor scaling) */
+    double prev_real[KC_N_REAL]; /* Real values at the last communication point: where the inputs of a
+                                  * step split for the table controller start */
     int initialized;
 };
 
