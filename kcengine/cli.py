@@ -7,6 +7,9 @@ per corner, roll stiffness per axle) and writes the results as CSV into DIR (def
 
 ``kcrig channels`` prints the channel table.
 
+``kcrig compliance [--axle F|R] [--at "wheel centre"|"contact patch"] [--out FILE]`` prints an axle's
+compliance matrix at set-up (:mod:`kcengine.compliance`) and its in-phase / anti-phase combinations.
+
 ``kcrig run WORKBOOK --tests ...`` shows a progress line on stderr while it runs (the test, ``[k/n]``,
 and the simulated time within it), when stderr is a terminal; ``--quiet`` turns it off, ``--progress``
 forces it on (e.g. into a log file). stdout gets one line per finished test either way.
@@ -156,6 +159,27 @@ def _cmd_metrics(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_compliance(args: argparse.Namespace) -> int:
+    from .compliance import compliance_matrix
+
+    with VirtualKCTestRig(args.fmu, vehicle=args.vehicle) as rig:
+        cm = compliance_matrix(rig, args.axle, at=args.at)
+    units = sorted(set(cm.units.to_numpy().ravel()))
+    with pd.option_context("display.max_rows", None, "display.width", 250):
+        print(f"compliance matrix, axle {args.axle}, loads at the {args.at} ({', '.join(units)}):")
+        print(cm.matrix.to_string(float_format=lambda v: f"{v:.4g}"))
+        if args.at == "wheel centre":
+            print(f"asymmetry max|C - C^T| / max|C| (SI): {cm.asymmetry:.3g}")
+        print(cm.derived().to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+    if args.out is not None:
+        rows = [(c, r, lc, load, cm.matrix.loc[(c, r), (lc, load)], cm.units.loc[(c, r), (lc, load)])
+                for c, r in cm.matrix.index for lc, load in cm.matrix.columns]
+        table = pd.DataFrame(rows, columns=["corner", "response", "load corner", "load", "value", "unit"])
+        table.to_csv(args.out, index=False)
+        print(f"compliance matrix -> {args.out}")
+    return 0
+
+
 def _cmd_channels(args: argparse.Namespace) -> int:
     frame = CHANNELS.to_dataframe()
     if args.csv:
@@ -206,6 +230,14 @@ def build_parser() -> argparse.ArgumentParser:
     met.add_argument("results", type=Path, nargs="+", help="result files (one row group per test)")
     met.add_argument("--out", type=Path, default=None, help="also write the table as CSV to this file")
     met.set_defaults(func=_cmd_metrics)
+    comp = sub.add_parser("compliance", help="print an axle's compliance matrix at set-up (as in Adams/Car)")
+    comp.add_argument("--axle", default="F", choices=["F", "R"], help="axle (default: F)")
+    comp.add_argument("--at", default="wheel centre", choices=["wheel centre", "contact patch"],
+                      help="where the loads act (default: wheel centre)")
+    comp.add_argument("--out", type=Path, default=None, help="also write the matrix as CSV (one row per entry)")
+    comp.add_argument("--fmu", type=Path, default=None, help="FMU file (default: fmu/build/VirtualKCRig.fmu)")
+    comp.add_argument("--vehicle", type=Path, default=None, help="vehicle file (default: the FMU's example)")
+    comp.set_defaults(func=_cmd_compliance)
     channels = sub.add_parser("channels", help="print the channel table")
     channels.add_argument("--csv", action="store_true", help="print as CSV")
     channels.set_defaults(func=_cmd_channels)

@@ -740,8 +740,17 @@ def _load_case(peaks: dict[str, float]) -> str:
 
 
 def _first_extremes(loads: dict[str, np.ndarray]) -> dict[str, float]:
-    """Each corner's signed load at its largest magnitude (what :func:`_load_case` reads)."""
-    return {c: float(v[int(np.argmax(np.abs(v)))]) if v.size else 0.0 for c, v in loads.items()}
+    """Each corner's signed load at the first extreme of the excitation (what :func:`_load_case`
+    reads): the first sample at which some corner's load reaches 99.9 % of the largest magnitude of
+    any corner, so that the +A and -A peaks of a loop, equal but for round-off, never mix up the
+    corners' signs."""
+    loads = {c: np.asarray(v, dtype=float) for c, v in loads.items()}
+    sizes = {v.size for v in loads.values()}
+    if not loads or sizes == {0} or len(sizes) != 1:
+        return {c: float(v[int(np.argmax(np.abs(v)))]) if v.size else 0.0 for c, v in loads.items()}
+    magnitude = np.max(np.abs(np.vstack(list(loads.values()))), axis=0)
+    k = int(np.argmax(magnitude >= 0.999 * magnitude.max()))
+    return {c: float(v[k]) for c, v in loads.items()}
 
 
 def _hub_fx_kn(result: ResultLike, mask: np.ndarray) -> dict[str, np.ndarray] | None:

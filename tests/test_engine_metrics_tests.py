@@ -456,3 +456,16 @@ def test_cli_metrics_takes_several_files_into_one_table(tmp_path, capsys):
     assert "single wheel rate" in printed and "pitch stiffness" in printed and "8.1" in printed
     table = pd.read_csv(out, dtype={"test": str})
     assert list(table["test"]) == ["8.1", "6.1"] and list(table["metric"]) == ["single wheel rate", "pitch stiffness"]
+
+
+def test_the_load_case_reads_the_first_extreme_not_a_round_off_larger_later_one():
+    """Both wheels +A then -A, the right wheel's -A larger by round-off: still in phase (3.1)."""
+    from kcengine.metrics import _first_extremes, _load_case
+
+    wave = np.concatenate([np.linspace(0, 150, 50), np.linspace(150, -150, 100), np.linspace(-150, 0, 50)])
+    right = wave.copy()
+    right[np.argmin(right)] = -150.00000000000003
+    peaks = _first_extremes({"FL": wave, "FR": right, "RL": wave, "RR": right})
+    assert peaks == {"FL": 150.0, "FR": 150.0, "RL": 150.0, "RR": 150.0}
+    assert _load_case(peaks) == "in phase"
+    assert _load_case(_first_extremes({"FL": wave, "FR": -wave, "RL": wave, "RR": -wave})) == "anti phase"
