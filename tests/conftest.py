@@ -12,3 +12,15 @@ def require_built(path: Path, how: str) -> Path:
     if not path.is_file():
         pytest.fail(f"{path} is missing: build it with '{how}'")
     return path
+
+
+FMU_PATH = Path(__file__).resolve().parents[1] / "fmu" / "build" / "VirtualKCRig.fmu"
+
+
+@pytest.fixture(scope="module")
+def rig():
+    """A VirtualKCTestRig on the built FMU, one per test module (a module may define its own)."""
+    from kcengine import VirtualKCTestRig
+
+    with VirtualKCTestRig(require_built(FMU_PATH, ".venv/bin/python fmu/build.py")) as r:
+        yield r

@@ -8,15 +8,12 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from kcengine import resultfiles
 from kcengine.testspec import COLUMNS, CreateKCTest, KCTest, TestSpecError, run_test, sequence_schedule
-
-FMU = Path(__file__).resolve().parents[1] / "fmu" / "build" / "VirtualKCRig.fmu"
 
 
 def _bounce(samples_per_loop: int = 64, cycle_time: float = 4.0, cycles: int = 2) -> KCTest:
@@ -30,16 +27,6 @@ def _bounce(samples_per_loop: int = 64, cycle_time: float = 4.0, cycles: int = 2
 def _triangle(phase: np.ndarray) -> np.ndarray:
     """The unit cycle 0 -> +1 at 1/4 -> -1 at 3/4 -> 0 at 1, of the cycle phase in [0, 1)."""
     return np.where(phase < 0.25, 4 * phase, np.where(phase < 0.75, 2 - 4 * phase, 4 * phase - 4))
-
-
-@pytest.fixture(scope="module")
-def rig():
-    if not FMU.is_file():
-        pytest.skip("FMU not built")
-    from kcengine import VirtualKCTestRig
-
-    with VirtualKCTestRig(FMU) as r:
-        yield r
 
 
 def test_a_per_loop_schedule_has_n_samples_per_cycle_at_the_phase_points():

@@ -7,14 +7,10 @@ travel channel, as on the physical rig.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 from kcengine.testspec import CORNERS, CreateKCTest, KCTest, TestSpecError, run_test
-
-FMU = Path(__file__).resolve().parents[1] / "fmu" / "build" / "VirtualKCRig.fmu"
 
 TOLERANCE_MM = {1: 1e-3, 0: 0.1}
 """Reached minus commanded wheel travel (mm) by controller: the ideal one (the default) solves it with
@@ -27,16 +23,6 @@ def _triangle(t: np.ndarray, t0: float, period: float, amplitude: float) -> np.n
     tau = np.mod(t - t0, period) / period
     wave = np.where(tau < 0.25, 4 * tau, np.where(tau < 0.75, 2 - 4 * tau, 4 * tau - 4))
     return np.where(t >= t0, amplitude * wave, 0.0)
-
-
-@pytest.fixture(scope="module")
-def rig():
-    if not FMU.is_file():
-        pytest.skip("FMU not built")
-    from kcengine import VirtualKCTestRig
-
-    with VirtualKCTestRig(FMU) as r:
-        yield r
 
 
 def _short(test_no: str, ctrl_kind: int = 1) -> KCTest:
