@@ -19,6 +19,7 @@ raises :class:`~kcengine.errors.VehicleFileError` naming the key, with the C loa
 
 A curve's ``values`` entry is its pairs as written; its ``si`` entry the pairs in SI, a half table
 (first point [0, 0]) mirrored about zero as the FMU stores it; both are ``()`` when the key is absent.
+An optional number left out is 0.
 
 Geometry (whether the hardpoints assemble) is checked only by the FMU, in one implementation;
 ``check_assembly=True`` asks the FMU and turns its error into :class:`VehicleFileError`.
@@ -371,6 +372,8 @@ class _Checker:
                 self.read_key(spec, value)
             elif spec.type == "curve":  # no table: the axis uses its rate (C: n = 0)
                 self.values[key] = self.si[key] = ()
+            elif spec.type == "number":  # an optional number left out is 0 (C: the zeroed struct)
+                self.values[key] = self.si[key] = 0.0
 
     def read_key(self, spec: SchemaKey, value: Any) -> None:
         key = spec.key

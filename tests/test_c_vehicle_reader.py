@@ -277,6 +277,14 @@ def _set(doc: dict[str, Any], key: str, value: Any) -> None:
     node[parts[-1]] = value
 
 
+def _absent(doc: dict[str, Any], key: str) -> bool:
+    try:
+        _get(doc, key)
+    except KeyError:
+        return True
+    return False
+
+
 def _delete(doc: dict[str, Any], key: str) -> None:
     parts = key.split(".")
     node = doc
@@ -451,6 +459,9 @@ def test_si_values_of_every_key(build: Build, tmp_path: Path, source: str) -> No
         kind, values = dumped[row.key]
         if row.type == "curve":  # optional: not in the example vehicle; see test_curve_tables_in_si
             assert (kind, values) == ("curve", ["0"]), row.key
+            continue
+        if not row.required and _absent(doc, row.key):  # an optional number left out is 0
+            assert (kind, [float(v) for v in values]) == ("number", [0.0]), row.key
             continue
         value = _get(doc, row.key)
         if row.type == "string":

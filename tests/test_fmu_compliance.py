@@ -141,10 +141,11 @@ NO_DAMPING = {f"{b}.damping_time_s": 0.0 for b in ("front.bushings.lca_front", "
                                                      "front.bushings.arb", "rear.bushings.pivot")}
 
 
-def _bounce_loop(friction_n: float, damping: dict | None = None, n: int = 400) -> tuple[np.ndarray, np.ndarray]:
+def _bounce_loop(friction_n: float, damping: dict | None = None, n: int = 400,
+                 extra: dict | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Two bounce cycles of n steps at 100 Hz; the second cycle's FL pad load against wheel travel."""
     mod = {"front.strut.friction_N": friction_n, "front.strut.friction_rate_N_per_mm": 500.0}
-    path = temp_vehicle(mod | (NO_DAMPING if damping is None else damping))
+    path = temp_vehicle(mod | (NO_DAMPING if damping is None else damping) | (extra or {}))
     with FmuRun(vehicle_file=path) as run:
         run.setup()
         z = -0.03 * np.sin(2 * math.pi * np.arange(1, 2 * n + 1) / n)  # two cycles, table down = bump
@@ -179,6 +180,38 @@ def test_friction_makes_a_hysteresis_loop():
     i_up = np.argmin(np.abs(x1 - 0.0) + (np.gradient(x1) < 0) * 1e3)
     i_dn = np.argmin(np.abs(x1 - 0.0) + (np.gradient(x1) > 0) * 1e3)
     assert f1[i_up] > f1[i_dn]
+
+
+def _lca_bushing_friction(level_nm: float) -> dict:
+    """Rotational Dahl friction in both lower-arm bushings (their torsion carries the bounce)."""
+    return {f"front.bushings.{b}.{k}": v for b in ("lca_front", "lca_rear")
+            for k, v in (("rotational_friction_Nm", level_nm), ("rotational_friction_rate_Nm_per_deg", 20.0))}
+
+
+def test_bushing_friction_makes_a_rate_independent_loop():
+    """Dahl friction in the bushings: a loop whose area does not depend on the rate (a 4x faster cycle
+    gives the same area, where damping gives 4x), growing with the friction level, loading branch above."""
+    slow = _bounce_loop(0.0, n=800, extra=_lca_bushing_friction(5.0))
+    fast = _bounce_loop(0.0, n=200, extra=_lca_bushing_friction(5.0))
+    double = _bounce_loop(0.0, n=200, extra=_lca_bushing_friction(10.0))
+    x0, f0 = _bounce_loop(0.0)
+    scale = np.ptp(f0) * np.ptp(x0)
+    a_slow, a_fast, a_double = _loop_area(*slow), _loop_area(*fast), _loop_area(*double)
+    assert a_slow > 1e-3 * scale, (a_slow, scale)
+    assert a_fast == pytest.approx(a_slow, rel=0.02)
+    assert 1.5 < a_double / a_fast < 2.5
+    x, f = fast
+    i_up = np.argmin(np.abs(x) + (np.gradient(x) < 0) * 1e3)
+    i_dn = np.argmin(np.abs(x) + (np.gradient(x) > 0) * 1e3)
+    assert f[i_up] > f[i_dn]
+
+
+def test_bushing_friction_needs_its_stick_rate():
+    mod = {"front.bushings.lca_rear.friction_N": 50.0}
+    log: list[str] = []
+    with pytest.raises(FMICallException):
+        FmuRun(vehicle_file=temp_vehicle(mod), log=log)
+    assert any("key 'front.bushings.lca_rear.friction_rate_N_per_mm': expected a stick rate > 0" in m for m in log), log
 
 
 def test_out_of_range_mode_is_refused_with_its_name():

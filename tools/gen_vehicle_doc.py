@@ -29,8 +29,8 @@ FMU's C loader and `kcengine.load_vehicle` are generated from / read the same ta
 
 - Keys are nested JSON objects; the dotted paths below name them (`front.spring.rate_N_per_mm` is
   `{"front": {"spring": {"rate_N_per_mm": ...}}}`). Every key is required except the force-deflection
-  tables (type `curve`); an unknown key is an error (with the nearest valid key suggested), so a typo
-  never goes unnoticed.
+  tables (type `curve`) and the bushing friction keys (left out: 0, no friction); an unknown key is an
+  error (with the nearest valid key suggested), so a typo never goes unnoticed.
 - Coordinates: ISO 8855 design frame, x forward, y left, z up, origin on the ground plane (the rig's
   pads are at z = 0), vehicle at its design (loaded) position. Hardpoints are given for the **left**
   side (y > 0) and mirrored for the right.
@@ -84,7 +84,8 @@ def allowed(row: dict[str, str]) -> str:
         return "text"
     if row["type"] == "curve":
         return "optional; 2 to 32 [deflection, force] pairs"
-    return f"[{lo}, {hi}]" if lo or hi else "any finite number"
+    optional = "optional (0 when left out); " if row["required"] == "no" else ""
+    return optional + (f"[{lo}, {hi}]" if lo or hi else "any finite number")
 
 
 def render() -> str:

@@ -33,19 +33,33 @@ static double deflection(const KcElement *e, const KcBody *bi, const KcBody *bj,
     return m3_log_sc(psi, Rrel, s, c);
 }
 
-void kc_bushing_commit(KcElement *e, const KcBody *bi, const KcBody *bj)
+/* Dahl friction force (+ opposing an increase of the coordinate) at ds from the committed state
+ * (coordinate at the last accepted step, force f_n there); Coulomb level fc, stick rate sigma. */
+static double dahl(double fc, double sigma, double ds, double f_n)
 {
-    double A[9], xj[3], sa, ca;
-    (void)deflection(e, bi, bj, A, xj, &e->hist[0], &e->hist[3], &sa, &ca);
+    if (!(fc > 0.0)) return 0.0;
+    if (ds >= 0.0) return fc - (fc - f_n) * exp(-sigma * ds / fc);
+    return -fc + (f_n + fc) * exp(sigma * ds / fc);
 }
 
-/* Restoring force (or moment) of axis k at deflection x, plus the damping term over the step: the
- * linear rate, or the axis's table. */
+void kc_bushing_commit(KcElement *e, const KcBody *bi, const KcBody *bj)
+{
+    double A[9], xj[3], q[6], sa, ca;
+    (void)deflection(e, bi, bj, A, xj, &q[0], &q[3], &sa, &ca);
+    for (int k = 0; k < 6; k++) {
+        e->fric_n[k] = dahl(e->fric[k / 3], e->fric_rate[k / 3], q[k] - e->hist[k], e->fric_n[k]);
+        e->hist[k] = q[k];
+    }
+}
+
+/* Restoring force (or moment) of axis k at deflection x: the linear rate or the axis's table, the
+ * damping term over the step, and the axis's friction. */
 static double axis_load(const KcElement *e, const KcCurve *curves, int k, double x, double damp)
 {
     double rate = e->rate[k], f = rate * x;
     if (e->curve[k] > 0) f = kc_curve_eval(&curves[e->curve[k] - 1], x, &rate);
-    return f + damp * rate * (x - e->hist[k]);
+    f += damp * rate * (x - e->hist[k]);
+    return f + dahl(e->fric[k / 3], e->fric_rate[k / 3], x - e->hist[k], e->fric_n[k]);
 }
 
 void kc_bushing_eval(KcElement *e, const KcBody *bi, const KcBody *bj, const KcCurve *curves, double w[12],
@@ -91,19 +105,12 @@ void kc_inline_spring_eval(KcElement *e, const KcBody *bi, const KcBody *bj, dou
     }
 }
 
-static double dahl(const KcElement *e, double s)
-{
-    double fc = e->k, sigma = e->w, ds = s - e->slide_n;
-    if (!(fc > 0.0)) return 0.0;
-    if (ds >= 0.0) return fc - (fc - e->force_n) * exp(-sigma * ds / fc);
-    return -fc + (e->force_n + fc) * exp(sigma * ds / fc);
-}
 
 void kc_friction_eval(KcElement *e, const KcBody *bi, const KcBody *bj, double w[12], int want_results)
 {
     double a[3], xj[3], F[3];
     double s = kc_element_slide(e, bi, bj, a, xj);
-    double f = dahl(e, s);
+    double f = dahl(e->k, e->w, s - e->slide_n, e->force_n);
     v3_scale(F, a, -f); /* on j: against an increase of the slide */
     kc_wrench_add(&w[6], bj->p, xj, F);
     v3_scale(F, F, -1.0);
@@ -118,6 +125,6 @@ void kc_friction_commit(KcElement *e, const KcBody *bi, const KcBody *bj)
 {
     double a[3], xj[3];
     double s = kc_element_slide(e, bi, bj, a, xj);
-    e->force_n = dahl(e, s);
+    e->force_n = dahl(e->k, e->w, s - e->slide_n, e->force_n);
     e->slide_n = s;
 }

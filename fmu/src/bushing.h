@@ -15,8 +15,9 @@
 void kc_bushing_eval(KcElement *e, const KcBody *bi, const KcBody *bj, const KcCurve *curves, double w[12],
                      int want_results);
 /* Damping (tau > 0): each axis adds its local rate * tau * (deflection - deflection at the last accepted
- * step) / step, the Kelvin-Voigt rate term over the communication step; kc_bushing_commit stores the
- * deflection. */
+ * step) / step, the Kelvin-Voigt rate term over the communication step. Friction (fric > 0): each axis
+ * adds a Dahl force of its deflection from the last accepted step (the strut friction's law below), so
+ * loops show rate-independent hysteresis. kc_bushing_commit stores deflections and friction forces. */
 void kc_bushing_commit(KcElement *e, const KcBody *bi, const KcBody *bj);
 
 /* Point rj of body j held near the line of body i (through ri along ai) by a radial rate k. */

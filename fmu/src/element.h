@@ -68,6 +68,9 @@ typedef struct KcElement {
     double tau;          /* damping time constant (s): damping = local rate * tau on every axis */
     double step;         /* current communication step (s); 0 = static (no damping) */
     double hist[6];      /* deflection (d, psi) at the last accepted step */
+    double fric[2];      /* Dahl friction on the translational / rotational axes: Coulomb level (N, N.m); 0 none */
+    double fric_rate[2]; /* its initial (stick) rate (N/m, N.m/rad) */
+    double fric_n[6];    /* friction force per axis at the last accepted step */
     /* Friction (Dahl): committed state at the last accepted step. */
     double slide_n;      /* slide coordinate (m) */
     double force_n;      /* friction force (N), + opposing an increase of the slide coordinate */

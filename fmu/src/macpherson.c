@@ -100,8 +100,8 @@ static int build_corner(KcBuildContext *c, const KcVehicleParams *v, int side, i
     v3_sub(lca_axis, lf, lr);
     int ok = 0;
     /* Lower control arm pivots: bushings, or an ideal revolute (both ideal) or ball (one ideal). */
-    KcBushingSpec front_spec = KC_BUSHING_SPEC(v->front_bushings_lca_front);
-    KcBushingSpec rear_spec = KC_BUSHING_SPEC(v->front_bushings_lca_rear);
+    KcBushingSpec front_spec = KC_BUSHING_SPEC(v->front_bushings_lca_front, "front.bushings.lca_front");
+    KcBushingSpec rear_spec = KC_BUSHING_SPEC(v->front_bushings_lca_rear, "front.bushings.lca_rear");
     int bf = kc_is_compliant(c, &front_spec);
     int br = kc_is_compliant(c, &rear_spec);
     if (!bf && !br) {
@@ -180,7 +180,7 @@ int kc_macpherson_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner co
         half[k] = kc_add_body(c, nm, piv);
         if (half[k] < 0) return -1;
         snprintf(nm, sizeof nm, "arb_bushing%s", side > 0 ? "_FL" : "_FR");
-        KcBushingSpec arb_spec = KC_BUSHING_SPEC(v->front_bushings_arb);
+        KcBushingSpec arb_spec = KC_BUSHING_SPEC(v->front_bushings_arb, "front.bushings.arb");
         int idx = kc_is_compliant(c, &arb_spec) ? kc_add_bushing(c, nm, c->chassis, half[k], piv, yaxis, &arb_spec)
                                                 : kc_add_revolute(c, nm, c->chassis, half[k], piv, yaxis);
         if (idx < 0) return -1;
@@ -198,7 +198,7 @@ int kc_macpherson_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner co
     KcBushingSpec mounts = {{0.0, BU(rack_mounts, radial), BU(rack_mounts, torsional), BU(rack_mounts, conical)},
                             {NULL, &BU(rack_mounts, radial_curve), &BU(rack_mounts, torsional_curve),
                              &BU(rack_mounts, conical_curve)},
-                            0.0};
+                            0.0, {0.0, 0.0}, {0.0, 0.0}, "front.bushings.rack_mounts"};
     if (kc_is_compliant(c, &mounts))
         steer->housing = kc_add_bushing(c, "rack_mounts", c->chassis, rack, rack_ref, yaxis, &mounts);
     else
@@ -209,7 +209,7 @@ int kc_macpherson_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner co
     if (steer->housing < 0 || steer->drive < 0) return -1;
     /* A disconnected bar on ideal bushings would turn freely: a token rate to the body keeps its halves
      * parked (compliant bushings have a torsional rate of their own). */
-    KcBushingSpec arb_spec = KC_BUSHING_SPEC(v->front_bushings_arb);
+    KcBushingSpec arb_spec = KC_BUSHING_SPEC(v->front_bushings_arb, "front.bushings.arb");
     if (!kc_is_compliant(c, &arb_spec))
         for (int k = 0; k < 2; k++)
             if (kc_add_torsion(c, k == 0 ? "arb_park_FL" : "arb_park_FR", c->chassis, half[k], yaxis, 1.0) < 0)

@@ -127,7 +127,7 @@ int kc_add_torsion(KcBuildContext *c, const char *name, int bi, int bj, const do
      * when their ends also tilt in compliant bushings. */
     double x[3];
     v3_copy(x, c->sys->body[bi].p);
-    KcBushingSpec torsion = {{0.0, 0.0, k, 0.0}, {NULL, NULL, NULL, NULL}, 0.0};
+    KcBushingSpec torsion = {{0.0, 0.0, k, 0.0}, {NULL, NULL, NULL, NULL}, 0.0, {0.0, 0.0}, {0.0, 0.0}, name};
     return kc_add_bushing(c, name, bi, bj, x, axis, &torsion);
 }
 
@@ -254,6 +254,17 @@ int kc_add_bushing(KcBuildContext *c, const char *name, int bi, int bj, const do
         if (has_curve(curve) && (e.curve[k] = curve_ref(c, curve)) < 0) return -1;
     }
     e.tau = b->damping_time;
+    static const char *const what[2] = {"friction_N", "rotational_friction_Nm"};
+    static const char *const rate_key[2] = {"friction_rate_N_per_mm", "rotational_friction_rate_Nm_per_deg"};
+    for (int k = 0; k < 2; k++) {
+        if (b->friction[k] > 0.0 && !(b->friction_rate[k] > 0.0)) {
+            snprintf(c->err, c->errlen, "key '%s.%s': expected a stick rate > 0 with '%s.%s' given", b->key,
+                     rate_key[k], b->key, what[k]);
+            return -1;
+        }
+        e.fric[k] = b->friction[k];
+        e.fric_rate[k] = b->friction_rate[k];
+    }
     return add(c, &e);
 }
 

@@ -63,13 +63,19 @@ typedef struct KcBushingSpec {
     double rate[4];
     const KcVehicleCurve *curve[4];
     double damping_time;
+    double friction[2];      /* Dahl friction, translational (N) and rotational (N.m) axes; 0 none */
+    double friction_rate[2]; /* its stick rates (N/m, N.m/rad) */
+    const char *key;         /* the bushing's vehicle-file key, for messages */
 } KcBushingSpec;
-/* The spec of bushing `prefix` of the vehicle file (e.g. v->front_bushings_lca_front). */
-#define KC_BUSHING_SPEC(prefix)                                                                              \
+/* The spec of bushing `prefix` of the vehicle file (e.g. v->front_bushings_lca_front, "front.bushings.lca_front"). */
+#define KC_BUSHING_SPEC(prefix, key)                                                                         \
     ((KcBushingSpec){{prefix##_axial, prefix##_radial, prefix##_torsional, prefix##_conical},              \
                      {&prefix##_axial_curve, &prefix##_radial_curve, &prefix##_torsional_curve,               \
                       &prefix##_conical_curve},                                                              \
-                     prefix##_damping_time})
+                     prefix##_damping_time,                                                                  \
+                     {prefix##_friction, prefix##_rotational_friction},                                     \
+                     {prefix##_friction_rate, prefix##_rotational_friction_rate},                           \
+                     key})
 /* 6-DOF bushing at x with its axis along `axis`. */
 int kc_add_bushing(KcBuildContext *c, const char *name, int bi, int bj, const double x[3], const double axis[3],
                    const KcBushingSpec *b);

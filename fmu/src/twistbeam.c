@@ -48,7 +48,7 @@ int kc_twistbeam_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner cor
         int bad = 0;
         double yaxis[3] = {0.0, 1.0, 0.0};
         snprintf(nm, sizeof nm, "arm_pivot%s", sfx);
-        KcBushingSpec spec = KC_BUSHING_SPEC(v->rear_bushings_pivot);
+        KcBushingSpec spec = KC_BUSHING_SPEC(v->rear_bushings_pivot, "rear.bushings.pivot");
         if (kc_is_compliant(c, &spec))
             bad |= kc_add_bushing(c, nm, c->chassis, arm[k], pv, yaxis, &spec) < 0;
         else
