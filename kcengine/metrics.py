@@ -265,6 +265,13 @@ METRICS: dict[str, MetricInfo] = {
             "%",
             "front roll stiffness / (front + rear) * 100",
         ),
+        MetricInfo(
+            "roll stiffness without tyres",
+            "N.m/deg",
+            "-d(Mx)/d(suspension roll) in the roll test, Mx as for roll stiffness and the suspension roll the body's "
+            "roll relative to the axle's wheel centres, (RH wheel travel - LH wheel travel) / wheel-centre track at "
+            "set-up: the suspension alone, the tyres' give taken out (1/total = 1/this + 1/tyres); + = resists roll",
+        ),
         *_compliance_infos(),
         _info(
             "steering ratio", "-", "axle",
@@ -653,12 +660,28 @@ def bounce_metrics(
     return _frame(rows)
 
 
+def _suspension_roll_stiffness(result: ResultLike, corners: tuple[str, ...], mask: np.ndarray, moment: np.ndarray,
+                               window_deg: tuple[float, float]) -> float:
+    """-dMx/d(suspension roll): the body's roll relative to the axle's wheel centres (deg) from the wheel
+    travels over the wheel-centre track at set-up; NaN without the travel channels or set-up offsets."""
+    left, right = corners
+    try:
+        travel = {c: np.asarray(result.get_channel(f"{c} wheel travel"))[mask] for c in corners}
+        track = result.setup_offset(f"{left} wheel centre y") - result.setup_offset(f"{right} wheel centre y")
+    except (ChannelError, AttributeError, TypeError):
+        return math.nan
+    if not (track and math.isfinite(track)):
+        return math.nan
+    roll = np.degrees((travel[right] - travel[left]) / track)
+    return -linear_gradient(roll, moment, window_deg).slope
+
+
 def roll_metrics(
     result: ResultLike,
     window_deg: tuple[float, float] = (-2.0, 2.0),
     phase: str = "roll",
 ) -> pd.DataFrame:
-    """Roll stiffness per axle, total, and its distribution from a roll test.
+    """Roll stiffness per axle, total, and its distribution from a roll test, also without the tyres.
 
     Mx per axle = sum of y * Fz + Mx over its two pads (pad forces and moments on the tyres; Fy acts
     in the ground plane and adds nothing about the ground x axis), with y the contact-point y in ground axes
@@ -669,9 +692,10 @@ def roll_metrics(
     """
     mask = _phase_samples(result, phase)
     stiffness: dict[str, float] = {}
+    suspension: dict[str, float] = {}
     for axle, corners in AXLES.items():
         if mask is None:
-            stiffness[axle] = math.nan
+            stiffness[axle] = suspension[axle] = math.nan
             continue
         roll = result.get_channel("table roll")[mask]
         moment = np.zeros(int(np.count_nonzero(mask)))
@@ -679,11 +703,14 @@ def roll_metrics(
             moment += _contact_y_m(result, c)[mask] * result.get_channel(f"{c} Fz")[mask]
             moment += _optional(result, f"{c} Mx", mask)
         stiffness[axle] = -linear_gradient(roll, moment, window_deg).slope
+        suspension[axle] = _suspension_roll_stiffness(result, corners, mask, moment, window_deg)
     total = stiffness["F"] + stiffness["R"]
     rows = [_row("roll stiffness", axle, value) for axle, value in stiffness.items()]
     rows.append(_row("roll stiffness", "total", total))
     share = 100.0 * stiffness["F"] / total if total and math.isfinite(total) else math.nan
     rows.append(_row("roll stiffness distribution", "F", share))
+    rows += [_row("roll stiffness without tyres", axle, value) for axle, value in suspension.items()]
+    rows.append(_row("roll stiffness without tyres", "total", suspension["F"] + suspension["R"]))
     for name, channel in (("roll steer", "toe"), ("roll camber", "camber")):
         for c in CORNERS:
             value = math.nan

@@ -56,7 +56,7 @@ def test_wheel_rate_equals_the_spring_rate_along_the_kinematics(bounce):
     assert _value(metrics, "wheel rate", "RL") == pytest.approx(k_rear / 1e3, rel=0.03)
 
 
-def test_roll_stiffness_metric_matches_springs_bar_and_tyres():
+def test_roll_stiffness_metric_matches_springs_bar_and_tyres():  # and without the tyres
     """The metric is the whole roll moment of the pads (load transfer plus the static loads' lever as
     the contact points shift, plus pad moments, here zero: no tyre lean rate); the independent rate
     leaves out the shift and the roll-centre effect of the level pad load (see test_fmu_statics): a few
@@ -71,6 +71,11 @@ def test_roll_stiffness_metric_matches_springs_bar_and_tyres():
         k_wheel = _series(k_spring + k_bar, V[key]["tyre"]["vertical_rate_N_per_mm"] * 1e3)
         expected = 2.0 * half_track**2 * k_wheel * math.pi / 180.0  # N.m/deg
         assert _value(metrics, "roll stiffness", axle) == pytest.approx(expected, rel=0.12 if axle == "F" else 0.06)
+        # Without the tyres: the tyres' roll rate k_t t^2 / 2 in series with it gives the total back.
+        k_tyre = V[key]["tyre"]["vertical_rate_N_per_mm"] * 1e3 * 2.0 * half_track**2 * math.pi / 180.0
+        k_total, k_susp = _value(metrics, "roll stiffness", axle), _value(metrics, "roll stiffness without tyres", axle)
+        assert k_susp > k_total
+        assert 1.0 / k_total == pytest.approx(1.0 / k_susp + 1.0 / k_tyre, rel=0.02)
 
 
 # ------------------------------------------------------------------ geometry at set-up from the reference solve
