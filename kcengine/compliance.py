@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
+from scipy.spatial.transform import Rotation
 
 from .errors import KcrigError
 from .rig import VirtualKCTestRig
@@ -88,6 +89,24 @@ class ComplianceMatrix:
         return pd.DataFrame(rows)
 
 
+def _difference(plus: np.ndarray, minus: np.ndarray, responses: tuple, n_corners: int) -> np.ndarray:
+    """plus - minus per response, but the wheel rotations as the rotation from the one state to the other.
+
+    The rotation channels are log maps from the set-up pose (R = exp(rot) R_setup). Once other inputs
+    have moved the wheels from set-up, the difference of two log maps is not the rotation between the
+    states (it is off by the SO(3) Jacobian at the base pose, a first-order error that breaks the
+    matrix's symmetry); log(exp(rot+) exp(rot-)^T) is, and it is what a hub moment does work on."""
+    out = plus - minus
+    per = len(responses)
+    names = [r for r, _, _ in responses]
+    i = names.index("rx")
+    for k in range(n_corners):
+        s = slice(k * per + i, k * per + i + 3)
+        relative = Rotation.from_rotvec(np.radians(plus[s])) * Rotation.from_rotvec(np.radians(minus[s])).inv()
+        out[s] = np.degrees(relative.as_rotvec())
+    return out
+
+
 def _unit(response_unit: str, load: str) -> str:
     return f"{response_unit}/{'kN' if load.startswith('F') else 'kN.m'}"
 
@@ -127,7 +146,7 @@ def compliance_matrix(
         for load in loads:
             amplitude = force_N if load.startswith("F") else moment_Nm
             name = _load_input(at, c, load)
-            ends = []
+            ends: list[np.ndarray] = []
             for sign in (1.0, -1.0):
                 # The standard set-up (one settle, cached by the rig for every load), then the held
                 # inputs and the load; what the held inputs shift is the same for +a and -a.
@@ -136,7 +155,7 @@ def compliance_matrix(
                 result = rig.run(Schedule.segments(segments, sample_rate, name=f"compliance {name}"))
                 ends.append(np.array([result.get_channel(f"{cc} {ch}")[-1] for cc in corners for _, ch, _ in responses]))
             scale = 1e3  # per N -> per kN (per N.m -> per kN.m)
-            columns.append((ends[0] - ends[1]) / (2.0 * amplitude) * scale)
+            columns.append(_difference(ends[0], ends[1], responses, len(corners)) / (2.0 * amplitude) * scale)
     row_index = pd.MultiIndex.from_tuples([(c, r) for c in corners for r, _, _ in responses], names=["corner", "response"])
     col_index = pd.MultiIndex.from_tuples([(c, load) for c in corners for load in loads], names=["corner", "load"])
     matrix = pd.DataFrame(np.array(columns).T, index=row_index, columns=col_index)

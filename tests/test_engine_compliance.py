@@ -37,6 +37,14 @@ def test_wheel_centre_matrix_is_symmetric_mirrored_and_positive(rig, axle):
     assert cm.units.loc[(cm.matrix.index[-1]), (cm.matrix.columns[-1])] == "deg/kN.m"
 
 
+def test_symmetric_also_when_inputs_have_moved_the_wheels_from_set_up(rig):
+    """Vertical-only tyres switched on after set-up release the tyres' lean moments, so the wheels lean
+    away from their set-up pose before the loads: the rotations must be taken between the loaded states
+    (the rotation channels are log maps from set-up), or the matrix would lose its symmetry."""
+    cm = compliance_matrix(rig, "R", inputs={"tyre_mode": 1})
+    assert cm.asymmetry < 1e-6
+
+
 def _metric(result, name: str, corner: str) -> float:
     frame = result.metrics()
     return float(frame[(frame["metric"] == name) & (frame["location"] == corner)]["value"].iloc[0])
