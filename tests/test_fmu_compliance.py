@@ -70,6 +70,7 @@ def test_compliance_matrix_mirrors_left_to_right(front_compliance):
 def _stiff_linkage_vehicle(tie_rod_rate: float):
     """Every front connection ideal except the tie rods; no bar, no tyre moments."""
     mod = {"front.steering.tie_rod_rate_N_per_mm": tie_rod_rate, "front.bushings.top_mount_radial_N_per_mm": 0.0,
+           "front.bushings.top_mount_axial_N_per_mm": 0.0, "front.bushings.top_mount_conical_Nm_per_deg": 0.0,
            "front.steering.column_rate_Nm_per_deg": 0.0, "front.bushings.rack_mounts.radial_N_per_mm": 0.0,
            "front.bushings.rack_mounts.torsional_Nm_per_deg": 0.0, "front.bushings.rack_mounts.conical_Nm_per_deg": 0.0,
            "front.anti_roll_bar.torsional_rate_Nm_per_deg": 0.0, "front.tyre.lean_rate_Nm_per_deg": 0.0,

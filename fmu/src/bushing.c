@@ -35,6 +35,23 @@ static double deflection(const KcElement *e, const KcBody *bi, const KcBody *bj,
 
 /* Dahl friction force (+ opposing an increase of the coordinate) at ds from the committed state
  * (coordinate at the last accepted step, force f_n there); Coulomb level fc, stick rate sigma. */
+void kc_tilt_spring_eval(KcElement *e, const KcBody *bi, const KcBody *bj, double w[12], int want_results)
+{
+    double ai[3], aj[3], n[3];
+    m3_mul_vec(ai, bi->R, e->ai);
+    m3_mul_vec(aj, bj->R, e->e1);
+    v3_cross(n, ai, aj); /* |n| = sin(theta): turning i about n brings a_i towards a_j */
+    double s = v3_norm(n), c = v3_dot(ai, aj), th = atan2(s, c);
+    double f = th < 1e-4 ? 1.0 + th * th / 6.0 : th / s; /* theta / sin(theta) */
+    /* dU/d(rotation of i) = -k theta n / sin(theta): the moment on i is +k f n, on j the opposite. */
+    v3_axpy(&w[3], e->k * f, n);
+    v3_axpy(&w[9], -e->k * f, n);
+    if (want_results) {
+        e->force = e->k * th;
+        e->length = th;
+    }
+}
+
 static double dahl(double fc, double sigma, double ds, double f_n)
 {
     if (!(fc > 0.0)) return 0.0;

@@ -23,6 +23,12 @@ void kc_bushing_commit(KcElement *e, const KcBody *bi, const KcBody *bj);
 /* Point rj of body j held near the line of body i (through ri along ai) by a radial rate k. */
 void kc_inline_spring_eval(KcElement *e, const KcBody *bi, const KcBody *bj, double w[12], int want_results);
 
+/* Tilt spring (a top mount's conical rate): potential 0.5 k theta^2 with theta the angle between the
+ * axis a_i = R_i ai of body i and its design direction a_j = R_j e1 in body j. Its exact gradient is a
+ * pure moment k theta / sin(theta) (a_i x a_j) on i, turning a_i back towards a_j, and the opposite on
+ * j. Rotation about the axis is free (a top mount's bearing). */
+void kc_tilt_spring_eval(KcElement *e, const KcBody *bi, const KcBody *bj, double w[12], int want_results);
+
 /* Dahl friction along the line of body i at point rj of body j: rate-independent, the force
  * follows the slide s from its committed state (slide_n, force_n) as
  *   ds > 0: F = Fc - (Fc - F_n) exp(-sigma ds / Fc);  ds < 0: F = -Fc + (F_n + Fc) exp(sigma ds / Fc)

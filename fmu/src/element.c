@@ -58,6 +58,7 @@ void kc_element_eval(KcElement *e, const KcSystem *s, double w[12], double *g, i
     case KC_EL_FRICTION: kc_friction_eval(e, bi, bj, w, want_results); break;
     case KC_EL_PRISMATIC: kc_joint_prismatic(e, bi, bj, w, g); break;
     case KC_EL_RACK_DRIVE: kc_rack_drive_eval(e, bi, bj, w, g, want_results); break;
+    case KC_EL_TILT_SPRING: kc_tilt_spring_eval(e, bi, bj, w, want_results); break;
     case KC_EL_POINTLOAD:
     case KC_EL_HUBLOAD: {
         double x[3];

@@ -25,7 +25,8 @@ typedef enum {
     KC_EL_INLINE_SPRING, /* point rj of j held near the line of i (through ri along ai) by rate k: a compliant top mount */
     KC_EL_FRICTION,   /* Dahl friction along the line of i (through ri, along ai) at point rj of j: strut slide */
     KC_EL_PRISMATIC,  /* joint, 5 rows: j slides along i's axis ai through ri (rack in its housing) */
-    KC_EL_RACK_DRIVE  /* steering column, pinion and assist acting on the rack's slide (see steering.h) */
+    KC_EL_RACK_DRIVE, /* steering column, pinion and assist acting on the rack's slide (see steering.h) */
+    KC_EL_TILT_SPRING /* rate k against the axis ai of body i tilting from its design direction e1 in body j */
 } KcElementKind;
 
 /* A stop on a spring's line: touching at `length` (a bump stop below it, a rebound stop above it),

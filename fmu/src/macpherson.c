@@ -122,6 +122,10 @@ static int build_corner(KcBuildContext *c, const KcVehicleParams *v, int side, i
     else
         corner->top_mount = kc_add_inline(c, nm, up, c->chassis, sl, strut_dir, st);
     ok |= corner->top_mount < 0;
+    if (kc_is_compliant_rate(c, v->front_bushings_top_mount_conical)) {
+        snprintf(nm, sizeof nm, "top_mount_conical%s", sfx);
+        ok |= kc_add_tilt_spring(c, nm, up, c->chassis, strut_dir, v->front_bushings_top_mount_conical) < 0;
+    }
     kc_local(c, up, lo, corner->ball_local);
     if (v->front_strut_friction > 0.0) {
         snprintf(nm, sizeof nm, "strut_friction%s", sfx);
@@ -137,7 +141,10 @@ static int build_corner(KcBuildContext *c, const KcVehicleParams *v, int side, i
     snprintf(nm, sizeof nm, "coil_spring%s", sfx);
     KcStop bump = {v->front_bump_stop_length, v->front_bump_stop_rate, v->front_bump_stop_progression};
     KcStop rebound = {v->front_rebound_stop_length, v->front_rebound_stop_rate, v->front_rebound_stop_progression};
-    corner->spring = kc_add_spring(c, nm, c->chassis, up, st, ss, v->front_spring_rate, v->front_spring_free_length,
+    /* A single-path top mount: the spring seats on it, so its axial rate acts in series with the coil. */
+    double k_spring = v->front_spring_rate, k_axial = v->front_bushings_top_mount_axial;
+    if (kc_is_compliant_rate(c, k_axial)) k_spring = k_spring * k_axial / (k_spring + k_axial);
+    corner->spring = kc_add_spring(c, nm, c->chassis, up, st, ss, k_spring, v->front_spring_free_length,
                                    &bump, &rebound);
     kc_axle_from_toe_camber(corner->axle_local, v->front_wheel_toe, v->front_wheel_camber, side);
     snprintf(nm, sizeof nm, "tyre%s", sfx);

@@ -278,6 +278,18 @@ int kc_add_inline_spring(KcBuildContext *c, const char *name, int bi, int bj, co
     return add(c, &e);
 }
 
+int kc_add_tilt_spring(KcBuildContext *c, const char *name, int bi, int bj, const double dir[3], double rate)
+{
+    KcElement e;
+    double u[3];
+    init_element(&e, name, KC_EL_TILT_SPRING, bi, bj);
+    v3_normalize(u, dir);
+    m3_tmul_vec(e.ai, c->sys->body[bi].R, u);
+    m3_tmul_vec(e.e1, c->sys->body[bj].R, u);
+    e.k = rate;
+    return add(c, &e);
+}
+
 int kc_add_friction(KcBuildContext *c, const char *name, int bi, int bj, const double x_line[3],
                     const double dir[3], const double x_point[3], double coulomb, double stick_rate)
 {

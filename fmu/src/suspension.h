@@ -85,6 +85,8 @@ int kc_is_compliant(const KcBuildContext *c, const KcBushingSpec *b);
 int kc_is_compliant_rate(const KcBuildContext *c, double rate);
 int kc_add_inline_spring(KcBuildContext *c, const char *name, int bi, int bj, const double x_line[3],
                          const double dir[3], const double x_point[3], double rate);
+/* Conical rate (N.m/rad) against the axis dir of body i tilting relative to body j (bushing.h). */
+int kc_add_tilt_spring(KcBuildContext *c, const char *name, int bi, int bj, const double dir[3], double rate);
 int kc_add_friction(KcBuildContext *c, const char *name, int bi, int bj, const double x_line[3],
                     const double dir[3], const double x_point[3], double coulomb, double stick_rate);
 /* Prismatic joint: body j slides along axis through x of body i. */
