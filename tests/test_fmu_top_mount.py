@@ -2,8 +2,9 @@
 and top_mount_conical_Nm_per_deg), against the reference kinematics (tests/reference/macpherson.py).
 
 With every other front connection ideal, a bounce test's wheel rate changes by exactly what each
-rate adds to the potential along the kinematic path: the axial rate makes the coil k in series,
-k_eff = k k_a / (k + k_a), so the spring's wheel rate k L'^2 + k (L - L0) L'' takes k_eff; the conical
+rate adds to the potential along the kinematic path: the axial rate puts the coil k in series,
+k_eff = k k_a / (k + k_a), and with the free length shortened to carry the set-up load at the same
+length (the same set-up position) the wheel rate changes by (k_eff - k) L'^2; the conical
 rate adds 0.5 k_c theta(z)^2 with theta the strut axis's tilt from its design direction in the body,
 whose wheel rate is k_c (theta'^2 + theta theta''). The compliance matrix stays symmetric with both.
 """
