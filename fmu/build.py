@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Build the VirtualKCRig FMUs (FMI 2.0 co-simulation, Linux binary plus sources).
+"""Build the VirtualKCRig FMUs (FMI 2.0 co-simulation: linux64 and win64 binaries plus sources).
 
 Usage::
 
@@ -14,7 +14,9 @@ Variants:
 
 Steps: run fmu/tools/gen_variables.py and fmu/tools/gen_vehicle_schema.py into fmu/build/gen (either
 failing fails the build), compile with gcc (C99, -Wall -Wextra -Werror, hidden symbols except the fmi2*
-entry points) into binaries/linux64/VirtualKCRig.so, and zip modelDescription.xml, binaries/, sources/
+entry points) into binaries/linux64/VirtualKCRig.so, cross-compile the same sources with MinGW-w64
+(x86_64-w64-mingw32-gcc, when installed: scripts/bootstrap.sh installs it) into
+binaries/win64/VirtualKCRig.dll, and zip modelDescription.xml, binaries/, sources/
 (every .c/.h of the variant, generated ones included, and sources/buildDescription.xml), resources/
 (vehicle.json, vehicle_schema.csv) and documentation/.
 
@@ -62,6 +64,10 @@ RELEASE_FLAGS = ["-O3", "-fno-math-errno", "-flto=auto"]  # LTO: the small vecto
 SANITIZE_FLAGS = ["-O1", "-g", "-fno-omit-frame-pointer", "-fsanitize=address,undefined",
                   "-fno-sanitize-recover=all"]
 LIBS = ["-lm"]
+# The win64 binary, cross-compiled with MinGW-w64 on Linux (scripts/bootstrap.sh installs it): it links
+# libgcc statically, so the DLL needs only KERNEL32.dll and msvcrt.dll, which every Windows has.
+WIN64_CC = "x86_64-w64-mingw32-gcc"
+WIN64_FLAGS = ["-std=c99", "-shared", "-Wall", "-Wextra", "-Werror", *RELEASE_FLAGS, "-static-libgcc"]
 LINK_FLAGS = ["-Wl,--no-undefined"]  # an unresolved symbol fails the build, not the load
 ZIP_DATE = (2020, 1, 1, 0, 0, 0)
 
@@ -192,7 +198,9 @@ def build_variant(variant: Variant, sanitize: bool, c_code: Path) -> Path:
     docs = tuple(p for p in DOCS if p.is_file())
     stamp = stage / ".inputs.sha256"
     generator_inputs = (TOOLS_DIR / "gen_variables.py", FMU_DIR / "variables.csv")
-    digest = _digest(variant, flags, (*generator_inputs, VEHICLE_JSON, VEHICLE_SCHEMA_CSV, *docs))
+    win64_cc = None if sanitize or plat == "win64" else shutil.which(WIN64_CC)
+    digest = _digest(variant, flags + ([f"win64:{win64_cc}"] if win64_cc else []),
+                     (*generator_inputs, VEHICLE_JSON, VEHICLE_SCHEMA_CSV, *docs))
     if fmu_path.is_file() and stamp.is_file() and stamp.read_text() == digest:
         return fmu_path
 
@@ -218,6 +226,15 @@ def build_variant(variant: Variant, sanitize: bool, c_code: Path) -> Path:
                + [f"-I{d}" for d in variant.include_dirs] + [f"-I{c_code}"]
                + [str(s) for s in variant.sources] + ["-o", str(library)] + LINK_FLAGS + LIBS)
     _run(command, f"compiling the {variant.name} variant")
+    if win64_cc:
+        (stage / "binaries" / "win64").mkdir()
+        dll = stage / "binaries" / "win64" / f"{MODEL_IDENTIFIER}.dll"
+        command = ([win64_cc, *WIN64_FLAGS] + [f"-I{d}" for d in variant.include_dirs] + [f"-I{c_code}"]
+                   + [str(s) for s in variant.sources] + ["-o", str(dll)] + LINK_FLAGS + LIBS)
+        _run(command, f"cross-compiling the {variant.name} variant for win64")
+    elif not sanitize and plat != "win64":
+        print(f"fmu/build.py: note: {WIN64_CC} not found, {variant.fmu_name}.fmu has no win64 binary "
+              "(bash scripts/bootstrap.sh installs it)", file=sys.stderr)
 
     for path in (*variant.sources, *variant.headers):
         shutil.copyfile(path, stage / "sources" / path.name)

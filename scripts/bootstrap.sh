@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Idempotent set-up of a kcrig machine (developer or CI):
-#   1. Debian packages gcc, make, cmake (and python3-venv if venv is unusable), only when missing;
+#   1. Debian packages gcc, make, cmake (and python3-venv if venv is unusable), MinGW-w64 (the FMU's
+#      win64 binary) and wine64 (its tests), only when missing;
 #   2. the virtual environment .venv (python3 -m venv) with `pip install -e '.[test]'`, redone only
 #      when pyproject.toml changed;
 #   3. the FMUs: fmu/build.py --variant all (which rebuilds only what changed).
@@ -16,6 +17,8 @@ done
 if ! python3 -c 'import ensurepip, venv' >/dev/null 2>&1; then
     missing+=(python3-venv)
 fi
+command -v x86_64-w64-mingw32-gcc >/dev/null 2>&1 || missing+=(gcc-mingw-w64-x86-64)
+[ -x /usr/lib/wine/wine64 ] || command -v wine64 >/dev/null 2>&1 || missing+=(wine64)
 if [ "${#missing[@]}" -gt 0 ]; then
     SUDO=""
     if [ "$(id -u)" -ne 0 ]; then
