@@ -72,14 +72,17 @@ def test_corner_layout_is_the_same_for_every_corner():
             assert other.fmu_variable == ch.fmu_variable.replace("FL.", f"{corner}.", 1)
             assert other.name == ch.name.replace("FL ", f"{corner} ", 1)
             assert other.unit == ch.unit and other.scale == ch.scale
-    # Front steering axis and strut: FL 151-159, FR the same layout + 10; no other corner channels.
-    steering_axis = {ch.number: ch for ch in CHANNELS if ch.corner == "FL" and ch.number > 29}
-    assert steering_axis and set(steering_axis) <= set(range(151, 160))
-    for number, ch in steering_axis.items():
-        other = CHANNELS.lookup(number + 10)
-        assert other.fmu_variable == ch.fmu_variable.replace("FL.", "FR.", 1)
-        assert other.unit == ch.unit and other.scale == ch.scale
-    assert not [ch.name for ch in CHANNELS if ch.corner in ("RL", "RR") and ch.number > 119]
+    # Front steering axis and strut: FL 151-159, FR the same layout + 10; bushing deflections: FL 171-180,
+    # FR the same + 10, RL 191-195 and RR the same + 5; no other corner channels.
+    for first, span, offset, left, right in ((151, 9, 10, "FL", "FR"), (171, 10, 10, "FL", "FR"), (191, 5, 5, "RL", "RR")):
+        block = {ch.number: ch for ch in CHANNELS if ch.corner == left and first <= ch.number < first + span}
+        assert block, first
+        for number, ch in block.items():
+            other = CHANNELS.lookup(number + offset)
+            assert other.fmu_variable == ch.fmu_variable.replace(f"{left}.", f"{right}.", 1)
+            assert other.unit == ch.unit and other.scale == ch.scale
+    extra = {ch.number for ch in CHANNELS if ch.number > 119 and ch.corner in CORNERS}
+    assert extra <= set(range(151, 170)) | set(range(171, 201))
     groups = {"body": range(121, 131), "table_pose": range(121, 131), "steering": range(131, 141)}
     for ch in CHANNELS:
         head = ch.fmu_variable.split(".", 1)[0]

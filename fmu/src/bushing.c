@@ -69,6 +69,22 @@ void kc_bushing_commit(KcElement *e, const KcBody *bi, const KcBody *bj)
     }
 }
 
+void kc_bushing_deflection(const KcElement *e, const KcBody *bi, const KcBody *bj, double d_world[3],
+                           double *torsion, double *conical)
+{
+    double A[9], q[6];
+    if (e->tau > 0.0 || e->fric[0] > 0.0 || e->fric[1] > 0.0) {
+        m3_mul(A, bi->R, e->frame_i);
+        for (int k = 0; k < 6; k++) q[k] = e->hist[k];
+    } else {
+        double xj[3], sa, ca;
+        (void)deflection(e, bi, bj, A, xj, &q[0], &q[3], &sa, &ca);
+    }
+    m3_mul_vec(d_world, A, q);
+    *torsion = q[3];
+    *conical = sqrt(q[4] * q[4] + q[5] * q[5]);
+}
+
 /* Restoring force (or moment) of axis k at deflection x: the linear rate or the axis's table, the
  * damping term over the step, and the axis's friction. */
 static double axis_load(const KcElement *e, const KcCurve *curves, int k, double x, double damp)

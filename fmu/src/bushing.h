@@ -19,6 +19,11 @@ void kc_bushing_eval(KcElement *e, const KcBody *bi, const KcBody *bj, const KcC
  * adds a Dahl force of its deflection from the last accepted step (the strut friction's law below), so
  * loops show rate-independent hysteresis. kc_bushing_commit stores deflections and friction forces. */
 void kc_bushing_commit(KcElement *e, const KcBody *bi, const KcBody *bj);
+/* Deflection for the outputs: translation of j's point from i's (world axes, m), torsion about the
+ * bushing axis and the magnitude of the tilt (rad). From the committed state when the bushing keeps one
+ * (damping or friction: kc_bushing_commit ran at this state), else computed now. */
+void kc_bushing_deflection(const KcElement *e, const KcBody *bi, const KcBody *bj, double d_world[3],
+                           double *torsion, double *conical);
 
 /* Point rj of body j held near the line of body i (through ri along ai) by a radial rate k. */
 void kc_inline_spring_eval(KcElement *e, const KcBody *bi, const KcBody *bj, double w[12], int want_results);

@@ -104,15 +104,19 @@ static int build_corner(KcBuildContext *c, const KcVehicleParams *v, int side, i
     KcBushingSpec rear_spec = KC_BUSHING_SPEC(v->front_bushings_lca_rear, "front.bushings.lca_rear");
     int bf = kc_is_compliant(c, &front_spec);
     int br = kc_is_compliant(c, &rear_spec);
+    corner->bushing[0] = corner->bushing[1] = -1;
     if (!bf && !br) {
         snprintf(nm, sizeof nm, "lca_pivots%s", sfx); ok |= kc_add_revolute(c, nm, c->chassis, lca, lf, lca_axis) < 0;
     } else {
         snprintf(nm, sizeof nm, "lca_front_bushing%s", sfx);
-        ok |= (bf ? kc_add_bushing(c, nm, c->chassis, lca, lf, lca_axis, &front_spec)
-                  : kc_add_ball(c, nm, c->chassis, lca, lf)) < 0;
+        int idx = bf ? kc_add_bushing(c, nm, c->chassis, lca, lf, lca_axis, &front_spec)
+                     : kc_add_ball(c, nm, c->chassis, lca, lf);
+        ok |= idx < 0;
+        if (bf) corner->bushing[0] = idx;
         snprintf(nm, sizeof nm, "lca_rear_bushing%s", sfx);
-        ok |= (br ? kc_add_bushing(c, nm, c->chassis, lca, lr, lca_axis, &rear_spec)
-                  : kc_add_ball(c, nm, c->chassis, lca, lr)) < 0;
+        idx = br ? kc_add_bushing(c, nm, c->chassis, lca, lr, lca_axis, &rear_spec) : kc_add_ball(c, nm, c->chassis, lca, lr);
+        ok |= idx < 0;
+        if (br) corner->bushing[1] = idx;
     }
     snprintf(nm, sizeof nm, "lca_ball_joint%s", sfx); ok |= kc_add_ball(c, nm, lca, up, lo) < 0;
     snprintf(nm, sizeof nm, "strut_top_mount%s", sfx);

@@ -4,6 +4,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "bushing.h"
 #include "linalg.h"
 #include "tyre.h"
 #include "steering.h"
@@ -322,6 +323,27 @@ void kc_rig_outputs(const KcRig *rig, KcVehicleModel *vm, KcValues *v)
         const KcElement *sp = &vm->sys.el[cn->spring];
         r[VR_FL_SPRING_LENGTH + c] = sp->length;
         r[VR_FL_SPRING_FORCE + c] = -sp->force;
+    }
+    {
+        /* Body bushings: x, y, z (vehicle axes), torsion, conical of each one the corner reports. */
+        static const int vr[4][2] = {
+            {VR_FL_LCA_FRONT_BUSHING_DX, VR_FL_LCA_REAR_BUSHING_DX}, {VR_FR_LCA_FRONT_BUSHING_DX, VR_FR_LCA_REAR_BUSHING_DX},
+            {VR_RL_PIVOT_BUSHING_DX, -1}, {VR_RR_PIVOT_BUSHING_DX, -1},
+        };
+        for (int c = 0; c < KC_NCORNER; c++)
+            for (int k = 0; k < 2; k++) {
+                if (vr[c][k] < 0) continue;
+                double dw[3] = {0.0, 0.0, 0.0}, dv[3] = {0.0, 0.0, 0.0}, tor = 0.0, con = 0.0;
+                int b = vm->corner[c].bushing[k];
+                if (b >= 0) {
+                    const KcElement *e = &vm->sys.el[b];
+                    kc_bushing_deflection(e, &vm->sys.body[e->bi], &vm->sys.body[e->bj], dw, &tor, &con);
+                    m3_tmul_vec(dv, Rv, dw);
+                }
+                for (int q = 0; q < 3; q++) r[vr[c][k] + q] = dv[q];
+                r[vr[c][k] + 3] = tor;
+                r[vr[c][k] + 4] = con;
+            }
     }
     {
         static const int vr[2][5] = {

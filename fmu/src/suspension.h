@@ -21,6 +21,7 @@ typedef struct KcCorner {
      * point the mount on the body) and the lower ball joint in the carrier's axes; top_mount = -1 where
      * the corner has no steering axis (twist beam). */
     int top_mount;
+    int bushing[2];      /* body bushings the outputs report (front: LCA front, rear; twist beam: pivot); -1 none */
     double ball_local[3];
 } KcCorner;
 

@@ -49,10 +49,13 @@ int kc_twistbeam_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner cor
         double yaxis[3] = {0.0, 1.0, 0.0};
         snprintf(nm, sizeof nm, "arm_pivot%s", sfx);
         KcBushingSpec spec = KC_BUSHING_SPEC(v->rear_bushings_pivot, "rear.bushings.pivot");
-        if (kc_is_compliant(c, &spec))
-            bad |= kc_add_bushing(c, nm, c->chassis, arm[k], pv, yaxis, &spec) < 0;
-        else
+        corner->bushing[0] = corner->bushing[1] = -1;
+        if (kc_is_compliant(c, &spec)) {
+            corner->bushing[0] = kc_add_bushing(c, nm, c->chassis, arm[k], pv, yaxis, &spec);
+            bad |= corner->bushing[0] < 0;
+        } else {
             bad |= kc_add_revolute(c, nm, c->chassis, arm[k], pv, yaxis) < 0;
+        }
         snprintf(nm, sizeof nm, "coil_spring%s", sfx);
         KcStop bump = {v->rear_bump_stop_length, v->rear_bump_stop_rate, v->rear_bump_stop_progression};
         KcStop rebound = {v->rear_rebound_stop_length, v->rear_rebound_stop_rate, v->rear_rebound_stop_progression};
