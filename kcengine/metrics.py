@@ -11,7 +11,8 @@ The bounce test also gives the motion ratios, ride frequency, steering-axis geom
 KPI, scrub radius, trail) and bump caster, the kinematic roll-centre height (swing-arm method) and the
 side-view anti-dive / anti-lift / anti-squat; the in-phase lateral test gives the force roll-centre
 height. Ride frequency and the anti metrics read masses and the CoG height from the vehicle file the
-result names (:func:`_vehicle_data`); the brake and drive split are parameters (the file has neither).
+result names (:func:`_vehicle_data`), the brake and drive split from its ``brakes.front_share`` and
+``driveline.front_share`` (or the arguments of :func:`bounce_metrics`).
 
 Every metric is registered once in :data:`METRICS` with its unit, sign convention and definition.
 Metric functions return a pandas DataFrame with columns ``metric``, ``location`` (corner FL/FR/RL/RR,
@@ -485,15 +486,18 @@ MM = 1e-3
 
 def _vehicle_data(result: ResultLike, vehicle: Vehicle | Mapping[str, Any] | None = None) -> Mapping[str, Any] | None:
     """The vehicle file's raw data (file units): ``vehicle`` (a :class:`~kcengine.Vehicle` or the parsed
-    dict) if given, else the file named in the result's metadata ``vehicle_file``, else the
-    ``resources/vehicle.json`` of the FMU named in ``fmu``; None when none of them can be read."""
+    dict) if given, else the file named in the result's metadata ``vehicle_file``, else (the run used
+    the FMU's built-in vehicle, or the metadata names none) the ``resources/vehicle.json`` of the FMU
+    named in ``fmu``; None when the one that applies cannot be read: a named vehicle file that is gone
+    never falls back to another car's data."""
     if vehicle is not None:
         return getattr(vehicle, "raw", vehicle)  # type: ignore[return-value]
     metadata = getattr(result, "metadata", {}) or {}
+    named = str(metadata.get("vehicle_file") or "")
     try:
-        path = Path(str(metadata.get("vehicle_file", "")))
-        if metadata.get("vehicle_file") and path.is_file():
-            return json.loads(path.read_text(encoding="utf-8"))
+        if named and not named.startswith("(FMU"):
+            path = Path(named)
+            return json.loads(path.read_text(encoding="utf-8")) if path.is_file() else None
         fmu = Path(str(metadata.get("fmu", "")))
         if metadata.get("fmu") and fmu.is_file():
             with zipfile.ZipFile(fmu) as archive:

@@ -419,6 +419,18 @@ class _Checker:
         self.values[key] = numbers
         self.si[key] = tuple(v * factor for v in numbers)
 
+    def friction_rates(self) -> None:
+        """A bushing friction level needs its stick rate (C: kc_add_bushing, the same words)."""
+        for key in self.schema:
+            for level, rate in (("friction_N", "friction_rate_N_per_mm"),
+                                ("rotational_friction_Nm", "rotational_friction_rate_Nm_per_deg")):
+                if not key.endswith("." + level) or not self.values.get(key):
+                    continue
+                prefix = key[: -len(level) - 1]
+                if not self.values.get(f"{prefix}.{rate}"):
+                    raise self.fail(f"{prefix}.{rate}", "a stick rate > 0", "0",
+                                    f"key '{prefix}.{rate}': expected a stick rate > 0 with '{key}' given")
+
     def read_curve(self, spec: SchemaKey, value: Any) -> None:
         """A force-deflection table (C: read_curve): pairs checked in file units, stored in SI."""
         key = spec.key
@@ -584,6 +596,7 @@ def load_vehicle(
     checker.members(data, "")
     checker.missing(data)
     checker.read(data)
+    checker.friction_rates()
     vehicle = Vehicle(
         name=checker.values.get("name", ""),
         source=checker.values.get("source", ""),

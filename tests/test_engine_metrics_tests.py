@@ -469,3 +469,30 @@ def test_the_load_case_reads_the_first_extreme_not_a_round_off_larger_later_one(
     assert peaks == {"FL": 150.0, "FR": 150.0, "RL": 150.0, "RR": 150.0}
     assert _load_case(peaks) == "in phase"
     assert _load_case(_first_extremes({"FL": wave, "FR": -wave, "RL": wave, "RR": -wave})) == "anti phase"
+
+
+def test_a_vehicle_file_that_is_gone_gives_nan_not_another_cars_data(tmp_path):
+    """The result names its vehicle file; when that file cannot be read the metrics that need vehicle
+    data are NaN: they never fall back to the FMU's built-in car."""
+    from tests.fmu_harness import FMU_PATH
+
+    result = _geometry_bounce()
+    result.metadata.update({"vehicle_file": str(tmp_path / "moved_away.json"), "fmu": str(FMU_PATH)})
+    frame = bounce_metrics(result)
+    assert math.isnan(value(frame, "ride frequency", "FL")) and math.isnan(value(frame, "anti-dive", "F"))
+    result.metadata["vehicle_file"] = "(FMU resources/vehicle.json)"  # the built-in car: read from the FMU
+    assert math.isfinite(value(bounce_metrics(result), "ride frequency", "FL"))
+
+
+def test_brake_balance_and_driveline_are_optional(tmp_path):
+    """Left out of the vehicle file, the FMU and load_vehicle take the file and the anti metrics are NaN."""
+    from kcengine import load_vehicle
+    from tests.fmu_harness import FmuRun, temp_vehicle
+
+    path = temp_vehicle(drop=["brakes", "driveline"])
+    vehicle = load_vehicle(path)
+    with FmuRun(vehicle_file=path) as run:
+        run.setup()
+    frame = bounce_metrics(_geometry_bounce(), vehicle=vehicle)
+    assert math.isnan(value(frame, "anti-dive", "F")) and math.isnan(value(frame, "anti-squat", "R"))
+    assert math.isfinite(value(frame, "ride frequency", "FL"))

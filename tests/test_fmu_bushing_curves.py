@@ -219,3 +219,30 @@ def test_kinematic_ignores_the_tables() -> None:
             run.step(**{"FL.hub_Fx": 2000.0})
             out.append(np.array([run.get(k) for k in SETUP_OUTPUTS]))
     np.testing.assert_array_equal(out[0], out[1])
+
+
+def test_a_radial_table_is_the_same_in_every_radial_direction(tmp_path: Path) -> None:
+    """A progressive radial table acts on the radial deflection's magnitude: the same force for the
+    same deflection at 0, 30, 45 and 70 degrees in the radial plane, pointing back along it, and equal
+    to the table's f(r) (f = 2000 N/mm r (1 + (r / 1 mm)^2), a cubic the monotone interpolant only
+    approximates between its points, so within 2 %)."""
+    gcc = shutil.which("gcc")
+    assert gcc, "gcc is needed"
+    out = tmp_path / "test_bushing_law"
+    src = REPO / "fmu" / "src"
+    sources = [REPO / "tests" / "c" / "test_bushing_law.c"] + [src / n for n in (
+        "bushing.c", "curve.c", "linalg.c", "element.c", "joint.c", "spring.c", "tyre.c", "steering.c", "body.c",
+        "system.c", "table_control.c")]
+    cmd = [gcc, *CFLAGS, f"-I{src}", f"-I{REPO / 'fmu' / 'build' / 'gen'}", *map(str, sources), "-o", str(out), "-lm"]
+    build = subprocess.run(cmd, capture_output=True, text=True, timeout=300, check=False)
+    assert build.returncode == 0, build.stderr
+    r_mm = 1.5
+    run = subprocess.run([str(out), str(r_mm), "0", "30", "45", "70"], capture_output=True, text=True,
+                         timeout=60, check=False, env={**SANITIZER_ENV})
+    assert run.returncode == 0 and not [m for m in SANITIZER_MARKERS if m in run.stdout + run.stderr], run.stderr
+    rows = np.array([[float(v) for v in line.split()] for line in run.stdout.splitlines()])
+    magnitude, direction = rows[:, 1], rows[:, 2]
+    np.testing.assert_allclose(magnitude, magnitude[0], rtol=1e-12)
+    np.testing.assert_allclose(direction, rows[:, 0], atol=1e-9)  # restoring: back along the deflection
+    expected = 2000.0 * r_mm * (1 + r_mm**2)
+    assert magnitude[0] == pytest.approx(expected, rel=0.02)

@@ -213,6 +213,13 @@ def test_bushing_friction_needs_its_stick_rate():
     with pytest.raises(FMICallException):
         FmuRun(vehicle_file=temp_vehicle(mod), log=log)
     assert any("key 'front.bushings.lca_rear.friction_rate_N_per_mm': expected a stick rate > 0" in m for m in log), log
+    # kcengine.load_vehicle refuses the same file with the same words.
+    from kcengine.errors import VehicleFileError
+    from kcengine.vehicle import load_vehicle
+
+    with pytest.raises(VehicleFileError, match=r"key 'front.bushings.lca_rear.friction_rate_N_per_mm': expected a "
+                                               r"stick rate > 0 with 'front.bushings.lca_rear.friction_N' given"):
+        load_vehicle(temp_vehicle(mod))
 
 
 def test_out_of_range_mode_is_refused_with_its_name():

@@ -122,3 +122,22 @@ def test_model_cycles_under_sanitizers(asan_build, tmp_path):
     assert res.returncode == 0, res.stdout + res.stderr[-3000:]
     assert "1000 passed, 0 failed" in res.stdout
     assert "AddressSanitizer" not in res.stderr and "runtime error" not in res.stderr
+
+
+def test_a_split_step_that_fails_part_way_leaves_the_model_as_it_was(tmp_path):
+    """The PI controller's sub-steps commit element history as they go; tests/c/test_substep_undo.c makes
+    a later sub-step fail and checks that every committed value, body pose and the predictor's step are
+    back (model_api.h: a failed step leaves the model unchanged), under AddressSanitizer and UBSan."""
+    exe = tmp_path / "test_substep_undo"
+    src = ROOT / "fmu" / "src"
+    sources = [str(p) for p in sorted(src.glob("*.c"))] + [str(p) for p in sorted(GEN.glob("*.c"))]
+    subprocess.run(["gcc", *SAN_FLAGS, f"-I{src}", f"-I{GEN}", f"-I{_c_code()}",
+                    str(ROOT / "tests" / "c" / "test_substep_undo.c"), *sources, "-lm", "-o", str(exe)], check=True)
+    with FmuRun() as run:  # the FMU's resources folder holds the example vehicle
+        resources = Path(run._dir) / "resources"
+        env = dict(os.environ, ASAN_OPTIONS="detect_leaks=1:halt_on_error=1", UBSAN_OPTIONS="print_stacktrace=1")
+        env.pop("LD_PRELOAD", None)
+        res = subprocess.run([str(exe), str(resources)], capture_output=True, text=True, env=env, timeout=600)
+    assert res.returncode == 0, res.stdout + res.stderr[-3000:]
+    assert "failed in sub-step" in res.stdout and "undo: ok" in res.stdout
+    assert "AddressSanitizer" not in res.stderr and "runtime error" not in res.stderr

@@ -136,3 +136,14 @@ def test_the_pi_controller_updates_at_its_own_period_whatever_the_sampling():
         return
     setup = fine[0, :2]
     assert np.abs(once[:, :2] - setup).max() > 3 * np.abs(fine[:, :2] - setup).max()
+
+
+def test_a_step_of_too_many_controller_periods_is_refused_with_the_parameter_named():
+    log: list[str] = []
+    inputs = _matrix_inputs(ROLL_MATRIX) | {"ctrl_kind": 0}
+    with FmuRun(inputs=inputs, parameters={"ctrl_period": 1e-4}, log=log) as run:
+        run.step(coord_system_set=True, table_z_mode=2, table_roll_mode=1, table_pitch_mode=2)
+        run.h = 20.0 - run.time  # 2e5 controller periods in one step
+        with pytest.raises(FMICallException):
+            run.step(table_roll=0.01)
+    assert any("more than 100000 table-controller periods (ctrl_period = 0.0001 s)" in m for m in log), log[-3:]

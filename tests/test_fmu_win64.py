@@ -94,4 +94,4 @@ def test_the_win64_binary_runs_under_wine_as_the_linux_one_runs(fmu_dir: Path, t
     a, b = a.reshape(-1, n), b.reshape(-1, n)
     scale = np.abs(a).max(axis=0)
     assert np.all(np.abs(a - b) <= 1e-8 * scale + 1e-12), np.abs(a - b).max(axis=0).max()
-    assert np.ptp(a[:, 0]) >= 0 and np.any(np.ptp(a, axis=0) > 0)  # the run moved the vehicle
+    assert np.count_nonzero(np.ptp(a, axis=0) > 0) > 50  # the run moved the vehicle: many variables changed

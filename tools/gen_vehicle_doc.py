@@ -29,8 +29,9 @@ FMU's C loader and `kcengine.load_vehicle` are generated from / read the same ta
 
 - Keys are nested JSON objects; the dotted paths below name them (`front.spring.rate_N_per_mm` is
   `{"front": {"spring": {"rate_N_per_mm": ...}}}`). Every key is required except the force-deflection
-  tables (type `curve`) and the bushing friction keys (left out: 0, no friction); an unknown key is an
-  error (with the nearest valid key suggested), so a typo never goes unnoticed.
+  tables (type `curve`) and the keys marked optional (their meaning says what leaving one out means;
+  the FMU reads a left-out number as 0); an unknown key is an error (with the nearest valid key
+  suggested), so a typo never goes unnoticed.
 - Coordinates: ISO 8855 design frame, x forward, y left, z up, origin on the ground plane (the rig's
   pads are at z = 0), vehicle at its design (loaded) position. Hardpoints are given for the **left**
   side (y > 0) and mirrored for the right.
@@ -59,8 +60,9 @@ A bushing axis is linear (its rate key) unless its `..._curve` key gives a table
 - The FMU interpolates with a monotone cubic (Fritsch-Butland slopes: smooth, no overshoot) and goes
   on past the last point along the end segment's rate. The rate key of that axis is then not used
   for the restoring force; the damping uses the table's local rate times `damping_time_s`.
-- A radial (or conical) table acts on each of the two radial (tilt) axes of the bushing's own frame,
-  as a per-axis bushing in Adams does. `kinematic = true` still makes the bushing an ideal joint.
+- A radial (or conical) table acts on the magnitude of the radial deflection (of the tilt), whatever
+  its direction: the force f(r) points back along the deflection, so the bushing stays axisymmetric.
+  `kinematic = true` still makes the bushing an ideal joint.
 
 ## Keys
 
@@ -84,7 +86,7 @@ def allowed(row: dict[str, str]) -> str:
         return "text"
     if row["type"] == "curve":
         return "optional; 2 to 32 [deflection, force] pairs"
-    optional = "optional (0 when left out); " if row["required"] == "no" else ""
+    optional = "optional; " if row["required"] == "no" else ""
     return optional + (f"[{lo}, {hi}]" if lo or hi else "any finite number")
 
 

@@ -85,14 +85,37 @@ void kc_bushing_deflection(const KcElement *e, const KcBody *bi, const KcBody *b
     *conical = sqrt(q[4] * q[4] + q[5] * q[5]);
 }
 
-/* Restoring force (or moment) of axis k at deflection x: the linear rate or the axis's table, the
- * damping term over the step, and the axis's friction. */
-static double axis_load(const KcElement *e, const KcCurve *curves, int k, double x, double damp)
+/* Restoring loads of the six axes at deflection q (translations, then rotations, in the bushing axes):
+ * the elastic law, the damping term over the step (the local rate times tau / step) and the friction.
+ * A table on the radial (tilt) pair acts on the magnitude r of the pair's deflection, energy the
+ * integral of f(r), so the force f(r) q_k / r points along the deflection whatever its direction: the
+ * bushing stays axisymmetric (applying the table to each axis alone would make a progressive bushing
+ * square, stiffer at 45 degrees). Axial and torsional axes, and linear rates, act on each axis alone. */
+static void axis_loads(const KcElement *e, const KcCurve *curves, const double q[6], double damp, double out[6])
 {
-    double rate = e->rate[k], f = rate * x;
-    if (e->curve[k] > 0) f = kc_curve_eval(&curves[e->curve[k] - 1], x, &rate);
-    f += damp * rate * (x - e->hist[k]);
-    return f + dahl(e->fric[k / 3], e->fric_rate[k / 3], x - e->hist[k], e->fric_n[k]);
+    double rate[6];
+    for (int k = 0; k < 6; k++) {
+        rate[k] = e->rate[k];
+        out[k] = rate[k] * q[k];
+    }
+    for (int k = 0; k < 6; k += 3) {
+        if (e->curve[k] > 0) out[k] = kc_curve_eval(&curves[e->curve[k] - 1], q[k], &rate[k]);
+        int a = k + 1, b = k + 2;
+        if (e->curve[a] > 0) {
+            const KcCurve *c = &curves[e->curve[a] - 1];
+            double r = sqrt(q[a] * q[a] + q[b] * q[b]), slope, secant;
+            double f = kc_curve_eval(c, r, &slope);
+            if (r > 1e-12) secant = f / r;
+            else (void)kc_curve_eval(c, 0.0, &secant); /* f(r) / r -> f'(0) */
+            out[a] = secant * q[a];
+            out[b] = secant * q[b];
+            rate[a] = rate[b] = slope;
+        }
+    }
+    for (int k = 0; k < 6; k++) {
+        out[k] += damp * rate[k] * (q[k] - e->hist[k]);
+        out[k] += dahl(e->fric[k / 3], e->fric_rate[k / 3], q[k] - e->hist[k], e->fric_n[k]);
+    }
 }
 
 void kc_bushing_eval(KcElement *e, const KcBody *bi, const KcBody *bj, const KcCurve *curves, double w[12],
@@ -101,12 +124,14 @@ void kc_bushing_eval(KcElement *e, const KcBody *bi, const KcBody *bj, const KcC
     double A[9], xj[3], d[3], fb[3], F[3], psi[3], tau[3], mt[3], m[3], sa, ca;
     double th = deflection(e, bi, bj, A, xj, d, psi, &sa, &ca);
     double damp = (e->tau > 0.0 && e->step > 0.0) ? e->tau / e->step : 0.0;
-    for (int k = 0; k < 3; k++) fb[k] = -axis_load(e, curves, k, d[k], damp);
+    double q[6] = {d[0], d[1], d[2], psi[0], psi[1], psi[2]}, load[6];
+    axis_loads(e, curves, q, damp, load);
+    for (int k = 0; k < 3; k++) fb[k] = -load[k];
     m3_mul_vec(F, A, fb); /* on j */
     kc_wrench_add(&w[6], bj->p, xj, F);
     v3_scale(F, F, -1.0);
     kc_wrench_add(&w[0], bi->p, xj, F); /* the axes turn with body i: its force acts at x_j */
-    for (int k = 0; k < 3; k++) tau[k] = axis_load(e, curves, 3 + k, psi[k], damp);
+    for (int k = 0; k < 3; k++) tau[k] = load[3 + k];
     inv_left_jacobian_t(psi, th, sa, ca, tau, mt);
     m3_mul_vec(m, A, mt);
     v3_axpy(&w[9], -1.0, m);

@@ -34,6 +34,8 @@ static void apply_inputs(KcModel *m)
     kc_rig_apply_table(&m->rig, &m->veh, &m->v);
 }
 
+#define KC_MAX_SUBSTEPS 100000
+
 /* Steps the communication step h is taken in: 1, or enough for the PI table controller to update at
  * least every ctrl_period when it controls a table DOF (a discrete controller's stability and lag depend
  * on its update period, which the physical rig's controller keeps whatever the data sampling). */
@@ -46,7 +48,7 @@ static int control_substeps(const KcModel *m, double h)
     double period = m->v.real[VR_CTRL_PERIOD];
     if (!pi || !(h > period * (1.0 + 1e-9))) return 1;
     double n = ceil(h / period * (1.0 - 1e-12));
-    return n > 100000.0 ? 100000 : (int)n;
+    return n > KC_MAX_SUBSTEPS ? -1 : (int)n;
 }
 
 /* Real inputs of sub-step i of n on straight lines from the last communication point to `target`. */
@@ -170,6 +172,17 @@ int kc_model_do_step(KcModel *m, double t_end, const KcLog *log)
 
     double h = t_end - m->time;
     int n = control_substeps(m, h);
+    if (n < 0) {
+        kc_log(log, KC_ERROR, "t = %.6g s: a communication step of %.6g s is more than %d table-controller periods "
+               "(ctrl_period = %.6g s): take shorter steps or a longer ctrl_period", t_end, h, KC_MAX_SUBSTEPS,
+               m->v.real[VR_CTRL_PERIOD]);
+        return KC_ERROR;
+    }
+    /* Sub-steps commit history as they go: a failure in a later one must undo the earlier ones. */
+    KcSysHistory history_store; /* about 11 kB of stack; filled only for a split step */
+    KcSysHistory *history = n > 1 ? &history_store : NULL;
+    double saved_last_step = m->last_step;
+    if (history) kc_sys_save_history(&m->veh.sys, history);
     double target[KC_N_REAL];
     memcpy(target, m->v.real, sizeof target);
     KcSolverOptions opt = solver_options(m);
@@ -191,6 +204,8 @@ int kc_model_do_step(KcModel *m, double t_end, const KcLog *log)
         if (rc != 0) {
             memcpy(m->v.real, target, sizeof target);
             kc_sys_restore(&m->veh.sys, &saved);
+            if (history) kc_sys_restore_history(&m->veh.sys, history);
+            m->last_step = saved_last_step;
             m->rig = saved_rig;
             (void)kc_sys_number_dofs(&m->veh.sys, m->veh.chassis, kc_rig_free_mask(&m->rig));
             kc_solver_invalidate(&m->solver);

@@ -198,6 +198,9 @@ int kc_check_left(KcBuildContext *c, const double p[3], const char *key)
     return -1;
 }
 
+/* The system's tables hold what the vehicle-file reader stores (a mirrored half table included). */
+typedef char kc_curve_holds_a_vehicle_table[(KC_CURVE_CAP >= 2 * KC_VEHICLE_CURVE_POINTS - 1) ? 1 : -1];
+
 static int has_curve(const KcVehicleCurve *curve)
 {
     return curve != NULL && curve->n > 0;
@@ -206,6 +209,8 @@ static int has_curve(const KcVehicleCurve *curve)
 int kc_is_compliant(const KcBuildContext *c, const KcBushingSpec *b)
 {
     if (c->kinematic) return 0;
+    /* Friction acts on the bushing's deflection: on an ideal joint (no rate, no table) it would vanish. */
+    if (b->friction[0] > 0.0 || b->friction[1] > 0.0) return 1;
     for (int k = 0; k < 4; k++)
         if (b->rate[k] > 0.0 || has_curve(b->curve[k])) return 1;
     return 0;
@@ -222,7 +227,7 @@ static int curve_ref(KcBuildContext *c, const KcVehicleCurve *curve)
     KcSystem *s = c->sys;
     for (int k = 0; k < s->ncurve; k++)
         if (c->curve_src[k] == curve) return k + 1;
-    if (s->ncurve >= KC_MAX_CURVES) {
+    if (s->ncurve >= KC_MAX_CURVES || curve->n < 2 || curve->n > KC_CURVE_CAP) {
         snprintf(c->err, c->errlen, "model too large: more than %d force-deflection tables", KC_MAX_CURVES);
         return -1;
     }
@@ -254,6 +259,13 @@ int kc_add_bushing(KcBuildContext *c, const char *name, int bi, int bj, const do
         if (has_curve(curve) && (e.curve[k] = curve_ref(c, curve)) < 0) return -1;
     }
     e.tau = b->damping_time;
+    int elastic = 0;
+    for (int k = 0; k < 4; k++) elastic |= b->rate[k] > 0.0 || has_curve(b->curve[k]);
+    if (!elastic && (b->friction[0] > 0.0 || b->friction[1] > 0.0)) {
+        snprintf(c->err, c->errlen, "key '%s.%s': friction needs a compliant bushing, but all its rates are 0 "
+                 "(an ideal joint): give its rates", b->key, b->friction[0] > 0.0 ? "friction_N" : "rotational_friction_Nm");
+        return -1;
+    }
     static const char *const what[2] = {"friction_N", "rotational_friction_Nm"};
     static const char *const rate_key[2] = {"friction_rate_N_per_mm", "rotational_friction_rate_Nm_per_deg"};
     for (int k = 0; k < 2; k++) {

@@ -257,6 +257,26 @@ void kc_sys_restore(KcSystem *s, const KcSysSnapshot *snap)
         for (int k = 0; k < s->el[e].rows; k++) s->el[e].lambda[k] = snap->lambda[n++];
 }
 
+void kc_sys_save_history(const KcSystem *s, KcSysHistory *h)
+{
+    for (int e = 0; e < s->nel; e++) {
+        memcpy(h->hist[e], s->el[e].hist, sizeof h->hist[e]);
+        memcpy(h->fric_n[e], s->el[e].fric_n, sizeof h->fric_n[e]);
+        h->slide_n[e] = s->el[e].slide_n;
+        h->force_n[e] = s->el[e].force_n;
+    }
+}
+
+void kc_sys_restore_history(KcSystem *s, const KcSysHistory *h)
+{
+    for (int e = 0; e < s->nel; e++) {
+        memcpy(s->el[e].hist, h->hist[e], sizeof h->hist[e]);
+        memcpy(s->el[e].fric_n, h->fric_n[e], sizeof h->fric_n[e]);
+        s->el[e].slide_n = h->slide_n[e];
+        s->el[e].force_n = h->force_n[e];
+    }
+}
+
 void kc_sys_commit(KcSystem *s)
 {
     /* Products of rotations drift from orthonormal by round-off; once per accepted step is enough. */

@@ -43,6 +43,17 @@ void kc_sys_commit(KcSystem *s);
 void kc_sys_set_step(KcSystem *s, double h);
 
 void kc_sys_snapshot(const KcSystem *s, KcSysSnapshot *snap);
+
+/* What kc_sys_commit changes: the elements' committed history (bushing deflections and friction,
+ * strut friction), for undoing a step taken in several committed sub-steps. */
+typedef struct KcSysHistory {
+    double hist[KC_MAX_ELEMENTS][6];
+    double fric_n[KC_MAX_ELEMENTS][6];
+    double slide_n[KC_MAX_ELEMENTS];
+    double force_n[KC_MAX_ELEMENTS];
+} KcSysHistory;
+void kc_sys_save_history(const KcSystem *s, KcSysHistory *h);
+void kc_sys_restore_history(KcSystem *s, const KcSysHistory *h);
 void kc_sys_restore(KcSystem *s, const KcSysSnapshot *snap);
 
 /* Adds a body / element; returns its index or -1 when the table is full. */

@@ -220,7 +220,8 @@ static void test_schema_table(T *t)
         const KcVehicleKey *k = &kc_vehicle_keys[i];
         size_t size = k->type == KC_VEHICLE_VEC3 ? 3 * sizeof(double)
                       : k->type == KC_VEHICLE_STRING ? KC_VEHICLE_STRING_CAPACITY
-                      : k->type == KC_VEHICLE_ENUM ? sizeof(int) : sizeof(double);
+                      : k->type == KC_VEHICLE_ENUM ? sizeof(int)
+                      : k->type == KC_VEHICLE_CURVE ? sizeof(KcVehicleCurve) : sizeof(double);
         ok = ok && k->offset + size <= sizeof(KcVehicleParams) && k->min <= k->max && k->to_si > 0.0;
         ok = ok && (k->type == KC_VEHICLE_ENUM) == (k->enum_values[0] != '\0');
     }
