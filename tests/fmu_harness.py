@@ -163,3 +163,16 @@ def temp_vehicle(modify: Mapping[str, object] | None = None, drop: Iterable[str]
     p = d / "vehicle.json"
     p.write_text(json.dumps(data, indent=1))
     return p
+
+
+def ideal_front() -> dict[str, float]:
+    """Vehicle-file changes that make every front connection ideal: the LCA and bar bushings, the top
+    mount, the rack mounts and the tie rods (for temp_vehicle)."""
+    mod = {"front.steering.tie_rod_rate_N_per_mm": 0.0, "front.bushings.top_mount_radial_N_per_mm": 0.0,
+           "front.bushings.top_mount_axial_N_per_mm": 0.0, "front.bushings.top_mount_conical_Nm_per_deg": 0.0,
+           "front.bushings.rack_mounts.radial_N_per_mm": 0.0, "front.bushings.rack_mounts.torsional_Nm_per_deg": 0.0,
+           "front.bushings.rack_mounts.conical_Nm_per_deg": 0.0}
+    for b in ("lca_front", "lca_rear", "arb"):
+        for r in ("radial_N_per_mm", "axial_N_per_mm", "torsional_Nm_per_deg", "conical_Nm_per_deg"):
+            mod[f"front.bushings.{b}.{r}"] = 0.0
+    return mod

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from tests.fmu_harness import VEHICLE, FmuRun, corner_names, temp_vehicle
+from tests.fmu_harness import VEHICLE, FmuRun, corner_names, ideal_front, temp_vehicle
 from tests.reference import macpherson
 
 LOADS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
@@ -69,15 +69,10 @@ def test_compliance_matrix_mirrors_left_to_right(front_compliance):
 
 def _stiff_linkage_vehicle(tie_rod_rate: float):
     """Every front connection ideal except the tie rods; no bar, no tyre moments."""
-    mod = {"front.steering.tie_rod_rate_N_per_mm": tie_rod_rate, "front.bushings.top_mount_radial_N_per_mm": 0.0,
-           "front.bushings.top_mount_axial_N_per_mm": 0.0, "front.bushings.top_mount_conical_Nm_per_deg": 0.0,
-           "front.steering.column_rate_Nm_per_deg": 0.0, "front.bushings.rack_mounts.radial_N_per_mm": 0.0,
-           "front.bushings.rack_mounts.torsional_Nm_per_deg": 0.0, "front.bushings.rack_mounts.conical_Nm_per_deg": 0.0,
-           "front.anti_roll_bar.torsional_rate_Nm_per_deg": 0.0, "front.tyre.lean_rate_Nm_per_deg": 0.0,
-           "front.tyre.yaw_rate_Nm_per_deg": 0.0}
-    for b in ("lca_front", "lca_rear", "arb"):
-        for r in ("radial_N_per_mm", "axial_N_per_mm", "torsional_Nm_per_deg", "conical_Nm_per_deg"):
-            mod[f"front.bushings.{b}.{r}"] = 0.0
+    mod = ideal_front() | {"front.steering.tie_rod_rate_N_per_mm": tie_rod_rate,
+                           "front.steering.column_rate_Nm_per_deg": 0.0,
+                           "front.anti_roll_bar.torsional_rate_Nm_per_deg": 0.0, "front.tyre.lean_rate_Nm_per_deg": 0.0,
+                           "front.tyre.yaw_rate_Nm_per_deg": 0.0}
     return temp_vehicle(mod)
 
 

@@ -20,19 +20,13 @@ import pytest
 from kcengine import VirtualKCTestRig
 from kcengine.metrics import bounce_metrics
 from kcengine.schedules import bounce_schedule
-from tests.fmu_harness import VEHICLE, FmuRun, temp_vehicle
+from tests.fmu_harness import VEHICLE, FmuRun, ideal_front, temp_vehicle
 from tests.reference import macpherson
 from tests.test_fmu_compliance import compliance_matrix
 
 V = json.loads(VEHICLE.read_text())
 DEG = math.pi / 180.0
-IDEAL_FRONT = {"front.steering.tie_rod_rate_N_per_mm": 0.0, "front.bushings.top_mount_radial_N_per_mm": 0.0,
-               "front.bushings.top_mount_axial_N_per_mm": 0.0, "front.bushings.top_mount_conical_Nm_per_deg": 0.0,
-               "front.bushings.rack_mounts.radial_N_per_mm": 0.0, "front.bushings.rack_mounts.torsional_Nm_per_deg": 0.0,
-               "front.bushings.rack_mounts.conical_Nm_per_deg": 0.0}
-for _b in ("lca_front", "lca_rear", "arb"):
-    for _r in ("radial_N_per_mm", "axial_N_per_mm", "torsional_Nm_per_deg", "conical_Nm_per_deg"):
-        IDEAL_FRONT[f"front.bushings.{_b}.{_r}"] = 0.0
+IDEAL_FRONT = ideal_front()
 K_AXIAL = 1500.0   # N/mm
 K_CONICAL = 40.0   # N.m/deg
 H = 1e-3           # m, central-difference half step of the reference kinematics
