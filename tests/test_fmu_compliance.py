@@ -229,3 +229,14 @@ def test_loads_still_sum_to_the_weight_in_the_compliant_vehicle():
         fz = sum(run.get(n) for n in corner_names("Fz"))
     mass = json.loads(VEHICLE.read_text())["mass"]["total_kg"]
     assert fz == pytest.approx(mass * 9.80665, rel=1e-6)
+
+
+def test_bushing_friction_on_an_ideal_joint_is_refused():
+    """All rates 0 make a bushing an ideal joint, where friction would silently vanish."""
+    mod = {f"front.bushings.lca_rear.{r}": 0.0 for r in ("radial_N_per_mm", "axial_N_per_mm", "torsional_Nm_per_deg",
+                                                         "conical_Nm_per_deg")}
+    mod |= {"front.bushings.lca_rear.friction_N": 50.0, "front.bushings.lca_rear.friction_rate_N_per_mm": 500.0}
+    log: list[str] = []
+    with pytest.raises(FMICallException):
+        FmuRun(vehicle_file=temp_vehicle(mod), log=log)
+    assert any("key 'front.bushings.lca_rear.friction_N': friction needs a compliant bushing" in m for m in log), log
