@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from kcengine import FmuError, KCResult, Schedule, Vehicle, VehicleFileError, VirtualKCTestRig, load_vehicle
+from kcengine import FmuError, KCResult, Schedule, Vehicle, VehicleFileError, load_vehicle
 from kcengine.cli import main
 from kcengine.schedules import bounce_schedule
 from tests.conftest import require_built
@@ -28,11 +28,6 @@ EXAMPLE = REPO / "vehicles" / "compact_car.json"
 def real_fmu():
     return require_built(REAL_FMU, ".venv/bin/python fmu/build.py")
 
-
-@pytest.fixture(scope="module")
-def rig(real_fmu):
-    with VirtualKCTestRig(real_fmu) as rig:
-        yield rig
 
 
 def test_demo_runs_and_writes_results(real_fmu, tmp_path, capsys):

@@ -73,7 +73,7 @@ void kc_bushing_deflection(const KcElement *e, const KcBody *bi, const KcBody *b
                            double *torsion, double *conical)
 {
     double A[9], q[6];
-    if (e->tau > 0.0 || e->fric[0] > 0.0 || e->fric[1] > 0.0) {
+    if (kc_bushing_keeps_history(e)) {
         m3_mul(A, bi->R, e->frame_i);
         for (int k = 0; k < 6; k++) q[k] = e->hist[k];
     } else {

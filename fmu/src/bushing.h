@@ -19,6 +19,11 @@ void kc_bushing_eval(KcElement *e, const KcBody *bi, const KcBody *bj, const KcC
  * adds a Dahl force of its deflection from the last accepted step (the strut friction's law below), so
  * loops show rate-independent hysteresis. kc_bushing_commit stores deflections and friction forces. */
 void kc_bushing_commit(KcElement *e, const KcBody *bi, const KcBody *bj);
+/* Whether the bushing keeps a committed state (damping or friction), i.e. kc_bushing_commit runs. */
+static inline int kc_bushing_keeps_history(const KcElement *e)
+{
+    return e->tau > 0.0 || e->fric[0] > 0.0 || e->fric[1] > 0.0;
+}
 /* Deflection for the outputs: translation of j's point from i's (world axes, m), torsion about the
  * bushing axis and the magnitude of the tilt (rad). From the committed state when the bushing keeps one
  * (damping or friction: kc_bushing_commit ran at this state), else computed now. */

@@ -75,7 +75,7 @@ void kc_element_commit(KcElement *e, const KcSystem *s)
 {
     const KcBody *bodies = s->body;
     if (e->kind == KC_EL_FRICTION) kc_friction_commit(e, &bodies[e->bi], &bodies[e->bj]);
-    if (e->kind == KC_EL_BUSHING && (e->tau > 0.0 || e->fric[0] > 0.0 || e->fric[1] > 0.0))
+    if (e->kind == KC_EL_BUSHING && kc_bushing_keeps_history(e))
         kc_bushing_commit(e, &bodies[e->bi], &bodies[e->bj]);
 }
 

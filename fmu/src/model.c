@@ -43,8 +43,7 @@ static int control_substeps(const KcModel *m, double h)
 {
     static const int mode_vr[3] = {VR_TABLE_Z_MODE, VR_TABLE_ROLL_MODE, VR_TABLE_PITCH_MODE};
     int pi = 0;
-    for (int k = 0; k < 3; k++) pi |= m->v.integer[mode_vr[k]] == KC_TABLE_CONTROLLED;
-    pi &= m->v.integer[VR_CTRL_KIND] == KC_CTRL_PI;
+    for (int k = 0; k < 3; k++) pi |= kc_table_dof_pi(m->v.integer[mode_vr[k]], m->v.integer[VR_CTRL_KIND]);
     double period = m->v.real[VR_CTRL_PERIOD];
     if (!pi || !(h > period * (1.0 + 1e-9))) return 1;
     double n = ceil(h / period * (1.0 - 1e-12));
@@ -183,8 +182,8 @@ int kc_model_do_step(KcModel *m, double t_end, const KcLog *log)
     KcSysHistory *history = n > 1 ? &history_store : NULL;
     double saved_last_step = m->last_step;
     if (history) kc_sys_save_history(&m->veh.sys, history);
-    double target[KC_N_REAL];
-    memcpy(target, m->v.real, sizeof target);
+    double target[KC_N_REAL]; /* a split step's end inputs, while the sub-steps blend towards them */
+    if (n > 1) memcpy(target, m->v.real, sizeof target);
     KcSolverOptions opt = solver_options(m);
     for (int i = 1; i <= n; i++) {
         double hs = h / n;
@@ -202,7 +201,7 @@ int kc_model_do_step(KcModel *m, double t_end, const KcLog *log)
         char err[512];
         int rc = kc_solve(&m->veh.sys, &m->solver, &opt, &saved, err, sizeof err);
         if (rc != 0) {
-            memcpy(m->v.real, target, sizeof target);
+            if (n > 1) memcpy(m->v.real, target, sizeof target);
             kc_sys_restore(&m->veh.sys, &saved);
             if (history) kc_sys_restore_history(&m->veh.sys, history);
             m->last_step = saved_last_step;
@@ -216,7 +215,7 @@ int kc_model_do_step(KcModel *m, double t_end, const KcLog *log)
         m->last_step = hs;
         event = 0;
     }
-    memcpy(m->v.real, target, sizeof target);
+    if (n > 1) memcpy(m->v.real, target, sizeof target);
     write_outputs(m);
     memcpy(m->prev_real, m->v.real, sizeof m->prev_real);
     m->time = t_end;

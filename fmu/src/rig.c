@@ -27,7 +27,7 @@ void kc_rig_apply_table(const KcRig *rig, KcVehicleModel *vm, const KcValues *v)
     KcBody *t = &vm->sys.body[vm->chassis];
     for (int k = 0; k < 3; k++) {
         if (rig->mode[k] == KC_TABLE_POSITION) t->q[k] = rig->q_ref[k] + v->real[table_input_vr[k]];
-        else if (rig->mode[k] == KC_TABLE_CONTROLLED && rig->ctrl_kind == KC_CTRL_PI) t->q[k] = rig->q_cmd[k];
+        else if (kc_table_dof_pi(rig->mode[k], rig->ctrl_kind)) t->q[k] = rig->q_cmd[k];
     }
     kc_body_table_pose(t);
 }
@@ -40,8 +40,8 @@ int kc_rig_read_inputs(KcRig *rig, KcVehicleModel *vm, const KcValues *v)
     KcControl *ctrl = &vm->sys.ctrl;
     for (int k = 0; k < 3; k++) {
         ctrl->ideal[k] = rig->mode[k] == KC_TABLE_CONTROLLED && rig->ctrl_kind == KC_CTRL_IDEAL;
-        int now_pi = rig->mode[k] == KC_TABLE_CONTROLLED && rig->ctrl_kind == KC_CTRL_PI;
-        int was_pi = old_mode[k] == KC_TABLE_CONTROLLED && old_kind == KC_CTRL_PI;
+        int now_pi = kc_table_dof_pi(rig->mode[k], rig->ctrl_kind);
+        int was_pi = kc_table_dof_pi(old_mode[k], old_kind);
         if (now_pi && !was_pi) {
             /* Bumpless start: the command begins where the table is, the error history now. */
             double e[3];
@@ -104,12 +104,12 @@ void kc_rig_pi_update(KcRig *rig, KcVehicleModel *vm, const KcValues *v, double 
 {
     double e[3];
     int any = 0;
-    for (int k = 0; k < 3; k++) any |= rig->mode[k] == KC_TABLE_CONTROLLED && rig->ctrl_kind == KC_CTRL_PI;
+    for (int k = 0; k < 3; k++) any |= kc_table_dof_pi(rig->mode[k], rig->ctrl_kind);
     if (!any) return;
     kc_control_dof_errors(&vm->sys.ctrl, &vm->sys, e);
     double kp = v->real[VR_CTRL_KP], ki = v->real[VR_CTRL_KI];
     for (int k = 0; k < 3; k++) {
-        if (!(rig->mode[k] == KC_TABLE_CONTROLLED && rig->ctrl_kind == KC_CTRL_PI)) continue;
+        if (!kc_table_dof_pi(rig->mode[k], rig->ctrl_kind)) continue;
         /* Velocity form: the command moves by the change of the P part plus the I part's increment. */
         rig->q_cmd[k] += (kp * (e[k] - rig->e_prev[k]) + ki * h * e[k]) / rig->lever[k];
         rig->e_prev[k] = e[k];

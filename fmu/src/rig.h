@@ -8,6 +8,12 @@
 enum { KC_TABLE_RELEASED = 0, KC_TABLE_POSITION = 1, KC_TABLE_CONTROLLED = 2 };
 enum { KC_CTRL_PI = 0, KC_CTRL_IDEAL = 1 };
 
+/* A table DOF in this mode, with this controller kind, is run by the PI controller. */
+static inline int kc_table_dof_pi(int mode, int ctrl_kind)
+{
+    return mode == KC_TABLE_CONTROLLED && ctrl_kind == KC_CTRL_PI;
+}
+
 typedef struct KcRig {
     int mode[3];              /* table bounce, roll, pitch: KC_TABLE_* */
     int ctrl_kind;            /* KC_CTRL_PI or KC_CTRL_IDEAL for controlled DOFs */
