@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from kcengine import VirtualKCTestRig, native  # noqa: E402
-from kcengine.schedules import bounce_schedule  # noqa: E402
+from kcengine.plan.standard import bounce_schedule  # noqa: E402
 
 FULL = ROOT / "fmu" / "build" / "VirtualKCRig.fmu"
 EMPTY = ROOT / "fmu" / "build" / "VirtualKCRigEmpty.fmu"

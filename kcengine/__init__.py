@@ -4,8 +4,8 @@ Runs K&C test schedules on the VirtualKCRig FMU (FMI 2.0 co-simulation) and retu
 numbered channels in engineering units::
 
     from kcengine import VirtualKCTestRig
-    from kcengine.schedules import bounce_schedule
-    from kcengine.metrics import bounce_metrics
+    from kcengine.plan.standard import bounce_schedule
+    from kcengine.analysis.metrics import bounce_metrics
 
     with VirtualKCTestRig() as rig:
         result = rig.run(bounce_schedule())
@@ -18,10 +18,10 @@ import logging as _logging
 
 from .channels import CHANNELS, Channel, channel_table
 from .errors import ChannelError, FmuError, KcrigError, ScheduleError, VehicleFileError
-from .result import KCResult
-from .rig import VirtualKCTestRig
-from .schedule import Schedule, Segment
-from .testspec import CreateKCTest, KCTest, TestSpecError, list_tests, run_sequence, run_test
+from .plan.schedule import Schedule, Segment
+from .results.result import KCResult
+from .run.rig import VirtualKCTestRig
+from .spec.testspec import CreateKCTest, KCTest, TestSpecError, list_tests, run_sequence, run_test
 from .vehicle import Vehicle, load_vehicle
 
 _logging.getLogger(__name__).addHandler(_logging.NullHandler())  # the application decides what is shown

@@ -8,7 +8,7 @@ per corner, roll stiffness per axle) and writes the results as CSV into DIR (def
 ``kcrig channels`` prints the channel table.
 
 ``kcrig compliance [--axle F|R] [--at "wheel centre"|"contact patch"] [--out FILE]`` prints an axle's
-compliance matrix at set-up (:mod:`kcengine.compliance`) and its in-phase / anti-phase combinations.
+compliance matrix at set-up (:mod:`kcengine.analysis.compliance`) and its in-phase / anti-phase combinations.
 
 ``kcrig run WORKBOOK --tests ...`` shows a progress line on stderr while it runs (the test, ``[k/n]``,
 and the simulated time within it), when stderr is a terminal; ``--quiet`` turns it off, ``--progress``
@@ -31,12 +31,12 @@ from pathlib import Path
 
 import pandas as pd
 
+from .analysis.metrics import bounce_metrics, roll_metrics
 from .channels import CHANNELS
 from .errors import KcrigError
-from .metrics import bounce_metrics, roll_metrics
+from .plan.standard import bounce_schedule, roll_schedule, setup_schedule
 from .progress import ProgressLine, wants_progress
-from .rig import VirtualKCTestRig
-from .schedules import bounce_schedule, roll_schedule, setup_schedule
+from .run.rig import VirtualKCTestRig
 
 __all__ = ["main", "run_demo", "summary_table"]
 
@@ -90,7 +90,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
-    from .testspec import list_tests
+    from .spec.testspec import list_tests
 
     for number, name in list_tests(args.workbook).items():
         print(f"{number:>6}  {name}")
@@ -108,8 +108,8 @@ def _run_progress(args: argparse.Namespace) -> ProgressLine:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from . import resultfiles
-    from .testspec import CreateKCTest
+    from .results import files as resultfiles
+    from .spec.testspec import CreateKCTest
 
     tests = [CreateKCTest(no, workbook=args.workbook) for no in args.tests]  # all validated before any run
     out = Path(args.out)
@@ -131,8 +131,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_metrics(args: argparse.Namespace) -> int:
-    from . import resultfiles
-    from .metrics import suite_metrics
+    from .analysis.metrics import suite_metrics
+    from .results import files as resultfiles
 
     results = {}
     for path in args.results:
@@ -160,7 +160,7 @@ def _cmd_metrics(args: argparse.Namespace) -> int:
 
 
 def _cmd_compliance(args: argparse.Namespace) -> int:
-    from .compliance import compliance_matrix
+    from .analysis.compliance import compliance_matrix
 
     with VirtualKCTestRig(args.fmu, vehicle=args.vehicle) as rig:
         cm = compliance_matrix(rig, args.axle, at=args.at)

@@ -611,8 +611,8 @@ def load_vehicle(
 
 
 def _check_assembly(vehicle: Vehicle, fmu_path: str | os.PathLike[str] | None) -> None:
-    from .rig import VirtualKCTestRig
-    from .schedule import Schedule
+    from .plan.schedule import Schedule
+    from .run.rig import VirtualKCTestRig
 
     try:
         with VirtualKCTestRig(fmu_path, vehicle=vehicle) as rig:

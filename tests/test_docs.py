@@ -16,7 +16,7 @@ def test_vehicle_file_reference_is_up_to_date():
 
 
 def test_metrics_page_names_every_registered_metric():
-    from kcengine.metrics import LOAD_CASES, METRICS
+    from kcengine.analysis.metrics import LOAD_CASES, METRICS
 
     text = (ROOT / "docs" / "metrics.md").read_text(encoding="utf-8")
     suffixes = tuple(f" ({case})" for case in LOAD_CASES)

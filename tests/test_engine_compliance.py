@@ -1,4 +1,4 @@
-"""kcengine.compliance: the axle compliance matrix through the engine, against Maxwell-Betti, the
+"""kcengine.analysis.compliance: the axle compliance matrix through the engine, against Maxwell-Betti, the
 left-right mirror, and the compliance metrics of the workbook's tests (lateral-force steer of 1.1 and
 1.2 and aligning-torque steer of 3.1, which sweep large loads over a loop and fit the gradient: the
 matrix takes small steps at set-up, an independent way to the same tangent)."""
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from kcengine import CreateKCTest, VirtualKCTestRig
-from kcengine.compliance import compliance_matrix
+from kcengine.analysis.compliance import compliance_matrix
 from kcengine.errors import KcrigError
 from tests.conftest import require_built
 from tests.fmu_harness import FMU_PATH

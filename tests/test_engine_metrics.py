@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from kcengine import KCResult
-from kcengine.metrics import METRICS, bounce_metrics, linear_gradient, roll_metrics
+from kcengine.analysis.metrics import METRICS, bounce_metrics, linear_gradient, roll_metrics
 
 
 def triangle(n_quarter=250, amplitude=1.0):

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from kcengine import CreateKCTest, VirtualKCTestRig
-from kcengine.metrics import bounce_metrics, roll_metrics
-from kcengine.schedules import bounce_schedule, roll_schedule
+from kcengine.analysis.metrics import bounce_metrics, roll_metrics
+from kcengine.plan.standard import bounce_schedule, roll_schedule
 from tests.fmu_harness import VEHICLE, temp_vehicle
 from tests.reference import macpherson
 from tests.test_fmu_statics import _front_rates, _rear_rates, _series, _spring_wheel_rate
@@ -309,8 +309,8 @@ def test_opposite_wheel_rate_adds_the_bar_twice_what_single_wheel_travel_does():
     travel, in opposite wheel travel (8.3) with both, so by superposition
     opposite - single (bar on) = single (bar on) - single (bar off), and without the bar both tests give
     the same rate (nothing else couples the front wheels)."""
-    from kcengine.metrics import single_wheel_metrics
-    from kcengine.testspec import run_test
+    from kcengine.analysis.metrics import single_wheel_metrics
+    from kcengine.spec.testspec import run_test
 
     rates = {}
     with VirtualKCTestRig(parameters={"kinematic": True}) as rig:

@@ -8,8 +8,7 @@ import pandas as pd
 import pytest
 
 from kcengine import KCResult
-from kcengine.cli import main
-from kcengine.metrics import (
+from kcengine.analysis.metrics import (
     METRICS,
     aligning_torque_metrics,
     bounce_metrics,
@@ -21,6 +20,7 @@ from kcengine.metrics import (
     steering_metrics,
     suite_metrics,
 )
+from kcengine.cli import main
 
 CORNERS = ("FL", "FR", "RL", "RR")
 N_QUARTER = 250
@@ -460,7 +460,7 @@ def test_cli_metrics_takes_several_files_into_one_table(tmp_path, capsys):
 
 def test_the_load_case_reads_the_first_extreme_not_a_round_off_larger_later_one():
     """Both wheels +A then -A, the right wheel's -A larger by round-off: still in phase (3.1)."""
-    from kcengine.metrics import _first_extremes, _load_case
+    from kcengine.analysis.metrics import _first_extremes, _load_case
 
     wave = np.concatenate([np.linspace(0, 150, 50), np.linspace(150, -150, 100), np.linspace(-150, 0, 50)])
     right = wave.copy()

@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 
 from kcengine import FmuError, Schedule, VirtualKCTestRig, native
-from kcengine.schedules import bounce_schedule
+from kcengine.plan.standard import bounce_schedule
 from tests.conftest import require_built
 
 REPO = Path(__file__).resolve().parents[1]
@@ -217,7 +217,7 @@ def test_chunks_of_steps_give_the_same_results(empty_rig, loop_calls, monkeypatc
     and 30 start chunks of 5 and set the changes of samples 21 and 31)."""
     schedule = event_schedule(empty_rig.catalog)
     whole = empty_rig.run(schedule, record_inputs=True)
-    monkeypatch.setattr("kcengine.rig._NATIVE_CHUNK", 5)
+    monkeypatch.setattr("kcengine.run.rig._NATIVE_CHUNK", 5)
     chunked = empty_rig.run(schedule, record_inputs=True)
     assert loop_calls == [0, *range(0, schedule.n_steps, 5)]
     assert_identical(chunked, whole)

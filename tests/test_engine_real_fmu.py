@@ -16,7 +16,7 @@ import pytest
 
 from kcengine import FmuError, KCResult, Schedule, Vehicle, VehicleFileError, load_vehicle
 from kcengine.cli import main
-from kcengine.schedules import bounce_schedule
+from kcengine.plan.standard import bounce_schedule
 from tests.conftest import require_built
 
 REPO = Path(__file__).resolve().parents[1]

@@ -15,10 +15,11 @@ import numpy as np
 import pytest
 import scipy.io
 
-from kcengine import CHANNELS, FmuError, KCResult, KcrigError, VirtualKCTestRig, resultfiles
-from kcengine.metrics import bounce_metrics
-from kcengine.resultfiles import ResultFileError
-from kcengine.schedules import bounce_schedule
+from kcengine import CHANNELS, FmuError, KCResult, KcrigError, VirtualKCTestRig
+from kcengine.analysis.metrics import bounce_metrics
+from kcengine.plan.standard import bounce_schedule
+from kcengine.results import files as resultfiles
+from kcengine.results.files import ResultFileError
 from kcengine.variables import default_fmu_path
 
 FORMATS = {

@@ -15,7 +15,7 @@ from fmpy.fmi1 import FMICallException
 
 from kcengine import CHANNELS, FmuError, KcrigError, Schedule, ScheduleError, VirtualKCTestRig, load_vehicle
 from kcengine.fmi_io import fmi_call
-from kcengine.schedules import bounce_schedule, setup_schedule
+from kcengine.plan.standard import bounce_schedule, setup_schedule
 from tests.conftest import require_built
 
 REPO = Path(__file__).resolve().parents[1]
@@ -148,7 +148,7 @@ def test_parameters_are_checked_and_set(fmu_path):
 
 
 def test_schedule_checked_against_the_rigs_fmu(rig, monkeypatch):
-    monkeypatch.setattr("kcengine.schedule.default_catalog", lambda: None)
+    monkeypatch.setattr("kcengine.plan.schedule.default_catalog", lambda: None)
     schedule = Schedule(stop_time=0.1, sample_rate=10.0, inputs={"table_zz": ([0], [0])})
     with pytest.raises(ScheduleError, match="table_zz"):
         rig.run(schedule)

@@ -12,8 +12,8 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from kcengine import resultfiles
-from kcengine.testspec import COLUMNS, CreateKCTest, KCTest, TestSpecError, run_test, sequence_schedule
+from kcengine.results import files as resultfiles
+from kcengine.spec.testspec import COLUMNS, CreateKCTest, KCTest, TestSpecError, run_test, sequence_schedule
 
 
 def _bounce(samples_per_loop: int = 64, cycle_time: float = 4.0, cycles: int = 2) -> KCTest:

@@ -1,4 +1,4 @@
-"""kcengine.Schedule and kcengine.schedules: validation, time grid, segments, events."""
+"""kcengine.Schedule and kcengine.plan.standard: validation, time grid, segments, events."""
 
 import math
 from pathlib import Path
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from kcengine import Schedule, ScheduleError, Segment
-from kcengine.schedules import (
+from kcengine.plan.standard import (
     TABLE_MODES,
     bounce_schedule,
     roll_schedule,
@@ -65,7 +65,7 @@ def test_unknown_input_suggests_the_nearest_name():
 
 
 def test_without_a_catalog_only_structure_is_checked(monkeypatch):
-    monkeypatch.setattr("kcengine.schedule.default_catalog", lambda: None)
+    monkeypatch.setattr("kcengine.plan.schedule.default_catalog", lambda: None)
     schedule = Schedule(stop_time=1.0, sample_rate=10.0, inputs={"anything": ([0, 1], [5, 5])})
     assert "anything" in schedule.inputs
     with pytest.raises(ScheduleError):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from kcengine import CreateKCTest, VirtualKCTestRig
-from kcengine.schedules import bounce_schedule, roll_schedule
+from kcengine.plan.standard import bounce_schedule, roll_schedule
 
 
 def test_second_run_reuses_the_setup_and_gives_identical_results():

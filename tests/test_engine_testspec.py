@@ -1,4 +1,4 @@
-"""kcengine.testspec and tools/build_workbook.py: the test-spec workbook, KCTest, schedules, errors.
+"""kcengine.spec.testspec and tools/build_workbook.py: the test-spec workbook, KCTest, schedules, errors.
 
 Real .xlsx files throughout (written with openpyxl and read back); a few standard tests run on the
 real FMU and are checked for physically sensible results.
@@ -20,9 +20,9 @@ import pytest
 from openpyxl import load_workbook
 from openpyxl.utils import get_column_letter
 
-from kcengine import testspec as ts
 from kcengine.errors import FmuError, KcrigError
-from kcengine.testspec import CreateKCTest, KCTest, SetupValues, TestSpecError, run_test
+from kcengine.spec import testspec as ts
+from kcengine.spec.testspec import CreateKCTest, KCTest, SetupValues, TestSpecError, run_test
 
 ROOT = Path(__file__).resolve().parents[1]
 WORKBOOK = ROOT / "workbooks" / "KC_TestSpec.xlsx"

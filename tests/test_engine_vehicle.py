@@ -150,7 +150,7 @@ def test_check_assembly_plumbing_with_the_empty_fmu():
 
 def test_check_assembly_turns_an_fmu_error_into_a_vehicle_file_error(monkeypatch):
     from kcengine import FmuError
-    from kcengine.rig import VirtualKCTestRig
+    from kcengine.run.rig import VirtualKCTestRig
 
     def failing_run(self, schedule, record_inputs=False):
         raise FmuError(

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from kcengine.testspec import CORNERS, CreateKCTest, KCTest, TestSpecError, run_test
+from kcengine.spec.testspec import CORNERS, CreateKCTest, KCTest, TestSpecError, run_test
 
 TOLERANCE_MM = {1: 1e-3, 0: 0.1}
 """Reached minus commanded wheel travel (mm) by controller: the ideal one (the default) solves it with

@@ -18,8 +18,8 @@ import numpy as np
 import pytest
 
 from kcengine import VirtualKCTestRig
-from kcengine.metrics import bounce_metrics
-from kcengine.schedules import bounce_schedule
+from kcengine.analysis.metrics import bounce_metrics
+from kcengine.plan.standard import bounce_schedule
 from tests.fmu_harness import VEHICLE, FmuRun, ideal_front, temp_vehicle
 from tests.reference import macpherson
 from tests.test_fmu_compliance import compliance_matrix

@@ -4,7 +4,7 @@
 Sources: columns.csv (the columns of the Tests sheet: header, unit, type, allowed values, range,
 default, meaning), amplitude_codes.csv (how amplitudes are read) and tests.csv (the standard test
 library, one row per test; a column left out or a blank cell takes its default). Every test row is
-validated with kcengine.testspec before anything is written.
+validated with kcengine.spec.testspec before anything is written.
 
 Sheets: "Tests" (one row per test, every column filled in, units in the header beside each value,
 data validation on the cells: lists for modes, switches and choices, ranges for numbers), "Columns"
@@ -35,7 +35,7 @@ from openpyxl.styles import Alignment, Font, PatternFill  # noqa: E402
 from openpyxl.utils import get_column_letter  # noqa: E402
 from openpyxl.worksheet.datavalidation import DataValidation  # noqa: E402
 
-from kcengine import testspec as ts  # noqa: E402
+from kcengine.spec import testspec as ts  # noqa: E402
 
 WORKBOOK = ROOT / "workbooks" / "KC_TestSpec.xlsx"
 SPARE_ROWS = 100
@@ -186,7 +186,7 @@ def make_workbook(tests: list[ts.KCTest]) -> Workbook:
         "Reference static_load: the static tyre vertical load of each corner measured at set-up (N), corner by "
         "corner. front_track / rear_track: 1 / wheel-centre y distance left - right at set-up (m). wheelbase: "
         "1 / (mean front - mean rear wheel-centre x at set-up) (m).",
-        "Codes with a reference are resolved when the test runs, from its own set-up (kcengine.testspec.run_test).",
+        "Codes with a reference are resolved when the test runs, from its own set-up (kcengine.run_test).",
         "The quantity of the code must match the excitation: length (table_z, pad_x, pad_y, wheel_travel), angle (table_roll, "
         "table_pitch, pad_yaw, handwheel_angle), force (pad_Fx, pad_Fy, hub_Fx, hub_Fy, hub_Fz), moment (pad_Mz, "
         "hub_Mx, hub_My, hub_Mz, handwheel_torque).",

@@ -32,8 +32,8 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from .errors import ScheduleError
-from .variables import VariableCatalog, default_catalog
+from ..errors import ScheduleError
+from ..variables import VariableCatalog, default_catalog
 
 __all__ = ["Schedule", "Segment", "Target"]
 

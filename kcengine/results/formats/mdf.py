@@ -25,7 +25,7 @@ from xml.etree import ElementTree as ET
 
 import numpy as np
 
-from .resultfiles import (
+from ..files import (
     FORMAT_NAME,
     FORMAT_VERSION,
     ResultFileError,
@@ -40,7 +40,7 @@ from .resultfiles import (
 )
 
 if TYPE_CHECKING:
-    from .result import KCResult
+    from ..result import KCResult
 
 __all__ = ["CHANNEL_GROUP", "INPUT_GROUP", "read_mdf", "write_mdf"]
 
@@ -160,7 +160,7 @@ def read_mdf(path: str | os.PathLike[str], cls: type[KCResult] | None = None) ->
     from asammdf import MDF
 
     if cls is None:
-        from .result import KCResult as cls
+        from ..result import KCResult as cls
     path = Path(path)
     check_readable(path)
     try:

@@ -42,7 +42,7 @@ from xml.etree import ElementTree as ET
 
 import numpy as np
 
-from .resultfiles import (
+from ..files import (
     FORMAT_NAME,
     FORMAT_VERSION,
     ResultFileError,
@@ -57,7 +57,7 @@ from .resultfiles import (
 )
 
 if TYPE_CHECKING:
-    from .result import KCResult
+    from ..result import KCResult
 
 __all__ = ["ROOT_TAG", "read_xml", "write_xml"]
 
@@ -238,7 +238,7 @@ def _metadata_from_header(header: ET.Element | None) -> dict[str, Any]:
 def read_xml(path: str | os.PathLike[str], cls: type[KCResult] | None = None) -> KCResult:
     """Read a kcrig XML result file (written by :func:`write_xml` or to the documented schema)."""
     if cls is None:
-        from .result import KCResult as cls
+        from ..result import KCResult as cls
     path = Path(path)
     check_readable(path)
     try:

@@ -8,7 +8,7 @@ amplitude codes on ``Amplitude codes``. This is the one module that knows that l
 ::
 
     from kcengine import VirtualKCTestRig
-    from kcengine.testspec import CreateKCTest, run_test
+    from kcengine.spec.testspec import CreateKCTest, run_test
 
     test = CreateKCTest("1.1")                  # lateral compliance, in phase
     test.cycles = 2                             # a KCTest can be changed; it is validated before a run
@@ -22,7 +22,7 @@ set-up alone first (:meth:`KCTest.setup_schedule`), reads the static loads and w
 builds the whole schedule (:meth:`KCTest.to_schedule`) and runs it; that run starts with the very same
 set-up, since every run starts from reset.
 
-The schedule of a test: the standard set-up (:func:`kcengine.schedules.setup_segments`, phase
+The schedule of a test: the standard set-up (:func:`kcengine.plan.standard.setup_segments`, phase
 ``setup``) with the test's switches, tyre mode and control matrix in force from the start; then the
 phase ``hold`` (``hold_time``) with the test's table, pad, controller and steering modes switched on
 and no excitation; then the excitation's cycles in the phase named by the row (``bounce``, ``roll``,
@@ -48,14 +48,14 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
-from .errors import KcrigError, ScheduleError
-from .schedule import Schedule, Segment, Target
-from .schedules import setup_segments
-from .variables import VariableCatalog, default_catalog
+from ..errors import KcrigError, ScheduleError
+from ..plan.schedule import Schedule, Segment, Target
+from ..plan.standard import setup_segments
+from ..variables import VariableCatalog, default_catalog
 
 if TYPE_CHECKING:
-    from .result import KCResult
-    from .rig import VirtualKCTestRig
+    from ..results.result import KCResult
+    from ..run.rig import VirtualKCTestRig
 
 __all__ = [
     "AMPLITUDE_CODES",
@@ -96,7 +96,7 @@ FIRST_ROW = 2
 def _workbooks_dir() -> Path:
     """The folder of the workbook and its sources: ``kcengine/workbooks`` when kcrig is installed
     (pyproject maps the checkout's ``workbooks/`` there), else ``workbooks/`` of the checkout."""
-    here = Path(__file__).resolve().parent
+    here = Path(__file__).resolve().parents[1]  # kcengine/
     installed = here / "workbooks"
     return installed if installed.is_dir() else here.parent / "workbooks"
 
@@ -1540,7 +1540,7 @@ def _check_fields_match_columns() -> None:
         missing = [k for k in COLUMNS if k not in names]
         extra = [n for n in names if n not in COLUMNS]
         raise KcrigError(
-            "kcengine.testspec: KCTest's fields must be the columns of workbooks/src/columns.csv in order; "
+            "kcengine.spec.testspec: KCTest's fields must be the columns of workbooks/src/columns.csv in order; "
             f"columns without a field: {missing}, fields without a column: {extra}"
         )
 

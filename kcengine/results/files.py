@@ -3,10 +3,10 @@
 ========  ==============================================================  ======================
 suffix    format                                                          writer / reader
 ========  ==============================================================  ======================
-``.xml``  kcrig XML (documented schema, repr-exact floats)                :mod:`kcengine.io_xml`
+``.xml``  kcrig XML (documented schema, repr-exact floats)                :mod:`kcengine.results.formats.xml`
 ``.csv``  CSV with a names row and a units row                            ``KCResult.to_csv``
-``.mat``  MATLAB v5 (one variable per channel, named by its rig name)     :mod:`kcengine.io_mat`
-``.mf4``  ASAM MDF 4.10 (one channel group, time as master)               :mod:`kcengine.io_mdf`
+``.mat``  MATLAB v5 (one variable per channel, named by its rig name)     :mod:`kcengine.results.formats.mat`
+``.mf4``  ASAM MDF 4.10 (one channel group, time as master)               :mod:`kcengine.results.formats.mdf`
 ========  ==============================================================  ======================
 
 The layouts are described in ``docs/result-files.md``. Every writer writes atomically: the file is
@@ -31,8 +31,8 @@ from importlib import metadata as _metadata
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .channels import CHANNELS, Channel
-from .errors import ChannelError, KcrigError
+from ..channels import CHANNELS, Channel
+from ..errors import ChannelError, KcrigError
 
 if TYPE_CHECKING:
     from .result import KCResult

@@ -30,8 +30,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .channels import CHANNELS, Channel, ChannelTable
-from .errors import ChannelError
+from ..channels import CHANNELS, Channel, ChannelTable
+from ..errors import ChannelError
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -315,49 +315,49 @@ class KCResult:
     # ------------------------------------------------------------------ XML, MATLAB and MDF4 files
     def save_xml(self, path: str | os.PathLike[str]) -> Path:
         """Write the result as kcrig XML (docs/result-files.md), atomically; returns the path."""
-        from .io_xml import write_xml
+        from .formats.xml import write_xml
 
         return write_xml(self, path)
 
     @classmethod
     def load_xml(cls, path: str | os.PathLike[str]) -> KCResult:
         """Read a file written by :meth:`save_xml` (bit-exact)."""
-        from .io_xml import read_xml
+        from .formats.xml import read_xml
 
         return read_xml(path, cls)
 
     def save_mat(self, path: str | os.PathLike[str]) -> Path:
         """Write the result as MATLAB .mat, one variable per channel by rig name; returns the path."""
-        from .io_mat import write_mat
+        from .formats.mat import write_mat
 
         return write_mat(self, path)
 
     @classmethod
     def load_mat(cls, path: str | os.PathLike[str]) -> KCResult:
         """Read a file written by :meth:`save_mat` (bit-exact)."""
-        from .io_mat import read_mat
+        from .formats.mat import read_mat
 
         return read_mat(path, cls)
 
     def save_mdf(self, path: str | os.PathLike[str]) -> Path:
         """Write the result as ASAM MDF4 (.mf4), time as master, atomically; returns the path."""
-        from .io_mdf import write_mdf
+        from .formats.mdf import write_mdf
 
         return write_mdf(self, path)
 
     @classmethod
     def load_mdf(cls, path: str | os.PathLike[str]) -> KCResult:
         """Read a file written by :meth:`save_mdf` (bit-exact)."""
-        from .io_mdf import read_mdf
+        from .formats.mdf import read_mdf
 
         return read_mdf(path, cls)
 
     # ------------------------------------------------------------------ metrics
     def metrics(self) -> pd.DataFrame:
-        """The K&C metrics of the standard test this result is of (:func:`kcengine.metrics.standard_metrics`):
+        """The K&C metrics of the standard test this result is of (:func:`kcengine.analysis.metrics.standard_metrics`):
         chosen by the metadata ``test_no``, else by the phases; columns metric, location, value, unit,
         description (NaN where the test that yields a metric was not run)."""
-        from .metrics import standard_metrics
+        from ..analysis.metrics import standard_metrics
 
         return standard_metrics(self)
 

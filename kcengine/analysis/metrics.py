@@ -39,12 +39,12 @@ from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
 
 import numpy as np
 
-from .errors import ChannelError
+from ..errors import ChannelError
 
 if TYPE_CHECKING:
     import pandas as pd
 
-    from .vehicle import Vehicle
+    from ..vehicle import Vehicle
 
 __all__ = [
     "METRICS",
@@ -793,8 +793,8 @@ def _hub_fx_kn(result: ResultLike, mask: np.ndarray) -> dict[str, np.ndarray] | 
     metadata = getattr(result, "metadata", {}) or {}
     if "test_no" not in metadata or "setup_values" not in metadata:
         return None
-    from .errors import KcrigError
-    from .testspec import CreateKCTest, SetupValues
+    from ..errors import KcrigError
+    from ..spec.testspec import CreateKCTest, SetupValues
 
     try:
         sv = metadata["setup_values"]

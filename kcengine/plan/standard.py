@@ -7,14 +7,14 @@ the third sample on the table modes are 1 (position) with the table at its store
 so the body stays where it settled. The test segments follow.
 
 Amplitudes are in SI (m, rad); phase names are the keys of ``Schedule.phases`` used by
-:mod:`kcengine.metrics` (``"setup"``, ``"bounce"``, ``"roll"``, ``"steering"``).
+:mod:`kcengine.analysis.metrics` (``"setup"``, ``"bounce"``, ``"roll"``, ``"steering"``).
 """
 
 from __future__ import annotations
 
 import math
 
-from .errors import ScheduleError
+from ..errors import ScheduleError
 from .schedule import Schedule, Segment, Target
 
 __all__ = [

@@ -29,10 +29,10 @@ import numpy as np
 import pandas as pd
 from scipy.spatial.transform import Rotation
 
-from .errors import KcrigError
-from .rig import VirtualKCTestRig
-from .schedule import Schedule, Segment
-from .schedules import setup_segments
+from ..errors import KcrigError
+from ..plan.schedule import Schedule, Segment
+from ..plan.standard import setup_segments
+from ..run.rig import VirtualKCTestRig
 
 __all__ = ["ComplianceMatrix", "compliance_matrix"]
 

@@ -32,10 +32,10 @@ from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 
-from . import native
-from .channels import CHANNELS, Channel
-from .errors import FmuError, KcrigError, ScheduleError
-from .fmi_io import (
+from .. import native
+from ..channels import CHANNELS, Channel
+from ..errors import FmuError, KcrigError, ScheduleError
+from ..fmi_io import (
     FmuLog,
     StringBlock,
     ValueBlock,
@@ -46,19 +46,19 @@ from .fmi_io import (
     raw_function,
     release_callbacks,
 )
-from .result import KCResult
-from .schedule import Schedule
-from .schedules import setup_schedule
-from .variables import (
+from ..plan.schedule import Schedule
+from ..plan.standard import setup_schedule
+from ..results.result import KCResult
+from ..variables import (
     Variable,
     VariableCatalog,
     catalog_from_model_description,
     default_fmu_path,
 )
-from .vehicle import Vehicle, load_vehicle
+from ..vehicle import Vehicle, load_vehicle
 
 if TYPE_CHECKING:
-    from .testspec import KCTest
+    from ..spec.testspec import KCTest
 
 __all__ = ["MODEL_IDENTIFIER", "VirtualKCTestRig"]
 
@@ -326,7 +326,7 @@ class VirtualKCTestRig:
 
     # ------------------------------------------------------------------ running
     def settle(self, sample_rate: float = 100.0, duration_s: float | None = None) -> KCResult:
-        """Run the set-up only (see :func:`kcengine.schedules.setup_schedule`)."""
+        """Run the set-up only (see :func:`kcengine.plan.standard.setup_schedule`)."""
         return self.run(setup_schedule(sample_rate, duration_s))
 
     def run(
@@ -344,7 +344,10 @@ class VirtualKCTestRig:
         """
         if self._unzipdir is None:
             raise KcrigError("VirtualKCTestRig.run: the rig is closed")
-        from .testspec import KCTest, run_test  # the test-spec layer builds on the rig, not the other way
+        from ..spec.testspec import (  # the test-spec layer builds on the rig, not the other way
+            KCTest,
+            run_test,
+        )
 
         if isinstance(schedule, KCTest):
             return run_test(self, schedule, record_inputs=record_inputs, progress=progress)

@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .resultfiles import (
+from ..files import (
     FORMAT_NAME,
     FORMAT_VERSION,
     ResultFileError,
@@ -38,7 +38,7 @@ from .resultfiles import (
 )
 
 if TYPE_CHECKING:
-    from .result import KCResult
+    from ..result import KCResult
 
 __all__ = ["CHANNELS_VAR", "HEADER_VAR", "INPUTS_VAR", "read_mat", "write_mat"]
 
@@ -184,7 +184,7 @@ def read_mat(path: str | os.PathLike[str], cls: type[KCResult] | None = None) ->
     from scipy.io import loadmat
 
     if cls is None:
-        from .result import KCResult as cls
+        from ..result import KCResult as cls
     path = Path(path)
     check_readable(path)
     try:

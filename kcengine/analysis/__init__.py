@@ -1,0 +1,1 @@
+"""Stage 5, analysis: metrics and the compliance matrix, from results alone."""

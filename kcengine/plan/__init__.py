@@ -1,0 +1,1 @@
+"""Stage 2, plans: schedules and segments, the standard schedules and sequences of tests."""

@@ -1,0 +1,1 @@
+"""One module per result file format: writers take a result, readers build one."""

@@ -1,0 +1,1 @@
+"""Stage 1, test specifications: the workbook layout and the validated tests it holds."""
