@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from kcengine import VirtualKCTestRig, run_test  # noqa: E402
-from kcengine.spec.testspec import read_tests  # noqa: E402
+from kcengine.spec import read_tests  # noqa: E402
 
 WORKBOOK = ROOT / "workbooks" / "KC_TestSpec.xlsx"
 TARGET_RTF = 500.0

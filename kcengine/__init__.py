@@ -20,8 +20,8 @@ from .channels import CHANNELS, Channel, channel_table
 from .errors import ChannelError, FmuError, KcrigError, ScheduleError, VehicleFileError
 from .plan.schedule import Schedule, Segment
 from .results.result import KCResult
-from .run.rig import VirtualKCTestRig
-from .spec.testspec import CreateKCTest, KCTest, TestSpecError, list_tests, run_sequence, run_test
+from .run import VirtualKCTestRig, check_assembly, run_sequence, run_test
+from .spec import CreateKCTest, KCTest, TestSpecError, list_tests
 from .vehicle import Vehicle, load_vehicle
 
 _logging.getLogger(__name__).addHandler(_logging.NullHandler())  # the application decides what is shown
@@ -43,6 +43,7 @@ __all__ = [
     "VehicleFileError",
     "VirtualKCTestRig",
     "channel_table",
+    "check_assembly",
     "list_tests",
     "load_vehicle",
     "run_sequence",

@@ -36,6 +36,7 @@ from .channels import CHANNELS
 from .errors import KcrigError
 from .plan.standard import bounce_schedule, roll_schedule, setup_schedule
 from .progress import ProgressLine, wants_progress
+from .results.formats.csv import write_csv
 from .run.rig import VirtualKCTestRig
 
 __all__ = ["main", "run_demo", "summary_table"]
@@ -69,7 +70,7 @@ def run_demo(
         ):
             started = time.perf_counter()
             results[name] = rig.run(schedule)
-            path = results[name].to_csv(out / f"{name}.csv")
+            path = write_csv(results[name], out / f"{name}.csv")
             echo(f"  {name}: {schedule.n_samples} samples in {time.perf_counter() - started:.2f} s -> {path}")
     metrics = pd.concat([bounce_metrics(results["bounce"]), roll_metrics(results["roll"])], ignore_index=True)
     metrics.to_csv(out / "metrics.csv", index=False)
@@ -90,7 +91,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
-    from .spec.testspec import list_tests
+    from .spec import list_tests
 
     for number, name in list_tests(args.workbook).items():
         print(f"{number:>6}  {name}")
@@ -109,7 +110,7 @@ def _run_progress(args: argparse.Namespace) -> ProgressLine:
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from .results import files as resultfiles
-    from .spec.testspec import CreateKCTest
+    from .spec import CreateKCTest
 
     tests = [CreateKCTest(no, workbook=args.workbook) for no in args.tests]  # all validated before any run
     out = Path(args.out)

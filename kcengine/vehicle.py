@@ -21,8 +21,8 @@ A curve's ``values`` entry is its pairs as written; its ``si`` entry the pairs i
 (first point [0, 0]) mirrored about zero as the FMU stores it; both are ``()`` when the key is absent.
 An optional number left out is 0.
 
-Geometry (whether the hardpoints assemble) is checked only by the FMU, in one implementation;
-``check_assembly=True`` asks the FMU and turns its error into :class:`VehicleFileError`.
+Geometry (whether the hardpoints assemble) is checked only by the FMU, in one implementation:
+:func:`kcengine.run.assembly.check_assembly` asks it and turns its error into :class:`VehicleFileError`.
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any, Self
 
-from .errors import FmuError, VehicleFileError
+from .errors import VehicleFileError
 
 __all__ = ["CURVE_POINTS", "CURVE_UNITS", "UNIT_TO_SI", "SchemaKey", "Vehicle", "load_vehicle", "vehicle_schema"]
 
@@ -572,16 +572,10 @@ def _read_json(path: Path) -> Any:
         ) from None
 
 
-def load_vehicle(
-    path: str | os.PathLike[str],
-    check_assembly: bool = False,
-    fmu_path: str | os.PathLike[str] | None = None,
-) -> Vehicle:
+def load_vehicle(path: str | os.PathLike[str]) -> Vehicle:
     """Load and check a vehicle file; raise :class:`VehicleFileError` naming the key on any problem.
 
-    With ``check_assembly=True`` the FMU (``fmu_path`` or the default one) is also instantiated and
-    initialised with this file, and an FMU error (its logged message) becomes a VehicleFileError;
-    the key is the schema key named in the FMU's message, if any.
+    Whether the FMU can assemble it: :func:`kcengine.run.assembly.check_assembly`.
     """
     path = Path(path)
     data = _read_json(path)
@@ -605,22 +599,5 @@ def load_vehicle(
         values=MappingProxyType(checker.values),
         si=MappingProxyType(checker.si),
     )
-    if check_assembly:
-        _check_assembly(vehicle, fmu_path)
     return vehicle
 
-
-def _check_assembly(vehicle: Vehicle, fmu_path: str | os.PathLike[str] | None) -> None:
-    from .plan.schedule import Schedule
-    from .run.rig import VirtualKCTestRig
-
-    try:
-        with VirtualKCTestRig(fmu_path, vehicle=vehicle) as rig:
-            rig.run(Schedule(stop_time=0.01, sample_rate=100.0, name="assembly check", variables=rig.catalog))
-    except FmuError as exc:
-        text = " ".join(exc.messages) or exc.detail or str(exc)
-        keys = [k for k in vehicle_schema() if k in text]
-        key = max(keys, key=len) if keys else None
-        raise VehicleFileError(
-            str(vehicle.path), key, "a vehicle the FMU can assemble", f"{exc.function} failed: {text}"
-        ) from exc

@@ -7,8 +7,10 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from kcengine import CHANNELS, KCResult
+from kcengine import CHANNELS
 from kcengine.cli import main
+from kcengine.results.formats.csv import read_csv
+from kcengine.results.formats.xml import read_xml
 
 REPO = Path(__file__).resolve().parents[1]
 EMPTY_FMU = REPO / "fmu" / "build" / "VirtualKCRigEmpty.fmu"
@@ -44,7 +46,7 @@ def test_demo_plumbing_with_the_empty_fmu(tmp_path, capsys, empty_fmu):
     code = main(["demo", "--fmu", str(empty_fmu), "--out", str(out), "--period", "1", "--sample-rate", "50"])
     assert code == 0
     for name in ("setup", "bounce", "roll"):
-        result = KCResult.read_csv(out / f"{name}.csv")
+        result = read_csv(out / f"{name}.csv")
         assert result.metadata["schedule"] == name
     metrics = pd.read_csv(out / "metrics.csv")
     assert list(metrics.columns) == ["metric", "location", "value", "unit", "description"]
@@ -66,7 +68,6 @@ def test_python_dash_m_entry_point():
 
 
 def test_cli_list_and_run_workbook_tests(tmp_path, capsys):
-    from kcengine import KCResult
     from kcengine.cli import main as cli_main
 
     assert cli_main(["list"]) == 0
@@ -74,7 +75,7 @@ def test_cli_list_and_run_workbook_tests(tmp_path, capsys):
     assert "1.1" in listed and "5.1" in listed
     out = tmp_path / "results"
     assert cli_main(["run", "workbooks/KC_TestSpec.xlsx", "--tests", "4.1", "--out", str(out), "--format", "xml"]) == 0
-    result = KCResult.load_xml(out / "test_4.1.xml")
+    result = read_xml(out / "test_4.1.xml")
     assert result.metadata["test_no"] == "4.1" and len(result.time) > 100
     # An unknown test number fails before anything runs, with the valid numbers in the message.
     assert cli_main(["run", "workbooks/KC_TestSpec.xlsx", "--tests", "99.9", "--out", str(out)]) == 1

@@ -10,6 +10,7 @@ import pytest
 
 from kcengine import CreateKCTest, VirtualKCTestRig
 from kcengine.analysis.compliance import compliance_matrix
+from kcengine.analysis.metrics import standard_metrics
 from kcengine.errors import KcrigError
 from tests.conftest import require_built
 from tests.fmu_harness import FMU_PATH
@@ -46,7 +47,7 @@ def test_symmetric_also_when_inputs_have_moved_the_wheels_from_set_up(rig):
 
 
 def _metric(result, name: str, corner: str) -> float:
-    frame = result.metrics()
+    frame = standard_metrics(result)
     return float(frame[(frame["metric"] == name) & (frame["location"] == corner)]["value"].iloc[0])
 
 
@@ -63,7 +64,7 @@ def patch(rig):
 ])
 def test_lateral_force_steer_matches_the_workbook_test(rig, patch, test_no, metric, load, column):
     test = CreateKCTest(test_no)
-    test.power_assist = False  # as the matrix has it: the assist is an actuator
+    test = test.replace(power_assist=False)  # as the matrix has it: the assist is an actuator
     result = rig.run(test)
     response = "toe" if "toe" in metric else "camber"
     for corner in ("FL", "FR"):
@@ -89,9 +90,9 @@ def test_aligning_torque_steer_matches_the_workbook_test(rig):
     derived = compliance_matrix(rig, "F", at="contact patch", inputs=held).derived().set_index(
         ["corner", "response", "load"])
     test = CreateKCTest("3.1")
-    test.power_assist = False
+    test = test.replace(power_assist=False)
     result = rig.run(test)
-    frame = result.metrics()
+    frame = standard_metrics(result)
     names = [m for m in frame["metric"].unique() if m.startswith("aligning torque toe") and "in phase" in m]
     assert names, frame["metric"].unique()
     for corner in ("FL", "FR"):

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from kcengine import CreateKCTest, VirtualKCTestRig
-from kcengine.analysis.metrics import bounce_metrics, roll_metrics
+from kcengine.analysis.metrics import bounce_metrics, roll_metrics, standard_metrics
 from kcengine.plan.standard import bounce_schedule, roll_schedule
 from tests.fmu_harness import VEHICLE, temp_vehicle
 from tests.reference import macpherson
@@ -235,7 +235,7 @@ def test_force_roll_centre_equals_the_kinematic_one_with_rigid_tyres():
     exactly the swing-arm roll centre. (With real tyres see the next test.)"""
     stiff = temp_vehicle({"front.tyre.vertical_rate_N_per_mm": 5000.0, "rear.tyre.vertical_rate_N_per_mm": 5000.0})
     bounce, lateral = _kinematic_runs(stiff)
-    kinematic, force = bounce_metrics(bounce), lateral.metrics()
+    kinematic, force = bounce_metrics(bounce), standard_metrics(lateral)
     front = _value(kinematic, "kinematic roll centre height", "F")
     assert front > 100.0  # the example's MacPherson front: a high roll centre (long front-view swing arm)
     assert _value(force, "force roll centre height", "F") == pytest.approx(front, rel=0.02)
@@ -251,7 +251,7 @@ def test_force_roll_centre_with_compliant_tyres_is_lowered_by_the_tyre_share():
     k_spring, k_bar = _front_rates(V)
     k_tyre = V["front"]["tyre"]["vertical_rate_N_per_mm"] * 1e3
     expected = _value(bounce_metrics(bounce), "kinematic roll centre height", "F") * k_tyre / (k_tyre + k_spring + k_bar)
-    assert _value(lateral.metrics(), "force roll centre height", "F") == pytest.approx(expected, rel=0.04)
+    assert _value(standard_metrics(lateral), "force roll centre height", "F") == pytest.approx(expected, rel=0.04)
 
 
 def test_contact_patch_lateral_compliance_adds_the_camber_lever():
@@ -269,7 +269,7 @@ def test_contact_patch_lateral_compliance_adds_the_camber_lever():
     camber = lateral.get_channel("FL camber")[mask][near].mean()
     radius = V["front"]["tyre"]["unloaded_radius_mm"]
     expected = slope("FL wheel centre y") - radius * math.cos(math.radians(camber)) * math.radians(slope("FL camber"))
-    metrics = lateral.metrics()
+    metrics = standard_metrics(lateral)
     assert abs(expected) > 0.1  # mm/kN: the camber lever is not negligible here
     assert _value(metrics, "lateral compliance at contact patch (in phase)", "FL") == pytest.approx(expected, rel=0.02)
     assert _value(metrics, "lateral stiffness at contact patch (in phase)", "FL") == pytest.approx(1000 / expected,
@@ -282,7 +282,7 @@ def test_rack_travel_per_turn_and_instantaneous_ratio_match_the_geometry():
     handwheel from the reference kinematics: d(mean road-wheel steer)/d(rack) times the c-factor."""
     with VirtualKCTestRig(parameters={"kinematic": True}) as rig:
         steering = rig.run(CreateKCTest("7.1"))
-    metrics = steering.metrics()
+    metrics = standard_metrics(steering)
     hp = V["front"]["hardpoints"]
     c_factor = V["front"]["steering"]["rack_travel_per_rev_mm"]
     direction = -1.0 if hp["tierod_outer"][0] < hp["wheel_center"][0] else 1.0
@@ -310,15 +310,14 @@ def test_opposite_wheel_rate_adds_the_bar_twice_what_single_wheel_travel_does():
     opposite - single (bar on) = single (bar on) - single (bar off), and without the bar both tests give
     the same rate (nothing else couples the front wheels)."""
     from kcengine.analysis.metrics import single_wheel_metrics
-    from kcengine.spec.testspec import run_test
+    from kcengine.run import run_test
 
     rates = {}
     with VirtualKCTestRig(parameters={"kinematic": True}) as rig:
         for test_no in ("8.1", "8.3"):
             for bar in (True, False):
                 test = CreateKCTest(test_no)
-                test.cycle_time = 8.0
-                test.arb_connected_F = bar
+                test = test.replace(cycle_time=8.0, arb_connected_F=bar)
                 frame = single_wheel_metrics(run_test(rig, test))
                 name = "single wheel rate" if test_no == "8.1" else "opposite wheel rate"
                 rates[test_no, bar] = _value(frame, name, "FL")

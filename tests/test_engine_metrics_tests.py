@@ -21,6 +21,7 @@ from kcengine.analysis.metrics import (
     suite_metrics,
 )
 from kcengine.cli import main
+from kcengine.results.formats.csv import write_csv
 
 CORNERS = ("FL", "FR", "RL", "RR")
 N_QUARTER = 250
@@ -258,20 +259,20 @@ def test_standard_metrics_dispatch_on_test_number_and_phases():
         values[f"{c} Fz"] = 3000.0 + (1 if c[0] == "F" else -1) * 100 * pitch
         values[f"{c} contact point x"] = np.full(pitch.size, 1000.0 if c[0] == "F" else -1000.0)
     by_phase = make(values, "pitch", pitch.size)
-    assert list(by_phase.metrics()["metric"]) == ["pitch stiffness"]
+    assert list(standard_metrics(by_phase)["metric"]) == ["pitch stiffness"]
     by_number = make(values, "pitch", pitch.size, metadata={"test_no": "6.2"})
-    assert value(by_number.metrics(), "pitch stiffness", "total") == pytest.approx(400.0, rel=1e-6)
+    assert value(standard_metrics(by_number), "pitch stiffness", "total") == pytest.approx(400.0, rel=1e-6)
     wrong = make(values, "pitch", pitch.size, metadata={"test_no": "1.1"})  # says lateral: NaN rows
     assert standard_metrics(wrong)["value"].isna().all()
     setup_only = make({"FL Fz": np.zeros(5)}, "setup", 5)
-    assert setup_only.metrics().empty
+    assert standard_metrics(setup_only).empty
 
 
 def test_cli_metrics_prints_the_table(tmp_path, capsys):
     travel = triangle(33.0)
     values = {f"{c} wheel travel": (travel if c == "FL" else 0 * travel) for c in CORNERS}
     values |= {f"{c} Fz": 3000 + (31.0 * travel if c == "FL" else 0 * travel) for c in CORNERS}
-    path = make(values, "single_wheel", travel.size, metadata={"test_no": "8.1"}).to_csv(tmp_path / "r.csv")
+    path = write_csv(make(values, "single_wheel", travel.size, metadata={"test_no": "8.1"}), tmp_path / "r.csv")
     assert main(["metrics", str(path)]) == 0
     out = capsys.readouterr().out
     assert "single wheel rate" in out and "31" in out and "N/mm" in out
@@ -293,9 +294,9 @@ def test_in_phase_lateral_force_toe_matches_static_load_steps_on_the_fmu():
 
     require_built(FMU_PATH, ".venv/bin/python fmu/build.py")
     test = kcengine.CreateKCTest("1.1")
-    test.power_assist = False
+    test = test.replace(power_assist=False)
     with kcengine.VirtualKCTestRig(FMU_PATH) as rig:
-        frame = rig.run(test).metrics()
+        frame = standard_metrics(rig.run(test))
 
     fraction = 0.02  # of each corner's static load, as test 1.1's amplitude (0.3) scaled down
     with FmuRun(inputs={"power_assist": False}) as run:
@@ -449,7 +450,7 @@ def test_suite_metrics_concatenates_with_a_test_column():
 
 def test_cli_metrics_takes_several_files_into_one_table(tmp_path, capsys):
     single, pitch = _suite_results()
-    paths = [single.to_csv(tmp_path / "single.csv"), pitch.to_csv(tmp_path / "pitch.csv")]
+    paths = [write_csv(single, tmp_path / "single.csv"), write_csv(pitch, tmp_path / "pitch.csv")]
     out = tmp_path / "suite.csv"
     assert main(["metrics", *map(str, paths), "--out", str(out)]) == 0
     printed = capsys.readouterr().out

@@ -1,6 +1,6 @@
 """An installed kcengine (not a checkout) finds the workbook and its sources.
 
-kcengine.spec.testspec reads ``columns.csv`` and ``amplitude_codes.csv`` on import and ``CreateKCTest``
+kcengine.spec reads ``columns.csv`` and ``amplitude_codes.csv`` on import and ``CreateKCTest``
 the default workbook, so they must be in the package: pyproject maps ``workbooks/`` to
 ``kcengine/workbooks``. The package is built here with setuptools' ``build_py`` from a copy of the
 project (so the checkout gets no build files) and imported from the build in a fresh interpreter.
@@ -45,7 +45,7 @@ def test_the_installed_package_carries_the_workbook_and_its_sources(tmp_path):
         assert (data / name).is_file(), name
         assert (data / name).read_bytes() == (REPO / "workbooks" / name).read_bytes()
     script = (
-        "import kcengine.spec.testspec as ts\n"
+        "import kcengine.spec as ts\n"
         "print(ts.__file__)\n"
         "print(ts.default_workbook())\n"
         "print(ts.CreateKCTest('8.1').excitation)\n"

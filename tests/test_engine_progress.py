@@ -87,7 +87,7 @@ def test_a_run_reports_its_simulated_time(native_loop):
     if not FMU.is_file():
         pytest.skip("FMU not built")
     from kcengine import VirtualKCTestRig
-    from kcengine.spec.testspec import CreateKCTest
+    from kcengine.spec import CreateKCTest
 
     test = CreateKCTest("4.1")
     calls: list[tuple[float, float]] = []

@@ -14,9 +14,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from kcengine import FmuError, KCResult, Schedule, Vehicle, VehicleFileError, load_vehicle
+from kcengine import FmuError, Schedule, Vehicle, VehicleFileError, check_assembly, load_vehicle
 from kcengine.cli import main
 from kcengine.plan.standard import bounce_schedule
+from kcengine.results.formats.csv import read_csv
 from tests.conftest import require_built
 
 REPO = Path(__file__).resolve().parents[1]
@@ -45,7 +46,7 @@ def test_demo_runs_and_writes_results(real_fmu, tmp_path, capsys):
     assert len(metrics) == 58 + 15  # bounce: 24 gradients and rates + 34 geometry rows; roll: 15 (with and without tyres)
     assert np.isfinite(metrics["value"]).all(), metrics[~np.isfinite(metrics["value"])]
     for name in ("setup", "bounce", "roll"):
-        result = KCResult.read_csv(out / f"{name}.csv")
+        result = read_csv(out / f"{name}.csv")
         assert len(result) > 3
         assert all(math.isfinite(v) for v in result.setup_offsets.values())
 
@@ -69,7 +70,7 @@ def test_runs_are_repeatable_after_reset(rig):
 
 
 def test_example_vehicle_passes_the_assembly_check(real_fmu):
-    vehicle = load_vehicle(EXAMPLE, check_assembly=True, fmu_path=real_fmu)
+    vehicle = check_assembly(EXAMPLE, fmu_path=real_fmu)
     assert vehicle.name == "kcrig example compact car"
 
 

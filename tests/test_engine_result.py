@@ -7,6 +7,7 @@ import pandas as pd
 import pytest
 
 from kcengine import CHANNELS, ChannelError, KCResult
+from kcengine.results.formats.csv import read_csv, write_csv
 
 
 @pytest.fixture
@@ -77,8 +78,8 @@ def test_to_dataframe(result):
 
 
 def test_csv_round_trip(result, tmp_path):
-    path = result.to_csv(tmp_path / "sub" / "r.csv")
-    back = KCResult.read_csv(path)
+    path = write_csv(result, tmp_path / "sub" / "r.csv")
+    back = read_csv(path)
     np.testing.assert_allclose(back.time, result.time)
     assert [ch.number for ch in back.channels] == [ch.number for ch in result.channels]
     for ch in result.channels:
@@ -90,7 +91,7 @@ def test_csv_round_trip(result, tmp_path):
 
 
 def test_csv_layout_readable_by_pandas(result, tmp_path):
-    path = result.to_csv(tmp_path / "r.csv")
+    path = write_csv(result, tmp_path / "r.csv")
     lines = path.read_text().splitlines()
     names = next(i for i, line in enumerate(lines) if line.startswith("time,"))
     assert lines[names + 1] == "s,mm,deg,N,mm,mm"

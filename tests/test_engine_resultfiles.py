@@ -20,12 +20,16 @@ from kcengine.analysis.metrics import bounce_metrics
 from kcengine.plan.standard import bounce_schedule
 from kcengine.results import files as resultfiles
 from kcengine.results.files import ResultFileError
+from kcengine.results.formats.common import software_version
+from kcengine.results.formats.mat import read_mat, write_mat
+from kcengine.results.formats.mdf import read_mdf, write_mdf
+from kcengine.results.formats.xml import read_xml, write_xml
 from kcengine.variables import default_fmu_path
 
 FORMATS = {
-    "xml": (KCResult.save_xml, KCResult.load_xml),
-    "mat": (KCResult.save_mat, KCResult.load_mat),
-    "mf4": (KCResult.save_mdf, KCResult.load_mdf),
+    "xml": (write_xml, read_xml),
+    "mat": (write_mat, read_mat),
+    "mf4": (write_mdf, read_mdf),
 }
 
 
@@ -169,7 +173,7 @@ def test_save_and_load_dispatch_on_the_suffix(suffix, synthetic, tmp_path):
 
 
 def test_csv_through_save_and_load(real, tmp_path):
-    """CSV is KCResult.to_csv/read_csv: channels, numbers, units, offsets and phases come back, and the
+    """CSV is write_csv/read_csv: channels, numbers, units, offsets and phases come back, and the
     data bit for bit (17 significant digits); text metadata stays text ("4.1" is not a number)."""
     short = KCResult.from_channels(
         [0.0, 0.25, 0.5],
@@ -203,14 +207,14 @@ def test_unknown_suffix_is_an_error_listing_the_formats(synthetic, tmp_path):
 
 # ---------------------------------------------------------------------- layouts
 def test_xml_layout(synthetic, tmp_path):
-    root = ET.parse(synthetic.save_xml(tmp_path / "r.xml")).getroot()
+    root = ET.parse(write_xml(synthetic, tmp_path / "r.xml")).getroot()
     assert (root.tag, root.get("format"), root.get("version")) == ("kcrigResult", "kcrig result", "1")
     header = root.find("header")
     assert header.findtext("vehicle") == synthetic.vehicle_name
     assert header.find("test").attrib == {"name": "Bounce in phase", "number": "3.3.1"}
     assert header.findtext("date") == "2026-01-02T03:04:05+00:00"
     software = header.find("software")
-    assert software.get("name") == "kcrig" and software.get("version") == resultfiles.software_version()
+    assert software.get("name") == "kcrig" and software.get("version") == software_version()
     assert header.find("fmu").attrib == {"version": "0.1.0", "guid": "{12345678-aaaa-bbbb-cccc-1234567890ab}"}
     assert header.find("sampleRate").attrib == {"unit": "Hz"} and header.findtext("sampleRate") == "300.0"
     assert root.find("metadata/entry[@key='ratio']").text == "0.30000000000000004"
@@ -253,7 +257,7 @@ def test_minimal_xml_written_to_the_documented_schema_loads(tmp_path):
         "</kcrigResult>\n",
         encoding="utf-8",
     )
-    back = KCResult.load_xml(path)
+    back = read_xml(path)
     assert back.vehicle_name == "rig car"
     assert back.metadata == {
         "vehicle": "rig car",
@@ -271,14 +275,14 @@ def test_the_xml_example_in_the_docs_loads(tmp_path):
     example = text.split("```xml\n", 1)[1].split("```", 1)[0]
     path = tmp_path / "example.xml"
     path.write_text(example, encoding="utf-8")
-    back = KCResult.load_xml(path)
+    back = read_xml(path)
     assert [ch.number for ch in back.channels] == [4, 10] and len(back) == 3
     assert back.setup_offset("FL Fz") == 3739.180595331734 and list(back.inputs) == ["table_z"]
     assert back.metadata["parameters"] == {"solver_tolerance": 1e-9} and back.phases == {"bounce": (0.1, 2.1)}
 
 
 def test_mat_layout(synthetic, tmp_path):
-    path = synthetic.save_mat(tmp_path / "r.mat")
+    path = write_mat(synthetic, tmp_path / "r.mat")
     kinds = {name: (shape, kind) for name, shape, kind in scipy.io.whosmat(path)}
     n = len(synthetic)
     assert kinds["time"] == ((n, 1), "double")
@@ -305,7 +309,7 @@ def test_mat_layout(synthetic, tmp_path):
     assert (header["test_name"], header["test_number"]) == ("Bounce in phase", "3.3.1")
     assert (header["fmu_version"], header["fmu_guid"]) == ("0.1.0", "{12345678-aaaa-bbbb-cccc-1234567890ab}")
     assert header["sample_rate"] == 300.0 and header["date"] == "2026-01-02T03:04:05+00:00"
-    assert header["software"] == "kcrig" and header["software_version"] == resultfiles.software_version()
+    assert header["software"] == "kcrig" and header["software_version"] == software_version()
     assert json.loads(header["metadata_json"])["test_no"] == "3.3.1"
     assert list(header["phases"]["name"]) == ["settle", "bounce"]
 
@@ -313,7 +317,7 @@ def test_mat_layout(synthetic, tmp_path):
 def test_mdf_layout(synthetic, tmp_path):
     from asammdf import MDF
 
-    path = synthetic.save_mdf(tmp_path / "r.mf4")
+    path = write_mdf(synthetic, tmp_path / "r.mf4")
     with MDF(path) as mdf:
         assert mdf.version == "4.10"
         assert [g.channel_group.acq_name for g in mdf.groups] == ["kcrig channels", "kcrig inputs"]
@@ -338,7 +342,7 @@ def test_mdf_layout(synthetic, tmp_path):
             "{12345678-aaaa-bbbb-cccc-1234567890ab}",
             "300.0",
         )
-        assert head["software_version"] == resultfiles.software_version()
+        assert head["software_version"] == software_version()
         assert mdf.header.start_time.isoformat() == "2026-01-02T03:04:05+00:00"
 
 
@@ -361,7 +365,7 @@ def _failing(monkeypatch, fmt: str) -> None:
 
         monkeypatch.setattr(MDF, "save", lambda self, dst, **kw: partial(dst))
     else:
-        monkeypatch.setattr(KCResult, "to_csv", lambda self, path: partial(path))
+        monkeypatch.setattr(resultfiles, "write_csv", lambda result, path: partial(path))
 
 
 @pytest.mark.parametrize("fmt", ["xml", "mat", "mf4", "csv"])
@@ -380,7 +384,7 @@ def test_a_failed_write_leaves_no_file_and_keeps_the_old_one(fmt, synthetic, tmp
 def test_a_refused_xml_write_leaves_nothing(synthetic, tmp_path):
     bad = KCResult.from_channels([0.0], {"FL toe": [0.0]}, vehicle_name="car\x07")
     with pytest.raises(ResultFileError, match="U\\+0007"):
-        bad.save_xml(tmp_path / "r.xml")
+        write_xml(bad, tmp_path / "r.xml")
     assert list(tmp_path.iterdir()) == []
 
 
@@ -413,48 +417,48 @@ def test_well_formed_files_of_other_tools_are_refused(tmp_path):
     xml = tmp_path / "other.xml"
     xml.write_text("<measurement><x>1</x></measurement>")
     with pytest.raises(ResultFileError, match="kcrigResult"):
-        KCResult.load_xml(xml)
+        read_xml(xml)
     mat = tmp_path / "other.mat"
     scipy.io.savemat(mat, {"FrontLHwheeltoeindeg": np.zeros(3), "time": np.arange(3.0)})
     with pytest.raises(ResultFileError, match="kcrig_header") as info:
-        KCResult.load_mat(mat)
+        read_mat(mat)
     assert str(mat) in str(info.value)
     mf4 = tmp_path / "other.mf4"
     with MDF(version="4.10") as mdf:
         mdf.append([Signal(np.zeros(3), np.arange(3.0), name="FL toe", unit="deg")])
         mdf.save(mf4, overwrite=True)
     with pytest.raises(ResultFileError, match="kcrig_format"):
-        KCResult.load_mdf(mf4)
+        read_mdf(mf4)
 
 
 def test_a_missing_channel_table_is_named(synthetic, tmp_path):
-    xml = synthetic.save_xml(tmp_path / "r.xml")
+    xml = write_xml(synthetic, tmp_path / "r.xml")
     root = ET.parse(xml).getroot()
     root.remove(root.find("channels"))
     ET.ElementTree(root).write(xml)
     with pytest.raises(ResultFileError, match="channel table") as info:
-        KCResult.load_xml(xml)
+        read_xml(xml)
     assert str(xml) in str(info.value)
 
-    mat = synthetic.save_mat(tmp_path / "r.mat")
+    mat = write_mat(synthetic, tmp_path / "r.mat")
     content = {
         k: v for k, v in scipy.io.loadmat(mat).items() if not k.startswith("__") and k != "kcrig_channels"
     }
     scipy.io.savemat(mat, content)
     with pytest.raises(ResultFileError, match="channel table") as info:
-        KCResult.load_mat(mat)
+        read_mat(mat)
     assert str(mat) in str(info.value)
 
 
 def test_xml_contents_are_checked(synthetic, tmp_path):
-    good = synthetic.save_xml(tmp_path / "good.xml").read_text(encoding="utf-8")
+    good = write_xml(synthetic, tmp_path / "good.xml").read_text(encoding="utf-8")
 
     def load_edited(old: str, new: str) -> ResultFileError:
         path = tmp_path / "edited.xml"
         assert old in good
         path.write_text(good.replace(old, new, 1), encoding="utf-8")
         with pytest.raises(ResultFileError) as info:
-            KCResult.load_xml(path)
+            read_xml(path)
         assert str(path) in str(info.value)
         return info.value
 
@@ -483,12 +487,11 @@ def test_result_file_error_fields_and_pickling():
     )
 
 
-def test_load_methods_are_classmethods_returning_the_subclass(synthetic, tmp_path):
+def test_readers_build_the_result_class_they_are_given(synthetic, tmp_path):
     class MyResult(KCResult):
         pass
 
-    for fmt, (save, _) in FORMATS.items():
+    for fmt, (save, load) in FORMATS.items():
         path = save(synthetic, tmp_path / f"r.{fmt}")
-        loader = {"xml": MyResult.load_xml, "mat": MyResult.load_mat, "mf4": MyResult.load_mdf}[fmt]
-        assert type(loader(path)) is MyResult
+        assert type(load(path, MyResult)) is MyResult
     assert Path(tmp_path / "r.xml").is_file()

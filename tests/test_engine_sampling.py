@@ -12,15 +12,15 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
+from kcengine.plan.testplan import schedule_of, sequence_schedule
 from kcengine.results import files as resultfiles
-from kcengine.spec.testspec import COLUMNS, CreateKCTest, KCTest, TestSpecError, run_test, sequence_schedule
+from kcengine.run import run_test
+from kcengine.spec import COLUMNS, CreateKCTest, KCTest, TestSpecError
 
 
 def _bounce(samples_per_loop: int = 64, cycle_time: float = 4.0, cycles: int = 2) -> KCTest:
     test = CreateKCTest("4.1")  # +-50 mm table bounce
-    test.samples_per_loop = samples_per_loop
-    test.cycle_time = cycle_time
-    test.cycles = cycles
+    test = test.replace(samples_per_loop=samples_per_loop, cycle_time=cycle_time, cycles=cycles)
     return test
 
 
@@ -31,7 +31,7 @@ def _triangle(phase: np.ndarray) -> np.ndarray:
 
 def test_a_per_loop_schedule_has_n_samples_per_cycle_at_the_phase_points():
     test = _bounce(samples_per_loop=64, cycle_time=4.0, cycles=3)
-    schedule = test.to_schedule()
+    schedule = schedule_of(test)
     assert schedule.sample_rate == pytest.approx(64 / 4.0)
     assert schedule.samples_per_loop == 64 and schedule.loop_time == pytest.approx(4.0)
     p0, p1 = schedule.phases["bounce"]
@@ -46,7 +46,7 @@ def test_a_per_loop_schedule_has_n_samples_per_cycle_at_the_phase_points():
 
 def test_the_hold_of_a_per_loop_test_is_rounded_up_to_whole_samples():
     test = _bounce(samples_per_loop=1024, cycle_time=60.0, cycles=1)  # dt = 58.59375 ms
-    schedule = test.to_schedule()
+    schedule = schedule_of(test)
     h0, h1 = schedule.phases["hold"]
     dt = 60.0 / 1024
     assert h1 - h0 == pytest.approx(math.ceil(test.hold_time / dt) * dt)
@@ -76,7 +76,7 @@ def test_a_per_loop_run_samples_the_excitation_at_the_phase_points(rig, tmp_path
 
 def test_rate_sampling_still_works(rig, tmp_path):
     test = _bounce(samples_per_loop=0, cycle_time=4.0, cycles=1)
-    test.sample_rate = 50.0
+    test = test.replace(sample_rate=50.0)
     result = run_test(rig, test)
     np.testing.assert_allclose(np.diff(result.time), 1 / 50.0, rtol=1e-9)
     p0, _ = result.phases["bounce"]
@@ -93,18 +93,16 @@ def test_rate_sampling_still_works(rig, tmp_path):
 
 
 def test_samples_per_loop_must_be_a_multiple_of_four():
-    test = _bounce(samples_per_loop=1022)
     with pytest.raises(TestSpecError) as info:
-        test.validate()
+        _bounce(samples_per_loop=1022)
     assert info.value.column == COLUMNS["samples_per_loop"].heading == "Samples per loop [samples]"
     assert "multiple of 4" in info.value.expected and info.value.got.startswith("1022 (set on the KCTest")
 
 
 def test_the_set_up_test_has_no_loop():
     test = CreateKCTest("0")
-    test.samples_per_loop = 1024
     with pytest.raises(TestSpecError, match="0 for a set-up test"):
-        test.validate()
+        test.replace(samples_per_loop=1024)
 
 
 def test_a_sequence_needs_one_rate():
@@ -124,9 +122,7 @@ def test_the_pi_controller_holds_the_axle_loads_at_a_coarse_per_loop_sampling(ri
     10 ms period: the FMU takes it in controller steps, and roll with constant axle load (5.1) still
     holds both axle loads within 0.5 % of their set-up values (the issue's criterion)."""
     test = CreateKCTest("5.1")
-    test.ctrl_kind = 0
-    test.cycle_time = 30.0
-    test.samples_per_loop = 1024
+    test = test.replace(ctrl_kind=0, cycle_time=30.0, samples_per_loop=1024)
     result = run_test(rig, test)
     p0, p1 = result.phases[test.phase]
     inside = (result.time >= p0) & (result.time <= p1)

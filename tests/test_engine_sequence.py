@@ -8,9 +8,7 @@ from kcengine import CreateKCTest, VirtualKCTestRig, run_sequence
 
 
 def test_bounce_then_roll_with_constant_axle_load_in_one_run():
-    tests = [CreateKCTest("4.1"), CreateKCTest("5.1")]
-    for t in tests:
-        t.cycle_time = 6.0
+    tests = [CreateKCTest("4.1").replace(cycle_time=6.0), CreateKCTest("5.1").replace(cycle_time=6.0)]
     with VirtualKCTestRig() as rig:
         chain = run_sequence(rig, tests)
         alone = rig.run(tests[0])

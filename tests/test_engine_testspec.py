@@ -1,4 +1,4 @@
-"""kcengine.spec.testspec and tools/build_workbook.py: the test-spec workbook, KCTest, schedules, errors.
+"""kcengine.spec, kcengine.plan.testplan and tools/build_workbook.py: the test-spec workbook, KCTest, schedules, errors.
 
 Real .xlsx files throughout (written with openpyxl and read back); a few standard tests run on the
 real FMU and are checked for physically sensible results.
@@ -7,6 +7,7 @@ real FMU and are checked for physically sensible results.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import importlib.util
 import math
 import pickle
@@ -20,9 +21,11 @@ import pytest
 from openpyxl import load_workbook
 from openpyxl.utils import get_column_letter
 
+from kcengine import spec as ts
 from kcengine.errors import FmuError, KcrigError
-from kcengine.spec import testspec as ts
-from kcengine.spec.testspec import CreateKCTest, KCTest, SetupValues, TestSpecError, run_test
+from kcengine.plan.testplan import schedule_of
+from kcengine.run import run_test
+from kcengine.spec import CreateKCTest, KCTest, SetupValues, TestSpecError
 
 ROOT = Path(__file__).resolve().parents[1]
 WORKBOOK = ROOT / "workbooks" / "KC_TestSpec.xlsx"
@@ -145,7 +148,7 @@ def test_workbook_layout_units_and_data_validation():
 
 
 def test_kctest_fields_are_the_columns():
-    names = [f.name for f in __import__("dataclasses").fields(KCTest) if f.init]
+    names = [f.name for f in __import__("dataclasses").fields(KCTest) if not f.name.startswith("_")]
     assert names == list(ts.COLUMNS)
     assert set(ts.COLUMNS["excitation"].allowed_values) == set(ts.EXCITATIONS)
 
@@ -181,7 +184,7 @@ def test_the_library_covers_kc_reference_section_3():
 def test_every_standard_test_reads_validates_and_builds_a_schedule(test_no):
     test = CreateKCTest(test_no, workbook=WORKBOOK)
     assert test.validate() is test
-    schedule = test.to_schedule(SETUP)
+    schedule = schedule_of(test, SETUP)
     assert schedule.name.startswith(test_no + " ")
     assert schedule.sample_rate == test.sample_rate
     t0, t1 = schedule.phases["setup"]
@@ -222,14 +225,14 @@ def test_schedule_mapping_of_lateral_compliance():
     )
     # the static loads alone are enough for FZS
     assert test.amplitudes(dict(SETUP.fz)) == amps
-    schedule = test.to_schedule(SETUP)
+    schedule = schedule_of(test, SETUP)
     modes = {name: v for t, name, v in schedule.events if t == schedule.phases["hold"][0]}
     assert modes["FL.pad_x_mode"] == 1 and modes["FL.pad_y_mode"] == 0 and modes["FL.pad_yaw_mode"] == 0
     assert modes["table_z_mode"] == 1 and modes["table_roll_mode"] == 1 and modes["table_pitch_mode"] == 1
 
 
 def test_schedule_mapping_of_roll_and_wheel_travel():
-    roll = CreateKCTest("5.1").to_schedule(SETUP)
+    roll = schedule_of(CreateKCTest("5.1"), SETUP)
     matrix = {
         c: tuple(
             float(roll.inputs[f"{c}.ctrl_{d}"][1][0]) if f"{c}.ctrl_{d}" in roll.inputs else 0.0
@@ -245,22 +248,20 @@ def test_schedule_mapping_of_roll_and_wheel_travel():
 
     single = CreateKCTest("8.1")  # the commanded wheel travel at FL, FR held at its reference
     assert single.amplitudes() == pytest.approx({"FL.ctrl_travel": 0.040})
-    events = {name: v for t, name, v in single.to_schedule().events if t > 0.05}
+    events = {name: v for t, name, v in schedule_of(single).events if t > 0.05}
     assert events["FR.ctrl_quantity"] == 1 and events["FL.ctrl_quantity"] == 1
     assert events["table_roll_mode"] == 2 and events["table_z_mode"] == 2
     assert CreateKCTest("8.4").amplitudes() == pytest.approx({"RL.ctrl_travel": 0.040, "RR.ctrl_travel": -0.040})
     # a table roll given as relative body motion across the track (code MMTF) is resolved at set-up
     across = CreateKCTest("5.1")
-    across.amplitude_code, across.amplitude = "MMTF", 40.0
+    across = across.replace(amplitude_code="MMTF", amplitude=40.0)
     assert across.amplitudes(SETUP)["table_roll"] == pytest.approx(0.040 / 1.480)
 
 
 def test_a_kctest_can_be_changed_after_reading():
     test = CreateKCTest("4.1")
-    test.cycles = 2
-    test.waveform = "sine"
-    test.amplitude = 20.0
-    schedule = test.to_schedule()
+    test = test.replace(cycles=2, waveform="sine", amplitude=20.0)
+    schedule = schedule_of(test)
     p0, p1 = schedule.phases["bounce"]
     assert p1 - p0 == pytest.approx(2 * test.cycle_time)
     times, values = schedule.inputs["table_z"]
@@ -365,32 +366,35 @@ def test_workbook_level_errors(tmp_path):
         CreateKCTest("1.1", workbook=path)
 
 
-def test_values_changed_after_reading_are_validated_before_the_schedule():
+def test_a_kctest_is_frozen_and_every_change_is_validated():
     test = CreateKCTest("4.1")
-    test.cycles = 0
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        test.cycles = 0
     with pytest.raises(TestSpecError) as info:
-        test.to_schedule()
+        test.replace(cycles=0)
     err = info.value
     assert err.sheet is None and err.cell is None and err.column == "Number of cycles"
     assert "set on the KCTest" in err.got
-    test.cycles = 1
-    test.excitation = "pad_Fy"  # now the weights and the code do not fit
-    problems = test.problems()
-    assert [p.column for p in problems][:2] == ["Amplitude code", "FL weight"]
+    assert test.cycles == 1  # the original is unchanged
+    with pytest.raises(TestSpecError) as info:
+        test.replace(excitation="pad_Fy")  # now the weights and the code do not fit
+    assert [p.column for p in info.value.problems][:2] == ["Amplitude code", "FL weight"]
+    with pytest.raises(TestSpecError, match="a KCTest field"):
+        test.replace(cycels=2)
 
 
 def test_relative_amplitudes_need_set_up_values():
     test = CreateKCTest("1.1")
     assert test.needs_setup_values
     with pytest.raises(TestSpecError, match="run_test"):
-        test.to_schedule()
+        schedule_of(test)
     across = CreateKCTest("5.1")
-    across.amplitude_code, across.amplitude = "MMTF", 40.0
+    across = across.replace(amplitude_code="MMTF", amplitude=40.0)
     with pytest.raises(KcrigError, match="wheel-centre positions"):
-        across.to_schedule({"FL": 1.0, "FR": 1.0, "RL": 1.0, "RR": 1.0})
-    test.amplitude = 20.0  # 20 x static load: beyond the pad's force range
+        schedule_of(across, {"FL": 1.0, "FR": 1.0, "RL": 1.0, "RR": 1.0})
+    test = test.replace(amplitude=20.0)  # 20 x static load: beyond the pad's force range
     with pytest.raises(TestSpecError, match=r"FL.pad_Fy.*x static load 3739 N") as info:
-        test.to_schedule(SETUP)
+        schedule_of(test, SETUP)
     assert info.value.column == "Amplitude [code unit]"
 
 

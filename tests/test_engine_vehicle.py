@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from kcengine import VehicleFileError, load_vehicle
+from kcengine import VehicleFileError, check_assembly, load_vehicle
 from kcengine.vehicle import vehicle_schema
 
 REPO = Path(__file__).resolve().parents[1]
@@ -144,7 +144,7 @@ def test_syntax_duplicates_dotted_names_and_unreadable_files(tmp_path):
 def test_check_assembly_plumbing_with_the_empty_fmu():
     if not EMPTY_FMU.is_file():
         pytest.fail(f"{EMPTY_FMU} not built: run '.venv/bin/python fmu/build.py --variant empty'")
-    vehicle = load_vehicle(EXAMPLE, check_assembly=True, fmu_path=EMPTY_FMU)
+    vehicle = check_assembly(EXAMPLE, fmu_path=EMPTY_FMU)
     assert vehicle.name == "kcrig example compact car"
 
 
@@ -152,7 +152,7 @@ def test_check_assembly_turns_an_fmu_error_into_a_vehicle_file_error(monkeypatch
     from kcengine import FmuError
     from kcengine.run.rig import VirtualKCTestRig
 
-    def failing_run(self, schedule, record_inputs=False):
+    def failing_run(self, schedule, record_inputs=False, progress=None):
         raise FmuError(
             "fmi2ExitInitializationMode",
             3,
@@ -164,6 +164,6 @@ def test_check_assembly_turns_an_fmu_error_into_a_vehicle_file_error(monkeypatch
 
     monkeypatch.setattr(VirtualKCTestRig, "run", failing_run)
     with pytest.raises(VehicleFileError) as info:
-        load_vehicle(EXAMPLE, check_assembly=True, fmu_path=EMPTY_FMU)
+        check_assembly(EXAMPLE, fmu_path=EMPTY_FMU)
     assert info.value.key == "front.hardpoints.tierod_outer"
     assert "tie rod cannot reach" in info.value.got

@@ -10,7 +10,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from kcengine.spec.testspec import CORNERS, CreateKCTest, KCTest, TestSpecError, run_test
+from kcengine.run import run_test
+from kcengine.spec import CORNERS, CreateKCTest, KCTest, TestSpecError
 
 TOLERANCE_MM = {1: 1e-3, 0: 0.1}
 """Reached minus commanded wheel travel (mm) by controller: the ideal one (the default) solves it with
@@ -27,8 +28,7 @@ def _triangle(t: np.ndarray, t0: float, period: float, amplitude: float) -> np.n
 
 def _short(test_no: str, ctrl_kind: int = 1) -> KCTest:
     test = CreateKCTest(test_no)
-    test.cycle_time = 8.0  # the shape of the command is what matters, not its speed
-    test.ctrl_kind = ctrl_kind
+    test = test.replace(cycle_time=8.0, ctrl_kind=ctrl_kind)  # the shape of the command is what matters, not its speed
     return test
 
 
@@ -54,18 +54,15 @@ def test_the_controlled_corner_reaches_the_commanded_wheel_travel(rig, test_no, 
 
 def test_a_wheel_travel_test_needs_travel_control_at_the_loaded_corner():
     test = CreateKCTest("8.1")
-    test.ctrl_quantity_FL = 0
     with pytest.raises(TestSpecError) as info:
-        test.validate()
+        test.replace(ctrl_quantity_FL=0)
     assert info.value.column == "FL controlled quantity"
     assert "1 (travel) for excitation wheel_travel at FL" in info.value.expected
 
 
 def test_a_wheel_travel_test_needs_the_corner_on_a_controlled_dof():
     test = CreateKCTest("8.2")
-    test.ctrl_z_RL = 0.0
-    test.ctrl_roll_RL = 0.0
     with pytest.raises(TestSpecError) as info:
-        test.validate()
+        test.replace(ctrl_z_RL=0.0, ctrl_roll_RL=0.0)
     assert info.value.column == "RL ctrl roll"
     assert "controlled table DOF" in info.value.expected

@@ -4,7 +4,7 @@
 Sources: columns.csv (the columns of the Tests sheet: header, unit, type, allowed values, range,
 default, meaning), amplitude_codes.csv (how amplitudes are read) and tests.csv (the standard test
 library, one row per test; a column left out or a blank cell takes its default). Every test row is
-validated with kcengine.spec.testspec before anything is written.
+validated with kcengine.spec before anything is written.
 
 Sheets: "Tests" (one row per test, every column filled in, units in the header beside each value,
 data validation on the cells: lists for modes, switches and choices, ranges for numbers), "Columns"
@@ -35,7 +35,7 @@ from openpyxl.styles import Alignment, Font, PatternFill  # noqa: E402
 from openpyxl.utils import get_column_letter  # noqa: E402
 from openpyxl.worksheet.datavalidation import DataValidation  # noqa: E402
 
-from kcengine.spec import testspec as ts  # noqa: E402
+from kcengine import spec as ts  # noqa: E402
 
 WORKBOOK = ROOT / "workbooks" / "KC_TestSpec.xlsx"
 SPARE_ROWS = 100

@@ -2,7 +2,7 @@
 
 Bounce and roll (:func:`bounce_metrics`, :func:`roll_metrics`), and the other standard tests:
 lateral, longitudinal (braking and traction) and aligning torque compliance, steering ratio and
-Ackermann, pitch stiffness, single wheel rate; :func:`standard_metrics` (``KCResult.metrics()``)
+Ackermann, pitch stiffness, single wheel rate; :func:`standard_metrics` (``kcrig metrics``)
 picks the set by the result's test number or phases, :func:`suite_metrics` puts the metrics of several
 results into one table with a test column. The standard-test metrics leave out the first transient
 (see :func:`_keep_from`) before the gradient fit.
@@ -794,12 +794,13 @@ def _hub_fx_kn(result: ResultLike, mask: np.ndarray) -> dict[str, np.ndarray] | 
     if "test_no" not in metadata or "setup_values" not in metadata:
         return None
     from ..errors import KcrigError
-    from ..spec.testspec import CreateKCTest, SetupValues
+    from ..plan.testplan import schedule_of
+    from ..spec import CreateKCTest, SetupValues
 
     try:
         sv = metadata["setup_values"]
         setup = SetupValues(fz=sv["fz"], wc_x=sv.get("wc_x") or None, wc_y=sv.get("wc_y") or None)
-        schedule = CreateKCTest(str(metadata["test_no"])).to_schedule(setup)
+        schedule = schedule_of(CreateKCTest(str(metadata["test_no"])), setup)
     except (KcrigError, KeyError, TypeError, ValueError):
         return None
     values = schedule.real_values([f"{c}.hub_Fx" for c in CORNERS], [0.0] * 4)

@@ -1,30 +1,14 @@
-"""Results of a rig run: channels by number or name, in engineering units, with set-up offsets.
+"""The result of a rig run: channels by number or name, in engineering units, with set-up offsets,
+the run's metadata, the inputs it recorded, and (in memory) the schedule it ran.
 
-CSV format written by :meth:`KCResult.to_csv` (and read back by :meth:`KCResult.read_csv`)::
-
-    #kcrig result,1                 <- format marker and version
-    #vehicle,kcrig example compact car
-    #...,...                        <- further metadata (key, value; values may be JSON)
-    #phase,bounce,0.1,45.1          <- one line per phase: name, t0, t1 (s)
-    #channel,1,2,...                <- channel numbers, one per column after time
-    #setup_offset,,12.5,...         <- set-up offsets in the channel unit ('' = none)
-    time,FL wheel centre x,...      <- names row
-    s,mm,...                        <- units row
-    0,0.0,...                       <- data, one row per sample
-
-Lines starting with '#' are comments to most CSV readers, so ``pandas.read_csv(path,
-comment='#', header=[0, 1])`` reads the names and units rows and the data; the ``#channel`` and
-``#setup_offset`` lines keep their values in the column of the channel they belong to.
+The result is data only: its files are written and read by :mod:`kcengine.results.files` (one module
+per format in :mod:`kcengine.results.formats`), its metrics computed by :mod:`kcengine.analysis`.
 """
 
 from __future__ import annotations
 
-import csv
-import json
 import math
-import os
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
@@ -38,9 +22,6 @@ if TYPE_CHECKING:
 
 __all__ = ["KCResult"]
 
-CSV_FORMAT = "1"
-
-
 def _readonly(array: np.ndarray) -> np.ndarray:
     array.setflags(write=False)
     return array
@@ -50,7 +31,7 @@ class KCResult:
     """The channels recorded in one run, sampled at ``time``.
 
     Build one with :meth:`VirtualKCTestRig.run`, :meth:`from_channels` (synthetic data, for
-    metrics and tests) or :meth:`read_csv`.
+    metrics and tests) or :func:`kcengine.results.files.load`.
     """
 
     def __init__(
@@ -149,6 +130,11 @@ class KCResult:
         return self._time
 
     @property
+    def data(self) -> np.ndarray:
+        """The samples of every channel (rows: samples, columns: :attr:`channels`), read-only."""
+        return self._data
+
+    @property
     def channels(self) -> tuple[Channel, ...]:
         """The channels recorded, in number order."""
         return self._channels
@@ -220,154 +206,3 @@ class KCResult:
         frame = pd.DataFrame(self._data, columns=[ch.label for ch in self._channels])
         frame.index = pd.Index(self._time, name="time [s]")
         return frame
-
-    # ------------------------------------------------------------------ files
-    def to_csv(self, path: str | os.PathLike[str]) -> Path:
-        """Write the result as CSV (format in the module docstring); returns the path."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with path.open("w", newline="", encoding="utf-8") as f:
-            writer = csv.writer(f, lineterminator="\n")
-            writer.writerow(["#kcrig result", CSV_FORMAT])
-            writer.writerow(["#vehicle", self.vehicle_name])
-            for key, value in self.metadata.items():
-                if key == "vehicle":
-                    continue
-                writer.writerow([f"#{key}", json.dumps(value, default=str)])  # strings too: "4.1" stays text
-            for name, (t0, t1) in self._phases.items():
-                writer.writerow(["#phase", name, repr(t0), repr(t1)])
-            writer.writerow(["#channel", *(ch.number for ch in self._channels)])
-            writer.writerow(
-                ["#setup_offset", *(_fmt_num(self._setup_offsets.get(ch.name)) for ch in self._channels)]
-            )
-            writer.writerow(["time", *(ch.name for ch in self._channels)])
-            writer.writerow(["s", *(ch.unit for ch in self._channels)])
-            table = np.column_stack([self._time, self._data]) if self._data.size else self._time[:, None]
-            np.savetxt(f, table, delimiter=",", fmt="%.17g")  # 17 digits: every double reads back exactly
-        return path
-
-    @classmethod
-    def read_csv(cls, path: str | os.PathLike[str]) -> KCResult:
-        """Read a file written by :meth:`to_csv`."""
-        path = Path(path)
-        metadata: dict[str, Any] = {}
-        phases: dict[str, tuple[float, float]] = {}
-        numbers: list[int] = []
-        offsets_text: list[str] = []
-        vehicle = ""
-        header: list[list[str]] = []
-        with path.open(newline="", encoding="utf-8") as f:
-            reader = csv.reader(f)
-            for row in reader:
-                if not row:
-                    continue
-                tag = row[0]
-                if tag.startswith("#"):
-                    key = tag[1:]
-                    if key == "kcrig result":
-                        continue
-                    if key == "vehicle":
-                        vehicle = row[1] if len(row) > 1 else ""
-                    elif key == "phase":
-                        phases[row[1]] = (float(row[2]), float(row[3]))
-                    elif key == "channel":
-                        numbers = [int(v) for v in row[1:]]
-                    elif key == "setup_offset":
-                        offsets_text = row[1:]
-                    else:
-                        metadata[key] = _maybe_json(row[1] if len(row) > 1 else "")
-                    continue
-                header.append(row)
-                if len(header) == 2:
-                    break
-            table = np.loadtxt(f, delimiter=",", ndmin=2)
-        if len(header) < 2 or header[0][0] != "time":
-            raise ValueError(f"{path}: not a kcrig result file (no names and units rows)")
-        names = header[0][1:]
-        if not numbers:
-            numbers = [CHANNELS.lookup(n).number for n in names]
-        channels = []
-        for number, name in zip(numbers, names):
-            ch = CHANNELS.lookup(number)
-            if ch.name != name:
-                raise ValueError(
-                    f"{path}: channel {number} is named {name!r} in the file, {ch.name!r} in the table"
-                )
-            channels.append(ch)
-        offsets = {
-            ch.name: float(text)
-            for ch, text in zip(channels, offsets_text + [""] * len(channels))
-            if text != ""
-        }
-        if table.size == 0:
-            table = np.empty((0, len(channels) + 1))
-        metadata["vehicle"] = vehicle
-        return cls(
-            table[:, 0],
-            table[:, 1:],
-            channels,
-            setup_offsets=offsets,
-            phases=phases,
-            vehicle_name=vehicle,
-            metadata=metadata,
-        )
-
-    # ------------------------------------------------------------------ XML, MATLAB and MDF4 files
-    def save_xml(self, path: str | os.PathLike[str]) -> Path:
-        """Write the result as kcrig XML (docs/result-files.md), atomically; returns the path."""
-        from .formats.xml import write_xml
-
-        return write_xml(self, path)
-
-    @classmethod
-    def load_xml(cls, path: str | os.PathLike[str]) -> KCResult:
-        """Read a file written by :meth:`save_xml` (bit-exact)."""
-        from .formats.xml import read_xml
-
-        return read_xml(path, cls)
-
-    def save_mat(self, path: str | os.PathLike[str]) -> Path:
-        """Write the result as MATLAB .mat, one variable per channel by rig name; returns the path."""
-        from .formats.mat import write_mat
-
-        return write_mat(self, path)
-
-    @classmethod
-    def load_mat(cls, path: str | os.PathLike[str]) -> KCResult:
-        """Read a file written by :meth:`save_mat` (bit-exact)."""
-        from .formats.mat import read_mat
-
-        return read_mat(path, cls)
-
-    def save_mdf(self, path: str | os.PathLike[str]) -> Path:
-        """Write the result as ASAM MDF4 (.mf4), time as master, atomically; returns the path."""
-        from .formats.mdf import write_mdf
-
-        return write_mdf(self, path)
-
-    @classmethod
-    def load_mdf(cls, path: str | os.PathLike[str]) -> KCResult:
-        """Read a file written by :meth:`save_mdf` (bit-exact)."""
-        from .formats.mdf import read_mdf
-
-        return read_mdf(path, cls)
-
-    # ------------------------------------------------------------------ metrics
-    def metrics(self) -> pd.DataFrame:
-        """The K&C metrics of the standard test this result is of (:func:`kcengine.analysis.metrics.standard_metrics`):
-        chosen by the metadata ``test_no``, else by the phases; columns metric, location, value, unit,
-        description (NaN where the test that yields a metric was not run)."""
-        from ..analysis.metrics import standard_metrics
-
-        return standard_metrics(self)
-
-
-def _fmt_num(value: float | None) -> str:
-    return "" if value is None else repr(float(value))
-
-
-def _maybe_json(text: str) -> Any:
-    try:
-        return json.loads(text)
-    except (ValueError, TypeError):
-        return text

@@ -23,9 +23,9 @@ import json
 import math
 import os
 import shutil
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Self
+from typing import Any, Self
 
 import numpy as np
 from fmpy import extract, read_model_description
@@ -48,7 +48,10 @@ from ..fmi_io import (
 )
 from ..plan.schedule import Schedule
 from ..plan.standard import setup_schedule
+from ..plan.testplan import TestPlan, plan_sequence, plan_test
 from ..results.result import KCResult
+from ..spec.kctest import KCTest, SetupValues
+from ..spec.layout import CORNERS
 from ..variables import (
     Variable,
     VariableCatalog,
@@ -57,10 +60,7 @@ from ..variables import (
 )
 from ..vehicle import Vehicle, load_vehicle
 
-if TYPE_CHECKING:
-    from ..spec.testspec import KCTest
-
-__all__ = ["MODEL_IDENTIFIER", "VirtualKCTestRig"]
+__all__ = ["MODEL_IDENTIFIER", "VirtualKCTestRig", "measured_setup_values", "run_sequence", "run_test"]
 
 MODEL_IDENTIFIER = "VirtualKCRig"
 
@@ -342,17 +342,51 @@ class VirtualKCTestRig:
         ``result.inputs`` (SI), to check what the model was given. ``progress`` is called now and then
         with (simulated time done, total), in s from the start (e.g. :meth:`kcengine.progress.ProgressLine.update`).
         """
+        if isinstance(schedule, KCTest):
+            return self.run_plan(plan_test(schedule, self.catalog), record_inputs, progress)
+        if not isinstance(schedule, Schedule):
+            raise ScheduleError("schedule", "a kcengine.Schedule or KCTest", type(schedule).__name__)
+        return self._run(schedule, record_inputs, progress)
+
+    def run_plan(
+        self,
+        plan: TestPlan,
+        record_inputs: bool = False,
+        progress: ProgressCallback | None = None,
+    ) -> KCResult:
+        """Run a test plan (:mod:`kcengine.plan.testplan`): when its amplitudes refer to set-up values,
+        run its set-up alone and measure them (:func:`measured_setup_values`); then build the whole
+        schedule with them and run it (it starts with the same set-up, since every run starts from
+        reset, and the static loads of both must agree).
+
+        The result's metadata gains the plan's (``test_no`` and ``test_name``, or ``sequence``; the
+        ``defaults_used`` of blank workbook cells) and ``setup_values`` (what the amplitudes were
+        resolved with: static loads in N, wheel-centre positions in m).
+        """
+        setup = measured_setup_values(self._run(plan.setup, False, None)) if plan.setup is not None else None
+        schedule = plan.build(setup)
+        result = self._run(schedule, record_inputs, progress)
+        if setup is not None:
+            measured = measured_setup_values(result).fz
+            for c in CORNERS:
+                if not math.isclose(measured[c], setup.fz[c], rel_tol=1e-9, abs_tol=1e-6):
+                    raise KcrigError(
+                        f"{schedule.name}: the set-up of the run gave a static load at {c} of "
+                        f"{measured[c]:.6g} N, the set-up run {setup.fz[c]:.6g} N; the amplitudes were "
+                        "resolved with the latter"
+                    )
+        result.metadata.update(plan.metadata)
+        if setup is not None:
+            result.metadata["setup_values"] = {
+                "fz": dict(setup.fz),
+                "wc_x": dict(setup.wc_x or {}),
+                "wc_y": dict(setup.wc_y or {}),
+            }
+        return result
+
+    def _run(self, schedule: Schedule, record_inputs: bool, progress: ProgressCallback | None) -> KCResult:
         if self._unzipdir is None:
             raise KcrigError("VirtualKCTestRig.run: the rig is closed")
-        from ..spec.testspec import (  # the test-spec layer builds on the rig, not the other way
-            KCTest,
-            run_test,
-        )
-
-        if isinstance(schedule, KCTest):
-            return run_test(self, schedule, record_inputs=record_inputs, progress=progress)
-        if not isinstance(schedule, Schedule):
-            raise ScheduleError("schedule", "a kcengine.Schedule", type(schedule).__name__)
         self._progress = progress
         try:
             return self._run_schedule(schedule, record_inputs)
@@ -804,3 +838,44 @@ def _start(var: Variable) -> float:
     if var.start is None or isinstance(var.start, str):
         return 0.0
     return float(var.start)
+
+
+def measured_setup_values(result: KCResult) -> SetupValues:
+    """The set-up values a run recorded at its set-up sample (static pad loads, wheel-centre
+    positions); the run must have locked its axes."""
+    if result.metadata.get("setup_sample") is None:
+        raise KcrigError("measured_setup_values: the run never locked the axes (no set-up sample)")
+    k = int(result.metadata["setup_sample"])
+
+    def per_corner(variable: str, scale: float) -> dict[str, float]:
+        return {c: float(result.get_channel(f"{c}.{variable}")[k]) * scale for c in CORNERS}
+
+    return SetupValues(
+        fz=per_corner("Fz_setup", 1.0),
+        wc_x=per_corner("wc_x_setup", 1e-3),  # channels in mm
+        wc_y=per_corner("wc_y_setup", 1e-3),
+    )
+
+
+def run_test(
+    rig: VirtualKCTestRig,
+    test: KCTest,
+    record_inputs: bool = False,
+    progress: ProgressCallback | None = None,
+) -> KCResult:
+    """Run ``test`` on ``rig`` (:meth:`VirtualKCTestRig.run_plan` of its :func:`plan_test`)."""
+    return rig.run_plan(plan_test(test, rig.catalog), record_inputs, progress)
+
+
+def run_sequence(
+    rig: VirtualKCTestRig,
+    tests: Sequence[KCTest],
+    record_inputs: bool = False,
+    progress: ProgressCallback | None = None,
+) -> KCResult:
+    """Run several tests as one chain of events (one set-up, state carried from test to test: the
+    settled position, stored references, friction and damping history). Each test starts with a hold:
+    one sample for its switches and control matrix, one for its modes, then its hold time. Set-up
+    values for relative amplitudes come from the first test's set-up. Metadata gains ``sequence``
+    (the test numbers)."""
+    return rig.run_plan(plan_sequence(tests, rig.catalog), record_inputs, progress)

@@ -1,1 +1,46 @@
-"""Stage 1, test specifications: the workbook layout and the validated tests it holds."""
+"""Stage 1, test specifications: the workbook layout (:mod:`.layout`), a row as a validated, frozen
+:class:`KCTest` (:mod:`.kctest`) and the reading of a workbook's rows (:mod:`.workbook`)."""
+
+from .kctest import KCTest, SetupValues
+from .layout import (
+    AMPLITUDE_CODES,
+    CODES_SHEET,
+    COLUMNS,
+    COLUMNS_SHEET,
+    CORNERS,
+    EXCITATIONS,
+    FIRST_ROW,
+    HEADER_ROW,
+    SOURCE_DIR,
+    TESTS_SHEET,
+    AmplitudeCode,
+    Column,
+    Excitation,
+    TestSpecError,
+    default_workbook,
+)
+from .workbook import CreateKCTest, list_tests, read_source_tests, read_tests
+
+__all__ = [
+    "AMPLITUDE_CODES",
+    "CODES_SHEET",
+    "COLUMNS",
+    "COLUMNS_SHEET",
+    "CORNERS",
+    "EXCITATIONS",
+    "FIRST_ROW",
+    "HEADER_ROW",
+    "SOURCE_DIR",
+    "TESTS_SHEET",
+    "AmplitudeCode",
+    "Column",
+    "CreateKCTest",
+    "Excitation",
+    "KCTest",
+    "SetupValues",
+    "TestSpecError",
+    "default_workbook",
+    "list_tests",
+    "read_source_tests",
+    "read_tests",
+]

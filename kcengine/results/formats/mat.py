@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..files import (
+from .common import (
     FORMAT_NAME,
     FORMAT_VERSION,
     ResultFileError,

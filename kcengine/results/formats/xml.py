@@ -42,7 +42,7 @@ from xml.etree import ElementTree as ET
 
 import numpy as np
 
-from ..files import (
+from .common import (
     FORMAT_NAME,
     FORMAT_VERSION,
     ResultFileError,
