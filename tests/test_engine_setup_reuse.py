@@ -1,11 +1,20 @@
-"""Runs of the same vehicle reuse the FMU state saved after an identical set-up."""
+"""Runs reuse the FMU state saved after an identical set-up, and only then: the same model, the same
+vehicle data (re-read at each run) and parameters, the same set-up inputs."""
 
 from __future__ import annotations
 
-import numpy as np
+import json
+from pathlib import Path
 
-from kcengine import CreateKCTest, VirtualKCTestRig
+import numpy as np
+import pytest
+
+from kcengine import CreateKCTest, VirtualKCTestRig, load_vehicle
 from kcengine.plan.standard import bounce_schedule, roll_schedule
+from tests.conftest import FMU_PATH, require_built
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "vehicles" / "compact_car.json"
+G = 9.80665  # m/s^2, standard gravity (ISO 80000-3), as the vehicle file's masses are weighed
 
 
 def test_second_run_reuses_the_setup_and_gives_identical_results():
@@ -22,11 +31,50 @@ def test_second_run_reuses_the_setup_and_gives_identical_results():
 
 def test_a_different_setup_settles_again():
     with VirtualKCTestRig() as rig:
-        rig.run(bounce_schedule(period_s=4.0))
+        bounce = rig.run(bounce_schedule(period_s=4.0))
         lateral = rig.run(CreateKCTest("1.1"))  # its set-up has other pad and tyre modes
-        assert lateral.metadata["setup_reused"] in (False, True)  # run_test's own set-up run may be reused
+        assert lateral.metadata["setup_reused"] is False
         again = rig.run(CreateKCTest("1.1"))
         assert again.metadata["setup_reused"] is True
         np.testing.assert_array_equal(lateral.get_channel("FL Fy"), again.get_channel("FL Fy"))
+    assert bounce.metadata["setup_reused"] is False
     with VirtualKCTestRig() as fresh:
         assert fresh.run(bounce_schedule(period_s=4.0)).metadata["setup_reused"] is False
+
+
+def _car(path: Path, total_kg: float, name: str) -> Path:
+    data = json.loads(EXAMPLE.read_text(encoding="utf-8"))
+    data["mass"]["total_kg"] = total_kg
+    data["name"] = name
+    path.write_text(json.dumps(data, indent=2), encoding="utf-8")
+    return path
+
+
+def _pad_load_at_setup(result) -> float:
+    """The total vertical pad load at the set-up sample (N): the car's weight, since the table holds
+    it alone (a conservation law: nothing else carries the car)."""
+    k = result.metadata["setup_sample"]
+    return sum(float(result.get_channel(f"{c} Fz")[k]) for c in ("FL", "FR", "RL", "RR"))
+
+
+@pytest.mark.parametrize("how", ["edited in place", "rig.vehicle assigned"])
+def test_another_car_never_gets_the_saved_setup_of_the_first(tmp_path, how):
+    require_built(FMU_PATH, ".venv/bin/python fmu/build.py")
+    light = _car(tmp_path / "car.json", 1100.0, "light car")
+    schedule = bounce_schedule(amplitude_m=0.01, period_s=2.0)
+    with VirtualKCTestRig(FMU_PATH, vehicle=light) as rig:
+        first = rig.run(schedule)
+        if how == "edited in place":
+            _car(light, 1600.0, "heavy car")
+        else:
+            rig.vehicle = load_vehicle(_car(tmp_path / "heavy.json", 1600.0, "heavy car"))
+        second = rig.run(schedule)
+        third = rig.run(schedule)  # the heavy car's own set-up is reused
+    assert _pad_load_at_setup(first) == pytest.approx(1100.0 * G, rel=1e-6)
+    assert second.metadata["setup_reused"] is False
+    assert _pad_load_at_setup(second) == pytest.approx(1600.0 * G, rel=1e-6)
+    assert second.metadata["vehicle"] == second.vehicle_name == "heavy car"
+    assert second.metadata["vehicle_data"]["mass"]["total_kg"] == 1600.0
+    assert third.metadata["setup_reused"] is True
+    np.testing.assert_array_equal(third.get_channel("FL Fz"), second.get_channel("FL Fz"))
+

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import contextlib
 import datetime as _dt
+import hashlib
 import json
 import math
 import os
@@ -34,7 +35,7 @@ from fmpy.fmi2 import FMU2Slave
 
 from .. import native
 from ..channels import CHANNELS, Channel
-from ..errors import FmuError, KcrigError, ScheduleError
+from ..errors import FmuError, KcrigError, ScheduleError, VehicleFileError
 from ..fmi_io import (
     FmuLog,
     StringBlock,
@@ -150,12 +151,7 @@ class VirtualKCTestRig:
             )
         self.catalog: VariableCatalog = catalog_from_model_description(md, source=str(self.fmu_path))
 
-        if isinstance(vehicle, Vehicle):
-            self.vehicle: Vehicle | None = vehicle
-        elif vehicle is not None:
-            self.vehicle = load_vehicle(vehicle)
-        else:
-            self.vehicle = None
+        self.vehicle = vehicle
         self.parameters = self._check_parameters(parameters or {})
         self._setup_cache: dict[tuple, tuple] = {}
         self._setup_reused = False
@@ -163,11 +159,48 @@ class VirtualKCTestRig:
         self._plan_io()
         try:
             self._unzipdir = extract(str(self.fmu_path))
+            self._builtin_vehicle = self._read_builtin_vehicle()
+            self._fmu_digest = _sha256_file(self.fmu_path)
             self._instantiate()
         except BaseException:
             self.close()
             raise
-        self.vehicle_name = self.vehicle.name if self.vehicle is not None else self._builtin_vehicle_name()
+
+    # ------------------------------------------------------------------ the vehicle
+    @property
+    def vehicle(self) -> Vehicle | None:
+        """The vehicle the next run uses (None: the FMU's built-in ``resources/vehicle.json``). Assign a
+        :class:`Vehicle`, a vehicle file (loaded and checked) or None. Each run reads the file again,
+        so an edit in place takes effect at the next run."""
+        return self._vehicle
+
+    @vehicle.setter
+    def vehicle(self, value: str | os.PathLike[str] | Vehicle | None) -> None:
+        self._vehicle = value if isinstance(value, Vehicle) or value is None else load_vehicle(value)
+
+    @property
+    def vehicle_name(self) -> str:
+        """The name of the vehicle the next run uses (from its file as loaded; a run's result carries
+        the name in the file at run time)."""
+        if self._vehicle is not None:
+            return self._vehicle.name
+        return _json_name(getattr(self, "_builtin_vehicle", b""))
+
+    def _read_builtin_vehicle(self) -> bytes:
+        try:
+            return Path(self._unzipdir or "", "resources", "vehicle.json").read_bytes()
+        except OSError:
+            return b""
+
+    def _vehicle_snapshot(self) -> tuple[bytes, str]:
+        """The vehicle data the FMU will read in this run (file content) and the path it is given."""
+        if self._vehicle is None:
+            return self._builtin_vehicle, ""
+        path = Path(self._vehicle.path)
+        try:
+            return path.read_bytes(), str(path)
+        except OSError as exc:
+            raise VehicleFileError(str(path), None, "a readable vehicle file at run time", str(exc)) from None
 
     # ------------------------------------------------------------------ properties
     @property
@@ -288,13 +321,6 @@ class VirtualKCTestRig:
             release_callbacks(self._log_key)
             self._log_key = None
         self._callbacks = None
-
-    def _builtin_vehicle_name(self) -> str:
-        path = Path(self._unzipdir or "", "resources", "vehicle.json")
-        try:
-            return str(json.loads(path.read_text(encoding="utf-8")).get("name", ""))
-        except (OSError, ValueError, AttributeError):
-            return ""
 
     # ------------------------------------------------------------------ life cycle
     def close(self) -> None:
@@ -436,6 +462,18 @@ class VirtualKCTestRig:
             else None
         )
 
+        vehicle_bytes, vehicle_path = self._vehicle_snapshot()
+        vehicle_digest = hashlib.sha256(vehicle_bytes).hexdigest()
+        # What decides the state after a set-up besides its inputs: the model, the vehicle data the
+        # FMU reads and every parameter it is given.
+        identity = (
+            self._fmu_digest,
+            vehicle_path,
+            vehicle_digest,
+            self._par_real.values.tobytes(),
+            self._par_int.values.tobytes(),
+            self._par_bool.values.tobytes(),
+        )
         self._prepare_instance()
         self._discarded_steps = 0
         self._substeps = 0
@@ -445,7 +483,11 @@ class VirtualKCTestRig:
         try:
             loop_args = (times, h, real_in, int_in, bool_in, int_changes, bool_changes, outputs, recorded_inputs)
             k_setup = self._setup_steps(schedule)
-            key = self._setup_key(schedule, real_in, int_in, bool_in, k_setup, record_inputs) if k_setup else None
+            key = (
+                (identity, *self._setup_key(schedule, real_in, int_in, bool_in, k_setup, record_inputs))
+                if k_setup
+                else None
+            )
             cached = self._setup_cache.get(key) if key is not None else None
             if cached is not None:
                 # The same vehicle, parameters and set-up as an earlier run: continue from the state
@@ -463,7 +505,7 @@ class VirtualKCTestRig:
                 self._step_loop(*loop_args, first=k_setup)
             else:
                 self._setup_reused = False
-                self._initialize(schedule, real_in, int_in, bool_in, outputs, recorded_inputs)
+                self._initialize(schedule, real_in, int_in, bool_in, outputs, recorded_inputs, vehicle_path)
                 self._stepping = True
                 if key is not None:
                     self._step_loop(*loop_args, first=0, end=k_setup)
@@ -482,7 +524,8 @@ class VirtualKCTestRig:
             if exc.status is not None and exc.status >= 4:  # fatal: the instance is unusable
                 self._free_instance()
             raise
-        return self._make_result(schedule, started, outputs, recorded_inputs, self.log.since(run_mark))
+        vehicle = {"path": vehicle_path, "sha256": vehicle_digest, "data": _json_object(vehicle_bytes)}
+        return self._make_result(schedule, started, outputs, recorded_inputs, self.log.since(run_mark), vehicle)
 
     @staticmethod
     def _setup_steps(schedule: Schedule) -> int:
@@ -522,16 +565,15 @@ class VirtualKCTestRig:
             self._free_instance()
             self._instantiate()
 
-    def _initialize(self, schedule, real_in, int_in, bool_in, outputs, recorded_inputs) -> None:
+    def _initialize(self, schedule, real_in, int_in, bool_in, outputs, recorded_inputs, vehicle_path: str) -> None:
         fmu = self._fmu
         log = self.log
         t0 = schedule.start_time
         # No stop time: a state saved after one run's set-up serves runs of any length.
         fmi_call(log, "fmi2SetupExperiment", fmu.setupExperiment, None, t0, None, time=t0)
         if self._par_str.n:
-            path = str(self.vehicle.path) if self.vehicle is not None else ""
             fmi_call(
-                log, "fmi2SetString", self._par_str.set, [path], time=t0, detail="parameter vehicle_file"
+                log, "fmi2SetString", self._par_str.set, [vehicle_path], time=t0, detail="parameter vehicle_file"
             )
         fmi_call(log, "fmi2SetReal", self._par_real.set, time=t0, detail="parameters")
         fmi_call(log, "fmi2SetInteger", self._par_int.set, time=t0, detail="parameters")
@@ -752,7 +794,7 @@ class VirtualKCTestRig:
             current = end
         self._discarded_steps += 1
 
-    def _make_result(self, schedule, started, outputs, recorded_inputs, log_lines) -> KCResult:
+    def _make_result(self, schedule, started, outputs, recorded_inputs, log_lines, vehicle) -> KCResult:
         n_samples = schedule.n_samples
         columns: dict[str, np.ndarray] = {}
         for t, variables in self._recorded.items():
@@ -781,11 +823,12 @@ class VirtualKCTestRig:
                 for j, var in enumerate(variables):
                     inputs[var.name] = recorded_inputs[t][:, j].astype(np.float64)
         warnings = sum(1 for line in log_lines if line.startswith("[Warning]"))
+        vehicle_name = str((vehicle["data"] or {}).get("name", ""))
         metadata = {
-            "vehicle": self.vehicle_name,
-            "vehicle_file": str(self.vehicle.path)
-            if self.vehicle is not None
-            else "(FMU resources/vehicle.json)",
+            "vehicle": vehicle_name,
+            "vehicle_file": vehicle["path"] or "(FMU resources/vehicle.json)",
+            "vehicle_sha256": vehicle["sha256"],
+            "vehicle_data": vehicle["data"],
             "schedule": schedule.name,
             "start_time": schedule.start_time,
             "stop_time": schedule.stop_time,
@@ -811,7 +854,7 @@ class VirtualKCTestRig:
             self._channels,
             setup_offsets=offsets,
             phases=schedule.phases,
-            vehicle_name=self.vehicle_name,
+            vehicle_name=vehicle_name,
             metadata=metadata,
             log=log_lines,
             inputs=inputs,
@@ -879,3 +922,24 @@ def run_sequence(
     values for relative amplitudes come from the first test's set-up. Metadata gains ``sequence``
     (the test numbers)."""
     return rig.run_plan(plan_sequence(tests, rig.catalog), record_inputs, progress)
+
+
+def _sha256_file(path: Path) -> str:
+    digest = hashlib.sha256()
+    with path.open("rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def _json_object(data: bytes) -> dict[str, Any] | None:
+    """The vehicle data as parsed JSON (None when it is not a JSON object: the FMU then refuses it)."""
+    try:
+        value = json.loads(data.decode("utf-8-sig"))
+    except (UnicodeDecodeError, ValueError):
+        return None
+    return value if isinstance(value, dict) else None
+
+
+def _json_name(data: bytes) -> str:
+    return str((_json_object(data) or {}).get("name", ""))
