@@ -1,7 +1,9 @@
 """Metrics of the standard tests (lateral, longitudinal, aligning torque, steering, pitch, single wheel
 travel) on synthetic results with known answers, and one consistency check on the real FMU."""
 
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -25,6 +27,7 @@ from kcengine.results.formats.csv import write_csv
 
 CORNERS = ("FL", "FR", "RL", "RR")
 N_QUARTER = 250
+EXAMPLE_VEHICLE = Path(__file__).resolve().parents[1] / "vehicles" / "compact_car.json"
 
 
 def triangle(amplitude=1.0, cycles=1, n_quarter=N_QUARTER):
@@ -472,16 +475,19 @@ def test_the_load_case_reads_the_first_extreme_not_a_round_off_larger_later_one(
     assert _load_case(_first_extremes({"FL": wave, "FR": -wave, "RL": wave, "RR": -wave})) == "anti phase"
 
 
-def test_a_vehicle_file_that_is_gone_gives_nan_not_another_cars_data(tmp_path):
-    """The result names its vehicle file; when that file cannot be read the metrics that need vehicle
-    data are NaN: they never fall back to the FMU's built-in car."""
+def test_vehicle_metrics_read_the_result_s_snapshot_and_no_file(tmp_path):
+    """The vehicle data come from the result alone (metadata ``vehicle_data``): a result that names a
+    vehicle file and an FMU but carries no snapshot gives NaN (nothing is read, no other car's data
+    is used); with the snapshot the metrics are there even though the named file does not exist."""
     from tests.fmu_harness import FMU_PATH
 
     result = _geometry_bounce()
     result.metadata.update({"vehicle_file": str(tmp_path / "moved_away.json"), "fmu": str(FMU_PATH)})
     frame = bounce_metrics(result)
     assert math.isnan(value(frame, "ride frequency", "FL")) and math.isnan(value(frame, "anti-dive", "F"))
-    result.metadata["vehicle_file"] = "(FMU resources/vehicle.json)"  # the built-in car: read from the FMU
+    result.metadata["vehicle_file"] = "(FMU resources/vehicle.json)"
+    assert math.isnan(value(bounce_metrics(result), "ride frequency", "FL"))  # the FMU archive is not read
+    result.metadata["vehicle_data"] = json.loads(EXAMPLE_VEHICLE.read_text(encoding="utf-8"))
     assert math.isfinite(value(bounce_metrics(result), "ride frequency", "FL"))
 
 

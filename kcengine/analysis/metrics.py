@@ -10,8 +10,8 @@ results into one table with a test column. The standard-test metrics leave out t
 The bounce test also gives the motion ratios, ride frequency, steering-axis geometry at set-up (caster,
 KPI, scrub radius, trail) and bump caster, the kinematic roll-centre height (swing-arm method) and the
 side-view anti-dive / anti-lift / anti-squat; the in-phase lateral test gives the force roll-centre
-height. Ride frequency and the anti metrics read masses and the CoG height from the vehicle file the
-result names (:func:`_vehicle_data`), the brake and drive split from its ``brakes.front_share`` and
+height. Ride frequency and the anti metrics read masses and the CoG height from the vehicle data the result
+carries (the snapshot the rig took at run time, :func:`_vehicle_data`; no file is read), the brake and drive split from its ``brakes.front_share`` and
 ``driveline.front_share`` (or the arguments of :func:`bounce_metrics`).
 
 Every metric is registered once in :data:`METRICS` with its unit, sign convention and definition.
@@ -29,12 +29,9 @@ that some branch covers. The result is the slope and the intercept at ``x0``.
 
 from __future__ import annotations
 
-import json
 import math
-import zipfile
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
 
 import numpy as np
@@ -485,26 +482,14 @@ MM = 1e-3
 
 
 def _vehicle_data(result: ResultLike, vehicle: Vehicle | Mapping[str, Any] | None = None) -> Mapping[str, Any] | None:
-    """The vehicle file's raw data (file units): ``vehicle`` (a :class:`~kcengine.Vehicle` or the parsed
-    dict) if given, else the file named in the result's metadata ``vehicle_file``, else (the run used
-    the FMU's built-in vehicle, or the metadata names none) the ``resources/vehicle.json`` of the FMU
-    named in ``fmu``; None when the one that applies cannot be read: a named vehicle file that is gone
-    never falls back to another car's data."""
+    """The vehicle's raw data (file units): ``vehicle`` (a :class:`~kcengine.Vehicle` or the parsed
+    dict) if given, else the snapshot the result carries (metadata ``vehicle_data``: the data the FMU
+    read at run time); None when neither is there. No file is read: the car of a result is the one
+    it was run with, even if its file has changed or gone since."""
     if vehicle is not None:
         return getattr(vehicle, "raw", vehicle)  # type: ignore[return-value]
-    metadata = getattr(result, "metadata", {}) or {}
-    named = str(metadata.get("vehicle_file") or "")
-    try:
-        if named and not named.startswith("(FMU"):
-            path = Path(named)
-            return json.loads(path.read_text(encoding="utf-8")) if path.is_file() else None
-        fmu = Path(str(metadata.get("fmu", "")))
-        if metadata.get("fmu") and fmu.is_file():
-            with zipfile.ZipFile(fmu) as archive:
-                return json.loads(archive.read("resources/vehicle.json"))
-    except (OSError, ValueError, KeyError, zipfile.BadZipFile):
-        return None
-    return None
+    data = (getattr(result, "metadata", {}) or {}).get("vehicle_data")
+    return data if isinstance(data, Mapping) else None
 
 
 def _vehicle_number(data: Mapping[str, Any] | None, dotted: str) -> float:
@@ -637,9 +622,8 @@ def bounce_metrics(
     ``brakes.front_share``) and anti-squat / anti-lift (drive, front share ``drive_front``, else
     ``driveline.front_share``). Fits over ``window_mm`` of wheel travel (ride rate: of table
     z) around the set-up position, using only the samples of ``phase``. Ride frequency and the anti
-    metrics need the vehicle file (masses, CoG height): ``vehicle`` (a loaded vehicle or its parsed
-    JSON), else the file the result's metadata names (``vehicle_file``, else the FMU's built-in one);
-    NaN without it.
+    metrics need the vehicle data (masses, CoG height): ``vehicle`` (a loaded vehicle or its parsed
+    JSON), else the snapshot the result carries (metadata ``vehicle_data``); NaN without it.
     """
     mask = _phase_samples(result, phase)
     data = _vehicle_data(result, vehicle) if mask is not None else None
@@ -785,28 +769,19 @@ def _first_extremes(loads: dict[str, np.ndarray]) -> dict[str, float]:
 
 
 def _hub_fx_kn(result: ResultLike, mask: np.ndarray) -> dict[str, np.ndarray] | None:
-    """Hub Fx per corner (kN) in the samples of ``mask``: from the recorded inputs when the run kept
-    them, else from the schedule of the result's test (metadata ``test_no`` and ``setup_values``)."""
+    """Hub Fx per corner (kN) in the samples of ``mask``: from the inputs the run recorded, else from
+    the schedule the result holds (its own, whatever workbook or amplitude it came from); None when
+    the result has neither."""
     inputs = getattr(result, "inputs", {}) or {}
     if all(f"{c}.hub_Fx" in inputs for c in CORNERS):
         return {c: np.asarray(inputs[f"{c}.hub_Fx"])[mask] / 1000.0 for c in CORNERS}
-    metadata = getattr(result, "metadata", {}) or {}
-    if "test_no" not in metadata or "setup_values" not in metadata:
+    schedule = getattr(result, "schedule", None)
+    if schedule is None:
         return None
-    from ..errors import KcrigError
-    from ..plan.testplan import schedule_of
-    from ..spec import CreateKCTest, SetupValues
-
-    try:
-        sv = metadata["setup_values"]
-        setup = SetupValues(fz=sv["fz"], wc_x=sv.get("wc_x") or None, wc_y=sv.get("wc_y") or None)
-        schedule = schedule_of(CreateKCTest(str(metadata["test_no"])), setup)
-    except (KcrigError, KeyError, TypeError, ValueError):
-        return None
-    values = schedule.real_values([f"{c}.hub_Fx" for c in CORNERS], [0.0] * 4)
     t = np.asarray(result.time)
     if schedule.n_samples != t.size or not np.allclose(schedule.times, t, atol=1e-9):
         return None
+    values = schedule.real_values([f"{c}.hub_Fx" for c in CORNERS], [0.0] * 4)  # hub loads start at 0
     return {c: values[mask, j] / 1000.0 for j, c in enumerate(CORNERS)}
 
 
@@ -908,7 +883,7 @@ def longitudinal_compliance_metrics(
     """Braking (pad Fx, phase ``braking``) and traction (hub Fx, phase ``traction``) force toe
     (deg/kN) and wheel-centre x compliance (mm/kN) per loaded corner; a phase not in the result
     gives NaN rows. The traction hub force is not a channel: it comes from the recorded inputs or
-    from the schedule of the result's test (see :func:`_hub_fx_kn`); NaN when neither is known."""
+    from the schedule the result holds (see :func:`_hub_fx_kn`); NaN when neither is known."""
     frames = []
     mask = _phase_samples(result, "braking")
     frames.append(_compliance(result, "braking", _pad(result, "Fx", mask, 1e-3), mask,

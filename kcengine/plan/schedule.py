@@ -246,6 +246,39 @@ class Schedule:
             ),
         )
 
+    def to_record(self) -> dict[str, Any]:
+        """The schedule as plain JSON-able data (floats exact through JSON), for result files;
+        :meth:`from_record` rebuilds it. The catalog is not part of it."""
+        return {
+            "name": self.name,
+            "start_time": self.start_time,
+            "stop_time": self.stop_time,
+            "sample_rate": self.sample_rate,
+            "samples_per_loop": self.samples_per_loop,
+            "inputs": {k: [[float(x) for x in t], [float(x) for x in v]] for k, (t, v) in self.inputs.items()},
+            "events": [[float(t), name, value if isinstance(value, bool) else int(value)] for t, name, value in self.events],
+            "phases": {k: [t0, t1] for k, (t0, t1) in self.phases.items()},
+        }
+
+    @classmethod
+    def from_record(cls, record: Mapping[str, Any], variables: VariableCatalog | None = None) -> Schedule:
+        """The schedule of :meth:`to_record`; raises :class:`ScheduleError` when it is not one."""
+        try:
+            return cls(
+                stop_time=record["stop_time"],
+                sample_rate=record["sample_rate"],
+                inputs={k: (np.asarray(t, dtype=float), np.asarray(v, dtype=float))
+                        for k, (t, v) in record["inputs"].items()},
+                events=[(t, name, value) for t, name, value in record["events"]],
+                phases={k: (t0, t1) for k, (t0, t1) in record["phases"].items()},
+                start_time=record["start_time"],
+                name=record["name"],
+                variables=variables,
+                samples_per_loop=record["samples_per_loop"],
+            )
+        except (KeyError, TypeError, ValueError, AttributeError) as exc:
+            raise ScheduleError("schedule record", "the record of Schedule.to_record", repr(exc)) from None
+
     # ------------------------------------------------------------------ the time grid
     @property
     def loop_time(self) -> float | None:

@@ -16,6 +16,7 @@ import numpy as np
 
 from ..channels import CHANNELS, Channel, ChannelTable
 from ..errors import ChannelError
+from ..plan.schedule import Schedule
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -45,6 +46,7 @@ class KCResult:
         metadata: Mapping[str, Any] | None = None,
         log: Sequence[str] = (),
         inputs: Mapping[str, np.ndarray] | None = None,
+        schedule: Schedule | None = None,
     ) -> None:
         time = np.asarray(time, dtype=float)
         data = np.asarray(data, dtype=float)
@@ -66,6 +68,7 @@ class KCResult:
         self.inputs: Mapping[str, np.ndarray] = MappingProxyType(
             {k: _readonly(np.asarray(v, dtype=float)) for k, v in (inputs or {}).items()}
         )
+        self._schedule = schedule
 
     def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
         """Pickle by the constructor arguments (the mappings are read-only views)."""
@@ -81,6 +84,7 @@ class KCResult:
                 dict(self.metadata),
                 list(self.log),
                 {k: np.array(v) for k, v in self.inputs.items()},
+                self._schedule,
             ),
         )
 
@@ -128,6 +132,22 @@ class KCResult:
     def time(self) -> np.ndarray:
         """Sample times (s), read-only."""
         return self._time
+
+    @property
+    def schedule(self) -> Schedule | None:
+        """The schedule the run followed: the one given, else the one recorded in the metadata
+        (``schedule_data``, which the rig writes and every result file carries); None for a result
+        that has neither (built from channels alone)."""
+        if self._schedule is None and isinstance(self.metadata.get("schedule_data"), Mapping):
+            self._schedule = Schedule.from_record(self.metadata["schedule_data"])
+        return self._schedule
+
+    @property
+    def vehicle_data(self) -> Mapping[str, Any] | None:
+        """The vehicle data the run used, as the FMU read it (metadata ``vehicle_data``, file units);
+        None when the result does not carry it."""
+        data = self.metadata.get("vehicle_data")
+        return data if isinstance(data, Mapping) else None
 
     @property
     def data(self) -> np.ndarray:

@@ -829,6 +829,7 @@ class VirtualKCTestRig:
             "vehicle_file": vehicle["path"] or "(FMU resources/vehicle.json)",
             "vehicle_sha256": vehicle["sha256"],
             "vehicle_data": vehicle["data"],
+            "schedule_data": schedule.to_record(),
             "schedule": schedule.name,
             "start_time": schedule.start_time,
             "stop_time": schedule.stop_time,
@@ -858,6 +859,7 @@ class VirtualKCTestRig:
             metadata=metadata,
             log=log_lines,
             inputs=inputs,
+            schedule=schedule,
         )
 
     @staticmethod
