@@ -10,10 +10,14 @@ FMPy raises ``FMICallException`` for a status worse than warning; :func:`fmi_cal
 :class:`~kcengine.errors.FmuError` carrying the function, status, time and the lines the FMU
 logged during the call (captured by :class:`FmuLog`).
 
-Log routing: FMPy formats the FMU's variadic log messages in a small native proxy that forwards to
-ONE Python logger per process. kcengine installs a single dispatcher as that logger and tells the
-FMU instances apart by the ``componentEnvironment`` pointer each instance gets; messages from
-instances that kcengine did not create are printed as FMPy would.
+Log routing: each FMU instance gets its own ``fmi2CallbackFunctions`` whose logger is a ctypes
+callback bound to that instance's :class:`FmuLog` (:func:`make_callbacks`). Nothing is shared between
+instances or set for the whole process, so two rigs in one process, in one thread or several, and any
+other FMPy user beside them (which routes its FMUs through FMPy's process-wide native logger proxy)
+each keep their own messages. FMPy's proxy is not used: it forwards every instance's messages to the
+one Python logger registered last. It exists to format variadic arguments, which kcrig's FMU never
+passes: its shim formats each message itself and hands it over as the format string with every
+``%`` doubled and no arguments, so undoing the doubling gives the message exactly as written.
 """
 
 from __future__ import annotations
@@ -24,12 +28,12 @@ import logging
 import threading
 from collections import deque
 from collections.abc import Callable, Sequence
-from ctypes import POINTER, byref, c_char_p, c_double, c_int, c_uint, c_void_p
+from ctypes import POINTER, c_char_p, c_double, c_int, c_uint
 from typing import Any
 
 import numpy as np
 from fmpy import calloc, free
-from fmpy.fmi1 import FMICallException, printLogMessage
+from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (
     FMU2Slave,
     fmi2CallbackAllocateMemoryTYPE,
@@ -44,10 +48,8 @@ __all__ = [
     "FmuLog",
     "StringBlock",
     "ValueBlock",
-    "claim_logger",
     "fmi_call",
     "make_callbacks",
-    "release_callbacks",
     "row_pointer",
 ]
 
@@ -102,74 +104,34 @@ class FmuLog:
             return list(self.lines)[-n:]
 
 
-_REGISTRY: dict[int, FmuLog] = {}
-_REGISTRY_LOCK = threading.Lock()
-_NEXT_ID = itertools.count(1)
-
-
 def _decode(value: bytes | None) -> str:
     return value.decode("utf-8", "replace") if value else ""
 
 
-def _dispatch(env: Any, instance_name: bytes, status: int, category: bytes, message: bytes) -> None:
-    try:
-        key = env if isinstance(env, int) else getattr(env, "value", None)
-        target = _REGISTRY.get(key) if key is not None else None
-        if target is None:
-            printLogMessage(env, instance_name, status, category, message)
-        else:
-            target(_decode(instance_name), int(status), _decode(category), _decode(message))
-    except Exception:  # noqa: BLE001 -- a logger callback must never raise into C
-        _log.exception("kcengine FMU logger failed")
-
-
-_DISPATCH = fmi2CallbackLoggerTYPE(_dispatch)  # kept alive for the life of the process
-_ALLOCATE = fmi2CallbackAllocateMemoryTYPE(calloc)
+_ALLOCATE = fmi2CallbackAllocateMemoryTYPE(calloc)  # stateless C functions: one pair serves all
 _FREE = fmi2CallbackFreeMemoryTYPE(free)
 
 
-def make_callbacks(log: FmuLog) -> tuple[fmi2CallbackFunctions, int]:
-    """Callbacks for ``fmi2Instantiate`` routing this instance's messages to ``log``.
+def make_callbacks(log: FmuLog) -> fmi2CallbackFunctions:
+    """Callbacks for ``fmi2Instantiate`` that send this instance's messages to ``log``, and only its.
 
-    Returns the struct (keep a reference while the instance lives) and the registry key to pass
-    to :func:`release_callbacks` when the instance is freed.
+    Keep the returned struct while the instance lives: it holds the ctypes logger callback (ctypes
+    keeps a reference to an object assigned to a field), which must outlive every call of the FMU.
+    The message arrives as kcrig's shim wrote it (module docstring): ``%%`` stands for ``%``.
     """
-    with _REGISTRY_LOCK:
-        key = next(_NEXT_ID)
-        _REGISTRY[key] = log
+
+    def receive(env: Any, instance_name: bytes, status: int, category: bytes, message: bytes) -> None:
+        try:
+            log(_decode(instance_name), int(status), _decode(category), _decode(message).replace("%%", "%"))
+        except Exception:  # noqa: BLE001 -- a logger callback must never raise into C
+            _log.exception("kcengine FMU logger failed")
+
     callbacks = fmi2CallbackFunctions()
-    callbacks.logger = _DISPATCH
+    callbacks.logger = fmi2CallbackLoggerTYPE(receive)
     callbacks.allocateMemory = _ALLOCATE
     callbacks.freeMemory = _FREE
-    callbacks.componentEnvironment = c_void_p(key)
-    try:
-        from fmpy.logging import addLoggerProxy
-
-        addLoggerProxy(byref(callbacks))
-    except (ImportError, OSError, AttributeError) as exc:  # without the proxy, messages stay unformatted
-        _log.warning("FMPy logger proxy unavailable (%s); FMU messages are not formatted", exc)
-    return callbacks, key
-
-
-def claim_logger() -> None:
-    """Make kcengine's dispatcher FMPy's process-wide logger again.
-
-    FMPy's native proxy forwards to the Python logger registered last; another FMPy user
-    (``simulate_fmu(logger=...)``) may have replaced it. Called at the start of every run.
-    """
-    try:
-        from fmpy.logging import addLoggerProxy
-    except (ImportError, OSError, AttributeError):
-        return
-    probe = fmi2CallbackFunctions()
-    probe.logger = _DISPATCH
-    addLoggerProxy(byref(probe))
-
-
-def release_callbacks(key: int) -> None:
-    """Forget the log of a freed instance."""
-    with _REGISTRY_LOCK:
-        _REGISTRY.pop(key, None)
+    callbacks.componentEnvironment = None
+    return callbacks
 
 
 def fmi_call(

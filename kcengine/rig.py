@@ -40,11 +40,9 @@ from .fmi_io import (
     StringBlock,
     ValueBlock,
     check_status,
-    claim_logger,
     fmi_call,
     make_callbacks,
     raw_function,
-    release_callbacks,
 )
 from .result import KCResult
 from .schedule import Schedule
@@ -118,7 +116,6 @@ class VirtualKCTestRig:
         self._fmu: FMU2Slave | None = None
         self._unzipdir: str | None = None
         self._callbacks: Any = None
-        self._log_key: int | None = None
         self._instantiated = False
         self._needs_reset = False  # a run has used the instance since it was instantiated or reset
         self._stepping = False  # between fmi2ExitInitializationMode and fmi2Terminate
@@ -250,7 +247,7 @@ class VirtualKCTestRig:
             modelIdentifier=md.coSimulation.modelIdentifier,
             instanceName="kcrig",
         )
-        self._callbacks, self._log_key = make_callbacks(self.log)
+        self._callbacks = make_callbacks(self.log)
         mark = self.log.mark()
         try:
             self._fmu.instantiate(callbacks=self._callbacks, loggingOn=self.logging)
@@ -284,9 +281,6 @@ class VirtualKCTestRig:
             with contextlib.suppress(Exception):
                 fmu.freeLibrary()
         self._instantiated = False
-        if self._log_key is not None:
-            release_callbacks(self._log_key)
-            self._log_key = None
         self._callbacks = None
 
     def _builtin_vehicle_name(self) -> str:
@@ -472,7 +466,6 @@ class VirtualKCTestRig:
         self._setup_cache = {}
 
     def _prepare_instance(self) -> None:
-        claim_logger()
         if self._fmu is None:
             self._instantiate()
             return

@@ -30,6 +30,20 @@ VEHICLE = ROOT / "vehicles" / "compact_car.json"
 CORNERS = ("FL", "FR", "RL", "RR")
 
 
+def logging_callbacks(messages: list[str]) -> fmi2CallbackFunctions:
+    """FMI callbacks whose logger appends each message (as the FMU passed it) to ``messages``."""
+
+    def logger(env, name, status, category, message):
+        messages.append(message.decode(errors="replace"))
+
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(logger)
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    callbacks.stepFinished = fmi2StepFinishedTYPE()
+    return callbacks
+
+
 class FmuRun:
     """One instantiated FMU, initialised (settled) and ready to step."""
 
@@ -45,15 +59,7 @@ class FmuRun:
         self.vars = {v.name: v for v in self.md.modelVariables}
         self._dir = extract(str(fmu_path))
         self.log = log if log is not None else []
-
-        def logger(env, name, status, category, message):
-            self.log.append(message.decode(errors="replace"))
-
-        callbacks = fmi2CallbackFunctions()
-        callbacks.logger = fmi2CallbackLoggerTYPE(logger)
-        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        callbacks.stepFinished = fmi2StepFinishedTYPE()
+        callbacks = logging_callbacks(self.log)
         self._callbacks = callbacks
         self.fmu = FMU2Slave(
             guid=self.md.guid,

@@ -288,7 +288,7 @@ def test_log_capture_survives_another_fmpy_logger(fmu_path):
     callbacks.logger = fmi2CallbackLoggerTYPE(lambda *args: foreign.append(args))
     with VirtualKCTestRig(fmu_path, logging=True) as rig:
         addLoggerProxy(byref(callbacks))  # someone else takes FMPy's process-wide logger
-        rig.run(rig_schedule(rig))  # claims it back
+        rig.run(rig_schedule(rig))  # the rig logs through its own callbacks, not the proxy
         fmu = rig._fmu
         with pytest.raises(FmuError) as info:  # fmi2DoStep after fmi2Terminate: illegal, logged
             fmi_call(rig.log, "fmi2DoStep", fmu.fmi2DoStep, fmu.component, 0.02, 0.01, 1)
