@@ -12,9 +12,11 @@ from pathlib import Path
 import pytest
 
 from kcengine.progress import ProgressLine, wants_progress
+from tests.conftest import FMU_PATH as FMU
+from tests.conftest import require_built
 
 REPO = Path(__file__).resolve().parents[1]
-FMU = REPO / "fmu" / "build" / "VirtualKCRig.fmu"
+BUILD = ".venv/bin/python fmu/build.py"
 WORKBOOK = REPO / "workbooks" / "KC_TestSpec.xlsx"
 ERASE = "\r\x1b[K"
 
@@ -84,14 +86,12 @@ def test_off_a_terminal_a_forced_line_ends_with_a_newline():
 # ---------------------------------------------------------------------------------------------- the rig
 @pytest.mark.parametrize("native_loop", [True, False], ids=["C loop", "Python loop"])
 def test_a_run_reports_its_simulated_time(native_loop):
-    if not FMU.is_file():
-        pytest.skip("FMU not built")
     from kcengine import VirtualKCTestRig
     from kcengine.testspec import CreateKCTest
 
     test = CreateKCTest("4.1")
     calls: list[tuple[float, float]] = []
-    with VirtualKCTestRig(FMU) as rig:
+    with VirtualKCTestRig(require_built(FMU, BUILD)) as rig:
         rig.native_loop = native_loop
         result = rig.run(test, progress=lambda done, total: calls.append((done, total)))
     total = result.time[-1] - result.time[0]
@@ -103,10 +103,8 @@ def test_a_run_reports_its_simulated_time(native_loop):
 
 # ---------------------------------------------------------------------------------------------- the CLI
 def _kcrig(tmp_path: Path, *extra: str, stderr=subprocess.PIPE) -> subprocess.CompletedProcess:
-    if not FMU.is_file():
-        pytest.skip("FMU not built")
     command = [sys.executable, "-m", "kcengine", "run", str(WORKBOOK), "--tests", "4.1", "6.1",
-               "--out", str(tmp_path / "out"), "--fmu", str(FMU), *extra]
+               "--out", str(tmp_path / "out"), "--fmu", str(require_built(FMU, BUILD)), *extra]
     # bytes, decoded here: text mode would turn the progress line's carriage returns into newlines
     run = subprocess.run(command, cwd=REPO, stdout=subprocess.PIPE, stderr=stderr, timeout=300)
     return subprocess.CompletedProcess(
