@@ -14,8 +14,12 @@ compliance matrix at set-up (:mod:`kcengine.compliance`) and its in-phase / anti
 and the simulated time within it), when stderr is a terminal; ``--quiet`` turns it off, ``--progress``
 forces it on (e.g. into a log file). stdout gets one line per finished test either way.
 
-Errors of kcengine (:class:`~kcengine.errors.KcrigError`) are printed as their message and give
-exit status 1.
+Errors of kcengine (:class:`~kcengine.errors.KcrigError`) and of the operating system on the files
+named (:class:`OSError`) are printed as one line and give exit status 1; an ``--out`` that cannot be
+written is found before anything is simulated. Ctrl-C gives exit status 130 and SIGTERM 143, each
+with one line: both unwind the program like an exception, so the rig is freed, its extracted FMU
+deleted, and a result file being written is left out (its temporary file removed,
+:func:`kcengine.resultfiles.atomic_path`); files of finished tests stay.
 """
 
 from __future__ import annotations
@@ -24,7 +28,10 @@ import argparse
 import logging
 import math
 import os
+import signal
 import sys
+import tempfile
+import threading
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -38,7 +45,7 @@ from .progress import ProgressLine, wants_progress
 from .rig import VirtualKCTestRig
 from .schedules import bounce_schedule, roll_schedule, setup_schedule
 
-__all__ = ["main", "run_demo", "summary_table"]
+__all__ = ["Terminated", "main", "run_demo", "summary_table", "writable_file", "writable_folder"]
 
 
 def summary_table(metrics: pd.DataFrame) -> pd.DataFrame:
@@ -58,7 +65,7 @@ def run_demo(
     echo: Callable[[str], object] = print,
 ) -> pd.DataFrame:
     """Run set-up, bounce and roll; write CSVs into ``out``; return the metrics DataFrame."""
-    out.mkdir(parents=True, exist_ok=True)
+    writable_folder(out)
     with VirtualKCTestRig(fmu_path, vehicle=vehicle) as rig:
         echo(f"FMU {rig.fmu_path} (GUID {rig.guid}), vehicle: {rig.vehicle_name or '(unnamed)'}")
         results = {}
@@ -75,6 +82,31 @@ def run_demo(
     metrics.to_csv(out / "metrics.csv", index=False)
     echo(f"  metrics -> {out / 'metrics.csv'}")
     return metrics
+
+
+def writable_folder(path: Path, option: str = "--out") -> Path:
+    """``path`` as a folder kcrig can write into, made if missing; checked by writing a probe file
+    (permissions alone do not tell: ACLs, read-only mounts, root). :class:`KcrigError` naming
+    ``option`` if not, so that a run is never lost to a folder found unwritable after it."""
+    if path.exists() and not path.is_dir():
+        raise KcrigError(f"{option} {path}: expected a folder, got a file")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".kcrig-probe-", dir=path)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise KcrigError(f"{option} {path}: expected a folder kcrig can write into, got: "
+                         f"{exc.strerror or exc}") from None
+    return path
+
+
+def writable_file(path: Path, option: str = "--out") -> Path:
+    """``path`` as a file kcrig can write (its folder made and checked by :func:`writable_folder`)."""
+    if path.is_dir():
+        raise KcrigError(f"{option} {path}: expected a file name, got a folder")
+    writable_folder(path.parent if str(path.parent) else Path("."), option)
+    return path
 
 
 def _format_value(value: float) -> str:
@@ -112,8 +144,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from .testspec import CreateKCTest
 
     tests = [CreateKCTest(no, workbook=args.workbook) for no in args.tests]  # all validated before any run
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = writable_folder(Path(args.out))
     line = _run_progress(args)
     try:
         with VirtualKCTestRig(args.fmu, vehicle=args.vehicle) as rig:
@@ -134,6 +165,8 @@ def _cmd_metrics(args: argparse.Namespace) -> int:
     from . import resultfiles
     from .metrics import suite_metrics
 
+    if args.out is not None:
+        writable_file(args.out)
     results = {}
     for path in args.results:
         try:
@@ -162,6 +195,8 @@ def _cmd_metrics(args: argparse.Namespace) -> int:
 def _cmd_compliance(args: argparse.Namespace) -> int:
     from .compliance import compliance_matrix
 
+    if args.out is not None:
+        writable_file(args.out)
     with VirtualKCTestRig(args.fmu, vehicle=args.vehicle) as rig:
         cm = compliance_matrix(rig, args.axle, at=args.at)
     units = sorted(set(cm.units.to_numpy().ravel()))
@@ -271,10 +306,26 @@ def _setup_logging() -> logging.Handler:
     return handler
 
 
+class Terminated(BaseException):
+    """SIGTERM, raised where the main thread is (like KeyboardInterrupt for SIGINT), so that every
+    ``with`` and ``finally`` on the way out runs; not an Exception, so no handler swallows it."""
+
+
+def _raise_terminated(signum: int, frame: object) -> None:
+    raise Terminated
+
+
+def _os_error(exc: OSError) -> str:
+    name = exc.filename if exc.filename is not None else ""
+    return f"{name}: {exc.strerror}" if name and exc.strerror else str(exc)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point; returns the exit status."""
+    """Entry point; returns the exit status (1 on an error, 130 on Ctrl-C, 143 on SIGTERM)."""
     args = build_parser().parse_args(argv)
     handler = _setup_logging()
+    in_main_thread = threading.current_thread() is threading.main_thread()  # where signals are handled
+    previous = signal.signal(signal.SIGTERM, _raise_terminated) if in_main_thread else None
     try:
         return int(args.func(args))
     except KcrigError as exc:
@@ -283,5 +334,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:  # output piped into e.g. head
         sys.stdout = open(os.devnull, "w")  # noqa: SIM115 -- stays open until exit, as Python's docs advise
         return 0
+    except OSError as exc:  # a file named on the command line, or the out folder, failing mid-run
+        print(f"kcrig {args.command}: error: {_os_error(exc)}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"kcrig {args.command}: interrupted (Ctrl-C); unfinished results not written", file=sys.stderr)
+        return 130
+    except Terminated:
+        print(f"kcrig {args.command}: terminated (SIGTERM); unfinished results not written", file=sys.stderr)
+        return 143
     finally:
+        if in_main_thread:
+            signal.signal(signal.SIGTERM, signal.SIG_DFL if previous is None else previous)
         logging.getLogger("kcengine").removeHandler(handler)

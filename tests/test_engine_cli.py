@@ -1,7 +1,10 @@
 """The kcrig command line (plumbing with the empty FMU; the real demo is in test_engine_real_fmu.py)."""
 
+import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pandas as pd
@@ -9,9 +12,12 @@ import pytest
 
 from kcengine import CHANNELS, KCResult
 from kcengine.cli import main
+from tests.conftest import FMU_PATH, require_built
 
 REPO = Path(__file__).resolve().parents[1]
 EMPTY_FMU = REPO / "fmu" / "build" / "VirtualKCRigEmpty.fmu"
+WORKBOOK = REPO / "workbooks" / "KC_TestSpec.xlsx"
+BUILD = ".venv/bin/python fmu/build.py --variant all"
 
 
 @pytest.fixture(scope="module")
@@ -79,3 +85,148 @@ def test_cli_list_and_run_workbook_tests(tmp_path, capsys):
     # An unknown test number fails before anything runs, with the valid numbers in the message.
     assert cli_main(["run", "workbooks/KC_TestSpec.xlsx", "--tests", "99.9", "--out", str(out)]) == 1
     assert "1.1" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------ failures a user meets: one line, no run lost
+def _unwritable_folder(tmp_path: Path) -> Path:
+    """A folder nobody can create files in: read-only by mode, or /sys for root (whom modes do not stop)."""
+    if os.geteuid() == 0:
+        return Path("/sys")
+    folder = tmp_path / "read-only"
+    folder.mkdir()
+    folder.chmod(0o555)
+    return folder
+
+
+def _no_rig(*args, **kwargs):
+    raise AssertionError("a rig was opened before the --out check")
+
+
+@pytest.mark.parametrize("target", ["a file", "an unwritable folder", "below a file"])
+@pytest.mark.parametrize("command", ["run", "demo"])
+def test_an_out_folder_that_cannot_be_written_fails_before_any_simulation(
+    tmp_path, capsys, monkeypatch, command, target
+):
+    import kcengine.cli as cli
+
+    monkeypatch.setattr(cli, "VirtualKCTestRig", _no_rig)
+    a_file = tmp_path / "results.csv"
+    a_file.write_text("keep me\n")
+    out = {"a file": a_file, "an unwritable folder": _unwritable_folder(tmp_path),
+           "below a file": a_file / "out"}[target]
+    argv = ["run", str(WORKBOOK), "--tests", "4.1"] if command == "run" else ["demo"]
+    assert main([*argv, "--out", str(out)]) == 1
+    captured = capsys.readouterr()
+    lines = captured.err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"kcrig {command}: error: --out {out}: expected a folder")
+    assert captured.out == ""
+    assert a_file.read_text() == "keep me\n"
+
+
+@pytest.mark.parametrize("command", ["metrics", "compliance"])
+def test_an_out_file_that_cannot_be_written_fails_before_any_work(tmp_path, capsys, monkeypatch, command):
+    import kcengine.cli as cli
+
+    monkeypatch.setattr(cli, "VirtualKCTestRig", _no_rig)
+    argv = ["metrics", str(tmp_path / "never_read.csv")] if command == "metrics" else ["compliance"]
+    for out, expected in ((tmp_path, "expected a file name, got a folder"),
+                          (_unwritable_folder(tmp_path) / "m.csv", "expected a folder kcrig can write into")):
+        assert main([*argv, "--out", str(out)]) == 1
+        lines = capsys.readouterr().err.splitlines()
+        assert len(lines) == 1 and lines[0].startswith(f"kcrig {command}: error: --out ") and expected in lines[0]
+
+
+def test_an_os_error_on_an_input_file_is_one_line(tmp_path, capsys):
+    folder = tmp_path / "results.csv"  # a folder where a result file is expected
+    folder.mkdir()
+    assert main(["metrics", str(folder)]) == 1
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("kcrig metrics: error: ") and str(folder) in lines[0]
+
+
+def _temporary_files(*folders: Path) -> list[Path]:
+    return [p for folder in folders for p in folder.rglob("*") if ".tmp" in p.name or p.name.startswith(".")]
+
+
+def _cli_env(tmp_path: Path) -> dict[str, str]:
+    """The environment of a kcrig subprocess: this checkout's kcengine, and a TMPDIR of its own (to see
+    that the extracted FMU is removed)."""
+    tmpdir = tmp_path / "tmpdir"
+    tmpdir.mkdir()
+    return {**os.environ, "PYTHONPATH": str(REPO), "TMPDIR": str(tmpdir)}
+
+
+def _default_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)  # a shell may start background jobs with SIGINT ignored
+
+
+@pytest.mark.parametrize(("signum", "code", "word"), [(signal.SIGINT, 130, "interrupted"),
+                                                      (signal.SIGTERM, 143, "terminated")],
+                         ids=["Ctrl-C", "SIGTERM"])
+def test_a_signal_while_a_result_file_is_written_leaves_no_temporary_file(tmp_path, signum, code, word):
+    """The signal arrives deterministically while the writer has its temporary file open: the run stops
+    with one line and the exit status, and neither the temporary nor a partial result file is left."""
+    out = tmp_path / "out"
+    script = (
+        "import os, sys, kcengine.result as r\n"
+        "write = r.KCResult.to_csv\n"
+        "def to_csv(self, path):\n"
+        "    written = write(self, path)\n"
+        "    assert '.tmp' in str(path), path\n"
+        f"    os.kill(os.getpid(), {int(signum)})\n"
+        "    for _ in range(10**7): pass\n"  # the handler runs here, before the temporary file is moved
+        "    return written\n"
+        "r.KCResult.to_csv = to_csv\n"
+        "from kcengine.cli import main\n"
+        "sys.exit(main(sys.argv[1:]))\n"
+    )
+    env = _cli_env(tmp_path)
+    run = subprocess.run(
+        [sys.executable, "-c", script, "run", str(WORKBOOK), "--tests", "4.1", "--out", str(out),
+         "--fmu", str(require_built(EMPTY_FMU, BUILD))],
+        cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300, preexec_fn=_default_sigint,
+    )
+    assert run.returncode == code, run.stderr
+    lines = run.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"kcrig run: {word}"), run.stderr
+    assert list(out.iterdir()) == []
+    assert list(Path(env["TMPDIR"]).iterdir()) == []
+
+
+@pytest.mark.parametrize(("signum", "code", "word"), [(signal.SIGINT, 130, "interrupted"),
+                                                      (signal.SIGTERM, 143, "terminated")],
+                         ids=["Ctrl-C", "SIGTERM"])
+def test_a_signal_during_a_long_run_stops_it_cleanly(tmp_path, signum, code, word):
+    """The real CLI on the real FMU, signalled from outside while it simulates its second test."""
+    out = tmp_path / "out"
+    env = _cli_env(tmp_path)
+    tests = ["4.1", "6.1", "5.1", "4.2", "6.2"]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "kcengine", "run", str(WORKBOOK), "--tests", *tests, "--out", str(out),
+         "--fmu", str(require_built(FMU_PATH, BUILD)), "--progress"],
+        cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, preexec_fn=_default_sigint,
+    )
+    seen = b""
+    deadline = time.monotonic() + 120
+    try:
+        while b"[2/5]" not in seen and time.monotonic() < deadline:  # the first file is written
+            chunk = os.read(proc.stderr.fileno(), 4096)
+            if not chunk:
+                break
+            seen += chunk
+        assert b"[2/5]" in seen, seen
+        proc.send_signal(signum)
+        stdout, stderr = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == code, stderr
+    last = (seen + stderr).decode().replace("\r", "\n").splitlines()[-1]
+    assert last.startswith(f"kcrig run: {word}") and "Traceback" not in (seen + stderr).decode()
+    written = sorted(p.name for p in out.iterdir())
+    assert "test_4.1.csv" in written and _temporary_files(out) == []
+    assert len(written) < len(tests)  # stopped before the end
+    assert len(KCResult.read_csv(out / "test_4.1.csv").time) == 6021  # the finished file is whole
+    assert stdout.decode().count(" samples -> ") == len(written)
+    assert list(Path(env["TMPDIR"]).iterdir()) == []
