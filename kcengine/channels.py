@@ -23,22 +23,31 @@ A channel's value in its unit is the FMU's SI value times ``scale`` (1000 for m 
 rad -> deg). ``setup_variable`` names the FMU variable that holds the channel's set-up offset (same
 scale). ``relative_to_setup`` says whether the channel reads zero at set-up (wheel-centre
 displacement) or is absolute (pad Fz, whose set-up offset is the static load).
+
+Descriptions have one source each. A channel that records an FMU variable as it is leaves its
+description cell blank and takes the variable's description from the variable table: from the FMU's
+``modelDescription.xml`` when a rig is open (:meth:`ChannelTable.described_by`), else from
+:func:`kcengine.variables.default_catalog` (the checkout's ``fmu/variables.csv``, or the copy
+installed with kcengine). Only a channel whose meaning differs from its variable's keeps a
+description of its own in ``channels.csv`` (``own_description``).
 """
 
 from __future__ import annotations
 
 import csv
+import dataclasses
 import difflib
 import math
 import re
-from collections.abc import Iterable, Iterator, Sequence
-from dataclasses import dataclass
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, replace
 from functools import lru_cache
 from importlib import resources
 from numbers import Integral
 from typing import TYPE_CHECKING
 
 from .errors import ChannelError
+from .variables import Variable, default_catalog
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -78,7 +87,11 @@ class Channel:
     setup_variable: str
     relative_to_setup: bool
     kind: str
-    description: str
+    # Documentation, not identity: a rig's channels carry its FMU's descriptions, which an older
+    # build may word differently, and must still equal the table's channels.
+    description: str = dataclasses.field(default="", compare=False)
+    own_description: bool = dataclasses.field(default=False, compare=False)
+    """True when ``description`` is the channel's own (from channels.csv), not its variable's."""
 
     @property
     def label(self) -> str:
@@ -185,6 +198,11 @@ class ChannelTable(Sequence[Channel]):
                 out.append(label)
         return out
 
+    def described_by(self, variables: Mapping[str, Variable]) -> ChannelTable:
+        """The table with each channel that has no description of its own described by its variable
+        in ``variables`` (e.g. a rig's catalog from its FMU's modelDescription.xml)."""
+        return ChannelTable((_described(ch, variables) for ch in self._channels), source=self.source)
+
     def to_dataframe(self) -> pd.DataFrame:
         """The table as a DataFrame indexed by channel number."""
         import pandas as pd
@@ -218,8 +236,18 @@ def _parse_bool(text: str, where: str) -> bool:
     raise ValueError(f"{where}: expected yes or no, got {text!r}")
 
 
-def load_channel_table(text: str, source: str = "channels.csv") -> ChannelTable:
-    """Parse channel-table CSV text (comment lines start with '#')."""
+def _described(ch: Channel, variables: Mapping[str, Variable] | None) -> Channel:
+    if ch.own_description or variables is None:
+        return ch
+    var = variables.get(ch.fmu_variable)
+    return replace(ch, description=var.description if var is not None else "")
+
+
+def load_channel_table(
+    text: str, source: str = "channels.csv", variables: Mapping[str, Variable] | None = None
+) -> ChannelTable:
+    """Parse channel-table CSV text (comment lines start with '#'); a blank description is the
+    description of the channel's variable in ``variables`` ('' without them)."""
     lines = [line for line in text.splitlines() if line.strip() and not line.lstrip().startswith("#")]
     channels: list[Channel] = []
     for row in csv.DictReader(lines):
@@ -247,15 +275,16 @@ def load_channel_table(text: str, source: str = "channels.csv") -> ChannelTable:
                 relative_to_setup=_parse_bool(row.get("relative_to_setup") or "", where),
                 kind=kind,
                 description=(row.get("description") or "").strip(),
+                own_description=bool((row.get("description") or "").strip()),
             )
         )
-    return ChannelTable(channels, source=source)
+    return ChannelTable((_described(ch, variables) for ch in channels), source=source)
 
 
 @lru_cache(maxsize=1)
 def _packaged_table() -> ChannelTable:
     text = resources.files("kcengine").joinpath("channels.csv").read_text(encoding="utf-8")
-    return load_channel_table(text, source="kcengine/channels.csv")
+    return load_channel_table(text, source="kcengine/channels.csv", variables=default_catalog())
 
 
 CHANNELS: ChannelTable = _packaged_table()

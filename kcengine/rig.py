@@ -222,7 +222,7 @@ class VirtualKCTestRig:
         vf = cat.get("vehicle_file")
         self._vehicle_var: Variable | None = vf if vf is not None and vf.type == "String" else None
 
-        channels = [ch for ch in CHANNELS if ch.fmu_variable in cat]
+        channels = [ch for ch in CHANNELS.described_by(cat) if ch.fmu_variable in cat]
         self._channels = tuple(channels)
         self._missing_channels = tuple(ch for ch in CHANNELS if ch.fmu_variable not in cat)
         recorded: list[str] = []

@@ -24,6 +24,7 @@ from typing import Any
 
 __all__ = [
     "CORNERS",
+    "INSTALLED_VARIABLES",
     "Variable",
     "VariableCatalog",
     "catalog_from_csv",
@@ -201,11 +202,17 @@ def _cached_catalog(kind: str, path: str, mtime: float) -> VariableCatalog:
     return catalog_from_model_description(read_model_description(path), source=path)
 
 
+INSTALLED_VARIABLES = Path(__file__).resolve().parent / "fmu" / "variables.csv"
+"""The copy of ``fmu/variables.csv`` installed with kcengine (pyproject maps ``fmu/`` to
+``kcengine/fmu``); a checkout reads its own ``fmu/variables.csv`` instead."""
+
+
 def default_catalog() -> VariableCatalog | None:
-    """The catalog to check schedules against when no FMU instance is at hand.
+    """The catalog to check schedules against (and to describe channels) when no FMU instance is at hand.
 
     ``$KCRIG_FMU``'s model description if that variable is set, else the checkout's
-    ``fmu/variables.csv``, else the default FMU's model description; None if none exists.
+    ``fmu/variables.csv``, else the copy installed with kcengine, else the default FMU's model
+    description; None if none exists.
     """
     candidates: list[tuple[str, Path]] = []
     if os.environ.get("KCRIG_FMU"):
@@ -213,6 +220,7 @@ def default_catalog() -> VariableCatalog | None:
     root = repo_root()
     if root is not None:
         candidates.append(("csv", root / "fmu" / "variables.csv"))
+    candidates.append(("csv", INSTALLED_VARIABLES))
     candidates.append(("fmu", default_fmu_path()))
     for kind, path in candidates:
         if path.is_file():

@@ -7,7 +7,7 @@ import pytest
 
 from kcengine import CHANNELS, ChannelError, channel_table
 from kcengine.channels import load_channel_table, parse_scale
-from kcengine.variables import CORNERS, catalog_from_csv, catalog_from_model_description
+from kcengine.variables import CORNERS, Variable, catalog_from_csv, catalog_from_model_description
 
 REPO = Path(__file__).resolve().parents[1]
 VARIABLES_CSV = REPO / "fmu" / "variables.csv"
@@ -171,3 +171,53 @@ def test_variables_csv_matches_the_generated_model_description(variables):
         assert other.min == var.min and other.max == var.max, name
         if var.start is not None and var.type != "String":
             assert other.start == var.start, name
+
+
+# ---------------------------------------------------------------------------------------------- descriptions
+def _cells(path: Path) -> dict[int, str]:
+    """The description cells of channels.csv as written (blank ones too)."""
+    import csv
+
+    lines = [ln for ln in path.read_text(encoding="utf-8").splitlines() if ln.strip() and not ln.startswith("#")]
+    return {int(row["number"]): row["description"] for row in csv.DictReader(lines)}
+
+
+def test_no_channel_description_copies_its_variables(variables):
+    """One source: a description cell in channels.csv is left blank when it would repeat the FMU
+    variable's (with or without a corner prefix); the few that remain say something of their own."""
+    cells = _cells(REPO / "kcengine" / "channels.csv")
+    assert len(cells) == len(CHANNELS)
+    for ch in CHANNELS:
+        own = cells[ch.number]
+        var = variables[ch.fmu_variable].description
+        assert var, f"{ch.fmu_variable} has no description in fmu/variables.csv"
+        assert ch.own_description == bool(own)
+        if own:
+            assert own not in (var, f"{ch.corner}: {var}"), ch.number
+        else:
+            assert ch.description == var, ch.number
+    assert sum(bool(c) for c in cells.values()) <= 8  # the exceptions, not the rule
+
+
+def test_blank_descriptions_come_from_the_variables_given():
+    header = "number,name,rig_name,unit,fmu_variable,scale,setup_variable,relative_to_setup,kind,description\n"
+    text = header + "1,A,RA,mm,x.a,1000,,no,continuous,\n2,B,RB,mm,x.b,1000,,no,continuous,its own\n"
+    bare = load_channel_table(text)
+    assert [ch.description for ch in bare] == ["", "its own"]
+    described = bare.described_by({"x.a": Variable("x.a", "Real", "output", "continuous", 0, description="from A"),
+                                    "x.b": Variable("x.b", "Real", "output", "continuous", 1, description="B's")})
+    assert [ch.description for ch in described] == ["from A", "its own"]
+    assert list(described) == list(bare)  # the same channels: descriptions are not identity
+
+
+def test_a_rigs_channels_are_described_by_its_fmus_model_description():
+    from kcengine import VirtualKCTestRig
+    from tests.conftest import require_built
+
+    with VirtualKCTestRig(require_built(EMPTY_FMU, ".venv/bin/python fmu/build.py --variant all")) as rig:
+        catalog = rig.catalog
+        assert catalog.source == str(EMPTY_FMU)
+        for ch in rig.channels:
+            expected = ch.description if ch.own_description else catalog[ch.fmu_variable].description
+            assert expected and ch.description == expected
+            assert ch == CHANNELS.lookup(ch.number)

@@ -1,4 +1,5 @@
-"""An installed kcengine (not a checkout) finds the workbook and its sources.
+"""An installed kcengine (not a checkout) finds the workbook and its sources, and the FMU's variable
+table that describes the channels.
 
 kcengine.testspec reads ``columns.csv`` and ``amplitude_codes.csv`` on import and ``CreateKCTest``
 the default workbook, so they must be in the package: pyproject maps ``workbooks/`` to
@@ -8,6 +9,8 @@ project (so the checkout gets no build files) and imported from the build in a f
 
 from __future__ import annotations
 
+import csv
+import io
 import shutil
 import subprocess
 import sys
@@ -25,6 +28,8 @@ def _build(tmp_path: Path) -> Path:
     skip = shutil.ignore_patterns("__pycache__", "*.so", "*.pyc")
     for folder in ("kcengine", "workbooks"):
         shutil.copytree(REPO / folder, project / folder, ignore=skip)
+    (project / "fmu").mkdir()
+    shutil.copy2(REPO / "fmu" / "variables.csv", project / "fmu")
     lib = tmp_path / "lib"
     run = subprocess.run(
         [sys.executable, "-c", "from setuptools import setup; setup()", "-q", "build_py", "--build-lib", str(lib)],
@@ -60,3 +65,26 @@ def test_the_installed_package_carries_the_workbook_and_its_sources(tmp_path):
     assert Path(module).is_relative_to(lib)  # not the checkout's kcengine
     assert Path(workbook) == data / "KC_TestSpec.xlsx"
     assert (excitation, same) == ("wheel_travel", "True")
+
+
+def test_the_installed_package_describes_its_channels_from_the_variable_table(tmp_path):
+    """``kcrig channels --csv`` of an installed kcengine, with no checkout and no FMU: every channel has
+    a description, its own or its FMU variable's from the installed copy of fmu/variables.csv."""
+    from kcengine.channels import CHANNELS
+    from kcengine.variables import catalog_from_csv
+
+    lib = _build(tmp_path)
+    installed = lib / "kcengine" / "fmu" / "variables.csv"
+    assert installed.read_bytes() == (REPO / "fmu" / "variables.csv").read_bytes()
+    env = {"PYTHONPATH": str(lib), "PATH": "/usr/bin:/bin"}
+    run = subprocess.run(
+        [sys.executable, "-m", "kcengine", "channels", "--csv"], cwd=tmp_path, env=env,
+        capture_output=True, text=True, timeout=300,
+    )
+    assert run.returncode == 0, run.stderr
+    rows = {int(r["number"]): r for r in csv.DictReader(io.StringIO(run.stdout))}
+    variables = catalog_from_csv(REPO / "fmu" / "variables.csv")
+    assert sorted(rows) == list(CHANNELS.numbers)
+    for ch in CHANNELS:
+        expected = ch.description if ch.own_description else variables[ch.fmu_variable].description
+        assert expected and rows[ch.number]["description"] == expected, ch.number
