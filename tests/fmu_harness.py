@@ -54,10 +54,14 @@ class FmuRun:
         inputs: Mapping[str, float | int | bool] | None = None,
         fmu_path: Path = FMU_PATH,
         log: list[str] | None = None,
+        unzip_dir: str | Path | None = None,
     ) -> None:
+        """``unzip_dir``: an FMU already extracted there (kept on close), so that several instances
+        share one loaded library; by default each instance extracts its own copy."""
         self.md = read_model_description(str(fmu_path))
         self.vars = {v.name: v for v in self.md.modelVariables}
-        self._dir = extract(str(fmu_path))
+        self._owns_dir = unzip_dir is None
+        self._dir = extract(str(fmu_path)) if unzip_dir is None else str(unzip_dir)
         self.log = log if log is not None else []
         callbacks = logging_callbacks(self.log)
         self._callbacks = callbacks
@@ -87,7 +91,8 @@ class FmuRun:
                 self.fmu.terminate()
             self.fmu.freeInstance()
         finally:
-            shutil.rmtree(self._dir, ignore_errors=True)
+            if self._owns_dir:
+                shutil.rmtree(self._dir, ignore_errors=True)
 
     def __enter__(self) -> FmuRun:
         return self

@@ -6,6 +6,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -39,30 +40,55 @@ def test_simulate_fmu_runs_the_full_vehicle():
     assert np.all(res["FL.Fz"] > 1000.0) and np.all(np.isfinite(res["FL.toe"]))
 
 
-def test_instances_are_independent():
-    """Two instances with different vehicles, stepped interleaved, equal the same runs done alone."""
+def test_two_instances_of_one_loaded_library_in_two_threads_match_sequential_runs(tmp_path):
+    """Two instances of the same loaded shared library (one extraction, one dlopen), stepped at the
+    same time in two threads, give bit for bit what each gives alone: the model keeps no state in
+    globals or statics, and nothing of one instance's step leaks into the other's."""
+    unzip_dir = extract(str(FMU_PATH), str(tmp_path / "fmu"))
     heavy = temp_vehicle({"mass.total_kg": 1500.0})
-    names = corner_names("Fz") + corner_names("toe")
+    names = corner_names("Fz") + corner_names("toe") + corner_names("wc_z") + ["body.z", "solver.iterations"]
+    n_steps = 40
 
     def drive(run: FmuRun, k: int) -> None:
-        run.step(table_z=0.02 * np.sin(0.3 * k), handwheel_angle=0.5 * np.sin(0.2 * k))
+        run.step(table_z=0.02 * np.sin(0.3 * k), table_roll=0.01 * np.sin(0.17 * k),
+                 handwheel_angle=0.5 * np.sin(0.2 * k))
+
+    def whole_run(run: FmuRun, barrier: threading.Barrier | None = None) -> list[dict[str, float]]:
+        run.setup()
+        history = []
+        for k in range(n_steps):
+            if barrier is not None:
+                barrier.wait(timeout=60)  # both threads are inside the library at once, step by step
+            drive(run, k)
+            history.append(run.get_many(names))
+        return history
 
     alone = []
     for path in (None, heavy):
-        with FmuRun(vehicle_file=path) as run:
-            run.setup()
-            for k in range(20):
-                drive(run, k)
-            alone.append(run.get_many(names))
-    with FmuRun() as a, FmuRun(vehicle_file=heavy) as b:
-        a.setup()
-        b.setup()
-        for k in range(20):
-            drive(a, k)
-            drive(b, k)
-        together = [a.get_many(names), b.get_many(names)]
-    assert together == alone
-    assert alone[0]["FL.Fz"] != pytest.approx(alone[1]["FL.Fz"], rel=0.01)
+        with FmuRun(vehicle_file=path, unzip_dir=unzip_dir) as run:
+            alone.append(whole_run(run))
+
+    barrier = threading.Barrier(2)
+    together: list[list[dict[str, float]] | None] = [None, None]
+    failures: list[BaseException] = []
+    with FmuRun(unzip_dir=unzip_dir) as a, FmuRun(vehicle_file=heavy, unzip_dir=unzip_dir) as b:
+        assert a.fmu.dll._handle == b.fmu.dll._handle  # one loaded library, two instances
+
+        def work(i: int, run: FmuRun) -> None:
+            try:
+                together[i] = whole_run(run, barrier)
+            except BaseException as exc:  # noqa: BLE001 -- reported by the main thread
+                barrier.abort()
+                failures.append(exc)
+
+        threads = [threading.Thread(target=work, args=(i, run)) for i, run in enumerate((a, b))]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join(timeout=600)
+    assert not failures, failures
+    assert together[0] == alone[0] and together[1] == alone[1]  # bit for bit, every step
+    assert alone[0][-1]["FL.Fz"] != pytest.approx(alone[1][-1]["FL.Fz"], rel=0.01)  # two different cars
 
 
 def test_state_restore_reproduces_the_run_bit_for_bit():
