@@ -1,6 +1,8 @@
 """Metrics of real FMU runs against values computed independently from the model's own data:
-bump steer against a finite difference of the toe channel, wheel rate against the spring's rate
-along the reference kinematics, roll stiffness against springs and bar in series with the tyres."""
+bump steer against the reference kinematics (tests/reference, front) and the closed form of the
+twist beam (rear) on the kinematic car, and on the compliant car against a separate experiment
+(static hub loads, not the bounce run); wheel rate against the spring's rate along the reference
+kinematics, roll stiffness against springs and bar in series with the tyres."""
 
 from __future__ import annotations
 
@@ -9,8 +11,10 @@ import math
 
 import numpy as np
 import pytest
+from scipy.optimize import brentq
 
 from kcengine import CreateKCTest, VirtualKCTestRig
+from kcengine.compliance import compliance_matrix
 from kcengine.metrics import bounce_metrics, roll_metrics
 from kcengine.schedules import bounce_schedule, roll_schedule
 from tests.fmu_harness import VEHICLE, temp_vehicle
@@ -29,19 +33,6 @@ def _value(frame, metric: str, location: str) -> float:
 def bounce():
     with VirtualKCTestRig(parameters={"kinematic": True, "solver_tolerance": 1e-8}) as rig:
         return rig.run(bounce_schedule(amplitude_m=0.03, period_s=12.0))
-
-
-def test_bump_steer_equals_a_finite_difference_of_the_toe_channel(bounce):
-    metrics = bounce_metrics(bounce, window_mm=(-2.0, 2.0))
-    for corner in ("FL", "RL"):
-        travel = bounce.get_channel(f"{corner} wheel travel")
-        toe = bounce.get_channel(f"{corner} toe")
-        mask = bounce.phase_mask("bounce")
-        t, y = travel[mask], toe[mask]
-        # The first ramp (set-up to +A in table z: travel falls monotonically): central difference at 0.
-        i = int(np.argmin(np.abs(t[: len(t) // 4])))
-        fd = (y[i + 1] - y[i - 1]) / (t[i + 1] - t[i - 1]) * 1000.0  # deg/m
-        assert _value(metrics, "bump steer", corner) == pytest.approx(fd, rel=0.01)
 
 
 def test_wheel_rate_equals_the_spring_rate_along_the_kinematics(bounce):
@@ -129,6 +120,117 @@ def _steering_axis_by_hand(sol, to_rig, rot):
     trail = float(heading @ offset)
     scrub = -float(np.array([-heading[1], heading[0]]) @ offset)
     return caster, kpi, scrub * 1e3, trail * 1e3
+
+
+WINDOW_MM = (-2.0, 2.0)  # the bump-steer window of bounce_metrics used here
+
+
+def _fitted_slope(toe_deg_at, travel0: float) -> float:
+    """deg/m: the least-squares slope of toe over the metric's travel window about ``travel0`` (m),
+    21 points, as the metric fits its (branch-averaged) samples."""
+    d = np.linspace(WINDOW_MM[0], WINDOW_MM[1], 21) * 1e-3
+    return float(np.polyfit(d, [toe_deg_at(travel0 + x) for x in d], 1)[0])
+
+
+def _rig_toe(axle_design_frame, rot, side: str) -> float:
+    """Toe (deg) of an axle given in the body's design frame, measured in the rig's (level) vehicle axes."""
+    return math.degrees(macpherson.axle_angles(rot @ axle_design_frame, side)[0])
+
+
+def _twist_beam_bump_steer(result, to_rig, rot, side: str) -> float:
+    """Kinematic twist beam in bounce: both arms turn as one about the pivot line (vehicle y through the
+    pivots); the cambered axle turning about y changes toe. Closed form of the pose, from the vehicle
+    file's rear hardpoints, toe and camber; set-up angle where the wheel centre is at its set-up height."""
+    sign = 1.0 if side == "left" else -1.0
+    mirror = np.array([1.0, sign, 1.0])
+    hp = {k: np.array(p) * 1e-3 * mirror for k, p in V["rear"]["hardpoints"].items()}
+    toe, camber = (math.radians(V["rear"]["wheel"][k]) for k in ("toe_deg", "camber_deg"))
+    axle0 = np.array([math.sin(toe) * math.cos(camber), sign * math.cos(toe) * math.cos(camber), -math.sin(camber)])
+    arm = hp["wheel_center"] - hp["pivot"]
+
+    def turn(theta: float) -> np.ndarray:
+        c, s = math.cos(theta), math.sin(theta)
+        return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+    def travel(theta: float) -> float:  # body frame, from design
+        return float((turn(theta) @ arm)[2] - arm[2])
+
+    corner = "RL" if side == "left" else "RR"
+    height = result.setup_offsets[f"{corner} wheel centre z"] * 1e-3
+    theta0 = brentq(lambda th: to_rig(hp["pivot"] + turn(th) @ arm)[2] - height, -0.3, 0.3, xtol=1e-15)
+
+    def toe_at(z: float) -> float:
+        theta = brentq(lambda th: travel(th) - z, -0.3, 0.3, xtol=1e-15)
+        return _rig_toe(turn(theta) @ axle0, rot, side)
+
+    return _fitted_slope(toe_at, travel(theta0))
+
+
+def test_bump_steer_of_the_kinematic_car_matches_the_reference_kinematics(bounce):
+    """Front: the reference MacPherson solve (tests/reference, its own constraint equations and solver)
+    at the set-up travel, toe read in the rig's level axes (the settled body pitches 0.17 deg, which
+    moves the cambered axle's toe: 2 % of the bump steer, why the body pitch is applied). Rear: the
+    closed form of the twist beam. Both corners of each axle (the right one the mirror image)."""
+    metrics = bounce_metrics(bounce, window_mm=WINDOW_MM)
+    to_rig, rot = _body_transform(bounce)
+    t0 = _setup_travel(bounce, to_rig)
+    for corner, side in (("FL", "left"), ("FR", "right")):
+        expected = _fitted_slope(
+            lambda z, side=side: _rig_toe(macpherson.solve_corner(V, z, side=side)["axle"], rot, side), t0)
+        assert abs(expected) > 1.0  # deg/m: a real bump steer, not a zero matched by a zero
+        assert _value(metrics, "bump steer", corner) == pytest.approx(expected, rel=1e-3)
+    for corner, side in (("RL", "left"), ("RR", "right")):
+        expected = _twist_beam_bump_steer(bounce, to_rig, rot, side)
+        assert abs(expected) > 1.0
+        assert _value(metrics, "bump steer", corner) == pytest.approx(expected, rel=1e-3)
+
+
+def _in_phase_hub_fz_steer(rig, axle: str, setup_result) -> dict[str, float]:
+    """deg/m per corner: toe per wheel travel under vertical hub loads on both wheels (in phase), from
+    the axle's compliance matrix at set-up (kcengine.compliance: static loads held still, a central
+    difference; not the bounce run and not the metric's fit). The wheel's rotation-vector response is
+    turned into toe with the set-up axle from the set-up toe and camber."""
+    cm = compliance_matrix(rig, axle).matrix
+    pair = ("FL", "FR") if axle == "F" else ("RL", "RR")
+    i0 = setup_result.metadata["setup_sample"]
+    out = {}
+    for corner in pair:
+        def in_phase(response: str, corner: str = corner) -> float:
+            return sum(cm.loc[(corner, response), (loaded, "Fz")] for loaded in pair)
+
+        sign = 1.0 if corner.endswith("L") else -1.0
+        toe, camber = (math.radians(setup_result.get_channel(f"{corner} {q}")[i0]) for q in ("toe", "camber"))
+        axle_dir = np.array([math.sin(toe) * math.cos(camber), sign * math.cos(toe) * math.cos(camber),
+                             -math.sin(camber)])
+        turned = np.cross(np.radians([in_phase("rx"), in_phase("ry"), in_phase("rz")]), axle_dir)
+        # toe + in: left atan2(a_x, a_y), right atan2(a_x, -a_y); differentiated along the turn
+        d_toe = (sign * axle_dir[1] * turned[0] - axle_dir[0] * sign * turned[1]) / (axle_dir[0] ** 2 + axle_dir[1] ** 2)
+        out[corner] = math.degrees(d_toe) / in_phase("z") * 1e3  # deg per mm of travel -> deg/m
+    return out
+
+
+def test_bump_steer_of_the_compliant_car_matches_its_static_hub_load_steer():
+    """With the pads free in x, y and yaw, a bounce moves each wheel as a vertical load does: the
+    bushings carry what the spring carries. So the bounce run's bump steer (dynamic, both branches
+    averaged) equals toe over travel under static in-phase hub Fz from the compliance matrix. On the
+    compliant car the bushings add over a tenth to the front's kinematic bump steer, so this is the
+    compliance being checked, not the kinematics again; the method itself is checked on the
+    kinematic car (to 5e-4) against the metric there, which the previous test checks against the
+    reference."""
+    for kinematic, rel in ((False, 2e-3), (True, 5e-4)):
+        with VirtualKCTestRig(parameters={"kinematic": kinematic, "solver_tolerance": 1e-8}) as rig:
+            result = rig.run(bounce_schedule(amplitude_m=0.03, period_s=12.0))
+            metrics = bounce_metrics(result, window_mm=WINDOW_MM)
+            for axle in ("F", "R"):
+                for corner, expected in _in_phase_hub_fz_steer(rig, axle, result).items():
+                    assert _value(metrics, "bump steer", corner) == pytest.approx(expected, rel=rel), corner
+        if not kinematic:
+            compliant_front = _value(metrics, "bump steer", "FL")
+    to_rig, rot = _body_transform(result)  # the kinematic car's last run
+    kinematic_front = _fitted_slope(
+        lambda z: _rig_toe(macpherson.solve_corner(V, z, side="left")["axle"], rot, "left"),
+        _setup_travel(result, to_rig))
+    assert abs(compliant_front / kinematic_front - 1.0) > 0.05  # the bushings' share is what was checked
 
 
 def test_steering_axis_at_set_up_matches_the_hardpoints_by_hand(bounce):
