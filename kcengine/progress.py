@@ -114,6 +114,8 @@ class ProgressLine:
     def _draw(self, text: str) -> None:
         if self._tty:  # a line longer than the terminal would wrap, and \r only rewinds its last row
             text = text[: max(10, shutil.get_terminal_size().columns - 1)]
+        # Marked before writing: a Ctrl-C or SIGTERM raised during the write must still find the line
+        # to end (finish), or the program's last message would be glued to it.
+        self._shown = True
         self.stream.write((_ERASE if self._tty else "\r") + text)
         self.stream.flush()
-        self._shown = True

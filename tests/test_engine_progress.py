@@ -83,6 +83,30 @@ def test_off_a_terminal_a_forced_line_ends_with_a_newline():
     assert "\x1b" not in stream.getvalue()
 
 
+class _InterruptedOnce(io.StringIO):
+    """A log file whose first write is cut short by Ctrl-C, after part of the text went out."""
+
+    interrupted = False
+
+    def write(self, text: str) -> int:
+        if not self.interrupted:
+            self.interrupted = True
+            super().write(text[: len(text) // 2])
+            raise KeyboardInterrupt
+        return super().write(text)
+
+
+def test_a_line_cut_short_by_an_interrupt_is_still_ended():
+    """Ctrl-C or SIGTERM may land in the middle of a redraw; the CLI's one-line message after it must
+    start on a line of its own."""
+    stream = _InterruptedOnce()
+    line = ProgressLine(stream, enabled=True)
+    with pytest.raises(KeyboardInterrupt):
+        line.start("[2/5] 6.1 Pitch")
+    line.finish()
+    assert stream.getvalue().endswith("\n")
+
+
 # ---------------------------------------------------------------------------------------------- the rig
 @pytest.mark.parametrize("native_loop", [True, False], ids=["C loop", "Python loop"])
 def test_a_run_reports_its_simulated_time(native_loop):
