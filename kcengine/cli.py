@@ -1,9 +1,11 @@
 """Command line: ``kcrig demo`` and ``kcrig channels`` (also ``python -m kcengine``).
 
-``kcrig demo [--out DIR]`` runs the set-up, a bounce test and a roll test on the example vehicle
-with the real FMU, prints a short K&C summary (bump steer, bump camber, wheel rate and ride rate
-per corner, roll stiffness per axle) and writes the results as CSV into DIR (default ``out/``):
-``setup.csv``, ``bounce.csv``, ``roll.csv`` and ``metrics.csv``.
+``kcrig demo [--out DIR] [--kinematic]`` runs the set-up, a bounce test and a roll test on the
+example vehicle with the real FMU, prints a short K&C summary (bump steer, bump camber, wheel rate and
+ride rate per corner, roll stiffness per axle) and writes the results as CSV into DIR (default
+``out/``): ``setup.csv``, ``bounce.csv``, ``roll.csv`` and ``metrics.csv``. ``--kinematic`` runs the
+car with every bushing, the top mount and the tie rods as ideal joints (the FMU's ``kinematic``
+parameter), to tell kinematics from compliance.
 
 ``kcrig channels`` prints the channel table.
 
@@ -63,11 +65,14 @@ def run_demo(
     sample_rate: float = 100.0,
     period_s: float = 45.0,
     echo: Callable[[str], object] = print,
+    kinematic: bool = False,
 ) -> pd.DataFrame:
-    """Run set-up, bounce and roll; write CSVs into ``out``; return the metrics DataFrame."""
+    """Run set-up, bounce and roll; write CSVs into ``out``; return the metrics DataFrame.
+    ``kinematic``: every bushing, the top mount and the tie rods ideal joints."""
     writable_folder(out)
-    with VirtualKCTestRig(fmu_path, vehicle=vehicle) as rig:
-        echo(f"FMU {rig.fmu_path} (GUID {rig.guid}), vehicle: {rig.vehicle_name or '(unnamed)'}")
+    with VirtualKCTestRig(fmu_path, vehicle=vehicle, parameters={"kinematic": True} if kinematic else None) as rig:
+        echo(f"FMU {rig.fmu_path} (GUID {rig.guid}), vehicle: {rig.vehicle_name or '(unnamed)'}"
+             + (" (kinematic: ideal joints)" if kinematic else ""))
         results = {}
         for name, schedule in (
             ("setup", setup_schedule(sample_rate)),
@@ -114,7 +119,8 @@ def _format_value(value: float) -> str:
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
-    metrics = run_demo(Path(args.out), args.fmu, args.vehicle, args.sample_rate, args.period)
+    metrics = run_demo(Path(args.out), args.fmu, args.vehicle, args.sample_rate, args.period,
+                       kinematic=args.kinematic)
     print()
     print(f"K&C summary (definitions and sign conventions: {Path(args.out) / 'metrics.csv'})")
     print(summary_table(metrics).to_string(float_format=_format_value, na_rep=""))
@@ -242,6 +248,10 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--sample-rate", type=float, default=100.0, help="sample rate in Hz (default: 100)")
     demo.add_argument(
         "--period", type=float, default=45.0, help="bounce and roll cycle period in s (default: 45)"
+    )
+    demo.add_argument(
+        "--kinematic", action="store_true",
+        help="every bushing, the top mount and the tie rods ideal joints (kinematics without compliance)",
     )
     demo.set_defaults(func=_cmd_demo)
     lst = sub.add_parser("list", help="list the tests of a test-spec workbook")

@@ -74,7 +74,7 @@ G = 9.80665
 HALF = 1e-3  # m, central-difference half step of the reference kinematics
 
 
-def _body_transform(result):
+def body_transform(result):
     """Design (body) frame -> rig frame at the set-up sample: the table pitches about the rig centre (midway
     between the axles on the ground) and bounces; roll is zero by symmetry."""
     i = result.metadata["setup_sample"]
@@ -87,7 +87,7 @@ def _body_transform(result):
     return (lambda p: rot @ (np.asarray(p) - centre) + centre + np.array([0.0, 0.0, lift])), rot
 
 
-def _setup_travel(result, to_rig) -> float:
+def setup_travel(result, to_rig) -> float:
     """The reference's wheel travel (body frame) that puts the FL wheel centre at its set-up height."""
     height = result.setup_offsets["FL wheel centre z"] * 1e-3
 
@@ -125,45 +125,79 @@ def _steering_axis_by_hand(sol, to_rig, rot):
 WINDOW_MM = (-2.0, 2.0)  # the bump-steer window of bounce_metrics used here
 
 
-def _fitted_slope(toe_deg_at, travel0: float) -> float:
-    """deg/m: the least-squares slope of toe over the metric's travel window about ``travel0`` (m),
-    21 points, as the metric fits its (branch-averaged) samples."""
-    d = np.linspace(WINDOW_MM[0], WINDOW_MM[1], 21) * 1e-3
+def fitted_slope(toe_deg_at, travel0: float, window_mm: tuple[float, float] = WINDOW_MM, n: int = 21) -> float:
+    """deg/m: the least-squares slope of toe over a travel window (mm) about ``travel0`` (m), on n
+    points, as the metric fits its (branch-averaged) samples on a uniform grid."""
+    d = np.linspace(window_mm[0], window_mm[1], n) * 1e-3
     return float(np.polyfit(d, [toe_deg_at(travel0 + x) for x in d], 1)[0])
 
 
-def _rig_toe(axle_design_frame, rot, side: str) -> float:
+def rig_toe(axle_design_frame, rot, side: str) -> float:
     """Toe (deg) of an axle given in the body's design frame, measured in the rig's (level) vehicle axes."""
     return math.degrees(macpherson.axle_angles(rot @ axle_design_frame, side)[0])
 
 
-def _twist_beam_bump_steer(result, to_rig, rot, side: str) -> float:
-    """Kinematic twist beam in bounce: both arms turn as one about the pivot line (vehicle y through the
-    pivots); the cambered axle turning about y changes toe. Closed form of the pose, from the vehicle
-    file's rear hardpoints, toe and camber; set-up angle where the wheel centre is at its set-up height."""
-    sign = 1.0 if side == "left" else -1.0
-    mirror = np.array([1.0, sign, 1.0])
-    hp = {k: np.array(p) * 1e-3 * mirror for k, p in V["rear"]["hardpoints"].items()}
-    toe, camber = (math.radians(V["rear"]["wheel"][k]) for k in ("toe_deg", "camber_deg"))
-    axle0 = np.array([math.sin(toe) * math.cos(camber), sign * math.cos(toe) * math.cos(camber), -math.sin(camber)])
-    arm = hp["wheel_center"] - hp["pivot"]
+class TwistBeamCorner:
+    """Kinematic twist beam in bounce: both arms turn as one about the pivot line (vehicle y through
+    the pivots). Closed form of the pose from the vehicle file's rear hardpoints, toe and camber, as a
+    function of the wheel travel (body frame, from design); ``travel0`` is the set-up travel, where
+    the wheel centre is at its set-up height in the rig."""
 
-    def turn(theta: float) -> np.ndarray:
+    def __init__(self, result, to_rig, side: str) -> None:
+        sign = 1.0 if side == "left" else -1.0
+        mirror = np.array([1.0, sign, 1.0])
+        self.hp = {k: np.array(p) * 1e-3 * mirror for k, p in V["rear"]["hardpoints"].items()}
+        toe, camber = (math.radians(V["rear"]["wheel"][k]) for k in ("toe_deg", "camber_deg"))
+        self.axle0 = np.array([math.sin(toe) * math.cos(camber), sign * math.cos(toe) * math.cos(camber),
+                               -math.sin(camber)])
+        self.arm = self.hp["wheel_center"] - self.hp["pivot"]
+        height = result.setup_offsets[f"R{side[0].upper()} wheel centre z"] * 1e-3
+        theta0 = brentq(lambda th: to_rig(self.hp["pivot"] + self._turn(th) @ self.arm)[2] - height,
+                        -0.3, 0.3, xtol=1e-15)
+        self.travel0 = self._travel(theta0)
+
+    @staticmethod
+    def _turn(theta: float) -> np.ndarray:
         c, s = math.cos(theta), math.sin(theta)
         return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
-    def travel(theta: float) -> float:  # body frame, from design
-        return float((turn(theta) @ arm)[2] - arm[2])
+    def _travel(self, theta: float) -> float:
+        return float((self._turn(theta) @ self.arm)[2] - self.arm[2])
 
-    corner = "RL" if side == "left" else "RR"
-    height = result.setup_offsets[f"{corner} wheel centre z"] * 1e-3
-    theta0 = brentq(lambda th: to_rig(hp["pivot"] + turn(th) @ arm)[2] - height, -0.3, 0.3, xtol=1e-15)
+    def pose(self, travel: float) -> dict:
+        """Like macpherson.solve_corner: ``axle``, ``wheel_center`` and ``spring_length`` (design frame)."""
+        turn = self._turn(brentq(lambda th: self._travel(th) - travel, -0.3, 0.3, xtol=1e-15))
+        lower = self.hp["pivot"] + turn @ (self.hp["spring_lower"] - self.hp["pivot"])
+        return {"axle": turn @ self.axle0, "wheel_center": self.hp["pivot"] + turn @ self.arm,
+                "spring_length": float(np.linalg.norm(lower - self.hp["spring_upper"]))}
 
-    def toe_at(z: float) -> float:
-        theta = brentq(lambda th: travel(th) - z, -0.3, 0.3, xtol=1e-15)
-        return _rig_toe(turn(theta) @ axle0, rot, side)
 
-    return _fitted_slope(toe_at, travel(theta0))
+def _twist_beam_bump_steer(result, to_rig, rot, side: str) -> float:
+    corner = TwistBeamCorner(result, to_rig, side)
+    return fitted_slope(lambda z: rig_toe(corner.pose(z)["axle"], rot, side), corner.travel0)
+
+
+def closed_form_wheel_rate(pose, travel0: float, key: str, setup_fz: float, to_rig, rot) -> float:
+    """N/m: d(pad Fz)/d(wheel travel) at the set-up travel of a kinematic corner, by virtual work with
+    the body held: the tyre's vertical force at the contact point (the lowest point of the wheel circle,
+    z_cp) balances the spring and the tyre's lean spring (pad roll held), so
+    Fz z_cp' = V_spring' + V_lean', and Fz' = (V_spring'' + k_lean camber'^2 - Fz z_cp'') / z_cp'.
+    ``pose(travel)`` gives axle, wheel centre and spring length in the design frame."""
+    spring, tyre = V[key]["spring"], V[key]["tyre"]
+    k, free = spring["rate_N_per_mm"] * 1e3, spring["free_length_mm"] * 1e-3
+    k_lean = tyre["lean_rate_Nm_per_deg"] * 180.0 / math.pi
+    radius = tyre["unloaded_radius_mm"] * 1e-3
+
+    def geometry(z: float) -> np.ndarray:
+        sol = pose(z)
+        a = rot @ sol["axle"]
+        return np.array([sol["spring_length"], -math.asin(a[2]),
+                         to_rig(sol["wheel_center"])[2] - radius * math.sqrt(1.0 - a[2] ** 2)])
+
+    lo, mid, hi = (geometry(travel0 + d) for d in (-HALF, 0.0, HALF))
+    d1, d2 = (hi - lo) / (2 * HALF), (hi - 2 * mid + lo) / HALF**2
+    spring_rate = k * d1[0] ** 2 + k * (mid[0] - free) * d2[0]
+    return (spring_rate + k_lean * d1[1] ** 2 - setup_fz * d2[2]) / d1[2]
 
 
 def test_bump_steer_of_the_kinematic_car_matches_the_reference_kinematics(bounce):
@@ -172,11 +206,11 @@ def test_bump_steer_of_the_kinematic_car_matches_the_reference_kinematics(bounce
     moves the cambered axle's toe: 2 % of the bump steer, why the body pitch is applied). Rear: the
     closed form of the twist beam. Both corners of each axle (the right one the mirror image)."""
     metrics = bounce_metrics(bounce, window_mm=WINDOW_MM)
-    to_rig, rot = _body_transform(bounce)
-    t0 = _setup_travel(bounce, to_rig)
+    to_rig, rot = body_transform(bounce)
+    t0 = setup_travel(bounce, to_rig)
     for corner, side in (("FL", "left"), ("FR", "right")):
-        expected = _fitted_slope(
-            lambda z, side=side: _rig_toe(macpherson.solve_corner(V, z, side=side)["axle"], rot, side), t0)
+        expected = fitted_slope(
+            lambda z, side=side: rig_toe(macpherson.solve_corner(V, z, side=side)["axle"], rot, side), t0)
         assert abs(expected) > 1.0  # deg/m: a real bump steer, not a zero matched by a zero
         assert _value(metrics, "bump steer", corner) == pytest.approx(expected, rel=1e-3)
     for corner, side in (("RL", "left"), ("RR", "right")):
@@ -226,18 +260,18 @@ def test_bump_steer_of_the_compliant_car_matches_its_static_hub_load_steer():
                     assert _value(metrics, "bump steer", corner) == pytest.approx(expected, rel=rel), corner
         if not kinematic:
             compliant_front = _value(metrics, "bump steer", "FL")
-    to_rig, rot = _body_transform(result)  # the kinematic car's last run
-    kinematic_front = _fitted_slope(
-        lambda z: _rig_toe(macpherson.solve_corner(V, z, side="left")["axle"], rot, "left"),
-        _setup_travel(result, to_rig))
+    to_rig, rot = body_transform(result)  # the kinematic car's last run
+    kinematic_front = fitted_slope(
+        lambda z: rig_toe(macpherson.solve_corner(V, z, side="left")["axle"], rot, "left"),
+        setup_travel(result, to_rig))
     assert abs(compliant_front / kinematic_front - 1.0) > 0.05  # the bushings' share is what was checked
 
 
 def test_steering_axis_at_set_up_matches_the_hardpoints_by_hand(bounce):
     """Closed form from the reference points at the set-up travel, placed where the FMU's body settled."""
     metrics = bounce_metrics(bounce, window_mm=(-2.0, 2.0))
-    to_rig, rot = _body_transform(bounce)
-    sol = macpherson.solve_corner(V, _setup_travel(bounce, to_rig), side="left")
+    to_rig, rot = body_transform(bounce)
+    sol = macpherson.solve_corner(V, setup_travel(bounce, to_rig), side="left")
     caster, kpi, scrub, trail = _steering_axis_by_hand(sol, to_rig, rot)
     for corner in ("FL", "FR"):  # the right corner is the mirror image
         assert _value(metrics, "caster", corner) == pytest.approx(caster, abs=2e-3)
@@ -253,8 +287,8 @@ def test_steering_axis_at_set_up_matches_the_hardpoints_by_hand(bounce):
 
 def test_bump_caster_and_motion_ratios_match_the_reference_kinematics(bounce):
     metrics = bounce_metrics(bounce, window_mm=(-2.0, 2.0))
-    to_rig, rot = _body_transform(bounce)
-    t0 = _setup_travel(bounce, to_rig)
+    to_rig, rot = body_transform(bounce)
+    t0 = setup_travel(bounce, to_rig)
     lo, hi = (macpherson.solve_corner(V, t0 + d, side="left") for d in (-HALF, HALF))
     spring = -(hi["spring_length"] - lo["spring_length"]) / (2 * HALF)
 
@@ -300,8 +334,8 @@ def test_anti_dive_and_anti_lift_match_the_side_view_swing_arm(bounce):
     braking, L and h from the vehicle file. Rear: the trailing arm turns about its pivot, so
     tan(theta) = -(pivot height above the contact point) / (pivot ahead of it), closed form."""
     metrics = bounce_metrics(bounce, window_mm=(-2.0, 2.0))
-    to_rig, rot = _body_transform(bounce)
-    t0 = _setup_travel(bounce, to_rig)
+    to_rig, rot = body_transform(bounce)
+    t0 = setup_travel(bounce, to_rig)
     sols = {d: macpherson.solve_corner(V, t0 + d, side="left") for d in (-HALF, 0.0, HALF)}
     from scipy.spatial.transform import Rotation
 
@@ -389,8 +423,8 @@ def test_rack_travel_per_turn_and_instantaneous_ratio_match_the_geometry():
     c_factor = V["front"]["steering"]["rack_travel_per_rev_mm"]
     direction = -1.0 if hp["tierod_outer"][0] < hp["wheel_center"][0] else 1.0
     assert _value(metrics, "rack travel per handwheel turn", "F") == pytest.approx(direction * c_factor, rel=1e-6)
-    to_rig, _ = _body_transform(steering)
-    t0 = _setup_travel(steering, to_rig)
+    to_rig, _ = body_transform(steering)
+    t0 = setup_travel(steering, to_rig)
 
     def mean_steer(rack_m: float) -> float:
         return 0.5 * math.degrees(macpherson.solve_corner(V, t0, rack_m, "left")["steer"]

@@ -30,24 +30,79 @@ def real_fmu():
 
 
 
-def test_demo_runs_and_writes_results(real_fmu, tmp_path, capsys):
-    out = tmp_path / "out"
-    assert main(["demo", "--out", str(out), "--fmu", str(real_fmu), "--period", "4"]) == 0
+def _demo(real_fmu: Path, out: Path, capsys, *extra: str) -> tuple[str, pd.DataFrame]:
+    """Run ``kcrig demo``; check that its files read back to the metrics it wrote and printed; return
+    what it printed and its metrics.csv."""
+    from kcengine.cli import _format_value, summary_table
+    from kcengine.metrics import bounce_metrics, roll_metrics
+
+    assert main(["demo", "--out", str(out), "--fmu", str(real_fmu), "--period", "12", *extra]) == 0
     printed = capsys.readouterr().out
-    for label in (
-        "bump steer [deg/m]",
-        "bump camber [deg/m]",
-        "wheel rate [N/mm]",
-        "roll stiffness [N.m/deg]",
+    written = pd.read_csv(out / "metrics.csv")
+    assert len(written) == 58 + 15  # bounce: 24 gradients and rates + 34 geometry rows; roll: 15
+    assert np.isfinite(written["value"]).all(), written[~np.isfinite(written["value"])]
+    results = {name: KCResult.read_csv(out / f"{name}.csv") for name in ("setup", "bounce", "roll")}
+    for result in results.values():
+        assert len(result) > 3 and all(math.isfinite(v) for v in result.setup_offsets.values())
+    again = pd.concat([bounce_metrics(results["bounce"]), roll_metrics(results["roll"])], ignore_index=True)
+    pd.testing.assert_frame_equal(again[["metric", "location", "unit"]], written[["metric", "location", "unit"]])
+    np.testing.assert_allclose(again["value"], written["value"], rtol=1e-9)  # CSV round trip of the channels
+    table = summary_table(written).to_string(float_format=_format_value, na_rep="")
+    assert table in printed  # the summary shows the numbers of metrics.csv
+    return printed, written
+
+
+def _metric(frame: pd.DataFrame, metric: str, location: str) -> float:
+    row = frame[(frame["metric"] == metric) & (frame["location"] == location)]
+    assert len(row) == 1, (metric, location)
+    return float(row["value"].iloc[0])
+
+
+def test_the_kinematic_demo_prints_the_reference_bump_steer_and_wheel_rate(real_fmu, tmp_path, capsys):
+    """``kcrig demo --kinematic``: bump steer against the reference kinematics (front) and the twist
+    beam's closed form (rear), wheel rate against the closed form of spring, tyre lean spring and
+    contact-point geometry along them (tests/test_engine_metrics_physics.py), over the demo's window."""
+    from tests.reference import macpherson
+    from tests.test_engine_metrics_physics import (
+        TwistBeamCorner,
+        body_transform,
+        closed_form_wheel_rate,
+        fitted_slope,
+        rig_toe,
+        setup_travel,
+    )
+    from tests.test_engine_metrics_physics import V as vehicle
+
+    out = tmp_path / "out"
+    printed, metrics = _demo(real_fmu, out, capsys, "--kinematic")
+    assert "(kinematic: ideal joints)" in printed
+    bounce = KCResult.read_csv(out / "bounce.csv")
+    to_rig, rot = body_transform(bounce)
+    window = (-20.0, 20.0)  # bounce_metrics' default, the demo's
+    front = setup_travel(bounce, to_rig)
+    for corner, side in (("FL", "left"), ("FR", "right")):
+        expected = fitted_slope(lambda z, side=side: rig_toe(macpherson.solve_corner(vehicle, z, side=side)["axle"],
+                                                              rot, side), front, window, 101)
+        assert _metric(metrics, "bump steer", corner) == pytest.approx(expected, rel=1e-3)
+    for corner, side in (("RL", "left"), ("RR", "right")):
+        beam = TwistBeamCorner(bounce, to_rig, side)
+        expected = fitted_slope(lambda z, beam=beam, side=side: rig_toe(beam.pose(z)["axle"], rot, side),
+                                beam.travel0, window, 101)
+        assert _metric(metrics, "bump steer", corner) == pytest.approx(expected, rel=1e-3)
+    for corner, pose, travel0, key in (
+        ("FL", lambda z: macpherson.solve_corner(vehicle, z, side="left"), front, "front"),
+        ("RL", TwistBeamCorner(bounce, to_rig, "left").pose, TwistBeamCorner(bounce, to_rig, "left").travel0, "rear"),
     ):
-        assert label in printed
-    metrics = pd.read_csv(out / "metrics.csv")
-    assert len(metrics) == 58 + 15  # bounce: 24 gradients and rates + 34 geometry rows; roll: 15 (with and without tyres)
-    assert np.isfinite(metrics["value"]).all(), metrics[~np.isfinite(metrics["value"])]
-    for name in ("setup", "bounce", "roll"):
-        result = KCResult.read_csv(out / f"{name}.csv")
-        assert len(result) > 3
-        assert all(math.isfinite(v) for v in result.setup_offsets.values())
+        fz = bounce.setup_offsets[f"{corner} Fz"]
+        expected = closed_form_wheel_rate(pose, travel0, key, fz, to_rig, rot) / 1e3  # N/mm
+        assert _metric(metrics, "wheel rate", corner) == pytest.approx(expected, rel=5e-3)
+
+
+def test_the_demo_of_the_compliant_car_writes_and_prints_the_same_numbers(real_fmu, tmp_path, capsys):
+    """The example car as ``bash scripts/demo.sh`` runs it: its files read back to the numbers it wrote
+    and printed (its bump steer is checked by physics in test_engine_metrics_physics.py)."""
+    printed, _ = _demo(real_fmu, tmp_path / "out", capsys)
+    assert "(kinematic: ideal joints)" not in printed
 
 
 def test_output_sample_comes_from_the_inputs_at_the_same_time(rig):
