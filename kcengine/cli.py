@@ -40,6 +40,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from . import resultfiles
 from .channels import CHANNELS
 from .errors import KcrigError
 from .metrics import bounce_metrics, roll_metrics
@@ -81,10 +82,10 @@ def run_demo(
         ):
             started = time.perf_counter()
             results[name] = rig.run(schedule)
-            path = results[name].to_csv(out / f"{name}.csv")
+            path = resultfiles.save(results[name], out / f"{name}.csv")
             echo(f"  {name}: {schedule.n_samples} samples in {time.perf_counter() - started:.2f} s -> {path}")
     metrics = pd.concat([bounce_metrics(results["bounce"]), roll_metrics(results["roll"])], ignore_index=True)
-    metrics.to_csv(out / "metrics.csv", index=False)
+    _write_table(metrics, out / "metrics.csv")
     echo(f"  metrics -> {out / 'metrics.csv'}")
     return metrics
 
@@ -112,6 +113,12 @@ def writable_file(path: Path, option: str = "--out") -> Path:
         raise KcrigError(f"{option} {path}: expected a file name, got a folder")
     writable_folder(path.parent if str(path.parent) else Path("."), option)
     return path
+
+
+def _write_table(frame: pd.DataFrame, path: Path) -> None:
+    """A table as CSV, written whole or not at all (an interrupt leaves no partial file)."""
+    with resultfiles.atomic_path(path) as tmp:
+        frame.to_csv(tmp, index=False)
 
 
 def _format_value(value: float) -> str:
@@ -146,7 +153,6 @@ def _run_progress(args: argparse.Namespace) -> ProgressLine:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from . import resultfiles
     from .testspec import CreateKCTest
 
     tests = [CreateKCTest(no, workbook=args.workbook) for no in args.tests]  # all validated before any run
@@ -168,7 +174,6 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_metrics(args: argparse.Namespace) -> int:
-    from . import resultfiles
     from .metrics import suite_metrics
 
     if args.out is not None:
@@ -189,7 +194,7 @@ def _cmd_metrics(args: argparse.Namespace) -> int:
                   f"{', '.join(result.phases) or 'none'})")
         return 0
     if args.out is not None:
-        frame.to_csv(args.out, index=False)
+        _write_table(frame, args.out)
         print(f"metrics -> {args.out}")
     if len(results) == 1:
         frame = frame.drop(columns="test")  # one file: the table as before
@@ -216,7 +221,7 @@ def _cmd_compliance(args: argparse.Namespace) -> int:
         rows = [(c, r, lc, load, cm.matrix.loc[(c, r), (lc, load)], cm.units.loc[(c, r), (lc, load)])
                 for c, r in cm.matrix.index for lc, load in cm.matrix.columns]
         table = pd.DataFrame(rows, columns=["corner", "response", "load corner", "load", "value", "unit"])
-        table.to_csv(args.out, index=False)
+        _write_table(table, args.out)
         print(f"compliance matrix -> {args.out}")
     return 0
 

@@ -163,7 +163,8 @@ def _default_sigint() -> None:
 @pytest.mark.parametrize(("signum", "code", "word"), [(signal.SIGINT, 130, "interrupted"),
                                                       (signal.SIGTERM, 143, "terminated")],
                          ids=["Ctrl-C", "SIGTERM"])
-def test_a_signal_while_a_result_file_is_written_leaves_no_temporary_file(tmp_path, signum, code, word):
+@pytest.mark.parametrize("command", ["run", "demo"])
+def test_a_signal_while_a_result_file_is_written_leaves_no_temporary_file(tmp_path, signum, code, word, command):
     """The signal arrives deterministically while the writer has its temporary file open: the run stops
     with one line and the exit status, and neither the temporary nor a partial result file is left."""
     out = tmp_path / "out"
@@ -181,14 +182,14 @@ def test_a_signal_while_a_result_file_is_written_leaves_no_temporary_file(tmp_pa
         "sys.exit(main(sys.argv[1:]))\n"
     )
     env = _cli_env(tmp_path)
+    argv = ["run", str(WORKBOOK), "--tests", "4.1"] if command == "run" else ["demo", "--period", "1"]
     run = subprocess.run(
-        [sys.executable, "-c", script, "run", str(WORKBOOK), "--tests", "4.1", "--out", str(out),
-         "--fmu", str(require_built(EMPTY_FMU, BUILD))],
+        [sys.executable, "-c", script, *argv, "--out", str(out), "--fmu", str(require_built(EMPTY_FMU, BUILD))],
         cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300, preexec_fn=_default_sigint,
     )
     assert run.returncode == code, run.stderr
     lines = run.stderr.splitlines()
-    assert len(lines) == 1 and lines[0].startswith(f"kcrig run: {word}"), run.stderr
+    assert len(lines) == 1 and lines[0].startswith(f"kcrig {command}: {word}"), run.stderr
     assert list(out.iterdir()) == []
     assert list(Path(env["TMPDIR"]).iterdir()) == []
 
