@@ -1,9 +1,11 @@
 """Command line: ``kcrig demo`` and ``kcrig channels`` (also ``python -m kcengine``).
 
-``kcrig demo [--out DIR]`` runs the set-up, a bounce test and a roll test on the example vehicle
-with the real FMU, prints a short K&C summary (bump steer, bump camber, wheel rate and ride rate
-per corner, roll stiffness per axle) and writes the results as CSV into DIR (default ``out/``):
-``setup.csv``, ``bounce.csv``, ``roll.csv`` and ``metrics.csv``.
+``kcrig demo [--out DIR] [--kinematic]`` runs the set-up, a bounce test and a roll test on the
+example vehicle with the real FMU, prints a short K&C summary (bump steer, bump camber, wheel rate and
+ride rate per corner, roll stiffness per axle) and writes the results as CSV into DIR (default
+``out/``): ``setup.csv``, ``bounce.csv``, ``roll.csv`` and ``metrics.csv``. ``--kinematic`` runs the
+car with every bushing, the top mount and the tie rods as ideal joints (the FMU's ``kinematic``
+parameter), to tell kinematics from compliance.
 
 ``kcrig channels`` prints the channel table.
 
@@ -14,8 +16,12 @@ compliance matrix at set-up (:mod:`kcengine.analysis.compliance`) and its in-pha
 and the simulated time within it), when stderr is a terminal; ``--quiet`` turns it off, ``--progress``
 forces it on (e.g. into a log file). stdout gets one line per finished test either way.
 
-Errors of kcengine (:class:`~kcengine.errors.KcrigError`) are printed as their message and give
-exit status 1.
+Errors of kcengine (:class:`~kcengine.errors.KcrigError`) and of the operating system on the files
+named (:class:`OSError`) are printed as one line and give exit status 1; an ``--out`` that cannot be
+written is found before anything is simulated. Ctrl-C gives exit status 130 and SIGTERM 143, each
+with one line: both unwind the program like an exception, so the rig is freed, its extracted FMU
+deleted, and a result file being written is left out (its temporary file removed,
+:func:`kcengine.results.formats.common.atomic_path`); files of finished tests stay.
 """
 
 from __future__ import annotations
@@ -24,7 +30,10 @@ import argparse
 import logging
 import math
 import os
+import signal
 import sys
+import tempfile
+import threading
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -32,14 +41,15 @@ from pathlib import Path
 import pandas as pd
 
 from .analysis.metrics import bounce_metrics, roll_metrics
+from .results import files as resultfiles
+from .results.formats.common import atomic_path
 from .channels import CHANNELS
 from .errors import KcrigError
 from .plan.standard import bounce_schedule, roll_schedule, setup_schedule
 from .progress import ProgressLine, wants_progress
-from .results.formats.csv import write_csv
 from .run.rig import VirtualKCTestRig
 
-__all__ = ["main", "run_demo", "summary_table"]
+__all__ = ["Terminated", "main", "run_demo", "summary_table", "writable_file", "writable_folder"]
 
 
 def summary_table(metrics: pd.DataFrame) -> pd.DataFrame:
@@ -57,11 +67,14 @@ def run_demo(
     sample_rate: float = 100.0,
     period_s: float = 45.0,
     echo: Callable[[str], object] = print,
+    kinematic: bool = False,
 ) -> pd.DataFrame:
-    """Run set-up, bounce and roll; write CSVs into ``out``; return the metrics DataFrame."""
-    out.mkdir(parents=True, exist_ok=True)
-    with VirtualKCTestRig(fmu_path, vehicle=vehicle) as rig:
-        echo(f"FMU {rig.fmu_path} (GUID {rig.guid}), vehicle: {rig.vehicle_name or '(unnamed)'}")
+    """Run set-up, bounce and roll; write CSVs into ``out``; return the metrics DataFrame.
+    ``kinematic``: every bushing, the top mount and the tie rods ideal joints."""
+    writable_folder(out)
+    with VirtualKCTestRig(fmu_path, vehicle=vehicle, parameters={"kinematic": True} if kinematic else None) as rig:
+        echo(f"FMU {rig.fmu_path} (GUID {rig.guid}), vehicle: {rig.vehicle_name or '(unnamed)'}"
+             + (" (kinematic: ideal joints)" if kinematic else ""))
         results = {}
         for name, schedule in (
             ("setup", setup_schedule(sample_rate)),
@@ -70,12 +83,43 @@ def run_demo(
         ):
             started = time.perf_counter()
             results[name] = rig.run(schedule)
-            path = write_csv(results[name], out / f"{name}.csv")
+            path = resultfiles.save(results[name], out / f"{name}.csv")
             echo(f"  {name}: {schedule.n_samples} samples in {time.perf_counter() - started:.2f} s -> {path}")
     metrics = pd.concat([bounce_metrics(results["bounce"]), roll_metrics(results["roll"])], ignore_index=True)
-    metrics.to_csv(out / "metrics.csv", index=False)
+    _write_table(metrics, out / "metrics.csv")
     echo(f"  metrics -> {out / 'metrics.csv'}")
     return metrics
+
+
+def writable_folder(path: Path, option: str = "--out") -> Path:
+    """``path`` as a folder kcrig can write into, made if missing; checked by writing a probe file
+    (permissions alone do not tell: ACLs, read-only mounts, root). :class:`KcrigError` naming
+    ``option`` if not, so that a run is never lost to a folder found unwritable after it."""
+    if path.exists() and not path.is_dir():
+        raise KcrigError(f"{option} {path}: expected a folder, got a file")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".kcrig-probe-", dir=path)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise KcrigError(f"{option} {path}: expected a folder kcrig can write into, got: "
+                         f"{exc.strerror or exc}") from None
+    return path
+
+
+def writable_file(path: Path, option: str = "--out") -> Path:
+    """``path`` as a file kcrig can write (its folder made and checked by :func:`writable_folder`)."""
+    if path.is_dir():
+        raise KcrigError(f"{option} {path}: expected a file name, got a folder")
+    writable_folder(path.parent if str(path.parent) else Path("."), option)
+    return path
+
+
+def _write_table(frame: pd.DataFrame, path: Path) -> None:
+    """A table as CSV, written whole or not at all (an interrupt leaves no partial file)."""
+    with atomic_path(path) as tmp:
+        frame.to_csv(tmp, index=False)
 
 
 def _format_value(value: float) -> str:
@@ -83,7 +127,8 @@ def _format_value(value: float) -> str:
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
-    metrics = run_demo(Path(args.out), args.fmu, args.vehicle, args.sample_rate, args.period)
+    metrics = run_demo(Path(args.out), args.fmu, args.vehicle, args.sample_rate, args.period,
+                       kinematic=args.kinematic)
     print()
     print(f"K&C summary (definitions and sign conventions: {Path(args.out) / 'metrics.csv'})")
     print(summary_table(metrics).to_string(float_format=_format_value, na_rep=""))
@@ -109,12 +154,10 @@ def _run_progress(args: argparse.Namespace) -> ProgressLine:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from .results import files as resultfiles
     from .spec import CreateKCTest
 
     tests = [CreateKCTest(no, workbook=args.workbook) for no in args.tests]  # all validated before any run
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = writable_folder(Path(args.out))
     line = _run_progress(args)
     try:
         with VirtualKCTestRig(args.fmu, vehicle=args.vehicle) as rig:
@@ -133,8 +176,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _cmd_metrics(args: argparse.Namespace) -> int:
     from .analysis.metrics import suite_metrics
-    from .results import files as resultfiles
 
+    if args.out is not None:
+        writable_file(args.out)
     results = {}
     for path in args.results:
         try:
@@ -151,7 +195,7 @@ def _cmd_metrics(args: argparse.Namespace) -> int:
                   f"{', '.join(result.phases) or 'none'})")
         return 0
     if args.out is not None:
-        frame.to_csv(args.out, index=False)
+        _write_table(frame, args.out)
         print(f"metrics -> {args.out}")
     if len(results) == 1:
         frame = frame.drop(columns="test")  # one file: the table as before
@@ -163,6 +207,8 @@ def _cmd_metrics(args: argparse.Namespace) -> int:
 def _cmd_compliance(args: argparse.Namespace) -> int:
     from .analysis.compliance import compliance_matrix
 
+    if args.out is not None:
+        writable_file(args.out)
     with VirtualKCTestRig(args.fmu, vehicle=args.vehicle) as rig:
         cm = compliance_matrix(rig, args.axle, at=args.at)
     units = sorted(set(cm.units.to_numpy().ravel()))
@@ -176,7 +222,7 @@ def _cmd_compliance(args: argparse.Namespace) -> int:
         rows = [(c, r, lc, load, cm.matrix.loc[(c, r), (lc, load)], cm.units.loc[(c, r), (lc, load)])
                 for c, r in cm.matrix.index for lc, load in cm.matrix.columns]
         table = pd.DataFrame(rows, columns=["corner", "response", "load corner", "load", "value", "unit"])
-        table.to_csv(args.out, index=False)
+        _write_table(table, args.out)
         print(f"compliance matrix -> {args.out}")
     return 0
 
@@ -208,6 +254,10 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--sample-rate", type=float, default=100.0, help="sample rate in Hz (default: 100)")
     demo.add_argument(
         "--period", type=float, default=45.0, help="bounce and roll cycle period in s (default: 45)"
+    )
+    demo.add_argument(
+        "--kinematic", action="store_true",
+        help="every bushing, the top mount and the tie rods ideal joints (kinematics without compliance)",
     )
     demo.set_defaults(func=_cmd_demo)
     lst = sub.add_parser("list", help="list the tests of a test-spec workbook")
@@ -272,10 +322,26 @@ def _setup_logging() -> logging.Handler:
     return handler
 
 
+class Terminated(BaseException):
+    """SIGTERM, raised where the main thread is (like KeyboardInterrupt for SIGINT), so that every
+    ``with`` and ``finally`` on the way out runs; not an Exception, so no handler swallows it."""
+
+
+def _raise_terminated(signum: int, frame: object) -> None:
+    raise Terminated
+
+
+def _os_error(exc: OSError) -> str:
+    name = exc.filename if exc.filename is not None else ""
+    return f"{name}: {exc.strerror}" if name and exc.strerror else str(exc)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point; returns the exit status."""
+    """Entry point; returns the exit status (1 on an error, 130 on Ctrl-C, 143 on SIGTERM)."""
     args = build_parser().parse_args(argv)
     handler = _setup_logging()
+    in_main_thread = threading.current_thread() is threading.main_thread()  # where signals are handled
+    previous = signal.signal(signal.SIGTERM, _raise_terminated) if in_main_thread else None
     try:
         return int(args.func(args))
     except KcrigError as exc:
@@ -284,5 +350,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:  # output piped into e.g. head
         sys.stdout = open(os.devnull, "w")  # noqa: SIM115 -- stays open until exit, as Python's docs advise
         return 0
+    except OSError as exc:  # a file named on the command line, or the out folder, failing mid-run
+        print(f"kcrig {args.command}: error: {_os_error(exc)}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"kcrig {args.command}: interrupted (Ctrl-C); unfinished results not written", file=sys.stderr)
+        return 130
+    except Terminated:
+        print(f"kcrig {args.command}: terminated (SIGTERM); unfinished results not written", file=sys.stderr)
+        return 143
     finally:
+        if in_main_thread:
+            signal.signal(signal.SIGTERM, signal.SIG_DFL if previous is None else previous)
         logging.getLogger("kcengine").removeHandler(handler)

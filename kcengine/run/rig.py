@@ -41,11 +41,9 @@ from ..fmi_io import (
     StringBlock,
     ValueBlock,
     check_status,
-    claim_logger,
     fmi_call,
     make_callbacks,
     raw_function,
-    release_callbacks,
 )
 from ..plan.schedule import Schedule
 from ..plan.standard import setup_schedule
@@ -119,7 +117,6 @@ class VirtualKCTestRig:
         self._fmu: FMU2Slave | None = None
         self._unzipdir: str | None = None
         self._callbacks: Any = None
-        self._log_key: int | None = None
         self._instantiated = False
         self._needs_reset = False  # a run has used the instance since it was instantiated or reset
         self._stepping = False  # between fmi2ExitInitializationMode and fmi2Terminate
@@ -258,7 +255,7 @@ class VirtualKCTestRig:
         vf = cat.get("vehicle_file")
         self._vehicle_var: Variable | None = vf if vf is not None and vf.type == "String" else None
 
-        channels = [ch for ch in CHANNELS if ch.fmu_variable in cat]
+        channels = [ch for ch in CHANNELS.described_by(cat) if ch.fmu_variable in cat]
         self._channels = tuple(channels)
         self._missing_channels = tuple(ch for ch in CHANNELS if ch.fmu_variable not in cat)
         recorded: list[str] = []
@@ -283,7 +280,7 @@ class VirtualKCTestRig:
             modelIdentifier=md.coSimulation.modelIdentifier,
             instanceName="kcrig",
         )
-        self._callbacks, self._log_key = make_callbacks(self.log)
+        self._callbacks = make_callbacks(self.log)
         mark = self.log.mark()
         try:
             self._fmu.instantiate(callbacks=self._callbacks, loggingOn=self.logging)
@@ -317,9 +314,6 @@ class VirtualKCTestRig:
             with contextlib.suppress(Exception):
                 fmu.freeLibrary()
         self._instantiated = False
-        if self._log_key is not None:
-            release_callbacks(self._log_key)
-            self._log_key = None
         self._callbacks = None
 
     # ------------------------------------------------------------------ life cycle
@@ -552,7 +546,6 @@ class VirtualKCTestRig:
         self._setup_cache = {}
 
     def _prepare_instance(self) -> None:
-        claim_logger()
         if self._fmu is None:
             self._instantiate()
             return
