@@ -15,7 +15,13 @@ raises :class:`~kcengine.errors.VehicleFileError` naming the key, with the C loa
    a non-finite number (NaN or Infinity, which JSON does not have, or a number beyond a double),
    a number outside the schema range (range and unit in the message), an enum value not in the
    list, a string too long, a force-deflection table (curve) that is not 2 to 32 pairs, whose
-   deflections or forces do not increase, or that does not pass through [0, 0].
+   deflections or forces do not increase, or that does not pass through [0, 0];
+6. rules that join several keys: a bushing friction level needs its stick rate, no wheel centre far
+   below the tyre's loaded radius (the tyre compressed by more than 3 static deflections at the design
+   position), compliant rack housing mounts need a radial and a torsional rate or table.
+
+A leading UTF-8 byte order mark is skipped, and an escaped UTF-16 surrogate without its partner is a
+JSON syntax error at its position, as in the C loader.
 
 A curve's ``values`` entry is its pairs as written; its ``si`` entry the pairs in SI, a half table
 (first point [0, 0]) mirrored about zero as the FMU stores it; both are ``()`` when the key is absent.
@@ -31,6 +37,7 @@ import csv
 import json
 import math
 import os
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -150,6 +157,9 @@ KEY_PATH_MAX = 256  # as the C loader: longer dotted keys are unknown
 STRING_CAPACITY = 1024  # bytes of a string value, with its NUL, as the C loader
 MAX_FILE_SIZE = 1024 * 1024  # bytes, as the C loader
 SHOW_MAX = 80  # characters of a name or value from the file shown in a message
+GRAVITY = 9.80665  # m/s^2, as the FMU
+DESIGN_DEFLECTION_MAX = 3.0  # a tyre's deflection at the design position, in static deflections (C: the same)
+EDIT_MAX = 64  # characters of a name compared when suggesting the nearest key (C: KC_VEHICLE_EDIT_MAX)
 
 
 class _Number(float):
@@ -186,9 +196,22 @@ def _pairs(pairs: list[tuple[str, Any]]) -> _Object:
     return obj
 
 
+_ESCAPED = {"\n": "\\n", "\t": "\\t", "\r": "\\r", "\\": "\\\\", "'": "\\'"}
+
+
 def _show(text: str, limit: int = SHOW_MAX) -> str:
-    text = "".join(c if 32 <= ord(c) < 127 else "?" for c in text)
-    return text if len(text) <= limit else text[: limit - 3] + "..."
+    """Text from the file as a message shows it (C: kc_json_printable): at most ``limit`` UTF-8 bytes,
+    then "..."; quotes, backslashes and control characters escaped."""
+    out: list[str] = []
+    used = 0
+    for ch in text:
+        size = len(ch.encode("utf-8", "surrogatepass"))
+        if used + size > limit:
+            return "".join(out) + "..."
+        used += size
+        code = ord(ch)
+        out.append(_ESCAPED.get(ch) or (f"\\x{code:02X}" if code < 0x20 or code == 0x7F else ch))
+    return "".join(out)
 
 
 def _type_name(value: Any) -> str:
@@ -228,7 +251,10 @@ def _is_number(value: Any) -> bool:
 
 
 def _edit_distance(a: str, b: str) -> int:
-    """Optimal string alignment distance (edits and adjacent transpositions), as the C loader."""
+    """Optimal string alignment distance (edits and adjacent transpositions), as the C loader: each
+    name compared on its first EDIT_MAX characters, so that a huge unknown key costs no more than a
+    typo (no valid key is that long; the suggestion then rests on the start of the name)."""
+    a, b = a[:EDIT_MAX], b[:EDIT_MAX]
     before = [0] * (len(b) + 1)
     prev = list(range(len(b) + 1))
     for i in range(1, len(a) + 1):
@@ -345,7 +371,7 @@ class _Checker:
                     full,
                     "a key of the vehicle schema" + hint,
                     "an unknown key",
-                    f"unknown key '{_show(full, KEY_PATH_MAX)}'{hint}",
+                    f"unknown key '{parent}{'.' if parent else ''}{_show(name)}'{hint}",
                 )
             if kind == "object":
                 if not isinstance(value, dict):
@@ -430,6 +456,62 @@ class _Checker:
                 if not self.values.get(f"{prefix}.{rate}"):
                     raise self.fail(f"{prefix}.{rate}", "a stick rate > 0", "0",
                                     f"key '{prefix}.{rate}': expected a stick rate > 0 with '{key}' given")
+
+    def consistency(self) -> None:
+        """Rules that join several keys (C: vehicle_file.c check_consistency, the same words)."""
+        si = self.si
+        wheelbase = si["front.hardpoints.wheel_center"][0] - si["rear.hardpoints.wheel_center"][0]
+        unsprung = 2.0 * (si["front.unsprung_mass_kg"] + si["front.lca_mass_kg"] + si["rear.unsprung_mass_kg"])
+        if wheelbase > 0.0 and si["mass.total_kg"] - unsprung > 0.05 * si["mass.total_kg"]:  # else the FMU's mass check
+            front = (si["mass.cog_x_mm"] - si["rear.hardpoints.wheel_center"][0]) / wheelbase
+            for axle, share in (("front", front), ("rear", 1.0 - front)):
+                self.wheel_centre(axle, share)
+        self.rack_mounts()
+
+    def wheel_centre(self, axle: str, axle_share: float) -> None:
+        """A wheel centre far below the tyre's loaded radius (C: check_wheel_centre, whose comment gives
+        the reasons): the tyre would be compressed by more than DESIGN_DEFLECTION_MAX static deflections
+        under the heavier side's share of the weight at the design position."""
+        si = self.si
+        wc = si[f"{axle}.hardpoints.wheel_center"]
+        radius, rate = si[f"{axle}.tyre.unloaded_radius_mm"], si[f"{axle}.tyre.vertical_rate_N_per_mm"]
+        half_track = wc[1]
+        side_share = (half_track + abs(si["mass.cog_y_mm"])) / (2.0 * half_track) if half_track > 0.0 else 0.0
+        load = si["mass.total_kg"] * GRAVITY * axle_share * side_share
+        if not (load > 0.0 and rate > 0.0):
+            return
+        deflection = load / rate
+        min_z = radius - DESIGN_DEFLECTION_MAX * deflection
+        if wc[2] >= min_z:
+            return
+        key = f"{axle}.hardpoints.wheel_center"
+        expected = f"a wheel-centre height of at least {min_z * 1e3:.1f} mm at the design (loaded) position"
+        got = f"{wc[2] * 1e3:.1f} mm"
+        raise self.fail(
+            key, expected, got,
+            f"key '{key}', component 3 (z): expected {expected}, got {got}: the tyre ('{axle}.tyre.unloaded_radius_mm' "
+            f"{radius * 1e3:.1f} mm, '{axle}.tyre.vertical_rate_N_per_mm' {rate * 1e-3:.1f} N/mm) would be "
+            f"compressed by {(radius - wc[2]) * 1e3:.1f} mm, more than {DESIGN_DEFLECTION_MAX:g} times its static "
+            f"deflection of {deflection * 1e3:.1f} mm under the corner's share of the weight ({load:.0f} N)",
+        )
+
+    def rack_mounts(self) -> None:
+        """Compliant rack housing mounts need a radial and a torsional rate or table (C: check_rack_mounts)."""
+        prefix = "front.bushings.rack_mounts"
+        given = {
+            axis: bool(self.values.get(f"{prefix}.{axis}_{unit}")) or bool(self.values.get(f"{prefix}.{axis}_curve"))
+            for axis, unit in (("radial", "N_per_mm"), ("torsional", "Nm_per_deg"), ("conical", "Nm_per_deg"))
+        }
+        if not any(given.values()):
+            return
+        for axis, unit, holds in (("radial", "N_per_mm", "across its axis"),
+                                  ("torsional", "Nm_per_deg", "turning about its axis")):
+            if not given[axis]:
+                key = f"{prefix}.{axis}_{unit}"
+                expected = (f"a rate > 0 (or '{prefix}.{axis}_curve') when the rack housing mounts are compliant "
+                            "(another of their rates given; all rates 0 = an ideal housing)")
+                raise self.fail(key, expected, "0",
+                                f"key '{key}': expected {expected}, got 0: nothing else holds the rack {holds}")
 
     def read_curve(self, spec: SchemaKey, value: Any) -> None:
         """A force-deflection table (C: read_curve): pairs checked in file units, stored in SI."""
@@ -554,8 +636,10 @@ def _read_json(path: Path) -> Any:
             str(exc),
             f"JSON syntax error: not UTF-8 text ({exc.reason} at byte {exc.start})",
         ) from None
+    if text.startswith(_BOM):  # RFC 8259 section 8.1 lets a parser ignore it, and the C loader does
+        text = text[len(_BOM) :]
     try:
-        return json.loads(
+        data = json.loads(
             text, object_pairs_hook=_pairs, parse_float=_Number, parse_int=_Number, parse_constant=_NonFinite
         )
     except json.JSONDecodeError as exc:
@@ -570,6 +654,50 @@ def _read_json(path: Path) -> Any:
         raise VehicleFileError(
             str(path), None, "valid JSON", "nesting too deep", "JSON syntax error: nesting too deep"
         ) from None
+    _check_surrogates(path, text)
+    return data
+
+
+_BOM = "\ufeff"
+# A JSON string literal (in text that parsed, no quote stands outside one) and the escapes inside it.
+_STRING = re.compile(r'"(?:[^"\\]|\\.)*"', re.DOTALL)
+_ESCAPE = re.compile(r"\\(?:u([0-9a-fA-F]{4})|.)", re.DOTALL)
+
+
+def _check_surrogates(path: Path, text: str) -> None:
+    """Refuse an escaped UTF-16 surrogate without its partner (C: json.c parse_escape, same words).
+
+    Python's parser keeps it as a lone surrogate, which no UTF-8 text can hold; the C loader refuses it
+    as a syntax error at the escape.
+    """
+    if "\\u" not in text:
+        return
+    for literal in _STRING.finditer(text):
+        escapes = list(_ESCAPE.finditer(literal.group()))
+        i = 0
+        while i < len(escapes):
+            unit = escapes[i].group(1)
+            cp = int(unit, 16) if unit else 0
+            if 0xD800 <= cp <= 0xDBFF:
+                nxt = escapes[i + 1] if i + 1 < len(escapes) else None
+                low = int(nxt.group(1), 16) if nxt is not None and nxt.group(1) else 0
+                adjacent = nxt is not None and nxt.start() == escapes[i].end()
+                if adjacent and 0xDC00 <= low <= 0xDFFF:
+                    i += 2
+                    continue
+                why = "a high surrogate must be followed by a \\uDC00-\\uDFFF escape"
+            elif 0xDC00 <= cp <= 0xDFFF:
+                why = "a low surrogate without a high one before it"
+            else:
+                i += 1
+                continue
+            at = literal.start() + escapes[i].start()
+            line = text.count("\n", 0, at) + 1
+            column = at - text.rfind("\n", 0, at)
+            message = f"unpaired UTF-16 surrogate \\u{cp:04X} in a string ({why})"
+            raise VehicleFileError(
+                str(path), None, "valid JSON", message, f"JSON syntax error at line {line}, column {column}: {message}"
+            )
 
 
 def load_vehicle(
@@ -597,6 +725,7 @@ def load_vehicle(
     checker.missing(data)
     checker.read(data)
     checker.friction_rates()
+    checker.consistency()
     vehicle = Vehicle(
         name=checker.values.get("name", ""),
         source=checker.values.get("source", ""),

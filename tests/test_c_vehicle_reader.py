@@ -349,6 +349,11 @@ def _check_files(build: Build, tmp_path: Path, docs: Sequence[dict[str, Any]]) -
         path = tmp_path / f"case_{i:03d}.json"
         path.write_text(json.dumps(doc, indent=2), encoding="utf-8")
         paths.append(path)
+    return check_paths(build, tmp_path, paths)
+
+
+def check_paths(build: Build, tmp_path: Path, paths: Sequence[Path]) -> list[str]:
+    """Loads the files with the C reader; returns 'OK' or the message (after the file name) per file."""
     result = _run([build.test_vehicle_file, "--check", *paths], cwd=tmp_path)
     _assert_clean(result, "test_vehicle_file --check")
     lines = result.stdout.splitlines()

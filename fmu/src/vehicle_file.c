@@ -556,6 +556,84 @@ static int read_vehicle(const Reader *r, KcVehicleParams *p)
     return 0;
 }
 
+#define KC_VEHICLE_GRAVITY 9.80665 /* m/s^2, as the model (vehicle_model.h) */
+#define KC_VEHICLE_DESIGN_DEFLECTION_MAX 3.0 /* tyre deflection at design, in static deflections */
+
+/* A wheel centre must stand at about the tyre's loaded radius above the pads (z = 0): the file gives
+ * the design (loaded) position. One far lower would have the tyre carry many times the car's weight at
+ * design, and settling would then lift the body by the difference without a word. Refused when the
+ * tyre would be compressed by more than three times its static deflection under the corner's share of the
+ * weight (from the mass, the centre of gravity and the wheel centres); the share is the larger of the
+ * axle's two sides. Skipped when the wheelbase, the track or the share is not positive, or when the
+ * unsprung and arm masses leave the body less than 5 % of the total: the model's geometry and mass-split
+ * checks report those files. kcengine/vehicle.py applies the same rule in the same words. */
+static int check_wheel_centre(const Reader *r, const KcVehicleParams *p, const char *axle, const double wc[3],
+                              double radius, double rate, double axle_share)
+{
+    double weight = p->mass_total * KC_VEHICLE_GRAVITY;
+    double half_track = wc[1];
+    double side_share = half_track > 0.0 ? (half_track + fabs(p->mass_cog_y)) / (2.0 * half_track) : 0.0;
+    double load = weight * axle_share * side_share;
+    double static_deflection;
+    double min_z;
+    if (!(load > 0.0) || !(rate > 0.0)) {
+        return 0;
+    }
+    static_deflection = load / rate;
+    min_z = radius - KC_VEHICLE_DESIGN_DEFLECTION_MAX * static_deflection;
+    if (wc[2] >= min_z) {
+        return 0;
+    }
+    return report(r, "key '%s.hardpoints.wheel_center', component 3 (z): expected a wheel-centre height of at "
+                  "least %.1f mm at the design (loaded) position, got %.1f mm: the tyre ('%s.tyre.unloaded_radius_mm' "
+                  "%.1f mm, '%s.tyre.vertical_rate_N_per_mm' %.1f N/mm) would be compressed by %.1f mm, more than "
+                  "%g times its static deflection of %.1f mm under the corner's share of the weight (%.0f N)",
+                  axle, min_z * 1e3, wc[2] * 1e3, axle, radius * 1e3, axle, rate * 1e-3, (radius - wc[2]) * 1e3,
+                  KC_VEHICLE_DESIGN_DEFLECTION_MAX, static_deflection * 1e3, load);
+}
+
+/* The rack housing on compliant mounts (any rate or table given; all rates 0 = an ideal housing) needs a
+ * radial and a torsional rate (or their tables): nothing else holds the rack across its axis or turning
+ * about it, and the equilibrium would be singular. */
+static int check_rack_mounts(const Reader *r, const KcVehicleParams *p)
+{
+    static const char *const prefix = "front.bushings.rack_mounts";
+    int radial = p->front_bushings_rack_mounts_radial > 0.0 || p->front_bushings_rack_mounts_radial_curve.n > 0;
+    int torsional = p->front_bushings_rack_mounts_torsional > 0.0 || p->front_bushings_rack_mounts_torsional_curve.n > 0;
+    int conical = p->front_bushings_rack_mounts_conical > 0.0 || p->front_bushings_rack_mounts_conical_curve.n > 0;
+    if (!(radial || torsional || conical)) {
+        return 0;
+    }
+    if (!radial) {
+        return report(r, "key '%s.radial_N_per_mm': expected a rate > 0 (or '%s.radial_curve') when the rack "
+                      "housing mounts are compliant (another of their rates given; all rates 0 = an ideal housing), "
+                      "got 0: nothing else holds the rack across its axis", prefix, prefix);
+    }
+    if (!torsional) {
+        return report(r, "key '%s.torsional_Nm_per_deg': expected a rate > 0 (or '%s.torsional_curve') when the "
+                      "rack housing mounts are compliant (another of their rates given; all rates 0 = an ideal "
+                      "housing), got 0: nothing else holds the rack turning about its axis", prefix, prefix);
+    }
+    return 0;
+}
+
+/* Rules that join several keys, after each key has passed its own checks. */
+static int check_consistency(const Reader *r, const KcVehicleParams *p)
+{
+    double wheelbase = p->front_hardpoints_wheel_center[0] - p->rear_hardpoints_wheel_center[0];
+    double unsprung = 2.0 * (p->front_unsprung_mass + p->front_lca_mass + p->rear_unsprung_mass);
+    if (wheelbase > 0.0 && p->mass_total - unsprung > 0.05 * p->mass_total) {
+        double front = (p->mass_cog_x - p->rear_hardpoints_wheel_center[0]) / wheelbase;
+        if (check_wheel_centre(r, p, "front", p->front_hardpoints_wheel_center, p->front_tyre_unloaded_radius,
+                               p->front_tyre_vertical_rate, front) != 0
+            || check_wheel_centre(r, p, "rear", p->rear_hardpoints_wheel_center, p->rear_tyre_unloaded_radius,
+                                  p->rear_tyre_vertical_rate, 1.0 - front) != 0) {
+            return -1;
+        }
+    }
+    return check_rack_mounts(r, p);
+}
+
 int kc_vehicle_parse(const char *text, size_t len, const char *source_name, KcVehicleParams *out, char *err,
                      size_t errlen)
 {
@@ -596,7 +674,7 @@ int kc_vehicle_parse(const char *text, size_t len, const char *source_name, KcVe
     } else if (kc_json_parse(&doc, nodes, n_nodes, chars, n_chars, text != NULL ? text : "", len,
                              KC_VEHICLE_MAX_DEPTH, &jerr) != 0) {
         report(&r, "JSON syntax error at line %d, column %d: %s", jerr.line, jerr.column, jerr.message);
-    } else if (read_vehicle(&r, params) == 0) {
+    } else if (read_vehicle(&r, params) == 0 && check_consistency(&r, params) == 0) {
         memcpy(out, params, sizeof *out);
         rc = 0;
     }

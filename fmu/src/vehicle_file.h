@@ -8,9 +8,13 @@
  *      names contain no '.', and the objects on the way to a key are objects;
  *   3. every required key is present;
  *   4. every value has its type (string, number, array of 3 numbers, one of the enum values), numbers
- *      are finite and within [min, max] of the schema (in file units); strings fit KcVehicleParams.
+ *      are finite and within [min, max] of the schema (in file units); strings fit KcVehicleParams;
+ *   5. rules that join several keys: no wheel centre far below the tyre's loaded radius (the tyre
+ *      compressed by more than 3 static deflections at design), and compliant rack housing mounts
+ *      have a radial and a torsional rate (or table).
  * Values are then converted to SI (mm -> m, deg -> rad, N/mm -> N/m, N.m/deg -> N.m/rad, mm/rev -> m/rev).
- * Only schema and JSON checks happen here; geometry checks (zero-length links, ...) are the model's.
+ * Apart from 5., only schema and JSON checks happen here; geometry checks (zero-length links, ...) are
+ * the model's.
  * Optional keys that are absent are left at zero (empty string for strings).
  */
 #ifndef KC_VEHICLE_FILE_H
