@@ -30,3 +30,10 @@ int kc_model_do_step(KcModel *m, double t_end, const KcLog *log) {
     (void)log;
     return KC_OK;
 }
+
+int kc_model_check_state(const KcModel *m, char *msg, size_t len) {
+    (void)m; /* only variable values, which the shim checks */
+    (void)msg;
+    (void)len;
+    return 0;
+}

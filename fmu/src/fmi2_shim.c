@@ -72,7 +72,8 @@ typedef struct KcSavedState {
 } KcSavedState;
 #define STATE_MODEL_OFFSET ((sizeof(KcSavedState) + 15u) & ~(size_t)15u)
 
-/* Serialized FMU state layout (native byte order; the GUID check rejects another build). */
+/* Serialized FMU state layout (native byte order; the GUID check rejects a state of another build, see
+ * docs/model.md; check_restorable refuses a damaged one). */
 #define SER_MAGIC "KCRIGFS1"
 #define SER_MAGIC_LEN 8
 #define SER_GUID_LEN 40
@@ -962,6 +963,69 @@ static fmi2Status check_state(const KcInstance *inst, const char *fn, const KcSa
     return fmi2OK;
 }
 
+static unsigned char *state_model(KcSavedState *s) {
+    return (unsigned char *)s + STATE_MODEL_OFFSET;
+}
+
+/* Variable values of a state to restore, by the rules fmi2Set* applies to them: parameters and inputs
+ * finite and within [min, max], booleans 0 or 1, strings NUL-terminated within their capacity. */
+static int check_values(const KcValues *v, char *msg, size_t len) {
+    size_t i;
+    for (i = 0; i < KC_N_REAL; i++) {
+        const KcRealVar *var = &kc_real_vars[i];
+        int settable = var->causality == KC_CAUSALITY_INPUT || var->causality == KC_CAUSALITY_PARAMETER;
+        if (settable && !(isfinite(v->real[i]) && v->real[i] >= var->min && v->real[i] <= var->max)) {
+            char range[96];
+            format_real_range(range, sizeof range, var);
+            snprintf(msg, len, "%s = %g: expected a value in %s", var->name, v->real[i], range);
+            return -1;
+        }
+    }
+    for (i = 0; i < KC_N_INTEGER; i++) {
+        const KcIntegerVar *var = &kc_integer_vars[i];
+        int settable = var->causality == KC_CAUSALITY_INPUT || var->causality == KC_CAUSALITY_PARAMETER;
+        if (settable && (v->integer[i] < var->min || v->integer[i] > var->max)) {
+            snprintf(msg, len, "%s = %d: expected an integer in [%d, %d]", var->name, v->integer[i], var->min,
+                     var->max);
+            return -1;
+        }
+    }
+    for (i = 0; i < KC_N_BOOLEAN; i++) {
+        if (v->boolean[i] != 0 && v->boolean[i] != 1) {
+            snprintf(msg, len, "%s = %d: expected a boolean (0 or 1)", kc_boolean_vars[i].name, v->boolean[i]);
+            return -1;
+        }
+    }
+    for (i = 0; i < KC_N_STRING; i++) {
+        if (memchr(v->string[i], '\0', KC_STRING_CAPACITY) == NULL) {
+            snprintf(msg, len, "%s: expected a string of fewer than %d bytes, got no terminating NUL",
+                     kc_string_vars[i].name, KC_STRING_CAPACITY);
+            return -1;
+        }
+    }
+    return 0;
+}
+
+/* A state about to be restored comes from the host as plain bytes: everything in it that the FMU uses
+ * as an index, a count, a switch or a clock is checked first (the model's part by kc_model_check_state,
+ * state_check.c), so that a damaged state is refused here instead of crashing a later fmi2DoStep. */
+static fmi2Status check_restorable(const KcInstance *inst, const char *fn, KcSavedState *s) {
+    char msg[512];
+    msg[0] = '\0';
+    if (!phase_is_valid((int)s->phase) || (s->stop_time_defined != 0 && s->stop_time_defined != 1)) {
+        snprintf(msg, sizeof msg, "phase %d, stop-time flag %d: expected a phase of the FMI state machine and 0 or 1",
+                 (int)s->phase, s->stop_time_defined);
+    } else if (!isfinite(s->time) || !isfinite(s->start_time) || !isfinite(s->stop_time)) {
+        snprintf(msg, sizeof msg, "time %g, start time %g, stop time %g: expected finite numbers", s->time,
+                 s->start_time, s->stop_time);
+    } else if (check_values(kc_model_values((KcModel *)state_model(s)), msg, sizeof msg) == 0
+               && kc_model_check_state((const KcModel *)state_model(s), msg, sizeof msg) == 0) {
+        return fmi2OK;
+    }
+    shim_log(inst, fmi2Error, "%s: refused a damaged FMU state: %s", fn, msg);
+    return fmi2Error;
+}
+
 static KcSavedState *new_state(void) {
     KcSavedState *s = (KcSavedState *)calloc(1, STATE_MODEL_OFFSET + kc_model_size());
     if (s) {
@@ -969,10 +1033,6 @@ static KcSavedState *new_state(void) {
         s->model_size = kc_model_size();
     }
     return s;
-}
-
-static unsigned char *state_model(KcSavedState *s) {
-    return (unsigned char *)s + STATE_MODEL_OFFSET;
 }
 
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
@@ -1014,6 +1074,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
         return fmi2Error;
     }
     CHECK(check_state(inst, "fmi2SetFMUstate", s));
+    CHECK(check_restorable(inst, "fmi2SetFMUstate", s));
     memcpy(inst->model, state_model(s), kc_model_size());
     inst->phase = s->phase;
     inst->time = s->time;
@@ -1106,6 +1167,7 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
     int32_t phase;
     int32_t stop_defined;
     KcSavedState *s;
+    KcSavedState *fresh = NULL; /* read and checked here before it replaces anything */
     if (!inst) {
         return fmi2Error;
     }
@@ -1141,21 +1203,28 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
     s = (KcSavedState *)*FMUstate;
     if (s) {
         CHECK(check_state(inst, "fmi2DeSerializeFMUstate", s));
-    } else {
-        s = new_state();
-        if (!s) {
-            shim_log(inst, fmi2Error, "fmi2DeSerializeFMUstate: out of memory");
-            CHECK(fmi2Error);
-        }
     }
-    s->phase = (KcPhase)phase;
-    s->stop_time_defined = (int)stop_defined;
-    memcpy(&s->time, in + SER_OFF_TIME, sizeof s->time);
-    memcpy(&s->start_time, in + SER_OFF_START_TIME, sizeof s->start_time);
-    memcpy(&s->stop_time, in + SER_OFF_STOP_TIME, sizeof s->stop_time);
-    memcpy(state_model(s), in + SER_HEADER_LEN, kc_model_size());
+    fresh = new_state();
+    if (!fresh) {
+        shim_log(inst, fmi2Error, "fmi2DeSerializeFMUstate: out of memory");
+        CHECK(fmi2Error);
+    }
+    fresh->phase = (KcPhase)phase;
+    fresh->stop_time_defined = (int)stop_defined;
+    memcpy(&fresh->time, in + SER_OFF_TIME, sizeof fresh->time);
+    memcpy(&fresh->start_time, in + SER_OFF_START_TIME, sizeof fresh->start_time);
+    memcpy(&fresh->stop_time, in + SER_OFF_STOP_TIME, sizeof fresh->stop_time);
+    memcpy(state_model(fresh), in + SER_HEADER_LEN, kc_model_size());
+    CHECK(check_restorable(inst, "fmi2DeSerializeFMUstate", fresh));
+    if (s) { /* overwrite the state the host passed in */
+        memcpy(s, fresh, STATE_MODEL_OFFSET + kc_model_size());
+    } else {
+        s = fresh;
+        fresh = NULL;
+    }
     *FMUstate = s;
 done:
+    free(fresh);
     return finish(inst, status);
 }
 

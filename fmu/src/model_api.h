@@ -63,6 +63,11 @@ KcValues *kc_model_values(KcModel *m);
  * of the FMU's resources folder or "" when unknown) and solve the initial equilibrium at t_start. */
 int kc_model_initialize(KcModel *m, double t_start, const char *resource_dir, const KcLog *log);
 
+/* fmi2SetFMUstate, fmi2DeSerializeFMUstate: checks a model state about to be restored (plain bytes from
+ * the host) beyond its variable values, which the shim checks: every index, count and switch within
+ * the range of what it refers to. Returns 0, or -1 with a one-line message naming the field in msg. */
+int kc_model_check_state(const KcModel *m, char *msg, size_t len);
+
 /* fmi2DoStep: inputs in m->v hold the values for time t_end; compute the state at t_end
  * and write every output into m->v. On KC_DISCARD or KC_ERROR the model leaves m unchanged. */
 int kc_model_do_step(KcModel *m, double t_end, const KcLog *log);
