@@ -38,6 +38,7 @@ import argparse
 import hashlib
 import os
 import shutil
+import stat
 import subprocess
 import sys
 import tempfile
@@ -254,20 +255,47 @@ def build_variant(variant: Variant, sanitize: bool, c_code: Path) -> Path:
     return fmu_path
 
 
+FMU_FILE_MODE = 0o644  # the .fmu itself: a shared install is read by every user
+ENTRY_FILE_MODE = 0o644
+ENTRY_EXEC_MODE = 0o755  # the binaries
+ENTRY_DIR_MODE = 0o755
+ZIP_UNIX = 3  # "made by" system of a zip entry whose external attributes hold a Unix mode
+MSDOS_DIRECTORY = 0x10
+
+
+def entry_attributes(rel: str, is_dir: bool) -> int:
+    """External attributes of a zip entry: the Unix file type and mode in the high 16 bits (what unzip
+    and most extractors apply), the MS-DOS directory flag in the low byte for folders."""
+    if is_dir:
+        return ((stat.S_IFDIR | ENTRY_DIR_MODE) << 16) | MSDOS_DIRECTORY
+    mode = ENTRY_EXEC_MODE if rel.startswith("binaries/") else ENTRY_FILE_MODE
+    return (stat.S_IFREG | mode) << 16
+
+
 def _zip(stage: Path, fmu_path: Path) -> None:
-    """Zip the stage folder into fmu_path atomically, with sorted entries and fixed timestamps."""
+    """Zip the stage folder into fmu_path atomically, with sorted entries and fixed timestamps.
+
+    Every folder gets an entry of its own, so that extracted folders are 0755 and files 0644 (binaries
+    0755) whatever the extracting user's defaults; the FMU file is FMU_FILE_MODE (a temporary file is
+    created 0600, which a second user of a shared install could not read).
+    """
     fd, tmp_name = tempfile.mkstemp(dir=fmu_path.parent, prefix=fmu_path.name, suffix=".tmp")
     os.close(fd)
     try:
         with zipfile.ZipFile(tmp_name, "w", zipfile.ZIP_DEFLATED) as zf:
             for path in sorted(stage.rglob("*")):
                 rel = path.relative_to(stage).as_posix()
-                if rel.startswith(".") or not path.is_file():
+                if rel.startswith(".") or not (path.is_file() or path.is_dir()):
                     continue
-                info = zipfile.ZipInfo(rel, ZIP_DATE)
+                info = zipfile.ZipInfo(rel + "/" if path.is_dir() else rel, ZIP_DATE)
+                info.create_system = ZIP_UNIX
+                info.external_attr = entry_attributes(rel, path.is_dir())
+                if path.is_dir():
+                    zf.writestr(info, b"")
+                    continue
                 info.compress_type = zipfile.ZIP_DEFLATED
-                info.external_attr = (0o755 if path.suffix == ".so" else 0o644) << 16
                 zf.writestr(info, path.read_bytes())
+        os.chmod(tmp_name, FMU_FILE_MODE)
         os.replace(tmp_name, fmu_path)
     except BaseException:
         Path(tmp_name).unlink(missing_ok=True)

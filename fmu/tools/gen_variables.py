@@ -17,7 +17,8 @@ Usage::
 fmu/build.py for the model description that goes into an FMU.
 
 Rows whose name contains ``{c}`` expand to four consecutive variables FL, FR, RL, RR. Value references are
-per type, in row order. The GUID is derived from the contents of variables.csv and vehicle_schema.csv.
+per type, in row order. The GUID is derived from the contents of variables.csv, vehicle_schema.csv and every
+file that goes into the model binary (fmu/src/*.c and *.h, both generators): see :func:`model_guid`.
 """
 
 from __future__ import annotations
@@ -38,6 +39,8 @@ REPO_ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_VARIABLES_CSV = REPO_ROOT / "fmu" / "variables.csv"
 DEFAULT_VEHICLE_SCHEMA_CSV = REPO_ROOT / "kcengine" / "data" / "vehicle_schema.csv"
 DEFAULT_OUTDIR = REPO_ROOT / "fmu" / "build" / "gen"
+DEFAULT_SRC_DIR = REPO_ROOT / "fmu" / "src"
+TOOLS_DIR = REPO_ROOT / "fmu" / "tools"
 
 MODEL_IDENTIFIER = "VirtualKCRig"
 CORNERS = ("FL", "FR", "RL", "RR")
@@ -285,12 +288,28 @@ def value_reference_macros(variables: Sequence[Variable]) -> dict[str, str]:
     return macros
 
 
-def model_guid(variables_csv: Path, vehicle_schema_csv: Path) -> str:
-    """GUID from a SHA-256 of both source tables (line endings normalised), formatted as {8-4-4-4-12}."""
+def guid_sources(src_dir: Path = DEFAULT_SRC_DIR) -> list[Path]:
+    """What the model binary is made of besides the two tables: every C source and header of the model
+    (src_dir) and both generators (the generated headers and tables follow from them and the tables)."""
+    files = sorted(p for p in src_dir.iterdir() if p.suffix in (".c", ".h") and p.is_file())
+    return [*files, TOOLS_DIR / "gen_variables.py", TOOLS_DIR / "gen_vehicle_schema.py"]
+
+
+def model_guid(variables_csv: Path, vehicle_schema_csv: Path, sources: Sequence[Path] | None = None) -> str:
+    """GUID from a SHA-256 of both tables and of every file that goes into the binary (``sources``;
+    default :func:`guid_sources`), each by name and content with line endings normalised (so it does not
+    depend on where the tree is checked out), formatted as {8-4-4-4-12}.
+
+    A serialized FMU state carries it, so a state from a binary built from other sources is refused.
+    """
     digest = hashlib.sha256()
-    for path in (variables_csv, vehicle_schema_csv):
+    files = [variables_csv, vehicle_schema_csv, *(guid_sources() if sources is None else sources)]
+    names = [path.name for path in files]
+    if len(set(names)) != len(names):
+        raise ValueError(f"GUID inputs with the same file name: {sorted(n for n in names if names.count(n) > 1)}")
+    for path in files:
         data = path.read_bytes().replace(b"\r\n", b"\n")
-        digest.update(path.name.encode("ascii") + b"\0" + str(len(data)).encode("ascii") + b"\0" + data)
+        digest.update(path.name.encode("utf-8") + b"\0" + str(len(data)).encode("ascii") + b"\0" + data)
     return "{" + str(uuid.UUID(bytes=digest.digest()[:16], version=5)) + "}"
 
 
