@@ -2,6 +2,8 @@
 Windows' own DLLs, exports what the linux64 one exports, and under wine runs the same test as the
 linux64 binary does natively with the same results (tests/c/fmu_run.c, built for both).
 
+Under a non-ASCII resource path (a user named Jürgen) the win64 binary still reads its vehicle file.
+
 The two builds use different maths libraries (glibc, msvcrt), so the runs agree to the solver's
 tolerance, not bit for bit: every Real variable within 1e-8 of its largest magnitude in the run.
 """
@@ -12,6 +14,7 @@ import os
 import re
 import shutil
 import subprocess
+import urllib.parse
 import zipfile
 from pathlib import Path
 
@@ -95,3 +98,27 @@ def test_the_win64_binary_runs_under_wine_as_the_linux_one_runs(fmu_dir: Path, t
     scale = np.abs(a).max(axis=0)
     assert np.all(np.abs(a - b) <= 1e-8 * scale + 1e-12), np.abs(a - b).max(axis=0).max()
     assert np.count_nonzero(np.ptp(a, axis=0) > 0) > 50  # the run moved the vehicle: many variables changed
+
+
+def test_the_win64_binary_reads_its_resources_under_a_non_ascii_path(fmu_dir: Path, tmp_path: Path) -> None:
+    """FMPy unpacks an FMU under the user's profile: a user named Jürgen gets a resource URI whose path
+    is percent-encoded UTF-8. The binary decodes it and opens the vehicle file through the wide-character
+    API (a narrow fopen reads the bytes in the ANSI code page and finds no such file)."""
+    home = tmp_path / "Jürgen Müller" / "AppData" / "Temp"
+    shutil.copytree(fmu_dir / "resources", home / "resources")
+    source = ROOT / "tests" / "c" / "fmu_run.c"
+    flags = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-O2", f"-I{GEN}", f"-I{_c_code()}"]
+    windows = tmp_path / "fmu_run.exe"
+    subprocess.run([_tool("x86_64-w64-mingw32-gcc"), *flags, "-static-libgcc", str(source), "-o", str(windows)],
+                   check=True)
+    wine = _tool("wine64", "/usr/lib/wine/wine64")
+    env = dict(os.environ, WINEPREFIX=str(tmp_path / "wineprefix"), WINEDEBUG="-all")
+    dll = "Z:" + str(fmu_dir / "binaries" / "win64" / "VirtualKCRig.dll").replace("/", "\\")
+    resources = "file:///Z:" + urllib.parse.quote((home / "resources").as_posix())
+    assert "%C3%BC" in resources  # the URI FMPy would pass: UTF-8, percent-encoded
+    win = subprocess.run([wine, str(windows), dll, resources, "2"], capture_output=True, text=True, timeout=600,
+                         check=False, env=env)
+    assert win.returncode == 0, win.stderr[-3000:]
+    assert "cannot open" not in win.stderr
+    values = _values(win.stdout)
+    assert values.size > 100 and np.all(np.isfinite(values))

@@ -10,6 +10,12 @@
 
 #include "json.h"
 
+#ifdef _WIN32
+#define WIN32_LEAN_AND_MEAN
+#define NOMINMAX
+#include <windows.h>
+#endif
+
 #define KC_VEHICLE_PATH_MAX 256 /* longest dotted key compared with the schema (longer ones are unknown) */
 #define KC_VEHICLE_SHOW_MAX 80  /* bytes of a name or value from the file shown in a message */
 #define KC_VEHICLE_EDIT_MAX 64  /* bytes compared when looking for the nearest valid key */
@@ -684,6 +690,31 @@ int kc_vehicle_parse(const char *text, size_t len, const char *source_name, KcVe
     return rc;
 }
 
+/* Opens path (UTF-8, as FMI strings and the decoded resource URI are) for reading. Windows' fopen reads
+ * the bytes in the ANSI code page, so a path with any non-ASCII character (a user named Jürgen, whose
+ * profile FMPy unpacks the FMU under) would name another file: there it goes through the UTF-16 API. A
+ * path that is not UTF-8 is left to fopen as it is. */
+static FILE *open_for_reading(const char *path)
+{
+#ifdef _WIN32
+    int n = MultiByteToWideChar(CP_UTF8, MB_ERR_INVALID_CHARS, path, -1, NULL, 0);
+    if (n > 0) {
+        wchar_t *wide = (wchar_t *)malloc((size_t)n * sizeof *wide);
+        FILE *f = NULL;
+        if (wide == NULL) {
+            errno = ENOMEM;
+            return NULL;
+        }
+        if (MultiByteToWideChar(CP_UTF8, MB_ERR_INVALID_CHARS, path, -1, wide, n) == n) {
+            f = _wfopen(wide, L"rb");
+        }
+        free(wide);
+        return f;
+    }
+#endif
+    return fopen(path, "rb");
+}
+
 int kc_vehicle_load_file(const char *path, KcVehicleParams *out, char *err, size_t errlen)
 {
     Reader r;
@@ -702,7 +733,7 @@ int kc_vehicle_load_file(const char *path, KcVehicleParams *out, char *err, size
         return report(&r, "no path given");
     }
     errno = 0;
-    f = fopen(path, "rb");
+    f = open_for_reading(path);
     if (f == NULL) {
         return report(&r, "cannot open the file (%s)", errno != 0 ? strerror(errno) : "unknown error");
     }
