@@ -330,7 +330,20 @@ class _Checker:
         return "unknown", ""
 
     def suggest(self, parent: str, name: str) -> str:
-        """The valid name at the level below ``parent`` nearest to ``name``, as a full dotted key."""
+        """The valid name at the level below ``parent`` nearest to ``name``, as a full dotted key; when
+        none is within 2 edits, the same name at another place of the schema ("spring" ->
+        "front.spring") if there is one (C: suggest)."""
+        out = self.nearest(parent, name)
+        if out and _edit_distance(name, out.rsplit(".", 1)[-1]) <= 2:
+            return out
+        for key in self.schema:
+            parts = key.split(".")
+            if name in parts:
+                return ".".join(parts[: parts.index(name) + 1])
+        return out
+
+    def nearest(self, parent: str, name: str) -> str:
+        """The valid name at the level below ``parent`` nearest to ``name`` (the first of equals)."""
         best, out = None, ""
         for key in self.schema:
             if parent:

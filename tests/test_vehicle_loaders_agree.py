@@ -117,6 +117,27 @@ def test_a_huge_unknown_key_is_reported_quickly_with_a_suggestion(build: Build, 
     assert c_line == py_line
 
 
+@pytest.mark.parametrize(
+    ("where", "name", "suggestion"),
+    [
+        ("", "spring", "front.spring"),  # nothing close at the top level: the same name further down
+        ("front", "lca_front", "front.hardpoints.lca_front"),
+        ("front", "spirng", "front.spring"),
+        ("mass", "totl_kg", "mass.total_kg"),
+        ("", "zzzzzz", "name"),  # no such name anywhere: the nearest one
+    ],
+)
+def test_both_loaders_suggest_the_same_key(build: Build, tmp_path: Path, where: str, name: str, suggestion: str) -> None:
+    doc = copy.deepcopy(BASE)
+    node = doc
+    for part in filter(None, where.split(".")):
+        node = node[part]
+    node[name] = 1
+    full = f"{where}.{name}" if where else name
+    [(c_text, py_text)] = _both(build, tmp_path, [_encoded(doc)])
+    assert c_text == py_text == f"unknown key '{full}' (did you mean '{suggestion}'?)"
+
+
 def _static_corner_load(axle: str) -> float:
     """The heavier side's share of the weight on one axle, by the lever rule on the file's numbers."""
     mass = BASE["mass"]
