@@ -41,12 +41,12 @@ from pathlib import Path
 import pandas as pd
 
 from .analysis.metrics import bounce_metrics, roll_metrics
-from .results import files as resultfiles
-from .results.formats.common import atomic_path
 from .channels import CHANNELS
 from .errors import KcrigError
 from .plan.standard import bounce_schedule, roll_schedule, setup_schedule
 from .progress import ProgressLine, wants_progress
+from .results import files as resultfiles
+from .results.formats.common import atomic_path
 from .run.rig import VirtualKCTestRig
 
 __all__ = ["Terminated", "main", "run_demo", "summary_table", "writable_file", "writable_folder"]

@@ -15,7 +15,7 @@ from scipy.optimize import brentq
 
 from kcengine import CreateKCTest, VirtualKCTestRig
 from kcengine.analysis.compliance import compliance_matrix
-from kcengine.analysis.metrics import bounce_metrics, roll_metrics
+from kcengine.analysis.metrics import bounce_metrics, roll_metrics, standard_metrics
 from kcengine.plan.standard import bounce_schedule, roll_schedule
 from tests.fmu_harness import VEHICLE, temp_vehicle
 from tests.reference import macpherson

@@ -34,8 +34,8 @@ def real_fmu():
 def _demo(real_fmu: Path, out: Path, capsys, *extra: str) -> tuple[str, pd.DataFrame]:
     """Run ``kcrig demo``; check that its files read back to the metrics it wrote and printed; return
     what it printed and its metrics.csv."""
-    from kcengine.cli import _format_value, summary_table
     from kcengine.analysis.metrics import bounce_metrics, roll_metrics
+    from kcengine.cli import _format_value, summary_table
 
     assert main(["demo", "--out", str(out), "--fmu", str(real_fmu), "--period", "12", *extra]) == 0
     printed = capsys.readouterr().out
