@@ -322,7 +322,7 @@ def test_a_bad_cell_names_sheet_row_column_and_what_was_expected(tmp_path, test_
     assert err.workbook == str(path) and err.test_no == test_no
     text = str(err)
     assert (
-        f"sheet 'Tests', row {row} (test {test_no}), column '{ts.COLUMNS[key].heading}' (cell {cell})" in text
+        f"sheet 'Tests', row {row} (test {test_no}), column '{ts.COLUMNS[key].heading}', cell Tests!{cell}" in text
     )
     assert "expected " + err.expected in text
     # other tests of the same workbook still read
@@ -423,7 +423,7 @@ def test_test_spec_error_pickles_with_its_fields():
     for name in TestSpecError._fields:
         assert getattr(copy, name) == getattr(err, name)
     assert str(err) == (
-        "workbook 'w.xlsx', sheet 'Tests', row 5 (test 4.1), column 'Table z mode' (cell R5): "
+        "workbook 'w.xlsx', sheet 'Tests', row 5 (test 4.1), column 'Table z mode', cell Tests!R5: "
         "expected one of 0, 1, 2, got 3"
     )
 

@@ -119,7 +119,9 @@ class TestSpecError(KcrigError, ValueError):
         elif self.test_no:
             where.append(f"test {self.test_no}")
         if self.column:
-            where.append(f"column '{self.column}'" + (f" (cell {self.cell})" if self.cell else ""))
+            where.append(f"column '{self.column}'")
+        if self.cell:
+            where.append(f"cell {self.sheet}!{self.cell}" if self.sheet else f"cell {self.cell}")
         head = ", ".join(where) or "test spec"
         return f"{head}: expected {self.expected}, got {self.got}"
 

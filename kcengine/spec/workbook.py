@@ -16,6 +16,8 @@ and the test records that it did (:attr:`KCTest.defaults_used`, in the result's 
 from __future__ import annotations
 
 import os
+import xml.etree.ElementTree as ET
+import zipfile
 from pathlib import Path
 from typing import Any
 
@@ -28,8 +30,10 @@ from .layout import (
     SOURCE_DIR,
     TESTS_SHEET,
     TestSpecError,
+    _blank,
     _number_text,
     _read_csv_rows,
+    _safe_text,
     _show,
     default_workbook,
 )
@@ -64,6 +68,61 @@ def _open_tests_sheet(workbook: str | os.PathLike[str] | None):
     return wb, wb[TESTS_SHEET], name
 
 
+_EXCEL_ERRORS = ("#NULL!", "#DIV/0!", "#VALUE!", "#REF!", "#NAME?", "#NUM!", "#N/A", "#SPILL!", "#CALC!")
+_MAIN_NS = "{http://schemas.openxmlformats.org/spreadsheetml/2006/main}"
+
+
+def _damaged(name: str, exc: BaseException) -> TestSpecError:
+    return TestSpecError(
+        TESTS_SHEET, None, None, "a readable sheet (its XML in the .xlsx file is damaged)",
+        f"{type(exc).__name__}: {exc}", workbook=name,
+    )
+
+
+def _read_rows(ws: Any, name: str) -> list[tuple[Any, ...]]:
+    try:
+        return [tuple(r) for r in ws.iter_rows(values_only=True)]
+    except Exception as exc:  # noqa: BLE001 -- damaged XML: ParseError, ValueError, KeyError, ... from openpyxl
+        raise _damaged(name, exc) from None
+
+
+def _valueless_cells(path: Path, member: str | None, name: str) -> dict[str, str]:
+    """Cells whose value openpyxl reads as blank although the cell is not empty: cell reference ->
+    ``"formula"`` (a formula saved without its value: written by a program, never recalculated) or
+    ``"number"`` (an empty number: how NaN and infinity are written, which Excel cannot hold)."""
+    if member is None:
+        return {}
+    out: dict[str, str] = {}
+    try:
+        with zipfile.ZipFile(path) as archive, archive.open(member) as f:
+            for _, element in ET.iterparse(f):
+                if element.tag != _MAIN_NS + "c":
+                    continue
+                formula = element.find(_MAIN_NS + "f")
+                value = element.find(_MAIN_NS + "v")
+                empty = value is None or not (value.text or "").strip()
+                if formula is not None and (value is None or (empty and element.get("t") != "str")):
+                    out[element.get("r", "")] = "formula"
+                elif formula is None and value is not None and empty and element.get("t", "n") == "n":
+                    out[element.get("r", "")] = "number"
+                element.clear()
+    except (ET.ParseError, zipfile.BadZipFile, KeyError, OSError) as exc:
+        raise _damaged(name, exc) from None
+    return out
+
+
+def _cell_problem(raw: Any, kind: str | None) -> tuple[str, str] | None:
+    """Why a cell's value cannot be used as it reads: (expected, got), or None."""
+    if kind == "formula":
+        return ("a value; open the workbook in Excel, recalculate (F9) and save it, so that the formula's "
+                "result is stored", "a formula saved without its result")
+    if kind == "number":
+        return "a finite number or a blank cell", "an empty number (how NaN or infinity is written)"
+    if isinstance(raw, str) and raw.strip().upper() in _EXCEL_ERRORS:
+        return "a value", f"the Excel error {raw.strip()}"
+    return None
+
+
 def _header_map(rows: list[tuple[Any, ...]], name: str) -> dict[int, str]:
     """Column index (0-based) -> column key, from the header row."""
     from openpyxl.utils import get_column_letter
@@ -73,10 +132,22 @@ def _header_map(rows: list[tuple[Any, ...]], name: str) -> dict[int, str]:
     header = rows[HEADER_ROW - 1] if len(rows) >= HEADER_ROW else ()
     out: dict[int, str] = {}
     for j, text in enumerate(header):
+        letter = get_column_letter(j + 1)
         if text is None or str(text).strip() == "":
+            filled = next((i + 1 for i in range(FIRST_ROW - 1, len(rows))
+                           if j < len(rows[i]) and not _blank(rows[i][j])), None)
+            if filled is not None:  # a header left blank would drop the column's values unseen
+                raise TestSpecError(
+                    TESTS_SHEET,
+                    HEADER_ROW,
+                    None,
+                    f"a column header over column {letter}, which holds data (cell {letter}{filled})",
+                    "a blank cell",
+                    workbook=name,
+                    cell=f"{letter}{HEADER_ROW}",
+                )
             continue
         key = by_heading.get(_norm(str(text)))
-        letter = get_column_letter(j + 1)
         if key is None:
             raise TestSpecError(
                 TESTS_SHEET,
@@ -122,9 +193,15 @@ class _Sheet:
 
         wb, ws, self.name = _open_tests_sheet(workbook)
         try:
-            self.rows = [tuple(r) for r in ws.iter_rows(values_only=True)]
+            self.rows = _read_rows(ws, self.name)
+            member = getattr(ws, "_worksheet_path", None)  # the sheet's part in the archive
         finally:
             wb.close()
+        self.valueless = _valueless_cells(Path(self.name), member, self.name)
+        for ref, kind in self.valueless.items():
+            if ref.endswith(str(HEADER_ROW)) and ref[: -len(str(HEADER_ROW))].isalpha():
+                expected, got = _cell_problem(None, kind) or ("", "")
+                raise TestSpecError(TESTS_SHEET, HEADER_ROW, None, expected, got, workbook=self.name, cell=ref)
         self.columns = _header_map(self.rows, self.name)
         self.letters = {key: get_column_letter(j + 1) for j, key in self.columns.items()}
         no_col = next(j for j, k in self.columns.items() if k == "test_no")
@@ -137,6 +214,9 @@ class _Sheet:
             rowno = i + 1
             raw = row[no_col] if no_col < len(row) else None
             cell = f"{self.letters['test_no']}{rowno}"
+            problem = _cell_problem(raw, self.valueless.get(cell))
+            if problem is not None:
+                raise TestSpecError(TESTS_SHEET, rowno, spec.heading, *problem, workbook=self.name, cell=cell)
             try:
                 number = spec.parse(raw)
             except ValueError as exc:
@@ -160,8 +240,13 @@ class _Sheet:
         row = self.rows[rowno - 1]
         values = {key: (row[j] if j < len(row) else None) for j, key in self.columns.items()}
         cells = {key: f"{letter}{rowno}" for key, letter in self.letters.items()}
-        test = KCTest.from_values(values, sheet=TESTS_SHEET, row=rowno, workbook=self.name, cells=cells)
-        return test.validate()
+        number = _safe_text(values.get("test_no"))
+        for key, raw in values.items():
+            problem = _cell_problem(raw, self.valueless.get(cells[key]))
+            if problem is not None:
+                raise TestSpecError(TESTS_SHEET, rowno, COLUMNS[key].heading, *problem,
+                                    workbook=self.name, cell=cells[key], test_no=number)
+        return KCTest.from_values(values, sheet=TESTS_SHEET, row=rowno, workbook=self.name, cells=cells)
 
 
 def _normalise_test_no(test_no: str | float | int) -> str:
