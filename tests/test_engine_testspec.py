@@ -496,8 +496,20 @@ def test_single_wheel_travel_holds_the_other_wheel_of_the_axle(rig):
 
 
 def test_the_whole_standard_library_runs(rig):
+    """Every test of the workbook runs to its end in equilibrium: every sample finite, the solver's
+    residual within its tolerance and its iterations under the cap at every sample, the test's
+    excitation phase recorded; and no step needed a retry in smaller steps (a step the FMU discards
+    is retried; the standard tests should never need it)."""
+    tolerance = rig.catalog["solver_tolerance"].start
+    cap = rig.catalog["solver_max_iterations"].start
     for test_no, test in ts.read_tests(WORKBOOK).items():
         result = run_test(rig, test)
         assert result.metadata["test_no"] == test_no
-        assert result.metadata["discarded_steps"] == 0, test_no
+        assert result.time[-1] == pytest.approx(result.schedule.stop_time, abs=1e-9), test_no
+        assert np.isfinite(result.data).all(), test_no
+        assert result.get_channel("solver residual").max() <= tolerance, test_no
+        assert result.get_channel("solver iterations").max() < cap, test_no
+        if test.excitation != "none":
+            assert test.phase in result.phases, test_no
+        assert result.metadata["discarded_steps"] == 0 and result.metadata["substeps"] == 0, test_no
         assert np.isfinite(result.to_dataframe().to_numpy()).all(), test_no
