@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from kcengine import CreateKCTest, VirtualKCTestRig, load_vehicle
+from kcengine import CreateKCTest, VehicleFileError, VirtualKCTestRig, load_vehicle
 from kcengine.plan.standard import bounce_schedule, roll_schedule
 from tests.conftest import FMU_PATH, require_built
 
@@ -78,3 +78,17 @@ def test_another_car_never_gets_the_saved_setup_of_the_first(tmp_path, how):
     assert third.metadata["setup_reused"] is True
     np.testing.assert_array_equal(third.get_channel("FL Fz"), second.get_channel("FL Fz"))
 
+
+
+def test_a_vehicle_file_gone_before_a_run_is_an_error_naming_it(tmp_path):
+    require_built(FMU_PATH, ".venv/bin/python fmu/build.py")
+    car = _car(tmp_path / "car.json", 1250.0, "car")
+    schedule = bounce_schedule(amplitude_m=0.01, period_s=2.0)
+    with VirtualKCTestRig(FMU_PATH, vehicle=car) as rig:
+        rig.run(schedule)
+        car.unlink()
+        with pytest.raises(VehicleFileError) as info:
+            rig.run(schedule)  # never the saved set-up of a file that is gone
+        assert info.value.path == str(car.resolve())
+        _car(car, 1250.0, "car")
+        assert rig.run(schedule).metadata["setup_reused"] is True  # the same content again
