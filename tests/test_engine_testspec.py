@@ -322,7 +322,7 @@ def test_a_bad_cell_names_sheet_row_column_and_what_was_expected(tmp_path, test_
     assert err.workbook == str(path) and err.test_no == test_no
     text = str(err)
     assert (
-        f"sheet 'Tests', row {row} (test {test_no}), column '{ts.COLUMNS[key].heading}' (cell {cell})" in text
+        f"sheet 'Tests', row {row} (test {test_no}), column '{ts.COLUMNS[key].heading}', cell Tests!{cell}" in text
     )
     assert "expected " + err.expected in text
     # other tests of the same workbook still read
@@ -423,7 +423,7 @@ def test_test_spec_error_pickles_with_its_fields():
     for name in TestSpecError._fields:
         assert getattr(copy, name) == getattr(err, name)
     assert str(err) == (
-        "workbook 'w.xlsx', sheet 'Tests', row 5 (test 4.1), column 'Table z mode' (cell R5): "
+        "workbook 'w.xlsx', sheet 'Tests', row 5 (test 4.1), column 'Table z mode', cell Tests!R5: "
         "expected one of 0, 1, 2, got 3"
     )
 
@@ -496,8 +496,20 @@ def test_single_wheel_travel_holds_the_other_wheel_of_the_axle(rig):
 
 
 def test_the_whole_standard_library_runs(rig):
+    """Every test of the workbook runs to its end in equilibrium: every sample finite, the solver's
+    residual within its tolerance and its iterations under the cap at every sample, the test's
+    excitation phase recorded; and no step needed a retry in smaller steps (a step the FMU discards
+    is retried; the standard tests should never need it)."""
+    tolerance = rig.catalog["solver_tolerance"].start
+    cap = rig.catalog["solver_max_iterations"].start
     for test_no, test in ts.read_tests(WORKBOOK).items():
         result = run_test(rig, test)
         assert result.metadata["test_no"] == test_no
-        assert result.metadata["discarded_steps"] == 0, test_no
+        assert result.time[-1] == pytest.approx(result.schedule.stop_time, abs=1e-9), test_no
+        assert np.isfinite(result.data).all(), test_no
+        assert result.get_channel("solver residual").max() <= tolerance, test_no
+        assert result.get_channel("solver iterations").max() < cap, test_no
+        if test.excitation != "none":
+            assert test.phase in result.phases, test_no
+        assert result.metadata["discarded_steps"] == 0 and result.metadata["substeps"] == 0, test_no
         assert np.isfinite(result.to_dataframe().to_numpy()).all(), test_no
