@@ -159,6 +159,7 @@ MAX_FILE_SIZE = 1024 * 1024  # bytes, as the C loader
 SHOW_MAX = 80  # characters of a name or value from the file shown in a message
 GRAVITY = 9.80665  # m/s^2, as the FMU
 DESIGN_DEFLECTION_MAX = 3.0  # a tyre's deflection at the design position, in static deflections (C: the same)
+DESIGN_RADIUS_SHARE = 0.1  # ... or in unloaded radii, whichever allows more (C: the same)
 EDIT_MAX = 64  # characters of a name compared when suggesting the nearest key (C: KC_VEHICLE_EDIT_MAX)
 
 
@@ -484,7 +485,8 @@ class _Checker:
     def wheel_centre(self, axle: str, axle_share: float) -> None:
         """A wheel centre far below the tyre's loaded radius (C: check_wheel_centre, whose comment gives
         the reasons): the tyre would be compressed by more than DESIGN_DEFLECTION_MAX static deflections
-        under the heavier side's share of the weight at the design position."""
+        under the heavier side's share of the weight at the design position, and by more than
+        DESIGN_RADIUS_SHARE of its unloaded radius."""
         si = self.si
         wc = si[f"{axle}.hardpoints.wheel_center"]
         radius, rate = si[f"{axle}.tyre.unloaded_radius_mm"], si[f"{axle}.tyre.vertical_rate_N_per_mm"]
@@ -494,7 +496,8 @@ class _Checker:
         if not (load > 0.0 and rate > 0.0):
             return
         deflection = load / rate
-        min_z = radius - DESIGN_DEFLECTION_MAX * deflection
+        allowed = max(DESIGN_DEFLECTION_MAX * deflection, DESIGN_RADIUS_SHARE * radius)
+        min_z = radius - allowed
         if wc[2] >= min_z:
             return
         key = f"{axle}.hardpoints.wheel_center"
@@ -504,8 +507,9 @@ class _Checker:
             key, expected, got,
             f"key '{key}', component 3 (z): expected {expected}, got {got}: the tyre ('{axle}.tyre.unloaded_radius_mm' "
             f"{radius * 1e3:.1f} mm, '{axle}.tyre.vertical_rate_N_per_mm' {rate * 1e-3:.1f} N/mm) would be "
-            f"compressed by {(radius - wc[2]) * 1e3:.1f} mm, more than {DESIGN_DEFLECTION_MAX:g} times its static "
-            f"deflection of {deflection * 1e3:.1f} mm under the corner's share of the weight ({load:.0f} N)",
+            f"compressed by {(radius - wc[2]) * 1e3:.1f} mm, more than {allowed * 1e3:.1f} mm (the larger of "
+            f"{DESIGN_DEFLECTION_MAX:g} times its static deflection of {deflection * 1e3:.1f} mm under the corner's "
+            f"share of the weight, {load:.0f} N, and {DESIGN_RADIUS_SHARE:g} of its unloaded radius)",
         )
 
     def rack_mounts(self) -> None:

@@ -44,7 +44,8 @@ FMU's C loader and `kcengine.load_vehicle` are generated from / read the same ta
   that cannot settle to static equilibrium.
 - Both loaders (the FMU's and `kcengine.load_vehicle`) also refuse, naming the key and the values: a
   wheel centre so low that its tyre would be compressed by more than 3 times its static deflection (the
-  corner's share of the weight over the tyre's vertical rate) at the design position, and compliant rack
+  corner's share of the weight over the tyre's vertical rate), or a tenth of its unloaded radius where
+  that allows more (a stiff tyre), at the design position, and compliant rack
   mounts (a rate or table given) without a radial and a torsional rate or table. A leading UTF-8 byte
   order mark is skipped.
 

@@ -564,12 +564,15 @@ static int read_vehicle(const Reader *r, KcVehicleParams *p)
 
 #define KC_VEHICLE_GRAVITY 9.80665 /* m/s^2, as the model (vehicle_model.h) */
 #define KC_VEHICLE_DESIGN_DEFLECTION_MAX 3.0 /* tyre deflection at design, in static deflections */
+#define KC_VEHICLE_DESIGN_RADIUS_SHARE 0.1 /* ... or in unloaded radii, whichever allows more */
 
 /* A wheel centre must stand at about the tyre's loaded radius above the pads (z = 0): the file gives
  * the design (loaded) position. One far lower would have the tyre carry many times the car's weight at
  * design, and settling would then lift the body by the difference without a word. Refused when the
  * tyre would be compressed by more than three times its static deflection under the corner's share of the
- * weight (from the mass, the centre of gravity and the wheel centres); the share is the larger of the
+ * weight (from the mass, the centre of gravity and the wheel centres), or by more than a tenth of its
+ * unloaded radius where that allows more (a stiff or rigid tyre has almost no static deflection, and a
+ * design position a few millimetres off is no error); the share is the larger of the
  * axle's two sides. Skipped when the wheelbase, the track or the share is not positive, or when the
  * unsprung and arm masses leave the body less than 5 % of the total: the model's geometry and mass-split
  * checks report those files. kcengine/vehicle.py applies the same rule in the same words. */
@@ -581,21 +584,25 @@ static int check_wheel_centre(const Reader *r, const KcVehicleParams *p, const c
     double side_share = half_track > 0.0 ? (half_track + fabs(p->mass_cog_y)) / (2.0 * half_track) : 0.0;
     double load = weight * axle_share * side_share;
     double static_deflection;
+    double allowed;
     double min_z;
     if (!(load > 0.0) || !(rate > 0.0)) {
         return 0;
     }
     static_deflection = load / rate;
-    min_z = radius - KC_VEHICLE_DESIGN_DEFLECTION_MAX * static_deflection;
+    allowed = fmax(KC_VEHICLE_DESIGN_DEFLECTION_MAX * static_deflection, KC_VEHICLE_DESIGN_RADIUS_SHARE * radius);
+    min_z = radius - allowed;
     if (wc[2] >= min_z) {
         return 0;
     }
     return report(r, "key '%s.hardpoints.wheel_center', component 3 (z): expected a wheel-centre height of at "
                   "least %.1f mm at the design (loaded) position, got %.1f mm: the tyre ('%s.tyre.unloaded_radius_mm' "
                   "%.1f mm, '%s.tyre.vertical_rate_N_per_mm' %.1f N/mm) would be compressed by %.1f mm, more than "
-                  "%g times its static deflection of %.1f mm under the corner's share of the weight (%.0f N)",
+                  "%.1f mm (the larger of %g times its static deflection of %.1f mm under the corner's share of the "
+                  "weight, %.0f N, and %g of its unloaded radius)",
                   axle, min_z * 1e3, wc[2] * 1e3, axle, radius * 1e3, axle, rate * 1e-3, (radius - wc[2]) * 1e3,
-                  KC_VEHICLE_DESIGN_DEFLECTION_MAX, static_deflection * 1e3, load);
+                  allowed * 1e3, KC_VEHICLE_DESIGN_DEFLECTION_MAX, static_deflection * 1e3, load,
+                  KC_VEHICLE_DESIGN_RADIUS_SHARE);
 }
 
 /* The rack housing on compliant mounts (any rate or table given; all rates 0 = an ideal housing) needs a
