@@ -217,6 +217,9 @@ def test_a_signal_during_a_long_run_stops_it_cleanly(tmp_path, signum, code, wor
             seen += chunk
         assert b"[2/5]" in seen, seen
         proc.send_signal(signum)
+        if signum == signal.SIGTERM:  # a second one (an impatient service manager) during the clean-up
+            time.sleep(0.01)
+            proc.send_signal(signum)
         stdout, stderr = proc.communicate(timeout=120)
     finally:
         if proc.poll() is None:
