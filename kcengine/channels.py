@@ -37,6 +37,7 @@ from __future__ import annotations
 import csv
 import dataclasses
 import difflib
+import logging
 import math
 import re
 from collections.abc import Iterable, Iterator, Mapping, Sequence
@@ -47,7 +48,7 @@ from numbers import Integral
 from typing import TYPE_CHECKING
 
 from .errors import ChannelError
-from .variables import Variable, default_catalog
+from .variables import Variable, VariableCatalog, default_catalog
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -281,10 +282,20 @@ def load_channel_table(
     return ChannelTable((_described(ch, variables) for ch in channels), source=source)
 
 
+def _default_variables() -> VariableCatalog | None:
+    """The variable table that describes :data:`CHANNELS`; None, with a warning, when the one found
+    cannot be read (a broken ``$KCRIG_FMU`` must not stop ``import kcengine``: the rig reports it)."""
+    try:
+        return default_catalog()
+    except Exception as exc:  # noqa: BLE001 -- fmpy raises plain Exception for a bad archive
+        logging.getLogger("kcengine").warning("channel descriptions unavailable: %s", exc)
+        return None
+
+
 @lru_cache(maxsize=1)
 def _packaged_table() -> ChannelTable:
     text = resources.files("kcengine").joinpath("channels.csv").read_text(encoding="utf-8")
-    return load_channel_table(text, source="kcengine/channels.csv", variables=default_catalog())
+    return load_channel_table(text, source="kcengine/channels.csv", variables=_default_variables())
 
 
 CHANNELS: ChannelTable = _packaged_table()
