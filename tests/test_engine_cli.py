@@ -144,6 +144,23 @@ def test_an_os_error_on_an_input_file_is_one_line(tmp_path, capsys):
     assert len(lines) == 1 and lines[0].startswith("kcrig metrics: error: ") and str(folder) in lines[0]
 
 
+def test_an_os_error_while_writing_results_is_one_line(tmp_path, capsys, monkeypatch, empty_fmu):
+    """A disk that fills up during a run: the error names the file, no traceback."""
+    import errno
+
+    import kcengine.cli as cli
+
+    def full(result, path):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
+
+    monkeypatch.setattr(cli.resultfiles, "save", full)
+    out = tmp_path / "out"
+    argv = ["run", str(WORKBOOK), "--tests", "4.1", "--out", str(out), "--fmu", str(empty_fmu)]
+    assert main(argv) == 1
+    lines = capsys.readouterr().err.splitlines()
+    assert lines == [f"kcrig run: error: {out / 'test_4.1.csv'}: {os.strerror(errno.ENOSPC)}"]
+
+
 def _temporary_files(*folders: Path) -> list[Path]:
     return [p for folder in folders for p in folder.rglob("*") if ".tmp" in p.name or p.name.startswith(".")]
 
