@@ -182,6 +182,8 @@ int kc_macpherson_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner co
      * through arb_pivot and its mirror image), through its body bushing and the bar centre. */
     int half[2];
     double yaxis[3] = {0.0, 1.0, 0.0};
+    KcBushingSpec arb_spec = KC_BUSHING_SPEC(v->front_bushings_arb, "front.bushings.arb");
+    int arb_compliant = kc_is_compliant(c, &arb_spec);
     for (int k = 0; k < 2; k++) {
         int side = k == 0 ? 1 : -1;
         char nm[KC_NAME_LEN];
@@ -191,13 +193,20 @@ int kc_macpherson_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner co
         half[k] = kc_add_body(c, nm, piv);
         if (half[k] < 0) return -1;
         snprintf(nm, sizeof nm, "arb_bushing%s", side > 0 ? "_FL" : "_FR");
-        KcBushingSpec arb_spec = KC_BUSHING_SPEC(v->front_bushings_arb, "front.bushings.arb");
-        int idx = kc_is_compliant(c, &arb_spec) ? kc_add_bushing(c, nm, c->chassis, half[k], piv, yaxis, &arb_spec)
-                                                : kc_add_revolute(c, nm, c->chassis, half[k], piv, yaxis);
+        int idx = arb_compliant ? kc_add_bushing(c, nm, c->chassis, half[k], piv, yaxis, &arb_spec)
+                                : kc_add_revolute(c, nm, c->chassis, half[k], piv, yaxis);
         if (idx < 0) return -1;
     }
     if (kc_add_torsion(c, "anti_roll_bar_F", half[0], half[1], yaxis,
                        v->front_anti_roll_bar_torsional_rate) < 0) return -1;
+    /* The bar is one piece: stiff in bending, it carries the drop links' moments about x and z from
+     * one bushing to the other (a couple of radial bushing forces) and twists only about its axis. A
+     * revolute at the bar centre joins the halves (the twist stays the torsion spring's). On ideal
+     * bushings each half's revolute to the body already does this; a third would be redundant. */
+    if (arb_compliant) {
+        double centre[3] = {HP(arb_pivot)[0], 0.0, HP(arb_pivot)[2]};
+        if (kc_add_revolute(c, "anti_roll_bar_F_centre", half[0], half[1], centre, yaxis) < 0) return -1;
+    }
 
     /* Rack: slides in its housing on the body, driven by the column, pinion and assist. */
     double rack_ref[3] = {HP(tierod_inner)[0], 0.0, HP(tierod_inner)[2]};
@@ -220,8 +229,7 @@ int kc_macpherson_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner co
     if (steer->housing < 0 || steer->drive < 0) return -1;
     /* A disconnected bar on ideal bushings would turn freely: a token rate to the body keeps its halves
      * parked (compliant bushings have a torsional rate of their own). */
-    KcBushingSpec arb_spec = KC_BUSHING_SPEC(v->front_bushings_arb, "front.bushings.arb");
-    if (!kc_is_compliant(c, &arb_spec))
+    if (!arb_compliant)
         for (int k = 0; k < 2; k++)
             if (kc_add_torsion(c, k == 0 ? "arb_park_FL" : "arb_park_FR", c->chassis, half[k], yaxis, 1.0) < 0)
                 return -1;

@@ -50,18 +50,24 @@ int main(int argc, char **argv)
     /* 0.1 s steps, 10 controller sub-steps each; a steady roll ramp, so that once the solver is capped at
      * one iteration it fails only part-way through a step (where the ramp's predictor falls short). */
     double t = 0.0, h = 0.1, failed_at = 0.0;
-    int rc = KC_OK, s;
+    int rc = KC_OK, s, substep = 0;
     for (s = 1; s <= 100 && rc == KC_OK; s++) {
         memcpy(before, m, kc_model_size());
         v->integer[VR_SOLVER_MAX_ITERATIONS] = s > 5 ? 1 : 100;
         v->real[VR_TABLE_ROLL] = 0.004 * s;
         rc = kc_model_do_step(m, t + h, &log);
+        if (rc != KC_OK && sscanf(last, "t = %lf", &failed_at) == 1) {
+            substep = (int)floor((failed_at - t) / v->real[VR_CTRL_PERIOD] + 0.5);
+            if (substep < 2) { /* nothing committed yet: take this step in full and try the next one */
+                v->integer[VR_SOLVER_MAX_ITERATIONS] = 100;
+                rc = kc_model_do_step(m, t + h, &log);
+            }
+        }
         if (rc == KC_OK) t += h;
     }
-    if (rc == KC_OK || sscanf(last, "t = %lf", &failed_at) != 1) { printf("undo: no step failed\n"); return 1; }
-    int substep = (int)floor((failed_at - t) / v->real[VR_CTRL_PERIOD] + 0.5);
+    if (rc == KC_OK || substep == 0) { printf("undo: no step failed\n"); free(m); free(before); return 1; }
     printf("step %d from t = %g s failed in sub-step %d: %s\n", s - 1, t, substep, last);
-    if (substep < 2) { printf("undo: the first sub-step failed, nothing was committed to undo\n"); return 1; }
+    if (substep < 2) { printf("undo: the first sub-step failed, nothing was committed to undo\n"); free(m); free(before); return 1; }
     int same = memcmp(&m->veh.sys.body, &before->veh.sys.body, sizeof m->veh.sys.body) == 0
                && m->last_step == before->last_step && m->time == before->time;
     for (int e = 0; e < m->veh.sys.nel; e++) {
