@@ -45,9 +45,11 @@ class FmuRun:
         self.vars = {v.name: v for v in self.md.modelVariables}
         self._dir = extract(str(fmu_path))
         self.log = log if log is not None else []
+        self.log_status: list[int] = []  # the FMI status of each message in self.log
 
         def logger(env, name, status, category, message):
             self.log.append(message.decode(errors="replace"))
+            self.log_status.append(status)
 
         callbacks = fmi2CallbackFunctions()
         callbacks.logger = fmi2CallbackLoggerTYPE(logger)

@@ -19,8 +19,10 @@ GRIP = {"tyre_mode": 0} | {f"{c}.pad_{a}_mode": 1 for c in ("FL", "FR", "RL", "R
 
 
 def _assist(torque: float) -> float:
+    """The boost curve: parabolic in the torque, bent over to the assist's limit."""
     x = torque / STEER["assist_torque_Nm"]
-    return STEER["assist_force_N"] * x * abs(x)
+    f = STEER["assist_force_N"] * x * abs(x)
+    return f / (1.0 + (f / STEER["assist_max_force_N"]) ** 4) ** 0.25
 
 
 @pytest.mark.parametrize("assist", [True, False])

@@ -80,6 +80,7 @@ typedef struct KcElement {
     int brake_on;        /* tyre: wheel spin locked (else no longitudinal pad force) */
     int mode;            /* rack drive: steering mode */
     double input[4];     /* rack drive: handwheel angle, handwheel torque, assist on, locked slide */
+    double force_max;    /* rack drive: the assist's limit (N); its travel stops are `bump` (steering.h) */
     /* Results at the last call of kc_element_eval with want_results. */
     double force;   /* spring: tension of the spring alone (N); torsion: torque (N.m); tyre: Fz (N); joints: |force| */
     double stop_force; /* spring: tension of its stops (N, < 0 on the bump stop) */

@@ -223,9 +223,11 @@ int kc_macpherson_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner co
         steer->housing = kc_add_bushing(c, "rack_mounts", c->chassis, rack, rack_ref, yaxis, &mounts);
     else
         steer->housing = kc_add_prismatic(c, "rack_housing", c->chassis, rack, rack_ref, yaxis);
-    steer->drive = kc_add_rack_drive(c, "steering_column", c->chassis, rack, rack_ref, yaxis,
-                                     v->front_steering_column_rate, steer->travel_per_rad,
-                                     v->front_steering_assist_force, v->front_steering_assist_torque);
+    KcRackDriveSpec drive = {v->front_steering_column_rate, steer->travel_per_rad, v->front_steering_assist_force,
+                             v->front_steering_assist_torque, v->front_steering_assist_max_force,
+                             {v->front_steering_rack_stop_travel, v->front_steering_rack_stop_rate,
+                              v->front_steering_rack_stop_progression}};
+    steer->drive = kc_add_rack_drive(c, "steering_column", c->chassis, rack, rack_ref, yaxis, &drive);
     if (steer->housing < 0 || steer->drive < 0) return -1;
     /* A disconnected bar on ideal bushings would turn freely: a token rate to the body keeps its halves
      * parked (compliant bushings have a torsional rate of their own). */

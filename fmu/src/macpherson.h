@@ -12,13 +12,15 @@ typedef struct KcSteering {
     int tie_rod[2];              /* tie rods (left, right) */
     int drop_link[2];            /* anti-roll bar drop links (left, right) */
     double travel_per_rad;       /* rack travel (m, + left) per handwheel angle (rad, + left) */
+    int stop_contact;            /* the rack's travel stop it was on at the last communication point: +1, -1, 0 */
 } KcSteering;
 
 /* Builds the front axle: per side a lower control arm (revolute to the body through its two
  * pivots, ball joint to the upright), an upright whose strut axis passes through the top mount,
  * a tie rod from the rack (whose travel is prescribed along the body's y axis), coil spring with
- * bump and rebound stops on the strut, tyre; the anti-roll bar (two halves pivoting on the body,
- * joined by a torsion spring, drop links to the struts). corners[0] left, corners[1] right. */
+ * bump and rebound stops on the strut, tyre; the anti-roll bar (two halves in their body bushings,
+ * twisting against each other by a torsion spring and otherwise one rigid piece, drop links to the
+ * struts); the rack with its column, assist and travel stops. corners[0] left, corners[1] right. */
 int kc_macpherson_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner corners[2], KcSteering *steer);
 
 #endif

@@ -217,6 +217,8 @@ int kc_model_do_step(KcModel *m, double t_end, const KcLog *log)
     }
     if (n > 1) memcpy(m->v.real, target, sizeof target);
     write_outputs(m);
+    char news[256];
+    if (kc_vehicle_stop_news(&m->veh, news, sizeof news)) kc_log(log, KC_WARNING, "t = %.6g s: %s", t_end, news);
     memcpy(m->prev_real, m->v.real, sizeof m->prev_real);
     m->time = t_end;
     return KC_OK;

@@ -28,7 +28,33 @@ static double assist(const KcElement *e, double torque)
 {
     if (!(e->input[2] != 0.0) || !(e->w > 0.0)) return 0.0;
     double x = torque / e->eps;
-    return e->w * x * fabs(x);
+    double f = e->w * x * fabs(x);
+    if (!(e->force_max > 0.0)) return f;
+    double u = f / e->force_max, u2 = u * u;
+    return f / sqrt(sqrt(1.0 + u2 * u2));
+}
+
+double kc_rack_stop_force(const KcElement *e, double s)
+{
+    const KcStop *st = &e->bump;
+    if (!(st->rate > 0.0)) return 0.0;
+    return kc_stop_force(-st->length - s, st->rate, st->onset) - kc_stop_force(s - st->length, st->rate, st->onset);
+}
+
+int kc_rack_stop_contact(const KcElement *e, double s)
+{
+    /* A rigid column's target is clamped to the stop exactly: that counts as touching. */
+    double touch = e->bump.length * (1.0 - 1e-9);
+    if (!(e->bump.rate > 0.0)) return 0;
+    return s >= touch ? 1 : (s <= -touch ? -1 : 0);
+}
+
+/* Rack travel the handwheel angle asks for: r delta, held to the stops for a rigid column. */
+static double angle_target(const KcElement *e)
+{
+    double s = e->L0 * e->input[0], lim = e->bump.length;
+    if (e->bump.rate > 0.0) s = s > lim ? lim : (s < -lim ? -lim : s);
+    return s;
 }
 
 void kc_rack_drive_results(const KcElement *e, double slide, double *torque, double *assist_force, double *angle)
@@ -51,11 +77,11 @@ void kc_rack_drive_eval(KcElement *e, const KcBody *bi, const KcBody *bj, double
     m3_mul_vec(a, bi->R, e->ai);
     double f; /* force on the rack along a */
     if (kc_rack_drive_rows(e)) {
-        g[0] = (e->mode == 2) ? s - e->input[3] : s - e->L0 * e->input[0];
+        g[0] = (e->mode == 2) ? s - e->input[3] : s - angle_target(e);
         f = e->lambda[0];
     } else {
         double t = column_torque(e, s);
-        f = t / e->L0 + assist(e, t) * (e->L0 > 0.0 ? 1.0 : -1.0);
+        f = t / e->L0 + assist(e, t) * (e->L0 > 0.0 ? 1.0 : -1.0) + kc_rack_stop_force(e, s);
     }
     v3_scale(F, a, f);
     kc_wrench_add(&w[6], bj->p, xj, F);

@@ -332,8 +332,7 @@ int kc_add_prismatic(KcBuildContext *c, const char *name, int bi, int bj, const 
 }
 
 int kc_add_rack_drive(KcBuildContext *c, const char *name, int chassis, int rack, const double x[3],
-                      const double axis[3], double column_rate, double travel_per_rad, double assist_force,
-                      double assist_torque)
+                      const double axis[3], const KcRackDriveSpec *d)
 {
     KcElement e;
     double u[3];
@@ -342,10 +341,12 @@ int kc_add_rack_drive(KcBuildContext *c, const char *name, int chassis, int rack
     kc_local(c, rack, x, e.rj);
     v3_normalize(u, axis);
     m3_tmul_vec(e.ai, c->sys->body[chassis].R, u);
-    e.k = c->kinematic ? 0.0 : column_rate;
-    e.L0 = travel_per_rad;
-    e.w = assist_force;
-    e.eps = assist_torque;
+    e.k = c->kinematic ? 0.0 : d->column_rate;
+    e.L0 = d->travel_per_rad;
+    e.w = d->assist_force;
+    e.eps = d->assist_torque;
+    e.force_max = d->assist_max;
+    e.bump = d->stop;
     e.input[2] = 1.0;
     return add(c, &e);
 }

@@ -92,10 +92,14 @@ int kc_add_friction(KcBuildContext *c, const char *name, int bi, int bj, const d
                     const double dir[3], const double x_point[3], double coulomb, double stick_rate);
 /* Prismatic joint: body j slides along axis through x of body i. */
 int kc_add_prismatic(KcBuildContext *c, const char *name, int bi, int bj, const double x[3], const double axis[3]);
-/* Steering column, pinion and assist on the rack's slide (steering.h). */
+/* Steering column, pinion, assist (its boost curve and limit) and the rack's travel stops on the rack's
+ * slide (steering.h). */
+typedef struct KcRackDriveSpec {
+    double column_rate, travel_per_rad, assist_force, assist_torque, assist_max;
+    KcStop stop;
+} KcRackDriveSpec;
 int kc_add_rack_drive(KcBuildContext *c, const char *name, int chassis, int rack, const double x[3],
-                      const double axis[3], double column_rate, double travel_per_rad, double assist_force,
-                      double assist_torque);
+                      const double axis[3], const KcRackDriveSpec *d);
 int kc_add_weight(KcBuildContext *c, const char *name, int b, const double x[3], double mass);
 int kc_add_body(KcBuildContext *c, const char *name, const double ref[3]);
 

@@ -1,10 +1,12 @@
 /* vehicle_model.c -- assembles the vehicle body, both axles and the mass distribution. */
 #include "vehicle_model.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
 #include "linalg.h"
+#include "steering.h"
 #include "twistbeam.h"
 
 int kc_vehicle_build(KcVehicleModel *vm, const KcVehicleParams *p, int kinematic, char *err, size_t errlen)
@@ -46,4 +48,25 @@ int kc_vehicle_build(KcVehicleModel *vm, const KcVehicleParams *p, int kinematic
     for (int i = 0; i < 3; i++) vm->sprung_cog[i] = (p->mass_total * cog[i] - moment[i]) / vm->sprung_mass;
     if (kc_add_weight(&c, "weight_body", vm->chassis, vm->sprung_cog, vm->sprung_mass) < 0) return -1;
     return 0;
+}
+
+int kc_vehicle_stop_news(KcVehicleModel *vm, char *msg, size_t len)
+{
+    KcSteering *st = &vm->steering;
+    const KcElement *drive = &vm->sys.el[st->drive];
+    double s = kc_rack_drive_slide(drive, &vm->sys.body[drive->bi], &vm->sys.body[drive->bj]);
+    int contact = kc_rack_stop_contact(drive, s), news = contact != 0 && contact != st->stop_contact;
+    st->stop_contact = contact;
+    if (!news) return 0;
+    double torque, assist, angle;
+    kc_rack_drive_results(drive, s, &torque, &assist, &angle);
+    char load[96];
+    if (kc_rack_drive_rows(drive)) /* rigid column or locked rack: held there, the stop carries nothing */
+        snprintf(load, sizeof load, "held there (the handwheel asks for %+.1f mm)", drive->L0 * angle * 1e3);
+    else
+        snprintf(load, sizeof load, "stop force %.0f N", fabs(kc_rack_stop_force(drive, s)));
+    snprintf(msg, len, "the steering rack is on its travel stop at %+.1f mm of travel (key "
+             "'front.steering.rack_stop.travel_mm' = %.1f mm), %s; handwheel angle %.4g rad, torque %.4g N.m: "
+             "results beyond steering lock", s * 1e3, drive->bump.length * 1e3, load, angle, torque);
+    return 1;
 }

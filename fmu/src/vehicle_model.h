@@ -27,5 +27,9 @@ typedef struct KcVehicleModel {
  * Returns 0, or -1 with a message naming the vehicle-file keys involved. */
 int kc_vehicle_build(KcVehicleModel *vm, const KcVehicleParams *p, int kinematic, char *err, size_t errlen);
 
+/* At an accepted communication point: whether the rack has come onto one of its travel stops since the
+ * last one (once per contact; leaving the stop re-arms it). Returns 1 with a message for the log, else 0. */
+int kc_vehicle_stop_news(KcVehicleModel *vm, char *msg, size_t len);
+
 
 #endif
