@@ -254,24 +254,34 @@ METRICS: dict[str, MetricInfo] = {
             "-d(pad Fz)/d(table z) in the bounce test: the vertical rate between body and ground, suspension "
             "and tyre in series (table z + up lifts the body off the pads); + = load rises as the body goes down",
         ),
-        MetricInfo(
-            "roll stiffness",
-            "N.m/deg",
+        _info(
+            "roll stiffness", "N.m/deg", "axle",
             "-d(Mx)/d(table roll) in the roll test, Mx = sum over the axle's two pads of (y * pad Fz + pad Mx) "
             "(y = contact-point y in ground axes), i.e. the roll moment of the pad loads on the vehicle about the "
-            "ground x axis per degree of body roll relative to the ground, tyres included; + = resists roll",
+            "ground x axis per degree of body roll relative to the ground, all a rig's pads measure: the "
+            "suspension (springs, anti-roll bar or twist beam, bushings) in series with the tyres' vertical "
+            "rates, plus the tyres' lean moments (pad Mx: tyre lean roll stiffness); also the total of both axles",
+            "+ = resists roll",
         ),
         MetricInfo(
             "roll stiffness distribution",
             "%",
-            "front roll stiffness / (front + rear) * 100",
+            "front roll stiffness / (front + rear) * 100 (the roll stiffness with tyres and pad Mx)",
         ),
-        MetricInfo(
-            "roll stiffness without tyres",
-            "N.m/deg",
-            "-d(Mx)/d(suspension roll) in the roll test, Mx as for roll stiffness and the suspension roll the body's "
-            "roll relative to the axle's wheel centres, (RH wheel travel - LH wheel travel) / wheel-centre track at "
-            "set-up: the suspension alone, the tyres' give taken out (1/total = 1/this + 1/tyres); + = resists roll",
+        _info(
+            "tyre lean roll stiffness", "N.m/deg", "axle",
+            "-d(pad Mx)/d(table roll) in the roll test, pad Mx summed over the axle's two pads: the part of the roll "
+            "stiffness that the tyres carry as pad moments, their lean springs resisting the wheels' lean relative "
+            "to the pads (the body's roll less the roll camber); 0 for tyres without a lean rate; also the total",
+            "+ = resists roll",
+        ),
+        _info(
+            "suspension roll stiffness", "N.m/deg", "axle",
+            "-d(sum of y * pad Fz)/d(suspension roll) in the roll test, y as for roll stiffness and the suspension "
+            "roll the body's roll relative to the axle's wheel centres, (RH wheel travel - LH wheel travel) / "
+            "wheel-centre track at set-up: the suspension alone (springs, anti-roll bar or twist beam, bushings), "
+            "neither the tyres' vertical give nor their lean moments (pad Mx) in it; also the total",
+            "+ = resists roll",
         ),
         *_compliance_infos(),
         _info(
@@ -666,8 +676,9 @@ def bounce_metrics(
 
 def _suspension_roll_stiffness(result: ResultLike, corners: tuple[str, ...], mask: np.ndarray, moment: np.ndarray,
                                window_deg: tuple[float, float]) -> float:
-    """-dMx/d(suspension roll): the body's roll relative to the axle's wheel centres (deg) from the wheel
-    travels over the wheel-centre track at set-up; NaN without the travel channels or set-up offsets."""
+    """-d(moment)/d(suspension roll), the moment that of the pads' vertical loads: the body's roll relative to
+    the axle's wheel centres (deg) from the wheel travels over the wheel-centre track at set-up; NaN without
+    the travel channels or set-up offsets."""
     left, right = corners
     try:
         travel = {c: np.asarray(result.get_channel(f"{c} wheel travel"))[mask] for c in corners}
@@ -685,36 +696,45 @@ def roll_metrics(
     window_deg: tuple[float, float] = (-2.0, 2.0),
     phase: str = "roll",
 ) -> pd.DataFrame:
-    """Roll stiffness per axle, total, and its distribution from a roll test, also without the tyres.
+    """Roll stiffness per axle and total and its distribution from a roll test; its tyre lean part; the
+    suspension alone.
 
-    Mx per axle = sum of y * Fz + Mx over its two pads (pad forces and moments on the tyres; Fy acts
-    in the ground plane and adds nothing about the ground x axis), with y the contact-point y in ground axes
-    (channel ``<corner> contact point y``; if the result lacks it, the wheel-centre y in vehicle
-    axes, ``<corner> wheel centre y`` plus ``<corner> wheel centre y setup``, i.e. the contact
-    point taken below the wheel centre); roll stiffness = -dMx/d(table roll) over ``window_deg``,
-    using only the samples of ``phase``.
+    Per axle, the pads' roll moment about the ground x axis is that of their vertical loads, sum of y * Fz,
+    plus their moments, sum of Mx (pad loads on the tyres; Fy acts in the ground plane and adds nothing
+    about the ground x axis), with y the contact-point y in ground axes (channel ``<corner> contact point
+    y``; if the result lacks it, the wheel-centre y in vehicle axes, ``<corner> wheel centre y`` plus
+    ``<corner> wheel centre y setup``, i.e. the contact point taken below the wheel centre). Roll
+    stiffness = -d(both)/d(table roll), tyre lean roll stiffness = -d(sum of Mx)/d(table roll), suspension
+    roll stiffness = -d(sum of y * Fz)/d(suspension roll), each over ``window_deg``, using only the samples
+    of ``phase`` (see :data:`METRICS`).
     """
     mask = _phase_samples(result, phase)
-    stiffness: dict[str, float] = {}
-    suspension: dict[str, float] = {}
+    kinds = ("roll stiffness", "tyre lean roll stiffness", "suspension roll stiffness")
+    values: dict[str, dict[str, float]] = {kind: {} for kind in kinds}
     for axle, corners in AXLES.items():
         if mask is None:
-            stiffness[axle] = suspension[axle] = math.nan
+            for kind in kinds:
+                values[kind][axle] = math.nan
             continue
         roll = result.get_channel("table roll")[mask]
-        moment = np.zeros(int(np.count_nonzero(mask)))
+        vertical = np.zeros(int(np.count_nonzero(mask)))
+        pad_mx = np.zeros_like(vertical)
         for c in corners:
-            moment += _contact_y_m(result, c)[mask] * result.get_channel(f"{c} Fz")[mask]
-            moment += _optional(result, f"{c} Mx", mask)
-        stiffness[axle] = -linear_gradient(roll, moment, window_deg).slope
-        suspension[axle] = _suspension_roll_stiffness(result, corners, mask, moment, window_deg)
+            vertical += _contact_y_m(result, c)[mask] * result.get_channel(f"{c} Fz")[mask]
+            pad_mx += _optional(result, f"{c} Mx", mask)
+        values["roll stiffness"][axle] = -linear_gradient(roll, vertical + pad_mx, window_deg).slope
+        values["tyre lean roll stiffness"][axle] = -linear_gradient(roll, pad_mx, window_deg).slope
+        values["suspension roll stiffness"][axle] = _suspension_roll_stiffness(result, corners, mask, vertical,
+                                                                               window_deg)
+    rows = []
+    stiffness = values["roll stiffness"]
     total = stiffness["F"] + stiffness["R"]
-    rows = [_row("roll stiffness", axle, value) for axle, value in stiffness.items()]
-    rows.append(_row("roll stiffness", "total", total))
-    share = 100.0 * stiffness["F"] / total if total and math.isfinite(total) else math.nan
-    rows.append(_row("roll stiffness distribution", "F", share))
-    rows += [_row("roll stiffness without tyres", axle, value) for axle, value in suspension.items()]
-    rows.append(_row("roll stiffness without tyres", "total", suspension["F"] + suspension["R"]))
+    for kind in kinds:
+        rows += [_row(kind, axle, value) for axle, value in values[kind].items()]
+        rows.append(_row(kind, "total", values[kind]["F"] + values[kind]["R"]))
+        if kind == "roll stiffness":
+            share = 100.0 * stiffness["F"] / total if total and math.isfinite(total) else math.nan
+            rows.append(_row("roll stiffness distribution", "F", share))
     for name, channel in (("roll steer", "toe"), ("roll camber", "camber")):
         for c in CORNERS:
             value = math.nan

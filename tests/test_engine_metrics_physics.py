@@ -73,7 +73,7 @@ def test_roll_stiffness_metric_matches_springs_bar_and_tyres():  # and without t
         assert _value(metrics, "roll stiffness", axle) == pytest.approx(expected, rel=0.12 if axle == "F" else 0.06)
         # Without the tyres: the tyres' roll rate k_t t^2 / 2 in series with it gives the total back.
         k_tyre = V[key]["tyre"]["vertical_rate_N_per_mm"] * 1e3 * 2.0 * half_track**2 * math.pi / 180.0
-        k_total, k_susp = _value(metrics, "roll stiffness", axle), _value(metrics, "roll stiffness without tyres", axle)
+        k_total, k_susp = _value(metrics, "roll stiffness", axle), _value(metrics, "suspension roll stiffness", axle)
         assert k_susp > k_total
         assert 1.0 / k_total == pytest.approx(1.0 / k_susp + 1.0 / k_tyre, rel=0.02)
 

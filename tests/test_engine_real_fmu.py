@@ -42,7 +42,7 @@ def test_demo_runs_and_writes_results(real_fmu, tmp_path, capsys):
     ):
         assert label in printed
     metrics = pd.read_csv(out / "metrics.csv")
-    assert len(metrics) == 58 + 15  # bounce: 24 gradients and rates + 34 geometry rows; roll: 15 (with and without tyres)
+    assert len(metrics) == 58 + 18  # bounce: 24 gradients and rates + 34 geometry rows; roll: 18 (3 stiffnesses)
     assert np.isfinite(metrics["value"]).all(), metrics[~np.isfinite(metrics["value"])]
     for name in ("setup", "bounce", "roll"):
         result = KCResult.read_csv(out / f"{name}.csv")
