@@ -30,11 +30,14 @@ VEHICLE = ROOT / "vehicles" / "compact_car.json"
 CORNERS = ("FL", "FR", "RL", "RR")
 
 
-def logging_callbacks(messages: list[str]) -> fmi2CallbackFunctions:
-    """FMI callbacks whose logger appends each message (as the FMU passed it) to ``messages``."""
+def logging_callbacks(messages: list[str], statuses: list[int] | None = None) -> fmi2CallbackFunctions:
+    """FMI callbacks whose logger appends each message (as the FMU passed it) to ``messages`` and, when
+    given, its FMI status to ``statuses``."""
 
     def logger(env, name, status, category, message):
         messages.append(message.decode(errors="replace"))
+        if statuses is not None:
+            statuses.append(status)
 
     callbacks = fmi2CallbackFunctions()
     callbacks.logger = fmi2CallbackLoggerTYPE(logger)
@@ -63,7 +66,8 @@ class FmuRun:
         self._owns_dir = unzip_dir is None
         self._dir = extract(str(fmu_path)) if unzip_dir is None else str(unzip_dir)
         self.log = log if log is not None else []
-        callbacks = logging_callbacks(self.log)
+        self.log_status: list[int] = []  # the FMI status of each message in self.log
+        callbacks = logging_callbacks(self.log, self.log_status)
         self._callbacks = callbacks
         self.fmu = FMU2Slave(
             guid=self.md.guid,

@@ -40,7 +40,7 @@ def _demo(real_fmu: Path, out: Path, capsys, *extra: str) -> tuple[str, pd.DataF
     assert main(["demo", "--out", str(out), "--fmu", str(real_fmu), "--period", "12", *extra]) == 0
     printed = capsys.readouterr().out
     written = pd.read_csv(out / "metrics.csv")
-    assert len(written) == 58 + 15  # bounce: 24 gradients and rates + 34 geometry rows; roll: 15
+    assert len(written) == 58 + 18  # bounce: 24 gradients and rates + 34 geometry rows; roll: 18 (3 stiffnesses)
     assert np.isfinite(written["value"]).all(), written[~np.isfinite(written["value"])]
     results = {name: read_csv(out / f"{name}.csv") for name in ("setup", "bounce", "roll")}
     for result in results.values():
