@@ -73,14 +73,20 @@ void m3_orthonormalize(double m[9])
     v3_cross(r2, r0, r1);
 }
 
-int lu_factor(double *a, int n, int ld, int *piv)
+double lu_max_abs(const double *a, int n, int ld)
 {
     double scale = 0.0;
-    for (int i = 0; i < n * ld; i++) {
-        double v = fabs(a[i]);
-        if (v > scale) scale = v;
-    }
-    double tiny = scale * 1e-15;
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j < n; j++) {
+            double v = fabs(a[i * ld + j]);
+            if (v > scale) scale = v;
+        }
+    return scale;
+}
+
+int lu_factor(double *a, int n, int ld, int *piv)
+{
+    double tiny = lu_max_abs(a, n, ld) * 1e-15;
     for (int k = 0; k < n; k++) {
         int p = k;
         double best = fabs(a[k * ld + k]);

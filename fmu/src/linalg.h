@@ -86,8 +86,10 @@ double m3_log_sc(double theta[3], const double m[9], double *sin_a, double *cos_
 /* Re-orthonormalise a rotation matrix that has drifted (Gram-Schmidt on rows). */
 void m3_orthonormalize(double m[9]);
 
+/* Largest |a_ij| of the n x n matrix a (row-major, leading dimension ld). */
+double lu_max_abs(const double *a, int n, int ld);
 /* Dense LU with partial pivoting, in place, row-major n x n with leading dimension ld.
- * Returns -1 on success or the 0-based column of the first zero (or negligible) pivot. */
+ * Returns -1 on success or the 0-based column of the first pivot below 1e-15 lu_max_abs(a). */
 int lu_factor(double *a, int n, int ld, int *piv);
 /* The factors of lu_factor packed by columns along their envelopes: column j of L (below the unit
  * diagonal) holds rows j + 1 .. j + llen[j] from v[lptr[j]], column j of U above the diagonal rows

@@ -25,7 +25,6 @@ static KcSolverOptions solver_options(const KcModel *m)
     o.tol = m->v.real[VR_SOLVER_TOLERANCE];
     o.max_iterations = m->v.integer[VR_SOLVER_MAX_ITERATIONS];
     o.contraction = 0.2;
-    o.step_tol = 1e-10;
     return o;
 }
 

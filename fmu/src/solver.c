@@ -6,6 +6,7 @@
  * stays a good one: its error is the small change of the geometry since it was built. */
 #include "solver.h"
 
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -40,19 +41,12 @@ static double step_limit(const KcSystem *s, const double *dx)
     return scale;
 }
 
-static double max_body_step(const KcSystem *s, const double *dx)
-{
-    double m = 0.0;
-    for (int i = 0; i < s->ndof; i++)
-        if (s->dof_body[i] >= 0 && fabs(dx[i]) > m) m = fabs(dx[i]);
-    return m;
-}
-
 void kc_solver_invalidate(KcSolver *sv)
 {
     sv->lu_valid = 0;
     sv->have_prev = 0;
     sv->predicted = 0;
+    memset(sv->corr, 0, sizeof sv->corr);
 }
 
 /* Element contributing most to unknown i (for the failure message). */
@@ -98,7 +92,10 @@ int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, const KcSysS
     kc_sys_residual(s, sv->r);
     int worst;
     double rn = max_abs(sv->r, n, &worst);
-    int it = 0, fresh = 0, converged = rn <= opt->tol;
+    /* A residual cannot be driven below its round-off: that of a coordinate of 1 m known to one unit
+     * of round-off in the stiffest entry of the tangent. A tolerance set below it is met there. */
+    double tol = fmax(opt->tol, sv->round_off);
+    int it = 0, fresh = 0, converged = rn <= tol;
     while (!converged) {
         if (it >= opt->max_iterations || !isfinite(rn)) {
             char what[96];
@@ -109,8 +106,10 @@ int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, const KcSysS
             return 1;
         }
         if (!sv->lu_valid) {
-            kc_sys_tangent(s, sv->lu, KC_MAX_DOF);
-            int sing = lu_factor(sv->lu, n, KC_MAX_DOF, sv->piv);
+            kc_sys_tangent(s, sv->lu, n); /* packed n x n: rows n apart, not KC_MAX_DOF */
+            sv->round_off = DBL_EPSILON * lu_max_abs(sv->lu, n, n) * 1.0 /* m */;
+            tol = fmax(opt->tol, sv->round_off);
+            int sing = lu_factor(sv->lu, n, n, sv->piv);
             sv->factorisations++;
             if (sing >= 0) {
                 describe(s, sing, 0.0, "singular equilibrium equations (the linkage is not determinate)",
@@ -118,7 +117,7 @@ int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, const KcSysS
                 kc_sys_restore(s, start);
                 return -1;
             }
-            lu_pack(sv->lu, n, KC_MAX_DOF, &sv->packed);
+            lu_pack(sv->lu, n, n, &sv->packed);
             sv->lu_valid = 1;
             fresh = 1;
         }
@@ -128,17 +127,8 @@ int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, const KcSysS
         double lam = step_limit(s, sv->dx);
         kc_sys_apply(s, sv->dx, lam);
         it++;
-        int small = max_body_step(s, sv->dx) <= opt->step_tol;
-        /* The residual after a step from factors measured to contract by rho is about rho times the
-         * one before: far enough below the tolerance, it need not be evaluated (every 16th solve still
-         * checks, which keeps rho current). */
-        int predicted_ok = sv->rho * rn < 0.1 * opt->tol && (sv->solves & 15) != 0;
-        if (lam == 1.0 && sv->contraction_ok && (small || predicted_ok)) {
-            for (int i = 0; i < n; i++) sv->step_dx[i] += sv->dx[i];
-            rn = small ? 0.0 : sv->rho * rn;
-            converged = 1;
-            break;
-        }
+        /* Every step is followed by a residual evaluation: a step is accepted only on a residual
+         * measured at its final iterate, which is also what solver.residual reports. */
         kc_sys_residual(s, sv->r);
         double rn_new = max_abs(sv->r, n, &worst);
         if (fresh) {
@@ -167,18 +157,10 @@ int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, const KcSysS
                 }
             }
             fresh = 0;
-            sv->contraction_ok = 0;
-            sv->rho = 1.0;
-        } else if (rn_new < opt->contraction * rn) {
-            sv->contraction_ok = 1;
-            sv->rho = rn > 0.0 ? rn_new / rn : 1.0;
-        } else if (rn_new <= opt->tol) {
-            /* Converged: a poor ratio between residuals this small is round-off, not a stale tangent. */
-        } else {
-            /* The stale tangent contracts too slowly: refresh it; undo the step if it made things worse. */
+        } else if (!(rn_new < opt->contraction * rn) && !(rn_new <= tol)) {
+            /* The stale tangent contracts too slowly: refresh it; undo the step if it made things worse.
+             * (A poor ratio between residuals below the tolerance is round-off, not a stale tangent.) */
             sv->lu_valid = 0;
-            sv->contraction_ok = 0;
-            sv->rho = 1.0;
             if (!(rn_new < rn)) {
                 kc_sys_apply(s, sv->dx, -lam);
                 kc_sys_residual(s, sv->r);
@@ -188,24 +170,51 @@ int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, const KcSysS
         }
         for (int i = 0; i < n; i++) sv->step_dx[i] += lam * sv->dx[i];
         rn = rn_new;
-        converged = rn <= opt->tol;
+        converged = rn <= tol;
     }
     sv->iterations = it;
     sv->residual = rn;
     sv->total_iterations += it;
-    memcpy(sv->prev2_dx, sv->prev_dx, sizeof(double) * (size_t)n);
-    memcpy(sv->prev_dx, sv->step_dx, sizeof(double) * (size_t)n);
-    sv->have_prev = sv->have_prev < 2 ? sv->have_prev + 1 : 2;
+    /* The accepted state stays the one measured; one more solve with the factors at hand gives the
+     * Newton correction of its remaining residual, which the next predictor adds: the increments it
+     * extrapolates are then those of the corrected states, whose error is about the contraction
+     * times smaller, so the next step more often starts within the tolerance and needs no iteration. */
+    for (int i = 0; i < n; i++) sv->dx[i] = -sv->r[i];
+    if (sv->lu_valid) lu_solve_packed(&sv->packed, sv->piv, sv->dx);
+    double e2 = 0.0, e3 = 0.0;
+    for (int i = 0; i < n; i++) {
+        double c = sv->lu_valid ? sv->dx[i] : 0.0;
+        double d = sv->step_dx[i] + c - sv->corr[i];
+        /* How well the second- and third-order predictions would have foreseen this increment. */
+        double p2 = d - 2.0 * sv->prev_dx[i] + sv->prev2_dx[i];
+        double p3 = p2 - (sv->prev_dx[i] - 2.0 * sv->prev2_dx[i] + sv->prev3_dx[i]);
+        e2 += p2 * p2;
+        e3 += p3 * p3;
+        sv->prev3_dx[i] = sv->prev2_dx[i];
+        sv->prev2_dx[i] = sv->prev_dx[i];
+        sv->prev_dx[i] = d;
+        sv->corr[i] = c;
+    }
+    /* Third order pays on smooth compliant sweeps (its truncation error is h times smaller); where the
+     * increments carry more noise than curvature it amplifies the noise instead: take the order that
+     * foresaw the last increment better. */
+    sv->order = sv->have_prev >= 3 && e3 < e2 ? 3 : 2;
+    sv->have_prev = sv->have_prev < 3 ? sv->have_prev + 1 : 3;
     return 0;
 }
 
 void kc_solver_predict(KcSystem *s, KcSolver *sv, double scale)
 {
     if (!sv->have_prev || sv->n != s->ndof) return;
-    /* Second order when two increments are known: x + q d1 + q (q + 1) / 2 (d1 - d2), q the step
-     * ratio; smooth sweeps then start Newton within round-off of the answer. */
+    /* From the corrected last state x + c: second order when two increments are known,
+     * q d1 + q (q + 1) / 2 (d1 - d2) with q the step ratio, and third order (+ d1 - 2 d2 + d3) when it
+     * foresaw the last increment better and the steps are equal; smooth sweeps then start Newton
+     * within the tolerance of the answer. */
     double c2 = sv->have_prev >= 2 ? 0.5 * scale * (scale + 1.0) : 0.0;
-    for (int i = 0; i < sv->n; i++) sv->step_dx[i] = scale * sv->prev_dx[i] + c2 * (sv->prev_dx[i] - sv->prev2_dx[i]);
+    double c3 = sv->order == 3 && fabs(scale - 1.0) < 1e-9 ? 1.0 : 0.0; /* equal steps only */
+    for (int i = 0; i < sv->n; i++)
+        sv->step_dx[i] = sv->corr[i] + scale * sv->prev_dx[i] + c2 * (sv->prev_dx[i] - sv->prev2_dx[i])
+                         + c3 * (sv->prev_dx[i] - 2.0 * sv->prev2_dx[i] + sv->prev3_dx[i]);
     kc_sys_apply(s, sv->step_dx, 1.0);
     /* The predicted move is part of this step's motion, so the next prediction includes it. */
     sv->predicted = 1;

@@ -21,21 +21,22 @@ typedef struct KcSolver {
     double step_dx[KC_MAX_DOF];            /* sum of the increments of the last solve (predictor) */
     double prev_dx[KC_MAX_DOF];
     double prev2_dx[KC_MAX_DOF];           /* the increment before that (second-order predictor) */
-    int have_prev;                         /* 0, 1 or 2 previous increments known */
+    double prev3_dx[KC_MAX_DOF];           /* and the one before (third-order predictor) */
+    int order;                             /* of the next prediction: 2 or 3 */
+    double corr[KC_MAX_DOF];               /* Newton correction of the last accepted state's residual */
+    int have_prev;                         /* previous increments known: 0 .. 3 */
     int predicted;                         /* step_dx already holds the predictor's move */
-    int contraction_ok;                    /* the current factors were seen to contract fast */
-    double rho;                            /* their last measured contraction (|r| after / before a step) */
     /* statistics */
     int iterations;                        /* last solve */
-    double residual;                       /* last solve: max |r| */
+    double residual;                       /* last solve: max |r| measured at the accepted state */
+    double round_off;                      /* round-off level of the residual (N, N.m): from the tangent */
     long total_iterations, factorisations, solves;
 } KcSolver;
 
 typedef struct KcSolverOptions {
-    double tol;                            /* max |r| accepted (N, N.m) */
+    double tol;                            /* max |r| accepted (N, N.m); the round-off floor if higher */
     int max_iterations;
     double contraction;                    /* refresh the tangent when |r| falls by less than this */
-    double step_tol;                       /* accept a stale-tangent step smaller than this (m, rad) */
 } KcSolverOptions;
 
 /* Resets the factorisation and the predictor (after a change of the unknowns). */

@@ -11,16 +11,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "kc_variables.h"
-#include "model.h"
+#include "model_harness.h"
 
-static char last[1024];
-static void emit(void *ctx, int status, const char *message)
-{
-    (void)ctx;
-    (void)status;
-    snprintf(last, sizeof last, "%s", message);
-}
 
 int main(int argc, char **argv)
 {
@@ -28,11 +20,7 @@ int main(int argc, char **argv)
     KcModel *m = (KcModel *)calloc(1, kc_model_size());
     KcModel *before = (KcModel *)calloc(1, kc_model_size());
     if (!m || !before) return 2;
-    kc_model_reset(m);
-    KcValues *v = kc_model_values(m);
-    for (int i = 0; i < KC_N_REAL; i++) v->real[i] = kc_real_vars[i].has_start ? kc_real_vars[i].start : 0.0;
-    for (int i = 0; i < KC_N_INTEGER; i++) v->integer[i] = kc_integer_vars[i].has_start ? kc_integer_vars[i].start : 0;
-    for (int i = 0; i < KC_N_BOOLEAN; i++) v->boolean[i] = kc_boolean_vars[i].has_start ? kc_boolean_vars[i].start : 0;
+    KcValues *v = start_values(m);
     KcLog log = {emit, NULL};
     if (kc_model_initialize(m, 0.0, argv[1], &log) != KC_OK) { printf("init failed: %s\n", last); return 1; }
     /* Roll with constant axle load (bounce and pitch controlled by the PI), 50 ms steps = 5 sub-steps. */

@@ -1,0 +1,33 @@
+/* model_harness.h -- what the model-level C tests share: a logger that keeps the last message, and a
+ * model with every variable at its start value (as the shim sets them before initialisation). */
+#ifndef KC_TEST_MODEL_HARNESS_H
+#define KC_TEST_MODEL_HARNESS_H
+
+#include <stdio.h>
+#include <string.h>
+
+#include "kc_variables.h"
+#include "model.h"
+
+static char last[1024]; /* the model's last log message */
+
+static void emit(void *ctx, int status, const char *message)
+{
+    (void)ctx;
+    (void)status;
+    snprintf(last, sizeof last, "%s", message);
+}
+
+/* Zeroes m and sets every variable to its start value; returns its values. */
+static KcValues *start_values(KcModel *m)
+{
+    memset(m, 0, kc_model_size());
+    kc_model_reset(m);
+    KcValues *v = kc_model_values(m);
+    for (int i = 0; i < KC_N_REAL; i++) v->real[i] = kc_real_vars[i].has_start ? kc_real_vars[i].start : 0.0;
+    for (int i = 0; i < KC_N_INTEGER; i++) v->integer[i] = kc_integer_vars[i].has_start ? kc_integer_vars[i].start : 0;
+    for (int i = 0; i < KC_N_BOOLEAN; i++) v->boolean[i] = kc_boolean_vars[i].has_start ? kc_boolean_vars[i].start : 0;
+    return v;
+}
+
+#endif
