@@ -15,10 +15,13 @@ import re
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import pytest
+from fmpy.fmi1 import FMICallException
 
-from tests.conftest import require_built
-from tests.fmu_harness import VEHICLE
+from kcengine import FmuError, Schedule, Segment, VirtualKCTestRig
+from tests.conftest import FMU_PATH, require_built
+from tests.fmu_harness import VEHICLE, FmuRun
 
 ROOT = Path(__file__).resolve().parents[1]
 SRC = ROOT / "fmu" / "src"
@@ -95,3 +98,65 @@ def test_every_accepted_step_has_a_measured_residual_below_the_tolerance(
     line = res.stdout.strip().splitlines()[-1]
     assert res.returncode == 0, res.stdout[-2000:]
     assert re.search(r"above tolerance 0,.*misreported 0$", line), line
+
+
+def _roll_jump(rate: float, roll: float) -> Schedule:
+    """Set-up, then the table rolled by `roll` within one 10 ms sample, then held."""
+    hold = {"coord_system_set": True, "table_z_mode": 1, "table_roll_mode": 1, "table_pitch_mode": 1}
+    return Schedule.segments(
+        [Segment("settle", 0.05), Segment("setup", 0.05, hold), Segment("roll", 0.01, {"table_roll": roll}),
+         Segment("hold", 0.1, {"table_roll": roll})],
+        sample_rate=rate,
+    )
+
+
+ROLL_JUMP = 0.15  # rad in one step: more than the solver's 100 iterations can follow from a held state
+
+
+def test_no_convergence_is_a_discard_naming_the_worst_residual(undamped):
+    """Without the engine's retry the step fails with fmi2Discard (not fmi2Error), and the FMU's message
+    names the worst residual, its unknown and the element contributing most."""
+    with VirtualKCTestRig(require_built(FMU_PATH, ".venv/bin/python fmu/build.py"), vehicle=undamped,
+                          max_substeps=1) as rig:
+        with pytest.raises(FmuError) as info:
+            rig.run(_roll_jump(100.0, ROLL_JUMP))
+        error = info.value
+        assert error.function == "fmi2DoStep" and error.status_name == "fmi2Discard"
+        assert error.time == pytest.approx(0.1)
+        text = "\n".join(error.messages)
+        assert re.search(r"t = 0\.11 s: no equilibrium after \d+ iterations: worst residual [-+.e\d]+ at \S+ .*"
+                         r"largest contribution from element '\w+'", text), text
+        # The instance is usable again: the next run starts from a reset.
+        assert len(rig.run(_roll_jump(100.0, 0.01))) == 22
+
+
+def test_a_discarded_step_is_retried_by_the_engine_and_equals_a_fine_run(undamped):
+    """The roll jump through kcengine's default retry (fmi2Discard -> the step again in 2, 4, ...
+    pieces from the restored state) gives, from the jump on, what a run at 1 kHz gives at the same
+    times, to the solver's tolerance."""
+    with VirtualKCTestRig(require_built(FMU_PATH, ".venv/bin/python fmu/build.py"), vehicle=undamped) as rig:
+        coarse = rig.run(_roll_jump(100.0, ROLL_JUMP))
+        fine = rig.run(_roll_jump(1000.0, ROLL_JUMP))
+    assert coarse.metadata["discarded_steps"] > 0 and coarse.metadata["substeps"] > 0
+    assert fine.metadata["discarded_steps"] == 0
+    jump = 11  # sample index at t = 0.11 s, the end of the jump
+    for quantity, atol in (("Fz", 1e-3), ("toe", 1e-6), ("camber", 1e-6), ("wc_z", 1e-5)):  # N, deg, mm
+        for c in CORNERS:
+            a = coarse.get_channel(f"{c}.{quantity}")[jump:]
+            b = fine.get_channel(f"{c}.{quantity}")[10 * jump::10]
+            np.testing.assert_allclose(a, b, rtol=0, atol=atol, err_msg=f"{c}.{quantity}")
+    roll = coarse.get_channel("FL.Fz")[jump:] - coarse.get_channel("FR.Fz")[jump:]
+    assert np.all(np.abs(roll) > 1000.0)  # the roll did transfer load: not a trivial comparison
+
+
+def test_a_fatal_input_stays_an_error(undamped):
+    """A communication step of more than 100000 table-controller periods is bad input, not a step
+    size the importer should shrink: fmi2Error."""
+    with FmuRun(vehicle_file=undamped, parameters={"ctrl_period": 1e-4}) as run:
+        run.setup()
+        run.set("table_z_mode", 2)
+        run.set("ctrl_kind", 0)
+        with pytest.raises(FMICallException) as info:
+            run.fmu.doStep(currentCommunicationPoint=run.time, communicationStepSize=20.0)
+        assert info.value.status == 3
+    assert any("table-controller periods" in m for m in run.log)

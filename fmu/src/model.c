@@ -148,15 +148,39 @@ int kc_model_initialize(KcModel *m, double t_start, const char *resource_dir, co
     return KC_OK;
 }
 
+/* What a step may have changed before it failed, to put back (model_api.h: a failed step leaves the
+ * model as it was). */
+typedef struct StepUndo {
+    KcSysSnapshot sys;         /* poses and multipliers */
+    KcRig rig;                 /* table modes, references, controller state */
+    KcSysHistory *history;     /* committed element history: saved only for a step split in sub-steps */
+    double last_step;
+    const double *target;      /* a split step's end inputs (the sub-steps overwrite v.real), or null */
+} StepUndo;
+
+static void undo_step(KcModel *m, const StepUndo *u)
+{
+    if (u->target) memcpy(m->v.real, u->target, sizeof m->v.real);
+    kc_sys_restore(&m->veh.sys, &u->sys);
+    if (u->history) kc_sys_restore_history(&m->veh.sys, u->history);
+    m->last_step = u->last_step;
+    m->rig = u->rig;
+    (void)kc_sys_number_dofs(&m->veh.sys, m->veh.chassis, kc_rig_free_mask(&m->rig));
+    kc_solver_invalidate(&m->solver);
+}
+
 int kc_model_do_step(KcModel *m, double t_end, const KcLog *log)
 {
     if (!m->initialized) {
         kc_log(log, KC_ERROR, "doStep before initialisation");
         return KC_ERROR;
     }
-    KcSysSnapshot saved;
-    KcRig saved_rig = m->rig;
-    kc_sys_snapshot(&m->veh.sys, &saved);
+    StepUndo undo;
+    undo.rig = m->rig;
+    undo.history = NULL;
+    undo.last_step = m->last_step;
+    undo.target = NULL;
+    kc_sys_snapshot(&m->veh.sys, &undo.sys);
 
     /* Set-up: references come from the equilibrium at the start of the step in which
      * coord_system_set rises, so the same step may already switch the table modes. */
@@ -174,15 +198,18 @@ int kc_model_do_step(KcModel *m, double t_end, const KcLog *log)
         kc_log(log, KC_ERROR, "t = %.6g s: a communication step of %.6g s is more than %d table-controller periods "
                "(ctrl_period = %.6g s): take shorter steps or a longer ctrl_period", t_end, h, KC_MAX_SUBSTEPS,
                m->v.real[VR_CTRL_PERIOD]);
+        undo_step(m, &undo);
         return KC_ERROR;
     }
     /* Sub-steps commit history as they go: a failure in a later one must undo the earlier ones. */
     KcSysHistory history_store; /* about 11 kB of stack; filled only for a split step */
-    KcSysHistory *history = n > 1 ? &history_store : NULL;
-    double saved_last_step = m->last_step;
-    if (history) kc_sys_save_history(&m->veh.sys, history);
     double target[KC_N_REAL]; /* a split step's end inputs, while the sub-steps blend towards them */
-    if (n > 1) memcpy(target, m->v.real, sizeof target);
+    if (n > 1) {
+        undo.history = &history_store;
+        kc_sys_save_history(&m->veh.sys, undo.history);
+        memcpy(target, m->v.real, sizeof target);
+        undo.target = target;
+    }
     KcSolverOptions opt = solver_options(m);
     for (int i = 1; i <= n; i++) {
         double hs = h / n;
@@ -198,17 +225,16 @@ int kc_model_do_step(KcModel *m, double t_end, const KcLog *log)
         if (!event && m->last_step > 0.0) kc_solver_predict(&m->veh.sys, &m->solver, hs / m->last_step);
 
         char err[512];
-        int rc = kc_solve(&m->veh.sys, &m->solver, &opt, &saved, err, sizeof err);
+        int rc = kc_solve(&m->veh.sys, &m->solver, &opt, &undo.sys, err, sizeof err);
         if (rc != 0) {
-            if (n > 1) memcpy(m->v.real, target, sizeof target);
-            kc_sys_restore(&m->veh.sys, &saved);
-            if (history) kc_sys_restore_history(&m->veh.sys, history);
-            m->last_step = saved_last_step;
-            m->rig = saved_rig;
-            (void)kc_sys_number_dofs(&m->veh.sys, m->veh.chassis, kc_rig_free_mask(&m->rig));
-            kc_solver_invalidate(&m->solver);
-            kc_log(log, KC_ERROR, "t = %.6g s: %s", m->time + i * hs, err);
-            return KC_ERROR;
+            undo_step(m, &undo);
+            /* Recoverable (fmi2Discard): the model is back at the last good step and the importer may
+             * retry from there in smaller steps (FMI 2.0). Both failures depend on the step's size: no
+             * convergence, and a singular tangent, which a linkage meets here only at an iterate a
+             * too large step threw into a degenerate pose (a linkage singular as built fails to
+             * settle at initialisation, fatally). */
+            kc_log(log, KC_DISCARD, "t = %.6g s: %s", m->time + i * hs, err);
+            return KC_DISCARD;
         }
         kc_sys_commit(&m->veh.sys);
         m->last_step = hs;

@@ -64,7 +64,9 @@ KcValues *kc_model_values(KcModel *m);
 int kc_model_initialize(KcModel *m, double t_start, const char *resource_dir, const KcLog *log);
 
 /* fmi2DoStep: inputs in m->v hold the values for time t_end; compute the state at t_end
- * and write every output into m->v. On KC_DISCARD or KC_ERROR the model leaves m unchanged. */
+ * and write every output into m->v. On KC_DISCARD (no equilibrium found: the importer may retry
+ * from the same time with a smaller step) or KC_ERROR (bad input) the model leaves m as it was, but
+ * for the solver's cached factors and predictor, which it drops. */
 int kc_model_do_step(KcModel *m, double t_end, const KcLog *log);
 
 #endif
