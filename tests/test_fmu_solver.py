@@ -100,6 +100,23 @@ def test_every_accepted_step_has_a_measured_residual_below_the_tolerance(
     assert re.search(r"above tolerance 0,.*misreported 0$", line), line
 
 
+def test_a_model_larger_than_the_storage_is_refused_naming_the_limit(tmp_path):
+    """The model built with KC_MAX_DOF = the unknowns of the kinematic example with the table held:
+    releasing the table needs 3 more, at initialisation or in a step. Both are refused with an error
+    naming the limit; the refused step leaves the model as it was (before: the renumbering's failure
+    was ignored and the solver wrote through indices of -1)."""
+    log: list[str] = []
+    held = {"table_z_mode": 1, "table_roll_mode": 1, "table_pitch_mode": 1}
+    with FmuRun(parameters={"kinematic": True}, inputs=held, log=log):
+        pass
+    settled = [m for m in log if "settled:" in m]
+    n = int(re.search(r"settled: (\d+) unknowns", settled[-1]).group(1))
+    exe = _build(tmp_path, "test_capacity.c", f"-DKC_MAX_DOF={n}")
+    res = _run(exe, _vehicle(tmp_path / "res", json.loads(VEHICLE.read_text())))
+    assert res.returncode == 0 and "capacity: ok" in res.stdout, res.stdout
+    assert f"needs {n + 3} unknowns, more than the limit KC_MAX_DOF = {n}" in res.stdout
+
+
 def _roll_jump(rate: float, roll: float) -> Schedule:
     """Set-up, then the table rolled by `roll` within one 10 ms sample, then held."""
     hold = {"coord_system_set": True, "table_z_mode": 1, "table_roll_mode": 1, "table_pitch_mode": 1}

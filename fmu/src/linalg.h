@@ -5,7 +5,7 @@
 #include <math.h>
 
 #define KC_PI 3.14159265358979323846
-#define KC_LU_MAX 128 /* largest system lu_pack holds */
+#define KC_LU_MAX 256 /* largest system lu_pack holds (KC_MAX_DOF at most: solver.h checks) */
 
 /* Row-major 3x3 matrices: m[3*i + j]. */
 /* Small vector kernels, inline: they sit in every element's inner loop. */

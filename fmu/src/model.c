@@ -58,6 +58,18 @@ static void blend_inputs(KcModel *m, const double *target, int i, int n)
             m->v.real[k] = i == n ? target[k] : m->prev_real[k] + f * (target[k] - m->prev_real[k]);
 }
 
+/* Numbers the unknowns for the table modes in m->rig; refuses, naming the limit, a model that needs
+ * more than the storage holds (nothing is changed then). */
+static int number_unknowns(KcModel *m, const KcLog *log, const char *when)
+{
+    KcSystem *s = &m->veh.sys;
+    int mask = kc_rig_free_mask(&m->rig);
+    if (kc_sys_number_dofs(s, m->veh.chassis, mask) == 0) return KC_OK;
+    kc_log(log, KC_ERROR, "%s: the model needs %d unknowns, more than the limit KC_MAX_DOF = %d the FMU was built "
+           "with (fmu/src/system.h)", when, kc_sys_count_dofs(s, m->veh.chassis, mask), KC_MAX_DOF);
+    return KC_ERROR;
+}
+
 static void write_outputs(KcModel *m)
 {
     kc_rig_outputs(&m->rig, &m->veh, &m->v);
@@ -120,10 +132,9 @@ int kc_model_initialize(KcModel *m, double t_start, const char *resource_dir, co
     m->rig.ctrl_kind = m->v.integer[VR_CTRL_KIND];
     kc_rig_store_references(&m->rig, &m->veh, 0); /* provisional: pads and control references at design */
     (void)kc_rig_read_inputs(&m->rig, &m->veh, &m->v);
-    if (kc_sys_number_dofs(&m->veh.sys, m->veh.chassis, kc_rig_free_mask(&m->rig))) {
-        kc_log(log, KC_ERROR, "vehicle file '%s': model too large (more than %d unknowns)", path, KC_MAX_DOF);
-        return KC_ERROR;
-    }
+    char when[KC_STRING_CAPACITY + 96];
+    snprintf(when, sizeof when, "vehicle file '%s'", path);
+    if (number_unknowns(m, log, when) != KC_OK) return KC_ERROR;
     apply_inputs(m);
     KcSolverOptions opt = solver_options(m);
     opt.max_iterations = opt.max_iterations < 200 ? 200 : opt.max_iterations; /* settling from design */
@@ -165,6 +176,7 @@ static void undo_step(KcModel *m, const StepUndo *u)
     if (u->history) kc_sys_restore_history(&m->veh.sys, u->history);
     m->last_step = u->last_step;
     m->rig = u->rig;
+    /* The numbering the step started with, which fitted. */
     (void)kc_sys_number_dofs(&m->veh.sys, m->veh.chassis, kc_rig_free_mask(&m->rig));
     kc_solver_invalidate(&m->solver);
 }
@@ -202,7 +214,7 @@ int kc_model_do_step(KcModel *m, double t_end, const KcLog *log)
         return KC_ERROR;
     }
     /* Sub-steps commit history as they go: a failure in a later one must undo the earlier ones. */
-    KcSysHistory history_store; /* about 11 kB of stack; filled only for a split step */
+    KcSysHistory history_store; /* about 18 kB of stack; filled only for a split step */
     double target[KC_N_REAL]; /* a split step's end inputs, while the sub-steps blend towards them */
     if (n > 1) {
         undo.history = &history_store;
@@ -215,7 +227,12 @@ int kc_model_do_step(KcModel *m, double t_end, const KcLog *log)
         double hs = h / n;
         if (n > 1) blend_inputs(m, target, i, n);
         if (kc_rig_read_inputs(&m->rig, &m->veh, &m->v)) {
-            (void)kc_sys_number_dofs(&m->veh.sys, m->veh.chassis, kc_rig_free_mask(&m->rig)); /* fewer than at init */
+            char when[64];
+            snprintf(when, sizeof when, "t = %.6g s: table modes changed", m->time + i * hs);
+            if (number_unknowns(m, log, when) != KC_OK) {
+                undo_step(m, &undo);
+                return KC_ERROR;
+            }
             kc_solver_invalidate(&m->solver);
             event = 1;
         }

@@ -32,8 +32,25 @@ int kc_sys_add_element(KcSystem *s, const KcElement *e)
     return s->nel++;
 }
 
+static int coord_is_free(const KcBody *body, int b, int k, int table_body, int table_free_mask)
+{
+    return (body->kind == KC_BODY_FREE) || (b == table_body && (table_free_mask >> k) & 1);
+}
+
+int kc_sys_count_dofs(const KcSystem *s, int table_body, int table_free_mask)
+{
+    int n = 0;
+    for (int b = 0; b < s->nbody; b++)
+        for (int k = 0; k < kc_body_ncoord(&s->body[b]); k++)
+            n += coord_is_free(&s->body[b], b, k, table_body, table_free_mask);
+    for (int e = 0; e < s->nel; e++) n += s->el[e].rows;
+    return n;
+}
+
 int kc_sys_number_dofs(KcSystem *s, int table_body, int table_free_mask)
 {
+    /* Counted first, so that a model too large is refused before any index is written. */
+    if (kc_sys_count_dofs(s, table_body, table_free_mask) > KC_MAX_DOF) return -1;
     /* Each joint's multipliers follow the coordinates of the later of its two bodies, so that the
      * equilibrium matrix is nearly banded and its LU factors stay sparse (corners couple only
      * through the body, the bar and the beam). */
@@ -44,9 +61,7 @@ int kc_sys_number_dofs(KcSystem *s, int table_body, int table_free_mask)
         int nc = kc_body_ncoord(body);
         for (int k = 0; k < 6; k++) body->dof[k] = -1;
         for (int k = 0; k < nc; k++) {
-            int is_free = (body->kind == KC_BODY_FREE) || (b == table_body && (table_free_mask >> k) & 1);
-            if (!is_free) continue;
-            if (n >= KC_MAX_DOF) return -1;
+            if (!coord_is_free(body, b, k, table_body, table_free_mask)) continue;
             body->dof[k] = n;
             s->dof_body[n] = b;
             s->dof_coord[n] = k;
@@ -59,7 +74,6 @@ int kc_sys_number_dofs(KcSystem *s, int table_body, int table_free_mask)
             if (el->rows == 0 || last != b) continue;
             el->row0 = n;
             for (int k = 0; k < el->rows; k++) {
-                if (n >= KC_MAX_DOF) return -1;
                 s->dof_body[n] = -1;
                 s->dof_coord[n] = e;
                 n++;

@@ -7,9 +7,15 @@
 #include "element.h"
 #include "table_control.h"
 
-#define KC_MAX_BODIES 16
-#define KC_MAX_ELEMENTS 96
-#define KC_MAX_DOF 128
+/* Capacities of the plain-data model (an FMU state is a copy of it). The example vehicle uses 10
+ * bodies, about 60 elements and up to 107 unknowns (kinematic, table released); the room above is
+ * for templates with more links. Every limit is checked with an error that names it. KC_MAX_DOF may
+ * be set at compile time (a test builds the model with a small one to reach the checks). */
+#define KC_MAX_BODIES 32
+#define KC_MAX_ELEMENTS 160
+#ifndef KC_MAX_DOF
+#define KC_MAX_DOF 256
+#endif
 #define KC_MAX_CURVES 24 /* force-deflection tables in use (bushing axes of the vehicle file) */
 
 /* Constraint rows are scaled by this factor (and multipliers by its inverse) so that the
@@ -24,7 +30,7 @@ typedef struct KcSystem {
     int nbdof;                 /* body coordinates among them */
     int dof_body[KC_MAX_DOF];  /* which body and coordinate each unknown is (multipliers: -1, element) */
     int dof_coord[KC_MAX_DOF];
-    double fd_step;            /* central-difference step for the tangent (m and rad) */
+    double fd_step;            /* finite-difference step for the tangent (m and rad) */
     KcCurve curve[KC_MAX_CURVES];  /* tables the bushings refer to (KcElement.curve) */
     int ncurve;
     int table;                 /* the table body (controlled DOFs take their equation from ctrl) */
@@ -60,16 +66,18 @@ void kc_sys_restore(KcSystem *s, const KcSysSnapshot *snap);
 int kc_sys_add_body(KcSystem *s, const char *name, int kind, const double p[3]);
 int kc_sys_add_element(KcSystem *s, const KcElement *e);
 
-/* Numbers the unknowns: body coordinates (free bodies all six; the table those of its coordinates
- * whose bit is set in table_free_mask: bit 0 bounce, 1 roll, 2 pitch), then each joint's multipliers.
- * Returns -1 when there are more than KC_MAX_DOF unknowns. */
+/* Unknowns the numbering below would give: body coordinates (free bodies all six; the table those
+ * of its coordinates whose bit is set in table_free_mask: bit 0 bounce, 1 roll, 2 pitch), then each
+ * joint's multipliers. */
+int kc_sys_count_dofs(const KcSystem *s, int table_body, int table_free_mask);
+/* Numbers the unknowns. Returns -1 and changes nothing when there would be more than KC_MAX_DOF. */
 int kc_sys_number_dofs(KcSystem *s, int table_body, int table_free_mask);
 /* Name of unknown i for messages ("upright_FL force z", "tie_rod_FL constraint 1"). */
 void kc_sys_dof_name(const KcSystem *s, int i, char *out, unsigned long len);
 
 /* Residual r = generalised forces on the unknowns (zero at equilibrium). */
 void kc_sys_residual(KcSystem *s, double *r);
-/* Tangent A = dr/dx (row-major ndof x ndof, leading dimension ld) by element-wise central
+/* Tangent A = dr/dx (row-major ndof x ndof, leading dimension ld) by element-wise forward
  * differences: each element is perturbed only in the coordinates of its own bodies. */
 void kc_sys_tangent(KcSystem *s, double *A, int ld);
 /* x <- x + scale * dx over all unknowns. */
