@@ -79,6 +79,20 @@ def undamped(tmp_path_factory) -> Path:
     return _vehicle(tmp_path_factory.mktemp("undamped"), _undamped()) / "vehicle.json"
 
 
+def test_lu_factorisation_against_known_answers(tmp_path):
+    """Hand-worked factors, known solutions (with row swaps, banded, arrow and dense up to the
+    largest size) and the singular cases reported by the index of the vanishing pivot."""
+    res = _run(_build(tmp_path, "test_lu.c"))
+    assert res.returncode == 0 and re.search(r"lu: \d+ checks, 0 failed", res.stdout), res.stdout
+
+
+def test_newton_on_a_four_bar_linkage_matches_the_closed_form(tmp_path):
+    """Rocker angle, coupler and pivot forces over a full crank revolution, with modified and full
+    Newton; the reported residual is the measured one; a linkage left free is named as singular."""
+    res = _run(_build(tmp_path, "test_newton_linkage.c"))
+    assert res.returncode == 0 and re.search(r"linkage: \d+ checks, 0 failed", res.stdout), res.stdout
+
+
 @pytest.fixture(scope="module")
 def residual_check(tmp_path_factory) -> Path:
     return _build(tmp_path_factory.mktemp("residual"), "test_solver_residual.c")
