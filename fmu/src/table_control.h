@@ -1,10 +1,12 @@
 /* table_control.h -- the rig table's control matrix: corner errors to table DOFs.
  *
  * Each corner's error is its vertical pad load or its wheel travel against a stored reference
- * (for travel, plus a commanded travel, so that a controlled DOF can move one wheel), scaled (force_scale, travel_scale) so that one set of gains serves both. The error of table DOF k
- * is e_k = sum over corners of M[c][k] * scaled error of c. A controlled DOF is driven to e_k = 0,
- * either by a PI update once per communication step (like the physical rig) or exactly, as an
- * extra equation in the equilibrium solve (ideal). */
+ * (for travel, plus a commanded travel, so that a controlled DOF can move one wheel), scaled
+ * (force_scale, travel_scale) so that one set of gains serves both. The error of table DOF k is
+ * e_k = sum over corners of M[c][k] * scaled error of c. A controlled DOF is driven to e_k = 0,
+ * either by a PI update every ctrl_period, like the physical rig whatever the data sampling (a
+ * longer communication step is taken in sub-steps of at most ctrl_period, model.c), or exactly, as
+ * an extra equation in the equilibrium solve (ideal). */
 #ifndef KC_TABLE_CONTROL_H
 #define KC_TABLE_CONTROL_H
 
