@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fmpy import read_model_description
 
 from tests.conftest import require_built
 from tests.fmu_harness import FMU_PATH
@@ -92,6 +93,12 @@ def test_the_win64_binary_runs_under_wine_as_the_linux_one_runs(fmu_dir: Path, t
     assert a.size == b.size > 1000
     n = b.size // (int(steps) + 1)
     a, b = a.reshape(-1, n), b.reshape(-1, n)
+    # solver.residual is the residual measured at each accepted state: at a tolerance of 1e-9 that is
+    # round-off, which the two maths libraries make differently; both stay at round-off level.
+    residual = next(v.valueReference for v in read_model_description(str(FMU_PATH)).modelVariables
+                    if v.name == "solver.residual")
+    assert np.all(a[:, residual] <= 1e-7) and np.all(b[:, residual] <= 1e-7)
+    a, b = np.delete(a, residual, axis=1), np.delete(b, residual, axis=1)
     scale = np.abs(a).max(axis=0)
     assert np.all(np.abs(a - b) <= 1e-8 * scale + 1e-12), np.abs(a - b).max(axis=0).max()
     assert np.count_nonzero(np.ptp(a, axis=0) > 0) > 50  # the run moved the vehicle: many variables changed

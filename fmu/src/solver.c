@@ -92,9 +92,10 @@ int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, const KcSysS
     kc_sys_residual(s, sv->r);
     int worst;
     double rn = max_abs(sv->r, n, &worst);
-    /* A residual cannot be driven below its round-off: that of a coordinate of 1 m known to one unit
-     * of round-off in the stiffest entry of the tangent. A tolerance set below it is met there. */
-    double tol = fmax(opt->tol, sv->round_off);
+    /* A residual cannot be driven below its round-off, at most that of a coordinate of 1 m known to
+     * one unit of round-off in the stiffest entry of the tangent (sv->round_off): a tolerance set
+     * below it is met where Newton stops making progress below that level. */
+    const double tol = opt->tol;
     int it = 0, fresh = 0, converged = rn <= tol;
     while (!converged) {
         if (it >= opt->max_iterations || !isfinite(rn)) {
@@ -108,7 +109,6 @@ int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, const KcSysS
         if (!sv->lu_valid) {
             kc_sys_tangent(s, sv->lu, n); /* packed n x n: rows n apart, not KC_MAX_DOF */
             sv->round_off = DBL_EPSILON * lu_max_abs(sv->lu, n, n) * 1.0 /* m */;
-            tol = fmax(opt->tol, sv->round_off);
             int sing = lu_factor(sv->lu, n, n, sv->piv);
             sv->factorisations++;
             if (sing >= 0) {
@@ -131,6 +131,7 @@ int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, const KcSysS
          * measured at its final iterate, which is also what solver.residual reports. */
         kc_sys_residual(s, sv->r);
         double rn_new = max_abs(sv->r, n, &worst);
+        int stalled = !(rn_new < opt->contraction * rn);
         if (fresh) {
             /* A full Newton step from a fresh tangent is taken even if |r| grows (a large rotation
              * leaves second-order joint residuals that the next step removes); only a non-finite
@@ -157,9 +158,10 @@ int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, const KcSysS
                 }
             }
             fresh = 0;
-        } else if (!(rn_new < opt->contraction * rn) && !(rn_new <= tol)) {
+            stalled = !(rn_new < opt->contraction * rn);
+        } else if (stalled && !(rn_new <= fmax(tol, sv->round_off))) {
             /* The stale tangent contracts too slowly: refresh it; undo the step if it made things worse.
-             * (A poor ratio between residuals below the tolerance is round-off, not a stale tangent.) */
+             * (A poor ratio between residuals at round-off level is round-off, not a stale tangent.) */
             sv->lu_valid = 0;
             if (!(rn_new < rn)) {
                 kc_sys_apply(s, sv->dx, -lam);
@@ -170,7 +172,7 @@ int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, const KcSysS
         }
         for (int i = 0; i < n; i++) sv->step_dx[i] += lam * sv->dx[i];
         rn = rn_new;
-        converged = rn <= tol;
+        converged = rn <= tol || (stalled && rn <= sv->round_off);
     }
     sv->iterations = it;
     sv->residual = rn;

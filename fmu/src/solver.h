@@ -29,12 +29,12 @@ typedef struct KcSolver {
     /* statistics */
     int iterations;                        /* last solve */
     double residual;                       /* last solve: max |r| measured at the accepted state */
-    double round_off;                      /* round-off level of the residual (N, N.m): from the tangent */
+    double round_off;                      /* bound on the residual's round-off (N, N.m), from the tangent */
     long total_iterations, factorisations, solves;
 } KcSolver;
 
 typedef struct KcSolverOptions {
-    double tol;                            /* max |r| accepted (N, N.m); the round-off floor if higher */
+    double tol;                            /* max |r| accepted (N, N.m); below round-off, where Newton stalls */
     int max_iterations;
     double contraction;                    /* refresh the tangent when |r| falls by less than this */
 } KcSolverOptions;
