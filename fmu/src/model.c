@@ -25,7 +25,6 @@ static KcSolverOptions solver_options(const KcModel *m)
     o.tol = m->v.real[VR_SOLVER_TOLERANCE];
     o.max_iterations = m->v.integer[VR_SOLVER_MAX_ITERATIONS];
     o.contraction = 0.2;
-    o.step_tol = 1e-10;
     return o;
 }
 
@@ -57,6 +56,34 @@ static void blend_inputs(KcModel *m, const double *target, int i, int n)
     for (int k = 0; k < KC_N_REAL; k++)
         if (kc_real_vars[k].causality == KC_CAUSALITY_INPUT)
             m->v.real[k] = i == n ? target[k] : m->prev_real[k] + f * (target[k] - m->prev_real[k]);
+}
+
+/* Whether the Real inputs change over this solver step (`step`, each input's change) as they changed over
+ * the previous one scaled by the step ratio q: the predictor extrapolates the motion of the previous steps,
+ * which foresees this one only then. After a jump of an input (a step in the schedule) the next step, held,
+ * would otherwise be predicted to jump again and start Newton twice the jump away from its answer. Per
+ * input: the change may differ from q times the last by at most half their sizes (a sampled sine passes,
+ * but for the samples at its turning points). */
+static int inputs_change_smoothly(const KcModel *m, const double *step, double q)
+{
+    for (int k = 0; k < KC_N_REAL; k++) {
+        if (kc_real_vars[k].causality != KC_CAUSALITY_INPUT) continue;
+        double now = step[k], last = q * m->last_input_step[k];
+        if (fabs(now - last) > 0.5 * (fabs(now) + fabs(last)) + 1e-300) return 0;
+    }
+    return 1;
+}
+
+/* Numbers the unknowns for the table modes in m->rig; refuses, naming the limit, a model that needs
+ * more than the storage holds (nothing is changed then). */
+static int number_unknowns(KcModel *m, const KcLog *log, const char *when)
+{
+    KcSystem *s = &m->veh.sys;
+    int mask = kc_rig_free_mask(&m->rig);
+    if (kc_sys_number_dofs(s, m->veh.chassis, mask) == 0) return KC_OK;
+    kc_log(log, KC_ERROR, "%s: the model needs %d unknowns, more than the limit KC_MAX_DOF = %d the FMU was built "
+           "with (fmu/src/system.h)", when, kc_sys_count_dofs(s, m->veh.chassis, mask), KC_MAX_DOF);
+    return KC_ERROR;
 }
 
 static void write_outputs(KcModel *m)
@@ -121,10 +148,9 @@ int kc_model_initialize(KcModel *m, double t_start, const char *resource_dir, co
     m->rig.ctrl_kind = m->v.integer[VR_CTRL_KIND];
     kc_rig_store_references(&m->rig, &m->veh, 0); /* provisional: pads and control references at design */
     (void)kc_rig_read_inputs(&m->rig, &m->veh, &m->v);
-    if (kc_sys_number_dofs(&m->veh.sys, m->veh.chassis, kc_rig_free_mask(&m->rig))) {
-        kc_log(log, KC_ERROR, "vehicle file '%s': model too large (more than %d unknowns)", path, KC_MAX_DOF);
-        return KC_ERROR;
-    }
+    char when[KC_STRING_CAPACITY + 96];
+    snprintf(when, sizeof when, "vehicle file '%s'", path);
+    if (number_unknowns(m, log, when) != KC_OK) return KC_ERROR;
     apply_inputs(m);
     KcSolverOptions opt = solver_options(m);
     opt.max_iterations = opt.max_iterations < 200 ? 200 : opt.max_iterations; /* settling from design */
@@ -144,9 +170,34 @@ int kc_model_initialize(KcModel *m, double t_start, const char *resource_dir, co
            m->veh.sys.ndof, m->veh.sys.nel, m->solver.iterations);
     m->time = t_start;
     m->last_step = 0.0;
+    memset(m->last_input_step, 0, sizeof m->last_input_step);
     m->initialized = 1;
     memcpy(m->prev_real, m->v.real, sizeof m->prev_real);
     return KC_OK;
+}
+
+/* What a step may have changed before it failed, to put back (model_api.h: a failed step leaves the
+ * model as it was). */
+typedef struct StepUndo {
+    KcSysSnapshot sys;         /* poses and multipliers */
+    KcRig rig;                 /* table modes, references, controller state */
+    KcSysHistory *history;     /* committed element history: saved only for a step split in sub-steps */
+    double last_step;
+    double last_input_step[KC_N_REAL];
+    const double *target;      /* a split step's end inputs (the sub-steps overwrite v.real), or null */
+} StepUndo;
+
+static void undo_step(KcModel *m, const StepUndo *u)
+{
+    if (u->target) memcpy(m->v.real, u->target, sizeof m->v.real);
+    kc_sys_restore(&m->veh.sys, &u->sys);
+    if (u->history) kc_sys_restore_history(&m->veh.sys, u->history);
+    m->last_step = u->last_step;
+    memcpy(m->last_input_step, u->last_input_step, sizeof m->last_input_step);
+    m->rig = u->rig;
+    /* The numbering the step started with, which fitted. */
+    (void)kc_sys_number_dofs(&m->veh.sys, m->veh.chassis, kc_rig_free_mask(&m->rig));
+    kc_solver_invalidate(&m->solver);
 }
 
 int kc_model_do_step(KcModel *m, double t_end, const KcLog *log)
@@ -155,9 +206,13 @@ int kc_model_do_step(KcModel *m, double t_end, const KcLog *log)
         kc_log(log, KC_ERROR, "doStep before initialisation");
         return KC_ERROR;
     }
-    KcSysSnapshot saved;
-    KcRig saved_rig = m->rig;
-    kc_sys_snapshot(&m->veh.sys, &saved);
+    StepUndo undo;
+    undo.rig = m->rig;
+    undo.history = NULL;
+    undo.last_step = m->last_step;
+    memcpy(undo.last_input_step, m->last_input_step, sizeof undo.last_input_step);
+    undo.target = NULL;
+    kc_sys_snapshot(&m->veh.sys, &undo.sys);
 
     /* Set-up: references come from the equilibrium at the start of the step in which
      * coord_system_set rises, so the same step may already switch the table modes. */
@@ -175,44 +230,63 @@ int kc_model_do_step(KcModel *m, double t_end, const KcLog *log)
         kc_log(log, KC_ERROR, "t = %.6g s: a communication step of %.6g s is more than %d table-controller periods "
                "(ctrl_period = %.6g s): take shorter steps or a longer ctrl_period", t_end, h, KC_MAX_SUBSTEPS,
                m->v.real[VR_CTRL_PERIOD]);
+        undo_step(m, &undo);
         return KC_ERROR;
     }
     /* Sub-steps commit history as they go: a failure in a later one must undo the earlier ones. */
-    KcSysHistory history_store; /* about 11 kB of stack; filled only for a split step */
-    KcSysHistory *history = n > 1 ? &history_store : NULL;
-    double saved_last_step = m->last_step;
-    if (history) kc_sys_save_history(&m->veh.sys, history);
+    KcSysHistory history_store; /* about 18 kB of stack; filled only for a split step */
     double target[KC_N_REAL]; /* a split step's end inputs, while the sub-steps blend towards them */
-    if (n > 1) memcpy(target, m->v.real, sizeof target);
+    if (n > 1) {
+        undo.history = &history_store;
+        kc_sys_save_history(&m->veh.sys, undo.history);
+        memcpy(target, m->v.real, sizeof target);
+        undo.target = target;
+    }
     KcSolverOptions opt = solver_options(m);
+    double start[KC_N_REAL]; /* the inputs at the start of the sub-step */
+    double input_step[KC_N_REAL];
+    memcpy(start, m->prev_real, sizeof start);
     for (int i = 1; i <= n; i++) {
         double hs = h / n;
         if (n > 1) blend_inputs(m, target, i, n);
+        for (int k = 0; k < KC_N_REAL; k++)
+            input_step[k] = kc_real_vars[k].causality == KC_CAUSALITY_INPUT ? m->v.real[k] - start[k] : 0.0;
         if (kc_rig_read_inputs(&m->rig, &m->veh, &m->v)) {
-            (void)kc_sys_number_dofs(&m->veh.sys, m->veh.chassis, kc_rig_free_mask(&m->rig)); /* fewer than at init */
+            char when[64];
+            snprintf(when, sizeof when, "t = %.6g s: table modes changed", m->time + i * hs);
+            if (number_unknowns(m, log, when) != KC_OK) {
+                undo_step(m, &undo);
+                return KC_ERROR;
+            }
             kc_solver_invalidate(&m->solver);
             event = 1;
         }
         kc_rig_pi_update(&m->rig, &m->veh, &m->v, hs);
         kc_sys_set_step(&m->veh.sys, hs);
         apply_inputs(m);
-        if (!event && m->last_step > 0.0) kc_solver_predict(&m->veh.sys, &m->solver, hs / m->last_step);
+        if (!event && m->last_step > 0.0) {
+            if (inputs_change_smoothly(m, input_step, hs / m->last_step))
+                kc_solver_predict(&m->veh.sys, &m->solver, hs / m->last_step);
+            else
+                kc_solver_forget_motion(&m->solver);
+        }
 
         char err[512];
-        int rc = kc_solve(&m->veh.sys, &m->solver, &opt, &saved, err, sizeof err);
+        int rc = kc_solve(&m->veh.sys, &m->solver, &opt, &undo.sys, err, sizeof err);
         if (rc != 0) {
-            if (n > 1) memcpy(m->v.real, target, sizeof target);
-            kc_sys_restore(&m->veh.sys, &saved);
-            if (history) kc_sys_restore_history(&m->veh.sys, history);
-            m->last_step = saved_last_step;
-            m->rig = saved_rig;
-            (void)kc_sys_number_dofs(&m->veh.sys, m->veh.chassis, kc_rig_free_mask(&m->rig));
-            kc_solver_invalidate(&m->solver);
-            kc_log(log, KC_ERROR, "t = %.6g s: %s", m->time + i * hs, err);
-            return KC_ERROR;
+            undo_step(m, &undo);
+            /* Recoverable (fmi2Discard): the model is back at the last good step and the importer may
+             * retry from there in smaller steps (FMI 2.0). Both failures depend on the step's size: no
+             * convergence, and a singular tangent, which a linkage meets here only at an iterate a
+             * too large step threw into a degenerate pose (a linkage singular as built fails to
+             * settle at initialisation, fatally). */
+            kc_log(log, KC_DISCARD, "t = %.6g s: %s", m->time + i * hs, err);
+            return KC_DISCARD;
         }
         kc_sys_commit(&m->veh.sys);
         m->last_step = hs;
+        memcpy(m->last_input_step, input_step, sizeof input_step);
+        memcpy(start, m->v.real, sizeof start);
         event = 0;
     }
     if (n > 1) memcpy(m->v.real, target, sizeof target);

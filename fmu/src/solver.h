@@ -21,21 +21,22 @@ typedef struct KcSolver {
     double step_dx[KC_MAX_DOF];            /* sum of the increments of the last solve (predictor) */
     double prev_dx[KC_MAX_DOF];
     double prev2_dx[KC_MAX_DOF];           /* the increment before that (second-order predictor) */
-    int have_prev;                         /* 0, 1 or 2 previous increments known */
+    double prev3_dx[KC_MAX_DOF];           /* and the one before (third-order predictor) */
+    int order;                             /* of the next prediction: 2 or 3 */
+    double corr[KC_MAX_DOF];               /* Newton correction of the last accepted state's residual */
+    int have_prev;                         /* previous increments known: 0 .. 3 */
     int predicted;                         /* step_dx already holds the predictor's move */
-    int contraction_ok;                    /* the current factors were seen to contract fast */
-    double rho;                            /* their last measured contraction (|r| after / before a step) */
     /* statistics */
     int iterations;                        /* last solve */
-    double residual;                       /* last solve: max |r| */
+    double residual;                       /* last solve: max |r| measured at the accepted state */
+    double round_off;                      /* bound on the residual's round-off (N, N.m), from the tangent */
     long total_iterations, factorisations, solves;
 } KcSolver;
 
 typedef struct KcSolverOptions {
-    double tol;                            /* max |r| accepted (N, N.m) */
+    double tol;                            /* max |r| accepted (N, N.m); below round-off, where Newton stalls */
     int max_iterations;
     double contraction;                    /* refresh the tangent when |r| falls by less than this */
-    double step_tol;                       /* accept a stale-tangent step smaller than this (m, rad) */
 } KcSolverOptions;
 
 /* Resets the factorisation and the predictor (after a change of the unknowns). */
@@ -50,5 +51,8 @@ int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, const KcSysS
 
 /* Applies the last solve's increment scaled by `scale` as a predictor for the next one. */
 void kc_solver_predict(KcSystem *s, KcSolver *sv, double scale);
+/* Forgets the increments the predictor extrapolates (the factors stay): the inputs stopped changing as
+ * they did, so the motion so far foresees nothing of the steps to come. */
+void kc_solver_forget_motion(KcSolver *sv);
 
 #endif

@@ -135,10 +135,10 @@ static void named_damages(const KcModel *model)
         {"corner bushing = 95 (past nel)", AT(veh.corner[0].bushing[0]), 0, 95, 0},
         {"steering drive = -1", AT(veh.steering.drive), 0, -1, 0},
         {"steering tie rod = 100000", AT(veh.steering.tie_rod[1]), 0, 100000, 0},
-        {"nel = 97", AT(veh.sys.nel), 0, 97, 0},
+        {"nel = KC_MAX_ELEMENTS + 1", AT(veh.sys.nel), 0, KC_MAX_ELEMENTS + 1, 0},
         {"nbody = 0", AT(veh.sys.nbody), 0, 0, 0},
-        {"nbody = 17", AT(veh.sys.nbody), 0, 17, 0},
-        {"ndof = 129", AT(veh.sys.ndof), 0, 129, 0},
+        {"nbody = KC_MAX_BODIES + 1", AT(veh.sys.nbody), 0, KC_MAX_BODIES + 1, 0},
+        {"ndof = KC_MAX_DOF + 1", AT(veh.sys.ndof), 0, KC_MAX_DOF + 1, 0},
         {"ndof = -3", AT(veh.sys.ndof), 0, -3, 0},
         {"ncurve = 25", AT(veh.sys.ncurve), 0, 25, 0},
         {"table = 16", AT(veh.sys.table), 0, 16, 0},
@@ -151,8 +151,8 @@ static void named_damages(const KcModel *model)
         {"dof_coord = 7", AT(veh.sys.dof_coord[0]), 0, 7, 0},
         {"ctrl tyre = -5", AT(veh.sys.ctrl.tyre[3]), 0, -5, 0},
         {"chassis = 100", AT(veh.chassis), 0, 100, 0},
-        {"solver n = 129", AT(solver.n), 0, 129, 0},
-        {"solver packed n = 200", AT(solver.packed.n), 0, 200, 0},
+        {"solver n = KC_MAX_DOF + 1", AT(solver.n), 0, KC_MAX_DOF + 1, 0},
+        {"solver packed n = KC_MAX_DOF + 1", AT(solver.packed.n), 0, KC_MAX_DOF + 1, 0},
         {"solver pivot = 999", AT(solver.piv[0]), 0, 999, 0},
         {"solver packed lptr = -5", AT(solver.packed.lptr[1]), 0, -5, 0},
         {"solver solves < 0", AT(solver.solves) + (sizeof(long) - sizeof(int)), 0, -1, 0}, /* the high word */
@@ -221,7 +221,7 @@ static uint64_t next(void)
 
 static void random_damages(int cases)
 {
-    static const int hostile[] = {-1, -2, 0, 1, 2, 3, 5, 6, 7, 15, 16, 17, 95, 96, 97, 127, 128, 129, 4096,
+    static const int hostile[] = {-1, -2, 0, 1, 2, 3, 5, 6, 7, 15, 16, 17, 31, 32, 33, 95, 96, 97, 127, 128, 129, 159, 160, 161, 255, 256, 257, 4096,
                                   100000, INT_MAX, INT_MIN};
     size_t nh = sizeof hostile / sizeof hostile[0];
     size_t model = size - header;
@@ -230,7 +230,7 @@ static void random_damages(int cases)
     for (size_t off = 0; off + 4 <= model; off += 4) { /* where the state holds small integers */
         int v;
         memcpy(&v, pristine + header + off, sizeof v);
-        if (v >= -1 && v <= 200) small[nsmall++] = off;
+        if (v >= -1 && v <= 300) small[nsmall++] = off;
     }
     unsigned char *blob = malloc(size + 64);
     int refused = 0, ran = 0;
