@@ -252,3 +252,21 @@ def test_a_signal_during_a_long_run_stops_it_cleanly(tmp_path, signum, code, wor
     assert len(read_csv(out / "test_4.1.csv").time) == 6021  # the finished file is whole
     assert stdout.decode().count(" samples -> ") == len(written)
     assert list(Path(env["TMPDIR"]).iterdir()) == []
+
+
+@pytest.mark.parametrize("command", [["list"], ["run", "--tests", "4.1"]])
+def test_a_workbook_with_corrupt_sheet_xml_is_one_line_and_exit_1(tmp_path, capsys, command):
+    """The real CLI on a damaged .xlsx (its Tests sheet cut in half): one line naming the file, no
+    traceback, exit 1, and no result written."""
+    from tests.test_engine_workbook_reader import _rewrite_sheet
+
+    bad = tmp_path / "bad.xlsx"
+    _rewrite_sheet(WORKBOOK, bad, lambda xml: xml[: len(xml) // 2])
+    out = tmp_path / "out"
+    argv = [command[0], str(bad), *command[1:]]
+    if command[0] == "run":
+        argv += ["--out", str(out), "--fmu", str(require_built(EMPTY_FMU, BUILD))]
+    assert main(argv) == 1
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"kcrig {command[0]}: error: ") and str(bad) in lines[0], lines
+    assert not out.exists() or list(out.iterdir()) == []

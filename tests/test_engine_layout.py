@@ -40,6 +40,14 @@ RANKS: dict[str, int] = {
 }
 
 
+# The one exception, by design: the result's save_*/read_* methods (the operator scripts' API,
+# ``result.save_xml(path)``) call the formats, inside the methods; the formats never import the class
+# at module level (their readers take it as an argument or import it when called).
+RESULT_FILE_METHODS = {("results.result", target) for target in (
+    "results.files", "results.formats.common", "results.formats.csv", "results.formats.mat",
+    "results.formats.mdf", "results.formats.xml")}
+
+
 def _rank(module: str) -> int:
     parts = module.split(".")
     for n in range(len(parts), 0, -1):
@@ -104,7 +112,7 @@ def test_no_module_imports_a_later_stage(module, path):
     upward = [
         f"line {line}: kcengine.{target} (stage {_rank(target)})"
         for line, target in _imports(module, path)
-        if _rank(target) > own
+        if _rank(target) > own and (module, target) not in RESULT_FILE_METHODS
     ]
     assert upward == [], f"kcengine.{module} (stage {own}) imports a later stage: {upward}"
 
@@ -121,3 +129,11 @@ def test_the_checker_sees_an_upward_import(tmp_path):
     found = [name for _, name in _imports("plan.mod", src)]
     assert found == ["analysis.metrics", "run.rig", "cli"]
     assert all(_rank(n) > _rank("plan.mod") for n in found)
+
+
+def test_the_result_calls_its_formats_only_inside_its_methods():
+    """The exception above stays an exception: no module-level import of a format in the result."""
+    tree = ast.parse((PACKAGE / "results" / "result.py").read_text(encoding="utf-8"))
+    top = [node for node in tree.body if isinstance(node, (ast.Import, ast.ImportFrom))]
+    assert all("files" not in (n.module or "") and "formats" not in (n.module or "") for n in top
+               if isinstance(n, ast.ImportFrom))

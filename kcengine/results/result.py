@@ -1,14 +1,18 @@
 """The result of a rig run: channels by number or name, in engineering units, with set-up offsets,
 the run's metadata, the inputs it recorded, and (in memory) the schedule it ran.
 
-The result is data only: its files are written and read by :mod:`kcengine.results.files` (one module
-per format in :mod:`kcengine.results.formats`), its metrics computed by :mod:`kcengine.analysis`.
+The result holds data only: its files are written and read by :mod:`kcengine.results.formats` (one
+module per format; :mod:`kcengine.results.files` chooses by suffix), which its ``save_*``/``read_*``
+methods call for the operator scripts (``result.save_xml(path)``); its metrics are computed by
+:mod:`kcengine.analysis`.
 """
 
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
@@ -218,6 +222,79 @@ class KCResult:
         frame = self._table.to_dataframe()
         frame["setup_offset"] = [self._setup_offsets.get(ch.name, math.nan) for ch in self._channels]
         return frame
+
+    # ------------------------------------------------------------------ files: the operator scripts' calls
+    # ``result.save_xml("resultfile.xml")`` as on the physical rig. Each method hands the result to the
+    # writer of its format (imported here, when called: the formats take a result and never import this
+    # class); kcengine.results.files.save/load are the same by suffix.
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write the result in the format its suffix names (``.xml``, ``.csv``, ``.mat``, ``.mf4``);
+        returns the path. Atomic: an interrupted write leaves no partial file."""
+        from .files import save
+
+        return save(self, path)
+
+    def save_xml(self, path: str | os.PathLike[str]) -> Path:
+        """Write the result as kcrig XML (docs/result-files.md), whatever the suffix; returns the path."""
+        from .formats.xml import write_xml
+
+        return write_xml(self, path)
+
+    def save_csv(self, path: str | os.PathLike[str]) -> Path:
+        """Write the result as CSV with a names row and a units row, whatever the suffix."""
+        from .formats.common import atomic_path
+        from .formats.csv import write_csv
+
+        with atomic_path(path) as tmp:
+            write_csv(self, tmp)
+        return Path(path)
+
+    def save_mat(self, path: str | os.PathLike[str]) -> Path:
+        """Write the result as a MATLAB v5 .mat file (one variable per channel, by its rig name)."""
+        from .formats.mat import write_mat
+
+        return write_mat(self, path)
+
+    def save_mdf(self, path: str | os.PathLike[str]) -> Path:
+        """Write the result as ASAM MDF 4.10 (time as master channel)."""
+        from .formats.mdf import write_mdf
+
+        return write_mdf(self, path)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> KCResult:
+        """Read a result file of any format kcrig writes (by its suffix)."""
+        from .files import load
+
+        return load(path)
+
+    @classmethod
+    def read_xml(cls, path: str | os.PathLike[str]) -> KCResult:
+        """Read a kcrig XML result file."""
+        from .formats.xml import read_xml
+
+        return read_xml(path, cls)
+
+    @classmethod
+    def read_csv(cls, path: str | os.PathLike[str]) -> KCResult:
+        """Read a kcrig CSV result file."""
+        from .formats.csv import read_csv
+
+        return read_csv(path)
+
+    @classmethod
+    def read_mat(cls, path: str | os.PathLike[str]) -> KCResult:
+        """Read a kcrig .mat result file."""
+        from .formats.mat import read_mat
+
+        return read_mat(path, cls)
+
+    @classmethod
+    def read_mdf(cls, path: str | os.PathLike[str]) -> KCResult:
+        """Read a kcrig MDF4 result file."""
+        from .formats.mdf import read_mdf
+
+        return read_mdf(path, cls)
 
     def to_dataframe(self) -> pd.DataFrame:
         """All channels as a DataFrame: columns ``"<name> [<unit>]"``, index ``time [s]``."""
