@@ -338,7 +338,10 @@ def _os_error(exc: OSError) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point; returns the exit status (1 on an error, 130 on Ctrl-C, 143 on SIGTERM)."""
+    """Entry point; returns the exit status (1 on an error, 130 on Ctrl-C, 143 on SIGTERM).
+
+    After a SIGTERM, SIGTERM stays ignored when this returns (the caller is about to exit with 143; a
+    service manager's repeated SIGTERM must not turn that into death by signal)."""
     args = build_parser().parse_args(argv)
     handler = _setup_logging()
     in_main_thread = threading.current_thread() is threading.main_thread()  # where signals are handled
@@ -359,6 +362,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
     except Terminated:
         print(f"kcrig {args.command}: terminated (SIGTERM); unfinished results not written", file=sys.stderr)
+        previous = signal.SIG_IGN  # the process is on its way out: a repeated SIGTERM must not kill it by signal
         return 143
     finally:
         if in_main_thread:
