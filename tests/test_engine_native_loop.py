@@ -13,8 +13,10 @@ with -fsanitize=address,undefined (``KCRIG_TEST_NATIVE_LIBRARY`` names it there)
 from __future__ import annotations
 
 import ctypes
+import math
 import os
 import shutil
+import struct
 import subprocess
 import sys
 from ctypes import CFUNCTYPE, POINTER, c_double, c_int, c_size_t, c_uint, c_void_p
@@ -479,3 +481,63 @@ def test_native_loop_under_sanitizers(tmp_path):
     assert not markers, f"sanitizer report ({', '.join(markers)}):\n{output[-6000:]}"
     assert proc.returncode == 0, output[-6000:]
     assert " passed" in output and " failed" not in output
+
+
+# ---------------------------------------------------------------------- numtext.c: the CSV number text
+def _significant_digits(text: str) -> int:
+    mantissa = text.lstrip("-").split("e")[0].replace(".", "").lstrip("0")
+    return len(mantissa.rstrip("0")) or 1
+
+
+def test_number_text_reads_back_bit_for_bit(lib):
+    """numtext.c: every double's text reads back to the same bits through Python's float (an
+    independent, correctly rounding reader), with at most 17 significant digits, and with the digits
+    of the shortest text (Python's repr) when that has at most 16."""
+    rng = np.random.default_rng(9)
+    powers = np.concatenate([2.0 ** np.arange(-150.0, 150.0), 10.0 ** np.arange(-45.0, 46.0)])
+    values = np.concatenate([
+        rng.integers(0, 2**64, 20000, dtype=np.uint64).view(np.float64),  # any bit pattern
+        rng.standard_normal(20000) * 10.0 ** rng.integers(-45, 46, 20000),  # inside and outside the fast path
+        [round(v, d) for v, d in zip(rng.standard_normal(5000) * 1e3, rng.integers(0, 12, 5000))],  # short
+        powers, np.nextafter(powers, 0.0), np.nextafter(powers, np.inf),  # where the gaps change
+        [0.0, -0.0, np.nan, -np.nan, np.inf, -np.inf, 5e-324, -5e-324, 2.2250738585072014e-308,
+         2.225073858507201e-308, 1.7976931348623157e308, 0.1, 0.3, 1 / 3, 1e16, 1e17, 9.999999999999999e16,
+         99999999999999990.0, 1e-5, 1e-4, 123456789012345680.0, 1e23, 8.41e21, 5e-310],
+    ])
+    text = b"".join(bytes(chunk) for chunk in native.format_rows(lib, values, np.empty((values.size, 0))))
+    lines = text.decode("ascii").split("\n")
+    assert lines[-1] == "" and len(lines) == values.size + 1
+    bad = []
+    for value, line in zip(values.tolist(), lines):
+        back = float(line)
+        same = math.isnan(back) if math.isnan(value) else struct.pack("<d", back) == struct.pack("<d", value)
+        if not same:
+            bad.append((value, line))
+            continue
+        if math.isfinite(value) and value != 0.0:
+            digits, shortest = _significant_digits(line), _significant_digits(repr(value))
+            assert digits <= 17, (value, line)
+            # the fast path (1e-30 .. 2^52: no value there lies halfway between short decimals) finds
+            # the shortest text whenever it has at most 16 digits; at a power of two it looks only
+            # within the smaller gap below (repr also uses the larger one above)
+            if shortest <= 16 and 1e-30 < abs(value) < 2.0**52 and math.frexp(value)[0] not in (0.5, -0.5):
+                assert digits == shortest, (value, line)
+    assert not bad, f"{len(bad)} values do not read back, e.g. {bad[:5]}"
+    assert lines[values.size - 24 : values.size - 18] == ["0", "-0", "nan", "nan", "inf", "-inf"]
+
+
+def test_number_text_rows_and_capacity(lib):
+    """Rows are the first column, then the table's, comma-separated, one line each; a buffer smaller
+    than the documented bound is refused before anything is written."""
+    table = np.array([[1.5, -2.0], [0.25, 1e-300]])
+    text = b"".join(bytes(c) for c in native.format_rows(lib, np.array([0.0, 0.01]), table)).decode()
+    assert text == "0,1.5,-2\n0.01,0.25,1e-300\n"
+    assert b"".join(bytes(c) for c in native.format_rows(lib, np.empty(0), np.empty((0, 3)))) == b""
+    buffer = ctypes.create_string_buffer(64)
+    values = (c_double * 3)(1.0, 2.0, 3.0)
+    size = int(lib.kc_numtext_max())
+    assert lib.kc_format_rows(values, values, 1, 2, buffer, 3 * size - 1) == ctypes.c_size_t(-1).value
+    assert buffer.raw == b"\0" * 64
+    assert lib.kc_format_rows(values, values, 1, 0, buffer, size) == 2 and buffer.raw[:2] == b"1\n"
+    with pytest.raises(ValueError, match="n values and n x m"):
+        list(native.format_rows(lib, np.zeros(3), np.zeros((2, 2))))

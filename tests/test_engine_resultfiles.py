@@ -495,3 +495,59 @@ def test_readers_build_the_result_class_they_are_given(synthetic, tmp_path):
         path = save(synthetic, tmp_path / f"r.{fmt}")
         assert type(load(path, MyResult)) is MyResult
     assert Path(tmp_path / "r.xml").is_file()
+
+
+# ---------------------------------------------------------------------- every format, a real run with special values
+@pytest.fixture(scope="module")
+def real_special(real) -> KCResult:
+    """The real run with NaN, infinities, -0.0 and subnormals written into some channels, and a
+    channel that is -0.0 throughout; the run's own constant channels (switches, locked set-up
+    values) stay as they are."""
+    data = np.array(real.data)
+    specials = [math.nan, math.inf, -math.inf, -0.0, 5e-324, -2.2250738585072014e-308 / 3, 1e-310]
+    for j, value in enumerate(specials):
+        data[j * 7 : j * 7 + 3, 3 + j] = value
+    data[:, 20] = -0.0
+    return KCResult(real.time, data, real.channels, setup_offsets=real.setup_offsets, phases=real.phases,
+                    vehicle_name=real.vehicle_name, metadata=real.metadata, log=real.log, inputs=real.inputs)
+
+
+@pytest.mark.parametrize("fmt", ["csv", *FORMATS])
+def test_every_format_round_trips_a_real_run_with_special_values(fmt, real_special, tmp_path):
+    """Bit for bit, constant channels included (none is dropped or changed on the way)."""
+    constant = np.all(real_special.data == real_special.data[:1], axis=0)
+    assert constant.sum() >= 10  # a real run has many constant channels: switches, set-up values
+    back = resultfiles.load(resultfiles.save(real_special, tmp_path / f"special.{fmt}"))
+    if fmt != "csv":  # CSV carries no log and no recorded inputs; the rest is checked below
+        assert_same(back, real_special)
+    assert back.channels == real_special.channels
+    np.testing.assert_array_equal(_bits(back.data), _bits(real_special.data))
+    np.testing.assert_array_equal(_bits(back.time), _bits(real_special.time))
+
+
+def _csv_samples(path: Path) -> tuple[list[str], list[str], list[list[str]]]:
+    """The names row, the units row and the data rows of a CSV result, by the csv module alone."""
+    import csv
+
+    with path.open(newline="", encoding="utf-8") as f:
+        rows = [row for row in csv.reader(f) if row and not row[0].startswith("#")]
+    return rows[0], rows[1], rows[2:]
+
+
+@pytest.mark.parametrize("native_writer", [True, False], ids=["C writer", "Python writer"])
+def test_csv_text_reads_back_exactly_with_pythons_float(native_writer, real_special, tmp_path, monkeypatch):
+    """Every sample's text in the CSV gives the same double through float() (independent of the
+    package's reader), with the names and units rows; the same with the Python fallback writer
+    (when the C library cannot be built)."""
+    from kcengine import native
+
+    if not native_writer:
+        monkeypatch.setattr(native, "load", lambda: None)
+    path = resultfiles.save(real_special, tmp_path / "special.csv")
+    names, units, rows = _csv_samples(path)
+    assert names == ["time", *(ch.name for ch in real_special.channels)]
+    assert units == ["s", *(ch.unit for ch in real_special.channels)]
+    table = np.column_stack([real_special.time, real_special.data])
+    assert len(rows) == table.shape[0] and all(len(row) == table.shape[1] for row in rows)
+    back = np.array([[float(text) for text in row] for row in rows])
+    np.testing.assert_array_equal(_bits(back), _bits(table))

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Build kcengine's C step loop: kcengine/native/steploop.c -> kcengine/native/libkcsteploop.so.
+"""Build kcengine's C step loop: kcengine/native/steploop.c and numtext.c -> kcengine/native/libkcsteploop.so.
 
 Usage::
 
@@ -25,7 +25,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from kcengine.native import LIBRARY, SOURCE, NativeBuildError, build, load_library  # noqa: E402
+from kcengine.native import LIBRARY, SOURCES, NativeBuildError, build, load_library  # noqa: E402
 
 SANITIZE_FLAGS = ("-g", "-fno-omit-frame-pointer", "-fsanitize=address,undefined", "-fno-sanitize-recover=all")
 
@@ -39,7 +39,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.sanitize and args.output is None:
         ap.error("--sanitize needs -o OUTPUT")
     output = args.output or LIBRARY
-    if not args.force and output.is_file() and output.stat().st_mtime >= SOURCE.stat().st_mtime:
+    if not args.force and output.is_file() and output.stat().st_mtime >= max(p.stat().st_mtime for p in SOURCES):
         print(f"{output} is up to date")
         return 0
     try:

@@ -18,8 +18,10 @@ comment='#', header=[0, 1])`` reads the names and units rows and the data; the `
 from __future__ import annotations
 
 import csv
+import io
 import json
 import os
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -34,28 +36,47 @@ CSV_FORMAT = "1"
 
 
 def write_csv(result: KCResult, path: str | os.PathLike[str]) -> Path:
-    """Write the result as CSV (format in the module docstring); returns the path."""
+    """Write the result as CSV (format in the module docstring); returns the path.
+
+    Every sample is written so that ``float(text) == value`` bit for bit (NaN as ``nan``, -0.0 as
+    ``-0``): by the C writer of :mod:`kcengine.native` (the fewest of 15-17 digits that provably
+    round-trip), else by Python's shortest ``repr``.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    with path.open("w", newline="", encoding="utf-8") as f:
-        writer = csv.writer(f, lineterminator="\n")
-        writer.writerow(["#kcrig result", CSV_FORMAT])
-        writer.writerow(["#vehicle", result.vehicle_name])
-        for key, value in result.metadata.items():
-            if key == "vehicle":
-                continue
-            writer.writerow([f"#{key}", json.dumps(value, default=str)])  # strings too: "4.1" stays text
-        for name, (t0, t1) in result.phases.items():
-            writer.writerow(["#phase", name, repr(t0), repr(t1)])
-        writer.writerow(["#channel", *(ch.number for ch in result.channels)])
-        writer.writerow(
-            ["#setup_offset", *(_fmt_num(result.setup_offsets.get(ch.name)) for ch in result.channels)]
-        )
-        writer.writerow(["time", *(ch.name for ch in result.channels)])
-        writer.writerow(["s", *(ch.unit for ch in result.channels)])
-        table = np.column_stack([result.time, result.data]) if result.data.size else result.time[:, None]
-        np.savetxt(f, table, delimiter=",", fmt="%.17g")  # 17 digits: every double reads back exactly
+    head = io.StringIO()
+    writer = csv.writer(head, lineterminator="\n")
+    writer.writerow(["#kcrig result", CSV_FORMAT])
+    writer.writerow(["#vehicle", result.vehicle_name])
+    for key, value in result.metadata.items():
+        if key == "vehicle":
+            continue
+        writer.writerow([f"#{key}", json.dumps(value, default=str)])  # strings too: "4.1" stays text
+    for name, (t0, t1) in result.phases.items():
+        writer.writerow(["#phase", name, repr(t0), repr(t1)])
+    writer.writerow(["#channel", *(ch.number for ch in result.channels)])
+    writer.writerow(["#setup_offset", *(_fmt_num(result.setup_offsets.get(ch.name)) for ch in result.channels)])
+    writer.writerow(["time", *(ch.name for ch in result.channels)])
+    writer.writerow(["s", *(ch.unit for ch in result.channels)])
+    with path.open("wb") as f:
+        f.write(head.getvalue().encode("utf-8"))
+        for chunk in _data_rows(result.time, result.data):
+            f.write(chunk)
     return path
+
+
+def _data_rows(time: np.ndarray, data: np.ndarray) -> Iterator[bytes | memoryview]:
+    """The data lines, exact (see :func:`write_csv`), in chunks of bytes."""
+    from ... import native
+
+    lib = native.load()
+    if lib is not None:
+        yield from native.format_rows(lib, time, data)
+        return
+    table = np.column_stack([time, data]) if data.size else time[:, None]
+    for start in range(0, table.shape[0], 1024):
+        yield "".join(",".join(map(repr, row)) + "\n" for row in table[start : start + 1024].tolist()).encode()
+
 
 def read_csv(path: str | os.PathLike[str]) -> KCResult:
     """Read a file written by :func:`write_csv`."""
