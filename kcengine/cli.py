@@ -12,7 +12,8 @@ parameter), to tell kinematics from compliance.
 ``kcrig compliance [--axle F|R] [--at "wheel centre"|"contact patch"] [--out FILE]`` prints an axle's
 compliance matrix at set-up (:mod:`kcengine.analysis.compliance`) and its in-phase / anti-phase combinations.
 
-``kcrig run WORKBOOK --tests ...`` shows a progress line on stderr while it runs (the test, ``[k/n]``,
+``kcrig run WORKBOOK [--tests ...]`` runs the tests named (default: all, in row order; the
+workbook is read once) and shows a progress line on stderr while it runs (the test, ``[k/n]``,
 and the simulated time within it), when stderr is a terminal; ``--quiet`` turns it off, ``--progress``
 forces it on (e.g. into a log file). stdout gets one line per finished test either way.
 
@@ -37,19 +38,38 @@ import threading
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
-import pandas as pd
-
-from .analysis.metrics import bounce_metrics, roll_metrics
-from .channels import CHANNELS
 from .errors import KcrigError
-from .plan.standard import bounce_schedule, roll_schedule, setup_schedule
 from .progress import ProgressLine, wants_progress
-from .results import files as resultfiles
-from .results.formats.common import atomic_path
-from .run.rig import VirtualKCTestRig
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = ["Terminated", "main", "run_demo", "summary_table", "writable_file", "writable_folder"]
+
+# ``kcrig --help`` must start in a fraction of a second: pandas, FMPy, numpy, the result formats and
+# the analysis are imported by the commands that use them. The rig and the result files are module
+# attributes on first use (PEP 562), so that a test can replace them (``monkeypatch.setattr(cli,
+# "VirtualKCTestRig", ...)``); the commands look them up through :func:`_lazy`.
+_LAZY_ATTRIBUTES = {"VirtualKCTestRig": (".run.rig", "VirtualKCTestRig"), "resultfiles": (".results.files", None)}
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _LAZY_ATTRIBUTES:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    from importlib import import_module
+
+    module, attribute = _LAZY_ATTRIBUTES[name]
+    value = import_module(module, __package__)
+    value = value if attribute is None else getattr(value, attribute)
+    globals()[name] = value
+    return value
+
+
+def _lazy(name: str) -> Any:
+    """A lazy module attribute (or what replaced it)."""
+    return globals()[name] if name in globals() else __getattr__(name)
 
 
 def summary_table(metrics: pd.DataFrame) -> pd.DataFrame:
@@ -70,9 +90,17 @@ def run_demo(
     kinematic: bool = False,
 ) -> pd.DataFrame:
     """Run set-up, bounce and roll; write CSVs into ``out``; return the metrics DataFrame.
-    ``kinematic``: every bushing, the top mount and the tie rods ideal joints."""
+    ``kinematic``: every bushing, the top mount and the tie rods ideal joints. Each line tells the
+    simulation and the writing of its file apart."""
+    import pandas as pd
+
+    from .analysis.metrics import bounce_metrics, roll_metrics
+    from .plan.standard import bounce_schedule, roll_schedule, setup_schedule
+
     writable_folder(out)
-    with VirtualKCTestRig(fmu_path, vehicle=vehicle, parameters={"kinematic": True} if kinematic else None) as rig:
+    resultfiles = _lazy("resultfiles")
+    parameters = {"kinematic": True} if kinematic else None
+    with _lazy("VirtualKCTestRig")(fmu_path, vehicle=vehicle, parameters=parameters) as rig:
         echo(f"FMU {rig.fmu_path} (GUID {rig.guid}), vehicle: {rig.vehicle_name or '(unnamed)'}"
              + (" (kinematic: ideal joints)" if kinematic else ""))
         results = {}
@@ -83,8 +111,11 @@ def run_demo(
         ):
             started = time.perf_counter()
             results[name] = rig.run(schedule)
+            simulated = time.perf_counter()
             path = resultfiles.save(results[name], out / f"{name}.csv")
-            echo(f"  {name}: {schedule.n_samples} samples in {time.perf_counter() - started:.2f} s -> {path}")
+            written = time.perf_counter()
+            echo(f"  {name}: {schedule.n_samples} samples: simulated in {simulated - started:.2f} s, "
+                 f"written in {written - simulated:.2f} s -> {path}")
     metrics = pd.concat([bounce_metrics(results["bounce"]), roll_metrics(results["roll"])], ignore_index=True)
     _write_table(metrics, out / "metrics.csv")
     echo(f"  metrics -> {out / 'metrics.csv'}")
@@ -118,6 +149,8 @@ def writable_file(path: Path, option: str = "--out") -> Path:
 
 def _write_table(frame: pd.DataFrame, path: Path) -> None:
     """A table as CSV, written whole or not at all (an interrupt leaves no partial file)."""
+    from .results.formats.common import atomic_path
+
     with atomic_path(path) as tmp:
         frame.to_csv(tmp, index=False)
 
@@ -154,13 +187,14 @@ def _run_progress(args: argparse.Namespace) -> ProgressLine:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from .spec import CreateKCTest
+    from .spec import create_tests
 
-    tests = [CreateKCTest(no, workbook=args.workbook) for no in args.tests]  # all validated before any run
+    tests = create_tests(args.tests, workbook=args.workbook)  # the workbook read once; all validated first
     out = writable_folder(Path(args.out))
     line = _run_progress(args)
+    resultfiles = _lazy("resultfiles")
     try:
-        with VirtualKCTestRig(args.fmu, vehicle=args.vehicle) as rig:
+        with _lazy("VirtualKCTestRig")(args.fmu, vehicle=args.vehicle) as rig:
             for k, test in enumerate(tests, 1):
                 label = f"[{k}/{len(tests)}] {test.test_no} {test.name}"
                 line.start(label)
@@ -175,8 +209,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_metrics(args: argparse.Namespace) -> int:
+    import pandas as pd
+
     from .analysis.metrics import suite_metrics
 
+    resultfiles = _lazy("resultfiles")
     if args.out is not None:
         writable_file(args.out)
     results = {}
@@ -205,11 +242,13 @@ def _cmd_metrics(args: argparse.Namespace) -> int:
 
 
 def _cmd_compliance(args: argparse.Namespace) -> int:
+    import pandas as pd
+
     from .analysis.compliance import compliance_matrix
 
     if args.out is not None:
         writable_file(args.out)
-    with VirtualKCTestRig(args.fmu, vehicle=args.vehicle) as rig:
+    with _lazy("VirtualKCTestRig")(args.fmu, vehicle=args.vehicle) as rig:
         cm = compliance_matrix(rig, args.axle, at=args.at)
     units = sorted(set(cm.units.to_numpy().ravel()))
     with pd.option_context("display.max_rows", None, "display.width", 250):
@@ -228,6 +267,10 @@ def _cmd_compliance(args: argparse.Namespace) -> int:
 
 
 def _cmd_channels(args: argparse.Namespace) -> int:
+    import pandas as pd
+
+    from .channels import CHANNELS
+
     frame = CHANNELS.to_dataframe()
     if args.csv:
         frame.to_csv(sys.stdout)
@@ -266,7 +309,8 @@ def build_parser() -> argparse.ArgumentParser:
     lst.set_defaults(func=_cmd_list)
     run = sub.add_parser("run", help="run tests of a test-spec workbook and write their results")
     run.add_argument("workbook", type=Path, help="test-spec workbook (.xlsx)")
-    run.add_argument("--tests", nargs="+", required=True, help="test numbers, e.g. 1.1 4.1 5.1")
+    run.add_argument("--tests", nargs="+", default=None,
+                     help="test numbers, e.g. 1.1 4.1 5.1 (default: every test of the workbook, in row order)")
     run.add_argument("--out", default="out", help="folder for the result files (default: out)")
     run.add_argument("--format", default="csv", choices=["csv", "xml", "mat", "mf4"], help="result file format")
     run.add_argument("--fmu", type=Path, default=None, help="FMU file (default: fmu/build/VirtualKCRig.fmu)")
@@ -343,6 +387,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     handler = _setup_logging()
     in_main_thread = threading.current_thread() is threading.main_thread()  # where signals are handled
     previous = signal.signal(signal.SIGTERM, _raise_terminated) if in_main_thread else None
+    terminated = False
     try:
         return int(args.func(args))
     except KcrigError as exc:
@@ -359,8 +404,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
     except Terminated:
         print(f"kcrig {args.command}: terminated (SIGTERM); unfinished results not written", file=sys.stderr)
+        terminated = True
         return 143
     finally:
-        if in_main_thread:
+        # After a SIGTERM it stays ignored: a second one while the interpreter shuts down would
+        # otherwise kill the process (status -15 instead of 143) after the message was printed.
+        if in_main_thread and not terminated:
             signal.signal(signal.SIGTERM, signal.SIG_DFL if previous is None else previous)
         logging.getLogger("kcengine").removeHandler(handler)

@@ -1,6 +1,7 @@
 """The kcrig command line (plumbing with the empty FMU; the real demo is in test_engine_real_fmu.py)."""
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -59,6 +60,55 @@ def test_demo_plumbing_with_the_empty_fmu(tmp_path, capsys, empty_fmu):
     assert metrics["value"].isna().all()  # the empty model moves nothing: no gradient, NaN not a crash
     printed = capsys.readouterr().out
     assert "bump steer [deg/m]" in printed and "roll stiffness [N.m/deg]" in printed
+    # each line tells simulating and writing apart
+    for name in ("setup", "bounce", "roll"):
+        line = next(x for x in printed.splitlines() if x.strip().startswith(f"{name}:"))
+        assert re.fullmatch(rf"  {name}: \d+ samples: simulated in \d+\.\d\d s, written in \d+\.\d\d s -> "
+                            + re.escape(str(out / f"{name}.csv")), line), line
+
+
+def test_help_imports_no_heavy_package():
+    """``kcrig --help`` (and ``import kcengine``) start without numpy, pandas, scipy, asammdf,
+    matplotlib, FMPy or openpyxl: each command imports what it uses. ``from kcengine import X`` still
+    gives every public name."""
+    code = (
+        "import sys, contextlib, io\n"
+        "from kcengine.cli import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()), contextlib.suppress(SystemExit):\n"
+        "    main(['--help'])\n"
+        "heavy = {'numpy', 'pandas', 'scipy', 'asammdf', 'matplotlib', 'fmpy', 'openpyxl'}\n"
+        "print(sorted(heavy & {m.split('.')[0] for m in sys.modules}))\n"
+        "import kcengine\n"
+        "print(all(getattr(kcengine, n) is not None for n in kcengine.__all__))\n"
+    )
+    run = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, check=False,
+                         env={**os.environ, "PYTHONPATH": str(REPO)})
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.split() == ["[]", "True"]
+
+
+def test_run_reads_the_workbook_once_and_runs_every_test_by_default(tmp_path, capsys, monkeypatch, empty_fmu):
+    """``kcrig run WORKBOOK`` without --tests runs every test in row order, the workbook read once."""
+    from kcengine.spec import list_tests, workbook
+
+    expected = list(list_tests(WORKBOOK))
+    reads = []
+    real_sheet = workbook._Sheet
+
+    def counting_sheet(book):
+        reads.append(book)
+        return real_sheet(book)
+
+    monkeypatch.setattr(workbook, "_Sheet", counting_sheet)
+    out = tmp_path / "out"
+    assert main(["run", str(WORKBOOK), "--out", str(out), "--fmu", str(empty_fmu), "--quiet"]) == 0
+    assert len(reads) == 1
+    lines = capsys.readouterr().out.splitlines()
+    assert [line.split()[1] for line in lines] == expected
+    assert sorted(p.name for p in out.iterdir()) == sorted(f"test_{no}.csv" for no in expected)
+    reads.clear()
+    assert main(["run", str(WORKBOOK), "--tests", "5.1", "4.1", "--out", str(out), "--fmu", str(empty_fmu)]) == 0
+    assert len(reads) == 1 and [line.split()[1] for line in capsys.readouterr().out.splitlines()] == ["5.1", "4.1"]
 
 
 def test_python_dash_m_entry_point():

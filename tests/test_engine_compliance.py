@@ -119,3 +119,24 @@ def test_cli_writes_the_matrix_as_one_row_per_entry(tmp_path):
     # Maxwell-Betti in the file itself: lateral displacement per vertical load = vertical per lateral.
     assert entry["FL", "y", "FL", "Fz"][0] == pytest.approx(entry["FL", "z", "FL", "Fy"][0], rel=1e-4)
     assert entry["FL", "rz", "FR", "Mz"][1] == "deg/kN.m"
+
+
+def test_rotation_vectors_and_matrices_agree_with_scipy():
+    """The numpy rotation helpers that replaced scipy's Rotation (a second of import time) against
+    scipy itself, at small, moderate and near-pi angles, and the rotation between two poses as the
+    compliance matrix forms it."""
+    from scipy.spatial.transform import Rotation
+
+    from kcengine.analysis.compliance import rotation_matrix, rotation_vector
+
+    rng = np.random.default_rng(12)
+    for angle in (0.0, 1e-12, 1e-7, 1e-3, 0.3, 2.0, 3.0, np.pi - 1e-6):
+        for _ in range(40):
+            axis = rng.standard_normal(3)
+            a = axis / np.linalg.norm(axis) * angle
+            b = rng.standard_normal(3) * min(angle, 0.5)
+            np.testing.assert_allclose(rotation_matrix(a), Rotation.from_rotvec(a).as_matrix(), rtol=0, atol=1e-15)
+            relative = rotation_matrix(a) @ rotation_matrix(b).T
+            expected = (Rotation.from_rotvec(a) * Rotation.from_rotvec(b).inv()).as_rotvec()
+            np.testing.assert_allclose(rotation_vector(relative), expected, rtol=1e-9, atol=1e-15)
+    assert np.array_equal(rotation_vector(np.eye(3)), np.zeros(3))

@@ -27,7 +27,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-from scipy.spatial.transform import Rotation
 
 from ..errors import KcrigError
 from ..plan.schedule import Schedule, Segment
@@ -102,9 +101,48 @@ def _difference(plus: np.ndarray, minus: np.ndarray, responses: tuple, n_corners
     i = names.index("rx")
     for k in range(n_corners):
         s = slice(k * per + i, k * per + i + 3)
-        relative = Rotation.from_rotvec(np.radians(plus[s])) * Rotation.from_rotvec(np.radians(minus[s])).inv()
-        out[s] = np.degrees(relative.as_rotvec())
+        relative = rotation_matrix(np.radians(plus[s])) @ rotation_matrix(np.radians(minus[s])).T
+        out[s] = np.degrees(rotation_vector(relative))
     return out
+
+
+def rotation_matrix(rotvec: np.ndarray) -> np.ndarray:
+    """The rotation matrix exp([v]x) of a rotation vector (rad), by Rodrigues' formula; the series
+    of its coefficients near zero, where sin(t)/t and (1 - cos t)/t^2 lose their digits."""
+    v = np.asarray(rotvec, dtype=float)
+    t2 = float(v @ v)
+    k = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+    if t2 < 1e-8:
+        a, b = 1.0 - t2 / 6.0 + t2 * t2 / 120.0, 0.5 - t2 / 24.0 + t2 * t2 / 720.0
+    else:
+        t = np.sqrt(t2)
+        a, b = np.sin(t) / t, (1.0 - np.cos(t)) / t2
+    return np.eye(3) + a * k + b * (k @ k)
+
+
+def rotation_vector(matrix: np.ndarray) -> np.ndarray:
+    """The rotation vector (rad, angle in [0, pi]) of a rotation matrix: its unit quaternion by
+    Shepperd's method (from the largest of the trace and the diagonal, stable at any angle), then
+    angle 2 atan2(|q_v|, q_w) about q_v."""
+    r = np.asarray(matrix, dtype=float)
+    trace = r[0, 0] + r[1, 1] + r[2, 2]
+    i = int(np.argmax([r[0, 0], r[1, 1], r[2, 2], trace]))
+    if i == 3:
+        w = np.sqrt(1.0 + trace) / 2.0
+        q = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]]) / (4.0 * w)
+    else:
+        j, k = (i + 1) % 3, (i + 2) % 3
+        q = np.empty(3)
+        q[i] = np.sqrt(max(1.0 + r[i, i] - r[j, j] - r[k, k], 0.0)) / 2.0
+        q[j] = (r[j, i] + r[i, j]) / (4.0 * q[i])
+        q[k] = (r[k, i] + r[i, k]) / (4.0 * q[i])
+        w = (r[k, j] - r[j, k]) / (4.0 * q[i])
+    if w < 0.0:  # the same rotation; w >= 0 gives the angle in [0, pi]
+        w, q = -w, -q
+    n = float(np.linalg.norm(q))
+    if n < 1e-12:
+        return 2.0 * q / w  # angle 2 atan(n / w) ~ 2 n / w: the series, as n / n is lost
+    return 2.0 * np.arctan2(n, w) * q / n
 
 
 def _unit(response_unit: str, load: str) -> str:

@@ -19,7 +19,7 @@ from .layout import (
     TestSpecError,
     default_workbook,
 )
-from .workbook import CreateKCTest, list_tests, read_source_tests, read_tests
+from .workbook import CreateKCTest, create_tests, list_tests, read_source_tests, read_tests
 
 __all__ = [
     "AMPLITUDE_CODES",
@@ -39,6 +39,7 @@ __all__ = [
     "KCTest",
     "SetupValues",
     "TestSpecError",
+    "create_tests",
     "default_workbook",
     "list_tests",
     "read_source_tests",

@@ -18,6 +18,7 @@ from __future__ import annotations
 import os
 import xml.etree.ElementTree as ET
 import zipfile
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -264,7 +265,11 @@ def CreateKCTest(test_no: str | float | int, workbook: str | os.PathLike[str] | 
     :class:`TestSpecError` listing the valid ones (``choices``); a bad cell raises it naming the
     sheet, row, column and cell and what was expected.
     """
-    sheet = _Sheet(workbook)
+    return _sheet_test(_Sheet(workbook), test_no)
+
+
+def _sheet_test(sheet: _Sheet, test_no: str | float | int) -> KCTest:
+    """Test ``test_no`` of a sheet read before (:func:`CreateKCTest`)."""
     number = _normalise_test_no(test_no)
     if number not in sheet.numbers:
         valid = list(sheet.numbers)
@@ -278,6 +283,17 @@ def CreateKCTest(test_no: str | float | int, workbook: str | os.PathLike[str] | 
             choices=valid,
         )
     return sheet.test(sheet.numbers[number])
+
+
+def create_tests(
+    test_numbers: Sequence[str | float | int] | None = None, workbook: str | os.PathLike[str] | None = None
+) -> list[KCTest]:
+    """:func:`CreateKCTest` of several tests with the workbook read once: the tests ``test_numbers``
+    in that order, or every test in row order when None. Errors as :func:`CreateKCTest`."""
+    sheet = _Sheet(workbook)
+    if test_numbers is None:
+        return [sheet.test(rowno) for rowno in sheet.numbers.values()]
+    return [_sheet_test(sheet, number) for number in test_numbers]
 
 
 def list_tests(workbook: str | os.PathLike[str] | None = None) -> dict[str, str]:
