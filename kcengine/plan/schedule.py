@@ -325,11 +325,10 @@ class Schedule:
         """Real inputs at every sample: array (n_samples, len(names)); unscheduled inputs get ``defaults``."""
         times = self.times
         out = np.empty((times.size, len(names)), dtype=np.float64)
-        for j, (name, default) in enumerate(zip(names, defaults)):
+        out[:] = np.asarray(defaults, dtype=np.float64)  # row by row, not a strided column per input
+        for j, name in enumerate(names):
             table = self.inputs.get(name)
-            if table is None:
-                out[:, j] = default
-            else:
+            if table is not None:
                 out[:, j] = np.interp(times, table[0], table[1])
         return out
 

@@ -252,6 +252,12 @@ class VirtualKCTestRig:
         self._real_inputs = cat.select("input", "Real")
         self._int_inputs = cat.select("input", "Integer")
         self._bool_inputs = cat.select("input", "Boolean")
+        # the input names and start values the schedule's tables are built from, once per FMU
+        self._input_defaults = {
+            "Real": ([v.name for v in self._real_inputs], [_start(v) for v in self._real_inputs]),
+            "Integer": ([v.name for v in self._int_inputs], [int(_start(v)) for v in self._int_inputs]),
+            "Boolean": ([v.name for v in self._bool_inputs], [int(_start(v)) for v in self._bool_inputs]),
+        }
         vf = cat.get("vehicle_file")
         self._vehicle_var: Variable | None = vf if vf is not None and vf.type == "String" else None
 
@@ -271,6 +277,20 @@ class VirtualKCTestRig:
                 raise FmuError(
                     "open FMU", detail=f"channel variable {name!r} has unsupported type {cat[name].type}"
                 )
+        # Where each recorded variable lands in the output tables, and the channels as one gather
+        # and scale per table (not a strided column copy per channel in every run).
+        self._output_index = {
+            var.name: (t, j) for t, variables in self._recorded.items() for j, var in enumerate(variables)
+        }
+        where = [self._output_index[ch.fmu_variable] for ch in channels]
+        types = [t for t, _ in where]
+        main = max(set(types), key=types.count) if types else "Real"
+        self._gather = (
+            main,
+            np.array([j if t == main else 0 for t, j in where], dtype=np.intp),
+            np.array([ch.scale for ch in channels], dtype=np.float64),
+            tuple((k, t, j, ch.scale) for k, ((t, j), ch) in enumerate(zip(where, channels)) if t != main),
+        )
 
     def _instantiate(self) -> None:
         md = self.model_description
@@ -424,19 +444,9 @@ class VirtualKCTestRig:
         times = schedule.times
         n = schedule.n_steps
         h = schedule.step_size
-        real_in = np.ascontiguousarray(
-            schedule.real_values([v.name for v in self._real_inputs], [_start(v) for v in self._real_inputs])
-        )
-        int_in = np.ascontiguousarray(
-            schedule.discrete_values(
-                [v.name for v in self._int_inputs], [int(_start(v)) for v in self._int_inputs]
-            )
-        )
-        bool_in = np.ascontiguousarray(
-            schedule.discrete_values(
-                [v.name for v in self._bool_inputs], [int(_start(v)) for v in self._bool_inputs]
-            )
-        )
+        real_in = np.ascontiguousarray(schedule.real_values(*self._input_defaults["Real"]))
+        int_in = np.ascontiguousarray(schedule.discrete_values(*self._input_defaults["Integer"]))
+        bool_in = np.ascontiguousarray(schedule.discrete_values(*self._input_defaults["Boolean"]))
         int_changes = np.zeros(n + 1, dtype=bool)
         bool_changes = np.zeros(n + 1, dtype=bool)
         if n:
@@ -788,24 +798,23 @@ class VirtualKCTestRig:
         self._discarded_steps += 1
 
     def _make_result(self, schedule, started, outputs, recorded_inputs, log_lines, vehicle) -> KCResult:
-        n_samples = schedule.n_samples
-        columns: dict[str, np.ndarray] = {}
-        for t, variables in self._recorded.items():
-            for j, var in enumerate(variables):
-                columns[var.name] = outputs[t][:, j].astype(np.float64)
-        data = np.empty((n_samples, len(self._channels)), dtype=np.float64)
-        for j, ch in enumerate(self._channels):
-            np.multiply(columns[ch.fmu_variable], ch.scale, out=data[:, j])
+        # One gather and scale from the table most channels come from (np.take along the rows is
+        # several times faster than fancy indexing [:, sources]); the few others column by column.
+        main, sources, scales, others = self._gather
+        data = np.take(outputs[main], sources, axis=1).astype(np.float64, copy=False)
+        data *= scales
+        for k, t, j, scale in others:
+            np.multiply(outputs[t][:, j], scale, out=data[:, k])
 
-        lock_index = self._lock_index(schedule, columns)
+        lock_index = self._lock_index(schedule, outputs)
         offsets: dict[str, float] = {}
         for ch in self._channels:
-            if ch.setup_variable and ch.setup_variable in columns:
-                offsets[ch.name] = (
-                    float(columns[ch.setup_variable][lock_index] * ch.scale)
-                    if lock_index is not None
-                    else math.nan
-                )
+            if ch.setup_variable and ch.setup_variable in self._output_index:
+                if lock_index is None:
+                    offsets[ch.name] = math.nan
+                else:
+                    t, j = self._output_index[ch.setup_variable]
+                    offsets[ch.name] = float(float(outputs[t][lock_index, j]) * ch.scale)
         inputs: dict[str, np.ndarray] = {}
         if recorded_inputs is not None:
             for t, variables in (
@@ -855,16 +864,15 @@ class VirtualKCTestRig:
             schedule=schedule,
         )
 
-    @staticmethod
-    def _lock_index(schedule: Schedule, columns: Mapping[str, np.ndarray]) -> int | None:
+    def _lock_index(self, schedule: Schedule, outputs: Mapping[str, np.ndarray]) -> int | None:
         """The sample at which the set-up references are stored.
 
         The first sample with ``setup.locked`` true when the FMU has that output, else the first
         sample at which ``coord_system_set`` is true; None if neither happens.
         """
-        locked = columns.get("setup.locked")
-        if locked is not None:
-            hits = np.flatnonzero(locked != 0)
+        where = self._output_index.get("setup.locked")
+        if where is not None:
+            hits = np.flatnonzero(outputs[where[0]][:, where[1]] != 0)
             if hits.size:
                 return int(hits[0])
         values = schedule.discrete_values(["coord_system_set"], [0])[:, 0]
