@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Mapping, Sequence
+from functools import lru_cache
 from pathlib import Path
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
@@ -30,6 +31,13 @@ __all__ = ["KCResult"]
 def _readonly(array: np.ndarray) -> np.ndarray:
     array.setflags(write=False)
     return array
+
+
+@lru_cache(maxsize=16)
+def _channel_table(channels: tuple[Channel, ...]) -> ChannelTable:
+    """The lookup table of a set of channels, built once: every run of a rig records the same
+    channels, and building the table's name maps costs more than a millisecond."""
+    return ChannelTable(channels, source="result")
 
 
 class KCResult:
@@ -61,7 +69,7 @@ class KCResult:
             )
         self._time = _readonly(time)
         self._data = _readonly(data)
-        self._table = ChannelTable(channels, source="result")
+        self._table = _channel_table(tuple(channels))
         self._column = {ch.number: j for j, ch in enumerate(channels)}
         self._channels = tuple(channels)
         self._setup_offsets = MappingProxyType(dict(setup_offsets or {}))

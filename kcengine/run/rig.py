@@ -264,11 +264,12 @@ class VirtualKCTestRig:
         channels = [ch for ch in CHANNELS.described_by(cat) if ch.fmu_variable in cat]
         self._channels = tuple(channels)
         self._missing_channels = tuple(ch for ch in CHANNELS if ch.fmu_variable not in cat)
+        # the channels' variables first, in channel order, then the set-up variables not among them:
+        # each output table then holds its channels as a few runs of adjacent columns (see _gather)
         recorded: list[str] = []
-        for ch in channels:
-            for name in (ch.fmu_variable, ch.setup_variable):
-                if name and name in cat and name not in recorded:
-                    recorded.append(name)
+        for name in [ch.fmu_variable for ch in channels] + [ch.setup_variable for ch in channels]:
+            if name and name in cat and name not in recorded:
+                recorded.append(name)
         self._recorded = {
             t: [cat[n] for n in recorded if cat[n].type == t] for t in ("Real", "Integer", "Boolean")
         }
@@ -282,15 +283,18 @@ class VirtualKCTestRig:
         self._output_index = {
             var.name: (t, j) for t, variables in self._recorded.items() for j, var in enumerate(variables)
         }
-        where = [self._output_index[ch.fmu_variable] for ch in channels]
-        types = [t for t, _ in where]
-        main = max(set(types), key=types.count) if types else "Real"
-        self._gather = (
-            main,
-            np.array([j if t == main else 0 for t, j in where], dtype=np.intp),
-            np.array([ch.scale for ch in channels], dtype=np.float64),
-            tuple((k, t, j, ch.scale) for k, ((t, j), ch) in enumerate(zip(where, channels)) if t != main),
-        )
+        # Runs of channels that are adjacent columns of one output table, in order: the result is
+        # one slice multiply per run (a strided column copy per channel, or a fancy-index gather,
+        # cost several times as much).
+        scales = np.array([ch.scale for ch in channels], dtype=np.float64)
+        runs: list[tuple[str, int, int, int]] = []  # (table, first channel, first column, count)
+        for k, ch in enumerate(channels):
+            t, j = self._output_index[ch.fmu_variable]
+            if runs and runs[-1][0] == t and runs[-1][1] + runs[-1][3] == k and runs[-1][2] + runs[-1][3] == j:
+                runs[-1] = (t, runs[-1][1], runs[-1][2], runs[-1][3] + 1)
+            else:
+                runs.append((t, k, j, 1))
+        self._gather = (scales, tuple(runs))
 
     def _instantiate(self) -> None:
         md = self.model_description
@@ -798,13 +802,10 @@ class VirtualKCTestRig:
         self._discarded_steps += 1
 
     def _make_result(self, schedule, started, outputs, recorded_inputs, log_lines, vehicle) -> KCResult:
-        # One gather and scale from the table most channels come from (np.take along the rows is
-        # several times faster than fancy indexing [:, sources]); the few others column by column.
-        main, sources, scales, others = self._gather
-        data = np.take(outputs[main], sources, axis=1).astype(np.float64, copy=False)
-        data *= scales
-        for k, t, j, scale in others:
-            np.multiply(outputs[t][:, j], scale, out=data[:, k])
+        scales, runs = self._gather
+        data = np.empty((schedule.n_samples, len(self._channels)), dtype=np.float64)
+        for t, k, j, count in runs:
+            np.multiply(outputs[t][:, j : j + count], scales[k : k + count], out=data[:, k : k + count])
 
         lock_index = self._lock_index(schedule, outputs)
         offsets: dict[str, float] = {}

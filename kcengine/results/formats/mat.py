@@ -107,13 +107,16 @@ def _variables(result: KCResult, path: Path) -> dict[str, Any]:
 
 
 def write_mat(result: KCResult, path: str | os.PathLike[str]) -> Path:
-    """Write ``result`` as a MATLAB v5 .mat file (compressed), atomically; returns the path."""
+    """Write ``result`` as a MATLAB v5 .mat file, atomically; returns the path.
+
+    Uncompressed: zlib made the file a third smaller and cost six times the simulation of the test.
+    """
     from scipy.io import savemat
 
     path = Path(path)
     variables = _variables(result, path)
     with atomic_path(path) as tmp, tmp.open("wb") as f:
-        savemat(f, variables, do_compression=True, oned_as="column", long_field_names=True)
+        savemat(f, variables, do_compression=False, oned_as="column", long_field_names=True)
     return path
 
 
