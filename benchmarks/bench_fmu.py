@@ -4,9 +4,10 @@
 Measured side by side in one run, alternating the FMUs, best of several repeats (the machine is
 shared and noisy, so absolute times wander while the ratios hold):
 
-- per-doStep cost of the full vehicle through FMPy (kcengine's step loop) against the empty FMU
-  built by the same chain with the same variables (the floor: FMPy and I/O cost only), and the
-  floor of kcengine's Python step loop beside it (the C loop of ``kcengine.native`` is the default);
+- per-step cost of the full vehicle in kcengine's C step loop (``kcengine.native``: set inputs,
+  fmi2DoStep, read outputs; timed around the loop's calls alone, not whole ``rig.run`` calls divided
+  by steps) against the empty FMU built by the same chain with the same variables in the same loop
+  (the floor: FMI and I/O cost only), and the floor of kcengine's Python step loop beside it;
 - real-time factor of a 45 s bounce test sampled at 100 Hz, end to end through
   ``VirtualKCTestRig.run`` (set-up included), against the issue's target (500x) and the product
   goal (2000x).
@@ -24,6 +25,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from benchmarks.common import LoopClock, figure  # noqa: E402
 from kcengine import VirtualKCTestRig, native  # noqa: E402
 from kcengine.plan.standard import bounce_schedule  # noqa: E402
 
@@ -31,13 +33,17 @@ FULL = ROOT / "fmu" / "build" / "VirtualKCRig.fmu"
 EMPTY = ROOT / "fmu" / "build" / "VirtualKCRigEmpty.fmu"
 TARGET_KINEMATIC = 500.0   # issue 2: the kinematic full vehicle
 TARGET_COMPLIANT = 1000.0  # issue 3: the compliant full vehicle (bushings, column, friction element)
-GOAL_RTF = 2000.0
+GOAL_RTF = 2000.0  # issue 9: a 45 s compliant test at 100 Hz through rig.run
+TARGET_STEP_US = 5.0  # issue 9: the compliant model's step in the C loop
 
 
-def time_run(rig: VirtualKCTestRig, schedule) -> float:
+def time_run(rig: VirtualKCTestRig, schedule, clock: LoopClock) -> tuple[float, float]:
+    """(wall time of rig.run, time per step inside the C loop in s)."""
+    clock.reset()
     t0 = time.perf_counter()
     rig.run(schedule)
-    return time.perf_counter() - t0
+    wall = time.perf_counter() - t0
+    return wall, clock.seconds / clock.steps if clock.steps else float("nan")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -53,37 +59,45 @@ def main(argv: list[str] | None = None) -> int:
     steps = schedule.n_samples - 1
     duration = steps / 100.0
     best = {"full": float("inf"), "kinematic": float("inf"), "empty": float("inf"), "python": float("inf")}
+    step = {"full": float("inf"), "kinematic": float("inf"), "empty": float("inf")}
+    clock = LoopClock()
     with VirtualKCTestRig(FULL) as full, VirtualKCTestRig(FULL, parameters={"kinematic": True}) as kin, \
-            VirtualKCTestRig(EMPTY) as empty, VirtualKCTestRig(EMPTY) as python:
+            VirtualKCTestRig(EMPTY) as empty, VirtualKCTestRig(EMPTY) as python, clock.installed():
         python.native_loop = False
         rigs = {"full": full, "kinematic": kin, "empty": empty, "python": python}
         for rig in rigs.values():  # warm-up: extraction, first instantiation, caches
             rig.run(schedule)
         for _ in range(args.repeats):  # alternate, so that load on the machine hits all alike
             for key, rig in rigs.items():
-                best[key] = min(best[key], time_run(rig, schedule))
+                wall, per_step = time_run(rig, schedule, clock)
+                best[key] = min(best[key], wall)
+                if key in step:
+                    step[key] = min(step[key], per_step)
 
-    per_full = best["full"] / steps * 1e6
-    per_empty = best["empty"] / steps * 1e6
+    c_loop = native.load() is not None
+    per_full, per_kin, per_empty = (step[k] * 1e6 for k in ("full", "kinematic", "empty"))
     per_python = best["python"] / steps * 1e6
     loop = (
-        f"C loop: {per_python / per_empty:.2f} x faster"
-        if native.load() is not None
+        f"C loop: {per_python / (best['empty'] / steps * 1e6):.2f} x faster through rig.run"
+        if c_loop
         else f"C loop unavailable, both are the Python loop: {native.unavailable_reason()}"
     )
     rtf = duration / best["full"]
     rtf_kin = duration / best["kinematic"]
     print(f"bounce test: {duration:.1f} s at 100 Hz = {steps} communication steps, best of {args.repeats} runs")
-    print(f"  per step, kinematic    : {best['kinematic'] / steps * 1e6:8.2f} us   (ideal joints, kinematic=true)")
+    print("  per step inside the C step loop (set inputs, fmi2DoStep, read outputs):")
+    print(f"  per step, kinematic    : {per_kin:8.2f} us   (ideal joints, kinematic=true)")
     print(f"  per step, full vehicle : {per_full:8.2f} us   (compliant: bushings, column, assist)")
-    print(f"  per step, empty FMU    : {per_empty:8.2f} us   (FMPy + I/O floor)")
-    print(f"  per step, empty, Python: {per_python:8.2f} us   (the Python step loop's floor; {loop})")
+    print(f"  per step, empty FMU    : {per_empty:8.2f} us   (the same loop's FMI + I/O floor)")
+    print(f"  per step, empty, Python: {per_python:8.2f} us   (rig.run with the Python step loop; {loop})")
     print(f"  ratio full / empty     : {per_full / per_empty:8.2f}")
     print(f"  model share of a step  : {per_full - per_empty:8.2f} us")
+    print(figure("model step, compliant (C loop)", per_full, "us", TARGET_STEP_US))
     print(f"  real-time factor, kin. : {rtf_kin:8.0f} x   (target {TARGET_KINEMATIC:.0f} x: ratio"
           f" {rtf_kin / TARGET_KINEMATIC:.2f}; goal {GOAL_RTF:.0f} x: ratio {rtf_kin / GOAL_RTF:.2f})")
-    print(f"  real-time factor       : {rtf:8.0f} x   (target {TARGET_COMPLIANT:.0f} x: ratio"
-          f" {rtf / TARGET_COMPLIANT:.2f}; goal {GOAL_RTF:.0f} x: ratio {rtf / GOAL_RTF:.2f})")
+    print(f"  real-time factor       : {rtf:8.0f} x   (through rig.run, set-up included; target "
+          f"{TARGET_COMPLIANT:.0f} x: ratio {rtf / TARGET_COMPLIANT:.2f})")
+    print(figure("45 s compliant test through rig.run", rtf, "x", GOAL_RTF, higher_is_better=True))
     print(f"  empty-FMU real-time    : {duration / best['empty']:8.0f} x   (the most any model could reach here)")
     return 0
 

@@ -1,8 +1,14 @@
 #!/usr/bin/env bash
-# Benchmarks (set-up first): per-step cost against the empty-FMU floor and the real-time factor.
+# Benchmarks (set-up first), every figure printed with its target and the ratio (>= 1 meets it):
+#   bench_fmu.py   the model step against the empty FMU in the same C step loop; a 45 s test through rig.run
+#   bench_io.py    start-up (kcrig --help), one test through the CLI, the engine's cost per run, writing
+#                  each result format against the simulation, the FMU's extraction, a 1000 Hz test's memory
+#   bench_suite.py the whole standard suite through the CLI (CSV, MAT, MDF4), end to end, with peak memory
+# Extra arguments (e.g. --repeats 3) go to each. Best of N throughout: the machine is shared and noisy.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 bash scripts/bootstrap.sh
 .venv/bin/python benchmarks/bench_fmu.py "$@"
-exec .venv/bin/python benchmarks/bench_suite.py
+.venv/bin/python benchmarks/bench_io.py "$@"
+exec .venv/bin/python benchmarks/bench_suite.py "$@"

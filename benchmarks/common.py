@@ -1,0 +1,101 @@
+"""What the benchmarks share: a figure printed with its target and the ratio, a child process timed
+with its peak memory, and the time spent inside kcengine's C step loop.
+
+The machine is shared and noisy: every figure is the best of several repeats, and the benchmarks that
+compare (model against empty FMU, CSV against MAT and MDF4) alternate their candidates so that a load
+on the machine hits all alike.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+WORKBOOK = ROOT / "workbooks" / "KC_TestSpec.xlsx"
+FULL_FMU = ROOT / "fmu" / "build" / "VirtualKCRig.fmu"
+EMPTY_FMU = ROOT / "fmu" / "build" / "VirtualKCRigEmpty.fmu"
+
+
+def figure(label: str, value: float, unit: str, target: float, *, higher_is_better: bool = False,
+           note: str = "") -> str:
+    """One line: the figure, its target and the ratio (>= 1 meets the target either way round)."""
+    ratio = value / target if higher_is_better else target / value if value > 0 else float("inf")
+    sign = ">=" if higher_is_better else "<="
+    verdict = "meets" if ratio >= 1.0 else "misses"
+    text = f"  {label:<38}: {value:10.4g} {unit:<4} (target {sign} {target:.4g} {unit}: ratio {ratio:5.2f}, {verdict})"
+    return text + (f"  {note}" if note else "")
+
+
+def kcrig_command(*args: str) -> list[str]:
+    """The command line of ``kcrig ARGS`` for this checkout (``python -m kcengine``, this tree first)."""
+    return [sys.executable, "-m", "kcengine", *args]
+
+
+def child_env() -> dict[str, str]:
+    return {**os.environ, "PYTHONPATH": str(ROOT)}
+
+
+def run_child(argv: Sequence[str]) -> tuple[float, float]:
+    """Run ``argv`` to its end: (wall time in s, the child's peak resident memory in MB, ru_maxrss).
+
+    Raises RuntimeError with the child's stderr when it fails."""
+    with tempfile.TemporaryFile() as err:
+        started = time.perf_counter()
+        proc = subprocess.Popen(list(argv), cwd=ROOT, env=child_env(), stdout=subprocess.DEVNULL, stderr=err)
+        _, status, usage = os.wait4(proc.pid, 0)
+        wall = time.perf_counter() - started
+        proc.returncode = os.waitstatus_to_exitcode(status)
+        if proc.returncode != 0:
+            err.seek(0)
+            raise RuntimeError(f"{' '.join(argv)} failed ({proc.returncode}): {err.read().decode()[-2000:]}")
+    return wall, usage.ru_maxrss / 1024.0  # KB on Linux
+
+
+def best_child(argv: Sequence[str], repeats: int) -> tuple[float, float]:
+    """:func:`run_child` ``repeats`` times: (best wall time, largest peak memory)."""
+    runs = [run_child(argv) for _ in range(repeats)]
+    return min(w for w, _ in runs), max(m for _, m in runs)
+
+
+class LoopClock:
+    """Time spent inside the C step loop (``kcengine.native.StepLoop.run``) and the steps it did,
+    so that a model's step is timed in the same C loop as the empty FMU's, without the engine's
+    Python around it."""
+
+    def __init__(self) -> None:
+        self.seconds = 0.0
+        self.steps = 0
+
+    @contextlib.contextmanager
+    def installed(self) -> Iterator[LoopClock]:
+        from kcengine import native
+
+        original = native.StepLoop.run
+        clock = self
+
+        def timed(loop: native.StepLoop, first_step: int = 0, end_step: int | None = None) -> native.StepReport:
+            started = time.perf_counter()
+            report = original(loop, first_step, end_step)
+            clock.seconds += time.perf_counter() - started
+            clock.steps += report.next_step - first_step
+            return report
+
+        native.StepLoop.run = timed  # type: ignore[method-assign]
+        try:
+            yield self
+        finally:
+            native.StepLoop.run = original  # type: ignore[method-assign]
+
+    def reset(self) -> None:
+        self.seconds = 0.0
+        self.steps = 0
