@@ -28,6 +28,7 @@ deleted, and a result file being written is left out (its temporary file removed
 from __future__ import annotations
 
 import argparse
+import contextlib
 import logging
 import math
 import os
@@ -186,24 +187,111 @@ def _run_progress(args: argparse.Namespace) -> ProgressLine:
     return line
 
 
+class _BackgroundWriter:
+    """Writes one result file at a time in a thread while the next test simulates (the C step loop
+    and the C number text both release the GIL, so on two cores the writing costs no wall time).
+
+    The file is saved under a hidden pending name in its folder and moved onto its own name in the
+    main thread (:meth:`finish`, :meth:`close`). An interrupt (Ctrl-C, SIGTERM) while the main thread
+    waits for the file removes it, as a serial run leaves out the file it was writing; one while the
+    next test simulates keeps it (that test was finished), once it is complete.
+    """
+
+    def __init__(self, save: Callable[[Any, Path], object]) -> None:
+        self._save = save
+        self._job: dict[str, Any] = {}
+
+    def submit(self, result: Any, path: Path, done: str) -> None:
+        """Start writing ``result`` to ``path``; ``done`` is printed when it is in place."""
+        import secrets
+
+        pending = path.with_name(f".{path.stem}.{secrets.token_hex(4)}.pending{path.suffix}")
+        job: dict[str, Any] = {"path": path, "pending": pending, "done": done, "error": None,
+                               "finished": threading.Event()}
+
+        def work() -> None:
+            try:
+                self._save(result, pending)
+            except BaseException as exc:  # noqa: BLE001 -- handed to the main thread by finish()
+                job["error"] = exc
+            finally:
+                job["finished"].set()
+
+        self._job = job
+        threading.Thread(target=work, name="kcrig-writer", daemon=True).start()
+
+    def _join(self) -> dict[str, Any]:
+        """Wait for the job's end (an Event, not Thread.join: an interrupted join marks the thread
+        stopped while it still runs, bpo-45274); an interrupt while waiting waits on, then is raised."""
+        job = self._job
+        if job:
+            try:
+                job["finished"].wait()
+            except BaseException:
+                job["finished"].wait()
+                self._job = {}
+                with contextlib.suppress(OSError):
+                    job["pending"].unlink()
+                raise
+        self._job = {}
+        return job
+
+    def finish(self) -> str | None:
+        """Wait for the file being written and move it onto its name; its ``done`` line, or None when
+        nothing was being written. The writer's error is raised here (an OSError naming the file)."""
+        job = self._join()
+        if not job:
+            return None
+        error = job["error"]
+        if error is not None:
+            with contextlib.suppress(OSError):
+                job["pending"].unlink()
+            if isinstance(error, OSError):
+                raise OSError(error.errno, error.strerror or str(error), str(job["path"])) from None
+            raise error
+        os.replace(job["pending"], job["path"])
+        return str(job["done"])
+
+    def close(self) -> str | None:
+        """At the end of a run, also one that stops early: wait for a file still being written and
+        move it onto its name (a finished test's file stays when the run stops during the next
+        test); its ``done`` line, or None when there was none or its write failed (removed then)."""
+        job = self._join()
+        if not job:
+            return None
+        if job["error"] is not None:
+            with contextlib.suppress(OSError):
+                job["pending"].unlink()
+            return None
+        os.replace(job["pending"], job["path"])
+        return str(job["done"])
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     from .spec import create_tests
 
     tests = create_tests(args.tests, workbook=args.workbook)  # the workbook read once; all validated first
     out = writable_folder(Path(args.out))
     line = _run_progress(args)
-    resultfiles = _lazy("resultfiles")
+    writer = _BackgroundWriter(_lazy("resultfiles").save)
+
+    def report(done: str | None) -> None:
+        if done is not None:
+            line.finish()  # before stdout: on a terminal both share the screen
+            print(done, flush=True)
+
     try:
         with _lazy("VirtualKCTestRig")(args.fmu, vehicle=args.vehicle) as rig:
             for k, test in enumerate(tests, 1):
                 label = f"[{k}/{len(tests)}] {test.test_no} {test.name}"
                 line.start(label)
                 result = rig.run(test, progress=line.update)
+                report(writer.finish())  # the previous test's file, written while this test ran
                 path = out / f"test_{test.test_no}.{args.format}"
-                resultfiles.save(result, path)
-                line.finish()  # before stdout: on a terminal both share the screen
-                print(f"{label}: {len(result.time)} samples -> {path}", flush=True)
+                writer.submit(result, path, f"{label}: {len(result.time)} samples -> {path}")
+            report(writer.finish())
     finally:
+        report(writer.close())
         line.finish()
     return 0
 

@@ -105,7 +105,9 @@ def test_run_reads_the_workbook_once_and_runs_every_test_by_default(tmp_path, ca
     assert len(reads) == 1
     lines = capsys.readouterr().out.splitlines()
     assert [line.split()[1] for line in lines] == expected
+    # each file written while the next test ran (kcengine.cli._BackgroundWriter), then moved into place
     assert sorted(p.name for p in out.iterdir()) == sorted(f"test_{no}.csv" for no in expected)
+    assert read_csv(out / "test_8.4.csv").metadata["test_no"] == "8.4"
     reads.clear()
     assert main(["run", str(WORKBOOK), "--tests", "5.1", "4.1", "--out", str(out), "--fmu", str(empty_fmu)]) == 0
     assert len(reads) == 1 and [line.split()[1] for line in capsys.readouterr().out.splitlines()] == ["5.1", "4.1"]
