@@ -541,3 +541,23 @@ def test_number_text_rows_and_capacity(lib):
     assert lib.kc_format_rows(values, values, 1, 0, buffer, size) == 2 and buffer.raw[:2] == b"1\n"
     with pytest.raises(ValueError, match="n values and n x m"):
         list(native.format_rows(lib, np.zeros(3), np.zeros((2, 2))))
+
+
+def test_scale_runs_matches_the_column_by_column_product(lib):
+    """steploop.c's kc_scale_runs (the result's channels from an output table in one pass) gives the
+    values of the product taken column by column, the Python fallback too; a run that does not fit
+    is refused before C sees it."""
+    rng = np.random.default_rng(3)
+    src = rng.standard_normal((57, 9))
+    scales = rng.standard_normal(7)
+    runs = np.array([(0, 2, 3), (3, 0, 1), (5, 7, 2)])
+    expected = np.full((57, 7), np.nan)
+    for a, b, n in runs:
+        for c in range(n):
+            expected[:, a + c] = src[:, b + c] * scales[a + c]
+    for library in (lib, None):
+        dst = np.full((57, 7), np.nan)
+        native.scale_runs(library, src, dst, runs, scales)
+        np.testing.assert_array_equal(dst.view(np.uint64), expected.view(np.uint64))  # column 4 untouched
+    with pytest.raises(ValueError, match="do not fit"):
+        native.scale_runs(lib, src, np.empty((57, 7)), np.array([(5, 7, 3)]), scales)

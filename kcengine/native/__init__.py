@@ -52,6 +52,7 @@ __all__ = [
     "StepReport",
     "build",
     "format_rows",
+    "scale_runs",
     "function_addresses",
     "load",
     "load_library",
@@ -209,6 +210,8 @@ def load_library(path: str | os.PathLike[str]) -> ctypes.CDLL:
     lib.kc_step_loop.restype = c_int
     lib.kc_read_sample.argtypes = [POINTER(_Plan), c_size_t, POINTER(_Report)]
     lib.kc_read_sample.restype = c_int
+    lib.kc_scale_runs.argtypes = [c_void_p, c_size_t, c_void_p, c_size_t, c_size_t, c_void_p, c_size_t, c_void_p]
+    lib.kc_scale_runs.restype = None
     lib.kc_numtext_abi.argtypes = []
     lib.kc_numtext_abi.restype = c_int
     if lib.kc_numtext_abi() != NUMTEXT_ABI:
@@ -376,6 +379,31 @@ class StepLoop:
         raw = _Report()
         self._lib.kc_read_sample(byref(self._plan), sample, byref(raw))
         return self._report(raw)
+
+
+def scale_runs(
+    lib: ctypes.CDLL | None, src: np.ndarray, dst: np.ndarray, runs: np.ndarray, scales: np.ndarray
+) -> None:
+    """``dst[:, a:a+n] = src[:, b:b+n] * scales[a:a+n]`` for each row ``(a, b, n)`` of ``runs``, in one
+    pass over the rows in C (numpy's strided slice products when ``lib`` is None); the same values.
+
+    ``src`` and ``dst``: float64 tables with the same number of rows, C-contiguous; ``scales``: one
+    per column of ``dst``. Raises ValueError when a run does not fit.
+    """
+    runs = np.ascontiguousarray(runs, dtype=np.uintp).reshape(-1, 3)
+    if (
+        src.dtype != np.float64 or dst.dtype != np.float64 or src.ndim != 2 or dst.ndim != 2
+        or src.shape[0] != dst.shape[0] or not src.flags.c_contiguous or not dst.flags.c_contiguous
+        or scales.shape != (dst.shape[1],) or scales.dtype != np.float64 or not scales.flags.c_contiguous
+        or np.any(runs[:, 0] + runs[:, 2] > dst.shape[1]) or np.any(runs[:, 1] + runs[:, 2] > src.shape[1])
+    ):
+        raise ValueError(f"scale_runs: runs {runs.tolist()} do not fit {src.shape} -> {dst.shape}")
+    if lib is None or src.shape[0] == 0:
+        for a, b, n in runs.tolist():
+            np.multiply(src[:, b : b + n], scales[a : a + n], out=dst[:, a : a + n])
+        return
+    lib.kc_scale_runs(src.ctypes.data, src.shape[1], dst.ctypes.data, dst.shape[1], src.shape[0],
+                      runs.ctypes.data, runs.shape[0], scales.ctypes.data)
 
 
 _FORMAT_CHUNK_BYTES = 1 << 22

@@ -296,3 +296,22 @@ int kc_step_loop(const KcStepPlan *plan, size_t first_step, size_t end_step, KcS
     report->next_step = end_step;
     return report->status;
 }
+
+/* The result's channels from an output table in one pass: for each row i and each run r,
+ * dst[i * dst_row + runs[3r] + c] = src[i * src_row + runs[3r + 1] + c] * scales[runs[3r] + c] for
+ * c < runs[3r + 2] (runs: destination column, source column, count; rows in doubles). Python checks
+ * the bounds (kcengine.native.scale_runs); numpy's strided slice products cost several times this. */
+void kc_scale_runs(const double *src, size_t src_row, double *dst, size_t dst_row, size_t rows,
+                   const size_t *runs, size_t n_runs, const double *scales);
+
+void kc_scale_runs(const double *src, size_t src_row, double *dst, size_t dst_row, size_t rows,
+                   const size_t *runs, size_t n_runs, const double *scales) {
+    for (size_t i = 0; i < rows; i++) {
+        const double *in = src + i * src_row;
+        double *out = dst + i * dst_row;
+        for (size_t r = 0; r < n_runs; r++) {
+            const size_t to = runs[3 * r], from = runs[3 * r + 1], count = runs[3 * r + 2];
+            for (size_t c = 0; c < count; c++) out[to + c] = in[from + c] * scales[to + c];
+        }
+    }
+}

@@ -804,8 +804,13 @@ class VirtualKCTestRig:
     def _make_result(self, schedule, started, outputs, recorded_inputs, log_lines, vehicle) -> KCResult:
         scales, runs = self._gather
         data = np.empty((schedule.n_samples, len(self._channels)), dtype=np.float64)
+        real_runs = [(k, j, count) for t, k, j, count in runs if t == "Real"]
+        if real_runs:
+            native.scale_runs(native.load() if self.native_loop else None, outputs["Real"], data,
+                              np.array(real_runs), scales)
         for t, k, j, count in runs:
-            np.multiply(outputs[t][:, j : j + count], scales[k : k + count], out=data[:, k : k + count])
+            if t != "Real":
+                np.multiply(outputs[t][:, j : j + count], scales[k : k + count], out=data[:, k : k + count])
 
         lock_index = self._lock_index(schedule, outputs)
         offsets: dict[str, float] = {}
