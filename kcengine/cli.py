@@ -13,7 +13,7 @@ parameter), to tell kinematics from compliance.
 compliance matrix at set-up (:mod:`kcengine.analysis.compliance`) and its in-phase / anti-phase combinations.
 
 ``kcrig run WORKBOOK [--tests ...]`` runs the tests named (default: all, in row order; the
-workbook is read once) and shows a progress line on stderr while it runs (the test, ``[k/n]``,
+workbook is read once), writes each test's result file while the next test simulates, and shows a progress line on stderr while it runs (the test, ``[k/n]``,
 and the simulated time within it), when stderr is a terminal; ``--quiet`` turns it off, ``--progress``
 forces it on (e.g. into a log file). stdout gets one line per finished test either way.
 
@@ -22,7 +22,8 @@ named (:class:`OSError`) are printed as one line and give exit status 1; an ``--
 written is found before anything is simulated. Ctrl-C gives exit status 130 and SIGTERM 143, each
 with one line: both unwind the program like an exception, so the rig is freed, its extracted FMU
 deleted, and a result file being written is left out (its temporary file removed,
-:func:`kcengine.results.formats.common.atomic_path`); files of finished tests stay.
+:func:`kcengine.results.formats.common.atomic_path`); files of finished tests stay (``kcrig run``
+finishes the file of the test before the one interrupted, which was being written meanwhile).
 """
 
 from __future__ import annotations
