@@ -287,6 +287,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
                 label = f"[{k}/{len(tests)}] {test.test_no} {test.name}"
                 line.start(label)
                 result = rig.run(test, progress=line.update)
+                line.finish()  # this test's progress line stays as it ended
                 report(writer.finish())  # the previous test's file, written while this test ran
                 path = out / f"test_{test.test_no}.{args.format}"
                 writer.submit(result, path, f"{label}: {len(result.time)} samples -> {path}")
