@@ -156,6 +156,8 @@ def _run_progress(args: argparse.Namespace) -> ProgressLine:
 def _cmd_run(args: argparse.Namespace) -> int:
     from .spec import CreateKCTest
 
+    if args.jobs > 1:
+        return _run_jobs(args)
     tests = [CreateKCTest(no, workbook=args.workbook) for no in args.tests]  # all validated before any run
     out = writable_folder(Path(args.out))
     line = _run_progress(args)
@@ -171,6 +173,40 @@ def _cmd_run(args: argparse.Namespace) -> int:
                 print(f"{label}: {len(result.time)} samples -> {path}", flush=True)
     finally:
         line.finish()
+    return 0
+
+
+def _run_jobs(args: argparse.Namespace) -> int:
+    """``kcrig run --jobs N``: the tests in N worker processes (:mod:`kcengine.run.pool`), which load the
+    FMU while the workbook is read and write the result files. A line per test as it finishes (``[k/n]``
+    counts the finished ones); a failed test is one error line and the others go on (exit status 1)."""
+    from .run.pool import RigPool
+    from .spec import CreateKCTest
+
+    failed = []
+    with RigPool(args.jobs, args.fmu, args.vehicle) as pool:
+        tests = [CreateKCTest(no, workbook=args.workbook) for no in args.tests]
+        out = writable_folder(Path(args.out))
+        paths = [out / f"test_{test.test_no}.{args.format}" for test in tests]
+        line = _run_progress(args)
+        line.unit = ""
+        try:
+            line.start(f"[0/{len(tests)}] tests done")
+            for k, outcome in enumerate(pool.run(tests, paths, keep_results=False), 1):
+                label = f"[{k}/{len(tests)}] {outcome.test_no} {outcome.name}"
+                line.finish()
+                if outcome.ok:
+                    print(f"{label}: {outcome.samples} samples -> {outcome.path}", flush=True)
+                else:
+                    failed.append(outcome.test_no)
+                    print(f"kcrig run: error: test {outcome.test_no} {outcome.name}: {outcome.message}",
+                          file=sys.stderr, flush=True)
+                line.start(f"[{k}/{len(tests)}] tests done", k, len(tests))
+        finally:
+            line.finish()
+    if failed:
+        print(f"kcrig run: {len(failed)} of {len(tests)} tests failed: {', '.join(failed)}", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -238,6 +274,16 @@ def _cmd_channels(args: argparse.Namespace) -> int:
     return 0
 
 
+def _jobs(text: str) -> int:
+    try:
+        jobs = int(text)
+    except ValueError:
+        jobs = 0
+    if jobs < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number of worker processes >= 1, got {text!r}")
+    return jobs
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="kcrig", description="kcrig virtual K&C test rig")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -271,6 +317,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--format", default="csv", choices=["csv", "xml", "mat", "mf4"], help="result file format")
     run.add_argument("--fmu", type=Path, default=None, help="FMU file (default: fmu/build/VirtualKCRig.fmu)")
     run.add_argument("--vehicle", type=Path, default=None, help="vehicle file (default: the FMU's example)")
+    run.add_argument("-j", "--jobs", type=_jobs, default=1,
+                     help="run the tests side by side in N worker processes (default: 1, in this process)")
     shown = run.add_mutually_exclusive_group()
     shown.add_argument("-q", "--quiet", action="store_true", help="no progress line on stderr")
     shown.add_argument(

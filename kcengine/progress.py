@@ -48,6 +48,8 @@ class ProgressLine:
         width: characters of the bar.
         min_interval: seconds between redraws (the callback may come far more often).
         clock: monotonic time source (for tests).
+        unit: the unit of done / total, shown after them ("s": simulated seconds; "": not shown, e.g.
+            when they count tests).
     """
 
     def __init__(
@@ -57,22 +59,24 @@ class ProgressLine:
         width: int = 24,
         min_interval: float = 0.1,
         clock: Callable[[], float] = time.monotonic,
+        unit: str = "s",
     ) -> None:
         self.stream = stream
         self.enabled = wants_progress(stream) if enabled is None else bool(enabled)
         self.width = int(width)
         self.min_interval = float(min_interval)
         self._clock = clock
+        self.unit = unit
         self._tty = wants_progress(stream)
         self._label = ""
         self._last_draw = -float("inf")
         self._shown = False  # a line is on screen and not yet finished
 
-    def start(self, label: str) -> None:
-        """Begin a task: show ``label`` at 0 %."""
+    def start(self, label: str, done: float = 0.0, total: float = 0.0) -> None:
+        """Begin a task: show ``label`` at ``done`` of ``total`` (0 %)."""
         self._label = label
         self._last_draw = -float("inf")
-        self.update(0.0, 0.0)
+        self.update(done, total)
 
     def update(self, done: float, total: float) -> None:
         """Progress of the current task: ``done`` of ``total`` (simulated seconds); redraw at most every
@@ -91,7 +95,7 @@ class ProgressLine:
         fraction = min(max(done / total, 0.0), 1.0) if total > 0 else 0.0
         filled = int(fraction * self.width)  # full only when done
         bar = "#" * filled + "." * (self.width - filled)
-        times = f" {done:.1f}/{total:.1f} s" if total > 0 else ""
+        times = f" {done:.1f}/{total:.1f} {self.unit}" if total > 0 and self.unit else ""
         return f"{self._label} [{bar}] {100 * fraction:3.0f}%{times}"
 
     def clear(self) -> None:

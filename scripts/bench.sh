@@ -5,4 +5,5 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 bash scripts/bootstrap.sh
 .venv/bin/python benchmarks/bench_fmu.py "$@"
+.venv/bin/python benchmarks/bench_parallel.py --repeats 2
 exec .venv/bin/python benchmarks/bench_suite.py

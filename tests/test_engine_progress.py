@@ -56,6 +56,15 @@ def test_the_line_shows_label_bar_percentage_and_simulated_time():
     assert line.render(0.0, 0.0) == "[1/2] 4.1 Bounce [........]   0%"
 
 
+def test_a_line_counting_tests_starts_at_its_count_and_shows_no_seconds():
+    """``kcrig run --jobs``: the line is redrawn as tests finish, at [k/n], with no time unit."""
+    term = _Terminal()
+    line = ProgressLine(term, width=10, clock=_Clock(), unit="")
+    line.start("[3/4] tests done", 3, 4)
+    line.start("[4/4] tests done", 4, 4)  # at once: a new task is drawn whatever the interval
+    assert term.getvalue() == f"{ERASE}[3/4] tests done [#######...]  75%{ERASE}[4/4] tests done [##########] 100%"
+
+
 def test_redraws_are_throttled_but_the_end_is_always_drawn():
     clock = _Clock()
     stream = _Terminal()

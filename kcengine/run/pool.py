@@ -1,0 +1,433 @@
+"""Independent tests in a pool of worker processes: ``kcrig run --jobs N`` and, from Python,
+:func:`run_tests` (or a :class:`RigPool` kept open for several batches)::
+
+    from kcengine.run.pool import run_tests
+    from kcengine.spec import read_tests
+
+    outcomes = run_tests(read_tests().values(), jobs=2)     # in the order given
+    for o in outcomes:
+        print(o.test_no, o.result.metadata["setup_reused"] if o.ok else o.message)
+
+Each worker process opens one :class:`~kcengine.run.rig.VirtualKCTestRig` (the FMU extracted and
+instantiated once, in the worker's initializer) and keeps it, with the states its rig saved after
+each set-up, for every test it is given. Tests are handed out one at a time to whichever worker is
+free, preferring a test whose set-up that worker has just run, so a set-up is settled about once
+per worker that needs it. A test's result does not depend on the worker, nor on whether its set-up
+was reused (the saved state is the exact state), so the results equal a serial run's bit for bit;
+only the metadata ``date`` and ``setup_reused`` may differ.
+
+A test that fails (an FMU error, a bad row for this FMU, a file that cannot be written) comes back as
+a :class:`TestOutcome` carrying the error and the other tests go on; an error of the pool itself
+(the FMU cannot be opened, a worker died) stops the batch and is raised.
+
+Result files (``paths``) are written by the workers: it parallelises the writing, which costs as much
+as the simulation, and spares sending the result back when it is not wanted (``keep_results``).
+
+The workers run in processes started by ``forkserver`` (``spawn`` where there is none), never
+``fork``: FMPy loads native libraries, which must not be copied in a forked state. The executor is
+any :class:`concurrent.futures.Executor` whose workers are Python processes that can import kcengine
+(a Dask cluster's ``client.get_executor()``, say): a worker opens its rig lazily at its first test
+when there was no initializer. With the pool's own executor, Ctrl-C reaches only the parent (the
+workers ignore SIGINT); on it, or on any exception, the parent stops the workers with SIGTERM, which
+unwinds the test running there (its temporary result file removed) and frees the rig (its extracted
+FMU deleted).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import logging
+import multiprocessing
+import os
+import signal
+import threading
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from multiprocessing import util as _mp_util
+from pathlib import Path
+from typing import Self
+
+from ..errors import KcrigError
+from ..plan.testplan import setup_schedule_of
+from ..results.result import KCResult
+from ..spec.kctest import KCTest
+from ..vehicle import Vehicle, load_vehicle
+from .rig import VirtualKCTestRig, run_test
+
+__all__ = ["RigConfig", "RigPool", "TestOutcome", "default_jobs", "run_tests"]
+
+_STOP_TIMEOUT_S = 10.0
+"""How long a worker has to unwind after SIGTERM before it is killed."""
+
+
+def default_jobs() -> int:
+    """The number of CPUs this process may run on (at least 1)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+@dataclass(frozen=True)
+class RigConfig:
+    """What a worker opens its rig with (see :class:`~kcengine.run.rig.VirtualKCTestRig`); plain data,
+    so that it pickles. ``parameters`` as sorted (name, value) pairs."""
+
+    fmu_path: str | None = None
+    vehicle: str | None = None
+    parameters: tuple[tuple[str, float | int | bool], ...] = ()
+    max_substeps: int = 16
+
+    @classmethod
+    def make(
+        cls,
+        fmu_path: str | os.PathLike[str] | None = None,
+        vehicle: str | os.PathLike[str] | Vehicle | None = None,
+        parameters: Mapping[str, float | int | bool] | None = None,
+        max_substeps: int = 16,
+    ) -> RigConfig:
+        """A config with the vehicle checked here (:func:`~kcengine.vehicle.load_vehicle`), once,
+        rather than in every worker."""
+        if vehicle is not None and not isinstance(vehicle, Vehicle):
+            vehicle = load_vehicle(vehicle)
+        return cls(
+            None if fmu_path is None else str(fmu_path),
+            None if vehicle is None else str(vehicle.path),
+            tuple(sorted((parameters or {}).items())),
+            int(max_substeps),
+        )
+
+    def open(self) -> VirtualKCTestRig:
+        """A rig with this config."""
+        return VirtualKCTestRig(
+            self.fmu_path, vehicle=self.vehicle, parameters=dict(self.parameters), max_substeps=self.max_substeps
+        )
+
+
+@dataclass(frozen=True)
+class TestOutcome:
+    """One test of a batch: its result (when kept) and file, or the error it failed with.
+
+    ``index``: its position in the tests given; ``samples``: samples recorded (0 when it failed);
+    ``path``: the result file written (None if none); ``worker``: the process id that ran it.
+    """
+
+    __test__ = False  # not a pytest test class
+
+    index: int
+    test_no: str
+    name: str
+    samples: int = 0
+    path: Path | None = None
+    result: KCResult | None = None
+    setup_reused: bool = False
+    error: BaseException | None = None
+    worker: int = 0
+
+    @property
+    def ok(self) -> bool:
+        """Whether the test ran (and its file, if any, was written)."""
+        return self.error is None
+
+    @property
+    def message(self) -> str:
+        """The error's message ('' when the test ran)."""
+        if self.error is None:
+            return ""
+        if isinstance(self.error, OSError) and self.error.filename is not None and self.error.strerror:
+            return f"{self.error.filename}: {self.error.strerror}"
+        return str(self.error)
+
+
+# ---------------------------------------------------------------------------------------------- worker side
+_RIGS: dict[RigConfig, VirtualKCTestRig] = {}  # the rigs of this worker process, by config
+_BUSY = False  # a test is running in this worker (SIGTERM then unwinds it instead of exiting)
+
+
+class _Stopped(BaseException):
+    """Raised in a worker by SIGTERM while a test runs: unwinds it like Ctrl-C does a serial run."""
+
+
+class _Capture(logging.Handler):
+    """Keeps the records of kcengine's loggers in a worker (FMU warnings), to be logged again in the
+    parent, where the application's handlers are."""
+
+    def __init__(self) -> None:
+        super().__init__(logging.WARNING)
+        self.records: list[tuple[str, int, str]] = []
+
+    def emit(self, record: logging.LogRecord) -> None:
+        self.records.append((record.name, record.levelno, record.getMessage()))
+
+
+_CAPTURE = _Capture()
+
+
+def _close_rigs() -> None:
+    while _RIGS:
+        _, rig = _RIGS.popitem()
+        with contextlib.suppress(Exception):
+            rig.close()
+
+
+def _on_sigterm(signum: int, frame: object) -> None:
+    if _BUSY:
+        raise _Stopped
+    _close_rigs()  # idle, waiting for work: nothing to unwind
+    os._exit(0)
+
+
+def _rig(config: RigConfig) -> VirtualKCTestRig:
+    rig = _RIGS.get(config)
+    if rig is None:
+        if not _RIGS:  # the first in this process: closed when the process ends
+            _mp_util.Finalize(None, _close_rigs, exitpriority=10)
+            logging.getLogger("kcengine").addHandler(_CAPTURE)
+        rig = _RIGS[config] = config.open()
+    return rig
+
+
+def _init_worker(config: RigConfig) -> None:
+    """Initializer of the pool's own processes: Ctrl-C is the parent's to handle; open the rig now,
+    while the parent is still reading the workbook (an error is raised again by the first test)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, _on_sigterm)
+    with contextlib.suppress(Exception):
+        _rig(config)
+
+
+def _warm(config: RigConfig) -> int:
+    """Nothing but the start of a worker (and its rig)."""
+    _rig(config)
+    return os.getpid()
+
+
+def _run_one(
+    config: RigConfig, index: int, test: KCTest, path: str | None, keep_result: bool
+) -> tuple[TestOutcome, list[tuple[str, int, str]]]:
+    """Run one test in a worker; (its outcome, the log records it made)."""
+    global _BUSY
+    rig = _rig(config)  # an error here is the pool's, not the test's: raised in the parent
+    _CAPTURE.records = []
+    _BUSY = True
+    try:
+        result = run_test(rig, test)
+        written = None
+        if path is not None:
+            from ..results import files
+
+            written = files.save(result, path)
+        outcome = TestOutcome(
+            index, test.test_no, test.name, len(result.time), written, result if keep_result else None,
+            bool(result.metadata.get("setup_reused")), None, os.getpid(),
+        )
+    except (KcrigError, OSError) as exc:
+        outcome = TestOutcome(index, test.test_no, test.name, error=exc, worker=os.getpid())
+    finally:
+        _BUSY = False
+    return outcome, _CAPTURE.records
+
+
+# ---------------------------------------------------------------------------------------------- parent side
+def _setup_group(test: KCTest) -> str:
+    """What tells tests with the same set-up apart: the test's set-up alone, less its name. (A hint
+    for handing out the tests; the rig decides reuse on the inputs it actually gets.)"""
+    record = setup_schedule_of(test).to_record()
+    record.pop("name", None)
+    return json.dumps(record, sort_keys=True)
+
+
+def _cost(test: KCTest) -> float:
+    """Samples the test will record, roughly (its excitation and hold; the set-up is alike for all)."""
+    return (test.cycles * test.cycle_time + test.hold_duration) * test.rate
+
+
+class _Dispatch:
+    """Which test to give a free worker: one of the set-up it ran last if any is left, else one of a
+    set-up no busy worker has, else one of the set-up with the most work left; within a set-up the
+    longest first, so that the short ones fill the end."""
+
+    def __init__(self, tests: Sequence[KCTest]) -> None:
+        self._groups: dict[str, list[int]] = {}
+        for i in sorted(range(len(tests)), key=lambda i: _cost(tests[i])):  # longest last: popped first
+            self._groups.setdefault(_setup_group(tests[i]), []).append(i)
+        self._group_of = {i: g for g, members in self._groups.items() for i in members}
+        self._cost = [_cost(t) for t in tests]
+        self._busy: dict[str, int] = {}  # set-up -> tests of it being run
+
+    def next(self, last: int | None) -> int | None:
+        """The index of the next test for a worker whose last test was ``last`` (None: a new worker)."""
+        if last is not None:
+            group = self._group_of[last]
+            self._busy[group] -= 1
+            if self._groups.get(group):
+                return self._take(group)
+        left = [g for g, members in self._groups.items() if members]
+        if not left:
+            return None
+        idle = [g for g in left if not self._busy.get(g)]
+
+        def work(g: str) -> float:
+            return sum(self._cost[i] for i in self._groups[g])
+
+        return self._take(max(idle or left, key=work))
+
+    def _take(self, group: str) -> int:
+        self._busy[group] = self._busy.get(group, 0) + 1
+        return self._groups[group].pop()
+
+
+def _context() -> multiprocessing.context.BaseContext:
+    method = "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
+    ctx = multiprocessing.get_context(method)
+    if method == "forkserver":  # imported once in the server; each worker is forked from it
+        ctx.set_forkserver_preload([__name__, "kcengine.results.files"])
+    return ctx
+
+
+class RigPool:
+    """Worker processes with a rig each, for batches of independent tests (:meth:`run`).
+
+    Args:
+        jobs: worker processes (default: the CPUs available, :func:`default_jobs`).
+        fmu_path, vehicle, parameters, max_substeps: the rig of every worker (as
+            :class:`~kcengine.run.rig.VirtualKCTestRig` takes them).
+        executor: run on this executor instead of the pool's own processes (e.g. a Dask client's
+            ``get_executor()``); ``jobs`` then says how many tests are handed out at a time. The pool
+            does not shut it down.
+
+    The workers start at once, so that they load the FMU while the caller still reads its tests.
+    Use as a context manager (or call :meth:`close`).
+    """
+
+    def __init__(
+        self,
+        jobs: int | None = None,
+        fmu_path: str | os.PathLike[str] | None = None,
+        vehicle: str | os.PathLike[str] | Vehicle | None = None,
+        parameters: Mapping[str, float | int | bool] | None = None,
+        max_substeps: int = 16,
+        executor: Executor | None = None,
+    ) -> None:
+        jobs = default_jobs() if jobs is None else jobs
+        if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+            raise KcrigError(f"jobs: expected a whole number of worker processes >= 1, got {jobs!r}")
+        self.jobs = jobs
+        self.config = RigConfig.make(fmu_path, vehicle, parameters, max_substeps)
+        self._own = executor is None
+        self._executor: Executor = executor or ProcessPoolExecutor(
+            jobs, mp_context=_context(), initializer=_init_worker, initargs=(self.config,)
+        )
+        self._closed = False
+        if self._own:  # processes start on demand: one task each starts them all now
+            for _ in range(jobs):
+                self._executor.submit(_warm, self.config)
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(self, exc_type: object, *exc: object) -> None:
+        self.close(stop=exc_type is not None)
+
+    def close(self, stop: bool = False) -> None:
+        """Shut the workers down (idempotent): after their current test, or with ``stop`` at once
+        (SIGTERM: a running test unwinds, its temporary files removed). Returns when they are gone."""
+        if self._closed:
+            return
+        self._closed = True
+        if not self._own:
+            return
+        executor = self._executor
+        assert isinstance(executor, ProcessPoolExecutor)
+        processes = list((getattr(executor, "_processes", None) or {}).values())
+        in_main = threading.current_thread() is threading.main_thread()
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if in_main else None  # a 2nd Ctrl-C: no half clean-up
+        try:
+            executor.shutdown(wait=not stop, cancel_futures=True)
+            if stop:
+                for process in processes:
+                    with contextlib.suppress(Exception):
+                        process.terminate()
+            for process in processes:
+                process.join(_STOP_TIMEOUT_S)
+                if process.is_alive():
+                    process.kill()
+                    process.join()
+            if stop:
+                executor.shutdown(wait=True)
+        finally:
+            if in_main:
+                signal.signal(signal.SIGINT, previous)
+
+    def run(
+        self,
+        tests: Iterable[KCTest],
+        paths: Sequence[str | os.PathLike[str] | None] | None = None,
+        keep_results: bool = True,
+    ) -> Iterator[TestOutcome]:
+        """Run ``tests``, yielding each :class:`TestOutcome` as it finishes (completion order; its
+        ``index`` is its place in ``tests``). ``paths``: where each test's result file is written by
+        its worker (the format by the suffix, as :func:`kcengine.results.files.save`; None: no file).
+        ``keep_results=False`` leaves ``result`` None (only the file is wanted), saving its transfer.
+
+        An error of the pool (a worker that cannot open the FMU, or died) stops the batch and is raised;
+        so is an interruption (the workers are stopped first).
+        """
+        if self._closed:
+            raise KcrigError("RigPool.run: the pool is closed")
+        tests = list(tests)
+        if paths is not None and len(paths) != len(tests):
+            raise KcrigError(f"RigPool.run: expected {len(tests)} paths, one per test, got {len(paths)}")
+        dispatch = _Dispatch(tests)
+        running: dict[Future, int] = {}
+
+        def submit(index: int | None) -> None:
+            if index is not None:
+                path = None if paths is None or paths[index] is None else str(paths[index])
+                future = self._executor.submit(_run_one, self.config, index, tests[index], path, keep_results)
+                running[future] = index
+
+        try:
+            for _ in range(min(self.jobs, len(tests))):
+                submit(dispatch.next(None))
+            while running:
+                done, _ = wait(running, return_when=FIRST_COMPLETED)
+                for future in done:
+                    index = running.pop(future)
+                    outcome, records = future.result()
+                    submit(dispatch.next(index))  # before the caller's work on the outcome
+                    for name, level, message in records:
+                        logging.getLogger(name).log(level, "%s", message)
+                    yield outcome
+        except BaseException:
+            self.close(stop=True)
+            raise
+
+
+def run_tests(
+    tests: Iterable[KCTest],
+    jobs: int | None = None,
+    *,
+    fmu_path: str | os.PathLike[str] | None = None,
+    vehicle: str | os.PathLike[str] | Vehicle | None = None,
+    parameters: Mapping[str, float | int | bool] | None = None,
+    max_substeps: int = 16,
+    paths: Sequence[str | os.PathLike[str] | None] | None = None,
+    keep_results: bool = True,
+    progress: Callable[[TestOutcome, int, int], object] | None = None,
+    executor: Executor | None = None,
+) -> list[TestOutcome]:
+    """Run independent tests in ``jobs`` worker processes (a :class:`RigPool`); the outcomes in the
+    order of ``tests``. ``progress(outcome, done, total)`` is called as each test finishes. A failed
+    test is an outcome with its error (``outcome.ok`` false); the others still run."""
+    tests = list(tests)
+    outcomes: list[TestOutcome | None] = [None] * len(tests)
+    with RigPool(jobs, fmu_path, vehicle, parameters, max_substeps, executor) as pool:
+        for k, outcome in enumerate(pool.run(tests, paths, keep_results), 1):
+            outcomes[outcome.index] = outcome
+            if progress is not None:
+                progress(outcome, k, len(tests))
+    return [o for o in outcomes if o is not None]
+
