@@ -14,7 +14,9 @@ compliance matrix at set-up (:mod:`kcengine.analysis.compliance`) and its in-pha
 
 ``kcrig run WORKBOOK --tests ...`` shows a progress line on stderr while it runs (the test, ``[k/n]``,
 and the simulated time within it), when stderr is a terminal; ``--quiet`` turns it off, ``--progress``
-forces it on (e.g. into a log file). stdout gets one line per finished test either way.
+forces it on (e.g. into a log file). stdout gets one line per finished test either way. ``--jobs N``
+runs the tests in N worker processes (:mod:`kcengine.run.pool`): a line per test as it finishes, a
+failed test one error line while the others go on (exit status 1).
 
 Errors of kcengine (:class:`~kcengine.errors.KcrigError`) and of the operating system on the files
 named (:class:`OSError`) are printed as one line and give exit status 1; an ``--out`` that cannot be

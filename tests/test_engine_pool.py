@@ -4,12 +4,14 @@ beside the others, and Ctrl-C / SIGTERM stopping the workers without leaving fil
 
 from __future__ import annotations
 
+import multiprocessing
 import os
 import pickle
 import signal
 import subprocess
 import sys
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -99,6 +101,20 @@ def test_a_failed_test_comes_back_with_its_error_and_the_others_run():
     assert pickle.loads(pickle.dumps(outcomes[1])).message == outcomes[1].message
 
 
+def test_any_executor_serves_and_its_workers_open_their_rig_at_the_first_test():
+    """The plug-in point for a Dask cluster (``client.get_executor()``): an executor of plain worker
+    processes, without the pool's initializer, gives the same results."""
+    require_built(FMU_PATH, BUILD)
+    tests = [CreateKCTest(no) for no in ("1.1", "1.2", "4.1")]
+    with VirtualKCTestRig(FMU_PATH) as rig:
+        serial = [run_test(rig, t) for t in tests]
+    with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as executor:
+        outcomes = run_tests(tests, jobs=2, fmu_path=FMU_PATH, executor=executor)
+        assert executor.submit(int, "7").result() == 7  # not shut down by the pool
+    for s, o in zip(serial, outcomes, strict=True):
+        assert _same_bits(o.result.data, s.data) and o.test_no == s.metadata["test_no"]
+
+
 def test_a_pool_that_cannot_open_its_fmu_raises_the_error(tmp_path):
     with pytest.raises(FmuError, match="not found"):
         run_tests([CreateKCTest("4.1")], jobs=2, fmu_path=tmp_path / "missing.fmu")
@@ -175,7 +191,10 @@ def test_a_signal_stops_the_workers_and_leaves_no_files(tmp_path, signum, code, 
     assert text.splitlines()[-1].startswith(f"kcrig run: {word}") and "Traceback" not in text
     written = sorted(p.name for p in out.iterdir())
     assert 1 <= len(written) < len(tests) and all(p.startswith("test_") for p in written)  # no temporary file
-    assert (first + stdout).decode().count(" samples -> ") == len(written)
+    # Each line names a file written; a file may be finished by its worker while the signal is on
+    # its way, before the parent prints its line (as in a serial run between the writing and the line).
+    named = sorted(Path(line.split(" samples -> ")[1]).name for line in (first + stdout).decode().splitlines())
+    assert set(named) <= set(written) and named
     for name in written:
         assert len(read_csv(out / name).time) > 6021  # every file there is whole
     deadline = time.monotonic() + 10

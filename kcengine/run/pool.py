@@ -47,7 +47,7 @@ from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExe
 from dataclasses import dataclass
 from multiprocessing import util as _mp_util
 from pathlib import Path
-from typing import Self
+from typing import NoReturn, Self
 
 from ..errors import KcrigError
 from ..plan.testplan import setup_schedule_of
@@ -166,26 +166,40 @@ _CAPTURE = _Capture()
 
 
 def _close_rigs() -> None:
+    """Free this worker's rigs (their extracted FMUs deleted), not to be cut short by a SIGTERM (the
+    pool's own shutdown sends them to every worker when one ends)."""
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
     while _RIGS:
         _, rig = _RIGS.popitem()
         with contextlib.suppress(Exception):
             rig.close()
 
 
-def _on_sigterm(signum: int, frame: object) -> None:
-    if _BUSY:
-        raise _Stopped
-    _close_rigs()  # idle, waiting for work: nothing to unwind
+def _exit_worker() -> NoReturn:
+    _close_rigs()
     os._exit(0)
 
 
+def _on_sigterm(signum: int, frame: object) -> None:
+    if _BUSY:
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)  # a second one must not cut the unwinding short
+        raise _Stopped  # caught where the task began, which then ends the process (_exit_worker)
+    _exit_worker()  # idle, waiting for work: nothing to unwind
+
+
 def _rig(config: RigConfig) -> VirtualKCTestRig:
+    global _BUSY
     rig = _RIGS.get(config)
     if rig is None:
         if not _RIGS:  # the first in this process: closed when the process ends
             _mp_util.Finalize(None, _close_rigs, exitpriority=10)
             logging.getLogger("kcengine").addHandler(_CAPTURE)
-        rig = _RIGS[config] = config.open()
+        busy, _BUSY = _BUSY, True  # SIGTERM now unwinds the opening, which removes the extracted FMU
+        try:
+            rig = _RIGS[config] = config.open()
+        finally:
+            _BUSY = busy
     return rig
 
 
@@ -194,13 +208,20 @@ def _init_worker(config: RigConfig) -> None:
     while the parent is still reading the workbook (an error is raised again by the first test)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _on_sigterm)
-    with contextlib.suppress(Exception):
+    try:
         _rig(config)
+    except _Stopped:
+        _exit_worker()
+    except Exception:  # noqa: BLE001, S110 -- raised again, with its message, by the first test
+        pass
 
 
 def _warm(config: RigConfig) -> int:
     """Nothing but the start of a worker (and its rig)."""
-    _rig(config)
+    try:
+        _rig(config)
+    except _Stopped:
+        _exit_worker()
     return os.getpid()
 
 
@@ -209,7 +230,10 @@ def _run_one(
 ) -> tuple[TestOutcome, list[tuple[str, int, str]]]:
     """Run one test in a worker; (its outcome, the log records it made)."""
     global _BUSY
-    rig = _rig(config)  # an error here is the pool's, not the test's: raised in the parent
+    try:
+        rig = _rig(config)  # an error here is the pool's, not the test's: raised in the parent
+    except _Stopped:
+        _exit_worker()
     _CAPTURE.records = []
     _BUSY = True
     try:
@@ -225,6 +249,8 @@ def _run_one(
         )
     except (KcrigError, OSError) as exc:
         outcome = TestOutcome(index, test.test_no, test.name, error=exc, worker=os.getpid())
+    except _Stopped:  # unwound: its temporary result file is gone; the rig goes with the process
+        _exit_worker()
     finally:
         _BUSY = False
     return outcome, _CAPTURE.records
@@ -321,8 +347,17 @@ class RigPool:
             jobs, mp_context=_context(), initializer=_init_worker, initargs=(self.config,)
         )
         self._closed = False
-        if self._own:  # processes start on demand: one task each starts them all now
-            for _ in range(jobs):
+        self._starter: threading.Thread | None = None
+        if self._own:
+            # Processes start on demand, one per task submitted while none is idle, and each start
+            # waits for the forkserver to be ready: started from a thread, so that the caller goes on
+            # (reads its tests) meanwhile.
+            self._starter = threading.Thread(target=self._start_workers, name="kcrig-pool-start", daemon=True)
+            self._starter.start()
+
+    def _start_workers(self) -> None:
+        with contextlib.suppress(Exception):  # a pool that cannot start fails at its first test
+            for _ in range(self.jobs):
                 self._executor.submit(_warm, self.config)
 
     def __enter__(self) -> Self:
@@ -339,6 +374,8 @@ class RigPool:
         self._closed = True
         if not self._own:
             return
+        if self._starter is not None:
+            self._starter.join()  # every process started, so that every one is stopped
         executor = self._executor
         assert isinstance(executor, ProcessPoolExecutor)
         processes = list((getattr(executor, "_processes", None) or {}).values())
