@@ -52,13 +52,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--format", default="csv", choices=["csv", "xml", "mat", "mf4"], help="result file format")
     args = ap.parse_args(argv)
     tests = list(list_tests(WORKBOOK))
+    load = os.getloadavg()[0]  # other work on the machine takes CPUs from the parallel run
     serial, parallel = float("inf"), float("inf")
     for _ in range(args.repeats):  # alternating, so that a change in the machine's load hits both
         serial = min(serial, _run(tests, 1, args.format))
         parallel = min(parallel, _run(tests, args.jobs, args.format))
     speedup = serial / parallel
     print(f"standard suite through the CLI ({len(tests)} tests, {args.format}), best of {args.repeats}, "
-          f"{os.cpu_count()} CPUs:")
+          f"{os.cpu_count()} CPUs, load average {load:.1f} before and {os.getloadavg()[0]:.1f} after:")
     print(f"  serial                 : {serial:8.2f} s wall")
     print(f"  --jobs {args.jobs:<16d}: {parallel:8.2f} s wall")
     print(f"  speed-up               : {speedup:8.2f} x   (goal {GOAL} x: ratio {speedup / GOAL:.2f})")

@@ -186,7 +186,7 @@ def _run_jobs(args: argparse.Namespace) -> int:
     from .spec import CreateKCTest
 
     failed = []
-    with RigPool(args.jobs, args.fmu, args.vehicle) as pool:
+    with RigPool(min(args.jobs, len(args.tests)), args.fmu, args.vehicle) as pool:  # no idle workers
         tests = [CreateKCTest(no, workbook=args.workbook) for no in args.tests]
         out = writable_folder(Path(args.out))
         paths = [out / f"test_{test.test_no}.{args.format}" for test in tests]
