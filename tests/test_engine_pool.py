@@ -141,6 +141,25 @@ def test_cli_jobs_reports_a_failed_test_and_writes_the_others(tmp_path, capsys):
     assert len(read_csv(out / "test_4.1.csv").time) == 6021 and len(read_csv(out / "test_1.1.csv").time) == 4521
 
 
+def test_cli_jobs_writes_the_files_of_a_serial_run(tmp_path, capsys):
+    """The same names and contents, line for line, but the run's date and whether its set-up was reused."""
+    require_built(FMU_PATH, BUILD)
+    tests = ["1.1", "4.1", "1.2"]
+    for jobs in ("1", "2"):
+        assert main(["run", str(WORKBOOK), "--tests", *tests, "--out", str(tmp_path / jobs), "--fmu",
+                     str(FMU_PATH), "--jobs", jobs, "--format", "xml"]) == 0
+    assert len(capsys.readouterr().out.splitlines()) == 2 * len(tests)
+    names = sorted(p.name for p in (tmp_path / "1").iterdir())
+    assert names == sorted(p.name for p in (tmp_path / "2").iterdir()) == [f"test_{no}.xml" for no in sorted(tests)]
+    for name in names:
+        serial = (tmp_path / "1" / name).read_text().splitlines()
+        parallel = (tmp_path / "2" / name).read_text().splitlines()
+        assert len(serial) == len(parallel) > 4521
+        differ = [(a, b) for a, b in zip(serial, parallel, strict=True) if a != b]
+        assert all(("date" in a and "date" in b) or ("setup_reused" in a and "setup_reused" in b)
+                   for a, b in differ), differ[:3]
+
+
 def test_cli_jobs_must_be_a_positive_number(capsys):
     with pytest.raises(SystemExit):
         main(["run", str(WORKBOOK), "--tests", "4.1", "--jobs", "0"])
