@@ -11,7 +11,7 @@ import signal
 import subprocess
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -120,6 +120,8 @@ def test_a_pool_that_cannot_open_its_fmu_raises_the_error(tmp_path):
         run_tests([CreateKCTest("4.1")], jobs=2, fmu_path=tmp_path / "missing.fmu")
     with pytest.raises(KcrigError, match="jobs: expected a whole number"):
         RigPool(0)
+    with ThreadPoolExecutor(2) as threads, pytest.raises(KcrigError, match="executor: expected one of worker processes"):
+        RigPool(2, fmu_path=FMU_PATH, executor=threads)
 
 
 def test_cli_jobs_reports_a_failed_test_and_writes_the_others(tmp_path, capsys):

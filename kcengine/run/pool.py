@@ -43,7 +43,14 @@ import os
 import signal
 import threading
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
-from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, wait
+from concurrent.futures import (
+    FIRST_COMPLETED,
+    Executor,
+    Future,
+    ProcessPoolExecutor,
+    ThreadPoolExecutor,
+    wait,
+)
 from dataclasses import dataclass
 from multiprocessing import util as _mp_util
 from pathlib import Path
@@ -235,8 +242,8 @@ def _run_one(
     except _Stopped:
         _exit_worker()
     _CAPTURE.records = []
-    _BUSY = True
     try:
+        _BUSY = True
         result = run_test(rig, test)
         written = None
         if path is not None:
@@ -340,6 +347,8 @@ class RigPool:
         jobs = default_jobs() if jobs is None else jobs
         if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
             raise KcrigError(f"jobs: expected a whole number of worker processes >= 1, got {jobs!r}")
+        if isinstance(executor, ThreadPoolExecutor):  # the workers' rigs are per process
+            raise KcrigError("executor: expected one of worker processes, got a ThreadPoolExecutor")
         self.jobs = jobs
         self.config = RigConfig.make(fmu_path, vehicle, parameters, max_substeps)
         self._own = executor is None
