@@ -15,7 +15,9 @@ compliance matrix at set-up (:mod:`kcengine.analysis.compliance`) and its in-pha
 ``kcrig run WORKBOOK [--tests ...]`` runs the tests named (default: all, in row order; the
 workbook is read once), writes each test's result file while the next test simulates, and shows a progress line on stderr while it runs (the test, ``[k/n]``,
 and the simulated time within it), when stderr is a terminal; ``--quiet`` turns it off, ``--progress``
-forces it on (e.g. into a log file). stdout gets one line per finished test either way.
+forces it on (e.g. into a log file). stdout gets one line per finished test either way. ``--jobs N``
+runs the tests in N worker processes (:mod:`kcengine.run.pool`): a line per test as it finishes, a
+failed test one error line while the others go on (exit status 1).
 
 Errors of kcengine (:class:`~kcengine.errors.KcrigError`) and of the operating system on the files
 named (:class:`OSError`) are printed as one line and give exit status 1; an ``--out`` that cannot be
@@ -271,6 +273,8 @@ class _BackgroundWriter:
 def _cmd_run(args: argparse.Namespace) -> int:
     from .spec import create_tests
 
+    if args.jobs > 1:
+        return _run_jobs(args)
     tests = create_tests(args.tests, workbook=args.workbook)  # the workbook read once; all validated first
     out = writable_folder(Path(args.out))
     line = _run_progress(args)
@@ -295,6 +299,41 @@ def _cmd_run(args: argparse.Namespace) -> int:
     finally:
         report(writer.close())
         line.finish()
+    return 0
+
+
+def _run_jobs(args: argparse.Namespace) -> int:
+    """``kcrig run --jobs N``: the tests in N worker processes (:mod:`kcengine.run.pool`), which load the
+    FMU while the workbook is read and write the result files. A line per test as it finishes (``[k/n]``
+    counts the finished ones); a failed test is one error line and the others go on (exit status 1)."""
+    from .run.pool import RigPool
+    from .spec import create_tests
+
+    failed = []
+    jobs = min(args.jobs, len(args.tests)) if args.tests else args.jobs  # no idle workers
+    with RigPool(jobs, args.fmu, args.vehicle) as pool:
+        tests = create_tests(args.tests, workbook=args.workbook)  # read while the workers start
+        out = writable_folder(Path(args.out))
+        paths = [out / f"test_{test.test_no}.{args.format}" for test in tests]
+        line = _run_progress(args)
+        line.unit = ""
+        try:
+            line.start(f"[0/{len(tests)}] tests done")
+            for k, outcome in enumerate(pool.run(tests, paths, keep_results=False), 1):
+                label = f"[{k}/{len(tests)}] {outcome.test_no} {outcome.name}"
+                line.finish()
+                if outcome.ok:
+                    print(f"{label}: {outcome.samples} samples -> {outcome.path}", flush=True)
+                else:
+                    failed.append(outcome.test_no)
+                    print(f"kcrig run: error: test {outcome.test_no} {outcome.name}: {outcome.message}",
+                          file=sys.stderr, flush=True)
+                line.start(f"[{k}/{len(tests)}] tests done", k, len(tests))
+        finally:
+            line.finish()
+    if failed:
+        print(f"kcrig run: {len(failed)} of {len(tests)} tests failed: {', '.join(failed)}", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -371,6 +410,16 @@ def _cmd_channels(args: argparse.Namespace) -> int:
     return 0
 
 
+def _jobs(text: str) -> int:
+    try:
+        jobs = int(text)
+    except ValueError:
+        jobs = 0
+    if jobs < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number of worker processes >= 1, got {text!r}")
+    return jobs
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="kcrig", description="kcrig virtual K&C test rig")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -405,6 +454,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--format", default="csv", choices=["csv", "xml", "mat", "mf4"], help="result file format")
     run.add_argument("--fmu", type=Path, default=None, help="FMU file (default: fmu/build/VirtualKCRig.fmu)")
     run.add_argument("--vehicle", type=Path, default=None, help="vehicle file (default: the FMU's example)")
+    run.add_argument("-j", "--jobs", type=_jobs, default=1,
+                     help="run the tests side by side in N worker processes (default: 1, in this process)")
     shown = run.add_mutually_exclusive_group()
     shown.add_argument("-q", "--quiet", action="store_true", help="no progress line on stderr")
     shown.add_argument(

@@ -11,4 +11,5 @@ cd "$ROOT"
 bash scripts/bootstrap.sh
 .venv/bin/python benchmarks/bench_fmu.py "$@"
 .venv/bin/python benchmarks/bench_io.py "$@"
+.venv/bin/python benchmarks/bench_parallel.py --repeats 2
 exec .venv/bin/python benchmarks/bench_suite.py "$@"
