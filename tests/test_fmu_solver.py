@@ -3,7 +3,8 @@ re-measured, non-convergence as a recoverable fmi2Discard that the engine retrie
 
 The C programs in tests/c are built from fmu/src with -fsanitize=address,undefined and must run
 without a sanitizer report: test_lu.c (the dense LU), test_newton_linkage.c (Newton on a four-bar
-linkage against its closed form), test_solver_residual.c (every accepted step of the model
+linkage against its closed form), test_rotation_series.c (the rotation helpers' series against their
+closed forms), test_solver_residual.c (every accepted step of the model
 re-evaluated) and test_capacity.c (the model built with a small KC_MAX_DOF).
 """
 
@@ -84,6 +85,13 @@ def test_lu_factorisation_against_known_answers(tmp_path):
     largest size) and the singular cases reported by the index of the vanishing pivot."""
     res = _run(_build(tmp_path, "test_lu.c"))
     assert res.returncode == 0 and re.search(r"lu: \d+ checks, 0 failed", res.stdout), res.stdout
+
+
+def test_rotation_helpers_match_their_closed_forms_across_the_series_thresholds(tmp_path):
+    """m3_exp, m3_log_sc and kc_asin_ratio (series below an angle: no sin, cos, atan2 on the step's hot
+    path) against Rodrigues' formula, atan2 and asin, from 1e-9 to 1 rad, to a few units of round-off."""
+    res = _run(_build(tmp_path, "test_rotation_series.c"))
+    assert res.returncode == 0 and re.search(r"rotation series: \d+ checks, 0 failed", res.stdout), res.stdout
 
 
 def test_newton_on_a_four_bar_linkage_matches_the_closed_form(tmp_path):
@@ -208,3 +216,4 @@ def test_a_held_input_after_a_jump_is_not_predicted_to_jump_again(undamped):
     assert iterations[11] > 0  # the jump itself is solved
     assert np.all(iterations[12:] == 0), iterations
     assert np.all(result.get_channel("solver.residual")[12:] <= 1e-4)
+

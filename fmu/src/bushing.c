@@ -10,7 +10,7 @@
 static void inv_left_jacobian_t(const double psi[3], double th, double s, double c, const double v[3], double out[3])
 {
     double th2 = th * th, beta;
-    if (th < 1e-4) beta = 1.0 / 12.0 + th2 / 720.0;
+    if (th < KC_SMALL_ANGLE) beta = 1.0 / 12.0 + th2 * (1.0 / 720.0 + th2 * (1.0 / 30240.0 + th2 / 1209600.0));
     else beta = (1.0 - 0.5 * th * (1.0 + c) / s) / th2; /* cot(th/2) = (1 + cos th) / sin th */
     double c1[3], c2[3];
     v3_cross(c1, psi, v);
@@ -41,8 +41,14 @@ void kc_tilt_spring_eval(KcElement *e, const KcBody *bi, const KcBody *bj, doubl
     m3_mul_vec(ai, bi->R, e->ai);
     m3_mul_vec(aj, bj->R, e->e1);
     v3_cross(n, ai, aj); /* |n| = sin(theta): turning i about n brings a_i towards a_j */
-    double s = v3_norm(n), c = v3_dot(ai, aj), th = atan2(s, c);
-    double f = th < 1e-4 ? 1.0 + th * th / 6.0 : th / s; /* theta / sin(theta) */
+    double s = v3_norm(n), c = v3_dot(ai, aj), th, f; /* f = theta / sin(theta) */
+    if (s < KC_ASIN_SERIES_MAX && c > 0.0) {
+        f = kc_asin_ratio(s);
+        th = s * f;
+    } else {
+        th = atan2(s, c);
+        f = th < 1e-4 ? 1.0 + th * th / 6.0 : th / s;
+    }
     /* dU/d(rotation of i) = -k theta n / sin(theta): the moment on i is +k f n, on j the opposite. */
     v3_axpy(&w[3], e->k * f, n);
     v3_axpy(&w[9], -e->k * f, n);
@@ -59,27 +65,21 @@ static double dahl(double fc, double sigma, double ds, double f_n)
     return -fc + (f_n + fc) * exp(sigma * ds / fc);
 }
 
-void kc_bushing_commit(KcElement *e, const KcBody *bi, const KcBody *bj)
+void kc_bushing_commit(KcElement *e)
 {
-    double A[9], xj[3], q[6], sa, ca;
-    (void)deflection(e, bi, bj, A, xj, &q[0], &q[3], &sa, &ca);
+    const double *q = e->q_eval; /* the accepted state's, from its residual */
     for (int k = 0; k < 6; k++) {
         e->fric_n[k] = dahl(e->fric[k / 3], e->fric_rate[k / 3], q[k] - e->hist[k], e->fric_n[k]);
         e->hist[k] = q[k];
     }
 }
 
-void kc_bushing_deflection(const KcElement *e, const KcBody *bi, const KcBody *bj, double d_world[3],
-                           double *torsion, double *conical)
+void kc_bushing_deflection(const KcElement *e, const KcBody *bi, double d_world[3], double *torsion,
+                           double *conical)
 {
-    double A[9], q[6];
-    if (kc_bushing_keeps_history(e)) {
-        m3_mul(A, bi->R, e->frame_i);
-        for (int k = 0; k < 6; k++) q[k] = e->hist[k];
-    } else {
-        double xj[3], sa, ca;
-        (void)deflection(e, bi, bj, A, xj, &q[0], &q[3], &sa, &ca);
-    }
+    double A[9];
+    const double *q = e->q_eval;
+    m3_mul(A, bi->R, e->frame_i);
     m3_mul_vec(d_world, A, q);
     *torsion = q[3];
     *conical = sqrt(q[4] * q[4] + q[5] * q[5]);
@@ -139,6 +139,7 @@ void kc_bushing_eval(KcElement *e, const KcBody *bi, const KcBody *bj, const KcC
     if (want_results) {
         e->force = v3_norm(fb);
         e->length = v3_norm(d);
+        for (int k = 0; k < 6; k++) e->q_eval[k] = q[k];
     }
 }
 
@@ -179,10 +180,9 @@ void kc_friction_eval(KcElement *e, const KcBody *bi, const KcBody *bj, double w
     }
 }
 
-void kc_friction_commit(KcElement *e, const KcBody *bi, const KcBody *bj)
+void kc_friction_commit(KcElement *e)
 {
-    double a[3], xj[3];
-    double s = kc_element_slide(e, bi, bj, a, xj);
+    double s = e->length; /* the accepted state's slide, from its residual */
     e->force_n = dahl(e->k, e->w, s - e->slide_n, e->force_n);
     e->slide_n = s;
 }

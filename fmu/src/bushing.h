@@ -18,17 +18,17 @@ void kc_bushing_eval(KcElement *e, const KcBody *bi, const KcBody *bj, const KcC
  * step) / step, the Kelvin-Voigt rate term over the communication step. Friction (fric > 0): each axis
  * adds a Dahl force of its deflection from the last accepted step (the strut friction's law below), so
  * loops show rate-independent hysteresis. kc_bushing_commit stores deflections and friction forces. */
-void kc_bushing_commit(KcElement *e, const KcBody *bi, const KcBody *bj);
+void kc_bushing_commit(KcElement *e);
 /* Whether the bushing keeps a committed state (damping or friction), i.e. kc_bushing_commit runs. */
 static inline int kc_bushing_keeps_history(const KcElement *e)
 {
     return e->tau > 0.0 || e->fric[0] > 0.0 || e->fric[1] > 0.0;
 }
 /* Deflection for the outputs: translation of j's point from i's (world axes, m), torsion about the
- * bushing axis and the magnitude of the tilt (rad). From the committed state when the bushing keeps one
- * (damping or friction: kc_bushing_commit ran at this state), else computed now. */
-void kc_bushing_deflection(const KcElement *e, const KcBody *bi, const KcBody *bj, double d_world[3],
-                           double *torsion, double *conical);
+ * bushing axis and the magnitude of the tilt (rad), at the last evaluation with results (the accepted
+ * state's residual; also what kc_bushing_commit stored). bi: the bushing's body i. */
+void kc_bushing_deflection(const KcElement *e, const KcBody *bi, double d_world[3], double *torsion,
+                           double *conical);
 
 /* Point rj of body j held near the line of body i (through ri along ai) by a radial rate k. */
 void kc_inline_spring_eval(KcElement *e, const KcBody *bi, const KcBody *bj, double w[12], int want_results);
@@ -44,6 +44,7 @@ void kc_tilt_spring_eval(KcElement *e, const KcBody *bi, const KcBody *bj, doubl
  *   ds > 0: F = Fc - (Fc - F_n) exp(-sigma ds / Fc);  ds < 0: F = -Fc + (F_n + Fc) exp(sigma ds / Fc)
  * with Fc = e->k (Coulomb level) and sigma = e->w (stick rate), and opposes the slide. */
 void kc_friction_eval(KcElement *e, const KcBody *bi, const KcBody *bj, double w[12], int want_results);
-void kc_friction_commit(KcElement *e, const KcBody *bi, const KcBody *bj);
+/* Commits the slide of the last evaluation with results (the accepted state's residual). */
+void kc_friction_commit(KcElement *e);
 
 #endif

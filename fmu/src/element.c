@@ -71,12 +71,10 @@ void kc_element_eval(KcElement *e, const KcSystem *s, double w[12], double *g, i
     }
 }
 
-void kc_element_commit(KcElement *e, const KcSystem *s)
+void kc_element_commit(KcElement *e)
 {
-    const KcBody *bodies = s->body;
-    if (e->kind == KC_EL_FRICTION) kc_friction_commit(e, &bodies[e->bi], &bodies[e->bj]);
-    if (e->kind == KC_EL_BUSHING && kc_bushing_keeps_history(e))
-        kc_bushing_commit(e, &bodies[e->bi], &bodies[e->bj]);
+    if (e->kind == KC_EL_FRICTION) kc_friction_commit(e);
+    if (e->kind == KC_EL_BUSHING && kc_bushing_keeps_history(e)) kc_bushing_commit(e);
 }
 
 double kc_stop_force(double d, double k, double w)

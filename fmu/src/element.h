@@ -72,6 +72,7 @@ typedef struct KcElement {
     double fric[2];      /* Dahl friction on the translational / rotational axes: Coulomb level (N, N.m); 0 none */
     double fric_rate[2]; /* its initial (stick) rate (N/m, N.m/rad) */
     double fric_n[6];    /* friction force per axis at the last accepted step */
+    double q_eval[6];    /* deflection (d, psi) at the last call with want_results (see kc_sys_residual) */
     /* Friction (Dahl): committed state at the last accepted step. */
     double slide_n;      /* slide coordinate (m) */
     double force_n;      /* friction force (N), + opposing an increase of the slide coordinate */
@@ -81,7 +82,8 @@ typedef struct KcElement {
     int mode;            /* rack drive: steering mode */
     double input[4];     /* rack drive: handwheel angle, handwheel torque, assist on, locked slide */
     double force_max;    /* rack drive: the assist's limit (N); its travel stops are `bump` (steering.h) */
-    /* Results at the last call of kc_element_eval with want_results. */
+    /* Results at the last call of kc_element_eval with want_results: kc_sys_residual asks for them, so after a
+ * solve they belong to the accepted state, whose residual is always the last one evaluated. */
     double force;   /* spring: tension of the spring alone (N); torsion: torque (N.m); tyre: Fz (N); joints: |force| */
     double stop_force; /* spring: tension of its stops (N, < 0 on the bump stop) */
     double length;  /* spring: length (m); torsion: twist (rad); tyre: deflection (m) */
@@ -96,8 +98,9 @@ void kc_element_eval(KcElement *e, const struct KcSystem *s, double w[12], doubl
 /* Number of constraint rows of an element kind. */
 int kc_element_rows(int kind);
 
-/* After an accepted step: elements with history (friction) take the current state as committed. */
-void kc_element_commit(KcElement *e, const struct KcSystem *s);
+/* After an accepted step: elements with history (friction) take the accepted state as committed, from
+ * the results of its residual's evaluation (kc_sys_residual). */
+void kc_element_commit(KcElement *e);
 
 /* Coordinate of point rj of body j along the line of body i through ri along ai; also gives the
  * line's direction a and the point x_j (world). */

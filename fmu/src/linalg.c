@@ -27,10 +27,11 @@ void m3_exp(double m[9], const double th[3])
 {
     double a2 = v3_dot(th, th);
     double a = sqrt(a2);
-    double s, c; /* sin(a)/a and (1-cos(a))/a^2, by series near zero for accuracy */
-    if (a < 1e-4) {
-        s = 1.0 - a2 / 6.0 + a2 * a2 / 120.0;
-        c = 0.5 - a2 / 24.0 + a2 * a2 / 720.0;
+    double s, c; /* sin(a)/a and (1-cos(a))/a^2, by series near zero (accurate and without sin, cos: a
+                  * Newton step or a predictor turns a body by far less than KC_SMALL_ANGLE) */
+    if (a < KC_SMALL_ANGLE) {
+        s = 1.0 - a2 * (1.0 / 6.0 - a2 * (1.0 / 120.0 - a2 / 5040.0));
+        c = 0.5 - a2 * (1.0 / 24.0 - a2 * (1.0 / 720.0 - a2 / 40320.0));
     } else {
         s = sin(a) / a;
         c = (1.0 - cos(a)) / a2;
@@ -54,8 +55,15 @@ double m3_log_sc(double th[3], const double m[9], double *sin_a, double *cos_a)
     if (cosa < -1.0) cosa = -1.0;
     double w[3] = {m[7] - m[5], m[2] - m[6], m[3] - m[1]}; /* 2 sin(a) * axis */
     double sina = 0.5 * v3_norm(w);
-    double a = atan2(sina, cosa);
-    double f = (a < 1e-6) ? 0.5 * (1.0 + a * a / 6.0) : 0.5 * a / sina;
+    double a, f;
+    if (sina < KC_ASIN_SERIES_MAX && cosa > 0.0) {
+        double q = kc_asin_ratio(sina); /* a / sin(a) */
+        a = sina * q;
+        f = 0.5 * q;
+    } else {
+        a = atan2(sina, cosa);
+        f = (a < 1e-6) ? 0.5 * (1.0 + a * a / 6.0) : 0.5 * a / sina;
+    }
     v3_scale(th, w, f);
     if (sin_a) *sin_a = sina;
     if (cos_a) *cos_a = cosa;
@@ -145,15 +153,17 @@ void lu_solve_packed(const KcPackedLU *pk, const int *piv, double *b)
     /* By columns: once b[j] is known it updates the rows below (above) it, independent updates the
      * compiler can vectorise, where a row-by-row solve is a chain of dependent sums. */
     for (int j = 0; j < n; j++) {
-        const double bj = b[j], *c = &pk->v[pk->lptr[j]];
-        double *x = &b[j + 1];
+        const double bj = b[j], *restrict c = &pk->v[pk->lptr[j]];
+        double *restrict x = &b[j + 1];
+        const int len = pk->llen[j];
         if (bj != 0.0)
-            for (int k = 0; k < pk->llen[j]; k++) x[k] -= c[k] * bj;
+            for (int k = 0; k < len; k++) x[k] -= c[k] * bj;
     }
     for (int j = n - 1; j >= 0; j--) {
-        const double bj = (b[j] *= pk->inv_diag[j]), *c = &pk->v[pk->uptr[j]];
-        double *x = &b[pk->ustart[j]];
+        const double bj = (b[j] *= pk->inv_diag[j]), *restrict c = &pk->v[pk->uptr[j]];
+        double *restrict x = &b[pk->ustart[j]];
+        const int len = j - pk->ustart[j];
         if (bj != 0.0)
-            for (int k = 0; k < j - pk->ustart[j]; k++) x[k] -= c[k] * bj;
+            for (int k = 0; k < len; k++) x[k] -= c[k] * bj;
     }
 }

@@ -74,6 +74,20 @@ static inline void m3_tmul_vec(double out[3], const double m[9], const double v[
     out[0] = x; out[1] = y; out[2] = z;
 }
 
+/* Below this angle (rad) the rotation helpers use series instead of sin, cos and atan2 (their truncation
+ * error is below 1e-19 relative there). */
+#define KC_SMALL_ANGLE 0.02
+/* asin(s) / s for 0 <= s < KC_ASIN_SERIES_MAX by its series to s^16 (relative error below 1e-20): the angle
+ * of a rotation from its sine without atan2, for the bushings and springs on every step (a pivot bushing
+ * twists by a few hundredths of a radian as its arm swings). */
+#define KC_ASIN_SERIES_MAX 0.1
+static inline double kc_asin_ratio(double s)
+{
+    double s2 = s * s;
+    return 1.0 + s2 * (1.0 / 6.0 + s2 * (3.0 / 40.0 + s2 * (5.0 / 112.0 + s2 * (35.0 / 1152.0 + s2 * (63.0 / 2816.0
+           + s2 * (231.0 / 13312.0 + s2 * (143.0 / 10240.0 + s2 * (6435.0 / 557056.0))))))));
+}
+
 void m3_identity(double m[9]);
 void m3_rot_x(double m[9], double angle);
 void m3_rot_y(double m[9], double angle);

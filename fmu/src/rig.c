@@ -257,7 +257,7 @@ static void steering_axis(const KcVehicleModel *vm, const double Rv[9], int c, d
 
 void kc_rig_outputs(const KcRig *rig, KcVehicleModel *vm, KcValues *v)
 {
-    update_corner_results(vm);
+    /* The elements' results are those of the residual at this state (the solve's last evaluation). */
     double *r = v->real;
     double origin[3], Rv[9], ground[3];
     vehicle_axes(rig, vm, origin, Rv);
@@ -337,7 +337,7 @@ void kc_rig_outputs(const KcRig *rig, KcVehicleModel *vm, KcValues *v)
                 int b = vm->corner[c].bushing[k];
                 if (b >= 0) {
                     const KcElement *e = &vm->sys.el[b];
-                    kc_bushing_deflection(e, &vm->sys.body[e->bi], &vm->sys.body[e->bj], dw, &tor, &con);
+                    kc_bushing_deflection(e, &vm->sys.body[e->bi], dw, &tor, &con);
                     m3_tmul_vec(dv, Rv, dw);
                 }
                 for (int q = 0; q < 3; q++) r[vr[c][k] + q] = dv[q];

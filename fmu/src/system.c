@@ -47,19 +47,82 @@ int kc_sys_count_dofs(const KcSystem *s, int table_body, int table_free_mask)
     return n;
 }
 
+/* Order in which the bodies with unknowns are numbered: reverse Cuthill-McKee on the graph of the
+ * bodies that elements connect, so that the equilibrium matrix is banded (a corner next to the bar and
+ * the rack it couples to, not the couplers first and the corners far below them) and the envelope of its
+ * LU factors, which every solve runs through, stays narrow. Returns the number of bodies ordered. */
+static int body_order(const KcSystem *s, int table_body, int table_free_mask, int order[KC_MAX_BODIES])
+{
+    unsigned char adj[KC_MAX_BODIES][KC_MAX_BODIES];
+    int deg[KC_MAX_BODIES], has[KC_MAX_BODIES], seen[KC_MAX_BODIES], cm[KC_MAX_BODIES], n = 0, nodes = 0;
+    memset(adj, 0, sizeof adj);
+    for (int b = 0; b < s->nbody; b++) {
+        has[b] = 0;
+        for (int k = 0; k < kc_body_ncoord(&s->body[b]); k++)
+            has[b] |= coord_is_free(&s->body[b], b, k, table_body, table_free_mask);
+        nodes += has[b];
+        deg[b] = 0;
+        seen[b] = !has[b];
+    }
+    for (int e = 0; e < s->nel; e++) {
+        int i = s->el[e].bi, j = s->el[e].bj;
+        if (i < 0 || j < 0 || i == j || !has[i] || !has[j] || adj[i][j]) continue;
+        adj[i][j] = adj[j][i] = 1;
+        deg[i]++;
+        deg[j]++;
+    }
+    while (n < nodes) {
+        int start = -1; /* each connected part from a body of least degree */
+        for (int b = 0; b < s->nbody; b++)
+            if (!seen[b] && (start < 0 || deg[b] < deg[start])) start = b;
+        seen[start] = 1;
+        cm[n++] = start;
+        for (int head = n - 1; head < n; head++) {
+            for (;;) { /* the unseen neighbours of cm[head], by increasing degree */
+                int next = -1;
+                for (int b = 0; b < s->nbody; b++)
+                    if (!seen[b] && adj[cm[head]][b] && (next < 0 || deg[b] < deg[next])) next = b;
+                if (next < 0) break;
+                seen[next] = 1;
+                cm[n++] = next;
+            }
+        }
+    }
+    for (int k = 0; k < n; k++) order[k] = cm[n - 1 - k];
+    return n;
+}
+
 int kc_sys_number_dofs(KcSystem *s, int table_body, int table_free_mask)
 {
     /* Counted first, so that a model too large is refused before any index is written. */
     if (kc_sys_count_dofs(s, table_body, table_free_mask) > KC_MAX_DOF) return -1;
-    /* Each joint's multipliers follow the coordinates of the later of its two bodies, so that the
-     * equilibrium matrix is nearly banded and its LU factors stay sparse (corners couple only
-     * through the body, the bar and the beam). */
-    int n = 0, nb = 0;
+    /* Each joint's multipliers follow the coordinates of the later of its two bodies in the order, so
+     * that the equilibrium matrix stays banded and its LU factors sparse (corners couple only through
+     * the body, the bar, the rack and the beam). */
+    int n = 0, nb = 0, order[KC_MAX_BODIES], rank[KC_MAX_BODIES];
+    int nordered = body_order(s, table_body, table_free_mask, order);
+    for (int b = 0; b < s->nbody; b++) rank[b] = -1; /* bodies without unknowns come first */
+    for (int k = 0; k < nordered; k++) rank[order[k]] = k;
     for (int e = 0; e < s->nel; e++) s->el[e].row0 = -1;
-    for (int b = 0; b < s->nbody; b++) {
+    for (int b = 0; b < s->nbody; b++)
+        for (int k = 0; k < 6; k++) s->body[b].dof[k] = -1;
+    /* Joints between bodies without unknowns (rank -1) come before all: there are none in a model that
+     * settles, but their rows must still be numbered. */
+    for (int e = 0; e < s->nel; e++) {
+        KcElement *el = &s->el[e];
+        int ri = rank[el->bi], rj = el->bj >= 0 ? rank[el->bj] : -1;
+        if (el->rows == 0 || (ri > rj ? ri : rj) >= 0) continue;
+        el->row0 = n;
+        for (int k = 0; k < el->rows; k++) {
+            s->dof_body[n] = -1;
+            s->dof_coord[n] = e;
+            n++;
+        }
+    }
+    for (int q = 0; q < nordered; q++) {
+        int b = order[q];
         KcBody *body = &s->body[b];
         int nc = kc_body_ncoord(body);
-        for (int k = 0; k < 6; k++) body->dof[k] = -1;
         for (int k = 0; k < nc; k++) {
             if (!coord_is_free(body, b, k, table_body, table_free_mask)) continue;
             body->dof[k] = n;
@@ -70,8 +133,8 @@ int kc_sys_number_dofs(KcSystem *s, int table_body, int table_free_mask)
         }
         for (int e = 0; e < s->nel; e++) {
             KcElement *el = &s->el[e];
-            int last = el->bi > el->bj ? el->bi : el->bj;
-            if (el->rows == 0 || last != b) continue;
+            int ri = rank[el->bi], rj = el->bj >= 0 ? rank[el->bj] : -1;
+            if (el->rows == 0 || (ri > rj ? ri : rj) != q) continue;
             el->row0 = n;
             for (int k = 0; k < el->rows; k++) {
                 s->dof_body[n] = -1;
@@ -159,7 +222,7 @@ void kc_sys_residual(KcSystem *s, double *r)
     for (int i = 0; i < s->ndof; i++) r[i] = 0.0;
     for (int e = 0; e < s->nel; e++) {
         KcElement *el = &s->el[e];
-        kc_element_eval(el, s, w, g, 0);
+        kc_element_eval(el, s, w, g, 1); /* results too: the last residual is the accepted state's */
         scatter(&s->body[el->bi], &w[0], r);
         if (el->bj >= 0) scatter(&s->body[el->bj], &w[6], r);
         for (int k = 0; k < el->rows; k++) r[el->row0 + k] = KC_CONSTRAINT_SCALE * g[k];
@@ -296,7 +359,7 @@ void kc_sys_commit(KcSystem *s)
     /* Products of rotations drift from orthonormal by round-off; once per accepted step is enough. */
     for (int b = 0; b < s->nbody; b++)
         if (s->body[b].kind == KC_BODY_FREE) m3_orthonormalize(s->body[b].R);
-    for (int e = 0; e < s->nel; e++) kc_element_commit(&s->el[e], s);
+    for (int e = 0; e < s->nel; e++) kc_element_commit(&s->el[e]);
 }
 
 void kc_sys_set_step(KcSystem *s, double h)

@@ -43,7 +43,8 @@ typedef struct KcSysSnapshot {
     double lambda[KC_MAX_DOF];
 } KcSysSnapshot;
 
-/* After an accepted step: elements with history (friction) commit their state. */
+/* After an accepted step: elements with history (friction) commit their state, from the results of
+ * the last kc_sys_residual, which must be at that state (kc_solve ends on one). */
 void kc_sys_commit(KcSystem *s);
 /* The communication step the next solve spans (rate-dependent elements: bushing damping); 0 = static. */
 void kc_sys_set_step(KcSystem *s, double h);
@@ -75,7 +76,9 @@ int kc_sys_number_dofs(KcSystem *s, int table_body, int table_free_mask);
 /* Name of unknown i for messages ("upright_FL force z", "tie_rod_FL constraint 1"). */
 void kc_sys_dof_name(const KcSystem *s, int i, char *out, unsigned long len);
 
-/* Residual r = generalised forces on the unknowns (zero at equilibrium). */
+/* Residual r = generalised forces on the unknowns (zero at equilibrium). The elements keep their
+ * results of this evaluation (KcElement.force, .length, tyre contact, bushing deflections): the outputs
+ * and the commit of an accepted state read them instead of evaluating the elements again. */
 void kc_sys_residual(KcSystem *s, double *r);
 /* Tangent A = dr/dx (row-major ndof x ndof, leading dimension ld) by element-wise forward
  * differences: each element is perturbed only in the coordinates of its own bodies. */

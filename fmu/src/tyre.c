@@ -74,7 +74,7 @@ void kc_tyre_eval(KcElement *e, const KcBody *bi, double w[12], int want_results
             double mz;
             if (e->pad_mode[2]) {
                 double dy = kc_tyre_yaw(a, e->side) - e->pad_pos[2];
-                dy = atan2(sin(dy), cos(dy));
+                if (fabs(dy) > KC_PI) dy = atan2(sin(dy), cos(dy)); /* the short way round */
                 mz = -e->rate[5] * dy;
             } else {
                 mz = e->pad_cmd[2];
