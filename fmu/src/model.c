@@ -53,9 +53,16 @@ static int control_substeps(const KcModel *m, double h)
 static void blend_inputs(KcModel *m, const double *target, int i, int n)
 {
     double f = (double)i / n;
-    for (int k = 0; k < KC_N_REAL; k++)
-        if (kc_real_vars[k].causality == KC_CAUSALITY_INPUT)
-            m->v.real[k] = i == n ? target[k] : m->prev_real[k] + f * (target[k] - m->prev_real[k]);
+    for (int q = 0; q < KC_N_REAL_INPUTS; q++) {
+        int k = kc_real_inputs[q];
+        m->v.real[k] = i == n ? target[k] : m->prev_real[k] + f * (target[k] - m->prev_real[k]);
+    }
+}
+
+/* Copies the Real inputs only (the step's bookkeeping reads no other entry of these arrays). */
+static void copy_inputs(double *to, const double *from)
+{
+    for (int q = 0; q < KC_N_REAL_INPUTS; q++) to[kc_real_inputs[q]] = from[kc_real_inputs[q]];
 }
 
 /* Whether the Real inputs change over this solver step (`step`, each input's change) as they changed over
@@ -66,8 +73,8 @@ static void blend_inputs(KcModel *m, const double *target, int i, int n)
  * but for the samples at its turning points). */
 static int inputs_change_smoothly(const KcModel *m, const double *step, double q)
 {
-    for (int k = 0; k < KC_N_REAL; k++) {
-        if (kc_real_vars[k].causality != KC_CAUSALITY_INPUT) continue;
+    for (int i = 0; i < KC_N_REAL_INPUTS; i++) {
+        int k = kc_real_inputs[i];
         double now = step[k], last = q * m->last_input_step[k];
         if (fabs(now - last) > 0.5 * (fabs(now) + fabs(last)) + 1e-300) return 0;
     }
@@ -193,7 +200,7 @@ static void undo_step(KcModel *m, const StepUndo *u)
     kc_sys_restore(&m->veh.sys, &u->sys);
     if (u->history) kc_sys_restore_history(&m->veh.sys, u->history);
     m->last_step = u->last_step;
-    memcpy(m->last_input_step, u->last_input_step, sizeof m->last_input_step);
+    copy_inputs(m->last_input_step, u->last_input_step);
     m->rig = u->rig;
     /* The numbering the step started with, which fitted. */
     (void)kc_sys_number_dofs(&m->veh.sys, m->veh.chassis, kc_rig_free_mask(&m->rig));
@@ -210,7 +217,7 @@ int kc_model_do_step(KcModel *m, double t_end, const KcLog *log)
     undo.rig = m->rig;
     undo.history = NULL;
     undo.last_step = m->last_step;
-    memcpy(undo.last_input_step, m->last_input_step, sizeof undo.last_input_step);
+    copy_inputs(undo.last_input_step, m->last_input_step);
     undo.target = NULL;
     kc_sys_snapshot(&m->veh.sys, &undo.sys);
 
@@ -243,14 +250,14 @@ int kc_model_do_step(KcModel *m, double t_end, const KcLog *log)
         undo.target = target;
     }
     KcSolverOptions opt = solver_options(m);
-    double start[KC_N_REAL]; /* the inputs at the start of the sub-step */
-    double input_step[KC_N_REAL];
-    memcpy(start, m->prev_real, sizeof start);
+    double start[KC_N_REAL]; /* the inputs at the start of the sub-step (only the inputs' entries are used) */
+    double input_step[KC_N_REAL]; /* their change (the same) */
+    copy_inputs(start, m->prev_real);
     for (int i = 1; i <= n; i++) {
         double hs = h / n;
         if (n > 1) blend_inputs(m, target, i, n);
-        for (int k = 0; k < KC_N_REAL; k++)
-            input_step[k] = kc_real_vars[k].causality == KC_CAUSALITY_INPUT ? m->v.real[k] - start[k] : 0.0;
+        for (int q = 0; q < KC_N_REAL_INPUTS; q++)
+            input_step[kc_real_inputs[q]] = m->v.real[kc_real_inputs[q]] - start[kc_real_inputs[q]];
         if (kc_rig_read_inputs(&m->rig, &m->veh, &m->v)) {
             char when[64];
             snprintf(when, sizeof when, "t = %.6g s: table modes changed", m->time + i * hs);
@@ -285,15 +292,15 @@ int kc_model_do_step(KcModel *m, double t_end, const KcLog *log)
         }
         kc_sys_commit(&m->veh.sys);
         m->last_step = hs;
-        memcpy(m->last_input_step, input_step, sizeof input_step);
-        memcpy(start, m->v.real, sizeof start);
+        copy_inputs(m->last_input_step, input_step);
+        copy_inputs(start, m->v.real);
         event = 0;
     }
     if (n > 1) memcpy(m->v.real, target, sizeof target);
     write_outputs(m);
     char news[256];
     if (kc_vehicle_stop_news(&m->veh, news, sizeof news)) kc_log(log, KC_WARNING, "t = %.6g s: %s", t_end, news);
-    memcpy(m->prev_real, m->v.real, sizeof m->prev_real);
+    copy_inputs(m->prev_real, m->v.real); /* prev_real: only the inputs are read */
     m->time = t_end;
     return KC_OK;
 }

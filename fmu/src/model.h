@@ -16,7 +16,8 @@ struct KcModel {
     KcRig rig;
     double time;
     double last_step;         /* size of the previous solver step (predictor scaling) */
-    double prev_real[KC_N_REAL]; /* Real values at the last communication point: where the inputs of a
+    double prev_real[KC_N_REAL]; /* Real inputs at the last communication point (the entries of
+                                  * kc_real_inputs; the others are not kept): where the inputs of a
                                   * step split for the table controller start */
     double last_input_step[KC_N_REAL]; /* change of each Real input over the previous solver step (0 for
                                         * the others): the predictor extrapolates only a smooth change */

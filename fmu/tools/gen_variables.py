@@ -417,6 +417,11 @@ def render_header(variables: Sequence[Variable], guid: str) -> str:
     w("extern const KcBooleanVar kc_boolean_vars[KC_N_BOOLEAN];")
     w("extern const KcStringVar kc_string_vars[KC_N_STRING];")
     w("")
+    n_inputs = sum(1 for v in variables if v.type == "Real" and v.causality == "input")
+    w("/* Value references of the Real inputs, increasing (the model's step loops over these, not all Reals). */")
+    w(f"#define KC_N_REAL_INPUTS {n_inputs}")
+    w("extern const int kc_real_inputs[KC_N_REAL_INPUTS];")
+    w("")
     w("/* Log categories of modelDescription.xml (index into kc_log_categories). */")
     w(f"#define KC_N_LOG_CATEGORIES {len(LOG_CATEGORIES)}")
     for i, (key, _, _) in enumerate(LOG_CATEGORIES):
@@ -510,6 +515,9 @@ def render_source(variables: Sequence[Variable]) -> str:
     w("const char *const kc_log_categories[KC_N_LOG_CATEGORIES] = {")
     w(",\n".join(f"    {_c_string(name)}" for _, name, _ in LOG_CATEGORIES))
     w("};")
+    w("")
+    inputs = [v.value_reference for v in variables if v.type == "Real" and v.causality == "input"]
+    w("const int kc_real_inputs[KC_N_REAL_INPUTS] = {" + ", ".join(str(i) for i in inputs) + "};")
     return "\n".join(out) + "\n"
 
 
