@@ -217,3 +217,21 @@ def test_a_held_input_after_a_jump_is_not_predicted_to_jump_again(undamped):
     assert np.all(iterations[12:] == 0), iterations
     assert np.all(result.get_channel("solver.residual")[12:] <= 1e-4)
 
+
+@pytest.mark.parametrize("roll", [0.01, -0.02])
+def test_a_stale_tangent_that_contracts_poorly_is_refreshed(roll):
+    """After a roll jump the tangent the jump ended with was built far from its answer (the steering
+    assist's curve bends there): reused, it contracted the residual by only about 0.15 an iteration,
+    just inside the refresh threshold, and each held step after the jump took 4 iterations with it. The
+    solver now refreshes a stale tangent that would still need more than 3 iterations at the rate it
+    shows, and the tangent built near the answer converges the held steps (the bushings' damping still
+    moves them) in at most 2; every one within the tolerance, measured."""
+    with VirtualKCTestRig(require_built(FMU_PATH, ".venv/bin/python fmu/build.py")) as rig:
+        result = rig.run(_roll_jump(100.0, roll))
+    iterations = result.get_channel("solver.iterations")
+    assert iterations[11] > 0  # the jump itself is solved
+    assert iterations[12:].max() <= 2, iterations
+    assert np.all(result.get_channel("solver.residual")[11:] <= 1e-4)
+    load = result.get_channel("FL.Fz")[11:] - result.get_channel("FR.Fz")[11:]
+    # The roll moved load: the body's left side up (+) lifts it off the left pads.
+    assert np.all(np.sign(load) == -np.sign(roll)) and np.all(np.abs(load) > 50.0)

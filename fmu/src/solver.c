@@ -55,6 +55,18 @@ void kc_solver_forget_motion(KcSolver *sv)
     memset(sv->corr, 0, sizeof sv->corr);
 }
 
+/* Whether a stale tangent that just took the residual from rn to rn_new (< rn) would still need more than
+ * KC_STALE_STEPS_LEFT iterations to reach tol at that rate. Its contraction can stay just below the
+ * refresh threshold yet be poor (a tangent built far from the answer of a jump in the inputs, where the
+ * steering assist's curve bends: 0.15 a step), and the steps that follow would reuse it at that rate; a
+ * tangent refreshed now, near the answer, converges at once here and serves them too. */
+#define KC_STALE_STEPS_LEFT 3.0
+static int slow(double rn, double rn_new, double tol)
+{
+    if (!(rn_new > tol && rn_new < rn)) return 0;
+    return log(tol / rn_new) < KC_STALE_STEPS_LEFT * log(rn_new / rn); /* both logs < 0: steps left > KC_STALE_STEPS_LEFT */
+}
+
 /* Element contributing most to unknown i (for the failure message). */
 static int worst_element(KcSystem *s, int i)
 {
@@ -165,7 +177,7 @@ int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, const KcSysS
             }
             fresh = 0;
             stalled = !(rn_new < opt->contraction * rn);
-        } else if (stalled && !(rn_new <= fmax(tol, sv->round_off))) {
+        } else if ((stalled || slow(rn, rn_new, tol)) && !(rn_new <= fmax(tol, sv->round_off))) {
             /* The stale tangent contracts too slowly: refresh it; undo the step if it made things worse.
              * (A poor ratio between residuals at round-off level is round-off, not a stale tangent.) */
             sv->lu_valid = 0;
