@@ -109,14 +109,16 @@ int lu_factor(double *a, int n, int ld, int *piv)
             for (int j = 0; j < n; j++) { double t = rk[j]; rk[j] = rp[j]; rp[j] = t; }
         }
         double inv = 1.0 / a[k * ld + k];
-        const double *rk = &a[k * ld];
+        const double *restrict rk = &a[k * ld];
+        int end = n; /* the pivot row's last nonzero + 1: the matrix is banded (system.c numbers it so) */
+        while (end > k + 1 && rk[end - 1] == 0.0) end--;
         for (int i = k + 1; i < n; i++) {
-            double *ri = &a[i * ld];
+            double *restrict ri = &a[i * ld];
             double l = ri[k];
             if (l == 0.0) continue; /* block sparsity: corners couple only through a few bodies */
             l *= inv;
             ri[k] = l;
-            for (int j = k + 1; j < n; j++) ri[j] -= l * rk[j];
+            for (int j = k + 1; j < end; j++) ri[j] -= l * rk[j];
         }
     }
     return -1;

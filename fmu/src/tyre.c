@@ -15,6 +15,7 @@ double kc_tyre_yaw(const double a_out[3], int side)
 double kc_tyre_lean(const double a_out[3], int side)
 {
     double az = side * a_out[2];
+    if (fabs(az) < KC_ASIN_SERIES_MAX) return az * kc_asin_ratio(fabs(az)); /* a wheel leans little: no asin */
     return asin(az > 1.0 ? 1.0 : (az < -1.0 ? -1.0 : az));
 }
 
