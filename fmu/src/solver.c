@@ -56,10 +56,12 @@ void kc_solver_forget_motion(KcSolver *sv)
 }
 
 /* Whether a stale tangent that just took the residual from rn to rn_new (< rn) would still need more than
- * KC_STALE_STEPS_LEFT iterations to reach tol at that rate. Its contraction can stay just below the
- * refresh threshold yet be poor (a tangent built far from the answer of a jump in the inputs, where the
- * steering assist's curve bends: 0.15 a step), and the steps that follow would reuse it at that rate; a
- * tangent refreshed now, near the answer, converges at once here and serves them too. */
+ * KC_STALE_STEPS_LEFT iterations to reach tol at that rate. Asked of a tangent built in the same solve:
+ * its contraction can stay just below the refresh threshold yet be poor (built far from the answer of a
+ * jump in the inputs, where the steering assist's curve bends: 0.15 a step), and the steps that follow
+ * would reuse it at that rate; a tangent refreshed now, near the answer, converges at once here and
+ * serves them too. (A tangent kept from earlier steps is not asked: on smooth sweeps it serves on, and
+ * refreshing it on the first iterations of a step made the kinematic bounce iterate more, not less.) */
 #define KC_STALE_STEPS_LEFT 3.0
 static int slow(double rn, double rn_new, double tol)
 {
@@ -114,7 +116,7 @@ int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, const KcSysS
      * one unit of round-off in the stiffest entry of the tangent (sv->round_off): a tolerance set
      * below it is met where Newton stops making progress below that level. */
     const double tol = opt->tol;
-    int it = 0, fresh = 0, converged = rn <= tol;
+    int it = 0, fresh = 0, refreshed = 0, converged = rn <= tol;
     while (!converged) {
         if (it >= opt->max_iterations || !isfinite(rn)) {
             char what[96];
@@ -137,7 +139,7 @@ int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, const KcSysS
             }
             lu_pack(sv->lu, n, n, &sv->packed);
             sv->lu_valid = 1;
-            fresh = 1;
+            fresh = refreshed = 1;
         }
         for (int i = 0; i < n; i++) sv->dx[i] = -sv->r[i];
         lu_solve_packed(&sv->packed, sv->piv, sv->dx);
@@ -177,7 +179,7 @@ int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, const KcSysS
             }
             fresh = 0;
             stalled = !(rn_new < opt->contraction * rn);
-        } else if ((stalled || slow(rn, rn_new, tol)) && !(rn_new <= fmax(tol, sv->round_off))) {
+        } else if ((stalled || (refreshed && slow(rn, rn_new, tol))) && !(rn_new <= fmax(tol, sv->round_off))) {
             /* The stale tangent contracts too slowly: refresh it; undo the step if it made things worse.
              * (A poor ratio between residuals at round-off level is round-off, not a stale tangent.) */
             sv->lu_valid = 0;
