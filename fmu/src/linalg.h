@@ -83,9 +83,12 @@ static inline void m3_tmul_vec(double out[3], const double m[9], const double v[
 #define KC_ASIN_SERIES_MAX 0.1
 static inline double kc_asin_ratio(double s)
 {
-    double s2 = s * s;
-    return 1.0 + s2 * (1.0 / 6.0 + s2 * (3.0 / 40.0 + s2 * (5.0 / 112.0 + s2 * (35.0 / 1152.0 + s2 * (63.0 / 2816.0
-           + s2 * (231.0 / 13312.0 + s2 * (143.0 / 10240.0 + s2 * (6435.0 / 557056.0))))))));
+    /* Estrin's scheme in s^2: four independent pairs, so the chain of dependent multiply-adds is three
+     * long instead of the eight of Horner's (this sits in every bushing's evaluation). */
+    double x = s * s, x2 = x * x, x4 = x2 * x2;
+    double p01 = 1.0 + x * (1.0 / 6.0), p23 = 3.0 / 40.0 + x * (5.0 / 112.0);
+    double p45 = 35.0 / 1152.0 + x * (63.0 / 2816.0), p67 = 231.0 / 13312.0 + x * (143.0 / 10240.0);
+    return (p01 + x2 * p23) + x4 * ((p45 + x2 * p67) + x4 * (6435.0 / 557056.0));
 }
 
 void m3_identity(double m[9]);

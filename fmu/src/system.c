@@ -162,6 +162,11 @@ void kc_sys_dof_name(const KcSystem *s, int i, char *out, unsigned long len)
 
 static void scatter(const KcBody *b, const double w[6], double *r)
 {
+    if (b->kind == KC_BODY_FREE) { /* the wrench is its generalised force: no copy (the hot path) */
+        for (int k = 0; k < 6; k++)
+            if (b->dof[k] >= 0) r[b->dof[k]] += w[k];
+        return;
+    }
     double g[6];
     kc_body_genforce(b, &w[0], &w[3], g);
     for (int k = 0; k < 6; k++)
