@@ -66,7 +66,8 @@ void kc_solver_forget_motion(KcSolver *sv)
 static int slow(double rn, double rn_new, double tol)
 {
     if (!(rn_new > tol && rn_new < rn)) return 0;
-    return log(tol / rn_new) < KC_STALE_STEPS_LEFT * log(rn_new / rn); /* both logs < 0: steps left > KC_STALE_STEPS_LEFT */
+    /* steps left = log(tol / rn_new) / log(rn_new / rn), both logs negative */
+    return log(tol / rn_new) < KC_STALE_STEPS_LEFT * log(rn_new / rn);
 }
 
 /* Element contributing most to unknown i (for the failure message). */
