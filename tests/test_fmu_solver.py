@@ -3,7 +3,8 @@ re-measured, non-convergence as a recoverable fmi2Discard that the engine retrie
 
 The C programs in tests/c are built from fmu/src with -fsanitize=address,undefined and must run
 without a sanitizer report: test_lu.c (the dense LU), test_newton_linkage.c (Newton on a four-bar
-linkage against its closed form), test_solver_residual.c (every accepted step of the model
+linkage against its closed form), test_rotation_series.c (the rotation helpers' series against their
+closed forms), test_solver_residual.c (every accepted step of the model
 re-evaluated) and test_capacity.c (the model built with a small KC_MAX_DOF).
 """
 
@@ -84,6 +85,13 @@ def test_lu_factorisation_against_known_answers(tmp_path):
     largest size) and the singular cases reported by the index of the vanishing pivot."""
     res = _run(_build(tmp_path, "test_lu.c"))
     assert res.returncode == 0 and re.search(r"lu: \d+ checks, 0 failed", res.stdout), res.stdout
+
+
+def test_rotation_helpers_match_their_closed_forms_across_the_series_thresholds(tmp_path):
+    """m3_exp, m3_log_sc and kc_asin_ratio (series below an angle: no sin, cos, atan2 on the step's hot
+    path) against Rodrigues' formula, atan2 and asin, from 1e-9 to 1 rad, to a few units of round-off."""
+    res = _run(_build(tmp_path, "test_rotation_series.c"))
+    assert res.returncode == 0 and re.search(r"rotation series: \d+ checks, 0 failed", res.stdout), res.stdout
 
 
 def test_newton_on_a_four_bar_linkage_matches_the_closed_form(tmp_path):
@@ -208,3 +216,22 @@ def test_a_held_input_after_a_jump_is_not_predicted_to_jump_again(undamped):
     assert iterations[11] > 0  # the jump itself is solved
     assert np.all(iterations[12:] == 0), iterations
     assert np.all(result.get_channel("solver.residual")[12:] <= 1e-4)
+
+
+@pytest.mark.parametrize("roll", [0.01, -0.02])
+def test_a_stale_tangent_that_contracts_poorly_is_refreshed(roll):
+    """After a roll jump the tangent the jump ended with was built far from its answer (the steering
+    assist's curve bends there): reused, it contracted the residual by only about 0.15 an iteration,
+    just inside the refresh threshold, and each held step after the jump took 4 iterations with it. The
+    solver now refreshes a stale tangent that would still need more than 3 iterations at the rate it
+    shows, and the tangent built near the answer converges the held steps (the bushings' damping still
+    moves them) in at most 2; every one within the tolerance, measured."""
+    with VirtualKCTestRig(require_built(FMU_PATH, ".venv/bin/python fmu/build.py")) as rig:
+        result = rig.run(_roll_jump(100.0, roll))
+    iterations = result.get_channel("solver.iterations")
+    assert iterations[11] > 0  # the jump itself is solved
+    assert iterations[12:].max() <= 2, iterations
+    assert np.all(result.get_channel("solver.residual")[11:] <= 1e-4)
+    load = result.get_channel("FL.Fz")[11:] - result.get_channel("FR.Fz")[11:]
+    # The roll moved load: the body's left side up (+) lifts it off the left pads.
+    assert np.all(np.sign(load) == -np.sign(roll)) and np.all(np.abs(load) > 50.0)

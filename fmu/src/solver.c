@@ -55,6 +55,21 @@ void kc_solver_forget_motion(KcSolver *sv)
     memset(sv->corr, 0, sizeof sv->corr);
 }
 
+/* Whether a stale tangent that just took the residual from rn to rn_new (< rn) would still need more than
+ * KC_STALE_STEPS_LEFT iterations to reach tol at that rate. Asked of a tangent built in the same solve:
+ * its contraction can stay just below the refresh threshold yet be poor (built far from the answer of a
+ * jump in the inputs, where the steering assist's curve bends: 0.15 a step), and the steps that follow
+ * would reuse it at that rate; a tangent refreshed now, near the answer, converges at once here and
+ * serves them too. (A tangent kept from earlier steps is not asked: on smooth sweeps it serves on, and
+ * refreshing it on the first iterations of a step made the kinematic bounce iterate more, not less.) */
+#define KC_STALE_STEPS_LEFT 3.0
+static int slow(double rn, double rn_new, double tol)
+{
+    if (!(rn_new > tol && rn_new < rn)) return 0;
+    /* steps left = log(tol / rn_new) / log(rn_new / rn), both logs negative */
+    return log(tol / rn_new) < KC_STALE_STEPS_LEFT * log(rn_new / rn);
+}
+
 /* Element contributing most to unknown i (for the failure message). */
 static int worst_element(KcSystem *s, int i)
 {
@@ -102,7 +117,7 @@ int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, const KcSysS
      * one unit of round-off in the stiffest entry of the tangent (sv->round_off): a tolerance set
      * below it is met where Newton stops making progress below that level. */
     const double tol = opt->tol;
-    int it = 0, fresh = 0, converged = rn <= tol;
+    int it = 0, fresh = 0, refreshed = 0, converged = rn <= tol;
     while (!converged) {
         if (it >= opt->max_iterations || !isfinite(rn)) {
             char what[96];
@@ -125,7 +140,7 @@ int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, const KcSysS
             }
             lu_pack(sv->lu, n, n, &sv->packed);
             sv->lu_valid = 1;
-            fresh = 1;
+            fresh = refreshed = 1;
         }
         for (int i = 0; i < n; i++) sv->dx[i] = -sv->r[i];
         lu_solve_packed(&sv->packed, sv->piv, sv->dx);
@@ -165,7 +180,7 @@ int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, const KcSysS
             }
             fresh = 0;
             stalled = !(rn_new < opt->contraction * rn);
-        } else if (stalled && !(rn_new <= fmax(tol, sv->round_off))) {
+        } else if ((stalled || (refreshed && slow(rn, rn_new, tol))) && !(rn_new <= fmax(tol, sv->round_off))) {
             /* The stale tangent contracts too slowly: refresh it; undo the step if it made things worse.
              * (A poor ratio between residuals at round-off level is round-off, not a stale tangent.) */
             sv->lu_valid = 0;

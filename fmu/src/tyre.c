@@ -15,6 +15,7 @@ double kc_tyre_yaw(const double a_out[3], int side)
 double kc_tyre_lean(const double a_out[3], int side)
 {
     double az = side * a_out[2];
+    if (fabs(az) < KC_ASIN_SERIES_MAX) return az * kc_asin_ratio(fabs(az)); /* a wheel leans little: no asin */
     return asin(az > 1.0 ? 1.0 : (az < -1.0 ? -1.0 : az));
 }
 
@@ -74,7 +75,7 @@ void kc_tyre_eval(KcElement *e, const KcBody *bi, double w[12], int want_results
             double mz;
             if (e->pad_mode[2]) {
                 double dy = kc_tyre_yaw(a, e->side) - e->pad_pos[2];
-                dy = atan2(sin(dy), cos(dy));
+                if (fabs(dy) > KC_PI) dy = atan2(sin(dy), cos(dy)); /* the short way round */
                 mz = -e->rate[5] * dy;
             } else {
                 mz = e->pad_cmd[2];
