@@ -17,7 +17,9 @@ workbook is read once), writes each test's result file while the next test simul
 and the simulated time within it), when stderr is a terminal; ``--quiet`` turns it off, ``--progress``
 forces it on (e.g. into a log file). stdout gets one line per finished test either way. ``--jobs N``
 runs the tests in N worker processes (:mod:`kcengine.run.pool`): a line per test as it finishes, a
-failed test one error line while the others go on (exit status 1).
+failed test one error line while the others go on (exit status 1). The default ``--jobs auto`` is the
+CPUs this process may use, no more than the tests named; one job (``--jobs 1``, one CPU, one test)
+runs in this process, in the order given.
 
 Errors of kcengine (:class:`~kcengine.errors.KcrigError`) and of the operating system on the files
 named (:class:`OSError`) are printed as one line and give exit status 1; an ``--out`` that cannot be
@@ -273,7 +275,7 @@ class _BackgroundWriter:
 def _cmd_run(args: argparse.Namespace) -> int:
     from .spec import create_tests
 
-    if args.jobs > 1:
+    if _job_count(args) > 1:
         return _run_jobs(args)
     tests = create_tests(args.tests, workbook=args.workbook)  # the workbook read once; all validated first
     out = writable_folder(Path(args.out))
@@ -310,8 +312,7 @@ def _run_jobs(args: argparse.Namespace) -> int:
     from .spec import create_tests
 
     failed = []
-    jobs = min(args.jobs, len(args.tests)) if args.tests else args.jobs  # no idle workers
-    with RigPool(jobs, args.fmu, args.vehicle) as pool:
+    with RigPool(_job_count(args), args.fmu, args.vehicle) as pool:
         tests = create_tests(args.tests, workbook=args.workbook)  # read while the workers start
         out = writable_folder(Path(args.out))
         paths = [out / f"test_{test.test_no}.{args.format}" for test in tests]
@@ -410,14 +411,31 @@ def _cmd_channels(args: argparse.Namespace) -> int:
     return 0
 
 
-def _jobs(text: str) -> int:
+def _jobs(text: str) -> int | None:
+    """``--jobs``: a whole number >= 1, or ``auto`` (None: see :func:`_job_count`)."""
+    if text == "auto":
+        return None
     try:
         jobs = int(text)
     except ValueError:
         jobs = 0
     if jobs < 1:
-        raise argparse.ArgumentTypeError(f"expected a whole number of worker processes >= 1, got {text!r}")
+        raise argparse.ArgumentTypeError(
+            f"expected 'auto' or a whole number of worker processes >= 1, got {text!r}")
     return jobs
+
+
+def _job_count(args: argparse.Namespace) -> int:
+    """The worker processes of ``kcrig run``: ``--jobs``, or for ``auto`` the CPUs this process may run
+    on; never more than the tests named (without ``--tests`` their number is known only once the
+    workbook is read, which the workers' start overlaps)."""
+    if args.jobs is None:
+        from .run.pool import default_jobs
+
+        jobs = default_jobs()
+    else:
+        jobs = args.jobs
+    return min(jobs, len(args.tests)) if args.tests else jobs
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -454,8 +472,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--format", default="csv", choices=["csv", "xml", "mat", "mf4"], help="result file format")
     run.add_argument("--fmu", type=Path, default=None, help="FMU file (default: fmu/build/VirtualKCRig.fmu)")
     run.add_argument("--vehicle", type=Path, default=None, help="vehicle file (default: the FMU's example)")
-    run.add_argument("-j", "--jobs", type=_jobs, default=1,
-                     help="run the tests side by side in N worker processes (default: 1, in this process)")
+    run.add_argument("-j", "--jobs", type=_jobs, default=None, metavar="N|auto",
+                     help="run the tests side by side in N worker processes (default: auto, the usable "
+                          "CPUs, at most one per test; 1: in this process, in order)")
     shown = run.add_mutually_exclusive_group()
     shown.add_argument("-q", "--quiet", action="store_true", help="no progress line on stderr")
     shown.add_argument(

@@ -101,7 +101,7 @@ def test_run_reads_the_workbook_once_and_runs_every_test_by_default(tmp_path, ca
 
     monkeypatch.setattr(workbook, "_Sheet", counting_sheet)
     out = tmp_path / "out"
-    assert main(["run", str(WORKBOOK), "--out", str(out), "--fmu", str(empty_fmu), "--quiet"]) == 0
+    assert main(["run", str(WORKBOOK), "--out", str(out), "--fmu", str(empty_fmu), "--quiet", "--jobs", "1"]) == 0
     assert len(reads) == 1
     lines = capsys.readouterr().out.splitlines()
     assert [line.split()[1] for line in lines] == expected
@@ -109,8 +109,45 @@ def test_run_reads_the_workbook_once_and_runs_every_test_by_default(tmp_path, ca
     assert sorted(p.name for p in out.iterdir()) == sorted(f"test_{no}.csv" for no in expected)
     assert read_csv(out / "test_8.4.csv").metadata["test_no"] == "8.4"
     reads.clear()
-    assert main(["run", str(WORKBOOK), "--tests", "5.1", "4.1", "--out", str(out), "--fmu", str(empty_fmu)]) == 0
+    assert main(["run", str(WORKBOOK), "--tests", "5.1", "4.1", "--out", str(out), "--fmu", str(empty_fmu),
+                 "-j", "1"]) == 0
     assert len(reads) == 1 and [line.split()[1] for line in capsys.readouterr().out.splitlines()] == ["5.1", "4.1"]
+
+
+@pytest.mark.parametrize(("cpus", "tests", "jobs", "pooled"), [
+    (2, None, None, 2),  # the default: every CPU, the whole workbook
+    (4, ["5.1", "4.1"], None, 2),  # no more workers than tests
+    (2, ["5.1", "4.1"], "auto", 2),
+    (2, ["4.1"], None, 0),  # one test: in this process
+    (1, ["5.1", "4.1"], None, 0),  # one CPU: in this process
+    (2, ["5.1", "4.1"], "1", 0),
+    (1, ["5.1", "4.1"], "2", 2),
+])
+def test_run_uses_the_usable_cpus_by_default(tmp_path, capsys, monkeypatch, empty_fmu, cpus, tests, jobs, pooled):
+    """``--jobs auto`` (the default): os.sched_getaffinity's CPUs in worker processes, at most one a test;
+    a single job in this process, in the order given."""
+    from kcengine.run import pool
+    from kcengine.spec import list_tests
+
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: set(range(cpus)))
+    started = []
+    real_pool = pool.RigPool
+
+    def counting_pool(jobs, *args, **kwargs):
+        started.append(jobs)
+        return real_pool(jobs, *args, **kwargs)
+
+    monkeypatch.setattr(pool, "RigPool", counting_pool)
+    out = tmp_path / "out"
+    argv = ["run", str(WORKBOOK), "--out", str(out), "--fmu", str(empty_fmu), "--quiet"]
+    argv += ["--tests", *tests] if tests else []
+    argv += ["--jobs", jobs] if jobs else []
+    assert main(argv) == 0
+    assert started == ([pooled] if pooled else [])
+    expected = tests or list(list_tests(WORKBOOK))
+    done = [line.split()[1] for line in capsys.readouterr().out.splitlines()]
+    assert sorted(done) == sorted(expected) and (pooled or done == expected)
+    assert sorted(p.name for p in out.iterdir()) == sorted(f"test_{no}.csv" for no in expected)
 
 
 def test_python_dash_m_entry_point():
@@ -274,7 +311,7 @@ def test_a_signal_during_a_long_run_stops_it_cleanly(tmp_path, signum, code, wor
     tests = ["4.1", "6.1", "5.1", "4.2", "6.2"]
     proc = subprocess.Popen(
         [sys.executable, "-m", "kcengine", "run", str(WORKBOOK), "--tests", *tests, "--out", str(out),
-         "--fmu", str(require_built(FMU_PATH, BUILD)), "--progress"],
+         "--fmu", str(require_built(FMU_PATH, BUILD)), "--progress", "--jobs", "1"],
         cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, preexec_fn=_default_sigint,
     )
     seen = b""

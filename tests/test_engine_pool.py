@@ -165,7 +165,7 @@ def test_cli_jobs_writes_the_files_of_a_serial_run(tmp_path, capsys):
 def test_cli_jobs_must_be_a_positive_number(capsys):
     with pytest.raises(SystemExit):
         main(["run", str(WORKBOOK), "--tests", "4.1", "--jobs", "0"])
-    assert "expected a whole number of worker processes >= 1, got '0'" in capsys.readouterr().err
+    assert "expected 'auto' or a whole number of worker processes >= 1, got '0'" in capsys.readouterr().err
 
 
 def _processes_with(marker: str) -> list[int]:

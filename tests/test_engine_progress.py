@@ -137,7 +137,7 @@ def test_a_run_reports_its_simulated_time(native_loop):
 # ---------------------------------------------------------------------------------------------- the CLI
 def _kcrig(tmp_path: Path, *extra: str, stderr=subprocess.PIPE) -> subprocess.CompletedProcess:
     command = [sys.executable, "-m", "kcengine", "run", str(WORKBOOK), "--tests", "4.1", "6.1",
-               "--out", str(tmp_path / "out"), "--fmu", str(require_built(FMU, BUILD)), *extra]
+               "--out", str(tmp_path / "out"), "--fmu", str(require_built(FMU, BUILD)), "--jobs", "1", *extra]
     # bytes, decoded here: text mode would turn the progress line's carriage returns into newlines
     run = subprocess.run(command, cwd=REPO, stdout=subprocess.PIPE, stderr=stderr, timeout=300)
     return subprocess.CompletedProcess(
