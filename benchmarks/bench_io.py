@@ -118,6 +118,7 @@ def writing(repeats: int, tmp: Path) -> None:
     written = {fmt: float("inf") for fmt in WRITE_FORMATS}
     for _ in range(repeats):
         for fmt in WRITE_FORMATS:
+            (tmp / f"r.{fmt}").unlink(missing_ok=True)  # a new file, as kcrig run writes (freeing the old: ~15 ms)
             written[fmt] = min(written[fmt], best_of(1, lambda f=fmt: save(result, tmp / f"r.{f}")))
     print(f"writing test 4.1 ({len(result)} samples x {len(result.channels)} channels, real FMU), best of {repeats}; "
           f"simulating it took {simulate * 1e3:.0f} ms:")

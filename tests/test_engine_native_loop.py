@@ -536,11 +536,42 @@ def test_number_text_rows_and_capacity(lib):
     buffer = ctypes.create_string_buffer(64)
     values = (c_double * 3)(1.0, 2.0, 3.0)
     size = int(lib.kc_numtext_max())
-    assert lib.kc_format_rows(values, values, 1, 2, buffer, 3 * size - 1) == ctypes.c_size_t(-1).value
+    assert lib.kc_format_rows(values, values, 1, 2, b",", b"\n", None, buffer, 3 * size - 1) == ctypes.c_size_t(-1).value
     assert buffer.raw == b"\0" * 64
-    assert lib.kc_format_rows(values, values, 1, 0, buffer, size) == 2 and buffer.raw[:2] == b"1\n"
+    assert lib.kc_format_rows(values, values, 1, 0, b",", b"\n", None, buffer, size) == 2 and buffer.raw[:2] == b"1\n"
     with pytest.raises(ValueError, match="n values and n x m"):
         list(native.format_rows(lib, np.zeros(3), np.zeros((2, 2))))
+    assert b"".join(bytes(c) for c in native.format_rows(lib, None, table, " ", ";")) == b"1.5 -2;0.25 1e-300;"
+    with pytest.raises(ValueError, match="one ASCII character each"):
+        list(native.format_rows(lib, None, table, ", "))
+
+
+def test_number_text_of_repeated_values_is_copied_exactly(lib, monkeypatch):
+    """A value with the bits of the one above it is copied from the row before (constant channels,
+    held segments), across the text buffer's chunks too: every cell still reads back to its own bits,
+    the text equals the cell's own text (formatted alone), and a value equal to its left neighbour
+    or equal in value but not in bits (0 and -0, two NaN payloads) is not mistaken for a repeat."""
+    monkeypatch.setattr(native, "_FORMAT_CHUNK_BYTES", 7 * 5 * int(lib.kc_numtext_max()))  # 7 rows a chunk
+    rng = np.random.default_rng(5)
+    pool = np.array([0.0, -0.0, np.nan, 1.0, 0.1, -2.5e-7, 1e300, 5e-324, np.inf])
+    pool = np.concatenate([pool, np.array([0x7FF8000000000001], dtype=np.uint64).view(np.float64)])
+    table = pool[rng.integers(0, pool.size, (200, 4))]
+    table[rng.random((200, 4)) < 0.7] = np.nan  # runs of repeats
+    table[:, 1] = table[:, 0]  # equal to the left neighbour
+    table[::3, 3] = rng.standard_normal(67)
+    time = np.arange(200) * 0.01
+    lines = b"".join(bytes(c) for c in native.format_rows(lib, time, table)).decode().splitlines()
+    assert len(lines) == 200
+    for row, line in zip(table, lines, strict=True):
+        cells = line.split(",")
+        back = np.array([float(c) for c in cells[1:]])
+        assert np.array_equal(back.view(np.uint64), row.view(np.uint64)) or all(
+            (math.isnan(a) and math.isnan(b)) or struct.pack("<d", a) == struct.pack("<d", b)
+            for a, b in zip(back.tolist(), row.tolist(), strict=True)
+        ), (row, line)
+        alone = [b"".join(bytes(c) for c in native.format_rows(lib, None, np.array([[v]]))).decode().strip()
+                 for v in row.tolist()]
+        assert cells[1:] == alone, (row, line)
 
 
 def test_scale_runs_matches_the_column_by_column_product(lib):

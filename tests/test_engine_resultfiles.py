@@ -237,7 +237,8 @@ def test_xml_layout(synthetic, tmp_path):
     assert data.get("samples") == str(len(synthetic))
     assert data.find("time").get("unit") == "s"
     toe = data.find("values[@channel='4']").text.split()
-    assert toe[:7] == ["-0.0", "nan", "inf", "-inf", "5e-324", "1.7976931348623157e+308", "3.141592653589793"]
+    assert toe[:7] == [  # the C number text, as in CSV
+        "-0", "nan", "inf", "-inf", "4.9406564584124654e-324", "1.7976931348623157e+308", "3.141592653589793"]
     assert [line.text or "" for line in root.findall("log/line")] == list(synthetic.log)
     assert [e.get("name") for e in root.findall("inputs/input")] == ["table_z", "coord_system_set"]
 
@@ -467,9 +468,9 @@ def test_xml_contents_are_checked(synthetic, tmp_path):
     assert "the table does not have" in load_edited('number="4"', 'number="30"').got
     error = load_edited('unit="N"', 'unit="kN"')
     assert "'N'" in error.expected and error.got == "'kN'"
-    assert "values of channel 4" in load_edited('<values channel="4">-0.0 ', '<values channel="4">').expected
+    assert "values of channel 4" in load_edited('<values channel="4">-0 ', '<values channel="4">').expected
     assert 'values channel="10"' in load_edited('<values channel="10">', '<values channel="99">').expected
-    assert "numbers" in load_edited("5e-324", "five").expected
+    assert "numbers" in load_edited("4.9406564584124654e-324", "five").expected
     assert "version 1" in load_edited('version="1"', 'version="2"').expected
     assert "XML" in load_edited("</kcrigResult>", "").got
 
@@ -551,3 +552,22 @@ def test_csv_text_reads_back_exactly_with_pythons_float(native_writer, real_spec
     assert len(rows) == table.shape[0] and all(len(row) == table.shape[1] for row in rows)
     back = np.array([[float(text) for text in row] for row in rows])
     np.testing.assert_array_equal(_bits(back), _bits(table))
+
+
+@pytest.mark.parametrize("native_writer", [True, False], ids=["C writer", "Python writer"])
+def test_xml_numbers_read_back_exactly_with_pythons_float(native_writer, real_special, tmp_path, monkeypatch):
+    """Each <values> of the XML file: the channel's samples, ten a line, each text giving the same
+    double through float() (the C number text of the CSV writer, or repr when the C library cannot
+    be built)."""
+    from xml.etree import ElementTree as ET
+
+    from kcengine import native
+
+    if not native_writer:
+        monkeypatch.setattr(native, "load", lambda: None)
+    root = ET.parse(resultfiles.save(real_special, tmp_path / "special.xml")).getroot()
+    for k, ch in enumerate(real_special.channels):
+        lines = root.find(f"data/values[@channel='{ch.number}']").text.split("\n")
+        assert [len(line.split(" ")) for line in lines[:-1]] == [10] * (len(lines) - 1)
+        back = np.array([float(text) for line in lines for text in line.split(" ")])
+        np.testing.assert_array_equal(_bits(back), _bits(real_special.data[:, k]))

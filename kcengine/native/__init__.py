@@ -68,7 +68,7 @@ SOURCES = (SOURCE, HERE / "numtext.c")
 LIBRARY = HERE / "libkcsteploop.so"
 CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror")
 ABI = 1  # KC_STEPLOOP_ABI in steploop.c: the layout of the structures below
-NUMTEXT_ABI = 1  # KC_NUMTEXT_ABI in numtext.c
+NUMTEXT_ABI = 2  # KC_NUMTEXT_ABI in numtext.c
 
 BLOCK_REAL, BLOCK_INTEGER, BLOCK_BOOLEAN = 0, 1, 2
 CALL_NONE, CALL_SET_REAL, CALL_SET_INTEGER, CALL_SET_BOOLEAN, CALL_DO_STEP, CALL_GET = range(6)
@@ -221,7 +221,8 @@ def load_library(path: str | os.PathLike[str]) -> ctypes.CDLL:
         )
     lib.kc_numtext_max.argtypes = []
     lib.kc_numtext_max.restype = c_size_t
-    lib.kc_format_rows.argtypes = [c_void_p, c_void_p, c_size_t, c_size_t, c_void_p, c_size_t]
+    lib.kc_format_rows.argtypes = [c_void_p, c_void_p, c_size_t, c_size_t, ctypes.c_char, ctypes.c_char,
+                                   c_void_p, c_void_p, c_size_t]
     lib.kc_format_rows.restype = c_size_t
     return lib
 
@@ -410,30 +411,43 @@ _FORMAT_CHUNK_BYTES = 1 << 22
 """Text buffer of :func:`format_rows` (rows are formatted in chunks that fit it: memory stays flat)."""
 
 
-def format_rows(lib: ctypes.CDLL, first_column: np.ndarray, table: np.ndarray) -> Iterator[memoryview]:
-    """CSV text of ``first_column[i], table[i, 0], ..., table[i, -1]`` per row, in chunks of bytes.
+def format_rows(
+    lib: ctypes.CDLL, first_column: np.ndarray | None, table: np.ndarray, separator: str = ",", row_end: str = "\n"
+) -> Iterator[memoryview]:
+    """Text of ``first_column[i], table[i, 0], ..., table[i, -1]`` per row (CSV by default), in chunks
+    of bytes; ``first_column`` None: the table's columns alone.
 
     Every value is written so that ``float(text) == value`` bit for bit (``-0``, ``nan``, ``inf``,
-    ``-inf`` and subnormals included; see ``numtext.c``). ``first_column``: n float64 values,
+    ``-inf`` and subnormals included; see ``numtext.c``); a value with the bits of the one above it
+    is copied from the row before, not formatted again. ``first_column``: n float64 values,
     ``table``: n x m float64. Each chunk is valid until the next one is asked for.
     """
-    first = np.ascontiguousarray(first_column, dtype=np.float64)
     data = np.ascontiguousarray(table, dtype=np.float64)
-    if first.ndim != 1 or data.ndim != 2 or data.shape[0] != first.size:
-        raise ValueError(f"format_rows: n values and n x m table, got {first.shape} and {data.shape}")
+    first = None if first_column is None else np.ascontiguousarray(first_column, dtype=np.float64)
+    if data.ndim != 2 or (first is not None and (first.ndim != 1 or data.shape[0] != first.size)):
+        shape = None if first is None else first.shape
+        raise ValueError(f"format_rows: n values and n x m table, got {shape} and {data.shape}")
+    if len(separator) != 1 or len(row_end) != 1 or not (separator + row_end).isascii():
+        raise ValueError(f"format_rows: one ASCII character each, got {separator!r} and {row_end!r}")
     rows, cols = data.shape
-    per_row = (cols + 1) * int(lib.kc_numtext_max())
+    per_row = (cols + (first is not None)) * int(lib.kc_numtext_max())
+    if per_row == 0:
+        return
     chunk = max(1, _FORMAT_CHUNK_BYTES // per_row)
     buffer = np.empty(chunk * per_row, dtype=np.uint8)
+    previous = np.empty(2 * cols, dtype=np.uintp)
     view = memoryview(buffer)
     row_bytes = data.strides[0] if rows else 0
     for start in range(0, rows, chunk):
         count = min(chunk, rows - start)
         written = lib.kc_format_rows(
-            first.ctypes.data + start * first.itemsize,
+            None if first is None else first.ctypes.data + start * first.itemsize,
             data.ctypes.data + start * row_bytes if cols else None,
             count,
             cols,
+            separator.encode(),
+            row_end.encode(),
+            previous.ctypes.data if cols else None,
             buffer.ctypes.data,
             buffer.size,
         )

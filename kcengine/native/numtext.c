@@ -1,5 +1,8 @@
 /* numtext.c -- rows of doubles as CSV text that reads back to the same doubles, bit for bit.
  *
+ * A value with the same bits as the one above it in the previous row (a constant channel, a held
+ * segment: a quarter of a typical result) is not formatted again: its text is copied from there.
+ *
  * The CSV result writer (kcengine/results/formats/csv.py) turns ~10^6 doubles a test into text;
  * np.savetxt("%.17g") takes ~1 us a value. Here a value a = |x| takes some tens of nanoseconds:
  *
@@ -25,7 +28,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#define KC_NUMTEXT_ABI 1
+#define KC_NUMTEXT_ABI 2
 #define KC_NUMTEXT_MAX 32 /* bytes a value may take, separator included ("%.17g" needs at most 24) */
 
 #define POW10_MIN (-24)
@@ -124,7 +127,7 @@ int kc_numtext_abi(void);
 size_t kc_numtext_max(void);
 int kc_format_double(double x, char *out);
 size_t kc_format_rows(const double *first_column, const double *table, size_t rows, size_t cols,
-                      char *out, size_t capacity);
+                      char separator, char row_end, size_t *previous, char *out, size_t capacity);
 
 int kc_numtext_abi(void) { return KC_NUMTEXT_ABI; }
 
@@ -297,11 +300,14 @@ int kc_format_double(double x, char *out) {
     return len;
 }
 
-/* Rows of CSV: first_column[i] (when not NULL), then table[i * cols .. i * cols + cols - 1] (C order),
- * separated by ',' and ended by '\n'. Returns the bytes written, or (size_t)-1 when capacity is
- * below rows * (cols + 1) * KC_NUMTEXT_MAX (nothing is written then). */
+/* Rows of text: first_column[i] (when not NULL), then table[i * cols .. i * cols + cols - 1] (C order),
+ * separated by `separator` and ended by `row_end` (',' and '\n' for CSV). `previous` (NULL: none)
+ * holds 2 * cols entries: where each table column's text of the row before starts in `out` and its
+ * length; a value with the bits of the one above it is copied from there (from the second row of a
+ * call on: the first row of each call is formatted whole). Returns the bytes written, or (size_t)-1
+ * when capacity is below rows * (cols + 1) * KC_NUMTEXT_MAX (nothing is written then). */
 size_t kc_format_rows(const double *first_column, const double *table, size_t rows, size_t cols,
-                      char *out, size_t capacity) {
+                      char separator, char row_end, size_t *previous, char *out, size_t capacity) {
     size_t per_row = cols + (first_column != NULL ? 1u : 0u);
     if (per_row == 0 || (rows != 0 && capacity / rows / per_row < KC_NUMTEXT_MAX)) return (size_t)-1;
     char *p = out;
@@ -309,13 +315,38 @@ size_t kc_format_rows(const double *first_column, const double *table, size_t ro
         const double *row = table + i * cols;
         if (first_column != NULL) {
             p += kc_format_double(first_column[i], p);
-            *p++ = ',';
+            *p++ = separator;
         }
-        for (size_t j = 0; j < cols; j++) {
-            p += kc_format_double(row[j], p);
-            *p++ = ',';
+        if (previous != NULL && i > 0) {
+            for (size_t j = 0; j < cols; j++) {
+                size_t start = (size_t)(p - out);
+                size_t len;
+                uint64_t bits, above;
+                memcpy(&bits, row + j, sizeof bits);
+                memcpy(&above, row + j - cols, sizeof above);
+                if (bits == above) { /* same bits: same text (-0 and nan included) */
+                    len = previous[2 * j + 1];
+                    memcpy(p, out + previous[2 * j], len);
+                } else {
+                    len = (size_t)kc_format_double(row[j], p);
+                }
+                previous[2 * j] = start;
+                previous[2 * j + 1] = len;
+                p += len;
+                *p++ = separator;
+            }
+        } else {
+            for (size_t j = 0; j < cols; j++) {
+                size_t len = (size_t)kc_format_double(row[j], p);
+                if (previous != NULL) {
+                    previous[2 * j] = (size_t)(p - out);
+                    previous[2 * j + 1] = len;
+                }
+                p += len;
+                *p++ = separator;
+            }
         }
-        p[-1] = '\n';
+        p[-1] = row_end;
     }
     return (size_t)(p - out);
 }

@@ -26,8 +26,9 @@ Layout (format version 1)::
       <log><line>...</line></log>
     </kcrigResult>
 
-Numbers are written with ``repr`` (shortest text that reads back to the same double; ``nan``,
-``inf``, ``-inf``), so a round trip is bit-exact. Only the standard library is used.
+Numbers are written as in CSV (:mod:`kcengine.native`'s C number text: the fewest of 15-17 digits
+that read back to the same double; ``-0``, ``nan``, ``inf``, ``-inf``; Python's ``repr`` where the C
+library cannot be built), so a round trip is bit-exact.
 """
 
 from __future__ import annotations
@@ -83,9 +84,21 @@ def _checked(path: Path, text: str, what: str, element_text: bool) -> str:
 
 
 def _numbers(values: np.ndarray) -> str:
-    items = [repr_float(v) for v in np.asarray(values, dtype=float).tolist()]
-    lines = [" ".join(items[i : i + VALUES_PER_LINE]) for i in range(0, len(items), VALUES_PER_LINE)]
-    return "\n".join(lines)
+    """``VALUES_PER_LINE`` numbers a line, space-separated, each reading back to its own double: the C
+    number text of :mod:`kcengine.native` (as in CSV), else Python's ``repr``."""
+    from ... import native
+
+    values = np.ascontiguousarray(values, dtype=np.float64)
+    lib = native.load()
+    if lib is None:
+        items = [repr_float(v) for v in values.tolist()]
+        return "\n".join(" ".join(items[i : i + VALUES_PER_LINE]) for i in range(0, len(items), VALUES_PER_LINE))
+    whole = values.size - values.size % VALUES_PER_LINE
+    text = b"".join([
+        *native.format_rows(lib, None, values[:whole].reshape(-1, VALUES_PER_LINE), " "),
+        *native.format_rows(lib, None, values[whole:].reshape(1, -1), " "),
+    ])
+    return text[:-1].decode("ascii")
 
 
 def _tree(result: KCResult, path: Path) -> ET.ElementTree:
@@ -131,15 +144,16 @@ def _tree(result: KCResult, path: Path) -> ET.ElementTree:
             attrib["setupOffset"] = repr_float(offset)
         sub(channels, "channel", **attrib)
 
+    # number text is digits, signs, '.', 'e', "nan", "inf" and spaces: set without the character check
     data = sub(root, "data", samples=str(len(result)))
-    sub(data, "time", _numbers(result.time), unit="s")
+    sub(data, "time", unit="s").text = _numbers(result.time)
     for ch in result.channels:
-        sub(data, "values", _numbers(result.get_channel(ch.number)), channel=str(ch.number))
+        sub(data, "values", channel=str(ch.number)).text = _numbers(result.get_channel(ch.number))
 
     if result.inputs:
         inputs = sub(root, "inputs")
         for name, values in result.inputs.items():
-            sub(inputs, "input", _numbers(values), name=name)
+            sub(inputs, "input", name=name).text = _numbers(values)
     log = sub(root, "log")
     for line in result.log:
         sub(log, "line", line)
