@@ -153,3 +153,74 @@ def test_the_standard_workbook_has_no_gaps_that_need_a_word():
         test = CreateKCTest(number)
         if not test.needs_setup_values:
             schedule_of(test)
+
+
+def _openpyxl_sheet(path: Path) -> tuple[list[tuple], dict[str, str]]:
+    """The Tests sheet as openpyxl reads it (read-only, values only), trailing blanks trimmed."""
+    from kcengine.spec import workbook
+
+    wb = load_workbook(path, read_only=True, data_only=True)
+    try:
+        ws = wb[TESTS_SHEET]
+        rows = [tuple(r) for r in ws.iter_rows(values_only=True)]
+        member = ws._worksheet_path
+    finally:
+        wb.close()
+    return rows, workbook._valueless_cells(path, member, str(path))
+
+
+def _trimmed(rows: list[tuple]) -> list[tuple]:
+    out = [tuple(row[: max((j + 1 for j, v in enumerate(row) if v is not None), default=0)]) for row in rows]
+    while out and not out[-1]:
+        out.pop()
+    return out
+
+
+def test_the_sheet_read_directly_gives_openpyxls_values(tmp_path):
+    """The Tests sheet's XML read without openpyxl: the same values, of the same types, as openpyxl's
+    read-only mode gives (the default book's inline strings; shared strings, a boolean, an error
+    value, a formula without its saved value, a rich-text string, 3.0 and 3 as openpyxl writes them),
+    and the same valueless cells; a date-formatted cell is left to openpyxl."""
+    import datetime
+
+    from kcengine.spec import workbook
+
+    def same(path: Path) -> dict[str, str]:
+        rows, valueless = workbook._read_sheet_xml(path)
+        expected_rows, expected_valueless = _openpyxl_sheet(path)
+        assert _trimmed(rows) == _trimmed(expected_rows) and len(rows) >= 30
+        types = [[type(v) for v in row] for row in _trimmed(rows)]
+        assert types == [[type(v) for v in row] for row in _trimmed(expected_rows)]
+        assert valueless == expected_valueless
+        return valueless
+
+    same(default_workbook())
+    path, row, cells = _edit(tmp_path, "4.1", {"name": "Bounce ü <&>", "phase": True, "cycles": 3.0,
+                                                "hold_time": "=1+2", "sample_rate": 250, "waveform": "#N/A"})
+    assert same(path)[cells["hold_time"]] == "formula"
+    rich = tmp_path / "rich.xlsx"
+    run = '<is><r><t>Bou</t></r><r><rPr><b/></rPr><t xml:space="preserve">nce </t></r></is>'
+    with zipfile.ZipFile(path) as archive:
+        sheet = archive.read("xl/worksheets/sheet1.xml").decode()
+    start = sheet.index(f'<c r="{cells["name"]}"')
+    end = sheet.index("</c>", start) + 4
+    _rewrite_sheet(path, rich, lambda data: data.replace(
+        sheet[start:end].encode(), f'<c r="{cells["name"]}" t="inlineStr">{run}</c>'.encode()))
+    same(rich)
+    assert workbook._read_sheet_xml(rich)[0][row - 1][list(COLUMNS).index("name")] == "Bounce "
+
+    dated, _, _ = _edit(tmp_path, "4.1", {"phase": datetime.datetime(2026, 1, 2)})
+    with pytest.raises(workbook._NeedsOpenpyxl):
+        workbook._read_sheet_xml(dated)
+
+
+def test_reading_a_test_does_not_import_openpyxl():
+    """openpyxl's import is ~0.15 s of a one-test ``kcrig run``: the sheet is read without it."""
+    import subprocess
+    import sys
+
+    code = ("import sys; from kcengine.spec import create_tests; t = create_tests(['4.1', '1.1']); "
+            "assert [x.test_no for x in t] == ['4.1', '1.1']; print('openpyxl' in sys.modules)")
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         cwd=Path(__file__).resolve().parents[1])
+    assert run.stdout.strip() == "False", run.stderr

@@ -16,6 +16,8 @@ and the test records that it did (:attr:`KCTest.defaults_used`, in the result's 
 from __future__ import annotations
 
 import os
+import posixpath
+import re
 import xml.etree.ElementTree as ET
 import zipfile
 from collections.abc import Sequence
@@ -87,10 +89,23 @@ def _read_rows(ws: Any, name: str) -> list[tuple[Any, ...]]:
         raise _damaged(name, exc) from None
 
 
+def _valueless_kind(element: ET.Element) -> str | None:
+    """Why a cell (a ``<c>`` element) reads as blank although it is not empty: ``"formula"`` (a formula
+    saved without its value: written by a program, never recalculated), ``"number"`` (an empty number:
+    how NaN and infinity are written, which Excel cannot hold), or None."""
+    formula = element.find(_MAIN_NS + "f")
+    value = element.find(_MAIN_NS + "v")
+    empty = value is None or not (value.text or "").strip()
+    if formula is not None and (value is None or (empty and element.get("t") != "str")):
+        return "formula"
+    if formula is None and value is not None and empty and element.get("t", "n") == "n":
+        return "number"
+    return None
+
+
 def _valueless_cells(path: Path, member: str | None, name: str) -> dict[str, str]:
     """Cells whose value openpyxl reads as blank although the cell is not empty: cell reference ->
-    ``"formula"`` (a formula saved without its value: written by a program, never recalculated) or
-    ``"number"`` (an empty number: how NaN and infinity are written, which Excel cannot hold)."""
+    kind (:func:`_valueless_kind`)."""
     if member is None:
         return {}
     out: dict[str, str] = {}
@@ -99,17 +114,150 @@ def _valueless_cells(path: Path, member: str | None, name: str) -> dict[str, str
             for _, element in ET.iterparse(f):
                 if element.tag != _MAIN_NS + "c":
                     continue
-                formula = element.find(_MAIN_NS + "f")
-                value = element.find(_MAIN_NS + "v")
-                empty = value is None or not (value.text or "").strip()
-                if formula is not None and (value is None or (empty and element.get("t") != "str")):
-                    out[element.get("r", "")] = "formula"
-                elif formula is None and value is not None and empty and element.get("t", "n") == "n":
-                    out[element.get("r", "")] = "number"
+                kind = _valueless_kind(element)
+                if kind is not None:
+                    out[element.get("r", "")] = kind
                 element.clear()
     except (ET.ParseError, zipfile.BadZipFile, KeyError, OSError) as exc:
         raise _damaged(name, exc) from None
     return out
+
+
+# The sheet's XML read directly (zipfile and ElementTree: openpyxl's import alone costs ~0.15 s of a
+# one-test run). It reads what a test spec holds, as openpyxl's read-only, values-only mode does:
+# numbers (int unless written with '.', 'e' or 'E'), shared and inline strings, booleans, error
+# values and saved formula results. Anything else (a date-formatted number, a date cell, a part not
+# where it is expected, damaged XML) is left to openpyxl, which reads it or names the damage.
+_REL_NS = "{http://schemas.openxmlformats.org/officeDocument/2006/relationships}"
+_PACKAGE_REL_NS = "{http://schemas.openxmlformats.org/package/2006/relationships}"
+_DATE_FORMAT_IDS = frozenset([*range(14, 23), *range(27, 37), 45, 46, 47, *range(50, 59)])
+_CELL_REF = re.compile(r"([A-Z]+)([0-9]+)$")
+
+
+class _NeedsOpenpyxl(Exception):
+    """The sheet holds something only openpyxl reads (or reports)."""
+
+
+def _column_number(letters: str) -> int:
+    number = 0
+    for ch in letters:
+        number = number * 26 + ord(ch) - 64
+    return number
+
+
+def _column_letter(number: int) -> str:
+    """The letters of a column (1: A, 27: AA), as Excel shows them."""
+    letters = ""
+    while number > 0:
+        number, rest = divmod(number - 1, 26)
+        letters = chr(65 + rest) + letters
+    return letters
+
+
+def _text_of(element: ET.Element) -> str:
+    """A string item (``<si>`` or ``<is>``): its plain text, or its rich-text runs' texts joined."""
+    plain = element.find(_MAIN_NS + "t")
+    parts = [plain.text or ""] if plain is not None else []
+    parts += [t.text or "" for t in element.findall(f"{_MAIN_NS}r/{_MAIN_NS}t")]
+    return "".join(parts)
+
+
+def _date_styles(archive: zipfile.ZipFile) -> set[int]:
+    """The cell styles (``s`` indices) whose number format shows a date or time."""
+    if "xl/styles.xml" not in archive.namelist():
+        return set()
+    styles = ET.fromstring(archive.read("xl/styles.xml"))
+    custom = {}
+    for fmt in styles.iter(_MAIN_NS + "numFmt"):
+        code = re.sub(r'"[^"]*"|\\.|\[[^\]]*\]', "", fmt.get("formatCode", "")).lower()
+        custom[int(fmt.get("numFmtId", "0"))] = any(c in code for c in "dmyhs")
+    xfs = styles.find(_MAIN_NS + "cellXfs")
+    dates = set()
+    for k, xf in enumerate(() if xfs is None else xfs.findall(_MAIN_NS + "xf")):
+        fmt_id = int(xf.get("numFmtId", "0"))
+        if custom.get(fmt_id, fmt_id in _DATE_FORMAT_IDS):
+            dates.add(k)
+    return dates
+
+
+def _sheet_member(archive: zipfile.ZipFile) -> str:
+    """The archive member of the Tests sheet."""
+    book = ET.fromstring(archive.read("xl/workbook.xml"))
+    sheet = next((e for e in book.iter(_MAIN_NS + "sheet") if e.get("name") == TESTS_SHEET), None)
+    if sheet is None:
+        raise _NeedsOpenpyxl
+    rels = ET.fromstring(archive.read("xl/_rels/workbook.xml.rels"))
+    target = next((r.get("Target", "") for r in rels.iter(_PACKAGE_REL_NS + "Relationship")
+                   if r.get("Id") == sheet.get(_REL_NS + "id")), None)
+    if not target:
+        raise _NeedsOpenpyxl
+    return target.lstrip("/") if target.startswith("/") else posixpath.normpath(posixpath.join("xl", target))
+
+
+def _cell_value(element: ET.Element, strings: list[str], dates: set[int]) -> Any:
+    kind = element.get("t", "n")
+    if kind == "inlineStr":
+        inline = element.find(_MAIN_NS + "is")
+        return None if inline is None else _text_of(inline)
+    text = element.findtext(_MAIN_NS + "v") or None
+    if text is None:
+        return None
+    if kind == "n":
+        if int(element.get("s", "0")) in dates:
+            raise _NeedsOpenpyxl
+        return float(text) if ("." in text or "e" in text or "E" in text) else int(text)
+    if kind == "s":
+        return strings[int(text)]
+    if kind == "b":
+        return bool(int(text))
+    if kind in ("str", "e"):
+        return text
+    raise _NeedsOpenpyxl  # "d" (an ISO date) or a type of a later standard
+
+
+def _read_sheet_xml(path: Path) -> tuple[list[tuple[Any, ...]], dict[str, str]]:
+    """The Tests sheet's rows (values, padded to the widest row) and its valueless cells, read from
+    the archive directly; :class:`_NeedsOpenpyxl` when that does not serve (see above)."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            member = _sheet_member(archive)
+            strings = []
+            if "xl/sharedStrings.xml" in archive.namelist():
+                table = ET.fromstring(archive.read("xl/sharedStrings.xml"))
+                strings = [_text_of(item) for item in table.iter(_MAIN_NS + "si")]
+            dates = _date_styles(archive)
+            cells: dict[int, dict[int, Any]] = {}
+            valueless: dict[str, str] = {}
+            with archive.open(member) as f:
+                row_no = 0
+                for _, element in ET.iterparse(f):
+                    if element.tag != _MAIN_NS + "row":
+                        continue
+                    row_no = int(element.get("r", row_no + 1))
+                    row = cells.setdefault(row_no, {})
+                    col = 0
+                    for cell in element.iter(_MAIN_NS + "c"):
+                        ref = cell.get("r")
+                        if ref is None:
+                            col += 1
+                        else:
+                            found = _CELL_REF.match(ref)
+                            if found is None or int(found.group(2)) != row_no:
+                                raise _NeedsOpenpyxl
+                            col = _column_number(found.group(1))
+                        kind = _valueless_kind(cell)
+                        if kind is not None:
+                            valueless[ref or ""] = kind
+                        value = _cell_value(cell, strings, dates)
+                        if value is not None:
+                            row[col] = value
+                    element.clear()
+    except (ET.ParseError, zipfile.BadZipFile, KeyError, OSError, ValueError, IndexError):
+        raise _NeedsOpenpyxl from None
+    width = max((max(row) for row in cells.values() if row), default=0)
+    last = max(cells, default=0)
+    rows = [tuple(cells.get(i, {}).get(j) for j in range(1, width + 1)) for i in range(1, last + 1)]
+    return rows, valueless
 
 
 def _cell_problem(raw: Any, kind: str | None) -> tuple[str, str] | None:
@@ -126,14 +274,12 @@ def _cell_problem(raw: Any, kind: str | None) -> tuple[str, str] | None:
 
 def _header_map(rows: list[tuple[Any, ...]], name: str) -> dict[int, str]:
     """Column index (0-based) -> column key, from the header row."""
-    from openpyxl.utils import get_column_letter
-
     by_heading = {_norm(spec.heading): key for key, spec in COLUMNS.items()}
     by_heading.update({_norm(spec.header): key for key, spec in COLUMNS.items()})
     header = rows[HEADER_ROW - 1] if len(rows) >= HEADER_ROW else ()
     out: dict[int, str] = {}
     for j, text in enumerate(header):
-        letter = get_column_letter(j + 1)
+        letter = _column_letter(j + 1)
         if text is None or str(text).strip() == "":
             filled = next((i + 1 for i in range(FIRST_ROW - 1, len(rows))
                            if j < len(rows[i]) and not _blank(rows[i][j])), None)
@@ -190,21 +336,24 @@ class _Sheet:
     """The Tests sheet read once: rows, header map and the test number of each row."""
 
     def __init__(self, workbook: str | os.PathLike[str] | None) -> None:
-        from openpyxl.utils import get_column_letter
-
-        wb, ws, self.name = _open_tests_sheet(workbook)
         try:
-            self.rows = _read_rows(ws, self.name)
-            member = getattr(ws, "_worksheet_path", None)  # the sheet's part in the archive
-        finally:
-            wb.close()
-        self.valueless = _valueless_cells(Path(self.name), member, self.name)
+            path = Path(workbook) if workbook is not None else default_workbook()
+            self.name = str(path)
+            self.rows, self.valueless = _read_sheet_xml(path)
+        except _NeedsOpenpyxl:
+            wb, ws, self.name = _open_tests_sheet(workbook)
+            try:
+                self.rows = _read_rows(ws, self.name)
+                member = getattr(ws, "_worksheet_path", None)  # the sheet's part in the archive
+            finally:
+                wb.close()
+            self.valueless = _valueless_cells(Path(self.name), member, self.name)
         for ref, kind in self.valueless.items():
             if ref.endswith(str(HEADER_ROW)) and ref[: -len(str(HEADER_ROW))].isalpha():
                 expected, got = _cell_problem(None, kind) or ("", "")
                 raise TestSpecError(TESTS_SHEET, HEADER_ROW, None, expected, got, workbook=self.name, cell=ref)
         self.columns = _header_map(self.rows, self.name)
-        self.letters = {key: get_column_letter(j + 1) for j, key in self.columns.items()}
+        self.letters = {key: _column_letter(j + 1) for j, key in self.columns.items()}
         no_col = next(j for j, k in self.columns.items() if k == "test_no")
         spec = COLUMNS["test_no"]
         self.numbers: dict[str, int] = {}  # test number -> row (1-based)
