@@ -22,6 +22,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from benchmarks.common import child_env  # noqa: E402
 from kcengine.spec import list_tests  # noqa: E402
 
 WORKBOOK = ROOT / "workbooks" / "KC_TestSpec.xlsx"
@@ -30,7 +31,7 @@ GOAL = 1.8
 
 def _run(tests: list[str], jobs: int, fmt: str) -> float:
     """Wall time of one ``kcrig run`` of ``tests`` (s); raises if it fails."""
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    env = child_env()
     with tempfile.TemporaryDirectory(prefix="kcrig-bench-") as out:
         argv = [sys.executable, "-m", "kcengine", "run", str(WORKBOOK), "--tests", *tests,
                 "--out", out, "--format", fmt, "--quiet", "--jobs", str(jobs)]

@@ -148,15 +148,15 @@ static void digits32(uint32_t v, int n, char *out) {
     }
 }
 
-/* The 17 digits of d (10^16 <= d < 10^17) with decimal exponent e, trailing zeros dropped. */
-static int layout(char *out, int negative, uint64_t d, int e) {
+/* The 17 digits of d (10^16 <= d < 10^17) with decimal exponent e, trailing zeros dropped; those
+ * after the first nd are known to be zeros. */
+static int layout(char *out, int negative, uint64_t d, int e, int nd) {
     char digits[18];
     uint32_t high = (uint32_t)(d / 100000000u); /* 9 digits */
     uint32_t low = (uint32_t)(d % 100000000u);  /* 8 digits */
     digits[0] = (char)('0' + (int)(high / 100000000u));
     digits32(high % 100000000u, 8, digits + 1);
     digits32(low, 8, digits + 9);
-    int nd = 17;
     while (nd > 1 && digits[nd - 1] == '0') nd--;
     char *p = out;
     if (negative) *p++ = '-';
@@ -218,7 +218,7 @@ static void scale(double a, int m, double *hi, double *lo) {
  * rounding could tip a near-tie the wrong way. */
 static int64_t nearest(int64_t d, double frac, int64_t unit) {
     int64_t below = d / unit * unit;
-    return (double)(d - below) + frac >= 0.5 * (double)unit ? below + unit : below;
+    return below + unit * (int64_t)((double)(d - below) + frac >= 0.5 * (double)unit);
 }
 
 /* The fast path: the shortest of 15..17 digits proven to round-trip; 0 when it does not apply. */
@@ -254,19 +254,24 @@ static int fast_text(double x, char *out) {
     memcpy(&half_gap, &gap_bits, sizeof half_gap);
     half_gap *= POW10[16 - e - POW10_MIN][0];
     double limit = half_gap - 1e-6; /* the arithmetic errs by < 1e-12 units here */
-    int64_t v = nearest(d17, frac, 100);
-    if (!((double)(v - d17) - frac < limit && (double)(d17 - v) + frac < limit)) {
-        v = nearest(d17, frac, 10);
-        if (!((double)(v - d17) - frac < limit && (double)(d17 - v) + frac < limit)) {
-            v = d17;
-            if (!(-frac < limit && frac < limit)) return 0; /* not expected: the exact slow path */
-        }
-    }
+    /* all three candidates, then the shortest that passes, without branches: which one passes is as
+     * good as random (16 and 17 digits about equally often), so a branch on it is mispredicted half
+     * the time */
+    int64_t v15 = nearest(d17, frac, 100);
+    int64_t v16 = nearest(d17, frac, 10);
+    double off15 = (double)(v15 - d17) - frac; /* V - s */
+    double off16 = (double)(v16 - d17) - frac;
+    int ok15 = (off15 < limit) & (-off15 < limit);
+    int ok16 = (off16 < limit) & (-off16 < limit);
+    int ok17 = (-frac < limit) & (frac < limit);
+    if (!(ok15 | ok16 | ok17)) return 0; /* not expected: the exact slow path */
+    int64_t v = ok15 ? v15 : ok16 ? v16 : d17;
+    int nd = ok15 ? 15 : ok16 ? 16 : 17;
     if (v == 100000000000000000) { /* rounded up to 10^17: the next decade */
         v = 10000000000000000;
         e++;
     }
-    return layout(out, x < 0, (uint64_t)v, e);
+    return layout(out, x < 0, (uint64_t)v, e, nd);
 }
 
 /* x as text into out (at least KC_NUMTEXT_MAX bytes); returns its length (no terminating NUL). */
