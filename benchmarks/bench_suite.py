@@ -3,7 +3,9 @@
 
 ``kcrig run workbooks/KC_TestSpec.xlsx --out DIR --format F`` as a child process (start-up, reading
 the workbook, every test on the real FMU, writing every result file), for CSV, MAT and MDF4 in turn
-(alternating, best of N), each with the child's peak resident memory (ru_maxrss). Printed against the
+(alternating, best of N), with the tests run side by side as by default; then once more each for its
+memory: the largest peak resident memory of any one process (the CLI's or a worker's) and the peak of
+all of them together (proportional set sizes summed, sampled from /proc). Printed against the
 targets of issue 9: CSV <= 2 s wall (>= 750x real time, the simulated time of the 31 tests over the
 wall time), MAT and MDF4 no slower than 1.5x the CSV run, peak memory <= 200 MB.
 
@@ -21,7 +23,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from benchmarks.common import WORKBOOK, best_child, figure, kcrig_command  # noqa: E402
+from benchmarks.common import WORKBOOK, best_child, figure, kcrig_command, tree_memory  # noqa: E402
 
 TARGET_CSV_S = 2.0
 TARGET_RTF = 750.0
@@ -55,6 +57,12 @@ def main(argv: list[str] | None = None) -> int:
                 wall, rss = best_child(kcrig_command("run", str(WORKBOOK), "--out", str(out[fmt]),
                                                      "--format", fmt, "--quiet"), 1)
                 best[fmt] = (min(best[fmt][0], wall), max(best[fmt][1], rss))
+        memory = {}
+        for fmt in FORMATS:  # apart from the timed runs: sampling /proc costs CPU
+            shutil.rmtree(out[fmt], ignore_errors=True)
+            _, largest, together = tree_memory(kcrig_command("run", str(WORKBOOK), "--out", str(out[fmt]),
+                                                             "--format", fmt, "--quiet"))
+            memory[fmt] = (max(largest, best[fmt][1]), together)
         tests, simulated = simulated_seconds(out["mat"])
         megabytes = {fmt: sum(p.stat().st_size for p in out[fmt].iterdir()) / 1e6 for fmt in FORMATS}
     csv_wall = best["csv"][0]
@@ -66,7 +74,8 @@ def main(argv: list[str] | None = None) -> int:
         print(figure(f"suite, {fmt.upper()} / CSV wall", best[fmt][0] / csv_wall, "", TARGET_BINARY_RATIO,
                      note=f"{best[fmt][0]:.2f} s, {megabytes[fmt]:.0f} MB written"))
     for fmt in FORMATS:
-        print(figure(f"suite, {fmt.upper()}, peak memory", best[fmt][1], "MB", TARGET_RSS_MB))
+        print(figure(f"suite, {fmt.upper()}, peak memory, a process", memory[fmt][0], "MB", TARGET_RSS_MB,
+                     note=f"(all processes together, PSS: {memory[fmt][1]:.0f} MB)"))
     return 0
 
 

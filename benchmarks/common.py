@@ -66,6 +66,66 @@ def run_child(argv: Sequence[str]) -> tuple[float, float]:
     return wall, usage.ru_maxrss / 1024.0  # KB on Linux
 
 
+def _descendants(pid: int) -> list[int]:
+    """``pid`` and every process below it (from /proc's children lists)."""
+    found, todo = [], [pid]
+    while todo:
+        current = todo.pop()
+        found.append(current)
+        with contextlib.suppress(OSError):
+            for task in os.listdir(f"/proc/{current}/task"):
+                with open(f"/proc/{current}/task/{task}/children") as f:
+                    todo.extend(int(c) for c in f.read().split())
+    return found
+
+
+def _memory_kb(pid: int) -> tuple[int, int]:
+    """(proportional set size, peak resident size) of a process in kB; (0, 0) when it is gone."""
+    pss = hwm = 0
+    with contextlib.suppress(OSError, ValueError):
+        with open(f"/proc/{pid}/smaps_rollup") as f:
+            pss = next(int(line.split()[1]) for line in f if line.startswith("Pss:"))
+        with open(f"/proc/{pid}/status") as f:
+            hwm = next(int(line.split()[1]) for line in f if line.startswith("VmHWM:"))
+    return pss, hwm
+
+
+def tree_memory(argv: Sequence[str], interval_s: float = 0.02) -> tuple[float, float, float]:
+    """Run ``argv`` to its end, sampling its process tree (a ``--jobs`` run's workers are not its
+    waited-for children, so ru_maxrss does not see them): (wall time in s, the largest peak resident
+    memory of any one process in MB, the peak of the processes' proportional set sizes summed, MB:
+    their memory together, shared pages counted once)."""
+    import threading
+
+    largest = together = 0
+    with tempfile.TemporaryFile() as err:
+        started = time.perf_counter()
+        proc = subprocess.Popen(list(argv), cwd=ROOT, env=child_env(), stdout=subprocess.DEVNULL, stderr=err)
+        done = threading.Event()
+
+        def sample() -> None:
+            nonlocal largest, together
+            while not done.is_set():
+                total = 0
+                for pid in _descendants(proc.pid):
+                    pss, hwm = _memory_kb(pid)
+                    total += pss
+                    largest = max(largest, hwm)
+                together = max(together, total)
+                done.wait(interval_s)
+
+        sampler = threading.Thread(target=sample, daemon=True)
+        sampler.start()
+        _, status, usage = os.wait4(proc.pid, 0)
+        wall = time.perf_counter() - started
+        done.set()
+        sampler.join()
+        if os.waitstatus_to_exitcode(status) != 0:
+            err.seek(0)
+            raise RuntimeError(f"{' '.join(argv)} failed: {err.read().decode()[-2000:]}")
+    return wall, max(largest, usage.ru_maxrss) / 1024.0, together / 1024.0
+
+
 def best_child(argv: Sequence[str], repeats: int) -> tuple[float, float]:
     """:func:`run_child` ``repeats`` times: (best wall time, largest peak memory)."""
     runs = [run_child(argv) for _ in range(repeats)]
