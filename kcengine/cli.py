@@ -429,6 +429,8 @@ def _job_count(args: argparse.Namespace) -> int:
     """The worker processes of ``kcrig run``: ``--jobs``, or for ``auto`` the CPUs this process may run
     on; never more than the tests named (without ``--tests`` their number is known only once the
     workbook is read, which the workers' start overlaps)."""
+    if args.tests is not None and len(args.tests) == 1:
+        return 1  # the pool's imports (multiprocessing, ~10 ms) spared
     if args.jobs is None:
         from .run.pool import default_jobs
 
