@@ -3,7 +3,9 @@
 #   bench_fmu.py   the model step against the empty FMU in the same C step loop; a 45 s test through rig.run
 #   bench_io.py    start-up (kcrig --help), one test through the CLI, the engine's cost per run, writing
 #                  each result format against the simulation, the FMU's extraction, a 1000 Hz test's memory
-#   bench_suite.py the whole standard suite through the CLI (CSV, MAT, MDF4), end to end, with peak memory
+#   bench_suite.py the whole standard suite through the CLI (CSV, MAT, MDF4; tests side by side as by default),
+#                  end to end, with the peak memory of the largest process and of all processes together
+#   bench_parallel.py the suite serially (--jobs 1) against --jobs 2
 # Extra arguments (e.g. --repeats 3) go to each. Best of N throughout: the machine is shared and noisy.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
