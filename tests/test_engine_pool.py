@@ -188,7 +188,7 @@ def _processes_with(marker: str) -> list[int]:
 def test_a_signal_stops_the_workers_and_leaves_no_files(tmp_path, signum, code, word, group):
     require_built(FMU_PATH, BUILD)
     tests = ["4.1", "5.1", "6.1", "4.2", "6.2", "5.2", "8.1", "8.2"]
-    book = _bad_workbook(tmp_path, {no: {"sample_rate": 300} for no in tests})  # long enough to interrupt
+    book = _bad_workbook(tmp_path, {no: {"sample_rate": 1000} for no in tests})  # long enough to interrupt, loaded or not
     out = tmp_path / "out"
     tmpdir = tmp_path / "tmpdir"
     tmpdir.mkdir()
