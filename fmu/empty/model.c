@@ -8,6 +8,11 @@ size_t kc_model_size(void) {
     return sizeof(KcModel);
 }
 
+size_t kc_model_state_size(const KcModel *m) {
+    (void)m;
+    return sizeof(KcModel);
+}
+
 void kc_model_reset(KcModel *m) {
     (void)m;
 }

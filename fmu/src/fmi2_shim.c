@@ -68,7 +68,8 @@ typedef struct KcSavedState {
     double start_time;
     double stop_time;
     int stop_time_defined;
-    size_t model_size;
+    size_t capacity;   /* room for the model: kc_model_size() */
+    size_t model_size; /* bytes of the model it holds: kc_model_state_size, at most capacity */
 } KcSavedState;
 #define STATE_MODEL_OFFSET ((sizeof(KcSavedState) + 15u) & ~(size_t)15u)
 
@@ -486,7 +487,8 @@ static fmi2Status write_start_values(const KcInstance *inst, KcValues *v) {
 }
 
 static fmi2Status reset_instance(KcInstance *inst) {
-    memset(inst->model, 0, kc_model_size());
+    /* Only the state: the rest of the model (scratch, unused room) is never read before it is written. */
+    memset(inst->model, 0, kc_model_state_size(inst->model));
     if (write_start_values(inst, kc_model_values(inst->model)) != fmi2OK) {
         return fmi2Error;
     }
@@ -955,7 +957,7 @@ static fmi2Status check_state(const KcInstance *inst, const char *fn, const KcSa
         shim_log(inst, fmi2Error, "%s: expected an FMU state, got NULL", fn);
         return fmi2Error;
     }
-    if (s->magic != STATE_MAGIC || s->model_size != kc_model_size()) {
+    if (s->magic != STATE_MAGIC || s->capacity != kc_model_size() || s->model_size > s->capacity) {
         shim_log(inst, fmi2Error, "%s: the FMU state was not created by fmi2GetFMUstate of %s (or was freed)", fn,
                  KC_MODEL_IDENTIFIER);
         return fmi2Error;
@@ -1018,6 +1020,11 @@ static fmi2Status check_restorable(const KcInstance *inst, const char *fn, KcSav
     } else if (!isfinite(s->time) || !isfinite(s->start_time) || !isfinite(s->stop_time)) {
         snprintf(msg, sizeof msg, "time %g, start time %g, stop time %g: expected finite numbers", s->time,
                  s->start_time, s->stop_time);
+    } else if (s->model_size != kc_model_state_size((const KcModel *)state_model(s))) {
+        /* The bytes held must be those the model's own counts say its state has (the used factors); check_state
+         * has bounded model_size by the room, so these counts are read inside it. */
+        snprintf(msg, sizeof msg, "%lu model bytes: expected %lu, what its own counts make its state",
+                 (unsigned long)s->model_size, (unsigned long)kc_model_state_size((const KcModel *)state_model(s)));
     } else if (check_values(kc_model_values((KcModel *)state_model(s)), msg, sizeof msg) == 0
                && kc_model_check_state((const KcModel *)state_model(s), msg, sizeof msg) == 0) {
         return fmi2OK;
@@ -1026,11 +1033,16 @@ static fmi2Status check_restorable(const KcInstance *inst, const char *fn, KcSav
     return fmi2Error;
 }
 
-static KcSavedState *new_state(void) {
-    KcSavedState *s = (KcSavedState *)calloc(1, STATE_MODEL_OFFSET + kc_model_size());
+/* Room for a whole model, so that any state fits when one is overwritten, and a damaged model_size up to
+ * kc_model_size() stays inside it; only the model_size bytes in use are written and read (the pages of the
+ * rest are never touched). Zeroed (calloc) where the bytes come from the host. */
+static KcSavedState *new_state(int zeroed) {
+    size_t bytes = STATE_MODEL_OFFSET + kc_model_size();
+    KcSavedState *s = (KcSavedState *)(zeroed ? calloc(1, bytes) : malloc(bytes));
     if (s) {
+        memset(s, 0, STATE_MODEL_OFFSET);
         s->magic = STATE_MAGIC;
-        s->model_size = kc_model_size();
+        s->capacity = kc_model_size();
     }
     return s;
 }
@@ -1048,7 +1060,7 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
     if (s) {
         CHECK(check_state(inst, "fmi2GetFMUstate", s)); /* overwrite a state obtained before */
     } else {
-        s = new_state();
+        s = new_state(0);
         if (!s) {
             shim_log(inst, fmi2Error, "fmi2GetFMUstate: out of memory (state of %lu bytes)",
                      (unsigned long)(STATE_MODEL_OFFSET + kc_model_size()));
@@ -1060,7 +1072,8 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
     s->start_time = inst->start_time;
     s->stop_time = inst->stop_time;
     s->stop_time_defined = inst->stop_time_defined;
-    memcpy(state_model(s), inst->model, kc_model_size());
+    s->model_size = kc_model_state_size(inst->model);
+    memcpy(state_model(s), inst->model, s->model_size);
     *FMUstate = s;
 done:
     return finish(inst, status);
@@ -1075,7 +1088,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
     }
     CHECK(check_state(inst, "fmi2SetFMUstate", s));
     CHECK(check_restorable(inst, "fmi2SetFMUstate", s));
-    memcpy(inst->model, state_model(s), kc_model_size());
+    memcpy(inst->model, state_model(s), s->model_size);
     inst->phase = s->phase;
     inst->time = s->time;
     inst->start_time = s->start_time;
@@ -1105,8 +1118,8 @@ done:
     return finish(inst, status);
 }
 
-static size_t serialized_size(void) {
-    return SER_HEADER_LEN + kc_model_size();
+static size_t serialized_size(const KcSavedState *s) {
+    return SER_HEADER_LEN + s->model_size;
 }
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size) {
@@ -1117,7 +1130,7 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, si
     }
     CHECK(check_state(inst, "fmi2SerializedFMUstateSize", (const KcSavedState *)FMUstate));
     CHECK(check_pointer(inst, "fmi2SerializedFMUstateSize", "size", size));
-    *size = serialized_size();
+    *size = serialized_size((const KcSavedState *)FMUstate);
 done:
     return finish(inst, status);
 }
@@ -1128,7 +1141,7 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byt
     fmi2Status status = fmi2OK;
     KcSavedState *s = (KcSavedState *)FMUstate;
     unsigned char *out = (unsigned char *)serializedState;
-    uint64_t model_size = (uint64_t)kc_model_size();
+    uint64_t model_size;
     int32_t phase;
     int32_t stop_defined;
     if (!inst) {
@@ -1136,11 +1149,12 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byt
     }
     CHECK(check_state(inst, "fmi2SerializeFMUstate", s));
     CHECK(check_pointer(inst, "fmi2SerializeFMUstate", "serializedState", serializedState));
-    if (size != serialized_size()) {
+    if (size != serialized_size(s)) {
         shim_log(inst, fmi2Error, "fmi2SerializeFMUstate: expected size = %lu (fmi2SerializedFMUstateSize), got %lu",
-                 (unsigned long)serialized_size(), (unsigned long)size);
+                 (unsigned long)serialized_size(s), (unsigned long)size);
         CHECK(fmi2Error);
     }
+    model_size = (uint64_t)s->model_size;
     phase = (int32_t)s->phase;
     stop_defined = (int32_t)s->stop_time_defined;
     memset(out, 0, SER_HEADER_LEN);
@@ -1152,7 +1166,7 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byt
     memcpy(out + SER_OFF_TIME, &s->time, sizeof s->time);
     memcpy(out + SER_OFF_START_TIME, &s->start_time, sizeof s->start_time);
     memcpy(out + SER_OFF_STOP_TIME, &s->stop_time, sizeof s->stop_time);
-    memcpy(out + SER_HEADER_LEN, state_model(s), kc_model_size());
+    memcpy(out + SER_HEADER_LEN, state_model(s), s->model_size);
 done:
     return finish(inst, status);
 }
@@ -1187,10 +1201,11 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
         CHECK(fmi2Error);
     }
     memcpy(&model_size, in + SER_OFF_MODEL_SIZE, sizeof model_size);
-    if (model_size != (uint64_t)kc_model_size() || size != serialized_size()) {
-        shim_log(inst, fmi2Error, "fmi2DeSerializeFMUstate: expected a model of %lu bytes in %lu bytes, got %lu "
-                 "in %lu bytes", (unsigned long)kc_model_size(), (unsigned long)serialized_size(),
-                 (unsigned long)model_size, (unsigned long)size);
+    if (model_size < (uint64_t)sizeof(KcValues) || model_size > (uint64_t)kc_model_size()
+        || (uint64_t)size != SER_HEADER_LEN + model_size) {
+        shim_log(inst, fmi2Error, "fmi2DeSerializeFMUstate: expected a model of %lu to %lu bytes after the %d-byte "
+                 "header, got %lu in %lu bytes", (unsigned long)sizeof(KcValues), (unsigned long)kc_model_size(),
+                 SER_HEADER_LEN, (unsigned long)model_size, (unsigned long)size);
         CHECK(fmi2Error);
     }
     memcpy(&phase, in + SER_OFF_PHASE, sizeof phase);
@@ -1204,7 +1219,7 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
     if (s) {
         CHECK(check_state(inst, "fmi2DeSerializeFMUstate", s));
     }
-    fresh = new_state();
+    fresh = new_state(1);
     if (!fresh) {
         shim_log(inst, fmi2Error, "fmi2DeSerializeFMUstate: out of memory");
         CHECK(fmi2Error);
@@ -1214,10 +1229,11 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
     memcpy(&fresh->time, in + SER_OFF_TIME, sizeof fresh->time);
     memcpy(&fresh->start_time, in + SER_OFF_START_TIME, sizeof fresh->start_time);
     memcpy(&fresh->stop_time, in + SER_OFF_STOP_TIME, sizeof fresh->stop_time);
-    memcpy(state_model(fresh), in + SER_HEADER_LEN, kc_model_size());
+    fresh->model_size = (size_t)model_size;
+    memcpy(state_model(fresh), in + SER_HEADER_LEN, fresh->model_size);
     CHECK(check_restorable(inst, "fmi2DeSerializeFMUstate", fresh));
     if (s) { /* overwrite the state the host passed in */
-        memcpy(s, fresh, STATE_MODEL_OFFSET + kc_model_size());
+        memcpy(s, fresh, STATE_MODEL_OFFSET + fresh->model_size);
     } else {
         s = fresh;
         fresh = NULL;

@@ -143,6 +143,7 @@ void lu_pack(const double *lu, int n, int ld, KcPackedLU *pk)
         for (int i = start; i < j; i++) pk->v[off++] = lu[i * ld + j];
         pk->inv_diag[j] = 1.0 / lu[j * ld + j];
     }
+    pk->used = off;
 }
 
 void lu_solve_packed(const KcPackedLU *pk, const int *piv, double *b)

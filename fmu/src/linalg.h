@@ -3,6 +3,7 @@
 #define KC_LINALG_H
 
 #include <math.h>
+#include <stddef.h>
 
 #define KC_PI 3.14159265358979323846
 #define KC_LU_MAX 256 /* largest system lu_pack holds (KC_MAX_DOF at most: solver.h checks) */
@@ -114,10 +115,15 @@ int lu_factor(double *a, int n, int ld, int *piv);
  * contiguous array instead of rows ld apart. */
 typedef struct KcPackedLU {
     int n;
+    int used;                              /* entries of v the factors fill: v[0 .. used - 1] */
     int lptr[KC_LU_MAX], llen[KC_LU_MAX], uptr[KC_LU_MAX], ustart[KC_LU_MAX];
     double inv_diag[KC_LU_MAX];
-    double v[KC_LU_MAX * KC_LU_MAX];
+    double v[KC_LU_MAX * KC_LU_MAX];       /* last member: a copy of the factors need hold only v[0 .. used - 1] */
 } KcPackedLU;
+/* Bytes of a KcPackedLU up to its values: with v[0 .. used - 1] all that the factors are. */
+#define KC_PACKED_LU_HEAD offsetof(KcPackedLU, v)
+typedef char kc_packed_values_last[(offsetof(KcPackedLU, v) + sizeof(double) * KC_LU_MAX * KC_LU_MAX
+                                    == sizeof(KcPackedLU)) ? 1 : -1];
 void lu_pack(const double *lu, int n, int ld, KcPackedLU *pk);
 /* Solves A x = b in place (b becomes x) with the row pivots of lu_factor and the packed factors. */
 void lu_solve_packed(const KcPackedLU *pk, const int *piv, double *b);

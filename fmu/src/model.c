@@ -10,6 +10,12 @@
 
 size_t kc_model_size(void) { return sizeof(KcModel); }
 
+size_t kc_model_state_size(const KcModel *m)
+{
+    /* Before initialisation the solver holds nothing (kc_model_initialize clears it). */
+    return offsetof(KcModel, solver) + (m->initialized ? kc_solver_state_size(&m->solver) : KC_SOLVER_HEAD);
+}
+
 KcValues *kc_model_values(KcModel *m) { return &m->v; }
 
 void kc_model_reset(KcModel *m)
@@ -143,7 +149,7 @@ int kc_model_initialize(KcModel *m, double t_start, const char *resource_dir, co
         return KC_ERROR;
     }
     memset(&m->rig, 0, sizeof m->rig);
-    memset(&m->solver, 0, sizeof m->solver);
+    kc_solver_clear(&m->solver);
     m->veh.sys.table = m->veh.chassis;
     KcControl *ctrl = &m->veh.sys.ctrl;
     ctrl->chassis = m->veh.chassis;
@@ -161,7 +167,7 @@ int kc_model_initialize(KcModel *m, double t_start, const char *resource_dir, co
     apply_inputs(m);
     KcSolverOptions opt = solver_options(m);
     opt.max_iterations = opt.max_iterations < 200 ? 200 : opt.max_iterations; /* settling from design */
-    if (kc_solve(&m->veh.sys, &m->solver, &opt, 0, err, sizeof err) != 0) {
+    if (kc_solve(&m->veh.sys, &m->solver, &m->work, &opt, 0, err, sizeof err) != 0) {
         kc_log(log, KC_ERROR, "vehicle file '%s': the vehicle cannot settle to static equilibrium on the rig: %s",
                path, err);
         return KC_ERROR;
@@ -279,7 +285,7 @@ int kc_model_do_step(KcModel *m, double t_end, const KcLog *log)
         }
 
         char err[512];
-        int rc = kc_solve(&m->veh.sys, &m->solver, &opt, &undo.sys, err, sizeof err);
+        int rc = kc_solve(&m->veh.sys, &m->solver, &m->work, &opt, &undo.sys, err, sizeof err);
         if (rc != 0) {
             undo_step(m, &undo);
             /* Recoverable (fmi2Discard): the model is back at the last good step and the importer may

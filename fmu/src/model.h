@@ -2,6 +2,8 @@
 #ifndef KC_MODEL_H
 #define KC_MODEL_H
 
+#include <stddef.h>
+
 #include "kc_vehicle_schema.h"
 #include "model_api.h"
 #include "rig.h"
@@ -12,7 +14,6 @@ struct KcModel {
     KcValues v;               /* first member: every FMI variable */
     KcVehicleParams params;   /* the vehicle file, in SI */
     KcVehicleModel veh;
-    KcSolver solver;
     KcRig rig;
     double time;
     double last_step;         /* size of the previous solver step (predictor scaling) */
@@ -22,6 +23,10 @@ struct KcModel {
     double last_input_step[KC_N_REAL]; /* change of each Real input over the previous solver step (0 for
                                         * the others): the predictor extrapolates only a smooth change */
     int initialized;
+    KcSolver solver;          /* last of the state: of its factors a state holds the used part
+                               * (kc_model_state_size) */
+    KcSolverWork work;        /* scratch of a solve, not state: never saved, restored or reset */
 };
+typedef char kc_model_solver_last[(offsetof(KcModel, solver) + sizeof(KcSolver) <= offsetof(KcModel, work)) ? 1 : -1];
 
 #endif

@@ -52,8 +52,14 @@ typedef struct KcModel KcModel; /* plain data; first member is `KcValues v` */
 /* Size of KcModel in bytes (the shim allocates and copies it). */
 size_t kc_model_size(void);
 
-/* Called after the shim has written start values into m->v and zeroed the rest of m
- * (at instantiation and at fmi2Reset). */
+/* Bytes at the start of m that are its state: what fmi2GetFMUstate saves, fmi2SetFMUstate restores and
+ * fmi2Reset zeroes (the rest is scratch or unused room of tables, never read before it is written). At
+ * least sizeof(KcValues), at most kc_model_size(); depends on m (the used part of a table), and bounds a
+ * damaged m's count it reads, so it never exceeds kc_model_size(). */
+size_t kc_model_state_size(const KcModel *m);
+
+/* Called after the shim has written start values into m->v and zeroed the rest of its state
+ * (kc_model_state_size bytes; at instantiation all of m). */
 void kc_model_reset(KcModel *m);
 
 /* Values of the variables, for the shim's get/set. */

@@ -41,6 +41,16 @@ static double step_limit(const KcSystem *s, const double *dx)
     return scale;
 }
 
+size_t kc_solver_state_size(const KcSolver *sv)
+{
+    /* Factors that are not valid are never read (a solve refactors first): their values need no copy. */
+    size_t used = sv->lu_valid && sv->packed.used > 0 ? (size_t)sv->packed.used : 0;
+    if (used > (size_t)KC_LU_MAX * KC_LU_MAX) used = (size_t)KC_LU_MAX * KC_LU_MAX; /* a damaged count */
+    return KC_SOLVER_HEAD + used * sizeof(double);
+}
+
+void kc_solver_clear(KcSolver *sv) { memset(sv, 0, KC_SOLVER_HEAD); }
+
 void kc_solver_invalidate(KcSolver *sv)
 {
     sv->lu_valid = 0;
@@ -98,7 +108,7 @@ static void describe(KcSystem *s, int i, double value, const char *what, char *m
              name, e >= 0 ? s->el[e].name : "none");
 }
 
-int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, const KcSysSnapshot *restore_to, char *msg,
+int kc_solve(KcSystem *s, KcSolver *sv, KcSolverWork *work, const KcSolverOptions *opt, const KcSysSnapshot *restore_to, char *msg,
              size_t msglen)
 {
     const int n = s->ndof;
@@ -128,9 +138,10 @@ int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, const KcSysS
             return 1;
         }
         if (!sv->lu_valid) {
-            kc_sys_tangent(s, sv->lu, n); /* packed n x n: rows n apart, not KC_MAX_DOF */
-            sv->round_off = DBL_EPSILON * lu_max_abs(sv->lu, n, n) * 1.0 /* m */;
-            int sing = lu_factor(sv->lu, n, n, sv->piv);
+            double *lu = work->lu;
+            kc_sys_tangent(s, lu, n); /* packed n x n: rows n apart, not KC_MAX_DOF */
+            sv->round_off = DBL_EPSILON * lu_max_abs(lu, n, n) * 1.0 /* m */;
+            int sing = lu_factor(lu, n, n, sv->piv);
             sv->factorisations++;
             if (sing >= 0) {
                 describe(s, sing, 0.0, "singular equilibrium equations (the linkage is not determinate)",
@@ -138,7 +149,7 @@ int kc_solve(KcSystem *s, KcSolver *sv, const KcSolverOptions *opt, const KcSysS
                 kc_sys_restore(s, start);
                 return -1;
             }
-            lu_pack(sv->lu, n, n, &sv->packed);
+            lu_pack(lu, n, n, &sv->packed);
             sv->lu_valid = 1;
             fresh = refreshed = 1;
         }

@@ -240,8 +240,11 @@ static int check_vehicle(const Check *c, const KcVehicleModel *vm)
 static int check_solver(const Check *c, const KcSolver *sv)
 {
     const KcPackedLU *pk = &sv->packed;
-    const int cap = KC_LU_MAX * KC_LU_MAX;
-    if (index_in(c, sv->n, 0, KC_MAX_DOF, "solver.n") || flag(c, sv->lu_valid, "solver.lu_valid")
+    /* The packed values a state holds are v[0 .. used - 1] (kc_solver_state_size): every column must lie
+     * within them. */
+    const int cap = pk->used;
+    if (index_in(c, pk->used, 0, KC_LU_MAX * KC_LU_MAX, "solver.packed.used")
+        || index_in(c, sv->n, 0, KC_MAX_DOF, "solver.n") || flag(c, sv->lu_valid, "solver.lu_valid")
         || index_in(c, sv->have_prev, 0, 3, "solver.have_prev") || flag(c, sv->predicted, "solver.predicted")
         || index_in(c, sv->order, 0, 3, "solver.order") || index_in(c, pk->n, 0, KC_MAX_DOF, "solver.packed.n")) {
         return -1;

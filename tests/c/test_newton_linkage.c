@@ -56,6 +56,7 @@ static double rocker_angle(double phi)
 typedef struct Linkage {
     KcSystem sys;
     KcSolver solver;
+    KcSolverWork work;
     int rocker, coupler, pivot;
     double tip_local[3];
 } Linkage;
@@ -150,7 +151,7 @@ static int solve_at(Linkage *L, double phi, double contraction, char *msg, size_
 {
     const KcSolverOptions opt = {1e-8, 50, contraction};
     crank_tip(phi, L->sys.el[L->coupler].ri);
-    return kc_solve(&L->sys, &L->solver, &opt, NULL, msg, len);
+    return kc_solve(&L->sys, &L->solver, &L->work, &opt, NULL, msg, len);
 }
 
 /* A full crank revolution in 5 degree steps; returns the most iterations a step took. */
@@ -196,7 +197,7 @@ int main(void)
      * tangent is singular there, and the message names that unknown. */
     build(&L, phi0, 0);
     const KcSolverOptions opt = {1e-8, 50, 0.2};
-    rc = kc_solve(&L.sys, &L.solver, &opt, NULL, msg, sizeof msg);
+    rc = kc_solve(&L.sys, &L.solver, &L.work, &opt, NULL, msg, sizeof msg);
     check(rc < 0, "no coupler: singular tangent reported", rc);
     check(strstr(msg, "singular") != NULL && strstr(msg, "rocker moment y") != NULL,
           "no coupler: the message names the rocker's rotation about y", 0);

@@ -53,6 +53,7 @@ static void expect(int ok, const char *what)
 static fmi2Component c;
 static unsigned char *pristine; /* serialized undamaged state */
 static size_t size, header;     /* its length and the length of the header before the model bytes */
+static size_t model_bytes;      /* the model bytes it holds (kc_model_state_size: the used factors only) */
 static fmi2FMUstate good;       /* the same, restored */
 static double t_state;          /* its time */
 
@@ -111,7 +112,7 @@ static void set_state_refuses(const Damage *d, const KcModel *model)
     char what[160];
     snprintf(what, sizeof what, "fmi2SetFMUstate refuses: %s", d->what);
     expect(fmi2SetFMUstate(c, s) == fmi2Error && errors_logged == 1 && strstr(last_error, "damaged") != NULL, what);
-    memcpy(m, model, kc_model_size()); /* undamaged again, so that freeing it is ordinary */
+    memcpy(m, model, model_bytes); /* undamaged again, so that freeing it is ordinary */
     fmi2FreeFMUstate(c, &s);
     recover();
 }
@@ -125,6 +126,9 @@ static void named_damages(const KcModel *model)
         if (two < 0 && s->el[e].bj >= 0) two = e;
     }
     if (joint < 0 || two < 0) { expect(0, "a joint and a two-body element in the model"); return; }
+    const KcPackedLU *pk = &model->solver.packed;
+    expect(model->solver.lu_valid == 1 && pk->used > 0, "the state holds valid factors");
+    const int last = pk->n - 1, last_len = last - pk->ustart[last];
     Damage list[] = {
         {"element bi = 100000", AT(veh.sys.el[0].bi), 0, 100000, 0},
         {"element bj = -1 on a two-body element", AT(veh.sys.el[two].bj), 0, -1, 0},
@@ -155,6 +159,15 @@ static void named_damages(const KcModel *model)
         {"solver packed n = KC_MAX_DOF + 1", AT(solver.packed.n), 0, KC_MAX_DOF + 1, 0},
         {"solver pivot = 999", AT(solver.piv[0]), 0, 999, 0},
         {"solver packed lptr = -5", AT(solver.packed.lptr[1]), 0, -5, 0},
+        /* The state holds the used packed values only: a count other than the bytes held, or a column past
+         * them, would read values the state does not have. */
+        {"solver packed used = 100000", AT(solver.packed.used), 0, 100000, 0},
+        {"solver packed used one more than held", AT(solver.packed.used), 0, pk->used + 1, 0},
+        {"solver packed used one less than held", AT(solver.packed.used), 0, pk->used - 1, 0},
+        {"solver packed used = -1", AT(solver.packed.used), 0, -1, 0},
+        {"solver lu_valid = 0 (its factors held)", AT(solver.lu_valid), 0, 0, 0},
+        {"solver packed column past the values held", AT(solver.packed.uptr[0]) + sizeof(int) * (size_t)last, 0,
+         pk->used - last_len + 1, 0},
         {"solver solves < 0", AT(solver.solves) + (sizeof(long) - sizeof(int)), 0, -1, 0}, /* the high word */
         {"rig mode = 7", AT(rig.mode[0]), 0, 7, 0},
         {"initialized = 2", AT(initialized), 0, 2, 0},
@@ -298,14 +311,19 @@ int main(int argc, char **argv)
     pristine = malloc(size);
     ok = ok && fmi2SerializeFMUstate(c, s, (fmi2Byte *)pristine, size) == fmi2OK;
     fmi2FreeFMUstate(c, &s);
-    header = size - kc_model_size();
+    uint64_t held = 0;
+    if (ok && size >= 56) memcpy(&held, pristine + 48, sizeof held); /* the header's model size */
+    model_bytes = (size_t)held;
+    header = size - model_bytes;
+    expect(model_bytes > sizeof(KcValues) && model_bytes < kc_model_size() / 2,
+           "the serialized state leaves the solver's scratch and unused factor room out");
     ok = ok && fmi2DeSerializeFMUstate(c, (const fmi2Byte *)pristine, size, &good) == fmi2OK;
     if (!ok) { printf("FAIL: state: %s\n", last_error); return 1; }
     recover();
     expect(fmi2DoStep(c, t, 0.01, fmi2False) == fmi2OK, "the undamaged state steps");
     recover();
-    KcModel *model = malloc(kc_model_size()); /* aligned copy of the model bytes */
-    memcpy(model, pristine + header, kc_model_size());
+    KcModel *model = calloc(1, kc_model_size()); /* aligned copy of the model bytes */
+    memcpy(model, pristine + header, model_bytes);
     expect(model->initialized == 1 && model->veh.sys.nel > 0, "the state holds the settled model");
 
     named_damages(model);
