@@ -118,6 +118,46 @@ def test_state_restore_reproduces_the_run_bit_for_bit():
     assert first == second == third
 
 
+def test_state_leaves_the_solver_scratch_out_and_reset_and_restore_rerun_bit_for_bit():
+    """A state holds the model but the solver's dense factorisation scratch and the unused room of its packed
+    factors (about 1 MB of the 1.3 MB model): what is left out must never be read before it is written. So a
+    run after fmi2Reset (which zeroes the state only), and a state restored into another instance (whose
+    scratch holds nothing of the run), repeat the run bit for bit."""
+
+    def first_part(run: FmuRun) -> None:
+        run.setup()
+        for k in range(10):
+            run.step(table_z=0.003 * k, table_roll=0.002 * k)
+
+    def rest(run: FmuRun) -> list[float]:
+        for k in range(10, 30):
+            run.step(table_z=0.003 * k, table_roll=0.002 * k, handwheel_angle=0.05 * k)
+        return [run.get(n) for n in corner_names("toe") + corner_names("Fz") + ["solver.iterations"]]
+
+    with FmuRun() as run:
+        first_part(run)
+        state = run.fmu.getFMUstate()
+        blob = bytes(run.fmu.serializeFMUstate(state))
+        run.fmu.freeFMUstate(state)
+        t_saved, n_saved = run.time, run.step_count
+        first = rest(run)
+        run.fmu.reset()
+        run.fmu.setupExperiment(startTime=0.0)
+        run.fmu.enterInitializationMode()
+        run.fmu.exitInitializationMode()
+        run.time, run.step_count = 0.0, 0
+        first_part(run)
+        after_reset = rest(run)
+    with FmuRun() as other:
+        restored = other.fmu.deSerializeFMUstate(blob)
+        other.fmu.setFMUstate(restored)
+        other.fmu.freeFMUstate(restored)
+        other.time, other.step_count = t_saved, n_saved
+        elsewhere = rest(other)
+    assert len(blob) < 400_000  # 1.31 MB with the scratch (281 KB without)
+    assert first == after_reset == elsewhere
+
+
 @pytest.fixture(scope="module")
 def asan_build(tmp_path_factory) -> Path:
     subprocess.run([sys.executable, str(ROOT / "fmu" / "build.py"), "--variant", "full", "--sanitize"], check=True,
