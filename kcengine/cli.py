@@ -222,18 +222,33 @@ class _BackgroundWriter:
             finally:
                 job["finished"].set()
 
-        self._job = job
-        threading.Thread(target=work, name="kcrig-writer", daemon=True).start()
+        job["thread"] = threading.Thread(target=work, name="kcrig-writer", daemon=True)
+        self._job = job  # before start: an interrupt in between leaves a job that never started (see _wait)
+        job["thread"].start()
+
+    @staticmethod
+    def _wait(job: dict[str, Any]) -> None:
+        """Until the job's thread has ended, or never started (an interrupt between submit's two
+        lines); an Event, not Thread.join: an interrupted join marks the thread stopped while it still
+        runs, bpo-45274."""
+        while not job["finished"].wait(0.1):
+            if job["thread"].ident is None:
+                return
 
     def _join(self) -> dict[str, Any]:
-        """Wait for the job's end (an Event, not Thread.join: an interrupted join marks the thread
-        stopped while it still runs, bpo-45274); an interrupt while waiting waits on, then is raised."""
+        """Wait for the job's end; an interrupt while waiting waits on (a second or third Ctrl-C too,
+        so the pending file is always removed), then is raised."""
         job = self._job
         if job:
             try:
-                job["finished"].wait()
+                self._wait(job)
             except BaseException:
-                job["finished"].wait()
+                while True:
+                    try:
+                        self._wait(job)
+                        break
+                    except BaseException:  # noqa: BLE001 -- a repeated interrupt: the clean-up goes on
+                        continue
                 self._job = {}
                 with contextlib.suppress(OSError):
                     job["pending"].unlink()
@@ -264,7 +279,7 @@ class _BackgroundWriter:
         job = self._join()
         if not job:
             return None
-        if job["error"] is not None:
+        if job["error"] is not None or job["thread"].ident is None:  # failed, or never started
             with contextlib.suppress(OSError):
                 job["pending"].unlink()
             return None

@@ -359,3 +359,43 @@ def test_a_workbook_with_corrupt_sheet_xml_is_one_line_and_exit_1(tmp_path, caps
     lines = capsys.readouterr().err.splitlines()
     assert len(lines) == 1 and lines[0].startswith(f"kcrig {command[0]}: error: ") and str(bad) in lines[0], lines
     assert not out.exists() or list(out.iterdir()) == []
+
+
+def test_repeated_interrupts_while_a_file_is_written_still_remove_it(tmp_path):
+    """Three Ctrl-C while the main thread waits for the background writer: the writer is waited for
+    to its end and its pending file removed, then the first interrupt is raised (before, a second one
+    escaped the clean-up and the interpreter cut the writer off, leaving its files)."""
+    import threading
+
+    from kcengine.cli import _BackgroundWriter
+
+    started = threading.Event()
+
+    def slow_save(result: object, path: Path) -> None:
+        started.set()
+        time.sleep(0.6)
+        path.write_text("data", encoding="utf-8")
+
+    fired = []
+
+    def interrupt(signum, frame):
+        fired.append(signum)
+        if len(fired) >= 3:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+        raise KeyboardInterrupt
+
+    writer = _BackgroundWriter(slow_save)
+    previous = signal.signal(signal.SIGALRM, interrupt)
+    try:
+        writer.submit(object(), tmp_path / "test_4.1.csv", "done")
+        assert started.wait(5)
+        signal.setitimer(signal.ITIMER_REAL, 0.1, 0.1)
+        with pytest.raises(KeyboardInterrupt):
+            writer.finish()
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+    assert len(fired) == 3
+    time.sleep(0.8)  # past the writer's end, had it been left running
+    assert list(tmp_path.iterdir()) == []  # neither the pending file nor the result
+    assert writer.close() is None

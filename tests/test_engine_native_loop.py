@@ -592,3 +592,19 @@ def test_scale_runs_matches_the_column_by_column_product(lib):
         np.testing.assert_array_equal(dst.view(np.uint64), expected.view(np.uint64))  # column 4 untouched
     with pytest.raises(ValueError, match="do not fit"):
         native.scale_runs(lib, src, np.empty((57, 7)), np.array([(5, 7, 3)]), scales)
+
+
+def test_a_library_from_older_sources_is_refused_not_half_used(tmp_path):
+    """A library with the right ABI number but a function missing (built from older sources and
+    copied, or with a kept mtime) is a NativeBuildError, which load() turns into a rebuild or the
+    Python loop; before, ctypes' AttributeError escaped from every run."""
+    from kcengine import native
+
+    cc = shutil.which("gcc") or shutil.which("cc")
+    assert cc, "a C compiler is part of the set-up"
+    src = tmp_path / "old.c"
+    src.write_text(f"int kc_steploop_abi(void) {{ return {native.ABI}; }}\n", encoding="utf-8")
+    lib = tmp_path / "libold.so"
+    subprocess.run([cc, "-shared", "-fPIC", "-o", str(lib), str(src)], check=True)
+    with pytest.raises(native.NativeBuildError, match="rebuild it"):
+        native.load_library(lib)

@@ -223,3 +223,16 @@ def test_a_signal_stops_the_workers_and_leaves_no_files(tmp_path, signum, code, 
         time.sleep(0.05)  # the forkserver ends when it sees its parent gone
     assert _processes_with(f"TMPDIR={tmpdir}") == []
     assert list(tmpdir.iterdir()) == []  # the workers' extracted FMUs and the pool's sockets are gone
+
+
+def test_a_worker_that_dies_is_one_kcrig_error_not_a_traceback():
+    """A worker killed from outside (the OOM killer, a user) breaks the executor: the batch stops with
+    a KcrigError, which the CLI prints as one line (before: BrokenProcessPool escaped)."""
+    require_built(FMU_PATH, BUILD)
+    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as executor:
+        executor.submit(int, "1").result()  # the worker is up
+        for pid in list(executor._processes):
+            os.kill(pid, signal.SIGKILL)
+        time.sleep(0.5)  # the executor's manager thread notices the death
+        with pytest.raises(KcrigError, match="worker process ended abruptly"):
+            run_tests([CreateKCTest("4.1")], jobs=1, fmu_path=FMU_PATH, executor=executor)

@@ -109,3 +109,17 @@ def test_shape_and_offsets_are_checked():
         KCResult(np.zeros(3), np.zeros((2, 1)), [CHANNELS.lookup(4)])
     with pytest.raises(ChannelError, match="FL Fz"):
         KCResult.from_channels([0.0], {"FL toe": [0.0]}, setup_offsets={"FL Fz": 1.0})
+
+
+def test_channel_tables_of_results_keep_their_own_descriptions():
+    """Channels compare equal whatever their descriptions (documentation, not identity), so the cached
+    lookup table must still give each result the descriptions its rig recorded."""
+    import dataclasses
+
+    base = [CHANNELS.lookup(n) for n in (1, 4)]
+    other = [dataclasses.replace(ch, description=f"another build's {ch.name}") for ch in base]
+    data = np.zeros((3, 2))
+    first = KCResult(np.arange(3.0), data, base)
+    second = KCResult(np.arange(3.0), data, other)
+    assert list(second.channel_table()["description"]) == [ch.description for ch in other]
+    assert list(first.channel_table()["description"]) == [ch.description for ch in base]

@@ -67,7 +67,7 @@ SOURCES = (SOURCE, HERE / "numtext.c")
 """Compiled together into :data:`LIBRARY`."""
 LIBRARY = HERE / "libkcsteploop.so"
 CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror")
-ABI = 1  # KC_STEPLOOP_ABI in steploop.c: the layout of the structures below
+ABI = 2  # KC_STEPLOOP_ABI in steploop.c: the layout of the structures below and its functions
 NUMTEXT_ABI = 2  # KC_NUMTEXT_ABI in numtext.c
 
 BLOCK_REAL, BLOCK_INTEGER, BLOCK_BOOLEAN = 0, 1, 2
@@ -197,8 +197,18 @@ def _stale(library: Path) -> bool:
 
 
 def load_library(path: str | os.PathLike[str]) -> ctypes.CDLL:
-    """Load a built library and declare its functions; :class:`NativeBuildError` if its ABI differs."""
+    """Load a built library and declare its functions; :class:`NativeBuildError` if its ABI differs or
+    a function is missing (a library built from older sources: rebuilt, never half used)."""
     lib = ctypes.CDLL(str(path))
+    try:
+        return _declare(lib, path)
+    except AttributeError as exc:  # ctypes: an undefined symbol
+        raise NativeBuildError(
+            f"native library {path}: {exc}; rebuild it with tools/build_native.py"
+        ) from None
+
+
+def _declare(lib: ctypes.CDLL, path: str | os.PathLike[str]) -> ctypes.CDLL:
     lib.kc_steploop_abi.argtypes = []
     lib.kc_steploop_abi.restype = c_int
     abi = lib.kc_steploop_abi()
@@ -243,7 +253,11 @@ def load() -> ctypes.CDLL | None:
             try:
                 if _stale(LIBRARY):
                     build(LIBRARY)
-                lib = load_library(LIBRARY)
+                try:
+                    lib = load_library(LIBRARY)
+                except NativeBuildError:  # built from other sources (a copied .so, a kept mtime): once more
+                    build(LIBRARY)
+                    lib = load_library(LIBRARY)
             except (NativeBuildError, OSError) as exc:
                 reason = str(exc)
                 _log.warning("native step loop unavailable, using the Python loop: %s", reason)

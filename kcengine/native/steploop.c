@@ -38,7 +38,7 @@ typedef fmi2Status fmi2GetBooleanTYPE(fmi2Component, const fmi2ValueReference[],
 typedef fmi2Status fmi2DoStepTYPE(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean);
 
 /* The layout kcengine/native/__init__.py mirrors with ctypes; change both and KC_STEPLOOP_ABI. */
-#define KC_STEPLOOP_ABI 1
+#define KC_STEPLOOP_ABI 2 /* 2: kc_scale_runs */
 
 /* kc_step_loop / kc_read_sample return the report's status: an fmi2Status, or this for a plan that
  * cannot be run (a NULL pointer where data is needed, an unknown block kind, a step out of range). */

@@ -33,10 +33,15 @@ def _readonly(array: np.ndarray) -> np.ndarray:
     return array
 
 
-@lru_cache(maxsize=16)
 def _channel_table(channels: tuple[Channel, ...]) -> ChannelTable:
     """The lookup table of a set of channels, built once: every run of a rig records the same
-    channels, and building the table's name maps costs more than a millisecond."""
+    channels, and building the table's name maps costs more than a millisecond. Keyed on the
+    descriptions too, which channel equality leaves out (two FMU builds may describe alike)."""
+    return _cached_table(channels, tuple(ch.description for ch in channels))
+
+
+@lru_cache(maxsize=16)
+def _cached_table(channels: tuple[Channel, ...], descriptions: tuple[str, ...]) -> ChannelTable:
     return ChannelTable(channels, source="result")
 
 

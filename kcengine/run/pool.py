@@ -45,6 +45,7 @@ import threading
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import (
     FIRST_COMPLETED,
+    BrokenExecutor,
     Executor,
     Future,
     ProcessPoolExecutor,
@@ -447,6 +448,11 @@ class RigPool:
                     for name, level, message in records:
                         logging.getLogger(name).log(level, "%s", message)
                     yield outcome
+        except BrokenExecutor as exc:  # a worker died (killed, out of memory): the batch stops, one message
+            self.close(stop=True)
+            raise KcrigError(
+                f"a worker process ended abruptly ({exc}); the tests not yet finished were not run"
+            ) from None
         except BaseException:
             self.close(stop=True)
             raise

@@ -407,7 +407,8 @@ class VirtualKCTestRig:
         ``defaults_used`` of blank workbook cells) and ``setup_values`` (what the amplitudes were
         resolved with: static loads in N, wheel-centre positions in m).
         """
-        setup = measured_setup_values(self._run(plan.setup, False, None)) if plan.setup is not None else None
+        # The measuring run records as the test's run will, so that run finds its set-up state saved.
+        setup = measured_setup_values(self._run(plan.setup, record_inputs, None)) if plan.setup is not None else None
         schedule = plan.build(setup)
         result = self._run(schedule, record_inputs, progress)
         if setup is not None:
