@@ -71,8 +71,8 @@ def test_two_rigs_in_two_threads_and_a_plain_fmpy_user_each_keep_their_own_log(t
         try:
             with VirtualKCTestRig(fmu_path, vehicle=_vehicle(tmp_path, names[key]), logging=True) as rig:
                 barrier.wait(timeout=60)  # both instances exist and run at the same time
-                for _ in range(3):
-                    rig.run(setup_schedule(100.0, 0.2))
+                for duration in (0.2, 0.3, 0.4):  # three set-ups, each settled (none is reused)
+                    rig.run(setup_schedule(100.0, duration))
                 fmu = rig._fmu
                 fmu.reset()  # out of the terminated state, where setting a variable is legal
                 with pytest.raises(FmuError) as info:  # an error of this instance only

@@ -92,3 +92,21 @@ def test_a_vehicle_file_gone_before_a_run_is_an_error_naming_it(tmp_path):
         assert info.value.path == str(car.resolve())
         _car(car, 1250.0, "car")
         assert rig.run(schedule).metadata["setup_reused"] is True  # the same content again
+
+
+
+def test_the_set_up_alone_is_saved_so_the_next_test_measuring_it_does_not_settle_again():
+    """Tests 1.1 and 1.2 both measure their static tyre loads on a set-up run first (their amplitudes
+    are fractions of them): the same set-up, so the second measuring run starts from the state the
+    first saved, with or without recorded inputs (before, a schedule that is its set-up alone was never
+    saved, and every such test settled twice)."""
+    from kcengine.plan.testplan import setup_schedule_of
+
+    first, second = CreateKCTest("1.1"), CreateKCTest("1.2")
+    assert first.needs_setup_values and second.needs_setup_values
+    with VirtualKCTestRig(require_built(FMU_PATH, ".venv/bin/python fmu/build.py")) as rig:
+        for record in (False, True):
+            a = rig.run(setup_schedule_of(first), record_inputs=record)
+            b = rig.run(setup_schedule_of(second), record_inputs=record)
+            assert a.metadata["setup_reused"] is False and b.metadata["setup_reused"] is True
+            assert np.array_equal(a.data, b.data)

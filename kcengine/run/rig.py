@@ -538,12 +538,14 @@ class VirtualKCTestRig:
 
     @staticmethod
     def _setup_steps(schedule: Schedule) -> int:
-        """Number of steps of the schedule's "setup" phase when it starts the schedule, else 0."""
+        """Number of steps of the schedule's "setup" phase when it starts the schedule, else 0. A
+        schedule that is its set-up alone counts too: the run that measures a test's static loads
+        saves the state the test's own run then starts from."""
         phase = schedule.phases.get("setup") if schedule.phases else None
         if phase is None or abs(phase[0] - schedule.start_time) > 1e-12:
             return 0
         k = int(round((phase[1] - schedule.start_time) / schedule.step_size))
-        return k if 0 < k < schedule.n_steps else 0
+        return k if 0 < k <= schedule.n_steps else 0
 
     @staticmethod
     def _setup_key(schedule, real_in, int_in, bool_in, k: int, record_inputs: bool) -> tuple:
