@@ -182,7 +182,7 @@ void kc_friction_eval(KcElement *e, const KcBody *bi, const KcBody *bj, double w
 
 void kc_friction_commit(KcElement *e)
 {
-    double s = e->length; /* the accepted state's slide, from its residual */
-    e->force_n = dahl(e->k, e->w, s - e->slide_n, e->force_n);
-    e->slide_n = s;
+    /* The accepted state's slide and force, as its residual evaluated them (no second dahl()). */
+    e->force_n = e->force;
+    e->slide_n = e->length;
 }

@@ -94,7 +94,12 @@ double lu_max_abs(const double *a, int n, int ld)
 
 int lu_factor(double *a, int n, int ld, int *piv)
 {
-    double tiny = lu_max_abs(a, n, ld) * 1e-15;
+    return lu_factor_scaled(a, n, ld, piv, lu_max_abs(a, n, ld));
+}
+
+int lu_factor_scaled(double *a, int n, int ld, int *piv, double scale)
+{
+    double tiny = scale * 1e-15;
     for (int k = 0; k < n; k++) {
         int p = k;
         double best = fabs(a[k * ld + k]);

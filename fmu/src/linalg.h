@@ -109,6 +109,8 @@ double lu_max_abs(const double *a, int n, int ld);
 /* Dense LU with partial pivoting, in place, row-major n x n with leading dimension ld.
  * Returns -1 on success or the 0-based column of the first pivot below 1e-15 lu_max_abs(a). */
 int lu_factor(double *a, int n, int ld, int *piv);
+/* The same with lu_max_abs(a) given, for a caller that has it already (the solver's round-off bound). */
+int lu_factor_scaled(double *a, int n, int ld, int *piv, double scale);
 /* The factors of lu_factor packed by columns along their envelopes: column j of L (below the unit
  * diagonal) holds rows j + 1 .. j + llen[j] from v[lptr[j]], column j of U above the diagonal rows
  * ustart[j] .. j - 1 from v[uptr[j]]; the diagonal of U as reciprocals. A solve then reads one short

@@ -140,8 +140,9 @@ int kc_solve(KcSystem *s, KcSolver *sv, KcSolverWork *work, const KcSolverOption
         if (!sv->lu_valid) {
             double *lu = work->lu;
             kc_sys_tangent(s, lu, n); /* packed n x n: rows n apart, not KC_MAX_DOF */
-            sv->round_off = DBL_EPSILON * lu_max_abs(lu, n, n) * 1.0 /* m */;
-            int sing = lu_factor(lu, n, n, sv->piv);
+            double scale = lu_max_abs(lu, n, n); /* one pass serves the round-off bound and the pivot test */
+            sv->round_off = DBL_EPSILON * scale * 1.0 /* m */;
+            int sing = lu_factor_scaled(lu, n, n, sv->piv, scale);
             sv->factorisations++;
             if (sing >= 0) {
                 describe(s, sing, 0.0, "singular equilibrium equations (the linkage is not determinate)",
