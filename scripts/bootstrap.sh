@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Idempotent set-up of a kcrig machine (developer or CI):
 #   1. Debian packages gcc, make, cmake (and python3-venv if venv is unusable), MinGW-w64 (the FMU's
-#      win64 binary) and wine64 (its tests), only when missing;
+#      win64 binary), wine64 (its tests), LibreOffice Calc and poppler-utils (rendering written
+#      workbooks), only when missing;
 #   2. the virtual environment .venv (python3 -m venv) with `pip install -e '.[test]'`, redone only
 #      when pyproject.toml changed;
 #   3. the FMUs: fmu/build.py --variant all (which rebuilds only what changed).
@@ -19,6 +20,9 @@ if ! python3 -c 'import ensurepip, venv' >/dev/null 2>&1; then
 fi
 command -v x86_64-w64-mingw32-gcc >/dev/null 2>&1 || missing+=(gcc-mingw-w64-x86-64)
 [ -x /usr/lib/wine/wine64 ] || command -v wine64 >/dev/null 2>&1 || missing+=(wine64)
+# LibreOffice (headless) renders written workbooks in the tests and docs; pdftoppm turns its PDF into PNG.
+command -v soffice >/dev/null 2>&1 || missing+=(libreoffice-calc-nogui)
+command -v pdftoppm >/dev/null 2>&1 || missing+=(poppler-utils)
 if [ "${#missing[@]}" -gt 0 ]; then
     SUDO=""
     if [ "$(id -u)" -ne 0 ]; then

@@ -1,0 +1,1 @@
+"""Excel through xlwings: the workbook adapter of the add-in and the entry points its ribbon calls."""
