@@ -19,11 +19,11 @@ import datetime as _dt
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal, Protocol, Union
+from typing import Literal, Protocol
 
 import numpy as np
 
-CellValue = Union[str, float, int, bool, _dt.datetime, None]
+CellValue = str | float | int | bool | _dt.datetime | None
 """A cell's value: text, number, truth value, time stamp, or ``None`` for an empty cell."""
 
 Style = Literal["", "header", "unit", "title", "ok", "failed", "running", "note", "link"]
