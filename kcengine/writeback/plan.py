@@ -151,7 +151,8 @@ class SheetSpec:
     charts: tuple[Chart, ...] = ()
     pictures: tuple[Picture, ...] = ()
     links: tuple[Link, ...] = ()
-    comments: Mapping[tuple[int, int], str] = field(default_factory=dict)
+    row_breaks: tuple[int, ...] = ()
+    """Rows after which a new printed page starts (the Summary sheet: one page per axle)."""
     tab_color: str = ""
     """RGB hex such as ``"1F77B4"``; empty for none."""
 
