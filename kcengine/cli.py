@@ -513,6 +513,10 @@ def build_parser() -> argparse.ArgumentParser:
     channels = sub.add_parser("channels", help="print the channel table")
     channels.add_argument("--csv", action="store_true", help="print as CSV")
     channels.set_defaults(func=_cmd_channels)
+    # kcrig addin build|install: the Excel add-in's commands live with the add-in (kcengine/addin).
+    from .addin.commands import add_addin_parser
+
+    add_addin_parser(sub)
     return parser
 
 
