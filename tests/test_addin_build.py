@@ -1,36 +1,35 @@
-"""The built add-in, read back with tools that share nothing with the builder.
-
-The builder writes with pyOpenVBA and lxml; these tests read the ``.xlam`` with oletools (olevba's
-VBA parser, olefile), the standard library's zipfile and ElementTree, and validate the ribbon against
-Microsoft's published customUI14.xsd (tests/data/customui14.xsd) with libxml2's schema validator.
-"""
+"""The built add-in, read back with tools that share nothing with the builder (tests/addin_readback.py):
+its VBA module by module, its p-code (none), its package, its config sheet and its ribbon."""
 
 from __future__ import annotations
 
 import copy
-import io
 import re
 import xml.etree.ElementTree as ET
-import zipfile
 from pathlib import Path
 
-import olefile
 import pytest
-from lxml import etree
-from oletools.olevba import VBA_Parser, VBA_Project
-
 import xlwings
+from lxml import etree
+
 from kcengine.addin.build import build_addin
 from kcengine.errors import KcrigError
+from tests.addin_readback import (
+    CUI,
+    DATA,
+    config_sheet,
+    customui14_schema,
+    lines,
+    olevba_modules,
+    olevba_project,
+    package_parts,
+    vba_ole,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
-DATA = Path(__file__).resolve().parent / "data"
 SOURCES = ROOT / "addin"
 TEMPLATE = Path(xlwings.__file__).resolve().parent / "quickstart_addin_ribbon.xlam"
 CUSTOM_ADDIN_BAS = Path(xlwings.__file__).resolve().parent / "xlwings_custom_addin.bas"
-XS = "http://www.w3.org/2001/XMLSchema"
-CUI = "{http://schemas.microsoft.com/office/2009/07/customui}"
-MAIN = "{http://schemas.openxmlformats.org/spreadsheetml/2006/main}"
 
 # The ribbon's control ids, as the interface between the add-in and kcengine.excel.entry fixes them.
 INTERFACE_IDS = ["kcRunSelected", "kcRunAll", "kcOpenResult", "kcCompare", "kcReport", "kcSettings"]
@@ -49,47 +48,20 @@ def built(tmp_path_factory) -> Path:
     return out
 
 
-def _lines(text: str) -> str:
-    return text.replace("\r\n", "\n").replace("\r", "\n")
-
-
-def olevba_modules(path: Path) -> dict[str, str]:
-    """Module name -> source text (Attribute lines as stored), as olevba extracts them."""
-    parser = VBA_Parser(str(path))
-    try:
-        return {Path(stream).name: code if isinstance(code, str) else code.decode("cp1252")
-                for _, stream, _, code in parser.extract_macros()}
-    finally:
-        parser.close()
-
-
-def vba_ole(path: Path) -> olefile.OleFileIO:
-    with zipfile.ZipFile(path) as package:
-        return olefile.OleFileIO(io.BytesIO(package.read("xl/vbaProject.bin")))
-
-
-def olevba_project(path: Path) -> VBA_Project:
-    """olevba's own parse of the dir stream (the project record and each module's records)."""
-    project = VBA_Project(vba_ole(path), "", "PROJECT", "VBA/dir", relaxed=False)
-    project.parse_project_stream()
-    list(project.parse_modules())
-    return project
-
-
 def test_vba_is_exactly_the_sources(built):
     modules = olevba_modules(built)
     template = olevba_modules(TEMPLATE)
     assert sorted(modules) == sorted(["ThisWorkbook", "Sheet2", "Dictionary", "xlwings", "KcRibbon"])
     assert "RibbonMyAddin" in template  # the template's example ribbon module is taken out
     for bas in sorted((SOURCES / "vba").glob("*.bas")):
-        assert _lines(modules[bas.stem]) == _lines(bas.read_bytes().decode("cp1252")), bas.name
+        assert lines(modules[bas.stem]) == lines(bas.read_bytes().decode("cp1252")), bas.name
     # xlwings' BSD RunPython module, named for this add-in: one line differs from the installed .bas.
     expected = [('Public Const PROJECT_NAME As String = "kcrig"' if line.startswith("Public Const PROJECT_NAME")
-                 else line) for line in _lines(CUSTOM_ADDIN_BAS.read_text(encoding="cp1252")).split("\n")]
-    assert _lines(modules["xlwings"]).split("\n") == expected
+                 else line) for line in lines(CUSTOM_ADDIN_BAS.read_text(encoding="cp1252")).split("\n")]
+    assert lines(modules["xlwings"]).split("\n") == expected
     assert "xlwings is distributed under a BSD 3-clause license" in modules["xlwings"]
     for name in ("ThisWorkbook", "Sheet2", "Dictionary"):  # kept as the template has them
-        assert _lines(modules[name]) == _lines(template[name]), name
+        assert lines(modules[name]) == lines(template[name]), name
 
 
 def test_no_stale_p_code(built):
@@ -128,14 +100,8 @@ def test_project_is_named_for_the_addin(built):
     assert "Module=KcRibbon" in project_stream.split("\r\n")
 
 
-def _package(path: Path) -> dict[str, bytes]:
-    with zipfile.ZipFile(path) as package:
-        assert package.testzip() is None
-        return {name: package.read(name) for name in package.namelist()}
-
-
 def test_package_holds_the_vba_project_and_the_ribbon(built):
-    parts = _package(built)
+    parts = package_parts(built)
     types = ET.fromstring(parts["[Content_Types].xml"])
     ns = "{http://schemas.openxmlformats.org/package/2006/content-types}"
     overrides = {o.get("PartName"): o.get("ContentType") for o in types.iter(f"{ns}Override")}
@@ -157,23 +123,6 @@ def test_package_holds_the_vba_project_and_the_ribbon(built):
     for name, data in parts.items():
         if name.endswith((".xml", ".rels")):
             ET.fromstring(data)  # every XML part well-formed
-
-
-def config_sheet(path: Path) -> tuple[str, list[tuple[str, object]]]:
-    """The add-in's one sheet (name, rows of key and value), read with ElementTree."""
-    parts = _package(path)
-    book = ET.fromstring(parts["xl/workbook.xml"])
-    (sheet,) = book.iter(f"{MAIN}sheet")
-    strings = ["".join(t.text or "" for t in si.iter(f"{MAIN}t"))
-               for si in ET.fromstring(parts["xl/sharedStrings.xml"]).iter(f"{MAIN}si")]
-    rows = []
-    for row in ET.fromstring(parts["xl/worksheets/sheet1.xml"]).iter(f"{MAIN}row"):
-        values = []
-        for cell in row.iter(f"{MAIN}c"):
-            raw = cell.find(f"{MAIN}v").text
-            values.append(strings[int(raw)] if cell.get("t") == "s" else raw == "1" if cell.get("t") == "b" else raw)
-        rows.append(tuple(values))
-    return sheet.get("name"), rows
 
 
 def test_config_sheet_is_where_xlwings_reads_it(built):
@@ -211,74 +160,17 @@ def test_building_twice_gives_the_same_addin(built, tmp_path):
 # --- the ribbon --------------------------------------------------------------------------------
 
 
-def customui14_schema() -> etree.XMLSchema:
-    """Microsoft's customUI14.xsd, as published (tests/data/README.md), made acceptable to libxml2.
-
-    In the published schema some extensions restate attribute groups their base type already has
-    (CT_ButtonRegular extends CT_Control, which has AG_Enabled, and adds AG_Enabled again). .NET's
-    validator takes that; libxml2 rejects the duplicate attribute uses. Dropping from an extension
-    the attributes its base already declares gives the same set of attributes on every type, so the
-    schema accepts the same documents."""
-    doc = etree.parse(str(DATA / "customui14.xsd"))
-    root = doc.getroot()
-
-    def q(tag: str) -> str:
-        return f"{{{XS}}}{tag}"
-
-    groups = {g.get("name"): g for g in root.iter(q("attributeGroup")) if g.get("name")}
-    types = {t.get("name"): t for t in root.iter(q("complexType")) if t.get("name")}
-
-    def declared(holder) -> list:
-        out = []
-        for child in holder:
-            if child.tag == q("attribute"):
-                out.append(child)
-            elif child.tag == q("attributeGroup"):
-                out.extend(declared(groups[child.get("ref")]))
-        return out
-
-    def names(type_name: str) -> set[str]:
-        node = types.get(type_name)
-        if node is None:
-            return set()
-        content = node.find(q("complexContent"))
-        if content is None:
-            return {a.get("name") for a in declared(node) if a.get("use") != "prohibited"}
-        derivation = next(c for c in content if c.tag in (q("extension"), q("restriction")))
-        base = names(derivation.get("base").split(":")[-1])
-        own = declared(derivation)
-        if derivation.tag == q("extension"):
-            return base | {a.get("name") for a in own}
-        return (base | {a.get("name") for a in own}) - {a.get("name") for a in own if a.get("use") == "prohibited"}
-
-    for node in types.values():
-        extension = node.find(f"{q('complexContent')}/{q('extension')}")
-        if extension is None:
-            continue
-        inherited = names(extension.get("base").split(":")[-1])
-        for child in list(extension):
-            attrs = declared([child]) if child.tag in (q("attribute"), q("attributeGroup")) else []
-            if not attrs or not {a.get("name") for a in attrs} & inherited:
-                continue
-            at = list(extension).index(child)
-            extension.remove(child)
-            for attr in (a for a in attrs if a.get("name") not in inherited):
-                extension.insert(at, copy.deepcopy(attr))
-                at += 1
-    return etree.XMLSchema(doc)
-
-
 @pytest.fixture(scope="module")
 def schema() -> etree.XMLSchema:
     return customui14_schema()
 
 
 def ribbon(built: Path) -> ET.Element:
-    return ET.fromstring(_package(built)["customUI/customUI14.xml"])
+    return ET.fromstring(package_parts(built)["customUI/customUI14.xml"])
 
 
 def test_ribbon_validates_against_customui14_xsd(built, schema):
-    document = etree.fromstring(_package(built)["customUI/customUI14.xml"])
+    document = etree.fromstring(package_parts(built)["customUI/customUI14.xml"])
     assert schema.validate(document), schema.error_log
     # The schema check can fail: a misspelt attribute and an id that is no identifier are refused.
     for attribute, value in (("onClick", "KcOnAction"), ("id", "kc Run")):
@@ -312,7 +204,7 @@ def test_every_callback_is_a_sub_of_the_vba(built):
         for match in re.finditer(r"^(?:Public |Private )?Sub (\w+)\(([^)]*)\)", text, re.MULTILINE):
             subs[match.group(1)] = (module, match.group(2))
             subs[f"{module}.{match.group(1)}"] = (module, match.group(2))
-    callbacks = {e.get(a) for e in ribbon(built).iter() for a in e.keys() if a.startswith(("on", "get"))}
+    callbacks = {e.get(a) for e in ribbon(built).iter() for a in e.attrib if a.startswith(("on", "get"))}
     assert callbacks == {"KcOnAction"}  # one generic callback for every button
     module, parameters = subs["KcOnAction"]
     assert module == "KcRibbon" and parameters == "control As IRibbonControl"

@@ -94,11 +94,8 @@ def interpreter_keys(interpreters: Sequence[str]) -> dict[str, str]:
     """The config keys of the interpreters given: ``interpreter_win`` for a Windows path (a drive
     letter or a backslash), ``interpreter_mac`` for any other. Without any: this Python, for the
     system the build runs on (none on Linux, where no Excel runs; Excel then starts ``python``)."""
-    if not interpreters:
-        if sys.platform == "win32":
-            interpreters = [sys.executable]
-        elif sys.platform == "darwin":
-            interpreters = [sys.executable]
+    if not interpreters and sys.platform in ("win32", "darwin"):
+        interpreters = [sys.executable]
     keys: dict[str, str] = {}
     for path in interpreters:
         key = "interpreter_win" if re.match(r"^[A-Za-z]:[\\/]", path) or "\\" in path else "interpreter_mac"
