@@ -1,0 +1,237 @@
+"""The entry points of the "K&C Rig" ribbon: one Python function per button, one call from VBA.
+
+The add-in's single ribbon callback passes the clicked control's id on::
+
+    RunPython "import kcengine.excel.entry as e; e.on_button('kcRunSelected')"
+
+:func:`on_button` looks the id up in :data:`BUTTONS` and runs that button with the calling book
+(``xw.Book.caller()``). Whatever goes wrong is caught there: the user gets a message box, the Log
+sheet gets a line, and Excel stays usable (nothing is raised into VBA). A click while a run of the
+same book is going is refused with a message (:class:`~kcengine.excel.lock.BookLock`).
+
+The buttons hold no engineering: runs go through the same flow as ``kcrig run BOOK.xlsx
+--write-back`` (:func:`kcengine.writeback.flow.run_book`) with the book rendered by
+:class:`~kcengine.excel.adapter.XlwingsBook`.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import os
+import subprocess
+import sys
+import traceback
+from collections.abc import Callable
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from kcengine.errors import KcrigError
+from kcengine.excel.adapter import XlwingsBook
+from kcengine.excel.lock import BookBusyError, BookLock
+from kcengine.writeback.plan import BookUpdate, Cells, CellUpdate, SheetSpec
+
+if TYPE_CHECKING:
+    import xlwings as xw
+
+__all__ = ["BUTTONS", "LOG_SHEET", "TITLE", "log_line", "on_button"]
+
+TITLE = "K&C Rig"
+"""The title of every message box (the ribbon tab's name)."""
+
+LOG_SHEET = "Log"
+_LOG_HEADER = ("Time", "Level", "Message", "Detail")
+
+NOT_YET = (
+    "{what} comes with the correlation of simulated and measured K&C results (issue 11), "
+    "which is not part of this version yet. Nothing was changed."
+)
+
+
+def _caller() -> xw.Book:
+    import xlwings as xw
+
+    return xw.Book.caller()
+
+
+def _alert(book: xw.Book, text: str, *, critical: bool = False) -> None:
+    book.app.alert(text, title=TITLE, buttons="ok", mode="critical" if critical else "info")
+
+
+# -- the buttons -------------------------------------------------------------------------------
+
+
+def _run(book: xw.Book, *, use_selection: bool) -> None:
+    from kcengine.writeback.flow import run_book
+
+    adapter = XlwingsBook(book)
+    with BookLock(book.fullname, book.name):
+        try:
+            report = run_book(adapter, use_selection=use_selection, progress=adapter.status)
+        finally:
+            adapter.status("")
+    failed = [t for t in report.tests if t.status != "ok"]
+    if failed:
+        lines = [f"Test {t.number}: {t.message}" for t in failed]
+        ran = len(report.tests)
+        _alert(book, f"{len(failed)} of {ran} tests failed:\n" + "\n".join(lines), critical=True)
+
+
+def run_selected() -> None:
+    """Run the test rows the user has selected on the Tests sheet."""
+    _run(_caller(), use_selection=True)
+
+
+def run_all() -> None:
+    """Run the rows marked in the Run column, or every test row when none is marked."""
+    _run(_caller(), use_selection=False)
+
+
+def open_result() -> None:
+    """Show the selected test row's result: its channel sheet, else its result file."""
+    from kcengine.spec.layout import TESTS_SHEET
+    from kcengine.writeback.channel_sheet import sheet_name
+    from kcengine.writeback.tests_table import TestsTable
+
+    book = _caller()
+    adapter = XlwingsBook(book)
+    if TESTS_SHEET not in adapter.sheet_names():
+        raise KcrigError(f"workbook '{book.name}' has no '{TESTS_SHEET}' sheet to take a test row from")
+    table = TestsTable(adapter.read_values(TESTS_SHEET), book.name)
+    by_row = {row: number for number, row in table.sheet.numbers.items()}
+    chosen = [by_row[r] for r in adapter.selected_rows(TESTS_SHEET) if r in by_row]
+    if not chosen:
+        _alert(book, f"Select a test row on the {TESTS_SHEET} sheet, then click Open result.")
+        return
+    number = chosen[0]
+    name = sheet_name(number)
+    if any(s.casefold() == name.casefold() for s in adapter.sheet_names()):
+        sheet = book.sheets[name]
+        sheet.activate()
+        sheet.range("A1").select()
+        return
+    written = table.value(table.sheet.numbers[number], "result_file")
+    if not written:
+        _alert(book, f"Test {number} has no result yet: run it first (Run selected rows).")
+        return
+    path = Path(str(written))
+    if not path.is_absolute() and adapter.folder is not None:
+        path = adapter.folder / path
+    if not path.is_file():
+        _alert(book, f"The result file of test {number} is missing: {path}", critical=True)
+        return
+    _open_file(path)
+
+
+def _open_file(path: Path) -> None:
+    if sys.platform == "win32":
+        os.startfile(path)  # type: ignore[attr-defined]  # noqa: S606 - the user's own result file
+    elif sys.platform == "darwin":
+        subprocess.run(["open", str(path)], check=False)  # noqa: S603, S607
+    else:
+        subprocess.run(["xdg-open", str(path)], check=False)  # noqa: S603, S607
+
+
+def compare() -> None:
+    """Compare with measurement: filled in by the correlation feature (issue 11); a message until then."""
+    _alert(_caller(), NOT_YET.format(what="Compare with measurement"))
+
+
+def report() -> None:
+    """The PDF report: filled in by the correlation feature (issue 11); a message until then."""
+    _alert(_caller(), NOT_YET.format(what="The report"))
+
+
+def settings() -> None:
+    """Go to the Settings sheet; a book without one gets it, every setting blank (its default)."""
+    from kcengine.writeback.settings import SETTINGS, SETTINGS_SHEET
+
+    book = _caller()
+    adapter = XlwingsBook(book)
+    if not any(s.casefold() == SETTINGS_SHEET.casefold() for s in adapter.sheet_names()):
+        rows: list[list[Any]] = [["Setting", "Value", "Meaning"]]
+        rows += [[s.name, None, s.meaning] for s in SETTINGS]
+        spec = SheetSpec(
+            name=SETTINGS_SHEET,
+            blocks=(Cells(1, 1, rows, styles=("header",)),),
+            freeze=(2, 1),
+            column_widths={1: 18, 2: 40, 3: 100},
+        )
+        adapter.apply(BookUpdate(sheets=(spec,)))
+        adapter.commit()
+    sheet = book.sheets[SETTINGS_SHEET]
+    sheet.activate()
+    sheet.range("B2").select()
+
+
+BUTTONS: dict[str, Callable[[], None]] = {
+    "kcRunSelected": run_selected,
+    "kcRunAll": run_all,
+    "kcOpenResult": open_result,
+    "kcCompare": compare,
+    "kcReport": report,
+    "kcSettings": settings,
+}
+"""The ribbon's control ids and the function each button runs."""
+
+
+# -- the one entry point -----------------------------------------------------------------------
+
+
+def on_button(control_id: str) -> None:
+    """Run the ribbon button ``control_id``; never raises (errors go to a message box and the Log).
+
+    A click during a run of the same book is refused with a message and changes nothing.
+    """
+    try:
+        book = _caller()
+    except BaseException as exc:  # noqa: BLE001 - no book to report into: the console is all there is
+        print(f"kcrig: {control_id}: cannot reach the calling workbook: {exc!r}", file=sys.stderr)
+        return
+    try:
+        button = BUTTONS.get(control_id)
+        if button is None:
+            raise KcrigError(
+                f"the ribbon button '{control_id}' has no entry point (known: {', '.join(BUTTONS)}); "
+                "the add-in and the kcrig package do not match: install both from the same version"
+            )
+        button()
+    except BookBusyError as exc:
+        _report(book, str(exc), log=False)
+    except BaseException as exc:  # noqa: BLE001 - Excel must stay usable, whatever Python did
+        text = str(exc) if isinstance(exc, KcrigError) else f"{type(exc).__name__}: {exc}"
+        detail = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__)[-3:]).strip()
+        _report(book, text, log=True, detail=detail)
+
+
+def _report(book: xw.Book, text: str, *, log: bool, detail: str = "") -> None:
+    """Tell the user: a Log line (for a failure), then a message box; neither may raise."""
+    where = ""
+    if log:
+        try:
+            log_line(book, "error", text, detail)
+            where = f"\n\n(Also written to the {LOG_SHEET} sheet.)"
+        except BaseException as exc:  # noqa: BLE001 - the message box still has to come
+            where = f"\n\n(The {LOG_SHEET} sheet could not be written: {exc})"
+    try:
+        _alert(book, text + where, critical=log)
+    except BaseException as exc:  # noqa: BLE001
+        print(f"kcrig: {text}{where} (no message box: {exc!r})", file=sys.stderr)
+
+
+def log_line(book: xw.Book, level: str, message: str, detail: str = "") -> None:
+    """Append one timestamped line to the book's Log sheet (created with its header if missing)."""
+    adapter = XlwingsBook(book)
+    names = {s.casefold(): s for s in adapter.sheet_names()}
+    update = BookUpdate()
+    if LOG_SHEET.casefold() not in names:
+        header = Cells(1, 1, [list(_LOG_HEADER)], styles=("header",))
+        spec = SheetSpec(name=LOG_SHEET, blocks=(header,), freeze=(2, 1), column_widths={1: 20, 2: 8, 3: 80})
+        update = BookUpdate(sheets=(spec,))
+        row = 2
+    else:
+        row = len(adapter.read_values(names[LOG_SHEET.casefold()])) + 1
+    now = _dt.datetime.now().replace(microsecond=0)
+    values = (now, level, message, detail or None)
+    cells = tuple(CellUpdate(LOG_SHEET, row, j + 1, v) for j, v in enumerate(values))
+    adapter.apply(update.merged(BookUpdate(cells=cells)))
+    adapter.commit()
