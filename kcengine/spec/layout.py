@@ -31,11 +31,13 @@ __all__ = [
     "EXCITATIONS",
     "FIRST_ROW",
     "HEADER_ROW",
+    "RUN_COLUMNS",
     "SOURCE_DIR",
     "TESTS_SHEET",
     "AmplitudeCode",
     "Column",
     "Excitation",
+    "RunColumn",
     "TestSpecError",
     "default_workbook",
 ]
@@ -443,6 +445,36 @@ AMPLITUDE_CODES: Mapping[str, AmplitudeCode] = MappingProxyType(
 
 COLUMNS: Mapping[str, Column] = MappingProxyType(_load_columns(SOURCE_DIR / "columns.csv"))
 """The columns of the Tests sheet by key (KCTest field name), in sheet order."""
+
+
+@dataclass(frozen=True)
+class RunColumn:
+    """A column of the Tests sheet for running tests from the workbook, not part of a test's spec
+    (``workbooks/src/run_columns.csv``): ``kind`` ``input`` (Run, Vehicle: the user fills it in) or
+    ``output`` (Status, Ran at, Result file, Message: kcrig writes it). The spec reader skips them."""
+
+    key: str
+    header: str
+    kind: str
+    width: float
+    description: str
+
+
+def _load_run_columns(path: Path) -> dict[str, RunColumn]:
+    columns: dict[str, RunColumn] = {}
+    for lineno, row in _read_csv_rows(path):
+        if row["kind"] not in ("input", "output"):
+            raise TestSpecError(path.name, lineno, "kind", "input or output", repr(row["kind"]))
+        if any(" ".join(row["header"].split()).lower() == " ".join(c.heading.split()).lower()
+               for c in COLUMNS.values()):
+            raise TestSpecError(path.name, lineno, "header", "a header no test column has", repr(row["header"]))
+        columns[row["key"]] = RunColumn(row["key"], row["header"], row["kind"], float(row["width"]),
+                                        row["description"])
+    return columns
+
+
+RUN_COLUMNS: Mapping[str, RunColumn] = MappingProxyType(_load_run_columns(SOURCE_DIR / "run_columns.csv"))
+"""The run columns of the Tests sheet by key, in sheet order (after the test columns)."""
 
 
 def _whole(n: float) -> bool:

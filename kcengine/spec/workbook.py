@@ -30,6 +30,7 @@ from .layout import (
     COLUMNS_SHEET,
     FIRST_ROW,
     HEADER_ROW,
+    RUN_COLUMNS,
     SOURCE_DIR,
     TESTS_SHEET,
     TestSpecError,
@@ -41,7 +42,7 @@ from .layout import (
     default_workbook,
 )
 
-__all__ = ["CreateKCTest", "list_tests", "read_source_tests", "read_tests"]
+__all__ = ["CreateKCTest", "TestsSheet", "list_tests", "read_source_tests", "read_tests"]
 
 
 # ---------------------------------------------------------------------------------------------- reading
@@ -276,6 +277,7 @@ def _header_map(rows: list[tuple[Any, ...]], name: str) -> dict[int, str]:
     """Column index (0-based) -> column key, from the header row."""
     by_heading = {_norm(spec.heading): key for key, spec in COLUMNS.items()}
     by_heading.update({_norm(spec.header): key for key, spec in COLUMNS.items()})
+    run_headers = {_norm(c.header) for c in RUN_COLUMNS.values()}  # Run, Status, ...: not the test's spec
     header = rows[HEADER_ROW - 1] if len(rows) >= HEADER_ROW else ()
     out: dict[int, str] = {}
     for j, text in enumerate(header):
@@ -293,6 +295,8 @@ def _header_map(rows: list[tuple[Any, ...]], name: str) -> dict[int, str]:
                     workbook=name,
                     cell=f"{letter}{HEADER_ROW}",
                 )
+            continue
+        if _norm(str(text)) in run_headers:
             continue
         key = by_heading.get(_norm(str(text)))
         if key is None:
@@ -335,11 +339,16 @@ def _norm(text: str) -> str:
 class _Sheet:
     """The Tests sheet read once: rows, header map and the test number of each row."""
 
-    def __init__(self, workbook: str | os.PathLike[str] | None) -> None:
+    def __init__(
+        self, workbook: str | os.PathLike[str] | None, rows: Sequence[Sequence[Any]] | None = None
+    ) -> None:
         try:
             path = Path(workbook) if workbook is not None else default_workbook()
             self.name = str(path)
-            self.rows, self.valueless = _read_sheet_xml(path)
+            if rows is not None:  # read by a workbook adapter (kcengine.writeback): saved values
+                self.rows, self.valueless = [tuple(r) for r in rows], {}
+            else:
+                self.rows, self.valueless = _read_sheet_xml(path)
         except _NeedsOpenpyxl:
             wb, ws, self.name = _open_tests_sheet(workbook)
             try:
@@ -397,6 +406,18 @@ class _Sheet:
                 raise TestSpecError(TESTS_SHEET, rowno, COLUMNS[key].heading, *problem,
                                     workbook=self.name, cell=cells[key], test_no=number)
         return KCTest.from_values(values, sheet=TESTS_SHEET, row=rowno, workbook=self.name, cells=cells)
+
+
+class TestsSheet(_Sheet):
+    """The Tests sheet of an open book from its values, row by row from A1 (as a workbook adapter
+    reads them, :mod:`kcengine.writeback`): :attr:`numbers` (test number -> row), :attr:`columns`
+    (0-based column -> key of the test columns) and :meth:`test` (the row's validated
+    :class:`KCTest`, or :class:`TestSpecError` naming its cell). ``name`` names the book in errors."""
+
+    __test__ = False  # not a pytest test class
+
+    def __init__(self, rows: Sequence[Sequence[Any]], name: str) -> None:
+        super().__init__(name, rows)
 
 
 def _normalise_test_no(test_no: str | float | int) -> str:

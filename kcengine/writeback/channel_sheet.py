@@ -1,0 +1,110 @@
+"""The channel sheet of a test run (named by its test number, ``T4.1``): every sample of every
+channel, as the CSV result file holds them.
+
+Layout (rows)::
+
+    1  title: test number and name, vehicle, when it ran
+    2  Channel no  | 1 | 2 | ...        the channel table's numbers (kcengine/channels.csv)
+    3  time        | FL wheel centre x  the channel names, as in the CSV result file
+    4  s           | mm | ...           units (file units: mm, deg, N, N.m)
+    5  Set-up offset | 12.5 | ...       the set-up offset in the channel unit (blank: none)
+    6... samples, one row each; column A the time
+
+Values are the result's channels in their file units (:class:`~kcengine.results.result.KCResult`
+holds them so; the CSV writer writes the same numbers). A test swept by a hub load (hub Fx, ...)
+gets that load as an extra column after the channels, marked ``input`` in the channel row: the hub
+clamp's force is an input of the rig, not a channel, and its charts plot against it.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..results.result import KCResult
+from ..spec.kctest import KCTest
+from ..spec.layout import CORNERS, EXCITATIONS
+from .plan import Cells, Numbers, PageSetup, SheetSpec
+
+__all__ = ["FIRST_DATA_ROW", "ChannelColumns", "channel_columns", "channel_sheet", "sheet_name"]
+
+TITLE_ROW = 1
+NUMBER_ROW, NAME_ROW, UNIT_ROW, OFFSET_ROW = 2, 3, 4, 5
+FIRST_DATA_ROW = 6
+_INPUT_UNITS = {"force": "N", "moment": "N.m"}
+
+
+def sheet_name(test_no: str) -> str:
+    """The channel sheet's name for a test number (``4.1`` -> ``T4.1``)."""
+    return f"T{test_no}"
+
+
+@dataclass(frozen=True)
+class ChannelColumns:
+    """Where each quantity is on a channel sheet: name -> 1-based column (``time`` is 1), plus the
+    first and last data rows."""
+
+    sheet: str
+    column: dict[str, int]
+    first_row: int
+    last_row: int
+
+
+def _hub_inputs(result: KCResult, test: KCTest) -> list[tuple[str, str, np.ndarray]]:
+    """(name, unit, values) of the hub loads a hub-excited test sweeps (empty for any other test)."""
+    exc = EXCITATIONS[test.excitation]
+    if not exc.name.startswith("hub_") or result.schedule is None:
+        return []
+    schedule = result.schedule
+    if schedule.n_samples != len(result.time):
+        return []
+    names = [exc.fmu_input.format(c=c) for c in CORNERS]
+    values = schedule.real_values(names, [0.0] * len(names))
+    quantity = exc.name.split("_", 1)[1]
+    return [(f"{c} hub {quantity}", _INPUT_UNITS[exc.quantity], values[:, j]) for j, c in enumerate(CORNERS)]
+
+
+def _offset(value: float | None) -> float | None:
+    """A set-up offset as a cell: blank when there is none or it is NaN (the axes never locked)."""
+    return None if value is None or not np.isfinite(value) else float(value)
+
+
+def channel_columns(result: KCResult, test: KCTest) -> ChannelColumns:
+    """The columns of the channel sheet :func:`channel_sheet` writes for ``result``."""
+    column = {"time": 1}
+    for j, ch in enumerate(result.channels):
+        column[ch.name] = j + 2
+    for k, (name, _, _) in enumerate(_hub_inputs(result, test)):
+        column[name] = len(result.channels) + 2 + k
+    return ChannelColumns(sheet_name(test.test_no), column, FIRST_DATA_ROW, FIRST_DATA_ROW + len(result.time) - 1)
+
+
+def channel_sheet(result: KCResult, test: KCTest, ran_at: _dt.datetime) -> SheetSpec:
+    """The channel sheet of ``result`` (the run of ``test``)."""
+    inputs = _hub_inputs(result, test)
+    name = sheet_name(test.test_no)
+    numbers: list[object] = ["Channel no", *(ch.number for ch in result.channels), *("input" for _ in inputs)]
+    names: list[object] = ["time", *(ch.name for ch in result.channels), *(n for n, _, _ in inputs)]
+    units: list[object] = ["s", *(ch.unit for ch in result.channels), *(u for _, u, _ in inputs)]
+    offsets: list[object] = ["Set-up offset", *(_offset(result.setup_offsets.get(ch.name)) for ch in result.channels)]
+    vehicle = result.vehicle_name or "(unnamed vehicle)"
+    title = f"Test {test.test_no}: {test.name}  |  vehicle: {vehicle}  |  ran {ran_at:%Y-%m-%d %H:%M}"
+    data = np.column_stack([result.time, result.data, *(v for _, _, v in inputs)])
+    return SheetSpec(
+        name=name,
+        blocks=(
+            Cells(TITLE_ROW, 1, [[title]], styles=["title"]),
+            Cells(NUMBER_ROW, 1, [numbers, names, units, offsets], styles=["header", "header", "unit", "note"]),
+            Numbers(FIRST_DATA_ROW, 1, data),
+        ),
+        freeze=(FIRST_DATA_ROW, 2),
+        column_widths={1: 9.0},
+        default_width=13.0,
+        page=PageSetup(
+            landscape=True, fit_width=0, fit_height=0, title_rows=(NUMBER_ROW, OFFSET_ROW),
+            title_cols=(1, 1), header_text=f"Test {test.test_no} {test.name}",
+        ),
+        tab_color="4472C4",
+    )

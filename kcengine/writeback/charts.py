@@ -1,0 +1,185 @@
+"""The standard plots of a test run: native scatter charts (:class:`~kcengine.writeback.plan.Chart`)
+on the test's charts sheet (``T4.1 charts``), their series pointing at the columns of its channel
+sheet, and a matplotlib picture where a chart cannot show the data well.
+
+Which plots a test gets follows its excitation (the issue's list, nothing more):
+
+=====================  ===========================================================================
+excitation             charts (both wheels of an axle on one chart)
+=====================  ===========================================================================
+table_z (bounce)       toe, camber, wheel-centre x and y against wheel travel, per axle
+table_roll (roll)      the same against table roll angle, and the axle's pad loads over time
+pad_Fy, hub_Fy         toe and camber against the corner's lateral force (lateral compliance)
+pad_Fx, hub_Fx         toe and camber against the corner's longitudinal force (braking, traction)
+pad_Mz, hub_Mz         toe and camber against the corner's aligning moment
+handwheel_angle        road-wheel steer angles against handwheel angle, and the rack force
+=====================  ===========================================================================
+
+Compliance tests show only the loaded corners (a wheel without load has nothing to plot against).
+Their picture draws each loaded corner's hysteresis loop with every sample, up and down branches in
+two colours; the bounce test's picture the wheel-load loops (pad Fz against wheel travel).
+"""
+
+from __future__ import annotations
+
+import io
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..results.result import KCResult
+from ..spec.kctest import KCTest
+from ..spec.layout import CORNERS, EXCITATIONS
+from .channel_sheet import ChannelColumns, channel_columns, sheet_name
+from .plan import Cells, Chart, PageSetup, Picture, Series, SheetSpec
+
+__all__ = ["chart_sheet", "chart_sheet_name", "charts_of", "picture_of"]
+
+AXLES = {"F": ("Front", ("FL", "FR")), "R": ("Rear", ("RL", "RR"))}
+_GEOMETRY = (("toe", "toe [deg]"), ("camber", "camber [deg]"), ("wheel centre x", "wheel-centre x [mm]"),
+             ("wheel centre y", "wheel-centre y [mm]"))
+_COMPLIANCE = (("toe", "toe [deg]"), ("camber", "camber [deg]"))
+_LOAD_LABEL = {"Fy": ("lateral force", "N"), "Fx": ("longitudinal force", "N"), "Mz": ("aligning moment", "N.m")}
+_CHART_W_CM, _CHART_H_CM = 16.0, 9.0
+_ROWS_PER_CHART, _COLS_PER_CHART = 19, 10
+"""Cells a chart of 16 x 9 cm covers at Excel's default sizes (0.53 cm rows, 1.7 cm columns), plus a gap."""
+_FIRST_CHART_ROW = 3
+
+
+def chart_sheet_name(test_no: str) -> str:
+    """The charts sheet's name for a test number (``4.1`` -> ``T4.1 charts``)."""
+    return f"{sheet_name(test_no)} charts"
+
+
+def _place(k: int) -> tuple[int, int]:
+    """Top-left cell of the k-th chart: two charts side by side per band."""
+    return _FIRST_CHART_ROW + (k // 2) * _ROWS_PER_CHART, 1 + (k % 2) * _COLS_PER_CHART
+
+
+def _series(cols: ChannelColumns, label: str, x: str, y: str) -> Series | None:
+    if x not in cols.column or y not in cols.column:
+        return None
+    return Series(label, cols.sheet, cols.column[x], cols.column[y], cols.first_row, cols.last_row)
+
+
+def _chart(title: str, x_title: str, y_title: str, series: Sequence[Series | None]) -> tuple | None:
+    kept = tuple(s for s in series if s is not None)
+    return (title, x_title, y_title, kept) if kept else None
+
+
+def _specs(result: KCResult, test: KCTest, cols: ChannelColumns) -> list[tuple]:
+    """(title, x title, y title, series) of each chart of the test, in sheet order."""
+    exc = EXCITATIONS[test.excitation]
+    out: list[tuple | None] = []
+    if exc.name in ("table_z", "table_roll"):
+        for axle_name, corners in AXLES.values():
+            for quantity, y_title in _GEOMETRY:
+                if exc.name == "table_z":
+                    out.append(_chart(f"{axle_name} {quantity} vs wheel travel", "wheel travel [mm]", y_title,
+                                      [_series(cols, c, f"{c} wheel travel", f"{c} {quantity}") for c in corners]))
+                else:
+                    out.append(_chart(f"{axle_name} {quantity} vs roll angle", "table roll [deg]", y_title,
+                                      [_series(cols, c, "table roll", f"{c} {quantity}") for c in corners]))
+        if exc.name == "table_roll":
+            for axle_name, corners in AXLES.values():
+                out.append(_chart(f"{axle_name} axle pad loads over time", "time [s]", "pad Fz [N]",
+                                  [_series(cols, f"{c} Fz", "time", f"{c} Fz") for c in corners]))
+    elif exc.per_corner and exc.name.split("_", 1)[1] in _LOAD_LABEL:
+        load = exc.name.split("_", 1)[1]
+        what, unit = _LOAD_LABEL[load]
+        source = "pad" if exc.name.startswith("pad_") else "hub"
+        loaded = test.loaded_corners()
+        for axle_name, corners in AXLES.values():
+            here = [c for c in corners if c in loaded]
+            for quantity, y_title in _COMPLIANCE:
+                x_of = (lambda c: f"{c} {load}") if source == "pad" else (lambda c: f"{c} hub {load}")
+                out.append(_chart(f"{axle_name} {quantity} vs {source} {what}", f"{source} {load} [{unit}]", y_title,
+                                  [_series(cols, c, x_of(c), f"{c} {quantity}") for c in here]))
+    elif exc.name == "handwheel_angle":
+        out.append(_chart("Road-wheel steer angles vs handwheel angle", "handwheel angle [deg]", "steer [deg]",
+                          [_series(cols, c, "handwheel angle", f"{c} steer") for c in AXLES["F"][1]]))
+        out.append(_chart("Rack force vs handwheel angle", "handwheel angle [deg]", "rack force [N]",
+                          [_series(cols, "rack force", "handwheel angle", "rack force")]))
+    return [c for c in out if c is not None]
+
+
+def charts_of(result: KCResult, test: KCTest) -> tuple[Chart, ...]:
+    """The native charts of ``result``, placed on its charts sheet."""
+    cols = channel_columns(result, test)
+    charts = []
+    for k, (title, x_title, y_title, series) in enumerate(_specs(result, test, cols)):
+        row, col = _place(k)
+        charts.append(Chart(title, x_title, y_title, series, row, col, _CHART_W_CM, _CHART_H_CM))
+    return tuple(charts)
+
+
+def _loops(result: KCResult, test: KCTest) -> tuple[str, list[tuple[str, str, str, list[tuple[str, str]]]]] | None:
+    """(title, panels) of the picture: each panel (x title, y title, quantity, [(x channel, y channel)])."""
+    exc = EXCITATIONS[test.excitation]
+    if exc.name == "table_z":
+        pairs = [(f"{c} wheel travel", f"{c} Fz") for c in CORNERS]
+        return "Wheel load loops (every sample)", [("wheel travel [mm]", "pad Fz [N]", "Fz", pairs)]
+    if exc.per_corner and exc.name.startswith("pad_") and exc.name.split("_", 1)[1] in _LOAD_LABEL:
+        load = exc.name.split("_", 1)[1]
+        what, unit = _LOAD_LABEL[load]
+        loaded = test.loaded_corners()
+        panels = [(f"pad {load} [{unit}]", y_title, quantity, [(f"{c} {load}", f"{c} {quantity}") for c in loaded])
+                  for quantity, y_title in _COMPLIANCE]
+        return f"Hysteresis loops, {what} (every sample)", panels
+    return None
+
+
+def picture_of(result: KCResult, test: KCTest, row: int, col: int) -> Picture | None:
+    """A PNG of the test's hysteresis loops (compliance and bounce tests), else None."""
+    spec = _loops(result, test)
+    if spec is None:
+        return None
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    from matplotlib.figure import Figure
+
+    title, panels = spec
+    width_px, height_px, dpi = 1000, 420, 100
+    fig = Figure(figsize=(width_px / dpi, height_px / dpi), dpi=dpi)
+    names = {ch.name for ch in result.channels}
+    for k, (x_title, y_title, _, pairs) in enumerate(panels):
+        ax = fig.add_subplot(1, len(panels), k + 1)
+        for x_name, y_name in pairs:
+            if x_name not in names or y_name not in names:
+                continue
+            x, y = result.get_channel(x_name), result.get_channel(y_name)
+            rising = np.concatenate([[True], np.diff(x) >= 0])
+            corner = x_name.split()[0]
+            line = ax.plot(np.where(rising, x, np.nan), np.where(rising, y, np.nan), lw=0.9,
+                           label=f"{corner} increasing")[0]
+            ax.plot(np.where(~rising, x, np.nan), np.where(~rising, y, np.nan), lw=0.9, ls="--",
+                    color=line.get_color(), label=f"{corner} decreasing")
+        ax.set_xlabel(x_title)
+        ax.set_ylabel(y_title)
+        ax.grid(True, lw=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle(f"Test {test.test_no}: {title}", fontsize=10)
+    fig.tight_layout()
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=dpi)
+    return Picture(buffer.getvalue(), row, col, width_px, height_px, f"Test {test.test_no} {title}")
+
+
+def chart_sheet(result: KCResult, test: KCTest) -> SheetSpec | None:
+    """The charts sheet of ``result``; None for a test without standard plots (set-up, pitch, wheel travel)."""
+    charts = charts_of(result, test)
+    if not charts:
+        return None
+    bands = (len(charts) + 1) // 2
+    picture = picture_of(result, test, _FIRST_CHART_ROW + bands * _ROWS_PER_CHART, 1)
+    title = (f"Test {test.test_no}: {test.name}: standard plots (data on sheet '{sheet_name(test.test_no)}'; "
+             "the charts are Excel charts, restyle them as you like)")
+    return SheetSpec(
+        name=chart_sheet_name(test.test_no),
+        blocks=(Cells(1, 1, [[title]], styles=["title"]),),
+        page=PageSetup(landscape=True, fit_width=1, fit_height=0, header_text=f"Test {test.test_no} {test.name}"),
+        charts=charts,
+        pictures=() if picture is None else (picture,),
+        tab_color="70AD47",
+    )

@@ -1,0 +1,359 @@
+"""The write-back flow: from a book's test rows to its written-back sheets, for any workbook adapter.
+
+::
+
+    from kcengine.writeback.flow import run_workbook
+
+    report = run_workbook("KC_TestSpec.xlsx", into="KC_TestSpec run.xlsx", tests=["4.1", "5.1"])
+    for t in report.tests:
+        print(t.test_no, t.status, t.message, t.sheets)
+
+:func:`run_book` reads the Tests and Settings sheets through a
+:class:`~kcengine.writeback.plan.BookAdapter`, chooses the rows (:mod:`.selection`), runs them on the
+real FMU (in this process, or in worker processes through :func:`kcengine.run.pool.run_tests`), writes
+each test's result file, and applies per test its channel sheet (:mod:`.channel_sheet`), its charts
+sheet (:mod:`.charts`) and its row's run columns (:mod:`.status`); at the end the Summary and Metrics
+sheets (:mod:`.summary`) and the Log sheet (:mod:`.log`), then commits. A test that fails gets
+``failed`` and its message on its row and the others go on. Everything the sheets show comes from
+the test's :class:`~kcengine.results.result.KCResult` and :class:`~kcengine.spec.kctest.KCTest`:
+nothing re-reads the workbook, vehicle file or FMU after the run. An error of the run itself
+(a bad header, a bad Settings cell, an interrupt) abandons the write, so the book stays as it was.
+
+:func:`run_workbook` is the headless call on an ``.xlsx`` file (:class:`kcengine.writeback.xlsx.XlsxBook`):
+when the book is locked (open in Excel) the results go to a copy beside it,
+``<stem> (kcrig results).xlsx``, and the report says so.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import os
+import tempfile
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from openpyxl.utils import get_column_letter
+
+from ..errors import KcrigError
+from ..results.result import KCResult
+from ..spec.kctest import KCTest
+from ..spec.layout import TESTS_SHEET, TestSpecError
+from .channel_sheet import channel_sheet
+from .charts import chart_sheet
+from .log import LOG_SHEET, LogLine, log_sheet, read_log
+from .plan import BookAdapter, BookUpdate
+from .selection import choose_rows
+from .settings import SETTINGS_SHEET, Settings, read_settings, resolve_path
+from .status import status_cells, tests_sheet_layout
+from .summary import SUMMARY_SHEET, SummaryRow, metrics_sheet, read_summary, rows_of, summary_sheet
+from .tests_table import TestsTable
+
+__all__ = ["TestReport", "WritebackReport", "locked_copy_name", "run_book", "run_workbook"]
+
+
+@dataclass(frozen=True)
+class TestReport:
+    """One test row of a run: ``status`` ``ok`` or ``failed``, the one-line ``message`` of a failure,
+    the sheets written for it and its result file."""
+
+    __test__ = False  # not a pytest test class
+
+    test_no: str
+    row: int
+    status: str
+    message: str = ""
+    sheets: tuple[str, ...] = ()
+    result_file: Path | None = None
+
+
+@dataclass(frozen=True)
+class WritebackReport:
+    """What a write-back did: per test a :class:`TestReport`, the file written (``None`` for a live
+    Excel book), the log lines of this run and a ``note`` (e.g. the book was locked, a copy written)."""
+
+    book: str
+    tests: tuple[TestReport, ...]
+    path: Path | None = None
+    log: tuple[str, ...] = ()
+    note: str = ""
+
+    @property
+    def failed(self) -> list[TestReport]:
+        """The tests that failed."""
+        return [t for t in self.tests if t.status != "ok"]
+
+
+@dataclass
+class _Run:
+    """The state of one run: what was applied (to apply again to a copy), the log and reports."""
+
+    book: BookAdapter
+    table: TestsTable
+    progress: Callable[[str], None] | None
+    updates: list[BookUpdate] = field(default_factory=list)
+    lines: list[LogLine] = field(default_factory=list)
+    reports: list[TestReport] = field(default_factory=list)
+    summary: list[SummaryRow] = field(default_factory=list)
+    earlier: list[LogLine] = field(default_factory=list)
+    """The Log sheet's lines from earlier runs."""
+
+    def apply(self, update: BookUpdate) -> None:
+        self.updates.append(update)
+        self.book.apply(update)
+
+    def log(self, message: str, level: str = "info") -> None:
+        self.lines.append(LogLine(_now(), level, message))
+        self.book.status(message)
+        if self.progress is not None:
+            self.progress(message)
+
+
+def _now() -> _dt.datetime:
+    return _dt.datetime.now().replace(microsecond=0)
+
+
+def _one_line(exc: BaseException) -> str:
+    if isinstance(exc, OSError) and exc.filename is not None and exc.strerror:
+        return f"{exc.filename}: {exc.strerror}"
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
+def _result_folder(settings: Settings, book: BookAdapter) -> Path:
+    """The folder for the result files, made and checked by writing a probe file."""
+    folder = settings.result_folder
+    if folder is None:
+        if book.folder is None:
+            raise TestSpecError(SETTINGS_SHEET, None, "Value", "a Result folder (the workbook has not been "
+                                "saved, so the default beside it does not exist)", "a blank cell", workbook=book.name)
+        folder = book.folder / f"{Path(book.name).stem} results"
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".kcrig-probe-", dir=folder)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise KcrigError(f"result folder {folder}: expected a folder kcrig can write into, got: "
+                         f"{exc.strerror or exc}") from None
+    return folder
+
+
+def _row_vehicle(run: _Run, row: int, settings: Settings) -> Path | None:
+    """The row's Vehicle cell as a path (ValueError naming the cell when it is no file), else the setting's."""
+    raw = run.table.value(row, "vehicle")
+    if raw is None or (isinstance(raw, str) and not raw.strip()):
+        return settings.vehicle
+    cell = f"{TESTS_SHEET}!{get_column_letter(run.table.columns['vehicle'])}{row}"
+    try:
+        path = resolve_path(str(raw), run.book.folder, f"the Vehicle cell {cell}")
+    except ValueError as exc:
+        raise ValueError(f"cell {cell}: expected {exc}, got {raw!r}") from None
+    if not path.is_file():
+        raise ValueError(f"cell {cell}: expected an existing vehicle file, got {raw!r} ({path} does not exist)")
+    return path
+
+
+def _finished(run: _Run, test: KCTest, row: int, result: KCResult, path: Path) -> None:
+    """A test that ran: its sheets, its row's run columns and its Summary rows."""
+    from ..analysis.metrics import suite_metrics
+
+    ran_at = _now()
+    sheets = [channel_sheet(result, test, ran_at)]
+    charts = chart_sheet(result, test)
+    if charts is not None:
+        sheets.append(charts)
+    try:
+        records = suite_metrics({test.test_no: result}).to_dict("records")
+    except (KcrigError, ValueError, KeyError) as exc:  # a metric that cannot be had is logged, the data stays
+        records = []
+        run.log(f"test {test.test_no}: no metrics ({_one_line(exc)})", "warning")
+    run.summary = [r for r in run.summary if r.test != test.test_no]
+    run.summary += rows_of(test.test_no, records, result.vehicle_name, ran_at)
+    update = BookUpdate(sheets=tuple(sheets)).merged(
+        status_cells(run.table, row, "ok", ran_at, path, folder=run.book.folder))
+    run.apply(update)
+    run.reports.append(TestReport(test.test_no, row, "ok", "", tuple(s.name for s in sheets), path))
+    run.log(f"test {test.test_no} {test.name}: ok, {len(result.time)} samples -> {path}")
+
+
+def _failed(run: _Run, test_no: str, row: int, message: str) -> None:
+    run.apply(status_cells(run.table, row, "failed", _now(), None, message, run.book.folder))
+    run.reports.append(TestReport(test_no, row, "failed", message))
+    run.log(f"test {test_no}: failed: {message}", "error")
+
+
+def _run_group(run: _Run, items: list[tuple[KCTest, int, Path]], fmu: Path | None, vehicle: Path | None,
+               jobs: int | None) -> None:
+    """Run tests that share a vehicle: in this process for one job, else in a pool of workers."""
+    from ..run.pool import default_jobs, run_tests
+
+    n = min(jobs or default_jobs(), len(items))
+    done: set[int] = set()
+    try:
+        if n <= 1:
+            from ..results import files
+            from ..run.rig import VirtualKCTestRig, run_test
+
+            with VirtualKCTestRig(fmu, vehicle=vehicle) as rig:
+                for k, (test, row, path) in enumerate(items):
+                    run.log(f"[{k + 1}/{len(items)}] running test {test.test_no} {test.name}")
+                    try:
+                        result = run_test(rig, test)
+                        written = files.save(result, path)
+                    except (KcrigError, OSError) as exc:
+                        _failed(run, test.test_no, row, _one_line(exc))
+                    else:
+                        _finished(run, test, row, result, written)
+                    done.add(k)
+            return
+
+        def arrived(outcome, finished: int, total: int) -> None:
+            test, row, path = items[outcome.index]
+            done.add(outcome.index)
+            if outcome.ok:
+                _finished(run, test, row, outcome.result, outcome.path or path)
+            else:
+                _failed(run, test.test_no, row, outcome.message)
+
+        run.log(f"running {len(items)} tests in {n} worker processes")
+        run_tests([t for t, _, _ in items], n, fmu_path=fmu, vehicle=vehicle, paths=[p for _, _, p in items],
+                  keep_results=True, progress=arrived)
+    except (KcrigError, OSError) as exc:  # the rig or pool could not start (a bad FMU or vehicle file)
+        message = _one_line(exc)
+        for k, (test, row, _) in enumerate(items):
+            if k not in done:
+                _failed(run, test.test_no, row, message)
+
+
+def _run(
+    book: BookAdapter,
+    tests: Sequence[str] | None,
+    use_selection: bool,
+    jobs: int | None,
+    progress: Callable[[str], None] | None,
+) -> _Run:
+    """Everything but the commit."""
+    names = book.sheet_names()
+    if TESTS_SHEET not in names:
+        raise TestSpecError(None, None, None, f"a sheet named '{TESTS_SHEET}'",
+                            "sheets " + ", ".join(repr(s) for s in names), workbook=book.name)
+    table = TestsTable(book.read_values(TESTS_SHEET), book.name)
+    run = _Run(book, table, progress)
+    run.log(f"kcrig write-back into {book.name}")
+    settings = read_settings(book.read_values(SETTINGS_SHEET) if SETTINGS_SHEET in names else None,
+                             book.folder, book.name)
+    if settings.defaults_used:
+        run.log("settings left at their defaults: " + ", ".join(settings.defaults_used)
+                + ("" if SETTINGS_SHEET in names else " (the workbook has no Settings sheet)"))
+    chosen = choose_rows(table, tests, book.selected_rows(TESTS_SHEET) if use_selection else (), use_selection)
+    folder = _result_folder(settings, book)
+    if SUMMARY_SHEET in names:
+        run.summary = read_summary(book.read_values(SUMMARY_SHEET))
+    run.earlier = read_log(book.read_values(LOG_SHEET)) if LOG_SHEET in names else []
+
+    groups: dict[Path | None, list[tuple[KCTest, int, Path]]] = {}
+    layout = tests_sheet_layout(table)
+    bad: list[tuple[str, int, str]] = []
+    for number, row in chosen:
+        try:
+            test = table.sheet.test(row)
+            vehicle = _row_vehicle(run, row, settings)
+        except (TestSpecError, ValueError) as exc:
+            bad.append((number, row, _one_line(exc)))
+            continue
+        path = folder / f"test_{test.test_no}.{settings.result_format}"
+        groups.setdefault(vehicle, []).append((test, row, path))
+        layout = layout.merged(status_cells(table, row, "running", folder=book.folder))
+    run.apply(layout)
+    for number, row, message in bad:
+        _failed(run, number, row, message)
+    for vehicle, items in groups.items():
+        if len(groups) > 1 or vehicle is not None:
+            run.log(f"vehicle {vehicle or '(the FMU example)'}: tests {', '.join(t.test_no for t, _, _ in items)}")
+        _run_group(run, items, settings.fmu, vehicle, jobs if jobs is not None else settings.jobs)
+    order = {number: k for k, (number, _) in enumerate(chosen)}
+    run.reports.sort(key=lambda r: order.get(r.test_no, len(order)))
+    failed = sum(r.status != "ok" for r in run.reports)
+    run.log(f"{len(run.reports) - failed} of {len(run.reports)} tests ok" + (f", {failed} failed" if failed else ""),
+            "error" if failed else "info")
+    run.apply(BookUpdate(sheets=(summary_sheet(run.summary), metrics_sheet(), log_sheet([*run.earlier, *run.lines]))))
+    return run
+
+
+def _report(run: _Run, path: Path | None, note: str = "") -> WritebackReport:
+    return WritebackReport(run.book.name, tuple(run.reports), path,
+                           tuple(f"{x.time:%Y-%m-%d %H:%M:%S} {x.level}: {x.message}" for x in run.lines), note)
+
+
+def run_book(
+    book: BookAdapter,
+    *,
+    tests: Sequence[str] | None = None,
+    use_selection: bool = False,
+    jobs: int | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> WritebackReport:
+    """Run the chosen test rows of ``book`` and write their results into it.
+
+    Rows: ``tests`` (test numbers), else with ``use_selection`` the rows selected in the book, else
+    those marked in the Run column, else all. ``jobs``: worker processes (default: the Settings
+    sheet's Jobs, else auto). ``progress`` gets each log line as it happens. Errors of the run as a
+    whole (:class:`~kcengine.errors.KcrigError`) are raised after :meth:`~BookAdapter.abandon`.
+    """
+    try:
+        run = _run(book, tests, use_selection, jobs, progress)
+        path = book.commit()
+    except BaseException:
+        book.abandon()
+        raise
+    finally:
+        book.status("")
+    return _report(run, path)
+
+
+def locked_copy_name(path: Path) -> Path:
+    """Where the results go when ``path`` is locked: ``<stem> (kcrig results).xlsx`` beside it."""
+    return path.with_name(f"{path.stem} (kcrig results){path.suffix}")
+
+
+def run_workbook(
+    path: str | os.PathLike[str],
+    *,
+    into: str | os.PathLike[str] | None = None,
+    tests: Sequence[str] | None = None,
+    jobs: int | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> WritebackReport:
+    """:func:`run_book` on the ``.xlsx`` file ``path`` (headless); the results into ``into`` if given,
+    the original then left as it is. A locked target (the book open in Excel) gets its results
+    written to :func:`locked_copy_name` instead, and the report's ``note`` says so."""
+    from ..errors import WorkbookLockedError
+    from .xlsx import XlsxBook
+
+    source = Path(path)
+    target = Path(into) if into is not None else None
+    book = XlsxBook(source, into=target)
+    try:
+        run = _run(book, tests, False, jobs, progress)
+    except BaseException:
+        book.abandon()
+        raise
+    try:
+        return _report(run, book.commit())
+    except WorkbookLockedError as exc:
+        book.abandon()
+        copy = locked_copy_name(target or source)
+        note = f"{_one_line(exc)}; the results were written to {copy} instead"
+        run.log(note, "warning")
+    except BaseException:
+        book.abandon()
+        raise
+    other = XlsxBook(source, into=copy)
+    try:
+        for update in run.updates:
+            other.apply(update)
+        other.apply(BookUpdate(sheets=(log_sheet([*run.earlier, *run.lines]),)))
+        return _report(run, other.commit(), note)
+    except BaseException:
+        other.abandon()
+        raise

@@ -1,0 +1,142 @@
+"""The Settings sheet of a test-spec workbook: which vehicle file and FMU to run, where the result
+files go and in which format, how many worker processes.
+
+The sheet has a header row (``Setting | Value | Meaning``) and one setting per row, found by its
+name in column A (case and spaces do not matter), its value in column B. A setting left blank, or a
+book without the sheet, takes the documented default of :data:`SETTINGS`; the defaults taken are
+listed in :attr:`Settings.defaults_used` (the flow writes them to the Log sheet). Relative paths are
+taken from the book's folder, so that a book and its vehicle file travel together. A value that
+cannot be used raises :class:`SettingsError` naming the sheet, row, column and cell.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..results.formats.common import FORMATS
+from ..spec.layout import TestSpecError
+from .plan import CellValue
+
+__all__ = ["SETTINGS", "SETTINGS_SHEET", "Setting", "Settings", "SettingsError", "read_settings", "resolve_path"]
+
+SETTINGS_SHEET = "Settings"
+_VALUE_COLUMN = "Value"
+
+
+@dataclass(frozen=True)
+class Setting:
+    """One row of the Settings sheet: its name in column A, its default and what it means."""
+
+    key: str
+    name: str
+    default: str
+    meaning: str
+
+
+SETTINGS: tuple[Setting, ...] = (
+    Setting("vehicle", "Vehicle file", "", "Vehicle file (.json), relative to this workbook's folder or absolute. "
+            "Blank: the example vehicle the FMU carries. A test row's Vehicle cell overrides it for that row."),
+    Setting("fmu", "FMU", "", "The VirtualKCRig FMU, relative to this workbook's folder or absolute. Blank: "
+            "$KCRIG_FMU, else fmu/build/VirtualKCRig.fmu of the kcrig checkout."),
+    Setting("result_folder", "Result folder", "<workbook name> results",
+            "Folder for the result files, relative to this workbook's folder or absolute. Blank: a folder "
+            "named after the workbook beside it (for KC_TestSpec.xlsx: 'KC_TestSpec results')."),
+    Setting("result_format", "Result format", "csv",
+            "Format of the result files: " + ", ".join(s.lstrip(".") for s in FORMATS) + ". Blank: csv."),
+    Setting("jobs", "Jobs", "auto",
+            "Worker processes running tests side by side: a whole number >= 1, or auto (the CPUs this "
+            "computer lets kcrig use, at most one per test). 1 runs the tests in order in one process."),
+)
+"""The settings, in sheet order."""
+
+
+class SettingsError(TestSpecError):
+    """A Settings cell that cannot be used (fields as :class:`~kcengine.spec.layout.TestSpecError`)."""
+
+
+@dataclass(frozen=True)
+class Settings:
+    """The settings of a book, resolved: paths absolute, ``None`` where the engine's default applies."""
+
+    vehicle: Path | None = None
+    fmu: Path | None = None
+    result_folder: Path | None = None
+    result_format: str = "csv"
+    jobs: int | None = None
+    defaults_used: tuple[str, ...] = field(default=())
+    """The names of the settings that took their default (blank or no row)."""
+
+
+def _norm(text: object) -> str:
+    return " ".join(str(text).split()).lower()
+
+
+def resolve_path(text: str, folder: Path | None, where: str) -> Path:
+    """``text`` as a path, relative ones from ``folder`` (the book's); ``ValueError`` naming ``where``
+    when relative and the book has no folder (a new book in Excel, never saved)."""
+    path = Path(os.path.expanduser(text.strip()))
+    if path.is_absolute():
+        return path
+    if folder is None:
+        raise ValueError(f"an absolute path for {where} (the workbook has not been saved, so it has no folder)")
+    return folder / path
+
+
+def read_settings(rows: Sequence[Sequence[CellValue]] | None, folder: Path | None, book: str) -> Settings:
+    """The settings from the Settings sheet's values (``None``: the book has no such sheet)."""
+    by_name = {_norm(s.name): s for s in SETTINGS}
+    found: dict[str, tuple[int, CellValue]] = {}
+    for i, row in enumerate(rows or ()):
+        if i == 0 or not row or row[0] is None:
+            continue  # row 1 is the header
+        setting = by_name.get(_norm(row[0]))
+        if setting is not None:
+            found[setting.key] = (i + 1, row[1] if len(row) > 1 else None)
+    values: dict[str, object] = {}
+    defaults: list[str] = []
+    for setting in SETTINGS:
+        rowno, raw = found.get(setting.key, (None, None))
+        if raw is None or (isinstance(raw, str) and not raw.strip()):
+            defaults.append(setting.name)
+            continue
+        try:
+            values[setting.key] = _parse(setting, raw, folder)
+        except ValueError as exc:
+            raise SettingsError(SETTINGS_SHEET, rowno, _VALUE_COLUMN, str(exc), repr(raw), workbook=book,
+                                cell=f"B{rowno}") from None
+    return Settings(defaults_used=tuple(defaults), **values)  # type: ignore[arg-type]
+
+
+def _parse(setting: Setting, raw: CellValue, folder: Path | None) -> object:
+    if setting.key in ("vehicle", "fmu"):
+        if not isinstance(raw, str):
+            raise ValueError(f"a file name for {setting.name}")
+        path = resolve_path(raw, folder, setting.name)
+        if not path.is_file():
+            raise ValueError(f"an existing file for {setting.name} ({path} does not exist)")
+        return path
+    if setting.key == "result_folder":
+        if not isinstance(raw, str):
+            raise ValueError("a folder name for Result folder")
+        path = resolve_path(raw, folder, setting.name)
+        if path.exists() and not path.is_dir():
+            raise ValueError(f"a folder for Result folder ({path} is a file)")
+        return path
+    if setting.key == "result_format":
+        text = str(raw).strip().lower().lstrip(".")
+        if f".{text}" not in FORMATS:
+            raise ValueError("one of " + ", ".join(s.lstrip(".") for s in FORMATS))
+        return text
+    text = str(raw).strip().lower()
+    if text == "auto":
+        return None
+    try:
+        number = float(text)
+    except ValueError:
+        number = 0.0
+    if number < 1 or number != int(number):
+        raise ValueError("auto or a whole number of worker processes >= 1")
+    return int(number)
