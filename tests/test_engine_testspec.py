@@ -95,7 +95,7 @@ def test_workbook_write_is_atomic(tmp_path):
 
 def test_workbook_layout_units_and_data_validation():
     wb = load_workbook(WORKBOOK)
-    assert wb.sheetnames == [ts.TESTS_SHEET, ts.COLUMNS_SHEET, ts.CODES_SHEET]
+    assert wb.sheetnames == [ts.TESTS_SHEET, "Settings", ts.COLUMNS_SHEET, ts.CODES_SHEET]
     ws = wb[ts.TESTS_SHEET]
     headers = [c.value for c in ws[ts.HEADER_ROW]]
     assert headers[:6] == [
@@ -106,7 +106,7 @@ def test_workbook_layout_units_and_data_validation():
         "Amplitude description",
         "Amplitude code",
     ]
-    assert headers == [c.heading for c in ts.COLUMNS.values()]
+    assert headers == [c.heading for c in ts.COLUMNS.values()] + [c.header for c in ts.RUN_COLUMNS.values()]
     assert "Sample rate [Hz]" in headers and "Hold time [s]" in headers
     rules = {}
     for dv in ws.data_validations.dataValidation:
@@ -134,7 +134,7 @@ def test_workbook_layout_units_and_data_validation():
     assert next(iter(mode.sqref.ranges)).max_row >= ts.FIRST_ROW + len(STANDARD) - 1 + 50
     # the Columns sheet documents every column, the codes sheet every code
     documented = [r[2] for r in wb[ts.COLUMNS_SHEET].iter_rows(min_row=2, values_only=True)]
-    assert documented == list(ts.COLUMNS)
+    assert documented == list(ts.COLUMNS) + list(ts.RUN_COLUMNS)
     codes = [
         r[0]
         for r in wb[ts.CODES_SHEET].iter_rows(

@@ -7,9 +7,13 @@ library, one row per test; a column left out or a blank cell takes its default).
 validated with kcengine.spec before anything is written.
 
 Sheets: "Tests" (one row per test, every column filled in, units in the header beside each value,
-data validation on the cells: lists for modes, switches and choices, ranges for numbers), "Columns"
-(what each column means) and "Amplitude codes". The file is written atomically (a temporary file
-in the same folder, then os.replace).
+data validation on the cells: lists for modes, switches and choices, ranges for numbers; after the
+test columns the run columns of run_columns.csv: Run, Vehicle, and Status, Ran at, Result file,
+Message that `kcrig run BOOK --write-back` fills in), "Settings" (vehicle file, FMU, result folder
+and format, jobs: kcengine.writeback.settings), "Columns" (what each column means) and "Amplitude
+codes". The Tests sheet prints landscape, one page wide, its header row and the columns from the
+test number to the name on every page. The file is written atomically (a temporary file in the
+same folder, then os.replace).
 
 Usage: python tools/build_workbook.py [--out PATH] [--check]
   --check: build into a temporary file and compare its cell values with the committed workbook;
@@ -36,6 +40,7 @@ from openpyxl.utils import get_column_letter  # noqa: E402
 from openpyxl.worksheet.datavalidation import DataValidation  # noqa: E402
 
 from kcengine import spec as ts  # noqa: E402
+from kcengine.writeback.settings import SETTINGS, SETTINGS_SHEET  # noqa: E402
 
 WORKBOOK = ROOT / "workbooks" / "KC_TestSpec.xlsx"
 SPARE_ROWS = 100
@@ -43,6 +48,8 @@ SPARE_ROWS = 100
 
 _HEADER_FONT = Font(bold=True)
 _HEADER_FILL = PatternFill("solid", start_color="DDEBF7", end_color="DDEBF7")
+_OUTPUT_FILL = PatternFill("solid", start_color="E2EFDA", end_color="E2EFDA")
+"""The header fill of the columns kcrig writes (Status, Ran at, Result file, Message)."""
 _WRAP_TOP = Alignment(wrap_text=True, vertical="top")
 _WIDE = {"name": 48, "amplitude_description": 48}
 
@@ -129,6 +136,7 @@ def make_workbook(tests: list[ts.KCTest]) -> Workbook:
                 cell.number_format = "@"
     ws.freeze_panes = f"{get_column_letter(4)}{ts.FIRST_ROW}"  # test no, sequence and name stay in view
     last = ts.FIRST_ROW + len(tests) - 1 + SPARE_ROWS
+    _run_columns(ws, len(columns), last)
     for j, column in enumerate(columns, 1):
         letter = get_column_letter(j)
         if column.type == "test_no":
@@ -138,6 +146,8 @@ def make_workbook(tests: list[ts.KCTest]) -> Workbook:
         if dv is not None:
             ws.add_data_validation(dv)
             dv.add(f"{letter}{ts.FIRST_ROW}:{letter}{last}")
+
+    _settings_sheet(wb.create_sheet(SETTINGS_SHEET))
 
     wc = wb.create_sheet(ts.COLUMNS_SHEET)
     _header(
@@ -158,6 +168,9 @@ def make_workbook(tests: list[ts.KCTest]) -> Workbook:
                 column.description,
             ]
         )
+    for j, run_column in enumerate(ts.RUN_COLUMNS.values(), len(columns) + 1):
+        wc.append([run_column.header, get_column_letter(j), run_column.key, "", run_column.kind,
+                   "x or TRUE" if run_column.key == "run" else "", "", run_column.description])
     for row in wc.iter_rows(min_row=2):
         for cell in row:
             cell.alignment = _WRAP_TOP
@@ -198,6 +211,45 @@ def make_workbook(tests: list[ts.KCTest]) -> Workbook:
         for cell in row:
             cell.alignment = _WRAP_TOP
     return wb
+
+
+def _run_columns(ws, after: int, last_row: int) -> None:
+    """The run columns after the test columns (Run with a list of x), and the sheet's page set-up."""
+    for j, column in enumerate(ts.RUN_COLUMNS.values(), after + 1):
+        cell = ws.cell(row=ts.HEADER_ROW, column=j, value=column.header)
+        cell.font = _HEADER_FONT
+        cell.fill = _OUTPUT_FILL if column.kind == "output" else _HEADER_FILL
+        cell.alignment = _WRAP_TOP
+        ws.column_dimensions[get_column_letter(j)].width = column.width
+        if column.key == "run":
+            dv = DataValidation(type="list", formula1='"x"', allow_blank=True, showInputMessage=True)
+            dv.promptTitle = column.header
+            dv.prompt = "x: run this row (kcrig run BOOK.xlsx --write-back without --tests)"
+            ws.add_data_validation(dv)
+            dv.add(f"{get_column_letter(j)}{ts.FIRST_ROW}:{get_column_letter(j)}{last_row}")
+    ws.page_setup.orientation = "landscape"
+    ws.page_setup.paperSize = ws.PAPERSIZE_A4
+    ws.page_setup.fitToWidth = 1
+    ws.page_setup.fitToHeight = 0
+    ws.sheet_properties.pageSetUpPr.fitToPage = True
+    ws.print_title_rows = f"{ts.HEADER_ROW}:{ts.HEADER_ROW}"
+    ws.print_title_cols = "A:C"  # test no, sequence and name on every page
+    ws.oddHeader.center.text = "K&C test specification"
+    ws.oddFooter.center.text = "page &P of &N"
+
+
+def _settings_sheet(ws) -> None:
+    """The Settings sheet: each setting blank (its documented default) with its meaning."""
+    _header(ws, ["Setting", "Value", "Meaning"], [18, 40, 110])
+    for setting in SETTINGS:
+        ws.append([setting.name, None, setting.meaning])
+    for row in ws.iter_rows(min_row=2):
+        for cell in row:
+            cell.alignment = _WRAP_TOP
+    ws.page_setup.orientation = "landscape"
+    ws.page_setup.fitToWidth = 1
+    ws.page_setup.fitToHeight = 0
+    ws.sheet_properties.pageSetUpPr.fitToPage = True
 
 
 def write_atomically(wb: Workbook, out: Path) -> Path:
