@@ -28,18 +28,17 @@ from typing import TYPE_CHECKING, Any
 from kcengine.errors import KcrigError
 from kcengine.excel.adapter import XlwingsBook
 from kcengine.excel.lock import BookBusyError, BookLock
-from kcengine.writeback.plan import BookUpdate, Cells, CellUpdate, SheetSpec
+from kcengine.writeback.log import LOG_SHEET
+from kcengine.writeback.plan import BookUpdate, Cells, SheetSpec
 
 if TYPE_CHECKING:
     import xlwings as xw
 
-__all__ = ["BUTTONS", "LOG_SHEET", "TITLE", "log_line", "on_button"]
+__all__ = ["BUTTONS", "TITLE", "log_line", "on_button"]
 
 TITLE = "K&C Rig"
 """The title of every message box (the ribbon tab's name)."""
 
-LOG_SHEET = "Log"
-_LOG_HEADER = ("Time", "Level", "Message", "Detail")
 
 NOT_YET = (
     "{what} comes with the correlation of simulated and measured K&C results (issue 11), "
@@ -63,17 +62,16 @@ def _alert(book: xw.Book, text: str, *, critical: bool = False) -> None:
 def _run(book: xw.Book, *, use_selection: bool) -> None:
     from kcengine.writeback.flow import run_book
 
-    adapter = XlwingsBook(book)
     with BookLock(book.fullname, book.name):
-        try:
-            report = run_book(adapter, use_selection=use_selection, progress=adapter.status)
-        finally:
-            adapter.status("")
-    failed = [t for t in report.tests if t.status != "ok"]
-    if failed:
-        lines = [f"Test {t.number}: {t.message}" for t in failed]
-        ran = len(report.tests)
-        _alert(book, f"{len(failed)} of {ran} tests failed:\n" + "\n".join(lines), critical=True)
+        report = run_book(XlwingsBook(book), use_selection=use_selection)
+    if report.failed:
+        lines = [f"Test {t.test_no}: {t.message}" for t in report.failed]
+        _alert(
+            book,
+            f"{len(report.failed)} of {len(report.tests)} tests failed (see their rows and the {LOG_SHEET} sheet):\n"
+            + "\n".join(lines),
+            critical=True,
+        )
 
 
 def run_selected() -> None:
@@ -219,19 +217,14 @@ def _report(book: xw.Book, text: str, *, log: bool, detail: str = "") -> None:
 
 
 def log_line(book: xw.Book, level: str, message: str, detail: str = "") -> None:
-    """Append one timestamped line to the book's Log sheet (created with its header if missing)."""
+    """Append one timestamped line to the book's Log sheet (the flow's layout; made if missing)."""
+    from kcengine.writeback.log import LogLine, log_sheet, read_log
+
     adapter = XlwingsBook(book)
     names = {s.casefold(): s for s in adapter.sheet_names()}
-    update = BookUpdate()
-    if LOG_SHEET.casefold() not in names:
-        header = Cells(1, 1, [list(_LOG_HEADER)], styles=("header",))
-        spec = SheetSpec(name=LOG_SHEET, blocks=(header,), freeze=(2, 1), column_widths={1: 20, 2: 8, 3: 80})
-        update = BookUpdate(sheets=(spec,))
-        row = 2
-    else:
-        row = len(adapter.read_values(names[LOG_SHEET.casefold()])) + 1
-    now = _dt.datetime.now().replace(microsecond=0)
-    values = (now, level, message, detail or None)
-    cells = tuple(CellUpdate(LOG_SHEET, row, j + 1, v) for j, v in enumerate(values))
-    adapter.apply(update.merged(BookUpdate(cells=cells)))
+    existing = names.get(LOG_SHEET.casefold())
+    lines = read_log(adapter.read_values(existing)) if existing is not None else []
+    text = f"{message} ({' '.join(detail.split())})" if detail else message
+    lines.append(LogLine(_dt.datetime.now().replace(microsecond=0), level, text))
+    adapter.apply(BookUpdate(sheets=(log_sheet(lines),)))
     adapter.commit()

@@ -1,0 +1,227 @@
+"""The ribbon's entry points as Excel calls them: ``on_button(id)`` with the calling book.
+
+The calling book is xlwings' remote-engine book built from the example workbook (as xlwings' VBA
+client sends it), made the caller with xlwings' own ``Book.set_mock_caller`` mechanism; the run goes
+through the real flow and the real FMU; what Excel would show is read from the actions played back.
+"""
+
+from __future__ import annotations
+
+import copy
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import openpyxl
+import pytest
+from conftest import FMU_PATH, require_built
+from excel_remote import ActionPlayer, book_json, remote_xlwings
+
+from kcengine.excel import entry
+from kcengine.excel.adapter import STYLE_FORMATS
+from kcengine.excel.lock import BookLock, lock_path
+from kcengine.spec.layout import TESTS_SHEET
+from kcengine.writeback.log import LOG_SHEET
+from kcengine.writeback.settings import SETTINGS, SETTINGS_SHEET
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLE = ROOT / "workbooks" / "KC_TestSpec.xlsx"
+BOOK_NAME = "KC_TestSpec.xlsx"
+
+
+@pytest.fixture
+def xw(monkeypatch):
+    return remote_xlwings(monkeypatch)
+
+
+def _example_sheets() -> dict[str, list[list[object]]]:
+    wb = openpyxl.load_workbook(EXAMPLE, data_only=True)
+    try:
+        return {ws.title: [list(r) for r in ws.iter_rows(values_only=True)] for ws in wb.worksheets}
+    finally:
+        wb.close()
+
+
+def _row_of(sheets, number: str) -> int:
+    return next(i + 1 for i, r in enumerate(sheets[TESTS_SHEET]) if r[0] == number)
+
+
+def _column_of(sheets, header: str) -> int:
+    return sheets[TESTS_SHEET][0].index(header) + 1
+
+
+def _caller(xw, monkeypatch, sheets, *, selection=None, active=TESTS_SHEET, name=BOOK_NAME):
+    """A remote book of ``sheets`` made the calling book (as Excel's RunPython would give it)."""
+    payload = book_json(sheets, name=name, active=active, selection=selection, version=xw.__version__)
+    book = xw.Book(json=copy.deepcopy(payload))
+    monkeypatch.setattr(xw.Book, "_mock_caller", book, raising=False)
+    return payload, book
+
+
+def _settings(sheets, **values) -> None:
+    """Fill the Settings sheet's Value cells by setting name."""
+    rows = sheets[SETTINGS_SHEET]
+    for setting_name, value in values.items():
+        row = next(r for r in rows if r and r[0] == setting_name)
+        row[1] = value
+
+
+@pytest.fixture(autouse=True)
+def _no_stale_lock():
+    path = lock_path(BOOK_NAME)
+    path.unlink(missing_ok=True)
+    yield
+    path.unlink(missing_ok=True)
+
+
+def test_every_ribbon_id_has_an_entry_point():
+    assert set(entry.BUTTONS) == {"kcRunSelected", "kcRunAll", "kcOpenResult", "kcCompare", "kcReport", "kcSettings"}
+    assert all(callable(f) for f in entry.BUTTONS.values())
+
+
+def test_run_selected_rows_runs_the_real_fmu_into_the_book(xw, monkeypatch, tmp_path):
+    require_built(FMU_PATH, ".venv/bin/python fmu/build.py")
+    sheets = _example_sheets()
+    results = tmp_path / "results"
+    _settings(sheets, **{"Result folder": str(results), "Jobs": 1, "FMU": str(FMU_PATH)})
+    row = _row_of(sheets, "8.1")
+    payload, book = _caller(xw, monkeypatch, sheets, selection=f"B{row}:D{row}")
+
+    entry.on_button("kcRunSelected")
+
+    played = ActionPlayer(payload).play(book.json()["actions"])
+    assert played.alerts == []  # all went well: no message box
+    assert "T8.1" in played.names()
+    assert not any(n.startswith("~kcrig") for n in played.names())
+    channel = played.sheet("T8.1")
+    samples = [r for (r, c), v in channel.cells.items() if c == 2 and r >= 6 and isinstance(v, float)]
+    assert len(samples) > 100
+    tests = played.sheet(TESTS_SHEET)
+    assert tests.cells[(row, _column_of(sheets, "Status"))] == "ok"
+    assert tests.fills[(row, _column_of(sheets, "Status"))] == STYLE_FORMATS["ok"].fill
+    written = tests.cells[(row, _column_of(sheets, "Result file"))]
+    assert Path(written).is_file() and Path(written).parent == results
+    other = _row_of(sheets, "8.2")
+    assert tests.cells.get((other, _column_of(sheets, "Status"))) is None  # not selected, not run
+    log = played.sheet(LOG_SHEET)
+    messages = [v for (r, c), v in sorted(log.cells.items()) if c == 3 and r > 1]
+    assert any("8.1" in m and "ok" in m for m in messages)
+    # the lock is released
+    assert not lock_path(BOOK_NAME).exists()
+
+
+def test_a_failing_run_shows_a_message_and_logs_a_line(xw, monkeypatch, tmp_path):
+    sheets = _example_sheets()
+    missing = tmp_path / "no such.fmu"
+    _settings(sheets, **{"Result folder": str(tmp_path), "FMU": str(missing)})
+    row = _row_of(sheets, "1.1")
+    payload, book = _caller(xw, monkeypatch, sheets, selection=f"A{row}")
+
+    entry.on_button("kcRunSelected")  # must not raise
+
+    played = ActionPlayer(payload).play(book.json()["actions"])
+    ((prompt, title, mode),) = played.alerts
+    assert title == entry.TITLE and mode == "critical"
+    assert "Settings" in prompt and "FMU" in prompt and str(missing) in prompt
+    log = played.sheet(LOG_SHEET)
+    lines = [(log.cells.get((r, 2)), log.cells.get((r, 3))) for r in range(2, 1 + max(r for r, _ in log.cells))]
+    assert any(level == "error" and str(missing) in text for level, text in lines)
+    assert played.sheet(TESTS_SHEET).grid() == ActionPlayer(payload).sheet(TESTS_SHEET).grid()  # untouched
+    assert not lock_path(BOOK_NAME).exists()
+
+
+def test_a_second_click_during_a_run_is_refused(xw, monkeypatch):
+    sheets = _example_sheets()
+    payload, book = _caller(xw, monkeypatch, sheets, selection="A3")
+    with BookLock(BOOK_NAME, BOOK_NAME):  # a run of this book is going (this process)
+        entry.on_button("kcRunSelected")
+        entry.on_button("kcRunAll")
+    played = ActionPlayer(payload).play(book.json()["actions"])
+    assert len(played.alerts) == 2
+    assert all("already going" in p and m == "info" for p, _, m in played.alerts)
+    assert played.names() == list(sheets)  # nothing written, no Log line
+    assert played.sheet(TESTS_SHEET).grid() == ActionPlayer(payload).sheet(TESTS_SHEET).grid()
+
+
+def test_a_lock_left_by_a_dead_process_is_taken_over_and_a_live_one_refuses(tmp_path):
+    holder = textwrap.dedent(
+        """
+        import sys, time
+        from kcengine.excel.lock import BookLock
+        with BookLock(sys.argv[1], "book"):
+            print("held", flush=True)
+            time.sleep(60)
+        """
+    )
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen([sys.executable, "-c", holder, "Other.xlsx"], stdout=subprocess.PIPE, env=env, text=True)
+    try:
+        assert proc.stdout.readline().strip() == "held"
+        from kcengine.excel.lock import BookBusyError
+
+        with pytest.raises(BookBusyError) as busy, BookLock("Other.xlsx", "Other.xlsx"):
+            pass
+        assert busy.value.pid == proc.pid
+    finally:
+        proc.send_signal(signal.SIGKILL)  # a crashed run: no finally, the lock file stays
+        proc.wait()
+    assert lock_path("Other.xlsx").exists()
+    with BookLock("Other.xlsx", "Other.xlsx"):
+        assert lock_path("Other.xlsx").read_text().split()[0] == str(os.getpid())
+    assert not lock_path("Other.xlsx").exists()
+
+
+def test_an_unknown_button_and_the_later_buttons_answer_with_a_message(xw, monkeypatch):
+    payload, book = _caller(xw, monkeypatch, _example_sheets())
+    entry.on_button("kcNoSuchButton")
+    entry.on_button("kcCompare")
+    entry.on_button("kcReport")
+    played = ActionPlayer(payload).play(book.json()["actions"])
+    (unknown, _, mode), (compare, _, _), (report, _, _) = played.alerts
+    assert "kcNoSuchButton" in unknown and mode == "critical"
+    assert "issue 11" in compare and "Compare with measurement" in compare
+    assert "issue 11" in report
+
+
+def test_settings_makes_the_sheet_when_missing_and_goes_there(xw, monkeypatch):
+    sheets = _example_sheets()
+    del sheets[SETTINGS_SHEET]
+    payload, book = _caller(xw, monkeypatch, sheets)
+    entry.on_button("kcSettings")
+    played = ActionPlayer(payload).play(book.json()["actions"])
+    assert played.alerts == []
+    settings = played.sheet(SETTINGS_SHEET)
+    assert [settings.cells.get((r, 1)) for r in range(2, 2 + len(SETTINGS))] == [s.name for s in SETTINGS]
+    assert all(settings.cells.get((r, 2)) is None for r in range(2, 2 + len(SETTINGS)))
+    assert played.names()[played.active] == SETTINGS_SHEET
+    assert played.selected == (SETTINGS_SHEET, "2,2")
+
+
+def test_open_result_goes_to_the_selected_rows_channel_sheet(xw, monkeypatch):
+    sheets = _example_sheets()
+    sheets["T4.1"] = [["Test 4.1"]]
+    row = _row_of(sheets, "4.1")
+    payload, book = _caller(xw, monkeypatch, sheets, selection=f"C{row}")
+    entry.on_button("kcOpenResult")
+    played = ActionPlayer(payload).play(book.json()["actions"])
+    assert played.alerts == []
+    assert played.names()[played.active] == "T4.1"
+
+
+def test_open_result_without_a_result_says_so(xw, monkeypatch):
+    sheets = _example_sheets()
+    row = _row_of(sheets, "5.1")
+    payload, book = _caller(xw, monkeypatch, sheets, selection=f"A{row}")
+    entry.on_button("kcOpenResult")
+    ((prompt, _, _),) = ActionPlayer(payload).play(book.json()["actions"]).alerts
+    assert "5.1" in prompt and "run it first" in prompt
+
+
+def test_the_package_never_imports_xlwings_pro_nor_sets_a_key():
+    for path in (ROOT / "kcengine" / "excel").glob("*.py"):
+        text = path.read_text()
+        assert "xlwings.pro" not in text and "from xlwings import pro" not in text, path
+        assert "LICENSE_KEY" not in text, path
