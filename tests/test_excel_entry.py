@@ -96,6 +96,7 @@ def test_run_selected_rows_runs_the_real_fmu_into_the_book(xw, monkeypatch, tmp_
     assert played.alerts == []  # all went well: no message box
     assert "T8.1" in played.names()
     assert not any(n.startswith("~kcrig") for n in played.names())
+    assert played.names()[played.active] == TESTS_SHEET  # back where the user clicked
     channel = played.sheet("T8.1")
     samples = [r for (r, c), v in channel.cells.items() if c == 2 and r >= 6 and isinstance(v, float)]
     assert len(samples) > 100

@@ -103,6 +103,8 @@ class XlwingsBook:
         """(name, backup name) of each replaced sheet, in the order replaced."""
         self._old_values: dict[tuple[str, int, int], CellValue] = {}
         self._values_cache: dict[str, list[list[CellValue]]] = {}
+        self._active: str | None = None
+        """The sheet the user was on when the run's first update came."""
 
     # -- reading --------------------------------------------------------------------------------
 
@@ -153,16 +155,25 @@ class XlwingsBook:
 
     def apply(self, update: BookUpdate) -> None:
         """Render ``update`` now: sheets, then cells, then the set-up of existing sheets."""
-        for spec in update.sheets:
-            self._write_sheet(spec)
-        for cell in update.cells:
-            self._write_cell(cell)
-        for name, widths in update.column_widths.items():
-            self._column_widths(self._sheet(name), widths)
-        for name, first_free in update.freeze.items():
-            self._freeze(self._sheet(name), first_free)
-        for name, page in update.page_setups.items():
-            self._page_setup(self._sheet(name), page)
+        if self._active is None:
+            self._active = self._book.sheets.active.name
+        app = self._book.app
+        if self.features.screen_updating:
+            app.screen_updating = False  # Excel redraws once per update, not once per range
+        try:
+            for spec in update.sheets:
+                self._write_sheet(spec)
+            for cell in update.cells:
+                self._write_cell(cell)
+            for name, widths in update.column_widths.items():
+                self._column_widths(self._sheet(name), widths)
+            for name, first_free in update.freeze.items():
+                self._freeze(self._sheet(name), first_free)
+            for name, page in update.page_setups.items():
+                self._page_setup(self._sheet(name), page)
+        finally:
+            if self.features.screen_updating:
+                app.screen_updating = True
 
     def status(self, text: str) -> None:
         """Excel's status bar shows ``text`` (empty: Excel's own again); skipped where there is none."""
@@ -170,9 +181,11 @@ class XlwingsBook:
             self._book.app.status_bar = text if text else False
 
     def commit(self) -> Path | None:
-        """Delete the sheets the run replaced; the book stays open and unsaved, as after any edit."""
+        """Delete the sheets the run replaced and go back to the sheet the user was on (the Tests
+        sheet, with its new status cells); the book stays open and unsaved, as after any edit."""
         for _, backup in self._backups:
             self._sheet(backup).delete()
+        self._back_to_active()
         self._forget()
         self.status("")
         return None
@@ -191,6 +204,7 @@ class XlwingsBook:
         for (sheet, row, col), value in self._old_values.items():
             if self._find(sheet) is not None:
                 self._sheet(sheet).range((row, col)).value = value
+        self._back_to_active()
         self._forget()
         self.status("")
 
@@ -414,7 +428,12 @@ class XlwingsBook:
         selection = self._book.app.selection
         return selection.address if selection is not None else ""
 
+    def _back_to_active(self) -> None:
+        if self._active is not None and self._find(self._active) is not None:
+            self._sheet(self._active).activate()
+
     def _forget(self) -> None:
+        self._active = None
         self._added.clear()
         self._backups.clear()
         self._old_values.clear()

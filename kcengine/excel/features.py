@@ -29,6 +29,8 @@ class EngineFeatures:
       first series only, against that series' x values.
     * ``freeze_panes``: xlwings' own ``sheet.freeze_panes`` (the remote engine has it; the
       desktop engines freeze through COM or not at all).
+    * ``screen_updating``: switching Excel's screen updating off while an update is rendered (the
+      desktop engines; the remote engine's client has no such setting to switch back).
     * ``selection_areas``: where the selection's address comes from: ``"json"`` for the remote
       engine, whose ``app.selection`` keeps only the first area of the address the client sent
       (the adapter reads the address from the book's JSON instead), ``"app"`` for the desktop
@@ -39,6 +41,7 @@ class EngineFeatures:
     status_bar: bool
     com: bool
     freeze_panes: bool
+    screen_updating: bool
     selection_areas: str
 
     @classmethod
@@ -46,6 +49,12 @@ class EngineFeatures:
         """The features of the engine that ``book`` (an ``xlwings.Book``) lives in."""
         engine = book.app.engine
         if engine.type == "remote":
-            return cls(name=engine.name, status_bar=False, com=False, freeze_panes=True, selection_areas="json")
+            return cls(
+                name=engine.name, status_bar=False, com=False, freeze_panes=True, screen_updating=False,
+                selection_areas="json",
+            )
         windows = engine.name == "excel" and sys.platform == "win32"
-        return cls(name=engine.name, status_bar=True, com=windows, freeze_panes=False, selection_areas="app")
+        return cls(
+            name=engine.name, status_bar=True, com=windows, freeze_panes=False, screen_updating=True,
+            selection_areas="app",
+        )
