@@ -18,6 +18,8 @@ __all__ = [
     "KcrigError",
     "ScheduleError",
     "VehicleFileError",
+    "WorkbookFileError",
+    "WorkbookLockedError",
 ]
 
 FMI2_STATUS_NAMES = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
@@ -166,6 +168,53 @@ class ChannelError(KcrigError, KeyError):
         else:
             text += "; see kcengine.channel_table() or 'kcrig channels'"
         return text
+
+    def __str__(self) -> str:
+        return self._format()
+
+
+class WorkbookLockedError(KcrigError, PermissionError):
+    """A workbook that cannot be written now: open in Excel (its owner file ``~$<name>`` is beside it) or
+    not writable (the file or its folder refuses it).
+
+    Fields: ``path`` (the workbook that was to be written) and ``reason`` (what was found). Nothing has
+    been written when this is raised; the write-back flow then writes the results to a copy.
+    """
+
+    _fields = ("path", "reason")
+
+    def __init__(self, path: str, reason: str) -> None:
+        self.path = str(path)
+        self.reason = reason
+        super().__init__(self._format())
+
+    def _format(self) -> str:
+        return (f"workbook '{self.path}' cannot be written: {self.reason}; close it in Excel (or make it "
+                "writable) and run again, or write the results into another file")
+
+    def __str__(self) -> str:
+        return self._format()
+
+
+class WorkbookFileError(KcrigError, ValueError):
+    """A workbook file that cannot be read or written as an .xlsx package, or an update it cannot take.
+
+    Fields: ``path`` (the workbook), ``where`` (the sheet, cell or part concerned; '' for the file as a
+    whole), ``expected`` and ``got``.
+    """
+
+    _fields = ("path", "where", "expected", "got")
+
+    def __init__(self, path: str, where: str, expected: str, got: str) -> None:
+        self.path = str(path)
+        self.where = where
+        self.expected = expected
+        self.got = got
+        super().__init__(self._format())
+
+    def _format(self) -> str:
+        where = f" {self.where}:" if self.where else ":"
+        return f"workbook '{self.path}'{where} expected {self.expected}, got {self.got}"
 
     def __str__(self) -> str:
         return self._format()

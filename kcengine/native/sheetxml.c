@@ -1,0 +1,112 @@
+/* sheetxml.c -- rows of doubles as worksheet XML (<row> and <c> elements of an .xlsx sheet part).
+ *
+ * A channel sheet is ~10^6 numbers a test; its XML is mostly "<c><v>text</v></c>". The number text
+ * is numtext.c's kc_format_double (the shortest text that reads back bit for bit); a value with the
+ * bits of the one above it copies that text, as kc_format_rows does. A cell carries its reference
+ * (r="B7") only where a reader could not infer it: the first cell of a row not starting in column A
+ * and the cell after an empty one. NaN and +-inf are empty cells (Excel holds neither); negative
+ * zero is "-0.0" ("-0" reads back as the integer 0 in some readers, losing the sign).
+ */
+#include <stdint.h>
+#include <string.h>
+
+#define KC_SHEETXML_ABI 1
+#define KC_NUMTEXT_MAX 32
+#define EXP_MASK 0x7ff0000000000000u
+#define NEG_ZERO 0x8000000000000000u
+
+int kc_format_double(double x, char *out); /* numtext.c */
+
+int kc_sheetxml_abi(void) { return KC_SHEETXML_ABI; }
+
+/* Bytes a row of `cols` cells may take with a style attribute of `style_len` bytes. */
+size_t kc_sheetxml_row_max(size_t cols, size_t style_len) {
+    /* <c r="XFD1048576" + style + ><v> + number + </v></c> ; <row r="1048576"> ... </row> */
+    return cols * (17 + style_len + 4 + KC_NUMTEXT_MAX + 8) + 17 + 6;
+}
+
+static char *put(char *p, const char *s, size_t n) {
+    memcpy(p, s, n);
+    return p + n;
+}
+
+static char *put_uint(char *p, size_t v) {
+    char digits[24];
+    int n = 0;
+    do {
+        digits[n++] = (char)('0' + v % 10);
+        v /= 10;
+    } while (v);
+    while (n) *p++ = digits[--n];
+    return p;
+}
+
+static char *put_column(char *p, size_t col) { /* 1 -> A, 27 -> AA */
+    char letters[8];
+    int n = 0;
+    while (col > 0) {
+        size_t rest = (col - 1) % 26;
+        letters[n++] = (char)('A' + rest);
+        col = (col - 1) / 26;
+    }
+    while (n) *p++ = letters[--n];
+    return p;
+}
+
+/* Rows table[i * cols .. i * cols + cols - 1], i < rows, as <row r="row0 + i"> elements, their cells
+ * from column col0 on, each with the attribute text `style` (e.g. ` s="3"`, or empty). `previous`
+ * (2 * cols entries) remembers each column's text of the row before within this call. Returns the
+ * bytes written, or (size_t)-1 when capacity is below rows * kc_sheetxml_row_max (nothing written). */
+size_t kc_sheet_rows(const double *table, size_t rows, size_t cols, size_t row0, size_t col0, const char *style,
+                     size_t style_len, size_t *previous, char *out, size_t capacity) {
+    size_t per_row = kc_sheetxml_row_max(cols, style_len);
+    if (rows != 0 && capacity / rows < per_row) return (size_t)-1;
+    char *p = out;
+    for (size_t i = 0; i < rows; i++) {
+        const double *row = table + i * cols;
+        size_t r = row0 + i;
+        p = put(p, "<row r=\"", 8);
+        p = put_uint(p, r);
+        p = put(p, "\">", 2);
+        int need_ref = col0 > 1;
+        for (size_t j = 0; j < cols; j++) {
+            uint64_t bits;
+            memcpy(&bits, row + j, sizeof bits);
+            if ((bits & EXP_MASK) == EXP_MASK) { /* nan, inf: an empty cell */
+                need_ref = 1;
+                previous[2 * j + 1] = 0;
+                continue;
+            }
+            if (need_ref) {
+                p = put(p, "<c r=\"", 6);
+                p = put_column(p, col0 + j);
+                p = put_uint(p, r);
+                *p++ = '"';
+                need_ref = 0;
+            } else {
+                p = put(p, "<c", 2);
+            }
+            p = put(p, style, style_len);
+            p = put(p, "><v>", 4);
+            size_t start = (size_t)(p - out);
+            size_t len;
+            uint64_t above = 0;
+            if (i > 0) memcpy(&above, row + j - cols, sizeof above);
+            if (i > 0 && bits == above && previous[2 * j + 1] != 0) { /* same bits: same text */
+                len = previous[2 * j + 1];
+                memcpy(p, out + previous[2 * j], len);
+            } else if (bits == NEG_ZERO) {
+                len = 4;
+                memcpy(p, "-0.0", 4);
+            } else {
+                len = (size_t)kc_format_double(row[j], p);
+            }
+            previous[2 * j] = start;
+            previous[2 * j + 1] = len;
+            p += len;
+            p = put(p, "</v></c>", 8);
+        }
+        p = put(p, "</row>", 6);
+    }
+    return (size_t)(p - out);
+}

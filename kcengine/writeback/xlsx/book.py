@@ -1,0 +1,189 @@
+"""XlsxBook: the headless :class:`plan.BookAdapter` of a workbook file.
+
+It reads sheets from the file, gathers the updates of a run and writes them in :meth:`XlsxBook.commit`:
+a new package is written to a temporary file in the target's folder (every part the update does
+not touch copied byte for byte), flushed to disk, and moved over the target with ``os.replace``.
+Until that last step the target is as it was; if anything fails or the run is interrupted, the
+temporary file is deleted and the target stays byte-identical.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import tempfile
+import zipfile
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+from ...errors import WorkbookFileError, WorkbookLockedError
+from ..plan import BookUpdate, CellValue
+from .package import DEFAULT_LEVEL, Package
+from .read import date_styles, read_values, shared_strings
+from .render import Renderer, UpdateError
+from .workbook_xml import WorkbookPart
+
+_log = logging.getLogger("kcengine.writeback.xlsx")
+_REL_SHARED_STRINGS = "/sharedStrings"
+
+
+def owner_file(path: Path) -> Path:
+    """The owner file Excel keeps beside a book it has open (``~$Name.xlsx``)."""
+    return path.with_name("~$" + path.name)
+
+
+def lock_reason(path: Path) -> str:
+    """Why ``path`` cannot be written now ('' if nothing is known against it)."""
+    if owner_file(path).exists():
+        return f"it is open in Excel (its owner file {owner_file(path).name} is in the folder)"
+    if path.exists() and not os.access(path, os.W_OK):
+        return "the file is read-only"
+    if not os.access(path.parent, os.W_OK):
+        return f"its folder {path.parent} is not writable"
+    return ""
+
+
+class XlsxBook:
+    """A workbook file (.xlsx or .xlsm) read and written part by part.
+
+    ``into``: write the result there and leave ``path`` as it is (None: replace ``path``). ``level``:
+    zlib level of the parts written; ``threads``: how many parts are compressed at once.
+    """
+
+    def __init__(self, path: str | os.PathLike[str], into: str | os.PathLike[str] | None = None, *,
+                 level: int = DEFAULT_LEVEL, threads: int = 2) -> None:
+        self.path = Path(path)
+        self.into = None if into is None else Path(into)
+        self.level = level
+        self.threads = threads
+        self._pending = BookUpdate()
+        self.last_status = ""
+        if not self.path.is_file():
+            raise WorkbookFileError(str(self.path), "", "an existing .xlsx or .xlsm file", "no such file")
+        with self._package():
+            pass  # a file that is not a workbook fails here, not at the end of a run
+
+    # ----------------------------------------------------------------------------------------- reading
+    @contextmanager
+    def _package(self) -> Iterator[Package]:
+        try:
+            archive = zipfile.ZipFile(self.path)
+        except PermissionError as exc:
+            raise WorkbookLockedError(str(self.path), f"it cannot be opened ({exc.strerror})") from None
+        except (zipfile.BadZipFile, OSError) as exc:
+            raise WorkbookFileError(str(self.path), "", "an .xlsx or .xlsm file (a zip package)",
+                                    f"{type(exc).__name__}: {exc}") from None
+        try:
+            package = Package(archive)
+            if "[Content_Types].xml" not in package:
+                raise WorkbookFileError(str(self.path), "", "an .xlsx package", "no [Content_Types].xml part")
+            yield package
+        finally:
+            archive.close()
+
+    @property
+    def name(self) -> str:
+        return self.path.name
+
+    @property
+    def folder(self) -> Path | None:
+        return self.path.resolve().parent
+
+    def sheet_names(self) -> list[str]:
+        with self._package() as package:
+            return [s.name for s in WorkbookPart(package).sheets()]
+
+    def read_values(self, sheet: str) -> list[list[CellValue]]:
+        with self._package() as package:
+            book = WorkbookPart(package)
+            entry = book.sheet(sheet)
+            if entry is None or not entry.part or entry.part not in package:
+                raise WorkbookFileError(str(self.path), f"sheet {sheet!r}", "a worksheet of that name",
+                                        "sheets " + ", ".join(repr(s.name) for s in book.sheets()))
+            rels = package.rels(book.part)
+            strings = next((r.part for r in rels if r.type.endswith(_REL_SHARED_STRINGS)), None)
+            styles = next((r.part for r in rels if r.type.endswith("/styles")), None)
+            try:
+                return read_values(package, entry.part, shared_strings(package, strings),
+                                   date_styles(package, styles), book.date1904, sheet)
+            except (ValueError, IndexError, KeyError) as exc:
+                raise WorkbookFileError(str(self.path), f"sheet {sheet!r}", "a readable worksheet",
+                                        f"{type(exc).__name__}: {exc}") from None
+
+    def selected_rows(self, sheet: str) -> list[int]:
+        return []  # a file has no selection
+
+    # ----------------------------------------------------------------------------------------- writing
+    def apply(self, update: BookUpdate) -> None:
+        """Gather ``update`` (written by :meth:`commit`)."""
+        self._pending = self._pending.merged(update)
+
+    def status(self, text: str) -> None:
+        self.last_status = text
+        if text:
+            _log.info("%s: %s", self.name, text)
+
+    @property
+    def target(self) -> Path:
+        """The file :meth:`commit` writes."""
+        return self.into if self.into is not None else self.path
+
+    def commit(self, *, check: Callable[[], None] | None = None) -> Path:
+        """Write what was gathered into :attr:`target`, atomically; returns it.
+
+        Raises :class:`WorkbookLockedError` (nothing written) when the target is open in Excel or
+        cannot be written, :class:`WorkbookFileError` when the update does not fit the book.
+        ``check`` is called between the parts written (a hook for progress or a test).
+        """
+        target = self.target
+        reason = lock_reason(target)
+        if reason:
+            raise WorkbookLockedError(str(target), reason)
+        try:
+            fd, tmp = tempfile.mkstemp(prefix=f".~{target.stem}.", suffix=".tmp", dir=target.parent)
+        except PermissionError as exc:
+            raise WorkbookLockedError(str(target), f"no file can be made in its folder ({exc.strerror})") from None
+        try:
+            with os.fdopen(fd, "wb") as out, self._package() as package:
+                renderer = Renderer(package)
+                try:
+                    renderer.update(self._pending)
+                except UpdateError as exc:
+                    raise WorkbookFileError(str(self.path), exc.where, exc.expected, exc.got) from None
+                renderer.finish()
+                package.write(out, level=self.level, threads=self.threads, check=check)
+                out.flush()
+                os.fsync(out.fileno())
+            mode = (target if target.exists() else self.path).stat().st_mode & 0o777
+            os.chmod(tmp, mode)
+            try:
+                os.replace(tmp, target)
+            except PermissionError as exc:
+                raise WorkbookLockedError(str(target), f"it cannot be replaced ({exc.strerror}); "
+                                          "Excel may have it open") from None
+            _fsync_folder(target.parent)
+        except BaseException:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+            raise
+        self._pending = BookUpdate()
+        return target
+
+    def abandon(self) -> None:
+        """Drop what was gathered; nothing was written, so the file is as it was."""
+        self._pending = BookUpdate()
+
+
+def _fsync_folder(folder: Path) -> None:
+    """Make the rename durable (POSIX; where a folder cannot be opened, as on Windows, nothing to do)."""
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)

@@ -1,0 +1,120 @@
+"""The C sheet-row writer: kcengine/native/sheetxml.c with numtext.c, built into libkcsheetxml.so.
+
+Built on first use when missing or stale (or ahead of time by tools/build_native.py); None from
+:func:`load` when there is no compiler, and :mod:`.rows_text` writes the rows in Python instead.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import logging
+import os
+import shutil
+import subprocess
+import tempfile
+import threading
+from collections.abc import Iterator
+from ctypes import c_char_p, c_int, c_size_t, c_void_p
+from pathlib import Path
+
+import numpy as np
+
+from ...errors import KcrigError
+from ...native import CFLAGS
+
+_log = logging.getLogger("kcengine.writeback.xlsx")
+
+NATIVE = Path(__file__).resolve().parents[2] / "native"
+SOURCES = (NATIVE / "sheetxml.c", NATIVE / "numtext.c")
+LIBRARY = NATIVE / "libkcsheetxml.so"
+ABI = 1  # KC_SHEETXML_ABI in sheetxml.c
+
+
+class SheetXmlBuildError(KcrigError, RuntimeError):
+    """The C sheet-row writer could not be built or loaded (the Python writer is used then)."""
+
+
+def build(output: Path = LIBRARY) -> Path:
+    """Compile :data:`SOURCES` into ``output`` atomically (other processes see the old or the new file)."""
+    cc = os.environ.get("CC") or shutil.which("gcc")
+    if cc is None:
+        raise SheetXmlBuildError("building the sheet-row writer: no C compiler (gcc not on PATH, CC not set)")
+    fd, tmp = tempfile.mkstemp(prefix=output.name + ".", suffix=".tmp", dir=output.parent)
+    os.close(fd)
+    command = [cc, *CFLAGS, "-o", tmp, *(str(p) for p in SOURCES), "-lm"]
+    try:
+        proc = subprocess.run(command, capture_output=True, text=True, check=False)
+        if proc.returncode != 0:
+            raise SheetXmlBuildError(f"building the sheet-row writer failed (exit {proc.returncode}): "
+                                     f"{' '.join(command)}\n{(proc.stdout + proc.stderr).strip()}")
+        os.chmod(tmp, 0o755)
+        os.replace(tmp, output)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return output
+
+
+def load_library(path: Path = LIBRARY) -> ctypes.CDLL:
+    """Load a built library and declare its functions; :class:`SheetXmlBuildError` if its ABI differs."""
+    lib = ctypes.CDLL(str(path))
+    try:
+        lib.kc_sheetxml_abi.restype = c_int
+        lib.kc_sheetxml_abi.argtypes = []
+        if lib.kc_sheetxml_abi() != ABI:
+            raise SheetXmlBuildError(f"{path}: ABI {lib.kc_sheetxml_abi()}, expected {ABI}; rebuild it")
+        lib.kc_sheetxml_row_max.restype = c_size_t
+        lib.kc_sheetxml_row_max.argtypes = [c_size_t, c_size_t]
+        lib.kc_sheet_rows.restype = c_size_t
+        lib.kc_sheet_rows.argtypes = [c_void_p, c_size_t, c_size_t, c_size_t, c_size_t, c_char_p, c_size_t,
+                                      c_void_p, c_void_p, c_size_t]
+    except AttributeError as exc:
+        raise SheetXmlBuildError(f"{path}: {exc}; rebuild it with tools/build_native.py") from None
+    return lib
+
+
+_LOCK = threading.Lock()
+_STATE: dict[str, ctypes.CDLL | None] = {}
+
+
+def _stale() -> bool:
+    try:
+        return LIBRARY.stat().st_mtime < max(p.stat().st_mtime for p in SOURCES)
+    except FileNotFoundError:
+        return True
+
+
+def load() -> ctypes.CDLL | None:
+    """The library, built first if missing or stale; None (once logged) if it cannot be had."""
+    with _LOCK:
+        if "lib" not in _STATE:
+            lib = None
+            try:
+                if _stale():
+                    build()
+                try:
+                    lib = load_library()
+                except SheetXmlBuildError:  # built from other sources: once more
+                    build()
+                    lib = load_library()
+            except (SheetXmlBuildError, OSError) as exc:
+                _log.warning("C sheet-row writer unavailable, writing rows in Python: %s", exc)
+            _STATE["lib"] = lib
+        return _STATE["lib"]
+
+
+def rows(lib: ctypes.CDLL, data: np.ndarray, row0: int, col0: int, xf: int, chunk_cells: int) -> Iterator[bytes]:
+    """``<row>`` elements of ``data`` (C-contiguous float64, n x m) in chunks of about ``chunk_cells``."""
+    n, m = data.shape
+    style = f' s="{xf}"'.encode() if xf else b""
+    per_row = int(lib.kc_sheetxml_row_max(m, len(style)))
+    step = max(1, chunk_cells // max(1, m))
+    buffer = np.empty(step * per_row, dtype=np.uint8)
+    previous = np.zeros(2 * m, dtype=np.uintp)
+    for start in range(0, n, step):
+        count = min(step, n - start)
+        written = lib.kc_sheet_rows(data.ctypes.data + start * data.strides[0], count, m, row0 + start, col0,
+                                    style, len(style), previous.ctypes.data, buffer.ctypes.data, buffer.size)
+        if written == ctypes.c_size_t(-1).value:
+            raise ValueError("sheet rows: the text buffer is too small")  # cannot happen: sized above
+        yield buffer[:written].tobytes()

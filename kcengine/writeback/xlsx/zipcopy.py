@@ -1,0 +1,153 @@
+"""A zip writer that copies members of another archive raw and adds new ones (the .xlsx container).
+
+An unchanged member of the source archive is copied as its stored bytes (no decompression, no
+recompression: byte for byte, and fast); a new member is deflated here. Zip64 records are written
+when a size, an offset or the member count needs them, as ``zipfile`` reads them.
+"""
+
+from __future__ import annotations
+
+import struct
+import zipfile
+import zlib
+from typing import BinaryIO
+
+_LOCAL = struct.Struct("<IHHHHHIIIHH")
+_CENTRAL = struct.Struct("<IHHHHHHIIIHHHHHII")
+_END = struct.Struct("<IHHHHIIH")
+_END64 = struct.Struct("<IQHHIIQQQQ")
+_LOCATOR64 = struct.Struct("<IIQI")
+_LIMIT = 0xFFFFFFFF
+_VERSION_ZIP64 = 45
+_VERSION_DEFLATE = 20
+_COPY_CHUNK = 1 << 20
+
+
+def _dos_time(date_time: tuple[int, int, int, int, int, int]) -> tuple[int, int]:
+    year, month, day, hour, minute, second = date_time
+    year = min(max(year, 1980), 2107)
+    return (year - 1980) << 9 | month << 5 | day, hour << 11 | minute << 5 | second // 2
+
+
+class _Entry:
+    __slots__ = ("name", "crc", "csize", "size", "method", "flags", "date_time", "offset", "external", "internal")
+
+    def __init__(self, name: bytes, crc: int, csize: int, size: int, method: int, flags: int,
+                 date_time: tuple[int, int, int, int, int, int], offset: int, external: int = 0,
+                 internal: int = 0) -> None:
+        self.name, self.crc, self.csize, self.size = name, crc, csize, size
+        self.method, self.flags, self.date_time, self.offset = method, flags, date_time, offset
+        self.external, self.internal = external, internal
+
+
+def deflate(data: bytes | memoryview, level: int) -> bytes:
+    """``data`` as a raw deflate stream (what a zip member holds)."""
+    c = zlib.compressobj(level, zlib.DEFLATED, -15)
+    return c.compress(data) + c.flush()
+
+
+class ZipCopier:
+    """Writes a zip archive into ``out`` (a file open for binary writing, positioned at 0)."""
+
+    def __init__(self, out: BinaryIO) -> None:
+        self._out = out
+        self._entries: list[_Entry] = []
+        self._names: set[bytes] = set()
+        self._pos = 0
+
+    def _write(self, data: bytes | memoryview) -> None:
+        self._out.write(data)
+        self._pos += len(data)
+
+    def _local_header(self, entry: _Entry) -> None:
+        date, time = _dos_time(entry.date_time)
+        extra = b""
+        csize, size = entry.csize, entry.size
+        version = _VERSION_DEFLATE
+        if csize >= _LIMIT or size >= _LIMIT:
+            extra = struct.pack("<HHQQ", 1, 16, size, csize)
+            csize = size = _LIMIT
+            version = _VERSION_ZIP64
+        self._write(_LOCAL.pack(0x04034B50, version, entry.flags, entry.method, time, date, entry.crc, csize,
+                                size, len(entry.name), len(extra)))
+        self._write(entry.name + extra)
+
+    def _add(self, entry: _Entry) -> None:
+        if entry.name in self._names:
+            raise ValueError(f"zip member {entry.name.decode('utf-8', 'replace')!r} written twice")
+        self._names.add(entry.name)
+        self._entries.append(entry)
+
+    def copy(self, source: zipfile.ZipFile, info: zipfile.ZipInfo) -> None:
+        """Copy the member ``info`` of ``source`` as stored (compressed bytes untouched)."""
+        fp = source.fp
+        if fp is None:
+            raise ValueError("the source archive is closed")
+        fp.seek(info.header_offset)
+        head = fp.read(_LOCAL.size)
+        if len(head) != _LOCAL.size or head[:4] != b"PK\x03\x04":
+            raise zipfile.BadZipFile(f"member {info.filename!r}: no local file header at its offset")
+        name_len, extra_len = struct.unpack("<HH", head[26:30])
+        fp.seek(info.header_offset + _LOCAL.size + name_len + extra_len)
+        name = info.filename.encode("utf-8" if info.flag_bits & 0x800 else "cp437")
+        # a data descriptor after the data (flag bit 3) is not copied: the sizes go into the header
+        entry = _Entry(name, info.CRC, info.compress_size, info.file_size, info.compress_type,
+                       info.flag_bits & ~0x08, info.date_time, self._pos, info.external_attr, info.internal_attr)
+        self._add(entry)
+        self._local_header(entry)
+        left = info.compress_size
+        while left:
+            chunk = fp.read(min(left, _COPY_CHUNK))
+            if not chunk:
+                raise zipfile.BadZipFile(f"member {info.filename!r}: truncated")
+            self._write(chunk)
+            left -= len(chunk)
+
+    def add(self, name: str, data: bytes | memoryview, *, level: int = 6,
+            date_time: tuple[int, int, int, int, int, int] = (1980, 1, 1, 0, 0, 0)) -> None:
+        """Add a new member ``name`` holding ``data``, deflated at ``level``."""
+        self.add_deflated(name, deflate(data, level), zlib.crc32(data), len(data), date_time=date_time)
+
+    def add_deflated(self, name: str, compressed: bytes | memoryview, crc: int, size: int, *,
+                     date_time: tuple[int, int, int, int, int, int] = (1980, 1, 1, 0, 0, 0)) -> None:
+        """Add a member already deflated (a raw deflate stream of ``size`` bytes whose CRC-32 is ``crc``)."""
+        raw = name.encode("utf-8")
+        flags = 0x800 if not name.isascii() else 0
+        entry = _Entry(raw, crc & 0xFFFFFFFF, len(compressed), size, zipfile.ZIP_DEFLATED, flags, date_time,
+                       self._pos, 0o600 << 16)
+        self._add(entry)
+        self._local_header(entry)
+        self._write(compressed)
+
+    def close(self) -> None:
+        """Write the central directory (and the zip64 end records when needed)."""
+        start = self._pos
+        for e in self._entries:
+            date, time = _dos_time(e.date_time)
+            fields = []
+            csize, size, offset = e.csize, e.size, e.offset
+            if size >= _LIMIT:
+                fields.append(size)
+                size = _LIMIT
+            if csize >= _LIMIT:
+                fields.append(csize)
+                csize = _LIMIT
+            if offset >= _LIMIT:
+                fields.append(offset)
+                offset = _LIMIT
+            extra = struct.pack(f"<HH{len(fields)}Q", 1, 8 * len(fields), *fields) if fields else b""
+            version = _VERSION_ZIP64 if fields else _VERSION_DEFLATE
+            self._write(_CENTRAL.pack(0x02014B50, version, version, e.flags, e.method, time, date, e.crc, csize,
+                                      size, len(e.name), len(extra), 0, 0, e.internal, e.external, offset))
+            self._write(e.name + extra)
+        size = self._pos - start
+        count = len(self._entries)
+        if count >= 0xFFFF or size >= _LIMIT or start >= _LIMIT:
+            end64 = self._pos
+            self._write(_END64.pack(0x06064B50, _END64.size - 12, _VERSION_ZIP64, _VERSION_ZIP64, 0, 0, count,
+                                    count, size, start))
+            self._write(_LOCATOR64.pack(0x07064B50, 0, end64, 1))
+            self._write(_END.pack(0x06054B50, 0, 0, min(count, 0xFFFF), min(count, 0xFFFF), min(size, _LIMIT),
+                                  min(start, _LIMIT), 0))
+        else:
+            self._write(_END.pack(0x06054B50, 0, 0, count, count, size, start, 0))

@@ -1,0 +1,394 @@
+"""XlsxBook, the headless workbook adapter: a book made by openpyxl, results written into it, read back
+with openpyxl and zipfile (independent readers), everything not written byte-identical."""
+
+from __future__ import annotations
+
+import datetime as dt
+import os
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import openpyxl
+import pytest
+from openpyxl.chart import Reference, ScatterChart
+from openpyxl.chart import Series as XlSeries
+from openpyxl.workbook.defined_name import DefinedName
+from openpyxl.worksheet.datavalidation import DataValidation
+
+from kcengine.errors import KcrigError, WorkbookFileError, WorkbookLockedError
+from kcengine.writeback.plan import BookUpdate, Cells, CellUpdate, Link, Numbers, PageSetup, SheetSpec
+from kcengine.writeback.xlsx import XlsxBook, native_rows, zipcopy
+
+
+def _user_book(path: Path) -> Path:
+    """A book with what users put in one: formats, formulas, validation, names, a chart, two sheets."""
+    wb = openpyxl.Workbook()
+    ws = wb.active
+    ws.title = "Tests"
+    ws.append(["Test no", "Name", "Gain", "Doubled", "Run", "Status"])
+    for k in range(1, 6):
+        ws.append([f"4.{k}", f"Bounce {k}", k * 0.5, f"=C{k + 1}*2", "x" if k % 2 else None])
+    ws["A1"].font = openpyxl.styles.Font(bold=True, color="FF0000")
+    ws["C2"].number_format = "0.000"
+    ws.column_dimensions["B"].width = 33
+    dv = DataValidation(type="list", formula1='"x,TRUE"', allow_blank=True)
+    ws.add_data_validation(dv)
+    dv.add("E2:E100")
+    notes = wb.create_sheet("Notes")
+    notes["A1"] = "kept as is"
+    notes["B2"] = dt.datetime(2026, 12, 17, 3, 4, 5)
+    notes["C3"] = True
+    notes["D4"] = "=SUM(Tests!C2:C6)"
+    wb.defined_names["gains"] = DefinedName("gains", attr_text="Tests!$C$2:$C$6")
+    notes.defined_names["local_note"] = DefinedName("local_note", attr_text="Notes!$A$1")
+    wb.save(path)
+    return path
+
+
+def _channel_spec(name: str, data: np.ndarray, **kw) -> SheetSpec:
+    cols = data.shape[1]
+    return SheetSpec(
+        name,
+        blocks=(
+            Cells(1, 1, [["Channel", *range(1, cols + 1)], ["Name", *[f"ch{k}" for k in range(cols)]],
+                         ["Unit", *["mm"] * cols]], styles=("header", "header", "unit")),
+            Numbers(4, 1, data),
+        ),
+        freeze=(4, 2),
+        **kw,
+    )
+
+
+def _members(path: Path) -> dict[str, bytes]:
+    with zipfile.ZipFile(path) as z:
+        return {i.filename: z.read(i) for i in z.infolist()}
+
+
+def _raw(path: Path) -> dict[str, tuple[int, int, bytes]]:
+    """Each member's stored (compressed) bytes, CRC and compression method."""
+    out = {}
+    with zipfile.ZipFile(path) as z, open(path, "rb") as f:
+        for i in z.infolist():
+            f.seek(i.header_offset + 26)
+            n, m = np.frombuffer(f.read(4), dtype="<u2")
+            f.seek(i.header_offset + 30 + int(n) + int(m))
+            out[i.filename] = (i.CRC, i.compress_type, f.read(i.compress_size))
+    return out
+
+
+def _sheet_array(ws, first_row: int, rows: int, cols: int) -> np.ndarray:
+    got = np.full((rows, cols), np.nan)
+    for i, row in enumerate(ws.iter_rows(min_row=first_row, max_row=first_row + rows - 1, max_col=cols,
+                                         values_only=True)):
+        for j, v in enumerate(row):
+            if v is not None:
+                got[i, j] = float(v)
+    return got
+
+
+def _awkward_numbers(rows: int, cols: int) -> np.ndarray:
+    rng = np.random.default_rng(7)
+    data = rng.normal(size=(rows, cols)) * 10.0 ** rng.integers(-30, 30, size=(rows, cols))
+    data[:, 0] = np.arange(rows) * 0.001  # a time column
+    data[:, 1] = 0.0  # a constant channel (copied text)
+    special = [np.nan, -0.0, 5e-324, 2.2250738585072014e-308, 1.7976931348623157e308, -np.inf, np.inf,
+               0.1, 1 / 3, 1e16, 123456789012345678.0, 1e-5, 2.0**-1074 * 3]
+    for k, x in enumerate(special):
+        data[2 + k, 2 + k % (cols - 2)] = x
+    data[rows // 2, :] = np.nan  # a row of empty cells
+    return data
+
+
+@pytest.fixture()
+def book_path(tmp_path: Path) -> Path:
+    return _user_book(tmp_path / "Spec.xlsx")
+
+
+def test_results_written_and_user_content_kept(book_path: Path) -> None:
+    before = _raw(book_path)
+    data = _awkward_numbers(300, 12)
+    book = XlsxBook(book_path)
+    assert book.sheet_names() == ["Tests", "Notes"]
+    book.apply(BookUpdate(sheets=(_channel_spec("T4.1", data),)))
+    book.apply(BookUpdate(cells=(CellUpdate("Tests", 2, 6, "ok", "ok"), CellUpdate("Tests", 3, 6, "failed", "failed"),
+                                 CellUpdate("Tests", 2, 7, dt.datetime(2026, 12, 17, 4, 0, 0)))))
+    assert book.commit() == book_path
+
+    after = _raw(book_path)
+    changed = {"[Content_Types].xml", "xl/workbook.xml", "xl/_rels/workbook.xml.rels", "xl/styles.xml",
+               "xl/worksheets/sheet1.xml"}
+    for name, stored in before.items():
+        assert name in after, name
+        if name not in changed:
+            assert after[name] == stored, f"{name} changed"
+    assert set(after) - set(before) == {"xl/worksheets/sheet3.xml"}
+
+    wb = openpyxl.load_workbook(book_path)
+    assert wb.sheetnames == ["Tests", "Notes", "T4.1"]
+    tests, notes = wb["Tests"], wb["Notes"]
+    assert tests["D2"].value == "=C2*2" and notes["D4"].value == "=SUM(Tests!C2:C6)"
+    assert tests["A1"].font.bold and tests["A1"].font.color.rgb == "00FF0000"
+    assert tests["C2"].number_format == "0.000"
+    assert tests.column_dimensions["B"].width == 33
+    [dv] = tests.data_validations.dataValidation
+    assert str(dv.sqref) == "E2:E100" and dv.formula1 == '"x,TRUE"'
+    assert wb.defined_names["gains"].attr_text == "Tests!$C$2:$C$6"
+    assert notes.defined_names["local_note"].attr_text == "Notes!$A$1"
+    assert notes["B2"].value == dt.datetime(2026, 12, 17, 3, 4, 5) and notes["C3"].value is True
+    assert tests["F2"].value == "ok" and tests["F3"].value == "failed"
+    assert tests["F2"].fill.fgColor.rgb.endswith("C6EFCE") and tests["F3"].fill.fgColor.rgb.endswith("FFC7CE")
+    assert tests["G2"].value == dt.datetime(2026, 12, 17, 4, 0, 0)
+    assert tests["E2"].value == "x" and tests["B6"].value == "Bounce 5"
+
+    ws = wb["T4.1"]
+    assert [c.value for c in ws[1][:4]] == ["Channel", 1, 2, 3] and ws["B3"].value == "mm"
+    assert ws["A1"].font.bold and ws["A3"].font.italic and ws["A1"].border.bottom.style == "thin"
+    assert ws.freeze_panes == "B4"
+    got = _sheet_array(ws, 4, data.shape[0], data.shape[1])
+    finite = np.isfinite(data)
+    assert np.array_equal(np.isnan(got), ~finite)
+    assert np.array_equal(got[finite].view(np.uint64), data[finite].view(np.uint64))  # bit for bit, -0.0 too
+
+
+def test_python_rows_match_the_c_rows(book_path: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    assert native_rows.load() is not None, "the C sheet-row writer should build here"
+    data = _awkward_numbers(200, 9)
+    spec = _channel_spec("T1", data)
+    book = XlsxBook(book_path, into=tmp_path / "c.xlsx")
+    book.apply(BookUpdate(sheets=(spec,)))
+    book.commit()
+    monkeypatch.setattr(native_rows, "load", lambda: None)
+    book = XlsxBook(book_path, into=tmp_path / "py.xlsx")
+    book.apply(BookUpdate(sheets=(spec,)))
+    book.commit()
+    for name in ("c.xlsx", "py.xlsx"):
+        ws = openpyxl.load_workbook(tmp_path / name, read_only=True)["T1"]
+        got = _sheet_array(ws, 4, *data.shape)
+        finite = np.isfinite(data)
+        assert np.array_equal(got[finite].view(np.uint64), data[finite].view(np.uint64)), name
+        assert np.isnan(got[~finite]).all(), name
+
+
+def test_numbers_beside_cells_in_the_same_rows(book_path: Path) -> None:
+    data = np.arange(20.0).reshape(5, 4) + 0.25
+    spec = SheetSpec("Mixed", blocks=(Numbers(2, 3, data), Cells(2, 1, [["a"], ["b"]]), Cells(4, 8, [[1.5, True]]),
+                                      Numbers(8, 2, np.array([[np.nan, 7.0]])), Cells(8, 4, [["t"]])))
+    book = XlsxBook(book_path)
+    book.apply(BookUpdate(sheets=(spec,)))
+    book.commit()
+    ws = openpyxl.load_workbook(book_path)["Mixed"]
+    assert ws["A2"].value == "a" and ws["A3"].value == "b"
+    assert [ws.cell(2 + i, 3 + j).value for i in range(5) for j in range(4)] == list(data.ravel())
+    assert ws["H4"].value == 1.5 and ws["I4"].value is True
+    assert ws["B8"].value is None and ws["C8"].value == 7.0 and ws["D8"].value == "t"
+    assert ws.max_row == 8 and ws.max_column == 9
+
+
+def test_rerun_replaces_the_sheet_in_place_and_drops_its_chart(book_path: Path) -> None:
+    wb = openpyxl.load_workbook(book_path)
+    old = wb.create_sheet("T4.1")
+    for i in range(1, 11):
+        old.append([i, i * i])
+    chart = ScatterChart()
+    chart.series.append(XlSeries(Reference(old, min_col=2, min_row=1, max_row=10),
+                                 Reference(old, min_col=1, min_row=1, max_row=10)))
+    old.add_chart(chart, "D2")
+    wb.create_sheet("After")["A1"] = "after"
+    wb["After"].print_title_rows = "1:2"
+    wb.save(book_path)
+    with zipfile.ZipFile(book_path) as z:
+        assert any(n.startswith("xl/charts/") for n in z.namelist())
+
+    page = PageSetup(title_rows=(1, 3), title_cols=(1, 1))
+    for run in range(2):
+        book = XlsxBook(book_path)
+        book.apply(BookUpdate(sheets=(_channel_spec("T4.1", np.full((3, 2), float(run)), page=page),)))
+        book.commit()
+    members = _members(book_path)
+    assert not [n for n in members if n.startswith(("xl/charts/", "xl/drawings/"))]
+    types = members["[Content_Types].xml"].decode()
+    assert "chart" not in types and "drawing" not in types
+    for name, data in members.items():  # no relationship names a part that is gone
+        if name.endswith(".rels"):
+            for target in __import__("re").findall(r'Target="([^"]+)"', data.decode()):
+                if "://" not in target:
+                    base = name.replace("_rels/", "").removesuffix(".rels")
+                    part = os.path.normpath(os.path.join(os.path.dirname(base), target)).lstrip("/")
+                    if target.startswith("/"):
+                        part = target[1:]
+                    assert part in members, (name, target)
+    wb = openpyxl.load_workbook(book_path)
+    assert wb.sheetnames == ["Tests", "Notes", "T4.1", "After"]
+    assert wb["T4.1"]["A4"].value == 1.0 and wb["T4.1"].max_row == 6
+    assert wb["T4.1"].print_title_rows == "$1:$3" and wb["T4.1"].print_title_cols == "$A:$A"
+    assert wb["After"].print_title_rows == "$1:$2"
+    assert wb["Notes"].defined_names["local_note"].attr_text == "Notes!$A$1"
+
+
+def test_page_setup_links_and_set_up_of_existing_sheets(book_path: Path) -> None:
+    spec = SheetSpec(
+        "Summary",
+        blocks=(Cells(1, 1, [["Summary & metrics"], ["see"]], styles=("title",)),),
+        column_widths={1: 30.0, 2: 12.5, 3: 12.5},
+        page=PageSetup(landscape=True, fit_width=1, fit_height=2, paper="Letter", header_text="Summary & more",
+                       title_rows=(1, 2)),
+        links=(Link(2, 1, "Tests!A1", "to the tests"),),
+        row_breaks=(20, 40),
+        tab_color="1F77B4",
+    )
+    book = XlsxBook(book_path)
+    book.apply(BookUpdate(sheets=(spec,), page_setups={"Tests": PageSetup(fit_height=0, title_rows=(1, 1),
+                                                                          title_cols=(1, 1))},
+                          column_widths={"Tests": {6: 14.0}}, freeze={"Tests": (2, 2)}))
+    book.commit()
+    wb = openpyxl.load_workbook(book_path)
+    ws = wb["Summary"]
+    assert ws.page_setup.orientation == "landscape" and ws.page_setup.paperSize == 1
+    assert ws.page_setup.fitToWidth == 1 and ws.page_setup.fitToHeight == 2 and ws.sheet_properties.pageSetUpPr.fitToPage
+    assert ws.oddHeader.center.text == "Summary && more" and ws.oddFooter.center.text == "Page &P of &N"
+    assert ws.print_title_rows == "$1:$2"
+    assert [b.id for b in ws.row_breaks.brk] == [20, 40]
+    assert ws.column_dimensions["A"].width == 30 and ws.column_dimensions["B"].width == 12.5
+    assert ws["A2"].hyperlink.location == "Tests!A1" and ws["A2"].hyperlink.tooltip == "to the tests"
+    assert ws.sheet_properties.tabColor.rgb == "FF1F77B4"
+    assert ws["A1"].font.bold and ws["A1"].font.sz == 14
+    tests = wb["Tests"]
+    assert tests.page_setup.orientation == "landscape" and tests.sheet_properties.pageSetUpPr.fitToPage
+    assert tests.print_title_rows == "$1:$1" and tests.print_title_cols == "$A:$A"
+    assert tests.freeze_panes == "B2"
+    assert tests.column_dimensions["F"].width == 14 and tests.column_dimensions["B"].width == 33
+    assert tests["D2"].value == "=C2*2"
+
+
+def test_into_leaves_the_original_alone(book_path: Path, tmp_path: Path) -> None:
+    original = book_path.read_bytes()
+    out = tmp_path / "sub" / "Out.xlsx"
+    out.parent.mkdir()
+    book = XlsxBook(book_path, into=out)
+    book.apply(BookUpdate(sheets=(_channel_spec("T1", np.ones((2, 2))),)))
+    assert book.commit() == out
+    assert book_path.read_bytes() == original
+    assert openpyxl.load_workbook(out).sheetnames == ["Tests", "Notes", "T1"]
+
+
+@pytest.mark.parametrize("exc", [KeyboardInterrupt, OSError])
+def test_interrupted_write_leaves_the_book_byte_identical(book_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                          exc: type[BaseException]) -> None:
+    original = book_path.read_bytes()
+    calls = []
+    real_copy = zipcopy.ZipCopier.copy
+
+    def failing_copy(self, source, info):
+        calls.append(info.filename)
+        if len(calls) == 3:
+            raise exc("injected")
+        return real_copy(self, source, info)
+
+    monkeypatch.setattr(zipcopy.ZipCopier, "copy", failing_copy)
+    book = XlsxBook(book_path)
+    book.apply(BookUpdate(sheets=(_channel_spec("T1", np.ones((50, 5))),), cells=(CellUpdate("Tests", 2, 6, "ok"),)))
+    with pytest.raises(exc):
+        book.commit()
+    assert len(calls) == 3
+    assert book_path.read_bytes() == original
+    assert sorted(p.name for p in book_path.parent.iterdir()) == ["Spec.xlsx"]
+    book.abandon()
+    assert book_path.read_bytes() == original
+
+
+def test_bad_update_names_the_sheet_and_writes_nothing(book_path: Path) -> None:
+    original = book_path.read_bytes()
+    book = XlsxBook(book_path)
+    book.apply(BookUpdate(cells=(CellUpdate("Nope", 2, 6, "ok"),)))
+    with pytest.raises(WorkbookFileError, match="sheet 'Nope'.*an existing worksheet") as info:
+        book.commit()
+    assert info.value.path == str(book_path) and isinstance(info.value, KcrigError)
+    book.abandon()
+    book.apply(BookUpdate(sheets=(SheetSpec("bad/name"),)))
+    with pytest.raises(WorkbookFileError, match="bad/name"):
+        book.commit()
+    assert book_path.read_bytes() == original
+    assert sorted(p.name for p in book_path.parent.iterdir()) == ["Spec.xlsx"]
+
+
+def test_locked_book(book_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    original = book_path.read_bytes()
+    owner = book_path.with_name("~$" + book_path.name)
+    owner.write_bytes(b"excel")
+    book = XlsxBook(book_path)
+    book.apply(BookUpdate(cells=(CellUpdate("Tests", 2, 6, "ok"),)))
+    with pytest.raises(WorkbookLockedError, match="open in Excel") as info:
+        book.commit()
+    assert info.value.path == str(book_path) and isinstance(info.value, KcrigError)
+    owner.unlink()
+
+    def refuse(src, dst):
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(os, "replace", refuse)
+    with pytest.raises(WorkbookLockedError, match="cannot be replaced"):
+        book.commit()
+    assert book_path.read_bytes() == original
+    assert sorted(p.name for p in book_path.parent.iterdir()) == ["Spec.xlsx"]
+
+
+def test_xlsm_keeps_its_vba(tmp_path: Path) -> None:
+    import xlwings
+
+    addin = Path(xlwings.__file__).parent / "addin" / "xlwings.xlam"
+    with zipfile.ZipFile(addin) as z:
+        vba = z.read("xl/vbaProject.bin")
+    wb = openpyxl.Workbook()
+    wb.active.title = "Tests"
+    src = tmp_path / "plain.xlsx"
+    wb.save(src)
+    path = tmp_path / "Macro.xlsm"
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as zout:
+        for i in zin.infolist():
+            data = zin.read(i)
+            if i.filename == "[Content_Types].xml":
+                data = data.replace(b"application/vnd.openxmlformats-officedocument.spreadsheetml.sheet.main+xml",
+                                    b"application/vnd.ms-excel.sheet.macroEnabled.main+xml").replace(
+                    b"<Default ", b'<Default Extension="bin" ContentType="application/vnd.ms-office.vbaProject"/>'
+                    b"<Default ", 1)
+            if i.filename == "xl/_rels/workbook.xml.rels":
+                data = data.replace(b"</Relationships>", b'<Relationship Id="rIdVba" Type="http://schemas.microsoft'
+                                    b'.com/office/2006/relationships/vbaProject" Target="vbaProject.bin"/>'
+                                    b"</Relationships>")
+            zout.writestr(i, data)
+        zout.writestr("xl/vbaProject.bin", vba)
+    before = _raw(path)
+    book = XlsxBook(path)
+    book.apply(BookUpdate(sheets=(_channel_spec("T1", np.ones((3, 3))),)))
+    book.commit()
+    after = _raw(path)
+    assert after["xl/vbaProject.bin"] == before["xl/vbaProject.bin"]
+    assert b"macroEnabled.main+xml" in _members(path)["[Content_Types].xml"]
+    wb = openpyxl.load_workbook(path, keep_vba=True)
+    assert wb.sheetnames == ["Tests", "T1"] and wb.vba_archive.read("xl/vbaProject.bin") == vba
+
+
+def test_read_values_agrees_with_openpyxl(book_path: Path) -> None:
+    book = XlsxBook(book_path)
+    book.apply(BookUpdate(sheets=(_channel_spec("T1", _awkward_numbers(40, 6)),),
+                          cells=(CellUpdate("Tests", 9, 2, "new row"),)))
+    book.commit()
+    wb = openpyxl.load_workbook(book_path, data_only=True)
+    for name in ("Tests", "Notes", "T1"):
+        ws = wb[name]
+        expected = [list(r) for r in ws.iter_rows(min_row=1, max_row=ws.max_row, max_col=ws.max_column,
+                                                   values_only=True)]
+        while expected and not any(x is not None for x in expected[-1]):  # a formula without a saved value
+            expected.pop()
+        width = max((k + 1 for row in expected for k, x in enumerate(row) if x is not None), default=0)
+        assert book.read_values(name) == [row[:width] for row in expected], name
+
+
+def test_not_a_workbook(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.xlsx"
+    bad.write_text("not a zip")
+    with pytest.raises(WorkbookFileError, match="zip package"):
+        XlsxBook(bad)
+    with pytest.raises(WorkbookFileError, match="no such file"):
+        XlsxBook(tmp_path / "missing.xlsx")
