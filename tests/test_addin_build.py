@@ -219,13 +219,12 @@ def test_callback_calls_the_one_python_entry_point(built):
 
 
 def test_control_ids_are_entry_buttons(built):
-    # kcengine.excel.entry (W3) keys BUTTONS by these ids; until it is merged, the interface's list.
-    try:
-        from kcengine.excel.entry import BUTTONS
-    except ImportError:
-        BUTTONS = dict.fromkeys(INTERFACE_IDS)
+    from kcengine.excel.entry import BUTTONS
+
     ids = [b.get("id") for b in ribbon(built).iter(f"{CUI}button")]
-    assert set(ids) <= set(BUTTONS)
+    assert ids == INTERFACE_IDS  # the ids the interface fixed
+    assert set(ids) == set(BUTTONS)  # each one a button of kcengine.excel.entry, and every button on the ribbon
+    assert all(callable(BUTTONS[i]) for i in ids)
 
 
 # --- sources that cannot be built ---------------------------------------------------------------

@@ -10,7 +10,6 @@ ribbon's IRibbonControl is a class with the one property the callback reads, Id.
 from __future__ import annotations
 
 import ast
-import importlib.util
 import xml.etree.ElementTree as ET
 import zipfile
 
@@ -81,13 +80,15 @@ def test_each_button_runs_its_entry_point(excel, shipped):
     assert excel.dialogs == []
 
 
-def test_entry_point_exists_when_merged():
-    # kcengine.excel.entry is W3's; once it is there, the function the command calls must be too.
-    if importlib.util.find_spec("kcengine.excel.entry") is None:
-        pytest.skip("kcengine.excel.entry not merged yet (branch w3xlwings)")
+def test_the_command_calls_the_real_entry_point(excel, monkeypatch):
     from kcengine.excel import entry
 
-    assert callable(entry.on_button)
+    excel.run("Click", "kcReport", "")
+    (command,) = commands(excel)
+    called = []
+    monkeypatch.setattr(entry, "on_button", called.append)  # the command run as Python runs it; no Excel here
+    exec(compile(command, "<RunPython>", "exec"), {})
+    assert called == ["kcReport"]
 
 
 def test_second_click_during_a_run_is_refused_politely(excel):
