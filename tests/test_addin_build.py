@@ -263,3 +263,14 @@ def test_bad_sources_are_named(tmp_path, file, old, new, message):
     with pytest.raises(KcrigError, match=message):
         build_addin(tmp_path / "kcrig.xlam", sources_dir=sources)
     assert not (tmp_path / "kcrig.xlam").exists()
+
+
+def test_the_guide_shows_the_sources_as_they_are():
+    """docs/excel-addin.md shows the ribbon XML and the callback's VBA (they cannot be rendered here):
+    the blocks are the files, so the guide cannot drift from the add-in."""
+    guide = (ROOT / "docs" / "excel-addin.md").read_text(encoding="utf-8")
+    blocks = dict(re.findall(r"```(xml|vb)\n(.*?)\n```", guide, re.DOTALL))
+    assert blocks["xml"] == (SOURCES / "customUI14.xml").read_text(encoding="utf-8").rstrip("\n")
+    assert blocks["vb"] == lines((SOURCES / "vba" / "KcRibbon.bas").read_bytes().decode("cp1252")).rstrip("\n")
+    for label in LABELS:
+        assert f"**{label}**" in guide

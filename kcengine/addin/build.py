@@ -162,8 +162,11 @@ def _conf_sheet(sheet_xml: bytes, entries: Sequence[tuple[str, str]]) -> tuple[b
     """The config sheet's XML (the template's, with its cells replaced) and its shared strings: one
     row per entry, the key in A, the value in B (True/False as truth values, as xlwings' sheet has)."""
     strings: list[str] = []
+    uses = 0
 
     def string(text: str) -> str:
+        nonlocal uses
+        uses += 1
         if text not in strings:
             strings.append(text)
         return str(strings.index(text))
@@ -192,7 +195,7 @@ def _conf_sheet(sheet_xml: bytes, entries: Sequence[tuple[str, str]]) -> tuple[b
             cols.remove(col)
         etree.SubElement(cols, f"{m}col", min="1", max="1", width="32", customWidth="1")
         etree.SubElement(cols, f"{m}col", min="2", max="2", width="90", customWidth="1")
-    sst = etree.Element(f"{m}sst", nsmap={None: _MAIN}, count=str(len(strings)), uniqueCount=str(len(strings)))
+    sst = etree.Element(f"{m}sst", nsmap={None: _MAIN}, count=str(uses), uniqueCount=str(len(strings)))
     for text in strings:
         etree.SubElement(etree.SubElement(sst, f"{m}si"), f"{m}t").text = text
     return _xml(root), _xml(sst)
@@ -244,7 +247,7 @@ def _package(xlam: bytes, sources: AddinSources, config: Sequence[tuple[str, str
         for name in order:
             info = zipfile.ZipInfo(name, date_time=_ZIP_TIME)
             info.compress_type = zipfile.ZIP_DEFLATED
-            info.external_attr = 0o644 << 16
+            info.create_system = 0  # as on Windows, wherever it is built: the same bytes everywhere
             package.writestr(info, parts[name])
     return out.getvalue()
 
