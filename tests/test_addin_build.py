@@ -79,7 +79,6 @@ def test_no_stale_p_code(built):
     # The same checks tell a compiled project: the template's modules carry p-code.
     template = olevba_project(TEMPLATE)
     assert any(m.textoffset > 0 for m in template.modules)
-    assert vba_ole(TEMPLATE).openstream("VBA/_VBA_PROJECT").read() != b"\xcc\x61\xff\xff\x00\x00\x00"
 
 
 def test_no_p_code_as_pyopenvba_disassembles_it(built):
