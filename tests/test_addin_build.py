@@ -273,3 +273,30 @@ def test_the_guide_shows_the_sources_as_they_are():
     assert blocks["vb"] == lines((SOURCES / "vba" / "KcRibbon.bas").read_bytes().decode("cp1252")).rstrip("\n")
     for label in LABELS:
         assert f"**{label}**" in guide
+
+
+def test_default_interpreter_is_this_python_where_excel_runs(monkeypatch):
+    import sys
+
+    from kcengine.addin.build import interpreter_keys
+
+    monkeypatch.setattr(sys, "platform", "darwin")
+    assert interpreter_keys([]) == {"interpreter_mac": sys.executable}
+    monkeypatch.setattr(sys, "platform", "linux")
+    assert interpreter_keys([]) == {}  # no Excel on Linux: the key is left to the user's config
+    assert interpreter_keys([r"D:\py\python.exe", "/usr/bin/python3"]) == {
+        "interpreter_win": r"D:\py\python.exe", "interpreter_mac": "/usr/bin/python3"}
+
+
+def test_another_xlwings_is_refused(monkeypatch, tmp_path):
+    monkeypatch.setattr(xlwings, "__version__", "0.38.0")
+    with pytest.raises(KcrigError, match=r"xlwings 0\.38\.0 is installed; .* xlwings 0\.37\.8"):
+        build_addin(tmp_path / "kcrig.xlam")
+    assert not list(tmp_path.iterdir())
+
+
+def test_package_says_what_it_is(built):
+    parts = package_parts(built)
+    core = ET.fromstring(parts["docProps/core.xml"])
+    assert core.find("{http://purl.org/dc/elements/1.1/}title").text == "K&C Rig (kcrig add-in)"
+    assert b"felix" not in parts["xl/workbook.xml"].lower()  # the template author's folder is not shipped

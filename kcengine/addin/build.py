@@ -54,6 +54,10 @@ _PROJECT_NAME_LINE = re.compile(r'^(Public Const PROJECT_NAME As String = )"myad
 _MAIN = "http://schemas.openxmlformats.org/spreadsheetml/2006/main"
 _REL = "http://schemas.openxmlformats.org/officeDocument/2006/relationships"
 _PKG_REL = "http://schemas.openxmlformats.org/package/2006/relationships"
+_MC = "http://schemas.openxmlformats.org/markup-compatibility/2006"
+_X15AC = "http://schemas.microsoft.com/office/spreadsheetml/2010/11/ac"
+_DC = "http://purl.org/dc/elements/1.1/"
+_CP = "http://schemas.openxmlformats.org/package/2006/metadata/core-properties"
 RIBBON_PART = "customUI/customUI14.xml"
 RIBBON_REL_TYPE = "http://schemas.microsoft.com/office/2007/relationships/ui/extensibility"
 """The relationship type of a customUI14 part (Office 2010+); a customUI part of Office 2007 has
@@ -208,6 +212,9 @@ def _conf_sheet_part(parts: dict[str, bytes]) -> tuple[str, etree._Element]:
     if sheet is None:
         raise KcrigError(f"the xlwings template has no sheet {_TEMPLATE_CONF_SHEET!r}")
     sheet.set("name", f"{PROJECT_NAME}.conf")
+    for alternate in workbook.findall(f"{{{_MC}}}AlternateContent"):
+        if alternate.find(f".//{{{_X15AC}}}absPath") is not None:  # the template author's folder
+            workbook.remove(alternate)
     rid = sheet.get(f"{{{_REL}}}id")
     rels = etree.fromstring(parts["xl/_rels/workbook.xml.rels"])
     target = next(rel.get("Target") for rel in rels if rel.get("Id") == rid)
@@ -227,6 +234,18 @@ def _with_ribbon(root_rels: bytes) -> bytes:
     return _xml(rels)
 
 
+def _core_properties(core_xml: bytes) -> bytes:
+    """The document properties with the add-in's title and maker (the template's name its author)."""
+    root = etree.fromstring(core_xml)
+    for tag, text in ((f"{{{_DC}}}title", "K&C Rig (kcrig add-in)"), (f"{{{_DC}}}creator", "kcrig addin build"),
+                      (f"{{{_CP}}}lastModifiedBy", "kcrig addin build")):
+        element = root.find(tag)
+        if element is None:
+            element = etree.SubElement(root, tag)
+        element.text = text
+    return _xml(root)
+
+
 def _package(xlam: bytes, sources: AddinSources, config: Sequence[tuple[str, str]]) -> bytes:
     """The add-in package: ``xlam`` (the template with our VBA) with the ribbon, the config sheet and
     a clean VBA project; every part stored with the same time stamp, so a build repeats exactly."""
@@ -241,6 +260,7 @@ def _package(xlam: bytes, sources: AddinSources, config: Sequence[tuple[str, str
     parts["xl/workbook.xml"] = _xml(workbook)
     parts[sheet_part], parts["xl/sharedStrings.xml"] = _conf_sheet(parts[sheet_part], config)
     parts["xl/vbaProject.bin"] = clean_vba_project(parts["xl/vbaProject.bin"], PROJECT_NAME)
+    parts["docProps/core.xml"] = _core_properties(parts["docProps/core.xml"])
     order = ["[Content_Types].xml", *(name for name in parts if name != "[Content_Types].xml")]
     out = io.BytesIO()
     with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as package:
