@@ -249,6 +249,14 @@ def test_broken_source_leaves_the_addin_as_it_was(built, tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["addin", "kcrig.xlam"]  # no temporary file left
 
 
+def test_a_module_may_not_replace_one_of_xlwings(tmp_path):
+    sources = _sources_copy(tmp_path)
+    (sources / "vba" / "Dictionary.bas").write_bytes(b'Attribute VB_Name = "Dictionary"\r\n')
+    with pytest.raises(KcrigError, match=r"Dictionary\.bas: the name of a module the add-in takes from xlwings"):
+        build_addin(tmp_path / "kcrig.xlam", sources_dir=sources)
+    assert not (tmp_path / "kcrig.xlam").exists()
+
+
 @pytest.mark.parametrize(("file", "old", "new", "message"), [
     ("kcrig.conf", b'"SHOW CONSOLE","False"', b'"LICENSE_KEY","abc"', r"kcrig\.conf, line 5: .*BSD core"),
     ("kcrig.conf", b"{pythonpath}", b"{python_path}", r"unknown placeholder \{python_path\}"),

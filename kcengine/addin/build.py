@@ -104,8 +104,9 @@ def interpreter_keys(interpreters: Sequence[str]) -> dict[str, str]:
     for path in interpreters:
         key = "interpreter_win" if re.match(r"^[A-Za-z]:[\\/]", path) or "\\" in path else "interpreter_mac"
         if key in keys:
-            raise KcrigError(f"--interpreter {path}: a {'Windows' if key.endswith('win') else 'macOS'} interpreter was already "
-                             f"given ({keys[key]}); give at most one Windows and one macOS path")
+            system = "Windows" if key == "interpreter_win" else "macOS"
+            raise KcrigError(f"--interpreter {path}: a {system} interpreter was already given ({keys[key]}); "
+                             "give at most one Windows and one macOS path")
         keys[key] = path
     return keys
 
@@ -148,6 +149,9 @@ def _edit_vba(path: Path, sources: AddinSources) -> tuple[str, ...]:
         project.delete_module(_TEMPLATE_RIBBON_MODULE)
         book.set_module("xlwings", xlwings_module())
         for name, text in sources.modules.items():
+            if name.casefold() in {m.casefold() for m in project.module_names()}:
+                raise KcrigError(f"addin/vba/{name}.bas: the name of a module the add-in takes from xlwings' "
+                                 f"template ({', '.join(project.module_names())}); give the module another name")
             project.add_module(name, text)
         for module in project.modules:
             if not module.dirty and module.name not in sources.modules:
