@@ -122,6 +122,10 @@ def test_package_holds_the_vba_project_and_the_ribbon(built):
     for name, data in parts.items():
         if name.endswith((".xml", ".rels")):
             ET.fromstring(data)  # every XML part well-formed
+    from pyopenvba import check_file
+
+    report = check_file(built)  # pyOpenVBA's check of the package, the project and its streams
+    assert report.complete and report.issues == ()
 
 
 def test_config_sheet_is_where_xlwings_reads_it(built):
@@ -187,6 +191,8 @@ def test_ribbon_tab_and_buttons(built):
     assert [b.get("id") for b in buttons] == INTERFACE_IDS
     controls = [e.get("id") for e in root.iter() if e.get("id")]
     assert len(controls) == len(set(controls))  # ids unique in the ribbon
+    keytips = [b.get("keytip") for b in buttons]
+    assert all(keytips) and len(keytips) == len(set(keytips))  # Alt, K, then one key per button
 
 
 def test_every_button_has_a_published_icon(built):
