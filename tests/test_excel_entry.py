@@ -13,6 +13,7 @@ import signal
 import subprocess
 import sys
 import textwrap
+import threading
 from pathlib import Path
 
 import openpyxl
@@ -87,14 +88,14 @@ def test_run_selected_rows_runs_the_real_fmu_into_the_book(xw, monkeypatch, tmp_
     sheets = _example_sheets()
     results = tmp_path / "results"
     _settings(sheets, **{"Result folder": str(results), "Jobs": 1, "FMU": str(FMU_PATH)})
-    row = _row_of(sheets, "8.1")
-    payload, book = _caller(xw, monkeypatch, sheets, selection=f"B{row}:D{row}")
+    row, row2 = _row_of(sheets, "8.1"), _row_of(sheets, "8.3")
+    payload, book = _caller(xw, monkeypatch, sheets, selection=f"B{row}:D{row},A{row2}")  # two areas
 
     entry.on_button("kcRunSelected")
 
     played = ActionPlayer(payload).play(book.json()["actions"])
     assert played.alerts == []  # all went well: no message box
-    assert "T8.1" in played.names()
+    assert "T8.1" in played.names() and "T8.3" in played.names()
     assert not any(n.startswith("~kcrig") for n in played.names())
     assert played.names()[played.active] == TESTS_SHEET  # back where the user clicked
     channel = played.sheet("T8.1")
@@ -102,6 +103,7 @@ def test_run_selected_rows_runs_the_real_fmu_into_the_book(xw, monkeypatch, tmp_
     assert len(samples) > 100
     tests = played.sheet(TESTS_SHEET)
     assert tests.cells[(row, _column_of(sheets, "Status"))] == "ok"
+    assert tests.cells[(row2, _column_of(sheets, "Status"))] == "ok"
     assert tests.fills[(row, _column_of(sheets, "Status"))] == STYLE_FORMATS["ok"].fill
     written = tests.cells[(row, _column_of(sheets, "Result file"))]
     assert Path(written).is_file() and Path(written).parent == results
@@ -134,15 +136,50 @@ def test_a_failing_run_shows_a_message_and_logs_a_line(xw, monkeypatch, tmp_path
     assert not lock_path(BOOK_NAME).exists()
 
 
-def test_a_second_click_during_a_run_is_refused(xw, monkeypatch):
+def test_a_second_click_during_a_run_is_refused(xw, monkeypatch, tmp_path):
+    """Two clicks at once: the second comes while the first run is going (held at its first status
+    text until the second click is answered) and is refused; the first run finishes normally."""
+    require_built(FMU_PATH, ".venv/bin/python fmu/build.py")
+    sheets = _example_sheets()
+    _settings(sheets, **{"Result folder": str(tmp_path), "Jobs": 1, "FMU": str(FMU_PATH)})
+    row = _row_of(sheets, "8.1")
+    payload, book = _caller(xw, monkeypatch, sheets, selection=f"A{row}")
+    running, answered = threading.Event(), threading.Event()
+    status = entry.XlwingsBook.status
+
+    def held_status(self, text):
+        if threading.current_thread() is not threading.main_thread() and not running.is_set():
+            running.set()
+            assert answered.wait(60)
+        status(self, text)
+
+    monkeypatch.setattr(entry.XlwingsBook, "status", held_status)
+    first = threading.Thread(target=entry.on_button, args=("kcRunSelected",))
+    first.start()
+    try:
+        assert running.wait(60)
+        assert lock_path(BOOK_NAME).exists()
+        entry.on_button("kcRunSelected")  # the second click
+        entry.on_button("kcRunAll")
+    finally:
+        answered.set()
+        first.join(120)
+    played = ActionPlayer(payload).play(book.json()["actions"])
+    refused = [p for p, _, m in played.alerts if "already going" in p and m == "info"]
+    assert len(refused) == 2 and len(played.alerts) == 2
+    assert "T8.1" in played.names()  # the first run went on
+    assert played.sheet(TESTS_SHEET).cells[(row, _column_of(sheets, "Status"))] == "ok"
+    assert not lock_path(BOOK_NAME).exists()
+
+
+def test_a_click_while_another_process_runs_the_book_is_refused(xw, monkeypatch):
     sheets = _example_sheets()
     payload, book = _caller(xw, monkeypatch, sheets, selection="A3")
-    with BookLock(BOOK_NAME, BOOK_NAME):  # a run of this book is going (this process)
+    with BookLock(BOOK_NAME, BOOK_NAME):  # a run of this book is going
         entry.on_button("kcRunSelected")
-        entry.on_button("kcRunAll")
     played = ActionPlayer(payload).play(book.json()["actions"])
-    assert len(played.alerts) == 2
-    assert all("already going" in p and m == "info" for p, _, m in played.alerts)
+    ((prompt, title, mode),) = played.alerts
+    assert "already going" in prompt and title == entry.TITLE and mode == "info"
     assert played.names() == list(sheets)  # nothing written, no Log line
     assert played.sheet(TESTS_SHEET).grid() == ActionPlayer(payload).sheet(TESTS_SHEET).grid()
 
