@@ -12,6 +12,7 @@ only xlwings' BSD core through COM and never sets a key).
 
 from __future__ import annotations
 
+import copy
 import datetime as dt
 import json
 import re
@@ -183,6 +184,38 @@ class ActionPlayer:
     def _do_sheetDelete(self, a: Mapping[str, Any]) -> None:
         del self.sheets[a["sheet_position"]]
 
+    def _do_copySheet(self, a: Mapping[str, Any]) -> None:
+        position, target, name = a["args"]
+        assert name not in self.names(), f"Excel refuses a second sheet {name!r}"
+        source = copy.deepcopy(self._target(a))
+        source.name = name
+        self.sheets.insert(target if position == "Before" else target + 1, source)
+
+    def _do_sheetClear(self, a: Mapping[str, Any]) -> None:
+        sheet = self._target(a)
+        for part in (sheet.cells, sheet.fonts, sheet.fills, sheet.borders, sheet.number_formats, sheet.hyperlinks):
+            part.clear()
+
+    def _do_copyRange(self, a: Mapping[str, Any]) -> None:
+        """Values and formats of the source area to the destination (top-left at the address)."""
+        source = self._target(a)
+        dest = self.sheets[a["args"][0]]
+        (r0, c0), _ = _a1_span(a["args"][1])
+        dr, dc = r0 - (a["start_row"] + 1), c0 - (a["start_column"] + 1)
+        inside = set(self._cells(a)) if a["row_count"] * a["column_count"] < 10**6 else None
+
+        def within(cell: tuple[int, int]) -> bool:
+            if inside is not None:
+                return cell in inside
+            return (a["start_row"] < cell[0] <= a["start_row"] + a["row_count"]
+                    and a["start_column"] < cell[1] <= a["start_column"] + a["column_count"])
+
+        for part in ("cells", "fonts", "fills", "borders", "number_formats", "hyperlinks"):
+            target = getattr(dest, part)
+            for (r, c), v in getattr(source, part).items():
+                if within((r, c)):
+                    target[(r + dr, c + dc)] = copy.deepcopy(v)
+
     def _do_activateSheet(self, a: Mapping[str, Any]) -> None:
         self.active = int(a["args"][0])
 
@@ -229,6 +262,9 @@ class ActionPlayer:
         sheet.hyperlinks[cell] = (address, text)
         sheet.cells[cell] = text  # Excel shows the text to display in the cell
 
+    def _do_freezePaneUnfreeze(self, a: Mapping[str, Any]) -> None:
+        self._target(a).freeze = None
+
     def _do_freezePaneAtRange(self, a: Mapping[str, Any]) -> None:
         self._target(a).freeze = a["args"][0]
 
@@ -259,6 +295,12 @@ class ActionPlayer:
     def _do_addPicture(self, a: Mapping[str, Any]) -> None:
         image, col, row, _left, _top = a["args"]
         self._target(a).pictures.append({"image": image, "anchor": (row + 1, col + 1)})
+
+    def _do_deleteChart(self, a: Mapping[str, Any]) -> None:
+        del self._target(a).charts[a["args"][0]]
+
+    def _do_deletePicture(self, a: Mapping[str, Any]) -> None:
+        del self._target(a).pictures[a["args"][0]]
 
     def _do_setPictureWidth(self, a: Mapping[str, Any]) -> None:
         self._target(a).pictures[a["args"][0]]["width"] = a["args"][1]

@@ -149,16 +149,43 @@ def test_a_channel_sheet_is_one_range_per_block_and_reads_back_bit_for_bit(xw):
     assert (picture["width"], picture["height"]) == (240.0, 180.0)
 
 
-def test_a_rerun_replaces_the_sheet_in_its_place(xw):
-    payload, book = _book(xw, {"Tests": TESTS_ROWS, "T4.1": [["old", 1.0], [None, 2.0]], "Log": [["x"]]})
+def test_a_rerun_rewrites_the_sheet_in_its_place(xw):
+    payload = book_json(
+        {"Tests": TESTS_ROWS, "T4.1": [["old", 1.0], [None, 2.0]], "Log": [["x"]]}, version=xw.__version__
+    )
+    # a client that reports charts (Office.js does; xlwings' VBA client does not)
+    payload["sheets"][1]["charts"] = [{"name": "Chart", "chart_type": "XYScatter", "left": 0, "top": 0,
+                                       "width": 100, "height": 100}]
+    book = xw.Book(json=copy.deepcopy(payload))
     adapter = XlwingsBook(book)
-    new = SheetSpec("T4.1", blocks=(Cells(1, 1, [["new"]]),))
+    new = SheetSpec("T4.1", blocks=(Cells(1, 1, [["new"]]),), freeze=(2, 1))
     adapter.apply(BookUpdate(sheets=(new,)))
     adapter.commit()
-    played = ActionPlayer(payload).play(book.json()["actions"])
+    actions = book.json()["actions"]
+    player = ActionPlayer(payload)
+    player.sheet("T4.1").charts.append({"name": "Chart"})
+    played = player.play(actions)
     assert played.names() == ["Tests", "T4.1", "Log"]
     assert played.sheet("T4.1").grid() == {(1, 1): "new"}
+    assert played.sheet("T4.1").charts == []
     assert all(s.visible for s in played.sheets)
+    # rewritten in place: the sheet is never deleted nor added again (other sheets' formulas keep it)
+    assert not [a for a in actions if a["func"] in ("addSheet", "setSheetName") and "T4.1" in a["args"]]
+    assert not [a for a in actions if a["func"] == "sheetDelete" and a["sheet_position"] == 1]
+
+
+def test_a_sheet_written_twice_in_one_run_keeps_one_copy_for_abandon(xw):
+    payload, book = _book(xw, {"Tests": TESTS_ROWS, "Summary": [["old"]]})
+    adapter = XlwingsBook(book)
+    for text in ("first", "second"):
+        adapter.apply(BookUpdate(sheets=(SheetSpec("Summary", blocks=(Cells(1, 1, [[text]]),)),)))
+    played = ActionPlayer(payload).play(book.json()["actions"])
+    assert [s.name for s in played.sheets if s.visible] == ["Tests", "Summary"]
+    assert len(played.sheets) == 3  # one hidden copy
+    adapter.abandon()
+    played = ActionPlayer(payload).play(book.json()["actions"])
+    assert played.names() == ["Tests", "Summary"]
+    assert played.sheet("Summary").grid() == {(1, 1): "old"}
 
 
 def test_the_first_sheet_is_replaced_in_its_place_too(xw):

@@ -7,11 +7,14 @@ fonts, fills and borders, again one range per run of equal style. Features that 
 object model has are rendered only where the engine has them: :mod:`kcengine.excel.features` is the
 one place that decides.
 
-A replaced sheet is renamed and hidden until :meth:`XlwingsBook.commit` deletes it, and the new sheet
-takes its place in the tab order, so a re-run gives ``T4.1`` again (never ``T4.1 (2)``) and
-:meth:`XlwingsBook.abandon` can put the book back: it deletes the sheets this run added, restores the
-renamed ones and writes back the values of the cells it changed. (Cell formats the run changed on
-existing sheets, such as a status cell's fill, are not restored.)
+A sheet written again (a re-run's ``T4.1``) is cleared and rewritten in place, so it keeps its
+position in the tab order and other sheets' formulas that refer to it keep working (never
+``T4.1 (2)``). Until :meth:`XlwingsBook.commit` a hidden copy keeps the old version, so that
+:meth:`XlwingsBook.abandon` can put the book back: it deletes the sheets this run added, copies the
+old cells back into the sheets it rewrote and writes back the values of the cells it changed. (Not
+restored: charts and pictures of a rewritten sheet, and cell formats the run changed on existing
+sheets, such as a status cell's fill. Through the remote engine, a sheet's charts are the ones the
+client reports: xlwings' VBA client reports none, so there a re-run does not delete old charts.)
 
 Only xlwings' BSD-licensed core is used; ``xlwings`` is imported by the caller, never here.
 """
@@ -54,7 +57,7 @@ POINTS_PER_PIXEL = 0.75
 """Excel's 96 dpi screen pixel in points."""
 
 _BACKUP_PREFIX = "~kcrig "
-"""The name a replaced sheet has until the run is committed (hidden; Excel allows 31 characters)."""
+"""The name of a rewritten sheet's hidden copy until the run is committed (Excel allows 31 characters)."""
 
 
 @dataclass(frozen=True)
@@ -100,7 +103,7 @@ class XlwingsBook:
         self.features = EngineFeatures.of(book)
         self._added: list[str] = []
         self._backups: list[tuple[str, str]] = []
-        """(name, backup name) of each replaced sheet, in the order replaced."""
+        """(name, name of its hidden copy) of each sheet rewritten in place, in the order rewritten."""
         self._old_values: dict[tuple[str, int, int], CellValue] = {}
         self._values_cache: dict[str, list[list[CellValue]]] = {}
         self._active: str | None = None
@@ -181,8 +184,8 @@ class XlwingsBook:
             self._book.app.status_bar = text if text else False
 
     def commit(self) -> Path | None:
-        """Delete the sheets the run replaced and go back to the sheet the user was on (the Tests
-        sheet, with its new status cells); the book stays open and unsaved, as after any edit."""
+        """Delete the hidden copies of the rewritten sheets and go back to the sheet the user was on
+        (the Tests sheet, with its new status cells); the book stays open and unsaved, as after any edit."""
         for _, backup in self._backups:
             self._sheet(backup).delete()
         self._back_to_active()
@@ -196,11 +199,10 @@ class XlwingsBook:
             if self._find(name) is not None:
                 self._sheet(name).delete()
         for name, backup in reversed(self._backups):
-            if self._find(name) is not None:
-                self._sheet(name).delete()
-            old = self._sheet(backup)
-            old.name = name
-            old.visible = True
+            sheet, copy = self._sheet(name), self._sheet(backup)
+            self._clear(sheet)
+            copy.cells.copy(sheet.cells)  # cells, formulas, formats (and, in Excel, column widths)
+            copy.delete()
         for (sheet, row, col), value in self._old_values.items():
             if self._find(sheet) is not None:
                 self._sheet(sheet).range((row, col)).value = value
@@ -243,22 +245,37 @@ class XlwingsBook:
                 sheet.api.Tab.Color = _bgr(spec.tab_color)
 
     def _place(self, name: str) -> xw.Sheet:
-        """A new, empty sheet called ``name``: where the old one of that name was, else after the last."""
+        """An empty sheet called ``name``: the old one of that name cleared in place, else a new one
+        after the last sheet. Clearing in place (not delete and add) keeps the sheet's position and
+        the formulas of other sheets that refer to it; a hidden copy keeps the old one for abandon."""
         sheets = self._book.sheets
         old = self._find(name)
         if old is None:
             sheet = sheets.add(name, after=sheets[len(sheets) - 1])
             self._added.append(name)
             return sheet
-        index = old.index
-        backup = self._backup_name()
-        old.name = backup
-        old.visible = False
-        self._backups.append((name, backup))
-        # after= the sheet before (not before= the old one): the same place on every engine
-        if index == 1:
-            return sheets.add(name, before=old)
-        return sheets.add(name, after=sheets[index - 2])
+        written = {n.casefold() for n in self._added} | {n.casefold() for n, _ in self._backups}
+        if name.casefold() not in written:  # the user's version, before this run: keep a copy
+            backup = old.copy(after=old, name=self._backup_name())
+            backup.visible = False
+            self._backups.append((old.name, backup.name))
+        self._clear(old)
+        return old
+
+    def _clear(self, sheet: xw.Sheet) -> None:
+        """Empty ``sheet``: cells and their formats, charts, pictures, frozen panes, page breaks."""
+        sheet.clear()
+        for chart in reversed(list(sheet.charts)):
+            chart.delete()
+        for picture in reversed(list(sheet.pictures)):
+            picture.delete()
+        if self.features.freeze_panes:
+            sheet.freeze_panes.unfreeze()
+        if self.features.com:
+            sheet.activate()
+            self._book.app.api.ActiveWindow.FreezePanes = False
+            sheet.api.ResetAllPageBreaks()
+            sheet.api.Cells.ColumnWidth = sheet.api.StandardWidth
 
     def _backup_name(self) -> str:
         taken = {n.casefold() for n in self.sheet_names()}
