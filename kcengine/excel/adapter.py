@@ -365,18 +365,23 @@ class XlwingsBook:
     def _page_setup(self, sheet: xw.Sheet, page: PageSetup) -> None:
         if not self.features.com:
             return
-        ps = sheet.api.PageSetup
-        ps.Orientation = _XL_LANDSCAPE if page.landscape else _XL_PORTRAIT
-        ps.PaperSize = _XL_PAPER[page.paper]
-        ps.Zoom = False  # fit to pages instead of a scale
-        ps.FitToPagesWide = page.fit_width or False
-        ps.FitToPagesTall = page.fit_height or False
-        if page.title_rows is not None:
-            ps.PrintTitleRows = f"${page.title_rows[0]}:${page.title_rows[1]}"
-        if page.title_cols is not None:
-            ps.PrintTitleColumns = f"${_col_letter(page.title_cols[0])}:${_col_letter(page.title_cols[1])}"
-        ps.CenterHeader = page.header_text.replace("&", "&&")
-        ps.CenterFooter = "Page &P of &N"
+        app = self._book.app.api
+        app.PrintCommunication = False  # else each property below waits for the printer driver
+        try:
+            ps = sheet.api.PageSetup
+            ps.Orientation = _XL_LANDSCAPE if page.landscape else _XL_PORTRAIT
+            ps.PaperSize = _XL_PAPER[page.paper]
+            ps.Zoom = False  # fit to pages instead of a scale
+            ps.FitToPagesWide = page.fit_width or False
+            ps.FitToPagesTall = page.fit_height or False
+            if page.title_rows is not None:
+                ps.PrintTitleRows = f"${page.title_rows[0]}:${page.title_rows[1]}"
+            if page.title_cols is not None:
+                ps.PrintTitleColumns = f"${_col_letter(page.title_cols[0])}:${_col_letter(page.title_cols[1])}"
+            ps.CenterHeader = page.header_text.replace("&", "&&")  # & starts a code in Excel's header
+            ps.CenterFooter = "Page &P of &N"
+        finally:
+            app.PrintCommunication = True
 
     def _chart(self, sheet: xw.Sheet, spec: Chart) -> None:
         if not spec.series:
