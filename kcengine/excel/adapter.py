@@ -92,8 +92,8 @@ _XL_PAPER = {"A4": 9, "Letter": 1}
 class XlwingsBook:
     """A live Excel book (an ``xlwings.Book``) as a :class:`~kcengine.writeback.plan.BookAdapter`.
 
-    ``apply`` renders at once; ``commit`` deletes the sheets the run replaced and clears the status
-    bar (the user saves the book, as with any edit in Excel); ``abandon`` undoes the run (see the
+    ``apply`` renders at once; ``commit`` deletes the hidden copies of the sheets the run rewrote and
+    clears the status bar (the user saves the book, as with any edit in Excel); ``abandon`` undoes the run (see the
     module's docstring). Reads come from the book as it is in Excel (through the remote engine: as the
     client sent it, without this run's writes).
     """

@@ -24,9 +24,9 @@ class EngineFeatures:
     * ``com``: Excel's COM object model (Windows Excel): page set-up (orientation, fit to pages,
       print titles, paper, header and footer), manual page breaks, the tab colour, a sheet's default
       column width, frozen panes (through the sheet's window: xlwings' Windows engine has no
-      ``freeze_panes``) and the chart series after the first one, each with its own x values (xlwings
-      creates a chart from one source range). Without COM these are skipped: a chart then shows its
-      first series only, against that series' x values.
+      ``freeze_panes``), the chart series after the first one, each with its own x values (xlwings
+      creates a chart from one source range), and the series' names. Without COM these are skipped:
+      a chart then shows its first series only, unnamed, against that series' x values.
     * ``freeze_panes``: xlwings' own ``sheet.freeze_panes`` (the remote engine has it; the
       desktop engines freeze through COM or not at all).
     * ``screen_updating``: switching Excel's screen updating off while an update is rendered (the
