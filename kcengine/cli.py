@@ -12,6 +12,9 @@ parameter), to tell kinematics from compliance.
 ``kcrig compliance [--axle F|R] [--at "wheel centre"|"contact patch"] [--out FILE]`` prints an axle's
 compliance matrix at set-up (:mod:`kcengine.analysis.compliance`) and its in-phase / anti-phase combinations.
 
+``kcrig run BOOK.xlsx --write-back [--into OTHER.xlsx]`` writes the results into the workbook (or a
+copy): :func:`kcengine.writeback.flow.run_workbook`, docs/excel-guide.md.
+
 ``kcrig run WORKBOOK [--tests ...]`` runs the tests named (default: all, in row order; the
 workbook is read once), writes each test's result file while the next test simulates, and shows a progress line on stderr while it runs (the test, ``[k/n]``,
 and the simulated time within it), when stderr is a terminal; ``--quiet`` turns it off, ``--progress``
@@ -290,6 +293,8 @@ class _BackgroundWriter:
 def _cmd_run(args: argparse.Namespace) -> int:
     from .spec import create_tests
 
+    if args.write_back or args.into is not None:
+        return _run_write_back(args)
     if _job_count(args) > 1:
         return _run_jobs(args)
     tests = create_tests(args.tests, workbook=args.workbook)  # the workbook read once; all validated first
@@ -317,6 +322,34 @@ def _cmd_run(args: argparse.Namespace) -> int:
         report(writer.close())
         line.finish()
     return 0
+
+
+def _run_write_back(args: argparse.Namespace) -> int:
+    """``kcrig run BOOK.xlsx --write-back [--into OTHER.xlsx]``: the tests run and their results
+    written into the workbook (:func:`kcengine.writeback.flow.run_workbook`); the vehicle, FMU, result
+    folder and format come from the book's Settings sheet. A line per log entry on stderr, the tests'
+    outcomes and the file written on stdout; exit status 1 when a test failed."""
+    from .writeback.flow import run_workbook
+
+    clashing = [flag for flag, given in (("--fmu", args.fmu is not None), ("--vehicle", args.vehicle is not None),
+                                         ("--out", args.out != "out"), ("--format", args.format != "csv"))
+                if given]
+    if clashing:
+        raise KcrigError(f"{', '.join(clashing)}: with --write-back the workbook's Settings sheet says which "
+                         "vehicle, FMU, result folder and format to use; set them there")
+
+    def shown(line: str) -> None:
+        if not args.quiet:
+            print(f"kcrig: {line}", file=sys.stderr, flush=True)
+
+    report = run_workbook(args.workbook, into=args.into, tests=args.tests, jobs=args.jobs, progress=shown)
+    for test in report.tests:
+        detail = f"-> {test.result_file}" if test.status == "ok" else test.message
+        print(f"{test.test_no:>6}  {test.status:<6}  {detail}")
+    if report.note:
+        print(f"kcrig run: {report.note}", file=sys.stderr)
+    print(f"results written into {report.path}")
+    return 1 if report.failed else 0
 
 
 def _run_jobs(args: argparse.Namespace) -> int:
@@ -497,6 +530,13 @@ def build_parser() -> argparse.ArgumentParser:
     shown.add_argument(
         "--progress", action="store_true", help="progress line on stderr even when it is not a terminal"
     )
+    back = run.add_argument_group("write-back into the workbook")
+    back.add_argument("--write-back", action="store_true",
+                      help="write the results into the workbook: a channel sheet and a charts sheet per test, the "
+                           "Summary, Metrics and Log sheets, each row's Status (rows: --tests, else those marked x in "
+                           "the Run column, else all; vehicle, FMU and result files as its Settings sheet says)")
+    back.add_argument("--into", type=Path, default=None, metavar="OTHER.xlsx",
+                      help="with --write-back: write into this copy and leave the workbook as it is")
     run.set_defaults(func=_cmd_run)
     met = sub.add_parser("metrics", help="print the K&C metrics of result files (csv, xml, mat or mf4) as one table")
     met.add_argument("results", type=Path, nargs="+", help="result files (one row group per test)")

@@ -12,8 +12,8 @@ break after the front part)::
     Rear axle
     Metric | Unit | RL | RR | Axle | Total | Test | ...
 
-A metric goes to the part of each axle it has a value for (a total-only metric such as pitch
-stiffness to the front part). Each metric name links to its definition row on the Metrics sheet.
+A metric goes to the part of each axle it has a value for; its vehicle total (roll stiffness of
+both axles, pitch stiffness) is in the front part only, so that each value is on the sheet once. Each metric name links to its definition row on the Metrics sheet.
 Rows of tests run before and not run again stay (read back from the sheet); a test run again
 replaces its rows.
 """
@@ -80,7 +80,8 @@ def rows_of(test: str, metrics: Iterable[Mapping[str, object]], vehicle: str, ra
             if not (has_axle or total_only):
                 continue
             out.append(SummaryRow(axle, name, units[name], by_location.get(left), by_location.get(right),
-                                  by_location.get(axle), by_location.get("total"), test, vehicle, ran_at))
+                                  by_location.get(axle), by_location.get("total") if axle == "F" else None,
+                                  test, vehicle, ran_at))
     return out
 
 

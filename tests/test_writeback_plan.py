@@ -1,0 +1,355 @@
+"""The write-back flow's plan (kcengine.writeback): what goes into the book, checked against things
+computed apart from it: the result files read back with pandas and csv, suite_metrics of the results
+read back from those files, the channel table, and the expected charts written out here by hand.
+
+The book is a copy of the example workbook read with openpyxl into memory (:class:`MemoryBook`, a
+BookAdapter that renders the plan's cells into a grid so a second run reads what the first wrote);
+the tests run on the real FMU.
+"""
+
+from __future__ import annotations
+
+import csv
+import datetime as dt
+import math
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from openpyxl import load_workbook
+from openpyxl.utils import get_column_letter
+
+from kcengine.analysis.metrics import METRICS, suite_metrics
+from kcengine.results import files
+from kcengine.spec import FIRST_ROW, RUN_COLUMNS, TESTS_SHEET, TestSpecError, default_workbook
+from kcengine.writeback.flow import run_book
+from kcengine.writeback.plan import BookUpdate, Cells, Numbers, SheetSpec
+from kcengine.writeback.settings import SettingsError, read_settings
+from tests.conftest import FMU_PATH, require_built
+
+TESTS = ["1.1", "2.5", "4.1", "5.1", "7.1"]
+
+
+class MemoryBook:
+    """A book held as values in memory: read from an .xlsx with openpyxl, updates rendered as cells."""
+
+    def __init__(self, path: Path, selected: tuple[int, ...] = ()) -> None:
+        self.path = path
+        wb = load_workbook(path, data_only=True)
+        self.values = {ws.title: [list(r) for r in ws.iter_rows(values_only=True)] for ws in wb.worksheets}
+        self.specs: dict[str, SheetSpec] = {}
+        self.updates: list[BookUpdate] = []
+        self.selected = selected
+        self.committed = self.abandoned = False
+
+    @property
+    def name(self) -> str:
+        return self.path.name
+
+    @property
+    def folder(self) -> Path:
+        return self.path.parent
+
+    def sheet_names(self) -> list[str]:
+        return list(self.values)
+
+    def read_values(self, sheet: str) -> list[list[object]]:
+        return self.values[sheet]
+
+    def selected_rows(self, sheet: str) -> list[int]:
+        return list(self.selected)
+
+    def _set(self, sheet: str, row: int, col: int, value: object) -> None:
+        grid = self.values[sheet]
+        while len(grid) < row:
+            grid.append([])
+        line = grid[row - 1]
+        line.extend([None] * (col - len(line)))
+        line[col - 1] = value
+
+    def apply(self, update: BookUpdate) -> None:
+        self.updates.append(update)
+        for spec in update.sheets:
+            self.specs[spec.name] = spec
+            self.values[spec.name] = []
+            for block in spec.blocks:
+                if isinstance(block, Cells):
+                    for i, line in enumerate(block.values):
+                        for j, v in enumerate(line):
+                            self._set(spec.name, block.row + i, block.col + j, v)
+        for cell in update.cells:
+            self._set(cell.sheet, cell.row, cell.col, cell.value)
+
+    def status(self, text: str) -> None:
+        pass
+
+    def commit(self) -> None:
+        self.committed = True
+
+    def abandon(self) -> None:
+        self.abandoned = True
+
+
+def _copy(tmp_path: Path, name: str = "book.xlsx") -> Path:
+    path = tmp_path / name
+    shutil.copy(default_workbook(), path)
+    return path
+
+
+@pytest.fixture(scope="module")
+def written(tmp_path_factory):
+    """The example workbook run with TESTS (in this process): (book, report)."""
+    require_built(FMU_PATH, ".venv/bin/python fmu/build.py")
+    book = MemoryBook(_copy(tmp_path_factory.mktemp("book")))
+    report = run_book(book, tests=TESTS, jobs=1)
+    return book, report
+
+
+def _numbers(spec: SheetSpec) -> Numbers:
+    return next(b for b in spec.blocks if isinstance(b, Numbers))
+
+
+def _header(book: MemoryBook, sheet: str, row: int) -> list[object]:
+    return book.values[sheet][row - 1]
+
+
+def test_every_test_ran_and_its_row_says_so(written):
+    book, report = written
+    assert [t.test_no for t in report.tests] == TESTS and all(t.status == "ok" for t in report.tests)
+    assert book.committed and not book.abandoned
+    header = book.values[TESTS_SHEET][0]
+    col = {c.key: header.index(c.header) + 1 for c in RUN_COLUMNS.values()}
+    for t in report.tests:
+        row = book.values[TESTS_SHEET][t.row - 1]
+        assert row[0] == t.test_no
+        assert row[col["status"] - 1] == "ok" and row[col["message"] - 1] is None
+        assert isinstance(row[col["ran_at"] - 1], dt.datetime)
+        assert (book.folder / row[col["result_file"] - 1]).resolve() == t.result_file.resolve()
+        assert t.sheets == (f"T{t.test_no}", f"T{t.test_no} charts")
+    first = book.updates[0]  # every row shows running before the first test starts
+    assert {c.value for c in first.cells if c.col == col["status"]} == {"running"}
+    assert first.page_setups[TESTS_SHEET].fit_width == 1 and first.page_setups[TESTS_SHEET].landscape
+
+
+def test_channel_sheet_holds_the_result_file_exactly(written):
+    book, report = written
+    for t in report.tests:
+        spec = book.specs[f"T{t.test_no}"]
+        frame = pd.read_csv(t.result_file, comment="#", header=[0, 1])
+        with open(t.result_file, newline="") as f:
+            tags = {row[0]: row[1:] for row in csv.reader(f) if row and row[0].startswith("#")}
+        data = _numbers(spec).data
+        n_channels = frame.shape[1]
+        assert data.shape[0] == len(frame) and spec.freeze == (6, 2)
+        np.testing.assert_array_equal(data[:, :n_channels], frame.to_numpy())  # bit for bit, NaN included
+        assert _header(book, spec.name, 3)[:n_channels] == [name for name, _ in frame.columns]
+        assert _header(book, spec.name, 4)[:n_channels] == [unit for _, unit in frame.columns]
+        assert _header(book, spec.name, 2)[1:n_channels] == [int(v) for v in tags["#channel"]]
+        offsets = [None if v == "" or math.isnan(float(v)) else float(v) for v in tags["#setup_offset"]]
+        assert _header(book, spec.name, 5)[1:n_channels] == offsets
+
+
+def test_a_hub_excited_test_carries_its_hub_loads_as_input_columns(written):
+    book, _ = written
+    spec = book.specs["T2.5"]
+    names = _header(book, "T2.5", 3)
+    assert names[-4:] == ["FL hub Fx", "FR hub Fx", "RL hub Fx", "RR hub Fx"]
+    assert _header(book, "T2.5", 2)[-4:] == ["input"] * 4
+    hub = _numbers(spec).data[:, -4:]
+    assert np.max(np.abs(hub)) > 100  # the traction test pulls at the hubs (N)
+    # the rig's own record of the hub loads (the schedule the result file carries) says the same
+    result = files.load(book.folder / "book results" / "test_2.5.csv")
+    times, values = result.schedule.inputs["FL.hub_Fx"]
+    np.testing.assert_allclose(hub[:, 0], np.interp(result.time, times, values), rtol=0, atol=1e-9)
+
+
+# The charts each test type must have (issue 10), written out by hand: title -> (x, [y per series]).
+_GEOMETRY = ("toe", "camber", "wheel centre x", "wheel centre y")
+EXPECTED = {
+    "4.1": {f"{axle} {q} vs wheel travel": [(f"{c} wheel travel", f"{c} {q}") for c in corners]
+            for axle, corners in (("Front", ("FL", "FR")), ("Rear", ("RL", "RR"))) for q in _GEOMETRY},
+    "5.1": {**{f"{axle} {q} vs roll angle": [("table roll", f"{c} {q}") for c in corners]
+               for axle, corners in (("Front", ("FL", "FR")), ("Rear", ("RL", "RR"))) for q in _GEOMETRY},
+            "Front axle pad loads over time": [("time", "FL Fz"), ("time", "FR Fz")],
+            "Rear axle pad loads over time": [("time", "RL Fz"), ("time", "RR Fz")]},
+    "1.1": {f"{axle} {q} vs pad lateral force": [(f"{c} Fy", f"{c} {q}") for c in corners]
+            for axle, corners in (("Front", ("FL", "FR")), ("Rear", ("RL", "RR"))) for q in ("toe", "camber")},
+    "2.5": {f"{axle} {q} vs hub longitudinal force": [(f"{c} hub Fx", f"{c} {q}") for c in corners]
+            for axle, corners in (("Front", ("FL", "FR")), ("Rear", ("RL", "RR"))) for q in ("toe", "camber")},
+    "7.1": {"Road-wheel steer angles vs handwheel angle": [("handwheel angle", "FL steer"),
+                                                           ("handwheel angle", "FR steer")],
+            "Rack force vs handwheel angle": [("handwheel angle", "rack force")]},
+}
+
+
+@pytest.mark.parametrize("test_no", TESTS)
+def test_chart_series_point_at_the_right_columns_and_rows(written, test_no):
+    book, _ = written
+    charts = book.specs[f"T{test_no} charts"].charts
+    names = _header(book, f"T{test_no}", 3)
+    samples = _numbers(book.specs[f"T{test_no}"]).data.shape[0]
+    got = {}
+    for chart in charts:
+        pairs = []
+        for s in chart.series:
+            assert s.sheet == f"T{test_no}" and (s.first_row, s.last_row) == (6, 5 + samples)
+            assert s.points == samples
+            pairs.append((names[s.x_col - 1], names[s.y_col - 1]))
+        got[chart.title] = pairs
+    assert got == EXPECTED[test_no]
+    anchors = [(c.row, c.col) for c in charts]
+    assert len(set(anchors)) == len(anchors)  # no chart on top of another
+
+
+def test_compliance_and_bounce_tests_get_a_png_of_their_loops(written):
+    book, _ = written
+    for test_no in ("1.1", "4.1"):
+        (picture,) = book.specs[f"T{test_no} charts"].pictures
+        assert picture.png.startswith(b"\x89PNG\r\n\x1a\n") and len(picture.png) < 200_000
+        assert picture.row > max(c.row for c in book.specs[f"T{test_no} charts"].charts)
+
+
+def test_summary_equals_suite_metrics_of_the_result_files(written):
+    book, report = written
+    expected = suite_metrics({t.test_no: files.load(t.result_file) for t in report.tests})
+    grid = book.values["Summary"]
+    part, header, seen = None, None, 0
+    parts = {"Front axle": ("FL", "FR", "F"), "Rear axle": ("RL", "RR", "R")}
+    for line in grid:
+        line = list(line) + [None] * 9
+        if line[0] in parts:
+            part = parts[line[0]]
+            continue
+        if line[0] == "Metric":
+            header = line
+            assert header[2:4] == list(part[:2])
+            continue
+        if part is None or line[6] is None:
+            continue
+        test, metric = line[6], line[0]
+        rows = expected[(expected.test == test) & (expected.metric == metric)]
+        by_location = dict(zip(rows.location, rows.value))
+        for k, location in enumerate((*part, "total")):
+            # a vehicle total is shown once, in the front part
+            want = by_location.get(location) if location != "total" or part[2] == "F" else None
+            value = line[2 + k]
+            if want is None or not math.isfinite(want):
+                assert value is None, (test, metric, location)
+            else:
+                assert value == pytest.approx(want, rel=1e-12, abs=1e-12), (test, metric, location)
+                seen += 1
+        assert line[1] == rows.unit.iloc[0]
+    finite = expected[np.isfinite(expected.value.astype(float))]
+    assert seen == len(finite)  # every finite metric is on the sheet, once
+
+
+def test_each_metric_name_links_to_its_definition(written):
+    book, _ = written
+    summary = book.specs["Summary"]
+    metrics = book.values["Metrics"]
+    assert [r[0] for r in metrics[1:]] == list(METRICS)
+    assert len(summary.links) > 20
+    for link in summary.links:
+        name = book.values["Summary"][link.row - 1][link.col - 1]
+        sheet, cell = link.target.split("!")
+        assert sheet == "'Metrics'" and cell.startswith("A")
+        row = metrics[int(cell[1:]) - 1]
+        assert row[0] == name and row[3] == METRICS[name].description
+    assert summary.row_breaks and summary.page.fit_width == 1  # one page per axle
+
+
+def test_a_second_run_replaces_its_tests_rows_and_keeps_the_others(written):
+    book, _ = written
+    before = [list(r) for r in book.values["Summary"]]
+    log_before = [list(r) for r in book.values["Log"]]
+    report = run_book(book, tests=["4.1"], jobs=1)
+    assert [t.test_no for t in report.tests] == ["4.1"]
+    after = book.values["Summary"]
+    kept = [r for r in before if len(r) > 6 and r[6] not in (None, "Test", "4.1")]
+    assert kept and all(r in after for r in kept)
+    new_41 = [r for r in after if len(r) > 8 and r[6] == "4.1"]
+    old_41 = [r for r in before if len(r) > 8 and r[6] == "4.1"]
+    assert len(new_41) == len(old_41) and all(r[8] >= o[8] for r, o in zip(new_41, old_41))
+    log_after = book.values["Log"]
+    assert len(log_after) > len(log_before) and log_after[: len(log_before)] == log_before  # appended to
+    assert "4.1" in str(log_after[len(log_before):])
+
+
+def _with_cells(tmp_path: Path, changes: dict[tuple[str, int], object]) -> tuple[MemoryBook, dict[str, int]]:
+    """A copy of the example workbook whose Tests cells (column key or run column key, row) are changed."""
+    path = _copy(tmp_path)
+    wb = load_workbook(path)
+    ws = wb[TESTS_SHEET]
+    header = [c.value for c in ws[1]]
+    rows = {ws.cell(row=r, column=1).value: r for r in range(FIRST_ROW, ws.max_row + 1)}
+    from kcengine.spec import COLUMNS
+
+    for (key, number), value in changes.items():
+        heading = RUN_COLUMNS[key].header if key in RUN_COLUMNS else COLUMNS[key].heading
+        ws.cell(row=rows[number], column=header.index(heading) + 1).value = value
+    wb.save(path)
+    return MemoryBook(path), rows
+
+
+def test_a_bad_row_fails_alone_with_its_cell_named(tmp_path):
+    book, rows = _with_cells(tmp_path, {("cycle_time", "4.2"): "sixty", ("vehicle", "0"): "no_such_car.json"})
+    report = run_book(book, tests=["0", "4.2", "6.1"], jobs=1)
+    by = {t.test_no: t for t in report.tests}
+    assert by["6.1"].status == "ok"
+    assert by["4.2"].status == "failed" and "Cycle time" in by["4.2"].message and "sixty" in by["4.2"].message
+    assert by["0"].status == "failed" and "no_such_car.json" in by["0"].message and "Tests!" in by["0"].message
+    header = book.values[TESTS_SHEET][0]
+    status, message = header.index("Status"), header.index("Message")
+    assert book.values[TESTS_SHEET][rows["4.2"] - 1][status] == "failed"
+    assert book.values[TESTS_SHEET][rows["4.2"] - 1][message] == by["4.2"].message
+    assert "T4.2" not in book.values and "T6.1" in book.values
+    assert any(r[1] == "error" and "4.2" in r[2] for r in book.values["Log"][1:])
+
+
+def test_the_run_column_and_the_selection_choose_the_rows(tmp_path):
+    book, rows = _with_cells(tmp_path, {("run", "0"): "x", ("run", "6.1"): True})
+    report = run_book(book, jobs=1)
+    assert [t.test_no for t in report.tests] == ["0", "6.1"]
+    chosen = MemoryBook(book.path, selected=(rows["6.2"], 1, 500))
+    assert [t.test_no for t in run_book(chosen, use_selection=True, jobs=1).tests] == ["6.2"]
+    with pytest.raises(TestSpecError, match="selection"):
+        run_book(MemoryBook(book.path, selected=(1,)), use_selection=True, jobs=1)
+
+
+def test_settings_relative_paths_defaults_and_a_bad_cell(tmp_path):
+    (tmp_path / "cars").mkdir()
+    car = tmp_path / "cars" / "car.json"
+    car.write_text("{}")
+    rows = [["Setting", "Value", "Meaning"], ["Vehicle file", "cars/car.json"], ["Result format", "MAT"],
+            ["Jobs", 2]]
+    settings = read_settings(rows, tmp_path, "book.xlsx")
+    assert settings.vehicle == car and settings.result_format == "mat" and settings.jobs == 2
+    assert settings.defaults_used == ("FMU", "Result folder")
+    with pytest.raises(SettingsError) as info:
+        read_settings([rows[0], ["FMU", "build/missing.fmu"]], tmp_path, "book.xlsx")
+    err = info.value
+    assert (err.sheet, err.row, err.column, err.cell) == ("Settings", 2, "Value", "B2")
+    assert "Settings!B2" in str(err) and "missing.fmu" in str(err)
+    for bad in (["Jobs", 0], ["Jobs", "many"], ["Result format", "xlsx"]):
+        with pytest.raises(SettingsError, match="Settings!B2"):
+            read_settings([rows[0], bad], tmp_path, "book.xlsx")
+
+
+def test_a_bad_setting_abandons_the_write(tmp_path):
+    book = MemoryBook(_copy(tmp_path))
+    book.values["Settings"][1][1] = "../nowhere/car.json"  # Vehicle file
+    with pytest.raises(SettingsError, match="Settings!B2"):
+        run_book(book, tests=["0"], jobs=1)
+    assert book.abandoned and not book.committed and not book.updates
+
+
+def test_the_example_workbook_documents_the_run_columns():
+    wb = load_workbook(default_workbook(), read_only=True)
+    documented = {r[2]: r for r in wb["Columns"].iter_rows(min_row=2, values_only=True)}
+    header = next(wb[TESTS_SHEET].iter_rows(max_row=1, values_only=True))
+    for key, column in RUN_COLUMNS.items():
+        assert documented[key][0] == column.header and documented[key][7] == column.description
+        assert documented[key][1] == get_column_letter(header.index(column.header) + 1)
+    wb.close()
