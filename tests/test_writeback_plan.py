@@ -353,3 +353,40 @@ def test_the_example_workbook_documents_the_run_columns():
         assert documented[key][0] == column.header and documented[key][7] == column.description
         assert documented[key][1] == get_column_letter(header.index(column.header) + 1)
     wb.close()
+
+
+def test_a_row_names_a_vehicle_variant_relative_to_the_book(tmp_path):
+    """Two cars in one book: 4.1 on a variant with stiffer front springs, 0 on the FMU's example; then
+    4.1 on the example in a book without the Vehicle cell, to compare."""
+    import json
+
+    data = json.loads((Path(__file__).resolve().parents[1] / "vehicles" / "compact_car.json").read_text())
+    data["name"] = "stiff variant"
+    data["front"]["spring"]["rate_N_per_mm"] *= 1.5
+    (tmp_path / "cars").mkdir()
+    (tmp_path / "cars" / "stiff.json").write_text(json.dumps(data))
+    book, _ = _with_cells(tmp_path, {("vehicle", "4.1"): "cars/stiff.json"})
+    report = run_book(book, tests=["4.1", "0"], jobs=1)
+    assert [t.status for t in report.tests] == ["ok", "ok"]
+    stiff, example = (files.load(t.result_file) for t in report.tests)
+    assert stiff.vehicle_name == "stiff variant" and example.vehicle_name != "stiff variant"
+    plain = MemoryBook(_copy(tmp_path / "cars", "plain.xlsx"))
+    run_book(plain, tests=["4.1"], jobs=1)
+
+    def wheel_rates(b: MemoryBook) -> list:
+        return [r for r in b.values["Summary"] if len(r) > 7 and r[0] == "wheel rate"]  # front part, rear part
+
+    (front, rear), (front0, rear0) = wheel_rates(book), wheel_rates(plain)
+    assert front[7] == "stiff variant" and front0[7] == example.vehicle_name
+    assert front[2] > 1.2 * front0[2] and rear[2] == pytest.approx(rear0[2], rel=0.01)  # FL stiffer, RL not
+
+
+def test_worker_processes_write_what_one_process_writes(tmp_path):
+    serial = MemoryBook(_copy(tmp_path, "serial.xlsx"))
+    pooled = MemoryBook(_copy(tmp_path, "pooled.xlsx"))
+    run_book(serial, tests=["0", "6.1"], jobs=1)
+    report = run_book(pooled, tests=["0", "6.1"], jobs=2)
+    assert [t.status for t in report.tests] == ["ok", "ok"]
+    for name in ("T0", "T6.1"):
+        np.testing.assert_array_equal(_numbers(pooled.specs[name]).data, _numbers(serial.specs[name]).data)
+    assert "T6.1 charts" not in pooled.specs  # pitch has no standard plots in the issue's list
