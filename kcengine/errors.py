@@ -16,6 +16,7 @@ __all__ = [
     "ChannelError",
     "FmuError",
     "KcrigError",
+    "PlanError",
     "ScheduleError",
     "VehicleFileError",
 ]
@@ -166,6 +167,29 @@ class ChannelError(KcrigError, KeyError):
         else:
             text += "; see kcengine.channel_table() or 'kcrig channels'"
         return text
+
+    def __str__(self) -> str:
+        return self._format()
+
+
+class PlanError(KcrigError, ValueError):
+    """A write-back plan (:mod:`kcengine.writeback.plan`) that an adapter cannot render.
+
+    Fields: ``sheet`` (the sheet the item belongs to), ``item`` (what is wrong in it, e.g.
+    ``chart 'Toe' series 'FL'``), ``expected`` and ``got``.
+    """
+
+    _fields = ("sheet", "item", "expected", "got")
+
+    def __init__(self, sheet: str, item: str, expected: str, got: str) -> None:
+        self.sheet = sheet
+        self.item = item
+        self.expected = expected
+        self.got = got
+        super().__init__(self._format())
+
+    def _format(self) -> str:
+        return f"sheet '{self.sheet}': {self.item}: expected {self.expected}, got {self.got}"
 
     def __str__(self) -> str:
         return self._format()
