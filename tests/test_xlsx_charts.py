@@ -399,3 +399,24 @@ def test_part_numbers_must_be_positive():
     spec, _ = channel_sheet(rows=10)
     with pytest.raises(PlanError, match="chart_no: expected an integer >= 1, got 0"):
         build_drawing(spec, drawing_no=1, chart_no=0, image_no=1)
+
+
+def test_cache_text_without_the_native_library_reads_back_the_same(monkeypatch):
+    from kcengine import native
+
+    if native.load() is None:
+        pytest.fail(f"the native library is needed to compare with: {native.unavailable_reason()}")
+    spec, data = channel_sheet(rows=1000)
+    with_c = build_drawing(spec, drawing_no=1, chart_no=1, image_no=1).parts[2].data
+    monkeypatch.setattr(native, "load", lambda: None)
+    with_python = build_drawing(spec, drawing_no=1, chart_no=1, image_no=1).parts[2].data
+
+    def points(xml: bytes) -> list[tuple[str, list[tuple[int, float]]]]:
+        root = etree.fromstring(xml)
+        return [
+            (etree.QName(ref.getparent()).localname, [(int(p.get("idx")), float(p.findtext(f"{C}v"))) for p in ref.iter(f"{C}pt")])
+            for ref in root.iter(f"{C}numRef")
+        ]
+
+    assert points(with_c) == points(with_python)
+    assert len(points(with_c)) == 4 and len(points(with_c)[3][1]) == 999  # toe FR has one empty cell

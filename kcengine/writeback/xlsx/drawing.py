@@ -25,6 +25,7 @@ from xml.sax.saxutils import escape, quoteattr
 
 import numpy as np
 
+from kcengine import native
 from kcengine.errors import PlanError
 from kcengine.writeback.plan import Cells, Chart, Numbers, Picture, Series, SheetSpec
 
@@ -305,12 +306,31 @@ def column_values(blocks: Iterable[Cells | Numbers], col: int, first_row: int, l
 
 
 def _num_cache(values: np.ndarray) -> str:
-    # repr gives the shortest text that reads back to the same double; an empty cell has no c:pt
+    # an empty cell has no c:pt; ptCount still counts it
     finite = np.flatnonzero(np.isfinite(values))
-    points = "".join(
-        f'<c:pt idx="{i}"><c:v>{v!r}</c:v></c:pt>' for i, v in zip(finite.tolist(), values[finite].tolist(), strict=True)
+    return (
+        f'<c:numCache><c:formatCode>General</c:formatCode><c:ptCount val="{values.size}"/>'
+        f"{_points(finite, values[finite])}</c:numCache>"
     )
-    return f'<c:numCache><c:formatCode>General</c:formatCode><c:ptCount val="{values.size}"/>{points}</c:numCache>'
+
+
+_PT_OPEN = '<c:pt idx="'
+
+
+def _points(index: np.ndarray, values: np.ndarray) -> str:
+    """``<c:pt idx="i"><c:v>value</c:v></c:pt>`` for each pair, each value as text that reads back
+    to the same double (numtext.c when the native library is there, else ``repr``)."""
+    if not index.size:
+        return ""
+    lib = native.load()
+    if lib is None:
+        return "".join(f'{_PT_OPEN}{i}"><c:v>{v!r}</c:v></c:pt>' for i, v in zip(index.tolist(), values.tolist(), strict=True))
+    # rows "i|value\n" in C, then the two separators widened into the XML between them: neither
+    # character occurs in a number's text. A chunk is reused by the next, so each is copied.
+    table = np.column_stack([index.astype(np.float64), values])
+    rows = b"".join(bytes(chunk) for chunk in native.format_rows(lib, None, table, "|", "\n"))
+    text = rows.replace(b"|", b'"><c:v>').replace(b"\n", b'</c:v></c:pt><c:pt idx="').decode("ascii")
+    return _PT_OPEN + text[: -len(_PT_OPEN)]
 
 
 def _check_chart(sheet: str, chart: Chart) -> None:
