@@ -2,7 +2,7 @@
 
 LibreOffice re-saves the book as .xlsx: its chart parts then hold the series as LibreOffice
 resolved them (its own ``c:numCache`` of the referenced cells), compared with the data written.
-The "Charts" sheet's chart is written without a cache, so its points can only come from the cells.
+The "T4.1 charts" sheet's chart is written without a cache, so its points can only come from the cells.
 The rendering (tools/render_workbook.py: LibreOffice to PDF, pdftoppm to PNG) must show the chart:
 pixels of the series' colours inside the chart's region of the page, a blank page below it.
 Few and small books: LibreOffice takes a second or two a call.
@@ -50,7 +50,7 @@ def book(tmp_path_factory) -> tuple[Path, list[SheetSpec], np.ndarray]:
         width_cm=16.0,
         height_cm=9.0,
     )
-    sheets = [data_sheet, SheetSpec("Charts", charts=(chart,))]
+    sheets = [data_sheet, SheetSpec("T4.1 charts", charts=(chart,))]
     path = folder / "book.xlsx"
     write_book(path, sheets, cache_other_sheets=False)
     return path, sheets, data
@@ -112,8 +112,8 @@ def _near(pixels: np.ndarray, rgb: str, tolerance: int = 40) -> np.ndarray:
 
 def test_the_rendered_chart_region_is_not_blank(book, tmp_path):
     path, sheets, _ = book
-    pages = render(path, tmp_path, [SheetChoice("Charts")], dpi=DPI)["Charts"]
-    assert [p.name for p in pages] == ["Charts-1.png"]
+    pages = render(path, tmp_path, [SheetChoice("T4.1 charts")], dpi=DPI)["T4.1 charts"]
+    assert [p.name for p in pages] == ["T4.1_charts-1.png"]
     pixels = np.asarray(Image.open(pages[0]).convert("RGB"))
     chart = sheets[1].charts[0]
     left, top = round(LEFT_IN * DPI), round(TOP_IN * DPI)
@@ -132,14 +132,14 @@ def test_the_rendered_chart_region_is_not_blank(book, tmp_path):
 def test_render_tool_cli_renders_chosen_sheets_and_ranges(book, tmp_path):
     path, _, _ = book
     done = subprocess.run(
-        [sys.executable, str(ROOT / "tools/render_workbook.py"), str(path), str(tmp_path), "--sheets", "Charts", "T4.1!G1:P45"],
+        [sys.executable, str(ROOT / "tools/render_workbook.py"), str(path), str(tmp_path), "--sheets", "T4.1 charts", "T4.1!G1:P45"],
         capture_output=True,
         text=True,
         timeout=300,
         cwd=ROOT,
     )
     assert done.returncode == 0, done.stderr
-    assert sorted(p.name for p in tmp_path.glob("*.png")) == ["Charts-1.png", "T4.1-1.png"]
+    assert sorted(p.name for p in tmp_path.glob("*.png")) == ["T4.1-1.png", "T4.1_charts-1.png"]
     data_page = np.asarray(Image.open(tmp_path / "T4.1-1.png").convert("RGB"))
     # the range beside the data: both charts (toe FR red is in the first only) and the green picture
     for colour, least in (("1F77B4", 50), ("D62728", 50), ("2CA02C", 20)):  # the picture's thin line is faint at 60 dpi
@@ -155,7 +155,7 @@ def test_render_tool_names_a_missing_sheet(book, tmp_path):
         cwd=ROOT,
     )
     assert done.returncode == 1
-    assert "book.xlsx has no sheet 'Nope'; its sheets: T4.1, Charts" in done.stderr
+    assert "book.xlsx has no sheet 'Nope'; its sheets: T4.1, T4.1 charts" in done.stderr
 
 
 def test_libreoffice_that_takes_too_long_is_stopped_with_a_clear_error(book, tmp_path):

@@ -379,6 +379,7 @@ def _chart(**changes):
         (SheetSpec("S", charts=(_chart(row=0),)), "chart 'Toe'", "a cell in rows"),
         (SheetSpec("S", charts=(_chart(width_cm=0.0),)), "chart 'Toe' width_cm", "a size > 0 cm"),
         (SheetSpec("S", charts=(_chart(title="a\x01b"),)), "chart 'a\\x01b'", "text without control characters"),
+        (SheetSpec("S", charts=(_chart(y_title="a\udc80"),)), "chart 'Toe'", "text without control characters"),
         (SheetSpec("S", pictures=(Picture(b"GIF89a...", 1, 1, 10, 10, "plot"),)), "picture 1 ('plot')", "PNG data"),
         (SheetSpec("S", pictures=(Picture(b"\x89PNG\r\n\x1a\n", 1, 1, 0, 10),)), "picture 1", "a size of at least"),
     ],

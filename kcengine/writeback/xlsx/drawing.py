@@ -55,7 +55,7 @@ _PALETTE = ("1F77B4", "D62728", "2CA02C", "FF7F0E", "9467BD", "8C564B", "E377C2"
 """Series colours in order (matplotlib's tab10, reordered so the first two, often left and right
 wheel, are blue and red): explicit, so Excel and LibreOffice draw the same chart."""
 
-_XML_ILLEGAL = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ufffe\uffff]")
+_XML_ILLEGAL = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ud800-\udfff\ufffe\uffff]")
 
 
 @dataclass(frozen=True)
