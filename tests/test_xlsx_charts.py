@@ -421,3 +421,16 @@ def test_cache_text_without_the_native_library_reads_back_the_same(monkeypatch):
 
     assert points(with_c) == points(with_python)
     assert len(points(with_c)) == 4 and len(points(with_c)[3][1]) == 999  # toe FR has one empty cell
+
+
+def test_numpy_integers_serve_as_rows_and_columns_but_floats_and_bools_do_not():
+    data = Numbers(1, 1, np.arange(8.0).reshape(4, 2))
+
+    def spec(first, col, row=1):
+        return SheetSpec("S", blocks=(data,), charts=(Chart("c", "x", "y", (Series("s", "S", 1, col, first, 4),), row, 4),))
+
+    plain = build_drawing(spec(1, 2), drawing_no=1, chart_no=1, image_no=1)
+    assert build_drawing(spec(np.int64(1), np.int32(2)), drawing_no=1, chart_no=1, image_no=1) == plain
+    for first, col, row in ((1.0, 2, 1), (1, 2, True)):
+        with pytest.raises(PlanError, match="expected a cell in rows 1..1048576"):
+            build_drawing(spec(first, col, row), drawing_no=1, chart_no=1, image_no=1)

@@ -18,6 +18,7 @@ refuses a chart whose elements are out of order.
 
 from __future__ import annotations
 
+import numbers
 import re
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
@@ -102,7 +103,7 @@ def build_drawing(
     outside the sheet's grid, an empty chart, a non-positive size, or a picture that is not a PNG.
     """
     for label, number in (("drawing_no", drawing_no), ("chart_no", chart_no), ("image_no", image_no)):
-        if isinstance(number, bool) or not isinstance(number, int) or number < 1:
+        if not _is_int(number) or number < 1:
             raise PlanError(sheet.name, label, "an integer >= 1", repr(number))
     if not sheet.charts and not sheet.pictures:
         raise PlanError(sheet.name, "drawing", "at least one chart or picture", "none")
@@ -365,7 +366,7 @@ def _check_picture(sheet: str, k: int, picture: Picture) -> None:
 
 
 def _check_cell(sheet: str, item: str, row: int, col: int) -> None:
-    if not (isinstance(row, int) and 1 <= row <= _MAX_ROW and isinstance(col, int) and 1 <= col <= _MAX_COL):
+    if not (_is_int(row) and 1 <= row <= _MAX_ROW and _is_int(col) and 1 <= col <= _MAX_COL):
         raise PlanError(sheet, item, f"a cell in rows 1..{_MAX_ROW}, columns 1..{_MAX_COL}", f"row {row!r}, column {col!r}")
 
 
@@ -373,6 +374,11 @@ def _check_text(sheet: str, item: str, text: str) -> None:
     bad = _XML_ILLEGAL.search(text)
     if bad:
         raise PlanError(sheet, item, "text without control characters", f"{text!r} (character {ord(bad.group()):#04x})")
+
+
+def _is_int(value: object) -> bool:
+    # numpy's integers are as good as int here (a plan may compute rows with numpy); True is not a row
+    return isinstance(value, numbers.Integral) and not isinstance(value, bool)
 
 
 def _column_letters(col: int) -> str:
