@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Build kcengine's C step loop: kcengine/native/steploop.c and numtext.c -> kcengine/native/libkcsteploop.so.
+"""Build kcengine's C step loop: kcengine/native/steploop.c and numtext.c -> kcengine/native/libkcsteploop.so,
+and the workbook writer's sheet rows: sheetxml.c and numtext.c -> kcengine/native/libkcsheetxml.so.
 
 Usage::
 
@@ -41,7 +42,7 @@ def main(argv: list[str] | None = None) -> int:
     output = args.output or LIBRARY
     if not args.force and output.is_file() and output.stat().st_mtime >= max(p.stat().st_mtime for p in SOURCES):
         print(f"{output} is up to date")
-        return 0
+        return 0 if args.sanitize else build_sheetxml(False)
     try:
         path = build(output, SANITIZE_FLAGS if args.sanitize else ())
         if not args.sanitize:
@@ -50,6 +51,23 @@ def main(argv: list[str] | None = None) -> int:
         print(exc, file=sys.stderr)
         return 1
     print(f"built {path}")
+    return 0 if args.sanitize else build_sheetxml(args.force)
+
+
+def build_sheetxml(force: bool) -> int:
+    """The workbook writer's C sheet rows (kcengine/native/sheetxml.c with numtext.c), its own library."""
+    from kcengine.writeback.xlsx import native_rows
+
+    library = native_rows.LIBRARY
+    if not force and library.is_file() and library.stat().st_mtime >= max(p.stat().st_mtime for p in native_rows.SOURCES):
+        print(f"{library} is up to date")
+        return 0
+    try:
+        native_rows.load_library(native_rows.build(library))
+    except native_rows.SheetXmlBuildError as exc:
+        print(exc, file=sys.stderr)
+        return 1
+    print(f"built {library}")
     return 0
 
 

@@ -10,7 +10,7 @@
 #include <stdint.h>
 #include <string.h>
 
-#define KC_SHEETXML_ABI 1
+#define KC_SHEETXML_ABI 2
 #define KC_NUMTEXT_MAX 32
 #define EXP_MASK 0x7ff0000000000000u
 #define NEG_ZERO 0x8000000000000000u
@@ -55,10 +55,11 @@ static char *put_column(char *p, size_t col) { /* 1 -> A, 27 -> AA */
 
 /* Rows table[i * cols .. i * cols + cols - 1], i < rows, as <row r="row0 + i"> elements, their cells
  * from column col0 on, each with the attribute text `style` (e.g. ` s="3"`, or empty). `previous`
- * (2 * cols entries) remembers each column's text of the row before within this call. Returns the
- * bytes written, or (size_t)-1 when capacity is below rows * kc_sheetxml_row_max (nothing written). */
+ * (2 * cols entries) remembers each column's text of the row before within this call. `all_refs`
+ * nonzero writes every cell's reference (to measure what leaving them out saves). Returns the bytes
+ * written, or (size_t)-1 when capacity is below rows * kc_sheetxml_row_max (nothing written). */
 size_t kc_sheet_rows(const double *table, size_t rows, size_t cols, size_t row0, size_t col0, const char *style,
-                     size_t style_len, size_t *previous, char *out, size_t capacity) {
+                     size_t style_len, int all_refs, size_t *previous, char *out, size_t capacity) {
     size_t per_row = kc_sheetxml_row_max(cols, style_len);
     if (rows != 0 && capacity / rows < per_row) return (size_t)-1;
     char *p = out;
@@ -77,7 +78,7 @@ size_t kc_sheet_rows(const double *table, size_t rows, size_t cols, size_t row0,
                 previous[2 * j + 1] = 0;
                 continue;
             }
-            if (need_ref) {
+            if (need_ref || all_refs) {
                 p = put(p, "<c r=\"", 6);
                 p = put_column(p, col0 + j);
                 p = put_uint(p, r);

@@ -27,7 +27,7 @@ _log = logging.getLogger("kcengine.writeback.xlsx")
 NATIVE = Path(__file__).resolve().parents[2] / "native"
 SOURCES = (NATIVE / "sheetxml.c", NATIVE / "numtext.c")
 LIBRARY = NATIVE / "libkcsheetxml.so"
-ABI = 1  # KC_SHEETXML_ABI in sheetxml.c
+ABI = 2  # KC_SHEETXML_ABI in sheetxml.c
 
 
 class SheetXmlBuildError(KcrigError, RuntimeError):
@@ -67,7 +67,7 @@ def load_library(path: Path = LIBRARY) -> ctypes.CDLL:
         lib.kc_sheetxml_row_max.argtypes = [c_size_t, c_size_t]
         lib.kc_sheet_rows.restype = c_size_t
         lib.kc_sheet_rows.argtypes = [c_void_p, c_size_t, c_size_t, c_size_t, c_size_t, c_char_p, c_size_t,
-                                      c_void_p, c_void_p, c_size_t]
+                                      c_int, c_void_p, c_void_p, c_size_t]
     except AttributeError as exc:
         raise SheetXmlBuildError(f"{path}: {exc}; rebuild it with tools/build_native.py") from None
     return lib
@@ -103,8 +103,11 @@ def load() -> ctypes.CDLL | None:
         return _STATE["lib"]
 
 
-def rows(lib: ctypes.CDLL, data: np.ndarray, row0: int, col0: int, xf: int, chunk_cells: int) -> Iterator[bytes]:
-    """``<row>`` elements of ``data`` (C-contiguous float64, n x m) in chunks of about ``chunk_cells``."""
+def rows(lib: ctypes.CDLL, data: np.ndarray, row0: int, col0: int, xf: int, chunk_cells: int, *,
+         all_refs: bool = False) -> Iterator[memoryview]:
+    """``<row>`` elements of ``data`` (C-contiguous float64, n x m) in chunks of about ``chunk_cells``;
+    ``all_refs``: every cell with its reference (benchmarks/bench_workbook.py measures the cost). Each
+    chunk is a view of one reused buffer: valid until the next is asked for."""
     n, m = data.shape
     style = f' s="{xf}"'.encode() if xf else b""
     per_row = int(lib.kc_sheetxml_row_max(m, len(style)))
@@ -114,7 +117,8 @@ def rows(lib: ctypes.CDLL, data: np.ndarray, row0: int, col0: int, xf: int, chun
     for start in range(0, n, step):
         count = min(step, n - start)
         written = lib.kc_sheet_rows(data.ctypes.data + start * data.strides[0], count, m, row0 + start, col0,
-                                    style, len(style), previous.ctypes.data, buffer.ctypes.data, buffer.size)
+                                    style, len(style), int(all_refs), previous.ctypes.data, buffer.ctypes.data,
+                                    buffer.size)
         if written == ctypes.c_size_t(-1).value:
             raise ValueError("sheet rows: the text buffer is too small")  # cannot happen: sized above
-        yield buffer[:written].tobytes()
+        yield memoryview(buffer)[:written]

@@ -8,16 +8,16 @@ overrides. Part names carry no leading slash ("xl/worksheets/sheet1.xml").
 from __future__ import annotations
 
 import posixpath
+import threading
 import zipfile
-import zlib
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import BinaryIO
 
 from lxml import etree
 
-from .zipcopy import ZipCopier, deflate
+from .zipcopy import ZipCopier, deflate_chunks
 
 CT_NS = "http://schemas.openxmlformats.org/package/2006/content-types"
 PKG_REL_NS = "http://schemas.openxmlformats.org/package/2006/relationships"
@@ -72,6 +72,7 @@ class Package:
         self._infos = {i.filename: i for i in archive.infolist() if not i.is_dir()}
         self._order = list(self._infos)
         self._changed: dict[str, bytes] = {}
+        self._streams: dict[str, Callable[[], Iterable[bytes | memoryview]]] = {}
         self._removed: set[str] = set()
         self._types: etree._Element | None = None
 
@@ -87,6 +88,8 @@ class Package:
         """A part's bytes (as changed here, else as stored); KeyError if there is none."""
         if name in self._removed:
             raise KeyError(name)
+        if name in self._streams:  # a chunk may be a view of a reused buffer: copied as it comes
+            return b"".join(bytes(chunk) for chunk in self._streams[name]())
         if name in self._changed:
             return self._changed[name]
         return self.archive.read(self._infos[name])
@@ -101,8 +104,16 @@ class Package:
             self._order.append(name)
         self._removed.discard(name)
         self._changed[name] = data
+        self._streams.pop(name, None)
         if content_type is not None:
             self.set_override(name, content_type)
+
+    def set_stream(self, name: str, produce: Callable[[], Iterable[bytes | memoryview]], content_type: str | None = None) -> None:
+        """Write a part whose bytes ``produce()`` yields in chunks when the package is written (a big
+        sheet is generated and compressed chunk by chunk, in a thread, never whole in memory); a chunk
+        may be a view of a buffer that the next chunk reuses."""
+        self.set(name, b"", content_type)
+        self._streams[name] = produce
 
     def remove(self, name: str) -> None:
         """Leave a part out, with its relationships part and its content-type override."""
@@ -110,6 +121,7 @@ class Package:
             if n in self:
                 self._removed.add(n)
                 self._changed.pop(n, None)
+                self._streams.pop(n, None)
         self._drop_override(name)
 
     def changed(self) -> set[str]:
@@ -233,14 +245,17 @@ class Package:
         names = self.names()
         new = [n for n in names if n in self._changed]
 
+        stop = threading.Event()
+
         def pack(name: str) -> tuple[bytes, int, int]:
-            data = self._changed[name]
-            return deflate(data, level), zlib.crc32(data), len(data)
+            stream = self._streams.get(name)
+            return deflate_chunks(_until(stop, stream()) if stream is not None else [self._changed[name]], level)
 
         writer = ZipCopier(out)
-        with ThreadPoolExecutor(max_workers=max(1, threads)) as pool:
-            # largest first, so that the threads finish together; written in archive order
-            futures = {n: pool.submit(pack, n) for n in sorted(new, key=lambda n: -len(self._changed[n]))}
+        pool = ThreadPoolExecutor(max_workers=max(1, threads))
+        try:
+            # generated and compressed in archive order, in the threads; written here as each is ready
+            futures = {n: pool.submit(pack, n) for n in new}
             for name in names:
                 if check is not None:
                     check()
@@ -249,7 +264,23 @@ class Package:
                     writer.add_deflated(name, compressed, crc, size)
                 else:
                     writer.copy(self.archive, self._infos[name])
+        except BaseException:
+            stop.set()  # the parts being generated stop at their next chunk
+            raise
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
         writer.close()
+
+
+class _Stopped(Exception):
+    """The write was given up (another part failed, or an interrupt)."""
+
+
+def _until(stop: threading.Event, chunks: Iterable[bytes | memoryview]) -> Iterator[bytes | memoryview]:
+    for chunk in chunks:
+        if stop.is_set():
+            raise _Stopped
+        yield chunk
 
 
 def _source_of(rels_part: str) -> str:

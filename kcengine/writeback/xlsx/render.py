@@ -111,8 +111,8 @@ class Renderer:
         else:
             entry = self.workbook.add_sheet(spec.name)
         rid = self._drawing(spec, entry.part)
-        self.package.set(entry.part, worksheet_xml(spec, self.styles, date1904=self.workbook.date1904,
-                                                   drawing_rid=rid), CT_WORKSHEET)
+        self.package.set_stream(entry.part, worksheet_xml(spec, self.styles, date1904=self.workbook.date1904,
+                                                          drawing_rid=rid), CT_WORKSHEET)
         page = spec.page
         self.workbook.set_print_titles(entry, page.title_rows if page else None, page.title_cols if page else None)
         return entry

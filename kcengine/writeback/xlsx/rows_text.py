@@ -59,7 +59,7 @@ def _python_rows(data: np.ndarray, row0: int, col0: int, xf: int) -> Iterator[by
         yield "".join(parts).encode()
 
 
-def number_rows(data: np.ndarray, row0: int, col0: int, xf: int = 0) -> Iterator[bytes]:
+def number_rows(data: np.ndarray, row0: int, col0: int, xf: int = 0) -> Iterator[bytes | memoryview]:
     """``<row>`` elements for ``data`` (n x m float64, C order) from sheet row ``row0``, column ``col0``,
     every cell with style ``xf``; chunks of bytes (each valid until the next is asked for)."""
     data = np.ascontiguousarray(data, dtype=np.float64)

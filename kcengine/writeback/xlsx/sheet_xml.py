@@ -92,8 +92,10 @@ def _numbers_data(spec: SheetSpec, block: Numbers, k: int) -> np.ndarray:
     return np.ascontiguousarray(data)
 
 
-def sheet_rows(spec: SheetSpec, styles: Styles, date1904: bool = False) -> tuple[Iterator[bytes], str]:
-    """The ``<row>`` elements of ``spec`` in order, as chunks of bytes, and the used range ("A1:F4516")."""
+def sheet_rows(spec: SheetSpec, styles: Styles, date1904: bool = False
+               ) -> tuple[Callable[[], Iterator[bytes | memoryview]], str]:
+    """What yields the ``<row>`` elements of ``spec`` in order as chunks of bytes (checked and styled
+    now, generated when called; a chunk may be a view valid until the next), and the used range."""
     small: dict[int, dict[int, str]] = {}
     numbers: list[tuple[int, int, np.ndarray, int]] = []  # first row, first col, data, xf
     for k, block in enumerate(spec.blocks):
@@ -116,7 +118,7 @@ def sheet_rows(spec: SheetSpec, styles: Styles, date1904: bool = False) -> tuple
                  default=0)
     used = f"{column_letter(lo_col)}{lo_row}:{column_letter(hi_col)}{hi_row}" if hi_row else "A1"
 
-    def chunks() -> Iterator[bytes]:
+    def chunks() -> Iterator[bytes | memoryview]:
         for a, b in zip(bounds, bounds[1:], strict=False):
             covering = [n for n in numbers if n[0] <= a < n[0] + n[2].shape[0]]
             if not covering and a not in small:
@@ -134,7 +136,7 @@ def sheet_rows(spec: SheetSpec, styles: Styles, date1904: bool = False) -> tuple
                 if row:
                     yield (f'<row r="{r}">' + "".join(row[c] for c in sorted(row)) + "</row>").encode()
 
-    return chunks(), used
+    return chunks, used
 
 
 def _hyperlinks(spec: SheetSpec) -> etree._Element | None:
@@ -149,8 +151,10 @@ def _hyperlinks(spec: SheetSpec) -> etree._Element | None:
     return out
 
 
-def worksheet_xml(spec: SheetSpec, styles: Styles, *, date1904: bool = False, drawing_rid: str | None = None) -> bytes:
-    """The whole worksheet part of ``spec`` (its drawing relationship ``drawing_rid`` if it has one)."""
+def worksheet_xml(spec: SheetSpec, styles: Styles, *, date1904: bool = False, drawing_rid: str | None = None
+                  ) -> Callable[[], Iterator[bytes | memoryview]]:
+    """What yields the worksheet part of ``spec`` in chunks (its drawing relationship ``drawing_rid`` if
+    it has one): everything is checked and every style added now; the rows are generated when called."""
     rows, used = sheet_rows(spec, styles, date1904)
     root = etree.Element(_M + "worksheet", nsmap={None: MAIN_NS, "r": REL_NS})
     if spec.tab_color or spec.page is not None:
@@ -179,4 +183,10 @@ def worksheet_xml(spec: SheetSpec, styles: Styles, *, date1904: bool = False, dr
         root.append(etree.Element(_M + "drawing", {f"{{{REL_NS}}}id": drawing_rid}))
     text = etree.tostring(root, encoding="UTF-8")
     head, _, tail = text.partition(b"<sheetData/>")
-    return b"".join([_HEAD, head, b"<sheetData>", *rows, b"</sheetData>", tail])
+
+    def produce() -> Iterator[bytes | memoryview]:
+        yield _HEAD + head + b"<sheetData>"
+        yield from rows()
+        yield b"</sheetData>" + tail
+
+    return produce

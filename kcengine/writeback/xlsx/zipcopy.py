@@ -10,7 +10,13 @@ from __future__ import annotations
 import struct
 import zipfile
 import zlib
+from collections.abc import Iterable
 from typing import BinaryIO
+
+try:  # ISA-L's deflate (python-isal, installed with asammdf): 3-4x zlib's speed at level 1, as small
+    from isal import isal_zlib as _fast_zlib
+except ImportError:  # pragma: no cover - zlib is always there
+    _fast_zlib = None
 
 _LOCAL = struct.Struct("<IHHHHHIIIHH")
 _CENTRAL = struct.Struct("<IHHHHHHIIIHHHHHII")
@@ -40,10 +46,27 @@ class _Entry:
         self.external, self.internal = external, internal
 
 
-def deflate(data: bytes | memoryview, level: int) -> bytes:
-    """``data`` as a raw deflate stream (what a zip member holds)."""
-    c = zlib.compressobj(level, zlib.DEFLATED, -15)
-    return c.compress(data) + c.flush()
+FAST_DEFLATE = _fast_zlib is not None
+"""Whether new members are deflated by ISA-L (levels 0-3) rather than zlib (levels 0-9)."""
+
+
+def deflate_chunks(chunks: Iterable[bytes | memoryview], level: int) -> tuple[bytes, int, int]:
+    """The chunks' bytes as one raw deflate stream (what a zip member holds): (stream, CRC-32, size).
+
+    ``level`` 1 is the fast level of either library; ISA-L takes levels up to 3 (higher ones are 3).
+    Each chunk is used before the next is asked for (a chunk may be a view of a reused buffer).
+    """
+    lib = _fast_zlib if _fast_zlib is not None else zlib
+    c = lib.compressobj(min(level, 3) if lib is _fast_zlib else level, lib.DEFLATED, -15)
+    out = []
+    crc = 0
+    size = 0
+    for chunk in chunks:
+        crc = lib.crc32(chunk, crc)
+        size += len(chunk)
+        out.append(c.compress(chunk))
+    out.append(c.flush())
+    return b"".join(out), crc & 0xFFFFFFFF, size
 
 
 class ZipCopier:
@@ -106,7 +129,8 @@ class ZipCopier:
     def add(self, name: str, data: bytes | memoryview, *, level: int = 6,
             date_time: tuple[int, int, int, int, int, int] = (1980, 1, 1, 0, 0, 0)) -> None:
         """Add a new member ``name`` holding ``data``, deflated at ``level``."""
-        self.add_deflated(name, deflate(data, level), zlib.crc32(data), len(data), date_time=date_time)
+        compressed, crc, size = deflate_chunks([data], level)
+        self.add_deflated(name, compressed, crc, size, date_time=date_time)
 
     def add_deflated(self, name: str, compressed: bytes | memoryview, crc: int, size: int, *,
                      date_time: tuple[int, int, int, int, int, int] = (1980, 1, 1, 0, 0, 0)) -> None:
