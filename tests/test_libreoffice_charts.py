@@ -169,3 +169,35 @@ def test_sheet_choice_parsing():
     assert SheetChoice.parse("T4.1!a1:$k$40") == SheetChoice("T4.1", "A1:K40")
     assert SheetChoice.parse("'Bob!s'!A1:B2") == SheetChoice("Bob!s", "A1:B2")
     assert SheetChoice.parse("Wow!") == SheetChoice("Wow!")
+
+
+def test_a_book_written_twice_by_the_package_writer_opens_with_each_chart_once(book, tmp_path):
+    """The real headless adapter (XlsxBook) writes the sheets into a copy of the example workbook,
+    twice (the second write replaces the sheets); LibreOffice then finds each chart once, with its
+    series and points, beside the user's own sheets."""
+    import shutil
+
+    from kcengine.writeback.plan import BookUpdate
+    from kcengine.writeback.xlsx import XlsxBook
+
+    _, sheets, data = book
+    path = tmp_path / "KC_TestSpec.xlsx"
+    shutil.copy(ROOT / "workbooks" / "KC_TestSpec.xlsx", path)
+    for _ in range(2):
+        written = XlsxBook(path)
+        written.apply(BookUpdate(sheets=tuple(sheets)))
+        written.commit()
+    resaved_book = soffice_convert(path, tmp_path / "lo", "xlsx")
+    with zipfile.ZipFile(resaved_book) as archive:
+        workbook = etree.fromstring(archive.read("xl/workbook.xml"))
+        names = [s.get("name") for s in workbook.iter("{http://schemas.openxmlformats.org/spreadsheetml/2006/main}sheet")]
+        charts = [etree.fromstring(archive.read(n)) for n in archive.namelist() if re.match(r"xl/charts/chart\d+\.xml$", n)]
+    assert names[:1] == ["Tests"] and names[-2:] == ["T4.1", "T4.1 charts"] and len(names) == len(set(names))
+    planned = [chart for sheet in sheets for chart in sheet.charts]
+    assert sorted(_title(c) for c in charts) == sorted(c.title for c in planned)
+    for chart in charts:
+        for ser in chart.iter(f"{C}ser"):
+            count, values = _points(ser.find(f"{C}yVal/{C}numRef"))
+            assert count == ROWS
+            column = "ABCD".index(ser.find(f"{C}yVal/{C}numRef/{C}f").text.split("$")[1])
+            np.testing.assert_allclose(values, data[:, column], rtol=1e-14, atol=1e-300)
