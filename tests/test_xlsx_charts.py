@@ -434,3 +434,24 @@ def test_numpy_integers_serve_as_rows_and_columns_but_floats_and_bools_do_not():
     for first, col, row in ((1.0, 2, 1), (1, 2, True)):
         with pytest.raises(PlanError, match="expected a cell in rows 1..1048576"):
             build_drawing(spec(first, col, row), drawing_no=1, chart_no=1, image_no=1)
+
+
+def test_openpyxl_reads_the_charts_the_package_writer_wired_in(tmp_path):
+    from kcengine.writeback.plan import BookUpdate
+    from kcengine.writeback.xlsx import XlsxBook
+
+    spec, data = channel_sheet("T4.1", rows=40)
+    chart = Chart("Toe FL", "z [mm]", "toe [deg]", (Series("toe FL", "T4.1", 1, 2, 6, 45),), 3, 1)
+    path = tmp_path / "book.xlsx"
+    openpyxl.Workbook().save(path)
+    book = XlsxBook(path)
+    book.apply(BookUpdate(sheets=(spec, SheetSpec("T4.1 charts", charts=(chart,)))))
+    book.commit()
+    read = openpyxl.load_workbook(path)
+    assert [len(read[name]._charts) for name in ("T4.1", "T4.1 charts")] == [2, 1]
+    assert len(read["T4.1"]._images) == 1 and read["T4.1"]._images[0]._data() == spec.pictures[0].png
+    (ser,) = read["T4.1 charts"]._charts[0].series
+    assert ser.yVal.numRef.f == "'T4.1'!$B$6:$B$45"
+    toe_fr = read["T4.1"]._charts[0].series[1].yVal.numRef
+    assert toe_fr.numCache.ptCount == 40 and [p.idx for p in toe_fr.numCache.pt] == [i for i in range(40) if i != 7]
+    assert [float(p.v) for p in toe_fr.numCache.pt] == [v for v in data[:, 2].tolist() if v == v]

@@ -29,6 +29,7 @@ import numpy as np
 from kcengine import native
 from kcengine.errors import PlanError
 from kcengine.writeback.plan import Cells, Chart, Numbers, Picture, Series, SheetSpec
+from kcengine.writeback.xlsx.workbook_xml import column_letter, quote_sheet
 
 __all__ = ["DrawingParts", "Part", "build_drawing", "cell_range"]
 
@@ -155,9 +156,8 @@ def build_drawing(
 def cell_range(sheet: str, col: int, first_row: int, last_row: int) -> str:
     """The absolute reference of rows ``first_row..last_row`` of column ``col`` on ``sheet``, with
     the sheet name quoted (a quote in it doubled): ``'T4.1'!$C$6:$C$4516``."""
-    letters = _column_letters(col)
-    quoted = sheet.replace("'", "''")
-    return f"'{quoted}'!${letters}${first_row}:${letters}${last_row}"
+    letters = column_letter(col)
+    return f"{quote_sheet(sheet)}!${letters}${first_row}:${letters}${last_row}"
 
 
 def _chart_xml(chart: Chart, caches: _CacheText) -> str:
@@ -379,11 +379,3 @@ def _check_text(sheet: str, item: str, text: str) -> None:
 def _is_int(value: object) -> bool:
     # numpy's integers are as good as int here (a plan may compute rows with numpy); True is not a row
     return isinstance(value, numbers.Integral) and not isinstance(value, bool)
-
-
-def _column_letters(col: int) -> str:
-    letters = ""
-    while col:
-        col, rest = divmod(col - 1, 26)
-        letters = chr(ord("A") + rest) + letters
-    return letters
