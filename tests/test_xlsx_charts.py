@@ -164,8 +164,10 @@ def test_openpyxl_reads_charts_series_references_and_caches(tmp_path):
         assert chart.anchor.ext.width == round(planned.width_cm * 360000)
         assert chart.legend.position == "b"
         assert len(chart.series) == len(planned.series)
-        for ser, want in zip(chart.series, planned.series, strict=True):
+        for k, (ser, want) in enumerate(zip(chart.series, planned.series, strict=True)):
             assert ser.tx.v == want.name
+            line = ser.graphicalProperties.line
+            assert (line.solidFill.srgbClr, line.prstDash) == (("1F77B4", "solid"), ("D62728", "dash"))[k]
             assert ser.marker is not None and ser.marker.symbol is None  # openpyxl reads "none" as None
             assert ser.smooth is False
             for source, col in ((ser.xVal.numRef, want.x_col), (ser.yVal.numRef, want.y_col)):

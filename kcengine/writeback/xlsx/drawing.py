@@ -186,11 +186,14 @@ def _chart_xml(chart: Chart, caches: _CacheText) -> str:
 
 def _series_xml(k: int, series: Series, caches: _CacheText) -> str:
     colour = _PALETTE[k % len(_PALETTE)]
+    # every second series dashed: the right wheel of a symmetric car lies on the left's curve, and
+    # a dashed line over a solid one shows both
+    dash = '<a:prstDash val="dash"/>' if k % 2 else ""
     return (
         f'<c:ser><c:idx val="{k}"/><c:order val="{k}"/>'
         f"<c:tx><c:v>{escape(series.name)}</c:v></c:tx>"
         f'<c:spPr><a:ln w="{_LINE_EMU}" cap="rnd"><a:solidFill><a:srgbClr val="{colour}"/></a:solidFill>'
-        '<a:round/></a:ln></c:spPr>'
+        f"{dash}<a:round/></a:ln></c:spPr>"
         '<c:marker><c:symbol val="none"/></c:marker>'
         f"<c:xVal>{_num_ref(series, series.x_col, caches)}</c:xVal>"
         f"<c:yVal>{_num_ref(series, series.y_col, caches)}</c:yVal>"
