@@ -4,6 +4,7 @@ with openpyxl and zipfile (independent readers), everything not written byte-ide
 from __future__ import annotations
 
 import datetime as dt
+import io
 import os
 import zipfile
 from pathlib import Path
@@ -392,3 +393,38 @@ def test_not_a_workbook(tmp_path: Path) -> None:
         XlsxBook(bad)
     with pytest.raises(WorkbookFileError, match="no such file"):
         XlsxBook(tmp_path / "missing.xlsx")
+
+
+def test_charts_and_pictures_wired_in_and_replaced(book_path: Path) -> None:
+    from kcengine.writeback.plan import Chart, Picture, Series
+
+    png = io.BytesIO()
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure(figsize=(2, 1))
+    fig.savefig(png, format="png")
+    plt.close(fig)
+    data = np.column_stack([np.linspace(-50, 50, 101), np.linspace(-1, 1, 101) ** 3])
+    spec = SheetSpec("T4.1", blocks=(Cells(1, 1, [["z", "toe"]]), Numbers(2, 1, data)),
+                     charts=(Chart("Toe", "z [mm]", "toe [deg]", (Series("FL", "T4.1", 1, 2, 2, 102),), 2, 4),
+                             Chart("Again", "z", "toe", (Series("FL", "T4.1", 1, 2, 2, 102),), 20, 4)),
+                     pictures=(Picture(png.getvalue(), 2, 14, 200, 100, "loop"),))
+    for _ in range(2):
+        book = XlsxBook(book_path)
+        book.apply(BookUpdate(sheets=(spec,)))
+        book.commit()
+    members = _members(book_path)
+    assert sorted(n for n in members if n.startswith(("xl/charts/", "xl/drawings/", "xl/media/"))) == [
+        "xl/charts/chart1.xml", "xl/charts/chart2.xml", "xl/drawings/_rels/drawing1.xml.rels",
+        "xl/drawings/drawing1.xml", "xl/media/image1.png"]
+    types = members["[Content_Types].xml"].decode()
+    assert types.count("/xl/charts/chart") == 2 and types.count("/xl/drawings/drawing") == 1
+    assert 'Extension="png"' in types
+    sheet_rels = members["xl/worksheets/_rels/sheet3.xml.rels"].decode()
+    assert sheet_rels.count("<Relationship ") == 1 and "drawing1.xml" in sheet_rels
+    assert b"<drawing r:id=" in members["xl/worksheets/sheet3.xml"]
+    ws = openpyxl.load_workbook(book_path)["T4.1"]
+    assert len(ws._charts) == 2 and len(ws._images) == 1

@@ -23,7 +23,10 @@ _CENTRAL = struct.Struct("<IHHHHHHIIIHHHHHII")
 _END = struct.Struct("<IHHHHIIH")
 _END64 = struct.Struct("<IQHHIIQQQQ")
 _LOCATOR64 = struct.Struct("<IIQI")
-_LIMIT = 0xFFFFFFFF
+_MARK = 0xFFFFFFFF
+"""What a 32-bit field holds when its value is in the zip64 extra field instead."""
+_LIMIT = _MARK
+"""Sizes and offsets from here on go into zip64 records (a test lowers it)."""
 _VERSION_ZIP64 = 45
 _VERSION_DEFLATE = 20
 _COPY_CHUNK = 1 << 20
@@ -89,7 +92,7 @@ class ZipCopier:
         version = _VERSION_DEFLATE
         if csize >= _LIMIT or size >= _LIMIT:
             extra = struct.pack("<HHQQ", 1, 16, size, csize)
-            csize = size = _LIMIT
+            csize = size = _MARK
             version = _VERSION_ZIP64
         self._write(_LOCAL.pack(0x04034B50, version, entry.flags, entry.method, time, date, entry.crc, csize,
                                 size, len(entry.name), len(extra)))
@@ -152,13 +155,13 @@ class ZipCopier:
             csize, size, offset = e.csize, e.size, e.offset
             if size >= _LIMIT:
                 fields.append(size)
-                size = _LIMIT
+                size = _MARK
             if csize >= _LIMIT:
                 fields.append(csize)
-                csize = _LIMIT
+                csize = _MARK
             if offset >= _LIMIT:
                 fields.append(offset)
-                offset = _LIMIT
+                offset = _MARK
             extra = struct.pack(f"<HH{len(fields)}Q", 1, 8 * len(fields), *fields) if fields else b""
             version = _VERSION_ZIP64 if fields else _VERSION_DEFLATE
             self._write(_CENTRAL.pack(0x02014B50, version, version, e.flags, e.method, time, date, e.crc, csize,
@@ -171,7 +174,7 @@ class ZipCopier:
             self._write(_END64.pack(0x06064B50, _END64.size - 12, _VERSION_ZIP64, _VERSION_ZIP64, 0, 0, count,
                                     count, size, start))
             self._write(_LOCATOR64.pack(0x07064B50, 0, end64, 1))
-            self._write(_END.pack(0x06054B50, 0, 0, min(count, 0xFFFF), min(count, 0xFFFF), min(size, _LIMIT),
-                                  min(start, _LIMIT), 0))
+            self._write(_END.pack(0x06054B50, 0, 0, min(count, 0xFFFF), min(count, 0xFFFF),
+                                  _MARK if size >= _LIMIT else size, _MARK if start >= _LIMIT else start, 0))
         else:
             self._write(_END.pack(0x06054B50, 0, 0, count, count, size, start, 0))
