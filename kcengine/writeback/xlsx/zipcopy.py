@@ -10,14 +10,23 @@ from __future__ import annotations
 import struct
 import zipfile
 import zlib
+from collections.abc import Iterable
 from typing import BinaryIO
+
+try:  # ISA-L's deflate (python-isal, installed with asammdf): 3-4x zlib's speed at level 1, as small
+    from isal import isal_zlib as _fast_zlib
+except ImportError:  # pragma: no cover - zlib is always there
+    _fast_zlib = None
 
 _LOCAL = struct.Struct("<IHHHHHIIIHH")
 _CENTRAL = struct.Struct("<IHHHHHHIIIHHHHHII")
 _END = struct.Struct("<IHHHHIIH")
 _END64 = struct.Struct("<IQHHIIQQQQ")
 _LOCATOR64 = struct.Struct("<IIQI")
-_LIMIT = 0xFFFFFFFF
+_MARK = 0xFFFFFFFF
+"""What a 32-bit field holds when its value is in the zip64 extra field instead."""
+_LIMIT = _MARK
+"""Sizes and offsets from here on go into zip64 records (a test lowers it)."""
 _VERSION_ZIP64 = 45
 _VERSION_DEFLATE = 20
 _COPY_CHUNK = 1 << 20
@@ -40,10 +49,27 @@ class _Entry:
         self.external, self.internal = external, internal
 
 
-def deflate(data: bytes | memoryview, level: int) -> bytes:
-    """``data`` as a raw deflate stream (what a zip member holds)."""
-    c = zlib.compressobj(level, zlib.DEFLATED, -15)
-    return c.compress(data) + c.flush()
+FAST_DEFLATE = _fast_zlib is not None
+"""Whether new members are deflated by ISA-L (levels 0-3) rather than zlib (levels 0-9)."""
+
+
+def deflate_chunks(chunks: Iterable[bytes | memoryview], level: int) -> tuple[bytes, int, int]:
+    """The chunks' bytes as one raw deflate stream (what a zip member holds): (stream, CRC-32, size).
+
+    ``level`` 1 is the fast level of either library; ISA-L takes levels up to 3 (higher ones are 3).
+    Each chunk is used before the next is asked for (a chunk may be a view of a reused buffer).
+    """
+    lib = _fast_zlib if _fast_zlib is not None else zlib
+    c = lib.compressobj(min(level, 3) if lib is _fast_zlib else level, lib.DEFLATED, -15)
+    out = []
+    crc = 0
+    size = 0
+    for chunk in chunks:
+        crc = lib.crc32(chunk, crc)
+        size += len(chunk)
+        out.append(c.compress(chunk))
+    out.append(c.flush())
+    return b"".join(out), crc & 0xFFFFFFFF, size
 
 
 class ZipCopier:
@@ -66,7 +92,7 @@ class ZipCopier:
         version = _VERSION_DEFLATE
         if csize >= _LIMIT or size >= _LIMIT:
             extra = struct.pack("<HHQQ", 1, 16, size, csize)
-            csize = size = _LIMIT
+            csize = size = _MARK
             version = _VERSION_ZIP64
         self._write(_LOCAL.pack(0x04034B50, version, entry.flags, entry.method, time, date, entry.crc, csize,
                                 size, len(entry.name), len(extra)))
@@ -106,7 +132,8 @@ class ZipCopier:
     def add(self, name: str, data: bytes | memoryview, *, level: int = 6,
             date_time: tuple[int, int, int, int, int, int] = (1980, 1, 1, 0, 0, 0)) -> None:
         """Add a new member ``name`` holding ``data``, deflated at ``level``."""
-        self.add_deflated(name, deflate(data, level), zlib.crc32(data), len(data), date_time=date_time)
+        compressed, crc, size = deflate_chunks([data], level)
+        self.add_deflated(name, compressed, crc, size, date_time=date_time)
 
     def add_deflated(self, name: str, compressed: bytes | memoryview, crc: int, size: int, *,
                      date_time: tuple[int, int, int, int, int, int] = (1980, 1, 1, 0, 0, 0)) -> None:
@@ -128,13 +155,13 @@ class ZipCopier:
             csize, size, offset = e.csize, e.size, e.offset
             if size >= _LIMIT:
                 fields.append(size)
-                size = _LIMIT
+                size = _MARK
             if csize >= _LIMIT:
                 fields.append(csize)
-                csize = _LIMIT
+                csize = _MARK
             if offset >= _LIMIT:
                 fields.append(offset)
-                offset = _LIMIT
+                offset = _MARK
             extra = struct.pack(f"<HH{len(fields)}Q", 1, 8 * len(fields), *fields) if fields else b""
             version = _VERSION_ZIP64 if fields else _VERSION_DEFLATE
             self._write(_CENTRAL.pack(0x02014B50, version, version, e.flags, e.method, time, date, e.crc, csize,
@@ -147,7 +174,7 @@ class ZipCopier:
             self._write(_END64.pack(0x06064B50, _END64.size - 12, _VERSION_ZIP64, _VERSION_ZIP64, 0, 0, count,
                                     count, size, start))
             self._write(_LOCATOR64.pack(0x07064B50, 0, end64, 1))
-            self._write(_END.pack(0x06054B50, 0, 0, min(count, 0xFFFF), min(count, 0xFFFF), min(size, _LIMIT),
-                                  min(start, _LIMIT), 0))
+            self._write(_END.pack(0x06054B50, 0, 0, min(count, 0xFFFF), min(count, 0xFFFF),
+                                  _MARK if size >= _LIMIT else size, _MARK if start >= _LIMIT else start, 0))
         else:
             self._write(_END.pack(0x06054B50, 0, 0, count, count, size, start, 0))
