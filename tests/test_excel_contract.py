@@ -23,10 +23,20 @@ import numpy as np
 import openpyxl
 import pytest
 from conftest import FMU_PATH, require_built
-from excel_remote import ActionPlayer, book_json, remote_xlwings
+from excel_remote import ActionPlayer, _a1, _a1_span, book_json, remote_xlwings
 
 from kcengine.excel.adapter import XlwingsBook
-from kcengine.writeback.plan import BookUpdate, Cells, CellUpdate, Link, Numbers, PageSetup, SheetSpec
+from kcengine.writeback.plan import (
+    BookUpdate,
+    Cells,
+    CellUpdate,
+    Chart,
+    Link,
+    Numbers,
+    PageSetup,
+    Series,
+    SheetSpec,
+)
 from kcengine.writeback.xlsx import XlsxBook
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -80,7 +90,13 @@ def _headless(path: Path, out: Path, updates: list[BookUpdate]) -> dict[str, dic
                 openpyxl.utils.column_index_from_string(k): d.width
                 for k, d in ws.column_dimensions.items() if d.customWidth
             }
-            seen[ws.title] = {"cells": cells, "freeze": ws.freeze_panes, "links": links, "widths": widths}
+            charts = [
+                {"title": _title(c), "anchor": (c.anchor._from.row + 1, c.anchor._from.col + 1),
+                 "series": [(_ref(x.xVal.numRef.f), _ref(x.yVal.numRef.f)) for x in c.series]}
+                for c in ws._charts
+            ]
+            seen[ws.title] = {"cells": cells, "freeze": ws.freeze_panes, "links": links, "widths": widths,
+                              "charts": charts}
         return {"names": wb.sheetnames, "sheets": seen}
     finally:
         wb.close()
@@ -101,6 +117,10 @@ def _excel(xw, path: Path, updates: list[BookUpdate]) -> dict[str, dict]:
             "freeze": s.freeze.replace("$", "") if s.freeze else None,
             "links": {k: address.removeprefix("#") for k, (address, _) in s.hyperlinks.items()},
             "widths": s.column_widths,
+            "charts": [
+                {"title": c.get("title"), "anchor": _a1(c["anchor"]), "series": [(c["x"], c["source"])]}
+                for c in s.charts
+            ],
         }
     return {"names": played.names(), "sheets": seen}
 
@@ -121,8 +141,26 @@ def _assert_same(headless: dict, excel: dict, *, ignore_cells=lambda sheet, cell
         if h["freeze"] is not None or e["freeze"] is not None:
             assert e["freeze"] == h["freeze"], name
         assert e["links"] == h["links"], name
+        # charts: the same, where each stands and its first series (the remote engine makes a chart from
+        # one source range and cannot add the others: kcengine.excel.features)
+        assert len(e["charts"]) == len(h["charts"]), name
+        for ec, hc_ in zip(e["charts"], h["charts"], strict=True):
+            assert (ec["title"], ec["anchor"]) == (hc_["title"], hc_["anchor"]), name
+            assert ec["series"][0] == hc_["series"][0], name
         for col, width in e["widths"].items():
             assert h["widths"].get(col) == pytest.approx(width, abs=0.72), (name, col)  # xlsx adds padding
+
+
+def _ref(formula: str) -> tuple[str, int, int, int, int]:
+    sheet, area = formula.rsplit("!", 1)
+    (r0, c0), (r1, c1) = _a1_span(area)
+    return sheet.strip("'").replace("''", "'"), r0, c0, r1, c1
+
+
+def _title(chart) -> str | None:
+    if chart.title is None or chart.title.tx is None or chart.title.tx.rich is None:
+        return None
+    return "".join(run.t for p in chart.title.tx.rich.p for run in (p.r or ()))
 
 
 def _channel_like(name: str, data: np.ndarray) -> SheetSpec:
@@ -139,6 +177,10 @@ def _channel_like(name: str, data: np.ndarray) -> SheetSpec:
         column_widths={1: 8.0, 3: 14.0},
         page=PageSetup(title_rows=(1, 5)),
         links=(Link(1, 3, "'My notes'!A1", "notes"),),
+        charts=(
+            Chart("Toe", "Time [s]", "Toe [deg]", (Series("FL", name, 2, 3, 6, 5 + len(data)),
+                                                  Series("Fy", name, 2, 4, 6, 5 + len(data))), row=2, col=8),
+        ) if data.shape[1] >= 4 else (),
     )
 
 
@@ -177,6 +219,8 @@ def test_both_adapters_give_the_same_cells(xw, tmp_path, case):
     headless = _headless(base, tmp_path / "out.xlsx", updates)
     excel = _excel(xw, base, updates)
     _assert_same(headless, excel)
+    charts = sum(len(spec.charts) for u in updates for spec in u.sheets)
+    assert sum(len(sheet["charts"]) for sheet in headless["sheets"].values()) == charts
 
 
 def test_the_flow_on_the_real_fmu_writes_the_same_cells_through_both(xw, monkeypatch, tmp_path):
