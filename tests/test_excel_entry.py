@@ -136,6 +136,23 @@ def test_a_failing_run_shows_a_message_and_logs_a_line(xw, monkeypatch, tmp_path
     assert not lock_path(BOOK_NAME).exists()
 
 
+def test_a_failed_test_row_is_marked_and_told(xw, monkeypatch, tmp_path):
+    sheets = _example_sheets()
+    _settings(sheets, **{"Result folder": str(tmp_path), "Jobs": 1})
+    row = _row_of(sheets, "5.1")
+    sheets[TESTS_SHEET][row - 1][_column_of(sheets, "Vehicle") - 1] = str(tmp_path / "no such car.json")
+    payload, book = _caller(xw, monkeypatch, sheets, selection=f"A{row}")
+    entry.on_button("kcRunSelected")
+    played = ActionPlayer(payload).play(book.json()["actions"])
+    ((prompt, _, mode),) = played.alerts
+    assert mode == "critical" and prompt.startswith("1 of 1 tests failed") and "Test 5.1:" in prompt
+    assert "no such car.json" in prompt
+    tests = played.sheet(TESTS_SHEET)
+    assert tests.cells[(row, _column_of(sheets, "Status"))] == "failed"
+    assert "no such car.json" in tests.cells[(row, _column_of(sheets, "Message"))]
+    assert tests.fills[(row, _column_of(sheets, "Status"))] == STYLE_FORMATS["failed"].fill
+
+
 def test_a_second_click_during_a_run_is_refused(xw, monkeypatch, tmp_path):
     """Two clicks at once: the second comes while the first run is going (held at its first status
     text until the second click is answered) and is refused; the first run finishes normally."""
