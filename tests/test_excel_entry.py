@@ -14,6 +14,7 @@ import subprocess
 import sys
 import textwrap
 import threading
+import time
 from pathlib import Path
 
 import openpyxl
@@ -227,6 +228,12 @@ def test_a_lock_left_by_a_dead_process_is_taken_over_and_a_live_one_refuses(tmp_
     with BookLock("Other.xlsx", "Other.xlsx"):
         assert lock_path("Other.xlsx").read_text().split()[0] == str(os.getpid())
     assert not lock_path("Other.xlsx").exists()
+    # a day-old lock naming a live process (its id reused since) is left behind too
+    lock_path("Other.xlsx").write_text(f"{os.getppid()}\n")
+    day_ago = time.time() - 25 * 3600
+    os.utime(lock_path("Other.xlsx"), (day_ago, day_ago))
+    with BookLock("Other.xlsx", "Other.xlsx"):
+        pass
 
 
 def test_an_unknown_button_and_the_later_buttons_answer_with_a_message(xw, monkeypatch):

@@ -2,7 +2,8 @@
 
 A second click on "Run" while a run is going finds the lock and is refused. The lock is released
 in ``finally``; a lock left behind by a process that died (Excel killed, Python crashed) names a
-process that no longer exists and is taken over. Lock files live in the temporary folder, one per
+process that no longer exists and is taken over (as is one older than a day, whose process id
+may since have gone to another process). Lock files live in the temporary folder, one per
 book (keyed by the book's full name), so a book in a read-only folder or never saved has one too.
 """
 
@@ -22,6 +23,8 @@ __all__ = ["BookBusyError", "BookLock", "lock_path"]
 
 _FRESH_S = 5.0
 """A lock file without a pid younger than this is being written, not left behind."""
+_ANCIENT_S = 24 * 3600.0
+"""A lock file older than this is left behind even if its pid is alive (a reused process id)."""
 
 
 class BookBusyError(KcrigError):
@@ -85,7 +88,7 @@ class BookLock:
                 fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
             except FileExistsError:
                 holder = self._holder()
-                if holder is not None and _process_alive(holder):
+                if holder is not None and _process_alive(holder) and not self._ancient():
                     raise BookBusyError(self.book_name, holder) from None
                 if holder is None and self._fresh():
                     # created a moment ago by a run that has not written its pid yet
@@ -97,6 +100,13 @@ class BookLock:
             self._held = True
             return self
         raise BookBusyError(self.book_name, self._holder() or -1)
+
+    def _ancient(self) -> bool:
+        """Older than any run: its process id has been taken by another process since."""
+        try:
+            return time.time() - self.path.stat().st_mtime > _ANCIENT_S
+        except OSError:
+            return False
 
     def _fresh(self) -> bool:
         try:
