@@ -108,7 +108,11 @@ def written(tmp_path_factory):
 
 
 def _numbers(spec: SheetSpec) -> Numbers:
-    return next(b for b in spec.blocks if isinstance(b, Numbers))
+    """The sheet's samples as one block from (6, 1) (the flow writes the time and the channels apart)."""
+    blocks = sorted((b for b in spec.blocks if isinstance(b, Numbers)), key=lambda b: b.col)
+    assert [b.row for b in blocks] == [6] * len(blocks)
+    assert [b.col for b in blocks] == list(np.cumsum([1] + [b.data.shape[1] for b in blocks[:-1]]))
+    return Numbers(6, 1, np.column_stack([b.data for b in blocks]))
 
 
 def _header(book: MemoryBook, sheet: str, row: int) -> list[object]:

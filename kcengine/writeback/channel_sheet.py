@@ -91,17 +91,20 @@ def channel_sheet(result: KCResult, test: KCTest, ran_at: _dt.datetime) -> Sheet
     offsets: list[object] = ["Set-up offset", *(_offset(result.setup_offsets.get(ch.name)) for ch in result.channels)]
     vehicle = result.vehicle_name or "(unnamed vehicle)"
     title = f"Test {test.test_no}: {test.name}  |  vehicle: {vehicle}  |  ran {ran_at:%Y-%m-%d %H:%M}"
-    data = np.column_stack([result.time, result.data, *(v for _, _, v in inputs)])
+    data = np.column_stack([result.data, *(v for _, _, v in inputs)]) if inputs else result.data
+    # Shown to 4 decimals (the time to 3); the cells hold every digit, as the CSV file does.
+    widths = {j + 1: max(11.0, min(30.0, len(str(text)) + 2.0)) for j, text in enumerate(names)}
     return SheetSpec(
         name=name,
         blocks=(
             Cells(TITLE_ROW, 1, [[title]], styles=["title"]),
-            Cells(NUMBER_ROW, 1, [numbers, names, units, offsets], styles=["header", "header", "unit", "note"]),
-            Numbers(FIRST_DATA_ROW, 1, data),
+            Cells(NUMBER_ROW, 1, [numbers, names, units], styles=["header", "header", "unit"]),
+            Cells(OFFSET_ROW, 1, [offsets], styles=["note"], number_format="0.000"),
+            Numbers(FIRST_DATA_ROW, 1, np.asarray(result.time, dtype=float)[:, None], number_format="0.000"),
+            Numbers(FIRST_DATA_ROW, 2, data, number_format="0.0000"),
         ),
         freeze=(FIRST_DATA_ROW, 2),
-        column_widths={1: 9.0},
-        default_width=13.0,
+        column_widths={**widths, 1: 13.0},
         page=PageSetup(
             landscape=True, fit_width=0, fit_height=0, title_rows=(NUMBER_ROW, OFFSET_ROW),
             title_cols=(1, 1), header_text=f"Test {test.test_no} {test.name}",

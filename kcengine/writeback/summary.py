@@ -131,9 +131,10 @@ def summary_sheet(rows: Sequence[SummaryRow]) -> SheetSpec:
             breaks.append(r - 1)
         header = [h.format(left=left, right=right) for h in _HEADER]
         blocks.append(Cells(r, 1, [[title], header], styles=["title", "header"]))
-        body = [[x.metric, x.unit, x.left, x.right, x.axle_value, x.total, x.test, x.vehicle, x.ran_at] for x in part]
-        if body:
+        body = [[x.metric, x.unit, x.left, x.right, x.axle_value, x.total, x.test, x.vehicle] for x in part]
+        if body:  # values to 4 decimals; the time its own block, so that it keeps a date format
             blocks.append(Cells(r + 2, 1, body, number_format="0.0000"))
+            blocks.append(Cells(r + 2, 9, [[x.ran_at] for x in part], number_format="yyyy-mm-dd hh:mm"))
         for k, x in enumerate(part):
             if x.metric in where:
                 links.append(Link(r + 2 + k, 1, f"'{METRICS_SHEET}'!A{where[x.metric]}", "definition"))
@@ -142,7 +143,7 @@ def summary_sheet(rows: Sequence[SummaryRow]) -> SheetSpec:
         name=SUMMARY_SHEET,
         blocks=tuple(blocks),
         freeze=(_FIRST_ROW, 3),
-        column_widths={1: 44, 2: 10, 3: 11, 4: 11, 5: 11, 6: 11, 7: 7, 8: 24, 9: 17},
+        column_widths={1: 44, 2: 10, 3: 12, 4: 12, 5: 12, 6: 12, 7: 8, 8: 26, 9: 17},
         page=PageSetup(landscape=True, fit_width=1, fit_height=0, title_rows=(1, 2), header_text="K&C summary"),
         links=tuple(links),
         row_breaks=tuple(breaks),
