@@ -388,9 +388,11 @@ def test_a_row_names_a_vehicle_variant_relative_to_the_book(tmp_path):
 def test_worker_processes_write_what_one_process_writes(tmp_path):
     serial = MemoryBook(_copy(tmp_path, "serial.xlsx"))
     pooled = MemoryBook(_copy(tmp_path, "pooled.xlsx"))
-    run_book(serial, tests=["0", "6.1"], jobs=1)
-    report = run_book(pooled, tests=["0", "6.1"], jobs=2)
+    run_book(serial, tests=["6.1", "0"], jobs=1)
+    report = run_book(pooled, tests=["6.1", "0"], jobs=2)
     assert [t.status for t in report.tests] == ["ok", "ok"]
+    # the short set-up test 0 finishes first, yet its sheet follows 6.1's, as asked
+    assert [n for n in pooled.specs if n.startswith("T")] == ["T6.1", "T0"]
     for name in ("T0", "T6.1"):
         np.testing.assert_array_equal(_numbers(pooled.specs[name]).data, _numbers(serial.specs[name]).data)
     assert "T6.1 charts" not in pooled.specs  # pitch has no standard plots in the issue's list

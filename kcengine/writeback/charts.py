@@ -151,15 +151,14 @@ def picture_of(result: KCResult, test: KCTest, row: int, col: int) -> Picture | 
             x, y = result.get_channel(x_name), result.get_channel(y_name)
             rising = np.concatenate([[True], np.diff(x) >= 0])
             corner = x_name.split()[0]
-            line = ax.plot(np.where(rising, x, np.nan), np.where(rising, y, np.nan), lw=0.9,
-                           label=f"{corner} increasing")[0]
+            line = ax.plot(np.where(rising, x, np.nan), np.where(rising, y, np.nan), lw=0.9, label=corner)[0]
             ax.plot(np.where(~rising, x, np.nan), np.where(~rising, y, np.nan), lw=0.9, ls="--",
-                    color=line.get_color(), label=f"{corner} decreasing")
+                    color=line.get_color())
         ax.set_xlabel(x_title)
         ax.set_ylabel(y_title)
         ax.grid(True, lw=0.3)
         ax.legend(fontsize=7)
-    fig.suptitle(f"Test {test.test_no}: {title}", fontsize=10)
+    fig.suptitle(f"Test {test.test_no}: {title}; solid: x increasing, dashed: x decreasing", fontsize=10)
     fig.tight_layout()
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=dpi)
@@ -175,11 +174,16 @@ def chart_sheet(result: KCResult, test: KCTest) -> SheetSpec | None:
     picture = picture_of(result, test, _FIRST_CHART_ROW + bands * _ROWS_PER_CHART, 1)
     title = (f"Test {test.test_no}: {test.name}: standard plots (data on sheet '{sheet_name(test.test_no)}'; "
              "the charts are Excel charts, restyle them as you like)")
+    # A printed page holds two bands of charts; the picture starts a page of its own.
+    breaks = [_FIRST_CHART_ROW - 1 + k * _ROWS_PER_CHART for k in range(2, bands, 2)]
+    if picture is not None:
+        breaks.append(picture.row - 1)
     return SheetSpec(
         name=chart_sheet_name(test.test_no),
         blocks=(Cells(1, 1, [[title]], styles=["title"]),),
         page=PageSetup(landscape=True, fit_width=1, fit_height=0, header_text=f"Test {test.test_no} {test.name}"),
         charts=charts,
         pictures=() if picture is None else (picture,),
+        row_breaks=tuple(breaks),
         tab_color="70AD47",
     )

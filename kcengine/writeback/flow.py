@@ -207,13 +207,21 @@ def _run_group(run: _Run, items: list[tuple[KCTest, int, Path]], fmu: Path | Non
                     done.add(k)
             return
 
+        waiting: dict[int, object] = {}
+
         def arrived(outcome, finished: int, total: int) -> None:
-            test, row, path = items[outcome.index]
-            done.add(outcome.index)
-            if outcome.ok:
-                _finished(run, test, row, outcome.result, outcome.path or path)
-            else:
-                _failed(run, test.test_no, row, outcome.message)
+            # Taken in row order (a test finishing early waits for those above it), so that the sheets
+            # are in the order of the rows whichever worker is quicker.
+            waiting[outcome.index] = outcome
+            while len(done) in waiting:
+                k = len(done)
+                ready = waiting.pop(k)
+                test, row, path = items[k]
+                done.add(k)
+                if ready.ok:
+                    _finished(run, test, row, ready.result, ready.path or path)
+                else:
+                    _failed(run, test.test_no, row, ready.message)
 
         run.log(f"running {len(items)} tests in {n} worker processes")
         run_tests([t for t, _, _ in items], n, fmu_path=fmu, vehicle=vehicle, paths=[p for _, _, p in items],
