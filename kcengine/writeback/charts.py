@@ -41,8 +41,9 @@ _GEOMETRY = (("toe", "toe [deg]"), ("camber", "camber [deg]"), ("wheel centre x"
 _COMPLIANCE = (("toe", "toe [deg]"), ("camber", "camber [deg]"))
 _LOAD_LABEL = {"Fy": ("lateral force", "N"), "Fx": ("longitudinal force", "N"), "Mz": ("aligning moment", "N.m")}
 _CHART_W_CM, _CHART_H_CM = 16.0, 9.0
-_ROWS_PER_CHART, _COLS_PER_CHART = 19, 10
-"""Cells a chart of 16 x 9 cm covers at Excel's default sizes (0.53 cm rows, 1.7 cm columns), plus a gap."""
+_ROWS_PER_CHART, _COLS_PER_CHART = 21, 10
+"""Cells a chart of 16 x 9 cm needs, with a gap: 21 rows of 0.45 cm (LibreOffice; Excel's 0.53 cm rows leave
+more gap), 10 columns of 1.7 cm."""
 _FIRST_CHART_ROW = 3
 
 
