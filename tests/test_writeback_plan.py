@@ -396,3 +396,20 @@ def test_worker_processes_write_what_one_process_writes(tmp_path):
     for name in ("T0", "T6.1"):
         np.testing.assert_array_equal(_numbers(pooled.specs[name]).data, _numbers(serial.specs[name]).data)
     assert "T6.1 charts" not in pooled.specs  # pitch has no standard plots in the list
+
+
+def test_a_book_without_the_run_columns_gets_them_after_its_last_column(tmp_path):
+    from kcengine.spec import COLUMNS
+
+    book = MemoryBook(_copy(tmp_path))
+    width = len(COLUMNS) - 3  # the user's own book ends three columns earlier (the last three brakes gone)
+    book.values[TESTS_SHEET] = [row[:width] for row in book.values[TESTS_SHEET]]
+    report = run_book(book, tests=["0"], jobs=1)
+    header = book.values[TESTS_SHEET][0]
+    outputs = [c.header for c in RUN_COLUMNS.values() if c.kind == "output"]
+    assert header[width:] == outputs  # added in order, right after the last header
+    row = book.values[TESTS_SHEET][report.tests[0].row - 1]
+    assert row[width] == "ok" and isinstance(row[width + 1], dt.datetime)
+    layout = book.updates[0]
+    assert {c.col for c in layout.cells if c.row == 1} == set(range(width + 1, width + 1 + len(outputs)))
+    assert all(c.style == "header" for c in layout.cells if c.row == 1)

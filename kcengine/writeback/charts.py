@@ -158,9 +158,9 @@ def picture_of(result: KCResult, test: KCTest, row: int, col: int) -> Picture | 
         ax.set_xlabel(x_title)
         ax.set_ylabel(y_title)
         ax.grid(True, lw=0.3)
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=7, loc="upper right")  # "best" searches every point: dear with thousands
     fig.suptitle(f"Test {test.test_no}: {title}; solid: x increasing, dashed: x decreasing", fontsize=10)
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.13, top=0.88, wspace=0.22)  # fixed: tight_layout costs a third more
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=dpi)
     return Picture(buffer.getvalue(), row, col, width_px, height_px, f"Test {test.test_no} {title}")
