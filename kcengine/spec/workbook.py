@@ -166,7 +166,13 @@ def _date_styles(archive: zipfile.ZipFile) -> set[int]:
     """The cell styles (``s`` indices) whose number format shows a date or time."""
     if "xl/styles.xml" not in archive.namelist():
         return set()
-    styles = ET.fromstring(archive.read("xl/styles.xml"))
+    return date_style_indices(archive.read("xl/styles.xml"))
+
+
+def date_style_indices(styles_xml: bytes) -> set[int]:
+    """The cell styles (``s`` indices) of a styles part whose number format shows a date or time
+    (also the workbook writer's reader, kcengine.writeback.xlsx.read)."""
+    styles = ET.fromstring(styles_xml)
     custom = {}
     for fmt in styles.iter(_MAIN_NS + "numFmt"):
         code = re.sub(r'"[^"]*"|\\.|\[[^\]]*\]', "", fmt.get("formatCode", "")).lower()

@@ -18,8 +18,8 @@ from .styles import DATE_FORMAT, Styles
 from .workbook_xml import column_letter, column_number
 
 _M = f"{{{MAIN_NS}}}"
-_REF = re.compile(r"([A-Za-z]+)([0-9]+)$")
-_RANGE = re.compile(r"([A-Za-z]+)([0-9]+)(?::([A-Za-z]+)([0-9]+))?$")
+_REF = re.compile(r"([A-Z]+)([0-9]+)$")
+_RANGE = re.compile(r"([A-Z]+)([0-9]+)(?::([A-Z]+)([0-9]+))?$")
 
 
 class SheetEditor:

@@ -9,47 +9,28 @@ import re
 
 from lxml import etree
 
+from ...spec.workbook import _text_of, date_style_indices  # one reader of string items and date formats
 from ..plan import CellValue
 from .package import MAIN_NS, Package
 from .workbook_xml import column_number
 
 _M = f"{{{MAIN_NS}}}"
-_REF = re.compile(r"([A-Za-z]+)([0-9]+)$")
-_DATE_FORMAT_IDS = frozenset([*range(14, 23), *range(27, 37), 45, 46, 47, *range(50, 59)])
+_REF = re.compile(r"([A-Z]+)([0-9]+)$")
 _EPOCHS = {False: _dt.datetime(1899, 12, 30), True: _dt.datetime(1904, 1, 1)}
-
-
-def _item_text(item: etree._Element) -> str:
-    """A string item (``<si>`` or ``<is>``): its text, or its rich-text runs' texts joined (phonetic runs left out)."""
-    plain = item.find(_M + "t")
-    parts = [plain.text or ""] if plain is not None else []
-    parts += [t.text or "" for t in item.iterfind(f"{_M}r/{_M}t")]
-    return "".join(parts)
 
 
 def shared_strings(package: Package, part: str | None) -> list[str]:
     """The book's shared strings, by index."""
     if part is None or part not in package:
         return []
-    return [_item_text(si) for si in package.xml(part).iterfind(_M + "si")]
+    return [_text_of(si) for si in package.xml(part).iterfind(_M + "si")]
 
 
 def date_styles(package: Package, part: str | None) -> frozenset[int]:
     """The cell formats (``s`` indices) whose number format shows a date or a time."""
     if part is None or part not in package:
         return frozenset()
-    root = package.xml(part)
-    custom = {}
-    for fmt in root.iter(_M + "numFmt"):
-        code = re.sub(r'"[^"]*"|\\.|\[[^\]]*\]', "", fmt.get("formatCode", "")).lower()
-        custom[int(fmt.get("numFmtId", "0"))] = any(c in code for c in "dmyhs")
-    xfs = root.find(_M + "cellXfs")
-    out = set()
-    for k, xf in enumerate(() if xfs is None else xfs.iterfind(_M + "xf")):
-        fmt_id = int(xf.get("numFmtId", "0"))
-        if custom.get(fmt_id, fmt_id in _DATE_FORMAT_IDS):
-            out.add(k)
-    return frozenset(out)
+    return frozenset(date_style_indices(package.read(part)))
 
 
 def _number(text: str) -> float | int:
@@ -81,7 +62,7 @@ def read_values(package: Package, part: str, strings: list[str], dates: frozense
             value: CellValue
             if kind == "inlineStr":
                 inline = c.find(_M + "is")
-                value = None if inline is None else _item_text(inline)
+                value = None if inline is None else _text_of(inline)
             else:
                 text = c.findtext(_M + "v")
                 if text is None or text == "":

@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 from lxml import etree
 
+from ...spec.workbook import _column_letter as column_letter  # one place for the letters of a column
+from ...spec.workbook import _column_number as column_number
 from .package import CT_WORKSHEET, MAIN_NS, REL_NS, REL_WORKSHEET, Package, serialize
 
 _M = f"{{{MAIN_NS}}}"
@@ -13,6 +15,9 @@ _RID = f"{{{REL_NS}}}id"
 # CT_Workbook's children in schema order: a new <definedNames> goes before the first that follows it
 _AFTER_DEFINED_NAMES = ("calcPr", "oleSize", "customWorkbookViews", "pivotCaches", "smartTagPr", "smartTagTypes",
                         "webPublishing", "fileRecoveryPr", "webPublishObjects", "extLst")
+
+
+__all__ = ["SheetEntry", "WorkbookPart", "column_letter", "column_number", "quote_sheet"]
 
 
 @dataclass(frozen=True)
@@ -116,20 +121,3 @@ class WorkbookPart:
         if self.dirty:
             self.package.set(self.part, serialize(self.root))
             self.dirty = False
-
-
-def column_letter(number: int) -> str:
-    """The letters of a column (1: A, 27: AA)."""
-    letters = ""
-    while number > 0:
-        number, rest = divmod(number - 1, 26)
-        letters = chr(65 + rest) + letters
-    return letters
-
-
-def column_number(letters: str) -> int:
-    """The number of a column's letters (A: 1, AA: 27)."""
-    number = 0
-    for ch in letters.upper():
-        number = number * 26 + ord(ch) - 64
-    return number
