@@ -428,3 +428,62 @@ def test_charts_and_pictures_wired_in_and_replaced(book_path: Path) -> None:
     assert b"<drawing r:id=" in members["xl/worksheets/sheet3.xml"]
     ws = openpyxl.load_workbook(book_path)["T4.1"]
     assert len(ws._charts) == 2 and len(ws._images) == 1
+
+
+# CT_Worksheet's sequence in ECMA-376 Part 1 (transitional) sml.xsd, written out here from the schema:
+# Excel refuses a sheet whose elements are out of this order.
+_CT_WORKSHEET = ("sheetPr", "dimension", "sheetViews", "sheetFormatPr", "cols", "sheetData", "sheetCalcPr",
+                 "sheetProtection", "protectedRanges", "scenarios", "autoFilter", "sortState", "dataConsolidate",
+                 "customSheetViews", "mergeCells", "phoneticPr", "conditionalFormatting", "dataValidations",
+                 "hyperlinks", "printOptions", "pageMargins", "pageSetup", "headerFooter", "rowBreaks", "colBreaks",
+                 "customProperties", "cellWatches", "ignoredErrors", "smartTags", "drawing", "legacyDrawing",
+                 "legacyDrawingHF", "drawingHF", "picture", "oleObjects", "controls", "webPublishItems",
+                 "tableParts", "extLst")
+_CT_SHEET_PR = ("tabColor", "outlinePr", "pageSetUpPr")
+_CT_SHEET_VIEW = ("pane", "selection", "pivotSelection", "extLst")
+_CT_CELL = ("f", "v", "is", "extLst")
+
+
+def _in_order(element, sequence: tuple[str, ...]) -> list[str]:
+    names = [child.tag.rsplit("}", 1)[-1] for child in element]
+    assert all(n in sequence for n in names), names
+    ranks = [sequence.index(n) for n in names]
+    assert ranks == sorted(ranks), names
+    return names
+
+
+def test_written_sheets_follow_the_schema_order(book_path: Path) -> None:
+    from lxml import etree
+
+    wb = openpyxl.load_workbook(book_path)
+    wb["Tests"].conditional_formatting.add("C2:C6", openpyxl.formatting.rule.CellIsRule(
+        operator="greaterThan", formula=["1"], fill=openpyxl.styles.PatternFill("solid", fgColor="FFFF00")))
+    wb["Tests"]["H2"].hyperlink = "https://example.com"
+    wb.save(book_path)
+    spec = SheetSpec("Summary", blocks=(Cells(1, 1, [["x", 1.0]]),), freeze=(2, 2), column_widths={1: 20.0},
+                     page=PageSetup(header_text="h"), links=(Link(1, 1, "Tests!A1"),), row_breaks=(5,),
+                     tab_color="FF0000")
+    book = XlsxBook(book_path)
+    book.apply(BookUpdate(sheets=(spec,), cells=(CellUpdate("Tests", 2, 4, 7.5), CellUpdate("Tests", 2, 9, "new")),
+                          page_setups={"Tests": PageSetup()}, column_widths={"Tests": {9: 12.0}},
+                          freeze={"Tests": (2, 3)}))
+    book.commit()
+    members = _members(book_path)
+    for part, expected in (("xl/worksheets/sheet3.xml", {"sheetPr", "sheetViews", "cols", "hyperlinks",
+                                                          "pageSetup", "headerFooter", "rowBreaks"}),
+                           ("xl/worksheets/sheet1.xml", {"sheetPr", "sheetViews", "cols", "conditionalFormatting",
+                                                          "dataValidations", "hyperlinks", "pageSetup",
+                                                          "headerFooter"})):
+        root = etree.fromstring(members[part])
+        names = _in_order(root, _CT_WORKSHEET)
+        assert expected <= set(names), (part, names)
+        m = "{http://schemas.openxmlformats.org/spreadsheetml/2006/main}"
+        _in_order(root.find(m + "sheetPr"), _CT_SHEET_PR)
+        for view in root.iter(m + "sheetView"):
+            _in_order(view, _CT_SHEET_VIEW)
+        for cell in root.iter(m + "c"):
+            _in_order(cell, _CT_CELL)
+    tests = openpyxl.load_workbook(book_path)["Tests"]
+    assert tests["D2"].value == 7.5 and tests["I2"].value == "new"  # the formula replaced by the value
+    assert tests["H2"].hyperlink.target == "https://example.com"
+    assert len(tests.conditional_formatting) == 1

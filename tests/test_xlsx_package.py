@@ -171,3 +171,39 @@ def test_c_and_python_rows_agree_in_value(monkeypatch: pytest.MonkeyPatch) -> No
     monkeypatch.setattr(native_rows, "load", lambda: None)
     py_text = b"".join(bytes(c) for c in rows_text.number_rows(data, 1, 1))
     assert _float_cells(c_text) == _float_cells(py_text)
+
+
+class _Unseekable(io.RawIOBase):
+    """A write-only stream zipfile cannot seek in: it writes data descriptors after the members."""
+
+    def __init__(self) -> None:
+        self.data = bytearray()
+
+    def writable(self) -> bool:
+        return True
+
+    def write(self, b) -> int:
+        self.data += b
+        return len(b)
+
+
+def test_members_with_data_descriptors(tmp_path: Path) -> None:
+    sink = _Unseekable()
+    with zipfile.ZipFile(sink, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr("a.xml", b"<a>" * 500)
+        with z.open("b.xml", "w") as f:
+            f.write(b"<b>" * 700)
+    src = tmp_path / "dd.zip"
+    src.write_bytes(bytes(sink.data))
+    with zipfile.ZipFile(src) as z:
+        assert z.getinfo("b.xml").flag_bits & 0x08
+        out = tmp_path / "out.zip"
+        with open(out, "wb") as f:
+            w = zipcopy.ZipCopier(f)
+            for info in z.infolist():
+                w.copy(z, info)
+            w.add("c.xml", b"<c/>")
+            w.close()
+    with zipfile.ZipFile(out) as z:
+        assert z.testzip() is None
+        assert z.read("a.xml") == b"<a>" * 500 and z.read("b.xml") == b"<b>" * 700 and z.read("c.xml") == b"<c/>"

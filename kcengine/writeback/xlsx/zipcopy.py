@@ -7,6 +7,8 @@ when a size, an offset or the member count needs them, as ``zipfile`` reads them
 
 from __future__ import annotations
 
+import io
+import os
 import struct
 import zipfile
 import zlib
@@ -73,15 +75,17 @@ def deflate_chunks(chunks: Iterable[bytes | memoryview], level: int) -> tuple[by
 
 
 class ZipCopier:
-    """Writes a zip archive into ``out`` (a file open for binary writing, positioned at 0)."""
+    """Writes a zip archive into ``out`` (a seekable file open for binary writing, positioned at 0)."""
 
     def __init__(self, out: BinaryIO) -> None:
         self._out = out
         self._entries: list[_Entry] = []
         self._names: set[bytes] = set()
         self._pos = 0
+        self._run: tuple[BinaryIO, int, int] | None = None  # (file, start, length) still to copy
 
     def _write(self, data: bytes | memoryview) -> None:
+        self._flush_run()
         self._out.write(data)
         self._pos += len(data)
 
@@ -105,7 +109,9 @@ class ZipCopier:
         self._entries.append(entry)
 
     def copy(self, source: zipfile.ZipFile, info: zipfile.ZipInfo) -> None:
-        """Copy the member ``info`` of ``source`` as stored (compressed bytes untouched)."""
+        """Copy the member ``info`` of ``source`` as stored: its local header and compressed bytes
+        verbatim (runs of members that lie one after the other are copied in one go, by the kernel
+        where it can), or, for a member followed by a data descriptor, its bytes under a new header."""
         fp = source.fp
         if fp is None:
             raise ValueError("the source archive is closed")
@@ -113,21 +119,62 @@ class ZipCopier:
         head = fp.read(_LOCAL.size)
         if len(head) != _LOCAL.size or head[:4] != b"PK\x03\x04":
             raise zipfile.BadZipFile(f"member {info.filename!r}: no local file header at its offset")
+        flags, = struct.unpack("<H", head[6:8])
         name_len, extra_len = struct.unpack("<HH", head[26:30])
-        fp.seek(info.header_offset + _LOCAL.size + name_len + extra_len)
-        name = info.filename.encode("utf-8" if info.flag_bits & 0x800 else "cp437")
+        name = fp.read(name_len)
+        data_start = info.header_offset + _LOCAL.size + name_len + extra_len
+        if not flags & 0x08:
+            entry = _Entry(name, info.CRC, info.compress_size, info.file_size, info.compress_type, flags,
+                           info.date_time, self._pos, info.external_attr, info.internal_attr)
+            self._add(entry)
+            self._copy_range(fp, info.header_offset, data_start + info.compress_size - info.header_offset)
+            return
         # a data descriptor after the data (flag bit 3) is not copied: the sizes go into the header
         entry = _Entry(name, info.CRC, info.compress_size, info.file_size, info.compress_type,
-                       info.flag_bits & ~0x08, info.date_time, self._pos, info.external_attr, info.internal_attr)
+                       flags & ~0x08, info.date_time, self._pos, info.external_attr, info.internal_attr)
         self._add(entry)
         self._local_header(entry)
-        left = info.compress_size
-        while left:
-            chunk = fp.read(min(left, _COPY_CHUNK))
-            if not chunk:
-                raise zipfile.BadZipFile(f"member {info.filename!r}: truncated")
-            self._write(chunk)
-            left -= len(chunk)
+        self._copy_range(fp, data_start, info.compress_size)
+
+    def _copy_range(self, fp: BinaryIO, start: int, length: int) -> None:
+        """Bytes ``start`` .. ``start + length`` of ``fp`` to the output, joined to the run before when
+        they follow it in the same file."""
+        run = self._run
+        if run is not None and run[0] is fp and run[1] + run[2] == start:
+            self._run = (fp, run[1], run[2] + length)
+        else:
+            self._flush_run()
+            self._run = (fp, start, length)
+        self._pos += length
+
+    def _flush_run(self) -> None:
+        if self._run is None:
+            return
+        fp, start, length = self._run
+        self._run = None
+        out_at = self._pos - length
+        self._out.flush()
+        done = 0
+        try:  # in the kernel: no copy through this process (a reflink on file systems that share blocks)
+            src, dst = fp.fileno(), self._out.fileno()
+            while done < length:
+                n = os.copy_file_range(src, dst, length - done, start + done, out_at + done)
+                if n == 0:
+                    break
+                done += n
+        except (AttributeError, OSError, ValueError, io.UnsupportedOperation):
+            pass  # not a plain file, another file system, an old kernel: through user space
+        if done < length:
+            fp.seek(start + done)
+            self._out.seek(out_at + done)
+            left = length - done
+            while left:
+                chunk = fp.read(min(left, _COPY_CHUNK))
+                if not chunk:
+                    raise zipfile.BadZipFile("a member is truncated")
+                self._out.write(chunk)
+                left -= len(chunk)
+        self._out.seek(self._pos)
 
     def add(self, name: str, data: bytes | memoryview, *, level: int = 6,
             date_time: tuple[int, int, int, int, int, int] = (1980, 1, 1, 0, 0, 0)) -> None:
@@ -148,6 +195,7 @@ class ZipCopier:
 
     def close(self) -> None:
         """Write the central directory (and the zip64 end records when needed)."""
+        self._flush_run()
         start = self._pos
         for e in self._entries:
             date, time = _dos_time(e.date_time)
