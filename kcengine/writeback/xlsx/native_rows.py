@@ -103,6 +103,20 @@ def load() -> ctypes.CDLL | None:
         return _STATE["lib"]
 
 
+_BUFFERS = threading.local()
+
+
+def _buffer(size: int) -> np.ndarray:
+    """This thread's text buffer, at least ``size`` bytes: a sheet's segments reuse it, so that its pages
+    are touched once (a fresh buffer per segment would fault them in again each time). A thread fills
+    one segment at a time: the caller consumes each chunk before asking for the next."""
+    buffer = getattr(_BUFFERS, "buffer", None)
+    if buffer is None or buffer.size < size:
+        buffer = np.empty(size, dtype=np.uint8)
+        _BUFFERS.buffer = buffer
+    return buffer[:size]
+
+
 def rows(lib: ctypes.CDLL, data: np.ndarray, row0: int, col0: int, xf: int, chunk_cells: int, *,
          all_refs: bool = False) -> Iterator[memoryview]:
     """``<row>`` elements of ``data`` (C-contiguous float64, n x m) in chunks of about ``chunk_cells``;
@@ -112,7 +126,7 @@ def rows(lib: ctypes.CDLL, data: np.ndarray, row0: int, col0: int, xf: int, chun
     style = f' s="{xf}"'.encode() if xf else b""
     per_row = int(lib.kc_sheetxml_row_max(m, len(style)))
     step = max(1, chunk_cells // max(1, m))
-    buffer = np.empty(step * per_row, dtype=np.uint8)
+    buffer = _buffer(step * per_row)
     previous = np.zeros(2 * m, dtype=np.uintp)
     for start in range(0, n, step):
         count = min(step, n - start)

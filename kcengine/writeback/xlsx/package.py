@@ -10,14 +10,15 @@ from __future__ import annotations
 import posixpath
 import threading
 import zipfile
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
+from functools import partial
 from typing import BinaryIO
 
 from lxml import etree
 
-from .zipcopy import ZipCopier, deflate_chunks
+from .zipcopy import ZipCopier, crc32_combine, deflate_chunks
 
 CT_NS = "http://schemas.openxmlformats.org/package/2006/content-types"
 PKG_REL_NS = "http://schemas.openxmlformats.org/package/2006/relationships"
@@ -30,6 +31,9 @@ REL_STYLES = REL_NS + "/styles"
 REL_CALC_CHAIN = REL_NS + "/calcChain"
 CT_WORKSHEET = "application/vnd.openxmlformats-officedocument.spreadsheetml.worksheet+xml"
 CT_DRAWING = "application/vnd.openxmlformats-officedocument.drawing+xml"
+
+Producer = Callable[[], Iterable[bytes | memoryview]]
+"""What yields (a segment of) a part's bytes in chunks when called."""
 
 DEFAULT_LEVEL = 1
 """zlib level of new parts: level 1 by measurement (benchmarks/bench_workbook.py): a channel sheet
@@ -72,7 +76,7 @@ class Package:
         self._infos = {i.filename: i for i in archive.infolist() if not i.is_dir()}
         self._order = list(self._infos)
         self._changed: dict[str, bytes] = {}
-        self._streams: dict[str, Callable[[], Iterable[bytes | memoryview]]] = {}
+        self._streams: dict[str, Sequence[Producer]] = {}
         self._removed: set[str] = set()
         self._types: etree._Element | None = None
 
@@ -89,7 +93,7 @@ class Package:
         if name in self._removed:
             raise KeyError(name)
         if name in self._streams:  # a chunk may be a view of a reused buffer: copied as it comes
-            return b"".join(bytes(chunk) for chunk in self._streams[name]())
+            return b"".join(bytes(chunk) for produce in self._streams[name] for chunk in produce())
         if name in self._changed:
             return self._changed[name]
         return self.archive.read(self._infos[name])
@@ -108,12 +112,12 @@ class Package:
         if content_type is not None:
             self.set_override(name, content_type)
 
-    def set_stream(self, name: str, produce: Callable[[], Iterable[bytes | memoryview]], content_type: str | None = None) -> None:
-        """Write a part whose bytes ``produce()`` yields in chunks when the package is written (a big
-        sheet is generated and compressed chunk by chunk, in a thread, never whole in memory); a chunk
-        may be a view of a buffer that the next chunk reuses."""
+    def set_stream(self, name: str, segments: Sequence[Producer], content_type: str | None = None) -> None:
+        """Write a part whose bytes the ``segments`` yield, one after the other, when the package is
+        written: a big sheet is generated and compressed segment by segment, side by side in the
+        threads, never whole in memory. A chunk may be a view of a buffer that the next one reuses."""
         self.set(name, b"", content_type)
-        self._streams[name] = produce
+        self._streams[name] = tuple(segments)
 
     def remove(self, name: str) -> None:
         """Leave a part out, with its relationships part and its content-type override."""
@@ -247,21 +251,29 @@ class Package:
 
         stop = threading.Event()
 
-        def pack(name: str) -> tuple[bytes, int, int]:
-            stream = self._streams.get(name)
-            return deflate_chunks(_until(stop, stream()) if stream is not None else [self._changed[name]], level)
+        def pack(produce: Producer, final: bool) -> tuple[bytes, int, int]:
+            return deflate_chunks(_until(stop, produce()), level, final=final)
 
         writer = ZipCopier(out)
         pool = ThreadPoolExecutor(max_workers=max(1, threads))
         try:
-            # generated and compressed in archive order, in the threads; written here as each is ready
-            futures = {n: pool.submit(pack, n) for n in new}
+            # every segment of every new part generated and compressed in the threads, in archive
+            # order; each part written here when its segments are ready, the others copied meanwhile
+            futures = {}
+            for n in new:
+                segments = self._streams.get(n) or (partial(iter, (self._changed[n],)),)
+                futures[n] = [pool.submit(pack, seg, k == len(segments) - 1) for k, seg in enumerate(segments)]
             for name in names:
                 if check is not None:
                     check()
                 if name in futures:
-                    compressed, crc, size = futures.pop(name).result()
-                    writer.add_deflated(name, compressed, crc, size)
+                    pieces, crc, size = [], 0, 0
+                    for future in futures.pop(name):
+                        data, part_crc, part_size = future.result()
+                        pieces.append(data)
+                        crc = crc32_combine(crc, part_crc, part_size)
+                        size += part_size
+                    writer.add_deflated(name, pieces, crc, size)
                 else:
                     writer.copy(self.archive, self._infos[name])
         except BaseException:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import datetime as _dt
 from collections.abc import Callable, Iterator
+from functools import partial
 
 import numpy as np
 from lxml import etree
@@ -92,10 +93,37 @@ def _numbers_data(spec: SheetSpec, block: Numbers, k: int) -> np.ndarray:
     return np.ascontiguousarray(data)
 
 
-def sheet_rows(spec: SheetSpec, styles: Styles, date1904: bool = False
-               ) -> tuple[Callable[[], Iterator[bytes | memoryview]], str]:
-    """What yields the ``<row>`` elements of ``spec`` in order as chunks of bytes (checked and styled
-    now, generated when called; a chunk may be a view valid until the next), and the used range."""
+Producer = Callable[[], Iterator[bytes | memoryview]]
+"""What yields a part's bytes in chunks when called (a chunk may be a view valid until the next)."""
+
+SEGMENT_CELLS = 1 << 18
+"""Numbers per segment of a sheet part: the segments are generated and compressed side by side
+(a single big sheet keeps both cores busy), each a few MB of XML."""
+
+
+def _segments(units: list[tuple[int, Producer]]) -> list[Producer]:
+    """Consecutive units (cells, producer) grouped into segments of about :data:`SEGMENT_CELLS` cells."""
+    groups: list[list[Producer]] = []
+    weight = SEGMENT_CELLS
+    for cells, unit in units:
+        if weight + cells > SEGMENT_CELLS:
+            groups.append([])
+            weight = 0
+        groups[-1].append(unit)
+        weight += cells
+
+    def chain(group: list[Producer]) -> Producer:
+        def produce() -> Iterator[bytes | memoryview]:
+            for unit in group:
+                yield from unit()
+        return produce
+
+    return [chain(g) for g in groups]
+
+
+def sheet_rows(spec: SheetSpec, styles: Styles, date1904: bool = False) -> tuple[list[Producer], str]:
+    """The ``<row>`` elements of ``spec`` in order, as segments that each yield their chunks (checked
+    and styled now, generated when called), and the used range ("A1:FT4516")."""
     small: dict[int, dict[int, str]] = {}
     numbers: list[tuple[int, int, np.ndarray, int]] = []  # first row, first col, data, xf
     for k, block in enumerate(spec.blocks):
@@ -118,25 +146,30 @@ def sheet_rows(spec: SheetSpec, styles: Styles, date1904: bool = False
                  default=0)
     used = f"{column_letter(lo_col)}{lo_row}:{column_letter(hi_col)}{hi_row}" if hi_row else "A1"
 
-    def chunks() -> Iterator[bytes | memoryview]:
-        for a, b in zip(bounds, bounds[1:], strict=False):
-            covering = [n for n in numbers if n[0] <= a < n[0] + n[2].shape[0]]
-            if not covering and a not in small:
-                continue
-            if len(covering) == 1 and a not in small:
-                r0, c0, data, xf = covering[0]
-                yield from rows_text.number_rows(data[a - r0:b - r0], a, c0, xf)
-                continue
-            for r in range(a, b):  # rows shared by blocks: cell by cell
-                row = dict(small.get(r, {}))
-                for r0, c0, data, xf in covering:
-                    for j, text in enumerate(rows_text.row_cells(data[r - r0], r, c0, xf)):
-                        if text:
-                            row[c0 + j] = text
-                if row:
-                    yield (f'<row r="{r}">' + "".join(row[c] for c in sorted(row)) + "</row>").encode()
-
-    return chunks, used
+    units: list[tuple[int, Producer]] = []
+    for a, b in zip(bounds, bounds[1:], strict=False):
+        covering = [n for n in numbers if n[0] <= a < n[0] + n[2].shape[0]]
+        if not covering and a not in small:
+            continue
+        if len(covering) == 1 and a not in small:
+            r0, c0, data, xf = covering[0]
+            part = data[a - r0:b - r0]
+            step = max(1, SEGMENT_CELLS // part.shape[1])
+            for s in range(0, part.shape[0], step):
+                units.append((part[s:s + step].size, partial(rows_text.number_rows, part[s:s + step], a + s, c0, xf)))
+            continue
+        text = []
+        for r in range(a, b):  # rows shared by blocks: cell by cell, now
+            row = dict(small.get(r, {}))
+            for r0, c0, data, xf in covering:
+                for j, cell in enumerate(rows_text.row_cells(data[r - r0], r, c0, xf)):
+                    if cell:
+                        row[c0 + j] = cell
+            if row:
+                text.append(f'<row r="{r}">' + "".join(row[c] for c in sorted(row)) + "</row>")
+        data_bytes = "".join(text).encode()
+        units.append((sum(len(small.get(r, ())) for r in range(a, b)), partial(iter, (data_bytes,))))
+    return _segments(units), used
 
 
 def _hyperlinks(spec: SheetSpec) -> etree._Element | None:
@@ -152,9 +185,10 @@ def _hyperlinks(spec: SheetSpec) -> etree._Element | None:
 
 
 def worksheet_xml(spec: SheetSpec, styles: Styles, *, date1904: bool = False, drawing_rid: str | None = None
-                  ) -> Callable[[], Iterator[bytes | memoryview]]:
-    """What yields the worksheet part of ``spec`` in chunks (its drawing relationship ``drawing_rid`` if
-    it has one): everything is checked and every style added now; the rows are generated when called."""
+                  ) -> list[Producer]:
+    """The worksheet part of ``spec`` (its drawing relationship ``drawing_rid`` if it has one) as
+    segments, each yielding its chunks when called: everything is checked and every style added now;
+    the rows are generated when the segments are called, in any order or side by side."""
     rows, used = sheet_rows(spec, styles, date1904)
     root = etree.Element(_M + "worksheet", nsmap={None: MAIN_NS, "r": REL_NS})
     if spec.tab_color or spec.page is not None:
@@ -183,10 +217,4 @@ def worksheet_xml(spec: SheetSpec, styles: Styles, *, date1904: bool = False, dr
         root.append(etree.Element(_M + "drawing", {f"{{{REL_NS}}}id": drawing_rid}))
     text = etree.tostring(root, encoding="UTF-8")
     head, _, tail = text.partition(b"<sheetData/>")
-
-    def produce() -> Iterator[bytes | memoryview]:
-        yield _HEAD + head + b"<sheetData>"
-        yield from rows()
-        yield b"</sheetData>" + tail
-
-    return produce
+    return [partial(iter, (_HEAD + head + b"<sheetData>",)), *rows, partial(iter, (b"</sheetData>" + tail,))]

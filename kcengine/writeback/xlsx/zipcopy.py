@@ -12,7 +12,7 @@ import os
 import struct
 import zipfile
 import zlib
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from typing import BinaryIO
 
 try:  # ISA-L's deflate (python-isal, installed with asammdf): 3-4x zlib's speed at level 1, as small
@@ -55,11 +55,15 @@ FAST_DEFLATE = _fast_zlib is not None
 """Whether new members are deflated by ISA-L (levels 0-3) rather than zlib (levels 0-9)."""
 
 
-def deflate_chunks(chunks: Iterable[bytes | memoryview], level: int) -> tuple[bytes, int, int]:
-    """The chunks' bytes as one raw deflate stream (what a zip member holds): (stream, CRC-32, size).
+def deflate_chunks(chunks: Iterable[bytes | memoryview], level: int, *, final: bool = True
+                   ) -> tuple[bytes, int, int]:
+    """The chunks' bytes as raw deflate data (what a zip member holds): (data, CRC-32, size).
 
-    ``level`` 1 is the fast level of either library; ISA-L takes levels up to 3 (higher ones are 3).
-    Each chunk is used before the next is asked for (a chunk may be a view of a reused buffer).
+    ``final`` False ends the data on a byte boundary without closing the stream (a sync flush), so
+    that the next segment's data, compressed on its own, follows it: segments compressed side by
+    side and joined make one stream (their CRCs joined by :func:`crc32_combine`). ``level`` 1 is the
+    fast level of either library; ISA-L takes levels up to 3 (higher ones are 3). Each chunk is used
+    before the next is asked for (a chunk may be a view of a reused buffer).
     """
     lib = _fast_zlib if _fast_zlib is not None else zlib
     c = lib.compressobj(min(level, 3) if lib is _fast_zlib else level, lib.DEFLATED, -15)
@@ -70,8 +74,16 @@ def deflate_chunks(chunks: Iterable[bytes | memoryview], level: int) -> tuple[by
         crc = lib.crc32(chunk, crc)
         size += len(chunk)
         out.append(c.compress(chunk))
-    out.append(c.flush())
+    out.append(c.flush() if final else c.flush(lib.Z_SYNC_FLUSH))
     return b"".join(out), crc & 0xFFFFFFFF, size
+
+
+def crc32_combine(crc1: int, crc2: int, len2: int) -> int:
+    """The CRC-32 of A + B from A's, B's and B's length."""
+    if _fast_zlib is not None:
+        return _fast_zlib.crc32_combine(crc1, crc2, len2) & 0xFFFFFFFF
+    zeros = bytes(len2)  # the CRC is affine in its start value: shift A's over B's length of zeros
+    return (zlib.crc32(zeros, crc1) ^ zlib.crc32(zeros, 0) ^ crc2) & 0xFFFFFFFF
 
 
 class ZipCopier:
@@ -182,16 +194,19 @@ class ZipCopier:
         compressed, crc, size = deflate_chunks([data], level)
         self.add_deflated(name, compressed, crc, size, date_time=date_time)
 
-    def add_deflated(self, name: str, compressed: bytes | memoryview, crc: int, size: int, *,
+    def add_deflated(self, name: str, compressed: bytes | memoryview | Sequence[bytes], crc: int, size: int, *,
                      date_time: tuple[int, int, int, int, int, int] = (1980, 1, 1, 0, 0, 0)) -> None:
-        """Add a member already deflated (a raw deflate stream of ``size`` bytes whose CRC-32 is ``crc``)."""
+        """Add a member already deflated: a raw deflate stream (or its pieces in order) of ``size``
+        bytes whose CRC-32 is ``crc``."""
+        pieces = [compressed] if isinstance(compressed, (bytes, bytearray, memoryview)) else list(compressed)
         raw = name.encode("utf-8")
         flags = 0x800 if not name.isascii() else 0
-        entry = _Entry(raw, crc & 0xFFFFFFFF, len(compressed), size, zipfile.ZIP_DEFLATED, flags, date_time,
-                       self._pos, 0o600 << 16)
+        entry = _Entry(raw, crc & 0xFFFFFFFF, sum(len(p) for p in pieces), size, zipfile.ZIP_DEFLATED, flags,
+                       date_time, self._pos, 0o600 << 16)
         self._add(entry)
         self._local_header(entry)
-        self._write(compressed)
+        for piece in pieces:
+            self._write(piece)
 
     def close(self) -> None:
         """Write the central directory (and the zip64 end records when needed)."""
