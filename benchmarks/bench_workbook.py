@@ -155,7 +155,9 @@ def main(argv: list[str] | None = None) -> int:
         lib = native_rows.load()
         if lib is not None:
             def gen(all_refs: bool) -> int:
-                return sum(len(c) for d in data for c in native_rows.rows(lib, d, 5, 1, 0, 1 << 18, all_refs=all_refs))
+                return sum(len(c) for d in data
+                           for c in native_rows.rows(lib, d, 5, 1, np.zeros(d.shape[1], np.uint32), 1 << 18,
+                                                     all_refs=all_refs))
             size = {}
             t_refs = {}
             for all_refs in (False, True):

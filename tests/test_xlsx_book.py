@@ -487,3 +487,54 @@ def test_written_sheets_follow_the_schema_order(book_path: Path) -> None:
     assert tests["D2"].value == 7.5 and tests["I2"].value == "new"  # the formula replaced by the value
     assert tests["H2"].hyperlink.target == "https://example.com"
     assert len(tests.conditional_formatting) == 1
+
+
+def test_segments_side_by_side_give_the_same_file(book_path: Path, tmp_path: Path,
+                                                  monkeypatch: pytest.MonkeyPatch) -> None:
+    from kcengine.writeback.xlsx import sheet_xml
+
+    monkeypatch.setattr(sheet_xml, "SEGMENT_CELLS", 50)  # many segments, each compressed on its own
+    data = _awkward_numbers(120, 9)
+    spec = SheetSpec("T1", blocks=(Cells(1, 1, [["head"]]), Numbers(2, 1, data), Cells(60, 12, [["beside"]])))
+    outputs = []
+    for threads in (1, 3):
+        out = tmp_path / f"t{threads}.xlsx"
+        book = XlsxBook(book_path, into=out, threads=threads)
+        book.apply(BookUpdate(sheets=(spec,)))
+        book.commit()
+        outputs.append(out.read_bytes())
+    assert outputs[0] == outputs[1]  # the same bytes however the segments were scheduled
+    with zipfile.ZipFile(tmp_path / "t3.xlsx") as z:
+        assert z.testzip() is None
+    ws = openpyxl.load_workbook(tmp_path / "t3.xlsx", read_only=True)["T1"]
+    got = _sheet_array(ws, 2, *data.shape)
+    finite = np.isfinite(data)
+    assert np.array_equal(got[finite].view(np.uint64), data[finite].view(np.uint64))
+    ws = openpyxl.load_workbook(tmp_path / "t3.xlsx")["T1"]
+    assert ws["A1"].value == "head" and ws["L60"].value == "beside"
+
+
+@pytest.mark.parametrize("native", [True, False])
+def test_numbers_blocks_side_by_side(book_path: Path, monkeypatch: pytest.MonkeyPatch, native: bool) -> None:
+    if not native:
+        monkeypatch.setattr(native_rows, "load", lambda: None)
+    time = np.arange(30) * 0.01
+    data = _awkward_numbers(30, 5)
+    late = np.full((20, 2), 2.5)
+    spec = SheetSpec("Side", blocks=(Numbers(3, 1, time[:, None], number_format="0.000"),
+                                     Numbers(3, 2, data, number_format="0.0000"),
+                                     Numbers(13, 9, late)))  # rows 13-32, after a gap of columns G-H
+    book = XlsxBook(book_path)
+    book.apply(BookUpdate(sheets=(spec,)))
+    book.commit()
+    ws = openpyxl.load_workbook(book_path)["Side"]
+    got = _sheet_array(ws, 3, 30, 10)
+    expected = np.full((30, 10), np.nan)
+    expected[:, 0] = time
+    expected[:, 1:6] = data
+    expected[10:, 8:10] = 2.5
+    finite = np.isfinite(expected)
+    assert np.array_equal(np.isnan(got), ~finite)
+    assert np.array_equal(got[finite].view(np.uint64), expected[finite].view(np.uint64))
+    assert ws["A5"].number_format == "0.000" and ws["B5"].number_format == "0.0000"
+    assert ws["I20"].number_format == "General" and ws["I32"].value == 2.5 and ws.max_row == 32

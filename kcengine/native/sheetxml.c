@@ -10,7 +10,7 @@
 #include <stdint.h>
 #include <string.h>
 
-#define KC_SHEETXML_ABI 2
+#define KC_SHEETXML_ABI 3
 #define KC_NUMTEXT_MAX 32
 #define EXP_MASK 0x7ff0000000000000u
 #define NEG_ZERO 0x8000000000000000u
@@ -19,10 +19,10 @@ int kc_format_double(double x, char *out); /* numtext.c */
 
 int kc_sheetxml_abi(void) { return KC_SHEETXML_ABI; }
 
-/* Bytes a row of `cols` cells may take with a style attribute of `style_len` bytes. */
-size_t kc_sheetxml_row_max(size_t cols, size_t style_len) {
-    /* <c r="XFD1048576" + style + ><v> + number + </v></c> ; <row r="1048576"> ... </row> */
-    return cols * (17 + style_len + 4 + KC_NUMTEXT_MAX + 8) + 17 + 6;
+/* Bytes a row of `cols` cells may take. */
+size_t kc_sheetxml_row_max(size_t cols) {
+    /* <c r="XFD1048576" + s="4294967295" + ><v> + number + </v></c> ; <row r="1048576"> ... </row> */
+    return cols * (17 + 15 + 4 + KC_NUMTEXT_MAX + 8) + 17 + 6;
 }
 
 static char *put(char *p, const char *s, size_t n) {
@@ -54,13 +54,13 @@ static char *put_column(char *p, size_t col) { /* 1 -> A, 27 -> AA */
 }
 
 /* Rows table[i * cols .. i * cols + cols - 1], i < rows, as <row r="row0 + i"> elements, their cells
- * from column col0 on, each with the attribute text `style` (e.g. ` s="3"`, or empty). `previous`
+ * from column col0 on, the cells of column j with the cell format xf[j] (s="3"; 0: none). `previous`
  * (2 * cols entries) remembers each column's text of the row before within this call. `all_refs`
  * nonzero writes every cell's reference (to measure what leaving them out saves). Returns the bytes
  * written, or (size_t)-1 when capacity is below rows * kc_sheetxml_row_max (nothing written). */
-size_t kc_sheet_rows(const double *table, size_t rows, size_t cols, size_t row0, size_t col0, const char *style,
-                     size_t style_len, int all_refs, size_t *previous, char *out, size_t capacity) {
-    size_t per_row = kc_sheetxml_row_max(cols, style_len);
+size_t kc_sheet_rows(const double *table, size_t rows, size_t cols, size_t row0, size_t col0, const uint32_t *xf,
+                     int all_refs, size_t *previous, char *out, size_t capacity) {
+    size_t per_row = kc_sheetxml_row_max(cols);
     if (rows != 0 && capacity / rows < per_row) return (size_t)-1;
     char *p = out;
     for (size_t i = 0; i < rows; i++) {
@@ -87,7 +87,11 @@ size_t kc_sheet_rows(const double *table, size_t rows, size_t cols, size_t row0,
             } else {
                 p = put(p, "<c", 2);
             }
-            p = put(p, style, style_len);
+            if (xf[j] != 0) {
+                p = put(p, " s=\"", 4);
+                p = put_uint(p, xf[j]);
+                *p++ = '"';
+            }
             p = put(p, "><v>", 4);
             size_t start = (size_t)(p - out);
             size_t len;

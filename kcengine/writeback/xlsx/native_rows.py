@@ -14,7 +14,7 @@ import subprocess
 import tempfile
 import threading
 from collections.abc import Iterator
-from ctypes import c_char_p, c_int, c_size_t, c_void_p
+from ctypes import c_int, c_size_t, c_void_p
 from pathlib import Path
 
 import numpy as np
@@ -27,7 +27,7 @@ _log = logging.getLogger("kcengine.writeback.xlsx")
 NATIVE = Path(__file__).resolve().parents[2] / "native"
 SOURCES = (NATIVE / "sheetxml.c", NATIVE / "numtext.c")
 LIBRARY = NATIVE / "libkcsheetxml.so"
-ABI = 2  # KC_SHEETXML_ABI in sheetxml.c
+ABI = 3  # KC_SHEETXML_ABI in sheetxml.c
 
 
 class SheetXmlBuildError(KcrigError, RuntimeError):
@@ -64,10 +64,10 @@ def load_library(path: Path = LIBRARY) -> ctypes.CDLL:
         if lib.kc_sheetxml_abi() != ABI:
             raise SheetXmlBuildError(f"{path}: ABI {lib.kc_sheetxml_abi()}, expected {ABI}; rebuild it")
         lib.kc_sheetxml_row_max.restype = c_size_t
-        lib.kc_sheetxml_row_max.argtypes = [c_size_t, c_size_t]
+        lib.kc_sheetxml_row_max.argtypes = [c_size_t]
         lib.kc_sheet_rows.restype = c_size_t
-        lib.kc_sheet_rows.argtypes = [c_void_p, c_size_t, c_size_t, c_size_t, c_size_t, c_char_p, c_size_t,
-                                      c_int, c_void_p, c_void_p, c_size_t]
+        lib.kc_sheet_rows.argtypes = [c_void_p, c_size_t, c_size_t, c_size_t, c_size_t, c_void_p, c_int,
+                                      c_void_p, c_void_p, c_size_t]
     except AttributeError as exc:
         raise SheetXmlBuildError(f"{path}: {exc}; rebuild it with tools/build_native.py") from None
     return lib
@@ -117,21 +117,24 @@ def _buffer(size: int) -> np.ndarray:
     return buffer[:size]
 
 
-def rows(lib: ctypes.CDLL, data: np.ndarray, row0: int, col0: int, xf: int, chunk_cells: int, *,
+def rows(lib: ctypes.CDLL, data: np.ndarray, row0: int, col0: int, xf: np.ndarray, chunk_cells: int, *,
          all_refs: bool = False) -> Iterator[memoryview]:
-    """``<row>`` elements of ``data`` (C-contiguous float64, n x m) in chunks of about ``chunk_cells``;
+    """``<row>`` elements of ``data`` (C-contiguous float64, n x m), column j's cells with the cell format
+    ``xf[j]`` (uint32, 0: none), in chunks of about ``chunk_cells``;
     ``all_refs``: every cell with its reference (benchmarks/bench_workbook.py measures the cost). Each
     chunk is a view of one reused buffer: valid until the next is asked for."""
     n, m = data.shape
-    style = f' s="{xf}"'.encode() if xf else b""
-    per_row = int(lib.kc_sheetxml_row_max(m, len(style)))
+    xf = np.ascontiguousarray(xf, dtype=np.uint32)
+    if xf.shape != (m,):
+        raise ValueError(f"sheet rows: one cell format per column, got {xf.shape} for {m} columns")
+    per_row = int(lib.kc_sheetxml_row_max(m))
     step = max(1, chunk_cells // max(1, m))
     buffer = _buffer(step * per_row)
     previous = np.zeros(2 * m, dtype=np.uintp)
     for start in range(0, n, step):
         count = min(step, n - start)
         written = lib.kc_sheet_rows(data.ctypes.data + start * data.strides[0], count, m, row0 + start, col0,
-                                    style, len(style), int(all_refs), previous.ctypes.data, buffer.ctypes.data,
+                                    xf.ctypes.data, int(all_refs), previous.ctypes.data, buffer.ctypes.data,
                                     buffer.size)
         if written == ctypes.c_size_t(-1).value:
             raise ValueError("sheet rows: the text buffer is too small")  # cannot happen: sized above

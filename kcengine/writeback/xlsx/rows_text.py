@@ -36,10 +36,10 @@ def _text(x: float) -> str:
     return repr(x) if x != 0 else ("-0.0" if math.copysign(1.0, x) < 0 else "0")
 
 
-def _python_rows(data: np.ndarray, row0: int, col0: int, xf: int) -> Iterator[bytes]:
-    s = f' s="{xf}"' if xf else ""
+def _python_rows(data: np.ndarray, row0: int, col0: int, xf: np.ndarray) -> Iterator[bytes]:
+    styles = [f' s="{k}"' if k else "" for k in xf.tolist()]
     letters = [column_letter(col0 + j) for j in range(data.shape[1])]
-    plain = f"<c{s}><v>"
+    plain = [f"<c{s}><v>" for s in styles]
     step = max(1, _CHUNK_CELLS // max(1, data.shape[1]))
     for start in range(0, data.shape[0], step):
         parts: list[str] = []
@@ -51,20 +51,22 @@ def _python_rows(data: np.ndarray, row0: int, col0: int, xf: int) -> Iterator[by
                     need_ref = True
                     continue
                 if need_ref:
-                    parts.append(f'<c r="{letters[j]}{i}"{s}><v>{_text(x)}</v></c>')
+                    parts.append(f'<c r="{letters[j]}{i}"{styles[j]}><v>{_text(x)}</v></c>')
                     need_ref = False
                 else:
-                    parts.append(f"{plain}{_text(x)}</v></c>")
+                    parts.append(f"{plain[j]}{_text(x)}</v></c>")
             parts.append("</row>")
         yield "".join(parts).encode()
 
 
-def number_rows(data: np.ndarray, row0: int, col0: int, xf: int = 0) -> Iterator[bytes | memoryview]:
+def number_rows(data: np.ndarray, row0: int, col0: int, xf: int | np.ndarray = 0) -> Iterator[bytes | memoryview]:
     """``<row>`` elements for ``data`` (n x m float64, C order) from sheet row ``row0``, column ``col0``,
-    every cell with style ``xf``; chunks of bytes (each valid until the next is asked for)."""
+    the cells with the cell format ``xf`` (one for all, or one per column; 0: none); chunks of bytes
+    (each valid until the next is asked for)."""
     data = np.ascontiguousarray(data, dtype=np.float64)
     if data.ndim != 2:
         raise ValueError(f"number_rows: a 2-D table, got shape {data.shape}")
+    xf = np.broadcast_to(np.asarray(xf, dtype=np.uint32), (data.shape[1],))
     if data.size == 0:
         return iter(())
     lib = native_rows.load()

@@ -121,6 +121,22 @@ def _segments(units: list[tuple[int, Producer]]) -> list[Producer]:
     return [chain(g) for g in groups]
 
 
+def _table_rows(covering: list[tuple[int, int, np.ndarray, int]], a: int, b: int, lo: int, width: int
+                ) -> Iterator[bytes | memoryview]:
+    """Rows a .. b-1 of the Numbers blocks ``covering`` them, as one table from column ``lo`` (a block
+    alone as it is; blocks side by side joined, a column none of them fills empty, a later block over
+    an earlier one)."""
+    if len(covering) == 1:
+        r0, c0, data, xf = covering[0]
+        return rows_text.number_rows(data[a - r0:b - r0], a, c0, xf)
+    table = np.full((b - a, width), np.nan)
+    xfs = np.zeros(width, dtype=np.uint32)
+    for r0, c0, data, xf in covering:
+        table[:, c0 - lo:c0 - lo + data.shape[1]] = data[a - r0:b - r0]
+        xfs[c0 - lo:c0 - lo + data.shape[1]] = xf
+    return rows_text.number_rows(table, a, lo, xfs)
+
+
 def sheet_rows(spec: SheetSpec, styles: Styles, date1904: bool = False) -> tuple[list[Producer], str]:
     """The ``<row>`` elements of ``spec`` in order, as segments that each yield their chunks (checked
     and styled now, generated when called), and the used range ("A1:FT4516")."""
@@ -151,12 +167,12 @@ def sheet_rows(spec: SheetSpec, styles: Styles, date1904: bool = False) -> tuple
         covering = [n for n in numbers if n[0] <= a < n[0] + n[2].shape[0]]
         if not covering and a not in small:
             continue
-        if len(covering) == 1 and a not in small:
-            r0, c0, data, xf = covering[0]
-            part = data[a - r0:b - r0]
-            step = max(1, SEGMENT_CELLS // part.shape[1])
-            for s in range(0, part.shape[0], step):
-                units.append((part[s:s + step].size, partial(rows_text.number_rows, part[s:s + step], a + s, c0, xf)))
+        if covering and a not in small:  # Numbers blocks alone (side by side, as time beside channels)
+            lo = min(c0 for _, c0, _, _ in covering)
+            width = max(c0 + d.shape[1] for _, c0, d, _ in covering) - lo
+            step = max(1, SEGMENT_CELLS // width)
+            for s in range(a, b, step):
+                units.append((min(step, b - s) * width, partial(_table_rows, covering, s, min(s + step, b), lo, width)))
             continue
         text = []
         for r in range(a, b):  # rows shared by blocks: cell by cell, now
