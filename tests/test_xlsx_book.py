@@ -4,6 +4,7 @@ with openpyxl and zipfile (independent readers), everything not written byte-ide
 from __future__ import annotations
 
 import datetime as dt
+import io
 import os
 import zipfile
 from pathlib import Path
@@ -392,3 +393,148 @@ def test_not_a_workbook(tmp_path: Path) -> None:
         XlsxBook(bad)
     with pytest.raises(WorkbookFileError, match="no such file"):
         XlsxBook(tmp_path / "missing.xlsx")
+
+
+def test_charts_and_pictures_wired_in_and_replaced(book_path: Path) -> None:
+    from kcengine.writeback.plan import Chart, Picture, Series
+
+    png = io.BytesIO()
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure(figsize=(2, 1))
+    fig.savefig(png, format="png")
+    plt.close(fig)
+    data = np.column_stack([np.linspace(-50, 50, 101), np.linspace(-1, 1, 101) ** 3])
+    spec = SheetSpec("T4.1", blocks=(Cells(1, 1, [["z", "toe"]]), Numbers(2, 1, data)),
+                     charts=(Chart("Toe", "z [mm]", "toe [deg]", (Series("FL", "T4.1", 1, 2, 2, 102),), 2, 4),
+                             Chart("Again", "z", "toe", (Series("FL", "T4.1", 1, 2, 2, 102),), 20, 4)),
+                     pictures=(Picture(png.getvalue(), 2, 14, 200, 100, "loop"),))
+    for _ in range(2):
+        book = XlsxBook(book_path)
+        book.apply(BookUpdate(sheets=(spec,)))
+        book.commit()
+    members = _members(book_path)
+    assert sorted(n for n in members if n.startswith(("xl/charts/", "xl/drawings/", "xl/media/"))) == [
+        "xl/charts/chart1.xml", "xl/charts/chart2.xml", "xl/drawings/_rels/drawing1.xml.rels",
+        "xl/drawings/drawing1.xml", "xl/media/image1.png"]
+    types = members["[Content_Types].xml"].decode()
+    assert types.count("/xl/charts/chart") == 2 and types.count("/xl/drawings/drawing") == 1
+    assert 'Extension="png"' in types
+    sheet_rels = members["xl/worksheets/_rels/sheet3.xml.rels"].decode()
+    assert sheet_rels.count("<Relationship ") == 1 and "drawing1.xml" in sheet_rels
+    assert b"<drawing r:id=" in members["xl/worksheets/sheet3.xml"]
+    ws = openpyxl.load_workbook(book_path)["T4.1"]
+    assert len(ws._charts) == 2 and len(ws._images) == 1
+
+
+# CT_Worksheet's sequence in ECMA-376 Part 1 (transitional) sml.xsd, written out here from the schema:
+# Excel refuses a sheet whose elements are out of this order.
+_CT_WORKSHEET = ("sheetPr", "dimension", "sheetViews", "sheetFormatPr", "cols", "sheetData", "sheetCalcPr",
+                 "sheetProtection", "protectedRanges", "scenarios", "autoFilter", "sortState", "dataConsolidate",
+                 "customSheetViews", "mergeCells", "phoneticPr", "conditionalFormatting", "dataValidations",
+                 "hyperlinks", "printOptions", "pageMargins", "pageSetup", "headerFooter", "rowBreaks", "colBreaks",
+                 "customProperties", "cellWatches", "ignoredErrors", "smartTags", "drawing", "legacyDrawing",
+                 "legacyDrawingHF", "drawingHF", "picture", "oleObjects", "controls", "webPublishItems",
+                 "tableParts", "extLst")
+_CT_SHEET_PR = ("tabColor", "outlinePr", "pageSetUpPr")
+_CT_SHEET_VIEW = ("pane", "selection", "pivotSelection", "extLst")
+_CT_CELL = ("f", "v", "is", "extLst")
+
+
+def _in_order(element, sequence: tuple[str, ...]) -> list[str]:
+    names = [child.tag.rsplit("}", 1)[-1] for child in element]
+    assert all(n in sequence for n in names), names
+    ranks = [sequence.index(n) for n in names]
+    assert ranks == sorted(ranks), names
+    return names
+
+
+def test_written_sheets_follow_the_schema_order(book_path: Path) -> None:
+    from lxml import etree
+
+    wb = openpyxl.load_workbook(book_path)
+    wb["Tests"].conditional_formatting.add("C2:C6", openpyxl.formatting.rule.CellIsRule(
+        operator="greaterThan", formula=["1"], fill=openpyxl.styles.PatternFill("solid", fgColor="FFFF00")))
+    wb["Tests"]["H2"].hyperlink = "https://example.com"
+    wb.save(book_path)
+    spec = SheetSpec("Summary", blocks=(Cells(1, 1, [["x", 1.0]]),), freeze=(2, 2), column_widths={1: 20.0},
+                     page=PageSetup(header_text="h"), links=(Link(1, 1, "Tests!A1"),), row_breaks=(5,),
+                     tab_color="FF0000")
+    book = XlsxBook(book_path)
+    book.apply(BookUpdate(sheets=(spec,), cells=(CellUpdate("Tests", 2, 4, 7.5), CellUpdate("Tests", 2, 9, "new")),
+                          page_setups={"Tests": PageSetup()}, column_widths={"Tests": {9: 12.0}},
+                          freeze={"Tests": (2, 3)}))
+    book.commit()
+    members = _members(book_path)
+    for part, expected in (("xl/worksheets/sheet3.xml", {"sheetPr", "sheetViews", "cols", "hyperlinks",
+                                                          "pageSetup", "headerFooter", "rowBreaks"}),
+                           ("xl/worksheets/sheet1.xml", {"sheetPr", "sheetViews", "cols", "conditionalFormatting",
+                                                          "dataValidations", "hyperlinks", "pageSetup",
+                                                          "headerFooter"})):
+        root = etree.fromstring(members[part])
+        names = _in_order(root, _CT_WORKSHEET)
+        assert expected <= set(names), (part, names)
+        m = "{http://schemas.openxmlformats.org/spreadsheetml/2006/main}"
+        _in_order(root.find(m + "sheetPr"), _CT_SHEET_PR)
+        for view in root.iter(m + "sheetView"):
+            _in_order(view, _CT_SHEET_VIEW)
+        for cell in root.iter(m + "c"):
+            _in_order(cell, _CT_CELL)
+    tests = openpyxl.load_workbook(book_path)["Tests"]
+    assert tests["D2"].value == 7.5 and tests["I2"].value == "new"  # the formula replaced by the value
+    assert tests["H2"].hyperlink.target == "https://example.com"
+    assert len(tests.conditional_formatting) == 1
+
+
+def test_segments_side_by_side_give_the_same_file(book_path: Path, tmp_path: Path,
+                                                  monkeypatch: pytest.MonkeyPatch) -> None:
+    from kcengine.writeback.xlsx import sheet_xml
+
+    monkeypatch.setattr(sheet_xml, "SEGMENT_CELLS", 50)  # many segments, each compressed on its own
+    data = _awkward_numbers(120, 9)
+    spec = SheetSpec("T1", blocks=(Cells(1, 1, [["head"]]), Numbers(2, 1, data), Cells(60, 12, [["beside"]])))
+    outputs = []
+    for threads in (1, 3):
+        out = tmp_path / f"t{threads}.xlsx"
+        book = XlsxBook(book_path, into=out, threads=threads)
+        book.apply(BookUpdate(sheets=(spec,)))
+        book.commit()
+        outputs.append(out.read_bytes())
+    assert outputs[0] == outputs[1]  # the same bytes however the segments were scheduled
+    with zipfile.ZipFile(tmp_path / "t3.xlsx") as z:
+        assert z.testzip() is None
+    ws = openpyxl.load_workbook(tmp_path / "t3.xlsx", read_only=True)["T1"]
+    got = _sheet_array(ws, 2, *data.shape)
+    finite = np.isfinite(data)
+    assert np.array_equal(got[finite].view(np.uint64), data[finite].view(np.uint64))
+    ws = openpyxl.load_workbook(tmp_path / "t3.xlsx")["T1"]
+    assert ws["A1"].value == "head" and ws["L60"].value == "beside"
+
+
+@pytest.mark.parametrize("native", [True, False])
+def test_numbers_blocks_side_by_side(book_path: Path, monkeypatch: pytest.MonkeyPatch, native: bool) -> None:
+    if not native:
+        monkeypatch.setattr(native_rows, "load", lambda: None)
+    time = np.arange(30) * 0.01
+    data = _awkward_numbers(30, 5)
+    late = np.full((20, 2), 2.5)
+    spec = SheetSpec("Side", blocks=(Numbers(3, 1, time[:, None], number_format="0.000"),
+                                     Numbers(3, 2, data, number_format="0.0000"),
+                                     Numbers(13, 9, late)))  # rows 13-32, after a gap of columns G-H
+    book = XlsxBook(book_path)
+    book.apply(BookUpdate(sheets=(spec,)))
+    book.commit()
+    ws = openpyxl.load_workbook(book_path)["Side"]
+    got = _sheet_array(ws, 3, 30, 10)
+    expected = np.full((30, 10), np.nan)
+    expected[:, 0] = time
+    expected[:, 1:6] = data
+    expected[10:, 8:10] = 2.5
+    finite = np.isfinite(expected)
+    assert np.array_equal(np.isnan(got), ~finite)
+    assert np.array_equal(got[finite].view(np.uint64), expected[finite].view(np.uint64))
+    assert ws["A5"].number_format == "0.000" and ws["B5"].number_format == "0.0000"
+    assert ws["I20"].number_format == "General" and ws["I32"].value == 2.5 and ws.max_row == 32
