@@ -167,7 +167,7 @@ def test_openpyxl_reads_charts_series_references_and_caches(tmp_path):
         for k, (ser, want) in enumerate(zip(chart.series, planned.series, strict=True)):
             assert ser.tx.v == want.name
             line = ser.graphicalProperties.line
-            assert (line.solidFill.srgbClr, line.prstDash) == (("1F77B4", "solid"), ("D62728", "dash"))[k]
+            assert (line.solidFill.srgbClr, line.prstDash, line.w) == (("1F77B4", "solid", 19050), ("D62728", "dash", 31750))[k]
             assert ser.marker is not None and ser.marker.symbol is None  # openpyxl reads "none" as None
             assert ser.smooth is False
             for source, col in ((ser.xVal.numRef, want.x_col), (ser.yVal.numRef, want.y_col)):

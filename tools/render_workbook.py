@@ -74,6 +74,8 @@ def soffice_convert(book: Path, outdir: Path, target: str, *, timeout: float = T
     produced = outdir / f"{book.stem}.{extension}"
     if produced.resolve() == book.resolve():
         raise RenderError(f"converting {book} to {extension} in its own folder would overwrite it")
+    # LibreOffice would overwrite it anyway; gone first, an old file cannot pass for a new one
+    produced.unlink(missing_ok=True)
     with tempfile.TemporaryDirectory(prefix="kcrig-soffice-") as profile:
         command = [
             soffice,

@@ -53,6 +53,7 @@ _MAX_COL = 16_384
 _PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 _LINE_EMU = 19_050  # 1.5 pt, Excel's default scatter line
+_DASHED_LINE_EMU = 31_750  # 2.5 pt
 _PALETTE = ("1F77B4", "D62728", "2CA02C", "FF7F0E", "9467BD", "8C564B", "E377C2", "7F7F7F", "BCBD22", "17BECF")
 """Series colours in order (matplotlib's tab10, reordered so the first two, often left and right
 wheel, are blue and red): explicit, so Excel and LibreOffice draw the same chart."""
@@ -186,13 +187,14 @@ def _chart_xml(chart: Chart, caches: _CacheText) -> str:
 
 def _series_xml(k: int, series: Series, caches: _CacheText) -> str:
     colour = _PALETTE[k % len(_PALETTE)]
-    # every second series dashed: the right wheel of a symmetric car lies on the left's curve, and
-    # a dashed line over a solid one shows both
-    dash = '<a:prstDash val="dash"/>' if k % 2 else ""
+    # every second series dashed and wider: the right wheel of a symmetric car lies on the left's
+    # curve, and both show whichever is drawn on top (Excel draws the last series on top,
+    # LibreOffice the first)
+    width, dash = (_DASHED_LINE_EMU, '<a:prstDash val="dash"/>') if k % 2 else (_LINE_EMU, "")
     return (
         f'<c:ser><c:idx val="{k}"/><c:order val="{k}"/>'
         f"<c:tx><c:v>{escape(series.name)}</c:v></c:tx>"
-        f'<c:spPr><a:ln w="{_LINE_EMU}" cap="rnd"><a:solidFill><a:srgbClr val="{colour}"/></a:solidFill>'
+        f'<c:spPr><a:ln w="{width}" cap="rnd"><a:solidFill><a:srgbClr val="{colour}"/></a:solidFill>'
         f"{dash}<a:round/></a:ln></c:spPr>"
         '<c:marker><c:symbol val="none"/></c:marker>'
         f"<c:xVal>{_num_ref(series, series.x_col, caches)}</c:xVal>"
