@@ -45,8 +45,12 @@ def write_book(path: Path, sheets: list[SheetSpec], *, cache_other_sheets: bool 
     for spec in sheets:
         ws = book.create_sheet(spec.name)
         for block in spec.blocks:
-            rows = block.data if isinstance(block, Numbers) else block.values
-            for i, row in enumerate(np.atleast_2d(rows) if isinstance(block, Numbers) else rows):
+            if isinstance(block, Numbers):
+                data = np.asarray(block.data, dtype=np.float64)
+                rows = data.reshape(-1, 1) if data.ndim == 1 else data  # 1-D: a column, as the writer takes it
+            else:
+                rows = block.values
+            for i, row in enumerate(rows):
                 for j, value in enumerate(row):
                     if isinstance(value, float) and not np.isfinite(value):
                         continue

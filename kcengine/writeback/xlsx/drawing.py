@@ -31,7 +31,7 @@ from kcengine.errors import PlanError
 from kcengine.writeback.plan import Cells, Chart, Numbers, Picture, Series, SheetSpec
 from kcengine.writeback.xlsx.workbook_xml import column_letter, quote_sheet
 
-__all__ = ["DrawingParts", "Part", "build_drawing", "cell_range"]
+__all__ = ["DrawingParts", "Part", "build_drawing", "cell_range", "column_values"]
 
 CT_DRAWING = "application/vnd.openxmlformats-officedocument.drawing+xml"
 CT_CHART = "application/vnd.openxmlformats-officedocument.drawingml.chart+xml"
