@@ -14,7 +14,9 @@ itself is only read.
 
 LibreOffice runs with a private profile (``-env:UserInstallation``) per call, so that renderings
 running at the same time do not share one, and is stopped after ``--timeout`` seconds (default 120)
-with a clear error. Exit status 0 on success, 1 with the reason on failure.
+with a clear error. LibreOffice loads the whole book for each sheet (hidden sheets too, as charts
+refer to them): a few seconds for a small book, about 15 s a sheet for one holding three tests'
+channel sheets. Exit status 0 on success, 1 with the reason on failure.
 """
 
 from __future__ import annotations
