@@ -162,7 +162,7 @@ def picture_of(result: KCResult, test: KCTest, row: int, col: int) -> Picture | 
     fig.suptitle(f"Test {test.test_no}: {title}; solid: x increasing, dashed: x decreasing", fontsize=10)
     fig.subplots_adjust(left=0.07, right=0.98, bottom=0.13, top=0.88, wspace=0.22)  # fixed: tight_layout costs a third more
     buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=dpi)
+    fig.savefig(buffer, format="png", dpi=dpi, pil_kwargs={"compress_level": 1})  # zlib 6 costs a third of the time
     return Picture(buffer.getvalue(), row, col, width_px, height_px, f"Test {test.test_no} {title}")
 
 
