@@ -84,6 +84,7 @@ def test_into_leaves_the_original_byte_identical(book):
     source, before, written, report = book
     assert _digest(source) == before and report.path == written and written.is_file()
     assert [(t.test_no, t.status) for t in report.tests] == [(n, "ok") for n in TESTS]
+    assert {t.result_file.parent for t in report.tests} == {written.parent / "written results"}  # beside the copy
 
 
 def test_the_written_book_reads_back_as_the_result_files(book):

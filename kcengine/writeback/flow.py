@@ -97,6 +97,13 @@ class _Run:
     summary: list[SummaryRow] = field(default_factory=list)
     earlier: list[LogLine] = field(default_factory=list)
     """The Log sheet's lines from earlier runs."""
+    written: Path | None = None
+    """The file the results go into when it is not the book's own (``--into``)."""
+
+    @property
+    def out_folder(self) -> Path | None:
+        """The folder of the workbook written: the Result file cells are relative to it."""
+        return self.written.parent if self.written is not None else self.book.folder
 
     def apply(self, update: BookUpdate) -> None:
         self.updates.append(update)
@@ -119,14 +126,17 @@ def _one_line(exc: BaseException) -> str:
     return " ".join(str(exc).split()) or type(exc).__name__
 
 
-def _result_folder(settings: Settings, book: BookAdapter) -> Path:
-    """The folder for the result files, made and checked by writing a probe file."""
+def _result_folder(settings: Settings, run: _Run) -> Path:
+    """The folder for the result files (default: beside the workbook written, named after it), made
+    and checked by writing a probe file."""
     folder = settings.result_folder
     if folder is None:
-        if book.folder is None:
+        if run.out_folder is None:
             raise TestSpecError(SETTINGS_SHEET, None, "Value", "a Result folder (the workbook has not been "
-                                "saved, so the default beside it does not exist)", "a blank cell", workbook=book.name)
-        folder = book.folder / f"{Path(book.name).stem} results"
+                                "saved, so the default beside it does not exist)", "a blank cell",
+                                workbook=run.book.name)
+        stem = run.written.stem if run.written is not None else Path(run.book.name).stem
+        folder = run.out_folder / f"{stem} results"
     try:
         folder.mkdir(parents=True, exist_ok=True)
         fd, probe = tempfile.mkstemp(prefix=".kcrig-probe-", dir=folder)
@@ -170,14 +180,14 @@ def _finished(run: _Run, test: KCTest, row: int, result: KCResult, path: Path) -
     run.summary = [r for r in run.summary if r.test != test.test_no]
     run.summary += rows_of(test.test_no, records, result.vehicle_name, ran_at)
     update = BookUpdate(sheets=tuple(sheets)).merged(
-        status_cells(run.table, row, "ok", ran_at, path, folder=run.book.folder))
+        status_cells(run.table, row, "ok", ran_at, path, folder=run.out_folder))
     run.apply(update)
     run.reports.append(TestReport(test.test_no, row, "ok", "", tuple(s.name for s in sheets), path))
     run.log(f"test {test.test_no} {test.name}: ok, {len(result.time)} samples -> {path}")
 
 
 def _failed(run: _Run, test_no: str, row: int, message: str) -> None:
-    run.apply(status_cells(run.table, row, "failed", _now(), None, message, run.book.folder))
+    run.apply(status_cells(run.table, row, "failed", _now(), None, message, run.out_folder))
     run.reports.append(TestReport(test_no, row, "failed", message))
     run.log(f"test {test_no}: failed: {message}", "error")
 
@@ -239,14 +249,15 @@ def _run(
     use_selection: bool,
     jobs: int | None,
     progress: Callable[[str], None] | None,
+    written: Path | None = None,
 ) -> _Run:
-    """Everything but the commit."""
+    """Everything but the commit; ``written``: the file the results go into when not the book's own."""
     names = book.sheet_names()
     if TESTS_SHEET not in names:
         raise TestSpecError(None, None, None, f"a sheet named '{TESTS_SHEET}'",
                             "sheets " + ", ".join(repr(s) for s in names), workbook=book.name)
     table = TestsTable(book.read_values(TESTS_SHEET), book.name)
-    run = _Run(book, table, progress)
+    run = _Run(book, table, progress, written=written)
     run.log(f"kcrig write-back into {book.name}")
     settings = read_settings(book.read_values(SETTINGS_SHEET) if SETTINGS_SHEET in names else None,
                              book.folder, book.name)
@@ -254,7 +265,7 @@ def _run(
         run.log("settings left at their defaults: " + ", ".join(settings.defaults_used)
                 + ("" if SETTINGS_SHEET in names else " (the workbook has no Settings sheet)"))
     chosen = choose_rows(table, tests, book.selected_rows(TESTS_SHEET) if use_selection else (), use_selection)
-    folder = _result_folder(settings, book)
+    folder = _result_folder(settings, run)
     if SUMMARY_SHEET in names:
         run.summary = read_summary(book.read_values(SUMMARY_SHEET))
     run.earlier = read_log(book.read_values(LOG_SHEET)) if LOG_SHEET in names else []
@@ -271,7 +282,7 @@ def _run(
             continue
         path = folder / f"test_{test.test_no}.{settings.result_format}"
         groups.setdefault(vehicle, []).append((test, row, path))
-        layout = layout.merged(status_cells(table, row, "running", folder=book.folder))
+        layout = layout.merged(status_cells(table, row, "running", folder=run.out_folder))
     run.apply(layout)
     for number, row, message in bad:
         _failed(run, number, row, message)
@@ -340,9 +351,11 @@ def run_workbook(
 
     source = Path(path)
     target = Path(into) if into is not None else None
+    if target is not None:
+        target.parent.mkdir(parents=True, exist_ok=True)
     book = XlsxBook(source, into=target)
     try:
-        run = _run(book, tests, False, jobs, progress)
+        run = _run(book, tests, False, jobs, progress, target)
     except BaseException:
         book.abandon()
         raise

@@ -43,7 +43,8 @@ SETTINGS: tuple[Setting, ...] = (
             "$KCRIG_FMU, else fmu/build/VirtualKCRig.fmu of the kcrig checkout."),
     Setting("result_folder", "Result folder", "<workbook name> results",
             "Folder for the result files, relative to this workbook's folder or absolute. Blank: a folder "
-            "named after the workbook beside it (for KC_TestSpec.xlsx: 'KC_TestSpec results')."),
+            "named after the workbook written, beside it (for KC_TestSpec.xlsx: 'KC_TestSpec results'; "
+            "with --into RUN.xlsx: 'RUN results' beside RUN.xlsx)."),
     Setting("result_format", "Result format", "csv",
             "Format of the result files: " + ", ".join(s.lstrip(".") for s in FORMATS) + ". Blank: csv."),
     Setting("jobs", "Jobs", "auto",
