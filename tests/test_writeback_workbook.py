@@ -240,3 +240,21 @@ def test_a_book_open_in_excel_gets_its_results_in_a_copy(tmp_path):
     wb = load_workbook(copy, data_only=True)
     assert "T0" in wb.sheetnames
     assert any("open in Excel" in str(r[2]) for r in wb["Log"].iter_rows(min_row=2, values_only=True))
+
+
+def test_the_tests_sheet_of_a_users_book_gets_the_page_set_up(tmp_path):
+    path = _copy(tmp_path)
+    wb = load_workbook(path)
+    ws = wb[TESTS_SHEET]
+    ws.page_setup.orientation = "portrait"  # as a user's own book may print: 27 portrait pages
+    ws.sheet_properties.pageSetUpPr.fitToPage = False
+    ws.print_title_rows = None
+    ws.print_title_cols = None
+    ws.freeze_panes = None
+    wb.save(path)
+    run_workbook(path, tests=["0"], jobs=1)
+    ws = load_workbook(path)[TESTS_SHEET]
+    assert ws.page_setup.orientation == "landscape" and ws.page_setup.fitToWidth == 1
+    assert ws.sheet_properties.pageSetUpPr.fitToPage
+    assert ws.print_title_rows.replace("$", "") == "1:1" and ws.print_title_cols.replace("$", "") == "A:C"
+    assert ws.freeze_panes == "D2"  # the header row and test no, sequence, name stay in view
