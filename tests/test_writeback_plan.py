@@ -22,6 +22,7 @@ from openpyxl import load_workbook
 from openpyxl.utils import get_column_letter
 
 from kcengine.analysis.metrics import METRICS, suite_metrics
+from kcengine.errors import KcrigError
 from kcengine.results import files
 from kcengine.spec import FIRST_ROW, RUN_COLUMNS, TESTS_SHEET, TestSpecError, default_workbook
 from kcengine.writeback.flow import run_book
@@ -413,3 +414,11 @@ def test_a_book_without_the_run_columns_gets_them_after_its_last_column(tmp_path
     layout = book.updates[0]
     assert {c.col for c in layout.cells if c.row == 1} == set(range(width + 1, width + 1 + len(outputs)))
     assert all(c.style == "header" for c in layout.cells if c.row == 1)
+
+
+def test_a_users_own_summary_sheet_is_never_replaced(tmp_path):
+    book = MemoryBook(_copy(tmp_path))
+    book.values["Summary"] = [["My notes on the car"], ["keep me"]]
+    with pytest.raises(KcrigError, match="sheet 'Summary' was not written by kcrig"):
+        run_book(book, tests=["0"], jobs=1)
+    assert book.abandoned and not book.updates and book.values["Summary"] == [["My notes on the car"], ["keep me"]]

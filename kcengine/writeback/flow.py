@@ -41,12 +41,22 @@ from ..spec.kctest import KCTest
 from ..spec.layout import TESTS_SHEET, TestSpecError
 from .channel_sheet import channel_sheet
 from .charts import chart_sheet
-from .log import LOG_SHEET, LogLine, log_sheet, read_log
+from .log import LOG_HEADER, LOG_SHEET, LogLine, log_sheet, read_log
 from .plan import BookAdapter, BookUpdate
 from .selection import choose_rows
 from .settings import SETTINGS_SHEET, Settings, read_settings, resolve_path
 from .status import status_cells, tests_sheet_layout
-from .summary import SUMMARY_SHEET, SummaryRow, metrics_sheet, read_summary, rows_of, summary_sheet
+from .summary import (
+    METRICS_HEADER,
+    METRICS_SHEET,
+    SUMMARY_SHEET,
+    SUMMARY_TITLE,
+    SummaryRow,
+    metrics_sheet,
+    read_summary,
+    rows_of,
+    summary_sheet,
+)
 from .tests_table import TestsTable
 
 __all__ = ["TestReport", "WritebackReport", "locked_copy_name", "run_book", "run_workbook"]
@@ -243,6 +253,27 @@ def _run_group(run: _Run, items: list[tuple[KCTest, int, Path]], fmu: Path | Non
                 _failed(run, test.test_no, row, message)
 
 
+_OWN_SHEETS = {SUMMARY_SHEET: (SUMMARY_TITLE,), METRICS_SHEET: METRICS_HEADER, LOG_SHEET: LOG_HEADER}
+"""The sheets the flow rewrites whole, by the first cells that tell it wrote them."""
+
+
+def _own_sheets(book: BookAdapter, names: list[str]) -> dict[str, list[list[object]]]:
+    """The values of the Summary, Metrics and Log sheets the book has; a sheet of that name the flow
+    did not write (the user's own) is an error, so that it is never replaced."""
+    values = {}
+    for name, first in _OWN_SHEETS.items():
+        if name not in names:
+            continue
+        rows = book.read_values(name)
+        head = tuple(rows[0][: len(first)]) if rows else ()
+        if head != first:
+            raise KcrigError(f"workbook '{book.name}': sheet '{name}' was not written by kcrig (its first row "
+                             f"is not {' | '.join(first)}); kcrig writes its {name} sheet there, so rename that "
+                             "sheet and run again")
+        values[name] = rows
+    return values
+
+
 def _run(
     book: BookAdapter,
     tests: Sequence[str] | None,
@@ -266,9 +297,9 @@ def _run(
                 + ("" if SETTINGS_SHEET in names else " (the workbook has no Settings sheet)"))
     chosen = choose_rows(table, tests, book.selected_rows(TESTS_SHEET) if use_selection else (), use_selection)
     folder = _result_folder(settings, run)
-    if SUMMARY_SHEET in names:
-        run.summary = read_summary(book.read_values(SUMMARY_SHEET))
-    run.earlier = read_log(book.read_values(LOG_SHEET)) if LOG_SHEET in names else []
+    own = _own_sheets(book, names)
+    run.summary = read_summary(own.get(SUMMARY_SHEET))
+    run.earlier = read_log(own.get(LOG_SHEET))
 
     groups: dict[Path | None, list[tuple[KCTest, int, Path]]] = {}
     layout = tests_sheet_layout(table)

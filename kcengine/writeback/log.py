@@ -9,10 +9,11 @@ from dataclasses import dataclass
 
 from .plan import Cells, CellValue, PageSetup, SheetSpec
 
-__all__ = ["LOG_SHEET", "LogLine", "log_sheet", "read_log"]
+__all__ = ["LOG_HEADER", "LOG_SHEET", "LogLine", "log_sheet", "read_log"]
 
 LOG_SHEET = "Log"
-_HEADER = ("Time", "Level", "Message")
+LOG_HEADER = ("Time", "Level", "Message")
+"""Row 1 of the Log sheet: how the flow knows a Log sheet as its own."""
 
 
 @dataclass(frozen=True)
@@ -41,7 +42,7 @@ def log_sheet(lines: Sequence[LogLine]) -> SheetSpec:
     styles = ["header", *("failed" if x.level == "error" else "" for x in lines)]
     return SheetSpec(
         name=LOG_SHEET,
-        blocks=(Cells(1, 1, [list(_HEADER), *body], styles=styles, number_format=""),),
+        blocks=(Cells(1, 1, [list(LOG_HEADER), *body], styles=styles, number_format=""),),
         freeze=(2, 1),
         column_widths={1: 19, 2: 8, 3: 120},
         page=PageSetup(landscape=True, fit_width=1, fit_height=0, title_rows=(1, 1), header_text="kcrig log"),

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 from ..analysis.metrics import METRICS
 from .plan import Cells, CellValue, Link, PageSetup, SheetSpec
 
-__all__ = ["METRICS_SHEET", "SUMMARY_SHEET", "SummaryRow", "metrics_sheet", "read_summary", "rows_of", "summary_sheet"]
+__all__ = ["METRICS_HEADER", "METRICS_SHEET", "SUMMARY_SHEET", "SUMMARY_TITLE", "SummaryRow", "metrics_sheet", "read_summary", "rows_of", "summary_sheet"]
 
 SUMMARY_SHEET = "Summary"
 METRICS_SHEET = "Metrics"
@@ -37,6 +37,9 @@ _PARTS = {"F": ("Front axle", "FL", "FR"), "R": ("Rear axle", "RL", "RR")}
 _HEADER = ("Metric", "Unit", "{left}", "{right}", "Axle", "Total", "Test", "Vehicle", "Ran at")
 _FIRST_ROW = 3
 """The first part's title row (row 1: the sheet's title, row 2: a note)."""
+SUMMARY_TITLE = "K&C summary"
+"""Cell A1 of the Summary sheet: how the flow knows a Summary sheet as its own."""
+METRICS_HEADER = ("Metric", "Unit", "Location", "Definition", "Sign convention")
 
 
 @dataclass(frozen=True)
@@ -117,7 +120,7 @@ def summary_sheet(rows: Sequence[SummaryRow]) -> SheetSpec:
     order = {name: k for k, name in enumerate(METRICS)}
     where = _metric_rows()
     blocks: list[Cells] = [
-        Cells(1, 1, [["K&C summary"]], styles=["title"]),
+        Cells(1, 1, [[SUMMARY_TITLE]], styles=["title"]),
         Cells(2, 1, [["Metric definitions and sign conventions: click a metric name (sheet Metrics); "
                       "values in the units shown, blank where the metric has no value there."]], styles=["note"]),
     ]
@@ -144,7 +147,7 @@ def summary_sheet(rows: Sequence[SummaryRow]) -> SheetSpec:
         blocks=tuple(blocks),
         freeze=(_FIRST_ROW, 3),
         column_widths={1: 44, 2: 10, 3: 12, 4: 12, 5: 12, 6: 12, 7: 8, 8: 26, 9: 17},
-        page=PageSetup(landscape=True, fit_width=1, fit_height=0, title_rows=(1, 2), header_text="K&C summary"),
+        page=PageSetup(landscape=True, fit_width=1, fit_height=0, title_rows=(1, 2), header_text=SUMMARY_TITLE),
         links=tuple(links),
         row_breaks=tuple(breaks),
         tab_color="C00000",
@@ -156,7 +159,7 @@ def metrics_sheet() -> SheetSpec:
     body = [[m.name, m.unit, m.location, m.description, m.sign] for m in METRICS.values()]
     return SheetSpec(
         name=METRICS_SHEET,
-        blocks=(Cells(1, 1, [["Metric", "Unit", "Location", "Definition", "Sign convention"], *body],
+        blocks=(Cells(1, 1, [list(METRICS_HEADER), *body],
                       styles=["header", *[""] * len(body)]),),
         freeze=(2, 2),
         column_widths={1: 44, 2: 10, 3: 9, 4: 110, 5: 60},
