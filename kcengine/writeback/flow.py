@@ -32,6 +32,7 @@ import tempfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from openpyxl.utils import get_column_letter
 
@@ -58,6 +59,9 @@ from .summary import (
     summary_sheet,
 )
 from .tests_table import TestsTable
+
+if TYPE_CHECKING:
+    from ..run.pool import TestOutcome
 
 __all__ = ["TestReport", "WritebackReport", "locked_copy_name", "run_book", "run_workbook"]
 
@@ -227,9 +231,9 @@ def _run_group(run: _Run, items: list[tuple[KCTest, int, Path]], fmu: Path | Non
                     done.add(k)
             return
 
-        waiting: dict[int, object] = {}
+        waiting: dict[int, TestOutcome] = {}
 
-        def arrived(outcome, finished: int, total: int) -> None:
+        def arrived(outcome: TestOutcome, finished: int, total: int) -> None:
             # Taken in row order (a test finishing early waits for those above it), so that the sheets
             # are in the order of the rows whichever worker is quicker.
             waiting[outcome.index] = outcome
