@@ -422,3 +422,12 @@ def test_a_users_own_summary_sheet_is_never_replaced(tmp_path):
     with pytest.raises(KcrigError, match="sheet 'Summary' was not written by kcrig"):
         run_book(book, tests=["0"], jobs=1)
     assert book.abandoned and not book.updates and book.values["Summary"] == [["My notes on the car"], ["keep me"]]
+
+
+def test_every_written_sheet_prints_landscape_one_page_wide(written):
+    book, _ = written
+    assert len(book.specs) == 2 * len(TESTS) + 3
+    for spec in book.specs.values():
+        assert spec.page is not None and spec.page.landscape and spec.page.fit_width == 1, spec.name
+        if spec.name.startswith("T") and not spec.name.endswith("charts"):
+            assert spec.page.title_rows == (2, 5) and spec.page.title_cols == (1, 1)

@@ -105,8 +105,9 @@ def channel_sheet(result: KCResult, test: KCTest, ran_at: _dt.datetime) -> Sheet
         ),
         freeze=(FIRST_DATA_ROW, 2),
         column_widths={**widths, 1: 13.0},
+        # One page wide like every written sheet (issue 10); the header rows and the time repeat on each page.
         page=PageSetup(
-            landscape=True, fit_width=0, fit_height=0, title_rows=(NUMBER_ROW, OFFSET_ROW),
+            landscape=True, fit_width=1, fit_height=0, title_rows=(NUMBER_ROW, OFFSET_ROW),
             title_cols=(1, 1), header_text=f"Test {test.test_no} {test.name}",
         ),
         tab_color="4472C4",
