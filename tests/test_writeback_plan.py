@@ -22,6 +22,7 @@ from openpyxl import load_workbook
 from openpyxl.utils import get_column_letter
 
 from kcengine.analysis.metrics import METRICS, suite_metrics
+from kcengine.errors import KcrigError
 from kcengine.results import files
 from kcengine.spec import FIRST_ROW, RUN_COLUMNS, TESTS_SHEET, TestSpecError, default_workbook
 from kcengine.writeback.flow import run_book
@@ -108,7 +109,11 @@ def written(tmp_path_factory):
 
 
 def _numbers(spec: SheetSpec) -> Numbers:
-    return next(b for b in spec.blocks if isinstance(b, Numbers))
+    """The sheet's samples as one block from (6, 1) (the flow writes the time and the channels apart)."""
+    blocks = sorted((b for b in spec.blocks if isinstance(b, Numbers)), key=lambda b: b.col)
+    assert [b.row for b in blocks] == [6] * len(blocks)
+    assert [b.col for b in blocks] == list(np.cumsum([1] + [b.data.shape[1] for b in blocks[:-1]]))
+    return Numbers(6, 1, np.column_stack([b.data for b in blocks]))
 
 
 def _header(book: MemoryBook, sheet: str, row: int) -> list[object]:
@@ -384,9 +389,45 @@ def test_a_row_names_a_vehicle_variant_relative_to_the_book(tmp_path):
 def test_worker_processes_write_what_one_process_writes(tmp_path):
     serial = MemoryBook(_copy(tmp_path, "serial.xlsx"))
     pooled = MemoryBook(_copy(tmp_path, "pooled.xlsx"))
-    run_book(serial, tests=["0", "6.1"], jobs=1)
-    report = run_book(pooled, tests=["0", "6.1"], jobs=2)
+    run_book(serial, tests=["6.1", "0"], jobs=1)
+    report = run_book(pooled, tests=["6.1", "0"], jobs=2)
     assert [t.status for t in report.tests] == ["ok", "ok"]
+    # the short set-up test 0 finishes first, yet its sheet follows 6.1's, as asked
+    assert [n for n in pooled.specs if n.startswith("T")] == ["T6.1", "T0"]
     for name in ("T0", "T6.1"):
         np.testing.assert_array_equal(_numbers(pooled.specs[name]).data, _numbers(serial.specs[name]).data)
     assert "T6.1 charts" not in pooled.specs  # pitch has no standard plots in the issue's list
+
+
+def test_a_book_without_the_run_columns_gets_them_after_its_last_column(tmp_path):
+    from kcengine.spec import COLUMNS
+
+    book = MemoryBook(_copy(tmp_path))
+    width = len(COLUMNS) - 3  # the user's own book ends three columns earlier (the last three brakes gone)
+    book.values[TESTS_SHEET] = [row[:width] for row in book.values[TESTS_SHEET]]
+    report = run_book(book, tests=["0"], jobs=1)
+    header = book.values[TESTS_SHEET][0]
+    outputs = [c.header for c in RUN_COLUMNS.values() if c.kind == "output"]
+    assert header[width:] == outputs  # added in order, right after the last header
+    row = book.values[TESTS_SHEET][report.tests[0].row - 1]
+    assert row[width] == "ok" and isinstance(row[width + 1], dt.datetime)
+    layout = book.updates[0]
+    assert {c.col for c in layout.cells if c.row == 1} == set(range(width + 1, width + 1 + len(outputs)))
+    assert all(c.style == "header" for c in layout.cells if c.row == 1)
+
+
+def test_a_users_own_summary_sheet_is_never_replaced(tmp_path):
+    book = MemoryBook(_copy(tmp_path))
+    book.values["Summary"] = [["My notes on the car"], ["keep me"]]
+    with pytest.raises(KcrigError, match="sheet 'Summary' was not written by kcrig"):
+        run_book(book, tests=["0"], jobs=1)
+    assert book.abandoned and not book.updates and book.values["Summary"] == [["My notes on the car"], ["keep me"]]
+
+
+def test_every_written_sheet_prints_landscape_one_page_wide(written):
+    book, _ = written
+    assert len(book.specs) == 2 * len(TESTS) + 3
+    for spec in book.specs.values():
+        assert spec.page is not None and spec.page.landscape and spec.page.fit_width == 1, spec.name
+        if spec.name.startswith("T") and not spec.name.endswith("charts"):
+            assert spec.page.title_rows == (2, 5) and spec.page.title_cols == (1, 1)

@@ -14,7 +14,9 @@ itself is only read.
 
 LibreOffice runs with a private profile (``-env:UserInstallation``) per call, so that renderings
 running at the same time do not share one, and is stopped after ``--timeout`` seconds (default 120)
-with a clear error. Exit status 0 on success, 1 with the reason on failure.
+with a clear error. LibreOffice loads the whole book for each sheet (hidden sheets too, as charts
+refer to them): a few seconds for a small book, about 15 s a sheet for one holding three tests'
+channel sheets. Exit status 0 on success, 1 with the reason on failure.
 """
 
 from __future__ import annotations
@@ -74,6 +76,8 @@ def soffice_convert(book: Path, outdir: Path, target: str, *, timeout: float = T
     produced = outdir / f"{book.stem}.{extension}"
     if produced.resolve() == book.resolve():
         raise RenderError(f"converting {book} to {extension} in its own folder would overwrite it")
+    # LibreOffice would overwrite it anyway; gone first, an old file cannot pass for a new one
+    produced.unlink(missing_ok=True)
     with tempfile.TemporaryDirectory(prefix="kcrig-soffice-") as profile:
         command = [
             soffice,

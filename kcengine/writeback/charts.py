@@ -41,8 +41,9 @@ _GEOMETRY = (("toe", "toe [deg]"), ("camber", "camber [deg]"), ("wheel centre x"
 _COMPLIANCE = (("toe", "toe [deg]"), ("camber", "camber [deg]"))
 _LOAD_LABEL = {"Fy": ("lateral force", "N"), "Fx": ("longitudinal force", "N"), "Mz": ("aligning moment", "N.m")}
 _CHART_W_CM, _CHART_H_CM = 16.0, 9.0
-_ROWS_PER_CHART, _COLS_PER_CHART = 19, 10
-"""Cells a chart of 16 x 9 cm covers at Excel's default sizes (0.53 cm rows, 1.7 cm columns), plus a gap."""
+_ROWS_PER_CHART, _COLS_PER_CHART = 21, 10
+"""Cells a chart of 16 x 9 cm needs, with a gap: 21 rows of 0.45 cm (LibreOffice; Excel's 0.53 cm rows leave
+more gap), 10 columns of 1.7 cm."""
 _FIRST_CHART_ROW = 3
 
 
@@ -151,18 +152,17 @@ def picture_of(result: KCResult, test: KCTest, row: int, col: int) -> Picture | 
             x, y = result.get_channel(x_name), result.get_channel(y_name)
             rising = np.concatenate([[True], np.diff(x) >= 0])
             corner = x_name.split()[0]
-            line = ax.plot(np.where(rising, x, np.nan), np.where(rising, y, np.nan), lw=0.9,
-                           label=f"{corner} increasing")[0]
+            line = ax.plot(np.where(rising, x, np.nan), np.where(rising, y, np.nan), lw=0.9, label=corner)[0]
             ax.plot(np.where(~rising, x, np.nan), np.where(~rising, y, np.nan), lw=0.9, ls="--",
-                    color=line.get_color(), label=f"{corner} decreasing")
+                    color=line.get_color())
         ax.set_xlabel(x_title)
         ax.set_ylabel(y_title)
         ax.grid(True, lw=0.3)
-        ax.legend(fontsize=7)
-    fig.suptitle(f"Test {test.test_no}: {title}", fontsize=10)
-    fig.tight_layout()
+        ax.legend(fontsize=7, loc="upper right")  # "best" searches every point: dear with thousands
+    fig.suptitle(f"Test {test.test_no}: {title}; solid: x increasing, dashed: x decreasing", fontsize=10)
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.13, top=0.88, wspace=0.22)  # fixed: tight_layout costs a third more
     buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=dpi)
+    fig.savefig(buffer, format="png", dpi=dpi, pil_kwargs={"compress_level": 1})  # zlib 6 costs a third of the time
     return Picture(buffer.getvalue(), row, col, width_px, height_px, f"Test {test.test_no} {title}")
 
 
@@ -175,11 +175,16 @@ def chart_sheet(result: KCResult, test: KCTest) -> SheetSpec | None:
     picture = picture_of(result, test, _FIRST_CHART_ROW + bands * _ROWS_PER_CHART, 1)
     title = (f"Test {test.test_no}: {test.name}: standard plots (data on sheet '{sheet_name(test.test_no)}'; "
              "the charts are Excel charts, restyle them as you like)")
+    # A printed page holds two bands of charts; the picture starts a page of its own.
+    breaks = [_FIRST_CHART_ROW - 1 + k * _ROWS_PER_CHART for k in range(2, bands, 2)]
+    if picture is not None:
+        breaks.append(picture.row - 1)
     return SheetSpec(
         name=chart_sheet_name(test.test_no),
         blocks=(Cells(1, 1, [[title]], styles=["title"]),),
         page=PageSetup(landscape=True, fit_width=1, fit_height=0, header_text=f"Test {test.test_no} {test.name}"),
         charts=charts,
         pictures=() if picture is None else (picture,),
+        row_breaks=tuple(breaks),
         tab_color="70AD47",
     )

@@ -32,6 +32,7 @@ import tempfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from openpyxl.utils import get_column_letter
 
@@ -41,13 +42,26 @@ from ..spec.kctest import KCTest
 from ..spec.layout import TESTS_SHEET, TestSpecError
 from .channel_sheet import channel_sheet
 from .charts import chart_sheet
-from .log import LOG_SHEET, LogLine, log_sheet, read_log
+from .log import LOG_HEADER, LOG_SHEET, LogLine, log_sheet, read_log
 from .plan import BookAdapter, BookUpdate
 from .selection import choose_rows
 from .settings import SETTINGS_SHEET, Settings, read_settings, resolve_path
 from .status import status_cells, tests_sheet_layout
-from .summary import SUMMARY_SHEET, SummaryRow, metrics_sheet, read_summary, rows_of, summary_sheet
+from .summary import (
+    METRICS_HEADER,
+    METRICS_SHEET,
+    SUMMARY_SHEET,
+    SUMMARY_TITLE,
+    SummaryRow,
+    metrics_sheet,
+    read_summary,
+    rows_of,
+    summary_sheet,
+)
 from .tests_table import TestsTable
+
+if TYPE_CHECKING:
+    from ..run.pool import TestOutcome
 
 __all__ = ["TestReport", "WritebackReport", "locked_copy_name", "run_book", "run_workbook"]
 
@@ -97,6 +111,13 @@ class _Run:
     summary: list[SummaryRow] = field(default_factory=list)
     earlier: list[LogLine] = field(default_factory=list)
     """The Log sheet's lines from earlier runs."""
+    written: Path | None = None
+    """The file the results go into when it is not the book's own (``--into``)."""
+
+    @property
+    def out_folder(self) -> Path | None:
+        """The folder of the workbook written: the Result file cells are relative to it."""
+        return self.written.parent if self.written is not None else self.book.folder
 
     def apply(self, update: BookUpdate) -> None:
         self.updates.append(update)
@@ -119,14 +140,17 @@ def _one_line(exc: BaseException) -> str:
     return " ".join(str(exc).split()) or type(exc).__name__
 
 
-def _result_folder(settings: Settings, book: BookAdapter) -> Path:
-    """The folder for the result files, made and checked by writing a probe file."""
+def _result_folder(settings: Settings, run: _Run) -> Path:
+    """The folder for the result files (default: beside the workbook written, named after it), made
+    and checked by writing a probe file."""
     folder = settings.result_folder
     if folder is None:
-        if book.folder is None:
+        if run.out_folder is None:
             raise TestSpecError(SETTINGS_SHEET, None, "Value", "a Result folder (the workbook has not been "
-                                "saved, so the default beside it does not exist)", "a blank cell", workbook=book.name)
-        folder = book.folder / f"{Path(book.name).stem} results"
+                                "saved, so the default beside it does not exist)", "a blank cell",
+                                workbook=run.book.name)
+        stem = run.written.stem if run.written is not None else Path(run.book.name).stem
+        folder = run.out_folder / f"{stem} results"
     try:
         folder.mkdir(parents=True, exist_ok=True)
         fd, probe = tempfile.mkstemp(prefix=".kcrig-probe-", dir=folder)
@@ -170,14 +194,14 @@ def _finished(run: _Run, test: KCTest, row: int, result: KCResult, path: Path) -
     run.summary = [r for r in run.summary if r.test != test.test_no]
     run.summary += rows_of(test.test_no, records, result.vehicle_name, ran_at)
     update = BookUpdate(sheets=tuple(sheets)).merged(
-        status_cells(run.table, row, "ok", ran_at, path, folder=run.book.folder))
+        status_cells(run.table, row, "ok", ran_at, path, folder=run.out_folder))
     run.apply(update)
     run.reports.append(TestReport(test.test_no, row, "ok", "", tuple(s.name for s in sheets), path))
     run.log(f"test {test.test_no} {test.name}: ok, {len(result.time)} samples -> {path}")
 
 
 def _failed(run: _Run, test_no: str, row: int, message: str) -> None:
-    run.apply(status_cells(run.table, row, "failed", _now(), None, message, run.book.folder))
+    run.apply(status_cells(run.table, row, "failed", _now(), None, message, run.out_folder))
     run.reports.append(TestReport(test_no, row, "failed", message))
     run.log(f"test {test_no}: failed: {message}", "error")
 
@@ -207,13 +231,21 @@ def _run_group(run: _Run, items: list[tuple[KCTest, int, Path]], fmu: Path | Non
                     done.add(k)
             return
 
-        def arrived(outcome, finished: int, total: int) -> None:
-            test, row, path = items[outcome.index]
-            done.add(outcome.index)
-            if outcome.ok:
-                _finished(run, test, row, outcome.result, outcome.path or path)
-            else:
-                _failed(run, test.test_no, row, outcome.message)
+        waiting: dict[int, TestOutcome] = {}
+
+        def arrived(outcome: TestOutcome, finished: int, total: int) -> None:
+            # Taken in row order (a test finishing early waits for those above it), so that the sheets
+            # are in the order of the rows whichever worker is quicker.
+            waiting[outcome.index] = outcome
+            while len(done) in waiting:
+                k = len(done)
+                ready = waiting.pop(k)
+                test, row, path = items[k]
+                done.add(k)
+                if ready.ok:
+                    _finished(run, test, row, ready.result, ready.path or path)
+                else:
+                    _failed(run, test.test_no, row, ready.message)
 
         run.log(f"running {len(items)} tests in {n} worker processes")
         run_tests([t for t, _, _ in items], n, fmu_path=fmu, vehicle=vehicle, paths=[p for _, _, p in items],
@@ -225,20 +257,42 @@ def _run_group(run: _Run, items: list[tuple[KCTest, int, Path]], fmu: Path | Non
                 _failed(run, test.test_no, row, message)
 
 
+_OWN_SHEETS = {SUMMARY_SHEET: (SUMMARY_TITLE,), METRICS_SHEET: METRICS_HEADER, LOG_SHEET: LOG_HEADER}
+"""The sheets the flow rewrites whole, by the first cells that tell it wrote them."""
+
+
+def _own_sheets(book: BookAdapter, names: list[str]) -> dict[str, list[list[object]]]:
+    """The values of the Summary, Metrics and Log sheets the book has; a sheet of that name the flow
+    did not write (the user's own) is an error, so that it is never replaced."""
+    values = {}
+    for name, first in _OWN_SHEETS.items():
+        if name not in names:
+            continue
+        rows = book.read_values(name)
+        head = tuple(rows[0][: len(first)]) if rows else ()
+        if head != first:
+            raise KcrigError(f"workbook '{book.name}': sheet '{name}' was not written by kcrig (its first row "
+                             f"is not {' | '.join(first)}); kcrig writes its {name} sheet there, so rename that "
+                             "sheet and run again")
+        values[name] = rows
+    return values
+
+
 def _run(
     book: BookAdapter,
     tests: Sequence[str] | None,
     use_selection: bool,
     jobs: int | None,
     progress: Callable[[str], None] | None,
+    written: Path | None = None,
 ) -> _Run:
-    """Everything but the commit."""
+    """Everything but the commit; ``written``: the file the results go into when not the book's own."""
     names = book.sheet_names()
     if TESTS_SHEET not in names:
         raise TestSpecError(None, None, None, f"a sheet named '{TESTS_SHEET}'",
                             "sheets " + ", ".join(repr(s) for s in names), workbook=book.name)
     table = TestsTable(book.read_values(TESTS_SHEET), book.name)
-    run = _Run(book, table, progress)
+    run = _Run(book, table, progress, written=written)
     run.log(f"kcrig write-back into {book.name}")
     settings = read_settings(book.read_values(SETTINGS_SHEET) if SETTINGS_SHEET in names else None,
                              book.folder, book.name)
@@ -246,10 +300,10 @@ def _run(
         run.log("settings left at their defaults: " + ", ".join(settings.defaults_used)
                 + ("" if SETTINGS_SHEET in names else " (the workbook has no Settings sheet)"))
     chosen = choose_rows(table, tests, book.selected_rows(TESTS_SHEET) if use_selection else (), use_selection)
-    folder = _result_folder(settings, book)
-    if SUMMARY_SHEET in names:
-        run.summary = read_summary(book.read_values(SUMMARY_SHEET))
-    run.earlier = read_log(book.read_values(LOG_SHEET)) if LOG_SHEET in names else []
+    folder = _result_folder(settings, run)
+    own = _own_sheets(book, names)
+    run.summary = read_summary(own.get(SUMMARY_SHEET))
+    run.earlier = read_log(own.get(LOG_SHEET))
 
     groups: dict[Path | None, list[tuple[KCTest, int, Path]]] = {}
     layout = tests_sheet_layout(table)
@@ -263,7 +317,7 @@ def _run(
             continue
         path = folder / f"test_{test.test_no}.{settings.result_format}"
         groups.setdefault(vehicle, []).append((test, row, path))
-        layout = layout.merged(status_cells(table, row, "running", folder=book.folder))
+        layout = layout.merged(status_cells(table, row, "running", folder=run.out_folder))
     run.apply(layout)
     for number, row, message in bad:
         _failed(run, number, row, message)
@@ -332,9 +386,11 @@ def run_workbook(
 
     source = Path(path)
     target = Path(into) if into is not None else None
+    if target is not None:
+        target.parent.mkdir(parents=True, exist_ok=True)
     book = XlsxBook(source, into=target)
     try:
-        run = _run(book, tests, False, jobs, progress)
+        run = _run(book, tests, False, jobs, progress, target)
     except BaseException:
         book.abandon()
         raise

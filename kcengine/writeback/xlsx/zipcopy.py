@@ -7,10 +7,12 @@ when a size, an offset or the member count needs them, as ``zipfile`` reads them
 
 from __future__ import annotations
 
+import io
+import os
 import struct
 import zipfile
 import zlib
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from typing import BinaryIO
 
 try:  # ISA-L's deflate (python-isal, installed with asammdf): 3-4x zlib's speed at level 1, as small
@@ -53,11 +55,15 @@ FAST_DEFLATE = _fast_zlib is not None
 """Whether new members are deflated by ISA-L (levels 0-3) rather than zlib (levels 0-9)."""
 
 
-def deflate_chunks(chunks: Iterable[bytes | memoryview], level: int) -> tuple[bytes, int, int]:
-    """The chunks' bytes as one raw deflate stream (what a zip member holds): (stream, CRC-32, size).
+def deflate_chunks(chunks: Iterable[bytes | memoryview], level: int, *, final: bool = True
+                   ) -> tuple[bytes, int, int]:
+    """The chunks' bytes as raw deflate data (what a zip member holds): (data, CRC-32, size).
 
-    ``level`` 1 is the fast level of either library; ISA-L takes levels up to 3 (higher ones are 3).
-    Each chunk is used before the next is asked for (a chunk may be a view of a reused buffer).
+    ``final`` False ends the data on a byte boundary without closing the stream (a sync flush), so
+    that the next segment's data, compressed on its own, follows it: segments compressed side by
+    side and joined make one stream (their CRCs joined by :func:`crc32_combine`). ``level`` 1 is the
+    fast level of either library; ISA-L takes levels up to 3 (higher ones are 3). Each chunk is used
+    before the next is asked for (a chunk may be a view of a reused buffer).
     """
     lib = _fast_zlib if _fast_zlib is not None else zlib
     c = lib.compressobj(min(level, 3) if lib is _fast_zlib else level, lib.DEFLATED, -15)
@@ -68,20 +74,30 @@ def deflate_chunks(chunks: Iterable[bytes | memoryview], level: int) -> tuple[by
         crc = lib.crc32(chunk, crc)
         size += len(chunk)
         out.append(c.compress(chunk))
-    out.append(c.flush())
+    out.append(c.flush() if final else c.flush(lib.Z_SYNC_FLUSH))
     return b"".join(out), crc & 0xFFFFFFFF, size
 
 
+def crc32_combine(crc1: int, crc2: int, len2: int) -> int:
+    """The CRC-32 of A + B from A's, B's and B's length."""
+    if _fast_zlib is not None:
+        return _fast_zlib.crc32_combine(crc1, crc2, len2) & 0xFFFFFFFF
+    zeros = bytes(len2)  # the CRC is affine in its start value: shift A's over B's length of zeros
+    return (zlib.crc32(zeros, crc1) ^ zlib.crc32(zeros, 0) ^ crc2) & 0xFFFFFFFF
+
+
 class ZipCopier:
-    """Writes a zip archive into ``out`` (a file open for binary writing, positioned at 0)."""
+    """Writes a zip archive into ``out`` (a seekable file open for binary writing, positioned at 0)."""
 
     def __init__(self, out: BinaryIO) -> None:
         self._out = out
         self._entries: list[_Entry] = []
         self._names: set[bytes] = set()
         self._pos = 0
+        self._run: tuple[BinaryIO, int, int] | None = None  # (file, start, length) still to copy
 
     def _write(self, data: bytes | memoryview) -> None:
+        self._flush_run()
         self._out.write(data)
         self._pos += len(data)
 
@@ -105,7 +121,9 @@ class ZipCopier:
         self._entries.append(entry)
 
     def copy(self, source: zipfile.ZipFile, info: zipfile.ZipInfo) -> None:
-        """Copy the member ``info`` of ``source`` as stored (compressed bytes untouched)."""
+        """Copy the member ``info`` of ``source`` as stored: its local header and compressed bytes
+        verbatim (runs of members that lie one after the other are copied in one go, by the kernel
+        where it can), or, for a member followed by a data descriptor, its bytes under a new header."""
         fp = source.fp
         if fp is None:
             raise ValueError("the source archive is closed")
@@ -113,21 +131,62 @@ class ZipCopier:
         head = fp.read(_LOCAL.size)
         if len(head) != _LOCAL.size or head[:4] != b"PK\x03\x04":
             raise zipfile.BadZipFile(f"member {info.filename!r}: no local file header at its offset")
+        flags, = struct.unpack("<H", head[6:8])
         name_len, extra_len = struct.unpack("<HH", head[26:30])
-        fp.seek(info.header_offset + _LOCAL.size + name_len + extra_len)
-        name = info.filename.encode("utf-8" if info.flag_bits & 0x800 else "cp437")
+        name = fp.read(name_len)
+        data_start = info.header_offset + _LOCAL.size + name_len + extra_len
+        if not flags & 0x08:
+            entry = _Entry(name, info.CRC, info.compress_size, info.file_size, info.compress_type, flags,
+                           info.date_time, self._pos, info.external_attr, info.internal_attr)
+            self._add(entry)
+            self._copy_range(fp, info.header_offset, data_start + info.compress_size - info.header_offset)
+            return
         # a data descriptor after the data (flag bit 3) is not copied: the sizes go into the header
         entry = _Entry(name, info.CRC, info.compress_size, info.file_size, info.compress_type,
-                       info.flag_bits & ~0x08, info.date_time, self._pos, info.external_attr, info.internal_attr)
+                       flags & ~0x08, info.date_time, self._pos, info.external_attr, info.internal_attr)
         self._add(entry)
         self._local_header(entry)
-        left = info.compress_size
-        while left:
-            chunk = fp.read(min(left, _COPY_CHUNK))
-            if not chunk:
-                raise zipfile.BadZipFile(f"member {info.filename!r}: truncated")
-            self._write(chunk)
-            left -= len(chunk)
+        self._copy_range(fp, data_start, info.compress_size)
+
+    def _copy_range(self, fp: BinaryIO, start: int, length: int) -> None:
+        """Bytes ``start`` .. ``start + length`` of ``fp`` to the output, joined to the run before when
+        they follow it in the same file."""
+        run = self._run
+        if run is not None and run[0] is fp and run[1] + run[2] == start:
+            self._run = (fp, run[1], run[2] + length)
+        else:
+            self._flush_run()
+            self._run = (fp, start, length)
+        self._pos += length
+
+    def _flush_run(self) -> None:
+        if self._run is None:
+            return
+        fp, start, length = self._run
+        self._run = None
+        out_at = self._pos - length
+        self._out.flush()
+        done = 0
+        try:  # in the kernel: no copy through this process (a reflink on file systems that share blocks)
+            src, dst = fp.fileno(), self._out.fileno()
+            while done < length:
+                n = os.copy_file_range(src, dst, length - done, start + done, out_at + done)
+                if n == 0:
+                    break
+                done += n
+        except (AttributeError, OSError, ValueError, io.UnsupportedOperation):
+            pass  # not a plain file, another file system, an old kernel: through user space
+        if done < length:
+            fp.seek(start + done)
+            self._out.seek(out_at + done)
+            left = length - done
+            while left:
+                chunk = fp.read(min(left, _COPY_CHUNK))
+                if not chunk:
+                    raise zipfile.BadZipFile("a member is truncated")
+                self._out.write(chunk)
+                left -= len(chunk)
+        self._out.seek(self._pos)
 
     def add(self, name: str, data: bytes | memoryview, *, level: int = 6,
             date_time: tuple[int, int, int, int, int, int] = (1980, 1, 1, 0, 0, 0)) -> None:
@@ -135,19 +194,23 @@ class ZipCopier:
         compressed, crc, size = deflate_chunks([data], level)
         self.add_deflated(name, compressed, crc, size, date_time=date_time)
 
-    def add_deflated(self, name: str, compressed: bytes | memoryview, crc: int, size: int, *,
+    def add_deflated(self, name: str, compressed: bytes | memoryview | Sequence[bytes], crc: int, size: int, *,
                      date_time: tuple[int, int, int, int, int, int] = (1980, 1, 1, 0, 0, 0)) -> None:
-        """Add a member already deflated (a raw deflate stream of ``size`` bytes whose CRC-32 is ``crc``)."""
+        """Add a member already deflated: a raw deflate stream (or its pieces in order) of ``size``
+        bytes whose CRC-32 is ``crc``."""
+        pieces = [compressed] if isinstance(compressed, (bytes, bytearray, memoryview)) else list(compressed)
         raw = name.encode("utf-8")
         flags = 0x800 if not name.isascii() else 0
-        entry = _Entry(raw, crc & 0xFFFFFFFF, len(compressed), size, zipfile.ZIP_DEFLATED, flags, date_time,
-                       self._pos, 0o600 << 16)
+        entry = _Entry(raw, crc & 0xFFFFFFFF, sum(len(p) for p in pieces), size, zipfile.ZIP_DEFLATED, flags,
+                       date_time, self._pos, 0o600 << 16)
         self._add(entry)
         self._local_header(entry)
-        self._write(compressed)
+        for piece in pieces:
+            self._write(piece)
 
     def close(self) -> None:
         """Write the central directory (and the zip64 end records when needed)."""
+        self._flush_run()
         start = self._pos
         for e in self._entries:
             date, time = _dos_time(e.date_time)
