@@ -34,9 +34,12 @@ RANKS: dict[str, int] = {
     "run": 8,
     "analysis": 9,
     "progress": 10,
-    "cli": 11,
-    "__main__": 11,
-    "__init__": 12,
+    "writeback": 11,
+    "excel": 12,
+    "addin": 12,
+    "cli": 13,
+    "__main__": 13,
+    "__init__": 14,
 }
 
 
