@@ -43,16 +43,21 @@ BOOK_TESTS = 20
 
 
 def channel_sheet(name: str, result) -> object:
-    """A channel sheet as the write-back flow lays it out: four header rows over the samples."""
+    """A channel sheet as the write-back flow (kcengine.writeback.channel_sheet) lays it out: a title,
+    channel number, name, unit and set-up offset rows over the samples; the time in column A and the
+    channels beside it, each block with its number format."""
     from kcengine.writeback.plan import Cells, Numbers, PageSetup, SheetSpec
 
     chans = result.channels
     offsets = result.setup_offsets
-    head = [["Channel", *[c.number for c in chans]], ["Time", *[c.name for c in chans]],
-            ["s", *[c.unit for c in chans]], ["Set-up offset", *[offsets.get(c.name) for c in chans]]]
-    return SheetSpec(name, blocks=(Cells(1, 1, head, styles=("header", "header", "unit", "note")),
-                                   Numbers(5, 1, np.column_stack([result.time, result.data]))),
-                     freeze=(5, 2), column_widths={1: 10.0}, page=PageSetup(title_rows=(1, 4), title_cols=(1, 1)))
+    head = [["Channel", *[c.number for c in chans]], ["Time", *[c.name for c in chans]], ["s", *[c.unit for c in chans]]]
+    return SheetSpec(name, blocks=(Cells(1, 1, [[f"Test {name}"]], styles=("title",)),
+                                   Cells(2, 1, head, styles=("header", "header", "unit")),
+                                   Cells(5, 1, [["Set-up offset", *[offsets.get(c.name) for c in chans]]],
+                                         styles=("note",), number_format="0.000"),
+                                   Numbers(6, 1, np.asarray(result.time, dtype=float)[:, None], number_format="0.000"),
+                                   Numbers(6, 2, result.data, number_format="0.0000")),
+                     freeze=(6, 2), column_widths={1: 10.0}, page=PageSetup(title_rows=(1, 5), title_cols=(1, 1)))
 
 
 def timed(action: Callable[[], object]) -> tuple[float, float]:
@@ -88,7 +93,7 @@ def main(argv: list[str] | None = None) -> int:
         names = [f"T{p.stem.removeprefix('test_')}" for p in files]
         specs = [channel_sheet(n, r) for n, r in zip(names, results, strict=True)]
         rows = sum(len(r) for r in results)
-        cells = sum(s.blocks[1].data.size for s in specs)
+        cells = sum(b.data.size for s in specs for b in s.blocks[3:])
         print(f"standard suite: {len(results)} tests, {rows} rows, {cells / 1e6:.1f} M numbers; "
               f"deflate: {'ISA-L' if zipcopy.FAST_DEFLATE else 'zlib'}; "
               f"sheet rows: {'C' if native_rows.load() is not None else 'Python'}")
@@ -133,7 +138,8 @@ def main(argv: list[str] | None = None) -> int:
         book.apply(BookUpdate(sheets=tuple(specs[:BOOK_TESTS])))
         book.commit()
         extra = specs[BOOK_TESTS]
-        status = tuple(CellUpdate("Tests", 6, 40 + k, v) for k, v in enumerate(("ok", "2026-12-17 03:00", extra.name)))
+        status = tuple(CellUpdate("Tests", 6, 40 + k, v, "ok" if k == 0 else "")
+                       for k, v in enumerate(("ok", "2026-12-17 03:00", extra.name)))
         work = tmp / "work.xlsx"
 
         def one_more() -> object:
@@ -151,7 +157,7 @@ def main(argv: list[str] | None = None) -> int:
         print(figure("open, apply, commit", one_s, "s", TARGET_ONE_MORE_S, note=f"(CPU {one_cpu:.3g} s)"))
 
         # what the choices cost: every cell's reference, and zlib instead of ISA-L
-        data = [s.blocks[1].data for s in specs]
+        data = [np.column_stack([s.blocks[3].data, s.blocks[4].data]) for s in specs]
         lib = native_rows.load()
         if lib is not None:
             def gen(all_refs: bool) -> int:
@@ -190,14 +196,17 @@ def main(argv: list[str] | None = None) -> int:
             def openpyxl_add() -> None:
                 wb = openpyxl.load_workbook(small)
                 ws = wb.create_sheet(extra.name)
-                for row in extra.blocks[1].data.tolist():
-                    ws.append(row)
+                for t, row in zip(extra.blocks[3].data[:, 0].tolist(), extra.blocks[4].data.tolist(), strict=True):
+                    ws.append([t, *row])
                 wb.save(tmp / "openpyxl.xlsx")
 
             w, _ = timed(openpyxl_add)
-            n_cells = specs[BOOK_TESTS + 1].blocks[1].data.size + extra.blocks[1].data.size
+            def numbers(spec) -> int:
+                return sum(b.data.size for b in spec.blocks[3:])
+
+            n_cells = numbers(specs[BOOK_TESTS + 1]) + numbers(extra)
             per_cell = w / n_cells
-            book_cells = sum(s.blocks[1].data.size for s in specs[: BOOK_TESTS + 1])
+            book_cells = sum(numbers(s) for s in specs[: BOOK_TESTS + 1])
             print(f"openpyxl, once: load a book of one test, add one, save: {w:.1f} s for {n_cells / 1e6:.2f} M cells "
                   f"({per_cell * 1e6:.1f} us a cell); the {BOOK_TESTS}-test book re-saved: ~{per_cell * book_cells:.0f} s")
     return 0

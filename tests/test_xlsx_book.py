@@ -538,3 +538,24 @@ def test_numbers_blocks_side_by_side(book_path: Path, monkeypatch: pytest.Monkey
     assert np.array_equal(got[finite].view(np.uint64), expected[finite].view(np.uint64))
     assert ws["A5"].number_format == "0.000" and ws["B5"].number_format == "0.0000"
     assert ws["I20"].number_format == "General" and ws["I32"].value == 2.5 and ws.max_row == 32
+
+
+def test_bad_cells_in_a_sheet_name_the_sheet(book_path: Path) -> None:
+    original = book_path.read_bytes()
+    book = XlsxBook(book_path)
+    book.apply(BookUpdate(sheets=(SheetSpec("T9", blocks=(Cells(1, 1, [[object()]]),)),)))
+    with pytest.raises(WorkbookFileError, match=r"sheet 'T9'.*cell A1: a cell value must be"):
+        book.commit()
+    book.abandon()
+    book.apply(BookUpdate(sheets=(SheetSpec("T9", blocks=(Numbers(1, 16384, np.ones((2, 2))),)),)))
+    with pytest.raises(WorkbookFileError, match=r"sheet 'T9'.*column 1\.\.16384"):
+        book.commit()
+    book.abandon()
+    book.apply(BookUpdate(sheets=(SheetSpec("T9", blocks=(Cells(1, 1, [["x"]], styles=("bold",)),)),)))
+    with pytest.raises(WorkbookFileError, match=r"unknown cell style 'bold'"):
+        book.commit()
+    assert book_path.read_bytes() == original
+    book.abandon()
+    book.apply(BookUpdate(sheets=(SheetSpec("T9", blocks=(Cells(1, 1, [[np.bool_(True), np.int64(3), np.float64(0.5)]]),)),)))
+    book.commit()
+    assert [c.value for c in openpyxl.load_workbook(book_path)["T9"][1]] == [True, 3, 0.5]

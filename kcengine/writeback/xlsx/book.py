@@ -17,6 +17,8 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+from lxml import etree
+
 from ...errors import WorkbookFileError, WorkbookLockedError
 from ..plan import BookUpdate, CellValue
 from .package import DEFAULT_LEVEL, Package
@@ -78,6 +80,10 @@ class XlsxBook:
             package = Package(archive)
             if "[Content_Types].xml" not in package:
                 raise WorkbookFileError(str(self.path), "", "an .xlsx package", "no [Content_Types].xml part")
+            try:
+                WorkbookPart(package)
+            except (ValueError, KeyError, etree.XMLSyntaxError) as exc:
+                raise WorkbookFileError(str(self.path), "", "an .xlsx workbook", str(exc)) from None
             yield package
         finally:
             archive.close()

@@ -13,6 +13,8 @@ import numbers
 import re
 from xml.sax.saxutils import escape
 
+import numpy as np
+
 from ..plan import CellValue
 
 _EPOCH_1900 = _dt.datetime(1899, 12, 30)
@@ -51,7 +53,7 @@ def encode(value: CellValue) -> tuple[str, str] | None:
     """
     if value is None:
         return None
-    if isinstance(value, bool):
+    if isinstance(value, (bool, np.bool_)):
         return "b", f"<v>{int(value)}</v>"
     if isinstance(value, numbers.Real):
         if not isinstance(value, numbers.Integral) and not math.isfinite(value):

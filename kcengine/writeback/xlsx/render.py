@@ -8,6 +8,7 @@ import logging
 import re
 from collections import defaultdict
 
+from ...errors import KcrigError
 from ..plan import BookUpdate, SheetSpec
 from .edit import SheetEditor, edit_sheet
 from .package import CT_WORKSHEET, MAIN_NS, REL_CALC_CHAIN, REL_DRAWING, REL_WORKSHEET, Package, serialize
@@ -120,7 +121,13 @@ class Renderer:
     def update(self, update: BookUpdate) -> None:
         """Render ``update``: sheets first, then cells, then the set-up of existing sheets."""
         for spec in update.sheets:
-            self.sheet(spec)
+            try:
+                self.sheet(spec)
+            except (UpdateError, KcrigError):
+                raise
+            except (ValueError, TypeError) as exc:  # a block, link or set-up the sheet cannot take
+                raise UpdateError(f"sheet {spec.name!r}", "cells, numbers and set-up an .xlsx sheet can hold",
+                                  str(exc)) from None
         cells = defaultdict(list)
         for c in update.cells:
             cells[c.sheet].append(c)

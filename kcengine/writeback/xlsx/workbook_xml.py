@@ -42,7 +42,11 @@ class WorkbookPart:
         self.package = package
         self.part = next((r.part for r in package.rels("") if r.type.endswith("/officeDocument") and r.part),
                          "xl/workbook.xml")
+        if self.part not in package:
+            raise ValueError(f"no workbook part ({self.part})")
         self.root = package.xml(self.part)
+        if self.root.tag != _M + "workbook":  # e.g. Strict OOXML, whose namespaces differ
+            raise ValueError(f"{self.part}: a transitional SpreadsheetML workbook, got the element {self.root.tag}")
         self.dirty = False
         self._rels = {r.rid: r for r in package.rels(self.part)}
 
