@@ -32,6 +32,8 @@ REL_CALC_CHAIN = REL_NS + "/calcChain"
 CT_WORKSHEET = "application/vnd.openxmlformats-officedocument.spreadsheetml.worksheet+xml"
 CT_DRAWING = "application/vnd.openxmlformats-officedocument.drawing+xml"
 
+_TYPES = "[Content_Types].xml"
+
 Producer = Callable[[], Iterable[bytes | memoryview]]
 """What yields (a segment of) a part's bytes in chunks when called."""
 
@@ -92,6 +94,8 @@ class Package:
         """A part's bytes (as changed here, else as stored); KeyError if there is none."""
         if name in self._removed:
             raise KeyError(name)
+        if name == _TYPES and self._types is not None:
+            return serialize(self._types)
         if name in self._streams:  # a chunk may be a view of a reused buffer: copied as it comes
             return b"".join(bytes(chunk) for produce in self._streams[name] for chunk in produce())
         if name in self._changed:
@@ -127,9 +131,6 @@ class Package:
                 self._changed.pop(n, None)
                 self._streams.pop(n, None)
         self._drop_override(name)
-
-    def changed(self) -> set[str]:
-        return set(self._changed)
 
     def unused_name(self, pattern: str, start: int = 1) -> tuple[str, int]:
         """The first ``pattern.format(k)`` (k >= start) that names no part, and k."""
@@ -208,7 +209,7 @@ class Package:
     # ---------------------------------------------------------------------------------- content types
     def _types_root(self) -> etree._Element:
         if self._types is None:
-            self._types = self.xml("[Content_Types].xml")
+            self._types = self.xml(_TYPES)
         return self._types
 
     def set_override(self, part: str, content_type: str) -> None:
@@ -220,7 +221,7 @@ class Package:
                 break
         else:
             etree.SubElement(root, f"{{{CT_NS}}}Override", PartName=name, ContentType=content_type)
-        self._changed["[Content_Types].xml"] = b""  # serialised at write time
+        self._changed[_TYPES] = b""  # serialised at write time
 
     def _drop_override(self, part: str) -> None:
         root = self._types_root()
@@ -228,7 +229,7 @@ class Package:
         for o in list(root.iter(f"{{{CT_NS}}}Override")):
             if o.get("PartName") == name:
                 root.remove(o)
-                self._changed["[Content_Types].xml"] = b""
+                self._changed[_TYPES] = b""
 
     def set_default(self, extension: str, content_type: str) -> None:
         root = self._types_root()
@@ -236,7 +237,7 @@ class Package:
             return
         default = etree.Element(f"{{{CT_NS}}}Default", Extension=extension, ContentType=content_type)
         root.insert(0, default)  # the schema puts Defaults and Overrides in any order; Excel lists Defaults first
-        self._changed["[Content_Types].xml"] = b""
+        self._changed[_TYPES] = b""
 
     # ---------------------------------------------------------------------------------------- writing
     def write(self, out: BinaryIO, *, level: int = DEFAULT_LEVEL, threads: int = 2,
@@ -245,7 +246,7 @@ class Package:
         parts deflated at ``level`` in ``threads`` threads. ``check`` is called between parts (a hook
         to stop a long write, e.g. on an interrupt)."""
         if self._types is not None:
-            self._changed["[Content_Types].xml"] = serialize(self._types)
+            self._changed[_TYPES] = serialize(self._types)
         names = self.names()
         new = [n for n in names if n in self._changed]
 
