@@ -559,3 +559,14 @@ def test_bad_cells_in_a_sheet_name_the_sheet(book_path: Path) -> None:
     book.apply(BookUpdate(sheets=(SheetSpec("T9", blocks=(Cells(1, 1, [[np.bool_(True), np.int64(3), np.float64(0.5)]]),)),)))
     book.commit()
     assert [c.value for c in openpyxl.load_workbook(book_path)["T9"][1]] == [True, 3, 0.5]
+
+
+@pytest.mark.parametrize("error", [WorkbookLockedError("a/b.xlsx", "it is open in Excel"),
+                                   WorkbookFileError("b.xlsx", "sheet 'T1'", "a worksheet", "none")])
+def test_errors_pickle_with_their_fields(error: KcrigError) -> None:
+    import pickle
+
+    copy = pickle.loads(pickle.dumps(error))
+    assert type(copy) is type(error) and str(copy) == str(error)
+    assert all(getattr(copy, f) == getattr(error, f) for f in type(error)._fields)
+    assert isinstance(error, PermissionError if isinstance(error, WorkbookLockedError) else ValueError)
