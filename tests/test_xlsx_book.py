@@ -570,3 +570,14 @@ def test_errors_pickle_with_their_fields(error: KcrigError) -> None:
     assert type(copy) is type(error) and str(copy) == str(error)
     assert all(getattr(copy, f) == getattr(error, f) for f in type(error)._fields)
     assert isinstance(error, PermissionError if isinstance(error, WorkbookLockedError) else ValueError)
+
+
+def test_excel_limits_are_named(book_path: Path) -> None:
+    book = XlsxBook(book_path)
+    book.apply(BookUpdate(cells=(CellUpdate("Tests", 2, 6, "x" * 32768),)))
+    with pytest.raises(WorkbookFileError, match=r"cell F2: a text of at most 32767 characters"):
+        book.commit()
+    book.abandon()
+    book.apply(BookUpdate(sheets=(SheetSpec("T1", page=PageSetup(header_text="h" * 300)),)))
+    with pytest.raises(WorkbookFileError, match=r"sheet 'T1'.*header text of at most 253"):
+        book.commit()

@@ -17,6 +17,8 @@ import numpy as np
 
 from ..plan import CellValue
 
+MAX_TEXT = 32767
+"""The most characters a cell holds in Excel."""
 _EPOCH_1900 = _dt.datetime(1899, 12, 30)
 _EPOCH_1904 = _dt.datetime(1904, 1, 1)
 _ILLEGAL = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ufffe\uffff]")
@@ -62,6 +64,8 @@ def encode(value: CellValue) -> tuple[str, str] | None:
     if isinstance(value, (_dt.datetime, _dt.date)):
         return "d!", ""
     if isinstance(value, str):
+        if len(value) > MAX_TEXT:
+            raise ValueError(f"a text of at most {MAX_TEXT} characters (Excel's limit), got {len(value)}")
         space = ' xml:space="preserve"' if value != value.strip() or "\n" in value else ""
         return "inlineStr", f"<is><t{space}>{xml_text(value)}</t></is>"
     raise TypeError(f"a cell value must be text, a number, True/False, a datetime or None, got {type(value).__name__}")

@@ -107,8 +107,8 @@ class SheetEditor:
                              f"({f.get('ref')}); a result would break the formulas that share it")
         try:
             enc = encode(update.value)
-        except TypeError as exc:
-            raise TypeError(f"sheet {self.name!r} cell {cell.get('r')}: {exc}") from None
+        except (TypeError, ValueError) as exc:
+            raise type(exc)(f"sheet {self.name!r} cell {cell.get('r')}: {exc}") from None
         fmt = ""
         if enc is not None and enc[0] == "d!" and isinstance(update.value, (_dt.datetime, _dt.date)):
             enc = ("", f"<v>{excel_serial(update.value, self.date1904)!r}</v>")

@@ -166,6 +166,9 @@ def page_elements(page: PageSetup, row_breaks: Sequence[int] = ()) -> list[etree
                          "fitToWidth": str(page.fit_width), "fitToHeight": str(page.fit_height)}),
     ]
     hf = el("headerFooter")
+    if len("&C" + header_text(page.header_text)) > 255:
+        raise ValueError(f"page set-up: a header text of at most 253 characters (Excel's limit), "
+                         f"got {len(page.header_text)}")
     if page.header_text:
         head = el("oddHeader")
         head.text = "&C" + header_text(page.header_text)

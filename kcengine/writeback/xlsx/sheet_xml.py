@@ -63,8 +63,8 @@ def _cells_rows(spec: SheetSpec, block: Cells, k: int, styles: Styles, date1904:
             c = block.col + j
             try:
                 enc = encode(value)
-            except TypeError as exc:
-                raise TypeError(f"sheet {spec.name!r} cell {column_letter(c)}{r}: {exc}") from None
+            except (TypeError, ValueError) as exc:
+                raise type(exc)(f"sheet {spec.name!r} cell {column_letter(c)}{r}: {exc}") from None
             style = style_of(i, j)
             fmt = block.number_format
             if enc is not None and enc[0] == "d!" and isinstance(value, (_dt.datetime, _dt.date)):
