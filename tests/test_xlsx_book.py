@@ -581,3 +581,40 @@ def test_excel_limits_are_named(book_path: Path) -> None:
     book.apply(BookUpdate(sheets=(SheetSpec("T1", page=PageSetup(header_text="h" * 300)),)))
     with pytest.raises(WorkbookFileError, match=r"sheet 'T1'.*header text of at most 253"):
         book.commit()
+
+
+def test_a_failure_in_a_writer_thread_leaves_the_book(book_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from kcengine.writeback.xlsx import rows_text, sheet_xml
+
+    original = book_path.read_bytes()
+    monkeypatch.setattr(sheet_xml, "SEGMENT_CELLS", 64)
+    real = rows_text.number_rows
+    calls = []
+
+    def failing(data, row0, col0, xf=0):
+        calls.append(row0)
+        if len(calls) == 5:
+            raise MemoryError("injected in a writer thread")
+        return real(data, row0, col0, xf)
+
+    monkeypatch.setattr(rows_text, "number_rows", failing)
+    book = XlsxBook(book_path, threads=2)
+    book.apply(BookUpdate(sheets=(_channel_spec("T1", np.ones((400, 8))),)))
+    with pytest.raises(MemoryError, match="injected"):
+        book.commit()
+    assert book_path.read_bytes() == original
+    assert sorted(p.name for p in book_path.parent.iterdir()) == ["Spec.xlsx"]
+
+    stops = []
+
+    def interrupt() -> None:  # Ctrl+C while the threads generate the sheet
+        stops.append(1)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(rows_text, "number_rows", real)
+    with pytest.raises(KeyboardInterrupt):
+        book.commit(check=interrupt)
+    assert stops == [1] and book_path.read_bytes() == original
+    assert sorted(p.name for p in book_path.parent.iterdir()) == ["Spec.xlsx"]
+    book.commit()  # what was gathered is still there to write
+    assert openpyxl.load_workbook(book_path, read_only=True)["T1"]["H403"].value == 1

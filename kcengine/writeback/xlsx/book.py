@@ -50,15 +50,16 @@ class XlsxBook:
     """A workbook file (.xlsx or .xlsm) read and written part by part.
 
     ``into``: write the result there and leave ``path`` as it is (None: replace ``path``). ``level``:
-    zlib level of the parts written; ``threads``: how many parts are compressed at once.
+    deflate level of the parts written; ``threads``: how many segments of the new parts are generated
+    and compressed at once (None: one per core, at most 8).
     """
 
     def __init__(self, path: str | os.PathLike[str], into: str | os.PathLike[str] | None = None, *,
-                 level: int = DEFAULT_LEVEL, threads: int = 2) -> None:
+                 level: int = DEFAULT_LEVEL, threads: int | None = None) -> None:
         self.path = Path(path)
         self.into = None if into is None else Path(into)
         self.level = level
-        self.threads = threads
+        self.threads = threads if threads is not None else min(8, os.cpu_count() or 1)
         self._pending = BookUpdate()
         self.last_status = ""
         if not self.path.is_file():
