@@ -45,8 +45,12 @@ def write_book(path: Path, sheets: list[SheetSpec], *, cache_other_sheets: bool 
     for spec in sheets:
         ws = book.create_sheet(spec.name)
         for block in spec.blocks:
-            rows = block.data if isinstance(block, Numbers) else block.values
-            for i, row in enumerate(np.atleast_2d(rows) if isinstance(block, Numbers) else rows):
+            if isinstance(block, Numbers):
+                data = np.asarray(block.data, dtype=np.float64)
+                rows = data.reshape(-1, 1) if data.ndim == 1 else data  # 1-D: a column, as the writer takes it
+            else:
+                rows = block.values
+            for i, row in enumerate(rows):
                 for j, value in enumerate(row):
                     if isinstance(value, float) and not np.isfinite(value):
                         continue
@@ -167,7 +171,7 @@ def test_openpyxl_reads_charts_series_references_and_caches(tmp_path):
         for k, (ser, want) in enumerate(zip(chart.series, planned.series, strict=True)):
             assert ser.tx.v == want.name
             line = ser.graphicalProperties.line
-            assert (line.solidFill.srgbClr, line.prstDash) == (("1F77B4", "solid"), ("D62728", "dash"))[k]
+            assert (line.solidFill.srgbClr, line.prstDash, line.w) == (("1F77B4", "solid", 19050), ("D62728", "dash", 31750))[k]
             assert ser.marker is not None and ser.marker.symbol is None  # openpyxl reads "none" as None
             assert ser.smooth is False
             for source, col in ((ser.xVal.numRef, want.x_col), (ser.yVal.numRef, want.y_col)):
