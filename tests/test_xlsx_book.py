@@ -618,3 +618,19 @@ def test_a_failure_in_a_writer_thread_leaves_the_book(book_path: Path, monkeypat
     assert sorted(p.name for p in book_path.parent.iterdir()) == ["Spec.xlsx"]
     book.commit()  # what was gathered is still there to write
     assert openpyxl.load_workbook(book_path, read_only=True)["T1"]["H403"].value == 1
+
+
+def test_set_up_of_an_existing_sheet_is_idempotent(book_path: Path) -> None:
+    update = BookUpdate(cells=(CellUpdate("Tests", 2, 6, "ok", "ok"),),
+                        page_setups={"Tests": PageSetup(title_rows=(1, 1), title_cols=(1, 2), header_text="Tests")},
+                        column_widths={"Tests": {6: 14.0, 7: 20.0}}, freeze={"Tests": (2, 3)})
+    written = []
+    for _ in range(3):
+        book = XlsxBook(book_path)
+        book.apply(update)
+        book.commit()
+        written.append(_members(book_path))
+    assert written[1] == written[2]  # a second run of the same update changes nothing more
+    wb = openpyxl.load_workbook(book_path)
+    assert wb["Tests"].print_title_cols == "$A:$B" and wb["Tests"].print_title_rows == "$1:$1"
+    assert written[2]["xl/workbook.xml"].count(b"_xlnm.Print_Titles") == 1

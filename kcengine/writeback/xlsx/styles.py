@@ -70,7 +70,13 @@ class Styles:
         return element
 
     def _append(self, tag: str, item: etree._Element) -> int:
+        """The index of ``item`` in the collection ``tag``: of an equal one already there (a run after
+        a run adds nothing), else of ``item`` appended."""
         holder = self._collection(tag)
+        text = _canonical(item)
+        for k, existing in enumerate(holder):
+            if _canonical(existing) == text:
+                return k
         holder.append(item)
         holder.set("count", str(len(holder)))
         self._dirty = True
@@ -158,3 +164,9 @@ class Styles:
         if self._dirty and self._root is not None:
             self.package.set(self.part, serialize(self._root))
             self._dirty = False
+
+
+def _canonical(element: etree._Element) -> bytes:
+    """An element's content for comparison: its tag, attributes (sorted) and children, in order."""
+    attrs = b"".join(f" {k}={v!r}".encode() for k, v in sorted(element.attrib.items()))
+    return b"<" + str(element.tag).encode() + attrs + b">" + b"".join(_canonical(c) for c in element) + b"</>"
