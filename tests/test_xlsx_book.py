@@ -634,3 +634,23 @@ def test_set_up_of_an_existing_sheet_is_idempotent(book_path: Path) -> None:
     wb = openpyxl.load_workbook(book_path)
     assert wb["Tests"].print_title_cols == "$A:$B" and wb["Tests"].print_title_rows == "$1:$1"
     assert written[2]["xl/workbook.xml"].count(b"_xlnm.Print_Titles") == 1
+
+
+def test_rerunning_the_same_results_gives_the_same_file(book_path: Path) -> None:
+    from kcengine.writeback.plan import Chart, Series
+
+    data = np.column_stack([np.linspace(0, 1, 50), np.linspace(0, 1, 50) ** 2])
+    update = BookUpdate(
+        sheets=(SheetSpec("T1", blocks=(Cells(1, 1, [["x", "y"]], styles=("header",)),
+                                        Numbers(2, 1, data, number_format="0.000")),
+                          charts=(Chart("y", "x", "y", (Series("y", "T1", 1, 2, 2, 51),), 2, 4),),
+                          page=PageSetup(title_rows=(1, 1))),
+                SheetSpec("Summary", blocks=(Cells(1, 1, [["a", dt.datetime(2026, 1, 2)]]),))),
+        cells=(CellUpdate("Tests", 2, 6, "ok", "ok"),))
+    runs = []
+    for _ in range(3):
+        book = XlsxBook(book_path)
+        book.apply(update)
+        book.commit()
+        runs.append(book_path.read_bytes())
+    assert runs[1] == runs[2]
