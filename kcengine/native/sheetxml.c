@@ -11,18 +11,18 @@
 #include <string.h>
 
 #define KC_SHEETXML_ABI 3
-#define KC_NUMTEXT_MAX 32
 #define EXP_MASK 0x7ff0000000000000u
 #define NEG_ZERO 0x8000000000000000u
 
-int kc_format_double(double x, char *out); /* numtext.c */
+int kc_format_double(double x, char *out); /* numtext.c: writes up to kc_numtext_max() bytes */
+size_t kc_numtext_max(void);
 
 int kc_sheetxml_abi(void) { return KC_SHEETXML_ABI; }
 
 /* Bytes a row of `cols` cells may take. */
 size_t kc_sheetxml_row_max(size_t cols) {
     /* <c r="XFD1048576" + s="4294967295" + ><v> + number + </v></c> ; <row r="1048576"> ... </row> */
-    return cols * (17 + 15 + 4 + KC_NUMTEXT_MAX + 8) + 17 + 6;
+    return cols * (17 + 15 + 4 + kc_numtext_max() + 8) + 17 + 6;
 }
 
 static char *put(char *p, const char *s, size_t n) {
