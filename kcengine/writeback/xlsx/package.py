@@ -10,8 +10,9 @@ from __future__ import annotations
 import posixpath
 import threading
 import zipfile
+from collections import deque
 from collections.abc import Callable, Iterable, Iterator, Sequence
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 from functools import partial
 from typing import BinaryIO
@@ -33,6 +34,8 @@ CT_WORKSHEET = "application/vnd.openxmlformats-officedocument.spreadsheetml.work
 CT_DRAWING = "application/vnd.openxmlformats-officedocument.drawing+xml"
 
 _TYPES = "[Content_Types].xml"
+_AHEAD = 4
+"""Segments in hand per thread while a package is written."""
 
 Producer = Callable[[], Iterable[bytes | memoryview]]
 """What yields (a segment of) a part's bytes in chunks when called."""
@@ -257,20 +260,35 @@ class Package:
 
         writer = ZipCopier(out)
         pool = ThreadPoolExecutor(max_workers=max(1, threads))
+        # every segment of every new part, in archive order: generated and compressed in the threads,
+        # a few ahead of the writing (so that memory holds a few compressed segments, not the book);
+        # each part is written here when its segments are ready, the parts between copied meanwhile
+        counts = {}
+        tasks = []
+        for n in new:
+            segments = self._streams.get(n) or (partial(iter, (self._changed[n],)),)
+            counts[n] = len(segments)
+            tasks += [(seg, k == len(segments) - 1) for k, seg in enumerate(segments)]
+        pending = iter(tasks)
+        window: deque[Future[tuple[bytes, int, int]]] = deque()
+
+        def refill() -> None:
+            while len(window) < _AHEAD * max(1, threads):
+                task = next(pending, None)
+                if task is None:
+                    return
+                window.append(pool.submit(pack, *task))
+
         try:
-            # every segment of every new part generated and compressed in the threads, in archive
-            # order; each part written here when its segments are ready, the others copied meanwhile
-            futures = {}
-            for n in new:
-                segments = self._streams.get(n) or (partial(iter, (self._changed[n],)),)
-                futures[n] = [pool.submit(pack, seg, k == len(segments) - 1) for k, seg in enumerate(segments)]
+            refill()
             for name in names:
                 if check is not None:
                     check()
-                if name in futures:
+                if name in counts:
                     pieces, crc, size = [], 0, 0
-                    for future in futures.pop(name):
-                        data, part_crc, part_size = future.result()
+                    for _ in range(counts[name]):
+                        data, part_crc, part_size = window.popleft().result()
+                        refill()
                         pieces.append(data)
                         crc = crc32_combine(crc, part_crc, part_size)
                         size += part_size
