@@ -591,11 +591,11 @@ def test_a_failure_in_a_writer_thread_leaves_the_book(book_path: Path, monkeypat
     real = rows_text.number_rows
     calls = []
 
-    def failing(data, row0, col0, xf=0):
+    def failing(data, row0, col0, xf=0, **kw):
         calls.append(row0)
         if len(calls) == 5:
             raise MemoryError("injected in a writer thread")
-        return real(data, row0, col0, xf)
+        return real(data, row0, col0, xf, **kw)
 
     monkeypatch.setattr(rows_text, "number_rows", failing)
     book = XlsxBook(book_path, threads=2)
@@ -654,3 +654,22 @@ def test_rerunning_the_same_results_gives_the_same_file(book_path: Path) -> None
         book.commit()
         runs.append(book_path.read_bytes())
     assert runs[1] == runs[2]
+
+
+def test_every_reference_on_request(book_path: Path, tmp_path: Path) -> None:
+    data = _awkward_numbers(30, 4)
+    sizes = {}
+    for all_refs in (False, True):
+        out = tmp_path / f"refs{all_refs}.xlsx"
+        book = XlsxBook(book_path, into=out, all_refs=all_refs)
+        book.apply(BookUpdate(sheets=(_channel_spec("T1", data),)))
+        book.commit()
+        with zipfile.ZipFile(out) as z:
+            xml = z.read("xl/worksheets/sheet3.xml")
+        sizes[all_refs] = len(xml)
+        if all_refs:
+            assert b"<c><v>" not in xml and b"<c s=" not in xml
+        got = _sheet_array(openpyxl.load_workbook(out, read_only=True)["T1"], 4, *data.shape)
+        finite = np.isfinite(data)
+        assert np.array_equal(got[finite].view(np.uint64), data[finite].view(np.uint64))
+    assert sizes[True] > sizes[False]

@@ -165,12 +165,15 @@ def test_number_rows_read_back_bit_for_bit(native: bool, monkeypatch: pytest.Mon
     assert b"<v>-0.0</v>" in xml and b"nan" not in xml and b"inf" not in xml
 
 
-def test_c_and_python_rows_agree_in_value(monkeypatch: pytest.MonkeyPatch) -> None:
+@pytest.mark.parametrize("all_refs", [False, True])
+def test_c_and_python_rows_agree_in_value(monkeypatch: pytest.MonkeyPatch, all_refs: bool) -> None:
     data = np.array([[0.1, 2.0, 1e-7, 123456.75], [np.nan, 3.5, 3.5, -1e22]])
-    c_text = b"".join(bytes(c) for c in rows_text.number_rows(data, 1, 1))
+    c_text = b"".join(bytes(c) for c in rows_text.number_rows(data, 1, 1, all_refs=all_refs))
     monkeypatch.setattr(native_rows, "load", lambda: None)
-    py_text = b"".join(bytes(c) for c in rows_text.number_rows(data, 1, 1))
+    py_text = b"".join(bytes(c) for c in rows_text.number_rows(data, 1, 1, all_refs=all_refs))
     assert _float_cells(c_text) == _float_cells(py_text)
+    refs = [ref is not None for row in _float_cells(c_text) for ref, _ in row]
+    assert all(refs) if all_refs else refs == [False, False, False, False, True, False, False]
 
 
 class _Unseekable(io.RawIOBase):

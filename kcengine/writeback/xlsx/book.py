@@ -51,14 +51,17 @@ class XlsxBook:
 
     ``into``: write the result there and leave ``path`` as it is (None: replace ``path``). ``level``:
     deflate level of the parts written; ``threads``: how many segments of the new parts are generated
-    and compressed at once (None: one per core, at most 8).
+    and compressed at once (None: one per core, at most 8); ``all_refs``: every number cell with its
+    reference (``r="B7"``), for readers that need them (Excel, LibreOffice and openpyxl do not; the
+    sheets' XML is a third larger with them).
     """
 
     def __init__(self, path: str | os.PathLike[str], into: str | os.PathLike[str] | None = None, *,
-                 level: int = DEFAULT_LEVEL, threads: int | None = None) -> None:
+                 level: int = DEFAULT_LEVEL, threads: int | None = None, all_refs: bool = False) -> None:
         self.path = Path(path)
         self.into = None if into is None else Path(into)
         self.level = level
+        self.all_refs = all_refs
         self.threads = threads if threads is not None else min(8, os.cpu_count() or 1)
         self._pending = BookUpdate()
         self.last_status = ""
@@ -153,7 +156,7 @@ class XlsxBook:
             raise WorkbookLockedError(str(target), f"no file can be made in its folder ({exc.strerror})") from None
         try:
             with os.fdopen(fd, "wb") as out, self._package() as package:
-                renderer = Renderer(package)
+                renderer = Renderer(package, all_refs=self.all_refs)
                 try:
                     renderer.update(self._pending)
                 except UpdateError as exc:

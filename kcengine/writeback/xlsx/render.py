@@ -65,8 +65,9 @@ def _drop_calc_chain(package: Package, workbook_part: str, sheet_id: int) -> Non
 class Renderer:
     """Renders updates into one package; :meth:`finish` writes the workbook and styles parts."""
 
-    def __init__(self, package: Package) -> None:
+    def __init__(self, package: Package, *, all_refs: bool = False) -> None:
         self.package = package
+        self.all_refs = all_refs
         self.workbook = WorkbookPart(package)
         self.styles = Styles(package, self.workbook.part)
 
@@ -113,7 +114,7 @@ class Renderer:
             entry = self.workbook.add_sheet(spec.name)
         rid = self._drawing(spec, entry.part)
         self.package.set_stream(entry.part, worksheet_xml(spec, self.styles, date1904=self.workbook.date1904,
-                                                          drawing_rid=rid), CT_WORKSHEET)
+                                                          drawing_rid=rid, all_refs=self.all_refs), CT_WORKSHEET)
         page = spec.page
         self.workbook.set_print_titles(entry, page.title_rows if page else None, page.title_cols if page else None)
         return entry

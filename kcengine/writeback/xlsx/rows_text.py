@@ -36,7 +36,7 @@ def _text(x: float) -> str:
     return repr(x) if x != 0 else ("-0.0" if math.copysign(1.0, x) < 0 else "0")
 
 
-def _python_rows(data: np.ndarray, row0: int, col0: int, xf: np.ndarray) -> Iterator[bytes]:
+def _python_rows(data: np.ndarray, row0: int, col0: int, xf: np.ndarray, all_refs: bool) -> Iterator[bytes]:
     styles = [f' s="{k}"' if k else "" for k in xf.tolist()]
     letters = [column_letter(col0 + j) for j in range(data.shape[1])]
     plain = [f"<c{s}><v>" for s in styles]
@@ -45,24 +45,26 @@ def _python_rows(data: np.ndarray, row0: int, col0: int, xf: np.ndarray) -> Iter
         parts: list[str] = []
         for i, row in enumerate(data[start:start + step].tolist(), start=row0 + start):
             parts.append(f'<row r="{i}">')
-            need_ref = col0 > 1
+            need_ref = col0 > 1 or all_refs
             for j, x in enumerate(row):
                 if x - x != 0:  # NaN or ±inf: an empty cell, and the next cell says where it is
                     need_ref = True
                     continue
                 if need_ref:
                     parts.append(f'<c r="{letters[j]}{i}"{styles[j]}><v>{_text(x)}</v></c>')
-                    need_ref = False
+                    need_ref = all_refs
                 else:
                     parts.append(f"{plain[j]}{_text(x)}</v></c>")
             parts.append("</row>")
         yield "".join(parts).encode()
 
 
-def number_rows(data: np.ndarray, row0: int, col0: int, xf: int | np.ndarray = 0) -> Iterator[bytes | memoryview]:
+def number_rows(data: np.ndarray, row0: int, col0: int, xf: int | np.ndarray = 0, *, all_refs: bool = False
+                ) -> Iterator[bytes | memoryview]:
     """``<row>`` elements for ``data`` (n x m float64, C order) from sheet row ``row0``, column ``col0``,
     the cells with the cell format ``xf`` (one for all, or one per column; 0: none); chunks of bytes
-    (each valid until the next is asked for)."""
+    (each valid until the next is asked for). ``all_refs``: every cell with its reference, for readers
+    that need them (else only where a cell does not follow the one before it)."""
     data = np.ascontiguousarray(data, dtype=np.float64)
     if data.ndim != 2:
         raise ValueError(f"number_rows: a 2-D table, got shape {data.shape}")
@@ -71,5 +73,5 @@ def number_rows(data: np.ndarray, row0: int, col0: int, xf: int | np.ndarray = 0
         return iter(())
     lib = native_rows.load()
     if lib is None:
-        return _python_rows(data, row0, col0, xf)
-    return native_rows.rows(lib, data, row0, col0, xf, _CHUNK_CELLS)
+        return _python_rows(data, row0, col0, xf, all_refs)
+    return native_rows.rows(lib, data, row0, col0, xf, _CHUNK_CELLS, all_refs=all_refs)

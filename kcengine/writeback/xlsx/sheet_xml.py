@@ -121,23 +121,24 @@ def _segments(units: list[tuple[int, Producer]]) -> list[Producer]:
     return [chain(g) for g in groups]
 
 
-def _table_rows(covering: list[tuple[int, int, np.ndarray, int]], a: int, b: int, lo: int, width: int
-                ) -> Iterator[bytes | memoryview]:
+def _table_rows(covering: list[tuple[int, int, np.ndarray, int]], a: int, b: int, lo: int, width: int,
+                all_refs: bool) -> Iterator[bytes | memoryview]:
     """Rows a .. b-1 of the Numbers blocks ``covering`` them, as one table from column ``lo`` (a block
     alone as it is; blocks side by side joined, a column none of them fills empty, a later block over
     an earlier one)."""
     if len(covering) == 1:
         r0, c0, data, xf = covering[0]
-        return rows_text.number_rows(data[a - r0:b - r0], a, c0, xf)
+        return rows_text.number_rows(data[a - r0:b - r0], a, c0, xf, all_refs=all_refs)
     table = np.full((b - a, width), np.nan)
     xfs = np.zeros(width, dtype=np.uint32)
     for r0, c0, data, xf in covering:
         table[:, c0 - lo:c0 - lo + data.shape[1]] = data[a - r0:b - r0]
         xfs[c0 - lo:c0 - lo + data.shape[1]] = xf
-    return rows_text.number_rows(table, a, lo, xfs)
+    return rows_text.number_rows(table, a, lo, xfs, all_refs=all_refs)
 
 
-def sheet_rows(spec: SheetSpec, styles: Styles, date1904: bool = False) -> tuple[list[Producer], str]:
+def sheet_rows(spec: SheetSpec, styles: Styles, date1904: bool = False, *, all_refs: bool = False
+               ) -> tuple[list[Producer], str]:
     """The ``<row>`` elements of ``spec`` in order, as segments that each yield their chunks (checked
     and styled now, generated when called), and the used range ("A1:FT4516")."""
     small: dict[int, dict[int, str]] = {}
@@ -172,7 +173,8 @@ def sheet_rows(spec: SheetSpec, styles: Styles, date1904: bool = False) -> tuple
             width = max(c0 + d.shape[1] for _, c0, d, _ in covering) - lo
             step = max(1, SEGMENT_CELLS // width)
             for s in range(a, b, step):
-                units.append((min(step, b - s) * width, partial(_table_rows, covering, s, min(s + step, b), lo, width)))
+                units.append((min(step, b - s) * width, partial(_table_rows, covering, s, min(s + step, b), lo, width,
+                                                               all_refs)))
             continue
         text = []
         for r in range(a, b):  # rows shared by blocks: cell by cell, now
@@ -200,12 +202,12 @@ def _hyperlinks(spec: SheetSpec) -> etree._Element | None:
     return out
 
 
-def worksheet_xml(spec: SheetSpec, styles: Styles, *, date1904: bool = False, drawing_rid: str | None = None
-                  ) -> list[Producer]:
+def worksheet_xml(spec: SheetSpec, styles: Styles, *, date1904: bool = False, drawing_rid: str | None = None,
+                  all_refs: bool = False) -> list[Producer]:
     """The worksheet part of ``spec`` (its drawing relationship ``drawing_rid`` if it has one) as
     segments, each yielding its chunks when called: everything is checked and every style added now;
     the rows are generated when the segments are called, in any order or side by side."""
-    rows, used = sheet_rows(spec, styles, date1904)
+    rows, used = sheet_rows(spec, styles, date1904, all_refs=all_refs)
     root = etree.Element(_M + "worksheet", nsmap={None: MAIN_NS, "r": REL_NS})
     if spec.tab_color or spec.page is not None:
         root.append(update_sheet_pr(None, tab_color=spec.tab_color,
