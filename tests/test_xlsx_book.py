@@ -538,3 +538,138 @@ def test_numbers_blocks_side_by_side(book_path: Path, monkeypatch: pytest.Monkey
     assert np.array_equal(got[finite].view(np.uint64), expected[finite].view(np.uint64))
     assert ws["A5"].number_format == "0.000" and ws["B5"].number_format == "0.0000"
     assert ws["I20"].number_format == "General" and ws["I32"].value == 2.5 and ws.max_row == 32
+
+
+def test_bad_cells_in_a_sheet_name_the_sheet(book_path: Path) -> None:
+    original = book_path.read_bytes()
+    book = XlsxBook(book_path)
+    book.apply(BookUpdate(sheets=(SheetSpec("T9", blocks=(Cells(1, 1, [[object()]]),)),)))
+    with pytest.raises(WorkbookFileError, match=r"sheet 'T9'.*cell A1: a cell value must be"):
+        book.commit()
+    book.abandon()
+    book.apply(BookUpdate(sheets=(SheetSpec("T9", blocks=(Numbers(1, 16384, np.ones((2, 2))),)),)))
+    with pytest.raises(WorkbookFileError, match=r"sheet 'T9'.*column 1\.\.16384"):
+        book.commit()
+    book.abandon()
+    book.apply(BookUpdate(sheets=(SheetSpec("T9", blocks=(Cells(1, 1, [["x"]], styles=("bold",)),)),)))
+    with pytest.raises(WorkbookFileError, match=r"unknown cell style 'bold'"):
+        book.commit()
+    assert book_path.read_bytes() == original
+    book.abandon()
+    book.apply(BookUpdate(sheets=(SheetSpec("T9", blocks=(Cells(1, 1, [[np.bool_(True), np.int64(3), np.float64(0.5)]]),)),)))
+    book.commit()
+    assert [c.value for c in openpyxl.load_workbook(book_path)["T9"][1]] == [True, 3, 0.5]
+
+
+@pytest.mark.parametrize("error", [WorkbookLockedError("a/b.xlsx", "it is open in Excel"),
+                                   WorkbookFileError("b.xlsx", "sheet 'T1'", "a worksheet", "none")])
+def test_errors_pickle_with_their_fields(error: KcrigError) -> None:
+    import pickle
+
+    copy = pickle.loads(pickle.dumps(error))
+    assert type(copy) is type(error) and str(copy) == str(error)
+    assert all(getattr(copy, f) == getattr(error, f) for f in type(error)._fields)
+    assert isinstance(error, PermissionError if isinstance(error, WorkbookLockedError) else ValueError)
+
+
+def test_excel_limits_are_named(book_path: Path) -> None:
+    book = XlsxBook(book_path)
+    book.apply(BookUpdate(cells=(CellUpdate("Tests", 2, 6, "x" * 32768),)))
+    with pytest.raises(WorkbookFileError, match=r"cell F2: a text of at most 32767 characters"):
+        book.commit()
+    book.abandon()
+    book.apply(BookUpdate(sheets=(SheetSpec("T1", page=PageSetup(header_text="h" * 300)),)))
+    with pytest.raises(WorkbookFileError, match=r"sheet 'T1'.*header text of at most 253"):
+        book.commit()
+
+
+def test_a_failure_in_a_writer_thread_leaves_the_book(book_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from kcengine.writeback.xlsx import rows_text, sheet_xml
+
+    original = book_path.read_bytes()
+    monkeypatch.setattr(sheet_xml, "SEGMENT_CELLS", 64)
+    real = rows_text.number_rows
+    calls = []
+
+    def failing(data, row0, col0, xf=0, **kw):
+        calls.append(row0)
+        if len(calls) == 5:
+            raise MemoryError("injected in a writer thread")
+        return real(data, row0, col0, xf, **kw)
+
+    monkeypatch.setattr(rows_text, "number_rows", failing)
+    book = XlsxBook(book_path, threads=2)
+    book.apply(BookUpdate(sheets=(_channel_spec("T1", np.ones((400, 8))),)))
+    with pytest.raises(MemoryError, match="injected"):
+        book.commit()
+    assert book_path.read_bytes() == original
+    assert sorted(p.name for p in book_path.parent.iterdir()) == ["Spec.xlsx"]
+
+    stops = []
+
+    def interrupt() -> None:  # Ctrl+C while the threads generate the sheet
+        stops.append(1)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(rows_text, "number_rows", real)
+    with pytest.raises(KeyboardInterrupt):
+        book.commit(check=interrupt)
+    assert stops == [1] and book_path.read_bytes() == original
+    assert sorted(p.name for p in book_path.parent.iterdir()) == ["Spec.xlsx"]
+    book.commit()  # what was gathered is still there to write
+    assert openpyxl.load_workbook(book_path, read_only=True)["T1"]["H403"].value == 1
+
+
+def test_set_up_of_an_existing_sheet_is_idempotent(book_path: Path) -> None:
+    update = BookUpdate(cells=(CellUpdate("Tests", 2, 6, "ok", "ok"),),
+                        page_setups={"Tests": PageSetup(title_rows=(1, 1), title_cols=(1, 2), header_text="Tests")},
+                        column_widths={"Tests": {6: 14.0, 7: 20.0}}, freeze={"Tests": (2, 3)})
+    written = []
+    for _ in range(3):
+        book = XlsxBook(book_path)
+        book.apply(update)
+        book.commit()
+        written.append(_members(book_path))
+    assert written[1] == written[2]  # a second run of the same update changes nothing more
+    wb = openpyxl.load_workbook(book_path)
+    assert wb["Tests"].print_title_cols == "$A:$B" and wb["Tests"].print_title_rows == "$1:$1"
+    assert written[2]["xl/workbook.xml"].count(b"_xlnm.Print_Titles") == 1
+
+
+def test_rerunning_the_same_results_gives_the_same_file(book_path: Path) -> None:
+    from kcengine.writeback.plan import Chart, Series
+
+    data = np.column_stack([np.linspace(0, 1, 50), np.linspace(0, 1, 50) ** 2])
+    update = BookUpdate(
+        sheets=(SheetSpec("T1", blocks=(Cells(1, 1, [["x", "y"]], styles=("header",)),
+                                        Numbers(2, 1, data, number_format="0.000")),
+                          charts=(Chart("y", "x", "y", (Series("y", "T1", 1, 2, 2, 51),), 2, 4),),
+                          page=PageSetup(title_rows=(1, 1))),
+                SheetSpec("Summary", blocks=(Cells(1, 1, [["a", dt.datetime(2026, 1, 2)]]),))),
+        cells=(CellUpdate("Tests", 2, 6, "ok", "ok"),))
+    runs = []
+    for _ in range(3):
+        book = XlsxBook(book_path)
+        book.apply(update)
+        book.commit()
+        runs.append(book_path.read_bytes())
+    assert runs[1] == runs[2]
+
+
+def test_every_reference_on_request(book_path: Path, tmp_path: Path) -> None:
+    data = _awkward_numbers(30, 4)
+    sizes = {}
+    for all_refs in (False, True):
+        out = tmp_path / f"refs{all_refs}.xlsx"
+        book = XlsxBook(book_path, into=out, all_refs=all_refs)
+        book.apply(BookUpdate(sheets=(_channel_spec("T1", data),)))
+        book.commit()
+        with zipfile.ZipFile(out) as z:
+            xml = z.read("xl/worksheets/sheet3.xml")
+        sizes[all_refs] = len(xml)
+        if all_refs:
+            assert b"<c><v>" not in xml and b"<c s=" not in xml
+        got = _sheet_array(openpyxl.load_workbook(out, read_only=True)["T1"], 4, *data.shape)
+        finite = np.isfinite(data)
+        assert np.array_equal(got[finite].view(np.uint64), data[finite].view(np.uint64))
+    assert sizes[True] > sizes[False]

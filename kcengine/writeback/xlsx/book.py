@@ -17,6 +17,8 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+from lxml import etree
+
 from ...errors import WorkbookFileError, WorkbookLockedError
 from ..plan import BookUpdate, CellValue
 from .package import DEFAULT_LEVEL, Package
@@ -48,15 +50,19 @@ class XlsxBook:
     """A workbook file (.xlsx or .xlsm) read and written part by part.
 
     ``into``: write the result there and leave ``path`` as it is (None: replace ``path``). ``level``:
-    zlib level of the parts written; ``threads``: how many parts are compressed at once.
+    deflate level of the parts written; ``threads``: how many segments of the new parts are generated
+    and compressed at once (None: one per core, at most 8); ``all_refs``: every number cell with its
+    reference (``r="B7"``), for readers that need them (Excel, LibreOffice and openpyxl do not; the
+    sheets' XML is a third larger with them).
     """
 
     def __init__(self, path: str | os.PathLike[str], into: str | os.PathLike[str] | None = None, *,
-                 level: int = DEFAULT_LEVEL, threads: int = 2) -> None:
+                 level: int = DEFAULT_LEVEL, threads: int | None = None, all_refs: bool = False) -> None:
         self.path = Path(path)
         self.into = None if into is None else Path(into)
         self.level = level
-        self.threads = threads
+        self.all_refs = all_refs
+        self.threads = threads if threads is not None else min(8, os.cpu_count() or 1)
         self._pending = BookUpdate()
         self.last_status = ""
         if not self.path.is_file():
@@ -78,6 +84,10 @@ class XlsxBook:
             package = Package(archive)
             if "[Content_Types].xml" not in package:
                 raise WorkbookFileError(str(self.path), "", "an .xlsx package", "no [Content_Types].xml part")
+            try:
+                WorkbookPart(package)
+            except (ValueError, KeyError, etree.XMLSyntaxError) as exc:
+                raise WorkbookFileError(str(self.path), "", "an .xlsx workbook", str(exc)) from None
             yield package
         finally:
             archive.close()
@@ -146,7 +156,7 @@ class XlsxBook:
             raise WorkbookLockedError(str(target), f"no file can be made in its folder ({exc.strerror})") from None
         try:
             with os.fdopen(fd, "wb") as out, self._package() as package:
-                renderer = Renderer(package)
+                renderer = Renderer(package, all_refs=self.all_refs)
                 try:
                     renderer.update(self._pending)
                 except UpdateError as exc:

@@ -10,8 +10,9 @@ from __future__ import annotations
 import posixpath
 import threading
 import zipfile
+from collections import deque
 from collections.abc import Callable, Iterable, Iterator, Sequence
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 from functools import partial
 from typing import BinaryIO
@@ -31,6 +32,10 @@ REL_STYLES = REL_NS + "/styles"
 REL_CALC_CHAIN = REL_NS + "/calcChain"
 CT_WORKSHEET = "application/vnd.openxmlformats-officedocument.spreadsheetml.worksheet+xml"
 CT_DRAWING = "application/vnd.openxmlformats-officedocument.drawing+xml"
+
+_TYPES = "[Content_Types].xml"
+_AHEAD = 4
+"""Segments in hand per thread while a package is written."""
 
 Producer = Callable[[], Iterable[bytes | memoryview]]
 """What yields (a segment of) a part's bytes in chunks when called."""
@@ -92,6 +97,8 @@ class Package:
         """A part's bytes (as changed here, else as stored); KeyError if there is none."""
         if name in self._removed:
             raise KeyError(name)
+        if name == _TYPES and self._types is not None:
+            return serialize(self._types)
         if name in self._streams:  # a chunk may be a view of a reused buffer: copied as it comes
             return b"".join(bytes(chunk) for produce in self._streams[name] for chunk in produce())
         if name in self._changed:
@@ -127,9 +134,6 @@ class Package:
                 self._changed.pop(n, None)
                 self._streams.pop(n, None)
         self._drop_override(name)
-
-    def changed(self) -> set[str]:
-        return set(self._changed)
 
     def unused_name(self, pattern: str, start: int = 1) -> tuple[str, int]:
         """The first ``pattern.format(k)`` (k >= start) that names no part, and k."""
@@ -208,7 +212,7 @@ class Package:
     # ---------------------------------------------------------------------------------- content types
     def _types_root(self) -> etree._Element:
         if self._types is None:
-            self._types = self.xml("[Content_Types].xml")
+            self._types = self.xml(_TYPES)
         return self._types
 
     def set_override(self, part: str, content_type: str) -> None:
@@ -220,7 +224,7 @@ class Package:
                 break
         else:
             etree.SubElement(root, f"{{{CT_NS}}}Override", PartName=name, ContentType=content_type)
-        self._changed["[Content_Types].xml"] = b""  # serialised at write time
+        self._changed[_TYPES] = b""  # serialised at write time
 
     def _drop_override(self, part: str) -> None:
         root = self._types_root()
@@ -228,7 +232,7 @@ class Package:
         for o in list(root.iter(f"{{{CT_NS}}}Override")):
             if o.get("PartName") == name:
                 root.remove(o)
-                self._changed["[Content_Types].xml"] = b""
+                self._changed[_TYPES] = b""
 
     def set_default(self, extension: str, content_type: str) -> None:
         root = self._types_root()
@@ -236,7 +240,7 @@ class Package:
             return
         default = etree.Element(f"{{{CT_NS}}}Default", Extension=extension, ContentType=content_type)
         root.insert(0, default)  # the schema puts Defaults and Overrides in any order; Excel lists Defaults first
-        self._changed["[Content_Types].xml"] = b""
+        self._changed[_TYPES] = b""
 
     # ---------------------------------------------------------------------------------------- writing
     def write(self, out: BinaryIO, *, level: int = DEFAULT_LEVEL, threads: int = 2,
@@ -245,7 +249,7 @@ class Package:
         parts deflated at ``level`` in ``threads`` threads. ``check`` is called between parts (a hook
         to stop a long write, e.g. on an interrupt)."""
         if self._types is not None:
-            self._changed["[Content_Types].xml"] = serialize(self._types)
+            self._changed[_TYPES] = serialize(self._types)
         names = self.names()
         new = [n for n in names if n in self._changed]
 
@@ -256,20 +260,35 @@ class Package:
 
         writer = ZipCopier(out)
         pool = ThreadPoolExecutor(max_workers=max(1, threads))
+        # every segment of every new part, in archive order: generated and compressed in the threads,
+        # a few ahead of the writing (so that memory holds a few compressed segments, not the book);
+        # each part is written here when its segments are ready, the parts between copied meanwhile
+        counts = {}
+        tasks = []
+        for n in new:
+            segments = self._streams.get(n) or (partial(iter, (self._changed[n],)),)
+            counts[n] = len(segments)
+            tasks += [(seg, k == len(segments) - 1) for k, seg in enumerate(segments)]
+        pending = iter(tasks)
+        window: deque[Future[tuple[bytes, int, int]]] = deque()
+
+        def refill() -> None:
+            while len(window) < _AHEAD * max(1, threads):
+                task = next(pending, None)
+                if task is None:
+                    return
+                window.append(pool.submit(pack, *task))
+
         try:
-            # every segment of every new part generated and compressed in the threads, in archive
-            # order; each part written here when its segments are ready, the others copied meanwhile
-            futures = {}
-            for n in new:
-                segments = self._streams.get(n) or (partial(iter, (self._changed[n],)),)
-                futures[n] = [pool.submit(pack, seg, k == len(segments) - 1) for k, seg in enumerate(segments)]
+            refill()
             for name in names:
                 if check is not None:
                     check()
-                if name in futures:
+                if name in counts:
                     pieces, crc, size = [], 0, 0
-                    for future in futures.pop(name):
-                        data, part_crc, part_size = future.result()
+                    for _ in range(counts[name]):
+                        data, part_crc, part_size = window.popleft().result()
+                        refill()
                         pieces.append(data)
                         crc = crc32_combine(crc, part_crc, part_size)
                         size += part_size

@@ -8,6 +8,7 @@ import logging
 import re
 from collections import defaultdict
 
+from ...errors import KcrigError
 from ..plan import BookUpdate, SheetSpec
 from .edit import SheetEditor, edit_sheet
 from .package import CT_WORKSHEET, MAIN_NS, REL_CALC_CHAIN, REL_DRAWING, REL_WORKSHEET, Package, serialize
@@ -64,8 +65,9 @@ def _drop_calc_chain(package: Package, workbook_part: str, sheet_id: int) -> Non
 class Renderer:
     """Renders updates into one package; :meth:`finish` writes the workbook and styles parts."""
 
-    def __init__(self, package: Package) -> None:
+    def __init__(self, package: Package, *, all_refs: bool = False) -> None:
         self.package = package
+        self.all_refs = all_refs
         self.workbook = WorkbookPart(package)
         self.styles = Styles(package, self.workbook.part)
 
@@ -112,7 +114,7 @@ class Renderer:
             entry = self.workbook.add_sheet(spec.name)
         rid = self._drawing(spec, entry.part)
         self.package.set_stream(entry.part, worksheet_xml(spec, self.styles, date1904=self.workbook.date1904,
-                                                          drawing_rid=rid), CT_WORKSHEET)
+                                                          drawing_rid=rid, all_refs=self.all_refs), CT_WORKSHEET)
         page = spec.page
         self.workbook.set_print_titles(entry, page.title_rows if page else None, page.title_cols if page else None)
         return entry
@@ -120,7 +122,13 @@ class Renderer:
     def update(self, update: BookUpdate) -> None:
         """Render ``update``: sheets first, then cells, then the set-up of existing sheets."""
         for spec in update.sheets:
-            self.sheet(spec)
+            try:
+                self.sheet(spec)
+            except (UpdateError, KcrigError):
+                raise
+            except (ValueError, TypeError) as exc:  # a block, link or set-up the sheet cannot take
+                raise UpdateError(f"sheet {spec.name!r}", "cells, numbers and set-up an .xlsx sheet can hold",
+                                  str(exc)) from None
         cells = defaultdict(list)
         for c in update.cells:
             cells[c.sheet].append(c)
