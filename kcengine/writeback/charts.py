@@ -23,6 +23,7 @@ two colours; the bounce test's picture the wheel-load loops (pad Fz against whee
 from __future__ import annotations
 
 import io
+import threading
 from collections.abc import Sequence
 
 import numpy as np
@@ -130,6 +131,60 @@ def _loops(result: KCResult, test: KCTest) -> tuple[str, list[tuple[str, str, st
     return None
 
 
+class _LoopFigure:
+    """A figure of ``n`` loop panels, drawn again for each test: building a Figure and its axes and
+    ticks costs a third of a picture (the ticks' artists are made on the first draw), so one is kept
+    per panel count and only the lines, labels, legend and title change (:func:`picture_of`)."""
+
+    WIDTH_PX, HEIGHT_PX, DPI = 1000, 420, 100
+
+    def __init__(self, n: int) -> None:
+        from matplotlib.figure import Figure
+
+        self.figure = Figure(figsize=(self.WIDTH_PX / self.DPI, self.HEIGHT_PX / self.DPI), dpi=self.DPI)
+        self.axes = [self.figure.add_subplot(1, n, k + 1) for k in range(n)]
+        for ax in self.axes:
+            ax.grid(True, lw=0.3)
+            ax.locator_params(nbins=6)  # fewer tick labels: text is half of a draw
+        # fixed: tight_layout costs a third more
+        self.figure.subplots_adjust(left=0.07, right=0.98, bottom=0.13, top=0.88, wspace=0.22)
+
+    def draw(self, result: KCResult, panels: list[tuple[str, str, str, list[tuple[str, str]]]], title: str) -> bytes:
+        """The PNG of ``panels`` (as :func:`_loops` gives them) drawn from ``result``."""
+        names = {ch.name for ch in result.channels}
+        for ax, (x_title, y_title, _, pairs) in zip(self.axes, panels, strict=True):
+            for line in list(ax.lines):
+                line.remove()
+            if ax.get_legend() is not None:
+                ax.get_legend().remove()
+            ax.set_prop_cycle(None)  # each test's corners in the same colours as in a fresh figure
+            for x_name, y_name in pairs:
+                if x_name not in names or y_name not in names:
+                    continue
+                x, y = result.get_channel(x_name), result.get_channel(y_name)
+                rising = np.concatenate([[True], np.diff(x) >= 0])
+                corner = x_name.split()[0]
+                line = ax.plot(np.where(rising, x, np.nan), np.where(rising, y, np.nan), lw=0.9, label=corner)[0]
+                ax.plot(np.where(~rising, x, np.nan), np.where(~rising, y, np.nan), lw=0.9, ls="--",
+                        color=line.get_color())
+            ax.relim()
+            ax.autoscale_view()
+            ax.set_xlabel(x_title)
+            ax.set_ylabel(y_title)
+            if ax.lines:
+                ax.legend(fontsize=7, loc="upper right")  # "best" searches every point: dear with thousands
+        self.figure.suptitle(title, fontsize=10)
+        buffer = io.BytesIO()
+        # zlib level 6 costs a third of the time of level 1's picture
+        self.figure.savefig(buffer, format="png", dpi=self.DPI, pil_kwargs={"compress_level": 1})
+        return buffer.getvalue()
+
+
+_FIGURES: dict[int, _LoopFigure] = {}
+_FIGURES_LOCK = threading.Lock()
+"""The loop figures by panel count; the lock because a figure is drawn by one thread at a time."""
+
+
 def picture_of(result: KCResult, test: KCTest, row: int, col: int) -> Picture | None:
     """A PNG of the test's hysteresis loops (compliance and bounce tests), else None."""
     spec = _loops(result, test)
@@ -138,32 +193,14 @@ def picture_of(result: KCResult, test: KCTest, row: int, col: int) -> Picture | 
     import matplotlib
 
     matplotlib.use("Agg", force=False)
-    from matplotlib.figure import Figure
-
     title, panels = spec
-    width_px, height_px, dpi = 1000, 420, 100
-    fig = Figure(figsize=(width_px / dpi, height_px / dpi), dpi=dpi)
-    names = {ch.name for ch in result.channels}
-    for k, (x_title, y_title, _, pairs) in enumerate(panels):
-        ax = fig.add_subplot(1, len(panels), k + 1)
-        for x_name, y_name in pairs:
-            if x_name not in names or y_name not in names:
-                continue
-            x, y = result.get_channel(x_name), result.get_channel(y_name)
-            rising = np.concatenate([[True], np.diff(x) >= 0])
-            corner = x_name.split()[0]
-            line = ax.plot(np.where(rising, x, np.nan), np.where(rising, y, np.nan), lw=0.9, label=corner)[0]
-            ax.plot(np.where(~rising, x, np.nan), np.where(~rising, y, np.nan), lw=0.9, ls="--",
-                    color=line.get_color())
-        ax.set_xlabel(x_title)
-        ax.set_ylabel(y_title)
-        ax.grid(True, lw=0.3)
-        ax.legend(fontsize=7, loc="upper right")  # "best" searches every point: dear with thousands
-    fig.suptitle(f"Test {test.test_no}: {title}; solid: x increasing, dashed: x decreasing", fontsize=10)
-    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.13, top=0.88, wspace=0.22)  # fixed: tight_layout costs a third more
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=dpi, pil_kwargs={"compress_level": 1})  # zlib 6 costs a third of the time
-    return Picture(buffer.getvalue(), row, col, width_px, height_px, f"Test {test.test_no} {title}")
+    with _FIGURES_LOCK:
+        figure = _FIGURES.get(len(panels))
+        if figure is None:
+            figure = _FIGURES[len(panels)] = _LoopFigure(len(panels))
+        png = figure.draw(result, panels,
+                          f"Test {test.test_no}: {title}; solid: x increasing, dashed: x decreasing")
+    return Picture(png, row, col, _LoopFigure.WIDTH_PX, _LoopFigure.HEIGHT_PX, f"Test {test.test_no} {title}")
 
 
 def chart_sheet(result: KCResult, test: KCTest) -> SheetSpec | None:
