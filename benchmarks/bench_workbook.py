@@ -1,63 +1,53 @@
 #!/usr/bin/env python3
-"""Writing results into the workbook (kcengine.writeback.xlsx.XlsxBook), against issue 10's targets.
+"""Writing results into the workbook, as the user waits for it, against issue 10's targets.
 
-The standard suite of workbooks/KC_TestSpec.xlsx is run once (``kcrig run --format mat`` as a child)
-and its 31 results loaded; then, alternating, best of N, in this process:
+End to end (children, alternating, best of N):
 
-- CSV: every result written as its CSV file (``KCResult.save_csv``), one after the other;
-- workbook: every result written as a channel sheet (channel number, name, unit and set-up offset
-  over the samples, time in column A) into a copy of the workbook, one commit;
-  target: <= 2 x the CSV time;
+- ``kcrig run KC_TestSpec.xlsx --out DIR`` (the standard suite as CSV files) against
+  ``kcrig run KC_TestSpec.xlsx --write-back --into X.xlsx`` (the same suite into a copy of the book:
+  channel sheets, charts sheets with their loop pictures, result files, Summary, Metrics, Log);
+  target: the write-back <= 2 x the CSV run. Wall time with the default jobs; CPU time (user + system)
+  of both with ``--jobs 1``, where everything is one process and its CPU is counted exactly (a pool's
+  workers are its forkserver's children, which the parent's rusage does not see). On a shared
+  2-core machine the CPU ratio is the one that holds: the wall ratio moves with the other users.
+
+In this process (the suite's results loaded once), best of N:
+
+- the commit alone: the suite's channel and charts sheets (made by the write-back's own
+  :func:`~kcengine.writeback.channel_sheet.channel_sheet` and :func:`~kcengine.writeback.charts.chart_sheet`)
+  into a copy of the book, one commit; beside it the same with a number format on every channel cell
+  (what the channel sheet wrote before: why it now leaves them in General);
 - one more test: a book that already holds 20 tests' sheets gets one more (and its status cells on
   the Tests sheet): open, apply, commit; target <= 0.5 s;
-- what the cells' references would cost (every cell with ``r="B7"``), and zlib in place of ISA-L;
-- openpyxl (load, add the sheet, save) on a book holding one test, once, for the note: its time per
-  cell, and what that gives for the 20-test book.
+- the result file of each test in each format (CSV, MAT, MDF4; CPU and size): the write-back's
+  Result format default is chosen by this;
+- a loop picture (:func:`~kcengine.writeback.charts.picture_of`): CPU per picture.
 
-CPU times are printed beside the wall times: the machine is shared, and the wall time of the
-threaded writer depends on the cores it gets.
-
-Usage: python benchmarks/bench_workbook.py [--repeats N] [--results DIR] [--no-openpyxl]
+Usage: python benchmarks/bench_workbook.py [--repeats N] [--results DIR] [--no-cli]
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import datetime as _dt
+import os
 import shutil
+import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-import numpy as np  # noqa: E402
-
-from benchmarks.common import WORKBOOK, figure, kcrig_command, run_child  # noqa: E402
+from benchmarks.common import WORKBOOK, child_env, figure, kcrig_command, run_child  # noqa: E402
 
 TARGET_SUITE_FACTOR = 2.0
 TARGET_ONE_MORE_S = 0.5
 BOOK_TESTS = 20
-
-
-def channel_sheet(name: str, result) -> object:
-    """A channel sheet as the write-back flow (kcengine.writeback.channel_sheet) lays it out: a title,
-    channel number, name, unit and set-up offset rows over the samples; the time in column A and the
-    channels beside it, each block with its number format."""
-    from kcengine.writeback.plan import Cells, Numbers, PageSetup, SheetSpec
-
-    chans = result.channels
-    offsets = result.setup_offsets
-    head = [["Channel", *[c.number for c in chans]], ["Time", *[c.name for c in chans]], ["s", *[c.unit for c in chans]]]
-    return SheetSpec(name, blocks=(Cells(1, 1, [[f"Test {name}"]], styles=("title",)),
-                                   Cells(2, 1, head, styles=("header", "header", "unit")),
-                                   Cells(5, 1, [["Set-up offset", *[offsets.get(c.name) for c in chans]]],
-                                         styles=("note",), number_format="0.000"),
-                                   Numbers(6, 1, np.asarray(result.time, dtype=float)[:, None], number_format="0.000"),
-                                   Numbers(6, 2, result.data, number_format="0.0000")),
-                     freeze=(6, 2), column_widths={1: 10.0}, page=PageSetup(title_rows=(1, 5), title_cols=(1, 1)))
 
 
 def timed(action: Callable[[], object]) -> tuple[float, float]:
@@ -67,77 +57,123 @@ def timed(action: Callable[[], object]) -> tuple[float, float]:
     return time.perf_counter() - wall, time.process_time() - cpu
 
 
+def timed_child(argv: Sequence[str]) -> tuple[float, float]:
+    """(wall, CPU) seconds of the child ``argv`` run to its end; CPU: its user + system time and that
+    of the children it waited for. Raises RuntimeError with the child's stderr when it fails."""
+    with tempfile.TemporaryFile() as err:
+        started = time.perf_counter()
+        proc = subprocess.Popen(list(argv), cwd=ROOT, env=child_env(), stdout=subprocess.DEVNULL, stderr=err)
+        _, status, usage = os.wait4(proc.pid, 0)
+        wall = time.perf_counter() - started
+        if os.waitstatus_to_exitcode(status) != 0:
+            err.seek(0)
+            raise RuntimeError(f"{' '.join(argv)} failed: {err.read().decode()[-2000:]}")
+    return wall, usage.ru_utime + usage.ru_stime
+
+
 def best(runs: list[tuple[float, float]]) -> tuple[float, float]:
     return min(w for w, _ in runs), min(c for _, c in runs)
+
+
+def end_to_end(tmp: Path, repeats: int) -> None:
+    """The CLI, CSV run against write-back, both with the default jobs and with --jobs 1."""
+    plain_dir, into = tmp / "plain", tmp / "run.xlsx"
+
+    def plain(*extra: str) -> tuple[float, float]:
+        shutil.rmtree(plain_dir, ignore_errors=True)
+        return timed_child(kcrig_command("run", str(WORKBOOK), "--out", str(plain_dir), "--quiet", *extra))
+
+    def write_back(*extra: str) -> tuple[float, float]:
+        into.unlink(missing_ok=True)
+        shutil.rmtree(tmp / "run results", ignore_errors=True)
+        return timed_child(kcrig_command("run", str(WORKBOOK), "--write-back", "--into", str(into), "--quiet", *extra))
+
+    runs: dict[str, list[tuple[float, float]]] = {"plain": [], "back": [], "plain1": [], "back1": []}
+    for _ in range(repeats):  # alternating: a load on the machine hits all alike
+        runs["plain"].append(plain())
+        runs["back"].append(write_back())
+        runs["plain1"].append(plain("--jobs", "1"))
+        runs["back1"].append(write_back("--jobs", "1"))
+    plain_s, _ = best(runs["plain"])
+    back_s, _ = best(runs["back"])
+    plain1_s, plain1_cpu = best(runs["plain1"])
+    back1_s, back1_cpu = best(runs["back1"])
+    print(f"the standard suite through the CLI, best of {repeats} (workbook written "
+          f"{into.stat().st_size / 1e6:.0f} MB, CSV files {sum(p.stat().st_size for p in plain_dir.iterdir()) / 1e6:.0f} MB):")
+    print(f"  {'kcrig run (CSV files)':<38}: {plain_s:10.4g} s    (--jobs 1: {plain1_s:.3g} s, CPU {plain1_cpu:.3g} s)")
+    print(figure("kcrig run --write-back --into", back_s, "s", TARGET_SUITE_FACTOR * plain_s,
+                 note=f"(2 x the CSV run; {back_s / plain_s:.2f} x)"))
+    print(figure("  the same, --jobs 1, CPU", back1_cpu, "s", TARGET_SUITE_FACTOR * plain1_cpu,
+                 note=f"(2 x the CSV run's CPU; {back1_cpu / plain1_cpu:.2f} x; wall {back1_s:.3g} s)"))
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--results", type=Path, default=None, help="a folder of the suite's .mat results (else run)")
-    ap.add_argument("--no-openpyxl", action="store_true", help="leave out the (slow) openpyxl measurement")
+    ap.add_argument("--no-cli", action="store_true", help="leave out the end-to-end runs of the CLI")
     args = ap.parse_args(argv)
 
-    from kcengine.results.files import load
-    from kcengine.writeback.plan import BookUpdate, CellUpdate
-    from kcengine.writeback.xlsx import XlsxBook, native_rows, rows_text, zipcopy
+    from kcengine.results.files import load, save
+    from kcengine.spec.workbook import read_tests
+    from kcengine.writeback.channel_sheet import channel_sheet
+    from kcengine.writeback.charts import chart_sheet, picture_of
+    from kcengine.writeback.plan import BookUpdate, CellUpdate, Numbers
+    from kcengine.writeback.xlsx import XlsxBook
 
     with tempfile.TemporaryDirectory(prefix="kcrig-bench-workbook-") as tmp_name:
         tmp = Path(tmp_name)
+        if not args.no_cli:
+            end_to_end(tmp, args.repeats)
+
         folder = args.results
         if folder is None:
             folder = tmp / "suite"
             run_child(kcrig_command("run", str(WORKBOOK), "--out", str(folder), "--format", "mat", "--quiet"))
+        tests = read_tests(WORKBOOK)
         files = sorted(folder.glob("test_*.mat"))
-        results = [load(p) for p in files]
-        names = [f"T{p.stem.removeprefix('test_')}" for p in files]
-        specs = [channel_sheet(n, r) for n, r in zip(names, results, strict=True)]
-        rows = sum(len(r) for r in results)
-        cells = sum(b.data.size for s in specs for b in s.blocks[3:])
-        print(f"standard suite: {len(results)} tests, {rows} rows, {cells / 1e6:.1f} M numbers; "
-              f"deflate: {'ISA-L' if zipcopy.FAST_DEFLATE else 'zlib'}; "
-              f"sheet rows: {'C' if native_rows.load() is not None else 'Python'}")
+        runs = [(tests[p.stem.removeprefix("test_")], load(p)) for p in files]
+        ran_at = _dt.datetime(2026, 12, 17, 3, 0)
+        channels = [channel_sheet(result, test, ran_at) for test, result in runs]
+        charts = [chart_sheet(result, test) for test, result in runs]
+        sheets = tuple(s for pair in zip(channels, charts, strict=True) for s in pair if s is not None)
 
-        def write_csv() -> None:
-            out = tmp / "csv"
-            shutil.rmtree(out, ignore_errors=True)
-            out.mkdir()
-            for n, r in zip(names, results, strict=True):
-                r.save_csv(out / f"{n}.csv")
+        def styled(spec):  # every channel cell with a number format, as the channel sheet had it
+            return dataclasses.replace(spec, blocks=tuple(
+                dataclasses.replace(b, number_format="0.0000") if isinstance(b, Numbers) and b.col > 1 else b
+                for b in spec.blocks))
 
-        def write_book(threads: int) -> Callable[[], object]:
+        styled_sheets = tuple(styled(s) if any(s is c for c in channels) else s for s in sheets)
+        numbers = sum(b.data.size for s in channels for b in s.blocks if isinstance(b, Numbers))
+        print(f"in this process: {len(runs)} results, {numbers / 1e6:.1f} M numbers, "
+              f"{sum(c is not None for c in charts)} charts sheets")
+
+        def commit(these: tuple) -> Callable[[], object]:
             def action() -> object:
                 path = tmp / "suite.xlsx"
                 shutil.copy(WORKBOOK, path)
-                book = XlsxBook(path, threads=threads)
-                book.apply(BookUpdate(sheets=tuple(specs)))
+                book = XlsxBook(path)
+                book.apply(BookUpdate(sheets=these))
                 return book.commit()
             return action
 
-        runs: dict[str, list[tuple[float, float]]] = {"csv": [], "book": [], "book1": []}
-        for _ in range(args.repeats):  # alternating: a load on the machine hits all alike
-            runs["csv"].append(timed(write_csv))
-            runs["book"].append(timed(write_book(2)))
-            runs["book1"].append(timed(write_book(1)))
-        csv_s, csv_cpu = best(runs["csv"])
-        book_s, book_cpu = best(runs["book"])
-        book1_s, book1_cpu = best(runs["book1"])
-        csv_mb = sum(p.stat().st_size for p in (tmp / "csv").iterdir()) / 1e6
-        book_mb = (tmp / "suite.xlsx").stat().st_size / 1e6
-        print(f"the suite written, best of {args.repeats} (CSV {csv_mb:.0f} MB; workbook {book_mb:.0f} MB):")
-        print(f"  {'CSV files':<38}: {csv_s:10.4g} s    (CPU {csv_cpu:.3g} s)")
-        print(figure("workbook, 2 threads", book_s, "s", TARGET_SUITE_FACTOR * csv_s,
-                     note=f"(2 x CSV; CPU {book_cpu:.3g} s = {book_cpu / csv_cpu:.2f} x CSV's)"))
-        print(figure("workbook, 1 thread", book1_s, "s", TARGET_SUITE_FACTOR * csv_s,
-                     note=f"(2 x CSV; CPU {book1_cpu:.3g} s)"))
+        timings: dict[str, list[tuple[float, float]]] = {"general": [], "styled": []}
+        for _ in range(args.repeats):
+            timings["general"].append(timed(commit(sheets)))
+            timings["styled"].append(timed(commit(styled_sheets)))
+        (g_s, g_cpu), (s_s, s_cpu) = best(timings["general"]), best(timings["styled"])
+        print(f"  {'commit: the suite into the book':<38}: {g_s:10.4g} s    (CPU {g_cpu:.3g} s; "
+              f"{(tmp / 'suite.xlsx').stat().st_size / 1e6:.0f} MB)")
+        print(f"  {'  with a number format on every cell':<38}: {s_s:10.4g} s    (CPU {s_cpu:.3g} s: "
+              f"+{100 * (s_cpu / g_cpu - 1):.0f} % CPU)")
 
         # one more test into a book holding 20
         base = tmp / "twenty.xlsx"
         shutil.copy(WORKBOOK, base)
         book = XlsxBook(base)
-        book.apply(BookUpdate(sheets=tuple(specs[:BOOK_TESTS])))
+        book.apply(BookUpdate(sheets=tuple(channels[:BOOK_TESTS])))
         book.commit()
-        extra = specs[BOOK_TESTS]
+        extra = channels[BOOK_TESTS]
         status = tuple(CellUpdate("Tests", 6, 40 + k, v, "ok" if k == 0 else "")
                        for k, v in enumerate(("ok", "2026-12-17 03:00", extra.name)))
         work = tmp / "work.xlsx"
@@ -152,63 +188,32 @@ def main(argv: list[str] | None = None) -> int:
             shutil.copy(base, work)
             one.append(timed(one_more))
         one_s, one_cpu = best(one)
-        print(f"one more test into a book of {BOOK_TESTS} tests ({base.stat().st_size / 1e6:.0f} MB), "
-              f"best of {args.repeats}:")
-        print(figure("open, apply, commit", one_s, "s", TARGET_ONE_MORE_S, note=f"(CPU {one_cpu:.3g} s)"))
+        print(figure(f"one more test into a book of {BOOK_TESTS}", one_s, "s", TARGET_ONE_MORE_S,
+                     note=f"(CPU {one_cpu:.3g} s; the book {base.stat().st_size / 1e6:.0f} MB)"))
 
-        # what the choices cost: every cell's reference, and zlib instead of ISA-L
-        data = [np.column_stack([s.blocks[3].data, s.blocks[4].data]) for s in specs]
-        lib = native_rows.load()
-        if lib is not None:
-            def gen(all_refs: bool) -> int:
-                return sum(len(c) for d in data
-                           for c in native_rows.rows(lib, d, 5, 1, np.zeros(d.shape[1], np.uint32), 1 << 18,
-                                                     all_refs=all_refs))
-            size = {}
-            t_refs = {}
-            for all_refs in (False, True):
-                started = time.process_time()
-                size[all_refs] = gen(all_refs)
-                t_refs[all_refs] = time.process_time() - started
-            print(f"  sheet XML without / with every cell's r: {size[False] / 1e6:.0f} / {size[True] / 1e6:.0f} MB, "
-                  f"CPU {t_refs[False]:.2f} / {t_refs[True]:.2f} s (before deflate)")
-        sample = b"".join(bytes(c) for c in rows_text.number_rows(data[len(data) // 2], 5, 1))
-        import zlib
+        # the result files, each format (the Result format default)
+        formats: dict[str, list[tuple[float, float]]] = {".csv": [], ".mat": [], ".mf4": []}
+        size: dict[str, float] = {}
+        for _ in range(args.repeats):
+            for suffix in formats:
+                out = tmp / f"files{suffix}"
+                shutil.rmtree(out, ignore_errors=True)
+                out.mkdir()
+                formats[suffix].append(timed(lambda out=out, suffix=suffix: [
+                    save(result, out / f"test_{test.test_no}{suffix}") for test, result in runs]))
+                size[suffix] = sum(p.stat().st_size for p in out.iterdir()) / 1e6
+        csv_cpu = best(formats[".csv"])[1]
+        print("  result files of the suite (CPU, size): " + "; ".join(
+            f"{s.lstrip('.')} {best(r)[1]:.2f} s ({best(r)[1] / csv_cpu:.2f} x CSV), {size[s]:.0f} MB"
+            for s, r in formats.items()))
 
-        for label, fn in (("ISA-L level 1", lambda: zipcopy.deflate_chunks([sample], 1)),
-                          ("zlib level 1", lambda: zlib.compress(sample, 1)),
-                          ("zlib level 6", lambda: zlib.compress(sample, 6))):
-            w, c = best([timed(fn) for _ in range(3)])
-            out = fn()
-            n = len(out[0] if isinstance(out, tuple) else out)
-            print(f"  deflate of one sheet ({len(sample) / 1e6:.0f} MB), {label:<14}: CPU {c * 1e3:6.0f} ms, "
-                  f"{len(sample) / c / 1e6:5.0f} MB/s, {n / len(sample):.3f} of the size")
-
-        if not args.no_openpyxl:
-            import openpyxl
-
-            small = tmp / "one.xlsx"
-            shutil.copy(WORKBOOK, small)
-            book = XlsxBook(small)
-            book.apply(BookUpdate(sheets=(specs[BOOK_TESTS + 1],)))
-            book.commit()
-
-            def openpyxl_add() -> None:
-                wb = openpyxl.load_workbook(small)
-                ws = wb.create_sheet(extra.name)
-                for t, row in zip(extra.blocks[3].data[:, 0].tolist(), extra.blocks[4].data.tolist(), strict=True):
-                    ws.append([t, *row])
-                wb.save(tmp / "openpyxl.xlsx")
-
-            w, _ = timed(openpyxl_add)
-            def numbers(spec) -> int:
-                return sum(b.data.size for b in spec.blocks[3:])
-
-            n_cells = numbers(specs[BOOK_TESTS + 1]) + numbers(extra)
-            per_cell = w / n_cells
-            book_cells = sum(numbers(s) for s in specs[: BOOK_TESTS + 1])
-            print(f"openpyxl, once: load a book of one test, add one, save: {w:.1f} s for {n_cells / 1e6:.2f} M cells "
-                  f"({per_cell * 1e6:.1f} us a cell); the {BOOK_TESTS}-test book re-saved: ~{per_cell * book_cells:.0f} s")
+        # a loop picture (the kept figures already drawn once by chart_sheet above)
+        looped = [(t, r) for t, r in runs if picture_of(r, t, 1, 1) is not None]
+        started = time.process_time()
+        for test, result in looped:
+            picture_of(result, test, 1, 1)
+        per = (time.process_time() - started) / max(1, len(looped))
+        print(f"  {'a loop picture (PNG, every sample)':<38}: {per * 1e3:10.0f} ms CPU ({len(looped)} in the suite)")
     return 0
 
 

@@ -6,6 +6,8 @@
 #   bench_suite.py the whole standard suite through the CLI (CSV, MAT, MDF4; tests side by side as by default),
 #                  end to end, with the peak memory of the largest process and of all processes together
 #   bench_parallel.py the suite serially (--jobs 1) against --jobs 2
+#   bench_workbook.py the suite written back into the workbook (the CLI end to end) against the CSV run; the
+#                  commit alone, one more test into a book of 20, the result formats, a loop picture
 # Extra arguments (e.g. --repeats 3) go to each. Best of N throughout: the machine is shared and noisy.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -14,4 +16,5 @@ bash scripts/bootstrap.sh
 .venv/bin/python benchmarks/bench_fmu.py "$@"
 .venv/bin/python benchmarks/bench_io.py "$@"
 .venv/bin/python benchmarks/bench_parallel.py --repeats 2
+.venv/bin/python benchmarks/bench_workbook.py "$@"
 exec .venv/bin/python benchmarks/bench_suite.py "$@"

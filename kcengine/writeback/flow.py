@@ -30,6 +30,7 @@ import datetime as _dt
 import os
 import tempfile
 from collections.abc import Callable, Sequence
+from concurrent.futures import Future
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -42,8 +43,9 @@ from ..spec.kctest import KCTest
 from ..spec.layout import TESTS_SHEET, TestSpecError
 from .channel_sheet import channel_sheet
 from .charts import chart_sheet
+from .file_writer import ResultWriter
 from .log import LOG_HEADER, LOG_SHEET, LogLine, log_sheet, read_log
-from .plan import BookAdapter, BookUpdate
+from .plan import BookAdapter, BookUpdate, SheetSpec
 from .selection import choose_rows
 from .settings import SETTINGS_SHEET, Settings, read_settings, resolve_path
 from .status import status_cells, tests_sheet_layout
@@ -177,8 +179,18 @@ def _row_vehicle(run: _Run, row: int, settings: Settings) -> Path | None:
     return path
 
 
-def _finished(run: _Run, test: KCTest, row: int, result: KCResult, path: Path) -> None:
-    """A test that ran: its sheets, its row's run columns and its Summary rows."""
+@dataclass(frozen=True)
+class _Sheets:
+    """What a test that ran adds to the book, before its row is marked: its sheets and Summary rows."""
+
+    sheets: tuple[SheetSpec, ...]
+    summary: list[SummaryRow]
+    ran_at: _dt.datetime
+    samples: int
+
+
+def _sheets_of(run: _Run, test: KCTest, result: KCResult) -> _Sheets:
+    """The sheets of a test that ran (its channel sheet, charts sheet) and its Summary rows."""
     from ..analysis.metrics import suite_metrics
 
     ran_at = _now()
@@ -191,13 +203,20 @@ def _finished(run: _Run, test: KCTest, row: int, result: KCResult, path: Path) -
     except (KcrigError, ValueError, KeyError) as exc:  # a metric that cannot be had is logged, the data stays
         records = []
         run.log(f"test {test.test_no}: no metrics ({_one_line(exc)})", "warning")
+    return _Sheets(tuple(sheets), rows_of(test.test_no, records, result.vehicle_name, ran_at), ran_at,
+                   len(result.time))
+
+
+def _finished(run: _Run, test: KCTest, row: int, made: _Sheets, path: Path) -> None:
+    """A test that ran and whose result file is written: its sheets, its row's run columns and its
+    Summary rows."""
     run.summary = [r for r in run.summary if r.test != test.test_no]
-    run.summary += rows_of(test.test_no, records, result.vehicle_name, ran_at)
-    update = BookUpdate(sheets=tuple(sheets)).merged(
-        status_cells(run.table, row, "ok", ran_at, path, folder=run.out_folder))
+    run.summary += made.summary
+    update = BookUpdate(sheets=made.sheets).merged(
+        status_cells(run.table, row, "ok", made.ran_at, path, folder=run.out_folder))
     run.apply(update)
-    run.reports.append(TestReport(test.test_no, row, "ok", "", tuple(s.name for s in sheets), path))
-    run.log(f"test {test.test_no} {test.name}: ok, {len(result.time)} samples -> {path}")
+    run.reports.append(TestReport(test.test_no, row, "ok", "", tuple(s.name for s in made.sheets), path))
+    run.log(f"test {test.test_no} {test.name}: ok, {made.samples} samples -> {path}")
 
 
 def _failed(run: _Run, test_no: str, row: int, message: str) -> None:
@@ -215,20 +234,40 @@ def _run_group(run: _Run, items: list[tuple[KCTest, int, Path]], fmu: Path | Non
     done: set[int] = set()
     try:
         if n <= 1:
-            from ..results import files
             from ..run.rig import VirtualKCTestRig, run_test
 
-            with VirtualKCTestRig(fmu, vehicle=vehicle) as rig:
+            # A test's file is written while its sheets are made and the next test runs; its row is
+            # marked when the file is there (or failed when it could not be written).
+            behind: tuple[int, Future[Path], _Sheets] | None = None
+
+            def settle() -> None:
+                nonlocal behind
+                if behind is None:
+                    return
+                k, written, made = behind
+                behind = None
+                test, row, _ = items[k]
+                try:
+                    _finished(run, test, row, made, written.result())
+                except (KcrigError, OSError) as exc:
+                    _failed(run, test.test_no, row, _one_line(exc))
+                done.add(k)
+
+            with VirtualKCTestRig(fmu, vehicle=vehicle) as rig, ResultWriter() as writer:
                 for k, (test, row, path) in enumerate(items):
                     run.log(f"[{k + 1}/{len(items)}] running test {test.test_no} {test.name}")
                     try:
                         result = run_test(rig, test)
-                        written = files.save(result, path)
                     except (KcrigError, OSError) as exc:
+                        settle()
                         _failed(run, test.test_no, row, _one_line(exc))
-                    else:
-                        _finished(run, test, row, result, written)
-                    done.add(k)
+                        done.add(k)
+                        continue
+                    written = writer.submit(result, path)
+                    made = _sheets_of(run, test, result)
+                    settle()
+                    behind = (k, written, made)
+                settle()
             return
 
         waiting: dict[int, TestOutcome] = {}
@@ -243,7 +282,7 @@ def _run_group(run: _Run, items: list[tuple[KCTest, int, Path]], fmu: Path | Non
                 test, row, path = items[k]
                 done.add(k)
                 if ready.ok:
-                    _finished(run, test, row, ready.result, ready.path or path)
+                    _finished(run, test, row, _sheets_of(run, test, ready.result), ready.path or path)
                 else:
                     _failed(run, test.test_no, row, ready.message)
 
