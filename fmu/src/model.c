@@ -65,10 +65,11 @@ static void blend_inputs(KcModel *m, const double *target, int i, int n)
     }
 }
 
-/* Copies the Real inputs only (the step's bookkeeping reads no other entry of these arrays). */
-static void copy_inputs(double *to, const double *from)
+/* Gathers the Real inputs into a compact array (entry q: variable kc_real_inputs[q]); the step's
+ * bookkeeping reads no other entry. */
+static void gather_inputs(double *to, const double *from)
 {
-    for (int q = 0; q < KC_N_REAL_INPUTS; q++) to[kc_real_inputs[q]] = from[kc_real_inputs[q]];
+    for (int q = 0; q < KC_N_REAL_INPUTS; q++) to[q] = from[kc_real_inputs[q]];
 }
 
 /* Whether the Real inputs change over this solver step (`step`, each input's change) as they changed over
@@ -80,8 +81,7 @@ static void copy_inputs(double *to, const double *from)
 static int inputs_change_smoothly(const KcModel *m, const double *step, double q)
 {
     for (int i = 0; i < KC_N_REAL_INPUTS; i++) {
-        int k = kc_real_inputs[i];
-        double now = step[k], last = q * m->last_input_step[k];
+        double now = step[i], last = q * m->last_input_step[i];
         if (fabs(now - last) > 0.5 * (fabs(now) + fabs(last)) + 1e-300) return 0;
     }
     return 1;
@@ -196,7 +196,7 @@ typedef struct StepUndo {
     KcRig rig;                 /* table modes, references, controller state */
     KcSysHistory *history;     /* committed element history: saved only for a step split in sub-steps */
     double last_step;
-    double last_input_step[KC_N_REAL];
+    double last_input_step[KC_N_REAL_INPUTS];
     const double *target;      /* a split step's end inputs (the sub-steps overwrite v.real), or null */
 } StepUndo;
 
@@ -206,7 +206,7 @@ static void undo_step(KcModel *m, const StepUndo *u)
     kc_sys_restore(&m->veh.sys, &u->sys);
     if (u->history) kc_sys_restore_history(&m->veh.sys, u->history);
     m->last_step = u->last_step;
-    copy_inputs(m->last_input_step, u->last_input_step);
+    memcpy(m->last_input_step, u->last_input_step, sizeof m->last_input_step);
     m->rig = u->rig;
     /* The numbering the step started with, which fitted. */
     (void)kc_sys_number_dofs(&m->veh.sys, m->veh.chassis, kc_rig_free_mask(&m->rig));
@@ -223,7 +223,7 @@ int kc_model_do_step(KcModel *m, double t_end, const KcLog *log)
     undo.rig = m->rig;
     undo.history = NULL;
     undo.last_step = m->last_step;
-    copy_inputs(undo.last_input_step, m->last_input_step);
+    memcpy(undo.last_input_step, m->last_input_step, sizeof undo.last_input_step);
     undo.target = NULL;
     kc_sys_snapshot(&m->veh.sys, &undo.sys);
 
@@ -256,14 +256,13 @@ int kc_model_do_step(KcModel *m, double t_end, const KcLog *log)
         undo.target = target;
     }
     KcSolverOptions opt = solver_options(m);
-    double start[KC_N_REAL]; /* the inputs at the start of the sub-step (only the inputs' entries are used) */
-    double input_step[KC_N_REAL]; /* their change (the same) */
-    copy_inputs(start, m->prev_real);
+    double start[KC_N_REAL_INPUTS]; /* the Real inputs at the start of the sub-step (gathered) */
+    double input_step[KC_N_REAL_INPUTS]; /* their change */
+    gather_inputs(start, m->prev_real);
     for (int i = 1; i <= n; i++) {
         double hs = h / n;
         if (n > 1) blend_inputs(m, target, i, n);
-        for (int q = 0; q < KC_N_REAL_INPUTS; q++)
-            input_step[kc_real_inputs[q]] = m->v.real[kc_real_inputs[q]] - start[kc_real_inputs[q]];
+        for (int q = 0; q < KC_N_REAL_INPUTS; q++) input_step[q] = m->v.real[kc_real_inputs[q]] - start[q];
         if (kc_rig_read_inputs(&m->rig, &m->veh, &m->v)) {
             char when[64];
             snprintf(when, sizeof when, "t = %.6g s: table modes changed", m->time + i * hs);
@@ -298,15 +297,15 @@ int kc_model_do_step(KcModel *m, double t_end, const KcLog *log)
         }
         kc_sys_commit(&m->veh.sys);
         m->last_step = hs;
-        copy_inputs(m->last_input_step, input_step);
-        copy_inputs(start, m->v.real);
+        memcpy(m->last_input_step, input_step, sizeof m->last_input_step);
+        if (i < n) gather_inputs(start, m->v.real);
         event = 0;
     }
     if (n > 1) memcpy(m->v.real, target, sizeof target);
     write_outputs(m);
     char news[256];
     if (kc_vehicle_stop_news(&m->veh, news, sizeof news)) kc_log(log, KC_WARNING, "t = %.6g s: %s", t_end, news);
-    copy_inputs(m->prev_real, m->v.real); /* prev_real: only the inputs are read */
+    memcpy(m->prev_real, m->v.real, sizeof m->prev_real); /* prev_real: only the inputs are read */
     m->time = t_end;
     return KC_OK;
 }

@@ -20,8 +20,9 @@ struct KcModel {
     double prev_real[KC_N_REAL]; /* Real inputs at the last communication point (the entries of
                                   * kc_real_inputs; the others are not kept): where the inputs of a
                                   * step split for the table controller start */
-    double last_input_step[KC_N_REAL]; /* change of each Real input over the previous solver step (0 for
-                                        * the others): the predictor extrapolates only a smooth change */
+    double last_input_step[KC_N_REAL_INPUTS]; /* change of each Real input (entry q: kc_real_inputs[q]) over
+                                               * the previous solver step: the predictor extrapolates only a
+                                               * smooth change */
     int initialized;
     KcSolver solver;          /* last of the state: of its factors a state holds the used part
                                * (kc_model_state_size) */

@@ -163,10 +163,17 @@ void kc_sys_dof_name(const KcSystem *s, int i, char *out, unsigned long len)
 static void scatter(const KcBody *b, const double w[6], double *r)
 {
     if (b->kind == KC_BODY_FREE) { /* the wrench is its generalised force: no copy (the hot path) */
+        const int d0 = b->dof[0];
+        if (d0 >= 0 && b->dof[5] == d0 + 5) { /* numbered together (kc_sys_number_dofs): one block of six */
+            double *restrict q = &r[d0];
+            for (int k = 0; k < 6; k++) q[k] += w[k];
+            return;
+        }
         for (int k = 0; k < 6; k++)
             if (b->dof[k] >= 0) r[b->dof[k]] += w[k];
         return;
     }
+    if (b->dof[0] < 0 && b->dof[1] < 0 && b->dof[2] < 0) return; /* held table, ground: no unknowns */
     double g[6];
     kc_body_genforce(b, &w[0], &w[3], g);
     for (int k = 0; k < 6; k++)
