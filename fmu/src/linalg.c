@@ -175,3 +175,147 @@ void lu_solve_packed(const KcPackedLU *pk, const int *piv, double *b)
             for (int k = 0; k < len; k++) x[k] -= c[k] * bj;
     }
 }
+
+static int uf_root(int *parent, int i)
+{
+    while (parent[i] != i) {
+        parent[i] = parent[parent[i]];
+        i = parent[i];
+    }
+    return i;
+}
+
+int lu_blocks(const double *a, int n, int ld, KcBlockInverse *bl)
+{
+    int parent[KC_LU_MAX], block_of_root[KC_LU_MAX], fill[KC_LU_MAX];
+    for (int i = 0; i < n; i++) parent[i] = i;
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j < n; j++) {
+            if (j == i || a[i * ld + j] == 0.0) continue; /* NaN couples too */
+            int ri = uf_root(parent, i), rj = uf_root(parent, j);
+            if (ri < rj) parent[rj] = ri; else if (rj < ri) parent[ri] = rj; /* the least member is the root */
+        }
+    int nb = 0;
+    for (int i = 0; i < n; i++) {
+        int r = uf_root(parent, i);
+        if (r == i) { block_of_root[i] = nb; bl->start[nb + 1] = 0; nb++; }
+        bl->start[block_of_root[r] + 1]++;
+    }
+    bl->start[0] = 0;
+    for (int k = 0; k < nb; k++) { bl->start[k + 1] += bl->start[k]; fill[k] = bl->start[k]; }
+    int values = 0;
+    for (int i = 0; i < n; i++) bl->order[fill[block_of_root[uf_root(parent, i)]]++] = i;
+    for (int k = 0; k < nb; k++) {
+        int len = bl->start[k + 1] - bl->start[k];
+        values += len * lu_block_stride(len);
+    }
+    bl->n = n;
+    bl->nblock = nb;
+    return values;
+}
+
+int lu_invert_blocks(const double *a, int ld, double scale, KcBlockInverse *bl, double *values, double *scratch,
+                     int *ipiv)
+{
+    int off = 0;
+    for (int k = 0; k < bl->nblock; k++) {
+        const int s = bl->start[k], len = bl->start[k + 1] - s, st = lu_block_stride(len);
+        const int *idx = &bl->order[s];
+        double *m = scratch; /* the block, then its factors: len x len, rows st apart */
+        for (int i = 0; i < len; i++)
+            for (int j = 0; j < len; j++) m[i * st + j] = a[idx[i] * ld + idx[j]];
+        int sing = lu_factor_scaled(m, len, st, ipiv, scale);
+        if (sing >= 0) {
+            bl->nblock = 0;
+            return idx[sing];
+        }
+        /* X = A^-1 by rows: X = P I, then L X' = X, then U X = X' (every update a whole row, contiguous) */
+        double *x = &values[off];
+        bl->vptr[k] = off;
+        for (int i = 0; i < len * st; i++) x[i] = 0.0;
+        for (int i = 0; i < len; i++) x[i * st + i] = 1.0;
+        for (int i = 0; i < len; i++) {
+            int p = ipiv[i];
+            if (p == i) continue;
+            double *restrict ri = &x[i * st], *restrict rp = &x[p * st];
+            for (int j = 0; j < st; j++) { double t = ri[j]; ri[j] = rp[j]; rp[j] = t; }
+        }
+        for (int c = 0; c < len; c++) {
+            const double *restrict xc = &x[c * st];
+            for (int i = c + 1; i < len; i++) {
+                double l = m[i * st + c];
+                if (l == 0.0) continue;
+                double *restrict xi = &x[i * st];
+                for (int j = 0; j < st; j++) xi[j] -= l * xc[j];
+            }
+        }
+        for (int c = len - 1; c >= 0; c--) {
+            double *restrict xc = &x[c * st];
+            const double inv = 1.0 / m[c * st + c];
+            for (int j = 0; j < st; j++) xc[j] *= inv;
+            for (int i = 0; i < c; i++) {
+                double u = m[i * st + c];
+                if (u == 0.0) continue;
+                double *restrict xi = &x[i * st];
+                for (int j = 0; j < st; j++) xi[j] -= u * xc[j];
+            }
+        }
+        off += len * st;
+    }
+    return -1;
+}
+
+/* Row r (st entries, st a multiple of 4) times x: four partial sums, lanes j mod 4, added as
+ * (s0 + s2) + (s1 + s3); the SSE2 pairs below give the same result to the bit. */
+#if defined(__SSE2__)
+#include <emmintrin.h>
+static inline void dot2(const double *r0, const double *r1, const double *x, int st, double *y0, double *y1)
+{
+    __m128d a0 = _mm_setzero_pd(), b0 = _mm_setzero_pd(), a1 = _mm_setzero_pd(), b1 = _mm_setzero_pd();
+    for (int j = 0; j < st; j += 4) {
+        const __m128d xa = _mm_loadu_pd(&x[j]), xb = _mm_loadu_pd(&x[j + 2]);
+        a0 = _mm_add_pd(a0, _mm_mul_pd(_mm_loadu_pd(&r0[j]), xa));
+        b0 = _mm_add_pd(b0, _mm_mul_pd(_mm_loadu_pd(&r0[j + 2]), xb));
+        a1 = _mm_add_pd(a1, _mm_mul_pd(_mm_loadu_pd(&r1[j]), xa));
+        b1 = _mm_add_pd(b1, _mm_mul_pd(_mm_loadu_pd(&r1[j + 2]), xb));
+    }
+    const __m128d t0 = _mm_add_pd(a0, b0), t1 = _mm_add_pd(a1, b1);
+    *y0 = _mm_cvtsd_f64(t0) + _mm_cvtsd_f64(_mm_unpackhi_pd(t0, t0));
+    *y1 = _mm_cvtsd_f64(t1) + _mm_cvtsd_f64(_mm_unpackhi_pd(t1, t1));
+}
+#else
+static inline double dot1(const double *r, const double *x, int st)
+{
+    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    for (int j = 0; j < st; j += 4) {
+        s0 += r[j] * x[j];
+        s1 += r[j + 1] * x[j + 1];
+        s2 += r[j + 2] * x[j + 2];
+        s3 += r[j + 3] * x[j + 3];
+    }
+    return (s0 + s2) + (s1 + s3);
+}
+static inline void dot2(const double *r0, const double *r1, const double *x, int st, double *y0, double *y1)
+{
+    *y0 = dot1(r0, x, st);
+    *y1 = dot1(r1, x, st);
+}
+#endif
+
+void lu_solve_blocks(const KcBlockInverse *bl, const double *values, double *b)
+{
+    double x[KC_LU_MAX + KC_BLOCK_PAD];
+    for (int k = 0; k < bl->nblock; k++) {
+        const int s = bl->start[k], len = bl->start[k + 1] - s, st = lu_block_stride(len);
+        const int *idx = &bl->order[s];
+        const double *v = &values[bl->vptr[k]];
+        for (int t = 0; t < len; t++) x[t] = b[idx[t]];
+        for (int t = len; t < st; t++) x[t] = 0.0;
+        int i = 0;
+        for (; i + 1 < len; i += 2) dot2(&v[i * st], &v[(i + 1) * st], x, st, &b[idx[i]], &b[idx[i + 1]]);
+        if (i < len) {
+            double unused;
+            dot2(&v[i * st], &v[i * st], x, st, &b[idx[i]], &unused);
+        }
+    }
+}

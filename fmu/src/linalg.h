@@ -130,4 +130,32 @@ void lu_pack(const double *lu, int n, int ld, KcPackedLU *pk);
 /* Solves A x = b in place (b becomes x) with the row pivots of lu_factor and the packed factors. */
 void lu_solve_packed(const KcPackedLU *pk, const int *piv, double *b);
 
+/* The inverse of a matrix whose unknowns fall into blocks that do not couple: the connected components
+ * of the graph with an edge i - j wherever a_ij or a_ji is nonzero. The matrix is block diagonal in that
+ * grouping, so its inverse is too; each block's inverse is dense and held row by row (rows `stride`
+ * apart, stride the block's size rounded up to a multiple of 4, the padding zero), so that a solve is a
+ * product of independent rows instead of two chains of dependent triangular sweeps. */
+#define KC_BLOCK_PAD 4
+typedef struct KcBlockInverse {
+    int n;                                 /* size of the matrix */
+    int nblock;                            /* 0: not built (solve with the packed factors) */
+    int order[KC_LU_MAX];                  /* unknowns by block: block k is order[start[k] .. start[k + 1] - 1] */
+    int start[KC_LU_MAX + 1];
+    int vptr[KC_LU_MAX];                   /* block k's inverse at values[vptr[k]], stride-padded rows */
+} KcBlockInverse;
+/* Rows of block k apart in the values: its size rounded up to a multiple of KC_BLOCK_PAD. */
+static inline int lu_block_stride(int len) { return (len + KC_BLOCK_PAD - 1) / KC_BLOCK_PAD * KC_BLOCK_PAD; }
+/* Groups the unknowns of the n x n matrix a (leading dimension ld) into the blocks of its pattern (sets
+ * bl->n, nblock, order and start; vptr is left); block members in increasing order, blocks ordered by
+ * their first member. Returns the number of values their inverses take (sum of size x stride). */
+int lu_blocks(const double *a, int n, int ld, KcBlockInverse *bl);
+/* Inverts each block of a (the matrix lu_blocks grouped, unchanged since) into values[0 ..), setting vptr.
+ * scratch holds at least stride x stride + 2 x stride doubles of the largest block and ipiv its size.
+ * Returns -1, or the unknown (index in a) of the first column whose pivot falls below 1e-15 scale (then
+ * nothing is usable). */
+int lu_invert_blocks(const double *a, int ld, double scale, KcBlockInverse *bl, double *values, double *scratch,
+                     int *ipiv);
+/* Solves A x = b in place with the block inverses (b becomes x). */
+void lu_solve_blocks(const KcBlockInverse *bl, const double *values, double *b);
+
 #endif

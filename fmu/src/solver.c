@@ -108,6 +108,57 @@ static void describe(KcSystem *s, int i, double value, const char *what, char *m
              name, e >= 0 ? s->el[e].name : "none");
 }
 
+/* The tangent's decoupled blocks (lu_blocks: the pattern its elements give it, e.g. the front axle apart
+ * from the rear when the table is held) are inverted when that pays: a solve with the inverses reads
+ * about 1.5 instructions per entry in independent rows, one with the packed factors about 6.6 per entry
+ * in two chains of dependent sweeps (callgrind, the compliant example). They pay when they hold at most
+ * twice the factors' entries and cost at most KC_INVERSE_WORK_MAX multiply-adds to build (a refresh then
+ * costs at most about twice as much; the kinematic vehicle's 90-unknown front axle, or a released table
+ * coupling everything, keep the factors). blocks_fit groups the unknowns and says whether the second
+ * holds (and the scratch has room); the first is known once the factors are packed (build_inverse). */
+#define KC_INVERSE_WORK_MAX 250000.0
+static int blocks_fit(const double *a, int n, KcBlockInverse *bl)
+{
+    bl->nblock = 0;
+    /* the scratch holds the tangent, its copy and the largest block's factors */
+    if (3 * n * n + KC_BLOCK_PAD * n > KC_MAX_DOF * KC_MAX_DOF) return 0;
+    (void)lu_blocks(a, n, n, bl);
+    double work = 0.0;
+    for (int k = 0; k < bl->nblock; k++) {
+        double len = bl->start[k + 1] - bl->start[k];
+        work += len * len * len;
+    }
+    if (work > KC_INVERSE_WORK_MAX) { bl->nblock = 0; return 0; }
+    return 1;
+}
+
+/* The block inverses after the packed factors (their values follow the factors' in packed.v), from the
+ * copy of the tangent in the scratch, when they pay. */
+static void build_inverse(KcSolver *sv, KcSolverWork *work, int n, double scale, int fit)
+{
+    KcPackedLU *pk = &sv->packed;
+    int values = 0;
+    for (int k = 0; k < sv->blocks.nblock; k++) {
+        int len = sv->blocks.start[k + 1] - sv->blocks.start[k];
+        values += len * lu_block_stride(len);
+    }
+    if (!fit || values > 2 * pk->used || pk->used + values > KC_LU_MAX * KC_LU_MAX) { sv->blocks.nblock = 0; return; }
+    const double *copy = &work->lu[n * n];
+    if (lu_invert_blocks(copy, n, scale, &sv->blocks, &pk->v[pk->used], &work->lu[2 * n * n], work->ipiv) >= 0) {
+        sv->blocks.nblock = 0; /* a pivot the whole matrix passed (it has the same ones): the factors serve */
+        return;
+    }
+    for (int k = 0; k < sv->blocks.nblock; k++) sv->blocks.vptr[k] += pk->used;
+    pk->used += values;
+}
+
+/* b <- A^-1 b with the block inverses when built, else the packed factors. */
+static void solve(const KcSolver *sv, double *b)
+{
+    if (sv->blocks.nblock > 0) lu_solve_blocks(&sv->blocks, sv->packed.v, b);
+    else lu_solve_packed(&sv->packed, sv->piv, b);
+}
+
 int kc_solve(KcSystem *s, KcSolver *sv, KcSolverWork *work, const KcSolverOptions *opt, const KcSysSnapshot *restore_to, char *msg,
              size_t msglen)
 {
@@ -142,6 +193,8 @@ int kc_solve(KcSystem *s, KcSolver *sv, KcSolverWork *work, const KcSolverOption
             kc_sys_tangent(s, lu, n); /* packed n x n: rows n apart, not KC_MAX_DOF */
             double scale = lu_max_abs(lu, n, n); /* one pass serves the round-off bound and the pivot test */
             sv->round_off = DBL_EPSILON * scale * 1.0 /* m */;
+            int fit = blocks_fit(lu, n, &sv->blocks);
+            if (fit) memcpy(&lu[n * n], lu, sizeof(double) * (size_t)n * (size_t)n); /* the factors overwrite it */
             int sing = lu_factor_scaled(lu, n, n, sv->piv, scale);
             sv->factorisations++;
             if (sing >= 0) {
@@ -151,11 +204,12 @@ int kc_solve(KcSystem *s, KcSolver *sv, KcSolverWork *work, const KcSolverOption
                 return -1;
             }
             lu_pack(lu, n, n, &sv->packed);
+            build_inverse(sv, work, n, scale, fit);
             sv->lu_valid = 1;
             fresh = refreshed = 1;
         }
         for (int i = 0; i < n; i++) sv->dx[i] = -sv->r[i];
-        lu_solve_packed(&sv->packed, sv->piv, sv->dx);
+        solve(sv, sv->dx);
         if (fresh) kc_sys_snapshot(s, &before); /* only a fresh step may backtrack; a stale one undoes by -dx */
         double lam = step_limit(s, sv->dx);
         kc_sys_apply(s, sv->dx, lam);
@@ -215,7 +269,7 @@ int kc_solve(KcSystem *s, KcSolver *sv, KcSolverWork *work, const KcSolverOption
      * extrapolates are then those of the corrected states, whose error is about the contraction
      * times smaller, so the next step more often starts within the tolerance and needs no iteration. */
     for (int i = 0; i < n; i++) sv->dx[i] = -sv->r[i];
-    if (sv->lu_valid) lu_solve_packed(&sv->packed, sv->piv, sv->dx);
+    if (sv->lu_valid) solve(sv, sv->dx);
     double e2 = 0.0, e3 = 0.0;
     for (int i = 0; i < n; i++) {
         double c = sv->lu_valid ? sv->dx[i] : 0.0;

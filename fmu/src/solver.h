@@ -13,7 +13,9 @@ typedef char kc_lu_holds_the_system[(KC_MAX_DOF <= KC_LU_MAX) ? 1 : -1];
 /* Scratch of a solve, read only within the kc_solve that writes it: not part of the solver's state (an
  * FMU state leaves it out; it is most of the bytes). */
 typedef struct KcSolverWork {
-    double lu[KC_MAX_DOF * KC_MAX_DOF];   /* tangent, then its factors (dense, rows ndof apart) */
+    double lu[KC_MAX_DOF * KC_MAX_DOF];   /* tangent, then its factors (dense, rows ndof apart); after them a
+                                           * copy of the tangent and a block's factors (kc_solve's blocks) */
+    int ipiv[KC_MAX_DOF];
 } KcSolverWork;
 
 typedef struct KcSolver {
@@ -35,6 +37,8 @@ typedef struct KcSolver {
     double residual;                       /* last solve: max |r| measured at the accepted state */
     double round_off;                      /* bound on the residual's round-off (N, N.m), from the tangent */
     long total_iterations, factorisations, solves;
+    KcBlockInverse blocks;                 /* the tangent's decoupled blocks, inverted (nblock 0: not built; the
+                                            * values follow the factors' in packed.v, within packed.used) */
     KcPackedLU packed;                     /* the factors, packed for the solves; last member (see below) */
 } KcSolver;
 

@@ -237,6 +237,26 @@ static int check_vehicle(const Check *c, const KcVehicleModel *vm)
     return 0;
 }
 
+/* The block inverses a solve reads while the factors are valid (nblock 0: none): blocks that partition
+ * 0 .. n - 1 by increasing starts, members within it, values within those held. */
+static int check_blocks(const Check *c, const KcBlockInverse *bl, const KcPackedLU *pk)
+{
+    if (index_in(c, bl->nblock, 0, pk->n, "solver.blocks.nblock")) return -1;
+    if (bl->nblock == 0) return 0;
+    if (index_in(c, bl->n, pk->n, pk->n, "solver.blocks.n") || index_in(c, bl->start[0], 0, 0, "solver.blocks.start[0]")
+        || index_in(c, bl->start[bl->nblock], pk->n, pk->n, "solver.blocks.start[%d]", bl->nblock)) {
+        return -1;
+    }
+    for (int k = 0; k < bl->nblock; k++) {
+        if (index_in(c, bl->start[k + 1], bl->start[k] + 1, pk->n, "solver.blocks.start[%d]", k + 1)) return -1;
+        int len = bl->start[k + 1] - bl->start[k];
+        if (index_in(c, bl->vptr[k], 0, pk->used - len * lu_block_stride(len), "solver.blocks.vptr[%d]", k)) return -1;
+    }
+    for (int i = 0; i < pk->n; i++)
+        if (index_in(c, bl->order[i], 0, pk->n - 1, "solver.blocks.order[%d]", i)) return -1;
+    return 0;
+}
+
 static int check_solver(const Check *c, const KcSolver *sv)
 {
     const KcPackedLU *pk = &sv->packed;
@@ -264,7 +284,7 @@ static int check_solver(const Check *c, const KcSolver *sv)
             return -1;
         }
     }
-    return 0;
+    return sv->lu_valid ? check_blocks(c, &sv->blocks, pk) : 0;
 }
 
 static int check_rig(const Check *c, const KcRig *rig)
