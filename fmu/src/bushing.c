@@ -2,6 +2,7 @@
 #include "bushing.h"
 
 #include <math.h>
+#include <string.h>
 
 #include "joint.h"
 #include "linalg.h"
@@ -18,19 +19,42 @@ static void inv_left_jacobian_t(const double psi[3], double th, double s, double
     for (int k = 0; k < 3; k++) out[k] = v[k] + 0.5 * c1[k] + beta * c2[k];
 }
 
-static double deflection(const KcElement *e, const KcBody *bi, const KcBody *bj, double A[9], double xj[3],
+/* The bushing's axes in the world, R_i frame_i, kept while body i does not turn (most bushings hold an arm to
+ * the body, which a held table never turns and which stays put over a step's iterations). */
+static const double *axes_i(KcElement *e, const KcBody *bi)
+{
+    if (!m3_same_bits(e->memo_R, bi->R)) {
+        m3_mul(e->axes_i, bi->R, e->frame_i);
+        memcpy(e->memo_R, bi->R, sizeof e->memo_R);
+    }
+    return e->axes_i;
+}
+
+/* Deflection of j from i in the bushing axes: translation d and rotation psi = log((R_i F_i)^T R_j F_j); returns
+ * its angle, with its sine and cosine. With the same axes in both bodies (F_i = F_j = F: a bushing built with both
+ * bodies at design, as kc_add_bushing builds them), (R_i F)^T R_j F = F^T M F with M = R_i^T R_j, and the log of
+ * that is F^T log(M) (F a rotation: the axes are right-handed), one 3 x 3 product instead of two. */
+static double deflection(KcElement *e, const KcBody *bi, const KcBody *bj, double A[9], double xj[3],
                          double d[3], double psi[3], double *s, double *c)
 {
-    double Bj[9], At[9], Rrel[9], xi[3], dx[3];
-    m3_mul(A, bi->R, e->frame_i);
-    m3_mul(Bj, bj->R, e->frame_j);
+    double xi[3], dx[3], M[9], th;
+    memcpy(A, axes_i(e, bi), sizeof(double) * 9);
     kc_body_point(bi, e->ri, xi);
     kc_body_point(bj, e->rj, xj);
     v3_sub(dx, xj, xi);
     m3_tmul_vec(d, A, dx);
-    m3_transpose(At, A);
-    m3_mul(Rrel, At, Bj);
-    return m3_log_sc(psi, Rrel, s, c);
+    if (m3_same_bits(e->frame_i, e->frame_j)) {
+        double w[3];
+        m3_tmul(M, bi->R, bj->R);
+        th = m3_log_sc(w, M, s, c);
+        m3_tmul_vec(psi, e->frame_i, w);
+    } else {
+        double Bj[9];
+        m3_mul(Bj, bj->R, e->frame_j);
+        m3_tmul(M, A, Bj);
+        th = m3_log_sc(psi, M, s, c);
+    }
+    return th;
 }
 
 /* Dahl friction force (+ opposing an increase of the coordinate) at ds from the committed state
@@ -79,7 +103,8 @@ void kc_bushing_deflection(const KcElement *e, const KcBody *bi, double d_world[
 {
     double A[9];
     const double *q = e->q_eval;
-    m3_mul(A, bi->R, e->frame_i);
+    if (m3_same_bits(e->memo_R, bi->R)) memcpy(A, e->axes_i, sizeof A); /* the residual's */
+    else m3_mul(A, bi->R, e->frame_i);
     m3_mul_vec(d_world, A, q);
     *torsion = q[3];
     *conical = sqrt(q[4] * q[4] + q[5] * q[5]);

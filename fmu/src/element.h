@@ -73,6 +73,8 @@ typedef struct KcElement {
     double fric_rate[2]; /* its initial (stick) rate (N/m, N.m/rad) */
     double fric_n[6];    /* friction force per axis at the last accepted step */
     double q_eval[6];    /* deflection (d, psi) at the last call with want_results (see kc_sys_residual) */
+    double memo_R[9];    /* body i's rotation when axes_i was computed (a memo: used only while R_i equals it bit */
+    double axes_i[9];    /* for bit, e.g. the held body on every evaluation): R_i frame_i, the axes in the world */
     /* Friction (Dahl): committed state at the last accepted step. */
     double slide_n;      /* slide coordinate (m) */
     double force_n;      /* friction force (N), + opposing an increase of the slide coordinate */

@@ -4,6 +4,8 @@
 
 #include <math.h>
 #include <stddef.h>
+#include <stdint.h>
+#include <string.h>
 
 #define KC_PI 3.14159265358979323846
 #define KC_LU_MAX 256 /* largest system lu_pack holds (KC_MAX_DOF at most: solver.h checks) */
@@ -23,6 +25,26 @@ static inline void m3_mul(double out[9], const double a[9], const double b[9])
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++)
             t[3 * i + j] = a[3 * i] * b[j] + a[3 * i + 1] * b[3 + j] + a[3 * i + 2] * b[6 + j];
+    for (int i = 0; i < 9; i++) out[i] = t[i];
+}
+/* Whether two 3 x 3 matrices are the same bit for bit (a memo's key: -0 differs from 0, a NaN may equal itself). */
+static inline int m3_same_bits(const double a[9], const double b[9])
+{
+    uint64_t diff = 0;
+    for (int i = 0; i < 9; i++) {
+        uint64_t x, y;
+        memcpy(&x, &a[i], sizeof x);
+        memcpy(&y, &b[i], sizeof y);
+        diff |= x ^ y;
+    }
+    return diff == 0;
+}
+/* out = a^T b. */
+static inline void m3_tmul(double out[9], const double a[9], const double b[9])
+{
+    double t[9];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) t[3 * i + j] = a[i] * b[j] + a[3 + i] * b[3 + j] + a[6 + i] * b[6 + j];
     for (int i = 0; i < 9; i++) out[i] = t[i];
 }
 static inline void v3_set(double out[3], double x, double y, double z) { out[0] = x; out[1] = y; out[2] = z; }
@@ -90,6 +112,25 @@ static inline double kc_asin_ratio(double s)
     double p01 = 1.0 + x * (1.0 / 6.0), p23 = 3.0 / 40.0 + x * (5.0 / 112.0);
     double p45 = 35.0 / 1152.0 + x * (63.0 / 2816.0), p67 = 231.0 / 13312.0 + x * (143.0 / 10240.0);
     return (p01 + x2 * p23) + x4 * ((p45 + x2 * p67) + x4 * (6435.0 / 557056.0));
+}
+
+/* asin(s) for |s| <= 1 (clamped beyond): by kc_asin_ratio below KC_ASIN_SERIES_MAX (a wheel's lean, camber). */
+static inline double kc_asin(double s)
+{
+    if (fabs(s) < KC_ASIN_SERIES_MAX) return s * kc_asin_ratio(fabs(s));
+    return asin(s > 1.0 ? 1.0 : (s < -1.0 ? -1.0 : s));
+}
+/* atan2(y, x) by the series of atan(y / x) to (y / x)^19 where 0 <= |y| <= KC_ATAN_SERIES_MAX x (truncation error
+ * below 1e-21 relative), else atan2: the small angles of every step (a tyre's yaw against its pad, toe, caster)
+ * without the library's general atan2. Estrin's scheme in t^2, as kc_asin_ratio. */
+#define KC_ATAN_SERIES_MAX 0.1
+static inline double kc_atan2(double y, double x)
+{
+    if (!(x > 0.0 && fabs(y) <= KC_ATAN_SERIES_MAX * x)) return atan2(y, x);
+    double t = y / x, u = t * t, u2 = u * u, u4 = u2 * u2, u8 = u4 * u4;
+    double p01 = 1.0 - u * (1.0 / 3.0), p23 = 1.0 / 5.0 - u * (1.0 / 7.0), p45 = 1.0 / 9.0 - u * (1.0 / 11.0);
+    double p67 = 1.0 / 13.0 - u * (1.0 / 15.0), p89 = 1.0 / 17.0 - u * (1.0 / 19.0);
+    return t * (((p01 + u2 * p23) + u4 * (p45 + u2 * p67)) + u8 * p89);
 }
 
 void m3_identity(double m[9]);

@@ -240,8 +240,8 @@ static void steering_axis(const KcVehicleModel *vm, const double Rv[9], int c, d
     v3_normalize(sw, d);
     m3_tmul_vec(s, Rv, sw);
     double side = (double)cn->side;
-    out[0] = atan2(-s[0], s[2]);        /* + = top rearward */
-    out[1] = atan2(-side * s[1], s[2]); /* + = top inboard */
+    out[0] = kc_atan2(-s[0], s[2]);        /* + = top rearward */
+    out[1] = kc_atan2(-side * s[1], s[2]); /* + = top inboard */
     /* Ground intercept (pads at z = 0) against the contact point, along the wheel's heading and inboard. */
     double g[3], a[3], f[3], r[3];
     v3_copy(g, ball);
@@ -278,10 +278,10 @@ void kc_rig_outputs(const KcRig *rig, KcVehicleModel *vm, KcValues *v)
 
         m3_mul_vec(aw, vm->sys.body[cn->carrier].R, cn->axle_local);
         m3_tmul_vec(a, Rv, aw);
-        double steer = cn->side > 0 ? atan2(-a[0], a[1]) : atan2(a[0], -a[1]);
+        double steer = cn->side > 0 ? kc_atan2(-a[0], a[1]) : kc_atan2(a[0], -a[1]);
         r[VR_FL_STEER + c] = steer;
         r[VR_FL_TOE + c] = cn->side > 0 ? -steer : steer;
-        r[VR_FL_CAMBER + c] = -asin(a[2] > 1.0 ? 1.0 : (a[2] < -1.0 ? -1.0 : a[2]));
+        r[VR_FL_CAMBER + c] = -kc_asin(a[2]);
 
         /* Spin: rotation of the carrier since set-up about the axle pointing left (+ = rolling forward). */
         double cur[9], reft[9], dR[9], psi[3], left[3];

@@ -160,7 +160,7 @@ void kc_sys_dof_name(const KcSystem *s, int i, char *out, unsigned long len)
     }
 }
 
-static void scatter(const KcBody *b, const double w[6], double *r)
+static inline void scatter(const KcBody *b, const double w[6], double *r)
 {
     if (b->kind == KC_BODY_FREE) { /* the wrench is its generalised force: no copy (the hot path) */
         const int d0 = b->dof[0];

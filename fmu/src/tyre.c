@@ -9,14 +9,12 @@
 double kc_tyre_yaw(const double a_out[3], int side)
 {
     /* Heading = axle-pointing-left x e_z = (a_y, -a_x, 0) with a = side * a_out. */
-    return atan2(-side * a_out[0], side * a_out[1]);
+    return kc_atan2(-side * a_out[0], side * a_out[1]);
 }
 
 double kc_tyre_lean(const double a_out[3], int side)
 {
-    double az = side * a_out[2];
-    if (fabs(az) < KC_ASIN_SERIES_MAX) return az * kc_asin_ratio(fabs(az)); /* a wheel leans little: no asin */
-    return asin(az > 1.0 ? 1.0 : (az < -1.0 ? -1.0 : az));
+    return kc_asin(side * a_out[2]); /* a wheel leans little: the series, no asin */
 }
 
 void kc_tyre_eval(KcElement *e, const KcBody *bi, double w[12], int want_results)
