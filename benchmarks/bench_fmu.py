@@ -12,12 +12,16 @@ shared and noisy, so absolute times wander while the ratios hold):
   ``VirtualKCTestRig.run`` (set-up included), against the issue's target (500x) and the product
   goal (2000x).
 
-Usage: python benchmarks/bench_fmu.py [--repeats N]
+With ``--baseline OLD.fmu`` (a full-vehicle FMU built from an earlier commit) the old build runs in the same
+alternation and its step and real-time factor are printed beside the new ones (before / after).
+
+Usage: python benchmarks/bench_fmu.py [--repeats N] [--baseline OLD.fmu]
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 import time
 from pathlib import Path
@@ -49,8 +53,10 @@ def time_run(rig: VirtualKCTestRig, schedule, clock: LoopClock) -> tuple[float, 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeats", type=int, default=7, help="runs of each FMU (best is kept)")
+    ap.add_argument("--baseline", type=Path, default=None,
+                    help="a full-vehicle FMU of an earlier build, run in the same alternation (before / after)")
     args = ap.parse_args(argv)
-    for p in (FULL, EMPTY):
+    for p in (FULL, EMPTY) + ((args.baseline,) if args.baseline else ()):
         if not p.exists():
             print(f"missing {p}: run python fmu/build.py --variant all", file=sys.stderr)
             return 1
@@ -58,13 +64,17 @@ def main(argv: list[str] | None = None) -> int:
     schedule = bounce_schedule(amplitude_m=0.05, period_s=45.0, cycles=1, sample_rate=100.0)
     steps = schedule.n_samples - 1
     duration = steps / 100.0
-    best = {"full": float("inf"), "kinematic": float("inf"), "empty": float("inf"), "python": float("inf")}
-    step = {"full": float("inf"), "kinematic": float("inf"), "empty": float("inf")}
+    keys = ("full", "kinematic", "empty", "python") + (("baseline",) if args.baseline else ())
+    best = dict.fromkeys(keys, float("inf"))
+    step = dict.fromkeys((k for k in keys if k != "python"), float("inf"))
     clock = LoopClock()
     with VirtualKCTestRig(FULL) as full, VirtualKCTestRig(FULL, parameters={"kinematic": True}) as kin, \
-            VirtualKCTestRig(EMPTY) as empty, VirtualKCTestRig(EMPTY) as python, clock.installed():
+            VirtualKCTestRig(EMPTY) as empty, VirtualKCTestRig(EMPTY) as python, clock.installed(), \
+            contextlib.ExitStack() as stack:
         python.native_loop = False
         rigs = {"full": full, "kinematic": kin, "empty": empty, "python": python}
+        if args.baseline:
+            rigs["baseline"] = stack.enter_context(VirtualKCTestRig(args.baseline))
         for rig in rigs.values():  # warm-up: extraction, first instantiation, caches
             rig.run(schedule)
         for _ in range(args.repeats):  # alternate, so that load on the machine hits all alike
@@ -99,6 +109,13 @@ def main(argv: list[str] | None = None) -> int:
           f"{TARGET_COMPLIANT:.0f} x: ratio {rtf / TARGET_COMPLIANT:.2f})")
     print(figure("45 s compliant test through rig.run", rtf, "x", GOAL_RTF, higher_is_better=True))
     print(f"  empty-FMU real-time    : {duration / best['empty']:8.0f} x   (the most any model could reach here)")
+    if args.baseline:
+        per_base, rtf_base = step["baseline"] * 1e6, duration / best["baseline"]
+        print(f"  before / after ({args.baseline.name} / this build), side by side in one run:")
+        print(f"  model step, compliant  : {per_base:8.2f} us -> {per_full:.2f} us   (ratio to {TARGET_STEP_US:.0f} us: "
+              f"{TARGET_STEP_US / per_base:.2f} -> {TARGET_STEP_US / per_full:.2f}; {per_base / per_full:.3f} x faster)")
+        print(f"  45 s test via rig.run  : {rtf_base:8.0f} x  -> {rtf:.0f} x    (ratio to {GOAL_RTF:.0f} x: "
+              f"{rtf_base / GOAL_RTF:.2f} -> {rtf / GOAL_RTF:.2f})")
     return 0
 
 

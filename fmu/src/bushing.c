@@ -161,11 +161,8 @@ void kc_bushing_eval(KcElement *e, const KcBody *bi, const KcBody *bj, const KcC
     m3_mul_vec(m, A, mt);
     v3_axpy(&w[9], -1.0, m);
     v3_axpy(&w[3], 1.0, m);
-    if (want_results) {
-        e->force = v3_norm(fb);
-        e->length = v3_norm(d);
-        for (int k = 0; k < 6; k++) e->q_eval[k] = q[k];
-    }
+    if (want_results)
+        for (int k = 0; k < 6; k++) e->q_eval[k] = q[k]; /* its results: the outputs and the commit read these */
 }
 
 void kc_inline_spring_eval(KcElement *e, const KcBody *bi, const KcBody *bj, double w[12], int want_results)

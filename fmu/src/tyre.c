@@ -25,9 +25,9 @@ void kc_tyre_eval(KcElement *e, const KcBody *bi, double w[12], int want_results
     /* Lowest point of the wheel plane: d = (-e_z + a_z a) / s, s = sqrt(1 - a_z^2). */
     double az = a[2];
     double s2 = 1.0 - az * az;
-    double s = sqrt(s2 > 1e-12 ? s2 : 1e-12);
+    double s = sqrt(s2 > 1e-12 ? s2 : 1e-12), inv_s = 1.0 / s; /* one division: the rest multiply */
     v3_set(u, az * a[0], az * a[1], -1.0 + az * az);
-    v3_scale(d, u, 1.0 / s);
+    v3_scale(d, u, inv_s);
     v3_copy(cp, c);
     v3_axpy(cp, e->L0, d);
 
@@ -62,7 +62,8 @@ void kc_tyre_eval(KcElement *e, const KcBody *bi, double w[12], int want_results
         double axF[3];
         v3_cross(axF, a, F);
         /* d(a_z a)/dtheta = a g^T - a_z [a]x ;  ds/dtheta = -a_z g / s */
-        for (int i = 0; i < 3; i++) ta[i] = (aF * g[i] + az * axF[i]) / s + uF * az * g[i] / (s * s * s);
+        const double c3 = uF * az * inv_s * inv_s * inv_s;
+        for (int i = 0; i < 3; i++) ta[i] = (aF * g[i] + az * axF[i]) * inv_s + c3 * g[i];
         v3_axpy(m, e->L0, ta);
     }
     v3_add(M, M, m);
@@ -79,15 +80,17 @@ void kc_tyre_eval(KcElement *e, const KcBody *bi, double w[12], int want_results
                 mz = e->pad_cmd[2];
             }
             /* d(yaw)/dtheta = e_z - (a_z / rho^2)(a_x, a_y, 0) */
-            M[0] += mz * (-az * a[0] / rho2);
-            M[1] += mz * (-az * a[1] / rho2);
+            const double f = -az * mz / rho2;
+            M[0] += f * a[0];
+            M[1] += f * a[1];
             M[2] += mz;
         }
         double lean = kc_tyre_lean(a, e->side);
         double ml = -e->rate[3] * (lean - e->lean_ref);
         /* d(lean)/dtheta = side * (a_y, -a_x, 0) / sqrt(1 - a_z^2) */
-        M[0] += ml * e->side * a[1] / s;
-        M[1] -= ml * e->side * a[0] / s;
+        const double fl = ml * e->side * inv_s;
+        M[0] += fl * a[1];
+        M[1] -= fl * a[0];
     }
     v3_axpy(&w[0], 1.0, F);
     v3_axpy(&w[3], 1.0, M);
