@@ -109,8 +109,8 @@ static void describe(KcSystem *s, int i, double value, const char *what, char *m
 }
 
 /* The tangent's decoupled blocks (lu_blocks: the pattern its elements give it, e.g. the front axle apart
- * from the rear when the table is held) are inverted when that pays: a solve with the inverses reads
- * about 1.5 instructions per entry in independent rows, one with the packed factors about 6.6 per entry
+ * from the rear when the table is held) are inverted when that pays: a solve with the inverses takes
+ * about 2.3 instructions per value in independent rows, one with the packed factors about 6.6 per entry
  * in two chains of dependent sweeps (callgrind, the compliant example). They pay when they hold at most
  * twice the factors' entries and cost at most KC_INVERSE_WORK_MAX multiply-adds to build (a refresh then
  * costs at most about twice as much; the kinematic vehicle's 90-unknown front axle, or a released table
