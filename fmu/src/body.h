@@ -14,13 +14,13 @@ typedef enum {
  * Free bodies never store angles: their orientation is updated by R <- exp([dtheta]) R.
  * The table is a gimbal by construction, so its three rig coordinates are the table's own. */
 typedef struct KcBody {
-    char name[KC_NAME_LEN];
     int kind;
     double p[3];
     double R[9];
     double q[3];      /* table only: z (m), roll (rad), pitch (rad) from the design pose */
     double centre[3]; /* table only: rig centre (design), the point the table rotates about */
     int dof[6];       /* global unknown index per coordinate, or -1 when prescribed */
+    char name[KC_NAME_LEN]; /* last: messages only (the pose and unknowns the evaluations read come first) */
 } KcBody;
 
 int kc_body_ncoord(const KcBody *b);

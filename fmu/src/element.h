@@ -37,9 +37,12 @@ typedef struct KcStop {
 } KcStop;
 
 typedef struct KcElement {
-    char name[KC_NAME_LEN];
+    /* What every evaluation reads first, together (one cache line; the name, for messages only, is last). */
     int kind;
     int bi, bj;     /* body indices; bj = -1 for single-body elements */
+    int rows;       /* joints: number of constraint rows (0 for force elements) */
+    int row0;       /* joints: index of the first multiplier among the unknowns */
+    int inactive;        /* disconnected: no wrench; a joint's multipliers are driven to zero */
     double ri[3];   /* point on body i, body i axes */
     double rj[3];   /* point on body j, body j axes */
     double ai[3];   /* axis in body i axes (line, torsion axis, axle) or force (point load) */
@@ -50,8 +53,6 @@ typedef struct KcElement {
     double e2[3];
     double k, L0, w, eps;
     KcStop bump, rebound; /* spring: its stops */
-    int rows;       /* joints: number of constraint rows (0 for force elements) */
-    int row0;       /* joints: index of the first multiplier among the unknowns */
     double lambda[5]; /* joints: Lagrange multipliers (N; N.m for the revolute's axis rows) */
     /* Stand-still tyre and its pad (tyre.h). */
     int side;            /* +1 left, -1 right: turns the outward axle into the axle pointing left */
@@ -79,7 +80,6 @@ typedef struct KcElement {
     double slide_n;      /* slide coordinate (m) */
     double force_n;      /* friction force (N), + opposing an increase of the slide coordinate */
     /* Switches and drives. */
-    int inactive;        /* disconnected: no wrench; a joint's multipliers are driven to zero */
     int brake_on;        /* tyre: wheel spin locked (else no longitudinal pad force) */
     int mode;            /* rack drive: steering mode */
     double input[4];     /* rack drive: handwheel angle, handwheel torque, assist on, locked slide */
@@ -90,6 +90,7 @@ typedef struct KcElement {
     double stop_force; /* spring: tension of its stops (N, < 0 on the bump stop) */
     double length;  /* spring: length (m); torsion: twist (rad); tyre: deflection (m) */
     double point[3];/* tyre: contact point (world) */
+    char name[KC_NAME_LEN];
 } KcElement;
 
 /* Wrench of element e on body i (w[0..5]: force, moment about p_i) and body j (w[6..11]).
