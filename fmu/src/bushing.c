@@ -137,10 +137,10 @@ static void axis_loads(const KcElement *e, const KcCurve *curves, const double q
             rate[a] = rate[b] = slope;
         }
     }
-    for (int k = 0; k < 6; k++) {
-        out[k] += damp * rate[k] * (q[k] - e->hist[k]);
-        out[k] += dahl(e->fric[k / 3], e->fric_rate[k / 3], q[k] - e->hist[k], e->fric_n[k]);
-    }
+    if (damp > 0.0)
+        for (int k = 0; k < 6; k++) out[k] += damp * rate[k] * (q[k] - e->hist[k]);
+    if (e->fric[0] > 0.0 || e->fric[1] > 0.0) /* most bushings have no friction: dahl() would add 0 six times */
+        for (int k = 0; k < 6; k++) out[k] += dahl(e->fric[k / 3], e->fric_rate[k / 3], q[k] - e->hist[k], e->fric_n[k]);
 }
 
 void kc_bushing_eval(KcElement *e, const KcBody *bi, const KcBody *bj, const KcCurve *curves, double w[12],
