@@ -19,18 +19,9 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "checks.h"
 #include "model_harness.h"
 
-static int checks, failed;
-
-static void check(int ok, const char *what)
-{
-    checks++;
-    if (!ok) {
-        failed++;
-        printf("FAILED: %s\n", what);
-    }
-}
 
 /* Dense Gaussian elimination with partial pivoting on a copy of a (n x n, rows n apart): x = A^-1 b. */
 static int dense_solve(const double *a_in, int n, const double *b, double *x)

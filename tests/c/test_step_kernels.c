@@ -13,18 +13,9 @@
 #include <string.h>
 
 #include "bushing.h"
+#include "checks.h"
 #include "linalg.h"
 
-static int checks, failed;
-
-static void check(int ok, const char *what)
-{
-    checks++;
-    if (!ok) {
-        failed++;
-        printf("FAILED: %s\n", what);
-    }
-}
 
 /* Rotation vector of R by the textbook formula: angle acos-free (atan2 of |w| / 2 and (tr - 1) / 2). */
 static void log_reference(const double R[9], double th[3])
