@@ -4,6 +4,8 @@
 
 #include <math.h>
 #include <stddef.h>
+#include <stdint.h>
+#include <string.h>
 
 #define KC_PI 3.14159265358979323846
 #define KC_LU_MAX 256 /* largest system lu_pack holds (KC_MAX_DOF at most: solver.h checks) */
@@ -23,6 +25,26 @@ static inline void m3_mul(double out[9], const double a[9], const double b[9])
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++)
             t[3 * i + j] = a[3 * i] * b[j] + a[3 * i + 1] * b[3 + j] + a[3 * i + 2] * b[6 + j];
+    for (int i = 0; i < 9; i++) out[i] = t[i];
+}
+/* Whether two 3 x 3 matrices are the same bit for bit (a memo's key: -0 differs from 0, a NaN may equal itself). */
+static inline int m3_same_bits(const double a[9], const double b[9])
+{
+    uint64_t diff = 0;
+    for (int i = 0; i < 9; i++) {
+        uint64_t x, y;
+        memcpy(&x, &a[i], sizeof x);
+        memcpy(&y, &b[i], sizeof y);
+        diff |= x ^ y;
+    }
+    return diff == 0;
+}
+/* out = a^T b. */
+static inline void m3_tmul(double out[9], const double a[9], const double b[9])
+{
+    double t[9];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) t[3 * i + j] = a[i] * b[j] + a[3 + i] * b[3 + j] + a[6 + i] * b[6 + j];
     for (int i = 0; i < 9; i++) out[i] = t[i];
 }
 static inline void v3_set(double out[3], double x, double y, double z) { out[0] = x; out[1] = y; out[2] = z; }
@@ -92,6 +114,25 @@ static inline double kc_asin_ratio(double s)
     return (p01 + x2 * p23) + x4 * ((p45 + x2 * p67) + x4 * (6435.0 / 557056.0));
 }
 
+/* asin(s) for |s| <= 1 (clamped beyond): by kc_asin_ratio below KC_ASIN_SERIES_MAX (a wheel's lean, camber). */
+static inline double kc_asin(double s)
+{
+    if (fabs(s) < KC_ASIN_SERIES_MAX) return s * kc_asin_ratio(fabs(s));
+    return asin(s > 1.0 ? 1.0 : (s < -1.0 ? -1.0 : s));
+}
+/* atan2(y, x) by the series of atan(y / x) to (y / x)^19 where 0 <= |y| <= KC_ATAN_SERIES_MAX x (truncation error
+ * below 1e-21 relative), else atan2: the small angles of every step (a tyre's yaw against its pad, toe, caster)
+ * without the library's general atan2. Estrin's scheme in t^2, as kc_asin_ratio. */
+#define KC_ATAN_SERIES_MAX 0.1
+static inline double kc_atan2(double y, double x)
+{
+    if (!(x > 0.0 && fabs(y) <= KC_ATAN_SERIES_MAX * x)) return atan2(y, x);
+    double t = y / x, u = t * t, u2 = u * u, u4 = u2 * u2, u8 = u4 * u4;
+    double p01 = 1.0 - u * (1.0 / 3.0), p23 = 1.0 / 5.0 - u * (1.0 / 7.0), p45 = 1.0 / 9.0 - u * (1.0 / 11.0);
+    double p67 = 1.0 / 13.0 - u * (1.0 / 15.0), p89 = 1.0 / 17.0 - u * (1.0 / 19.0);
+    return t * (((p01 + u2 * p23) + u4 * (p45 + u2 * p67)) + u8 * p89);
+}
+
 void m3_identity(double m[9]);
 void m3_rot_x(double m[9], double angle);
 void m3_rot_y(double m[9], double angle);
@@ -129,5 +170,33 @@ typedef char kc_packed_values_last[(offsetof(KcPackedLU, v) + sizeof(double) * K
 void lu_pack(const double *lu, int n, int ld, KcPackedLU *pk);
 /* Solves A x = b in place (b becomes x) with the row pivots of lu_factor and the packed factors. */
 void lu_solve_packed(const KcPackedLU *pk, const int *piv, double *b);
+
+/* The inverse of a matrix whose unknowns fall into blocks that do not couple: the connected components
+ * of the graph with an edge i - j wherever a_ij or a_ji is nonzero. The matrix is block diagonal in that
+ * grouping, so its inverse is too; each block's inverse is dense and held row by row (rows `stride`
+ * apart, stride the block's size rounded up to a multiple of 4, the padding zero), so that a solve is a
+ * product of independent rows instead of two chains of dependent triangular sweeps. */
+#define KC_BLOCK_PAD 4
+typedef struct KcBlockInverse {
+    int n;                                 /* size of the matrix */
+    int nblock;                            /* 0: not built (solve with the packed factors) */
+    int order[KC_LU_MAX];                  /* unknowns by block: block k is order[start[k] .. start[k + 1] - 1] */
+    int start[KC_LU_MAX + 1];
+    int vptr[KC_LU_MAX];                   /* block k's inverse at values[vptr[k]], stride-padded rows */
+} KcBlockInverse;
+/* Rows of block k apart in the values: its size rounded up to a multiple of KC_BLOCK_PAD. */
+static inline int lu_block_stride(int len) { return (len + KC_BLOCK_PAD - 1) / KC_BLOCK_PAD * KC_BLOCK_PAD; }
+/* Groups the unknowns of the n x n matrix a (leading dimension ld) into the blocks of its pattern (sets
+ * bl->n, nblock, order and start; vptr is left); block members in increasing order, blocks ordered by
+ * their first member. Returns the number of values their inverses take (sum of size x stride). */
+int lu_blocks(const double *a, int n, int ld, KcBlockInverse *bl);
+/* Inverts each block of a (the matrix lu_blocks grouped, unchanged since) into values[0 ..), setting vptr.
+ * scratch holds at least stride x stride + 2 x stride doubles of the largest block and ipiv its size.
+ * Returns -1, or the unknown (index in a) of the first column whose pivot falls below 1e-15 scale (then
+ * nothing is usable). */
+int lu_invert_blocks(const double *a, int ld, double scale, KcBlockInverse *bl, double *values, double *scratch,
+                     int *ipiv);
+/* Solves A x = b in place with the block inverses (b becomes x). */
+void lu_solve_blocks(const KcBlockInverse *bl, const double *values, double *b);
 
 #endif
