@@ -120,6 +120,12 @@ def _header(book: MemoryBook, sheet: str, row: int) -> list[object]:
     return book.values[sheet][row - 1]
 
 
+def book_columns(book) -> list[int]:
+    """The columns of the Tests sheet's header row that hold a header, after the write."""
+    header = book.values[TESTS_SHEET][0]
+    return [j for j, v in enumerate(header, 1) if v not in (None, "")]
+
+
 def test_every_test_ran_and_its_row_says_so(written):
     book, report = written
     assert [t.test_no for t in report.tests] == TESTS and all(t.status == "ok" for t in report.tests)
@@ -135,7 +141,11 @@ def test_every_test_ran_and_its_row_says_so(written):
         assert t.sheets == (f"T{t.test_no}", f"T{t.test_no} charts")
     first = book.updates[0]  # every row shows running before the first test starts
     assert {c.value for c in first.cells if c.col == col["status"]} == {"running"}
-    assert first.page_setups[TESTS_SHEET].fit_width == 1 and first.page_setups[TESTS_SHEET].landscape
+    page = first.page_setups[TESTS_SHEET]
+    # readable: at most 14 columns a page beside the 3 repeated ones, on as few pages as that allows
+    assert page.landscape and page.title_cols == (1, 3)
+    n = max(book_columns(book))
+    assert (n - 3) / page.fit_width <= 14 < (n - 3) / (page.fit_width - 1)
 
 
 def test_channel_sheet_holds_the_result_file_exactly(written):

@@ -110,8 +110,10 @@ def test_the_written_book_reads_back_as_the_result_files(book):
         row = [c.value for c in tests[t.row]]
         assert row[header.index("Status")] == "ok"
         assert (written.parent / row[header.index("Result file")]).resolve() == t.result_file.resolve()
-    # the Tests sheet prints landscape, one page wide, its header and test number to name on every page
-    assert tests.page_setup.orientation == "landscape" and tests.page_setup.fitToWidth == 1
+    # the Tests sheet prints landscape, a few pages wide at a readable size (at most 14 columns a page
+    # beside the repeated ones), its header and test number to name on every page
+    assert tests.page_setup.orientation == "landscape" and tests.page_setup.fitToWidth > 1
+    assert (tests.max_column - 3) / tests.page_setup.fitToWidth <= 14
     assert tests.sheet_properties.pageSetUpPr.fitToPage
     assert tests.print_title_rows.replace("$", "") == "1:1" and tests.print_title_cols.replace("$", "") == "A:C"
     assert len(tests.data_validations.dataValidation) >= len(COLUMNS) - 4  # the user's validation survives
@@ -254,7 +256,7 @@ def test_the_tests_sheet_of_a_users_book_gets_the_page_set_up(tmp_path):
     wb.save(path)
     run_workbook(path, tests=["0"], jobs=1)
     ws = load_workbook(path)[TESTS_SHEET]
-    assert ws.page_setup.orientation == "landscape" and ws.page_setup.fitToWidth == 1
+    assert ws.page_setup.orientation == "landscape" and (ws.max_column - 3) / ws.page_setup.fitToWidth <= 14
     assert ws.sheet_properties.pageSetUpPr.fitToPage
     assert ws.print_title_rows.replace("$", "") == "1:1" and ws.print_title_cols.replace("$", "") == "A:C"
     assert ws.freeze_panes == "D2"  # the header row and test no, sequence, name stay in view

@@ -229,7 +229,7 @@ def _run_columns(ws, after: int, last_row: int) -> None:
             dv.add(f"{get_column_letter(j)}{ts.FIRST_ROW}:{get_column_letter(j)}{last_row}")
     ws.page_setup.orientation = "landscape"
     ws.page_setup.paperSize = ws.PAPERSIZE_A4
-    ws.page_setup.fitToWidth = 1
+    ws.page_setup.fitToWidth = ts.tests_pages_wide(after + len(ts.RUN_COLUMNS), 3)
     ws.page_setup.fitToHeight = 0
     ws.sheet_properties.pageSetUpPr.fitToPage = True
     ws.print_title_rows = f"{ts.HEADER_ROW}:{ts.HEADER_ROW}"

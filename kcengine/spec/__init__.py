@@ -20,6 +20,7 @@ from .layout import (
     RunColumn,
     TestSpecError,
     default_workbook,
+    tests_pages_wide,
 )
 from .workbook import CreateKCTest, create_tests, list_tests, read_source_tests, read_tests
 
@@ -33,6 +34,7 @@ __all__ = [
     "FIRST_ROW",
     "HEADER_ROW",
     "RUN_COLUMNS",
+    "tests_pages_wide",
     "SOURCE_DIR",
     "TESTS_SHEET",
     "AmplitudeCode",

@@ -32,6 +32,7 @@ __all__ = [
     "FIRST_ROW",
     "HEADER_ROW",
     "RUN_COLUMNS",
+    "tests_pages_wide",
     "SOURCE_DIR",
     "TESTS_SHEET",
     "AmplitudeCode",
@@ -495,3 +496,14 @@ def _show(value: Any) -> str:
 def _safe_text(value: Any) -> str | None:
     return value if isinstance(value, str) else None
 
+
+
+TESTS_COLUMNS_PER_PAGE = 14
+"""Columns of the Tests sheet printed on one landscape page beside the repeated test number and name."""
+
+
+def tests_pages_wide(last_column: int, title_columns: int) -> int:
+    """Pages across that the Tests sheet prints on: its ~70 columns on one page would print at about
+    3 mm a column, so the sheet prints a few pages wide at a readable size, with the test number and
+    name (the ``title_columns``) repeated on every page."""
+    return max(1, -(-(last_column - title_columns) // TESTS_COLUMNS_PER_PAGE))

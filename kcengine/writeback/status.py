@@ -1,7 +1,8 @@
 """The run columns on the Tests sheet: Status (ok / failed / running), Ran at, Result file and
 Message on each test row, headers added where the book lacks them, and the sheet's page set-up.
 
-The Tests sheet prints landscape, one page wide, with the header row and the columns from the test
+The Tests sheet prints landscape, a few pages wide at a readable size (:func:`tests_pages_wide`:
+its ~70 columns on one page would be unreadable), with the header row and the columns from the test
 number to the test name repeated on every page, its header and those columns frozen.
 """
 
@@ -10,7 +11,7 @@ from __future__ import annotations
 import datetime as _dt
 from pathlib import Path
 
-from ..spec.layout import FIRST_ROW, HEADER_ROW, RUN_COLUMNS, TESTS_SHEET
+from ..spec.layout import FIRST_ROW, HEADER_ROW, RUN_COLUMNS, TESTS_SHEET, tests_pages_wide
 from .plan import BookUpdate, CellUpdate, PageSetup
 from .tests_table import TestsTable
 
@@ -54,7 +55,8 @@ def tests_sheet_layout(table: TestsTable) -> BookUpdate:
                   for key in table.added)
     widths = {table.columns[key]: RUN_COLUMNS[key].width for key in table.columns}
     first, last = table.test_no_column, table.name_column
-    page = PageSetup(landscape=True, fit_width=1, fit_height=0, title_rows=(HEADER_ROW, HEADER_ROW),
+    wide = tests_pages_wide(max(table.columns.values()), last - first + 1)
+    page = PageSetup(landscape=True, fit_width=wide, fit_height=0, title_rows=(HEADER_ROW, HEADER_ROW),
                      title_cols=(first, last), header_text="K&C test specification")
     return BookUpdate(cells=cells, page_setups={TESTS_SHEET: page}, column_widths={TESTS_SHEET: widths},
                       freeze={TESTS_SHEET: (FIRST_ROW, last + 1)})
