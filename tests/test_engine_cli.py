@@ -276,15 +276,13 @@ def test_a_signal_while_a_result_file_is_written_leaves_no_temporary_file(tmp_pa
     with one line and the exit status, and neither the temporary nor a partial result file is left."""
     out = tmp_path / "out"
     script = (
-        "import os, sys, kcengine.results.files as r\n"
-        "write = r.write_csv\n"
-        "def to_csv(result, path):\n"
-        "    written = write(result, path)\n"
-        "    assert '.tmp' in str(path), path\n"
+        "import os, sys, kcengine.results.formats.csv as c\n"
+        "rows = c._data_rows\n"
+        "def signalled_rows(time, data):\n"  # write_csv's temporary file is open and half written
+        "    yield from rows(time, data)\n"
         f"    os.kill(os.getpid(), {int(signum)})\n"
         "    for _ in range(10**7): pass\n"  # the handler runs here, before the temporary file is moved
-        "    return written\n"
-        "r.write_csv = to_csv\n"
+        "c._data_rows = signalled_rows\n"
         "from kcengine.cli import main\n"
         "sys.exit(main(sys.argv[1:]))\n"
     )

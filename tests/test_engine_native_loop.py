@@ -574,6 +574,38 @@ def test_number_text_of_repeated_values_is_copied_exactly(lib, monkeypatch):
         assert cells[1:] == alone, (row, line)
 
 
+def test_number_text_of_a_column_is_python_repr_laid_out_in_lines(lib, monkeypatch):
+    """kc_format_column (the XML writer's numbers): a strided column of a table, N values a line, reads
+    back bit for bit; its text is each value's own text (formatted alone) joined by Python, including
+    repeats (copied from the value before) across the buffer's chunks, 0 and -0 and NaN payloads
+    side by side; a buffer below the bound is refused before anything is written."""
+    monkeypatch.setattr(native, "_FORMAT_CHUNK_BYTES", 3 * 4 * int(lib.kc_numtext_max()))  # 3 lines a chunk
+    rng = np.random.default_rng(11)
+    pool = np.array([0.0, -0.0, np.nan, 1.0, 0.1, -2.5e-7, 1e300, 5e-324, -np.inf])
+    pool = np.concatenate([pool, np.array([0x7FF8000000000001], dtype=np.uint64).view(np.float64)])
+    table = pool[rng.integers(0, pool.size, (101, 5))]
+    table[rng.random((101, 5)) < 0.5] = 0.1  # runs of repeats
+    table[::4, 2] = rng.standard_normal(26)
+    for column in (table[:, 2], np.ascontiguousarray(table[:, 2]), table[::-1, 2]):  # strided, contiguous, reversed
+        text = b"".join(bytes(c) for c in native.format_column(lib, column, 4)).decode("ascii")
+        values = np.asarray(column, dtype=np.float64).tolist()
+        alone = [b"".join(bytes(c) for c in native.format_rows(lib, None, np.array([[v]]))).decode().strip()
+                 for v in values]
+        assert text == "\n".join(" ".join(alone[i : i + 4]) for i in range(0, len(alone), 4))
+        back = [float(t) for t in text.split()]
+        assert all((math.isnan(a) and math.isnan(b)) or struct.pack("<d", a) == struct.pack("<d", b)
+                   for a, b in zip(back, values, strict=True))
+    assert b"".join(bytes(c) for c in native.format_column(lib, np.empty(0), 4)) == b""
+    buffer = ctypes.create_string_buffer(64)
+    values = (c_double * 2)(1.0, 2.0)
+    size = int(lib.kc_numtext_max())
+    assert lib.kc_format_column(values, 2, 1, 4, b" ", b"\n", buffer, 2 * size - 1) == ctypes.c_size_t(-1).value
+    assert buffer.raw == b"\0" * 64
+    assert lib.kc_format_column(values, 2, 1, 1, b" ", b";", buffer, 2 * size) == 3 and buffer.raw[:3] == b"1;2"
+    with pytest.raises(ValueError, match="n values and per_line"):
+        list(native.format_column(lib, table, 4))
+
+
 def test_scale_runs_matches_the_column_by_column_product(lib):
     """steploop.c's kc_scale_runs (the result's channels from an output table in one pass) gives the
     values of the product taken column by column, the Python fallback too; a run that does not fit

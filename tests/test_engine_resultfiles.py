@@ -20,7 +20,10 @@ from kcengine.analysis.metrics import bounce_metrics
 from kcengine.plan.standard import bounce_schedule
 from kcengine.results import files as resultfiles
 from kcengine.results.files import ResultFileError
+from kcengine.results.formats import csv as csv_format
+from kcengine.results.formats import xml as xml_format
 from kcengine.results.formats.common import software_version
+from kcengine.results.formats.csv import write_csv
 from kcengine.results.formats.mat import read_mat, write_mat
 from kcengine.results.formats.mdf import read_mdf, write_mdf
 from kcengine.results.formats.xml import read_xml, write_xml
@@ -348,17 +351,24 @@ def test_mdf_layout(synthetic, tmp_path):
 
 
 # ---------------------------------------------------------------------- atomic writes
-def _failing(monkeypatch, fmt: str) -> None:
-    """Make the format's writer fail halfway through, after writing some bytes."""
+def _failing(monkeypatch, fmt: str, error: BaseException | None = None) -> None:
+    """Make the format's writer fail halfway through, after writing some bytes (``error``, default an
+    OSError "disk full (simulated)"; a KeyboardInterrupt stands for Ctrl-C during the write)."""
+    error = OSError("disk full (simulated)") if error is None else error
 
     def partial(target, *_args, **_kwargs):
         name = target if isinstance(target, (str, os.PathLike)) else target.name
         with open(name, "wb") as f:
             f.write(b"half a file")
-        raise OSError("disk full (simulated)")
+        raise error
+
+    def partial_rows(time, data):
+        yield b"half a file"
+        raise error
 
     if fmt == "xml":
         monkeypatch.setattr(ET.ElementTree, "write", lambda self, f, **kw: partial(f))
+        monkeypatch.setattr(xml_format, "_write_samples", lambda f, *a, **kw: partial(f))
     elif fmt == "mat":
         monkeypatch.setattr(scipy.io, "savemat", partial)
     elif fmt == "mf4":
@@ -366,7 +376,7 @@ def _failing(monkeypatch, fmt: str) -> None:
 
         monkeypatch.setattr(MDF, "save", lambda self, dst, **kw: partial(dst))
     else:
-        monkeypatch.setattr(resultfiles, "write_csv", lambda result, path: partial(path))
+        monkeypatch.setattr(csv_format, "_data_rows", partial_rows)
 
 
 @pytest.mark.parametrize("fmt", ["xml", "mat", "mf4", "csv"])
@@ -380,6 +390,29 @@ def test_a_failed_write_leaves_no_file_and_keeps_the_old_one(fmt, synthetic, tmp
             resultfiles.save(synthetic, path)
     assert old.read_bytes() == b"previous result"
     assert sorted(p.name for p in tmp_path.iterdir()) == [old.name]  # no new file, no temporary left
+
+
+_WRITERS = {"csv": write_csv, "xml": write_xml, "mat": write_mat, "mf4": write_mdf}
+
+
+@pytest.mark.parametrize("error", [OSError("disk full (simulated)"), KeyboardInterrupt()],
+                         ids=["failed", "interrupted"])
+@pytest.mark.parametrize("fmt", sorted(_WRITERS))
+def test_every_writer_is_atomic_by_itself(fmt, error, synthetic, tmp_path, monkeypatch):
+    """Each format's own writer (not only ``save``) leaves an existing file byte for byte as it was when
+    the write fails or is interrupted halfway, and no temporary file; the same writer then replaces it
+    with a file that reads back."""
+    path = tmp_path / f"r.{fmt}"
+    path.write_bytes(b"previous result")
+    with monkeypatch.context() as patch:
+        _failing(patch, fmt, error)
+        with pytest.raises(type(error)):
+            _WRITERS[fmt](synthetic, path)
+    assert path.read_bytes() == b"previous result"
+    assert [p.name for p in tmp_path.iterdir()] == [path.name]
+    _WRITERS[fmt](synthetic, path)
+    assert [p.name for p in tmp_path.iterdir()] == [path.name]
+    np.testing.assert_array_equal(resultfiles.load(path).data, synthetic.data)
 
 
 def test_a_refused_xml_write_leaves_nothing(synthetic, tmp_path):
@@ -571,3 +604,33 @@ def test_xml_numbers_read_back_exactly_with_pythons_float(native_writer, real_sp
         assert [len(line.split(" ")) for line in lines[:-1]] == [10] * (len(lines) - 1)
         back = np.array([float(text) for line in lines for text in line.split(" ")])
         np.testing.assert_array_equal(_bits(back), _bits(real_special.data[:, k]))
+
+
+def test_xml_numbers_streamed_into_the_document_keep_it_whole(synthetic, tmp_path, monkeypatch):
+    """The C writer streams the numbers into the serialized document: lxml (another parser) reads the
+    same document as from the Python writer (repr text, set in the tree): every element, attribute
+    and text alike, the numbers equal as doubles; the log and metadata (where a placeholder could
+    hide) survive."""
+    from lxml import etree
+
+    from kcengine import native
+
+    def document(path):
+        root = etree.parse(str(path)).getroot()
+        out = []
+        for el in root.iter():
+            text = el.text or ""
+            if el.tag in ("time", "values", "input"):
+                text = np.array([float(v) for v in text.split()]).view(np.uint64).tolist()
+            out.append((el.tag, dict(el.attrib), text, el.tail))
+        return out
+
+    cls, args = synthetic.__reduce__()
+    with_inputs = cls(*args[:7], [*args[7], "a log line with <, & and ]]>"],
+                      {"table_z": np.linspace(0.0, 1e-3, len(synthetic))}, *args[9:])
+    fast = write_xml(with_inputs, tmp_path / "c.xml")
+    with monkeypatch.context() as patch:
+        patch.setattr(native, "load", lambda: None)
+        slow = write_xml(with_inputs, tmp_path / "py.xml")
+    assert document(fast) == document(slow)
+    assert b"\x01" not in fast.read_bytes()

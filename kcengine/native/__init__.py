@@ -51,6 +51,7 @@ __all__ = [
     "StepLoop",
     "StepReport",
     "build",
+    "format_column",
     "format_rows",
     "scale_runs",
     "function_addresses",
@@ -68,7 +69,7 @@ SOURCES = (SOURCE, HERE / "numtext.c")
 LIBRARY = HERE / "libkcsteploop.so"
 CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror")
 ABI = 2  # KC_STEPLOOP_ABI in steploop.c: the layout of the structures below and its functions
-NUMTEXT_ABI = 2  # KC_NUMTEXT_ABI in numtext.c
+NUMTEXT_ABI = 3  # KC_NUMTEXT_ABI in numtext.c
 
 BLOCK_REAL, BLOCK_INTEGER, BLOCK_BOOLEAN = 0, 1, 2
 CALL_NONE, CALL_SET_REAL, CALL_SET_INTEGER, CALL_SET_BOOLEAN, CALL_DO_STEP, CALL_GET = range(6)
@@ -234,6 +235,9 @@ def _declare(lib: ctypes.CDLL, path: str | os.PathLike[str]) -> ctypes.CDLL:
     lib.kc_format_rows.argtypes = [c_void_p, c_void_p, c_size_t, c_size_t, ctypes.c_char, ctypes.c_char,
                                    c_void_p, c_void_p, c_size_t]
     lib.kc_format_rows.restype = c_size_t
+    lib.kc_format_column.argtypes = [c_void_p, c_size_t, c_size_t, c_size_t, ctypes.c_char, ctypes.c_char,
+                                     c_void_p, c_size_t]
+    lib.kc_format_column.restype = c_size_t
     return lib
 
 
@@ -467,4 +471,36 @@ def format_rows(
         )
         if written == ctypes.c_size_t(-1).value:
             raise ValueError("format_rows: the text buffer is too small")  # cannot happen: sized above
+        yield view[:written]
+
+
+def format_column(
+    lib: ctypes.CDLL, values: np.ndarray, per_line: int, separator: str = " ", line_end: str = "\n"
+) -> Iterator[memoryview]:
+    """Text of the n float64 ``values`` (a 1-D array or a column of a table, any stride), ``per_line``
+    a line separated by ``separator``, lines ended by ``line_end`` (none after the last value), in
+    chunks of bytes; exact as :func:`format_rows` (a value with the bits of the one before it is
+    copied). Each chunk is valid until the next one is asked for."""
+    if values.ndim != 1 or per_line < 1:
+        raise ValueError(f"format_column: n values and per_line >= 1, got {values.shape} and {per_line}")
+    if len(separator) != 1 or len(line_end) != 1 or not (separator + line_end).isascii():
+        raise ValueError(f"format_column: one ASCII character each, got {separator!r} and {line_end!r}")
+    if values.dtype != np.float64 or values.strides[0] <= 0 or values.strides[0] % values.itemsize:
+        values = np.ascontiguousarray(values, dtype=np.float64)
+    count = values.size
+    if count == 0:
+        return
+    stride = values.strides[0] // values.itemsize
+    per_chunk = max(1, _FORMAT_CHUNK_BYTES // int(lib.kc_numtext_max()) // per_line) * per_line
+    buffer = np.empty(min(count, per_chunk) * int(lib.kc_numtext_max()), dtype=np.uint8)
+    view = memoryview(buffer)
+    end = line_end.encode()
+    for start in range(0, count, per_chunk):
+        n = min(per_chunk, count - start)
+        written = lib.kc_format_column(values.ctypes.data + start * values.strides[0], n, stride, per_line,
+                                       separator.encode(), end, buffer.ctypes.data, buffer.size)
+        if written == ctypes.c_size_t(-1).value:
+            raise ValueError("format_column: the text buffer is too small")  # cannot happen: sized above
+        if start:
+            yield memoryview(end)
         yield view[:written]

@@ -2,6 +2,7 @@
  *
  * A value with the same bits as the one above it in the previous row (a constant channel, a held
  * segment: a quarter of a typical result) is not formatted again: its text is copied from there.
+ * A column alone (kc_format_column, XML) copies a value's text from the value before it.
  *
  * The CSV result writer (kcengine/results/formats/csv.py) turns ~10^6 doubles a test into text;
  * np.savetxt("%.17g") takes ~1 us a value. Here a value a = |x| takes some tens of nanoseconds:
@@ -28,7 +29,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#define KC_NUMTEXT_ABI 2
+#define KC_NUMTEXT_ABI 3
 #define KC_NUMTEXT_MAX 32 /* bytes a value may take, separator included ("%.17g" needs at most 24) */
 
 #define POW10_MIN (-24)
@@ -128,6 +129,8 @@ size_t kc_numtext_max(void);
 int kc_format_double(double x, char *out);
 size_t kc_format_rows(const double *first_column, const double *table, size_t rows, size_t cols,
                       char separator, char row_end, size_t *previous, char *out, size_t capacity);
+size_t kc_format_column(const double *values, size_t count, size_t stride, size_t per_line, char separator,
+                        char line_end, char *out, size_t capacity);
 
 int kc_numtext_abi(void) { return KC_NUMTEXT_ABI; }
 
@@ -352,6 +355,35 @@ size_t kc_format_rows(const double *first_column, const double *table, size_t ro
             }
         }
         p[-1] = row_end;
+    }
+    return (size_t)(p - out);
+}
+
+/* One column of a table as text: values[0], values[stride], ... (count values), `per_line` a line,
+ * separated by `separator`, lines ended by `line_end` (none after the last value): a channel's samples
+ * in the XML result file. A value with the bits of the one before it (a constant channel, a held
+ * segment) is copied from that one's text. Returns the bytes written, or (size_t)-1 when capacity is
+ * below count * KC_NUMTEXT_MAX or per_line is 0 (nothing is written then). */
+size_t kc_format_column(const double *values, size_t count, size_t stride, size_t per_line, char separator,
+                        char line_end, char *out, size_t capacity) {
+    if (per_line == 0 || capacity / KC_NUMTEXT_MAX < count) return (size_t)-1;
+    char *p = out;
+    const char *last = out;
+    size_t last_len = 0;
+    uint64_t last_bits = 0;
+    for (size_t i = 0; i < count; i++) {
+        double x = values[i * stride];
+        uint64_t bits;
+        memcpy(&bits, &x, sizeof bits);
+        if (i > 0) *p++ = (i % per_line == 0) ? line_end : separator;
+        if (i > 0 && bits == last_bits) { /* same bits: same text (-0 and nan included) */
+            memcpy(p, last, last_len);
+        } else {
+            last_len = (size_t)kc_format_double(x, p);
+            last_bits = bits;
+        }
+        last = p;
+        p += last_len;
     }
     return (size_t)(p - out);
 }

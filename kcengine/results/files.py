@@ -18,7 +18,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from .formats.common import FORMATS, ResultFileError, atomic_path, check_readable
+from .formats.common import FORMATS, ResultFileError, check_readable
 from .formats.csv import read_csv, write_csv
 from .formats.mat import read_mat, write_mat
 from .formats.mdf import read_mdf, write_mdf
@@ -52,9 +52,7 @@ def save(result: KCResult, path: str | os.PathLike[str]) -> Path:
         return write_mat(result, path)
     if suffix == ".mf4":
         return write_mdf(result, path)
-    with atomic_path(path) as tmp:
-        write_csv(result, tmp)
-    return path
+    return write_csv(result, path)
 
 
 def load(path: str | os.PathLike[str]) -> KCResult:

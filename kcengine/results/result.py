@@ -255,12 +255,9 @@ class KCResult:
 
     def save_csv(self, path: str | os.PathLike[str]) -> Path:
         """Write the result as CSV with a names row and a units row, whatever the suffix."""
-        from .formats.common import atomic_path
         from .formats.csv import write_csv
 
-        with atomic_path(path) as tmp:
-            write_csv(self, tmp)
-        return Path(path)
+        return write_csv(self, path)
 
     def save_mat(self, path: str | os.PathLike[str]) -> Path:
         """Write the result as a MATLAB v5 .mat file (one variable per channel, by its rig name)."""

@@ -29,6 +29,7 @@ import numpy as np
 
 from ...channels import CHANNELS
 from ..result import KCResult
+from .common import atomic_path
 
 __all__ = ["read_csv", "write_csv"]
 
@@ -36,14 +37,13 @@ CSV_FORMAT = "1"
 
 
 def write_csv(result: KCResult, path: str | os.PathLike[str]) -> Path:
-    """Write the result as CSV (format in the module docstring); returns the path.
+    """Write the result as CSV (format in the module docstring), atomically; returns the path.
 
     Every sample is written so that ``float(text) == value`` bit for bit (NaN as ``nan``, -0.0 as
     ``-0``): by the C writer of :mod:`kcengine.native` (the fewest of 15-17 digits that provably
     round-trip), else by Python's shortest ``repr``.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     head = io.StringIO()
     writer = csv.writer(head, lineterminator="\n")
     writer.writerow(["#kcrig result", CSV_FORMAT])
@@ -58,7 +58,7 @@ def write_csv(result: KCResult, path: str | os.PathLike[str]) -> Path:
     writer.writerow(["#setup_offset", *(_fmt_num(result.setup_offsets.get(ch.name)) for ch in result.channels)])
     writer.writerow(["time", *(ch.name for ch in result.channels)])
     writer.writerow(["s", *(ch.unit for ch in result.channels)])
-    with path.open("wb") as f:
+    with atomic_path(path) as tmp, tmp.open("wb") as f:
         f.write(head.getvalue().encode("utf-8"))
         for chunk in _data_rows(result.time, result.data):
             f.write(chunk)

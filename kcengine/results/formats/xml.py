@@ -34,11 +34,12 @@ library cannot be built), so a round trip is bit-exact.
 from __future__ import annotations
 
 import contextlib
+import io
 import math
 import os
 import re
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, BinaryIO
 from xml.etree import ElementTree as ET
 
 import numpy as np
@@ -83,25 +84,38 @@ def _checked(path: Path, text: str, what: str, element_text: bool) -> str:
     return text
 
 
+_PLACE = "\x01"
+"""The text of an element whose numbers are written straight into the file (:func:`_write_samples`):
+a character no checked text can hold (:data:`_ILLEGAL`), so the serialized tree splits at it."""
+
+
 def _numbers(values: np.ndarray) -> str:
-    """``VALUES_PER_LINE`` numbers a line, space-separated, each reading back to its own double: the C
-    number text of :mod:`kcengine.native` (as in CSV), else Python's ``repr``."""
+    """``VALUES_PER_LINE`` numbers a line by Python's ``repr`` (when the C library is missing)."""
+    items = [repr_float(v) for v in np.asarray(values, dtype=np.float64).tolist()]
+    return "\n".join(" ".join(items[i : i + VALUES_PER_LINE]) for i in range(0, len(items), VALUES_PER_LINE))
+
+
+def _write_samples(f: BinaryIO, tree: ET.ElementTree, columns: list[np.ndarray], lib: Any) -> None:
+    """The serialized ``tree`` into ``f`` with each placeholder text (:data:`_PLACE`, in document
+    order) replaced by the numbers of its column, ``VALUES_PER_LINE`` a line, in the C number text of
+    :mod:`kcengine.native` (as in CSV): streamed from the columns, without a string per channel."""
     from ... import native
 
-    values = np.ascontiguousarray(values, dtype=np.float64)
-    lib = native.load()
-    if lib is None:
-        items = [repr_float(v) for v in values.tolist()]
-        return "\n".join(" ".join(items[i : i + VALUES_PER_LINE]) for i in range(0, len(items), VALUES_PER_LINE))
-    whole = values.size - values.size % VALUES_PER_LINE
-    text = b"".join([
-        *native.format_rows(lib, None, values[:whole].reshape(-1, VALUES_PER_LINE), " "),
-        *native.format_rows(lib, None, values[whole:].reshape(1, -1), " "),
-    ])
-    return text[:-1].decode("ascii")
+    text = io.BytesIO()
+    tree.write(text, encoding="utf-8", xml_declaration=True)
+    pieces = text.getvalue().split(_PLACE.encode())
+    if len(pieces) != len(columns) + 1:  # cannot happen: checked text holds no placeholder
+        raise ValueError(f"write_xml: {len(pieces) - 1} number places for {len(columns)} columns")
+    f.write(pieces[0])
+    for values, piece in zip(columns, pieces[1:], strict=True):
+        for chunk in native.format_column(lib, values, VALUES_PER_LINE):
+            f.write(chunk)
+        f.write(piece)
 
 
-def _tree(result: KCResult, path: Path) -> ET.ElementTree:
+def _tree(result: KCResult, path: Path, columns: list[np.ndarray] | None) -> ET.ElementTree:
+    """The document; with ``columns`` a list, the numbers' elements get the placeholder text and
+    their columns are appended to it (in document order), else the numbers are set as text."""
     def sub(parent: ET.Element, tag: str, text: str | None = None, **attrib: str) -> ET.Element:
         for key, value in attrib.items():
             _checked(path, value, f"{tag} {key}", element_text=False)
@@ -144,16 +158,25 @@ def _tree(result: KCResult, path: Path) -> ET.ElementTree:
             attrib["setupOffset"] = repr_float(offset)
         sub(channels, "channel", **attrib)
 
-    # number text is digits, signs, '.', 'e', "nan", "inf" and spaces: set without the character check
+    def numbers(element: ET.Element, values: np.ndarray) -> None:
+        # number text is digits, signs, '.', 'e', "nan", "inf" and spaces: set without the character check
+        if columns is None:
+            element.text = _numbers(values)
+        else:
+            element.text = _PLACE
+            columns.append(values)
+
     data = sub(root, "data", samples=str(len(result)))
-    sub(data, "time", unit="s").text = _numbers(result.time)
-    for ch in result.channels:
-        sub(data, "values", channel=str(ch.number)).text = _numbers(result.get_channel(ch.number))
+    numbers(sub(data, "time", unit="s"), result.time)
+    # the channels' samples in rows (one transposing copy): read in order, not one value a cache line
+    by_channel = np.ascontiguousarray(result.data.T) if columns is not None else result.data.T
+    for ch, values in zip(result.channels, by_channel, strict=True):  # data's columns: channel order
+        numbers(sub(data, "values", channel=str(ch.number)), values)
 
     if result.inputs:
         inputs = sub(root, "inputs")
         for name, values in result.inputs.items():
-            sub(inputs, "input", name=name).text = _numbers(values)
+            numbers(sub(inputs, "input", name=name), values)
     log = sub(root, "log")
     for line in result.log:
         sub(log, "line", line)
@@ -165,10 +188,17 @@ def _tree(result: KCResult, path: Path) -> ET.ElementTree:
 
 def write_xml(result: KCResult, path: str | os.PathLike[str]) -> Path:
     """Write ``result`` as kcrig XML, atomically; returns the path."""
+    from ... import native
+
     path = Path(path)
-    tree = _tree(result, path)  # built (and checked) before anything is written
+    lib = native.load()
+    columns: list[np.ndarray] | None = None if lib is None else []
+    tree = _tree(result, path, columns)  # built (and checked) before anything is written
     with atomic_path(path) as tmp, tmp.open("wb") as f:
-        tree.write(f, encoding="utf-8", xml_declaration=True)
+        if columns is None:
+            tree.write(f, encoding="utf-8", xml_declaration=True)
+        else:
+            _write_samples(f, tree, columns, lib)
         f.write(b"\n")
     return path
 
