@@ -33,11 +33,20 @@ def _readonly(array: np.ndarray) -> np.ndarray:
     return array
 
 
+_LAST_TABLE: list[tuple[tuple[Channel, ...], ChannelTable]] = []
+
+
 def _channel_table(channels: tuple[Channel, ...]) -> ChannelTable:
     """The lookup table of a set of channels, built once: every run of a rig records the same
     channels, and building the table's name maps costs more than a millisecond. Keyed on the
-    descriptions too, which channel equality leaves out (two FMU builds may describe alike)."""
-    return _cached_table(channels, tuple(ch.description for ch in channels))
+    descriptions too, which channel equality leaves out (two FMU builds may describe alike). The
+    very tuple of the result before (a rig passes its own each run) is not even hashed again: its
+    channels are frozen, descriptions included."""
+    if _LAST_TABLE and _LAST_TABLE[0][0] is channels:
+        return _LAST_TABLE[0][1]
+    table = _cached_table(channels, tuple(ch.description for ch in channels))
+    _LAST_TABLE[:] = [(channels, table)]
+    return table
 
 
 @lru_cache(maxsize=16)

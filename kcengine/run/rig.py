@@ -24,9 +24,10 @@ import json
 import math
 import os
 import shutil
-from collections.abc import Callable, Mapping, Sequence
+from collections import OrderedDict
+from collections.abc import Callable, Hashable, Mapping, Sequence
 from pathlib import Path
-from typing import Any, Self
+from typing import Any, NamedTuple, Self, TypeVar
 
 import numpy as np
 from fmpy import extract, read_model_description
@@ -69,6 +70,13 @@ _NATIVE_CHUNK = 1024
 _PYTHON_PROGRESS_STEPS = 256
 """Steps of the Python loop between progress reports."""
 
+_PLANS_KEPT = 64
+"""Test plans a rig keeps (by test; small objects): a test run again is not planned and checked again."""
+
+_SCHEDULES_KEPT = 4
+"""Schedules whose input tables a rig keeps (a few MB each at 100 Hz), the ones run last: a schedule
+run again, as in a tuning loop or a benchmark, does not build its tables again."""
+
 ProgressCallback = Callable[[float, float], None]
 """Called during a run with (simulated time done, total simulated time), both in s from the start."""
 
@@ -82,6 +90,36 @@ _CALL_NAMES = {
 
 def _to_path(value: str | os.PathLike[str]) -> Path:
     return Path(value).expanduser()
+
+
+_V = TypeVar("_V")
+
+
+def _kept(cache: OrderedDict[Any, _V], key: Hashable, make: Callable[[], _V], size: int) -> _V:
+    """``cache[key]``, made by ``make()`` when missing; the ``size`` used last are kept."""
+    value = cache.pop(key, None)
+    if value is None:
+        value = make()
+    cache[key] = value
+    while len(cache) > size:
+        cache.popitem(last=False)
+    return value
+
+
+class _Inputs(NamedTuple):
+    """A schedule's input tables as this rig's FMU takes them (built and checked once per schedule;
+    read-only, shared by its runs)."""
+
+    schedule: Schedule  # kept, so that the id the tables are cached under stays its own
+    times: np.ndarray
+    real: np.ndarray
+    int: np.ndarray
+    bool: np.ndarray
+    int_changes: np.ndarray
+    bool_changes: np.ndarray
+    k_setup: int
+    setup_key: tuple
+    coord_lock: int | None  # the first sample with coord_system_set true (None: none)
 
 
 class VirtualKCTestRig:
@@ -152,6 +190,9 @@ class VirtualKCTestRig:
         self.parameters = self._check_parameters(parameters or {})
         self._setup_cache: dict[tuple, tuple] = {}
         self._setup_reused = False
+        self._plans: OrderedDict[KCTest, TestPlan] = OrderedDict()
+        self._built: OrderedDict[tuple, tuple[TestPlan, Schedule]] = OrderedDict()
+        self._inputs: OrderedDict[int, _Inputs] = OrderedDict()
 
         self._plan_io()
         try:
@@ -387,7 +428,9 @@ class VirtualKCTestRig:
         with (simulated time done, total), in s from the start (e.g. :meth:`kcengine.progress.ProgressLine.update`).
         """
         if isinstance(schedule, KCTest):
-            return self.run_plan(plan_test(schedule, self.catalog), record_inputs, progress)
+            test = schedule
+            plan = _kept(self._plans, test, lambda: plan_test(test, self.catalog), _PLANS_KEPT)
+            return self.run_plan(plan, record_inputs, progress)
         if not isinstance(schedule, Schedule):
             raise ScheduleError("schedule", "a kcengine.Schedule or KCTest", type(schedule).__name__)
         return self._run(schedule, record_inputs, progress)
@@ -409,7 +452,7 @@ class VirtualKCTestRig:
         """
         # The measuring run records as the test's run will, so that run finds its set-up state saved.
         setup = measured_setup_values(self._run(plan.setup, record_inputs, None)) if plan.setup is not None else None
-        schedule = plan.build(setup)
+        schedule = self._schedule_of(plan, setup)
         result = self._run(schedule, record_inputs, progress)
         if setup is not None:
             measured = measured_setup_values(result).fz
@@ -429,6 +472,41 @@ class VirtualKCTestRig:
             }
         return result
 
+    def _schedule_of(self, plan: TestPlan, setup: SetupValues | None) -> Schedule:
+        """``plan.build(setup)``, built once for the plan and set-up values (the plan is kept with it, so
+        that its id stays its own)."""
+        values = None if setup is None else tuple(
+            tuple(sorted(part.items())) if part is not None else None for part in (setup.fz, setup.wc_x, setup.wc_y)
+        )
+        entry = _kept(self._built, (id(plan), values), lambda: (plan, plan.build(setup)), _SCHEDULES_KEPT)
+        return entry[1]
+
+    def _inputs_of(self, schedule: Schedule) -> _Inputs:
+        """The input tables of ``schedule`` for this FMU, checked against its variables (once)."""
+
+        def make() -> _Inputs:
+            schedule.validate(self.catalog)
+            n = schedule.n_steps
+            real_in = np.ascontiguousarray(schedule.real_values(*self._input_defaults["Real"]))
+            int_in = np.ascontiguousarray(schedule.discrete_values(*self._input_defaults["Integer"]))
+            bool_in = np.ascontiguousarray(schedule.discrete_values(*self._input_defaults["Boolean"]))
+            int_changes = np.zeros(n + 1, dtype=bool)
+            bool_changes = np.zeros(n + 1, dtype=bool)
+            if n:
+                int_changes[1:] = np.any(int_in[1:] != int_in[:-1], axis=1)
+                bool_changes[1:] = np.any(bool_in[1:] != bool_in[:-1], axis=1)
+            k_setup = self._setup_steps(schedule)
+            rows = slice(0, k_setup + 1)
+            setup_key = (schedule.start_time, schedule.step_size, k_setup,
+                         real_in[rows].tobytes(), int_in[rows].tobytes(), bool_in[rows].tobytes())
+            hits = np.flatnonzero(schedule.discrete_values(["coord_system_set"], [0])[:, 0] != 0)
+            tables = (schedule.times, real_in, int_in, bool_in, int_changes, bool_changes)
+            for table in tables:
+                table.setflags(write=False)
+            return _Inputs(schedule, *tables, k_setup, setup_key, int(hits[0]) if hits.size else None)
+
+        return _kept(self._inputs, id(schedule), make, _SCHEDULES_KEPT)
+
     def _run(self, schedule: Schedule, record_inputs: bool, progress: ProgressCallback | None) -> KCResult:
         if self._unzipdir is None:
             raise KcrigError("VirtualKCTestRig.run: the rig is closed")
@@ -445,18 +523,11 @@ class VirtualKCTestRig:
 
     def _run_schedule(self, schedule: Schedule, record_inputs: bool) -> KCResult:
         """:meth:`run` of a schedule."""
-        schedule.validate(self.catalog)
-        times = schedule.times
+        prepared = self._inputs_of(schedule)
+        times, real_in, int_in, bool_in = prepared.times, prepared.real, prepared.int, prepared.bool
+        int_changes, bool_changes = prepared.int_changes, prepared.bool_changes
         n = schedule.n_steps
         h = schedule.step_size
-        real_in = np.ascontiguousarray(schedule.real_values(*self._input_defaults["Real"]))
-        int_in = np.ascontiguousarray(schedule.discrete_values(*self._input_defaults["Integer"]))
-        bool_in = np.ascontiguousarray(schedule.discrete_values(*self._input_defaults["Boolean"]))
-        int_changes = np.zeros(n + 1, dtype=bool)
-        bool_changes = np.zeros(n + 1, dtype=bool)
-        if n:
-            int_changes[1:] = np.any(int_in[1:] != int_in[:-1], axis=1)
-            bool_changes[1:] = np.any(bool_in[1:] != bool_in[:-1], axis=1)
         outputs = {t: np.zeros((n + 1, block.n), dtype=block.dtype) for t, block in self._out.items()}
         recorded_inputs = (
             {
@@ -491,12 +562,8 @@ class VirtualKCTestRig:
         self._needs_reset = True
         try:
             loop_args = (times, h, real_in, int_in, bool_in, int_changes, bool_changes, outputs, recorded_inputs)
-            k_setup = self._setup_steps(schedule)
-            key = (
-                (identity, *self._setup_key(schedule, real_in, int_in, bool_in, k_setup, record_inputs))
-                if k_setup
-                else None
-            )
+            k_setup = prepared.k_setup
+            key = (identity, record_inputs, *prepared.setup_key) if k_setup else None
             cached = self._setup_cache.get(key) if key is not None else None
             if cached is not None:
                 # The same vehicle, parameters and set-up as an earlier run: continue from the state
@@ -534,7 +601,7 @@ class VirtualKCTestRig:
                 self._free_instance()
             raise
         vehicle = {"path": vehicle_path, "sha256": vehicle_digest, "data": _json_object(vehicle_bytes)}
-        return self._make_result(schedule, started, outputs, recorded_inputs, self.log.since(run_mark), vehicle)
+        return self._make_result(prepared, started, outputs, recorded_inputs, self.log.since(run_mark), vehicle)
 
     @staticmethod
     def _setup_steps(schedule: Schedule) -> int:
@@ -546,13 +613,6 @@ class VirtualKCTestRig:
             return 0
         k = int(round((phase[1] - schedule.start_time) / schedule.step_size))
         return k if 0 < k <= schedule.n_steps else 0
-
-    @staticmethod
-    def _setup_key(schedule, real_in, int_in, bool_in, k: int, record_inputs: bool) -> tuple:
-        """What decides the state after the set-up: its inputs sample by sample and its time grid."""
-        rows = slice(0, k + 1)
-        return (schedule.start_time, schedule.step_size, k, record_inputs,
-                real_in[rows].tobytes(), int_in[rows].tobytes(), bool_in[rows].tobytes())
 
     def _clear_setup_cache(self) -> None:
         fmu, cache = self._fmu, getattr(self, "_setup_cache", {})
@@ -804,7 +864,8 @@ class VirtualKCTestRig:
             current = end
         self._discarded_steps += 1
 
-    def _make_result(self, schedule, started, outputs, recorded_inputs, log_lines, vehicle) -> KCResult:
+    def _make_result(self, prepared: _Inputs, started, outputs, recorded_inputs, log_lines, vehicle) -> KCResult:
+        schedule = prepared.schedule
         scales, runs = self._gather
         data = np.empty((schedule.n_samples, len(self._channels)), dtype=np.float64)
         real_runs = [(k, j, count) for t, k, j, count in runs if t == "Real"]
@@ -815,7 +876,7 @@ class VirtualKCTestRig:
             if t != "Real":
                 np.multiply(outputs[t][:, j : j + count], scales[k : k + count], out=data[:, k : k + count])
 
-        lock_index = self._lock_index(schedule, outputs)
+        lock_index = self._lock_index(prepared, outputs)
         offsets: dict[str, float] = {}
         for ch in self._channels:
             if ch.setup_variable and ch.setup_variable in self._output_index:
@@ -861,7 +922,7 @@ class VirtualKCTestRig:
             "substeps": self._substeps,
         }
         return KCResult(
-            schedule.times,
+            prepared.times,
             data,
             self._channels,
             setup_offsets=offsets,
@@ -873,7 +934,7 @@ class VirtualKCTestRig:
             schedule=schedule,
         )
 
-    def _lock_index(self, schedule: Schedule, outputs: Mapping[str, np.ndarray]) -> int | None:
+    def _lock_index(self, prepared: _Inputs, outputs: Mapping[str, np.ndarray]) -> int | None:
         """The sample at which the set-up references are stored.
 
         The first sample with ``setup.locked`` true when the FMU has that output, else the first
@@ -884,9 +945,7 @@ class VirtualKCTestRig:
             hits = np.flatnonzero(outputs[where[0]][:, where[1]] != 0)
             if hits.size:
                 return int(hits[0])
-        values = schedule.discrete_values(["coord_system_set"], [0])[:, 0]
-        hits = np.flatnonzero(values != 0)
-        return int(hits[0]) if hits.size else None
+        return prepared.coord_lock
 
 
 def _start(var: Variable) -> float:
