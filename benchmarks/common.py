@@ -15,6 +15,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -90,17 +91,39 @@ def _memory_kb(pid: int) -> tuple[int, int]:
     return pss, hwm
 
 
-def tree_memory(argv: Sequence[str], interval_s: float = 0.02) -> tuple[float, float, float]:
-    """Run ``argv`` to its end, sampling its process tree (a ``--jobs`` run's workers are not its
-    waited-for children, so ru_maxrss does not see them): (wall time in s, the largest peak resident
-    memory of any one process in MB, the peak of the processes' proportional set sizes summed, MB:
-    their memory together, shared pages counted once)."""
+def _cpu_seconds(pid: int) -> float:
+    """User + system CPU time of a process so far, in s (0 when it is gone)."""
+    with contextlib.suppress(OSError, ValueError, IndexError):
+        with open(f"/proc/{pid}/stat") as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    return 0.0
+
+
+@dataclass(frozen=True)
+class TreeUsage:
+    """What a child process and every process below it used: ``wall`` s; ``cpu`` s of CPU time, all
+    processes together (sampled: a process's last interval may be missed); ``largest`` MB, the largest
+    peak resident memory of any one process; ``together`` MB, the peak of their proportional set sizes
+    summed (shared pages counted once)."""
+
+    wall: float
+    cpu: float
+    largest: float
+    together: float
+
+
+def tree_usage(argv: Sequence[str], interval_s: float = 0.02, cwd: Path = ROOT,
+               env: dict[str, str] | None = None) -> TreeUsage:
+    """Run ``argv`` to its end, sampling its process tree from /proc (a ``--jobs`` run's workers are
+    children of the forkserver, not of the CLI: ru_maxrss and the CLI's rusage do not see them)."""
     import threading
 
     largest = together = 0
+    cpu: dict[int, float] = {}
     with tempfile.TemporaryFile() as err:
         started = time.perf_counter()
-        proc = subprocess.Popen(list(argv), cwd=ROOT, env=child_env(), stdout=subprocess.DEVNULL, stderr=err)
+        proc = subprocess.Popen(list(argv), cwd=cwd, env=env or child_env(), stdout=subprocess.DEVNULL, stderr=err)
         done = threading.Event()
 
         def sample() -> None:
@@ -111,6 +134,8 @@ def tree_memory(argv: Sequence[str], interval_s: float = 0.02) -> tuple[float, f
                     pss, hwm = _memory_kb(pid)
                     total += pss
                     largest = max(largest, hwm)
+                    if pid != proc.pid:
+                        cpu[pid] = max(cpu.get(pid, 0.0), _cpu_seconds(pid))
                 together = max(together, total)
                 done.wait(interval_s)
 
@@ -123,7 +148,16 @@ def tree_memory(argv: Sequence[str], interval_s: float = 0.02) -> tuple[float, f
         if os.waitstatus_to_exitcode(status) != 0:
             err.seek(0)
             raise RuntimeError(f"{' '.join(argv)} failed: {err.read().decode()[-2000:]}")
-    return wall, max(largest, usage.ru_maxrss) / 1024.0, together / 1024.0
+    # the CLI's own time exactly (rusage), its descendants' as last sampled
+    own = usage.ru_utime + usage.ru_stime
+    return TreeUsage(wall, own + sum(cpu.values()), max(largest, usage.ru_maxrss) / 1024.0, together / 1024.0)
+
+
+def tree_memory(argv: Sequence[str], interval_s: float = 0.02) -> tuple[float, float, float]:
+    """:func:`tree_usage`'s (wall time in s, largest peak resident memory of one process in MB, peak of
+    all processes together in MB)."""
+    usage = tree_usage(argv, interval_s)
+    return usage.wall, usage.largest, usage.together
 
 
 def best_child(argv: Sequence[str], repeats: int) -> tuple[float, float]:

@@ -288,10 +288,13 @@ class _BackgroundWriter:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
+    if _job_count(args) > 1:
+        from .run.processes import start_server
+
+        start_server()  # first: the workers' server imports on another CPU while this process does
+        return _run_jobs(args)
     from .spec import create_tests
 
-    if _job_count(args) > 1:
-        return _run_jobs(args)
     tests = create_tests(args.tests, workbook=args.workbook)  # the workbook read once; all validated first
     out = writable_folder(Path(args.out))
     line = _run_progress(args)
@@ -447,7 +450,7 @@ def _job_count(args: argparse.Namespace) -> int:
     if args.tests is not None and len(args.tests) == 1:
         return 1  # the pool's imports (multiprocessing, ~10 ms) spared
     if args.jobs is None:
-        from .run.pool import default_jobs
+        from .run.processes import default_jobs
 
         jobs = default_jobs()
     else:

@@ -30,6 +30,7 @@ from tests.conftest import FMU_PATH, require_built
 REPO = Path(__file__).resolve().parents[1]
 WORKBOOK = REPO / "workbooks" / "KC_TestSpec.xlsx"
 BUILD = ".venv/bin/python fmu/build.py --variant all"
+EMPTY_FMU = REPO / "fmu" / "build" / "VirtualKCRigEmpty.fmu"
 
 # Tests sharing set-ups (1.1-1.3; 4.1 and 5.1) and not (8.1), with amplitudes relative to the
 # measured set-up (1.x, in FZS) and absolute (4.1, 5.1, 8.1).
@@ -236,3 +237,65 @@ def test_a_worker_that_dies_is_one_kcrig_error_not_a_traceback():
         time.sleep(0.5)  # the executor's manager thread notices the death
         with pytest.raises(KcrigError, match="worker process ended abruptly"):
             run_tests([CreateKCTest("4.1")], jobs=1, fmu_path=FMU_PATH, executor=executor)
+
+
+def test_the_workers_server_starts_before_numpy_is_imported_and_serves_the_pool(tmp_path):
+    """``kcrig run --jobs`` starts the forkserver first (kcengine.run.processes imports neither numpy
+    nor FMPy, nor does ``import kcengine.run``), so its preload imports overlap the parent's; a pool made
+    afterwards uses that very server, with the pool and the result writers already imported there."""
+    script = (
+        "import sys\n"
+        "def preloaded():\n"
+        "    import os, sys\n"
+        "    from kcengine.run import processes\n"
+        "    return os.getppid(), all(m in sys.modules for m in processes.PRELOAD)\n"
+        "if __name__ == '__main__':\n"
+        "    import kcengine.run\n"
+        "    from kcengine.run import processes\n"
+        "    processes.start_server()\n"
+        "    heavy = sorted(m for m in ('numpy', 'fmpy', 'kcengine.run.rig') if m in sys.modules)\n"
+        "    from multiprocessing import forkserver\n"
+        "    server = forkserver._forkserver._forkserver_pid\n"
+        "    assert server, 'no forkserver started'\n"
+        "    from kcengine.run.pool import RigPool\n"
+        f"    with RigPool(1, {str(require_built(EMPTY_FMU, BUILD))!r}) as pool:\n"
+        "        parent, loaded = pool._executor.submit(preloaded).result()\n"
+        "    print(heavy, parent == server, loaded)\n"
+    )
+    path = tmp_path / "early.py"
+    path.write_text(script, encoding="utf-8")
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    done = subprocess.run([sys.executable, str(path)], cwd=tmp_path, env=env, capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["[]", "True", "True"], done.stdout
+
+
+def _shared_files() -> list[str]:
+    from kcengine.run import pool as pool_module
+
+    return sorted(p.name for p in pool_module._SHARED.glob(f"kcrig-{os.getpid()}-*"))
+
+
+def test_results_come_back_through_shared_memory_equal_and_leave_no_file():
+    """A kept result's samples come back in a RAM file the parent maps (read-only, no copy): they equal
+    the serial run's bit for bit, and no file is left, neither after a batch nor after one stopped
+    while results were still on their way."""
+    from kcengine.run import pool as pool_module
+
+    if not pool_module._SHARED.is_dir():
+        pytest.skip("no /dev/shm here: results are pickled")  # the pickled path is the foreign executor's test
+    fmu = require_built(EMPTY_FMU, BUILD)
+    tests = [CreateKCTest(no) for no in ("4.1", "5.1", "8.1", "1.1")]
+    with VirtualKCTestRig(fmu) as rig:
+        serial = [run_test(rig, t) for t in tests]
+    outcomes = run_tests(tests, jobs=2, fmu_path=fmu)
+    for s, o in zip(serial, outcomes, strict=True):
+        assert _same_bits(o.result.data, s.data) and _same_bits(o.result.time, s.time)
+        assert not o.result.data.flags.writeable
+        assert o.result.get_channel("FL toe").base is not None  # a view of the mapping, not a copy
+    assert _shared_files() == []
+    with RigPool(2, fmu) as pool:
+        for _ in pool.run(tests * 3):
+            break  # the others still running or on their way back
+    assert _shared_files() == []

@@ -21,10 +21,13 @@ a :class:`TestOutcome` carrying the error and the other tests go on; an error of
 (the FMU cannot be opened, a worker died) stops the batch and is raised.
 
 Result files (``paths``) are written by the workers: it parallelises the writing, which costs as much
-as the simulation, and spares sending the result back when it is not wanted (``keep_results``).
+as the simulation, and spares sending the result back when it is not wanted (``keep_results``). A
+result that is sent back comes with its samples in a file in ``/dev/shm`` (RAM), mapped by the parent
+without a copy, rather than pickled through the pool's pipe (the parent then spent ~0.3 s of CPU on
+the standard suite's 212 MB); the rest of it is pickled. A foreign executor's results are pickled.
 
 The workers run in processes started by ``forkserver`` (``spawn`` where there is none), never
-``fork``: FMPy loads native libraries, which must not be copied in a forked state. The executor is
+``fork`` (:mod:`kcengine.run.processes`; its ``start_server`` starts them early). The executor is
 any :class:`concurrent.futures.Executor` whose workers are Python processes that can import kcengine
 (a Dask cluster's ``client.get_executor()``, say): a worker opens its rig lazily at its first test
 when there was no initializer. With the pool's own executor, Ctrl-C reaches only the parent (the
@@ -36,11 +39,14 @@ FMU deleted).
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import json
 import logging
-import multiprocessing
+import mmap
 import os
+import secrets
 import signal
+import tempfile
 import threading
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import (
@@ -57,25 +63,20 @@ from multiprocessing import util as _mp_util
 from pathlib import Path
 from typing import NoReturn, Self
 
+import numpy as np
+
 from ..errors import KcrigError
 from ..plan.testplan import setup_schedule_of
 from ..results.result import KCResult
 from ..spec.kctest import KCTest
 from ..vehicle import Vehicle, load_vehicle
+from .processes import default_jobs, worker_context
 from .rig import VirtualKCTestRig, run_test
 
 __all__ = ["RigConfig", "RigPool", "TestOutcome", "default_jobs", "run_tests"]
 
 _STOP_TIMEOUT_S = 10.0
 """How long a worker has to unwind after SIGTERM before it is killed."""
-
-
-def default_jobs() -> int:
-    """The number of CPUs this process may run on (at least 1)."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # not on Linux
-        return max(1, os.cpu_count() or 1)
 
 
 @dataclass(frozen=True)
@@ -233,10 +234,57 @@ def _warm(config: RigConfig) -> int:
     return os.getpid()
 
 
+_SHARED = Path("/dev/shm")
+"""Where a worker leaves a result's samples for the parent (a RAM file system), when it exists."""
+
+
+@dataclass(frozen=True)
+class _Shipped:
+    """A result sent back with its samples in a file of :data:`_SHARED` (``path``, float64, ``shape``)
+    and everything else pickled (``args``: its constructor's, the samples left out). The parent maps
+    the file (no copy) and removes its name at once. Pickling the samples instead cost the parent
+    ~1.5 ms of CPU a MB: 0.3 s for the standard suite's 212 MB."""
+
+    cls: type
+    args: tuple
+    path: str
+    shape: tuple[int, int]
+
+    def receive(self) -> KCResult:
+        """The result, its samples mapped from the file (read-only); the file's name is removed."""
+        try:
+            with open(self.path, "rb") as f:
+                size = os.fstat(f.fileno()).st_size
+                mapped = mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) if size else b""
+        finally:
+            with contextlib.suppress(OSError):
+                os.unlink(self.path)
+        data = np.frombuffer(mapped, dtype=np.float64).reshape(self.shape)
+        return self.cls(self.args[0], data, *self.args[2:])
+
+
+def _ship(result: KCResult, prefix: str | None) -> KCResult | _Shipped:
+    """``result`` as it goes back to the parent: its samples in a file named ``prefix...`` in
+    :data:`_SHARED` when a prefix is given (the pool's own processes, on this machine), else whole."""
+    if prefix is None:
+        return result
+    cls, args = result.__reduce__()
+    fd, name = tempfile.mkstemp(prefix=prefix, dir=_SHARED)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(memoryview(np.ascontiguousarray(result.data)).cast("B"))
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(name)
+        raise
+    return _Shipped(cls, (args[0], None, *args[2:]), name, tuple(result.data.shape))
+
+
 def _run_one(
-    config: RigConfig, index: int, test: KCTest, path: str | None, keep_result: bool
+    config: RigConfig, index: int, test: KCTest, path: str | None, keep_result: bool, shared: str | None = None
 ) -> tuple[TestOutcome, list[tuple[str, int, str]]]:
-    """Run one test in a worker; (its outcome, the log records it made)."""
+    """Run one test in a worker; (its outcome, the log records it made). ``shared``: the prefix of the
+    files its result's samples go back in (:func:`_ship`; None: pickled)."""
     global _BUSY
     try:
         rig = _rig(config)  # an error here is the pool's, not the test's: raised in the parent
@@ -252,7 +300,7 @@ def _run_one(
 
             written = files.save(result, path)
         outcome = TestOutcome(
-            index, test.test_no, test.name, len(result.time), written, result if keep_result else None,
+            index, test.test_no, test.name, len(result.time), written, _ship(result, shared) if keep_result else None,
             bool(result.metadata.get("setup_reused")), None, os.getpid(),
         )
     except (KcrigError, OSError) as exc:
@@ -313,14 +361,6 @@ class _Dispatch:
         return self._groups[group].pop()
 
 
-def _context() -> multiprocessing.context.BaseContext:
-    method = "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
-    ctx = multiprocessing.get_context(method)
-    if method == "forkserver":  # imported once in the server; each worker is forked from it
-        ctx.set_forkserver_preload([__name__, "kcengine.results.files"])
-    return ctx
-
-
 class RigPool:
     """Worker processes with a rig each, for batches of independent tests (:meth:`run`).
 
@@ -354,9 +394,12 @@ class RigPool:
         self.config = RigConfig.make(fmu_path, vehicle, parameters, max_substeps)
         self._own = executor is None
         self._executor: Executor = executor or ProcessPoolExecutor(
-            jobs, mp_context=_context(), initializer=_init_worker, initargs=(self.config,)
+            jobs, mp_context=worker_context(), initializer=_init_worker, initargs=(self.config,)
         )
         self._closed = False
+        # the files results come back in (own processes only: a foreign executor's may be elsewhere)
+        self._shared = (f"kcrig-{os.getpid()}-{secrets.token_hex(4)}-"
+                        if self._own and _SHARED.is_dir() and os.access(_SHARED, os.W_OK) else None)
         self._starter: threading.Thread | None = None
         if self._own:
             # Processes start on demand, one per task submitted while none is idle, and each start
@@ -384,6 +427,16 @@ class RigPool:
         self._closed = True
         if not self._own:
             return
+        try:
+            self._stop_workers(stop)
+        finally:
+            if self._shared is not None:  # results of tests stopped or never received
+                for leftover in _SHARED.glob(f"{self._shared}*"):
+                    with contextlib.suppress(OSError):
+                        leftover.unlink()
+
+    def _stop_workers(self, stop: bool) -> None:
+        """:meth:`close` of the pool's own processes."""
         if self._starter is not None:
             self._starter.join()  # every process started, so that every one is stopped
         executor = self._executor
@@ -433,7 +486,9 @@ class RigPool:
         def submit(index: int | None) -> None:
             if index is not None:
                 path = None if paths is None or paths[index] is None else str(paths[index])
-                future = self._executor.submit(_run_one, self.config, index, tests[index], path, keep_results)
+                future = self._executor.submit(
+                    _run_one, self.config, index, tests[index], path, keep_results, self._shared
+                )
                 running[future] = index
 
         try:
@@ -444,6 +499,8 @@ class RigPool:
                 for future in done:
                     index = running.pop(future)
                     outcome, records = future.result()
+                    if isinstance(outcome.result, _Shipped):
+                        outcome = dataclasses.replace(outcome, result=outcome.result.receive())
                     submit(dispatch.next(index))  # before the caller's work on the outcome
                     for name, level, message in records:
                         logging.getLogger(name).log(level, "%s", message)
