@@ -87,6 +87,8 @@ def engine_cost(repeats: int) -> None:
     test = create_tests(["4.1"], WORKBOOK)[0]
     clock = LoopClock()
     cost = {"bounce": float("inf"), "4.1": float("inf")}
+    whole = dict(cost)
+    loop = dict(cost)
     samples: dict[str, int] = {}
     with VirtualKCTestRig(EMPTY_FMU) as rig, clock.installed():
         for case in (schedule, test):  # warm-up
@@ -96,12 +98,17 @@ def engine_cost(repeats: int) -> None:
                 clock.reset()
                 started = time.perf_counter()
                 result = rig.run(case)
-                cost[key] = min(cost[key], time.perf_counter() - started - clock.seconds)
+                elapsed = time.perf_counter() - started
+                cost[key] = min(cost[key], elapsed - clock.seconds)
+                whole[key] = min(whole[key], elapsed)
+                loop[key] = min(loop[key], clock.seconds)
                 samples[key] = len(result)
     print(f"engine cost per run, empty FMU (rig.run less the time inside the C step loop), best of {repeats * 3}:")
-    print(figure(f"bounce schedule, {samples['bounce']} samples", cost["bounce"] * 1e3, "ms", TARGET_ENGINE_MS))
-    print(figure(f"test 4.1 (plan, set-up), {samples['4.1']} samples", cost["4.1"] * 1e3, "ms",
-                 TARGET_ENGINE_MS))
+    for key, label in (("bounce", f"bounce schedule, {samples['bounce']} samples"),
+                       ("4.1", f"test 4.1 (plan, set-up), {samples['4.1']} samples")):
+        # the whole run beside it: work moved into the C loop would lower the figure, not the wait
+        print(figure(label, cost[key] * 1e3, "ms", TARGET_ENGINE_MS,
+                     note=f"(whole rig.run {whole[key] * 1e3:.2f} ms, C loop {loop[key] * 1e3:.2f} ms)"))
 
 
 def writing(repeats: int, tmp: Path) -> None:
