@@ -81,9 +81,10 @@ def _descendants(pid: int) -> list[int]:
 
 
 def _memory_kb(pid: int) -> tuple[int, int]:
-    """(proportional set size, peak resident size) of a process in kB; (0, 0) when it is gone."""
+    """(proportional set size, peak resident size) of a process in kB; (0, 0) when it is gone (a zombie
+    has neither line: StopIteration)."""
     pss = hwm = 0
-    with contextlib.suppress(OSError, ValueError):
+    with contextlib.suppress(OSError, ValueError, StopIteration):
         with open(f"/proc/{pid}/smaps_rollup") as f:
             pss = next(int(line.split()[1]) for line in f if line.startswith("Pss:"))
         with open(f"/proc/{pid}/status") as f:
