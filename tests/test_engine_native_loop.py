@@ -526,6 +526,45 @@ def test_number_text_reads_back_bit_for_bit(lib):
     assert lines[values.size - 24 : values.size - 18] == ["0", "-0", "nan", "nan", "inf", "-inf"]
 
 
+_DIGITS_CHECK = r"""
+#include "%s"
+int main(void) {
+    char fast[8], slow[8];
+    for (uint32_t v = 0; v < 100000000u; v++) {
+        uint32_t w = v;
+        for (int i = 7; i >= 0; i--) { slow[i] = (char)('0' + w %% 10u); w /= 10u; }
+        digits8(v, fast);
+        if (memcmp(fast, slow, 8) != 0) { printf("%%u\n", v); return 1; }
+    }
+    return 0;
+}
+"""
+
+
+def test_number_text_digits_of_every_eight_digit_number(tmp_path):
+    """numtext.c's digit pairs by fixed-point multiplication (digits8) against division by ten, for
+    every one of the 10^8 values it is given (numtext.c itself included into a small C program)."""
+    source = tmp_path / "digits.c"
+    source.write_text(_DIGITS_CHECK % (REPO / "kcengine" / "native" / "numtext.c"), encoding="utf-8")
+    program = tmp_path / "digits"
+    subprocess.run(["gcc", *[f for f in native.CFLAGS if f not in ("-shared", "-fPIC")], "-Wno-unused-function",
+                    str(source), "-o", str(program), "-lm"], check=True, capture_output=True, text=True)
+    done = subprocess.run([str(program)], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, f"digits8 differs at {done.stdout.strip()}"
+
+
+def test_number_text_of_whole_numbers_is_their_decimal_digits(lib):
+    """Whole numbers below 2^53 (each digit position random) come out as Python's int text: every digit
+    in its place."""
+    rng = np.random.default_rng(21)
+    values = np.concatenate([
+        rng.integers(0, 10 ** rng.integers(1, 16, 200000), dtype=np.int64),  # 1 .. 15 digits
+        rng.integers(10**15, 2**53, 20000, dtype=np.int64),  # 16 digits
+    ]).astype(np.float64)
+    text = b"".join(bytes(c) for c in native.format_rows(lib, values, np.empty((values.size, 0)))).decode()
+    assert text.split("\n")[:-1] == [str(int(v)) for v in values.tolist()]
+
+
 def test_number_text_rows_and_capacity(lib):
     """Rows are the first column, then the table's, comma-separated, one line each; a buffer smaller
     than the documented bound is refused before anything is written."""

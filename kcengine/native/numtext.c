@@ -141,53 +141,55 @@ static const char PAIRS[201] =
     "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
     "8081828384858687888990919293949596979899";
 
-/* n decimal digits of v (v < 10^n, n even), most significant first. */
-static void digits32(uint32_t v, int n, char *out) {
-    for (int i = n; i > 0; i -= 2) {
-        uint32_t r = v % 100u;
-        v /= 100u;
-        out[i - 1] = PAIRS[2 * r + 1];
-        out[i - 2] = PAIRS[2 * r];
-    }
+/* The 8 decimal digits of v < 10^8, most significant first: y = v * ceil(2^57 / 10^6) holds v / 10^6
+ * with 57 fractional bits; each pair of digits is the integer part, then the fraction times 100. The
+ * rounding up errs by less than v * 100^j after j pairs, below the 2^57 * 10^(2j - 6) the j-th pair
+ * can bear (every v < 10^8 checked: tests/test_engine_native_loop.py). */
+static void digits8(uint32_t v, char *out) {
+    const uint64_t fraction = (UINT64_C(1) << 57) - 1;
+    uint64_t y = (uint64_t)v * UINT64_C(144115188076);
+    memcpy(out, PAIRS + 2 * (y >> 57), 2);
+    y = (y & fraction) * 100u;
+    memcpy(out + 2, PAIRS + 2 * (y >> 57), 2);
+    y = (y & fraction) * 100u;
+    memcpy(out + 4, PAIRS + 2 * (y >> 57), 2);
+    y = (y & fraction) * 100u;
+    memcpy(out + 6, PAIRS + 2 * (y >> 57), 2);
 }
 
 /* The 17 digits of d (10^16 <= d < 10^17) with decimal exponent e, trailing zeros dropped; those
- * after the first nd are known to be zeros. */
+ * after the first nd are known to be zeros. The text is built with copies of fixed sizes (no call
+ * to memcpy of a length known only here) and out gets KC_NUMTEXT_MAX bytes, the text first. */
 static int layout(char *out, int negative, uint64_t d, int e, int nd) {
-    char digits[18];
+    char digits[40];
+    char text[64];
     uint32_t high = (uint32_t)(d / 100000000u); /* 9 digits */
     uint32_t low = (uint32_t)(d % 100000000u);  /* 8 digits */
     digits[0] = (char)('0' + (int)(high / 100000000u));
-    digits32(high % 100000000u, 8, digits + 1);
-    digits32(low, 8, digits + 9);
+    digits8(high % 100000000u, digits + 1);
+    digits8(low, digits + 9);
+    memset(digits + 17, '0', 16);
     while (nd > 1 && digits[nd - 1] == '0') nd--;
-    char *p = out;
-    if (negative) *p++ = '-';
+    char *p = text;
+    *p = '-';
+    p += negative;
     if (e >= -4 && e < 16) {
-        if (e < 0) {
-            *p++ = '0';
-            *p++ = '.';
-            for (int i = 0; i < -e - 1; i++) *p++ = '0';
-            memcpy(p, digits, (size_t)nd);
+        if (e < 0) { /* 0.000ddd: "0." and -e - 1 zeros */
+            memcpy(p, "0.000", 5);
+            p += 1 - e;
+            memcpy(p, digits, 17);
             p += nd;
-        } else if (nd <= e + 1) {
-            memcpy(p, digits, (size_t)nd);
-            p += nd;
-            for (int i = nd; i <= e; i++) *p++ = '0';
-        } else {
-            memcpy(p, digits, (size_t)(e + 1));
-            p += e + 1;
-            *p++ = '.';
-            memcpy(p, digits + e + 1, (size_t)(nd - e - 1));
-            p += nd - e - 1;
+        } else { /* the e + 1 digits before the point (zeros past nd), the point and the rest if any */
+            memcpy(p, digits, 16);
+            p[e + 1] = '.';
+            memcpy(p + e + 2, digits + e + 1, 16);
+            p += nd > e + 1 ? nd + 1 : e + 1;
         }
     } else {
-        *p++ = digits[0];
-        if (nd > 1) {
-            *p++ = '.';
-            memcpy(p, digits + 1, (size_t)(nd - 1));
-            p += nd - 1;
-        }
+        p[0] = digits[0];
+        p[1] = '.';
+        memcpy(p + 2, digits + 1, 16);
+        p += nd > 1 ? nd + 1 : 1;
         *p++ = 'e';
         *p++ = e < 0 ? '-' : '+';
         int ae = e < 0 ? -e : e;
@@ -195,7 +197,8 @@ static int layout(char *out, int negative, uint64_t d, int e, int nd) {
         *p++ = (char)('0' + (ae / 10) % 10);
         *p++ = (char)('0' + ae % 10);
     }
-    return (int)(p - out);
+    memcpy(out, text, KC_NUMTEXT_MAX);
+    return (int)(p - text);
 }
 
 /* Dekker's split: a = high + low, each with at most 26 significant bits. */
