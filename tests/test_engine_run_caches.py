@@ -95,3 +95,18 @@ def test_a_kept_plan_follows_the_set_up_values_of_the_current_vehicle(tmp_path, 
         reference = fresh.run(test)
     assert before.metadata["setup_values"]["fz"] != after.metadata["setup_values"]["fz"]
     _same(after, reference)
+
+
+def test_output_tables_kept_between_runs_leave_nothing_behind():
+    """The rig reads outputs into tables it keeps from run to run: a short run after a long one, and
+    the long one again after it, equal runs on fresh rigs bit for bit (on the real FMU, whose outputs
+    differ from run to run), and the result holds none of the kept memory."""
+    fmu = require_built(FMU_PATH, ".venv/bin/python fmu/build.py")
+    long, short = bounce_schedule(period_s=3.0), bounce_schedule(period_s=1.5, amplitude_m=0.02)
+    with VirtualKCTestRig(fmu) as rig:
+        runs = [rig.run(long), rig.run(short), rig.run(long)]
+        kept = [table for table in rig._scratch.values()]
+    for schedule, result in zip((long, short, long), runs, strict=True):
+        with VirtualKCTestRig(fmu) as fresh:
+            _same(result, fresh.run(schedule))
+        assert not any(np.shares_memory(result.data, table) for table in kept)

@@ -193,6 +193,7 @@ class VirtualKCTestRig:
         self._plans: OrderedDict[KCTest, TestPlan] = OrderedDict()
         self._built: OrderedDict[tuple, tuple[TestPlan, Schedule]] = OrderedDict()
         self._inputs: OrderedDict[int, _Inputs] = OrderedDict()
+        self._scratch: dict[str, np.ndarray] = {}
 
         self._plan_io()
         try:
@@ -528,7 +529,7 @@ class VirtualKCTestRig:
         int_changes, bool_changes = prepared.int_changes, prepared.bool_changes
         n = schedule.n_steps
         h = schedule.step_size
-        outputs = {t: np.zeros((n + 1, block.n), dtype=block.dtype) for t, block in self._out.items()}
+        outputs = self._output_tables(n + 1)
         recorded_inputs = (
             {
                 t: np.zeros((n + 1, block.n), dtype=block.dtype)
@@ -602,6 +603,20 @@ class VirtualKCTestRig:
             raise
         vehicle = {"path": vehicle_path, "sha256": vehicle_digest, "data": _json_object(vehicle_bytes)}
         return self._make_result(prepared, started, outputs, recorded_inputs, self.log.since(run_mark), vehicle)
+
+    def _output_tables(self, rows: int) -> dict[str, np.ndarray]:
+        """The tables a run reads the outputs into, ``rows`` each: views of this rig's own, kept from
+        run to run (the result takes its channels from them by copy): a new 8 MB table a run cost
+        its allocation and, in the step loop, the kernel's zeroing of its pages. Every row is
+        written before it is read (sample 0 at initialisation or from a saved set-up)."""
+        tables = self._scratch
+        if tables.keys() != self._out.keys() or any(
+            tables[t].shape[0] < rows or tables[t].shape[1] != block.n for t, block in self._out.items()
+        ):
+            tables = self._scratch = {
+                t: np.empty((rows, block.n), dtype=block.dtype) for t, block in self._out.items()
+            }
+        return {t: table[:rows] for t, table in tables.items()}
 
     @staticmethod
     def _setup_steps(schedule: Schedule) -> int:
