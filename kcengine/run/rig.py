@@ -73,9 +73,10 @@ _PYTHON_PROGRESS_STEPS = 256
 _PLANS_KEPT = 64
 """Test plans a rig keeps (by test; small objects): a test run again is not planned and checked again."""
 
-_SCHEDULES_KEPT = 4
-"""Schedules whose input tables a rig keeps (a few MB each at 100 Hz), the ones run last: a schedule
-run again, as in a tuning loop or a benchmark, does not build its tables again."""
+_SCHEDULES_KEPT = 2
+"""Schedules whose input tables a rig keeps (~4 MB each for 60 s at 100 Hz), the ones run last: a
+schedule run again, as in a tuning loop or a benchmark, does not build its tables again. Few, as a
+suite runs each test once: 4 kept cost ~20 MB of a serial MDF4 suite's peak (197 -> 218 MB)."""
 
 ProgressCallback = Callable[[float, float], None]
 """Called during a run with (simulated time done, total simulated time), both in s from the start."""
