@@ -299,3 +299,33 @@ def test_results_come_back_through_shared_memory_equal_and_leave_no_file():
         for _ in pool.run(tests * 3):
             break  # the others still running or on their way back
     assert _shared_files() == []
+
+
+def test_a_result_that_cannot_go_through_shared_memory_is_pickled(monkeypatch, tmp_path):
+    """When the RAM file cannot be made or filled (/dev/shm full), the result comes back whole by
+    pickle and no file is left: the transport never fails a test. A shipped one reads back equal."""
+    import errno
+    import io
+
+    from kcengine.run import pool as pool_module
+
+    fmu = require_built(EMPTY_FMU, BUILD)
+    with VirtualKCTestRig(fmu) as rig:
+        result = run_test(rig, CreateKCTest("4.1"))
+    monkeypatch.setattr(pool_module, "_SHARED", tmp_path)
+    full = OSError(errno.ENOSPC, "No space left on device")
+
+    class FullFile(io.BytesIO):
+        def write(self, data):
+            raise full
+
+    with monkeypatch.context() as patch:
+        patch.setattr(pool_module.tempfile, "mkstemp", lambda **kw: (_ for _ in ()).throw(full))
+        assert pool_module._ship(result, "kcrig-test-") is result
+    with monkeypatch.context() as patch:
+        patch.setattr(pool_module.os, "fdopen", lambda fd, mode: (os.close(fd), FullFile())[1])
+        assert pool_module._ship(result, "kcrig-test-") is result
+    assert list(tmp_path.iterdir()) == []
+    shipped = pool_module._ship(result, "kcrig-test-")
+    back = pickle.loads(pickle.dumps(shipped)).receive()
+    assert _same_bits(back.data, result.data) and list(tmp_path.iterdir()) == []

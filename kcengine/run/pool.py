@@ -265,17 +265,23 @@ class _Shipped:
 
 def _ship(result: KCResult, prefix: str | None) -> KCResult | _Shipped:
     """``result`` as it goes back to the parent: its samples in a file named ``prefix...`` in
-    :data:`_SHARED` when a prefix is given (the pool's own processes, on this machine), else whole."""
+    :data:`_SHARED` when a prefix is given (the pool's own processes, on this machine), else whole;
+    whole too when that file cannot be written (/dev/shm full): the transport never fails a test."""
     if prefix is None:
         return result
     cls, args = result.__reduce__()
-    fd, name = tempfile.mkstemp(prefix=prefix, dir=_SHARED)
+    try:
+        fd, name = tempfile.mkstemp(prefix=prefix, dir=_SHARED)
+    except OSError:
+        return result
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(memoryview(np.ascontiguousarray(result.data)).cast("B"))
-    except BaseException:
+    except BaseException as exc:
         with contextlib.suppress(OSError):
             os.unlink(name)
+        if isinstance(exc, OSError):
+            return result
         raise
     return _Shipped(cls, (args[0], None, *args[2:]), name, tuple(result.data.shape))
 
