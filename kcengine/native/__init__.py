@@ -12,8 +12,9 @@ missing or older than ``steploop.c``; when that cannot be done it returns None o
 why on the ``kcengine.native`` logger, and kcengine keeps its Python loop. ``tools/build_native.py``
 builds it ahead of time (``scripts/bootstrap.sh`` does).
 
-``numtext.c`` writes rows of doubles as text that reads back bit for bit (:func:`format_rows`), for
-the CSV and XML result files: about 20 times the speed of ``np.savetxt`` (~41 ns a value).
+``numtext.c`` writes rows of doubles as text that reads back bit for bit (:func:`format_rows`, the
+CSV result file) and a table's column as lines of numbers (:func:`format_column`, the XML one):
+about 25 times the speed of ``np.savetxt`` (~33 ns a value).
 """
 
 from __future__ import annotations
