@@ -10,9 +10,9 @@
 
 Each worker process opens one :class:`~kcengine.run.rig.VirtualKCTestRig` (the FMU extracted and
 instantiated once, in the worker's initializer) and keeps it, with the states its rig saved after
-each set-up, for every test it is given. Tests are handed out one at a time to whichever worker is
-free, preferring a test whose set-up that worker has just run, so a set-up is settled about once
-per worker that needs it. A test's result does not depend on the worker, nor on whether its set-up
+each set-up, for every test it is given. Tests are handed out as workers finish, two per worker in
+flight (:data:`_IN_FLIGHT`), preferring a test of the set-up just run, so a set-up is settled about
+once per worker that needs it. A test's result does not depend on the worker, nor on whether its set-up
 was reused (the saved state is the exact state), so the results equal a serial run's bit for bit;
 only the metadata ``date`` and ``setup_reused`` may differ.
 
@@ -77,6 +77,14 @@ __all__ = ["RigConfig", "RigPool", "TestOutcome", "default_jobs", "run_tests"]
 
 _STOP_TIMEOUT_S = 10.0
 """How long a worker has to unwind after SIGTERM before it is killed."""
+
+_IN_FLIGHT = 2
+"""Tests handed out per worker at a time: the one it runs and the next, waiting in the pool's queue,
+so that a worker never idles while the parent (woken by its last outcome, busy with the caller, or
+descheduled on a loaded machine) hands out the next one: 124 empty-FMU tests on 2 workers 518 -> 419
+ms (a round trip of ~1.6 ms a test spared); a set-up is then settled a little more often, as the
+waiting test goes to whichever worker is free first (the suite: 19 settlings instead of 14, the
+same CPU time, 3.0 s)."""
 
 
 @dataclass(frozen=True)
@@ -498,7 +506,7 @@ class RigPool:
                 running[future] = index
 
         try:
-            for _ in range(min(self.jobs, len(tests))):
+            for _ in range(min(self.jobs * _IN_FLIGHT, len(tests))):
                 submit(dispatch.next(None))
             while running:
                 done, _ = wait(running, return_when=FIRST_COMPLETED)
