@@ -526,6 +526,45 @@ def test_number_text_reads_back_bit_for_bit(lib):
     assert lines[values.size - 24 : values.size - 18] == ["0", "-0", "nan", "nan", "inf", "-inf"]
 
 
+_DIGITS_CHECK = r"""
+#include "%s"
+int main(void) {
+    char fast[8], slow[8];
+    for (uint32_t v = 0; v < 100000000u; v++) {
+        uint32_t w = v;
+        for (int i = 7; i >= 0; i--) { slow[i] = (char)('0' + w %% 10u); w /= 10u; }
+        digits8(v, fast);
+        if (memcmp(fast, slow, 8) != 0) { printf("%%u\n", v); return 1; }
+    }
+    return 0;
+}
+"""
+
+
+def test_number_text_digits_of_every_eight_digit_number(tmp_path):
+    """numtext.c's digit pairs by fixed-point multiplication (digits8) against division by ten, for
+    every one of the 10^8 values it is given (numtext.c itself included into a small C program)."""
+    source = tmp_path / "digits.c"
+    source.write_text(_DIGITS_CHECK % (REPO / "kcengine" / "native" / "numtext.c"), encoding="utf-8")
+    program = tmp_path / "digits"
+    subprocess.run(["gcc", *[f for f in native.CFLAGS if f not in ("-shared", "-fPIC")], "-Wno-unused-function",
+                    str(source), "-o", str(program), "-lm"], check=True, capture_output=True, text=True)
+    done = subprocess.run([str(program)], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, f"digits8 differs at {done.stdout.strip()}"
+
+
+def test_number_text_of_whole_numbers_is_their_decimal_digits(lib):
+    """Whole numbers below 2^53 (each digit position random) come out as Python's int text: every digit
+    in its place."""
+    rng = np.random.default_rng(21)
+    values = np.concatenate([
+        rng.integers(0, 10 ** rng.integers(1, 16, 200000), dtype=np.int64),  # 1 .. 15 digits
+        rng.integers(10**15, 2**53, 20000, dtype=np.int64),  # 16 digits
+    ]).astype(np.float64)
+    text = b"".join(bytes(c) for c in native.format_rows(lib, values, np.empty((values.size, 0)))).decode()
+    assert text.split("\n")[:-1] == [str(int(v)) for v in values.tolist()]
+
+
 def test_number_text_rows_and_capacity(lib):
     """Rows are the first column, then the table's, comma-separated, one line each; a buffer smaller
     than the documented bound is refused before anything is written."""
@@ -572,6 +611,38 @@ def test_number_text_of_repeated_values_is_copied_exactly(lib, monkeypatch):
         alone = [b"".join(bytes(c) for c in native.format_rows(lib, None, np.array([[v]]))).decode().strip()
                  for v in row.tolist()]
         assert cells[1:] == alone, (row, line)
+
+
+def test_number_text_of_a_column_is_python_repr_laid_out_in_lines(lib, monkeypatch):
+    """kc_format_column (the XML writer's numbers): a strided column of a table, N values a line, reads
+    back bit for bit; its text is each value's own text (formatted alone) joined by Python, including
+    repeats (copied from the value before) across the buffer's chunks, 0 and -0 and NaN payloads
+    side by side; a buffer below the bound is refused before anything is written."""
+    monkeypatch.setattr(native, "_FORMAT_CHUNK_BYTES", 3 * 4 * int(lib.kc_numtext_max()))  # 3 lines a chunk
+    rng = np.random.default_rng(11)
+    pool = np.array([0.0, -0.0, np.nan, 1.0, 0.1, -2.5e-7, 1e300, 5e-324, -np.inf])
+    pool = np.concatenate([pool, np.array([0x7FF8000000000001], dtype=np.uint64).view(np.float64)])
+    table = pool[rng.integers(0, pool.size, (101, 5))]
+    table[rng.random((101, 5)) < 0.5] = 0.1  # runs of repeats
+    table[::4, 2] = rng.standard_normal(26)
+    for column in (table[:, 2], np.ascontiguousarray(table[:, 2]), table[::-1, 2]):  # strided, contiguous, reversed
+        text = b"".join(bytes(c) for c in native.format_column(lib, column, 4)).decode("ascii")
+        values = np.asarray(column, dtype=np.float64).tolist()
+        alone = [b"".join(bytes(c) for c in native.format_rows(lib, None, np.array([[v]]))).decode().strip()
+                 for v in values]
+        assert text == "\n".join(" ".join(alone[i : i + 4]) for i in range(0, len(alone), 4))
+        back = [float(t) for t in text.split()]
+        assert all((math.isnan(a) and math.isnan(b)) or struct.pack("<d", a) == struct.pack("<d", b)
+                   for a, b in zip(back, values, strict=True))
+    assert b"".join(bytes(c) for c in native.format_column(lib, np.empty(0), 4)) == b""
+    buffer = ctypes.create_string_buffer(64)
+    values = (c_double * 2)(1.0, 2.0)
+    size = int(lib.kc_numtext_max())
+    assert lib.kc_format_column(values, 2, 1, 4, b" ", b"\n", buffer, 2 * size - 1) == ctypes.c_size_t(-1).value
+    assert buffer.raw == b"\0" * 64
+    assert lib.kc_format_column(values, 2, 1, 1, b" ", b";", buffer, 2 * size) == 3 and buffer.raw[:3] == b"1;2"
+    with pytest.raises(ValueError, match="n values and per_line"):
+        list(native.format_column(lib, table, 4))
 
 
 def test_scale_runs_matches_the_column_by_column_product(lib):

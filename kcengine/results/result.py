@@ -33,11 +33,20 @@ def _readonly(array: np.ndarray) -> np.ndarray:
     return array
 
 
+_LAST_TABLE: list[tuple[tuple[Channel, ...], ChannelTable]] = []
+
+
 def _channel_table(channels: tuple[Channel, ...]) -> ChannelTable:
     """The lookup table of a set of channels, built once: every run of a rig records the same
     channels, and building the table's name maps costs more than a millisecond. Keyed on the
-    descriptions too, which channel equality leaves out (two FMU builds may describe alike)."""
-    return _cached_table(channels, tuple(ch.description for ch in channels))
+    descriptions too, which channel equality leaves out (two FMU builds may describe alike). The
+    very tuple of the result before (a rig passes its own each run) is not even hashed again: its
+    channels are frozen, descriptions included."""
+    if _LAST_TABLE and _LAST_TABLE[0][0] is channels:
+        return _LAST_TABLE[0][1]
+    table = _cached_table(channels, tuple(ch.description for ch in channels))
+    _LAST_TABLE[:] = [(channels, table)]
+    return table
 
 
 @lru_cache(maxsize=16)
@@ -255,12 +264,9 @@ class KCResult:
 
     def save_csv(self, path: str | os.PathLike[str]) -> Path:
         """Write the result as CSV with a names row and a units row, whatever the suffix."""
-        from .formats.common import atomic_path
         from .formats.csv import write_csv
 
-        with atomic_path(path) as tmp:
-            write_csv(self, tmp)
-        return Path(path)
+        return write_csv(self, path)
 
     def save_mat(self, path: str | os.PathLike[str]) -> Path:
         """Write the result as a MATLAB v5 .mat file (one variable per channel, by its rig name)."""
