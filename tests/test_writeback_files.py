@@ -1,0 +1,100 @@
+"""The write-back's result files (written in a thread while the flow goes on), its loop pictures
+(drawn on a kept figure) and its channel cells (in General): on copies of the example workbook and the
+real FMU, the book read back with openpyxl, the files with pandas, the pictures decoded with Pillow.
+"""
+
+from __future__ import annotations
+
+import io
+
+import numpy as np
+import pandas as pd
+import pytest
+from openpyxl import load_workbook
+from PIL import Image
+
+from kcengine.run.rig import VirtualKCTestRig, run_test
+from kcengine.spec import TESTS_SHEET, default_workbook
+from kcengine.spec.workbook import read_tests
+from kcengine.writeback import charts
+from kcengine.writeback.flow import run_workbook
+from tests.conftest import FMU_PATH, require_built
+from tests.test_writeback_workbook import _copy
+
+
+def test_a_result_file_that_cannot_be_written_fails_its_row_only(tmp_path):
+    require_built(FMU_PATH, ".venv/bin/python fmu/build.py")
+    path = _copy(tmp_path)
+    results = tmp_path / "book results"
+    blocker = results / "test_6.1.csv"  # a folder where the file goes: the atomic replace cannot put it there
+    blocker.mkdir(parents=True)
+    (blocker / "keep.txt").write_text("the user's")
+    report = run_workbook(path, tests=["0", "6.1", "7.1"], jobs=1)
+
+    assert [(t.test_no, t.status) for t in report.tests] == [("0", "ok"), ("6.1", "failed"), ("7.1", "ok")]
+    assert "test_6.1.csv" in report.tests[1].message
+    assert (blocker / "keep.txt").read_text() == "the user's"
+    assert sorted(p.name for p in results.iterdir()) == ["test_0.csv", "test_6.1.csv", "test_7.1.csv"]  # no temp files
+
+    wb = load_workbook(path, read_only=False)
+    assert "T0" in wb.sheetnames and "T7.1" in wb.sheetnames and "T6.1" not in wb.sheetnames
+    tests = [list(r) for r in wb[TESTS_SHEET].iter_rows(values_only=True)]
+    header = tests[0]
+    by_no = {r[0]: r for r in tests[1:] if r and r[0] is not None}
+    assert by_no["6.1"][header.index("Status")] == "failed"
+    assert "test_6.1.csv" in by_no["6.1"][header.index("Message")]
+    assert by_no["7.1"][header.index("Status")] == "ok"
+
+    # each file that was written holds what its channel sheet holds, to the last bit; the channel
+    # cells are in General (no per-cell style), the time in 3 decimals
+    for number in ("0", "7.1"):
+        frame = pd.read_csv(results / f"test_{number}.csv", comment="#", header=[0, 1])
+        ws = wb[f"T{number}"]
+        assert [c.value for c in ws[3]][: frame.shape[1]] == [name for name, _ in frame.columns]
+        sheet = np.array([[np.nan if v is None else v for v in row]
+                          for row in ws.iter_rows(min_row=6, max_col=frame.shape[1], values_only=True)], dtype=float)
+        np.testing.assert_array_equal(sheet, frame.to_numpy(dtype=float))
+        assert ws.cell(row=6, column=2).number_format == "General"
+        assert ws.cell(row=6 + len(frame) - 1, column=frame.shape[1]).number_format == "General"
+        assert ws.cell(row=7, column=1).number_format == "0.000"
+
+
+@pytest.fixture(scope="module")
+def loop_runs():
+    """Tests 1.1, 4.1 and 1.2 run on the real FMU: two two-panel pictures and a one-panel one."""
+    require_built(FMU_PATH, ".venv/bin/python fmu/build.py")
+    tests = read_tests(default_workbook())
+    with VirtualKCTestRig(FMU_PATH) as rig:
+        return [(tests[n], run_test(rig, tests[n])) for n in ("1.1", "4.1", "1.2")]
+
+
+def test_a_loop_picture_on_the_kept_figure_is_that_of_a_fresh_one(loop_runs):
+    fresh = []
+    for test, result in loop_runs:
+        charts._FIGURES.clear()
+        fresh.append(charts.picture_of(result, test, 40, 1))
+    kept = [charts.picture_of(result, test, 40, 1) for test, result in loop_runs]  # 1.2 after 1.1 and 4.1
+    assert [p.png for p in kept] == [p.png for p in fresh]
+    assert len({p.png for p in kept}) == 3
+
+    for picture, (test, _) in zip(kept, loop_runs, strict=True):
+        image = Image.open(io.BytesIO(picture.png))
+        assert image.format == "PNG" and image.size == (picture.width_px, picture.height_px) == (1000, 420)
+        pixels = np.asarray(image.convert("RGB")).reshape(-1, 3)
+        colours = {tuple(c) for c in pixels[:: 7]}
+        assert len(colours) > 50  # lines, text and anti-aliasing, not a blank canvas
+        assert picture.description.startswith(f"Test {test.test_no} ")
+
+
+def test_the_kept_figure_scales_to_each_tests_data(loop_runs):
+    """A test drawn after another with a larger range gets its own axis limits (the loops fill the panel)."""
+    (lateral, result_a), _, (anti, result_b) = loop_runs
+    panels = charts._loops(result_b, anti)[1]
+    charts.picture_of(result_a, lateral, 1, 1)
+    charts.picture_of(result_b, anti, 1, 1)
+    figure = charts._FIGURES[len(panels)]
+    for ax, (_, _, _, pairs) in zip(figure.axes, panels, strict=True):
+        xs = np.concatenate([result_b.get_channel(x) for x, _ in pairs])
+        lo, hi = ax.get_xlim()
+        span = xs.max() - xs.min()
+        assert lo <= xs.min() and hi >= xs.max() and (hi - lo) < 1.2 * span
