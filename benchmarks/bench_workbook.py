@@ -6,10 +6,10 @@ End to end (children, alternating, best of N):
 - ``kcrig run KC_TestSpec.xlsx --out DIR`` (the standard suite as CSV files) against
   ``kcrig run KC_TestSpec.xlsx --write-back --into X.xlsx`` (the same suite into a copy of the book:
   channel sheets, charts sheets with their loop pictures, result files, Summary, Metrics, Log);
-  target: the write-back <= 2 x the CSV run. Wall time with the default jobs; CPU time (user + system)
-  of both with ``--jobs 1``, where everything is one process and its CPU is counted exactly (a pool's
-  workers are its forkserver's children, which the parent's rusage does not see). On a shared
-  2-core machine the CPU ratio is the one that holds: the wall ratio moves with the other users.
+  target: the write-back <= 2 x the CSV run, in wall time and in CPU time (user + system of every
+  process of the run: pool workers and the picture process are the forkserver's children, which the
+  parent's rusage does not see, so they are sampled from /proc); also both with ``--jobs 1``. On a
+  shared 2-core machine the CPU ratio is the one that holds: the wall ratio moves with the other users.
 
 In this process (the suite's results loaded once), best of N:
 
@@ -43,7 +43,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from benchmarks.common import WORKBOOK, child_env, figure, kcrig_command, run_child  # noqa: E402
+from benchmarks.common import WORKBOOK, _descendants, child_env, figure, kcrig_command, run_child  # noqa: E402
 
 TARGET_SUITE_FACTOR = 2.0
 TARGET_ONE_MORE_S = 0.5
@@ -57,18 +57,35 @@ def timed(action: Callable[[], object]) -> tuple[float, float]:
     return time.perf_counter() - wall, time.process_time() - cpu
 
 
-def timed_child(argv: Sequence[str]) -> tuple[float, float]:
-    """(wall, CPU) seconds of the child ``argv`` run to its end; CPU: its user + system time and that
-    of the children it waited for. Raises RuntimeError with the child's stderr when it fails."""
+def _cpu_s(pid: int) -> float:
+    """The user + system CPU seconds of process ``pid`` itself so far (0 when it is gone)."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+    except OSError:
+        return 0.0
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def timed_child(argv: Sequence[str], interval_s: float = 0.01) -> tuple[float, float]:
+    """(wall, CPU) seconds of the child ``argv`` run to its end. CPU: the child's and every process
+    below it (pool workers, the picture process, the forkserver that forks them: not children the
+    child waits for, so its rusage misses them), each sampled from /proc every ``interval_s`` until
+    it ends (a process's last interval is missed). Raises RuntimeError with the child's stderr when
+    it fails."""
+    seen: dict[int, float] = {}
     with tempfile.TemporaryFile() as err:
         started = time.perf_counter()
         proc = subprocess.Popen(list(argv), cwd=ROOT, env=child_env(), stdout=subprocess.DEVNULL, stderr=err)
-        _, status, usage = os.wait4(proc.pid, 0)
+        while proc.poll() is None:
+            for pid in _descendants(proc.pid):
+                seen[pid] = max(seen.get(pid, 0.0), _cpu_s(pid))
+            time.sleep(interval_s)
         wall = time.perf_counter() - started
-        if os.waitstatus_to_exitcode(status) != 0:
+        if proc.returncode != 0:
             err.seek(0)
             raise RuntimeError(f"{' '.join(argv)} failed: {err.read().decode()[-2000:]}")
-    return wall, usage.ru_utime + usage.ru_stime
+    return wall, sum(seen.values())
 
 
 def best(runs: list[tuple[float, float]]) -> tuple[float, float]:
@@ -94,17 +111,21 @@ def end_to_end(tmp: Path, repeats: int) -> None:
         runs["back"].append(write_back())
         runs["plain1"].append(plain("--jobs", "1"))
         runs["back1"].append(write_back("--jobs", "1"))
-    plain_s, _ = best(runs["plain"])
-    back_s, _ = best(runs["back"])
+    plain_s, plain_cpu = best(runs["plain"])
+    back_s, back_cpu = best(runs["back"])
     plain1_s, plain1_cpu = best(runs["plain1"])
     back1_s, back1_cpu = best(runs["back1"])
     print(f"the standard suite through the CLI, best of {repeats} (workbook written "
-          f"{into.stat().st_size / 1e6:.0f} MB, CSV files {sum(p.stat().st_size for p in plain_dir.iterdir()) / 1e6:.0f} MB):")
-    print(f"  {'kcrig run (CSV files)':<38}: {plain_s:10.4g} s    (--jobs 1: {plain1_s:.3g} s, CPU {plain1_cpu:.3g} s)")
+          f"{into.stat().st_size / 1e6:.0f} MB, CSV files {sum(p.stat().st_size for p in plain_dir.iterdir()) / 1e6:.0f} MB; "
+          "CPU: every process of the run):")
+    print(f"  {'kcrig run (CSV files)':<38}: {plain_s:10.4g} s    (CPU {plain_cpu:.3g} s; "
+          f"--jobs 1: {plain1_s:.3g} s, CPU {plain1_cpu:.3g} s)")
     print(figure("kcrig run --write-back --into", back_s, "s", TARGET_SUITE_FACTOR * plain_s,
                  note=f"(2 x the CSV run; {back_s / plain_s:.2f} x)"))
-    print(figure("  the same, --jobs 1, CPU", back1_cpu, "s", TARGET_SUITE_FACTOR * plain1_cpu,
-                 note=f"(2 x the CSV run's CPU; {back1_cpu / plain1_cpu:.2f} x; wall {back1_s:.3g} s)"))
+    print(figure("  its CPU", back_cpu, "s", TARGET_SUITE_FACTOR * plain_cpu,
+                 note=f"(2 x the CSV run's; {back_cpu / plain_cpu:.2f} x)"))
+    print(figure("  --jobs 1, CPU", back1_cpu, "s", TARGET_SUITE_FACTOR * plain1_cpu,
+                 note=f"(2 x the CSV run's; {back1_cpu / plain1_cpu:.2f} x; wall {back1_s:.3g} s)"))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -25,6 +25,7 @@ from __future__ import annotations
 import io
 import threading
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -34,7 +35,7 @@ from ..spec.layout import CORNERS, EXCITATIONS
 from .channel_sheet import ChannelColumns, channel_columns, sheet_name
 from .plan import Cells, Chart, PageSetup, Picture, Series, SheetSpec
 
-__all__ = ["chart_sheet", "chart_sheet_name", "charts_of", "picture_of"]
+__all__ = ["LoopPicture", "chart_sheet", "chart_sheet_name", "charts_of", "draw_loops", "draws_loops", "loop_picture", "picture_of"]
 
 AXLES = {"F": ("Front", ("FL", "FR")), "R": ("Rear", ("RL", "RR"))}
 _GEOMETRY = (("toe", "toe [deg]"), ("camber", "camber [deg]"), ("wheel centre x", "wheel-centre x [mm]"),
@@ -115,6 +116,13 @@ def charts_of(result: KCResult, test: KCTest) -> tuple[Chart, ...]:
     return tuple(charts)
 
 
+def draws_loops(test: KCTest) -> bool:
+    """Whether the charts sheet of ``test`` has a loops picture (compliance tests by pad loads, bounce)."""
+    exc = EXCITATIONS[test.excitation]
+    return exc.name == "table_z" or (exc.per_corner and exc.name.startswith("pad_")
+                                     and exc.name.split("_", 1)[1] in _LOAD_LABEL)
+
+
 def _loops(result: KCResult, test: KCTest) -> tuple[str, list[tuple[str, str, str, list[tuple[str, str]]]]] | None:
     """(title, panels) of the picture: each panel (x title, y title, quantity, [(x channel, y channel)])."""
     exc = EXCITATIONS[test.excitation]
@@ -129,6 +137,34 @@ def _loops(result: KCResult, test: KCTest) -> tuple[str, list[tuple[str, str, st
                   for quantity, y_title in _COMPLIANCE]
         return f"Hysteresis loops, {what} (every sample)", panels
     return None
+
+
+@dataclass(frozen=True)
+class LoopPicture:
+    """What a loops picture draws, without the result (small, pickled to a picture process):
+    ``panels`` each (x title, y title, [(corner, x samples, y samples)])."""
+
+    test_no: str
+    title: str
+    panels: tuple[tuple[str, str, tuple[tuple[str, np.ndarray, np.ndarray], ...]], ...]
+
+    @property
+    def caption(self) -> str:
+        return f"Test {self.test_no}: {self.title}; solid: x increasing, dashed: x decreasing"
+
+
+def loop_picture(result: KCResult, test: KCTest) -> LoopPicture | None:
+    """The loops picture of ``result`` (compliance and bounce tests), else None."""
+    spec = _loops(result, test)
+    if spec is None:
+        return None
+    title, panels = spec
+    names = {ch.name for ch in result.channels}
+    drawn = tuple(
+        (x_title, y_title, tuple((x_name.split()[0], result.get_channel(x_name), result.get_channel(y_name))
+                                 for x_name, y_name in pairs if x_name in names and y_name in names))
+        for x_title, y_title, _, pairs in panels)
+    return LoopPicture(test.test_no, title, drawn)
 
 
 class _LoopFigure:
@@ -149,21 +185,16 @@ class _LoopFigure:
         # fixed: tight_layout costs a third more
         self.figure.subplots_adjust(left=0.07, right=0.98, bottom=0.13, top=0.88, wspace=0.22)
 
-    def draw(self, result: KCResult, panels: list[tuple[str, str, str, list[tuple[str, str]]]], title: str) -> bytes:
-        """The PNG of ``panels`` (as :func:`_loops` gives them) drawn from ``result``."""
-        names = {ch.name for ch in result.channels}
-        for ax, (x_title, y_title, _, pairs) in zip(self.axes, panels, strict=True):
+    def draw(self, picture: LoopPicture) -> bytes:
+        """The PNG of ``picture``."""
+        for ax, (x_title, y_title, lines) in zip(self.axes, picture.panels, strict=True):
             for line in list(ax.lines):
                 line.remove()
             if ax.get_legend() is not None:
                 ax.get_legend().remove()
             ax.set_prop_cycle(None)  # each test's corners in the same colours as in a fresh figure
-            for x_name, y_name in pairs:
-                if x_name not in names or y_name not in names:
-                    continue
-                x, y = result.get_channel(x_name), result.get_channel(y_name)
+            for corner, x, y in lines:
                 rising = np.concatenate([[True], np.diff(x) >= 0])
-                corner = x_name.split()[0]
                 line = ax.plot(np.where(rising, x, np.nan), np.where(rising, y, np.nan), lw=0.9, label=corner)[0]
                 ax.plot(np.where(~rising, x, np.nan), np.where(~rising, y, np.nan), lw=0.9, ls="--",
                         color=line.get_color())
@@ -173,7 +204,7 @@ class _LoopFigure:
             ax.set_ylabel(y_title)
             if ax.lines:
                 ax.legend(fontsize=7, loc="upper right")  # "best" searches every point: dear with thousands
-        self.figure.suptitle(title, fontsize=10)
+        self.figure.suptitle(picture.caption, fontsize=10)
         buffer = io.BytesIO()
         # zlib level 6 costs a third of the time of level 1's picture
         self.figure.savefig(buffer, format="png", dpi=self.DPI, pil_kwargs={"compress_level": 1})
@@ -185,31 +216,42 @@ _FIGURES_LOCK = threading.Lock()
 """The loop figures by panel count; the lock because a figure is drawn by one thread at a time."""
 
 
-def picture_of(result: KCResult, test: KCTest, row: int, col: int) -> Picture | None:
-    """A PNG of the test's hysteresis loops (compliance and bounce tests), else None."""
-    spec = _loops(result, test)
-    if spec is None:
-        return None
+def draw_loops(picture: LoopPicture) -> bytes:
+    """The PNG of ``picture``, drawn on this process's kept figure for its panel count."""
     import matplotlib
 
     matplotlib.use("Agg", force=False)
-    title, panels = spec
     with _FIGURES_LOCK:
-        figure = _FIGURES.get(len(panels))
+        figure = _FIGURES.get(len(picture.panels))
         if figure is None:
-            figure = _FIGURES[len(panels)] = _LoopFigure(len(panels))
-        png = figure.draw(result, panels,
-                          f"Test {test.test_no}: {title}; solid: x increasing, dashed: x decreasing")
-    return Picture(png, row, col, _LoopFigure.WIDTH_PX, _LoopFigure.HEIGHT_PX, f"Test {test.test_no} {title}")
+            figure = _FIGURES[len(picture.panels)] = _LoopFigure(len(picture.panels))
+        return figure.draw(picture)
 
 
-def chart_sheet(result: KCResult, test: KCTest) -> SheetSpec | None:
-    """The charts sheet of ``result``; None for a test without standard plots (set-up, pitch, wheel travel)."""
+def _placed(picture: LoopPicture, png: bytes, row: int, col: int) -> Picture:
+    return Picture(png, row, col, _LoopFigure.WIDTH_PX, _LoopFigure.HEIGHT_PX,
+                   f"Test {picture.test_no} {picture.title}")
+
+
+def picture_of(result: KCResult, test: KCTest, row: int, col: int) -> Picture | None:
+    """A PNG of the test's hysteresis loops (compliance and bounce tests), else None."""
+    picture = loop_picture(result, test)
+    return None if picture is None else _placed(picture, draw_loops(picture), row, col)
+
+
+def chart_sheet(result: KCResult, test: KCTest, png: bytes | None = None) -> SheetSpec | None:
+    """The charts sheet of ``result``; None for a test without standard plots (set-up, pitch, wheel travel).
+    ``png``: its loops picture when already drawn (``draw_loops(loop_picture(result, test))``, e.g. in
+    another process), else it is drawn here."""
     charts = charts_of(result, test)
     if not charts:
         return None
     bands = (len(charts) + 1) // 2
-    picture = picture_of(result, test, _FIRST_CHART_ROW + bands * _ROWS_PER_CHART, 1)
+    row = _FIRST_CHART_ROW + bands * _ROWS_PER_CHART
+    loops = loop_picture(result, test)
+    picture = None
+    if loops is not None:
+        picture = _placed(loops, png if png is not None else draw_loops(loops), row, 1)
     title = (f"Test {test.test_no}: {test.name}: standard plots (data on sheet '{sheet_name(test.test_no)}'; "
              "the charts are Excel charts, restyle them as you like)")
     # A printed page holds two bands of charts; the picture starts a page of its own.

@@ -42,9 +42,10 @@ from ..results.result import KCResult
 from ..spec.kctest import KCTest
 from ..spec.layout import TESTS_SHEET, TestSpecError
 from .channel_sheet import channel_sheet
-from .charts import chart_sheet
+from .charts import chart_sheet, draws_loops, loop_picture
 from .file_writer import ResultWriter
 from .log import LOG_HEADER, LOG_SHEET, LogLine, log_sheet, read_log
+from .pictures import PictureProcess
 from .plan import BookAdapter, BookUpdate, SheetSpec
 from .selection import choose_rows
 from .settings import SETTINGS_SHEET, Settings, read_settings, resolve_path
@@ -115,6 +116,8 @@ class _Run:
     """The Log sheet's lines from earlier runs."""
     written: Path | None = None
     """The file the results go into when it is not the book's own (``--into``)."""
+    pictures: PictureProcess | None = None
+    """Where the loops pictures are drawn when not in this process."""
 
     @property
     def out_folder(self) -> Path | None:
@@ -181,41 +184,49 @@ def _row_vehicle(run: _Run, row: int, settings: Settings) -> Path | None:
 
 @dataclass(frozen=True)
 class _Sheets:
-    """What a test that ran adds to the book, before its row is marked: its sheets and Summary rows."""
+    """What a test that ran adds to the book, before its row is marked: its channel sheet, its charts
+    sheet (made when taken: its picture may still be drawing) and its Summary rows."""
 
-    sheets: tuple[SheetSpec, ...]
+    channel: SheetSpec
+    charts: Callable[[], SheetSpec | None]
     summary: list[SummaryRow]
     ran_at: _dt.datetime
     samples: int
 
 
 def _sheets_of(run: _Run, test: KCTest, result: KCResult) -> _Sheets:
-    """The sheets of a test that ran (its channel sheet, charts sheet) and its Summary rows."""
+    """The sheets of a test that ran (its channel sheet, charts sheet) and its Summary rows; its loops
+    picture is started in the picture process when there is one."""
     from ..analysis.metrics import suite_metrics
 
+    loops = loop_picture(result, test) if run.pictures is not None else None
+    drawn = run.pictures.submit(loops) if loops is not None and run.pictures is not None else None
+
+    def charts() -> SheetSpec | None:
+        return chart_sheet(result, test, None if drawn is None or loops is None else PictureProcess.png(loops, drawn))
+
     ran_at = _now()
-    sheets = [channel_sheet(result, test, ran_at)]
-    charts = chart_sheet(result, test)
-    if charts is not None:
-        sheets.append(charts)
+    channel = channel_sheet(result, test, ran_at)
     try:
         records = suite_metrics({test.test_no: result}).to_dict("records")
     except (KcrigError, ValueError, KeyError) as exc:  # a metric that cannot be had is logged, the data stays
         records = []
         run.log(f"test {test.test_no}: no metrics ({_one_line(exc)})", "warning")
-    return _Sheets(tuple(sheets), rows_of(test.test_no, records, result.vehicle_name, ran_at), ran_at,
+    return _Sheets(channel, charts, rows_of(test.test_no, records, result.vehicle_name, ran_at), ran_at,
                    len(result.time))
 
 
 def _finished(run: _Run, test: KCTest, row: int, made: _Sheets, path: Path) -> None:
     """A test that ran and whose result file is written: its sheets, its row's run columns and its
     Summary rows."""
+    charts = made.charts()
+    sheets = (made.channel,) if charts is None else (made.channel, charts)
     run.summary = [r for r in run.summary if r.test != test.test_no]
     run.summary += made.summary
-    update = BookUpdate(sheets=made.sheets).merged(
+    update = BookUpdate(sheets=sheets).merged(
         status_cells(run.table, row, "ok", made.ran_at, path, folder=run.out_folder))
     run.apply(update)
-    run.reports.append(TestReport(test.test_no, row, "ok", "", tuple(s.name for s in made.sheets), path))
+    run.reports.append(TestReport(test.test_no, row, "ok", "", tuple(s.name for s in sheets), path))
     run.log(f"test {test.test_no} {test.name}: ok, {made.samples} samples -> {path}")
 
 
@@ -225,6 +236,42 @@ def _failed(run: _Run, test_no: str, row: int, message: str) -> None:
     run.log(f"test {test_no}: failed: {message}", "error")
 
 
+class _OneBehind:
+    """The test whose row waits while the next one runs: its result file (written in a thread, or by
+    a worker) and its loops picture (drawn in the picture process) are taken when the next test is
+    in, so that neither holds up the flow; its row is marked then (failed when its file could not be
+    written)."""
+
+    def __init__(self, run: _Run, items: list[tuple[KCTest, int, Path]], done: set[int]) -> None:
+        self.run, self.items, self.done = run, items, done
+        self.held: tuple[int, Future[Path] | Path, _Sheets] | None = None
+
+    def hold(self, k: int, written: Future[Path] | Path, made: _Sheets) -> None:
+        """Settle the test held, hold test ``k``."""
+        self.settle()
+        self.held = (k, written, made)
+
+    def settle(self) -> None:
+        """Mark the held test's row (ok, or failed when its file could not be written)."""
+        if self.held is None:
+            return
+        k, written, made = self.held
+        self.held = None
+        test, row, _ = self.items[k]
+        try:
+            _finished(self.run, test, row, made, written.result() if isinstance(written, Future) else written)
+        except (KcrigError, OSError) as exc:
+            _failed(self.run, test.test_no, row, _one_line(exc))
+        self.done.add(k)
+
+    def fail(self, k: int, message: str) -> None:
+        """Test ``k`` failed: the held one settled first, so that the rows are marked in order."""
+        self.settle()
+        test, row, _ = self.items[k]
+        _failed(self.run, test.test_no, row, message)
+        self.done.add(k)
+
+
 def _run_group(run: _Run, items: list[tuple[KCTest, int, Path]], fmu: Path | None, vehicle: Path | None,
                jobs: int | None) -> None:
     """Run tests that share a vehicle: in this process for one job, else in a pool of workers."""
@@ -232,69 +279,56 @@ def _run_group(run: _Run, items: list[tuple[KCTest, int, Path]], fmu: Path | Non
 
     n = min(jobs or default_jobs(), len(items))
     done: set[int] = set()
+    behind = _OneBehind(run, items, done)
     try:
         if n <= 1:
             from ..run.rig import VirtualKCTestRig, run_test
 
-            # A test's file is written while its sheets are made and the next test runs; its row is
-            # marked when the file is there (or failed when it could not be written).
-            behind: tuple[int, Future[Path], _Sheets] | None = None
-
-            def settle() -> None:
-                nonlocal behind
-                if behind is None:
-                    return
-                k, written, made = behind
-                behind = None
-                test, row, _ = items[k]
-                try:
-                    _finished(run, test, row, made, written.result())
-                except (KcrigError, OSError) as exc:
-                    _failed(run, test.test_no, row, _one_line(exc))
-                done.add(k)
-
+            # A test's file is written while its sheets are made and the next test runs.
             with VirtualKCTestRig(fmu, vehicle=vehicle) as rig, ResultWriter() as writer:
-                for k, (test, row, path) in enumerate(items):
+                for k, (test, _, path) in enumerate(items):
                     run.log(f"[{k + 1}/{len(items)}] running test {test.test_no} {test.name}")
                     try:
                         result = run_test(rig, test)
                     except (KcrigError, OSError) as exc:
-                        settle()
-                        _failed(run, test.test_no, row, _one_line(exc))
-                        done.add(k)
+                        behind.fail(k, _one_line(exc))
                         continue
                     written = writer.submit(result, path)
-                    made = _sheets_of(run, test, result)
-                    settle()
-                    behind = (k, written, made)
-                settle()
+                    behind.hold(k, written, _sheets_of(run, test, result))
+                behind.settle()
             return
 
         waiting: dict[int, TestOutcome] = {}
+        taken: list[int] = []
 
         def arrived(outcome: TestOutcome, finished: int, total: int) -> None:
             # Taken in row order (a test finishing early waits for those above it), so that the sheets
             # are in the order of the rows whichever worker is quicker.
             waiting[outcome.index] = outcome
-            while len(done) in waiting:
-                k = len(done)
+            while len(taken) in waiting:
+                k = len(taken)
                 ready = waiting.pop(k)
-                test, row, path = items[k]
-                done.add(k)
+                taken.append(k)
+                test, _, path = items[k]
                 if ready.ok:
-                    _finished(run, test, row, _sheets_of(run, test, ready.result), ready.path or path)
+                    behind.hold(k, ready.path or path, _sheets_of(run, test, ready.result))
                 else:
-                    _failed(run, test.test_no, row, ready.message)
+                    behind.fail(k, ready.message)
 
         run.log(f"running {len(items)} tests in {n} worker processes")
         run_tests([t for t, _, _ in items], n, fmu_path=fmu, vehicle=vehicle, paths=[p for _, _, p in items],
                   keep_results=True, progress=arrived)
+        behind.settle()
     except (KcrigError, OSError) as exc:  # the rig or pool could not start (a bad FMU or vehicle file)
+        behind.settle()
         message = _one_line(exc)
         for k, (test, row, _) in enumerate(items):
             if k not in done:
                 _failed(run, test.test_no, row, message)
 
+
+_PICTURE_PROCESS_FROM = 4
+"""The loops pictures from which a run draws them in a process of their own (:mod:`.pictures`)."""
 
 _OWN_SHEETS = {SUMMARY_SHEET: (SUMMARY_TITLE,), METRICS_SHEET: METRICS_HEADER, LOG_SHEET: LOG_HEADER}
 """The sheets the flow rewrites whole, by the first cells that tell it wrote them."""
@@ -360,10 +394,17 @@ def _run(
     run.apply(layout)
     for number, row, message in bad:
         _failed(run, number, row, message)
-    for vehicle, items in groups.items():
-        if len(groups) > 1 or vehicle is not None:
-            run.log(f"vehicle {vehicle or '(the FMU example)'}: tests {', '.join(t.test_no for t, _, _ in items)}")
-        _run_group(run, items, settings.fmu, vehicle, jobs if jobs is not None else settings.jobs)
+    # A few pictures are drawn here: a process of their own costs more to start than they take.
+    loops = sum(draws_loops(t) for items in groups.values() for t, _, _ in items)
+    with PictureProcess() as pictures:
+        if loops >= _PICTURE_PROCESS_FROM:
+            run.pictures = pictures
+            pictures.start()  # it imports matplotlib while the first tests run
+        for vehicle, items in groups.items():
+            if len(groups) > 1 or vehicle is not None:
+                run.log(f"vehicle {vehicle or '(the FMU example)'}: tests {', '.join(t.test_no for t, _, _ in items)}")
+            _run_group(run, items, settings.fmu, vehicle, jobs if jobs is not None else settings.jobs)
+        run.pictures = None
     order = {number: k for k, (number, _) in enumerate(chosen)}
     run.reports.sort(key=lambda r: order.get(r.test_no, len(order)))
     failed = sum(r.status != "ok" for r in run.reports)

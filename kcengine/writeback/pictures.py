@@ -1,0 +1,64 @@
+"""The loops pictures of a write-back, drawn in a process of their own while the flow goes on.
+
+A picture (:func:`kcengine.writeback.charts.draw_loops`, ~80 ms of matplotlib per test, plus ~0.5 s
+to import matplotlib once) is Python work that holds the GIL; drawn in the flow's process it adds to
+the metrics and sheets made there while the pool's workers, done simulating, leave a core idle. So the
+flow hands each test's :class:`~kcengine.writeback.charts.LoopPicture` (the few channels it draws, not
+the result) to one picture process and takes the PNG when it applies that test's sheets. A picture the
+process cannot give (it died, it could not start) is drawn in the flow's process instead, so a run
+never loses a picture to this.
+"""
+
+from __future__ import annotations
+
+from concurrent.futures import Future, ProcessPoolExecutor
+from types import TracebackType
+
+from .charts import LoopPicture, draw_loops
+
+__all__ = ["PictureProcess"]
+
+
+def _warm() -> None:
+    """Import matplotlib in the picture process before the first picture is asked for."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.figure  # noqa: F401
+
+
+class PictureProcess:
+    """One process drawing loops pictures, in the order given; started at the first :meth:`submit`.
+    Use as a context manager: leaving it stops the process (pictures not taken are dropped)."""
+
+    def __init__(self) -> None:
+        self._pool: ProcessPoolExecutor | None = None
+
+    def start(self) -> None:
+        """Start the process now (it imports matplotlib meanwhile); nothing when it runs already."""
+        if self._pool is None:
+            from ..run.processes import worker_context
+
+            self._pool = ProcessPoolExecutor(max_workers=1, mp_context=worker_context())
+            self._pool.submit(_warm)
+
+    def submit(self, picture: LoopPicture) -> Future[bytes]:
+        """Start drawing ``picture``; :meth:`png` takes it."""
+        self.start()
+        assert self._pool is not None
+        return self._pool.submit(draw_loops, picture)
+
+    @staticmethod
+    def png(picture: LoopPicture, drawn: Future[bytes]) -> bytes:
+        """The PNG drawn for ``picture``; drawn here when the process could not."""
+        try:
+            return drawn.result()
+        except Exception:  # noqa: BLE001 -- the process broke or failed: the picture is drawn here (errors and all)
+            return draw_loops(picture)
+
+    def __enter__(self) -> PictureProcess:
+        return self
+
+    def __exit__(self, kind: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=kind is None, cancel_futures=True)
