@@ -6,6 +6,10 @@ real FMU, the book read back with openpyxl, the files with pandas, the pictures 
 from __future__ import annotations
 
 import io
+import os
+import signal
+import zipfile
+from concurrent.futures.process import BrokenProcessPool
 
 import numpy as np
 import pandas as pd
@@ -13,11 +17,13 @@ import pytest
 from openpyxl import load_workbook
 from PIL import Image
 
+from kcengine.results import files
 from kcengine.run.rig import VirtualKCTestRig, run_test
 from kcengine.spec import TESTS_SHEET, default_workbook
 from kcengine.spec.workbook import read_tests
 from kcengine.writeback import charts
 from kcengine.writeback.flow import run_workbook
+from kcengine.writeback.pictures import PictureProcess
 from tests.conftest import FMU_PATH, require_built
 from tests.test_writeback_workbook import _copy
 
@@ -98,3 +104,39 @@ def test_the_kept_figure_scales_to_each_tests_data(loop_runs):
         lo, hi = ax.get_xlim()
         span = xs.max() - xs.min()
         assert lo <= xs.min() and hi >= xs.max() and (hi - lo) < 1.2 * span
+
+
+def test_the_picture_process_draws_what_this_process_draws_and_a_broken_one_is_replaced(loop_runs):
+    pictures = [charts.loop_picture(result, test) for test, result in loop_runs]
+    charts._FIGURES.clear()
+    here = [charts.draw_loops(p) for p in pictures]
+    with PictureProcess() as process:
+        drawn = [process.submit(p) for p in pictures]
+        assert [PictureProcess.png(p, d) for p, d in zip(pictures, drawn, strict=True)] == here
+        for child in list(process._pool._processes.values()):  # the process dies (killed, out of memory)
+            os.kill(child.pid, signal.SIGKILL)
+            child.join()
+        again = process.submit(pictures[0])
+        assert PictureProcess.png(pictures[0], again) == here[0]  # drawn here instead
+        with pytest.raises(BrokenProcessPool):
+            again.result()
+
+
+def test_a_run_with_the_picture_process_writes_every_loops_picture(tmp_path):
+    """Four loops tests (the flow then draws in the picture process): the book's PNGs, decoded from
+    the written file, are those drawn here from the result files read back."""
+    require_built(FMU_PATH, ".venv/bin/python fmu/build.py")
+    numbers = ["1.1", "1.3", "2.1", "4.1"]
+    assert sum(charts.draws_loops(t) for n, t in read_tests(default_workbook()).items() if n in numbers) >= 4
+    path = _copy(tmp_path)
+    report = run_workbook(path, into=tmp_path / "out.xlsx", tests=numbers, jobs=1)
+    assert [t.status for t in report.tests] == ["ok"] * 4
+    with zipfile.ZipFile(tmp_path / "out.xlsx") as package:
+        media = sorted(package.read(n) for n in package.namelist() if n.startswith("xl/media/"))
+    tests = read_tests(path)
+    expected = []
+    for t in report.tests:
+        result = files.load(t.result_file)
+        expected.append(charts.draw_loops(charts.loop_picture(result, tests[t.test_no])))
+    assert media == sorted(expected)
+    assert all(Image.open(io.BytesIO(png)).size == (1000, 420) for png in media)

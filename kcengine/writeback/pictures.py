@@ -44,9 +44,14 @@ class PictureProcess:
 
     def submit(self, picture: LoopPicture) -> Future[bytes]:
         """Start drawing ``picture``; :meth:`png` takes it."""
-        self.start()
-        assert self._pool is not None
-        return self._pool.submit(draw_loops, picture)
+        try:
+            self.start()
+            assert self._pool is not None
+            return self._pool.submit(draw_loops, picture)
+        except Exception as exc:  # noqa: BLE001 -- a pool that broke or could not start: png() draws it here
+            failed: Future[bytes] = Future()
+            failed.set_exception(exc)
+            return failed
 
     @staticmethod
     def png(picture: LoopPicture, drawn: Future[bytes]) -> bytes:
