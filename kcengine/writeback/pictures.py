@@ -20,7 +20,11 @@ __all__ = ["PictureProcess"]
 
 
 def _warm() -> None:
-    """Import matplotlib in the picture process before the first picture is asked for."""
+    """Import matplotlib in the picture process before the first picture is asked for. Ctrl-C is
+    the flow's to handle (it stops this process), so the process ignores it, as the pool's workers do."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     import matplotlib
 
     matplotlib.use("Agg", force=False)
@@ -39,8 +43,7 @@ class PictureProcess:
         if self._pool is None:
             from ..run.processes import worker_context
 
-            self._pool = ProcessPoolExecutor(max_workers=1, mp_context=worker_context())
-            self._pool.submit(_warm)
+            self._pool = ProcessPoolExecutor(max_workers=1, mp_context=worker_context(), initializer=_warm)
 
     def submit(self, picture: LoopPicture) -> Future[bytes]:
         """Start drawing ``picture``; :meth:`png` takes it."""
