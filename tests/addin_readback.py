@@ -1,10 +1,11 @@
 """Readers of a built add-in that share nothing with the builder (pyOpenVBA, lxml writing): oletools
 (olevba's VBA parser, olefile), the standard library's zipfile and ElementTree, and libxml2's schema
-validator on Microsoft's published customUI14.xsd (tests/data/customui14.xsd)."""
+validator on our own schema of the customUI subset the ribbon uses (tests/data/customui_ribbon.xsd),
+written from the published specification [MS-CUSTOMUI2], with the specification's co-occurrence rules
+that XSD 1.0 cannot state coded here."""
 
 from __future__ import annotations
 
-import copy
 import io
 import xml.etree.ElementTree as ET
 import zipfile
@@ -15,7 +16,6 @@ from lxml import etree
 from oletools.olevba import VBA_Parser, VBA_Project
 
 DATA = Path(__file__).resolve().parent / "data"
-XS = "http://www.w3.org/2001/XMLSchema"
 CUI = "{http://schemas.microsoft.com/office/2009/07/customui}"
 MAIN = "{http://schemas.openxmlformats.org/spreadsheetml/2006/main}"
 
@@ -70,58 +70,47 @@ def config_sheet(path: Path) -> tuple[str, list[tuple[str, object]]]:
     return sheet.get("name"), rows
 
 
-def customui14_schema() -> etree.XMLSchema:
-    """Microsoft's customUI14.xsd, as published (tests/data/README.md), made acceptable to libxml2.
+RIBBON_XSD = DATA / "customui_ribbon.xsd"
+"""kcrig's own schema of the customUI subset a ribbon tab of buttons uses (tests/data/README.md)."""
 
-    In the published schema some extensions restate attribute groups their base type already has
-    (CT_ButtonRegular extends CT_Control, which has AG_Enabled, and adds AG_Enabled again). .NET's
-    validator takes that; libxml2 rejects the duplicate attribute uses. Dropping from an extension
-    the attributes its base already declares gives the same set of attributes on every type, so the
-    schema accepts the same documents."""
-    doc = etree.parse(str(DATA / "customui14.xsd"))
-    root = doc.getroot()
+# [MS-CUSTOMUI2]'s co-occurrence rules, which XSD 1.0 cannot state: of each set at most one attribute
+# may be given (a value or the callback that gives it, never both; one identity; one icon; one place).
+_ONE_OF = (
+    ("id", "idQ", "idMso"),
+    ("image", "imageMso", "getImage"),
+    ("insertAfterMso", "insertBeforeMso", "insertAfterQ", "insertBeforeQ"),
+    *((name, f"get{name[0].upper()}{name[1:]}") for name in (
+        "label", "visible", "enabled", "keytip", "screentip", "supertip", "size", "description",
+        "showLabel", "showImage")),
+)
+# Controls and their containers carry exactly one of id, idQ, idMso; a separator may have none.
+_IDENTIFIED = ("tab", "group", "button")
 
-    def q(tag: str) -> str:
-        return f"{{{XS}}}{tag}"
 
-    groups = {g.get("name"): g for g in root.iter(q("attributeGroup")) if g.get("name")}
-    types = {t.get("name"): t for t in root.iter(q("complexType")) if t.get("name")}
+def customui_schema() -> etree.XMLSchema:
+    """tests/data/customui_ribbon.xsd, compiled by libxml2."""
+    return etree.XMLSchema(etree.parse(str(RIBBON_XSD)))
 
-    def declared(holder) -> list:
-        out = []
-        for child in holder:
-            if child.tag == q("attribute"):
-                out.append(child)
-            elif child.tag == q("attributeGroup"):
-                out.extend(declared(groups[child.get("ref")]))
-        return out
 
-    def names(type_name: str) -> set[str]:
-        node = types.get(type_name)
-        if node is None:
-            return set()
-        content = node.find(q("complexContent"))
-        if content is None:
-            return {a.get("name") for a in declared(node) if a.get("use") != "prohibited"}
-        derivation = next(c for c in content if c.tag in (q("extension"), q("restriction")))
-        base = names(derivation.get("base").split(":")[-1])
-        own = declared(derivation)
-        if derivation.tag == q("extension"):
-            return base | {a.get("name") for a in own}
-        return (base | {a.get("name") for a in own}) - {a.get("name") for a in own if a.get("use") == "prohibited"}
+def customui_rule_errors(document: etree._Element) -> list[str]:
+    """The co-occurrence rules of [MS-CUSTOMUI2] broken in a customUI document, one message each."""
+    errors = []
+    for element in document.iter(f"{CUI}*"):
+        name = etree.QName(element).localname
+        where = f"line {element.sourceline}: <{name}>"
+        for names in _ONE_OF:
+            given = [a for a in names if a in element.attrib]
+            if len(given) > 1:
+                errors.append(f"{where}: expected at most one of {', '.join(names)}, got {' and '.join(given)}")
+        if name in _IDENTIFIED and not any(a in element.attrib for a in _ONE_OF[0]):
+            errors.append(f"{where}: expected one of id, idQ, idMso, got none")
+    return errors
 
-    for node in types.values():
-        extension = node.find(f"{q('complexContent')}/{q('extension')}")
-        if extension is None:
-            continue
-        inherited = names(extension.get("base").split(":")[-1])
-        for child in list(extension):
-            attrs = declared([child]) if child.tag in (q("attribute"), q("attributeGroup")) else []
-            if not attrs or not {a.get("name") for a in attrs} & inherited:
-                continue
-            at = list(extension).index(child)
-            extension.remove(child)
-            for attr in (a for a in attrs if a.get("name") not in inherited):
-                extension.insert(at, copy.deepcopy(attr))
-                at += 1
-    return etree.XMLSchema(doc)
+
+def customui_errors(document: etree._Element, schema: etree.XMLSchema) -> list[str]:
+    """What is wrong with a customUI document: the schema's complaints, then the rules' (empty if valid)."""
+    schema.validate(document)
+    # libxml2 follows an id of the wrong type with a second error, that the unique constraint could
+    # not read the value; the first error already says what is wrong.
+    return [f"line {e.line}: {e.message}" for e in schema.error_log
+            if "No precomputed value available" not in e.message] + customui_rule_errors(document)

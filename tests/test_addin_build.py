@@ -3,7 +3,6 @@ its VBA module by module, its p-code (none), its package, its config sheet and i
 
 from __future__ import annotations
 
-import copy
 import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -16,9 +15,9 @@ from kcengine.addin.build import build_addin
 from kcengine.errors import KcrigError
 from tests.addin_readback import (
     CUI,
-    DATA,
     config_sheet,
-    customui14_schema,
+    customui_errors,
+    customui_schema,
     lines,
     olevba_modules,
     olevba_project,
@@ -165,21 +164,144 @@ def test_building_twice_gives_the_same_addin(built, tmp_path):
 
 @pytest.fixture(scope="module")
 def schema() -> etree.XMLSchema:
-    return customui14_schema()
+    return customui_schema()
 
 
 def ribbon(built: Path) -> ET.Element:
     return ET.fromstring(package_parts(built)["customUI/customUI14.xml"])
 
 
-def test_ribbon_validates_against_customui14_xsd(built, schema):
-    document = etree.fromstring(package_parts(built)["customUI/customUI14.xml"])
-    assert schema.validate(document), schema.error_log
-    # The schema check can fail: a misspelt attribute and an id that is no identifier are refused.
-    for attribute, value in (("onClick", "KcOnAction"), ("id", "kc Run")):
-        wrong = copy.deepcopy(document)
-        next(wrong.iter(f"{CUI}button")).set(attribute, value)
-        assert not schema.validate(wrong), attribute
+@pytest.fixture()
+def ribbon_doc(built) -> etree._Element:
+    """The built add-in's ribbon part as an lxml tree, a fresh copy for each test to change."""
+    return etree.fromstring(package_parts(built)["customUI/customUI14.xml"])
+
+
+def _button(doc: etree._Element, index: int = 0) -> etree._Element:
+    return list(doc.iter(f"{CUI}button"))[index]
+
+
+def _group(doc: etree._Element, index: int = 0) -> etree._Element:
+    return list(doc.iter(f"{CUI}group"))[index]
+
+
+def _office_2007_namespace(doc):
+    for element in doc.iter():
+        element.tag = element.tag.replace("/2009/07/customui", "/2006/01/customui")
+
+
+def _launcher_then_a_button(doc):
+    launcher = etree.SubElement(_group(doc), f"{CUI}dialogBoxLauncher")
+    etree.SubElement(launcher, f"{CUI}button", id="kcLauncher", onAction="KcOnAction")
+    _group(doc).append(_button(doc, 0))  # a control after the launcher, which comes last
+
+
+def _button_in_the_tab(doc):
+    next(doc.iter(f"{CUI}tab")).append(_button(doc, 0))
+
+
+def test_ribbon_validates_against_our_customui_schema(ribbon_doc, schema):
+    """The built ribbon passes our schema of customUI (tests/data/customui_ribbon.xsd) and the
+    specification's co-occurrence rules (tests/addin_readback.py)."""
+    assert customui_errors(ribbon_doc, schema) == []
+
+
+# Each change breaks one rule of customUI; the message must name the rule broken, so that a case
+# cannot pass for another reason than the one it is about.
+@pytest.mark.parametrize(("change", "message"), [
+    pytest.param(_office_2007_namespace, r"customUI': No matching global declaration", id="wrong-namespace"),
+    pytest.param(lambda d: etree.SubElement(_group(d), f"{CUI}knob", id="kcKnob"),
+                 r"knob': This element is not expected", id="unknown-element"),
+    pytest.param(_button_in_the_tab, r"button': This element is not expected", id="button-outside-a-group"),
+    pytest.param(lambda d: _button(d).set("onClick", "KcOnAction"),
+                 r"The attribute 'onClick' is not allowed", id="unknown-attribute"),
+    pytest.param(lambda d: _button(d).set("size", "huge"),
+                 r"attribute 'size': .*'huge' is not an element of the set \{'normal', 'large'\}", id="bad-size"),
+    pytest.param(lambda d: _button(d).set("id", "kc Run"), r"attribute 'id': 'kc Run' is not a valid value",
+                 id="id-not-a-name"),
+    pytest.param(lambda d: _button(d).attrib.pop("id"), r"<button>: expected one of id, idQ, idMso, got none",
+                 id="missing-id"),
+    pytest.param(lambda d: _group(d).attrib.pop("id"), r"<group>: expected one of id, idQ, idMso, got none",
+                 id="group-without-id"),
+    pytest.param(lambda d: _button(d, 1).set("id", "kcRunSelected"),
+                 r"Duplicate key-sequence \['kcRunSelected'\] in unique identity-constraint .*idsUniqueInThePart",
+                 id="duplicate-id"),
+    pytest.param(lambda d: _button(d).set("id", "kcRunGroup"), r"Duplicate key-sequence \['kcRunGroup'\]",
+                 id="button-id-of-a-group"),
+    pytest.param(lambda d: _button(d).set("idMso", "FileOpen"),
+                 r"<button>: expected at most one of id, idQ, idMso, got id and idMso", id="id-and-idMso"),
+    pytest.param(lambda d: _button(d).set("image", "kcIcon"),
+                 r"expected at most one of image, imageMso, getImage, got image and imageMso", id="two-icons"),
+    pytest.param(lambda d: _button(d).set("getLabel", "KcGetLabel"),
+                 r"expected at most one of label, getLabel, got label and getLabel", id="label-and-getLabel"),
+    pytest.param(_launcher_then_a_button, r"button': This element is not expected", id="element-out-of-order"),
+    pytest.param(lambda d: etree.SubElement(_group(d), f"{CUI}dialogBoxLauncher"),
+                 r"dialogBoxLauncher': Missing child element\(s\)", id="launcher-without-its-button"),
+    pytest.param(lambda d: _button(d).set("onAction", "Kc OnAction"),
+                 r"attribute 'onAction': \[facet 'pattern'\] The value 'Kc OnAction'", id="callback-with-space"),
+    pytest.param(lambda d: _button(d).set("onAction", "KcOnAction()"),
+                 r"attribute 'onAction': \[facet 'pattern'\]", id="callback-with-parentheses"),
+    pytest.param(lambda d: d.set("onLoad", "1KcLoad"), r"attribute 'onLoad': \[facet 'pattern'\]",
+                 id="callback-starting-with-a-digit"),
+    pytest.param(lambda d: _button(d).set("imageMso", "Macro Play"), r"attribute 'imageMso': 'Macro Play'",
+                 id="icon-not-a-control-name"),
+    pytest.param(lambda d: _button(d).set("keytip", "KCRX"), r"attribute 'keytip': .*length", id="keytip-too-long"),
+    pytest.param(lambda d: _button(d).set("label", ""), r"attribute 'label': .*length", id="empty-label"),
+    pytest.param(lambda d: _button(d).set("enabled", "yes"), r"attribute 'enabled': 'yes' is not a valid value",
+                 id="enabled-not-boolean"),
+])
+def test_ribbon_schema_refuses(ribbon_doc, schema, change, message):
+    change(ribbon_doc)
+    errors = customui_errors(ribbon_doc, schema)
+    assert len(errors) == 1 and re.search(message, errors[0]), errors
+
+
+def _separator_and_launcher(doc):
+    group = _group(doc)
+    group.insert(1, etree.Element(f"{CUI}separator", id="kcRunSeparator"))
+    launcher = etree.SubElement(group, f"{CUI}dialogBoxLauncher")
+    etree.SubElement(launcher, f"{CUI}button", id="kcLauncher", onAction="KcRibbon.KcOnAction")
+
+
+def _built_in_tab(doc):
+    tab = next(doc.iter(f"{CUI}tab"))
+    for name in ("id", "label", "keytip"):
+        del tab.attrib[name]
+    tab.set("idMso", "TabHome")  # the groups go onto Excel's Home tab instead of a tab of their own
+
+
+def _qualified_id(doc):
+    # idQ's prefix must be a namespace in scope, which lxml cannot add to a parsed element: re-parse.
+    doc = etree.fromstring(etree.tostring(doc).replace(b"<customUI ", b'<customUI xmlns:kc="urn:kcrig:ribbon" ', 1))
+    del _button(doc).attrib["id"]
+    _button(doc).set("idQ", "kc:run")
+    return doc
+
+
+def _normal_disabled_button_shown_by_a_callback(doc):
+    _button(doc).set("size", "normal")
+    _button(doc).set("enabled", "0")
+    _button(doc).set("getVisible", "KcRibbon.KcVisible")
+
+
+def _onload_and_start_from_scratch(doc):
+    doc.set("onLoad", "KcOnLoad")
+    next(doc.iter(f"{CUI}ribbon")).set("startFromScratch", "false")
+
+
+# What the subset allows beyond the built ribbon passes too: the check is not tighter than customUI
+# (but for the callback names, see tests/data/customui_ribbon.xsd).
+@pytest.mark.parametrize("change", [
+    pytest.param(_separator_and_launcher, id="separator-and-launcher-last"),
+    pytest.param(_built_in_tab, id="built-in-tab"),
+    pytest.param(lambda d: _group(d).set("insertAfterMso", "GroupClipboard"), id="group-placed-after-a-built-in"),
+    pytest.param(_onload_and_start_from_scratch, id="onLoad-and-startFromScratch"),
+    pytest.param(_normal_disabled_button_shown_by_a_callback, id="normal-disabled-callback-visible"),
+    pytest.param(_qualified_id, id="qualified-id"),
+])
+def test_ribbon_schema_accepts(ribbon_doc, schema, change):
+    changed = change(ribbon_doc)
+    assert customui_errors(ribbon_doc if changed is None else changed, schema) == []
 
 
 def test_ribbon_tab_and_buttons(built):
@@ -195,11 +317,18 @@ def test_ribbon_tab_and_buttons(built):
     assert all(keytips) and len(keytips) == len(set(keytips))  # Alt, K, then one key per button
 
 
-def test_every_button_has_a_published_icon(built):
-    names = {line for line in (DATA / "excel_control_names.txt").read_text(encoding="utf-8").split("\n")
-             if line and not line.startswith("#")}
-    for button in ribbon(built).iter(f"{CUI}button"):
-        assert button.get("imageMso") in names, button.get("id")
+def test_every_button_has_a_built_in_icon(built, ribbon_doc, schema):
+    """Every button shows one of Office's built-in images (imageMso), whose value is a control-name
+    token as the schema's Id type has it (an XML name without a colon, 1 to 1024 characters;
+    test_ribbon_schema_refuses shows that a name with a space is refused).
+
+    The names are NOT checked against Excel's list of its controls: that list is Microsoft's and is
+    not shipped here, so a well-formed name Excel does not know (it then shows no icon) passes."""
+    buttons = list(ribbon(built).iter(f"{CUI}button"))
+    assert len(buttons) == len(INTERFACE_IDS)
+    for button in buttons:
+        assert [a for a in ("image", "imageMso", "getImage") if button.get(a)] == ["imageMso"], button.get("id")
+    assert customui_errors(ribbon_doc, schema) == []  # which includes every imageMso's type
 
 
 def test_every_callback_is_a_sub_of_the_vba(built):
