@@ -210,7 +210,11 @@ def test_a_signal_stops_the_workers_and_leaves_no_files(tmp_path, signum, code, 
             proc.wait()
     text = stderr.decode()
     assert proc.returncode == code, text
-    assert text.splitlines()[-1].startswith(f"kcrig run: {word}") and "Traceback" not in text
+    # multiprocessing's resource tracker is a process of its own that shares this stderr; after a
+    # killed pool it may warn about a semaphore the pool already removed (a CPython shutdown race,
+    # seen once in a loaded full run). Its lines are not kcrig's: kcrig's own last line must say why.
+    ours = [line for line in text.splitlines() if "resource_tracker" not in line]
+    assert ours[-1].startswith(f"kcrig run: {word}") and "Traceback" not in text
     written = sorted(p.name for p in out.iterdir())
     assert 1 <= len(written) < len(tests) and all(p.startswith("test_") for p in written)  # no temporary file
     # Each line names a file written; a file may be finished by its worker while the signal is on
