@@ -15,8 +15,8 @@ In this process (the suite's results loaded once), best of N:
 
 - the commit alone: the suite's channel and charts sheets (made by the write-back's own
   :func:`~kcengine.writeback.channel_sheet.channel_sheet` and :func:`~kcengine.writeback.charts.chart_sheet`)
-  into a copy of the book, one commit; beside it the same with a number format on every channel cell
-  (what the channel sheet wrote before: why it now leaves them in General);
+  into a copy of the book, one commit; beside it the same with the channel cells in General (no
+  number format on every cell: what the 4 decimals cost);
 - one more test: a book that already holds 20 tests' sheets gets one more (and its status cells on
   the Tests sheet): open, apply, commit; target <= 0.5 s;
 - the result file of each test in each format (CSV, MAT, MDF4; CPU and size): the write-back's
@@ -159,12 +159,12 @@ def main(argv: list[str] | None = None) -> int:
         charts = [chart_sheet(result, test) for test, result in runs]
         sheets = tuple(s for pair in zip(channels, charts, strict=True) for s in pair if s is not None)
 
-        def styled(spec):  # every channel cell with a number format, as the channel sheet had it
+        def general(spec):  # the channel cells without their number format (General)
             return dataclasses.replace(spec, blocks=tuple(
-                dataclasses.replace(b, number_format="0.0000") if isinstance(b, Numbers) and b.col > 1 else b
+                dataclasses.replace(b, number_format="") if isinstance(b, Numbers) and b.col > 1 else b
                 for b in spec.blocks))
 
-        styled_sheets = tuple(styled(s) if any(s is c for c in channels) else s for s in sheets)
+        general_sheets = tuple(general(s) if any(s is c for c in channels) else s for s in sheets)
         numbers = sum(b.data.size for s in channels for b in s.blocks if isinstance(b, Numbers))
         print(f"in this process: {len(runs)} results, {numbers / 1e6:.1f} M numbers, "
               f"{sum(c is not None for c in charts)} charts sheets")
@@ -178,15 +178,15 @@ def main(argv: list[str] | None = None) -> int:
                 return book.commit()
             return action
 
-        timings: dict[str, list[tuple[float, float]]] = {"general": [], "styled": []}
+        timings: dict[str, list[tuple[float, float]]] = {"styled": [], "general": []}
         for _ in range(args.repeats):
-            timings["general"].append(timed(commit(sheets)))
-            timings["styled"].append(timed(commit(styled_sheets)))
-        (g_s, g_cpu), (s_s, s_cpu) = best(timings["general"]), best(timings["styled"])
-        print(f"  {'commit: the suite into the book':<38}: {g_s:10.4g} s    (CPU {g_cpu:.3g} s; "
+            timings["styled"].append(timed(commit(sheets)))
+            timings["general"].append(timed(commit(general_sheets)))
+        (s_s, s_cpu), (g_s, g_cpu) = best(timings["styled"]), best(timings["general"])
+        print(f"  {'commit: the suite into the book':<38}: {s_s:10.4g} s    (CPU {s_cpu:.3g} s; "
               f"{(tmp / 'suite.xlsx').stat().st_size / 1e6:.0f} MB)")
-        print(f"  {'  with a number format on every cell':<38}: {s_s:10.4g} s    (CPU {s_cpu:.3g} s: "
-              f"+{100 * (s_cpu / g_cpu - 1):.0f} % CPU)")
+        print(f"  {'  the channel cells in General':<38}: {g_s:10.4g} s    (CPU {g_cpu:.3g} s: "
+              f"{100 * (g_cpu / s_cpu - 1):+.0f} % CPU)")
 
         # one more test into a book holding 20
         base = tmp / "twenty.xlsx"

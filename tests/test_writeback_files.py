@@ -1,5 +1,5 @@
 """The write-back's result files (written in a thread while the flow goes on), its loop pictures
-(drawn on a kept figure) and its channel cells (in General): on copies of the example workbook and the
+(drawn on a kept figure, or in a process of their own): on copies of the example workbook and the
 real FMU, the book read back with openpyxl, the files with pandas, the pictures decoded with Pillow.
 """
 
@@ -52,7 +52,7 @@ def test_a_result_file_that_cannot_be_written_fails_its_row_only(tmp_path):
     assert by_no["7.1"][header.index("Status")] == "ok"
 
     # each file that was written holds what its channel sheet holds, to the last bit; the channel
-    # cells are in General (no per-cell style), the time in 3 decimals
+    # cells shown to 4 decimals, the time to 3
     for number in ("0", "7.1"):
         frame = pd.read_csv(results / f"test_{number}.csv", comment="#", header=[0, 1])
         ws = wb[f"T{number}"]
@@ -60,8 +60,8 @@ def test_a_result_file_that_cannot_be_written_fails_its_row_only(tmp_path):
         sheet = np.array([[np.nan if v is None else v for v in row]
                           for row in ws.iter_rows(min_row=6, max_col=frame.shape[1], values_only=True)], dtype=float)
         np.testing.assert_array_equal(sheet, frame.to_numpy(dtype=float))
-        assert ws.cell(row=6, column=2).number_format == "General"
-        assert ws.cell(row=6 + len(frame) - 1, column=frame.shape[1]).number_format == "General"
+        assert ws.cell(row=6, column=2).number_format == "0.0000"
+        assert ws.cell(row=6 + len(frame) - 1, column=frame.shape[1]).number_format == "0.0000"
         assert ws.cell(row=7, column=1).number_format == "0.000"
 
 

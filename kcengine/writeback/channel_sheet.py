@@ -92,9 +92,10 @@ def channel_sheet(result: KCResult, test: KCTest, ran_at: _dt.datetime) -> Sheet
     vehicle = result.vehicle_name or "(unnamed vehicle)"
     title = f"Test {test.test_no}: {test.name}  |  vehicle: {vehicle}  |  ran {ran_at:%Y-%m-%d %H:%M}"
     data = np.column_stack([result.data, *(v for _, _, v in inputs)]) if inputs else result.data
-    # The channels in General (Excel shows ~10 significant digits in these widths, the cells hold all 17,
-    # as the CSV file does): a number format on every cell costs ~8 % of the commit (benchmarks/
-    # bench_workbook.py). The time, one column, keeps 3 decimals.
+    # Shown to 4 decimals (the time to 3); the cells hold every digit, as the CSV file does. The format
+    # on every cell costs ~20 % more sheet XML and a few % of the commit's CPU (benchmarks/
+    # bench_workbook.py), but General would show the solver's round-off (-2.2204460492503E-13 where
+    # 0.0000 is meant) and a different number of digits in every cell.
     widths = {j + 1: max(11.0, min(30.0, len(str(text)) + 2.0)) for j, text in enumerate(names)}
     return SheetSpec(
         name=name,
@@ -103,7 +104,7 @@ def channel_sheet(result: KCResult, test: KCTest, ran_at: _dt.datetime) -> Sheet
             Cells(NUMBER_ROW, 1, [numbers, names, units], styles=["header", "header", "unit"]),
             Cells(OFFSET_ROW, 1, [offsets], styles=["note"], number_format="0.000"),
             Numbers(FIRST_DATA_ROW, 1, np.asarray(result.time, dtype=float)[:, None], number_format="0.000"),
-            Numbers(FIRST_DATA_ROW, 2, data),
+            Numbers(FIRST_DATA_ROW, 2, data, number_format="0.0000"),
         ),
         freeze=(FIRST_DATA_ROW, 2),
         column_widths={**widths, 1: 13.0},
