@@ -269,6 +269,18 @@ int lu_invert_blocks(const double *a, int ld, double scale, KcBlockInverse *bl, 
  * (s0 + s2) + (s1 + s3); the SSE2 pairs below give the same result to the bit. */
 #if defined(__SSE2__)
 #include <emmintrin.h>
+#endif
+/* GCC and Clang on x86-64 build a function for AVX inside a plain binary (target attribute) and say at run time
+ * whether the processor and the OS have it (__builtin_cpu_supports); other compilers keep the SSE2 path, and so
+ * does Windows, where MinGW's GCC may spill 256-bit vectors to a stack aligned to 16 bytes only (GCC bug 54412). */
+#if defined(__x86_64__) && defined(__SSE2__) && !defined(_WIN32) \
+    && (defined(__clang__) || (defined(__GNUC__) && __GNUC__ >= 5))
+#include <immintrin.h>
+#define KC_AVX_PATH 1
+#else
+#define KC_AVX_PATH 0
+#endif
+#if defined(__SSE2__)
 static inline void dot2(const double *r0, const double *r1, const double *x, int st, double *y0, double *y1)
 {
     __m128d a0 = _mm_setzero_pd(), b0 = _mm_setzero_pd(), a1 = _mm_setzero_pd(), b1 = _mm_setzero_pd();
@@ -302,7 +314,54 @@ static inline void dot2(const double *r0, const double *r1, const double *x, int
 }
 #endif
 
-void lu_solve_blocks(const KcBlockInverse *bl, const double *values, double *b)
+/* The same products four rows at a time with 256-bit AVX vectors, where the processor has them (chosen at run time:
+ * the binary stays plain x86-64). One vector holds the four lanes j mod 4 of a row, added in the same order and
+ * reduced as (s0 + s2) + (s1 + s3), without fused multiply-adds: the result is the SSE2 path's to the bit, with
+ * about a third of its instructions (one load of x serves four rows). */
+#if KC_AVX_PATH
+__attribute__((target("avx"), always_inline)) static inline double lanes_sum(__m256d acc)
+{
+    const __m128d t = _mm_add_pd(_mm256_castpd256_pd128(acc), _mm256_extractf128_pd(acc, 1));
+    return _mm_cvtsd_f64(t) + _mm_cvtsd_f64(_mm_unpackhi_pd(t, t));
+}
+__attribute__((target("avx"))) static void solve_block_avx(const double *v, const double *x, int len, int st,
+                                                            const int *idx, double *b)
+{
+    int i = 0;
+    for (; i + 3 < len; i += 4) {
+        const double *r0 = &v[i * st], *r1 = r0 + st, *r2 = r1 + st, *r3 = r2 + st;
+        __m256d a0 = _mm256_setzero_pd(), a1 = _mm256_setzero_pd(), a2 = _mm256_setzero_pd(), a3 = _mm256_setzero_pd();
+        for (int j = 0; j < st; j += 4) {
+            const __m256d xj = _mm256_loadu_pd(&x[j]);
+            a0 = _mm256_add_pd(a0, _mm256_mul_pd(_mm256_loadu_pd(&r0[j]), xj));
+            a1 = _mm256_add_pd(a1, _mm256_mul_pd(_mm256_loadu_pd(&r1[j]), xj));
+            a2 = _mm256_add_pd(a2, _mm256_mul_pd(_mm256_loadu_pd(&r2[j]), xj));
+            a3 = _mm256_add_pd(a3, _mm256_mul_pd(_mm256_loadu_pd(&r3[j]), xj));
+        }
+        b[idx[i]] = lanes_sum(a0);
+        b[idx[i + 1]] = lanes_sum(a1);
+        b[idx[i + 2]] = lanes_sum(a2);
+        b[idx[i + 3]] = lanes_sum(a3);
+    }
+    for (; i < len; i++) {
+        const double *r0 = &v[i * st];
+        __m256d a0 = _mm256_setzero_pd();
+        for (int j = 0; j < st; j += 4) a0 = _mm256_add_pd(a0, _mm256_mul_pd(_mm256_loadu_pd(&r0[j]), _mm256_loadu_pd(&x[j])));
+        b[idx[i]] = lanes_sum(a0);
+    }
+}
+#endif
+
+int lu_solve_blocks_wide(void)
+{
+#if KC_AVX_PATH
+    return __builtin_cpu_supports("avx") ? 1 : 0;
+#else
+    return 0;
+#endif
+}
+
+void lu_solve_blocks_path(const KcBlockInverse *bl, const double *values, double *b, int wide)
 {
     double x[KC_LU_MAX + KC_BLOCK_PAD];
     for (int k = 0; k < bl->nblock; k++) {
@@ -311,6 +370,11 @@ void lu_solve_blocks(const KcBlockInverse *bl, const double *values, double *b)
         const double *v = &values[bl->vptr[k]];
         for (int t = 0; t < len; t++) x[t] = b[idx[t]];
         for (int t = len; t < st; t++) x[t] = 0.0;
+#if KC_AVX_PATH
+        if (wide) { solve_block_avx(v, x, len, st, idx, b); continue; }
+#else
+        (void)wide;
+#endif
         int i = 0;
         for (; i + 1 < len; i += 2) dot2(&v[i * st], &v[(i + 1) * st], x, st, &b[idx[i]], &b[idx[i + 1]]);
         if (i < len) {
@@ -318,4 +382,9 @@ void lu_solve_blocks(const KcBlockInverse *bl, const double *values, double *b)
             dot2(&v[i * st], &v[i * st], x, st, &b[idx[i]], &unused);
         }
     }
+}
+
+void lu_solve_blocks(const KcBlockInverse *bl, const double *values, double *b)
+{
+    lu_solve_blocks_path(bl, values, b, lu_solve_blocks_wide());
 }

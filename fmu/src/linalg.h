@@ -198,5 +198,11 @@ int lu_invert_blocks(const double *a, int ld, double scale, KcBlockInverse *bl, 
                      int *ipiv);
 /* Solves A x = b in place with the block inverses (b becomes x). */
 void lu_solve_blocks(const KcBlockInverse *bl, const double *values, double *b);
+/* Whether lu_solve_blocks takes the AVX path here (1: built for x86-64 by GCC or Clang, not for Windows, and the
+ * processor has AVX). */
+int lu_solve_blocks_wide(void);
+/* lu_solve_blocks by the path asked for: wide 1 the AVX path (only where lu_solve_blocks_wide() says 1), 0 the
+ * SSE2 or plain C one; both give the same result to the bit (the tests compare them). */
+void lu_solve_blocks_path(const KcBlockInverse *bl, const double *values, double *b, int wide);
 
 #endif

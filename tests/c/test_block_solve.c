@@ -99,6 +99,29 @@ static double block_error(const double *a, int n)
     return worst;
 }
 
+/* The AVX path of the block solve (where the processor has it) against the SSE2 / plain one on a few right-hand
+ * sides: the same to the bit (same lanes, same order of the sums, no fused multiply-adds). */
+static void same_paths(int n, const char *what)
+{
+    if (!lu_solve_blocks_wide()) {
+        printf("note: %s: no AVX here, the wide path is not compared\n", what);
+        return;
+    }
+    double *x0 = malloc(sizeof(double) * (size_t)n), *x1 = malloc(sizeof(double) * (size_t)n);
+    int same = 1;
+    for (int t = 0; t < 4; t++) {
+        for (int i = 0; i < n; i++) x0[i] = x1[i] = cos(0.3 + 0.9 * i + 1.7 * t) * (i % 3 == 0 ? 1e4 : 1.0);
+        lu_solve_blocks_path(&bl, values, x0, 0);
+        lu_solve_blocks_path(&bl, values, x1, 1);
+        same &= memcmp(x0, x1, sizeof(double) * (size_t)n) == 0;
+    }
+    char msg[160];
+    snprintf(msg, sizeof msg, "%s: the AVX block solve equals the SSE2 one to the bit", what);
+    check(same, msg);
+    free(x0);
+    free(x1);
+}
+
 static void known_inverse(void)
 {
     /* Unknowns {0, 2, 4}: [[2, 1, 0], [1, 2, 1], [0, 1, 2]], inverse [[3, -2, 1], [-2, 4, -2], [1, -2, 3]] / 4;
@@ -175,6 +198,7 @@ static int check_tangent(KcModel *m, const char *what)
     double err = block_error(tangent, n);
     snprintf(msg, sizeof msg, "%s: block solve against the dense reference, relative error %.3g", what, err);
     check(err < 1e-9, msg);
+    same_paths(n, what);
     return bl.nblock;
 }
 
