@@ -5,6 +5,34 @@
 
 #include <math.h>
 
+/* GCC and Clang on x86-64 build a function for AVX inside a plain binary (target attribute) and say at run time
+ * whether the processor and the OS have it (__builtin_cpu_supports); other compilers keep the SSE2 path, and so
+ * does Windows, where MinGW's GCC may spill 256-bit vectors to a stack aligned to 16 bytes only (GCC bug 54412). */
+#if defined(__x86_64__) && defined(__SSE2__) && !defined(_WIN32) \
+    && (defined(__clang__) || (defined(__GNUC__) && __GNUC__ >= 5))
+#include <immintrin.h>
+#define KC_AVX_PATH 1
+#else
+#define KC_AVX_PATH 0
+#endif
+/* The kernels below are written once (KC_KERNEL: inlined wherever called) and built twice where KC_AVX_PATH holds:
+ * plain, and inside a function for AVX, where the compiler vectorises the same element-wise updates 4 wide. The
+ * updates are a - l * b of single elements, with no fused multiply-add (AVX alone does not allow one, ISO C mode
+ * does not contract): both builds give the same bits. */
+#if defined(__GNUC__) || defined(__clang__)
+#define KC_KERNEL static inline __attribute__((always_inline))
+#else
+#define KC_KERNEL static inline
+#endif
+int lu_have_avx(void)
+{
+#if KC_AVX_PATH
+    return __builtin_cpu_supports("avx") ? 1 : 0;
+#else
+    return 0;
+#endif
+}
+
 void m3_identity(double m[9])
 {
     for (int i = 0; i < 9; i++) m[i] = (i % 4 == 0) ? 1.0 : 0.0;
@@ -97,7 +125,7 @@ int lu_factor(double *a, int n, int ld, int *piv)
     return lu_factor_scaled(a, n, ld, piv, lu_max_abs(a, n, ld));
 }
 
-int lu_factor_scaled(double *a, int n, int ld, int *piv, double scale)
+KC_KERNEL int factor(double *a, int n, int ld, int *piv, double scale)
 {
     double tiny = scale * 1e-15;
     for (int k = 0; k < n; k++) {
@@ -127,6 +155,28 @@ int lu_factor_scaled(double *a, int n, int ld, int *piv, double scale)
         }
     }
     return -1;
+}
+
+#if KC_AVX_PATH
+__attribute__((target("avx"))) static int factor_avx(double *a, int n, int ld, int *piv, double scale)
+{
+    return factor(a, n, ld, piv, scale);
+}
+#endif
+
+int lu_factor_path(double *a, int n, int ld, int *piv, double scale, int wide)
+{
+#if KC_AVX_PATH
+    if (wide) return factor_avx(a, n, ld, piv, scale);
+#else
+    (void)wide;
+#endif
+    return factor(a, n, ld, piv, scale);
+}
+
+int lu_factor_scaled(double *a, int n, int ld, int *piv, double scale)
+{
+    return lu_factor_path(a, n, ld, piv, scale, lu_have_avx());
 }
 
 void lu_pack(const double *lu, int n, int ld, KcPackedLU *pk)
@@ -214,8 +264,8 @@ int lu_blocks(const double *a, int n, int ld, KcBlockInverse *bl)
     return values;
 }
 
-int lu_invert_blocks(const double *a, int ld, double scale, KcBlockInverse *bl, double *values, double *scratch,
-                     int *ipiv)
+KC_KERNEL int invert_blocks(const double *a, int ld, double scale, KcBlockInverse *bl, double *values,
+                           double *scratch, int *ipiv)
 {
     int off = 0;
     for (int k = 0; k < bl->nblock; k++) {
@@ -224,7 +274,7 @@ int lu_invert_blocks(const double *a, int ld, double scale, KcBlockInverse *bl, 
         double *m = scratch; /* the block, then its factors: len x len, rows st apart */
         for (int i = 0; i < len; i++)
             for (int j = 0; j < len; j++) m[i * st + j] = a[idx[i] * ld + idx[j]];
-        int sing = lu_factor_scaled(m, len, st, ipiv, scale);
+        int sing = factor(m, len, st, ipiv, scale);
         if (sing >= 0) {
             bl->nblock = 0;
             return idx[sing];
@@ -265,20 +315,35 @@ int lu_invert_blocks(const double *a, int ld, double scale, KcBlockInverse *bl, 
     return -1;
 }
 
+#if KC_AVX_PATH
+__attribute__((target("avx"))) static int invert_blocks_avx(const double *a, int ld, double scale, KcBlockInverse *bl,
+                                                             double *values, double *scratch, int *ipiv)
+{
+    return invert_blocks(a, ld, scale, bl, values, scratch, ipiv);
+}
+#endif
+
+int lu_invert_blocks_path(const double *a, int ld, double scale, KcBlockInverse *bl, double *values, double *scratch,
+                          int *ipiv, int wide)
+{
+#if KC_AVX_PATH
+    if (wide) return invert_blocks_avx(a, ld, scale, bl, values, scratch, ipiv);
+#else
+    (void)wide;
+#endif
+    return invert_blocks(a, ld, scale, bl, values, scratch, ipiv);
+}
+
+int lu_invert_blocks(const double *a, int ld, double scale, KcBlockInverse *bl, double *values, double *scratch,
+                     int *ipiv)
+{
+    return lu_invert_blocks_path(a, ld, scale, bl, values, scratch, ipiv, lu_have_avx());
+}
+
 /* Row r (st entries, st a multiple of 4) times x: four partial sums, lanes j mod 4, added as
  * (s0 + s2) + (s1 + s3); the SSE2 pairs below give the same result to the bit. */
 #if defined(__SSE2__)
 #include <emmintrin.h>
-#endif
-/* GCC and Clang on x86-64 build a function for AVX inside a plain binary (target attribute) and say at run time
- * whether the processor and the OS have it (__builtin_cpu_supports); other compilers keep the SSE2 path, and so
- * does Windows, where MinGW's GCC may spill 256-bit vectors to a stack aligned to 16 bytes only (GCC bug 54412). */
-#if defined(__x86_64__) && defined(__SSE2__) && !defined(_WIN32) \
-    && (defined(__clang__) || (defined(__GNUC__) && __GNUC__ >= 5))
-#include <immintrin.h>
-#define KC_AVX_PATH 1
-#else
-#define KC_AVX_PATH 0
 #endif
 #if defined(__SSE2__)
 static inline void dot2(const double *r0, const double *r1, const double *x, int st, double *y0, double *y1)
@@ -352,15 +417,6 @@ __attribute__((target("avx"))) static void solve_block_avx(const double *v, cons
 }
 #endif
 
-int lu_solve_blocks_wide(void)
-{
-#if KC_AVX_PATH
-    return __builtin_cpu_supports("avx") ? 1 : 0;
-#else
-    return 0;
-#endif
-}
-
 void lu_solve_blocks_path(const KcBlockInverse *bl, const double *values, double *b, int wide)
 {
     double x[KC_LU_MAX + KC_BLOCK_PAD];
@@ -386,5 +442,5 @@ void lu_solve_blocks_path(const KcBlockInverse *bl, const double *values, double
 
 void lu_solve_blocks(const KcBlockInverse *bl, const double *values, double *b)
 {
-    lu_solve_blocks_path(bl, values, b, lu_solve_blocks_wide());
+    lu_solve_blocks_path(bl, values, b, lu_have_avx());
 }

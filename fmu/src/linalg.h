@@ -145,6 +145,9 @@ double m3_log_sc(double theta[3], const double m[9], double *sin_a, double *cos_
 /* Re-orthonormalise a rotation matrix that has drifted (Gram-Schmidt on rows). */
 void m3_orthonormalize(double m[9]);
 
+/* Whether lu_solve_blocks, lu_factor_scaled and lu_invert_blocks take their AVX builds here (1: built for x86-64 by
+ * GCC or Clang, not for Windows, and the processor has AVX). */
+int lu_have_avx(void);
 /* Largest |a_ij| of the n x n matrix a (row-major, leading dimension ld). */
 double lu_max_abs(const double *a, int n, int ld);
 /* Dense LU with partial pivoting, in place, row-major n x n with leading dimension ld.
@@ -152,6 +155,9 @@ double lu_max_abs(const double *a, int n, int ld);
 int lu_factor(double *a, int n, int ld, int *piv);
 /* The same with lu_max_abs(a) given, for a caller that has it already (the solver's round-off bound). */
 int lu_factor_scaled(double *a, int n, int ld, int *piv, double scale);
+/* lu_factor_scaled by the path asked for: wide 1 built for AVX (only where lu_have_avx() says 1), 0 plain;
+ * the same bits either way (the tests compare them). */
+int lu_factor_path(double *a, int n, int ld, int *piv, double scale, int wide);
 /* The factors of lu_factor packed by columns along their envelopes: column j of L (below the unit
  * diagonal) holds rows j + 1 .. j + llen[j] from v[lptr[j]], column j of U above the diagonal rows
  * ustart[j] .. j - 1 from v[uptr[j]]; the diagonal of U as reciprocals. A solve then reads one short
@@ -196,12 +202,12 @@ int lu_blocks(const double *a, int n, int ld, KcBlockInverse *bl);
  * nothing is usable). */
 int lu_invert_blocks(const double *a, int ld, double scale, KcBlockInverse *bl, double *values, double *scratch,
                      int *ipiv);
+/* lu_invert_blocks by the path asked for, as lu_factor_path. */
+int lu_invert_blocks_path(const double *a, int ld, double scale, KcBlockInverse *bl, double *values, double *scratch,
+                          int *ipiv, int wide);
 /* Solves A x = b in place with the block inverses (b becomes x). */
 void lu_solve_blocks(const KcBlockInverse *bl, const double *values, double *b);
-/* Whether lu_solve_blocks takes the AVX path here (1: built for x86-64 by GCC or Clang, not for Windows, and the
- * processor has AVX). */
-int lu_solve_blocks_wide(void);
-/* lu_solve_blocks by the path asked for: wide 1 the AVX path (only where lu_solve_blocks_wide() says 1), 0 the
+/* lu_solve_blocks by the path asked for: wide 1 the AVX path (only where lu_have_avx() says 1), 0 the
  * SSE2 or plain C one; both give the same result to the bit (the tests compare them). */
 void lu_solve_blocks_path(const KcBlockInverse *bl, const double *values, double *b, int wide);
 

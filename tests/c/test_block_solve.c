@@ -99,14 +99,32 @@ static double block_error(const double *a, int n)
     return worst;
 }
 
-/* The AVX path of the block solve (where the processor has it) against the SSE2 / plain one on a few right-hand
- * sides: the same to the bit (same lanes, same order of the sums, no fused multiply-adds). */
-static void same_paths(int n, const char *what)
+/* The AVX builds of the factorisation, the block inverses and the block solve (where the processor has AVX) against
+ * the plain ones on the tangent a: the same to the bit (element-wise updates and the same lanes and order of the
+ * sums, no fused multiply-adds). Leaves bl's inverses in values as lu_invert_blocks made them. */
+static double lu_a[KC_MAX_DOF * KC_MAX_DOF], lu_b[KC_MAX_DOF * KC_MAX_DOF], values_b[KC_LU_MAX * KC_LU_MAX];
+static void same_paths(const double *a, int n, const char *what)
 {
-    if (!lu_solve_blocks_wide()) {
-        printf("note: %s: no AVX here, the wide path is not compared\n", what);
+    if (!lu_have_avx()) {
+        printf("note: %s: no AVX here, the AVX builds are not compared\n", what);
         return;
     }
+    char msg[200];
+    const double scale = lu_max_abs(a, n, n);
+    int piv_a[KC_MAX_DOF], piv_b[KC_MAX_DOF];
+    memcpy(lu_a, a, sizeof(double) * (size_t)n * (size_t)n);
+    memcpy(lu_b, a, sizeof(double) * (size_t)n * (size_t)n);
+    int ra = lu_factor_path(lu_a, n, n, piv_a, scale, 0), rb = lu_factor_path(lu_b, n, n, piv_b, scale, 1);
+    snprintf(msg, sizeof msg, "%s: the AVX factorisation equals the plain one to the bit", what);
+    check(ra == rb && memcmp(piv_a, piv_b, sizeof(int) * (size_t)n) == 0
+          && memcmp(lu_a, lu_b, sizeof(double) * (size_t)n * (size_t)n) == 0, msg);
+    KcBlockInverse blb = bl;
+    ra = lu_invert_blocks_path(a, n, scale, &bl, values, scratch, ipiv, 0);
+    rb = lu_invert_blocks_path(a, n, scale, &blb, values_b, scratch, ipiv, 1);
+    int used = 0;
+    for (int k = 0; k < bl.nblock; k++) used += (bl.start[k + 1] - bl.start[k]) * lu_block_stride(bl.start[k + 1] - bl.start[k]);
+    snprintf(msg, sizeof msg, "%s: the AVX block inverses equal the plain ones to the bit", what);
+    check(ra == -1 && rb == -1 && memcmp(values, values_b, sizeof(double) * (size_t)used) == 0, msg);
     double *x0 = malloc(sizeof(double) * (size_t)n), *x1 = malloc(sizeof(double) * (size_t)n);
     int same = 1;
     for (int t = 0; t < 4; t++) {
@@ -115,7 +133,6 @@ static void same_paths(int n, const char *what)
         lu_solve_blocks_path(&bl, values, x1, 1);
         same &= memcmp(x0, x1, sizeof(double) * (size_t)n) == 0;
     }
-    char msg[160];
     snprintf(msg, sizeof msg, "%s: the AVX block solve equals the SSE2 one to the bit", what);
     check(same, msg);
     free(x0);
@@ -198,7 +215,7 @@ static int check_tangent(KcModel *m, const char *what)
     double err = block_error(tangent, n);
     snprintf(msg, sizeof msg, "%s: block solve against the dense reference, relative error %.3g", what, err);
     check(err < 1e-9, msg);
-    same_paths(n, what);
+    same_paths(tangent, n, what);
     return bl.nblock;
 }
 
