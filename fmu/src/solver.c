@@ -80,6 +80,21 @@ static int slow(double rn, double rn_new, double tol)
     return log(tol / rn_new) < KC_STALE_STEPS_LEFT * log(rn_new / rn);
 }
 
+/* The smoothed prediction of the next increment from the last three, d1 (latest), d2, d3: 0.4 times the quadratic
+ * through the last three corrected states (2 d1 - d2, the second order) plus 0.6 times the least-squares quadratic
+ * through the last four (1.25 d1 + 0.5 d2 - 0.75 d3). Both are exact for a quadratic motion, and so is the blend
+ * (1.55 + -0.1 + -0.45 = 1, and 1.55 * 3 - 0.1 * 2 - 0.45 * 1 = 4 continues increments 1, 2, 3). What it is for:
+ * the corrected states carry the error of a correction by a kept (stale) tangent, of the order of the tolerance,
+ * and the exact quadratic passes it on amplified (the states' weights 3, -3, 1: a gain of 4.4), so that on a
+ * smooth sweep every few steps start just above the tolerance and need an iteration; the blend's gain is 3.1
+ * (weights 2.55, -1.65, -0.35, 0.45) for a cubic truncation error 1.45 times the exact quadratic's. Over the three
+ * standard 45 s sweeps of the compliant car (bounce, roll, steer: fmu/tests/step_driver.c) the iterations fell from
+ * 824, 873, 822 to 307, 235, 603 with it among the candidates (least-squares weight 0.5: 332, 275, 597; 1: 131,
+ * 109, 1296, where the steering sweep's curvature makes the pure least-squares prediction lag). */
+#define KC_SMOOTH_D1 1.55
+#define KC_SMOOTH_D2 (-0.1)
+#define KC_SMOOTH_D3 (-0.45)
+
 /* Element contributing most to unknown i (for the failure message). */
 static int worst_element(KcSystem *s, int i)
 {
@@ -270,24 +285,27 @@ int kc_solve(KcSystem *s, KcSolver *sv, KcSolverWork *work, const KcSolverOption
      * times smaller, so the next step more often starts within the tolerance and needs no iteration. */
     for (int i = 0; i < n; i++) sv->dx[i] = -sv->r[i];
     if (sv->lu_valid) solve(sv, sv->dx);
-    double e2 = 0.0, e3 = 0.0;
+    double e2 = 0.0, e3 = 0.0, es = 0.0;
     for (int i = 0; i < n; i++) {
         double c = sv->lu_valid ? sv->dx[i] : 0.0;
         double d = sv->step_dx[i] + c - sv->corr[i];
-        /* How well the second- and third-order predictions would have foreseen this increment. */
+        /* How well the second- and third-order and the smoothed predictions would have foreseen this increment. */
         double p2 = d - 2.0 * sv->prev_dx[i] + sv->prev2_dx[i];
         double p3 = p2 - (sv->prev_dx[i] - 2.0 * sv->prev2_dx[i] + sv->prev3_dx[i]);
+        double ps = d - (KC_SMOOTH_D1 * sv->prev_dx[i] + KC_SMOOTH_D2 * sv->prev2_dx[i] + KC_SMOOTH_D3 * sv->prev3_dx[i]);
         e2 += p2 * p2;
         e3 += p3 * p3;
+        es += ps * ps;
         sv->prev3_dx[i] = sv->prev2_dx[i];
         sv->prev2_dx[i] = sv->prev_dx[i];
         sv->prev_dx[i] = d;
         sv->corr[i] = c;
     }
     /* Third order pays on smooth compliant sweeps (its truncation error is h times smaller); where the
-     * increments carry more noise than curvature it amplifies the noise instead: take the order that
-     * foresaw the last increment better. */
+     * increments carry more noise than curvature it amplifies the noise instead, and the smoothed prediction
+     * amplifies it least: take the one that foresaw the last increment best. */
     sv->order = sv->have_prev >= 3 && e3 < e2 ? 3 : 2;
+    if (sv->have_prev >= 3 && es < (sv->order == 3 ? e3 : e2)) sv->order = KC_PREDICT_SMOOTH;
     sv->have_prev = sv->have_prev < 3 ? sv->have_prev + 1 : 3;
     return 0;
 }
@@ -296,14 +314,20 @@ void kc_solver_predict(KcSystem *s, KcSolver *sv, double scale)
 {
     if (!sv->have_prev || sv->n != s->ndof) return;
     /* From the corrected last state x + c: second order when two increments are known,
-     * q d1 + q (q + 1) / 2 (d1 - d2) with q the step ratio, and third order (+ d1 - 2 d2 + d3) when it
-     * foresaw the last increment better and the steps are equal; smooth sweeps then start Newton
-     * within the tolerance of the answer. */
+     * q d1 + q (q + 1) / 2 (d1 - d2) with q the step ratio, third order (+ d1 - 2 d2 + d3) or the smoothed
+     * prediction (KC_SMOOTH_D1..3) when that foresaw the last increment best and the steps are equal;
+     * smooth sweeps then start Newton within the tolerance of the answer. */
     double c2 = sv->have_prev >= 2 ? 0.5 * scale * (scale + 1.0) : 0.0;
-    double c3 = sv->order == 3 && fabs(scale - 1.0) < 1e-9 ? 1.0 : 0.0; /* equal steps only */
-    for (int i = 0; i < sv->n; i++)
-        sv->step_dx[i] = sv->corr[i] + scale * sv->prev_dx[i] + c2 * (sv->prev_dx[i] - sv->prev2_dx[i])
-                         + c3 * (sv->prev_dx[i] - 2.0 * sv->prev2_dx[i] + sv->prev3_dx[i]);
+    int equal = fabs(scale - 1.0) < 1e-9;
+    double c3 = sv->order == 3 && equal ? 1.0 : 0.0; /* equal steps only */
+    if (sv->order == KC_PREDICT_SMOOTH && equal && sv->have_prev >= 3)
+        for (int i = 0; i < sv->n; i++)
+            sv->step_dx[i] = sv->corr[i] + KC_SMOOTH_D1 * sv->prev_dx[i] + KC_SMOOTH_D2 * sv->prev2_dx[i]
+                             + KC_SMOOTH_D3 * sv->prev3_dx[i];
+    else
+        for (int i = 0; i < sv->n; i++)
+            sv->step_dx[i] = sv->corr[i] + scale * sv->prev_dx[i] + c2 * (sv->prev_dx[i] - sv->prev2_dx[i])
+                             + c3 * (sv->prev_dx[i] - 2.0 * sv->prev2_dx[i] + sv->prev3_dx[i]);
     kc_sys_apply(s, sv->step_dx, 1.0);
     /* The predicted move is part of this step's motion, so the next prediction includes it. */
     sv->predicted = 1;

@@ -18,6 +18,9 @@ typedef struct KcSolverWork {
     int ipiv[KC_MAX_DOF];
 } KcSolverWork;
 
+/* The predictor's third kind beside the second- and third-order polynomials (kc_solver_predict). */
+#define KC_PREDICT_SMOOTH 4
+
 typedef struct KcSolver {
     int n;                                 /* size the factorisation belongs to */
     int lu_valid;                          /* factors still usable (modified Newton) */
@@ -28,7 +31,7 @@ typedef struct KcSolver {
     double prev_dx[KC_MAX_DOF];
     double prev2_dx[KC_MAX_DOF];           /* the increment before that (second-order predictor) */
     double prev3_dx[KC_MAX_DOF];           /* and the one before (third-order predictor) */
-    int order;                             /* of the next prediction: 2 or 3 */
+    int order;                             /* of the next prediction: 2, 3 or KC_PREDICT_SMOOTH */
     double corr[KC_MAX_DOF];               /* Newton correction of the last accepted state's residual */
     int have_prev;                         /* previous increments known: 0 .. 3 */
     int predicted;                         /* step_dx already holds the predictor's move */

@@ -266,7 +266,7 @@ static int check_solver(const Check *c, const KcSolver *sv)
     if (index_in(c, pk->used, 0, KC_LU_MAX * KC_LU_MAX, "solver.packed.used")
         || index_in(c, sv->n, 0, KC_MAX_DOF, "solver.n") || flag(c, sv->lu_valid, "solver.lu_valid")
         || index_in(c, sv->have_prev, 0, 3, "solver.have_prev") || flag(c, sv->predicted, "solver.predicted")
-        || index_in(c, sv->order, 0, 3, "solver.order") || index_in(c, pk->n, 0, KC_MAX_DOF, "solver.packed.n")) {
+        || index_in(c, sv->order, 0, KC_PREDICT_SMOOTH, "solver.order") || index_in(c, pk->n, 0, KC_MAX_DOF, "solver.packed.n")) {
         return -1;
     }
     /* Counters only grow; half their range leaves room for any run without a signed overflow. */
