@@ -5,6 +5,34 @@
 
 #include <math.h>
 
+/* GCC and Clang on x86-64 build a function for AVX inside a plain binary (target attribute) and say at run time
+ * whether the processor and the OS have it (__builtin_cpu_supports); other compilers keep the SSE2 path, and so
+ * does Windows, where MinGW's GCC may spill 256-bit vectors to a stack aligned to 16 bytes only (GCC bug 54412). */
+#if defined(__x86_64__) && defined(__SSE2__) && !defined(_WIN32) \
+    && (defined(__clang__) || (defined(__GNUC__) && __GNUC__ >= 5))
+#include <immintrin.h>
+#define KC_AVX_PATH 1
+#else
+#define KC_AVX_PATH 0
+#endif
+/* The kernels below are written once (KC_KERNEL: inlined wherever called) and built twice where KC_AVX_PATH holds:
+ * plain, and inside a function for AVX, where the compiler vectorises the same element-wise updates 4 wide. The
+ * updates are a - l * b of single elements, with no fused multiply-add (AVX alone does not allow one, ISO C mode
+ * does not contract): both builds give the same bits. */
+#if defined(__GNUC__) || defined(__clang__)
+#define KC_KERNEL static inline __attribute__((always_inline))
+#else
+#define KC_KERNEL static inline
+#endif
+int lu_have_avx(void)
+{
+#if KC_AVX_PATH
+    return __builtin_cpu_supports("avx") ? 1 : 0;
+#else
+    return 0;
+#endif
+}
+
 void m3_identity(double m[9])
 {
     for (int i = 0; i < 9; i++) m[i] = (i % 4 == 0) ? 1.0 : 0.0;
@@ -97,7 +125,7 @@ int lu_factor(double *a, int n, int ld, int *piv)
     return lu_factor_scaled(a, n, ld, piv, lu_max_abs(a, n, ld));
 }
 
-int lu_factor_scaled(double *a, int n, int ld, int *piv, double scale)
+KC_KERNEL int factor(double *a, int n, int ld, int *piv, double scale)
 {
     double tiny = scale * 1e-15;
     for (int k = 0; k < n; k++) {
@@ -127,6 +155,28 @@ int lu_factor_scaled(double *a, int n, int ld, int *piv, double scale)
         }
     }
     return -1;
+}
+
+#if KC_AVX_PATH
+__attribute__((target("avx"))) static int factor_avx(double *a, int n, int ld, int *piv, double scale)
+{
+    return factor(a, n, ld, piv, scale);
+}
+#endif
+
+int lu_factor_path(double *a, int n, int ld, int *piv, double scale, int wide)
+{
+#if KC_AVX_PATH
+    if (wide) return factor_avx(a, n, ld, piv, scale);
+#else
+    (void)wide;
+#endif
+    return factor(a, n, ld, piv, scale);
+}
+
+int lu_factor_scaled(double *a, int n, int ld, int *piv, double scale)
+{
+    return lu_factor_path(a, n, ld, piv, scale, lu_have_avx());
 }
 
 void lu_pack(const double *lu, int n, int ld, KcPackedLU *pk)
@@ -214,8 +264,8 @@ int lu_blocks(const double *a, int n, int ld, KcBlockInverse *bl)
     return values;
 }
 
-int lu_invert_blocks(const double *a, int ld, double scale, KcBlockInverse *bl, double *values, double *scratch,
-                     int *ipiv)
+KC_KERNEL int invert_blocks(const double *a, int ld, double scale, KcBlockInverse *bl, double *values,
+                           double *scratch, int *ipiv)
 {
     int off = 0;
     for (int k = 0; k < bl->nblock; k++) {
@@ -224,7 +274,7 @@ int lu_invert_blocks(const double *a, int ld, double scale, KcBlockInverse *bl, 
         double *m = scratch; /* the block, then its factors: len x len, rows st apart */
         for (int i = 0; i < len; i++)
             for (int j = 0; j < len; j++) m[i * st + j] = a[idx[i] * ld + idx[j]];
-        int sing = lu_factor_scaled(m, len, st, ipiv, scale);
+        int sing = factor(m, len, st, ipiv, scale);
         if (sing >= 0) {
             bl->nblock = 0;
             return idx[sing];
@@ -265,10 +315,37 @@ int lu_invert_blocks(const double *a, int ld, double scale, KcBlockInverse *bl, 
     return -1;
 }
 
+#if KC_AVX_PATH
+__attribute__((target("avx"))) static int invert_blocks_avx(const double *a, int ld, double scale, KcBlockInverse *bl,
+                                                             double *values, double *scratch, int *ipiv)
+{
+    return invert_blocks(a, ld, scale, bl, values, scratch, ipiv);
+}
+#endif
+
+int lu_invert_blocks_path(const double *a, int ld, double scale, KcBlockInverse *bl, double *values, double *scratch,
+                          int *ipiv, int wide)
+{
+#if KC_AVX_PATH
+    if (wide) return invert_blocks_avx(a, ld, scale, bl, values, scratch, ipiv);
+#else
+    (void)wide;
+#endif
+    return invert_blocks(a, ld, scale, bl, values, scratch, ipiv);
+}
+
+int lu_invert_blocks(const double *a, int ld, double scale, KcBlockInverse *bl, double *values, double *scratch,
+                     int *ipiv)
+{
+    return lu_invert_blocks_path(a, ld, scale, bl, values, scratch, ipiv, lu_have_avx());
+}
+
 /* Row r (st entries, st a multiple of 4) times x: four partial sums, lanes j mod 4, added as
  * (s0 + s2) + (s1 + s3); the SSE2 pairs below give the same result to the bit. */
 #if defined(__SSE2__)
 #include <emmintrin.h>
+#endif
+#if defined(__SSE2__)
 static inline void dot2(const double *r0, const double *r1, const double *x, int st, double *y0, double *y1)
 {
     __m128d a0 = _mm_setzero_pd(), b0 = _mm_setzero_pd(), a1 = _mm_setzero_pd(), b1 = _mm_setzero_pd();
@@ -302,7 +379,45 @@ static inline void dot2(const double *r0, const double *r1, const double *x, int
 }
 #endif
 
-void lu_solve_blocks(const KcBlockInverse *bl, const double *values, double *b)
+/* The same products four rows at a time with 256-bit AVX vectors, where the processor has them (chosen at run time:
+ * the binary stays plain x86-64). One vector holds the four lanes j mod 4 of a row, added in the same order and
+ * reduced as (s0 + s2) + (s1 + s3), without fused multiply-adds: the result is the SSE2 path's to the bit, with
+ * about a third of its instructions (one load of x serves four rows). */
+#if KC_AVX_PATH
+__attribute__((target("avx"), always_inline)) static inline double lanes_sum(__m256d acc)
+{
+    const __m128d t = _mm_add_pd(_mm256_castpd256_pd128(acc), _mm256_extractf128_pd(acc, 1));
+    return _mm_cvtsd_f64(t) + _mm_cvtsd_f64(_mm_unpackhi_pd(t, t));
+}
+__attribute__((target("avx"))) static void solve_block_avx(const double *v, const double *x, int len, int st,
+                                                            const int *idx, double *b)
+{
+    int i = 0;
+    for (; i + 3 < len; i += 4) {
+        const double *r0 = &v[i * st], *r1 = r0 + st, *r2 = r1 + st, *r3 = r2 + st;
+        __m256d a0 = _mm256_setzero_pd(), a1 = _mm256_setzero_pd(), a2 = _mm256_setzero_pd(), a3 = _mm256_setzero_pd();
+        for (int j = 0; j < st; j += 4) {
+            const __m256d xj = _mm256_loadu_pd(&x[j]);
+            a0 = _mm256_add_pd(a0, _mm256_mul_pd(_mm256_loadu_pd(&r0[j]), xj));
+            a1 = _mm256_add_pd(a1, _mm256_mul_pd(_mm256_loadu_pd(&r1[j]), xj));
+            a2 = _mm256_add_pd(a2, _mm256_mul_pd(_mm256_loadu_pd(&r2[j]), xj));
+            a3 = _mm256_add_pd(a3, _mm256_mul_pd(_mm256_loadu_pd(&r3[j]), xj));
+        }
+        b[idx[i]] = lanes_sum(a0);
+        b[idx[i + 1]] = lanes_sum(a1);
+        b[idx[i + 2]] = lanes_sum(a2);
+        b[idx[i + 3]] = lanes_sum(a3);
+    }
+    for (; i < len; i++) {
+        const double *r0 = &v[i * st];
+        __m256d a0 = _mm256_setzero_pd();
+        for (int j = 0; j < st; j += 4) a0 = _mm256_add_pd(a0, _mm256_mul_pd(_mm256_loadu_pd(&r0[j]), _mm256_loadu_pd(&x[j])));
+        b[idx[i]] = lanes_sum(a0);
+    }
+}
+#endif
+
+void lu_solve_blocks_path(const KcBlockInverse *bl, const double *values, double *b, int wide)
 {
     double x[KC_LU_MAX + KC_BLOCK_PAD];
     for (int k = 0; k < bl->nblock; k++) {
@@ -311,6 +426,11 @@ void lu_solve_blocks(const KcBlockInverse *bl, const double *values, double *b)
         const double *v = &values[bl->vptr[k]];
         for (int t = 0; t < len; t++) x[t] = b[idx[t]];
         for (int t = len; t < st; t++) x[t] = 0.0;
+#if KC_AVX_PATH
+        if (wide) { solve_block_avx(v, x, len, st, idx, b); continue; }
+#else
+        (void)wide;
+#endif
         int i = 0;
         for (; i + 1 < len; i += 2) dot2(&v[i * st], &v[(i + 1) * st], x, st, &b[idx[i]], &b[idx[i + 1]]);
         if (i < len) {
@@ -318,4 +438,9 @@ void lu_solve_blocks(const KcBlockInverse *bl, const double *values, double *b)
             dot2(&v[i * st], &v[i * st], x, st, &b[idx[i]], &unused);
         }
     }
+}
+
+void lu_solve_blocks(const KcBlockInverse *bl, const double *values, double *b)
+{
+    lu_solve_blocks_path(bl, values, b, lu_have_avx());
 }

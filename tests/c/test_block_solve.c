@@ -99,6 +99,46 @@ static double block_error(const double *a, int n)
     return worst;
 }
 
+/* The AVX builds of the factorisation, the block inverses and the block solve (where the processor has AVX) against
+ * the plain ones on the tangent a: the same to the bit (element-wise updates and the same lanes and order of the
+ * sums, no fused multiply-adds). Leaves bl's inverses in values as lu_invert_blocks made them. */
+static double lu_a[KC_MAX_DOF * KC_MAX_DOF], lu_b[KC_MAX_DOF * KC_MAX_DOF], values_b[KC_LU_MAX * KC_LU_MAX];
+static void same_paths(const double *a, int n, const char *what)
+{
+    if (!lu_have_avx()) {
+        printf("note: %s: no AVX here, the AVX builds are not compared\n", what);
+        return;
+    }
+    char msg[200];
+    const double scale = lu_max_abs(a, n, n);
+    int piv_a[KC_MAX_DOF], piv_b[KC_MAX_DOF];
+    memcpy(lu_a, a, sizeof(double) * (size_t)n * (size_t)n);
+    memcpy(lu_b, a, sizeof(double) * (size_t)n * (size_t)n);
+    int ra = lu_factor_path(lu_a, n, n, piv_a, scale, 0), rb = lu_factor_path(lu_b, n, n, piv_b, scale, 1);
+    snprintf(msg, sizeof msg, "%s: the AVX factorisation equals the plain one to the bit", what);
+    check(ra == rb && memcmp(piv_a, piv_b, sizeof(int) * (size_t)n) == 0
+          && memcmp(lu_a, lu_b, sizeof(double) * (size_t)n * (size_t)n) == 0, msg);
+    KcBlockInverse blb = bl;
+    ra = lu_invert_blocks_path(a, n, scale, &bl, values, scratch, ipiv, 0);
+    rb = lu_invert_blocks_path(a, n, scale, &blb, values_b, scratch, ipiv, 1);
+    int used = 0;
+    for (int k = 0; k < bl.nblock; k++) used += (bl.start[k + 1] - bl.start[k]) * lu_block_stride(bl.start[k + 1] - bl.start[k]);
+    snprintf(msg, sizeof msg, "%s: the AVX block inverses equal the plain ones to the bit", what);
+    check(ra == -1 && rb == -1 && memcmp(values, values_b, sizeof(double) * (size_t)used) == 0, msg);
+    double *x0 = malloc(sizeof(double) * (size_t)n), *x1 = malloc(sizeof(double) * (size_t)n);
+    int same = 1;
+    for (int t = 0; t < 4; t++) {
+        for (int i = 0; i < n; i++) x0[i] = x1[i] = cos(0.3 + 0.9 * i + 1.7 * t) * (i % 3 == 0 ? 1e4 : 1.0);
+        lu_solve_blocks_path(&bl, values, x0, 0);
+        lu_solve_blocks_path(&bl, values, x1, 1);
+        same &= memcmp(x0, x1, sizeof(double) * (size_t)n) == 0;
+    }
+    snprintf(msg, sizeof msg, "%s: the AVX block solve equals the SSE2 one to the bit", what);
+    check(same, msg);
+    free(x0);
+    free(x1);
+}
+
 static void known_inverse(void)
 {
     /* Unknowns {0, 2, 4}: [[2, 1, 0], [1, 2, 1], [0, 1, 2]], inverse [[3, -2, 1], [-2, 4, -2], [1, -2, 3]] / 4;
@@ -175,6 +215,7 @@ static int check_tangent(KcModel *m, const char *what)
     double err = block_error(tangent, n);
     snprintf(msg, sizeof msg, "%s: block solve against the dense reference, relative error %.3g", what, err);
     check(err < 1e-9, msg);
+    same_paths(tangent, n, what);
     return bl.nblock;
 }
 
