@@ -351,24 +351,22 @@ _NAN_GRADIENT = Gradient(math.nan, math.nan, 0)
 
 
 def _branches(x: np.ndarray) -> list[tuple[int, int, int]]:
-    """Monotonic runs of x as (start, stop inclusive, direction +1/-1); flat steps join the run."""
+    """Monotonic runs of x as (start, stop inclusive, direction +1/-1); flat steps join the run.
+
+    A run ends at the sample where the direction of the next non-flat step differs; the next run
+    starts there (vectorised: the metrics of a write-back call this ~15 times a test)."""
     if x.size < 2:
         return []
     dx = np.sign(np.diff(x))
-    runs: list[tuple[int, int, int]] = []
-    start = 0
-    direction = 0
-    for i, d in enumerate(dx):
-        if d == 0:
-            continue
-        if direction == 0:
-            direction = int(d)
-        elif d != direction:
-            runs.append((start, i, direction))
-            start, direction = i, int(d)
-    if direction != 0:
-        runs.append((start, x.size - 1, direction))
-    return runs
+    steps = np.flatnonzero(dx)
+    if steps.size == 0:
+        return []
+    direction = dx[steps]
+    turns = np.flatnonzero(direction[1:] != direction[:-1]) + 1
+    starts = [0, *steps[turns].tolist()]
+    stops = [*steps[turns].tolist(), x.size - 1]
+    signs = direction[np.concatenate([[0], turns])].astype(int).tolist()
+    return list(zip(starts, stops, signs, strict=True))
 
 
 def linear_gradient(
