@@ -18,6 +18,7 @@ from openpyxl import load_workbook
 from PIL import Image
 
 from kcengine.results import files
+from kcengine.run.processes import default_jobs
 from kcengine.run.rig import VirtualKCTestRig, run_test
 from kcengine.spec import TESTS_SHEET, default_workbook
 from kcengine.spec.workbook import read_tests
@@ -122,15 +123,20 @@ def test_the_picture_process_draws_what_this_process_draws_and_a_broken_one_is_r
             again.result()
 
 
-def test_a_run_with_the_picture_process_writes_every_loops_picture(tmp_path):
-    """Four loops tests (the flow then draws in the picture process): the book's PNGs, decoded from
-    the written file, are those drawn here from the result files read back."""
+def test_a_run_with_the_picture_process_writes_every_loops_picture(tmp_path, monkeypatch):
+    """Four loops tests in a serial run (the flow then draws in the picture process, a CPU being
+    free): the book's PNGs, decoded from the written file, are those drawn here from the result
+    files read back."""
     require_built(FMU_PATH, ".venv/bin/python fmu/build.py")
+    sent = []
+    submit = PictureProcess.submit
+    monkeypatch.setattr(PictureProcess, "submit", lambda self, p: sent.append(p.test_no) or submit(self, p))
     numbers = ["1.1", "1.3", "2.1", "4.1"]
     assert sum(charts.draws_loops(t) for n, t in read_tests(default_workbook()).items() if n in numbers) >= 4
     path = _copy(tmp_path)
     report = run_workbook(path, into=tmp_path / "out.xlsx", tests=numbers, jobs=1)
     assert [t.status for t in report.tests] == ["ok"] * 4
+    assert sent == (numbers if default_jobs() > 1 else [])
     with zipfile.ZipFile(tmp_path / "out.xlsx") as package:
         media = sorted(package.read(n) for n in package.namelist() if n.startswith("xl/media/"))
     tests = read_tests(path)

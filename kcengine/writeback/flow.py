@@ -397,10 +397,16 @@ def _run(
     run.apply(layout)
     for number, row, message in bad:
         _failed(run, number, row, message)
-    # A few pictures are drawn here: a process of their own costs more to start than they take.
+    # The pictures get a process of their own when the run leaves a CPU free for it (a serial run
+    # on two cores: measured 8.8 -> 7.0 s for the suite); with a worker per CPU it would only take
+    # their time, and a few pictures cost less than its start.
+    from ..run.processes import default_jobs
+
     loops = sum(draws_loops(t) for items in groups.values() for t, _, _ in items)
+    chosen_jobs = jobs if jobs is not None else settings.jobs
+    busy = min(chosen_jobs or default_jobs(), max(1, sum(len(items) for items in groups.values())))
     with PictureProcess() as pictures:
-        if loops >= _PICTURE_PROCESS_FROM:
+        if loops >= _PICTURE_PROCESS_FROM and busy < default_jobs():
             run.pictures = pictures
             pictures.start()  # it imports matplotlib while the first tests run
         for vehicle, items in groups.items():
