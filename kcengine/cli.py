@@ -352,7 +352,29 @@ def _run_write_back(args: argparse.Namespace) -> int:
     if report.note:
         print(f"kcrig run: {report.note}", file=sys.stderr)
     print(f"results written into {report.path}")
+    if args.summary:
+        print_summary(report.summary)
     return 1 if report.failed else 0
+
+
+_AXLE_NAMES = {"F": "Front axle", "R": "Rear axle"}
+
+
+def print_summary(rows: Sequence[Any]) -> None:
+    """The Summary sheet's rows (:class:`kcengine.writeback.summary.SummaryRow`) as a text table, one
+    block per axle: metric [unit], left, right, axle, total and the test it came from."""
+    def cell(value: float | None) -> str:
+        return "" if value is None else f"{value:.4g}"
+
+    for axle in dict.fromkeys(r.axle for r in rows):
+        block = [r for r in rows if r.axle == axle]
+        names = [f"{r.metric} [{r.unit}]" for r in block]
+        width = max(len(n) for n in names)
+        print(f"\n{_AXLE_NAMES.get(axle, axle)}")
+        print(f"  {'metric':<{width}}  {'left':>10}  {'right':>10}  {'axle':>10}  {'total':>10}  test")
+        for name, r in zip(names, block):
+            print(f"  {name:<{width}}  {cell(r.left):>10}  {cell(r.right):>10}  {cell(r.axle_value):>10}  "
+                  f"{cell(r.total):>10}  {r.test}")
 
 
 def _run_jobs(args: argparse.Namespace) -> int:
@@ -540,6 +562,8 @@ def build_parser() -> argparse.ArgumentParser:
                            "the Run column, else all; vehicle, FMU and result files as its Settings sheet says)")
     back.add_argument("--into", type=Path, default=None, metavar="OTHER.xlsx",
                       help="with --write-back: write into this copy and leave the workbook as it is")
+    back.add_argument("--summary", action="store_true",
+                      help="with --write-back: print the K&C summary written to the Summary sheet (per axle)")
     run.set_defaults(func=_cmd_run)
     met = sub.add_parser("metrics", help="print the K&C metrics of result files (csv, xml, mat or mf4) as one table")
     met.add_argument("results", type=Path, nargs="+", help="result files (one row group per test)")

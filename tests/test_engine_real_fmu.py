@@ -100,7 +100,7 @@ def test_the_kinematic_demo_prints_the_reference_bump_steer_and_wheel_rate(real_
 
 
 def test_the_demo_of_the_compliant_car_writes_and_prints_the_same_numbers(real_fmu, tmp_path, capsys):
-    """The example car as ``bash scripts/demo.sh`` runs it: its files read back to the numbers it wrote
+    """The example car as ``kcrig demo`` runs it: its files read back to the numbers it wrote
     and printed (its bump steer is checked by physics in test_engine_metrics_physics.py)."""
     printed, _ = _demo(real_fmu, tmp_path / "out", capsys)
     assert "(kinematic: ideal joints)" not in printed

@@ -97,6 +97,8 @@ class WritebackReport:
     path: Path | None = None
     log: tuple[str, ...] = ()
     note: str = ""
+    summary: tuple[SummaryRow, ...] = ()
+    """The Summary sheet's rows as written: the K&C metrics of every test in the book, per axle."""
 
     @property
     def failed(self) -> list[TestReport]:
@@ -425,7 +427,8 @@ def _run(
 
 def _report(run: _Run, path: Path | None, note: str = "") -> WritebackReport:
     return WritebackReport(run.book.name, tuple(run.reports), path,
-                           tuple(f"{x.time:%Y-%m-%d %H:%M:%S} {x.level}: {x.message}" for x in run.lines), note)
+                           tuple(f"{x.time:%Y-%m-%d %H:%M:%S} {x.level}: {x.message}" for x in run.lines), note,
+                           tuple(run.summary))
 
 
 def run_book(
