@@ -42,6 +42,7 @@ void kc_element_eval(KcElement *e, const KcSystem *s, double w[12], double *g, i
     if (e->inactive) {
         /* Disconnected: nothing acts; a joint's rows only pull its multipliers to zero. */
         for (int k = 0; k < e->rows; k++) g[k] = 1e-10 * e->lambda[k];
+        if (want_results) v3_set(e->f_i, 0.0, 0.0, 0.0);
         return;
     }
     const KcBody *bi = &bodies[e->bi];
@@ -50,8 +51,14 @@ void kc_element_eval(KcElement *e, const KcSystem *s, double w[12], double *g, i
     case KC_EL_BALL: kc_joint_ball(e, bi, bj, w, g); break;
     case KC_EL_INLINE: kc_joint_inline(e, bi, bj, w, g); break;
     case KC_EL_REVOLUTE: kc_joint_revolute(e, bi, bj, w, g); break;
-    case KC_EL_DISTANCE: kc_joint_distance(e, bi, bj, w, g); break;
-    case KC_EL_SPRING: kc_spring_axial(e, bi, bj, w, want_results); break;
+    case KC_EL_DISTANCE:
+        kc_joint_distance(e, bi, bj, w, g);
+        if (want_results) v3_copy(e->f_i, &w[0]);
+        break;
+    case KC_EL_SPRING:
+        kc_spring_axial(e, bi, bj, w, want_results);
+        if (want_results) v3_copy(e->f_i, &w[0]);
+        break;
     case KC_EL_TYRE: kc_tyre_eval(e, bi, w, want_results); break;
     case KC_EL_BUSHING: kc_bushing_eval(e, bi, bj, s->curve, w, want_results); break;
     case KC_EL_INLINE_SPRING: kc_inline_spring_eval(e, bi, bj, w, want_results); break;

@@ -90,6 +90,7 @@ typedef struct KcElement {
     double stop_force; /* spring: tension of its stops (N, < 0 on the bump stop) */
     double length;  /* spring: length (m); torsion: twist (rad); tyre: deflection (m) */
     double point[3];/* tyre: contact point (world) */
+    double f_i[3];  /* tie rods (spring or distance joint): the force on body i (world, N), e.g. the rack force */
     char name[KC_NAME_LEN];
 } KcElement;
 

@@ -304,12 +304,11 @@ void kc_rig_outputs(const KcRig *rig, KcVehicleModel *vm, KcValues *v)
         r[VR_FL_MY + c] = ty->wrench_cp[4];
         r[VR_FL_MZ + c] = ty->wrench_cp[5];
         {
-            double ay[3], pad[3];
-            m3_mul_vec(ay, vm->sys.body[cn->carrier].R, cn->axle_local);
+            double pad[3];
             for (int k = 0; k < 2; k++)
                 pad[k] = ty->pad_mode[k] ? ty->pad_pos[k]
                        : ty->point[k] + (ty->rate[k] > 0.0 ? ty->wrench_cp[k] / ty->rate[k] : 0.0);
-            pad[2] = ty->pad_mode[2] ? ty->pad_pos[2] : kc_tyre_yaw(ay, ty->side);
+            pad[2] = ty->pad_mode[2] ? ty->pad_pos[2] : kc_tyre_yaw(aw, ty->side);
             r[VR_FL_PAD_X_POS + c] = pad[0] - rig->pad_ref[c][0];
             r[VR_FL_PAD_Y_POS + c] = pad[1] - rig->pad_ref[c][1];
             r[VR_FL_PAD_YAW_POS + c] = pad[2] - rig->pad_ref[c][2];
@@ -359,16 +358,13 @@ void kc_rig_outputs(const KcRig *rig, KcVehicleModel *vm, KcValues *v)
     {
         const KcSteering *st = &vm->steering;
         KcElement *drive = &vm->sys.el[st->drive];
-        double w[12], g[5], torque, assist, angle;
+        double torque, assist, angle;
         double slide = kc_rack_drive_slide(drive, &vm->sys.body[drive->bi], &vm->sys.body[drive->bj]);
         kc_rack_drive_results(drive, slide, &torque, &assist, &angle);
         double rack_force = 0.0, ey[3];
         m3_mul_vec(ey, t->R, drive->ai);
-        for (int k = 0; k < 2; k++) {
-            KcElement *tr = &vm->sys.el[st->tie_rod[k]];
-            kc_element_eval(tr, &vm->sys, w, g, 0);
-            rack_force += v3_dot(&w[0], ey); /* the tie rods act on the rack through slot i */
-        }
+        for (int k = 0; k < 2; k++) /* the tie rods act on the rack through slot i; their loads are the residual's */
+            rack_force += v3_dot(vm->sys.el[st->tie_rod[k]].f_i, ey);
         r[VR_STEERING_HANDWHEEL_ANGLE] = angle;
         r[VR_STEERING_RACK_TRAVEL] = slide;
         r[VR_STEERING_HANDWHEEL_TORQUE] = torque;
