@@ -4,6 +4,9 @@
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "linalg.h"
 #include "vehicle_file.h"
@@ -80,11 +83,25 @@ static void gather_inputs(double *to, const double *from)
  * but for the samples at its turning points). */
 static int inputs_change_smoothly(const KcModel *m, const double *step, double q)
 {
-    for (int i = 0; i < KC_N_REAL_INPUTS; i++) {
-        double now = step[i], last = q * m->last_input_step[i];
-        if (fabs(now - last) > 0.5 * (fabs(now) + fabs(last)) + 1e-300) return 0;
+    /* Every input without an early exit, two at a time where SSE2 is there (each lane the scalar test's
+     * operations, no fused multiply-add: the same answer); on a smooth sweep every input is looked at anyway. */
+    int i = 0, rough = 0;
+#if defined(__SSE2__)
+    const __m128d sign = _mm_set1_pd(-0.0), half = _mm_set1_pd(0.5), tiny = _mm_set1_pd(1e-300), qq = _mm_set1_pd(q);
+    __m128d any = _mm_setzero_pd();
+    for (; i + 2 <= KC_N_REAL_INPUTS; i += 2) {
+        __m128d now = _mm_loadu_pd(&step[i]), last = _mm_mul_pd(qq, _mm_loadu_pd(&m->last_input_step[i]));
+        __m128d diff = _mm_andnot_pd(sign, _mm_sub_pd(now, last));
+        __m128d bound = _mm_add_pd(_mm_mul_pd(half, _mm_add_pd(_mm_andnot_pd(sign, now), _mm_andnot_pd(sign, last))), tiny);
+        any = _mm_or_pd(any, _mm_cmpgt_pd(diff, bound));
     }
-    return 1;
+    rough = _mm_movemask_pd(any);
+#endif
+    for (; i < KC_N_REAL_INPUTS; i++) {
+        double now = step[i], last = q * m->last_input_step[i];
+        rough |= fabs(now - last) > 0.5 * (fabs(now) + fabs(last)) + 1e-300;
+    }
+    return !rough;
 }
 
 /* Numbers the unknowns for the table modes in m->rig; refuses, naming the limit, a model that needs
