@@ -89,7 +89,7 @@ double m3_log_sc(double th[3], const double m[9], double *sin_a, double *cos_a)
         a = sina * q;
         f = 0.5 * q;
     } else {
-        a = atan2(sina, cosa);
+        a = kc_atan2(sina, cosa); /* up to 0.2 rad without the library's atan2 */
         f = (a < 1e-6) ? 0.5 * (1.0 + a * a / 6.0) : 0.5 * a / sina;
     }
     v3_scale(th, w, f);

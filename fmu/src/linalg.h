@@ -120,17 +120,28 @@ static inline double kc_asin(double s)
     if (fabs(s) < KC_ASIN_SERIES_MAX) return s * kc_asin_ratio(fabs(s));
     return asin(s > 1.0 ? 1.0 : (s < -1.0 ? -1.0 : s));
 }
-/* atan2(y, x) by the series of atan(y / x) to (y / x)^19 where 0 <= |y| <= KC_ATAN_SERIES_MAX x (truncation error
- * below 1e-21 relative), else atan2: the small angles of every step (a tyre's yaw against its pad, toe, caster)
- * without the library's general atan2. Estrin's scheme in t^2, as kc_asin_ratio. */
+/* atan(t) by its series to t^19 for |t| <= KC_ATAN_SERIES_MAX (truncation error below 1e-21 relative). Estrin's
+ * scheme in t^2, as kc_asin_ratio. */
 #define KC_ATAN_SERIES_MAX 0.1
-static inline double kc_atan2(double y, double x)
+static inline double kc_atan_series(double t)
 {
-    if (!(x > 0.0 && fabs(y) <= KC_ATAN_SERIES_MAX * x)) return atan2(y, x);
-    double t = y / x, u = t * t, u2 = u * u, u4 = u2 * u2, u8 = u4 * u4;
+    double u = t * t, u2 = u * u, u4 = u2 * u2, u8 = u4 * u4;
     double p01 = 1.0 - u * (1.0 / 3.0), p23 = 1.0 / 5.0 - u * (1.0 / 7.0), p45 = 1.0 / 9.0 - u * (1.0 / 11.0);
     double p67 = 1.0 / 13.0 - u * (1.0 / 15.0), p89 = 1.0 / 17.0 - u * (1.0 / 19.0);
     return t * (((p01 + u2 * p23) + u4 * (p45 + u2 * p67)) + u8 * p89);
+}
+/* atan2(y, x) without the library's general atan2 for the small and moderate angles of every step (a tyre's
+ * yaw against its pad, toe, caster, KPI, a bushing's twist): the series where 0 <= |y| <= KC_ATAN_SERIES_MAX x,
+ * and up to |y| <= KC_ATAN_HALF_MAX x (about 11.3 deg) twice the series of the half angle's tangent,
+ * y / (x + hypot(x, y)) <= 0.099 (within 3 ulp of atan2; x kept where x^2 neither overflows nor underflows);
+ * else atan2. */
+#define KC_ATAN_HALF_MAX 0.2
+static inline double kc_atan2(double y, double x)
+{
+    if (x > 0.0 && fabs(y) <= KC_ATAN_SERIES_MAX * x) return kc_atan_series(y / x);
+    if (x > 1e-150 && x < 1e150 && fabs(y) <= KC_ATAN_HALF_MAX * x)
+        return 2.0 * kc_atan_series(y / (x + sqrt(x * x + y * y)));
+    return atan2(y, x);
 }
 
 void m3_identity(double m[9]);

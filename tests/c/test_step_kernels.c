@@ -5,7 +5,8 @@
  *   atan2; its wrench against the general path (axes that differ in the last bit);
  * - the memo of the axes R_i F: after body i turns, the wrench equals that of a fresh copy of the element, bit
  *   for bit, and an evaluation at the same pose repeats it bit for bit;
- * - kc_atan2 against atan2 and kc_asin against asin, across their series thresholds, signs and the fallbacks.
+ * - kc_atan2 against atan2 (series, half angle) and kc_asin against asin, across their thresholds, signs and the
+ *   fallbacks.
  * Prints one line per failed check and "kernels: N checks, 0 failed"; returns 0 when none failed. */
 #include <math.h>
 #include <stdio.h>
@@ -139,15 +140,16 @@ static double ulps(double a, double b)
 
 static void angle_series(void)
 {
-    double worst = 0.0, worst_asin = 0.0;
+    double worst = 0.0, worst_half = 0.0, worst_asin = 0.0;
     int same_fallback = 1;
-    for (int i = -2000; i <= 2000; i++) {
-        double t = i * (0.2 / 2000.0); /* ratios across +-KC_ATAN_SERIES_MAX */
+    for (int i = -3000; i <= 3000; i++) {
+        double t = i * (0.3 / 3000.0); /* ratios across +-KC_ATAN_SERIES_MAX and +-KC_ATAN_HALF_MAX */
         const double xs[3] = {1.0, 3.7e-3, 250.0};
         for (int k = 0; k < 3; k++) {
             double x = xs[k], y = t * x;
             double got = kc_atan2(y, x), want = atan2(y, x);
-            if (fabs(t) <= KC_ATAN_SERIES_MAX) worst = fmax(worst, ulps(got, want));
+            if (fabs(y) <= KC_ATAN_SERIES_MAX * x) worst = fmax(worst, ulps(got, want));
+            else if (fabs(y) <= KC_ATAN_HALF_MAX * x) worst_half = fmax(worst_half, ulps(got, want));
             else same_fallback &= got == want;
             same_fallback &= kc_atan2(y, -x) == atan2(y, -x); /* x < 0: atan2 */
         }
@@ -158,6 +160,14 @@ static void angle_series(void)
     char msg[120];
     snprintf(msg, sizeof msg, "kc_atan2 against atan2 within 4 ulp below the threshold (worst %.2f ulp)", worst);
     check(worst <= 4.0, msg);
+    snprintf(msg, sizeof msg, "kc_atan2 against atan2 within 3 ulp by the half angle (worst %.2f ulp)", worst_half);
+    check(worst_half <= 3.0 && worst_half > 0.0, msg); /* > 0: the half-angle range was reached, not atan2's */
+    {
+        /* Far outside the half angle's scale guard: atan2 itself (x^2 would overflow or underflow). */
+        double big = 1e200, tiny = 1e-200;
+        check(kc_atan2(0.15 * big, big) == atan2(0.15 * big, big) && kc_atan2(0.15 * tiny, tiny) == atan2(0.15 * tiny, tiny),
+              "kc_atan2 beyond the half angle's scale guard: the library's atan2");
+    }
     snprintf(msg, sizeof msg, "kc_asin against asin within 4 ulp below the threshold (worst %.2f ulp)", worst_asin);
     check(worst_asin <= 4.0, msg);
     check(same_fallback, "above the thresholds and for x <= 0: the library's atan2 and asin, exactly");
