@@ -27,6 +27,15 @@ static inline void m3_mul(double out[9], const double a[9], const double b[9])
             t[3 * i + j] = a[3 * i] * b[j] + a[3 * i + 1] * b[3 + j] + a[3 * i + 2] * b[6 + j];
     for (int i = 0; i < 9; i++) out[i] = t[i];
 }
+/* out = a b^T: the products and sums of m3_mul(out, a, transpose of b), in its order (the same bits). */
+static inline void m3_mul_t(double out[9], const double a[9], const double b[9])
+{
+    double t[9];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            t[3 * i + j] = a[3 * i] * b[3 * j] + a[3 * i + 1] * b[3 * j + 1] + a[3 * i + 2] * b[3 * j + 2];
+    for (int i = 0; i < 9; i++) out[i] = t[i];
+}
 /* Whether two 3 x 3 matrices are the same bit for bit (a memo's key: -0 differs from 0, a NaN may equal itself). */
 static inline int m3_same_bits(const double a[9], const double b[9])
 {

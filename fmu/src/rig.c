@@ -171,9 +171,7 @@ static void wheel_centre_v(const KcVehicleModel *vm, const double origin[3], con
 
 static void carrier_in_v(const KcVehicleModel *vm, const double Rv[9], int c, double out[9])
 {
-    double rvt[9];
-    m3_transpose(rvt, Rv);
-    m3_mul(out, rvt, vm->sys.body[vm->corner[c].carrier].R);
+    m3_tmul(out, Rv, vm->sys.body[vm->corner[c].carrier].R);
 }
 
 void kc_rig_store_references(KcRig *rig, KcVehicleModel *vm, int lock)
@@ -219,10 +217,10 @@ void kc_rig_store_references(KcRig *rig, KcVehicleModel *vm, int lock)
 }
 
 /* Steering axis and strut of a MacPherson corner: out = caster, KPI (rad, vehicle axes), scrub radius,
- * trail (m, ground plane, wheel axes) and damper length (m). The axis runs from the lower ball joint to the
+ * trail (m, ground plane, wheel axes) and damper length (m); a: the corner's outward axle (world). The axis runs from the lower ball joint to the
  * top mount; with a compliant mount the body's mount point sits off the strut axis, so its point on the
  * upright's strut axis is used (the upright turns about that line, not about a point on the body). */
-static void steering_axis(const KcVehicleModel *vm, const double Rv[9], int c, double out[5])
+static void steering_axis(const KcVehicleModel *vm, const double Rv[9], int c, const double a[3], double out[5])
 {
     const KcCorner *cn = &vm->corner[c];
     const KcElement *tm = &vm->sys.el[cn->top_mount];
@@ -243,11 +241,10 @@ static void steering_axis(const KcVehicleModel *vm, const double Rv[9], int c, d
     out[0] = kc_atan2(-s[0], s[2]);        /* + = top rearward */
     out[1] = kc_atan2(-side * s[1], s[2]); /* + = top inboard */
     /* Ground intercept (pads at z = 0) against the contact point, along the wheel's heading and inboard. */
-    double g[3], a[3], f[3], r[3];
+    double g[3], f[3], r[3];
     v3_copy(g, ball);
     v3_axpy(g, -ball[2] / sw[2], sw);
     v3_sub(r, g, vm->sys.el[cn->tyre].point);
-    m3_mul_vec(a, vm->sys.body[cn->carrier].R, cn->axle_local);
     v3_set(f, side * a[1], -side * a[0], 0.0); /* (axle pointing left) x z: the wheel's forward direction */
     v3_normalize(f, f);
     out[2] = -side * (-f[1] * r[0] + f[0] * r[1]); /* inboard component: -side * ((z x f) . r) */
@@ -263,10 +260,11 @@ void kc_rig_outputs(const KcRig *rig, KcVehicleModel *vm, KcValues *v)
     vehicle_axes(rig, vm, origin, Rv);
     if (rig->locked) v3_copy(ground, rig->ground_origin); else floating_origin(vm, ground);
     const KcBody *t = &vm->sys.body[vm->chassis];
+    double axle[KC_NCORNER][3]; /* each corner's outward axle (world) */
 
     for (int c = 0; c < KC_NCORNER; c++) {
         const KcCorner *cn = &vm->corner[c];
-        double wc[3], a[3], aw[3];
+        double wc[3], a[3], *aw = axle[c];
         wheel_centre_v(vm, origin, Rv, c, wc);
         r[VR_FL_WC_X + c] = wc[0] - rig->wc_ref[c][0];
         r[VR_FL_WC_Y + c] = wc[1] - rig->wc_ref[c][1];
@@ -284,10 +282,9 @@ void kc_rig_outputs(const KcRig *rig, KcVehicleModel *vm, KcValues *v)
         r[VR_FL_CAMBER + c] = -kc_asin(a[2]);
 
         /* Spin: rotation of the carrier since set-up about the axle pointing left (+ = rolling forward). */
-        double cur[9], reft[9], dR[9], psi[3], left[3];
+        double cur[9], dR[9], psi[3], left[3];
         carrier_in_v(vm, Rv, c, cur);
-        m3_transpose(reft, rig->carrier_ref[c]);
-        m3_mul(dR, cur, reft);
+        m3_mul_t(dR, cur, rig->carrier_ref[c]);
         m3_log(psi, dR);
         v3_scale(left, a, (double)cn->side);
         r[VR_FL_SPIN + c] = v3_dot(psi, left);
@@ -351,7 +348,7 @@ void kc_rig_outputs(const KcRig *rig, KcVehicleModel *vm, KcValues *v)
         };
         for (int c = 0; c < 2; c++) {
             double g[5] = {0.0, 0.0, 0.0, 0.0, 0.0};
-            if (vm->corner[c].top_mount >= 0) steering_axis(vm, Rv, c, g);
+            if (vm->corner[c].top_mount >= 0) steering_axis(vm, Rv, c, axle[c], g);
             for (int k = 0; k < 5; k++) r[vr[c][k]] = g[k];
         }
     }
