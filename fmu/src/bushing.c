@@ -92,10 +92,11 @@ static double dahl(double fc, double sigma, double ds, double f_n)
 void kc_bushing_commit(KcElement *e)
 {
     const double *q = e->q_eval; /* the accepted state's, from its residual */
-    for (int k = 0; k < 6; k++) {
-        e->fric_n[k] = dahl(e->fric[k / 3], e->fric_rate[k / 3], q[k] - e->hist[k], e->fric_n[k]);
-        e->hist[k] = q[k];
-    }
+    if (e->fric[0] > 0.0 || e->fric[1] > 0.0) /* else dahl() gives 0 on every axis: a damped bushing's history only */
+        for (int k = 0; k < 6; k++) e->fric_n[k] = dahl(e->fric[k / 3], e->fric_rate[k / 3], q[k] - e->hist[k], e->fric_n[k]);
+    else
+        for (int k = 0; k < 6; k++) e->fric_n[k] = 0.0;
+    for (int k = 0; k < 6; k++) e->hist[k] = q[k];
 }
 
 void kc_bushing_deflection(const KcElement *e, const KcBody *bi, double d_world[3], double *torsion,
