@@ -125,6 +125,15 @@ static int check_elements(const Check *c, const KcSystem *s)
         }
         rows += el->rows;
     }
+    /* The list of joints the multiplier loops visit: exactly the elements with rows, in order. */
+    int nj = 0;
+    for (int e = 0; e < s->nel; e++) {
+        if (s->el[e].rows == 0) continue;
+        if (nj >= s->njoint || s->joint[nj] != e)
+            return fail(c, "joint[%d]: expected element %d (the %d-th element with constraint rows)", nj, e, nj + 1);
+        nj++;
+    }
+    if (s->njoint != nj) return fail(c, "njoint = %d: expected %d (the elements with constraint rows)", s->njoint, nj);
     /* A snapshot keeps every multiplier in one array of KC_MAX_DOF. */
     return rows > s->ndof ? fail(c, "elements: %d constraint rows: expected at most the %d unknowns", rows, s->ndof)
                           : 0;

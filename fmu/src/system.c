@@ -145,6 +145,9 @@ int kc_sys_number_dofs(KcSystem *s, int table_body, int table_free_mask)
     }
     s->nbdof = nb;
     s->ndof = n;
+    s->njoint = 0;
+    for (int e = 0; e < s->nel; e++)
+        if (s->el[e].rows > 0) s->joint[s->njoint++] = e;
     return 0;
 }
 
@@ -324,8 +327,8 @@ void kc_sys_apply(KcSystem *s, const double *dx, double scale)
             if (any) kc_body_table_pose(body);
         }
     }
-    for (int e = 0; e < s->nel; e++) {
-        KcElement *el = &s->el[e];
+    for (int q = 0; q < s->njoint; q++) {
+        KcElement *el = &s->el[s->joint[q]];
         for (int k = 0; k < el->rows; k++) el->lambda[k] += scale * KC_CONSTRAINT_SCALE * dx[el->row0 + k];
     }
 }
@@ -334,16 +337,16 @@ void kc_sys_snapshot(const KcSystem *s, KcSysSnapshot *snap)
 {
     memcpy(snap->body, s->body, sizeof(KcBody) * (size_t)s->nbody);
     int n = 0;
-    for (int e = 0; e < s->nel; e++)
-        for (int k = 0; k < s->el[e].rows; k++) snap->lambda[n++] = s->el[e].lambda[k];
+    for (int q = 0; q < s->njoint; q++)
+        for (int k = 0; k < s->el[s->joint[q]].rows; k++) snap->lambda[n++] = s->el[s->joint[q]].lambda[k];
 }
 
 void kc_sys_restore(KcSystem *s, const KcSysSnapshot *snap)
 {
     memcpy(s->body, snap->body, sizeof(KcBody) * (size_t)s->nbody);
     int n = 0;
-    for (int e = 0; e < s->nel; e++)
-        for (int k = 0; k < s->el[e].rows; k++) s->el[e].lambda[k] = snap->lambda[n++];
+    for (int q = 0; q < s->njoint; q++)
+        for (int k = 0; k < s->el[s->joint[q]].rows; k++) s->el[s->joint[q]].lambda[k] = snap->lambda[n++];
 }
 
 void kc_sys_save_history(const KcSystem *s, KcSysHistory *h)

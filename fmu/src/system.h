@@ -30,6 +30,8 @@ typedef struct KcSystem {
     int nbdof;                 /* body coordinates among them */
     int dof_body[KC_MAX_DOF];  /* which body and coordinate each unknown is (multipliers: -1, element) */
     int dof_coord[KC_MAX_DOF];
+    int njoint;                /* the elements with constraint rows, by index (kc_sys_number_dofs): the loops */
+    int joint[KC_MAX_ELEMENTS]; /* over the multipliers visit these, not every element */
     double fd_step;            /* finite-difference step for the tangent (m and rad) */
     KcCurve curve[KC_MAX_CURVES];  /* tables the bushings refer to (KcElement.curve) */
     int ncurve;
