@@ -44,8 +44,8 @@ from ..errors import KcrigError
 from ..results.result import KCResult
 from ..spec.kctest import KCTest
 from ..spec.layout import TESTS_SHEET, TestSpecError
-from .channel_sheet import channel_sheet
-from .charts import chart_sheet, draws_loops, loop_picture
+from .channel_sheet import channel_sheet, sheet_name
+from .charts import chart_sheet, chart_sheet_name, draws_loops, loop_picture
 from .file_writer import ResultWriter
 from .log import LOG_HEADER, LOG_SHEET, LogLine, log_sheet, read_log
 from .pictures import PictureProcess
@@ -236,6 +236,9 @@ def _finished(run: _Run, test: KCTest, row: int, made: _Sheets, path: Path) -> N
 
 
 def _failed(run: _Run, test_no: str, row: int, message: str) -> None:
+    # An earlier run's metrics of this test would read as this run's: the Summary drops them (its
+    # channel sheets stay, the row's status says the last run failed).
+    run.summary = [r for r in run.summary if r.test != test_no]
     run.apply(status_cells(run.table, row, "failed", _now(), None, message, run.out_folder))
     run.reports.append(TestReport(test_no, row, "failed", message))
     run.log(f"test {test_no}: failed: {message}", "error")
@@ -265,7 +268,7 @@ class _OneBehind:
         test, row, _ = self.items[k]
         try:
             _finished(self.run, test, row, made, written.result() if isinstance(written, Future) else written)
-        except (KcrigError, OSError) as exc:
+        except Exception as exc:  # a writer's error of any kind (e.g. ValueError from a format) fails this row only
             _failed(self.run, test.test_no, row, _one_line(exc))
         self.done.add(k)
 
@@ -344,16 +347,41 @@ def _own_sheets(book: BookAdapter, names: list[str]) -> dict[str, list[list[obje
     did not write (the user's own) is an error, so that it is never replaced."""
     values = {}
     for name, first in _OWN_SHEETS.items():
-        if name not in names:
+        actual = _existing(names, name)
+        if actual is None:
             continue
-        rows = book.read_values(name)
+        rows = book.read_values(actual)
         head = tuple(rows[0][: len(first)]) if rows else ()
-        if head != first:
-            raise KcrigError(f"workbook '{book.name}': sheet '{name}' was not written by kcrig (its first row "
-                             f"is not {' | '.join(first)}); kcrig writes its {name} sheet there, so rename that "
-                             "sheet and run again")
+        if head != first or actual != name:
+            raise KcrigError(f"workbook '{book.name}': sheet '{actual}' was not written by kcrig (its first row "
+                             f"is not {' | '.join(first)}); kcrig writes its {name} sheet there (Excel takes "
+                             "sheet names without regard to case), so rename that sheet and run again")
         values[name] = rows
     return values
+
+
+_SHEET_NAME_MAX = 31
+"""Excel's longest sheet name."""
+
+
+def _existing(names: list[str], name: str) -> str | None:
+    """The book's sheet that Excel takes for ``name`` (sheet names compare without regard to case)."""
+    key = name.casefold()
+    return next((n for n in names if n.casefold() == key), None)
+
+
+def _sheet_problem(names: list[str], test_no: str) -> str:
+    """Why this test's sheets cannot be written ('' if they can): a name longer than Excel allows, or a
+    sheet of the user's with the same name in another case (it would be taken for kcrig's)."""
+    for name in (sheet_name(test_no), chart_sheet_name(test_no)):
+        if len(name) > _SHEET_NAME_MAX:
+            return (f"its sheet name '{name}' has {len(name)} characters, more than Excel's {_SHEET_NAME_MAX}; "
+                    "use a shorter test number")
+        actual = _existing(names, name)
+        if actual is not None and actual != name:
+            return (f"the workbook's sheet '{actual}' has the name kcrig writes this test's results to ('{name}') "
+                    "in another case; rename that sheet")
+    return ""
 
 
 def _run(
@@ -392,6 +420,10 @@ def _run(
             vehicle = _row_vehicle(run, row, settings)
         except (TestSpecError, ValueError) as exc:
             bad.append((number, row, _one_line(exc)))
+            continue
+        problem = _sheet_problem(names, test.test_no)
+        if problem:
+            bad.append((number, row, problem))
             continue
         path = folder / f"test_{test.test_no}.{settings.result_format}"
         groups.setdefault(vehicle, []).append((test, row, path))
@@ -462,6 +494,16 @@ def locked_copy_name(path: Path) -> Path:
     return path.with_name(f"{path.stem} (kcrig results){path.suffix}")
 
 
+def _check_target(source: Path, target: Path) -> None:
+    """``--into``: a file (not a folder) of the source's kind (.xlsx or, with macros, .xlsm), so that the
+    run is not lost at its end and Excel opens the copy; checked before any test runs."""
+    if target.is_dir():
+        raise KcrigError(f"--into {target}: is a folder; give the workbook file to write, e.g. {target / source.name}")
+    if target.suffix.lower() != source.suffix.lower():
+        raise KcrigError(f"--into {target}: the copy of {source.name} must end in '{source.suffix.lower()}' as the "
+                         f"workbook does (Excel refuses a {source.suffix.lower()} book under another extension)")
+
+
 def run_workbook(
     path: str | os.PathLike[str],
     *,
@@ -479,6 +521,7 @@ def run_workbook(
     source = Path(path)
     target = Path(into) if into is not None else None
     if target is not None:
+        _check_target(source, target)
         target.parent.mkdir(parents=True, exist_ok=True)
     book = XlsxBook(source, into=target)
     try:

@@ -39,6 +39,9 @@ def lock_reason(path: Path) -> str:
     """Why ``path`` cannot be written now ('' if nothing is known against it)."""
     if owner_file(path).exists():
         return f"it is open in Excel (its owner file {owner_file(path).name} is in the folder)"
+    libreoffice = path.with_name(f".~lock.{path.name}#")  # LibreOffice's lock file, kept while the book is open
+    if libreoffice.exists():
+        return f"it is open in LibreOffice (its lock file {libreoffice.name} is in the folder)"
     if path.exists() and not os.access(path, os.W_OK):
         return "the file is read-only"
     if not os.access(path.parent, os.W_OK):

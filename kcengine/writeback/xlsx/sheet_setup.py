@@ -120,7 +120,10 @@ def cols_element(widths: Mapping[int, float], existing: etree._Element | None = 
     keys = sorted(set(spans) | set(widths))
     for k in keys:
         if k in widths:
-            out.append(el("col", {"min": str(k), "max": str(k), "width": _num(widths[k]), "customWidth": "1"}))
+            # the width set, the rest of the user's column (hidden, style, outline level) kept
+            attrs = dict(spans[k].attrib) if k in spans else {}
+            attrs.update({"min": str(k), "max": str(k), "width": _num(widths[k]), "customWidth": "1"})
+            out.append(el("col", attrs))
         else:
             c = etree.Element(_M + "col", dict(spans[k].attrib))
             c.set("min", str(k))
