@@ -115,3 +115,25 @@ def test_a_result_writers_unexpected_error_fails_its_row_only(tmp_path, monkeypa
     report = run_workbook(path, tests=["0", "6.1", "7.1"], jobs=1)
     assert [(t.test_no, t.status) for t in report.tests] == [("0", "ok"), ("6.1", "failed"), ("7.1", "ok")]
     assert "injected" in report.tests[1].message
+
+
+def test_a_copy_in_another_folder_names_the_same_vehicle_file(tmp_path):
+    source_folder, other = tmp_path / "a", tmp_path / "b"
+    source_folder.mkdir()
+    path = _copy(source_folder)
+    car = source_folder / "car.json"
+    car.write_bytes((Path(__file__).resolve().parents[1] / "vehicles" / "compact_car.json").read_bytes())
+    wb = load_workbook(path)
+    ws = wb["Settings"]
+    row = next(r for r in range(2, ws.max_row + 1) if ws.cell(row=r, column=1).value == "Vehicle file")
+    ws.cell(row=row, column=2).value = "car.json"  # relative to the book's folder
+    wb.save(path)
+
+    copy = other / "copy.xlsx"
+    report = run_workbook(path, into=copy, tests=["0"], jobs=1)
+    assert [t.status for t in report.tests] == ["ok"]
+    written = load_workbook(copy, read_only=True)["Settings"].cell(row=row, column=2).value
+    assert (other / written).resolve() == car.resolve()  # the same file, from the copy's folder
+    assert load_workbook(path, read_only=True)["Settings"].cell(row=row, column=2).value == "car.json"
+    again = run_workbook(copy, tests=["0"], jobs=1)  # the copy runs as it is
+    assert [t.status for t in again.tests] == ["ok"]

@@ -43,15 +43,15 @@ from openpyxl.utils import get_column_letter
 from ..errors import KcrigError
 from ..results.result import KCResult
 from ..spec.kctest import KCTest
-from ..spec.layout import TESTS_SHEET, TestSpecError
+from ..spec.layout import FIRST_ROW, TESTS_SHEET, TestSpecError
 from .channel_sheet import channel_sheet, sheet_name
 from .charts import chart_sheet, chart_sheet_name, draws_loops, loop_picture
 from .file_writer import ResultWriter
 from .log import LOG_HEADER, LOG_SHEET, LogLine, log_sheet, read_log
 from .pictures import PictureProcess
-from .plan import BookAdapter, BookUpdate, SheetSpec
+from .plan import BookAdapter, BookUpdate, CellUpdate, SheetSpec
 from .selection import choose_rows
-from .settings import SETTINGS_SHEET, Settings, read_settings, resolve_path
+from .settings import SETTINGS_SHEET, Settings, read_settings, rebased, resolve_path, settings_path_rows
 from .status import status_cells, tests_sheet_layout
 from .summary import (
     METRICS_HEADER,
@@ -235,6 +235,22 @@ def _finished(run: _Run, test: KCTest, row: int, made: _Sheets, path: Path) -> N
     run.log(f"test {test.test_no} {test.name}: ok, {made.samples} samples -> {path}")
 
 
+def _rebased_paths(run: _Run, settings_rows: list[list[object]] | None) -> BookUpdate:
+    """A copy written to another folder (``--into``): its relative paths (the Settings sheet's vehicle,
+    FMU and result folder, each row's Vehicle cell) rewritten to name the same files from there, so
+    that the copy runs again as it is."""
+    old, new = run.book.folder, run.out_folder
+    cells = [CellUpdate(SETTINGS_SHEET, row, 2, path) for row, value in settings_path_rows(settings_rows)
+             if (path := rebased(value, old, new)) is not None]
+    if "vehicle" in run.table.columns and "vehicle" not in run.table.added:
+        col = run.table.columns["vehicle"]
+        cells += [CellUpdate(TESTS_SHEET, row, col, path) for row in range(FIRST_ROW, len(run.table.rows) + 1)
+                  if (path := rebased(run.table.value(row, "vehicle"), old, new)) is not None]
+    if cells:
+        run.log(f"{len(cells)} relative path(s) rewritten for the copy's folder {new}")
+    return BookUpdate(cells=tuple(cells))
+
+
 def _failed(run: _Run, test_no: str, row: int, message: str) -> None:
     # An earlier run's metrics of this test would read as this run's: the Summary drops them (its
     # channel sheets stay, the row's status says the last run failed).
@@ -400,8 +416,8 @@ def _run(
     table = TestsTable(book.read_values(TESTS_SHEET), book.name)
     run = _Run(book, table, progress, written=written)
     run.log(f"kcrig write-back into {book.name}")
-    settings = read_settings(book.read_values(SETTINGS_SHEET) if SETTINGS_SHEET in names else None,
-                             book.folder, book.name)
+    settings_rows = book.read_values(SETTINGS_SHEET) if SETTINGS_SHEET in names else None
+    settings = read_settings(settings_rows, book.folder, book.name)
     if settings.defaults_used:
         run.log("settings left at their defaults: " + ", ".join(settings.defaults_used)
                 + ("" if SETTINGS_SHEET in names else " (the workbook has no Settings sheet)"))
@@ -428,7 +444,7 @@ def _run(
         path = folder / f"test_{test.test_no}.{settings.result_format}"
         groups.setdefault(vehicle, []).append((test, row, path))
         layout = layout.merged(status_cells(table, row, "running", folder=run.out_folder))
-    run.apply(layout)
+    run.apply(layout.merged(_rebased_paths(run, settings_rows)))
     for number, row, message in bad:
         _failed(run, number, row, message)
     # The pictures get a process of their own when the run leaves a CPU free for it (a serial run

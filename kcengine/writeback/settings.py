@@ -20,7 +20,8 @@ from ..results.formats.common import FORMATS
 from ..spec.layout import TestSpecError
 from .plan import CellValue
 
-__all__ = ["SETTINGS", "SETTINGS_SHEET", "Setting", "Settings", "SettingsError", "read_settings", "resolve_path"]
+__all__ = ["SETTINGS", "SETTINGS_SHEET", "Setting", "Settings", "SettingsError", "read_settings", "rebased",
+           "resolve_path"]
 
 SETTINGS_SHEET = "Settings"
 _VALUE_COLUMN = "Value"
@@ -84,6 +85,29 @@ def resolve_path(text: str, folder: Path | None, where: str) -> Path:
     if folder is None:
         raise ValueError(f"an absolute path for {where} (the workbook has not been saved, so it has no folder)")
     return folder / path
+
+
+def rebased(text: CellValue, old: Path | None, new: Path | None) -> str | None:
+    """A relative path cell written relative to ``old`` (the source book's folder), rewritten for a
+    copy in ``new`` so that it names the same file; ``None`` when the cell needs no change (blank,
+    absolute, or the same folder)."""
+    if not isinstance(text, str) or not text.strip() or old is None or new is None:
+        return None
+    path = Path(os.path.expanduser(text.strip()))
+    if path.is_absolute() or old.resolve() == new.resolve():
+        return None
+    target = (old / path).resolve()
+    try:
+        return os.path.relpath(target, new.resolve())
+    except ValueError:  # another drive (Windows): only an absolute path names it
+        return str(target)
+
+
+def settings_path_rows(rows: Sequence[Sequence[CellValue]] | None) -> list[tuple[int, CellValue]]:
+    """(row, value) of the Settings cells that hold paths (Vehicle file, FMU, Result folder)."""
+    keys = {_norm(s.name) for s in SETTINGS if s.key in ("vehicle", "fmu", "result_folder")}
+    return [(i + 1, row[1] if len(row) > 1 else None) for i, row in enumerate(rows or ())
+            if i > 0 and row and row[0] is not None and _norm(row[0]) in keys]
 
 
 def read_settings(rows: Sequence[Sequence[CellValue]] | None, folder: Path | None, book: str) -> Settings:
