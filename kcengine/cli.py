@@ -42,7 +42,6 @@ import math
 import os
 import signal
 import sys
-import tempfile
 import threading
 import time
 from collections.abc import Callable, Sequence
@@ -50,6 +49,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from .errors import KcrigError
+from .paths import writable_folder
 from .progress import ProgressLine, wants_progress
 
 if TYPE_CHECKING:
@@ -129,23 +129,6 @@ def run_demo(
     _write_table(metrics, out / "metrics.csv")
     echo(f"  metrics -> {out / 'metrics.csv'}")
     return metrics
-
-
-def writable_folder(path: Path, option: str = "--out") -> Path:
-    """``path`` as a folder kcrig can write into, made if missing; checked by writing a probe file
-    (permissions alone do not tell: ACLs, read-only mounts, root). :class:`KcrigError` naming
-    ``option`` if not, so that a run is never lost to a folder found unwritable after it."""
-    if path.exists() and not path.is_dir():
-        raise KcrigError(f"{option} {path}: expected a folder, got a file")
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-        fd, probe = tempfile.mkstemp(prefix=".kcrig-probe-", dir=path)
-        os.close(fd)
-        os.unlink(probe)
-    except OSError as exc:
-        raise KcrigError(f"{option} {path}: expected a folder kcrig can write into, got: "
-                         f"{exc.strerror or exc}") from None
-    return path
 
 
 def writable_file(path: Path, option: str = "--out") -> Path:

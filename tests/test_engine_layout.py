@@ -20,6 +20,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "kcengine"
 # its own. Modules not listed take the rank of their longest listed prefix.
 RANKS: dict[str, int] = {
     "errors": 0,
+    "paths": 1,
     "variables": 1,
     "channels": 1,
     "native": 1,

@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import datetime as _dt
 import os
-import tempfile
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future
 from dataclasses import dataclass, field
@@ -41,6 +40,7 @@ from typing import TYPE_CHECKING
 from openpyxl.utils import get_column_letter
 
 from ..errors import KcrigError
+from ..paths import writable_folder
 from ..results.result import KCResult
 from ..spec.kctest import KCTest
 from ..spec.layout import FIRST_ROW, TESTS_SHEET, TestSpecError
@@ -161,15 +161,7 @@ def _result_folder(settings: Settings, run: _Run) -> Path:
                                 workbook=run.book.name)
         stem = run.written.stem if run.written is not None else Path(run.book.name).stem
         folder = run.out_folder / f"{stem} results"
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        fd, probe = tempfile.mkstemp(prefix=".kcrig-probe-", dir=folder)
-        os.close(fd)
-        os.unlink(probe)
-    except OSError as exc:
-        raise KcrigError(f"result folder {folder}: expected a folder kcrig can write into, got: "
-                         f"{exc.strerror or exc}") from None
-    return folder
+    return writable_folder(folder, "result folder")
 
 
 def _row_vehicle(run: _Run, row: int, settings: Settings) -> Path | None:
