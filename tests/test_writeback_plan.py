@@ -24,11 +24,12 @@ from openpyxl.utils import get_column_letter
 from kcengine.analysis.metrics import METRICS, suite_metrics
 from kcengine.errors import KcrigError
 from kcengine.results import files
-from kcengine.spec import FIRST_ROW, RUN_COLUMNS, TESTS_SHEET, TestSpecError, default_workbook
+from kcengine.spec import RUN_COLUMNS, TESTS_SHEET, TestSpecError, default_workbook
 from kcengine.writeback.flow import run_book
 from kcengine.writeback.plan import BookUpdate, Cells, Numbers, SheetSpec
 from kcengine.writeback.settings import SettingsError, read_settings
 from tests.conftest import FMU_PATH, require_built
+from tests.test_writeback_workbook import _edit
 
 TESTS = ["1.1", "2.5", "4.1", "5.1", "7.1"]
 
@@ -292,19 +293,10 @@ def test_a_second_run_replaces_its_tests_rows_and_keeps_the_others(written):
     assert "4.1" in str(log_after[len(log_before):])
 
 
-def _with_cells(tmp_path: Path, changes: dict[tuple[str, int], object]) -> tuple[MemoryBook, dict[str, int]]:
+def _with_cells(tmp_path: Path, changes: dict[tuple[str, str], object]) -> tuple[MemoryBook, dict[str, int]]:
     """A copy of the example workbook whose Tests cells (column key or run column key, row) are changed."""
     path = _copy(tmp_path)
-    wb = load_workbook(path)
-    ws = wb[TESTS_SHEET]
-    header = [c.value for c in ws[1]]
-    rows = {ws.cell(row=r, column=1).value: r for r in range(FIRST_ROW, ws.max_row + 1)}
-    from kcengine.spec import COLUMNS
-
-    for (key, number), value in changes.items():
-        heading = RUN_COLUMNS[key].header if key in RUN_COLUMNS else COLUMNS[key].heading
-        ws.cell(row=rows[number], column=header.index(heading) + 1).value = value
-    wb.save(path)
+    rows = _edit(path, changes)
     return MemoryBook(path), rows
 
 

@@ -162,33 +162,38 @@ def _compiler() -> str | None:
     return os.environ.get("CC") or shutil.which("gcc")
 
 
-def build(output: str | os.PathLike[str] = LIBRARY, extra_flags: Sequence[str] = ()) -> Path:
-    """Compile :data:`SOURCES` into ``output`` (atomically: other processes see the old or the new file).
-
-    ``extra_flags`` are appended to :data:`CFLAGS` (e.g. ``-fsanitize=address,undefined``). Raises
-    :class:`NativeBuildError` when there is no compiler or it fails.
-    """
-    output = Path(output)
+def compile_library(sources: Sequence[Path], output: Path, what: str, error: type[Exception],
+                    extra_flags: Sequence[str] = ()) -> Path:
+    """Compile ``sources`` with :data:`CFLAGS` into the shared library ``output``, atomically (other
+    processes see the old or the new file); ``error(message)`` naming ``what`` when there is no
+    compiler or it fails. Every kcengine C library is built through here."""
     cc = _compiler()
     if cc is None:
-        raise NativeBuildError("building the native step loop: no C compiler (gcc not on PATH, CC not set)")
+        raise error(f"building {what}: no C compiler (gcc not on PATH, CC not set)")
     output.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=output.name + ".", suffix=".tmp", dir=output.parent)
     os.close(fd)
-    command = [cc, *CFLAGS, *extra_flags, "-o", tmp, *(str(p) for p in SOURCES), "-lm"]
+    command = [cc, *CFLAGS, *extra_flags, "-o", tmp, *(str(p) for p in sources), "-lm"]
     try:
         proc = subprocess.run(command, capture_output=True, text=True, check=False)
         if proc.returncode != 0:
-            raise NativeBuildError(
-                f"building the native step loop failed (exit {proc.returncode}): {' '.join(command)}\n"
-                + (proc.stdout + proc.stderr).strip()
-            )
+            raise error(f"building {what} failed (exit {proc.returncode}): {' '.join(command)}\n"
+                        + (proc.stdout + proc.stderr).strip())
         os.chmod(tmp, 0o755)
         os.replace(tmp, output)
     finally:
         if os.path.exists(tmp):
             os.unlink(tmp)
     return output
+
+
+def build(output: str | os.PathLike[str] = LIBRARY, extra_flags: Sequence[str] = ()) -> Path:
+    """Compile :data:`SOURCES` into ``output`` (atomically: other processes see the old or the new file).
+
+    ``extra_flags`` are appended to :data:`CFLAGS` (e.g. ``-fsanitize=address,undefined``). Raises
+    :class:`NativeBuildError` when there is no compiler or it fails.
+    """
+    return compile_library(SOURCES, Path(output), "the native step loop", NativeBuildError, extra_flags)
 
 
 def _stale(library: Path) -> bool:

@@ -8,10 +8,6 @@ from __future__ import annotations
 
 import ctypes
 import logging
-import os
-import shutil
-import subprocess
-import tempfile
 import threading
 from collections.abc import Iterator
 from ctypes import c_int, c_size_t, c_void_p
@@ -20,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import KcrigError
-from ...native import CFLAGS
+from ...native import compile_library
 
 _log = logging.getLogger("kcengine.writeback.xlsx")
 
@@ -36,23 +32,7 @@ class SheetXmlBuildError(KcrigError, RuntimeError):
 
 def build(output: Path = LIBRARY) -> Path:
     """Compile :data:`SOURCES` into ``output`` atomically (other processes see the old or the new file)."""
-    cc = os.environ.get("CC") or shutil.which("gcc")
-    if cc is None:
-        raise SheetXmlBuildError("building the sheet-row writer: no C compiler (gcc not on PATH, CC not set)")
-    fd, tmp = tempfile.mkstemp(prefix=output.name + ".", suffix=".tmp", dir=output.parent)
-    os.close(fd)
-    command = [cc, *CFLAGS, "-o", tmp, *(str(p) for p in SOURCES), "-lm"]
-    try:
-        proc = subprocess.run(command, capture_output=True, text=True, check=False)
-        if proc.returncode != 0:
-            raise SheetXmlBuildError(f"building the sheet-row writer failed (exit {proc.returncode}): "
-                                     f"{' '.join(command)}\n{(proc.stdout + proc.stderr).strip()}")
-        os.chmod(tmp, 0o755)
-        os.replace(tmp, output)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return output
+    return compile_library(SOURCES, output, "the sheet-row writer", SheetXmlBuildError)
 
 
 def load_library(path: Path = LIBRARY) -> ctypes.CDLL:
