@@ -66,7 +66,8 @@ def plan_test(test: KCTest, catalog: VariableCatalog | None = None) -> TestPlan:
         (test,),
         setup_schedule_of(test) if test.needs_setup_values else None,
         lambda setup: schedule_of(test, setup, catalog),
-        {"test_no": test.test_no, "test_name": test.name, **_defaults_metadata([test])},
+        {"test_no": test.test_no, "test_name": test.name, "test_spec": test.spec_values(),
+         **_defaults_metadata([test])},
     )
 
 

@@ -206,6 +206,26 @@ class KCTest:
             )
         return dataclasses.replace(self, **changes)
 
+    def spec_values(self) -> dict[str, Any]:
+        """Column key -> value of every field: what a result carries (metadata ``test_spec``) so that
+        its metrics, plots and reports rebuild the test with :meth:`from_result`, without the workbook."""
+        return {key: getattr(self, key) for key in COLUMNS}
+
+    @classmethod
+    def from_result(cls, result: Any) -> KCTest:
+        """The test a result was run from, rebuilt from its metadata ``test_spec`` (written by every
+        single-test run since results carry it). Raises :class:`KcrigError` naming the result's test
+        when it has none (a chained sequence, or a result file written before)."""
+        metadata = getattr(result, "metadata", {}) or {}
+        spec = metadata.get("test_spec")
+        if not isinstance(spec, Mapping):
+            label = metadata.get("test_no") or metadata.get("schedule") or "the result"
+            raise KcrigError(
+                f"{label}: the result carries no test_spec (a chained sequence, or a file written before "
+                "results carried their test); give the test (KCTest) with it"
+            )
+        return cls.from_values({k: v for k, v in spec.items() if k in COLUMNS})
+
     @property
     def defaults_used(self) -> dict[str, Any]:
         """Column heading -> default value of each field whose cell was blank (or whose column the

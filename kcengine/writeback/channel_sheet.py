@@ -23,9 +23,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..analysis.plot_set import hub_inputs
 from ..results.result import KCResult
 from ..spec.kctest import KCTest
-from ..spec.layout import CORNERS, EXCITATIONS
 from .plan import Cells, Numbers, PageSetup, SheetSpec
 
 __all__ = ["FIRST_DATA_ROW", "ChannelColumns", "channel_columns", "channel_sheet", "sheet_name"]
@@ -33,7 +33,6 @@ __all__ = ["FIRST_DATA_ROW", "ChannelColumns", "channel_columns", "channel_sheet
 TITLE_ROW = 1
 NUMBER_ROW, NAME_ROW, UNIT_ROW, OFFSET_ROW = 2, 3, 4, 5
 FIRST_DATA_ROW = 6
-_INPUT_UNITS = {"force": "N", "moment": "N.m"}
 
 
 def sheet_name(test_no: str) -> str:
@@ -52,20 +51,6 @@ class ChannelColumns:
     last_row: int
 
 
-def _hub_inputs(result: KCResult, test: KCTest) -> list[tuple[str, str, np.ndarray]]:
-    """(name, unit, values) of the hub loads a hub-excited test sweeps (empty for any other test)."""
-    exc = EXCITATIONS[test.excitation]
-    if not exc.name.startswith("hub_") or result.schedule is None:
-        return []
-    schedule = result.schedule
-    if schedule.n_samples != len(result.time):
-        return []
-    names = [exc.fmu_input.format(c=c) for c in CORNERS]
-    values = schedule.real_values(names, [0.0] * len(names))
-    quantity = exc.name.split("_", 1)[1]
-    return [(f"{c} hub {quantity}", _INPUT_UNITS[exc.quantity], values[:, j]) for j, c in enumerate(CORNERS)]
-
-
 def _offset(value: float | None) -> float | None:
     """A set-up offset as a cell: blank when there is none or it is NaN (the axes never locked)."""
     return None if value is None or not np.isfinite(value) else float(value)
@@ -76,14 +61,14 @@ def channel_columns(result: KCResult, test: KCTest) -> ChannelColumns:
     column = {"time": 1}
     for j, ch in enumerate(result.channels):
         column[ch.name] = j + 2
-    for k, (name, _, _) in enumerate(_hub_inputs(result, test)):
+    for k, (name, _, _) in enumerate(hub_inputs(result, test)):
         column[name] = len(result.channels) + 2 + k
     return ChannelColumns(sheet_name(test.test_no), column, FIRST_DATA_ROW, FIRST_DATA_ROW + len(result.time) - 1)
 
 
 def channel_sheet(result: KCResult, test: KCTest, ran_at: _dt.datetime) -> SheetSpec:
     """The channel sheet of ``result`` (the run of ``test``)."""
-    inputs = _hub_inputs(result, test)
+    inputs = hub_inputs(result, test)
     name = sheet_name(test.test_no)
     numbers: list[object] = ["Channel no", *(ch.number for ch in result.channels), *("input" for _ in inputs)]
     names: list[object] = ["time", *(ch.name for ch in result.channels), *(n for n, _, _ in inputs)]

@@ -2,22 +2,9 @@
 on the test's charts sheet (``T4.1 charts``), their series pointing at the columns of its channel
 sheet, and a matplotlib picture where a chart cannot show the data well.
 
-Which plots a test gets follows its excitation (the issue's list, nothing more):
-
-=====================  ===========================================================================
-excitation             charts (both wheels of an axle on one chart)
-=====================  ===========================================================================
-table_z (bounce)       toe, camber, wheel-centre x and y against wheel travel, per axle
-table_roll (roll)      the same against table roll angle, and the axle's pad loads over time
-pad_Fy, hub_Fy         toe and camber against the corner's lateral force (lateral compliance)
-pad_Fx, hub_Fx         toe and camber against the corner's longitudinal force (braking, traction)
-pad_Mz, hub_Mz         toe and camber against the corner's aligning moment
-handwheel_angle        road-wheel steer angles against handwheel angle, and the rack force
-=====================  ===========================================================================
-
-Compliance tests show only the loaded corners (a wheel without load has nothing to plot against).
-Their picture draws each loaded corner's hysteresis loop with every sample, up and down branches in
-two colours; the bounce test's picture the wheel-load loops (pad Fz against wheel travel).
+Which plots a test gets is :mod:`kcengine.analysis.plot_set`'s list (the same as the report's and the
+correlation overlays'). Their picture draws each loop of :func:`~kcengine.analysis.plot_set.loop_plots`
+with every sample, up and down branches in two line styles.
 """
 
 from __future__ import annotations
@@ -29,19 +16,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..analysis.plot_set import loop_plots, standard_plots
 from ..results.result import KCResult
 from ..spec.kctest import KCTest
-from ..spec.layout import CORNERS, EXCITATIONS
 from .channel_sheet import ChannelColumns, channel_columns, sheet_name
 from .plan import Cells, Chart, PageSetup, Picture, Series, SheetSpec
 
 __all__ = ["LoopPicture", "chart_sheet", "chart_sheet_name", "charts_of", "draw_loops", "draws_loops", "loop_picture", "picture_of"]
 
-AXLES = {"F": ("Front", ("FL", "FR")), "R": ("Rear", ("RL", "RR"))}
-_GEOMETRY = (("toe", "toe [deg]"), ("camber", "camber [deg]"), ("wheel centre x", "wheel-centre x [mm]"),
-             ("wheel centre y", "wheel-centre y [mm]"))
-_COMPLIANCE = (("toe", "toe [deg]"), ("camber", "camber [deg]"))
-_LOAD_LABEL = {"Fy": ("lateral force", "N"), "Fx": ("longitudinal force", "N"), "Mz": ("aligning moment", "N.m")}
 _CHART_W_CM, _CHART_H_CM = 16.0, 9.0
 _ROWS_PER_CHART, _COLS_PER_CHART = 21, 10
 """Cells a chart of 16 x 9 cm needs, with a gap: 21 rows of 0.45 cm (LibreOffice; Excel's 0.53 cm rows leave
@@ -70,39 +52,11 @@ def _chart(title: str, x_title: str, y_title: str, series: Sequence[Series | Non
     return (title, x_title, y_title, kept) if kept else None
 
 
-def _specs(result: KCResult, test: KCTest, cols: ChannelColumns) -> list[tuple]:
-    """(title, x title, y title, series) of each chart of the test, in sheet order."""
-    exc = EXCITATIONS[test.excitation]
-    out: list[tuple | None] = []
-    if exc.name in ("table_z", "table_roll"):
-        for axle_name, corners in AXLES.values():
-            for quantity, y_title in _GEOMETRY:
-                if exc.name == "table_z":
-                    out.append(_chart(f"{axle_name} {quantity} vs wheel travel", "wheel travel [mm]", y_title,
-                                      [_series(cols, c, f"{c} wheel travel", f"{c} {quantity}") for c in corners]))
-                else:
-                    out.append(_chart(f"{axle_name} {quantity} vs roll angle", "table roll [deg]", y_title,
-                                      [_series(cols, c, "table roll", f"{c} {quantity}") for c in corners]))
-        if exc.name == "table_roll":
-            for axle_name, corners in AXLES.values():
-                out.append(_chart(f"{axle_name} axle pad loads over time", "time [s]", "pad Fz [N]",
-                                  [_series(cols, f"{c} Fz", "time", f"{c} Fz") for c in corners]))
-    elif exc.per_corner and exc.name.split("_", 1)[1] in _LOAD_LABEL:
-        load = exc.name.split("_", 1)[1]
-        what, unit = _LOAD_LABEL[load]
-        source = "pad" if exc.name.startswith("pad_") else "hub"
-        loaded = test.loaded_corners()
-        for axle_name, corners in AXLES.values():
-            here = [c for c in corners if c in loaded]
-            for quantity, y_title in _COMPLIANCE:
-                x_of = (lambda c: f"{c} {load}") if source == "pad" else (lambda c: f"{c} hub {load}")
-                out.append(_chart(f"{axle_name} {quantity} vs {source} {what}", f"{source} {load} [{unit}]", y_title,
-                                  [_series(cols, c, x_of(c), f"{c} {quantity}") for c in here]))
-    elif exc.name == "handwheel_angle":
-        out.append(_chart("Road-wheel steer angles vs handwheel angle", "handwheel angle [deg]", "steer [deg]",
-                          [_series(cols, c, "handwheel angle", f"{c} steer") for c in AXLES["F"][1]]))
-        out.append(_chart("Rack force vs handwheel angle", "handwheel angle [deg]", "rack force [N]",
-                          [_series(cols, "rack force", "handwheel angle", "rack force")]))
+def _specs(test: KCTest, cols: ChannelColumns) -> list[tuple]:
+    """(title, x title, y title, series) of each chart of the test (:func:`standard_plots`), in sheet
+    order; a line whose quantities the sheet lacks is left out, a chart without lines too."""
+    out = [_chart(p.title, p.x_title, p.y_title, [_series(cols, ln.label, ln.x, ln.y) for ln in p.lines])
+           for p in standard_plots(test)]
     return [c for c in out if c is not None]
 
 
@@ -110,7 +64,7 @@ def charts_of(result: KCResult, test: KCTest) -> tuple[Chart, ...]:
     """The native charts of ``result``, placed on its charts sheet."""
     cols = channel_columns(result, test)
     charts = []
-    for k, (title, x_title, y_title, series) in enumerate(_specs(result, test, cols)):
+    for k, (title, x_title, y_title, series) in enumerate(_specs(test, cols)):
         row, col = _place(k)
         charts.append(Chart(title, x_title, y_title, series, row, col, _CHART_W_CM, _CHART_H_CM))
     return tuple(charts)
@@ -118,25 +72,7 @@ def charts_of(result: KCResult, test: KCTest) -> tuple[Chart, ...]:
 
 def draws_loops(test: KCTest) -> bool:
     """Whether the charts sheet of ``test`` has a loops picture (compliance tests by pad loads, bounce)."""
-    exc = EXCITATIONS[test.excitation]
-    return exc.name == "table_z" or (exc.per_corner and exc.name.startswith("pad_")
-                                     and exc.name.split("_", 1)[1] in _LOAD_LABEL)
-
-
-def _loops(result: KCResult, test: KCTest) -> tuple[str, list[tuple[str, str, str, list[tuple[str, str]]]]] | None:
-    """(title, panels) of the picture: each panel (x title, y title, quantity, [(x channel, y channel)])."""
-    exc = EXCITATIONS[test.excitation]
-    if exc.name == "table_z":
-        pairs = [(f"{c} wheel travel", f"{c} Fz") for c in CORNERS]
-        return "Wheel load loops (every sample)", [("wheel travel [mm]", "pad Fz [N]", "Fz", pairs)]
-    if exc.per_corner and exc.name.startswith("pad_") and exc.name.split("_", 1)[1] in _LOAD_LABEL:
-        load = exc.name.split("_", 1)[1]
-        what, unit = _LOAD_LABEL[load]
-        loaded = test.loaded_corners()
-        panels = [(f"pad {load} [{unit}]", y_title, quantity, [(f"{c} {load}", f"{c} {quantity}") for c in loaded])
-                  for quantity, y_title in _COMPLIANCE]
-        return f"Hysteresis loops, {what} (every sample)", panels
-    return None
+    return loop_plots(test) is not None
 
 
 @dataclass(frozen=True)
@@ -155,15 +91,15 @@ class LoopPicture:
 
 def loop_picture(result: KCResult, test: KCTest) -> LoopPicture | None:
     """The loops picture of ``result`` (compliance and bounce tests), else None."""
-    spec = _loops(result, test)
+    spec = loop_plots(test)
     if spec is None:
         return None
     title, panels = spec
     names = {ch.name for ch in result.channels}
     drawn = tuple(
-        (x_title, y_title, tuple((x_name.split()[0], result.get_channel(x_name), result.get_channel(y_name))
-                                 for x_name, y_name in pairs if x_name in names and y_name in names))
-        for x_title, y_title, _, pairs in panels)
+        (p.x_title, p.y_title, tuple((ln.label, result.get_channel(ln.x), result.get_channel(ln.y))
+                                     for ln in p.lines if ln.x in names and ln.y in names))
+        for p in panels)
     return LoopPicture(test.test_no, title, drawn)
 
 
