@@ -567,6 +567,9 @@ def build_parser() -> argparse.ArgumentParser:
     from .addin.commands import add_addin_parser
 
     add_addin_parser(sub)
+    from .report.command import add_report_parser
+
+    add_report_parser(sub)
     return parser
 
 

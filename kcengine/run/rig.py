@@ -927,6 +927,7 @@ class VirtualKCTestRig:
             "loop_time": schedule.sampling["loop_time"],
             "fmu": str(self.fmu_path),
             "fmu_guid": self.guid,
+            "fmu_sha256": self._fmu_digest,
             "fmu_version": self.fmu_version,
             "fmu_generation_tool": self.model_description.generationTool or "",
             "parameters": dict(self.parameters),
