@@ -452,6 +452,94 @@ def _cmd_compliance(args: argparse.Namespace) -> int:
     return 0
 
 
+# ---------------------------------------------------------------------------------------------- kcrig compare
+COMPARE_OUT_OF_BAND = 3
+"""Exit status of ``kcrig compare`` when a metric is outside its tolerance band."""
+
+
+def _read_measured(path: Path, channel_map: Path | None) -> Any:
+    """The measurement as a KCResult: a kcrig result file as it is; any other file (or any file with a
+    channel map) through the measurement import, kcengine.correlation.measurement, when it is there."""
+    from .results.formats.common import ResultFileError
+
+    try:
+        from .correlation.measurement import read_measurement
+    except ImportError:
+        read_measurement = None
+    if channel_map is None:
+        try:
+            return _lazy("resultfiles").load(path)
+        except ResultFileError:
+            if read_measurement is None:
+                raise
+    if read_measurement is None:
+        raise KcrigError(f"{path}: a measurement with a channel map (--map) needs the measurement import "
+                         "(kcengine.correlation.measurement), which this installation lacks")
+    return read_measurement(path, channel_map).result
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    import pandas as pd
+
+    from .correlation.compare import compare
+    from .correlation.tolerance import read_bands
+    from .spec import CreateKCTest
+
+    for option in ("out", "channels_out"):
+        if getattr(args, option) is not None:
+            writable_file(getattr(args, option), "--" + option.replace("_", "-"))
+    simulated = _lazy("resultfiles").load(args.result)
+    measured = _read_measured(args.measurement, args.map)
+    test_no = args.test or simulated.metadata.get("test_no")
+    if not test_no:
+        raise KcrigError(f"{args.result}: the result names no test (metadata test_no); give --test")
+    test = CreateKCTest(test_no, args.workbook)
+    bands = read_bands(args.tolerances) if args.tolerances is not None else None
+    result = compare(measured, simulated, test, bands=bands)
+    print(f"test {test.test_no} {test.name}: {result.alignment.describe()}")
+    table = result.metrics_table()
+    shown = table.assign(metric=table["metric"] + " [" + table["unit"] + "]").drop(columns=["test", "unit",
+                                                                                           "allowed"])
+    with pd.option_context("display.max_rows", None, "display.width", 250, "display.max_colwidth", 80):
+        print(shown.to_string(index=False, float_format=_format_value, na_rep="NaN"))
+    if args.out is not None:
+        _write_table(table, args.out)
+        print(f"metrics table -> {args.out}")
+    if args.channels_out is not None:
+        _write_table(result.channel_table(), args.channels_out)
+        print(f"channel table -> {args.channels_out}")
+    out = result.out_of_band
+    if out:
+        print(f"{len(out)} metric{'s' if len(out) != 1 else ''} out of band: "
+              + "; ".join(f"{m.metric} {m.location}" for m in out))
+        return COMPARE_OUT_OF_BAND
+    print("every metric within its band")
+    return 0
+
+
+def _add_compare_parser(sub: Any) -> None:
+    cmp = sub.add_parser(
+        "compare", help="compare a measurement with the simulated result of the same test (metrics, bands)",
+        description="Align MEASUREMENT with RESULT by the test's excitation (shift, sample rate, loops), then "
+                    "print the K&C metrics of both with delta (simulated - measured), delta %, the tolerance "
+                    "band and a flag (ok, OUT, n/a). Exit status: 0 when every metric is within its band, "
+                    f"{COMPARE_OUT_OF_BAND} when one or more are out of band, 1 on an error.")
+    cmp.add_argument("measurement", type=Path,
+                     help="the measurement: a kcrig result file, or a rig's file read with --map")
+    cmp.add_argument("result", type=Path, help="the simulated kcrig result file (csv, xml, mat or mf4) of the test")
+    cmp.add_argument("--map", type=Path, default=None, help="channel map of the measurement (its channels to kcrig's)")
+    cmp.add_argument("--test", default=None, help="test number (default: the one the result names)")
+    cmp.add_argument("--workbook", type=Path, default=None,
+                     help="test-spec workbook the test is read from (default: workbooks/KC_TestSpec.xlsx)")
+    cmp.add_argument("--tolerances", type=Path, default=None,
+                     help="tolerance bands: a CSV or a workbook with a sheet Tolerances (metric, location, abs, rel) "
+                          "over the defaults (kcengine/data/tolerances.csv)")
+    cmp.add_argument("--out", type=Path, default=None, help="also write the metrics table as CSV")
+    cmp.add_argument("--channels-out", type=Path, default=None,
+                     help="also write the per-channel table (RMS and largest error, gradients, hysteresis) as CSV")
+    cmp.set_defaults(func=_cmd_compare)
+
+
 def _cmd_channels(args: argparse.Namespace) -> int:
     import pandas as pd
 
@@ -563,6 +651,7 @@ def build_parser() -> argparse.ArgumentParser:
     channels = sub.add_parser("channels", help="print the channel table")
     channels.add_argument("--csv", action="store_true", help="print as CSV")
     channels.set_defaults(func=_cmd_channels)
+    _add_compare_parser(sub)
     # kcrig addin build|install: the Excel add-in's commands live with the add-in (kcengine/addin).
     from .addin.commands import add_addin_parser
 

@@ -1,0 +1,357 @@
+"""Alignment of a measurement with the simulation of the same test, by the excitation.
+
+A physical rig starts its cycle at its own moment, records at its own rate and may run more or fewer
+loops than the simulation: the two are lined up by the excitation (table z in a bounce test, table
+roll in a roll test, the pad load in a compliance test, ...), not by their clocks.
+
+- The excitation channel of a test is that of its Excitation column (:data:`EXCITATION_CHANNELS`);
+  per-corner excitations use the first loaded corner. The rig records no hub load, so a hub excitation
+  is followed by the wheel-centre motion it drives.
+- The shift (measured time = simulated time + shift) is found in two steps: a coarse one from the
+  moment each excitation first passes a quarter of its amplitude (this picks the first cycle of each,
+  however many loops either has), then the cross-correlation of the two excitations on a common uniform
+  grid (the finer of the two sample intervals), normalised over the overlap, within a quarter cycle of
+  the coarse shift, and refined to a fraction of a sample by a parabola through the peak and its two
+  neighbours.
+- Loops: the simulation's from its sweep phase and the test's cycle time, the measurement's from the
+  peaks of its excitation after the aligned start (limited by where its samples end); the comparison
+  covers the cycles both have (:attr:`Alignment.cycles_compared`), from the start of the sweep.
+- Sample rates: each side's metrics are computed on its own samples (the measured view has the
+  simulation's phases moved by the shift); channel errors take the measurement interpolated linearly
+  at the simulation's sample times (:meth:`Alignment.measured_at`).
+- Set-up offsets: each side keeps its own (what its result holds); kcrig channels relative to set-up
+  read zero there on both sides, and :mod:`.compare` sets the offsets side by side.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..errors import ChannelError, KcrigError
+from ..results.result import KCResult
+from ..spec.kctest import KCTest
+
+__all__ = ["EXCITATION_CHANNELS", "Alignment", "align", "estimate_shift", "excitation_channel"]
+
+EXCITATION_CHANNELS: Mapping[str, str] = {
+    "table_z": "table z",
+    "table_roll": "table roll",
+    "table_pitch": "table pitch",
+    "pad_x": "{c} pad x",
+    "pad_y": "{c} pad y",
+    "pad_yaw": "{c} pad yaw",
+    "pad_Fx": "{c} Fx",
+    "pad_Fy": "{c} Fy",
+    "pad_Mz": "{c} Mz",
+    # No hub load channel: the wheel-centre motion (or wheel angle) each hub load drives.
+    "hub_Fx": "{c} wheel centre x",
+    "hub_Fy": "{c} wheel centre y",
+    "hub_Fz": "{c} wheel centre z",
+    "hub_Mx": "{c} camber",
+    "hub_My": "{c} spin",
+    "hub_Mz": "{c} toe",
+    "handwheel_angle": "handwheel angle",
+    "handwheel_torque": "handwheel torque",
+    "wheel_travel": "{c} wheel travel",
+}
+"""Excitation (the Excitation column of the Tests sheet) -> the channel that follows it; ``{c}`` is the
+first loaded corner."""
+
+ONSET_FRACTION = 0.25
+"""The coarse shift: where each excitation first passes this fraction of its amplitude."""
+
+PEAK_FRACTION = 0.5
+"""A loop of the measurement counts by its peak: the excitation beyond this fraction of its amplitude."""
+
+MAX_GRID_POINTS = 400_000
+"""The common grid of the cross-correlation has at most this many points (a coarser step beyond)."""
+
+
+def excitation_channel(test: KCTest) -> str:
+    """The channel name that follows the excitation of ``test`` (see :data:`EXCITATION_CHANNELS`)."""
+    pattern = EXCITATION_CHANNELS.get(test.excitation)
+    if pattern is None:
+        raise KcrigError(
+            f"test {test.test_no}: excitation {test.excitation!r} has no channel to align by "
+            f"(a set-up test is not compared; expected one of {', '.join(EXCITATION_CHANNELS)})"
+        )
+    if "{c}" in pattern:
+        return pattern.format(c=test.loaded_corners()[0])
+    return pattern
+
+
+@dataclass(frozen=True, eq=False)
+class Alignment:
+    """How a measurement lines up with its simulation (see the module docstring).
+
+    ``shift``: measured time - simulated time (s). ``window``: the compared span in simulated time (s), the
+    sweep phase ``phase`` over ``cycles_compared`` cycles of ``cycle_time`` from its start. ``measured`` and
+    ``simulated``: views of the two results with that sweep phase (the measured view's phases moved by the
+    shift into its own time; its other data as read). ``rate_*``: sample rates (Hz). ``notes``: what the
+    alignment had to assume or supply, in words.
+    """
+
+    excitation: str
+    unit: str
+    shift: float
+    window: tuple[float, float]
+    phase: str
+    cycle_time: float
+    cycles_measured: int
+    cycles_simulated: int
+    rate_measured: float
+    rate_simulated: float
+    measured: KCResult = field(repr=False)
+    simulated: KCResult = field(repr=False)
+    notes: tuple[str, ...] = ()
+
+    @property
+    def cycles_compared(self) -> int:
+        """The cycles both sides have (the first ones of each)."""
+        return min(self.cycles_measured, self.cycles_simulated)
+
+    def simulated_times(self) -> np.ndarray:
+        """The simulation's sample times within :attr:`window` (s)."""
+        t = self.simulated.time
+        lo, hi = self.window
+        tol = 1e-9 * max(1.0, abs(hi))
+        return t[(t >= lo - tol) & (t <= hi + tol)]
+
+    def measured_at(self, channel: str, times: np.ndarray | None = None) -> np.ndarray:
+        """A measured channel at simulated ``times`` (default :meth:`simulated_times`), interpolated
+        linearly in the measurement's own time (shifted); NaN outside its samples."""
+        times = self.simulated_times() if times is None else np.asarray(times, dtype=float)
+        t = self.measured.time
+        y = self.measured.get_channel(channel)
+        return np.interp(times + self.shift, t, y, left=math.nan, right=math.nan)
+
+    def describe(self) -> str:
+        """One paragraph for people: the excitation, shift, rates and loops."""
+        cycles = (f"{self.cycles_compared} cycle{'s' if self.cycles_compared != 1 else ''} compared "
+                  f"(measured {self.cycles_measured}, simulated {self.cycles_simulated}, "
+                  f"{self.cycle_time:.6g} s each, from the start of phase {self.phase!r})")
+        text = (f"aligned by {self.excitation} [{self.unit}]: measured time = simulated time "
+                f"{'+' if self.shift >= 0 else '-'} {abs(self.shift):.6g} s; sample rates measured "
+                f"{self.rate_measured:.6g} Hz, simulated {self.rate_simulated:.6g} Hz; {cycles}")
+        return "; ".join([text, *self.notes])
+
+
+def _rate(time: np.ndarray) -> float:
+    return 1.0 / float(np.median(np.diff(time))) if time.size > 1 else math.nan
+
+
+def _centre_and_amplitude(x: np.ndarray) -> tuple[float, float]:
+    """The excitation's centre (its set-up value: standard excitations sweep +-A about it) and amplitude,
+    from the 1st and 99th percentiles so that a noise spike moves neither."""
+    lo, hi = np.nanpercentile(x, [1.0, 99.0])
+    return 0.5 * float(lo + hi), 0.5 * float(hi - lo)
+
+
+def _onset(t: np.ndarray, x: np.ndarray, centre: float, amplitude: float) -> tuple[float, int]:
+    """The first time (interpolated) and sign at which x passes ONSET_FRACTION of its amplitude."""
+    level = ONSET_FRACTION * amplitude
+    beyond = np.flatnonzero(np.abs(x - centre) > level)
+    if not beyond.size:
+        raise KcrigError("excitation never leaves its set-up value")
+    k = int(beyond[0])
+    sign = 1 if x[k] > centre else -1
+    if k == 0:
+        return float(t[0]), sign
+    x0, x1 = (x[k - 1] - centre) * sign, (x[k] - centre) * sign
+    frac = (level - x0) / (x1 - x0) if x1 != x0 else 0.0
+    return float(t[k - 1] + frac * (t[k] - t[k - 1])), sign
+
+
+def _on_grid(t: np.ndarray, x: np.ndarray, dt: float) -> tuple[float, np.ndarray]:
+    n = int(math.floor((t[-1] - t[0]) / dt + 1e-9)) + 1
+    grid = t[0] + dt * np.arange(n)
+    return float(t[0]), np.interp(grid, t, x)
+
+
+def _finite(t: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    keep = np.isfinite(t) & np.isfinite(x)
+    return t[keep], x[keep]
+
+
+def estimate_shift(
+    t_measured: np.ndarray,
+    x_measured: np.ndarray,
+    t_simulated: np.ndarray,
+    x_simulated: np.ndarray,
+    *,
+    search: float | None = None,
+) -> float:
+    """The shift (s) with x_measured(t + shift) ~ x_simulated(t), by the excitation (module docstring).
+
+    ``search``: how far (s) from the coarse shift the cross-correlation looks (default: a quarter of the
+    simulated record, so one that holds a single cycle cannot slip by a whole cycle of the measurement).
+    """
+    tm, xm = _finite(np.asarray(t_measured, float), np.asarray(x_measured, float))
+    ts, xs = _finite(np.asarray(t_simulated, float), np.asarray(x_simulated, float))
+    if tm.size < 3 or ts.size < 3:
+        raise KcrigError(f"alignment needs 3 samples or more of the excitation on each side, got "
+                         f"{tm.size} measured and {ts.size} simulated")
+    cm, am = _centre_and_amplitude(xm)
+    cs, a_s = _centre_and_amplitude(xs)
+    if not (am > 0 and a_s > 0):
+        raise KcrigError("alignment: the excitation does not move on the "
+                         + ("measured" if not am > 0 else "simulated") + " side")
+    onset_m, sign_m = _onset(tm, xm, cm, am)
+    onset_s, sign_s = _onset(ts, xs, cs, a_s)
+    if sign_m != sign_s:
+        raise KcrigError("alignment: the measured excitation starts the other way round from the simulated one "
+                         "(check the channel's sign in the channel map)")
+    coarse = onset_m - onset_s
+    dt = min(1.0 / _rate(tm), 1.0 / _rate(ts))
+    span = max(tm[-1] - tm[0], ts[-1] - ts[0])
+    dt = max(dt, span / MAX_GRID_POINTS)
+    start_m, gm = _on_grid(tm, (xm - cm) / am, dt)
+    start_s, gs = _on_grid(ts, (xs - cs) / a_s, dt)
+    reach = 0.25 * (ts[-1] - ts[0]) if search is None else float(search)
+    # Lag k pairs gm[j + k] with gs[j]: shift = start_m - start_s + k dt.
+    k_coarse = (coarse - (start_m - start_s)) / dt
+    k_lo = int(math.floor(k_coarse - reach / dt))
+    k_hi = int(math.ceil(k_coarse + reach / dt))
+    lags, score = _normalised_correlation(gm, gs, k_lo, k_hi)
+    if not lags.size or not np.any(np.isfinite(score)):
+        raise KcrigError("alignment: the measured and simulated excitations do not overlap")
+    i = int(np.nanargmax(score))
+    offset = 0.0
+    if 0 < i < score.size - 1 and np.all(np.isfinite(score[i - 1 : i + 2])):
+        left, mid, right = score[i - 1], score[i], score[i + 1]
+        curvature = left - 2.0 * mid + right
+        if curvature < 0:
+            offset = 0.5 * (left - right) / curvature
+    return start_m - start_s + (float(lags[i]) + offset) * dt
+
+
+def _normalised_correlation(a: np.ndarray, b: np.ndarray, k_lo: int, k_hi: int) -> tuple[np.ndarray, np.ndarray]:
+    """sum a[j + k] b[j] / sqrt(sum a^2 sum b^2), the sums over the overlap, for lags k_lo..k_hi."""
+    from scipy.signal import correlate
+
+    full = correlate(a, b, mode="full", method="auto")  # index n_b - 1 + k holds lag k
+    ones_a, ones_b = np.ones_like(a), np.ones_like(b)
+    energy_a = correlate(a * a, ones_b, mode="full", method="auto")  # a's energy over the overlap at lag k
+    energy_b = correlate(ones_a, b * b, mode="full", method="auto")
+    lags = np.arange(-(b.size - 1), a.size)
+    keep = (lags >= k_lo) & (lags <= k_hi)
+    # Overlaps of less than a tenth of the shorter record are no evidence either way.
+    counts = correlate(ones_a, ones_b, mode="full", method="auto")
+    keep &= counts >= 0.1 * min(a.size, b.size)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        score = full / np.sqrt(energy_a * energy_b)
+    return lags[keep], score[keep]
+
+
+def _sweep_phase(simulated: KCResult, test: KCTest) -> tuple[str, tuple[float, float]]:
+    if test.phase not in simulated.phases:
+        raise KcrigError(
+            f"test {test.test_no}: the simulated result has no phase {test.phase!r} (its phases: "
+            f"{', '.join(simulated.phases) or 'none'}); is it the result of this test?"
+        )
+    return test.phase, simulated.phases[test.phase]
+
+
+def _count_peaks(x: np.ndarray, centre: float, amplitude: float, sign: int) -> int:
+    """Excursions of x beyond PEAK_FRACTION of the amplitude on the side ``sign`` (one per loop); an
+    excursion ends when x comes back below half that level (noise at the level makes no second one)."""
+    d = (x - centre) * sign
+    high, low = PEAK_FRACTION * amplitude, 0.5 * PEAK_FRACTION * amplitude
+    count, inside = 0, False
+    for value in d[np.isfinite(d)]:
+        if not inside and value > high:
+            count, inside = count + 1, True
+        elif inside and value < low:
+            inside = False
+    return count
+
+
+def _view(result: KCResult, phases: Mapping[str, tuple[float, float]], metadata: Mapping[str, Any],
+          inputs: Mapping[str, np.ndarray] | None = None) -> KCResult:
+    """The same samples with other phases and metadata (no copy of the data)."""
+    return KCResult(result.time, result.data, result.channels, result.setup_offsets, phases,
+                    result.vehicle_name, metadata, result.log,
+                    inputs if inputs is not None else result.inputs, result.schedule)
+
+
+def align(measured: KCResult, simulated: KCResult, test: KCTest) -> Alignment:
+    """Line ``measured`` up with ``simulated`` (both results of ``test``) by the test's excitation.
+
+    Raises :class:`~kcengine.errors.KcrigError` when either lacks the excitation channel, the simulation
+    lacks the test's sweep phase, or the measurement does not hold one whole cycle from the aligned start.
+    """
+    channel = excitation_channel(test)
+    sides = {}
+    for side, result in (("measured", measured), ("simulated", simulated)):
+        try:
+            sides[side] = np.asarray(result.get_channel(channel), dtype=float)
+        except ChannelError as exc:
+            raise KcrigError(f"test {test.test_no}: the {side} result has no excitation channel "
+                             f"{channel!r} to align by ({exc})") from None
+    unit = simulated.channel(channel).unit
+    phase, (t0, t1) = _sweep_phase(simulated, test)
+    period = float(test.cycle_time)
+    cycles_sim = max(1, round((t1 - t0) / period))
+    ts, xs = simulated.time, sides["simulated"]
+    shift = estimate_shift(measured.time, sides["measured"], ts, xs, search=0.25 * period)
+
+    xm = sides["measured"]
+    centre, amplitude = _centre_and_amplitude(xm[np.isfinite(xm)])
+    start_m = t0 + shift
+    if measured.time[0] > start_m + 0.5 / _rate(measured.time):
+        raise KcrigError(
+            f"test {test.test_no}: the measurement starts at {measured.time[0]:.6g} s, after the aligned start "
+            f"of the sweep ({start_m:.6g} s in its time): its first cycle is incomplete"
+        )
+    after = measured.time >= start_m - 1e-9
+    _, sign = _onset(ts, xs, *_centre_and_amplitude(xs))
+    by_peaks = _count_peaks(xm[after], centre, amplitude, sign)
+    # A cycle whose last sample falls a fraction of a sample short of its end (a sub-sample shift) is whole.
+    by_time = int(math.floor((measured.time[-1] - start_m) / period + 1.0 / (_rate(measured.time) * period) + 1e-6))
+    cycles_meas = min(by_peaks, by_time)
+    if cycles_meas < 1:
+        raise KcrigError(
+            f"test {test.test_no}: the measurement holds no whole cycle of {period:.6g} s after the aligned start "
+            f"of the sweep ({start_m:.6g} s in its time; its samples end at {measured.time[-1]:.6g} s)"
+        )
+    compared = min(cycles_meas, cycles_sim)
+    window = (t0, t0 + compared * period)
+
+    notes: list[str] = []
+    metadata = dict(measured.metadata)
+    metadata["test_no"] = test.test_no
+    if "vehicle_data" not in metadata and simulated.vehicle_data is not None:
+        metadata["vehicle_data"] = simulated.vehicle_data
+        notes.append("masses and CoG height for the measured metrics from the simulated vehicle")
+    phases_m = {name: (a + shift, b + shift) for name, (a, b) in simulated.phases.items() if name != phase}
+    phases_m[phase] = (window[0] + shift, window[1] + shift)
+    inputs = _hub_inputs(measured, simulated, shift, notes)
+    measured_view = _view(measured, phases_m, metadata, inputs)
+    phases_s = dict(simulated.phases)
+    phases_s[phase] = window
+    simulated_view = _view(simulated, phases_s, simulated.metadata)
+    return Alignment(channel, unit, float(shift), window, phase, period, cycles_meas, cycles_sim,
+                     _rate(measured.time), _rate(simulated.time), measured_view, simulated_view, tuple(notes))
+
+
+def _hub_inputs(measured: KCResult, simulated: KCResult, shift: float, notes: list[str]) -> Mapping[str, np.ndarray]:
+    """The hub loads of a traction test for the measured metrics: the rig records no hub load channel, so
+    the simulation's commanded hub Fx (its schedule) at the measured sample times, moved by the shift."""
+    names = [f"{c}.hub_Fx" for c in ("FL", "FR", "RL", "RR")]
+    if all(n in measured.inputs for n in names):
+        return measured.inputs
+    schedule = simulated.schedule
+    if schedule is None or "traction" not in simulated.phases:
+        return measured.inputs
+    values = schedule.real_values(names, [0.0] * len(names))
+    times = schedule.times
+    inputs = dict(measured.inputs)
+    for j, name in enumerate(names):
+        inputs[name] = np.interp(measured.time - shift, times, values[:, j])
+    notes.append("hub Fx of the measurement: the commanded one (the simulation's schedule, shifted)")
+    return inputs

@@ -1,0 +1,148 @@
+"""Hysteresis loops of measured and simulated curves: their branches and their width at set-up.
+
+A measured excitation carries noise, so a branch is not every run of samples in which x moves one
+way (the metric code's :func:`kcengine.analysis.metrics._branches` splits a noisy ramp into many):
+here a turning point counts only once x has come back from its running extreme by more than a
+threshold (a fraction of x's range). The loops are not assumed symmetric: the rising and the falling
+branches are evaluated apart, each by a local straight-line fit of y on x around the set-up position,
+so a loop whose centre moves, or whose branches curve differently, gives the width it has there.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+__all__ = ["Branch", "LoopWidth", "branches", "hysteresis_width", "keep_from"]
+
+TURN_FRACTION = 0.02
+"""A turning point counts when x comes back from its extreme by this fraction of x's range (noise below it is no turn)."""
+
+LOCAL_FRACTION = 0.05
+"""The local fit at x0 uses the samples within this fraction of x's range either side of x0."""
+
+
+class Branch(NamedTuple):
+    """A run of samples ``start`` to ``stop`` (inclusive) in which x rises (``direction`` +1) or falls (-1)."""
+
+    start: int
+    stop: int
+    direction: int
+
+
+def branches(x: np.ndarray, turn_fraction: float = TURN_FRACTION) -> list[Branch]:
+    """The rising and falling branches of x, turning points found with a threshold of ``turn_fraction``
+    of x's range (non-finite samples are skipped: they never make a turn). Consecutive branches share
+    their turning sample. Empty when x does not move beyond the threshold."""
+    x = np.asarray(x, dtype=float)
+    finite = np.flatnonzero(np.isfinite(x))
+    if finite.size < 2:
+        return []
+    span = float(np.ptp(x[finite]))
+    threshold = turn_fraction * span
+    if not span > 0:
+        return []
+    out: list[Branch] = []
+    start = int(finite[0])
+    extreme_at = start
+    direction = 0
+    for i in finite[1:]:
+        value = x[i]
+        if direction == 0:
+            if abs(value - x[start]) > threshold:
+                direction = 1 if value > x[start] else -1
+                extreme_at = int(i)
+            continue
+        if (value - x[extreme_at]) * direction > 0:
+            extreme_at = int(i)
+        elif (x[extreme_at] - value) * direction > threshold:
+            out.append(Branch(start, extreme_at, direction))
+            start, direction = extreme_at, -direction
+            extreme_at = int(i)
+    if direction != 0:
+        out.append(Branch(start, int(finite[-1]), direction))
+    return out
+
+
+def keep_from(x: np.ndarray, runs: list[Branch], x0: float = 0.0) -> int:
+    """The first sample to use: after the first branch (the virgin curve from set-up to the first turning
+    point) when the branches after it still cross ``x0`` both ways, else 0 (a single sweep keeps it)."""
+    if len(runs) < 2:
+        return 0
+    later = {b.direction for b in runs[1:] if _reaches(x, b, x0)}
+    return runs[0].stop if later == {1, -1} else 0
+
+
+def _reaches(x: np.ndarray, branch: Branch, x0: float) -> bool:
+    seg = x[branch.start : branch.stop + 1]
+    return bool(np.nanmin(seg) <= x0 <= np.nanmax(seg))
+
+
+class LoopWidth(NamedTuple):
+    """The loop at ``x0``: ``width`` = half the vertical distance between the rising and the falling
+    branch (>= 0; NaN when either branch does not reach x0), ``rising`` and ``falling`` the mean values of
+    each branch direction there, and how many branches of each direction were averaged."""
+
+    width: float
+    rising: float
+    falling: float
+    n_rising: int
+    n_falling: int
+
+
+def _value_at(x: np.ndarray, y: np.ndarray, x0: float, half: float) -> float:
+    """y at x0 from a straight line fitted to the samples within ``half`` of x0 (NaN with fewer than 2)."""
+    near = np.isfinite(x) & np.isfinite(y) & (np.abs(x - x0) <= half)
+    if np.count_nonzero(near) < 2 or np.ptp(x[near]) == 0:
+        return math.nan
+    slope, intercept = np.polyfit(x[near] - x0, y[near], 1)
+    return float(intercept)
+
+
+def hysteresis_width(
+    x: np.ndarray,
+    y: np.ndarray,
+    x0: float = 0.0,
+    *,
+    local_fraction: float = LOCAL_FRACTION,
+    turn_fraction: float = TURN_FRACTION,
+    runs: list[Branch] | None = None,
+) -> LoopWidth:
+    """Half the vertical width of the loop y(x) at ``x0`` (the set-up position; y's unit).
+
+    The branches come from :func:`branches`; the first one is left out as :func:`keep_from` says. Each
+    remaining branch that reaches x0 gives y there by a local line fit (:data:`LOCAL_FRACTION` of x's
+    range either side); the rising ones are averaged, the falling ones are averaged, and the width is
+    half the difference. For y = k x + h sign(dx/dt) it is h. ``runs``: the branches of x when known
+    (:func:`branches`; x's branches serve every y of it).
+    """
+    x = np.asarray(x, dtype=float).ravel()
+    y = np.asarray(y, dtype=float).ravel()
+    if x.shape != y.shape:
+        raise ValueError(f"hysteresis_width: x and y differ in length ({x.size} and {y.size})")
+    runs = branches(x, turn_fraction) if runs is None else runs
+    if not runs:
+        return LoopWidth(math.nan, math.nan, math.nan, 0, 0)
+    first = keep_from(x, runs, x0)
+    runs = [b for b in runs if b.start >= first]
+    half = local_fraction * float(np.nanmax(x) - np.nanmin(x))
+    values: dict[int, list[float]] = {1: [], -1: []}
+    for b in runs:
+        if not _reaches(x, b, x0) and not _ends_near(x, b, x0, half):
+            continue
+        sl = slice(b.start, b.stop + 1)
+        value = _value_at(x[sl], y[sl], x0, half)
+        if math.isfinite(value):
+            values[b.direction].append(value)
+    rising = float(np.mean(values[1])) if values[1] else math.nan
+    falling = float(np.mean(values[-1])) if values[-1] else math.nan
+    return LoopWidth(0.5 * abs(rising - falling), rising, falling, len(values[1]), len(values[-1]))
+
+
+def _ends_near(x: np.ndarray, branch: Branch, x0: float, half: float) -> bool:
+    """A branch that stops short of x0 by less than half the local span (the last return to set-up,
+    noise keeping it a hair away) still counts."""
+    seg = x[branch.start : branch.stop + 1]
+    return bool(min(abs(np.nanmin(seg) - x0), abs(np.nanmax(seg) - x0)) <= 0.5 * half)
