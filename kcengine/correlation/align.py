@@ -230,21 +230,26 @@ def estimate_shift(
     return start_m - start_s + (float(lags[i]) + offset) * dt
 
 
+def _correlate(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The full cross-correlation c[n_b - 1 + k] = sum_j a[j + k] b[j] (by FFT; numpy's own, since
+    importing scipy.signal costs seconds)."""
+    n = a.size + b.size - 1
+    size = 1 << (n - 1).bit_length()
+    return np.fft.irfft(np.fft.rfft(a, size) * np.fft.rfft(b[::-1], size), size)[:n]
+
+
 def _normalised_correlation(a: np.ndarray, b: np.ndarray, k_lo: int, k_hi: int) -> tuple[np.ndarray, np.ndarray]:
     """sum a[j + k] b[j] / sqrt(sum a^2 sum b^2), the sums over the overlap, for lags k_lo..k_hi."""
-    from scipy.signal import correlate
-
-    full = correlate(a, b, mode="full", method="auto")  # index n_b - 1 + k holds lag k
     ones_a, ones_b = np.ones_like(a), np.ones_like(b)
-    energy_a = correlate(a * a, ones_b, mode="full", method="auto")  # a's energy over the overlap at lag k
-    energy_b = correlate(ones_a, b * b, mode="full", method="auto")
+    full = _correlate(a, b)
+    energy_a = _correlate(a * a, ones_b)  # a's energy over the overlap at each lag
+    energy_b = _correlate(ones_a, b * b)
+    counts = _correlate(ones_a, ones_b)
     lags = np.arange(-(b.size - 1), a.size)
-    keep = (lags >= k_lo) & (lags <= k_hi)
     # Overlaps of less than a tenth of the shorter record are no evidence either way.
-    counts = correlate(ones_a, ones_b, mode="full", method="auto")
-    keep &= counts >= 0.1 * min(a.size, b.size)
+    keep = (lags >= k_lo) & (lags <= k_hi) & (counts >= 0.1 * min(a.size, b.size) - 0.5)
     with np.errstate(invalid="ignore", divide="ignore"):
-        score = full / np.sqrt(energy_a * energy_b)
+        score = full / np.sqrt(np.clip(energy_a, 0.0, None) * np.clip(energy_b, 0.0, None))
     return lags[keep], score[keep]
 
 

@@ -43,7 +43,7 @@ from ..analysis.metrics import linear_gradient, suite_metrics
 from ..results.result import KCResult
 from ..spec.kctest import KCTest
 from .align import Alignment, align
-from .loops import Branch, branches, hysteresis_width, keep_from
+from .loops import LOCAL_FRACTION, Branch, branches, hysteresis_width, keep_from
 from .tolerance import Band, Bands, default_bands
 
 if TYPE_CHECKING:
@@ -149,12 +149,14 @@ class Comparison:
 class _Side:
     """One side's excitation in its sweep (compared cycles): samples, branches and first kept sample."""
 
-    def __init__(self, result: KCResult, phase: str, channel: str) -> None:
+    def __init__(self, result: KCResult, phase: str, channel: str, window: tuple[float, float]) -> None:
         self.mask = result.phase_mask(phase)
         self.result = result
         self.x = np.asarray(result.get_channel(channel), dtype=float)[self.mask]
         self.runs: list[Branch] = branches(self.x)
-        self.first = keep_from(self.x, self.runs)
+        # The metrics' rule: the virgin branch goes when later ones cover the fit window both ways.
+        tolerance = 0.5 * LOCAL_FRACTION * float(np.ptp(self.x)) if self.x.size else 0.0
+        self.first = keep_from(self.x, self.runs, window, tolerance)
 
     def values(self, channel: str) -> np.ndarray:
         return np.asarray(self.result.get_channel(channel), dtype=float)[self.mask]
@@ -174,10 +176,11 @@ def _offset(result: KCResult, channel: str) -> float:
 
 def _channel_rows(alignment: Alignment) -> tuple[ChannelComparison, ...]:
     measured, simulated = alignment.measured, alignment.simulated
-    sides = {name: _Side(r, alignment.phase, alignment.excitation)
-             for name, r in (("measured", measured), ("simulated", simulated))}
-    amplitude = float(np.nanmax(np.abs(sides["simulated"].x))) if sides["simulated"].x.size else math.nan
+    x = np.asarray(simulated.get_channel(alignment.excitation), dtype=float)[simulated.phase_mask(alignment.phase)]
+    amplitude = float(np.nanmax(np.abs(x))) if x.size else math.nan
     window = (-GRADIENT_FRACTION * amplitude, GRADIENT_FRACTION * amplitude)
+    sides = {name: _Side(r, alignment.phase, alignment.excitation, window)
+             for name, r in (("measured", measured), ("simulated", simulated))}
     times = alignment.simulated_times()
     in_window = np.isin(simulated.time, times)
     measured_numbers = {ch.number for ch in measured.channels}
