@@ -20,6 +20,7 @@ from kcengine.correlation.tolerance import (
     default_bands,
     read_bands,
 )
+from kcengine.spec import TestSpecError
 
 DEFAULTS = Path(__file__).resolve().parents[1] / "kcengine" / "data" / "tolerances.csv"
 
@@ -116,16 +117,18 @@ def test_a_bad_cell_is_named(tmp_path, row, column, cell, expected, got):
     with pytest.raises(ToleranceError) as info:
         read_bands(path)
     error = info.value
-    assert (error.sheet, error.row, error.column, error.cell) == (SHEET, 2, column, cell)
+    assert isinstance(error, TestSpecError)  # named as a bad cell of the Tests sheet is
+    assert (error.workbook, error.sheet, error.row, error.column, error.cell) == (str(path), SHEET, 2, column, cell)
     assert expected in error.expected and error.got == got
     text = str(error)
-    assert f"tolerances '{path}', sheet 'Tolerances', row 2, column '{column}', cell {cell}: expected" in text
+    assert text.startswith(f"workbook '{path}', sheet 'Tolerances', row 2, column '{column}', cell Tolerances!{cell}: "
+                           f"expected ")
     again = pickle.loads(pickle.dumps(error))
     assert str(again) == text and again.cell == cell
 
 
 def test_bad_tables_are_named(tmp_path):
-    with pytest.raises(ToleranceError, match=r"row 3, column 'metric', cell A3: expected one row per metric"):
+    with pytest.raises(ToleranceError, match=r"row 3, column 'metric', cell Tolerances!A3: expected one row per metric"):
         read_bands(_sheet(tmp_path, [HEADER, ["trail", "FL", 1, None], ["trail", "FL", 2, None]]))
     with pytest.raises(ToleranceError, match=r"expected a sheet 'Tolerances', got the sheets 'Other'"):
         read_bands(_sheet(tmp_path, [HEADER], name="Other"))
@@ -133,7 +136,8 @@ def test_bad_tables_are_named(tmp_path):
         read_bands(_sheet(tmp_path, [["metric", "location", "abs"]]))
     csv_path = tmp_path / "bands.csv"
     csv_path.write_text("metric,location,abs,rel\nKPI,FL,x,\n", encoding="utf-8")
-    with pytest.raises(ToleranceError, match=r"bands.csv', row 2, column 'abs': expected a number"):
+    with pytest.raises(ToleranceError, match=r"sheet '.*bands.csv', row 2, column 'abs': expected a number") as info:
         read_bands(csv_path)
+    assert (info.value.workbook, info.value.cell) == (None, None)
     with pytest.raises(ToleranceError, match=r"expected a .csv file or a workbook"):
         read_bands(tmp_path / "bands.txt")

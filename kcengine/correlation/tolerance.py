@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from ..analysis.metrics import LOAD_CASES, METRICS
-from ..errors import KcrigError
+from ..spec.layout import TestSpecError
 
 __all__ = ["ANY_METRIC", "SHEET", "Band", "Bands", "ToleranceError", "default_bands", "read_bands"]
 
@@ -43,41 +43,11 @@ LOCATIONS = ("FL", "FR", "RL", "RR", "F", "R", "total")
 _CASE_SUFFIXES = tuple(f" ({case})" for case in LOAD_CASES)
 
 
-class ToleranceError(KcrigError, ValueError):
-    """A tolerance table that cannot be used.
-
-    Fields: ``source`` (the file), ``sheet`` (the sheet, None for a CSV), ``row`` (1-based row of the file
-    or sheet, None for the table as a whole), ``column`` (its heading, or None), ``expected`` and ``got``,
-    ``cell`` (the address in a sheet, e.g. ``D5``, or None).
-    """
-
-    _fields = ("source", "sheet", "row", "column", "expected", "got", "cell")
-
-    def __init__(self, source: str, sheet: str | None, row: int | None, column: str | None, expected: str,
-                 got: str, cell: str | None = None) -> None:
-        self.source = str(source)
-        self.sheet = sheet
-        self.row = row
-        self.column = column
-        self.expected = expected
-        self.got = got
-        self.cell = cell
-        super().__init__(self._format())
-
-    def _format(self) -> str:
-        where = [f"tolerances '{self.source}'"]
-        if self.sheet is not None:
-            where.append(f"sheet '{self.sheet}'")
-        if self.row is not None:
-            where.append(f"row {self.row}")
-        if self.column is not None:
-            where.append(f"column '{self.column}'")
-        if self.cell is not None:
-            where.append(f"cell {self.cell}")
-        return f"{', '.join(where)}: expected {self.expected}, got {self.got}"
-
-    def __str__(self) -> str:
-        return self._format()
+class ToleranceError(TestSpecError):
+    """A tolerance table that cannot be used: the fields and wording of :class:`TestSpecError` (the sheet
+    ``Tolerances`` is one of the test-spec workbook's, or a CSV file named as the sheet), so that a bad
+    cell is named the same way wherever it is: ``workbook``, ``sheet``, ``row``, ``column`` (its heading),
+    ``cell`` (e.g. ``D5``), ``expected`` and ``got``."""
 
 
 @dataclass(frozen=True)
@@ -150,6 +120,14 @@ class Bands(Mapping[tuple[str, str], Band]):
         return Bands([*self._bands.values(), *other])
 
 
+def _error(source: str, sheet: str | None, row: int | None, column: str | None, expected: str, got: str,
+           cell: str | None = None) -> ToleranceError:
+    """The error of a cell: of a workbook's sheet, or of a CSV file (named as the sheet)."""
+    if sheet is None:
+        return ToleranceError(source, row, column, expected, got, cell=cell)
+    return ToleranceError(sheet, row, column, expected, got, workbook=source, cell=cell)
+
+
 def _parse_number(text: Any, what: str, *, percent: bool) -> float | None:
     """A cell's number (None when blank); raises ValueError naming what was expected."""
     if text is None or (isinstance(text, str) and not text.strip()):
@@ -184,7 +162,7 @@ def _rows_to_bands(rows: Sequence[tuple[int, Mapping[str, Any]]], source: str, s
     seen: dict[tuple[str, str], int] = {}
     for number, values in rows:
         def fail(key: str, expected: str, got: str, row: int = number) -> ToleranceError:
-            return ToleranceError(source, sheet, row, headings[key], expected, got, cell(key, row))
+            return _error(source, sheet, row, headings[key], expected, got, cell(key, row))
 
         if all(v is None or (isinstance(v, str) and not v.strip()) for v in values.values()):
             continue
@@ -228,7 +206,7 @@ def _header(cells: Sequence[Any], source: str, sheet: str | None, row: int) -> d
     missing = [c for c in COLUMNS if c not in found]
     if missing:
         got = ", ".join(repr(str(c)) for c in cells if c is not None) or "an empty row"
-        raise ToleranceError(source, sheet, row, None,
+        raise _error(source, sheet, row, None,
                              f"a header row with the columns {', '.join(COLUMNS)} (missing: {', '.join(missing)})", got)
     return found
 
@@ -237,7 +215,7 @@ def _table(lines: Sequence[Sequence[Any]], source: str, sheet: str | None,
            first_row: int = 1) -> list[Band]:
     """Bands from a table's rows (header first); row numbers count from ``first_row``."""
     if not lines:
-        raise ToleranceError(source, sheet, None, None, f"a header row with the columns {', '.join(COLUMNS)}",
+        raise _error(source, sheet, None, None, f"a header row with the columns {', '.join(COLUMNS)}",
                              "an empty table")
     index = _header(lines[0], source, sheet, first_row)
     headings = {k: str(lines[0][j]).strip() for k, j in index.items()}
@@ -284,7 +262,7 @@ def read_bands(path: str | os.PathLike[str], *, defaults: Bands | None = None) -
         return base.overridden_by(_table(lines, str(path), None, first))
     if suffix in (".xlsx", ".xlsm"):
         return base.overridden_by(_sheet_bands(path))
-    raise ToleranceError(str(path), None, None, None, "a .csv file or a workbook (.xlsx, .xlsm) with a sheet "
+    raise _error(str(path), None, None, None, "a .csv file or a workbook (.xlsx, .xlsm) with a sheet "
                          f"'{SHEET}'", repr(path.suffix) if path.suffix else "no suffix")
 
 
@@ -296,10 +274,10 @@ def _sheet_bands(path: Path) -> list[Band]:
     except (OSError, ValueError, KeyError) as exc:
         if isinstance(exc, FileNotFoundError):
             raise
-        raise ToleranceError(str(path), None, None, None, "a workbook openpyxl can read", str(exc)) from None
+        raise _error(str(path), None, None, None, "a workbook openpyxl can read", str(exc)) from None
     try:
         if SHEET not in book.sheetnames:
-            raise ToleranceError(str(path), SHEET, None, None, f"a sheet '{SHEET}'",
+            raise _error(str(path), SHEET, None, None, f"a sheet '{SHEET}'",
                                  "the sheets " + ", ".join(repr(s) for s in book.sheetnames))
         lines = [list(r) for r in book[SHEET].iter_rows(values_only=True)]
     finally:
