@@ -12,6 +12,10 @@ parameter), to tell kinematics from compliance.
 ``kcrig compliance [--axle F|R] [--at "wheel centre"|"contact patch"] [--out FILE]`` prints an axle's
 compliance matrix at set-up (:mod:`kcengine.analysis.compliance`) and its in-phase / anti-phase combinations.
 
+``kcrig compare MEASUREMENT RESULT [--map MAP] [--tolerances FILE] [--out FILE]`` compares a measurement
+with the simulated result of the same test (:func:`kcengine.correlation.compare.compare`, docs/correlation-compare.md):
+exit status 0 when every metric is within its tolerance band, 3 when one is out of band.
+
 ``kcrig run BOOK.xlsx --write-back [--into OTHER.xlsx]`` writes the results into the workbook (or a
 copy): :func:`kcengine.writeback.flow.run_workbook`, docs/excel-guide.md.
 
