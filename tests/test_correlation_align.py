@@ -102,3 +102,27 @@ def test_what_cannot_be_aligned_is_said(rig):
         align(m, simulated, CreateKCTest("0"))
     with pytest.raises(KcrigError, match="has no phase 'roll'"):
         align(m, simulated, CreateKCTest("5.1"))
+
+
+def test_a_measurement_of_another_cycle_time_is_refused(rig):
+    test = CreateKCTest("4.1")
+    simulated = rig.run(test)
+    made = measure(rig, test.replace(cycle_time=50.0), simulated, cycles=2, samples_per_loop=0)
+    with pytest.raises(KcrigError, match=r"the measured loops last (49\.99|50) s, the test's cycle time is 60 s"):
+        align(made.result, simulated, test)
+
+
+def test_what_the_measurement_lacks_comes_from_the_simulation_and_is_said(rig):
+    """A rig file without set-up offsets: the Ackermann of the steering test needs wheelbase and track,
+    the measured view takes them (and the masses) from the simulation and the alignment says so."""
+    test = CreateKCTest("7.1")
+    simulated = rig.run(test)
+    m = measure(rig, test, simulated).result
+    bare = KCResult(m.time, m.data, m.channels)
+    a = align(bare, simulated, test)
+    text = a.describe()
+    assert "wheelbase and track for the measured metrics from the simulation's set-up" in text
+    assert "masses and CoG height for the measured metrics from the simulated vehicle" in text
+    wheelbase = a.measured.metadata["setup_values"]["wc_x"]
+    assert wheelbase["FL"] == pytest.approx(simulated.setup_offset("FL wheel centre x") / 1000.0)
+    assert "setup_values" not in align(m, simulated, test).measured.metadata  # its own offsets serve

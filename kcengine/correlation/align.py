@@ -35,6 +35,7 @@ import numpy as np
 from ..errors import ChannelError, KcrigError
 from ..results.result import KCResult
 from ..spec.kctest import KCTest
+from ..spec.layout import CORNERS
 
 __all__ = ["EXCITATION_CHANNELS", "Alignment", "align", "estimate_shift", "excitation_channel"]
 
@@ -262,18 +263,36 @@ def _sweep_phase(simulated: KCResult, test: KCTest) -> tuple[str, tuple[float, f
     return test.phase, simulated.phases[test.phase]
 
 
-def _count_peaks(x: np.ndarray, centre: float, amplitude: float, sign: int) -> int:
-    """Excursions of x beyond PEAK_FRACTION of the amplitude on the side ``sign`` (one per loop); an
-    excursion ends when x comes back below half that level (noise at the level makes no second one)."""
+PERIOD_TOLERANCE = 0.02
+"""The measured loops may last the test's cycle time within this fraction; beyond it the alignment refuses
+(the rig ran another cycle time, or another test)."""
+
+
+def _peaks(t: np.ndarray, x: np.ndarray, centre: float, amplitude: float, sign: int) -> list[float]:
+    """The times at which x enters its excursions beyond PEAK_FRACTION of the amplitude on the side
+    ``sign`` (one per loop); an excursion ends when x comes back below half that level (noise at the
+    level makes no second one)."""
     d = (x - centre) * sign
     high, low = PEAK_FRACTION * amplitude, 0.5 * PEAK_FRACTION * amplitude
-    count, inside = 0, False
-    for value in d[np.isfinite(d)]:
+    entries, inside = [], False
+    for time, value in zip(t[np.isfinite(d)], d[np.isfinite(d)], strict=True):
         if not inside and value > high:
-            count, inside = count + 1, True
+            entries.append(float(time))
+            inside = True
         elif inside and value < low:
             inside = False
-    return count
+    return entries
+
+
+def _check_period(entries: list[float], period: float, test: KCTest) -> None:
+    if len(entries) < 2:
+        return
+    measured = float(np.median(np.diff(entries)))
+    if abs(measured - period) > PERIOD_TOLERANCE * period:
+        raise KcrigError(
+            f"test {test.test_no}: the measured loops last {measured:.6g} s, the test's cycle time is "
+            f"{period:.6g} s: the rig ran another cycle time (or another test)"
+        )
 
 
 def _view(result: KCResult, phases: Mapping[str, tuple[float, float]], metadata: Mapping[str, Any],
@@ -303,10 +322,12 @@ def align(measured: KCResult, simulated: KCResult, test: KCTest) -> Alignment:
     period = float(test.cycle_time)
     cycles_sim = max(1, round((t1 - t0) / period))
     ts, xs = simulated.time, sides["simulated"]
-    shift = estimate_shift(measured.time, sides["measured"], ts, xs, search=0.25 * period)
-
     xm = sides["measured"]
     centre, amplitude = _centre_and_amplitude(xm[np.isfinite(xm)])
+    _, sign = _onset(ts, xs, *_centre_and_amplitude(xs))
+    # The loops' length first: the shift's search relies on the cycles being alike.
+    _check_period(_peaks(measured.time, xm, centre, amplitude, sign), period, test)
+    shift = estimate_shift(measured.time, xm, ts, xs, search=0.25 * period)
     start_m = t0 + shift
     if measured.time[0] > start_m + 0.5 / _rate(measured.time):
         raise KcrigError(
@@ -314,8 +335,7 @@ def align(measured: KCResult, simulated: KCResult, test: KCTest) -> Alignment:
             f"of the sweep ({start_m:.6g} s in its time): its first cycle is incomplete"
         )
     after = measured.time >= start_m - 1e-9
-    _, sign = _onset(ts, xs, *_centre_and_amplitude(xs))
-    by_peaks = _count_peaks(xm[after], centre, amplitude, sign)
+    by_peaks = len(_peaks(measured.time[after], xm[after], centre, amplitude, sign))
     # A cycle whose last sample falls a fraction of a sample short of its end (a sub-sample shift) is whole.
     by_time = int(math.floor((measured.time[-1] - start_m) / period + 1.0 / (_rate(measured.time) * period) + 1e-6))
     cycles_meas = min(by_peaks, by_time)
@@ -333,6 +353,10 @@ def align(measured: KCResult, simulated: KCResult, test: KCTest) -> Alignment:
     if "vehicle_data" not in metadata and simulated.vehicle_data is not None:
         metadata["vehicle_data"] = simulated.vehicle_data
         notes.append("masses and CoG height for the measured metrics from the simulated vehicle")
+    if "setup_values" not in metadata and not _has_wheel_centres(measured):
+        metadata["setup_values"] = {f"wc_{axis}": {c: _offset_m(simulated, f"{c} wheel centre {axis}") for c in CORNERS}
+                                    for axis in ("x", "y")}
+        notes.append("wheelbase and track for the measured metrics from the simulation's set-up")
     phases_m = {name: (a + shift, b + shift) for name, (a, b) in simulated.phases.items() if name != phase}
     phases_m[phase] = (window[0] + shift, window[1] + shift)
     inputs = _hub_inputs(measured, simulated, shift, notes)
@@ -344,10 +368,24 @@ def align(measured: KCResult, simulated: KCResult, test: KCTest) -> Alignment:
                      _rate(measured.time), _rate(simulated.time), measured_view, simulated_view, tuple(notes))
 
 
+def _offset_m(result: KCResult, channel: str) -> float:
+    try:
+        value = result.setup_offset(channel)
+    except ChannelError:
+        return math.nan
+    return math.nan if value is None else float(value) / 1000.0
+
+
+def _has_wheel_centres(result: KCResult) -> bool:
+    """True when the result holds the wheel-centre x and y set-up offsets of every corner (the metrics'
+    wheelbase and track)."""
+    return all(math.isfinite(_offset_m(result, f"{c} wheel centre {axis}")) for c in CORNERS for axis in ("x", "y"))
+
+
 def _hub_inputs(measured: KCResult, simulated: KCResult, shift: float, notes: list[str]) -> Mapping[str, np.ndarray]:
     """The hub loads of a traction test for the measured metrics: the rig records no hub load channel, so
     the simulation's commanded hub Fx (its schedule) at the measured sample times, moved by the shift."""
-    names = [f"{c}.hub_Fx" for c in ("FL", "FR", "RL", "RR")]
+    names = [f"{c}.hub_Fx" for c in CORNERS]
     if all(n in measured.inputs for n in names):
         return measured.inputs
     schedule = simulated.schedule
