@@ -24,6 +24,7 @@ Each comparison must flag exactly the metrics the change moves, with the default
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from kcengine import CreateKCTest, VirtualKCTestRig
@@ -118,3 +119,20 @@ def test_channel_rows_carry_the_sensor_and_set_up_offsets(fmu, simulated, tmp_pa
     assert result.metric("bump steer", "FL").flag == "ok"
     assert result.metrics_table().shape[0] == len(result.metrics)
     assert list(result.channel_table()["channel"]) == [c.channel for c in result.channels]
+
+
+def test_a_traction_test_takes_the_commanded_hub_loads(fmu, tmp_path):
+    """The rig records no hub load channel: the measured traction metrics use the commanded hub Fx (the
+    simulation's schedule, shifted onto the measurement's clock) and agree with the simulated ones."""
+    test = CreateKCTest("2.5")
+    with VirtualKCTestRig(fmu, vehicle=vehicle_file(tmp_path, "example")) as rig:
+        sim = rig.run(test)
+        made = measure(rig, test, sim, seed=9)
+    result = compare(made.result, sim, test)
+    assert result.alignment.excitation == "FL wheel centre x"
+    assert "hub Fx of the measurement: the commanded one" in result.alignment.describe()
+    traction = [m for m in result.metrics if m.metric.startswith("traction")]
+    assert len(traction) == 8 and all(m.flag == "ok" for m in traction)
+    hub = result.alignment.measured.inputs["FL.hub_Fx"]
+    commanded = sim.schedule.real_values(["FL.hub_Fx"], [0.0])[:, 0]
+    assert float(np.max(np.abs(hub))) == pytest.approx(float(np.max(np.abs(commanded))), rel=1e-3)
