@@ -328,35 +328,12 @@ def align(measured: KCResult, simulated: KCResult, test: KCTest) -> Alignment:
     # The loops' length first: the shift's search relies on the cycles being alike.
     _check_period(_peaks(measured.time, xm, centre, amplitude, sign), period, test)
     shift = estimate_shift(measured.time, xm, ts, xs, search=0.25 * period)
-    start_m = t0 + shift
-    if measured.time[0] > start_m + 0.5 / _rate(measured.time):
-        raise KcrigError(
-            f"test {test.test_no}: the measurement starts at {measured.time[0]:.6g} s, after the aligned start "
-            f"of the sweep ({start_m:.6g} s in its time): its first cycle is incomplete"
-        )
-    after = measured.time >= start_m - 1e-9
-    by_peaks = len(_peaks(measured.time[after], xm[after], centre, amplitude, sign))
-    # A cycle whose last sample falls a fraction of a sample short of its end (a sub-sample shift) is whole.
-    by_time = int(math.floor((measured.time[-1] - start_m) / period + 1.0 / (_rate(measured.time) * period) + 1e-6))
-    cycles_meas = min(by_peaks, by_time)
-    if cycles_meas < 1:
-        raise KcrigError(
-            f"test {test.test_no}: the measurement holds no whole cycle of {period:.6g} s after the aligned start "
-            f"of the sweep ({start_m:.6g} s in its time; its samples end at {measured.time[-1]:.6g} s)"
-        )
+    cycles_meas = _measured_cycles(measured.time, xm, t0 + shift, period, (centre, amplitude, sign), test)
     compared = min(cycles_meas, cycles_sim)
     window = (t0, t0 + compared * period)
 
     notes: list[str] = []
-    metadata = dict(measured.metadata)
-    metadata["test_no"] = test.test_no
-    if "vehicle_data" not in metadata and simulated.vehicle_data is not None:
-        metadata["vehicle_data"] = simulated.vehicle_data
-        notes.append("masses and CoG height for the measured metrics from the simulated vehicle")
-    if "setup_values" not in metadata and not _has_wheel_centres(measured):
-        metadata["setup_values"] = {f"wc_{axis}": {c: _offset_m(simulated, f"{c} wheel centre {axis}") for c in CORNERS}
-                                    for axis in ("x", "y")}
-        notes.append("wheelbase and track for the measured metrics from the simulation's set-up")
+    metadata = _measured_metadata(measured, simulated, test, notes)
     phases_m = {name: (a + shift, b + shift) for name, (a, b) in simulated.phases.items() if name != phase}
     phases_m[phase] = (window[0] + shift, window[1] + shift)
     inputs = _hub_inputs(measured, simulated, shift, notes)
@@ -366,6 +343,44 @@ def align(measured: KCResult, simulated: KCResult, test: KCTest) -> Alignment:
     simulated_view = _view(simulated, phases_s, simulated.metadata)
     return Alignment(channel, unit, float(shift), window, phase, period, cycles_meas, cycles_sim,
                      _rate(measured.time), _rate(simulated.time), measured_view, simulated_view, tuple(notes))
+
+
+def _measured_cycles(t: np.ndarray, x: np.ndarray, start: float, period: float, level: tuple[float, float, int],
+                     test: KCTest) -> int:
+    """The whole cycles the measurement holds from ``start`` (its time): by its peaks, and no more than
+    its samples last (a cycle whose last sample falls a fraction of a sample short of its end, a
+    sub-sample shift, is whole). Raises when it starts too late or holds none."""
+    step = 1.0 / _rate(t)
+    if t[0] > start + 0.5 * step:
+        raise KcrigError(
+            f"test {test.test_no}: the measurement starts at {t[0]:.6g} s, after the aligned start "
+            f"of the sweep ({start:.6g} s in its time): its first cycle is incomplete"
+        )
+    after = t >= start - 1e-9
+    by_peaks = len(_peaks(t[after], x[after], *level))
+    by_time = int(math.floor((t[-1] - start + step) / period + 1e-6))
+    cycles = min(by_peaks, by_time)
+    if cycles < 1:
+        raise KcrigError(
+            f"test {test.test_no}: the measurement holds no whole cycle of {period:.6g} s after the aligned start "
+            f"of the sweep ({start:.6g} s in its time; its samples end at {t[-1]:.6g} s)"
+        )
+    return cycles
+
+
+def _measured_metadata(measured: KCResult, simulated: KCResult, test: KCTest, notes: list[str]) -> dict[str, Any]:
+    """The measured view's metadata: the test number, and from the simulation what the metrics need and a
+    rig file seldom carries (each said in ``notes``)."""
+    metadata = dict(measured.metadata)
+    metadata["test_no"] = test.test_no
+    if "vehicle_data" not in metadata and simulated.vehicle_data is not None:
+        metadata["vehicle_data"] = simulated.vehicle_data
+        notes.append("masses and CoG height for the measured metrics from the simulated vehicle")
+    if "setup_values" not in metadata and not _has_wheel_centres(measured):
+        metadata["setup_values"] = {f"wc_{axis}": {c: _offset_m(simulated, f"{c} wheel centre {axis}") for c in CORNERS}
+                                    for axis in ("x", "y")}
+        notes.append("wheelbase and track for the measured metrics from the simulation's set-up")
+    return metadata
 
 
 def _offset_m(result: KCResult, channel: str) -> float:
