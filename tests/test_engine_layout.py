@@ -34,6 +34,7 @@ RANKS: dict[str, int] = {
     "fmi_io": 8,
     "run": 8,
     "analysis": 9,
+    "correlation": 10,  # measurement import and comparison with the simulation: uses analysis, results, spec
     "progress": 10,
     "writeback": 11,
     "excel": 12,
