@@ -36,6 +36,7 @@ RANKS: dict[str, int] = {
     "analysis": 9,
     "correlation": 10,  # measurement import and comparison with the simulation: uses analysis, results, spec
     "progress": 10,
+    "report": 11,  # the printed report: uses analysis, correlation, results, spec
     "writeback": 11,
     "excel": 12,
     "addin": 12,
