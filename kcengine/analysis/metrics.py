@@ -19,8 +19,9 @@ Metric functions return a pandas DataFrame with columns ``metric``, ``location``
 axle F/R, or ``total``), ``value``, ``unit`` and ``description``. A test that was not run (phase
 missing) or a window with too few samples gives NaN, not an error.
 
-Gradient method (:func:`linear_gradient`): the samples are split into monotonic branches of x
-(a hysteresis loop has up and down branches); each branch is interpolated onto a uniform grid of
+Gradient method (:func:`linear_gradient`): the samples are split into the rising and falling branches
+of x (a hysteresis loop has both; :func:`kcengine.analysis.branches.branches`, whose turning points
+ignore reversals below 2 % of x's range, so that a measured excitation's noise does not split a ramp); each branch is interpolated onto a uniform grid of
 x over the window; at each grid point the up branches are averaged, the down branches are
 averaged, and the two averages are averaged (so up and down count equally however many samples
 each has); a straight line is fitted by least squares to the averaged curve over the grid points
@@ -37,6 +38,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
 import numpy as np
 
 from ..errors import ChannelError
+from .branches import branches
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -350,25 +352,6 @@ class Gradient(NamedTuple):
 _NAN_GRADIENT = Gradient(math.nan, math.nan, 0)
 
 
-def _branches(x: np.ndarray) -> list[tuple[int, int, int]]:
-    """Monotonic runs of x as (start, stop inclusive, direction +1/-1); flat steps join the run.
-
-    A run ends at the sample where the direction of the next non-flat step differs; the next run
-    starts there (vectorised: the metrics of a write-back call this ~15 times a test)."""
-    if x.size < 2:
-        return []
-    dx = np.sign(np.diff(x))
-    steps = np.flatnonzero(dx)
-    if steps.size == 0:
-        return []
-    direction = dx[steps]
-    turns = np.flatnonzero(direction[1:] != direction[:-1]) + 1
-    starts = [0, *steps[turns].tolist()]
-    stops = [*steps[turns].tolist(), x.size - 1]
-    signs = direction[np.concatenate([[0], turns])].astype(int).tolist()
-    return list(zip(starts, stops, signs, strict=True))
-
-
 def linear_gradient(
     x: Sequence[float] | np.ndarray,
     y: Sequence[float] | np.ndarray,
@@ -395,7 +378,7 @@ def linear_gradient(
     grid = np.linspace(lo, hi, n_grid)
     sums = {1: np.zeros(n_grid), -1: np.zeros(n_grid)}
     counts = {1: np.zeros(n_grid), -1: np.zeros(n_grid)}
-    for start, stop, direction in _branches(x):
+    for start, stop, direction in branches(x):
         bx, by = x[start : stop + 1], y[start : stop + 1]
         if direction < 0:
             bx, by = bx[::-1], by[::-1]
@@ -735,7 +718,7 @@ def _keep_from(x: np.ndarray, window: tuple[float, float]) -> int:
     and a falling branch that each cover the whole window (two or more cycles); with a single cycle
     it is kept, as it is the only rising branch over the upper half of the window.
     """
-    runs = _branches(x)
+    runs = branches(x)
     if len(runs) < 2:
         return 0
     start = runs[0][1]

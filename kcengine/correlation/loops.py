@@ -1,9 +1,8 @@
 """Hysteresis loops of measured and simulated curves: their branches and their width at set-up.
 
-A measured excitation carries noise, so a branch is not every run of samples in which x moves one
-way (the metric code's :func:`kcengine.analysis.metrics._branches` splits a noisy ramp into many):
-here a turning point counts only once x has come back from its running extreme by more than a
-threshold (a fraction of x's range). The loops are not assumed symmetric: the rising and the falling
+A measured excitation carries noise: its branches are :func:`kcengine.analysis.branches.branches`'
+(a turning point counts only once x has come back from its running extreme by more than a fraction
+of x's range), the same as the metrics'. The loops are not assumed symmetric: the rising and the falling
 branches are evaluated apart, each by a local fit of y on x (a parabola) around the set-up position,
 so a loop whose centre moves, or whose branches curve differently, gives the width it has there.
 """
@@ -15,55 +14,12 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["Branch", "LoopWidth", "branches", "hysteresis_width", "keep_from"]
+from ..analysis.branches import TURN_FRACTION, Branch, branches
 
-TURN_FRACTION = 0.02
-"""A turning point counts when x comes back from its extreme by this fraction of x's range (noise below it is no turn)."""
+__all__ = ["Branch", "LoopWidth", "branches", "hysteresis_width", "keep_from"]
 
 LOCAL_FRACTION = 0.05
 """The local fit at x0 (a parabola) uses the samples within this fraction of x's range either side of x0."""
-
-
-class Branch(NamedTuple):
-    """A run of samples ``start`` to ``stop`` (inclusive) in which x rises (``direction`` +1) or falls (-1)."""
-
-    start: int
-    stop: int
-    direction: int
-
-
-def branches(x: np.ndarray, turn_fraction: float = TURN_FRACTION) -> list[Branch]:
-    """The rising and falling branches of x, turning points found with a threshold of ``turn_fraction``
-    of x's range (non-finite samples are skipped: they never make a turn). Consecutive branches share
-    their turning sample. Empty when x does not move beyond the threshold."""
-    x = np.asarray(x, dtype=float)
-    finite = np.flatnonzero(np.isfinite(x))
-    if finite.size < 2:
-        return []
-    span = float(np.ptp(x[finite]))
-    threshold = turn_fraction * span
-    if not span > 0:
-        return []
-    out: list[Branch] = []
-    start = int(finite[0])
-    extreme_at = start
-    direction = 0
-    for i in finite[1:]:
-        value = x[i]
-        if direction == 0:
-            if abs(value - x[start]) > threshold:
-                direction = 1 if value > x[start] else -1
-                extreme_at = int(i)
-            continue
-        if (value - x[extreme_at]) * direction > 0:
-            extreme_at = int(i)
-        elif (x[extreme_at] - value) * direction > threshold:
-            out.append(Branch(start, extreme_at, direction))
-            start, direction = extreme_at, -direction
-            extreme_at = int(i)
-    if direction != 0:
-        out.append(Branch(start, int(finite[-1]), direction))
-    return out
 
 
 def keep_from(x: np.ndarray, runs: list[Branch], span: tuple[float, float] = (0.0, 0.0),
