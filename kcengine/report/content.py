@@ -20,7 +20,7 @@ from ..errors import KcrigError
 from ..results.result import KCResult
 from ..spec.kctest import KCTest
 
-__all__ = ["DrawnLine", "DrawnPlot", "MetricLine", "ReportTest", "report_test"]
+__all__ = ["DrawnLine", "DrawnPlot", "MetricLine", "ReportTest", "compared_test", "report_test"]
 
 
 @dataclass(frozen=True)
@@ -142,3 +142,45 @@ def report_test(result: KCResult, test: KCTest | None = None, *, measured: KCRes
         measurement=dict(measurement) if measurement is not None else None,
         notes=notes,
     )
+
+
+def _window_lines(result: KCResult, test: KCTest, plot: Plot, keep: np.ndarray, shift: float) -> tuple[DrawnLine, ...]:
+    """The lines of ``plot`` from the samples ``keep`` of ``result``; time moved by ``-shift`` (a
+    measurement's clock onto the simulation's)."""
+    lines = []
+    for line in plot.lines:
+        x, y = quantity(result, test, line.x), quantity(result, test, line.y)
+        if x is None or y is None:
+            continue
+        x = np.asarray(x, dtype=float)[keep] - (shift if line.x == "time" else 0.0)
+        y = np.asarray(y, dtype=float)[keep] - (shift if line.y == "time" else 0.0)
+        lines.append(DrawnLine(line.label, x, y))
+    return tuple(lines)
+
+
+def compared_test(comparison: Any, test: KCTest | None = None, *, measurement: Mapping[str, Any] | None = None) -> ReportTest:
+    """The report's part of a test compared with its measurement (a
+    :class:`kcengine.correlation.compare.Comparison`): both sides' standard plots over the compared
+    cycles (the measurement's samples, its clock moved onto the simulation's by the alignment's shift),
+    and the metrics table measured against simulated with each band and flag. ``measurement``: its
+    ``source`` and ``sha256`` for the cover (and what its import noted)."""
+    alignment = comparison.alignment
+    simulated, measured = alignment.simulated, alignment.measured
+    test = test if test is not None else KCTest.from_result(simulated)
+    lo, hi = alignment.window
+    tol = 1e-9 * max(1.0, abs(hi))
+    sim_keep = (simulated.time >= lo - tol) & (simulated.time <= hi + tol)
+    meas_time = measured.time - alignment.shift
+    meas_keep = (meas_time >= lo - tol) & (meas_time <= hi + tol)
+    plots = tuple(DrawnPlot(p, _window_lines(simulated, test, p, sim_keep, 0.0),
+                            _window_lines(measured, test, p, meas_keep, alignment.shift))
+                  for p in standard_plots(test))
+    metrics = tuple(MetricLine(m.metric, m.location, m.unit, m.simulated, m.measured,
+                               m.band.describe(m.unit) if m.band is not None else "", m.out_of_band)
+                    for m in comparison.metrics)
+    base = report_test(simulated, test, metrics=metrics)
+    info = dict(measurement or {})
+    notes = base.notes + tuple(f"alignment: {n}" for n in alignment.notes)
+    notes += (f"compared: {alignment.describe()}",)
+    return ReportTest(base.test, base.vehicle, base.ran_at, base.samples, metrics, plots, base.provenance, info,
+                      notes)
