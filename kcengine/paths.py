@@ -1,14 +1,16 @@
-"""Checks on the places kcrig writes to, made before a run so that no run is lost at its end."""
+"""Checks on the places kcrig writes to, made before a run so that no run is lost at its end, and the
+checksum that names a file kcrig read (an FMU, a measurement)."""
 
 from __future__ import annotations
 
+import hashlib
 import os
 import tempfile
 from pathlib import Path
 
 from .errors import KcrigError
 
-__all__ = ["writable_folder"]
+__all__ = ["file_sha256", "writable_folder"]
 
 
 def writable_folder(path: Path, option: str = "--out") -> Path:
@@ -26,3 +28,12 @@ def writable_folder(path: Path, option: str = "--out") -> Path:
         raise KcrigError(f"{option} {path}: expected a folder kcrig can write into, got: "
                          f"{exc.strerror or exc}") from None
     return path
+
+
+def file_sha256(path: Path) -> str:
+    """The SHA-256 of a file's bytes, as hex (read in 1 MiB blocks: any size in little memory)."""
+    digest = hashlib.sha256()
+    with path.open("rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()

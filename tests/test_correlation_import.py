@@ -235,11 +235,11 @@ def test_an_mdf4_with_units_of_its_own_and_two_rates(run, tmp_path):
              "FL Fz": ("kN", 1e-3), "RL Fz": ("N", 1.0), "table z": ("[mm]", 1.0)}
     slow = {"FL Fz", "RL Fz"}
     fast_time = 2.0 + run.time
-    slow_time = fast_time[::2]
+    slow_time = fast_time[1::2]  # starts after and ends before the fast group
     names = {e.channel.name: e.measured_name for e in spmm_channel_map() if e.channel is not None}
     fast = [Signal(np.array(run.get_channel(kc)) * f, fast_time, name=names[kc], unit=u)
             for kc, (u, f) in units.items() if kc not in slow]
-    slower = [Signal(np.array(run.get_channel(kc))[::2] * f, slow_time, name=names[kc], unit=u)
+    slower = [Signal(np.array(run.get_channel(kc))[1::2] * f, slow_time, name=names[kc], unit=u)
               for kc, (u, f) in units.items() if kc in slow]
     slower.append(Signal(np.zeros(slow_time.size), slow_time, name="Strain1", unit="-"))
     mdf = MDF(version="4.10")
@@ -256,8 +256,8 @@ def test_an_mdf4_with_units_of_its_own_and_two_rates(run, tmp_path):
     for kc in units:
         read = m.result.get_channel(kc)
         if kc in slow:
-            expected = np.interp(fast_time, slow_time, np.array(run.get_channel(kc))[::2])
-            expected[fast_time > slow_time[-1]] = np.nan  # not measured there: never extrapolated
+            expected = np.interp(fast_time, slow_time, np.array(run.get_channel(kc))[1::2])
+            expected[(fast_time < slow_time[0]) | (fast_time > slow_time[-1])] = np.nan  # never extrapolated
         else:
             expected = run.get_channel(kc)
         np.testing.assert_allclose(read, expected, rtol=1e-12, atol=1e-12, err_msg=kc)

@@ -18,6 +18,7 @@ from kcengine.correlation import (
     read_channel_map_sheet,
     spmm_channel_map,
     spmm_map_path,
+    workbook_channel_map,
 )
 from kcengine.errors import KcrigError
 
@@ -214,6 +215,7 @@ def test_the_channel_map_sheet_reads_as_the_csv_does(tmp_path):
                      float(sign) if sign else None, float(offset) if offset else None, note or None])
     book = _sheet_book(tmp_path / "book.xlsx", [header, *body])
     sheet_map = read_channel_map_sheet(book)
+    assert [e.measured_name for e in workbook_channel_map(book)] == [e.measured_name for e in sheet_map]
     assert load_channel_map(book).label == f"{book} [Channel map]"
     csv_map = spmm_channel_map()
     strip = [(e.measured_name, e.measured_unit, e.role, e.channel, e.sign, e.offset, e.note) for e in csv_map]
@@ -236,6 +238,29 @@ def test_a_book_without_the_sheet_lists_its_sheets(tmp_path):
     with pytest.raises(ChannelMapError) as info:
         read_channel_map_sheet(book)
     assert "'Channel map'" in str(info.value) and "'Other'" in str(info.value)
+    assert workbook_channel_map(book) is None  # a book without a map: the caller picks another
     (tmp_path / "broken.xlsx").write_bytes(b"not a zip")
     with pytest.raises(ChannelMapError, match="an .xlsx workbook"):
         read_channel_map_sheet(tmp_path / "broken.xlsx")
+
+
+def test_the_example_map_of_the_docs_does_what_the_docs_say(tmp_path):
+    import numpy as np
+
+    from kcengine.correlation import read_measurement
+
+    text = (REPO / "docs" / "correlation.md").read_text(encoding="utf-8")
+    block = text.split("```\nmeasured_name,measured_unit", 1)[1].split("```", 1)[0]
+    cmap = _map(tmp_path, block.split("\n", 1)[1])
+    measurement = tmp_path / "m.csv"
+    measurement.write_text(
+        "Time,FrontLHwheeltoeindeg,FrontLHwheelcamberdeg,FrontLHwheelForceZN,FLHForceRollCentreHeightmm\n"
+        "s,deg,deg,kN,mm\n0,0.05,1.5,3.7,120\n0.01,0.15,-0.5,3.8,121\n",
+        encoding="utf-8",
+    )
+    m = read_measurement(measurement, cmap)
+    np.testing.assert_allclose(m.result.get_channel("FL toe"), [0.0, 0.1], atol=1e-12)  # sensor zero 0.05
+    np.testing.assert_allclose(m.result.get_channel("FL camber"), [-1.5, 0.5])  # counted + inward
+    np.testing.assert_allclose(m.result.get_channel("FL Fz"), [3700.0, 3800.0])  # exported in kN
+    assert m.ignored == ("FLHForceRollCentreHeightmm",)
+    assert m.missing == (CHANNELS.lookup("FL wheel centre x"),)

@@ -27,6 +27,7 @@ from .channel_map import (
     read_channel_map_sheet,
     spmm_channel_map,
     spmm_map_path,
+    workbook_channel_map,
 )
 from .measurement import Measurement, MeasurementFileError, read_measurement
 from .units import Unit, UnitError, conversion, parse_unit
@@ -48,4 +49,5 @@ __all__ = [
     "read_measurement",
     "spmm_channel_map",
     "spmm_map_path",
+    "workbook_channel_map",
 ]

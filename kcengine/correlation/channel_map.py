@@ -59,6 +59,7 @@ __all__ = [
     "read_channel_map_sheet",
     "spmm_channel_map",
     "spmm_map_path",
+    "workbook_channel_map",
 ]
 
 COLUMNS = ("measured_name", "measured_unit", "kcrig_channel", "sign", "offset", "note")
@@ -144,7 +145,12 @@ class MapEntry:
             to_file, shift = conversion(self.measured_unit, unit, self.measured_name)
             offset = offset * to_file + shift
         scale, shift = conversion(unit, self.target_unit, self.measured_name)
-        return self.sign * ((np.asarray(values, dtype=np.float64) - offset) * scale + shift)
+        # sign * ((v - offset) * scale + shift) as one multiply-add (most rows: none at all)
+        gain, bias = self.sign * scale, self.sign * (shift - offset * scale)
+        values = np.asarray(values, dtype=np.float64)
+        if gain == 1.0 and bias == 0.0:
+            return values
+        return values * gain + bias
 
 
 class ChannelMap(Sequence[MapEntry]):
@@ -342,11 +348,10 @@ def read_channel_map_csv(path: str | os.PathLike[str]) -> ChannelMap:
     return parse_channel_map(rows, str(path))
 
 
-def read_channel_map_sheet(workbook: str | os.PathLike[str], sheet: str = MAP_SHEET) -> ChannelMap:
-    """Read the channel map on a workbook's sheet (headers in the first non-blank row)."""
+def _sheet_rows(path: Path, sheet: str) -> list[tuple[int, tuple[object, ...]]] | None:
+    """The rows of a workbook's sheet (numbered from 1), None when the book has no such sheet."""
     from openpyxl import load_workbook
 
-    path = Path(workbook)
     if not path.is_file():
         raise ChannelMapError(str(path), sheet, None, None, "an existing .xlsx workbook", "no such file")
     try:
@@ -355,14 +360,34 @@ def read_channel_map_sheet(workbook: str | os.PathLike[str], sheet: str = MAP_SH
         raise ChannelMapError(str(path), sheet, None, None, "an .xlsx workbook", f"{type(exc).__name__}: {exc}") from None
     try:
         if sheet not in wb.sheetnames:
-            raise ChannelMapError(
-                str(path), None, None, None, f"a sheet named '{sheet}'",
-                "sheets " + ", ".join(repr(s) for s in wb.sheetnames),
-            )
-        rows = list(enumerate(wb[sheet].iter_rows(values_only=True), start=1))
+            return None
+        return list(enumerate(wb[sheet].iter_rows(values_only=True), start=1))
     finally:
         wb.close()
+
+
+def read_channel_map_sheet(workbook: str | os.PathLike[str], sheet: str = MAP_SHEET) -> ChannelMap:
+    """Read the channel map on a workbook's sheet (headers in the first non-blank row)."""
+    path = Path(workbook)
+    rows = _sheet_rows(path, sheet)
+    if rows is None:
+        from openpyxl import load_workbook
+
+        wb = load_workbook(path, read_only=True)
+        names = wb.sheetnames
+        wb.close()
+        raise ChannelMapError(
+            str(path), None, None, None, f"a sheet named '{sheet}'", "sheets " + ", ".join(repr(s) for s in names)
+        )
     return parse_channel_map(rows, str(path), sheet=sheet)
+
+
+def workbook_channel_map(workbook: str | os.PathLike[str], sheet: str = MAP_SHEET) -> ChannelMap | None:
+    """The map on a workbook's ``Channel map`` sheet, None when the book has no such sheet (the
+    caller then uses another map, e.g. :func:`spmm_channel_map`)."""
+    path = Path(workbook)
+    rows = _sheet_rows(path, sheet)
+    return None if rows is None else parse_channel_map(rows, str(path), sheet=sheet)
 
 
 def load_channel_map(source: str | os.PathLike[str] | ChannelMap) -> ChannelMap:

@@ -17,7 +17,6 @@ channels (23-26 of each corner) gives the set-up offset of the channel it belong
 
 from __future__ import annotations
 
-import hashlib
 import math
 import os
 from collections.abc import Mapping
@@ -30,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from ..channels import CHANNELS, Channel
+from ..paths import file_sha256
 from ..results.result import KCResult
 from .channel_map import IGNORE, TIME, ChannelMap, MapEntry, load_channel_map, spmm_channel_map
 from .readers import MeasurementFileError, RawChannel, RawFile, read_csv_file, read_mat_file, read_mdf_file
@@ -142,7 +142,7 @@ def read_measurement(
     if not path.is_file():
         raise MeasurementFileError(path, "", "an existing file", "a folder" if path.is_dir() else "no such file")
     sampling = _Sampling.checked(path, sample_rate, samples_per_loop, loop_time)
-    digest = _sha256(path)
+    digest = file_sha256(path)
     if kind == "xml":
         return _kcrig_measurement(path, digest, "kcrig xml", sampling)
     if kind == "csv" and _starts_with(path, b"#kcrig result"):
@@ -182,14 +182,6 @@ def _format_of(path: Path, format: str | None) -> str:
             repr(path.suffix) if path.suffix else "no suffix",
         )
     return kind
-
-
-def _sha256(path: Path) -> str:
-    digest = hashlib.sha256()
-    with path.open("rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
 
 
 def _starts_with(path: Path, head: bytes) -> bool:

@@ -175,15 +175,17 @@ def _csv_data(
 
     if not columns:
         return {}
-    if not body.strip():
+    if not body or body.isspace():
         return {col: np.empty(0) for col in columns}
+    # Spaces around numbers are skipped by the float parser itself (skipinitialspace costs a third more).
     options: dict[str, Any] = dict(
-        sep=sep, header=None, names=range(width), usecols=columns, comment="#", skip_blank_lines=True,
-        skipinitialspace=True, engine="c",
+        sep=sep, header=None, names=range(width), usecols=columns, comment="#", skip_blank_lines=True, engine="c",
+        low_memory=False,
     )
     try:
         frame = pd.read_csv(io.BytesIO(body), dtype=np.float64, **options)
-        return {col: frame[col].to_numpy(dtype=np.float64) for col in columns}
+        table = frame.to_numpy(dtype=np.float64)  # one block: the columns are views of it
+        return {col: table[:, j] for j, col in enumerate(frame.columns)}
     except (pd.errors.ParserError, ValueError, TypeError):
         pass  # find the cell at fault (the slow way, on the error path only)
     try:
@@ -275,34 +277,33 @@ def read_mat_file(path: Path, wanted: Wanted) -> RawFile:
 
 # ---------------------------------------------------------------------------------------------- MDF4
 def read_mdf_file(path: Path, wanted: Wanted, mdf: Any) -> RawFile:
-    """Read the channels of an open asammdf ``MDF`` (the caller opened it to tell kcrig's own files)."""
-    channels: list[RawChannel] = []
-    bases: list[np.ndarray] = []
-    base_of: dict[int, int] = {}
+    """Read the channels of an open asammdf ``MDF`` (the caller opened it to tell kcrig's own files).
+
+    The wanted channels are fetched in one ``select`` (asammdf reads each group's records once)."""
+    listed: list[tuple[int, int, str, str | None]] = []
     for gi, group in enumerate(mdf.groups):
         master = mdf.masters_db.get(gi)
-        for ci, ch in enumerate(group.channels):
-            if ci == master:
-                continue
-            where = f"group {gi} channel {ci}"
-            if not wanted(ch.name):
-                channels.append(RawChannel(ch.name, ch.unit or None, where))
-                continue
-            signal = mdf.get(group=gi, index=ci)
-            if np.asarray(signal.samples).dtype.kind not in "biuf":
-                raise MeasurementFileError(
-                    path, f"channel {ch.name!r} ({where})", "numbers", f"samples of type {signal.samples.dtype}"
-                )
-            if gi not in base_of:
-                base_of[gi] = len(bases)
-                bases.append(np.asarray(signal.timestamps, dtype=np.float64))
-            channels.append(
-                RawChannel(
-                    ch.name,
-                    ch.unit or None,
-                    where,
-                    samples=np.asarray(signal.samples, dtype=np.float64),
-                    time_base=base_of[gi],
-                )
+        listed += [(gi, ci, ch.name, ch.unit or None) for ci, ch in enumerate(group.channels) if ci != master]
+    chosen = [item for item in listed if wanted(item[2])]
+    signals = mdf.select([(None, gi, ci) for gi, ci, _, _ in chosen]) if chosen else []
+    fetched = {(gi, ci): signal for (gi, ci, _, _), signal in zip(chosen, signals)}
+    bases: list[np.ndarray] = []
+    base_of: dict[int, int] = {}
+    channels: list[RawChannel] = []
+    for gi, ci, name, unit in listed:
+        where = f"group {gi} channel {ci}"
+        signal = fetched.get((gi, ci))
+        if signal is None:
+            channels.append(RawChannel(name, unit, where))
+            continue
+        if np.asarray(signal.samples).dtype.kind not in "biuf":
+            raise MeasurementFileError(
+                path, f"channel {name!r} ({where})", "numbers", f"samples of type {signal.samples.dtype}"
             )
+        if gi not in base_of:
+            base_of[gi] = len(bases)
+            bases.append(np.asarray(signal.timestamps, dtype=np.float64))
+        channels.append(
+            RawChannel(name, unit, where, samples=np.asarray(signal.samples, dtype=np.float64), time_base=base_of[gi])
+        )
     return RawFile(path, "mdf4", channels, bases)

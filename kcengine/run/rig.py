@@ -46,6 +46,7 @@ from ..fmi_io import (
     make_callbacks,
     raw_function,
 )
+from ..paths import file_sha256
 from ..plan.schedule import Schedule
 from ..plan.standard import setup_schedule
 from ..plan.testplan import TestPlan, plan_sequence, plan_test
@@ -200,7 +201,7 @@ class VirtualKCTestRig:
         try:
             self._unzipdir = extract(str(self.fmu_path))
             self._builtin_vehicle = self._read_builtin_vehicle()
-            self._fmu_digest = _sha256_file(self.fmu_path)
+            self._fmu_digest = file_sha256(self.fmu_path)
             self._instantiate()
         except BaseException:
             self.close()
@@ -1009,14 +1010,6 @@ def run_sequence(
     values for relative amplitudes come from the first test's set-up. Metadata gains ``sequence``
     (the test numbers)."""
     return rig.run_plan(plan_sequence(tests, rig.catalog), record_inputs, progress)
-
-
-def _sha256_file(path: Path) -> str:
-    digest = hashlib.sha256()
-    with path.open("rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
 
 
 def _json_object(data: bytes) -> dict[str, Any] | None:
