@@ -96,13 +96,32 @@ class Synthetic:
         self.columns.append(("FLHForceRollCentreHeightmm", "mm", rng.normal(0, 1.0, n)))
         self.map_rows.append(("FLHForceRollCentreHeightmm", "mm", "ignore", 1.0, 0.0))
 
-    def write_csv(self, path: Path) -> Path:
-        with path.open("w", newline="", encoding="utf-8") as f:
-            f.write("# SPMM export\n# test: roll\n")
-            writer = csv.writer(f)
-            writer.writerow([name for name, _, _ in self.columns])
-            writer.writerow([unit for _, unit, _ in self.columns])
-            writer.writerows(np.column_stack([v for _, _, v in self.columns]).tolist())
+    def map_for(self, fmt: str) -> list[tuple[str, str, str, float, float]]:
+        """The map's rows; a MATLAB file carries no units, so there the map gives every one."""
+        if fmt != "mat":
+            return self.map_rows
+        units = {name: unit for name, unit, _ in self.columns}
+        return [(n, u or units.get(n, u), t, s, o) for n, u, t, s, o in self.map_rows]
+
+    def write(self, path: Path) -> Path:
+        """The file in the format its suffix names: CSV (names and units rows), MATLAB, MDF4."""
+        if path.suffix == ".mat":
+            scipy.io.savemat(path, {name: values[:, None] for name, _, values in self.columns})
+        elif path.suffix == ".mf4":
+            from asammdf import MDF, Signal
+
+            mdf = MDF(version="4.10")
+            mdf.append([Signal(values, self.time, name=name, unit=unit) for name, unit, values in self.columns[1:]],
+                       acq_name="SPMM", common_timebase=True)
+            mdf.save(path, overwrite=True)
+            mdf.close()
+        else:
+            with path.open("w", newline="", encoding="utf-8") as f:
+                f.write("# SPMM export\n# test: roll\n")
+                writer = csv.writer(f)
+                writer.writerow([name for name, _, _ in self.columns])
+                writer.writerow([unit for _, unit, _ in self.columns])
+                writer.writerows(np.column_stack([v for _, _, v in self.columns]).tolist())
         return path
 
 
@@ -124,14 +143,16 @@ def _check_against_the_run(m, syn: Synthetic, run: KCResult) -> None:
         assert np.all(np.abs(back - run.get_channel(name)[inside]) <= bound), name
 
 
-# ---------------------------------------------------------------------------------------------- CSV
-def test_a_csv_with_spmm_names_reads_back_as_the_run(run, tmp_path):
+# ---------------------------------------------------------------------------------------------- the formats
+@pytest.mark.parametrize("fmt", ["csv", "mat", "mf4"])
+def test_a_measurement_with_spmm_names_reads_back_as_the_run(run, tmp_path, fmt):
     syn = Synthetic(run)
-    cmap = _write_map(tmp_path / "map.csv", syn.map_rows)
-    path = syn.write_csv(tmp_path / "roll.csv")
+    cmap = _write_map(tmp_path / "map.csv", syn.map_for(fmt))
+    path = syn.write(tmp_path / f"roll.{fmt}")
     m = read_measurement(path, cmap)
     _check_against_the_run(m, syn, run)
-    assert m.format == "csv" and m.channel_map is cmap and not m.kcrig_file
+    assert m.format == {"csv": "csv", "mat": "mat", "mf4": "mdf4"}[fmt]
+    assert m.channel_map is cmap and not m.kcrig_file
     assert m.sha256 == hashlib.sha256(path.read_bytes()).hexdigest()
     assert m.result.metadata["measurement_sha256"] == m.sha256
     assert m.sample_rate == pytest.approx(RATE, rel=1e-12)
@@ -139,7 +160,7 @@ def test_a_csv_with_spmm_names_reads_back_as_the_run(run, tmp_path):
     assert m.missing == (CHANNELS.lookup(LEFT_OUT),)
     assert m.unmapped == ("Thermocouple1",)
     assert m.ignored == ("FLHForceRollCentreHeightmm",)
-    assert m.result.setup_offsets == {}  # a CSV gives no set-up values
+    assert m.result.setup_offsets == {} and m.resampled == ()  # no set-up values given, one rate
     summary = m.summary()
     assert "Thermocouple1" in summary and LEFT_OUT in summary and "64 Hz" in summary
 
@@ -275,3 +296,4 @@ def test_kcrig_result_files_are_read_as_they_are(run, tmp_path, suffix):
     np.testing.assert_array_equal(m.result.time, run.time)
     assert dict(m.result.setup_offsets) == dict(run.setup_offsets)
     assert m.sample_rate == pytest.approx(100.0, rel=1e-12)
+    assert m.result.metadata["measurement_sha256"] == hashlib.sha256(path.read_bytes()).hexdigest()

@@ -160,3 +160,10 @@ def test_the_error_pickles_with_its_fields():
     back = pickle.loads(pickle.dumps(err))
     assert (back.path, back.where, back.expected, back.got) == ("m.csv", "row 3", "a units row", "numbers")
     assert str(back) == str(err) == "measurement file 'm.csv' row 3: expected a units row, got numbers"
+
+
+def test_a_file_the_map_knows_nothing_of(tmp_path):
+    path = _csv(tmp_path, "Zeit,Spur_VL\ns,deg\n0,1\n1,2\n")
+    with pytest.raises(MeasurementFileError) as info:
+        read_measurement(path)
+    assert "channel_map_spmm.csv" in info.value.expected and "Zeit, Spur_VL" in info.value.got

@@ -62,8 +62,8 @@ class Measurement:
     is None: the file's channels are kcrig's). ``unmapped`` lists the file's channels the map does
     not know, ``missing`` the kcrig channels the map names that the file lacks, ``ignored`` the
     file's channels the map marks ``ignore``; none of them is guessed at. ``sample_rate`` (Hz) is
-    one over the median time step; ``samples_per_loop`` and ``loops`` are set when the sampling is
-    per loop. ``setup_values`` holds, by kcrig channel name, the set-up values the file gave (kcrig
+    steps over span on a uniform grid, else one over the median step; ``samples_per_loop`` is set
+    when the sampling is per loop, ``loops`` is then the file's samples over it. ``setup_values`` holds, by kcrig channel name, the set-up values the file gave (kcrig
     units); ``resampled`` the channels put onto the time base of the others (MDF4 groups at another
     rate, by linear interpolation).
     """
@@ -316,6 +316,7 @@ def _kcrig_measurement(path: Path, digest: str, kind: str, sampling: _Sampling) 
             "one given",
         )
     result = read_xml(path) if kind == "kcrig xml" else load(path)
+    result.metadata.update(measurement_file=str(path), measurement_sha256=digest, measurement_format=kind)
     rate = _time_steps(path, np.asarray(result.time), "time")
     spl = sampling.samples_per_loop or result.metadata.get("samples_per_loop") or None
     return Measurement(
@@ -428,6 +429,15 @@ def _samples(raw: RawFile, channel: RawChannel) -> np.ndarray:
 def _mapped(raw: RawFile, cmap: ChannelMap, digest: str, sampling: _Sampling) -> Measurement:
     path = raw.path
     targets, unmapped, ignored = _pairs(raw, cmap)
+    if not any(key != TIME for key in targets):
+        names = [c.name for c in raw.channels]
+        raise MeasurementFileError(
+            path,
+            "",
+            f"channels the channel map {cmap.label} knows (is it the map for this rig?)",
+            f"none of the file's {len(names)} channels in it"
+            + (f": {', '.join(names[:8])}{', ...' if len(names) > 8 else ''}" if names else ""),
+        )
     lengths = {c.samples.size for found in targets.values() for _, c in found if c.samples is not None}
     n = max(lengths) if lengths else 0
     time, time_from = _time_of(raw, targets, cmap, sampling, n)
