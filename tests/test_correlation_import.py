@@ -13,6 +13,7 @@ from __future__ import annotations
 import csv
 import hashlib
 import math
+import pickle
 from pathlib import Path
 
 import numpy as np
@@ -163,6 +164,9 @@ def test_a_measurement_with_spmm_names_reads_back_as_the_run(run, tmp_path, fmt)
     assert m.result.setup_offsets == {} and m.resampled == ()  # no set-up values given, one rate
     summary = m.summary()
     assert "Thermocouple1" in summary and LEFT_OUT in summary and "64 Hz" in summary
+    back = pickle.loads(pickle.dumps(m))  # to a worker process and back
+    assert back.sha256 == m.sha256 and back.missing == m.missing and back.channel_map[1] == m.channel_map[1]
+    np.testing.assert_array_equal(back.result.data, m.result.data)
 
 
 def test_a_semicolon_csv_in_units_of_its_own_with_blank_cells(tmp_path):
@@ -229,7 +233,7 @@ def test_another_loop_count_without_a_time_channel(rig, tmp_path):
     names = {"FrontLHwheeltoeindeg": "FL toe", "CentreTableRollAngledeg": "table roll", "RearRHwheelForceYN": "RR Fy"}
     path = tmp_path / "loops.mat"
     scipy.io.savemat(path, {measured: np.array(run.get_channel(kc))[rows] for measured, kc in names.items()})
-    m = read_measurement(path, samples_per_loop=256, loop_time=4.0)
+    m = read_measurement(path, samples_per_loop=np.int64(256), loop_time=4.0)
     assert (m.samples_per_loop, m.loops, m.sample_rate) == (256, 2.0, pytest.approx(RATE))
     assert m.result.metadata["sampling"] == "per loop" and m.result.metadata["loop_time"] == pytest.approx(4.0)
     np.testing.assert_allclose(m.result.time, np.arange(512) / RATE, rtol=0, atol=1e-12)

@@ -22,8 +22,8 @@ import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import lru_cache
+from numbers import Integral
 from pathlib import Path
-from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -79,7 +79,7 @@ class Measurement:
     sample_rate: float = math.nan
     samples_per_loop: int | None = None
     loops: float | None = None
-    setup_values: Mapping[str, float] = field(default_factory=lambda: MappingProxyType({}))
+    setup_values: Mapping[str, float] = field(default_factory=dict)
     resampled: tuple[str, ...] = ()
 
     @property
@@ -239,7 +239,7 @@ class _Sampling:
             ):
                 raise MeasurementFileError(path, name, "a finite number > 0", repr(value))
         if per_loop is not None and (
-            isinstance(per_loop, bool) or not isinstance(per_loop, int) or per_loop < 1
+            isinstance(per_loop, bool) or not isinstance(per_loop, Integral) or per_loop < 1
         ):
             raise MeasurementFileError(path, "samples_per_loop", "a whole number >= 1", repr(per_loop))
         if loop_time is not None and per_loop is None:
@@ -258,7 +258,7 @@ class _Sampling:
             )
         return cls(
             float(rate) if rate is not None else None,
-            per_loop,
+            int(per_loop) if per_loop is not None else None,
             float(loop_time) if loop_time is not None else None,
         )
 
@@ -511,6 +511,6 @@ def _mapped(raw: RawFile, cmap: ChannelMap, digest: str, sampling: _Sampling) ->
         sample_rate=rate,
         samples_per_loop=sampling.samples_per_loop,
         loops=loops,
-        setup_values=MappingProxyType(setup_values),
+        setup_values=setup_values,
         resampled=tuple(resampled),
     )
