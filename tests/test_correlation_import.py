@@ -183,6 +183,14 @@ def test_a_semicolon_csv_in_units_of_its_own_with_blank_cells(tmp_path):
     assert m.sample_rate == pytest.approx(2.0)
 
 
+def test_a_semicolon_csv_with_decimal_commas(tmp_path):
+    path = tmp_path / "m.csv"
+    path.write_text("Time;FrontLHwheeltoeindeg\ns;deg\n0;0,125\n0,5;-1,5e-1\n", encoding="utf-8")
+    m = read_measurement(path)
+    np.testing.assert_array_equal(m.result.time, [0.0, 0.5])
+    np.testing.assert_array_equal(m.result.get_channel("FL toe"), [0.125, -0.15])
+
+
 def test_an_offset_is_in_the_maps_unit_when_the_file_has_another(tmp_path):
     cmap = _write_map(tmp_path / "map.csv", [("t", "s", "time", 1.0, 0.0), ("Z", "mm", "FL wheel centre z", -1.0, 5.0)])
     path = tmp_path / "m.csv"

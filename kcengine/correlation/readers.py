@@ -5,7 +5,8 @@ none), and the samples of the channels ``wanted`` asks for (the others are only 
 with hundreds of channels costs what the mapped ones cost).
 
 - CSV: optional comment lines (``#``), a names row, a units row, then one row per sample; comma,
-  semicolon or tab separated (the names row decides). A unit cell may be blank or bracketed (``[mm]``).
+  semicolon or tab separated (the names row decides; with semicolons a comma is a decimal mark, as
+  Excel writes CSV where the comma is one). A unit cell may be blank or bracketed (``[mm]``).
   Cells after the last name (a trailing delimiter) belong to no channel and are not read.
 - MATLAB .mat v4/v5/v7 (scipy.io): one variable per channel, a vector, or a struct as SPMM exports
   write it (first field the samples, a second scalar field the channel's set-up value). Scalars,
@@ -19,7 +20,7 @@ from __future__ import annotations
 
 import csv
 import io
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -98,23 +99,34 @@ def _is_number(text: str) -> bool:
     return True
 
 
-def _head_rows(path: Path, data: bytes) -> tuple[list[tuple[int, str]], int]:
-    """The first two rows that are neither blank nor comments, as (line number, text), and the byte
-    offset after them (where the data rows start)."""
-    head: list[tuple[int, str]] = []
+def _rows(data: bytes) -> Iterator[tuple[int, bytes, int]]:
+    """The rows that are neither blank nor comments, one at a time: (line number, the row stripped,
+    the byte offset after it); lazily, so the first few cost nothing of a large file."""
     pos = 0
     lineno = 0
-    while len(head) < 2 and pos < len(data):
+    while pos < len(data):
         end = data.find(b"\n", pos)
         end = len(data) if end < 0 else end
         line = data[pos:end].strip()
         lineno += 1
         pos = end + 1
         if line and not line.startswith(b"#"):
-            try:
-                head.append((lineno, line.decode("utf-8")))
-            except UnicodeDecodeError as exc:
-                raise MeasurementFileError(path, f"row {lineno}", "UTF-8 text", str(exc)) from None
+            yield lineno, line, pos
+
+
+def _head_rows(path: Path, data: bytes) -> tuple[list[tuple[int, str]], int]:
+    """The first two rows, as (line number, text), and the byte offset after them (where the data
+    rows start)."""
+    head: list[tuple[int, str]] = []
+    pos = 0
+    for lineno, line, after in _rows(data):
+        try:
+            head.append((lineno, line.decode("utf-8")))
+        except UnicodeDecodeError as exc:
+            raise MeasurementFileError(path, f"row {lineno}", "UTF-8 text", str(exc)) from None
+        pos = after
+        if len(head) == 2:
+            break
     return head, pos
 
 
@@ -178,9 +190,11 @@ def _csv_data(
     if not body or body.isspace():
         return {col: np.empty(0) for col in columns}
     # Spaces around numbers are skipped by the float parser itself (skipinitialspace costs a third more).
+    # Semicolons separate the cells where a comma is the decimal mark (Excel's CSV in much of Europe):
+    # there a comma can be nothing else.
     options: dict[str, Any] = dict(
         sep=sep, header=None, names=range(width), usecols=columns, comment="#", skip_blank_lines=True, engine="c",
-        low_memory=False,
+        low_memory=False, decimal="," if sep == ";" and b"," in _first_row(body) else ".",
     )
     try:
         frame = pd.read_csv(io.BytesIO(body), dtype=np.float64, **options)
@@ -205,14 +219,16 @@ def _csv_data(
     raise MeasurementFileError(path, "data rows", "numbers", "rows pandas cannot read as numbers")
 
 
+def _first_row(body: bytes) -> bytes:
+    """The first data row."""
+    return next((line for _, line, _ in _rows(body)), b"")
+
+
 def _data_line(body: bytes, data_row: int) -> int:
     """The 1-based line (within ``body``) of the ``data_row``-th data row, for messages only."""
-    seen = -1
-    for number, line in enumerate(body.splitlines(), start=1):
-        if line.strip() and not line.lstrip().startswith(b"#"):
-            seen += 1
-            if seen == data_row:
-                return number
+    for seen, (lineno, _, _) in enumerate(_rows(body)):
+        if seen == data_row:
+            return lineno
     return data_row + 1
 
 
