@@ -1,7 +1,24 @@
-"""The printed K&C report (PDF): :func:`report_test` takes what the report needs from each result,
-:func:`write_report` writes the document (:mod:`.pdf`)."""
+"""The printed K&C report (PDF): :func:`report_test` takes what the report needs from each result
+(:func:`compared_test` for a test compared with its measurement), :func:`write_report` writes the
+document (:mod:`.pdf`).
 
-from .content import DrawnLine, DrawnPlot, MetricLine, ReportTest, compared_test, report_test
-from .pdf import report_pages, write_report
+The names are loaded when first used, so that registering ``kcrig report`` (:mod:`.command`) keeps
+``kcrig --help`` free of numpy and matplotlib.
+"""
 
-__all__ = ["DrawnLine", "DrawnPlot", "MetricLine", "ReportTest", "compared_test", "report_pages", "report_test", "write_report"]
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = ["DrawnLine", "DrawnPlot", "MetricLine", "ReportTest", "compared_test", "report_pages", "report_test",
+           "write_report"]
+
+_WHERE = {"report_pages": "pdf", "write_report": "pdf"}
+
+
+def __getattr__(name: str) -> Any:
+    if name not in __all__:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    from importlib import import_module
+
+    return getattr(import_module(f".{_WHERE.get(name, 'content')}", __name__), name)
