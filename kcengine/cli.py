@@ -461,43 +461,33 @@ COMPARE_OUT_OF_BAND = 3
 """Exit status of ``kcrig compare`` when a metric is outside its tolerance band."""
 
 
-def _read_measured(path: Path, channel_map: Path | None) -> Any:
-    """The measurement as a KCResult: a kcrig result file as it is; any other file (or any file with a
-    channel map) through the measurement import, kcengine.correlation.measurement, when it is there."""
-    from .results.formats.common import ResultFileError
+def _compared_test(args: argparse.Namespace, simulated: Any) -> Any:
+    """The test a comparison is of: the one the result carries (its Tests row as it ran), or with
+    --test / --workbook that row of the workbook."""
+    from .spec import CreateKCTest
+    from .spec.kctest import KCTest
 
-    try:
-        from .correlation.measurement import read_measurement
-    except ImportError:
-        read_measurement = None
-    if channel_map is None:
-        try:
-            return _lazy("resultfiles").load(path)
-        except ResultFileError:
-            if read_measurement is None:
-                raise
-    if read_measurement is None:
-        raise KcrigError(f"{path}: a measurement with a channel map (--map) needs the measurement import "
-                         "(kcengine.correlation.measurement), which this installation lacks")
-    return read_measurement(path, channel_map).result
+    if args.test is None and args.workbook is None and "test_spec" in simulated.metadata:
+        return KCTest.from_result(simulated)
+    test_no = args.test or simulated.metadata.get("test_no")
+    if not test_no:
+        raise KcrigError(f"{args.result}: the result names no test (metadata test_no); give --test")
+    return CreateKCTest(test_no, args.workbook)
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
     import pandas as pd
 
     from .correlation.compare import compare
+    from .correlation.measurement import read_measurement
     from .correlation.tolerance import read_bands
-    from .spec import CreateKCTest
 
     for option in ("out", "channels_out"):
         if getattr(args, option) is not None:
             writable_file(getattr(args, option), "--" + option.replace("_", "-"))
     simulated = _lazy("resultfiles").load(args.result)
-    measured = _read_measured(args.measurement, args.map)
-    test_no = args.test or simulated.metadata.get("test_no")
-    if not test_no:
-        raise KcrigError(f"{args.result}: the result names no test (metadata test_no); give --test")
-    test = CreateKCTest(test_no, args.workbook)
+    measured = read_measurement(args.measurement, args.map).result
+    test = _compared_test(args, simulated)
     bands = read_bands(args.tolerances) if args.tolerances is not None else None
     result = compare(measured, simulated, test, bands=bands)
     print(f"test {test.test_no} {test.name}: {result.alignment.describe()}")
@@ -532,9 +522,10 @@ def _add_compare_parser(sub: Any) -> None:
                      help="the measurement: a kcrig result file, or a rig's file read with --map")
     cmp.add_argument("result", type=Path, help="the simulated kcrig result file (csv, xml, mat or mf4) of the test")
     cmp.add_argument("--map", type=Path, default=None, help="channel map of the measurement (its channels to kcrig's)")
-    cmp.add_argument("--test", default=None, help="test number (default: the one the result names)")
+    cmp.add_argument("--test", default=None, help="test number (default: the test the result carries)")
     cmp.add_argument("--workbook", type=Path, default=None,
-                     help="test-spec workbook the test is read from (default: workbooks/KC_TestSpec.xlsx)")
+                     help="test-spec workbook the test is read from (default: the test the result carries, "
+                          "else workbooks/KC_TestSpec.xlsx)")
     cmp.add_argument("--tolerances", type=Path, default=None,
                      help="tolerance bands: a CSV or a workbook with a sheet Tolerances (metric, location, abs, rel) "
                           "over the defaults (kcengine/data/tolerances.csv)")

@@ -161,7 +161,7 @@ def test_cli_reports_a_folder_of_result_files(runs, report: Path, tmp_path: Path
     done = subprocess.run([sys.executable, "-m", "kcengine", "report", str(tmp_path / "results"), "-o", str(out)],
                           capture_output=True, text=True, cwd=ROOT)
     assert done.returncode == 0, done.stderr
-    assert f"report: {len(runs)} tests -> {out}" in done.stdout
+    assert f"report: {len(runs)} tests (0 compared with a measurement) -> {out}" in done.stdout
     # read back from the files (in test-number order from the folder), the same pages as from the runs
     footer = f"kcrig {software_version()}"
     assert [p.split(footer)[0] for p in _pages_text(out)][1:] == [p.split(footer)[0] for p in _pages_text(report)][1:]

@@ -10,9 +10,13 @@ import argparse
 import re
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..errors import KcrigError
 from ..progress import ProgressLine
+
+if TYPE_CHECKING:
+    from .content import ReportTest
 
 __all__ = ["add_report_parser", "result_paths"]
 
@@ -42,23 +46,62 @@ def result_paths(given: list[Path]) -> list[Path]:
     return out
 
 
+def _measurement_args(given: list[str], test_numbers: list[str]) -> list[tuple[str | None, Path]]:
+    """``[TEST=]FILE`` arguments -> (test number, or None when the file names its own test, path); a
+    KcrigError for a test number that none of the results has."""
+    out: list[tuple[str | None, Path]] = []
+    for text in given:
+        test_no, sep, rest = text.partition("=")
+        if sep and not Path(text).exists():
+            if test_no not in test_numbers:
+                raise KcrigError(f"--measurement {text}: expected the number of a test in the results "
+                                 f"({', '.join(test_numbers)}), got {test_no!r}")
+            out.append((test_no, Path(rest)))
+        else:
+            out.append((None, Path(text)))
+    return out
+
+
 def _cmd_report(args: argparse.Namespace) -> int:
     from ..results.files import load
-    from .content import report_test
+    from ..spec.kctest import KCTest
+    from .content import compared_test, report_test
     from .pdf import write_report
 
     paths = result_paths(args.results)
-    tests = []
+    results = []
     line = ProgressLine(sys.stderr, unit="")
     line.start("reading results", 0, len(paths))
     try:
         for k, path in enumerate(paths, 1):
-            tests.append(report_test(load(path)))
+            results.append(load(path))
             line.update(k, len(paths))
     finally:
         line.finish()
+    numbers = [str(r.metadata.get("test_no", "")) for r in results]
+    wanted = _measurement_args(args.measurement, numbers)
+    compared: dict[str, ReportTest] = {}
+    if wanted:
+        from ..correlation.compare import compare
+        from ..correlation.measurement import read_measurement
+        from ..correlation.tolerance import read_bands
+
+        bands = read_bands(args.tolerances) if args.tolerances is not None else None
+        for named, path in wanted:
+            measurement = read_measurement(path, args.map)
+            test_no = named if named is not None else str(measurement.result.metadata.get("test_no", ""))
+            if test_no not in numbers:
+                raise KcrigError(f"--measurement {path}: the file names no test of the results; give it as "
+                                 f"TEST={path} (tests: {', '.join(numbers)})")
+            result = results[numbers.index(test_no)]
+            test = KCTest.from_result(result)
+            comparison = compare(measurement.result, result, test, bands=bands)
+            compared[test_no] = compared_test(comparison, test, measurement={"source": str(path),
+                                                                             "sha256": measurement.sha256})
+            print(f"test {test_no}: {len(comparison.out_of_band)} metric(s) out of band")
+    tests = [compared[no] if no in compared else report_test(r) for no, r in zip(numbers, results, strict=True)]
     written = write_report(tests, args.output, paper=args.paper, title=args.title)
-    print(f"report: {len(tests)} tests -> {written}")
+    print(f"report: {len(tests)} tests ({len(compared)} compared with a measurement) -> {written}")
     return 0
 
 
@@ -72,5 +115,13 @@ def add_report_parser(sub: argparse._SubParsersAction) -> None:
     rep.add_argument("results", type=Path, nargs="+", help="result files (csv, xml, mat, mf4) or folders of them")
     rep.add_argument("-o", "--output", type=Path, required=True, metavar="REPORT.pdf", help="the PDF to write")
     rep.add_argument("--paper", choices=["a4", "letter"], default="a4", help="paper size (default: a4)")
-    rep.add_argument("--title", default=None, help="the report's title (default: 'K&C report')")
+    rep.add_argument("--title", default=None, help="the report's title (default: 'K&C report', or 'K&C "
+                                                  "correlation report' with measurements)")
+    rep.add_argument("--measurement", action="append", default=[], metavar="[TEST=]FILE",
+                     help="a measurement of one of the tests, drawn beside it and its metrics compared (repeat "
+                          "for more tests); TEST= names the test (not needed for a kcrig result file)")
+    rep.add_argument("--map", type=Path, default=None,
+                     help="channel map of the measurements (default: workbooks/channel_map_spmm.csv)")
+    rep.add_argument("--tolerances", type=Path, default=None,
+                     help="tolerance bands: a CSV or a workbook with a Tolerances sheet, over the defaults")
     rep.set_defaults(func=_cmd_report)

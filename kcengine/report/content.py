@@ -176,7 +176,7 @@ def compared_test(comparison: Any, test: KCTest | None = None, *, measurement: M
                             _window_lines(measured, test, p, meas_keep, alignment.shift))
                   for p in standard_plots(test))
     metrics = tuple(MetricLine(m.metric, m.location, m.unit, m.simulated, m.measured,
-                               m.band.describe(m.unit) if m.band is not None else "", m.out_of_band)
+                               m.band.describe() if m.band is not None else "", m.out_of_band)
                     for m in comparison.metrics)
     base = report_test(simulated, test, metrics=metrics)
     info = dict(measurement or {})

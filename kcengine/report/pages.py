@@ -25,8 +25,10 @@ _MARGIN = 15.0
 _LINE = 4.6
 """The metrics table's row height, mm (9 pt text)."""
 
-SIM_STYLE = {"lw": 1.0}
-MEAS_STYLE = {"lw": 0.9, "ls": "--", "alpha": 0.9}
+SIM_STYLE = {"lw": 1.1}
+MEAS_STYLE = {"lw": 0.8, "ls": "--"}
+MEAS_COLOURS = ("0.15", "0.55")
+"""The measured lines' greys: the axle's left wheel dark, the right light."""
 
 
 @dataclass(frozen=True)
@@ -170,8 +172,8 @@ def _metric_rows(tests: Sequence[ReportTest], correlation: bool) -> list[tuple[t
 
 
 _SIM_COLUMNS = (("Test", 0.0), ("Metric", 16.0), ("Location", 92.0), ("Unit", 116.0), ("Value", 170.0))
-_CORR_COLUMNS = (("Test", 0.0), ("Metric", 12.0), ("Loc.", 62.0), ("Unit", 76.0), ("Measured", 106.0),
-                 ("Simulated", 126.0), ("Delta", 144.0), ("Delta %", 158.0), ("Band", 162.0), ("Flag", 180.0))
+_CORR_COLUMNS = (("Test", 0.0), ("Metric", 10.0), ("Loc.", 56.0), ("Unit", 66.0), ("Measured", 98.0),
+                 ("Simulated", 116.0), ("Delta", 134.0), ("Delta %", 148.0), ("Band", 151.0), ("Flag", 173.0))
 _RIGHT_ALIGNED = {"Value", "Measured", "Simulated", "Delta", "Delta %"}
 
 
@@ -200,7 +202,7 @@ def metrics_pages(tests: Sequence[ReportTest], frame_height_mm: float, *, correl
             for cells, flagged in chunk:
                 color = "#C00000" if flagged else "black"
                 for (name, x), cell in zip(columns, cells, strict=True):
-                    frame.text(fig, _MARGIN + x, y, _clip(cell, (44 if not correlation else 28) if name == "Metric" else 14), fontsize=7.5,
+                    frame.text(fig, _MARGIN + x, y, _clip(cell, (44 if not correlation else 27) if name == "Metric" else 15), fontsize=7.5,
                                color=color, ha="right" if name in _RIGHT_ALIGNED else "left",
                                weight="bold" if flagged and name == "Flag" else "normal")
                 y += _LINE
@@ -230,24 +232,27 @@ def overlay_boxes(frame: Frame, n: int) -> list[list[float]]:
 
 
 def overlay_page(t: ReportTest) -> Page:
-    """One page of ``t``'s standard plots; measured lines dashed beside the simulated ones."""
+    """One page of ``t``'s standard plots; measured lines (dashed, greys) behind the simulated ones."""
 
     def draw(fig, frame: Frame) -> None:
         frame.text(fig, _MARGIN, frame.body_top + 6, f"Test {t.test.test_no}: {t.test.name}", fontsize=12,
                    weight="bold")
         sub = f"{t.samples} samples, ran {t.ran_at}"
         if t.measurement is not None:
-            sub += f"; measured: {t.measurement.get('source', '')} (dashed)"
+            sub += f"; measured: {t.measurement.get('source', '')} (dashed grey)"
         frame.text(fig, _MARGIN, frame.body_top + 11, _clip(sub, 120), fontsize=7.5, color="0.3")
         for box, drawn in zip(overlay_boxes(frame, len(t.plots)), t.plots, strict=True):
             ax = fig.add_axes(box)
             ax.grid(True, lw=0.3)
             ax.tick_params(labelsize=6.5)
+            # The rig's curves in greys behind, the simulation's in colour on top (the seed's practice:
+            # one colour for the physical rig, another for the simulation).
+            for k, line in enumerate(drawn.measured):
+                ax.plot(line.x, line.y, color=MEAS_COLOURS[k % len(MEAS_COLOURS)], label=f"{line.label} meas",
+                        zorder=1, **MEAS_STYLE)
             for k, line in enumerate(drawn.lines):
                 ax.plot(line.x, line.y, color=f"C{k}", label=f"{line.label} sim" if drawn.measured else line.label,
-                        **SIM_STYLE)
-            for k, line in enumerate(drawn.measured):
-                ax.plot(line.x, line.y, color=f"C{k}", label=f"{line.label} meas", **MEAS_STYLE)
+                        zorder=2, **SIM_STYLE)
             ax.set_title(drawn.plot.title, fontsize=8)
             ax.set_xlabel(drawn.plot.x_title, fontsize=7)
             ax.set_ylabel(drawn.plot.y_title, fontsize=7)

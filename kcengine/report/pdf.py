@@ -36,7 +36,7 @@ GENERAL_NOTES = (
     "the same as the workbook's charts.",
 )
 CORRELATION_NOTES = (
-    "Measured lines are dashed, simulated solid, in the same colour per wheel. The measurement is aligned to "
+    "Measured lines are dashed grey (the left wheel dark, the right light), simulated solid in colour. The measurement is aligned to "
     "the simulation by its excitation. Delta = simulated - measured; Delta % of the measured value; a metric "
     "outside its tolerance band is flagged OUT and printed in red.",
 )

@@ -1,0 +1,77 @@
+"""The correlation report: a measurement of a perturbed car (made by the rig itself, written as a
+kcrig file) beside the simulation, through `kcrig report --measurement`; read back with poppler."""
+
+from __future__ import annotations
+
+import hashlib
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from kcengine import CreateKCTest, VirtualKCTestRig
+from kcengine.correlation.compare import compare
+from kcengine.results import files as resultfiles
+from tests.conftest import FMU_PATH, require_built
+from tests.correlation_measure import measure, vehicle_file
+
+ROOT = Path(__file__).resolve().parents[1]
+pytestmark = pytest.mark.skipif(shutil.which("pdftotext") is None, reason="poppler-utils not installed")
+
+
+def _tie_rod_up(data) -> None:
+    data["front"]["hardpoints"]["tierod_inner"][2] += 3.0
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    fmu = require_built(FMU_PATH, ".venv/bin/python fmu/build.py")
+    folder = tmp_path_factory.mktemp("corr")
+    tests = [CreateKCTest(n) for n in ("4.1", "7.1")]
+    with VirtualKCTestRig(fmu, vehicle=vehicle_file(folder, "example")) as rig:
+        simulated = {t.test_no: rig.run(t) for t in tests}
+    with VirtualKCTestRig(fmu, vehicle=vehicle_file(folder, "measured", _tie_rod_up)) as rig:
+        made = measure(rig, tests[0], simulated["4.1"], seed=3)
+    for no, result in simulated.items():
+        resultfiles.save(result, folder / "sim" / f"test_{no}.csv")
+    measured = resultfiles.save(made.result, folder / "bounce_measured.mat")
+    flagged = {(m.metric, m.location) for m in compare(made.result, simulated["4.1"], tests[0]).out_of_band}
+    return folder, measured, flagged
+
+
+def _pages(pdf: Path) -> list[str]:
+    out = subprocess.run(["pdftotext", "-layout", str(pdf), "-"], check=True, capture_output=True, text=True).stdout
+    return out.split("\f")[:-1]
+
+
+def test_the_report_puts_the_measurement_beside_the_simulation(files) -> None:
+    folder, measured, flagged = files
+    out = folder / "corr.pdf"
+    done = subprocess.run([sys.executable, "-m", "kcengine", "report", str(folder / "sim"), "--measurement",
+                           f"4.1={measured}", "-o", str(out)], capture_output=True, text=True, cwd=ROOT)
+    assert done.returncode == 0, done.stderr
+    assert "(1 compared with a measurement)" in done.stdout
+    pages = _pages(out)
+    cover = pages[0]
+    assert "K&C correlation report" in cover
+    digest = hashlib.sha256(measured.read_bytes()).hexdigest()
+    assert f"sha256 {digest}" in cover and measured.name in cover
+    table = "\n".join(p for p in pages if "K&C metrics, measured against simulated" in p)
+    out_rows = {m.group(1) for m in re.finditer(r"^\s*4\.1\s+(.+?)\s{2,}.*\bOUT\s*$", table, re.M)}
+    assert flagged  # the tie rod moved 3 mm: bump steer at least
+    assert {metric[:26] for metric, _ in flagged} == {row[:26].strip() for row in out_rows}
+    assert not re.search(r"^\s*7\.1\s.*\bOUT\s*$", table, re.M)  # 7.1 had no measurement: nothing compared
+    overlay = next(p for p in pages if re.search(r"^\s*Test 4\.1: ", p, re.M) and " samples, ran " in p)
+    assert "FL meas" in overlay and "FL sim" in overlay and "measured:" in overlay
+
+
+def test_a_measurement_of_no_test_in_the_results_is_refused(files) -> None:
+    folder, measured, _ = files
+    done = subprocess.run([sys.executable, "-m", "kcengine", "report", str(folder / "sim"), "--measurement",
+                           f"9.9={measured}", "-o", str(folder / "x.pdf")], capture_output=True, text=True, cwd=ROOT)
+    assert done.returncode == 1
+    assert "expected the number of a test in the results (4.1, 7.1), got '9.9'" in done.stderr
+    assert not (folder / "x.pdf").exists()
