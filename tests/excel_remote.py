@@ -92,6 +92,8 @@ class PlayedSheet:
     freeze: str | None = None
     charts: list[dict[str, Any]] = field(default_factory=list)
     pictures: list[dict[str, Any]] = field(default_factory=list)
+    names: dict[str, str] = field(default_factory=dict)
+    """The sheet's own defined names: name -> what it refers to (Excel copies them with the sheet)."""
 
     def grid(self) -> dict[tuple[int, int], Any]:
         """The non-empty cells."""
@@ -180,6 +182,11 @@ class ActionPlayer:
 
     def _do_setSheetVisibility(self, a: Mapping[str, Any]) -> None:
         self._target(a).visible = a["args"][0] == "Visible"
+
+    def _do_namesAdd(self, a: Mapping[str, Any]) -> None:
+        """A name added through a sheet is scoped to it; one of the same name is replaced, as Excel does."""
+        name, refers_to = a["args"]
+        self._target(a).names[name] = refers_to
 
     def _do_sheetDelete(self, a: Mapping[str, Any]) -> None:
         del self.sheets[a["sheet_position"]]

@@ -107,7 +107,7 @@ def test_a_result_writers_unexpected_error_fails_its_row_only(tmp_path, monkeypa
     save = files.save
 
     def failing(result, target):
-        if Path(target).name == "test_6.1.csv":
+        if Path(target).name.endswith("test_6.1.csv"):  # written under a temporary name first
             raise ValueError("the format cannot hold this (injected)")
         return save(result, target)
 

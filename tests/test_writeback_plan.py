@@ -63,6 +63,9 @@ class MemoryBook:
     def selected_rows(self, sheet: str) -> list[int]:
         return list(self.selected)
 
+    def sheet_marks(self) -> dict[str, str]:
+        return {name: spec.mark for name, spec in self.specs.items() if spec.mark and name in self.values}
+
     def _set(self, sheet: str, row: int, col: int, value: object) -> None:
         grid = self.values[sheet]
         while len(grid) < row:
@@ -73,6 +76,9 @@ class MemoryBook:
 
     def apply(self, update: BookUpdate) -> None:
         self.updates.append(update)
+        for name in update.removed:
+            self.values.pop(name, None)
+            self.specs.pop(name, None)
         for spec in update.sheets:
             self.specs[spec.name] = spec
             self.values[spec.name] = []

@@ -11,7 +11,9 @@ A sheet written again (a re-run's ``T4.1``) is cleared and rewritten in place, s
 position in the tab order and other sheets' formulas that refer to it keep working (never
 ``T4.1 (2)``). Until :meth:`XlwingsBook.commit` a hidden copy keeps the old version, so that
 :meth:`XlwingsBook.abandon` can put the book back: it deletes the sheets this run added, copies the
-old cells back into the sheets it rewrote and writes back the values of the cells it changed. (Not
+old cells back into the sheets it rewrote and writes back the values of the cells it changed. A
+sheet the run removes is hidden under a backup name until the commit deletes it (Excel's "delete
+this sheet?" alert off), so that abandon can give it back its name. (Not
 restored: charts and pictures of a rewritten sheet, and cell formats the run changed on existing
 sheets, such as a status cell's fill. Through the remote engine, a sheet's charts are the ones the
 client reports: xlwings' VBA client reports none, so there a re-run does not delete old charts.)
@@ -35,6 +37,7 @@ import numpy as np
 from kcengine.errors import KcrigError
 from kcengine.excel.features import EngineFeatures
 from kcengine.writeback.plan import (
+    MARK_NAME,
     BookUpdate,
     Cells,
     CellUpdate,
@@ -104,6 +107,8 @@ class XlwingsBook:
         self._added: list[str] = []
         self._backups: list[tuple[str, str]] = []
         """(name, name of its hidden copy) of each sheet rewritten in place, in the order rewritten."""
+        self._removed: list[tuple[str, str]] = []
+        """(name, the hidden name it waits under for the commit) of each sheet removed, in order."""
         self._old_values: dict[tuple[str, int, int], CellValue] = {}
         self._values_cache: dict[str, list[list[CellValue]]] = {}
         self._active: str | None = None
@@ -154,6 +159,18 @@ class XlwingsBook:
             rows.update(range(first, min(final, last) + 1))
         return sorted(rows)
 
+    def sheet_marks(self) -> dict[str, str]:
+        """Sheet name -> its mark: the text of its sheet-scoped name :data:`~kcengine.writeback.plan.MARK_NAME`."""
+        marks = {}
+        for sheet in self._book.sheets:
+            for name in sheet.names:
+                if name.name.split("!")[-1].casefold() != MARK_NAME.casefold():
+                    continue
+                text = str(name.refers_to or "").lstrip("=").strip()
+                if len(text) >= 2 and text[0] == text[-1] == '"':
+                    marks[sheet.name] = text[1:-1].replace('""', '"')
+        return marks
+
     # -- writing --------------------------------------------------------------------------------
 
     def apply(self, update: BookUpdate) -> None:
@@ -164,6 +181,8 @@ class XlwingsBook:
         if self.features.screen_updating:
             app.screen_updating = False  # Excel redraws once per update, not once per range
         try:
+            for name in update.removed:
+                self._remove(name)
             for spec in update.sheets:
                 self._write_sheet(spec)
             for cell in update.cells:
@@ -186,8 +205,9 @@ class XlwingsBook:
     def commit(self) -> Path | None:
         """Delete the hidden copies of the rewritten sheets and go back to the sheet the user was on
         (the Tests sheet, with its new status cells); the book stays open and unsaved, as after any edit."""
-        for _, backup in self._backups:
-            self._sheet(backup).delete()
+        with self._no_alerts():
+            for _, backup in self._backups + self._removed:
+                self._sheet(backup).delete()
         self._back_to_active()
         self._forget()
         self.status("")
@@ -198,6 +218,10 @@ class XlwingsBook:
         for name in reversed(self._added):
             if self._find(name) is not None:
                 self._sheet(name).delete()
+        for name, hidden in reversed(self._removed):
+            sheet = self._sheet(hidden)
+            sheet.name = name
+            sheet.visible = True
         for name, backup in reversed(self._backups):
             sheet, copy = self._sheet(name), self._sheet(backup)
             self._clear(sheet)
@@ -211,6 +235,35 @@ class XlwingsBook:
         self.status("")
 
     # -- sheets ---------------------------------------------------------------------------------
+
+    def _remove(self, name: str) -> None:
+        """Take the sheet ``name`` out of the book (see the module's docstring); none of that name: nothing."""
+        sheet = self._find(name)
+        if sheet is None:
+            return
+        added = next((n for n in self._added if n.casefold() == name.casefold()), None)
+        if added is not None:  # this run's own: nothing to give back
+            self._added.remove(added)
+            with self._no_alerts():
+                sheet.delete()
+            return
+        original = sheet.name
+        hidden = self._backup_name()
+        sheet.visible = False
+        sheet.name = hidden
+        self._removed.append((original, hidden))
+
+    def _no_alerts(self) -> _Alerts:
+        """``with``: Excel's alerts off (its question before a sheet is deleted), on again after."""
+        return _Alerts(self._book.app if self.features.display_alerts else None)
+
+    def _mark(self, sheet: xw.Sheet, mark: str) -> None:
+        """Store ``mark`` as the sheet's own hidden name (the user does not see it in the Name Manager)."""
+        if not mark:
+            return
+        name = sheet.names.add(MARK_NAME, '="' + mark.replace('"', '""') + '"')
+        if self.features.com:
+            name.api.Visible = False
 
     def _write_sheet(self, spec: SheetSpec) -> None:
         sheet = self._place(spec.name)
@@ -238,6 +291,7 @@ class XlwingsBook:
             self._picture(sheet, picture)
         if spec.page is not None:
             self._page_setup(sheet, spec.page)
+        self._mark(sheet, spec.mark)
         if self.features.com:
             for row in spec.row_breaks:
                 sheet.api.HPageBreaks.Add(Before=sheet.range((row + 1, 1)).api)
@@ -458,8 +512,27 @@ class XlwingsBook:
         self._active = None
         self._added.clear()
         self._backups.clear()
+        self._removed.clear()
         self._old_values.clear()
         self._values_cache.clear()
+
+
+class _Alerts:
+    """Excel's alerts switched off for a ``with`` block (``app`` None: an engine without alerts)."""
+
+    def __init__(self, app: Any) -> None:
+        self.app = app
+        self.before = True
+
+    def __enter__(self) -> _Alerts:
+        if self.app is not None:
+            self.before = self.app.display_alerts
+            self.app.display_alerts = False
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self.app is not None:
+            self.app.display_alerts = self.before
 
 
 def _read_cell(value: Any) -> CellValue:

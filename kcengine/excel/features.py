@@ -31,6 +31,8 @@ class EngineFeatures:
       desktop engines freeze through COM or not at all).
     * ``screen_updating``: switching Excel's screen updating off while an update is rendered (the
       desktop engines; the remote engine's client has no such setting to switch back).
+    * ``display_alerts``: Excel's alerts, switched off while a sheet is deleted (its "delete this
+      sheet?" question); the remote engine's client asks nothing.
     * ``selection_areas``: where the selection's address comes from: ``"json"`` for the remote
       engine, whose ``app.selection`` keeps only the first area of the address the client sent
       (the adapter reads the address from the book's JSON instead), ``"app"`` for the desktop
@@ -43,6 +45,7 @@ class EngineFeatures:
     freeze_panes: bool
     screen_updating: bool
     selection_areas: str
+    display_alerts: bool
 
     @classmethod
     def of(cls, book: Any) -> EngineFeatures:
@@ -51,10 +54,10 @@ class EngineFeatures:
         if engine.type == "remote":
             return cls(
                 name=engine.name, status_bar=False, com=False, freeze_panes=True, screen_updating=False,
-                selection_areas="json",
+                selection_areas="json", display_alerts=False,
             )
         windows = engine.name == "excel" and sys.platform == "win32"
         return cls(
             name=engine.name, status_bar=True, com=windows, freeze_panes=False, screen_updating=True,
-            selection_areas="app",
+            selection_areas="app", display_alerts=True,
         )

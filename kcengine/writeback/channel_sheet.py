@@ -28,11 +28,16 @@ from ..results.result import KCResult
 from ..spec.kctest import KCTest
 from .plan import Cells, Numbers, PageSetup, SheetSpec
 
-__all__ = ["FIRST_DATA_ROW", "ChannelColumns", "channel_columns", "channel_sheet", "sheet_name"]
+__all__ = ["CHANNEL_MARK", "FIRST_DATA_ROW", "HEADER", "ChannelColumns", "channel_columns", "channel_sheet",
+           "sheet_name"]
 
 TITLE_ROW = 1
 NUMBER_ROW, NAME_ROW, UNIT_ROW, OFFSET_ROW = 2, 3, 4, 5
 FIRST_DATA_ROW = 6
+CHANNEL_MARK = "kcrig channel sheet"
+"""The mark (:attr:`~kcengine.writeback.plan.SheetSpec.mark`) a channel sheet is written with."""
+HEADER = ("Channel no", "time", "s", "Set-up offset")
+"""Column A of rows 2-5 of every channel sheet (what tells a channel sheet written before marks)."""
 
 
 def sheet_name(test_no: str) -> str:
@@ -70,10 +75,10 @@ def channel_sheet(result: KCResult, test: KCTest, ran_at: _dt.datetime) -> Sheet
     """The channel sheet of ``result`` (the run of ``test``)."""
     inputs = hub_inputs(result, test)
     name = sheet_name(test.test_no)
-    numbers: list[object] = ["Channel no", *(ch.number for ch in result.channels), *("input" for _ in inputs)]
-    names: list[object] = ["time", *(ch.name for ch in result.channels), *(n for n, _, _ in inputs)]
-    units: list[object] = ["s", *(ch.unit for ch in result.channels), *(u for _, u, _ in inputs)]
-    offsets: list[object] = ["Set-up offset", *(_offset(result.setup_offsets.get(ch.name)) for ch in result.channels)]
+    numbers: list[object] = [HEADER[0], *(ch.number for ch in result.channels), *("input" for _ in inputs)]
+    names: list[object] = [HEADER[1], *(ch.name for ch in result.channels), *(n for n, _, _ in inputs)]
+    units: list[object] = [HEADER[2], *(ch.unit for ch in result.channels), *(u for _, u, _ in inputs)]
+    offsets: list[object] = [HEADER[3], *(_offset(result.setup_offsets.get(ch.name)) for ch in result.channels)]
     vehicle = result.vehicle_name or "(unnamed vehicle)"
     title = f"Test {test.test_no}: {test.name}  |  vehicle: {vehicle}  |  ran {ran_at:%Y-%m-%d %H:%M}"
     data = np.column_stack([result.data, *(v for _, _, v in inputs)]) if inputs else result.data
@@ -99,4 +104,5 @@ def channel_sheet(result: KCResult, test: KCTest, ran_at: _dt.datetime) -> Sheet
             title_cols=(1, 1), header_text=f"Test {test.test_no} {test.name}",
         ),
         tab_color="4472C4",
+        mark=CHANNEL_MARK,
     )

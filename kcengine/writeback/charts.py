@@ -22,13 +22,17 @@ from ..spec.kctest import KCTest
 from .channel_sheet import ChannelColumns, channel_columns, sheet_name
 from .plan import Cells, Chart, PageSetup, Picture, Series, SheetSpec
 
-__all__ = ["LoopPicture", "chart_sheet", "chart_sheet_name", "charts_of", "draw_loops", "draws_loops", "loop_picture", "picture_of"]
+__all__ = ["CHARTS_MARK", "LoopPicture", "chart_sheet", "chart_sheet_name", "charts_of", "draw_loops", "draws_loops", "loop_picture", "picture_of"]
 
 _CHART_W_CM, _CHART_H_CM = 16.0, 9.0
 _ROWS_PER_CHART, _COLS_PER_CHART = 21, 10
 """Cells a chart of 16 x 9 cm needs, with a gap: 21 rows of 0.45 cm (LibreOffice; Excel's 0.53 cm rows leave
 more gap), 10 columns of 1.7 cm."""
 _FIRST_CHART_ROW = 3
+
+
+CHARTS_MARK = "kcrig charts sheet"
+"""The mark (:attr:`~kcengine.writeback.plan.SheetSpec.mark`) a charts sheet is written with."""
 
 
 def chart_sheet_name(test_no: str) -> str:
@@ -202,4 +206,5 @@ def chart_sheet(result: KCResult, test: KCTest, png: bytes | None = None) -> She
         pictures=() if picture is None else (picture,),
         row_breaks=tuple(breaks),
         tab_color="70AD47",
+        mark=CHARTS_MARK,
     )

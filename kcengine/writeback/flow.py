@@ -33,6 +33,7 @@ import datetime as _dt
 import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future
+from contextlib import ExitStack
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -43,9 +44,9 @@ from ..errors import KcrigError
 from ..paths import writable_folder
 from ..results.result import KCResult
 from ..spec.kctest import KCTest
-from ..spec.layout import FIRST_ROW, TESTS_SHEET, TestSpecError
-from .channel_sheet import channel_sheet, sheet_name
-from .charts import chart_sheet, chart_sheet_name, draws_loops, loop_picture
+from ..spec.layout import FIRST_ROW, RUN_COLUMNS, TESTS_SHEET, TestSpecError
+from .channel_sheet import CHANNEL_MARK, HEADER, channel_sheet, sheet_name
+from .charts import CHARTS_MARK, chart_sheet, chart_sheet_name, draws_loops, loop_picture
 from .file_writer import ResultWriter
 from .log import LOG_HEADER, LOG_SHEET, LogLine, log_sheet, read_log
 from .pictures import PictureProcess
@@ -68,8 +69,10 @@ from .tests_table import TestsTable
 
 if TYPE_CHECKING:
     from ..run.pool import TestOutcome
+    from .xlsx import XlsxBook
 
-__all__ = ["TestReport", "WritebackReport", "locked_copy_name", "run_book", "run_workbook"]
+__all__ = ["ResultFiles", "TestReport", "WritebackBusyError", "WritebackReport", "locked_copy_name",
+           "result_file_paths", "run_book", "run_workbook"]
 
 
 @dataclass(frozen=True)
@@ -106,6 +109,87 @@ class WritebackReport:
         return [t for t in self.tests if t.status != "ok"]
 
 
+def result_file_paths(folder: Path, test_no: str, result_format: str) -> tuple[Path, Path]:
+    """(final, temporary) path of a test's result file in ``folder``: the writers (a thread, a worker)
+    write the temporary one, which keeps the format's suffix; :meth:`ResultFiles.place` puts it in
+    place when the run's book is about to be committed."""
+    name = f"test_{test_no}.{result_format}"
+    return folder / name, folder / f".~kcrig.{name}"
+
+
+class ResultFiles:
+    """A run's result files, written under temporary names and put in place with the book, so that the
+    book's Result file cells and the files agree whatever happens to the run.
+
+    :meth:`place` (just before the book is committed) moves each written file over its final name,
+    the file it replaces kept aside; :meth:`keep` (the book committed) deletes what was kept aside;
+    :meth:`restore` (the run abandoned: an error of the run, an interrupt, a book that could not be
+    written) deletes the new files and puts the old ones back.
+    """
+
+    def __init__(self) -> None:
+        self._final: dict[Path, Path] = {}
+        """temporary path -> final path, of every file the run may write."""
+        self._placed: list[tuple[Path, Path | None]] = []
+        """(final path, the old file kept aside or None), of the files put in place."""
+
+    def add(self, final: Path, temporary: Path) -> Path:
+        """Register a test's file; returns the path its writer is to write (``temporary``)."""
+        self._final[temporary] = final
+        return temporary
+
+    def final(self, written: Path) -> Path:
+        """The final name of a file written (a path not registered is its own final name)."""
+        return self._final.get(Path(written), Path(written))
+
+    def place(self) -> list[tuple[Path, str]]:
+        """Move the files written over their final names; returns (final path, why not) of those that
+        could not be (each left as it was)."""
+        problems = []
+        for temporary, final in self._final.items():
+            if not temporary.exists():
+                continue
+            if final.exists() and not final.is_file():  # a folder of that name: never moved away
+                temporary.unlink(missing_ok=True)
+                problems.append((final, f"its result file {final} is not a file (a folder?); move it away"))
+                continue
+            aside = final.with_name(f".~kcrig.{final.name}.old") if final.exists() else None
+            try:
+                if aside is not None:
+                    os.replace(final, aside)
+                try:
+                    os.replace(temporary, final)
+                except OSError:
+                    if aside is not None:
+                        os.replace(aside, final)
+                    raise
+            except OSError as exc:
+                temporary.unlink(missing_ok=True)
+                problems.append((final, f"its result file {final} could not be replaced ({exc.strerror or exc})"))
+                continue
+            self._placed.append((final, aside))
+        return problems
+
+    def keep(self) -> None:
+        """The book was committed: the old files kept aside are deleted."""
+        for _, aside in self._placed:
+            if aside is not None:
+                aside.unlink(missing_ok=True)
+        self._placed.clear()
+        self._final.clear()
+
+    def restore(self) -> None:
+        """The run was abandoned: the files it wrote are deleted, those it replaced put back."""
+        for temporary in self._final:
+            temporary.unlink(missing_ok=True)
+        for final, aside in reversed(self._placed):
+            final.unlink(missing_ok=True)
+            if aside is not None:
+                os.replace(aside, final)
+        self._placed.clear()
+        self._final.clear()
+
+
 @dataclass
 class _Run:
     """The state of one run: what was applied (to apply again to a copy), the log and reports."""
@@ -123,6 +207,8 @@ class _Run:
     """The file the results go into when it is not the book's own (``--into``)."""
     pictures: PictureProcess | None = None
     """Where the loops pictures are drawn when not in this process."""
+    files: ResultFiles = field(default_factory=ResultFiles)
+    """The result files, written under temporary names until the book is committed."""
 
     @property
     def out_folder(self) -> Path | None:
@@ -216,6 +302,7 @@ def _sheets_of(run: _Run, test: KCTest, result: KCResult) -> _Sheets:
 def _finished(run: _Run, test: KCTest, row: int, made: _Sheets, path: Path) -> None:
     """A test that ran and whose result file is written: its sheets, its row's run columns and its
     Summary rows."""
+    path = run.files.final(path)  # written under a temporary name until the book is committed
     charts = made.charts()
     sheets = (made.channel,) if charts is None else (made.channel, charts)
     run.summary = [r for r in run.summary if r.test != test.test_no]
@@ -231,16 +318,22 @@ def _rebased_paths(run: _Run, settings_rows: list[list[object]] | None) -> BookU
     """A copy written to another folder (``--into``): its relative paths (the Settings sheet's vehicle,
     FMU and result folder, each row's Vehicle cell) rewritten to name the same files from there, so
     that the copy runs again as it is."""
-    old, new = run.book.folder, run.out_folder
+    cells = _path_cells(run.table, settings_rows, run.book.folder, run.out_folder)
+    if cells:
+        run.log(f"{len(cells)} relative path(s) rewritten for the copy's folder {run.out_folder}")
+    return BookUpdate(cells=tuple(cells))
+
+
+def _path_cells(table: TestsTable, settings_rows: list[list[object]] | None, old: Path | None,
+                new: Path | None) -> list[CellUpdate]:
+    """The relative path cells of a book in ``old`` rewritten for a copy in ``new`` (see :func:`_rebased_paths`)."""
     cells = [CellUpdate(SETTINGS_SHEET, row, 2, path) for row, value in settings_path_rows(settings_rows)
              if (path := rebased(value, old, new)) is not None]
-    if "vehicle" in run.table.columns and "vehicle" not in run.table.added:
-        col = run.table.columns["vehicle"]
-        cells += [CellUpdate(TESTS_SHEET, row, col, path) for row in range(FIRST_ROW, len(run.table.rows) + 1)
-                  if (path := rebased(run.table.value(row, "vehicle"), old, new)) is not None]
-    if cells:
-        run.log(f"{len(cells)} relative path(s) rewritten for the copy's folder {new}")
-    return BookUpdate(cells=tuple(cells))
+    if "vehicle" in table.columns and "vehicle" not in table.added:
+        col = table.columns["vehicle"]
+        cells += [CellUpdate(TESTS_SHEET, row, col, path) for row in range(FIRST_ROW, len(table.rows) + 1)
+                  if (path := rebased(table.value(row, "vehicle"), old, new)) is not None]
+    return cells
 
 
 def _failed(run: _Run, test_no: str, row: int, message: str) -> None:
@@ -378,9 +471,23 @@ def _existing(names: list[str], name: str) -> str | None:
     return next((n for n in names if n.casefold() == key), None)
 
 
-def _sheet_problem(names: list[str], test_no: str) -> str:
-    """Why this test's sheets cannot be written ('' if they can): a name longer than Excel allows, or a
-    sheet of the user's with the same name in another case (it would be taken for kcrig's)."""
+def _written_by_kcrig(book: BookAdapter, sheet: str, marks: dict[str, str], test_no: str) -> bool:
+    """Whether the book's test sheet ``sheet`` is kcrig's: it carries kcrig's mark; a sheet without
+    marks (a book written before kcrig marked its sheets) counts when its first cells are those kcrig
+    writes: column A of rows 2-5 of a channel sheet, or the title of the test's charts sheet in A1."""
+    if sheet in marks:
+        return marks[sheet] in (CHANNEL_MARK, CHARTS_MARK)
+    rows = book.read_values(sheet)
+    column_a = tuple(r[0] if r else None for r in rows[1:5])
+    title = rows[0][0] if rows and rows[0] else None
+    return column_a == HEADER or (isinstance(title, str) and title.startswith(f"Test {test_no}: ")
+                                  and "standard plots" in title)
+
+
+def _sheet_problem(book: BookAdapter, names: list[str], marks: dict[str, str], test_no: str) -> str:
+    """Why this test's sheets cannot be written ('' if they can): a name longer than Excel allows, a
+    sheet of the user's with the same name in another case (it would be taken for kcrig's), or a
+    sheet of that name that kcrig did not write (the user's own, kept)."""
     for name in (sheet_name(test_no), chart_sheet_name(test_no)):
         if len(name) > _SHEET_NAME_MAX:
             return (f"its sheet name '{name}' has {len(name)} characters, more than Excel's {_SHEET_NAME_MAX}; "
@@ -389,7 +496,33 @@ def _sheet_problem(names: list[str], test_no: str) -> str:
         if actual is not None and actual != name:
             return (f"the workbook's sheet '{actual}' has the name kcrig writes this test's results to ('{name}') "
                     "in another case; rename that sheet")
+        if actual is not None and not _written_by_kcrig(book, actual, marks, test_no):
+            return (f"the workbook's sheet '{actual}' was not written by kcrig (it has neither kcrig's mark nor "
+                    "the header of a kcrig results sheet) and kcrig writes this test's results there; the sheet "
+                    "was kept: rename it and run again")
     return ""
+
+
+def _stale_charts(run: _Run, names: list[str]) -> BookUpdate:
+    """The charts sheets of tests that ran and drew none this time (e.g. their type changed): removed,
+    so that no chart of an earlier run stands beside this run's data."""
+    gone = []
+    for report in run.reports:
+        name = chart_sheet_name(report.test_no)
+        if report.status == "ok" and name not in report.sheets and _existing(names, name) is not None:
+            gone.append(name)
+            run.log(f"test {report.test_no}: no charts this time; the old sheet '{name}' removed")
+    return BookUpdate(removed=tuple(gone))
+
+
+def _place_files(run: _Run) -> None:
+    """The result files put over their final names (the book is committed next); a test whose file
+    cannot be put in place fails its row."""
+    for final, problem in run.files.place():
+        report = next((r for r in run.reports if r.result_file == final), None)
+        if report is not None:
+            run.reports.remove(report)
+            _failed(run, report.test_no, report.row, problem)
 
 
 def _run(
@@ -407,6 +540,17 @@ def _run(
                             "sheets " + ", ".join(repr(s) for s in names), workbook=book.name)
     table = TestsTable(book.read_values(TESTS_SHEET), book.name)
     run = _Run(book, table, progress, written=written)
+    try:
+        return _run_rows(run, names, tests, use_selection, jobs)
+    except BaseException:
+        run.files.restore()  # the book stays as it was: so do the result files beside it
+        raise
+
+
+def _run_rows(run: _Run, names: list[str], tests: Sequence[str] | None, use_selection: bool,
+              jobs: int | None) -> _Run:
+    """:func:`_run` once the Tests sheet is read: everything up to the commit."""
+    book, table = run.book, run.table
     run.log(f"kcrig write-back into {book.name}")
     settings_rows = book.read_values(SETTINGS_SHEET) if SETTINGS_SHEET in names else None
     settings = read_settings(settings_rows, book.folder, book.name)
@@ -416,6 +560,7 @@ def _run(
     chosen = choose_rows(table, tests, book.selected_rows(TESTS_SHEET) if use_selection else (), use_selection)
     folder = _result_folder(settings, run)
     own = _own_sheets(book, names)
+    marks = book.sheet_marks()
     run.summary = read_summary(own.get(SUMMARY_SHEET))
     run.earlier = read_log(own.get(LOG_SHEET))
 
@@ -429,11 +574,15 @@ def _run(
         except (TestSpecError, ValueError) as exc:
             bad.append((number, row, _one_line(exc)))
             continue
-        problem = _sheet_problem(names, test.test_no)
+        problem = _sheet_problem(book, names, marks, test.test_no)
         if problem:
             bad.append((number, row, problem))
             continue
-        path = folder / f"test_{test.test_no}.{settings.result_format}"
+        final, temporary = result_file_paths(folder, test.test_no, settings.result_format)
+        if final.exists() and not final.is_file():
+            bad.append((number, row, f"its result file {final} is not a file (a folder?); move it away"))
+            continue
+        path = run.files.add(final, temporary)
         groups.setdefault(vehicle, []).append((test, row, path))
         layout = layout.merged(status_cells(table, row, "running", folder=run.out_folder))
     run.apply(layout.merged(_rebased_paths(run, settings_rows)))
@@ -456,6 +605,8 @@ def _run(
                 run.log(f"vehicle {vehicle or '(the FMU example)'}: tests {', '.join(t.test_no for t, _, _ in items)}")
             _run_group(run, items, settings.fmu, vehicle, jobs if jobs is not None else settings.jobs)
         run.pictures = None
+    run.apply(_stale_charts(run, names))
+    _place_files(run)
     order = {number: k for k, (number, _) in enumerate(chosen)}
     run.reports.sort(key=lambda r: order.get(r.test_no, len(order)))
     failed = sum(r.status != "ok" for r in run.reports)
@@ -486,20 +637,153 @@ def run_book(
     sheet's Jobs, else auto). ``progress`` gets each log line as it happens. Errors of the run as a
     whole (:class:`~kcengine.errors.KcrigError`) are raised after :meth:`~BookAdapter.abandon`.
     """
+    run: _Run | None = None
     try:
         run = _run(book, tests, use_selection, jobs, progress)
         path = book.commit()
     except BaseException:
         book.abandon()
+        if run is not None:
+            run.files.restore()
         raise
     finally:
         book.status("")
+    run.files.keep()
     return _report(run, path)
 
 
-def locked_copy_name(path: Path) -> Path:
-    """Where the results go when ``path`` is locked: ``<stem> (kcrig results).xlsx`` beside it."""
-    return path.with_name(f"{path.stem} (kcrig results){path.suffix}")
+class WritebackBusyError(KcrigError):
+    """A write-back of this workbook is already going (fields: ``book``, ``pid`` of the process, -1 when
+    it has only just started)."""
+
+    _fields = ("book", "pid")
+
+    def __init__(self, book: str, pid: int) -> None:
+        self.book, self.pid = book, pid
+        who = f"process {pid}" if pid > 0 else "a process that has just started"
+        super().__init__(f"workbook '{book}': a kcrig write-back into it is already going ({who}); wait until "
+                         "it has finished, then run again")
+
+
+def _take_lock(path: Path, locks: ExitStack) -> None:
+    """Hold kcrig's lock of the workbook file ``path`` until ``locks`` closes, else
+    :class:`WritebackBusyError`. The lock is the Excel add-in's (:class:`kcengine.excel.lock.BookLock`,
+    keyed by the book's full path): a lock file naming the process, taken over when that process has
+    gone. A second run is refused, not queued: it would run on the book as it was before the first
+    run's results, and the engineer who started it is there to run it again."""
+    from ..excel.lock import BookBusyError, BookLock
+
+    try:
+        locks.enter_context(BookLock(str(path.resolve()), path.name))
+    except BookBusyError as exc:
+        raise WritebackBusyError(str(path), exc.pid) from None
+
+
+def _free(path: Path, locks: ExitStack) -> bool:
+    try:
+        _take_lock(path, locks)
+    except WritebackBusyError:
+        return False
+    return True
+
+
+def locked_copy_name(path: Path, k: int = 1) -> Path:
+    """Where the results go when ``path`` is locked: ``<stem> (kcrig results).xlsx`` beside it; when that
+    copy is open too, the ``k``-th: ``<stem> (kcrig results k).xlsx``."""
+    return path.with_name(f"{path.stem} (kcrig results{'' if k == 1 else f' {k}'}){path.suffix}")
+
+
+_COPIES_MAX = 99
+"""The numbered copies tried before a locked book's run gives up (each of them open or out of date)."""
+
+
+def _plain(rows: Sequence[Sequence[object]], blank: set[int]) -> list[tuple[object, ...]]:
+    """A sheet's values as compared: the columns ``blank`` emptied, trailing empty cells and rows dropped."""
+    out = []
+    for row in rows:
+        cells = [None if j + 1 in blank else v for j, v in enumerate(row)]
+        while cells and cells[-1] is None:
+            cells.pop()
+        out.append(tuple(cells))
+    while out and not out[-1]:
+        out.pop()
+    return out
+
+
+def _with_cells(rows: Sequence[Sequence[object]], cells: Sequence[CellUpdate]) -> list[list[object]]:
+    grid = [list(r) for r in rows]
+    for c in cells:
+        while len(grid) < c.row:
+            grid.append([])
+        grid[c.row - 1] += [None] * (c.col - len(grid[c.row - 1]))
+        grid[c.row - 1][c.col - 1] = c.value
+    return grid
+
+
+def _runs_as(copy: BookAdapter, source: BookAdapter) -> bool:
+    """Whether ``copy`` (a locked book's results copy) has the Tests and Settings sheets of ``source`` as
+    it is now, apart from the run columns kcrig fills and the paths it rewrote for the copy's folder:
+    then running the copy runs the book's tests, and the copy takes this run beside its earlier ones."""
+    try:
+        mine, theirs = source.sheet_names(), copy.sheet_names()
+        if TESTS_SHEET not in mine or TESTS_SHEET not in theirs or (SETTINGS_SHEET in mine) != (SETTINGS_SHEET in theirs):
+            return False
+        tests_a, tests_b = source.read_values(TESTS_SHEET), copy.read_values(TESTS_SHEET)
+        table_a, table_b = TestsTable(tests_a, source.name), TestsTable(tests_b, copy.name)
+        settings_a = source.read_values(SETTINGS_SHEET) if SETTINGS_SHEET in mine else []
+        settings_b = copy.read_values(SETTINGS_SHEET) if SETTINGS_SHEET in theirs else []
+    except (KcrigError, ValueError):
+        return False
+    outputs = {t.columns[k] for t in (table_a, table_b) for k, c in RUN_COLUMNS.items()
+               if c.kind == "output" and k in t.columns}
+    moved = _path_cells(table_a, settings_a, source.folder, copy.folder)
+    tests_a = _with_cells(tests_a, [c for c in moved if c.sheet == TESTS_SHEET])
+    settings_a = _with_cells(settings_a, [c for c in moved if c.sheet == SETTINGS_SHEET])
+    return _plain(tests_a, outputs) == _plain(tests_b, outputs) and _plain(settings_a, set()) == _plain(settings_b, set())
+
+
+def _into_copy(source: Path, wanted: Path, reason: str, locks: ExitStack) -> tuple[XlsxBook, Path | None, str]:
+    """The book a run writes when ``wanted`` is locked: (book, the file written when not the book's own,
+    note). Its results copy when that exists, is free and runs as the book does (it takes this run
+    beside its earlier ones), else the first numbered copy that is free: a copy is never rebuilt over
+    (its earlier runs would be lost), and one that is open, or made from an earlier version of the
+    book, is kept as it is."""
+    from .xlsx import XlsxBook, lock_reason
+
+    passed = []
+    for k in range(1, _COPIES_MAX + 1):
+        copy = locked_copy_name(wanted, k)
+        exists = copy.exists()
+        why = lock_reason(copy) if exists else ""
+        if why:
+            passed.append(f"{copy.name}: {why}")
+            continue
+        if not _free(copy, locks):
+            passed.append(f"{copy.name}: another kcrig run is writing it")
+            continue
+        head = f"{wanted.name} cannot be written ({reason})"
+        skipped = f" ({'; '.join(passed)})" if passed else ""
+        if not exists:
+            return (XlsxBook(source, into=copy), copy,
+                    f"{head}; the results were written to a copy of it, {copy}{skipped}")
+        book = XlsxBook(copy)
+        if _runs_as(book, XlsxBook(source)):
+            return book, None, f"{head}; the results were added to its copy {copy}, beside its earlier runs{skipped}"
+        passed.append(f"{copy.name}: made from an earlier version of {source.name}, kept as it is")
+    from ..errors import WorkbookLockedError
+
+    raise WorkbookLockedError(str(wanted), f"{reason}; and no copy beside it can take the results ({'; '.join(passed)})")
+
+
+def _new_copy(wanted: Path, locks: ExitStack) -> Path:
+    """The first results copy of ``wanted`` that does not exist and no other run is writing."""
+    for k in range(1, _COPIES_MAX + 1):
+        copy = locked_copy_name(wanted, k)
+        if not copy.exists() and _free(copy, locks):
+            return copy
+    from ..errors import WorkbookLockedError
+
+    raise WorkbookLockedError(str(wanted), f"and each of its {_COPIES_MAX} results copies exists")
 
 
 def _check_target(source: Path, target: Path) -> None:
@@ -521,38 +805,65 @@ def run_workbook(
     progress: Callable[[str], None] | None = None,
 ) -> WritebackReport:
     """:func:`run_book` on the ``.xlsx`` file ``path`` (headless); the results into ``into`` if given,
-    the original then left as it is. A locked target (the book open in Excel) gets its results
-    written to :func:`locked_copy_name` instead, and the report's ``note`` says so."""
+    the original then left as it is.
+
+    The file written is locked for the run: a second run into it while this one goes raises
+    :class:`WritebackBusyError`. A file that is locked otherwise (open in Excel or LibreOffice,
+    read-only) gets its results into a copy beside it (:func:`locked_copy_name`): its results copy
+    when that exists, is not open and has the book's Tests and Settings (the copy then keeps its
+    earlier runs), else the next numbered copy. The report's ``note`` says which. A book that becomes
+    locked while the run goes gets its results into a new copy at the end. The result files are put
+    in place only when the workbook is written, so that they agree with it after a failure too.
+    """
     from ..errors import WorkbookLockedError
-    from .xlsx import XlsxBook
+    from .xlsx import XlsxBook, lock_reason
 
     source = Path(path)
     target = Path(into) if into is not None else None
     if target is not None:
         _check_target(source, target)
         target.parent.mkdir(parents=True, exist_ok=True)
-    book = XlsxBook(source, into=target)
-    try:
-        run = _run(book, tests, False, jobs, progress, target)
-    except BaseException:
-        book.abandon()
-        raise
-    try:
-        return _report(run, book.commit())
-    except WorkbookLockedError as exc:
-        book.abandon()
-        copy = locked_copy_name(target or source)
-        note = f"{_one_line(exc)}; the results were written to {copy} instead"
-        run.log(note, "warning")
-    except BaseException:
-        book.abandon()
-        raise
-    other = XlsxBook(source, into=copy)
-    try:
-        for update in run.updates:
-            other.apply(update)
-        other.apply(BookUpdate(sheets=(log_sheet([*run.earlier, *run.lines]),)))
-        return _report(run, other.commit(), note)
-    except BaseException:
-        other.abandon()
-        raise
+    wanted = target or source
+    with ExitStack() as locks:
+        _take_lock(wanted, locks)
+        reason = lock_reason(wanted)
+        if reason:
+            book, written, note = _into_copy(source, wanted, reason, locks)
+        else:
+            book, written, note = XlsxBook(source, into=target), target, ""
+        try:
+            run = _run(book, tests, False, jobs, progress, written)
+        except BaseException:
+            book.abandon()
+            raise
+        try:
+            if note:
+                run.log(note, "warning")
+                book.apply(BookUpdate(sheets=(log_sheet([*run.earlier, *run.lines]),)))
+            out = book.commit()
+        except WorkbookLockedError as exc:
+            # Locked since the run began (opened in Excel meanwhile): a new copy of what this run read.
+            book.abandon()
+            try:
+                copy = _new_copy(wanted, locks)
+            except BaseException:
+                run.files.restore()
+                raise
+            note = f"{_one_line(exc)}; the results were written to {copy} instead"
+            run.log(note, "warning")
+            other = XlsxBook(book.path, into=copy)
+            try:
+                for update in run.updates:
+                    other.apply(update)
+                other.apply(BookUpdate(sheets=(log_sheet([*run.earlier, *run.lines]),)))
+                out = other.commit()
+            except BaseException:
+                other.abandon()
+                run.files.restore()
+                raise
+        except BaseException:
+            book.abandon()
+            run.files.restore()
+            raise
+        run.files.keep()
+        return _report(run, out, note)

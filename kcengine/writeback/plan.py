@@ -23,6 +23,10 @@ from typing import Literal, Protocol
 
 import numpy as np
 
+MARK_NAME = "kcrig_sheet"
+"""The hidden, sheet-scoped defined name under which both adapters store a :attr:`SheetSpec.mark`
+(a defined name moves with its sheet when the user renames or reorders it; a copied sheet takes it along)."""
+
 CellValue = str | float | int | bool | _dt.datetime | None
 """A cell's value: text, number, truth value, time stamp, or ``None`` for an empty cell."""
 
@@ -155,6 +159,9 @@ class SheetSpec:
     """Rows after which a new printed page starts (the Summary sheet: one page per axle)."""
     tab_color: str = ""
     """RGB hex such as ``"1F77B4"``; empty for none."""
+    mark: str = ""
+    """A short text stored hidden with the sheet (read back by :meth:`BookAdapter.sheet_marks`), so that
+    the writer knows the sheet as its own later even when a user's sheet has the same name; empty: none."""
 
 
 @dataclass(frozen=True)
@@ -170,7 +177,8 @@ class CellUpdate:
 
 @dataclass(frozen=True)
 class BookUpdate:
-    """Everything one write changes in a book. Adapters apply sheets first, then cells, then pages."""
+    """Everything one write changes in a book. Adapters remove sheets first, then write sheets, then
+    cells, then pages."""
 
     sheets: tuple[SheetSpec, ...] = ()
     cells: tuple[CellUpdate, ...] = ()
@@ -180,17 +188,25 @@ class BookUpdate:
     """Column widths for existing sheets, by sheet name (e.g. the new status columns)."""
     freeze: Mapping[str, tuple[int, int]] = field(default_factory=dict)
     """Frozen panes for existing sheets, by sheet name."""
+    removed: tuple[str, ...] = ()
+    """Existing sheets to delete, with everything that is only theirs (e.g. a re-run's stale charts
+    sheet); a name the book does not have is skipped. Names compare without regard to case, as in Excel."""
 
     def merged(self, later: BookUpdate) -> BookUpdate:
-        """This update followed by ``later``: a sheet or cell written by both takes ``later``'s."""
+        """This update followed by ``later``: a sheet or cell written by both takes ``later``'s, and of a
+        sheet removed by one and written by the other the later action holds."""
         names = {s.name for s in later.sheets}
         keys = {(c.sheet, c.row, c.col) for c in later.cells}
+        gone = {n.casefold() for n in later.removed}
+        written = {n.casefold() for n in names}
         return BookUpdate(
-            sheets=tuple(s for s in self.sheets if s.name not in names) + later.sheets,
+            sheets=tuple(s for s in self.sheets if s.name not in names and s.name.casefold() not in gone)
+            + later.sheets,
             cells=tuple(c for c in self.cells if (c.sheet, c.row, c.col) not in keys) + later.cells,
             page_setups={**self.page_setups, **later.page_setups},
             column_widths={**self.column_widths, **later.column_widths},
             freeze={**self.freeze, **later.freeze},
+            removed=tuple(n for n in self.removed if n.casefold() not in written | gone) + later.removed,
         )
 
 
@@ -222,6 +238,10 @@ class BookAdapter(Protocol):
 
     def selected_rows(self, sheet: str) -> list[int]:
         """The rows the user has selected on ``sheet`` (Excel); headless: empty."""
+        ...
+
+    def sheet_marks(self) -> dict[str, str]:
+        """Sheet name -> the :attr:`SheetSpec.mark` it was written with, for the sheets that have one."""
         ...
 
     def apply(self, update: BookUpdate) -> None:

@@ -127,6 +127,12 @@ class XlsxBook:
     def selected_rows(self, sheet: str) -> list[int]:
         return []  # a file has no selection
 
+    def sheet_marks(self) -> dict[str, str]:
+        from .remove import read_marks
+
+        with self._package() as package:
+            return read_marks(WorkbookPart(package))
+
     # ----------------------------------------------------------------------------------------- writing
     def apply(self, update: BookUpdate) -> None:
         """Gather ``update`` (written by :meth:`commit`)."""

@@ -12,6 +12,7 @@ from ...errors import KcrigError
 from ..plan import BookUpdate, SheetSpec
 from .edit import SheetEditor, edit_sheet
 from .package import CT_WORKSHEET, MAIN_NS, REL_CALC_CHAIN, REL_DRAWING, REL_WORKSHEET, Package, serialize
+from .remove import remove_sheet, set_mark, sync_app_titles
 from .sheet_xml import worksheet_xml
 from .styles import Styles
 from .workbook_xml import SheetEntry, WorkbookPart
@@ -70,6 +71,8 @@ class Renderer:
         self.all_refs = all_refs
         self.workbook = WorkbookPart(package)
         self.styles = Styles(package, self.workbook.part)
+        self.removed: set[str] = set()
+        """The sheets removed (casefolded names), for docProps/app.xml."""
 
     def _replace(self, entry: SheetEntry) -> None:
         rel = next((r for r in self.package.rels(self.workbook.part) if r.part == entry.part), None)
@@ -117,10 +120,14 @@ class Renderer:
                                                           drawing_rid=rid, all_refs=self.all_refs), CT_WORKSHEET)
         page = spec.page
         self.workbook.set_print_titles(entry, page.title_rows if page else None, page.title_cols if page else None)
+        set_mark(self.workbook, entry, spec.mark)
         return entry
 
     def update(self, update: BookUpdate) -> None:
-        """Render ``update``: sheets first, then cells, then the set-up of existing sheets."""
+        """Render ``update``: removed sheets first, then sheets, then cells, then the set-up of existing sheets."""
+        for name in update.removed:
+            if remove_sheet(self.package, self.workbook, name):
+                self.removed.add(name.casefold())
         for spec in update.sheets:
             try:
                 self.sheet(spec)
@@ -150,5 +157,6 @@ class Renderer:
 
     def finish(self) -> None:
         self.styles.save()
+        sync_app_titles(self.package, self.workbook, self.removed)
         self.workbook.save()
 
