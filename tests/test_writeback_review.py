@@ -106,6 +106,34 @@ def test_a_copy_open_in_excel_too_never_loses_the_run(tmp_path):
     assert [(t.test_no, t.status) for t in report.tests] == [("7.1", "ok")]
 
 
+def test_a_book_opened_in_excel_during_its_run_gets_a_new_copy_and_keeps_its_files(tmp_path, monkeypatch):
+    from kcengine.run import rig
+
+    path = _copy(tmp_path)
+    run_workbook(path, tests=["4.1"], jobs=1)
+    results = tmp_path / "book results"
+    named = {p.name: p.read_bytes() for p in results.iterdir()}
+    book = _digest(path)
+    real = rig.run_test
+
+    def run_test(r, test):  # the engineer opens the book in Excel while its tests run
+        _open_in_excel(path)
+        return real(r, test)
+
+    monkeypatch.setattr(rig, "run_test", run_test)
+    report = run_workbook(path, tests=["4.1", "7.1"], jobs=1)
+    copy = locked_copy_name(path)
+    assert report.path == copy and "open in Excel" in report.note
+    assert _digest(path) == book and {p.name: p.read_bytes() for p in results.iterdir()} == named
+    rows = _rows(copy)
+    for number in ("4.1", "7.1"):
+        assert rows[number]["Status"] == "ok"
+        assert rows[number]["Result file"] == str(Path("book (kcrig results) results") / f"test_{number}.csv")
+        assert files.load(copy.parent / str(rows[number]["Result file"])).time.size > 0
+    assert [t.result_file for t in report.tests] == [
+        tmp_path / "book (kcrig results) results" / f"test_{n}.csv" for n in ("4.1", "7.1")]
+
+
 # -- 3: the result files follow the book ----------------------------------------------------------
 
 

@@ -34,7 +34,7 @@ import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future
 from contextlib import ExitStack
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -170,6 +170,24 @@ class ResultFiles:
             self._placed.append((final, aside))
         return problems
 
+    def move(self, folder: Path) -> dict[Path, Path]:
+        """The files put in place moved into ``folder`` (a copy's own result folder) and the files they
+        had replaced put back; returns final path -> where it went. The files of that name in
+        ``folder`` are kept aside in turn, so that :meth:`restore` and :meth:`keep` still hold."""
+        moved, placed = {}, []
+        for final, aside in self._placed:
+            new = folder / final.name
+            kept = new.with_name(f".~kcrig.{new.name}.old") if new.is_file() else None
+            if kept is not None:
+                os.replace(new, kept)
+            os.replace(final, new)
+            if aside is not None:
+                os.replace(aside, final)
+            moved[final] = new
+            placed.append((new, kept))
+        self._placed = placed
+        return moved
+
     def keep(self) -> None:
         """The book was committed: the old files kept aside are deleted."""
         for _, aside in self._placed:
@@ -209,6 +227,8 @@ class _Run:
     """Where the loops pictures are drawn when not in this process."""
     files: ResultFiles = field(default_factory=ResultFiles)
     """The result files, written under temporary names until the book is committed."""
+    own_folder: bool = False
+    """The result files are in the default folder, named after the workbook written."""
 
     @property
     def out_folder(self) -> Path | None:
@@ -559,6 +579,7 @@ def _run_rows(run: _Run, names: list[str], tests: Sequence[str] | None, use_sele
                 + ("" if SETTINGS_SHEET in names else " (the workbook has no Settings sheet)"))
     chosen = choose_rows(table, tests, book.selected_rows(TESTS_SHEET) if use_selection else (), use_selection)
     folder = _result_folder(settings, run)
+    run.own_folder = settings.result_folder is None
     own = _own_sheets(book, names)
     marks = book.sheet_marks()
     run.summary = read_summary(own.get(SUMMARY_SHEET))
@@ -775,6 +796,26 @@ def _into_copy(source: Path, wanted: Path, reason: str, locks: ExitStack) -> tup
     raise WorkbookLockedError(str(wanted), f"{reason}; and no copy beside it can take the results ({'; '.join(passed)})")
 
 
+def _files_for_copy(run: _Run, copy: Path) -> BookUpdate:
+    """A book locked only at the end of its run, its results going to a new copy: the result files, when
+    in the book's own default folder (which the book's Result file cells name), go to the copy's own
+    (``<copy stem> results``), and the copy's cells name them there; the book's files are put back."""
+    if not run.own_folder:
+        return BookUpdate()
+    folder = writable_folder(copy.parent / f"{copy.stem} results", "result folder")
+    moved = run.files.move(folder)
+    col = run.table.columns["result_file"]
+    cells = []
+    for k, report in enumerate(run.reports):
+        new = moved.get(report.result_file) if report.result_file is not None else None
+        if new is not None:
+            run.reports[k] = replace(report, result_file=new)
+            cells.append(CellUpdate(TESTS_SHEET, report.row, col, os.path.relpath(new, copy.parent)))
+    if moved:
+        run.log(f"the result files moved to the copy's folder {folder}, the book's own left as they were")
+    return BookUpdate(cells=tuple(cells))
+
+
 def _new_copy(wanted: Path, locks: ExitStack) -> Path:
     """The first results copy of ``wanted`` that does not exist and no other run is writing."""
     for k in range(1, _COPIES_MAX + 1):
@@ -855,6 +896,7 @@ def run_workbook(
             try:
                 for update in run.updates:
                     other.apply(update)
+                other.apply(_files_for_copy(run, copy))
                 other.apply(BookUpdate(sheets=(log_sheet([*run.earlier, *run.lines]),)))
                 out = other.commit()
             except BaseException:
