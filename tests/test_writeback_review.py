@@ -306,3 +306,35 @@ def test_a_lock_left_by_a_process_that_ended_is_taken_over(tmp_path):
     lock.write_text(ended.stdout)
     report = run_workbook(path, tests=["4.1"], jobs=1)
     assert [t.status for t in report.tests] == ["ok"] and not lock.exists()
+
+
+def test_two_headless_runs_of_one_book_the_second_refused_the_first_interrupted_leaves_it_as_it_was(tmp_path):
+    import shutil
+    import signal
+    import time
+
+    from kcengine.spec import default_workbook
+
+    path = Path(shutil.copy(default_workbook(), tmp_path / "book.xlsx"))  # every test at its own rate: a long run
+    before = _digest(path)
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    first = subprocess.Popen([sys.executable, "-m", "kcengine", "run", str(path), "--write-back", "--jobs", "1"],
+                             env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        lock = lock_path(str(path.resolve()))
+        results = tmp_path / "book results"
+        deadline = time.monotonic() + 120
+        while not (results.is_dir() and any(results.iterdir())) and first.poll() is None:
+            assert time.monotonic() < deadline, "the first run wrote no result file in 2 minutes"
+            time.sleep(0.05)
+        assert first.poll() is None and lock.read_text().split()[0] == str(first.pid)
+        with pytest.raises(WritebackBusyError, match=f"process {first.pid}"):
+            run_workbook(path, tests=["0"], jobs=1)
+        first.send_signal(signal.SIGINT)  # Ctrl-C
+        first.communicate(timeout=120)
+    finally:
+        if first.poll() is None:
+            first.kill()
+            first.communicate()
+    assert first.returncode != 0
+    assert _digest(path) == before and list(results.iterdir()) == [] and not lock.exists()

@@ -20,11 +20,15 @@ in, one test behind, so that the next test runs meanwhile. A test that fails get
 ``failed`` and its message on its row and the others go on. Everything the sheets show comes from
 the test's :class:`~kcengine.results.result.KCResult` and :class:`~kcengine.spec.kctest.KCTest`:
 nothing re-reads the workbook, vehicle file or FMU after the run. An error of the run itself
-(a bad header, a bad Settings cell, an interrupt) abandons the write, so the book stays as it was.
+(a bad header, a bad Settings cell, an interrupt) abandons the write, so the book stays as it was;
+the result files are written under temporary names and put in place with the book
+(:mod:`.result_files`), so they stay as the book names them too. A test sheet kcrig did not write
+(without its mark, :attr:`~kcengine.writeback.plan.SheetSpec.mark`) is the user's: that test's row
+fails and the sheet is kept. A test that ran again without charts loses its old charts sheet.
 
 :func:`run_workbook` is the headless call on an ``.xlsx`` file (:class:`kcengine.writeback.xlsx.XlsxBook`):
-when the book is locked (open in Excel) the results go to a copy beside it,
-``<stem> (kcrig results).xlsx``, and the report says so.
+it holds kcrig's lock on the file written, and when the book is locked otherwise (open in Excel) the
+results go to a copy beside it, ``<stem> (kcrig results).xlsx`` (:mod:`.target`), and the report says so.
 """
 
 from __future__ import annotations
@@ -44,15 +48,16 @@ from ..errors import KcrigError
 from ..paths import writable_folder
 from ..results.result import KCResult
 from ..spec.kctest import KCTest
-from ..spec.layout import FIRST_ROW, RUN_COLUMNS, TESTS_SHEET, TestSpecError
+from ..spec.layout import TESTS_SHEET, TestSpecError
 from .channel_sheet import CHANNEL_MARK, HEADER, channel_sheet, sheet_name
 from .charts import CHARTS_MARK, chart_sheet, chart_sheet_name, draws_loops, loop_picture
 from .file_writer import ResultWriter
 from .log import LOG_HEADER, LOG_SHEET, LogLine, log_sheet, read_log
 from .pictures import PictureProcess
 from .plan import BookAdapter, BookUpdate, CellUpdate, SheetSpec
+from .result_files import ResultFiles, result_file_paths
 from .selection import choose_rows
-from .settings import SETTINGS_SHEET, Settings, read_settings, rebased, resolve_path, settings_path_rows
+from .settings import SETTINGS_SHEET, Settings, read_settings, resolve_path
 from .status import status_cells, tests_sheet_layout
 from .summary import (
     METRICS_HEADER,
@@ -65,11 +70,11 @@ from .summary import (
     rows_of,
     summary_sheet,
 )
+from .target import WritebackBusyError, into_copy, locked_copy_name, new_copy, path_cells, take_lock
 from .tests_table import TestsTable
 
 if TYPE_CHECKING:
     from ..run.pool import TestOutcome
-    from .xlsx import XlsxBook
 
 __all__ = ["ResultFiles", "TestReport", "WritebackBusyError", "WritebackReport", "locked_copy_name",
            "result_file_paths", "run_book", "run_workbook"]
@@ -107,105 +112,6 @@ class WritebackReport:
     def failed(self) -> list[TestReport]:
         """The tests that failed."""
         return [t for t in self.tests if t.status != "ok"]
-
-
-def result_file_paths(folder: Path, test_no: str, result_format: str) -> tuple[Path, Path]:
-    """(final, temporary) path of a test's result file in ``folder``: the writers (a thread, a worker)
-    write the temporary one, which keeps the format's suffix; :meth:`ResultFiles.place` puts it in
-    place when the run's book is about to be committed."""
-    name = f"test_{test_no}.{result_format}"
-    return folder / name, folder / f".~kcrig.{name}"
-
-
-class ResultFiles:
-    """A run's result files, written under temporary names and put in place with the book, so that the
-    book's Result file cells and the files agree whatever happens to the run.
-
-    :meth:`place` (just before the book is committed) moves each written file over its final name,
-    the file it replaces kept aside; :meth:`keep` (the book committed) deletes what was kept aside;
-    :meth:`restore` (the run abandoned: an error of the run, an interrupt, a book that could not be
-    written) deletes the new files and puts the old ones back.
-    """
-
-    def __init__(self) -> None:
-        self._final: dict[Path, Path] = {}
-        """temporary path -> final path, of every file the run may write."""
-        self._placed: list[tuple[Path, Path | None]] = []
-        """(final path, the old file kept aside or None), of the files put in place."""
-
-    def add(self, final: Path, temporary: Path) -> Path:
-        """Register a test's file; returns the path its writer is to write (``temporary``)."""
-        self._final[temporary] = final
-        return temporary
-
-    def final(self, written: Path) -> Path:
-        """The final name of a file written (a path not registered is its own final name)."""
-        return self._final.get(Path(written), Path(written))
-
-    def place(self) -> list[tuple[Path, str]]:
-        """Move the files written over their final names; returns (final path, why not) of those that
-        could not be (each left as it was)."""
-        problems = []
-        for temporary, final in self._final.items():
-            if not temporary.exists():
-                continue
-            if final.exists() and not final.is_file():  # a folder of that name: never moved away
-                temporary.unlink(missing_ok=True)
-                problems.append((final, f"its result file {final} is not a file (a folder?); move it away"))
-                continue
-            aside = final.with_name(f".~kcrig.{final.name}.old") if final.exists() else None
-            try:
-                if aside is not None:
-                    os.replace(final, aside)
-                try:
-                    os.replace(temporary, final)
-                except OSError:
-                    if aside is not None:
-                        os.replace(aside, final)
-                    raise
-            except OSError as exc:
-                temporary.unlink(missing_ok=True)
-                problems.append((final, f"its result file {final} could not be replaced ({exc.strerror or exc})"))
-                continue
-            self._placed.append((final, aside))
-        return problems
-
-    def move(self, folder: Path) -> dict[Path, Path]:
-        """The files put in place moved into ``folder`` (a copy's own result folder) and the files they
-        had replaced put back; returns final path -> where it went. The files of that name in
-        ``folder`` are kept aside in turn, so that :meth:`restore` and :meth:`keep` still hold."""
-        moved, placed = {}, []
-        for final, aside in self._placed:
-            new = folder / final.name
-            kept = new.with_name(f".~kcrig.{new.name}.old") if new.is_file() else None
-            if kept is not None:
-                os.replace(new, kept)
-            os.replace(final, new)
-            if aside is not None:
-                os.replace(aside, final)
-            moved[final] = new
-            placed.append((new, kept))
-        self._placed = placed
-        return moved
-
-    def keep(self) -> None:
-        """The book was committed: the old files kept aside are deleted."""
-        for _, aside in self._placed:
-            if aside is not None:
-                aside.unlink(missing_ok=True)
-        self._placed.clear()
-        self._final.clear()
-
-    def restore(self) -> None:
-        """The run was abandoned: the files it wrote are deleted, those it replaced put back."""
-        for temporary in self._final:
-            temporary.unlink(missing_ok=True)
-        for final, aside in reversed(self._placed):
-            final.unlink(missing_ok=True)
-            if aside is not None:
-                os.replace(aside, final)
-        self._placed.clear()
-        self._final.clear()
 
 
 @dataclass
@@ -338,22 +244,10 @@ def _rebased_paths(run: _Run, settings_rows: list[list[object]] | None) -> BookU
     """A copy written to another folder (``--into``): its relative paths (the Settings sheet's vehicle,
     FMU and result folder, each row's Vehicle cell) rewritten to name the same files from there, so
     that the copy runs again as it is."""
-    cells = _path_cells(run.table, settings_rows, run.book.folder, run.out_folder)
+    cells = path_cells(run.table, settings_rows, run.book.folder, run.out_folder)
     if cells:
         run.log(f"{len(cells)} relative path(s) rewritten for the copy's folder {run.out_folder}")
     return BookUpdate(cells=tuple(cells))
-
-
-def _path_cells(table: TestsTable, settings_rows: list[list[object]] | None, old: Path | None,
-                new: Path | None) -> list[CellUpdate]:
-    """The relative path cells of a book in ``old`` rewritten for a copy in ``new`` (see :func:`_rebased_paths`)."""
-    cells = [CellUpdate(SETTINGS_SHEET, row, 2, path) for row, value in settings_path_rows(settings_rows)
-             if (path := rebased(value, old, new)) is not None]
-    if "vehicle" in table.columns and "vehicle" not in table.added:
-        col = table.columns["vehicle"]
-        cells += [CellUpdate(TESTS_SHEET, row, col, path) for row in range(FIRST_ROW, len(table.rows) + 1)
-                  if (path := rebased(table.value(row, "vehicle"), old, new)) is not None]
-    return cells
 
 
 def _failed(run: _Run, test_no: str, row: int, message: str) -> None:
@@ -673,129 +567,6 @@ def run_book(
     return _report(run, path)
 
 
-class WritebackBusyError(KcrigError):
-    """A write-back of this workbook is already going (fields: ``book``, ``pid`` of the process, -1 when
-    it has only just started)."""
-
-    _fields = ("book", "pid")
-
-    def __init__(self, book: str, pid: int) -> None:
-        self.book, self.pid = book, pid
-        who = f"process {pid}" if pid > 0 else "a process that has just started"
-        super().__init__(f"workbook '{book}': a kcrig write-back into it is already going ({who}); wait until "
-                         "it has finished, then run again")
-
-
-def _take_lock(path: Path, locks: ExitStack) -> None:
-    """Hold kcrig's lock of the workbook file ``path`` until ``locks`` closes, else
-    :class:`WritebackBusyError`. The lock is the Excel add-in's (:class:`kcengine.excel.lock.BookLock`,
-    keyed by the book's full path): a lock file naming the process, taken over when that process has
-    gone. A second run is refused, not queued: it would run on the book as it was before the first
-    run's results, and the engineer who started it is there to run it again."""
-    from ..excel.lock import BookBusyError, BookLock
-
-    try:
-        locks.enter_context(BookLock(str(path.resolve()), path.name))
-    except BookBusyError as exc:
-        raise WritebackBusyError(str(path), exc.pid) from None
-
-
-def _free(path: Path, locks: ExitStack) -> bool:
-    try:
-        _take_lock(path, locks)
-    except WritebackBusyError:
-        return False
-    return True
-
-
-def locked_copy_name(path: Path, k: int = 1) -> Path:
-    """Where the results go when ``path`` is locked: ``<stem> (kcrig results).xlsx`` beside it; when that
-    copy is open too, the ``k``-th: ``<stem> (kcrig results k).xlsx``."""
-    return path.with_name(f"{path.stem} (kcrig results{'' if k == 1 else f' {k}'}){path.suffix}")
-
-
-_COPIES_MAX = 99
-"""The numbered copies tried before a locked book's run gives up (each of them open or out of date)."""
-
-
-def _plain(rows: Sequence[Sequence[object]], blank: set[int]) -> list[tuple[object, ...]]:
-    """A sheet's values as compared: the columns ``blank`` emptied, trailing empty cells and rows dropped."""
-    out = []
-    for row in rows:
-        cells = [None if j + 1 in blank else v for j, v in enumerate(row)]
-        while cells and cells[-1] is None:
-            cells.pop()
-        out.append(tuple(cells))
-    while out and not out[-1]:
-        out.pop()
-    return out
-
-
-def _with_cells(rows: Sequence[Sequence[object]], cells: Sequence[CellUpdate]) -> list[list[object]]:
-    grid = [list(r) for r in rows]
-    for c in cells:
-        while len(grid) < c.row:
-            grid.append([])
-        grid[c.row - 1] += [None] * (c.col - len(grid[c.row - 1]))
-        grid[c.row - 1][c.col - 1] = c.value
-    return grid
-
-
-def _runs_as(copy: BookAdapter, source: BookAdapter) -> bool:
-    """Whether ``copy`` (a locked book's results copy) has the Tests and Settings sheets of ``source`` as
-    it is now, apart from the run columns kcrig fills and the paths it rewrote for the copy's folder:
-    then running the copy runs the book's tests, and the copy takes this run beside its earlier ones."""
-    try:
-        mine, theirs = source.sheet_names(), copy.sheet_names()
-        if TESTS_SHEET not in mine or TESTS_SHEET not in theirs or (SETTINGS_SHEET in mine) != (SETTINGS_SHEET in theirs):
-            return False
-        tests_a, tests_b = source.read_values(TESTS_SHEET), copy.read_values(TESTS_SHEET)
-        table_a, table_b = TestsTable(tests_a, source.name), TestsTable(tests_b, copy.name)
-        settings_a = source.read_values(SETTINGS_SHEET) if SETTINGS_SHEET in mine else []
-        settings_b = copy.read_values(SETTINGS_SHEET) if SETTINGS_SHEET in theirs else []
-    except (KcrigError, ValueError):
-        return False
-    outputs = {t.columns[k] for t in (table_a, table_b) for k, c in RUN_COLUMNS.items()
-               if c.kind == "output" and k in t.columns}
-    moved = _path_cells(table_a, settings_a, source.folder, copy.folder)
-    tests_a = _with_cells(tests_a, [c for c in moved if c.sheet == TESTS_SHEET])
-    settings_a = _with_cells(settings_a, [c for c in moved if c.sheet == SETTINGS_SHEET])
-    return _plain(tests_a, outputs) == _plain(tests_b, outputs) and _plain(settings_a, set()) == _plain(settings_b, set())
-
-
-def _into_copy(source: Path, wanted: Path, reason: str, locks: ExitStack) -> tuple[XlsxBook, Path | None, str]:
-    """The book a run writes when ``wanted`` is locked: (book, the file written when not the book's own,
-    note). Its results copy when that exists, is free and runs as the book does (it takes this run
-    beside its earlier ones), else the first numbered copy that is free: a copy is never rebuilt over
-    (its earlier runs would be lost), and one that is open, or made from an earlier version of the
-    book, is kept as it is."""
-    from .xlsx import XlsxBook, lock_reason
-
-    passed = []
-    for k in range(1, _COPIES_MAX + 1):
-        copy = locked_copy_name(wanted, k)
-        exists = copy.exists()
-        why = lock_reason(copy) if exists else ""
-        if why:
-            passed.append(f"{copy.name}: {why}")
-            continue
-        if not _free(copy, locks):
-            passed.append(f"{copy.name}: another kcrig run is writing it")
-            continue
-        head = f"{wanted.name} cannot be written ({reason})"
-        skipped = f" ({'; '.join(passed)})" if passed else ""
-        if not exists:
-            return (XlsxBook(source, into=copy), copy,
-                    f"{head}; the results were written to a copy of it, {copy}{skipped}")
-        book = XlsxBook(copy)
-        if _runs_as(book, XlsxBook(source)):
-            return book, None, f"{head}; the results were added to its copy {copy}, beside its earlier runs{skipped}"
-        passed.append(f"{copy.name}: made from an earlier version of {source.name}, kept as it is")
-    from ..errors import WorkbookLockedError
-
-    raise WorkbookLockedError(str(wanted), f"{reason}; and no copy beside it can take the results ({'; '.join(passed)})")
-
-
 def _files_for_copy(run: _Run, copy: Path) -> BookUpdate:
     """A book locked only at the end of its run, its results going to a new copy: the result files, when
     in the book's own default folder (which the book's Result file cells name), go to the copy's own
@@ -814,17 +585,6 @@ def _files_for_copy(run: _Run, copy: Path) -> BookUpdate:
     if moved:
         run.log(f"the result files moved to the copy's folder {folder}, the book's own left as they were")
     return BookUpdate(cells=tuple(cells))
-
-
-def _new_copy(wanted: Path, locks: ExitStack) -> Path:
-    """The first results copy of ``wanted`` that does not exist and no other run is writing."""
-    for k in range(1, _COPIES_MAX + 1):
-        copy = locked_copy_name(wanted, k)
-        if not copy.exists() and _free(copy, locks):
-            return copy
-    from ..errors import WorkbookLockedError
-
-    raise WorkbookLockedError(str(wanted), f"and each of its {_COPIES_MAX} results copies exists")
 
 
 def _check_target(source: Path, target: Path) -> None:
@@ -866,10 +626,10 @@ def run_workbook(
         target.parent.mkdir(parents=True, exist_ok=True)
     wanted = target or source
     with ExitStack() as locks:
-        _take_lock(wanted, locks)
+        take_lock(wanted, locks)
         reason = lock_reason(wanted)
         if reason:
-            book, written, note = _into_copy(source, wanted, reason, locks)
+            book, written, note = into_copy(source, wanted, reason, locks)
         else:
             book, written, note = XlsxBook(source, into=target), target, ""
         try:
@@ -886,7 +646,7 @@ def run_workbook(
             # Locked since the run began (opened in Excel meanwhile): a new copy of what this run read.
             book.abandon()
             try:
-                copy = _new_copy(wanted, locks)
+                copy = new_copy(wanted, locks)
             except BaseException:
                 run.files.restore()
                 raise
