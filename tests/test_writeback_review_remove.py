@@ -108,6 +108,35 @@ def test_docprops_titles_follow_the_sheets_added(tmp_path):
     assert titles[:4] == ["A", "B data", "C", "T4.1"] and [int(t.text) for t in app.iter(VT + "i4")] == [4, 2]
 
 
+def test_docprops_keeps_a_chart_sheets_group_apart_from_the_worksheets(tmp_path):
+    path = _book(tmp_path / "book.xlsx")
+    wb = load_workbook(path)
+    plot = wb.create_chartsheet("Plot")
+    chart = ScatterChart()
+    chart.series.append(Series(Reference(wb["C"], min_col=1, min_row=1, max_row=1)))
+    plot.add_chart(chart)
+    wb.save(path)
+    app = _APP.replace('<vt:vector size="4" baseType="variant">', '<vt:vector size="6" baseType="variant">').replace(
+        "<vt:variant><vt:lpstr>Named Ranges", "<vt:variant><vt:lpstr>Charts</vt:lpstr></vt:variant><vt:variant>"
+        "<vt:i4>1</vt:i4></vt:variant><vt:variant><vt:lpstr>Named Ranges").replace(
+        '<vt:vector size="5" baseType="lpstr">', '<vt:vector size="6" baseType="lpstr">').replace(
+        "<vt:lpstr>C</vt:lpstr>", "<vt:lpstr>C</vt:lpstr><vt:lpstr>Plot</vt:lpstr>")
+    with zipfile.ZipFile(path) as z:
+        parts = {i.filename: z.read(i) for i in z.infolist()}
+    parts["docProps/app.xml"] = app.encode()
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as z:
+        for name, data in parts.items():
+            z.writestr(name, data)
+    book = XlsxBook(path)
+    book.apply(BookUpdate(removed=("B data",), sheets=(SheetSpec("T4.1", blocks=(Cells(1, 1, [["x"]]),)),)))
+    book.commit()
+    with zipfile.ZipFile(path) as z:
+        root = etree.fromstring(z.read("docProps/app.xml"))
+    assert [t.text for t in root.find(f"{EP}TitlesOfParts/{VT}vector")] == ["A", "C", "T4.1", "Plot", "C!Print_Titles"]
+    assert [int(t.text) for t in root.iter(VT + "i4")] == [3, 1, 1]
+    assert load_workbook(path).sheetnames == ["A", "C", "Plot", "T4.1"]
+
+
 @pytest.mark.skipif(shutil.which("soffice") is None, reason="LibreOffice is not installed")
 def test_libreoffice_opens_the_book_a_sheet_was_removed_from(tmp_path):
     path = _book(tmp_path / "book.xlsx")

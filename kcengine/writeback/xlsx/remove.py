@@ -118,7 +118,7 @@ def remove_sheet(package: Package, workbook: WorkbookPart, name: str) -> bool:
 
 
 def sync_app_titles(package: Package, workbook: WorkbookPart, removed: set[str]) -> None:
-    """docProps/app.xml's titles of the worksheets as the book now has them, in tab order, and without
+    """docProps/app.xml's titles of the sheets (worksheets, chart sheets) as the book now has them, in tab order, and without
     the named ranges of the ``removed`` sheets (casefolded names). A package without the list (as
     openpyxl writes) is left as it is."""
     if _APP not in package:
@@ -139,14 +139,15 @@ def sync_app_titles(package: Package, workbook: WorkbookPart, removed: set[str])
         n = int(count.text or "0")
         groups.append((count, entries[at:at + n]))
         at += n
-    sheets = [s.name for s in workbook.sheets()]
-    before = {t.casefold() for t in _original_sheet_names(package, workbook)} | removed
+    kinds = _sheet_kinds(package, workbook)  # name -> relationship type, in tab order
+    known = {t.casefold() for t in _original_sheet_names(package, workbook)} | removed | {n.casefold() for n in kinds}
     new_titles: list[str] = []
     for count, group in groups:
-        if group and all(t.casefold() in before or t.casefold() in {s.casefold() for s in sheets} for t in group) \
-                and not any("!" in t for t in group):
-            group = [s for s in sheets if _is_worksheet(package, workbook, s)]  # the worksheets' group
-        else:
+        if group and "!" not in "".join(group) and all(t.casefold() in known for t in group):
+            # a group of sheets (worksheets, chart sheets): the book's sheets of that kind, as they are now
+            kind = next((kinds[t] for t in group if t in kinds), None)
+            group = [n for n, k in kinds.items() if k == kind] if kind is not None else []
+        else:  # named ranges and the like: those of the sheets removed are gone
             group = [t for t in group if t.split("!")[0].strip("'").replace("''", "'").casefold() not in removed]
         count.text = str(len(group))
         new_titles += group
@@ -169,7 +170,7 @@ def _original_sheet_names(package: Package, workbook: WorkbookPart) -> list[str]
     return [s.get("name", "") for s in root.iter(_M + "sheet")]
 
 
-def _is_worksheet(package: Package, workbook: WorkbookPart, name: str) -> bool:
-    entry = workbook.sheet(name)
-    rel = next((r for r in package.rels(workbook.part) if entry is not None and r.part == entry.part), None)
-    return rel is not None and rel.type.endswith("/worksheet")
+def _sheet_kinds(package: Package, workbook: WorkbookPart) -> dict[str, str]:
+    """Each sheet's relationship type (worksheet, chartsheet, ...), by name in tab order."""
+    types = {r.part: r.type for r in package.rels(workbook.part) if r.part}
+    return {s.name: types.get(s.part, "") for s in workbook.sheets()}
