@@ -57,8 +57,8 @@ class MemoryBook:
     def sheet_names(self) -> list[str]:
         return list(self.values)
 
-    def read_values(self, sheet: str) -> list[list[object]]:
-        return self.values[sheet]
+    def read_values(self, sheet: str, rows: int | None = None) -> list[list[object]]:
+        return self.values[sheet][:rows]
 
     def selected_rows(self, sheet: str) -> list[int]:
         return list(self.selected)

@@ -231,6 +231,8 @@ def test_kcrigs_sheets_carry_a_hidden_mark_and_a_book_written_before_marks_runs_
         assert name.value == mark and name.hidden
     _strip_marks(path)
     assert "kcrig_sheet" not in load_workbook(path)["T4.1"].defined_names
+    unmarked = XlsxBook(path)  # the header of an unmarked sheet is read without its samples
+    assert unmarked.read_values("T4.1", rows=5) == unmarked.read_values("T4.1")[:5]
     report = run_workbook(path, tests=["4.1"], jobs=1)
     assert [(t.test_no, t.status) for t in report.tests] == [("4.1", "ok")]
     wb = load_workbook(path)

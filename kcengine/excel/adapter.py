@@ -136,11 +136,12 @@ class XlwingsBook:
     def sheet_names(self) -> list[str]:
         return [sheet.name for sheet in self._book.sheets]
 
-    def read_values(self, sheet: str) -> list[list[CellValue]]:
-        """The used range of ``sheet`` from A1, row by row (every row as long as the widest)."""
+    def read_values(self, sheet: str, rows: int | None = None) -> list[list[CellValue]]:
+        """The used range of ``sheet`` from A1, row by row (every row as long as the widest); with
+        ``rows``, only its first rows."""
         sh = self._sheet(sheet)
         last = sh.used_range.last_cell
-        values = sh.range((1, 1), (last.row, last.column)).options(ndim=2).value
+        values = sh.range((1, 1), (min(last.row, rows or last.row), last.column)).options(ndim=2).value
         return [[_read_cell(v) for v in row] for row in values]
 
     def selected_rows(self, sheet: str) -> list[int]:

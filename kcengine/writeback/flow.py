@@ -391,7 +391,7 @@ def _written_by_kcrig(book: BookAdapter, sheet: str, marks: dict[str, str], test
     writes: column A of rows 2-5 of a channel sheet, or the title of the test's charts sheet in A1."""
     if sheet in marks:
         return marks[sheet] in (CHANNEL_MARK, CHARTS_MARK)
-    rows = book.read_values(sheet)
+    rows = book.read_values(sheet, rows=5)
     column_a = tuple(r[0] if r else None for r in rows[1:5])
     title = rows[0][0] if rows and rows[0] else None
     return column_a == HEADER or (isinstance(title, str) and title.startswith(f"Test {test_no}: ")

@@ -232,8 +232,9 @@ class BookAdapter(Protocol):
         """The sheets, in tab order."""
         ...
 
-    def read_values(self, sheet: str) -> list[list[CellValue]]:
-        """The sheet's used range from A1, row by row, as saved values (formulas give their results)."""
+    def read_values(self, sheet: str, rows: int | None = None) -> list[list[CellValue]]:
+        """The sheet's used range from A1, row by row, as saved values (formulas give their results);
+        with ``rows``, only its first rows (a look at a sheet's header that need not read its data)."""
         ...
 
     def selected_rows(self, sheet: str) -> list[int]:

@@ -107,7 +107,7 @@ class XlsxBook:
         with self._package() as package:
             return [s.name for s in WorkbookPart(package).sheets()]
 
-    def read_values(self, sheet: str) -> list[list[CellValue]]:
+    def read_values(self, sheet: str, rows: int | None = None) -> list[list[CellValue]]:
         with self._package() as package:
             book = WorkbookPart(package)
             entry = book.sheet(sheet)
@@ -119,7 +119,7 @@ class XlsxBook:
             styles = next((r.part for r in rels if r.type.endswith("/styles")), None)
             try:
                 return read_values(package, entry.part, shared_strings(package, strings),
-                                   date_styles(package, styles), book.date1904, sheet)
+                                   date_styles(package, styles), book.date1904, sheet, rows)
             except (ValueError, IndexError, KeyError) as exc:
                 raise WorkbookFileError(str(self.path), f"sheet {sheet!r}", "a readable worksheet",
                                         f"{type(exc).__name__}: {exc}") from None

@@ -7,6 +7,7 @@ overrides. Part names carry no leading slash ("xl/worksheets/sheet1.xml").
 
 from __future__ import annotations
 
+import io
 import posixpath
 import threading
 import zipfile
@@ -104,6 +105,13 @@ class Package:
         if name in self._changed:
             return self._changed[name]
         return self.archive.read(self._infos[name])
+
+    def open(self, name: str) -> BinaryIO:
+        """A part's bytes as a stream: a part as stored is inflated as it is read (a look at the first
+        rows of a big sheet need not inflate all of it)."""
+        if name in self._removed or name in self._changed or name == _TYPES:
+            return io.BytesIO(self.read(name))
+        return self.archive.open(self._infos[name])
 
     def xml(self, name: str) -> etree._Element:
         """A part parsed (lxml; entities and network access off)."""

@@ -39,14 +39,17 @@ def _number(text: str) -> float | int:
 
 
 def read_values(package: Package, part: str, strings: list[str], dates: frozenset[int], date1904: bool,
-                sheet: str = "") -> list[list[CellValue]]:
-    """The sheet's cells from A1 to its last used row and column, row by row, as saved values."""
+                sheet: str = "", rows: int | None = None) -> list[list[CellValue]]:
+    """The sheet's cells from A1 to its last used row and column, row by row, as saved values; with
+    ``rows``, only the rows up to that one (the reading stops there)."""
     cells: dict[int, dict[int, CellValue]] = {}
     row_no = 0
     epoch = _EPOCHS[date1904]
-    source = io.BytesIO(package.read(part))
+    source = io.BytesIO(package.read(part)) if rows is None else package.open(part)
     for _, row in etree.iterparse(source, events=("end",), tag=_M + "row", huge_tree=True):
         row_no = int(row.get("r", row_no + 1))
+        if rows is not None and row_no > rows:
+            break
         values: dict[int, CellValue] = {}
         col = 0
         for c in row.iterfind(_M + "c"):
@@ -84,6 +87,7 @@ def read_values(package: Package, part: str, strings: list[str], dates: frozense
         if values:
             cells[row_no] = values
         row.clear()
+    source.close()
     if not cells:
         return []
     width = max(max(v) for v in cells.values())
