@@ -2,8 +2,9 @@
 
 The write-back flow (:mod:`kcengine.writeback.flow`) turns test results into a :class:`BookUpdate`:
 whole sheets to add or replace (:class:`SheetSpec`: blocks of cells, native charts, pictures, page
-set-up) and single cells to change on existing sheets (:class:`CellUpdate`: the status columns of
-the Tests sheet). An adapter renders an update into a book:
+set-up, and a hidden mark that tells the writer's sheets from the user's), sheets to remove (a
+re-run's stale charts sheet) and single cells to change on existing sheets (:class:`CellUpdate`: the
+status columns of the Tests sheet). An adapter renders an update into a book:
 
 * the headless adapter (:mod:`kcengine.writeback.xlsx`) writes the parts of the ``.xlsx`` package
   directly, copies every other part byte for byte, and replaces the file atomically;
