@@ -146,7 +146,7 @@ def into_copy(source: Path, wanted: Path, reason: str, locks: ExitStack) -> tupl
         if runs_as(book, XlsxBook(source)):
             return book, None, f"{head}; the results were added to its copy {copy}, beside its earlier runs{skipped}"
         passed.append(f"{copy.name}: made from an earlier version of {source.name}, kept as it is")
-    raise WorkbookLockedError(str(wanted), f"{reason}; and no copy beside it can take the results ({'; '.join(passed)})")
+    raise WorkbookLockedError(str(wanted), f"{reason}, and no copy beside it can take the results ({'; '.join(passed)})")
 
 
 def new_copy(wanted: Path, locks: ExitStack) -> Path:
@@ -155,11 +155,11 @@ def new_copy(wanted: Path, locks: ExitStack) -> Path:
         copy = locked_copy_name(wanted, k)
         if not copy.exists() and _free(copy, locks):
             return copy
-    raise WorkbookLockedError(str(wanted), f"and each of its {COPIES_MAX} results copies exists")
+    raise WorkbookLockedError(str(wanted), f"it is locked, and each of its {COPIES_MAX} results copies exists already")
 
 
 def path_cells(table: TestsTable, settings_rows: list[list[object]] | None, old: Path | None,
-                new: Path | None) -> list[CellUpdate]:
+               new: Path | None) -> list[CellUpdate]:
     """The relative path cells of a book in ``old`` rewritten for a copy in ``new`` (the Settings sheet's
     vehicle, FMU and result folder, each test row's Vehicle cell)."""
     cells = [CellUpdate(SETTINGS_SHEET, row, 2, path) for row, value in settings_path_rows(settings_rows)
