@@ -1,6 +1,8 @@
 """One run per book at a time: a lock file that names the process holding it.
 
-A second click on "Run" while a run is going finds the lock and is refused. The lock is released
+A second click on "Run" while a run is going finds the lock and is refused; so does a headless
+``kcrig run BOOK.xlsx --write-back`` of the same file (:func:`kcengine.writeback.target.take_lock`
+takes this lock, keyed by the file's full path), and the other way round. The lock is released
 in ``finally``; a lock left behind by a process that died (Excel killed, Python crashed) names a
 process that no longer exists and is taken over (as is one older than a day, whose process id
 may since have gone to another process). Lock files live in the temporary folder, one per
