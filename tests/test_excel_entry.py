@@ -24,8 +24,8 @@ from excel_remote import ActionPlayer, book_json, remote_xlwings
 
 from kcengine.excel import entry
 from kcengine.excel.adapter import STYLE_FORMATS
-from kcengine.excel.lock import BookLock, lock_path
 from kcengine.spec.layout import TESTS_SHEET
+from kcengine.writeback.lock import BookLock, lock_path
 from kcengine.writeback.log import LOG_SHEET
 from kcengine.writeback.settings import SETTINGS, SETTINGS_SHEET
 
@@ -206,7 +206,7 @@ def test_a_lock_left_by_a_dead_process_is_taken_over_and_a_live_one_refuses(tmp_
     holder = textwrap.dedent(
         """
         import sys, time
-        from kcengine.excel.lock import BookLock
+        from kcengine.writeback.lock import BookLock
         with BookLock(sys.argv[1], "book"):
             print("held", flush=True)
             time.sleep(60)
@@ -216,7 +216,7 @@ def test_a_lock_left_by_a_dead_process_is_taken_over_and_a_live_one_refuses(tmp_
     proc = subprocess.Popen([sys.executable, "-c", holder, "Other.xlsx"], stdout=subprocess.PIPE, env=env, text=True)
     try:
         assert proc.stdout.readline().strip() == "held"
-        from kcengine.excel.lock import BookBusyError
+        from kcengine.writeback.lock import BookBusyError
 
         with pytest.raises(BookBusyError) as busy, BookLock("Other.xlsx", "Other.xlsx"):
             pass

@@ -20,11 +20,11 @@ from lxml import etree
 from openpyxl import load_workbook
 
 from kcengine.errors import WorkbookFileError
-from kcengine.excel.lock import BookLock, lock_path
 from kcengine.results import files
 from kcengine.spec import TESTS_SHEET
 from kcengine.writeback import flow
 from kcengine.writeback.flow import WritebackBusyError, locked_copy_name, run_workbook
+from kcengine.writeback.lock import BookLock, lock_path
 from kcengine.writeback.xlsx import XlsxBook
 from tests.conftest import FMU_PATH, require_built
 from tests.test_writeback_workbook import _copy, _edit

@@ -12,8 +12,8 @@ from excel_remote import ActionPlayer, remote_xlwings
 from test_excel_entry import BOOK_NAME, _caller, _column_of, _example_sheets, _row_of, _settings
 
 from kcengine.excel import entry
-from kcengine.excel.lock import lock_path
 from kcengine.spec.layout import TESTS_SHEET
+from kcengine.writeback.lock import lock_path
 
 
 @pytest.fixture

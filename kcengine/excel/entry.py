@@ -7,7 +7,7 @@ The add-in's single ribbon callback passes the clicked control's id on::
 :func:`on_button` looks the id up in :data:`BUTTONS` and runs that button with the calling book
 (``xw.Book.caller()``). Whatever goes wrong is caught there: the user gets a message box, the Log
 sheet gets a line, and Excel stays usable (nothing is raised into VBA). A click while a run of the
-same book is going is refused with a message (:class:`~kcengine.excel.lock.BookLock`).
+same book is going is refused with a message (:class:`~kcengine.writeback.lock.BookLock`).
 
 The buttons hold no engineering: runs go through the same flow as ``kcrig run BOOK.xlsx
 --write-back`` (:func:`kcengine.writeback.flow.run_book`) with the book rendered by
@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING, Any
 
 from kcengine.errors import KcrigError
 from kcengine.excel.adapter import XlwingsBook
-from kcengine.excel.lock import BookBusyError, BookLock
+from kcengine.writeback.lock import BookBusyError, BookLock
 from kcengine.writeback.log import LOG_SHEET
 from kcengine.writeback.plan import BookUpdate, Cells, SheetSpec
 

@@ -1,11 +1,12 @@
 """The file a headless write-back writes: kcrig's lock on it, the copy its results go to when it is
 locked, and the relative paths rewritten for a copy in another folder.
 
-One run per file: :func:`take_lock` holds the Excel add-in's lock (:class:`kcengine.excel.lock.BookLock`)
-for the run. A locked book (open in Excel or LibreOffice, read-only) is never written: its results go
-to :func:`locked_copy_name` beside it. Its results copy is run as the book when it exists, is free
-and has the book's Tests and Settings (:func:`runs_as`), so that it carries every run; otherwise the
-next numbered copy. A copy is never rebuilt over: its earlier runs would be lost.
+One run per file: :func:`take_lock` holds, for the run, the lock the Excel add-in takes too
+(:class:`kcengine.writeback.lock.BookLock`). A locked book (open in Excel or LibreOffice, read-only)
+is never written: its results go to :func:`locked_copy_name` beside it. Its results copy is run as
+the book when it exists, is free and has the book's Tests and Settings (:func:`runs_as`), so that it
+carries every run; otherwise the next numbered copy. A copy is never rebuilt over: its earlier runs
+would be lost.
 """
 
 from __future__ import annotations
@@ -43,11 +44,11 @@ class WritebackBusyError(KcrigError):
 
 def take_lock(path: Path, locks: ExitStack) -> None:
     """Hold kcrig's lock of the workbook file ``path`` until ``locks`` closes, else
-    :class:`WritebackBusyError`. The lock is the Excel add-in's (:class:`kcengine.excel.lock.BookLock`,
-    keyed by the book's full path): a lock file naming the process, taken over when that process has
-    gone. A second run is refused, not queued: it would run on the book as it was before the first
+    :class:`WritebackBusyError`. The lock is the one the Excel add-in takes
+    (:class:`kcengine.writeback.lock.BookLock`, keyed by the book's full path): a lock file naming the
+    process, taken over when that process has gone. A second run is refused, not queued: it would run on the book as it was before the first
     run's results, and the engineer who started it is there to run it again."""
-    from ..excel.lock import BookBusyError, BookLock
+    from .lock import BookBusyError, BookLock
 
     try:
         locks.enter_context(BookLock(str(path.resolve()), path.name))

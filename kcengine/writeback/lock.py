@@ -1,9 +1,10 @@
 """One run per book at a time: a lock file that names the process holding it.
 
-A second click on "Run" while a run is going finds the lock and is refused; so does a headless
-``kcrig run BOOK.xlsx --write-back`` of the same file (:func:`kcengine.writeback.target.take_lock`
-takes this lock, keyed by the file's full path), and the other way round. The lock is released
-in ``finally``; a lock left behind by a process that died (Excel killed, Python crashed) names a
+A second click on the Excel add-in's "Run" while a run is going finds the lock and is refused
+(:mod:`kcengine.excel.entry`); so does a headless ``kcrig run BOOK.xlsx --write-back`` of the same
+file (:func:`kcengine.writeback.target.take_lock` takes this lock, keyed by the file's full path), and
+the other way round. It lives with the write-back, below the Excel add-in, so that both can take
+it. The lock is released in ``finally``; a lock left behind by a process that died (Excel killed, Python crashed) names a
 process that no longer exists and is taken over (as is one older than a day, whose process id
 may since have gone to another process). Lock files live in the temporary folder, one per
 book (keyed by the book's full name), so a book in a read-only folder or never saved has one too.
