@@ -106,6 +106,29 @@ def test_a_copy_open_in_excel_too_never_loses_the_run(tmp_path):
     assert [(t.test_no, t.status) for t in report.tests] == [("7.1", "ok")]
 
 
+def test_a_locked_copy_in_another_folder_with_relative_paths_takes_the_next_run_too(tmp_path):
+    source_folder, other = tmp_path / "a", tmp_path / "b"
+    path = _copy(source_folder)
+    car = source_folder / "car.json"
+    car.write_bytes((Path(__file__).resolve().parents[1] / "vehicles" / "compact_car.json").read_bytes())
+    wb = load_workbook(path)
+    ws = wb["Settings"]
+    row = next(r for r in range(2, ws.max_row + 1) if ws.cell(row=r, column=1).value == "Vehicle file")
+    ws.cell(row=row, column=2).value = "car.json"  # relative to the book's folder: rewritten in the copy
+    wb.save(path)
+    into = other / "run.xlsx"
+    other.mkdir()
+    into.write_bytes(b"not read: kcrig writes it anew")
+    _open_in_excel(into)
+    first = run_workbook(path, into=into, tests=["4.1"], jobs=1)
+    second = run_workbook(path, into=into, tests=["7.1"], jobs=1)
+    copy = locked_copy_name(into)
+    assert first.path == second.path == copy and "added to its copy" in second.note
+    assert {"T4.1", "T7.1"} <= set(load_workbook(copy, read_only=True).sheetnames)
+    written = load_workbook(copy, read_only=True)["Settings"].cell(row=row, column=2).value
+    assert (other / written).resolve() == car.resolve()
+
+
 def test_a_book_opened_in_excel_during_its_run_gets_a_new_copy_and_keeps_its_files(tmp_path, monkeypatch):
     from kcengine.run import rig
 
