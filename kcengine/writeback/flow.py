@@ -20,11 +20,15 @@ in, one test behind, so that the next test runs meanwhile. A test that fails get
 ``failed`` and its message on its row and the others go on. Everything the sheets show comes from
 the test's :class:`~kcengine.results.result.KCResult` and :class:`~kcengine.spec.kctest.KCTest`:
 nothing re-reads the workbook, vehicle file or FMU after the run. An error of the run itself
-(a bad header, a bad Settings cell, an interrupt) abandons the write, so the book stays as it was.
+(a bad header, a bad Settings cell, an interrupt) abandons the write, so the book stays as it was;
+the result files are written under temporary names and put in place with the book
+(:mod:`.result_files`), so they stay as the book names them too. A test sheet kcrig did not write
+(without its mark, :attr:`~kcengine.writeback.plan.SheetSpec.mark`) is the user's: that test's row
+fails and the sheet is kept. A test that ran again without charts loses its old charts sheet.
 
 :func:`run_workbook` is the headless call on an ``.xlsx`` file (:class:`kcengine.writeback.xlsx.XlsxBook`):
-when the book is locked (open in Excel) the results go to a copy beside it,
-``<stem> (kcrig results).xlsx``, and the report says so.
+it holds kcrig's lock on the file written, and when the book is locked otherwise (open in Excel) the
+results go to a copy beside it, ``<stem> (kcrig results).xlsx`` (:mod:`.target`), and the report says so.
 """
 
 from __future__ import annotations
@@ -33,7 +37,8 @@ import datetime as _dt
 import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future
-from dataclasses import dataclass, field
+from contextlib import ExitStack
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -43,15 +48,16 @@ from ..errors import KcrigError
 from ..paths import writable_folder
 from ..results.result import KCResult
 from ..spec.kctest import KCTest
-from ..spec.layout import FIRST_ROW, TESTS_SHEET, TestSpecError
-from .channel_sheet import channel_sheet, sheet_name
-from .charts import chart_sheet, chart_sheet_name, draws_loops, loop_picture
+from ..spec.layout import TESTS_SHEET, TestSpecError
+from .channel_sheet import CHANNEL_MARK, HEADER, channel_sheet, sheet_name
+from .charts import CHARTS_MARK, chart_sheet, chart_sheet_name, draws_loops, loop_picture
 from .file_writer import ResultWriter
 from .log import LOG_HEADER, LOG_SHEET, LogLine, log_sheet, read_log
 from .pictures import PictureProcess
 from .plan import BookAdapter, BookUpdate, CellUpdate, SheetSpec
+from .result_files import ResultFiles, result_file_paths
 from .selection import choose_rows
-from .settings import SETTINGS_SHEET, Settings, read_settings, rebased, resolve_path, settings_path_rows
+from .settings import SETTINGS_SHEET, Settings, read_settings, resolve_path
 from .status import status_cells, tests_sheet_layout
 from .summary import (
     METRICS_HEADER,
@@ -64,12 +70,14 @@ from .summary import (
     rows_of,
     summary_sheet,
 )
+from .target import WritebackBusyError, into_copy, locked_copy_name, new_copy, path_cells, take_lock
 from .tests_table import TestsTable
 
 if TYPE_CHECKING:
     from ..run.pool import TestOutcome
 
-__all__ = ["TestReport", "WritebackReport", "locked_copy_name", "run_book", "run_workbook"]
+__all__ = ["ResultFiles", "TestReport", "WritebackBusyError", "WritebackReport", "locked_copy_name",
+           "result_file_paths", "run_book", "run_workbook"]
 
 
 @dataclass(frozen=True)
@@ -123,6 +131,10 @@ class _Run:
     """The file the results go into when it is not the book's own (``--into``)."""
     pictures: PictureProcess | None = None
     """Where the loops pictures are drawn when not in this process."""
+    files: ResultFiles = field(default_factory=ResultFiles)
+    """The result files, written under temporary names until the book is committed."""
+    own_folder: bool = False
+    """The result files are in the default folder, named after the workbook written."""
 
     @property
     def out_folder(self) -> Path | None:
@@ -216,6 +228,7 @@ def _sheets_of(run: _Run, test: KCTest, result: KCResult) -> _Sheets:
 def _finished(run: _Run, test: KCTest, row: int, made: _Sheets, path: Path) -> None:
     """A test that ran and whose result file is written: its sheets, its row's run columns and its
     Summary rows."""
+    path = run.files.final(path)  # written under a temporary name until the book is committed
     charts = made.charts()
     sheets = (made.channel,) if charts is None else (made.channel, charts)
     run.summary = [r for r in run.summary if r.test != test.test_no]
@@ -231,15 +244,9 @@ def _rebased_paths(run: _Run, settings_rows: list[list[object]] | None) -> BookU
     """A copy written to another folder (``--into``): its relative paths (the Settings sheet's vehicle,
     FMU and result folder, each row's Vehicle cell) rewritten to name the same files from there, so
     that the copy runs again as it is."""
-    old, new = run.book.folder, run.out_folder
-    cells = [CellUpdate(SETTINGS_SHEET, row, 2, path) for row, value in settings_path_rows(settings_rows)
-             if (path := rebased(value, old, new)) is not None]
-    if "vehicle" in run.table.columns and "vehicle" not in run.table.added:
-        col = run.table.columns["vehicle"]
-        cells += [CellUpdate(TESTS_SHEET, row, col, path) for row in range(FIRST_ROW, len(run.table.rows) + 1)
-                  if (path := rebased(run.table.value(row, "vehicle"), old, new)) is not None]
+    cells = path_cells(run.table, settings_rows, run.book.folder, run.out_folder)
     if cells:
-        run.log(f"{len(cells)} relative path(s) rewritten for the copy's folder {new}")
+        run.log(f"{len(cells)} relative path(s) rewritten for the copy's folder {run.out_folder}")
     return BookUpdate(cells=tuple(cells))
 
 
@@ -378,9 +385,23 @@ def _existing(names: list[str], name: str) -> str | None:
     return next((n for n in names if n.casefold() == key), None)
 
 
-def _sheet_problem(names: list[str], test_no: str) -> str:
-    """Why this test's sheets cannot be written ('' if they can): a name longer than Excel allows, or a
-    sheet of the user's with the same name in another case (it would be taken for kcrig's)."""
+def _written_by_kcrig(book: BookAdapter, sheet: str, marks: dict[str, str], test_no: str) -> bool:
+    """Whether the book's test sheet ``sheet`` is kcrig's: it carries kcrig's mark; a sheet without
+    marks (a book written before kcrig marked its sheets) counts when its first cells are those kcrig
+    writes: column A of rows 2-5 of a channel sheet, or the title of the test's charts sheet in A1."""
+    if sheet in marks:
+        return marks[sheet] in (CHANNEL_MARK, CHARTS_MARK)
+    rows = book.read_values(sheet, rows=5)
+    column_a = tuple(r[0] if r else None for r in rows[1:5])
+    title = rows[0][0] if rows and rows[0] else None
+    return column_a == HEADER or (isinstance(title, str) and title.startswith(f"Test {test_no}: ")
+                                  and "standard plots" in title)
+
+
+def _sheet_problem(book: BookAdapter, names: list[str], marks: dict[str, str], test_no: str) -> str:
+    """Why this test's sheets cannot be written ('' if they can): a name longer than Excel allows, a
+    sheet of the user's with the same name in another case (it would be taken for kcrig's), or a
+    sheet of that name that kcrig did not write (the user's own, kept)."""
     for name in (sheet_name(test_no), chart_sheet_name(test_no)):
         if len(name) > _SHEET_NAME_MAX:
             return (f"its sheet name '{name}' has {len(name)} characters, more than Excel's {_SHEET_NAME_MAX}; "
@@ -389,7 +410,33 @@ def _sheet_problem(names: list[str], test_no: str) -> str:
         if actual is not None and actual != name:
             return (f"the workbook's sheet '{actual}' has the name kcrig writes this test's results to ('{name}') "
                     "in another case; rename that sheet")
+        if actual is not None and not _written_by_kcrig(book, actual, marks, test_no):
+            return (f"the workbook's sheet '{actual}' was not written by kcrig (it has neither kcrig's mark nor "
+                    "the header of a kcrig results sheet) and kcrig writes this test's results there; the sheet "
+                    "was kept: rename it and run again")
     return ""
+
+
+def _stale_charts(run: _Run, names: list[str]) -> BookUpdate:
+    """The charts sheets of tests that ran and drew none this time (e.g. their type changed): removed,
+    so that no chart of an earlier run stands beside this run's data."""
+    gone = []
+    for report in run.reports:
+        name = chart_sheet_name(report.test_no)
+        if report.status == "ok" and name not in report.sheets and _existing(names, name) is not None:
+            gone.append(name)
+            run.log(f"test {report.test_no}: no charts this time; the old sheet '{name}' removed")
+    return BookUpdate(removed=tuple(gone))
+
+
+def _place_files(run: _Run) -> None:
+    """The result files put over their final names (the book is committed next); a test whose file
+    cannot be put in place fails its row."""
+    for final, problem in run.files.place():
+        report = next((r for r in run.reports if r.result_file == final), None)
+        if report is not None:
+            run.reports.remove(report)
+            _failed(run, report.test_no, report.row, problem)
 
 
 def _run(
@@ -407,6 +454,17 @@ def _run(
                             "sheets " + ", ".join(repr(s) for s in names), workbook=book.name)
     table = TestsTable(book.read_values(TESTS_SHEET), book.name)
     run = _Run(book, table, progress, written=written)
+    try:
+        return _run_rows(run, names, tests, use_selection, jobs)
+    except BaseException:
+        run.files.restore()  # the book stays as it was: so do the result files beside it
+        raise
+
+
+def _run_rows(run: _Run, names: list[str], tests: Sequence[str] | None, use_selection: bool,
+              jobs: int | None) -> _Run:
+    """:func:`_run` once the Tests sheet is read: everything up to the commit."""
+    book, table = run.book, run.table
     run.log(f"kcrig write-back into {book.name}")
     settings_rows = book.read_values(SETTINGS_SHEET) if SETTINGS_SHEET in names else None
     settings = read_settings(settings_rows, book.folder, book.name)
@@ -415,7 +473,9 @@ def _run(
                 + ("" if SETTINGS_SHEET in names else " (the workbook has no Settings sheet)"))
     chosen = choose_rows(table, tests, book.selected_rows(TESTS_SHEET) if use_selection else (), use_selection)
     folder = _result_folder(settings, run)
+    run.own_folder = settings.result_folder is None
     own = _own_sheets(book, names)
+    marks = book.sheet_marks()
     run.summary = read_summary(own.get(SUMMARY_SHEET))
     run.earlier = read_log(own.get(LOG_SHEET))
 
@@ -429,11 +489,15 @@ def _run(
         except (TestSpecError, ValueError) as exc:
             bad.append((number, row, _one_line(exc)))
             continue
-        problem = _sheet_problem(names, test.test_no)
+        problem = _sheet_problem(book, names, marks, test.test_no)
         if problem:
             bad.append((number, row, problem))
             continue
-        path = folder / f"test_{test.test_no}.{settings.result_format}"
+        final, temporary = result_file_paths(folder, test.test_no, settings.result_format)
+        if final.exists() and not final.is_file():
+            bad.append((number, row, f"its result file {final} is not a file (a folder?); move it away"))
+            continue
+        path = run.files.add(final, temporary)
         groups.setdefault(vehicle, []).append((test, row, path))
         layout = layout.merged(status_cells(table, row, "running", folder=run.out_folder))
     run.apply(layout.merged(_rebased_paths(run, settings_rows)))
@@ -456,6 +520,8 @@ def _run(
                 run.log(f"vehicle {vehicle or '(the FMU example)'}: tests {', '.join(t.test_no for t, _, _ in items)}")
             _run_group(run, items, settings.fmu, vehicle, jobs if jobs is not None else settings.jobs)
         run.pictures = None
+    run.apply(_stale_charts(run, names))
+    _place_files(run)
     order = {number: k for k, (number, _) in enumerate(chosen)}
     run.reports.sort(key=lambda r: order.get(r.test_no, len(order)))
     failed = sum(r.status != "ok" for r in run.reports)
@@ -486,20 +552,39 @@ def run_book(
     sheet's Jobs, else auto). ``progress`` gets each log line as it happens. Errors of the run as a
     whole (:class:`~kcengine.errors.KcrigError`) are raised after :meth:`~BookAdapter.abandon`.
     """
+    run: _Run | None = None
     try:
         run = _run(book, tests, use_selection, jobs, progress)
         path = book.commit()
     except BaseException:
         book.abandon()
+        if run is not None:
+            run.files.restore()
         raise
     finally:
         book.status("")
+    run.files.keep()
     return _report(run, path)
 
 
-def locked_copy_name(path: Path) -> Path:
-    """Where the results go when ``path`` is locked: ``<stem> (kcrig results).xlsx`` beside it."""
-    return path.with_name(f"{path.stem} (kcrig results){path.suffix}")
+def _files_for_copy(run: _Run, copy: Path) -> BookUpdate:
+    """A book locked only at the end of its run, its results going to a new copy: the result files, when
+    in the book's own default folder (which the book's Result file cells name), go to the copy's own
+    (``<copy stem> results``), and the copy's cells name them there; the book's files are put back."""
+    if not run.own_folder:
+        return BookUpdate()
+    folder = writable_folder(copy.parent / f"{copy.stem} results", "result folder")
+    moved = run.files.move(folder)
+    col = run.table.columns["result_file"]
+    cells = []
+    for k, report in enumerate(run.reports):
+        new = moved.get(report.result_file) if report.result_file is not None else None
+        if new is not None:
+            run.reports[k] = replace(report, result_file=new)
+            cells.append(CellUpdate(TESTS_SHEET, report.row, col, os.path.relpath(new, copy.parent)))
+    if moved:
+        run.log(f"the result files moved to the copy's folder {folder}, the book's own left as they were")
+    return BookUpdate(cells=tuple(cells))
 
 
 def _check_target(source: Path, target: Path) -> None:
@@ -521,38 +606,66 @@ def run_workbook(
     progress: Callable[[str], None] | None = None,
 ) -> WritebackReport:
     """:func:`run_book` on the ``.xlsx`` file ``path`` (headless); the results into ``into`` if given,
-    the original then left as it is. A locked target (the book open in Excel) gets its results
-    written to :func:`locked_copy_name` instead, and the report's ``note`` says so."""
+    the original then left as it is.
+
+    The file written is locked for the run: a second run into it while this one goes raises
+    :class:`WritebackBusyError`. A file that is locked otherwise (open in Excel or LibreOffice,
+    read-only) gets its results into a copy beside it (:func:`locked_copy_name`): its results copy
+    when that exists, is not open and has the book's Tests and Settings (the copy then keeps its
+    earlier runs), else the next numbered copy. The report's ``note`` says which. A book that becomes
+    locked while the run goes gets its results into a new copy at the end. The result files are put
+    in place only when the workbook is written, so that they agree with it after a failure too.
+    """
     from ..errors import WorkbookLockedError
-    from .xlsx import XlsxBook
+    from .xlsx import XlsxBook, lock_reason
 
     source = Path(path)
     target = Path(into) if into is not None else None
     if target is not None:
         _check_target(source, target)
         target.parent.mkdir(parents=True, exist_ok=True)
-    book = XlsxBook(source, into=target)
-    try:
-        run = _run(book, tests, False, jobs, progress, target)
-    except BaseException:
-        book.abandon()
-        raise
-    try:
-        return _report(run, book.commit())
-    except WorkbookLockedError as exc:
-        book.abandon()
-        copy = locked_copy_name(target or source)
-        note = f"{_one_line(exc)}; the results were written to {copy} instead"
-        run.log(note, "warning")
-    except BaseException:
-        book.abandon()
-        raise
-    other = XlsxBook(source, into=copy)
-    try:
-        for update in run.updates:
-            other.apply(update)
-        other.apply(BookUpdate(sheets=(log_sheet([*run.earlier, *run.lines]),)))
-        return _report(run, other.commit(), note)
-    except BaseException:
-        other.abandon()
-        raise
+    wanted = target or source
+    with ExitStack() as locks:
+        take_lock(wanted, locks)
+        reason = lock_reason(wanted)
+        if reason:
+            book, written, note = into_copy(source, wanted, reason, locks)
+        else:
+            book, written, note = XlsxBook(source, into=target), target, ""
+        try:
+            run = _run(book, tests, False, jobs, progress, written)
+        except BaseException:
+            book.abandon()
+            raise
+        try:
+            if note:
+                run.log(note, "warning")
+                book.apply(BookUpdate(sheets=(log_sheet([*run.earlier, *run.lines]),)))
+            out = book.commit()
+        except WorkbookLockedError as exc:
+            # Locked since the run began (opened in Excel meanwhile): a new copy of what this run read.
+            book.abandon()
+            try:
+                copy = new_copy(wanted, locks)
+            except BaseException:
+                run.files.restore()
+                raise
+            note = f"{_one_line(exc)}; the results were written to {copy} instead"
+            run.log(note, "warning")
+            other = XlsxBook(book.path, into=copy)
+            try:
+                for update in run.updates:
+                    other.apply(update)
+                other.apply(_files_for_copy(run, copy))
+                other.apply(BookUpdate(sheets=(log_sheet([*run.earlier, *run.lines]),)))
+                out = other.commit()
+            except BaseException:
+                other.abandon()
+                run.files.restore()
+                raise
+        except BaseException:
+            book.abandon()
+            run.files.restore()
+            raise
+        run.files.keep()
+        return _report(run, out, note)
