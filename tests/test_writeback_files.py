@@ -17,6 +17,7 @@ import pytest
 from openpyxl import load_workbook
 from PIL import Image
 
+from kcengine.analysis.plot_set import loop_plots
 from kcengine.results import files
 from kcengine.run.processes import default_jobs
 from kcengine.run.rig import VirtualKCTestRig, run_test
@@ -96,12 +97,12 @@ def test_a_loop_picture_on_the_kept_figure_is_that_of_a_fresh_one(loop_runs):
 def test_the_kept_figure_scales_to_each_tests_data(loop_runs):
     """A test drawn after another with a larger range gets its own axis limits (the loops fill the panel)."""
     (lateral, result_a), _, (anti, result_b) = loop_runs
-    panels = charts._loops(result_b, anti)[1]
+    panels = loop_plots(anti)[1]
     charts.picture_of(result_a, lateral, 1, 1)
     charts.picture_of(result_b, anti, 1, 1)
     figure = charts._FIGURES[len(panels)]
-    for ax, (_, _, _, pairs) in zip(figure.axes, panels, strict=True):
-        xs = np.concatenate([result_b.get_channel(x) for x, _ in pairs])
+    for ax, panel in zip(figure.axes, panels, strict=True):
+        xs = np.concatenate([result_b.get_channel(line.x) for line in panel.lines])
         lo, hi = ax.get_xlim()
         span = xs.max() - xs.min()
         assert lo <= xs.min() and hi >= xs.max() and (hi - lo) < 1.2 * span
