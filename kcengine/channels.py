@@ -17,11 +17,16 @@ for later additions:
 151-159   FL steering axis and strut (the corner block is full): 151 caster, 152 KPI, 153 scrub
           radius, 154 trail, 155 damper length, 156-159 free
 161-169   FR, same layout (FL number + 10); the twist-beam rear has no steering axis or damper
+171-200   bushing deflections (FL, FR LCA front and rear; RL, RR trailing-arm pivot)
+201-306   geometry, recorded on request only (``on_request``): the pose of each rigid body, 6 channels
+          each in blocks of 10 (201 vehicle axes in ground axes, 211 body, 221-251 the wheel
+          carriers, 261-271 the LCAs, 281-291 the anti-roll bar halves, 301 the rack)
 ========  ==============================================================================
 
 A channel's value in its unit is the FMU's SI value times ``scale`` (1000 for m -> mm, 180/pi for
 rad -> deg). ``setup_variable`` names the FMU variable that holds the channel's set-up offset (same
-scale). ``relative_to_setup`` says whether the channel reads zero at set-up (wheel-centre
+scale). ``on_request`` marks the channels a run records only when asked (``geometry=True``): every
+other run records exactly the others. ``relative_to_setup`` says whether the channel reads zero at set-up (wheel-centre
 displacement) or is absolute (pad Fz, whose set-up offset is the static load).
 
 Descriptions have one source each. A channel that records an FMU variable as it is leaves its
@@ -93,6 +98,9 @@ class Channel:
     description: str = dataclasses.field(default="", compare=False)
     own_description: bool = dataclasses.field(default=False, compare=False)
     """True when ``description`` is the channel's own (from channels.csv), not its variable's."""
+    on_request: bool = False
+    """True for a channel recorded only when a run asks for it (the geometry group: ``geometry=True``);
+    False for one every run records."""
 
     @property
     def label(self) -> str:
@@ -152,6 +160,11 @@ class ChannelTable(Sequence[Channel]):
     @property
     def numbers(self) -> tuple[int, ...]:
         return tuple(ch.number for ch in self._channels)
+
+    def recorded(self, geometry: bool = False) -> tuple[Channel, ...]:
+        """The channels a run records: every channel but the on-request ones, or with ``geometry``
+        every channel."""
+        return self._channels if geometry else tuple(ch for ch in self._channels if not ch.on_request)
 
     def lookup(self, query: int | str | Channel) -> Channel:
         """Find a channel by number, name, rig-style name or FMU variable name.
@@ -221,6 +234,7 @@ class ChannelTable(Sequence[Channel]):
                     "relative_to_setup": ch.relative_to_setup,
                     "kind": ch.kind,
                     "description": ch.description,
+                    "on_request": ch.on_request,
                 }
                 for ch in self._channels
             ]
@@ -277,6 +291,7 @@ def load_channel_table(
                 kind=kind,
                 description=(row.get("description") or "").strip(),
                 own_description=bool((row.get("description") or "").strip()),
+                on_request=_parse_bool(row.get("on_request") or "", where),
             )
         )
     return ChannelTable((_described(ch, variables) for ch in channels), source=source)

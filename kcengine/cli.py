@@ -274,9 +274,11 @@ class _BackgroundWriter:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
+    if args.geometry and (args.write_back or args.into is not None):
+        raise KcrigError("--geometry: the write-back records the default channels; run without --write-back")
     if args.write_back or args.into is not None:
         return _run_write_back(args)
-    if _job_count(args) > 1:
+    if _job_count(args) > 1 and not args.geometry:
         from .run.processes import start_server
 
         start_server()  # first: the workers' server imports on another CPU while this process does
@@ -294,7 +296,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             print(done, flush=True)
 
     try:
-        with _lazy("VirtualKCTestRig")(args.fmu, vehicle=args.vehicle) as rig:
+        with _lazy("VirtualKCTestRig")(args.fmu, vehicle=args.vehicle, geometry=args.geometry) as rig:
             for k, test in enumerate(tests, 1):
                 label = f"[{k}/{len(tests)}] {test.test_no} {test.name}"
                 line.start(label)
@@ -533,6 +535,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("-j", "--jobs", type=_jobs, default=None, metavar="N|auto",
                      help="run the tests side by side in N worker processes (default: auto, the usable "
                           "CPUs, at most one per test; 1: in this process, in order)")
+    run.add_argument("--geometry", action="store_true", help="also record the geometry channels (each rigid "
+                     "body's pose, for 'kcrig view'); the tests then run in this process, one after another")
     shown = run.add_mutually_exclusive_group()
     shown.add_argument("-q", "--quiet", action="store_true", help="no progress line on stderr")
     shown.add_argument(
@@ -570,6 +574,9 @@ def build_parser() -> argparse.ArgumentParser:
     from .report.command import add_report_parser
 
     add_report_parser(sub)
+    from .view.command import add_view_parser
+
+    add_view_parser(sub)
     return parser
 
 

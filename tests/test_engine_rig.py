@@ -45,7 +45,7 @@ def test_rig_properties(rig):
     assert isinstance(rig.fmu_version, str)
     assert rig.guid.startswith("{")
     assert rig.vehicle_name == "kcrig example compact car"  # from the FMU's resources/vehicle.json
-    assert [ch.number for ch in rig.channels] == [ch.number for ch in CHANNELS]
+    assert [ch.number for ch in rig.channels] == [ch.number for ch in CHANNELS.recorded()]  # not on request
 
 
 def test_sample_k_gets_the_inputs_at_t_k(rig, catalog):
@@ -95,14 +95,14 @@ def test_result_shape_channels_metadata_and_setup_offsets(rig):
     schedule = bounce_schedule(period_s=1.0, sample_rate=50.0)
     result = rig.run(schedule)
     assert len(result) == schedule.n_samples
-    assert result.to_dataframe().shape == (schedule.n_samples, len(CHANNELS))
+    assert result.to_dataframe().shape == (schedule.n_samples, len(CHANNELS.recorded()))
     assert result.get_channel("FL toe").shape == (schedule.n_samples,)
     assert result.phases == schedule.phases
     assert result.vehicle_name == "kcrig example compact car"
     meta = result.metadata
     assert meta["fmu_guid"] == rig.guid and meta["schedule"] == "bounce" and meta["sample_rate"] == 50.0
     assert meta["setup_sample"] == 1  # the empty model never sets setup.locked: coord_system_set decides
-    with_offsets = [ch.name for ch in CHANNELS if ch.setup_variable]
+    with_offsets = [ch.name for ch in CHANNELS.recorded() if ch.setup_variable]
     assert sorted(result.setup_offsets) == sorted(with_offsets)
     assert all(value == 0.0 for value in result.setup_offsets.values())  # empty model: zeros
 

@@ -8,6 +8,7 @@
 #include <emmintrin.h>
 #endif
 
+#include "geometry_outputs.h"
 #include "linalg.h"
 #include "vehicle_file.h"
 
@@ -119,6 +120,7 @@ static int number_unknowns(KcModel *m, const KcLog *log, const char *when)
 static void write_outputs(KcModel *m)
 {
     kc_rig_outputs(&m->rig, &m->veh, &m->v);
+    if (m->v.boolean[VR_GEOMETRY_OUTPUTS]) kc_geometry_outputs(&m->rig, &m->veh, &m->v);
     m->v.integer[VR_SOLVER_ITERATIONS] = m->solver.iterations;
     m->v.real[VR_SOLVER_RESIDUAL] = m->solver.residual;
 }

@@ -388,3 +388,9 @@ void kc_rig_outputs(const KcRig *rig, KcVehicleModel *vm, KcValues *v)
     r[VR_SETUP_ORIGIN_Y] = ground[1];
     v->boolean[VR_SETUP_LOCKED] = rig->locked;
 }
+
+void kc_rig_axes(const KcRig *rig, const KcVehicleModel *vm, double origin[3], double Rv[9], double ground[3])
+{
+    vehicle_axes(rig, vm, origin, Rv);
+    if (rig->locked) v3_copy(ground, rig->ground_origin); else floating_origin(vm, ground);
+}

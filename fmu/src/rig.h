@@ -51,6 +51,9 @@ void kc_rig_store_control_references(KcRig *rig, KcVehicleModel *vm);
 void kc_rig_apply_table(const KcRig *rig, KcVehicleModel *vm, const KcValues *v);
 /* Stores the set-up references from the current state; lock = 1 also freezes the axes. */
 void kc_rig_store_references(KcRig *rig, KcVehicleModel *vm, int lock);
+/* Vehicle axes at the current state (origin in the rig frame, orientation: columns = axes) and the
+ * ground-axes origin (rig frame; ground axes are parallel to it). */
+void kc_rig_axes(const KcRig *rig, const KcVehicleModel *vm, double origin[3], double Rv[9], double ground[3]);
 /* Writes every output variable from the current (converged) state. */
 void kc_rig_outputs(const KcRig *rig, KcVehicleModel *vm, KcValues *v);
 

@@ -123,6 +123,20 @@ class _Inputs(NamedTuple):
     coord_lock: int | None  # the first sample with coord_system_set true (None: none)
 
 
+_GEOMETRY_PARAMETER = "geometry_outputs"
+"""The FMU parameter that switches the geometry outputs (the on-request channels) on."""
+
+
+class _IOPlan(NamedTuple):
+    """What a run records for a set of channels: the variables per type (in output-table column order),
+    where each lands, and the result's gather (scales and runs of adjacent columns)."""
+
+    channels: tuple[Channel, ...]
+    recorded: dict[str, list[Variable]]
+    output_index: dict[str, tuple[str, int]]
+    gather: tuple[np.ndarray, tuple[tuple[str, int, int, int], ...]]
+
+
 class VirtualKCTestRig:
     """A virtual K&C rig around one instance of the VirtualKCRig FMU.
 
@@ -137,6 +151,10 @@ class VirtualKCTestRig:
         parameters: other parameter values by FMU variable name (SI), e.g. ``{"solver_tolerance": 1e-6}``.
         max_substeps: when the FMU discards a step (``fmi2Discard``, e.g. no convergence), retry it
             in up to this many smaller steps with interpolated inputs (0 or 1: no retry, fail).
+        geometry: record the geometry channels too (the on-request group of the channel table: each
+            rigid body's pose, for :mod:`kcengine.view`) in every run that does not say otherwise
+            (``run(..., geometry=...)``). Off, a run records exactly the other channels and the FMU
+            does none of the extra work.
 
     Use as a context manager (or call :meth:`close`) to free the instance and the extracted files.
     """
@@ -152,6 +170,7 @@ class VirtualKCTestRig:
         logging: bool = False,
         parameters: Mapping[str, float | int] | None = None,
         max_substeps: int = 16,
+        geometry: bool = False,
     ) -> None:
         self._fmu: FMU2Slave | None = None
         self._unzipdir: str | None = None
@@ -189,6 +208,7 @@ class VirtualKCTestRig:
 
         self.vehicle = vehicle
         self.parameters = self._check_parameters(parameters or {})
+        self.geometry = bool(geometry)
         self._setup_cache: dict[tuple, tuple] = {}
         self._setup_reused = False
         self._plans: OrderedDict[KCTest, TestPlan] = OrderedDict()
@@ -197,6 +217,8 @@ class VirtualKCTestRig:
         self._scratch: dict[str, np.ndarray] = {}
 
         self._plan_io()
+        if self.geometry:
+            self._geometry_plan(True)  # an FMU without the geometry outputs fails here, not at the first run
         try:
             self._unzipdir = extract(str(self.fmu_path))
             self._builtin_vehicle = self._read_builtin_vehicle()
@@ -259,13 +281,17 @@ class VirtualKCTestRig:
 
     @property
     def channels(self) -> tuple[Channel, ...]:
-        """The channels this rig records (the table's channels whose FMU variable exists)."""
-        return self._channels
+        """The channels this rig records (the table's channels whose FMU variable exists; the on-request
+        geometry channels only when :attr:`geometry` is on)."""
+        return self._geometry_plan(self.geometry).channels
 
     # ------------------------------------------------------------------ set-up of the I/O blocks
     def _check_parameters(self, parameters: Mapping[str, float | int]) -> dict[str, float | int]:
         out: dict[str, float | int] = {}
         for name, value in parameters.items():
+            if name == _GEOMETRY_PARAMETER:
+                raise ScheduleError(name, "geometry=True of VirtualKCTestRig or of run() (the rig records the "
+                                    "geometry channels then)", "a parameter value")
             var = self.catalog.get(name)
             if var is None or var.causality != "parameter" or var.type not in ("Real", "Integer", "Boolean"):
                 names = [v.name for v in self.catalog.select("parameter") if v.type in ("Real", "Integer", "Boolean")]
@@ -304,16 +330,44 @@ class VirtualKCTestRig:
         vf = cat.get("vehicle_file")
         self._vehicle_var: Variable | None = vf if vf is not None and vf.type == "String" else None
 
-        channels = [ch for ch in CHANNELS.described_by(cat) if ch.fmu_variable in cat]
-        self._channels = tuple(channels)
+        geo = cat.get(_GEOMETRY_PARAMETER)
+        self._geometry_var = geo if geo is not None and geo.causality == "parameter" and geo.type == "Boolean" else None
+        described = CHANNELS.described_by(cat)
+        self._io_plans = {
+            geometry: self._io_plan(tuple(ch for ch in described.recorded(geometry) if ch.fmu_variable in cat))
+            for geometry in (False, True)
+        }
         self._missing_channels = tuple(ch for ch in CHANNELS if ch.fmu_variable not in cat)
+        self._select_io(False)
+
+    def _geometry_plan(self, geometry: bool) -> _IOPlan:
+        """The I/O plan of a run with or without the geometry channels; FmuError when the FMU has no
+        geometry outputs to record."""
+        if geometry and self._geometry_var is None:
+            raise FmuError("open FMU", detail=f"{self.fmu_path}: geometry=True, but the FMU has no Boolean parameter "
+                           f"{_GEOMETRY_PARAMETER!r} (built before the geometry outputs): rebuild it")
+        return self._io_plans[geometry]
+
+    def _select_io(self, geometry: bool) -> None:
+        """Make the plan with or without the geometry channels the one the next run reads its outputs by."""
+        plan = self._geometry_plan(geometry)
+        self._channels, self._recorded, self._output_index, self._gather = (
+            plan.channels, plan.recorded, plan.output_index, plan.gather)
+        blocks = getattr(self, "_out_blocks", None)
+        if blocks is not None:
+            self._out = blocks[geometry]
+        self._run_geometry = geometry
+
+    def _io_plan(self, channels: tuple[Channel, ...]) -> _IOPlan:
+        """Which variables a run records for ``channels``, and how its result gathers them."""
+        cat = self.catalog
         # the channels' variables first, in channel order, then the set-up variables not among them:
         # each output table then holds its channels as a few runs of adjacent columns (see _gather)
         recorded: list[str] = []
         for name in [ch.fmu_variable for ch in channels] + [ch.setup_variable for ch in channels]:
             if name and name in cat and name not in recorded:
                 recorded.append(name)
-        self._recorded = {
+        recorded_by_type = {
             t: [cat[n] for n in recorded if cat[n].type == t] for t in ("Real", "Integer", "Boolean")
         }
         for name in recorded:
@@ -323,8 +377,8 @@ class VirtualKCTestRig:
                 )
         # Where each recorded variable lands in the output tables, and the channels as one gather
         # and scale per table (not a strided column copy per channel in every run).
-        self._output_index = {
-            var.name: (t, j) for t, variables in self._recorded.items() for j, var in enumerate(variables)
+        output_index = {
+            var.name: (t, j) for t, variables in recorded_by_type.items() for j, var in enumerate(variables)
         }
         # Runs of channels that are adjacent columns of one output table, in order: the result is
         # one slice multiply per run (a strided column copy per channel, or a fancy-index gather,
@@ -332,12 +386,12 @@ class VirtualKCTestRig:
         scales = np.array([ch.scale for ch in channels], dtype=np.float64)
         runs: list[tuple[str, int, int, int]] = []  # (table, first channel, first column, count)
         for k, ch in enumerate(channels):
-            t, j = self._output_index[ch.fmu_variable]
+            t, j = output_index[ch.fmu_variable]
             if runs and runs[-1][0] == t and runs[-1][1] + runs[-1][3] == k and runs[-1][2] + runs[-1][3] == j:
                 runs[-1] = (t, runs[-1][1], runs[-1][2], runs[-1][3] + 1)
             else:
                 runs.append((t, k, j, 1))
-        self._gather = (scales, tuple(runs))
+        return _IOPlan(channels, recorded_by_type, output_index, (scales, tuple(runs)))
 
     def _instantiate(self) -> None:
         md = self.model_description
@@ -359,9 +413,13 @@ class VirtualKCTestRig:
         self._in_real = ValueBlock(fmu, "Real", [v.value_reference for v in self._real_inputs])
         self._in_int = ValueBlock(fmu, "Integer", [v.value_reference for v in self._int_inputs])
         self._in_bool = ValueBlock(fmu, "Boolean", [v.value_reference for v in self._bool_inputs])
-        self._out = {
-            t: ValueBlock(fmu, t, [v.value_reference for v in vs]) for t, vs in self._recorded.items()
+        self._out_blocks = {
+            geometry: {t: ValueBlock(fmu, t, [v.value_reference for v in vs]) for t, vs in plan.recorded.items()}
+            for geometry, plan in self._io_plans.items()
         }
+        self._out = self._out_blocks[self._run_geometry]
+        geo = self._geometry_var
+        self._par_geometry = ValueBlock(fmu, "Boolean", [geo.value_reference] if geo is not None else [])
         params = [self.catalog[n] for n in self.parameters]
         self._par_real = ValueBlock(fmu, "Real", [v.value_reference for v in params if v.type == "Real"])
         self._par_real.values[:] = [self.parameters[v.name] for v in params if v.type == "Real"]
@@ -421,6 +479,7 @@ class VirtualKCTestRig:
         schedule: Schedule | KCTest,
         record_inputs: bool = False,
         progress: ProgressCallback | None = None,
+        geometry: bool | None = None,
     ) -> KCResult:
         """Run ``schedule`` (or a test read from the workbook with ``CreateKCTest``) from a freshly
         reset FMU and return the recorded channels.
@@ -428,20 +487,22 @@ class VirtualKCTestRig:
         ``record_inputs=True`` also reads back every input from the FMU after each step into
         ``result.inputs`` (SI), to check what the model was given. ``progress`` is called now and then
         with (simulated time done, total), in s from the start (e.g. :meth:`kcengine.progress.ProgressLine.update`).
+        ``geometry`` records the on-request geometry channels too (None: the rig's :attr:`geometry`).
         """
         if isinstance(schedule, KCTest):
             test = schedule
             plan = _kept(self._plans, test, lambda: plan_test(test, self.catalog), _PLANS_KEPT)
-            return self.run_plan(plan, record_inputs, progress)
+            return self.run_plan(plan, record_inputs, progress, geometry)
         if not isinstance(schedule, Schedule):
             raise ScheduleError("schedule", "a kcengine.Schedule or KCTest", type(schedule).__name__)
-        return self._run(schedule, record_inputs, progress)
+        return self._run(schedule, record_inputs, progress, geometry)
 
     def run_plan(
         self,
         plan: TestPlan,
         record_inputs: bool = False,
         progress: ProgressCallback | None = None,
+        geometry: bool | None = None,
     ) -> KCResult:
         """Run a test plan (:mod:`kcengine.plan.testplan`): when its amplitudes refer to set-up values,
         run its set-up alone and measure them (:func:`measured_setup_values`); then build the whole
@@ -453,9 +514,10 @@ class VirtualKCTestRig:
         resolved with: static loads in N, wheel-centre positions in m).
         """
         # The measuring run records as the test's run will, so that run finds its set-up state saved.
-        setup = measured_setup_values(self._run(plan.setup, record_inputs, None)) if plan.setup is not None else None
+        setup = (measured_setup_values(self._run(plan.setup, record_inputs, None, geometry))
+                 if plan.setup is not None else None)
         schedule = self._schedule_of(plan, setup)
-        result = self._run(schedule, record_inputs, progress)
+        result = self._run(schedule, record_inputs, progress, geometry)
         if setup is not None:
             measured = measured_setup_values(result).fz
             for c in CORNERS:
@@ -509,9 +571,12 @@ class VirtualKCTestRig:
 
         return _kept(self._inputs, id(schedule), make, _SCHEDULES_KEPT)
 
-    def _run(self, schedule: Schedule, record_inputs: bool, progress: ProgressCallback | None) -> KCResult:
+    def _run(
+        self, schedule: Schedule, record_inputs: bool, progress: ProgressCallback | None, geometry: bool | None = None
+    ) -> KCResult:
         if self._unzipdir is None:
             raise KcrigError("VirtualKCTestRig.run: the rig is closed")
+        self._select_io(self.geometry if geometry is None else bool(geometry))
         self._progress = progress
         try:
             return self._run_schedule(schedule, record_inputs)
@@ -555,6 +620,7 @@ class VirtualKCTestRig:
             self._par_real.values.tobytes(),
             self._par_int.values.tobytes(),
             self._par_bool.values.tobytes(),
+            self._run_geometry,
         )
         self._prepare_instance()
         self._discarded_steps = 0
@@ -664,6 +730,9 @@ class VirtualKCTestRig:
         fmi_call(log, "fmi2SetReal", self._par_real.set, time=t0, detail="parameters")
         fmi_call(log, "fmi2SetInteger", self._par_int.set, time=t0, detail="parameters")
         fmi_call(log, "fmi2SetBoolean", self._par_bool.set, time=t0, detail="parameters")
+        if self._par_geometry.n:
+            self._par_geometry.values[:] = [int(self._run_geometry)]
+            fmi_call(log, "fmi2SetBoolean", self._par_geometry.set, time=t0, detail=f"parameter {_GEOMETRY_PARAMETER}")
         fmi_call(log, "fmi2EnterInitializationMode", fmu.enterInitializationMode, time=t0)
         self._in_real.values[:] = real_in[0]
         self._in_int.values[:] = int_in[0]
@@ -931,6 +1000,7 @@ class VirtualKCTestRig:
             "fmu_version": self.fmu_version,
             "fmu_generation_tool": self.model_description.generationTool or "",
             "parameters": dict(self.parameters),
+            "geometry": self._run_geometry,
             "setup_reused": self._setup_reused,
             "date": started.isoformat(timespec="seconds"),
             "setup_sample": lock_index,

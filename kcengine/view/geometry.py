@@ -1,0 +1,360 @@
+"""The geometry behind the picture of the car on the rig: every hardpoint of the vehicle file where a
+result's pose channels put it, and the parts drawn between them.
+
+A run with ``geometry=True`` records the pose of each rigid body (the on-request channels 201-306 of the
+channel table): for the vehicle axes their origin and orientation in ground axes, for every other body
+the rigid motion from the vehicle file's design frame to vehicle axes, ``x_v = R x_design + t``
+(translation in mm, rotation vector in deg). A hardpoint's position is that motion applied to the
+point the vehicle file gives (``metadata['vehicle_data']``, which every result carries): nothing about
+the model's bodies but their names and which points each carries is known here.
+
+Ground axes: level, origin on the pad plane between the contact points at set-up. Everything is in mm.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..errors import KcrigError
+from ..results.result import KCResult
+
+__all__ = ["BODIES", "CarGeometry", "Part", "ViewError", "car_geometry", "pose_channel", "rotation_matrix",
+           "sample_at"]
+
+BODIES = ("body", "upright_FL", "upright_FR", "trailing_arm_RL", "trailing_arm_RR", "lca_FL", "lca_FR",
+          "arb_half_FL", "arb_half_FR", "rack")
+"""The rigid bodies with a pose in the channel table (``pose.<body>.x`` ...), besides the vehicle axes."""
+
+_FRONT_POINTS = {  # left-side hardpoint -> the bodies it belongs to ({c}: the corner's own body)
+    "lca_front": ("body", "lca_{c}"),
+    "lca_rear": ("body", "lca_{c}"),
+    "lca_outer": ("lca_{c}", "upright_{c}"),
+    "strut_top": ("body",),
+    "strut_lower": ("upright_{c}",),
+    "spring_lower_seat": ("upright_{c}",),
+    "tierod_inner": ("rack",),
+    "tierod_outer": ("upright_{c}",),
+    "wheel_center": ("upright_{c}",),
+    "arb_pivot": ("body", "arb_half_{c}"),
+    "arb_arm_end": ("arb_half_{c}",),
+    "droplink_upper": ("upright_{c}",),
+}
+_REAR_POINTS = {
+    "pivot": ("body", "trailing_arm_{c}"),
+    "spring_upper": ("body",),
+    "spring_lower": ("trailing_arm_{c}",),
+    "wheel_center": ("trailing_arm_{c}",),
+}
+_CORNERS = {"FL": ("front", 1), "FR": ("front", -1), "RL": ("rear", 1), "RR": ("rear", -1)}
+_CARRIER = {"FL": "upright_FL", "FR": "upright_FR", "RL": "trailing_arm_RL", "RR": "trailing_arm_RR"}
+
+_TWIST_BEAM_SHARE = 0.4
+"""Where the picture's twist-beam cross member joins each arm: this share of the way from the pivot to
+the wheel centre (the vehicle file has no point for it; the beam is drawn, not modelled, there)."""
+
+_WHEEL_SEGMENTS = 48
+
+
+class ViewError(KcrigError, ValueError):
+    """A picture that cannot be drawn from what it was given: ``what`` was expected, ``got`` found."""
+
+    def __init__(self, what: str, expected: str, got: str) -> None:
+        self.what, self.expected, self.got = what, expected, got
+        super().__init__(f"{what}: expected {expected}, got {got}")
+
+    def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
+        return (type(self), (self.what, self.expected, self.got))
+
+
+def rotation_matrix(theta: Sequence[float]) -> np.ndarray:
+    """The rotation matrix of a rotation vector (rad): Rodrigues' formula."""
+    theta = np.asarray(theta, dtype=np.float64)
+    angle = float(np.linalg.norm(theta))
+    if angle < 1e-300:
+        return np.eye(3)
+    k = theta / angle
+    kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) + math.sin(angle) * kx + (1.0 - math.cos(angle)) * (kx @ kx)
+
+
+def pose_channel(body: str, coordinate: str) -> str:
+    """The FMU variable of a pose channel: ``pose.upright_FL.rx``."""
+    return f"pose.{body}.{coordinate}"
+
+
+def sample_at(result: KCResult, sample: int | None = None, time: float | None = None) -> int:
+    """The sample to draw: ``sample`` (negative counts from the end), the one nearest ``time`` (s), or
+    by default the set-up sample (the first when the run never locked its axes)."""
+    n = len(result)
+    if sample is not None and time is not None:
+        raise ViewError("sample", "a sample or a time, not both", f"sample {sample} and time {time} s")
+    if time is not None:
+        t = result.time
+        if not (math.isfinite(time) and t[0] - 1e-9 <= time <= t[-1] + 1e-9):
+            raise ViewError("time", f"a time within the result, {t[0]:g} to {t[-1]:g} s", f"{time:g} s")
+        return int(np.argmin(np.abs(t - time)))
+    if sample is None:
+        setup = result.metadata.get("setup_sample")
+        return int(setup) if setup is not None else 0
+    if not -n <= sample < n:
+        raise ViewError("sample", f"a sample number from 0 to {n - 1} (or -1 for the last)", str(sample))
+    return sample % n
+
+
+def _vec(data: Mapping[str, Any], key: str) -> np.ndarray:
+    node: Any = data
+    for part in key.split("."):
+        if not isinstance(node, Mapping) or part not in node:
+            raise ViewError("vehicle data of the result", f"key {key!r}", "no such key")
+        node = node[part]
+    value = np.asarray(node, dtype=np.float64)
+    if value.shape not in ((), (3,)) or not np.all(np.isfinite(value)):
+        raise ViewError("vehicle data of the result", f"key {key!r}: a number or 3 numbers", repr(node))
+    return value
+
+
+def _number(data: Mapping[str, Any], key: str, default: float | None = None) -> float:
+    try:
+        return float(_vec(data, key))
+    except ViewError:
+        if default is None:
+            raise
+        return default
+
+
+@dataclass(frozen=True)
+class Part:
+    """One thing drawn: a polyline (``points``, n x 3, ground axes, mm) of a kind (``link``, ``spring``,
+    ``wheel``, ``body``, ``table``, ``pad``, ``strut``, ``bar``; ``bushing``: one point, drawn as a marker)
+    with a name."""
+
+    kind: str
+    name: str
+    points: np.ndarray
+
+
+@dataclass(frozen=True)
+class CarGeometry:
+    """The car on the rig at one sample of a result.
+
+    ``hardpoints`` maps ``"<corner>.<hardpoint>@<body>"`` (e.g. ``"FL.lca_outer@lca_FL"``: the ball joint
+    as the arm carries it) to its position in vehicle axes (mm); ``design`` the same names to where the
+    vehicle file puts them, in the vehicle axes of the design position (the design frame moved to the
+    ground-axes origin at set-up). ``to_ground`` maps vehicle axes to ground axes (R, o: x_g = R x_v + o).
+    """
+
+    sample: int
+    time: float
+    hardpoints: Mapping[str, np.ndarray]
+    design: Mapping[str, np.ndarray]
+    to_ground: tuple[np.ndarray, np.ndarray]
+    parts: tuple[Part, ...] = field(repr=False)
+    wheel_centres: Mapping[str, np.ndarray] = field(repr=False, default_factory=dict)
+
+    def ground(self, name: str) -> np.ndarray:
+        """A hardpoint in ground axes (mm)."""
+        R, o = self.to_ground
+        return R @ self.hardpoints[name] + o
+
+
+class _Poses:
+    """The pose channels of a result, read once: each body's (R, t) at a sample."""
+
+    def __init__(self, result: KCResult) -> None:
+        missing = [b for b in ("vehicle_axes", *BODIES) if pose_channel(b, "x") not in _channel_names(result)]
+        if missing:
+            raise ViewError(
+                "result", "the geometry channels (run with geometry=True, or 'kcrig run --geometry')",
+                f"none for {', '.join(missing[:4])}{' ...' if len(missing) > 4 else ''}")
+        self._columns = {
+            b: np.column_stack([result.get_channel(pose_channel(b, c)) for c in ("x", "y", "z", "rx", "ry", "rz")])
+            for b in ("vehicle_axes", *BODIES)
+        }
+
+    def at(self, body: str, k: int) -> tuple[np.ndarray, np.ndarray]:
+        row = self._columns[body][k]
+        return rotation_matrix(np.radians(row[3:])), row[:3].copy()
+
+
+def _channel_names(result: KCResult) -> set[str]:
+    return {ch.fmu_variable for ch in result.channels}
+
+
+def car_geometry(result: KCResult, sample: int | None = None, exaggerate: float = 1.0,
+                 reference: int | None = None) -> CarGeometry:
+    """The car on the rig at ``sample`` of ``result`` (default: its set-up sample, see :func:`sample_at`).
+
+    ``exaggerate`` scales every motion from the ``reference`` sample (default: the set-up sample) in the
+    drawn parts (``parts``): a point drawn at ``x_ref + exaggerate * (x - x_ref)``, ground axes;
+    ``hardpoints`` and ``to_ground`` are always the true ones.
+    """
+    if not (math.isfinite(exaggerate) and exaggerate > 0.0):
+        raise ViewError("exaggeration factor", "a finite number > 0", repr(exaggerate))
+    k = sample_at(result, sample)
+    ref = sample_at(result, reference)
+    data = result.vehicle_data
+    if data is None:
+        raise ViewError("result", "the vehicle data of its run (metadata 'vehicle_data')", "none")
+    poses = _Poses(result)
+    now = _Scene(data, poses, k)
+    parts = now.parts()
+    if exaggerate != 1.0 and ref != k:
+        base = _Scene(data, poses, ref).parts()
+        parts = tuple(Part(p.kind, p.name, b.points + exaggerate * (p.points - b.points)) for p, b in zip(parts, base))
+    return CarGeometry(
+        sample=k, time=float(result.time[k]), hardpoints=now.points, design=now.design_points(),
+        to_ground=now.to_ground, parts=parts, wheel_centres={c: now.points[f"{c}.wheel_center@{_CARRIER[c]}"]
+                                                             for c in _CORNERS})
+
+
+class _Scene:
+    """The hardpoints and parts at one sample."""
+
+    def __init__(self, data: Mapping[str, Any], poses: _Poses, k: int) -> None:
+        self.data = data
+        self.poses = {b: poses.at(b, k) for b in BODIES}
+        Rg, og = poses.at("vehicle_axes", k)
+        self.to_ground = (Rg, og)
+        # the ground-axes origin at set-up in the design frame: where the design frame's points sit in
+        # vehicle axes at the design position (vehicle axes at set-up = ground axes)
+        self.points: dict[str, np.ndarray] = {}
+        self.local: dict[str, np.ndarray] = {}
+        for corner, (axle, side) in _CORNERS.items():
+            table = _FRONT_POINTS if axle == "front" else _REAR_POINTS
+            for name, bodies in table.items():
+                x = _vec(data, f"{axle}.hardpoints.{name}") * np.array([1.0, side, 1.0])
+                for body in bodies:
+                    b = body.format(c=corner)
+                    key = f"{corner}.{name}@{b}"
+                    self.local[key] = x
+                    self.points[key] = self._move(b, x)
+
+    def _move(self, body: str, x: np.ndarray) -> np.ndarray:
+        """Design point(s) x (3 or n x 3) of ``body`` in vehicle axes."""
+        R, t = self.poses[body]
+        return x @ R.T + t
+
+    def _ground(self, x_v: np.ndarray) -> np.ndarray:
+        R, o = self.to_ground
+        return x_v @ R.T + o
+
+    def design_points(self) -> dict[str, np.ndarray]:
+        """The hardpoints where the vehicle file puts them, in vehicle axes of the design position: the
+        design frame shifted by the ground-axes origin (the centre of the design contact points, which
+        sit below the wheel centres)."""
+        shift = self.design_origin()
+        return {key: x - shift for key, x in self.local.items()}
+
+    def design_origin(self) -> np.ndarray:
+        """The ground-axes origin of the design position in the design frame: the mean of the design
+        wheel centres, on the pad plane."""
+        wc = [self.local[f"{c}.wheel_center@{_CARRIER[c]}"] for c in _CORNERS]
+        mean = np.mean(wc, axis=0)
+        return np.array([mean[0], mean[1], 0.0])
+
+    # -------------------------------------------------------------------------------------- parts
+    def parts(self) -> tuple[Part, ...]:
+        out: list[Part] = []
+        P = self.points
+
+        def line(kind: str, name: str, *keys: str) -> None:
+            out.append(Part(kind, name, self._ground(np.array([P[k] for k in keys]))))
+
+        for c in ("FL", "FR"):
+            lca, up, arb = f"lca_{c}", f"upright_{c}", f"arb_half_{c}"
+            line("link", f"{c} LCA", f"{c}.lca_front@{lca}", f"{c}.lca_outer@{lca}", f"{c}.lca_rear@{lca}")
+            line("link", f"{c} upright", f"{c}.lca_outer@{up}", f"{c}.wheel_center@{up}", f"{c}.strut_lower@{up}",
+                 f"{c}.tierod_outer@{up}", f"{c}.lca_outer@{up}")
+            line("link", f"{c} tie rod", f"{c}.tierod_inner@rack", f"{c}.tierod_outer@{up}")
+            line("link", f"{c} drop link", f"{c}.arb_arm_end@{arb}", f"{c}.droplink_upper@{up}")
+            line("bar", f"{c} anti-roll bar arm", f"{c}.arb_pivot@{arb}", f"{c}.arb_arm_end@{arb}")
+            line("strut", f"{c} strut", f"{c}.strut_lower@{up}", f"{c}.strut_top@body")
+            out.append(Part("spring", f"{c} spring", self._ground(_coil(P[f"{c}.strut_top@body"],
+                                                                        P[f"{c}.spring_lower_seat@{up}"], 70.0))))
+            for name in ("lca_front", "lca_rear", "arb_pivot", "strut_top"):
+                out.append(Part("bushing", f"{c} {name} bushing", self._ground(P[f"{c}.{name}@body"][None, :])))
+        line("bar", "anti-roll bar", "FL.arb_pivot@arb_half_FL", "FR.arb_pivot@arb_half_FR")
+        line("link", "steering rack", "FL.tierod_inner@rack", "FR.tierod_inner@rack")
+        for c in ("RL", "RR"):
+            arm = f"trailing_arm_{c}"
+            line("link", f"{c} trailing arm", f"{c}.pivot@{arm}", f"{c}.spring_lower@{arm}", f"{c}.wheel_center@{arm}",
+                 f"{c}.pivot@{arm}")
+            out.append(Part("spring", f"{c} spring", self._ground(_coil(P[f"{c}.spring_upper@body"],
+                                                                        P[f"{c}.spring_lower@{arm}"], 60.0))))
+            out.append(Part("bushing", f"{c} pivot bushing", self._ground(P[f"{c}.pivot@body"][None, :])))
+        beam = []
+        for c in ("RL", "RR"):
+            piv, wc = self.local[f"{c}.pivot@trailing_arm_{c}"], self.local[f"{c}.wheel_center@trailing_arm_{c}"]
+            beam.append(self._move(f"trailing_arm_{c}", piv + _TWIST_BEAM_SHARE * (wc - piv)))
+        out.append(Part("bar", "twist beam", self._ground(np.array(beam))))
+        for c, (axle, side) in _CORNERS.items():
+            out.append(Part("wheel", f"{c} wheel", self._ground(self._wheel(c, axle, side))))
+        out += self._body_and_table()
+        return tuple(out)
+
+    def _wheel(self, corner: str, axle: str, side: int) -> np.ndarray:
+        """The tyre's outline: a circle of the unloaded radius about the wheel centre, normal to the axle
+        (the vehicle file's toe and camber, turned with the carrier)."""
+        toe = math.radians(_number(self.data, f"{axle}.wheel.toe_deg", 0.0))
+        camber = math.radians(_number(self.data, f"{axle}.wheel.camber_deg", 0.0))
+        radius = _number(self.data, f"{axle}.tyre.unloaded_radius_mm")
+        a0 = np.array([math.sin(toe) * math.cos(camber), side * math.cos(toe) * math.cos(camber), -math.sin(camber)])
+        R, _ = self.poses[_CARRIER[corner]]
+        return _ring(self.points[f"{corner}.wheel_center@{_CARRIER[corner]}"], radius, R @ a0)
+
+    def _body_and_table(self) -> list[Part]:
+        """The body as a box outline around the suspension's body points, the table under it (both
+        carried by the body) and the four pads on the pad plane under the wheels (ground axes)."""
+        body_pts = np.array([x for key, x in self.local.items() if key.endswith("@body")])
+        wc_f = self.local["FL.wheel_center@upright_FL"]
+        wc_r = self.local["RL.wheel_center@trailing_arm_RL"]
+        radius = _number(self.data, "front.tyre.unloaded_radius_mm")
+        x0, x1 = wc_r[0] - 1.8 * radius, wc_f[0] + 2.2 * radius
+        half = max(wc_f[1], wc_r[1]) - 0.3 * radius
+        z0, z1 = float(body_pts[:, 2].min()) + 40.0, float(body_pts[:, 2].max()) + 0.8 * radius
+        corners = np.array([[x, y, z] for z in (z0, z1) for x, y in ((x0, -half), (x1, -half), (x1, half), (x0, half))])
+        edges = [[0, 1, 2, 3, 0], [4, 5, 6, 7, 4], [0, 4], [1, 5], [2, 6], [3, 7]]
+        out = [Part("body", f"body {i}", self._ground(self._move("body", corners[e]))) for i, e in enumerate(edges)]
+        xc = 0.5 * (wc_f[0] + wc_r[0])
+        tx, ty, tz = 0.25 * (wc_f[0] - wc_r[0]), 0.6 * half, z0 - 30.0
+        plate = np.array([[xc - tx, -ty, tz], [xc + tx, -ty, tz], [xc + tx, ty, tz], [xc - tx, ty, tz], [xc - tx, -ty, tz]])
+        top = self._ground(self._move("body", plate))
+        out.append(Part("table", "table", top))
+        centre = top[:4].mean(axis=0)
+        out.append(Part("table", "table column", np.array([centre, [centre[0], centre[1], 0.0]])))
+        for c, (axle, _) in _CORNERS.items():
+            wc = self._ground(self.points[f"{c}.wheel_center@{_CARRIER[c]}"][None, :])[0]
+            r = _number(self.data, f"{axle}.tyre.unloaded_radius_mm")
+            px, py = 0.8 * r, 0.5 * r
+            out.append(Part("pad", f"{c} pad", np.array([[wc[0] - px, wc[1] - py, 0.0], [wc[0] + px, wc[1] - py, 0.0],
+                                                         [wc[0] + px, wc[1] + py, 0.0], [wc[0] - px, wc[1] + py, 0.0],
+                                                         [wc[0] - px, wc[1] - py, 0.0]])))
+        return out
+
+
+def _ring(centre: np.ndarray, radius: float, normal: np.ndarray) -> np.ndarray:
+    """A closed circle (n x 3) of ``radius`` about ``centre`` normal to ``normal``."""
+    n = normal / np.linalg.norm(normal)
+    u = np.cross(n, [0.0, 0.0, 1.0] if abs(n[2]) < 0.9 else [1.0, 0.0, 0.0])
+    u /= np.linalg.norm(u)
+    w = np.cross(n, u)
+    phi = np.linspace(0.0, 2.0 * math.pi, _WHEEL_SEGMENTS + 1)
+    return centre + radius * (np.outer(np.cos(phi), u) + np.outer(np.sin(phi), w))
+
+
+def _coil(a: np.ndarray, b: np.ndarray, radius: float, turns: int = 6) -> np.ndarray:
+    """A coil spring's helix from seat a to seat b."""
+    axis = b - a
+    length = float(np.linalg.norm(axis))
+    n = axis / length if length > 0 else np.array([0.0, 0.0, 1.0])
+    u = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
+    u /= np.linalg.norm(u)
+    w = np.cross(n, u)
+    s = np.linspace(0.0, 1.0, 16 * turns + 1)
+    phi = 2.0 * math.pi * turns * s
+    return a + np.outer(s, axis) + radius * (np.outer(np.cos(phi), u) + np.outer(np.sin(phi), w))
