@@ -23,6 +23,7 @@ _WHERE = {
     "draw_car": ".draw",
     "draw_geometry": ".draw",
     "draw_view": ".draw",
+    "move_view": ".draw",
     "write_animation": ".files",
     "write_picture": ".files",
 }

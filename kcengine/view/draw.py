@@ -11,7 +11,8 @@ import numpy as np
 from ..results.result import KCResult
 from .geometry import CarGeometry, ViewError, car_geometry
 
-__all__ = ["VIEWS", "draw_car", "draw_geometry", "draw_view", "view_limits"]
+__all__ = ["FIGURE_VIEWS", "VIEWS", "caption_of", "draw_car", "draw_geometry", "draw_view", "move_view",
+           "view_limits"]
 
 VIEWS = {
     # name: (horizontal axis, vertical axis, horizontal reversed, title): each as seen by a viewer outside
@@ -46,25 +47,23 @@ def view_limits(geometries: Sequence[CarGeometry], margin: float = 80.0) -> np.n
 
 
 def draw_view(ax: Any, geometry: CarGeometry, view: str, limits: np.ndarray | None = None,
-              title: bool = True) -> None:
+              title: bool = True) -> list[Any]:
     """Draw one view (``front``, ``side``, ``top`` or ``3d``) of ``geometry`` into ``ax`` (a 3-D axes for
-    ``3d``)."""
+    ``3d``). Returns the lines drawn, one per part in the order of ``geometry.parts`` (see
+    :func:`move_view`)."""
     limits = view_limits([geometry]) if limits is None else limits
     if view == "3d":
-        _draw_3d(ax, geometry, limits, title)
-        return
+        return _draw_3d(ax, geometry, limits, title)
     if view not in VIEWS:
         raise ViewError("view", f"one of {', '.join([*VIEWS, '3d'])}", repr(view))
     h, v, reverse, name = VIEWS[view]
-    # Far parts first, so that near ones are drawn over them: the viewer looks along -x (front view), -y
-    # (side, from the left) or -z (top), so the far side is the low one.
-    depth = 3 - h - v
-    order = sorted(geometry.parts, key=lambda p: (STYLE[p.kind][2], float(p.points[:, depth].mean())))
-    for z, part in enumerate(order):
-        colour, width, _ = STYLE[part.kind]
+    lines = []
+    for part in geometry.parts:
+        colour, width, order = STYLE[part.kind]
         marker = "o" if part.kind == "bushing" else None
-        ax.plot(part.points[:, h], part.points[:, v], color=colour, lw=width, zorder=2 + z * 1e-3,
-                solid_capstyle="round", marker=marker, markersize=4 * width)
+        (line,) = ax.plot(part.points[:, h], part.points[:, v], color=colour, lw=width, zorder=2 + 0.1 * order,
+                          solid_capstyle="round", marker=marker, markersize=4 * width)
+        lines.append(line)
     ax.set_xlim(*(limits[::-1, h] if reverse else limits[:, h]))
     ax.set_ylim(*limits[:, v])
     ax.set_aspect("equal", adjustable="box")
@@ -73,16 +72,30 @@ def draw_view(ax: Any, geometry: CarGeometry, view: str, limits: np.ndarray | No
     ax.tick_params(labelsize=7)
     if title:
         ax.set_title(name, fontsize=9)
+    return lines
 
 
-def _draw_3d(ax: Any, geometry: CarGeometry, limits: np.ndarray, title: bool) -> None:
+def move_view(lines: list[Any], geometry: CarGeometry, view: str) -> None:
+    """Move the lines :func:`draw_view` drew to the parts of ``geometry`` (the same car at another sample:
+    its parts in the same order), as an animation's next frame."""
+    for line, part in zip(lines, geometry.parts, strict=True):
+        if view == "3d":
+            line.set_data_3d(part.points[:, 0], part.points[:, 1], part.points[:, 2])
+        else:
+            h, v = VIEWS[view][:2]
+            line.set_data(part.points[:, h], part.points[:, v])
+
+
+def _draw_3d(ax: Any, geometry: CarGeometry, limits: np.ndarray, title: bool) -> list[Any]:
     if getattr(ax, "name", "") != "3d":
         raise ViewError("axes of the 3-D view", "a 3-D axes (projection='3d')", f"a {type(ax).__name__}")
+    lines = []
     for part in geometry.parts:
         colour, width, _ = STYLE[part.kind]
         marker = "o" if part.kind == "bushing" else None
-        ax.plot(part.points[:, 0], part.points[:, 1], part.points[:, 2], color=colour, lw=0.8 * width,
-                marker=marker, markersize=3 * width)
+        (line,) = ax.plot(part.points[:, 0], part.points[:, 1], part.points[:, 2], color=colour, lw=0.8 * width,
+                          marker=marker, markersize=3 * width)
+        lines.append(line)
     ax.set_xlim(*limits[:, 0])
     ax.set_ylim(*limits[:, 1])
     ax.set_zlim(*limits[:, 2])
@@ -93,24 +106,30 @@ def _draw_3d(ax: Any, geometry: CarGeometry, limits: np.ndarray, title: bool) ->
     ax.tick_params(labelsize=6)
     if title:
         ax.set_title("3-D view", fontsize=9)
+    return lines
+
+
+FIGURE_VIEWS = ("side", "front", "top", "3d")
+"""The views of a figure, in the order of its 2 x 2 grid."""
 
 
 def draw_geometry(target: Any, geometry: CarGeometry, limits: np.ndarray | None = None,
-                  caption: str | None = None) -> list[Any]:
+                  caption: str | None = None) -> dict[str, list[Any]]:
     """Draw the three views and the 3-D view of ``geometry`` into a Figure or SubFigure (a 2 x 2 grid), or
-    a 2-D axes (the side view) or a 3-D axes (the 3-D view). Returns the axes drawn into."""
+    a 2-D axes (the side view) or a 3-D axes (the 3-D view). Returns the lines drawn by view (see
+    :func:`move_view`)."""
     limits = view_limits([geometry]) if limits is None else limits
     if hasattr(target, "add_subplot"):  # Figure or SubFigure
-        axes = [target.add_subplot(2, 2, 1), target.add_subplot(2, 2, 2), target.add_subplot(2, 2, 3),
-                target.add_subplot(2, 2, 4, projection="3d")]
-        for ax, view in zip(axes, ("side", "front", "top", "3d")):
-            draw_view(ax, geometry, view, limits)
+        drawn = {}
+        for k, view in enumerate(FIGURE_VIEWS, 1):
+            ax = target.add_subplot(2, 2, k, projection="3d" if view == "3d" else None)
+            drawn[view] = draw_view(ax, geometry, view, limits)
         if caption:
             target.suptitle(caption, fontsize=10)
-        return axes
+        return drawn
     if hasattr(target, "plot"):
-        draw_view(target, geometry, "3d" if getattr(target, "name", "") == "3d" else "side", limits)
-        return [target]
+        view = "3d" if getattr(target, "name", "") == "3d" else "side"
+        return {view: draw_view(target, geometry, view, limits)}
     raise ViewError("where to draw", "a matplotlib Figure, SubFigure or Axes", type(target).__name__)
 
 

@@ -11,7 +11,7 @@ from pathlib import Path
 from ..paths import writable_folder
 from ..results.formats.common import atomic_path
 from ..results.result import KCResult
-from .draw import caption_of, draw_geometry, view_limits
+from .draw import caption_of, draw_geometry, move_view, view_limits
 from .geometry import ViewError, car_geometry, sample_at
 
 __all__ = ["ANIMATION_SUFFIXES", "PICTURE_SUFFIXES", "animation_samples", "write_animation", "write_picture"]
@@ -92,10 +92,15 @@ def write_animation(result: KCResult, path: str | os.PathLike[str], exaggerate: 
     writer = animation.PillowWriter(fps=fps) if suffix == ".gif" else animation.FFMpegWriter(fps=fps)
 
     def write(temp: Path) -> None:
+        # Drawn once, then each frame moves the lines: the parts come in the same order at every sample.
+        drawn = draw_geometry(fig, geometries[0], limits, caption=caption_of(result, geometries[0], exaggerate))
+        fig.draw_without_rendering()  # lays the figure out once: the frames share the limits, so the layout
+        fig.set_layout_engine("none")
         with writer.saving(fig, str(temp), dpi):
             for geometry in geometries:
-                fig.clear()
-                draw_geometry(fig, geometry, limits, caption=caption_of(result, geometry, exaggerate))
+                for view, lines in drawn.items():
+                    move_view(lines, geometry, view)
+                fig.suptitle(caption_of(result, geometry, exaggerate), fontsize=10)
                 writer.grab_frame()
 
     return _atomic(path, write)
