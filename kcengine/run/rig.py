@@ -511,7 +511,7 @@ class VirtualKCTestRig:
 
         The result's metadata gains the plan's (``test_no`` and ``test_name``, or ``sequence``; the
         ``defaults_used`` of blank workbook cells) and ``setup_values`` (what the amplitudes were
-        resolved with: static loads in N, wheel-centre positions in m).
+        resolved with: static loads in N, wheel-centre positions in m). ``geometry`` as in :meth:`run`.
         """
         # The measuring run records as the test's run will, so that run finds its set-up state saved.
         setup = (measured_setup_values(self._run(plan.setup, record_inputs, None, geometry))
@@ -1063,9 +1063,10 @@ def run_test(
     test: KCTest,
     record_inputs: bool = False,
     progress: ProgressCallback | None = None,
+    geometry: bool | None = None,
 ) -> KCResult:
     """Run ``test`` on ``rig`` (:meth:`VirtualKCTestRig.run_plan` of its :func:`plan_test`)."""
-    return rig.run_plan(plan_test(test, rig.catalog), record_inputs, progress)
+    return rig.run_plan(plan_test(test, rig.catalog), record_inputs, progress, geometry)
 
 
 def run_sequence(
@@ -1073,13 +1074,14 @@ def run_sequence(
     tests: Sequence[KCTest],
     record_inputs: bool = False,
     progress: ProgressCallback | None = None,
+    geometry: bool | None = None,
 ) -> KCResult:
     """Run several tests as one chain of events (one set-up, state carried from test to test: the
     settled position, stored references, friction and damping history). Each test starts with a hold:
     one sample for its switches and control matrix, one for its modes, then its hold time. Set-up
     values for relative amplitudes come from the first test's set-up. Metadata gains ``sequence``
     (the test numbers)."""
-    return rig.run_plan(plan_sequence(tests, rig.catalog), record_inputs, progress)
+    return rig.run_plan(plan_sequence(tests, rig.catalog), record_inputs, progress, geometry)
 
 
 def _sha256_file(path: Path) -> str:
