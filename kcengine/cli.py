@@ -463,7 +463,7 @@ def _cmd_channels(args: argparse.Namespace) -> int:
     if args.csv:
         frame.to_csv(sys.stdout)
         return 0
-    columns = ["name", "rig_name", "unit", "fmu_variable", "setup_variable"]
+    columns = ["name", "rig_name", "unit", "fmu_variable", "setup_variable", "on_request"]
     with pd.option_context("display.max_rows", None, "display.width", 200, "display.max_colwidth", 60):
         print(frame[columns].to_string())
     return 0

@@ -128,3 +128,19 @@ def test_kcrig_view_of_a_result_without_geometry_says_how_to_get_it(tmp_path, ca
     assert not (tmp_path / "x.png").exists()
     assert main(["run", REPO_WORKBOOK, "--tests", "4.1", "--geometry", "--write-back"]) == 1
     assert "--geometry" in capsys.readouterr().err
+
+
+def test_an_animation_frame_is_the_picture_of_its_sample(bounce):
+    """Frames move the first frame's lines: after the move they hold what a fresh drawing of that
+    sample holds."""
+    from kcengine.view import car_geometry, draw_geometry, move_view
+
+    first, later = car_geometry(bounce, 0, exaggerate=3.0), car_geometry(bounce, len(bounce) // 2, exaggerate=3.0)
+    moved = draw_geometry(Figure(), first)
+    for view, lines in moved.items():
+        move_view(lines, later, view)
+    fresh = draw_geometry(Figure(), later)
+    for view in fresh:
+        for a, b in zip(moved[view], fresh[view], strict=True):
+            data = (lambda line: np.array(line.get_data_3d())) if view == "3d" else (lambda line: np.array(line.get_data()))
+            np.testing.assert_array_equal(data(a), data(b))

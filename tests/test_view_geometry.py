@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import pickle
 
 import numpy as np
 import pytest
@@ -245,5 +246,7 @@ def test_bad_requests_name_what_was_expected(bounce, tmp_path):
     assert sample_at(bounce) == bounce.metadata["setup_sample"]
     with VirtualKCTestRig(require_built(FMU_PATH, ".venv/bin/python fmu/build.py")) as rig:
         plain = rig.run(bounce_schedule(period_s=1.0, sample_rate=10.0))
-    with pytest.raises(ViewError, match="--geometry"):
+    with pytest.raises(ViewError, match="--geometry") as info:
         car_geometry(plain)
+    again = pickle.loads(pickle.dumps(info.value))  # as from a worker process
+    assert isinstance(again, ValueError) and str(again) == str(info.value) and again.expected == info.value.expected
