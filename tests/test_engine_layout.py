@@ -34,7 +34,10 @@ RANKS: dict[str, int] = {
     "fmi_io": 8,
     "run": 8,
     "analysis": 9,
+    "correlation": 10,  # measurement import and comparison with the simulation: uses analysis, results, spec
     "progress": 10,
+    "report": 11,  # the printed report: uses analysis, correlation, results, spec
+    "view": 11,  # the car on the rig (picture, animation): uses results, paths
     "writeback": 11,
     "excel": 12,
     "addin": 12,
