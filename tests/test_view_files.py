@@ -44,6 +44,16 @@ def test_picture_files_png_and_pdf(bounce, tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith(".")) == []  # no temporary left
 
 
+def test_picture_png_bytes_for_embedding(bounce):
+    import io
+
+    from kcengine.view import picture_png
+
+    data = picture_png(bounce, sample=2, size=(6.0, 4.0), dpi=50)
+    with Image.open(io.BytesIO(data)) as image:
+        assert image.format == "PNG" and image.size == (300, 200)
+
+
 def test_gif_has_one_frame_per_stride_of_samples(bounce, tmp_path):
     stride = 7
     gif = write_animation(bounce, tmp_path / "bounce.gif", exaggerate=3.0, stride=stride, fps=5, dpi=30)

@@ -3,7 +3,8 @@ the geometry channels (``geometry=True``, ``kcrig run --geometry``), and an anim
 
 - :func:`car_geometry`: the data behind the picture (every hardpoint in vehicle and ground axes, the parts);
 - :func:`draw_car`: draw it into a matplotlib Figure, SubFigure (a region of a report page) or Axes;
-- :func:`write_picture`, :func:`write_animation`: PNG/PDF/SVG and GIF/MP4 files, written atomically.
+- :func:`write_picture`, :func:`write_animation`: PNG/PDF/SVG and GIF/MP4 files, written atomically;
+  :func:`picture_png`: the picture as PNG bytes, for a workbook or report to embed.
 
 Names are imported when first used, so that ``kcrig --help`` (which registers ``kcrig view``) does not
 import numpy or matplotlib.
@@ -24,6 +25,7 @@ _WHERE = {
     "draw_geometry": ".draw",
     "draw_view": ".draw",
     "move_view": ".draw",
+    "picture_png": ".files",
     "write_animation": ".files",
     "write_picture": ".files",
 }

@@ -7,6 +7,7 @@ import math
 import os
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 from ..paths import writable_folder
 from ..results.formats.common import atomic_path
@@ -14,7 +15,8 @@ from ..results.result import KCResult
 from .draw import caption_of, draw_geometry, move_view, view_limits
 from .geometry import ViewError, car_geometry, sample_at
 
-__all__ = ["ANIMATION_SUFFIXES", "PICTURE_SUFFIXES", "animation_samples", "write_animation", "write_picture"]
+__all__ = ["ANIMATION_SUFFIXES", "PICTURE_SUFFIXES", "animation_samples", "picture_png", "write_animation",
+           "write_picture"]
 
 PICTURE_SUFFIXES = (".png", ".pdf", ".svg")
 ANIMATION_SUFFIXES = (".gif", ".mp4")
@@ -32,23 +34,40 @@ def _atomic(path: Path, write: Callable[[Path], None]) -> Path:
     return path
 
 
-def write_picture(result: KCResult, path: str | os.PathLike[str], sample: int | None = None,
-                  exaggerate: float = 1.0, dpi: int = 120) -> Path:
-    """Write the four views of the car at ``sample`` of ``result`` (default: the set-up sample) to a PNG,
-    PDF or SVG file (by suffix). Returns the path written."""
+def _picture(result: KCResult, sample: int | None, exaggerate: float, size: tuple[float, float]) -> Any:
+    """The figure of the four views (matplotlib's Agg backend: no display needed)."""
     import matplotlib
 
     matplotlib.use("Agg", force=False)
     from matplotlib.figure import Figure
 
+    geometry = car_geometry(result, sample, exaggerate)
+    fig = Figure(figsize=size, layout="constrained")
+    draw_geometry(fig, geometry, caption=caption_of(result, geometry, exaggerate))
+    return fig
+
+
+def write_picture(result: KCResult, path: str | os.PathLike[str], sample: int | None = None,
+                  exaggerate: float = 1.0, dpi: int = 120) -> Path:
+    """Write the four views of the car at ``sample`` of ``result`` (default: the set-up sample) to a PNG,
+    PDF or SVG file (by suffix). Returns the path written."""
     path = Path(path)
     if path.suffix.lower() not in PICTURE_SUFFIXES:
         raise ViewError(str(path), f"a picture file name ending in {', '.join(PICTURE_SUFFIXES)}",
                         repr(path.suffix) if path.suffix else "no suffix")
-    geometry = car_geometry(result, sample, exaggerate)
-    fig = Figure(figsize=FIGURE_SIZE, layout="constrained")
-    draw_geometry(fig, geometry, caption=caption_of(result, geometry, exaggerate))
+    fig = _picture(result, sample, exaggerate, FIGURE_SIZE)
     return _atomic(path, lambda temp: fig.savefig(temp, dpi=dpi))
+
+
+def picture_png(result: KCResult, sample: int | None = None, exaggerate: float = 1.0,
+                size: tuple[float, float] = FIGURE_SIZE, dpi: int = 100) -> bytes:
+    """The four views as PNG bytes (``size`` in inches), for a document that embeds the picture (a
+    workbook's drawing, a report page)."""
+    import io
+
+    buffer = io.BytesIO()
+    _picture(result, sample, exaggerate, size).savefig(buffer, format="png", dpi=dpi)
+    return buffer.getvalue()
 
 
 def animation_samples(result: KCResult, stride: int | None = None, first: int = 0) -> range:
