@@ -70,6 +70,7 @@ def draw_view(ax: Any, geometry: CarGeometry, view: str, limits: np.ndarray | No
     ax.set_xlabel(f"{_AXIS_NAMES[h]} [mm]")
     ax.set_ylabel(f"{_AXIS_NAMES[v]} [mm]")
     ax.tick_params(labelsize=7)
+    ax.locator_params(nbins=5)  # a few round numbers: each tick label is text rendered at every frame
     if title:
         ax.set_title(name, fontsize=9)
     return lines
@@ -104,6 +105,7 @@ def _draw_3d(ax: Any, geometry: CarGeometry, limits: np.ndarray, title: bool) ->
     for setter, name in ((ax.set_xlabel, "x"), (ax.set_ylabel, "y"), (ax.set_zlabel, "z")):
         setter(f"{name} [mm]", fontsize=7)
     ax.tick_params(labelsize=6)
+    ax.locator_params(nbins=4)
     if title:
         ax.set_title("3-D view", fontsize=9)
     return lines
