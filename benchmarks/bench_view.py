@@ -17,27 +17,18 @@ from __future__ import annotations
 import argparse
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from benchmarks.bench_io import best_of  # noqa: E402
 from benchmarks.common import FULL_FMU, figure  # noqa: E402
 
 TARGET_GEOMETRY_FACTOR = 1.25
 TARGET_PICTURE_S = 2.0
 TARGET_FRAME_S = 0.5
 FRAMES = 20
-
-
-def _best(repeats: int, call) -> float:
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        call()
-        times.append(time.perf_counter() - start)
-    return min(times)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -52,19 +43,19 @@ def main(argv: list[str] | None = None) -> int:
     with VirtualKCTestRig(FULL_FMU) as rig:
         rig.run(schedule)  # tables built, set-up states saved for both settings
         rig.run(schedule, geometry=True)
-        plain = _best(args.repeats, lambda: rig.run(schedule))
-        geometry = _best(args.repeats, lambda: rig.run(schedule, geometry=True))
+        plain = best_of(args.repeats, lambda: rig.run(schedule))
+        geometry = best_of(args.repeats, lambda: rig.run(schedule, geometry=True))
         result = rig.run(schedule, geometry=True)
     print(f"car on the rig: {schedule.n_steps} steps, default run {plain * 1e3:.1f} ms")
     print(figure("bounce run with geometry", geometry / plain, "x", TARGET_GEOMETRY_FACTOR,
                  note=f"({geometry * 1e3:.1f} ms)"))
     with tempfile.TemporaryDirectory(prefix="kcrig-bench-view-") as folder:
         tmp = Path(folder)
-        picture = _best(args.repeats, lambda: write_picture(result, tmp / "car.png", sample=len(result) // 3))
+        picture = best_of(args.repeats, lambda: write_picture(result, tmp / "car.png", sample=len(result) // 3))
         print(figure("picture, four views, PNG", picture, "s", TARGET_PICTURE_S))
         stride = max(1, len(result) // FRAMES)
         frames = len(range(0, len(result), stride))
-        animation = _best(1, lambda: write_animation(result, tmp / "car.gif", stride=stride))
+        animation = best_of(1, lambda: write_animation(result, tmp / "car.gif", stride=stride))
         print(figure("animation frame, GIF", animation / frames, "s", TARGET_FRAME_S, note=f"({frames} frames)"))
     return 0
 
