@@ -3,9 +3,8 @@
 
 - the geometry outputs when asked for: a 30 s bounce at 100 Hz with ``geometry=True`` against the same
   run without (<= 1.25 x: 66 more channels computed and read per step);
-- nothing when not: the default run against the same run with the geometry switch forced off in an FMU
-  without the hook is not measurable here, so the default run's time is printed beside the geometry run's;
-  helper M1's bench_fmu.py measures the step;
+- the default run's time beside it (what the switch costs a default step, one test of a Boolean, is in
+  the noise of bench_fmu.py's step figures);
 - one picture (four views, PNG, 120 dpi) of a sample of workbook test 4.1 (<= 2 s);
 - one animation frame (GIF, 80 dpi), the mean over 20 frames (<= 0.5 s).
 
