@@ -37,6 +37,7 @@ RANKS: dict[str, int] = {
     "correlation": 10,  # measurement import and comparison with the simulation: uses analysis, results, spec
     "progress": 10,
     "report": 11,  # the printed report: uses analysis, correlation, results, spec
+    "view": 11,  # the car on the rig (picture, animation): uses results, paths
     "writeback": 11,
     "excel": 12,
     "addin": 12,
