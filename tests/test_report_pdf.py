@@ -168,3 +168,32 @@ def test_cli_reports_a_folder_of_result_files(runs, report: Path, tmp_path: Path
     missing = subprocess.run([sys.executable, "-m", "kcengine", "report", str(tmp_path / "nope"), "-o", str(out)],
                              capture_output=True, text=True, cwd=ROOT)
     assert missing.returncode == 1 and "nope: expected a result file or a folder of them" in missing.stderr
+
+
+def test_the_cover_draws_the_car_on_the_rig_from_a_geometry_run(runs, tmp_path: Path) -> None:
+    from PIL import Image
+
+    from kcengine.view.geometry import car_geometry
+
+    with VirtualKCTestRig(geometry=True) as rig:
+        setup = rig.run(CreateKCTest("0", workbook=WORKBOOK))
+    geo_file = resultfiles.save(setup, tmp_path / "test_0_geometry.csv")
+    plain = resultfiles.save(runs[1][1], tmp_path / "test_1.1.csv")
+    out = tmp_path / "r.pdf"
+    done = subprocess.run([sys.executable, "-m", "kcengine", "report", str(plain), "--picture", str(geo_file),
+                           "-o", str(out)], capture_output=True, text=True, cwd=ROOT)
+    assert done.returncode == 0, done.stderr
+    assert "The car on the rig" in _pages_text(out)[0]
+    # the data behind the picture: the wheel centres where the set-up put them
+    entry = report_test(resultfiles.load(geo_file))
+    expected = car_geometry(setup)
+    for corner, point in expected.wheel_centres.items():
+        assert np.allclose(entry.car.wheel_centres[corner], point, atol=1e-6)
+    subprocess.run(["pdftoppm", "-r", "40", "-png", "-f", "1", "-l", "1", "-singlefile", str(out), str(tmp_path / "c")],
+                   check=True)
+    image = np.asarray(Image.open(tmp_path / "c.png").convert("RGB")).astype(int)
+    lower = image[int(0.6 * image.shape[0]):int(0.93 * image.shape[0])]
+    assert np.mean(np.any(lower < 200, axis=-1)) > 0.02  # the picture's lines in the lower part of the cover
+    refused = subprocess.run([sys.executable, "-m", "kcengine", "report", str(plain), "--picture", str(plain),
+                              "-o", str(tmp_path / "x.pdf")], capture_output=True, text=True, cwd=ROOT)
+    assert refused.returncode == 1 and "expected a result with its geometry" in refused.stderr

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import re
 import sys
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -100,6 +101,12 @@ def _cmd_report(args: argparse.Namespace) -> int:
                                                                              "sha256": measurement.sha256})
             print(f"test {test_no}: {len(comparison.out_of_band)} metric(s) out of band")
     tests = [compared[no] if no in compared else report_test(r) for no, r in zip(numbers, results, strict=True)]
+    if args.picture is not None:
+        pictured = report_test(load(args.picture))
+        if pictured.car is None:
+            raise KcrigError(f"--picture {args.picture}: expected a result with its geometry (run it with "
+                             "'kcrig run --geometry'), got one without")
+        tests[0] = replace(tests[0], car=pictured.car, car_caption=pictured.car_caption)
     written = write_report(tests, args.output, paper=args.paper, title=args.title)
     print(f"report: {len(tests)} tests ({len(compared)} compared with a measurement) -> {written}")
     return 0
@@ -120,6 +127,9 @@ def add_report_parser(sub: argparse._SubParsersAction) -> None:
     rep.add_argument("--measurement", action="append", default=[], metavar="[TEST=]FILE",
                      help="a measurement of one of the tests, drawn beside it and its metrics compared (repeat "
                           "for more tests); TEST= names the test (not needed for a kcrig result file)")
+    rep.add_argument("--picture", type=Path, default=None, metavar="RESULT",
+                     help="a result run with its geometry ('kcrig run --geometry'): the car on the rig at its "
+                          "set-up, drawn on the cover (default: the first of RESULTS that has its geometry)")
     rep.add_argument("--map", type=Path, default=None,
                      help="channel map of the measurements (default: workbooks/channel_map_spmm.csv)")
     rep.add_argument("--tolerances", type=Path, default=None,

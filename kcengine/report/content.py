@@ -84,6 +84,10 @@ class ReportTest:
     measurement: Mapping[str, Any] | None = None
     """For a correlation: the measurement's ``source`` path and ``sha256`` (and what its import noted)."""
     notes: tuple[str, ...] = ()
+    car: Any = None
+    """The car on the rig at the set-up sample (:class:`kcengine.view.geometry.CarGeometry`) when the run
+    recorded its geometry (``geometry=True``): the cover's picture."""
+    car_caption: str = ""
 
 
 _PROVENANCE = ("vehicle_file", "vehicle_sha256", "fmu", "fmu_guid", "fmu_sha256", "defaults_used", "fmu_warnings",
@@ -111,6 +115,17 @@ def _metric_lines(test_no: str, result: KCResult) -> tuple[tuple[MetricLine, ...
     return lines, ()
 
 
+def _car(result: KCResult) -> tuple[Any, str]:
+    """The car on the rig at the set-up sample and its caption, when the result has its geometry."""
+    if not result.metadata.get("geometry"):
+        return None, ""
+    from ..view.draw import caption_of
+    from ..view.geometry import car_geometry
+
+    geometry = car_geometry(result)
+    return geometry, caption_of(result, geometry, 1.0)
+
+
 def report_test(result: KCResult, test: KCTest | None = None, *, measured: KCResult | None = None,
                 measurement: Mapping[str, Any] | None = None,
                 metrics: Sequence[MetricLine] | None = None) -> ReportTest:
@@ -131,7 +146,10 @@ def report_test(result: KCResult, test: KCTest | None = None, *, measured: KCRes
         notes += (f"the FMU logged {md['fmu_warnings']} warning(s)",)
     if md.get("discarded_steps"):
         notes += (f"{md['discarded_steps']} step(s) discarded and retried in substeps",)
+    car, caption = _car(result)
     return ReportTest(
+        car=car,
+        car_caption=caption,
         test=test,
         vehicle=str(result.vehicle_name or md.get("vehicle", "")),
         ran_at=str(md.get("date", "")),
@@ -183,4 +201,4 @@ def compared_test(comparison: Any, test: KCTest | None = None, *, measurement: M
     notes = base.notes + tuple(f"alignment: {n}" for n in alignment.notes)
     notes += (f"compared: {alignment.describe()}",)
     return ReportTest(base.test, base.vehicle, base.ran_at, base.samples, metrics, plots, base.provenance, info,
-                      notes)
+                      notes, base.car, base.car_caption)

@@ -128,19 +128,43 @@ def cover_page(tests: Sequence[ReportTest], *, heading: str, date: str, version:
                 frame.text(fig, _MARGIN + 28, y + k * 3.6, _clip(part, 100), fontsize=7, family="monospace")
             y += 9
         y += 4
+        car = next((t for t in tests if t.car is not None), None)
+        bottom = frame.body_bottom
+        if car is not None:
+            # The car on the rig (front, side, top, 3-D) in the lower part of the page.
+            bottom = frame.body_bottom - _CAR_HEIGHT
+            from ..view.draw import draw_geometry
+
+            frame.text(fig, _MARGIN, bottom + 2.0, "The car on the rig", fontsize=11, weight="bold")
+            frame.text(fig, _MARGIN + 42.0, bottom + 2.0, _clip(car.car_caption, 95), fontsize=7.5, color="0.3")
+            draw_geometry(_region(fig, frame, _MARGIN, bottom + 5.0, w - 2 * _MARGIN, _CAR_HEIGHT - 5.0), car.car)
         frame.text(fig, _MARGIN, y, f"Tests ({len(tests)})", fontsize=11, weight="bold")
         y += 6
-        per_column = max(1, int((frame.body_bottom - y) / 4.0))
+        per_column = max(1, int((bottom - y) / 4.0))
         col_w = (w - 2 * _MARGIN) / 2
         for k, t in enumerate(tests):
             col, row = divmod(k, per_column)
             if col > 1:
-                frame.text(fig, _MARGIN, frame.body_bottom, f"... and {len(tests) - k} more", fontsize=7)
+                frame.text(fig, _MARGIN, bottom, f"... and {len(tests) - k} more", fontsize=7)
                 break
             frame.text(fig, _MARGIN + col * col_w, y + row * 4.0,
                        _clip(f"{t.test.test_no}  {t.test.name}", 62), fontsize=7.5)
 
     return Page("cover", draw)
+
+
+_CAR_HEIGHT = 120.0
+"""mm of the cover the car-on-rig picture takes."""
+
+
+def _region(fig, frame: Frame, x_mm: float, y_mm: float, w_mm: float, h_mm: float):
+    """A SubFigure over a box of the page (top-left at x_mm, y_mm). A SubFigure spans the whole of its
+    grid cell (a GridSpec's margins do not move it), so the box is the middle cell of a 3 x 3 grid."""
+    page_w, page_h = frame.size_mm
+    grid = fig.add_gridspec(3, 3, width_ratios=[x_mm, w_mm, page_w - x_mm - w_mm],
+                            height_ratios=[y_mm, h_mm, page_h - y_mm - h_mm], left=0, right=1, bottom=0, top=1,
+                            wspace=0, hspace=0)
+    return fig.add_subfigure(grid[1, 1])
 
 
 def _clip(s: str, n: int) -> str:
