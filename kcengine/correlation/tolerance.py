@@ -30,7 +30,7 @@ from typing import Any
 from ..analysis.metrics import LOAD_CASES, METRICS
 from ..spec.layout import TestSpecError
 
-__all__ = ["ANY_METRIC", "SHEET", "Band", "Bands", "ToleranceError", "default_bands", "read_bands"]
+__all__ = ["ANY_METRIC", "SHEET", "Band", "Bands", "ToleranceError", "bands_from_sheet", "default_bands", "read_bands"]
 
 SHEET = "Tolerances"
 """The workbook sheet that holds tolerance bands."""
@@ -264,6 +264,14 @@ def read_bands(path: str | os.PathLike[str], *, defaults: Bands | None = None) -
         return base.overridden_by(_sheet_bands(path))
     raise _error(str(path), None, None, None, "a .csv file or a workbook (.xlsx, .xlsm) with a sheet "
                          f"'{SHEET}'", repr(path.suffix) if path.suffix else "no suffix")
+
+
+def bands_from_sheet(rows: Sequence[Sequence[Any]], book: str, *, defaults: Bands | None = None) -> Bands:
+    """Bands from the values of a workbook's ``Tolerances`` sheet (row by row from A1, as a workbook
+    adapter reads them), over ``defaults`` (default :func:`default_bands`); ``book`` names the workbook
+    in errors."""
+    base = default_bands() if defaults is None else defaults
+    return base.overridden_by(_table([list(r) for r in rows], book, SHEET))
 
 
 def _sheet_bands(path: Path) -> list[Band]:

@@ -48,6 +48,13 @@ SETTINGS: tuple[Setting, ...] = (
             "with --into RUN.xlsx: 'RUN results' beside RUN.xlsx)."),
     Setting("result_format", "Result format", "csv",
             "Format of the result files: " + ", ".join(s.lstrip(".") for s in FORMATS) + ". Blank: csv."),
+    Setting("channel_map", "Channel map", "",
+            "Channel map of the measurements (a .csv, or a workbook with a 'Channel map' sheet): their names, "
+            "units and signs to kcrig's channels. Blank: this workbook's 'Channel map' sheet when it has one, "
+            "else kcrig's map for SPMM-style names (workbooks/channel_map_spmm.csv)."),
+    Setting("report", "Report file", "<workbook name> report.pdf",
+            "The printed PDF report the Report button (and kcrig run --write-back --report) writes, relative "
+            "to this workbook's folder or absolute. Blank: named after the workbook written, beside it."),
     Setting("jobs", "Jobs", "auto",
             "Worker processes running tests side by side: a whole number >= 1, or auto (the CPUs this "
             "computer lets kcrig use, at most one per test). 1 runs the tests in order in one process."),
@@ -67,6 +74,8 @@ class Settings:
     fmu: Path | None = None
     result_folder: Path | None = None
     result_format: str = "csv"
+    channel_map: Path | None = None
+    report: Path | None = None
     jobs: int | None = None
     defaults_used: tuple[str, ...] = field(default=())
     """The names of the settings that took their default (blank or no row)."""
@@ -105,7 +114,7 @@ def rebased(text: CellValue, old: Path | None, new: Path | None) -> str | None:
 
 def settings_path_rows(rows: Sequence[Sequence[CellValue]] | None) -> list[tuple[int, CellValue]]:
     """(row, value) of the Settings cells that hold paths (Vehicle file, FMU, Result folder)."""
-    keys = {_norm(s.name) for s in SETTINGS if s.key in ("vehicle", "fmu", "result_folder")}
+    keys = {_norm(s.name) for s in SETTINGS if s.key in ("vehicle", "fmu", "result_folder", "channel_map", "report")}
     return [(i + 1, row[1] if len(row) > 1 else None) for i, row in enumerate(rows or ())
             if i > 0 and row and row[0] is not None and _norm(row[0]) in keys]
 
@@ -136,12 +145,19 @@ def read_settings(rows: Sequence[Sequence[CellValue]] | None, folder: Path | Non
 
 
 def _parse(setting: Setting, raw: CellValue, folder: Path | None) -> object:
-    if setting.key in ("vehicle", "fmu"):
+    if setting.key in ("vehicle", "fmu", "channel_map"):
         if not isinstance(raw, str):
             raise ValueError(f"a file name for {setting.name}")
         path = resolve_path(raw, folder, setting.name)
         if not path.is_file():
             raise ValueError(f"an existing file for {setting.name} ({path} does not exist)")
+        return path
+    if setting.key == "report":
+        if not isinstance(raw, str) or not raw.strip().lower().endswith(".pdf"):
+            raise ValueError("a file name ending in .pdf for Report file")
+        path = resolve_path(raw, folder, setting.name)
+        if path.exists() and not path.is_file():
+            raise ValueError(f"a file for Report file ({path} is a folder)")
         return path
     if setting.key == "result_folder":
         if not isinstance(raw, str):
