@@ -527,6 +527,7 @@ def test_number_text_reads_back_bit_for_bit(lib):
 
 
 _DIGITS_CHECK = r"""
+#include <stdio.h>
 #include "%s"
 int main(void) {
     char fast[8], slow[8];

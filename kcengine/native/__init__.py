@@ -14,7 +14,7 @@ builds it ahead of time (``scripts/bootstrap.sh`` does).
 
 ``numtext.c`` writes rows of doubles as text that reads back bit for bit (:func:`format_rows`, the
 CSV result file) and a table's column as lines of numbers (:func:`format_column`, the XML one):
-about 25 times the speed of ``np.savetxt`` (~33 ns a value).
+Python's ``repr`` digits (Schubfach), ~40 times the speed of ``np.savetxt`` (~25 ns a value).
 """
 
 from __future__ import annotations

@@ -40,8 +40,8 @@ def write_csv(result: KCResult, path: str | os.PathLike[str]) -> Path:
     """Write the result as CSV (format in the module docstring), atomically; returns the path.
 
     Every sample is written so that ``float(text) == value`` bit for bit (NaN as ``nan``, -0.0 as
-    ``-0``): by the C writer of :mod:`kcengine.native` (the fewest of 15-17 digits that provably
-    round-trip), else by Python's shortest ``repr``.
+    ``-0``): by the C writer of :mod:`kcengine.native` (the digits of Python's shortest ``repr``),
+    else by ``repr`` itself.
     """
     path = Path(path)
     head = io.StringIO()

@@ -26,9 +26,9 @@ Layout (format version 1)::
       <log><line>...</line></log>
     </kcrigResult>
 
-Numbers are written as in CSV (:mod:`kcengine.native`'s C number text: the fewest of 15-17 digits
-that read back to the same double; ``-0``, ``nan``, ``inf``, ``-inf``; Python's ``repr`` where the C
-library cannot be built), so a round trip is bit-exact.
+Numbers are written as in CSV (:mod:`kcengine.native`'s C number text: the digits of Python's
+shortest ``repr``; ``-0``, ``nan``, ``inf``, ``-inf``; ``repr`` itself where the C library cannot be
+built), so a round trip is bit-exact.
 """
 
 from __future__ import annotations
