@@ -21,6 +21,7 @@ from kcengine.plan.standard import bounce_schedule
 from kcengine.results import files as resultfiles
 from kcengine.results.files import ResultFileError
 from kcengine.results.formats import csv as csv_format
+from kcengine.results.formats import mdf_blocks
 from kcengine.results.formats import xml as xml_format
 from kcengine.results.formats.common import software_version
 from kcengine.results.formats.csv import write_csv
@@ -241,7 +242,7 @@ def test_xml_layout(synthetic, tmp_path):
     assert data.find("time").get("unit") == "s"
     toe = data.find("values[@channel='4']").text.split()
     assert toe[:7] == [  # the C number text, as in CSV
-        "-0", "nan", "inf", "-inf", "4.9406564584124654e-324", "1.7976931348623157e+308", "3.141592653589793"]
+        "-0", "nan", "inf", "-inf", "5e-324", "1.7976931348623157e+308", "3.141592653589793"]
     assert [line.text or "" for line in root.findall("log/line")] == list(synthetic.log)
     assert [e.get("name") for e in root.findall("inputs/input")] == ["table_z", "coord_system_set"]
 
@@ -372,9 +373,7 @@ def _failing(monkeypatch, fmt: str, error: BaseException | None = None) -> None:
     elif fmt == "mat":
         monkeypatch.setattr(scipy.io, "savemat", partial)
     elif fmt == "mf4":
-        from asammdf import MDF
-
-        monkeypatch.setattr(MDF, "save", lambda self, dst, **kw: partial(dst))
+        monkeypatch.setattr(mdf_blocks, "_write_records", lambda f, *a: partial(f))
     else:
         monkeypatch.setattr(csv_format, "_data_rows", partial_rows)
 
@@ -503,7 +502,7 @@ def test_xml_contents_are_checked(synthetic, tmp_path):
     assert "'N'" in error.expected and error.got == "'kN'"
     assert "values of channel 4" in load_edited('<values channel="4">-0 ', '<values channel="4">').expected
     assert 'values channel="10"' in load_edited('<values channel="10">', '<values channel="99">').expected
-    assert "numbers" in load_edited("4.9406564584124654e-324", "five").expected
+    assert "numbers" in load_edited("5e-324", "five").expected
     assert "version 1" in load_edited('version="1"', 'version="2"').expected
     assert "XML" in load_edited("</kcrigResult>", "").got
 

@@ -1,4 +1,5 @@
-"""ASAM MDF4 result files (.mf4, through asammdf): :func:`write_mdf` and :func:`read_mdf`.
+"""ASAM MDF4 result files (.mf4): :func:`write_mdf` (the blocks by :mod:`.mdf_blocks`) and
+:func:`read_mdf` (through asammdf).
 
 Layout (MDF 4.10; details in docs/result-files.md):
 
@@ -38,13 +39,13 @@ from .common import (
     repr_float,
     to_json,
 )
+from .mdf_blocks import MDF_VERSION, ChannelSpec, GroupSpec, write_blocks
 
 if TYPE_CHECKING:
     from ..result import KCResult
 
-__all__ = ["CHANNEL_GROUP", "INPUT_GROUP", "read_mdf", "write_mdf"]
+__all__ = ["CHANNEL_GROUP", "INPUT_GROUP", "MDF_VERSION", "read_mdf", "write_mdf"]
 
-MDF_VERSION = "4.10"
 CHANNEL_GROUP = "kcrig channels"
 INPUT_GROUP = "kcrig inputs"
 
@@ -70,31 +71,30 @@ def _start_time(date: str) -> _dt.datetime | None:
 def write_mdf(result: KCResult, path: str | os.PathLike[str]) -> Path:
     """Write ``result`` as an ASAM MDF 4.10 file, atomically; returns the path.
 
-    A result without channels cannot be written (an MDF4 channel group needs a channel besides
-    its master): ResultFileError.
+    The blocks are written by :mod:`.mdf_blocks` (asammdf's writer compresses and decompresses its own
+    copy of the samples: three times the cost). A result without channels cannot be written (an
+    MDF4 channel group needs a channel besides its master): ResultFileError.
     """
-    from asammdf import MDF, Signal
-
     path = Path(path)
     if not result.channels:
         raise ResultFileError(path, "a result with at least one channel for MDF4", "no channels")
     head = header_fields(result)
-    time = np.asarray(result.time, dtype=np.float64)
-    signals = []
+    time = np.ascontiguousarray(result.time, dtype=np.float64)
+    channels = []
     for ch in result.channels:
         props = {"number": ("integer", str(ch.number)), "rig_name": ("string", ch.rig_name)}
         offset = result.setup_offsets.get(ch.name)
         if offset is not None:
             props["setup_offset"] = ("float", repr_float(offset))
-        signals.append(
-            Signal(
-                np.array(result.get_channel(ch.number), dtype=np.float64),
-                time,
-                name=ch.name,
-                unit=ch.unit,
-                comment=_comment("CNcomment", ch.description, props),
-            )
-        )
+        channels.append(ChannelSpec(ch.name, ch.unit, _comment("CNcomment", ch.description, props)))
+    master = ChannelSpec("time", "s", "")
+    groups = [GroupSpec(CHANNEL_GROUP, "kcrig result channels", master, channels, time,
+                        np.asarray(result.data, dtype=np.float64).reshape(time.size, len(channels)))]
+    if result.inputs:
+        names = list(result.inputs)
+        inputs = [ChannelSpec(name, "", "FMU input (SI) read back after each step") for name in names]
+        values = np.column_stack([np.asarray(result.inputs[n], dtype=np.float64) for n in names])
+        groups.append(GroupSpec(INPUT_GROUP, "kcrig recorded FMU inputs", master, inputs, time, values))
     record = {
         "vehicle_name": result.vehicle_name,
         "metadata": result.metadata,
@@ -111,37 +111,9 @@ def write_mdf(result: KCResult, path: str | os.PathLike[str]) -> Path:
         },
         "kcrig_result": ("string", to_json(record)),
     }
-    mdf = MDF(version=MDF_VERSION)
-    try:
-        mdf.header.comment = _comment(
-            "HDcomment", f"kcrig result: {head['test_name']} on {head['vehicle']}", header_props
-        )
-        start = _start_time(head["date"])
-        if start is not None:
-            mdf.header.start_time = start
-        mdf.append(signals, acq_name=CHANNEL_GROUP, comment="kcrig result channels", common_timebase=True)
-        if result.inputs:
-            mdf.append(
-                [
-                    Signal(
-                        np.array(v, dtype=np.float64),
-                        time,
-                        name=name,
-                        unit="",
-                        comment="FMU input (SI) read back after each step",
-                    )
-                    for name, v in result.inputs.items()
-                ],
-                acq_name=INPUT_GROUP,
-                comment="kcrig recorded FMU inputs",
-                common_timebase=True,
-            )
-        with atomic_path(path, suffix=".mf4") as tmp:
-            written = Path(mdf.save(tmp, overwrite=True, compression=0))
-            if written.resolve() != tmp.resolve():
-                raise ResultFileError(path, f"asammdf to write {tmp}", str(written))
-    finally:
-        mdf.close()
+    comment = _comment("HDcomment", f"kcrig result: {head['test_name']} on {head['vehicle']}", header_props)
+    with atomic_path(path) as tmp, tmp.open("wb") as f:
+        write_blocks(f, comment, _start_time(head["date"]), groups, "kcrig", head["software_version"])
     return path
 
 
