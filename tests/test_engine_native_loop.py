@@ -530,12 +530,19 @@ _DIGITS_CHECK = r"""
 #include <stdio.h>
 #include "%s"
 int main(void) {
-    char fast[8], slow[8];
+    char slow[8];
     for (uint32_t v = 0; v < 100000000u; v++) {
         uint32_t w = v;
         for (int i = 7; i >= 0; i--) { slow[i] = (char)('0' + w %% 10u); w /= 10u; }
-        digits8(v, fast);
-        if (memcmp(fast, slow, 8) != 0) { printf("%%u\n", v); return 1; }
+        uint64_t word = digit_word(v), a, b;
+        digits16(v, 99999999u - v, &a, &b);
+        uint32_t u = 99999999u - v;
+        char other[8];
+        for (int i = 7; i >= 0; i--) { other[i] = (char)('0' + u %% 10u); u /= 10u; }
+        if (memcmp(&word, slow, 8) != 0 || memcmp(&a, slow, 8) != 0 || memcmp(&b, other, 8) != 0) {
+            printf("%%u\n", v);
+            return 1;
+        }
     }
     return 0;
 }
@@ -543,8 +550,9 @@ int main(void) {
 
 
 def test_number_text_digits_of_every_eight_digit_number(tmp_path):
-    """numtext.c's digit pairs by fixed-point multiplication (digits8) against division by ten, for
-    every one of the 10^8 values it is given (numtext.c itself included into a small C program)."""
+    """numtext.c's digits by fixed-point multiplication (digit_word, and digits16 two numbers at a
+    time) against division by ten, for every one of the 10^8 values they are given (numtext.c
+    itself included into a small C program)."""
     source = tmp_path / "digits.c"
     source.write_text(_DIGITS_CHECK % (REPO / "kcengine" / "native" / "numtext.c"), encoding="utf-8")
     program = tmp_path / "digits"

@@ -26,6 +26,9 @@
  */
 #include <stdint.h>
 #include <string.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #define KC_NUMTEXT_ABI 3
 #define KC_NUMTEXT_MAX 32 /* bytes a value may take, separator included (at most 24 and one) */
@@ -680,8 +683,7 @@ size_t kc_numtext_max(void) { return KC_NUMTEXT_MAX; }
  * registers (SWAR): v splits into two 4-digit halves in 32-bit lanes, each into two 2-digit
  * numbers in 16-bit lanes, each into two digits in bytes, a lane's quotient by multiplying with
  * 10486 / 2^20 (~1/100, exact below 10^4) and 103 / 2^10 (~1/10, exact below 179). A word, not
- * bytes in memory: text built from bytes and read back wider stalls the store forwarding (every
- * v < 10^8 checked: tests/test_engine_native_loop.py). */
+ * bytes in memory: text built from bytes and read back wider stalls the store forwarding. */
 STEP uint64_t digit_word(uint32_t v) {
     uint64_t x = (uint64_t)(v / 10000u) | ((uint64_t)(v % 10000u) << 32);
     uint64_t q = ((x * 10486u) >> 20) & UINT64_C(0x0000007f0000007f);
@@ -691,11 +693,37 @@ STEP uint64_t digit_word(uint32_t v) {
     return x | UINT64_C(0x3030303030303030);
 }
 
-/* The 8 decimal digits of v < 10^8 into out[0..7], most significant first. */
-static void digits8(uint32_t v, char *out) {
-    uint64_t w = digit_word(v);
-    memcpy(out, &w, 8);
+#if defined(__SSE2__)
+/* The same for two numbers at once in SSE2 (half the instructions): each 4-digit quarter in four
+ * 16-bit lanes divided by 1000, 100, 10 and 1 (multiplying by 8389 / 2^23, 5243 / 2^19,
+ * 13108 / 2^17: exact below 10^4), less ten times its neighbour (R. Giulietti's Java has none of
+ * this; the method is Milo Yip's itoa "sse2"). */
+STEP void digits16(uint32_t upper, uint32_t lower, uint64_t *a, uint64_t *b) {
+    const __m128i x = _mm_set_epi32(0, (int)lower, 0, (int)upper);
+    const __m128i high4 = _mm_srli_epi64(_mm_mul_epu32(x, _mm_set1_epi32((int)0xd1b71759u)), 45); /* / 10^4 */
+    const __m128i low4 = _mm_sub_epi32(x, _mm_mul_epu32(high4, _mm_set1_epi32(10000)));
+    const __m128i quarters = _mm_or_si128(high4, _mm_slli_epi64(low4, 32)); /* abcd, efgh, ABCD, EFGH */
+    const __m128i twice = _mm_slli_epi32(_mm_or_si128(quarters, _mm_slli_epi32(quarters, 16)), 2);
+    const __m128i divide = _mm_set_epi16(-32768, 13108, 5243, 8389, -32768, 13108, 5243, 8389);
+    const __m128i shift = _mm_set_epi16(-32768, 1 << 13, 1 << 11, 1 << 7, -32768, 1 << 13, 1 << 11, 1 << 7);
+    const __m128i ten = _mm_set1_epi16(10);
+    __m128i v[2];
+    v[0] = _mm_shuffle_epi32(twice, _MM_SHUFFLE(1, 1, 0, 0)); /* 4 abcd 4x, 4 efgh 4x */
+    v[1] = _mm_shuffle_epi32(twice, _MM_SHUFFLE(3, 3, 2, 2));
+    for (int i = 0; i < 2; i++) {
+        const __m128i prefixes = _mm_mulhi_epu16(_mm_mulhi_epu16(v[i], divide), shift); /* a, ab, abc, abcd */
+        v[i] = _mm_sub_epi16(prefixes, _mm_slli_epi64(_mm_mullo_epi16(prefixes, ten), 16));
+    }
+    const __m128i digits = _mm_add_epi8(_mm_packus_epi16(v[0], v[1]), _mm_set1_epi8('0'));
+    *a = (uint64_t)_mm_cvtsi128_si64(digits);
+    *b = (uint64_t)_mm_cvtsi128_si64(_mm_unpackhi_epi64(digits, digits));
 }
+#else
+STEP void digits16(uint32_t upper, uint32_t lower, uint64_t *a, uint64_t *b) {
+    *a = digit_word(upper);
+    *b = digit_word(lower);
+}
+#endif
 
 /* floor(q log10(2)), floor(log10(3/4 2^q)), floor(e log2(10)): Giulietti's fixed-point forms, exact
  * far beyond the exponents of a double (|q| <= 1100, |e| <= 330; the table test checks them). */
@@ -779,8 +807,8 @@ STEP int layout(char *out, int negative, uint64_t f, int e) {
     uint32_t lower = (uint32_t)(d % 100000000u);
     int lead = (int)(high / 100000000u) + '0';
     uint32_t upper = high % 100000000u;
-    uint64_t a = digit_word(upper); /* d1..d8 */
-    uint64_t b = digit_word(lower); /* d9..d16 */
+    uint64_t a, b;
+    digits16(upper, lower, &a, &b); /* d1..d8, d9..d16 */
     int tz = trailing_zeros(b);
     if (tz == 8) tz += trailing_zeros(a);
     int nd = 17 - (tz == 16 ? 16 : tz); /* significant digits, d0 included */
@@ -802,14 +830,14 @@ STEP int layout(char *out, int negative, uint64_t f, int e) {
         put8(p, UINT64_C(0x3030303030302e30)); /* "0.000000" */
         p += 1 - ex;
         p[0] = (char)lead;
-        digits8(upper, p + 1);
-        digits8(lower, p + 9);
+        put8(p + 1, a);
+        put8(p + 9, b);
         return (int)(p - out) + nd;
     }
     p[0] = (char)lead; /* d0.d1..e+XX */
     p[1] = '.';
-    digits8(upper, p + 2);
-    digits8(lower, p + 10);
+    put8(p + 2, a);
+    put8(p + 10, b);
     p += nd > 1 ? nd + 1 : 1;
     int ae = ex < 0 ? -ex : ex;
     int hundreds = ae / 100;
