@@ -9,7 +9,8 @@ run, writing each result format, the FMU's extraction, and memory. Printed again
   time inside the C step loop (planning the inputs, the result's gather and scale, the metadata;
   <= 3 ms), and the same for workbook test 4.1 (its set-up and planning included);
 - writing, each format on its own: test 4.1 on the real FMU, the best time to write its result as
-  CSV, MAT, MDF4 and XML against the best time to simulate it (a file costs no more than the run);
+  CSV, MAT, MDF4 and XML against the best time to simulate it (a file costs no more than the run),
+  and the number text of CSV and XML alone (numtext.c, ns a value);
 - the FMU's extraction (the zip opened by every new rig) and the whole opening of a rig;
 - memory: a 1000 Hz 45 s test (45 000 samples) simulated and written as CSV in a child process, its
   peak resident memory (<= 300 MB).
@@ -133,6 +134,27 @@ def writing(repeats: int, tmp: Path) -> None:
         size = (tmp / f"r.{fmt}").stat().st_size / 1e6
         print(figure(f"write {fmt.upper()}", written[fmt] * 1e3, "ms", simulate * 1e3,
                      note=f"{size:.1f} MB (target: the simulation's time)"))
+    number_text(repeats, result)
+
+
+def number_text(repeats: int, result) -> None:
+    """What CSV and XML spend on their numbers: numtext.c alone on the result, rows (CSV, a value
+    with the bits of the one above copied) and columns (XML), in ns a value (no target of its own)."""
+    import numpy as np
+
+    from kcengine import native
+
+    lib = native.load()
+    if lib is None:
+        print(f"  number text: the C library is unavailable ({native.unavailable_reason()})")
+        return
+    by_channel = np.ascontiguousarray(result.data.T)
+    values = result.data.size + result.time.size
+    rows = best_of(repeats, lambda: sum(len(c) for c in native.format_rows(lib, result.time, result.data)))
+    columns = best_of(repeats, lambda: [sum(len(c) for c in native.format_column(lib, v, 10)) for v in by_channel])
+    print(f"  number text alone (numtext.c), {values / 1e6:.2f} M values: rows (CSV) {rows * 1e3:.1f} ms, "
+          f"{rows / values * 1e9:.1f} ns a value; columns (XML) {columns * 1e3:.1f} ms, "
+          f"{columns / values * 1e9:.1f} ns a value")
 
 
 def extraction(repeats: int) -> None:

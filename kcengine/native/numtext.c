@@ -771,10 +771,9 @@ STEP uint64_t shortest(uint64_t c, int q, int dk, int *exponent) {
     uint64_t shorter = (upin ^ wpin) & (s >= 10);
     uint64_t uin = vbl + out <= s << 2;
     uint64_t win = ((s + 1) << 2) + out <= vbr;
-    int64_t cmp = (int64_t)(vb - ((2 * s + 1) << 1));
-    uint64_t nearer_t = (cmp > 0) | ((cmp == 0) & (s & 1u));
-    uint64_t both = uin & win;
-    uint64_t take_t = (both & nearer_t) | ((both ^ 1u) & win);
+    int64_t cmp = (int64_t)(vb - ((2 * s + 1) << 1)); /* > 0: x nearer to t; 0: a tie */
+    uint64_t nearer_t = cmp + (int64_t)(s & 1u) > 0;   /* a tie to the even one */
+    uint64_t take_t = win & ((uin ^ 1u) | nearer_t);
     uint64_t mask = 0 - shorter;
     return ((sp10 + 10 * wpin) & mask) | ((s + take_t) & ~mask);
 }
