@@ -456,7 +456,8 @@ def test_plan_checks(empty_rig, lib):
 
 
 def test_native_loop_under_sanitizers(tmp_path):
-    """This file again, in a child pytest, with the library built with -fsanitize=address,undefined."""
+    """This file and tests/test_native_numtext.py again, in a child pytest, with the library built with
+    -fsanitize=address,undefined."""
     if os.environ.get(LIBRARY_ENV):
         pytest.skip("already the sanitizer run")
     if shutil.which("gcc") is None:
@@ -473,8 +474,9 @@ def test_native_loop_under_sanitizers(tmp_path):
     )
     proc = subprocess.run(
         # --capture=sys: a sanitizer report written to fd 2 as the child dies must reach this pipe
-        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--capture=sys", str(Path(__file__))],
-        capture_output=True, text=True, env=env, cwd=REPO, check=False, timeout=600,
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--capture=sys", str(Path(__file__)),
+         str(REPO / "tests" / "test_native_numtext.py")],  # numtext.c's own tests, in the same library
+        capture_output=True, text=True, env=env, cwd=REPO, check=False, timeout=900,
     )
     output = proc.stdout + proc.stderr
     markers = [m for m in SANITIZER_MARKERS if m in output]

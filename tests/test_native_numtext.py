@@ -23,9 +23,7 @@ from kcengine import native
 
 REPO = Path(__file__).resolve().parents[1]
 SOURCE = REPO / "kcengine" / "native" / "numtext.c"
-LIBRARY_ENV = "KCRIG_TEST_NUMTEXT_LIBRARY"
-SANITIZE_FLAGS = ("-g", "-fno-omit-frame-pointer", "-fsanitize=address,undefined", "-fno-sanitize-recover=all")
-SANITIZER_MARKERS = ("AddressSanitizer", "UndefinedBehaviorSanitizer", "runtime error:")
+LIBRARY_ENV = "KCRIG_TEST_NATIVE_LIBRARY"  # set in the sanitizer run of tests/test_engine_native_loop.py
 ORACLE_VALUES = 10_000_000 if not os.environ.get(LIBRARY_ENV) else 1_000_000  # ASan: C ten times slower
 
 
@@ -201,26 +199,3 @@ def _floor_log2_pow10(e: int) -> int:
         return (10**e).bit_length() - 1
     d = 10**-e  # 2^r <= 1/d: r = -ceil(log2 d)
     return -((d - 1).bit_length()) if d & (d - 1) else -(d.bit_length() - 1)
-
-
-def test_number_text_under_sanitizers(tmp_path):
-    """This file again, in a child pytest, with the library built with -fsanitize=address,undefined
-    (a million values in the oracle test there)."""
-    if os.environ.get(LIBRARY_ENV):
-        pytest.skip("already the sanitizer run")
-    if shutil.which("gcc") is None:
-        pytest.fail("gcc was not found on PATH: the sanitizer run needs gcc with libasan and libubsan")
-    asan_lib = native.build(tmp_path / "libkcnumtext-asan.so", SANITIZE_FLAGS)
-    runtime = subprocess.run(["gcc", "-print-file-name=libasan.so"], capture_output=True, text=True,
-                             check=True).stdout.strip()
-    env = dict(os.environ, LD_PRELOAD=runtime, ASAN_OPTIONS="detect_leaks=0:halt_on_error=1",
-               UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1", **{LIBRARY_ENV: str(asan_lib)})
-    proc = subprocess.run(
-        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--capture=sys", str(Path(__file__))],
-        capture_output=True, text=True, env=env, cwd=REPO, check=False, timeout=900,
-    )
-    output = proc.stdout + proc.stderr
-    markers = [m for m in SANITIZER_MARKERS if m in output]
-    assert not markers, f"sanitizer report ({', '.join(markers)}):\n{output[-6000:]}"
-    assert proc.returncode == 0, output[-6000:]
-    assert " passed" in output and " failed" not in output
