@@ -112,6 +112,17 @@ def engine_cost(repeats: int) -> None:
                      note=f"(whole rig.run {whole[key] * 1e3:.2f} ms, C loop {loop[key] * 1e3:.2f} ms)"))
 
 
+def cpu_best_of(repeats: int, action) -> float:
+    """The least CPU time of this process (user + system, the kernel's file copy included) over
+    ``repeats`` runs of ``action``: what a shared machine's other processes do not add to."""
+    best = float("inf")
+    for _ in range(repeats):
+        started = time.process_time()
+        action()
+        best = min(best, time.process_time() - started)
+    return best
+
+
 def writing(repeats: int, tmp: Path) -> None:
     from kcengine import VirtualKCTestRig
     from kcengine.results.files import save
@@ -121,19 +132,24 @@ def writing(repeats: int, tmp: Path) -> None:
     with VirtualKCTestRig(FULL_FMU) as rig:
         result = rig.run(test)
         simulate = best_of(repeats, lambda: rig.run(test))
+        simulate_cpu = cpu_best_of(repeats, lambda: rig.run(test))
     for fmt in WRITE_FORMATS:
         save(result, tmp / f"warm.{fmt}")  # imports (asammdf, scipy.io) outside the timing
     written = {fmt: float("inf") for fmt in WRITE_FORMATS}
+    written_cpu = dict(written)
     for _ in range(repeats):
         for fmt in WRITE_FORMATS:
-            (tmp / f"r.{fmt}").unlink(missing_ok=True)  # a new file, as kcrig run writes (freeing the old: ~15 ms)
-            written[fmt] = min(written[fmt], best_of(1, lambda f=fmt: save(result, tmp / f"r.{f}")))
+            for clock, best in ((best_of, written), (cpu_best_of, written_cpu)):
+                (tmp / f"r.{fmt}").unlink(missing_ok=True)  # a new file, as kcrig run writes (freeing the old: ~15 ms)
+                best[fmt] = min(best[fmt], clock(1, lambda f=fmt: save(result, tmp / f"r.{f}")))
     print(f"writing test 4.1 ({len(result)} samples x {len(result.channels)} channels, real FMU), best of {repeats}; "
-          f"simulating it took {simulate * 1e3:.0f} ms:")
+          f"simulating it took {simulate * 1e3:.0f} ms ({simulate_cpu * 1e3:.0f} ms CPU):")
     for fmt in WRITE_FORMATS:
         size = (tmp / f"r.{fmt}").stat().st_size / 1e6
+        cpu_ratio = simulate_cpu / written_cpu[fmt]
         print(figure(f"write {fmt.upper()}", written[fmt] * 1e3, "ms", simulate * 1e3,
-                     note=f"{size:.1f} MB (target: the simulation's time)"))
+                     note=f"{size:.1f} MB; CPU {written_cpu[fmt] * 1e3:.1f} ms, ratio {cpu_ratio:.2f} to the "
+                          "simulation's CPU (target: the simulation's time)"))
     number_text(repeats, result)
 
 

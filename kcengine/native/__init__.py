@@ -14,7 +14,7 @@ builds it ahead of time (``scripts/bootstrap.sh`` does).
 
 ``numtext.c`` writes rows of doubles as text that reads back bit for bit (:func:`format_rows`, the
 CSV result file) and a table's column as lines of numbers (:func:`format_column`, the XML one):
-Python's ``repr`` digits (Schubfach), ~40 times the speed of ``np.savetxt`` (~25 ns a value).
+Python's ``repr`` digits (Schubfach), ~50 times the speed of ``np.savetxt`` (~20 ns a value).
 """
 
 from __future__ import annotations
@@ -52,6 +52,7 @@ __all__ = [
     "StepLoop",
     "StepReport",
     "build",
+    "column_buffer",
     "format_column",
     "format_rows",
     "scale_runs",
@@ -480,13 +481,22 @@ def format_rows(
         yield view[:written]
 
 
+def column_buffer(lib: ctypes.CDLL, longest: int, per_line: int) -> np.ndarray:
+    """A text buffer for :func:`format_column` of columns of up to ``longest`` values."""
+    per_chunk = max(1, _FORMAT_CHUNK_BYTES // int(lib.kc_numtext_max()) // per_line) * per_line
+    return np.empty(max(1, min(longest, per_chunk)) * int(lib.kc_numtext_max()), dtype=np.uint8)
+
+
 def format_column(
-    lib: ctypes.CDLL, values: np.ndarray, per_line: int, separator: str = " ", line_end: str = "\n"
+    lib: ctypes.CDLL, values: np.ndarray, per_line: int, separator: str = " ", line_end: str = "\n",
+    buffer: np.ndarray | None = None,
 ) -> Iterator[memoryview]:
     """Text of the n float64 ``values`` (a 1-D array or a column of a table, any stride), ``per_line``
     a line separated by ``separator``, lines ended by ``line_end`` (none after the last value), in
     chunks of bytes; exact as :func:`format_rows` (a value with the bits of the one before it is
-    copied). Each chunk is valid until the next one is asked for."""
+    copied). Each chunk is valid until the next one is asked for. ``buffer``: a uint8 array the text
+    is made in, for a caller writing many columns (a new buffer a column costs its pages' first
+    touch); None, or one too small, and the call makes its own."""
     if values.ndim != 1 or per_line < 1:
         raise ValueError(f"format_column: n values and per_line >= 1, got {values.shape} and {per_line}")
     if len(separator) != 1 or len(line_end) != 1 or not (separator + line_end).isascii():
@@ -498,7 +508,9 @@ def format_column(
         return
     stride = values.strides[0] // values.itemsize
     per_chunk = max(1, _FORMAT_CHUNK_BYTES // int(lib.kc_numtext_max()) // per_line) * per_line
-    buffer = np.empty(min(count, per_chunk) * int(lib.kc_numtext_max()), dtype=np.uint8)
+    if buffer is None or buffer.dtype != np.uint8 or buffer.ndim != 1 or buffer.size < min(count, per_chunk) * int(
+            lib.kc_numtext_max()):
+        buffer = column_buffer(lib, count, per_line)
     view = memoryview(buffer)
     end = line_end.encode()
     for start in range(0, count, per_chunk):

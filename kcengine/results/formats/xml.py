@@ -107,8 +107,9 @@ def _write_samples(f: BinaryIO, tree: ET.ElementTree, columns: list[np.ndarray],
     if len(pieces) != len(columns) + 1:  # cannot happen: checked text holds no placeholder
         raise ValueError(f"write_xml: {len(pieces) - 1} number places for {len(columns)} columns")
     f.write(pieces[0])
+    buffer = native.column_buffer(lib, max((values.size for values in columns), default=0), VALUES_PER_LINE)
     for values, piece in zip(columns, pieces[1:], strict=True):
-        for chunk in native.format_column(lib, values, VALUES_PER_LINE):
+        for chunk in native.format_column(lib, values, VALUES_PER_LINE, buffer=buffer):  # one buffer for all
             f.write(chunk)
         f.write(piece)
 
