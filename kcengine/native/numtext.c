@@ -18,9 +18,11 @@
  * tools/numtext_table.py) and three 64 x 128-bit products whose dropped bits are kept as a sticky
  * bit, so that comparing a decimal with an end is exact; then the interval holds a multiple of
  * 10^(k+1) (at most one: the shortest) or else one or both of floor(x 10^-k) and the next integer
- * (the nearer, ties even). Java keeps two digits at least; here one is enough (5e-324, as repr).
- * Integers below 2^53 are their own digits. The digits are made eight at a time in a register
- * (digit_word), the text stored from registers; no snprintf anywhere.
+ * (the nearer, ties even), chosen by arithmetic rather than branches. Java keeps two digits at
+ * least; here one is enough (5e-324, as repr). The digits are made sixteen at a time in SSE2
+ * registers (digits16; eight at a time in a word without SSE2, digit_word) and the text is stored
+ * from registers in pieces of fixed sizes; no snprintf anywhere. On test 4.1's table (10^6 values)
+ * this is ~20 ns a value with the copies, 1.7 times the speed of the 15/16/17-digit scheme before.
  *
  * Needs gcc or clang (unsigned __int128, arithmetic right shift of negative integers).
  */
