@@ -59,12 +59,15 @@ assert len(result) >= 45000, len(result)
 """
 
 
-def best_of(repeats: int, action) -> float:
+def best_of(repeats: int, action, clock=time.perf_counter) -> float:
+    """The least time ``action`` took in ``repeats`` runs, by ``clock`` (``time.process_time``: this
+    process's CPU time, user and system (the kernel's file copy included), which the shared machine's
+    other processes do not add to)."""
     best = float("inf")
     for _ in range(repeats):
-        started = time.perf_counter()
+        started = clock()
         action()
-        best = min(best, time.perf_counter() - started)
+        best = min(best, clock() - started)
     return best
 
 
@@ -112,17 +115,6 @@ def engine_cost(repeats: int) -> None:
                      note=f"(whole rig.run {whole[key] * 1e3:.2f} ms, C loop {loop[key] * 1e3:.2f} ms)"))
 
 
-def cpu_best_of(repeats: int, action) -> float:
-    """The least CPU time of this process (user + system, the kernel's file copy included) over
-    ``repeats`` runs of ``action``: what a shared machine's other processes do not add to."""
-    best = float("inf")
-    for _ in range(repeats):
-        started = time.process_time()
-        action()
-        best = min(best, time.process_time() - started)
-    return best
-
-
 def writing(repeats: int, tmp: Path) -> None:
     from kcengine import VirtualKCTestRig
     from kcengine.results.files import save
@@ -132,16 +124,16 @@ def writing(repeats: int, tmp: Path) -> None:
     with VirtualKCTestRig(FULL_FMU) as rig:
         result = rig.run(test)
         simulate = best_of(repeats, lambda: rig.run(test))
-        simulate_cpu = cpu_best_of(repeats, lambda: rig.run(test))
+        simulate_cpu = best_of(repeats, lambda: rig.run(test), time.process_time)
     for fmt in WRITE_FORMATS:
         save(result, tmp / f"warm.{fmt}")  # imports (asammdf, scipy.io) outside the timing
     written = {fmt: float("inf") for fmt in WRITE_FORMATS}
     written_cpu = dict(written)
     for _ in range(repeats):
         for fmt in WRITE_FORMATS:
-            for clock, best in ((best_of, written), (cpu_best_of, written_cpu)):
+            for clock, best in ((time.perf_counter, written), (time.process_time, written_cpu)):
                 (tmp / f"r.{fmt}").unlink(missing_ok=True)  # a new file, as kcrig run writes (freeing the old: ~15 ms)
-                best[fmt] = min(best[fmt], clock(1, lambda f=fmt: save(result, tmp / f"r.{f}")))
+                best[fmt] = min(best[fmt], best_of(1, lambda f=fmt: save(result, tmp / f"r.{f}"), clock))
     print(f"writing test 4.1 ({len(result)} samples x {len(result.channels)} channels, real FMU), best of {repeats}; "
           f"simulating it took {simulate * 1e3:.0f} ms ({simulate_cpu * 1e3:.0f} ms CPU):")
     for fmt in WRITE_FORMATS:
