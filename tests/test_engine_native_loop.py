@@ -456,7 +456,8 @@ def test_plan_checks(empty_rig, lib):
 
 
 def test_native_loop_under_sanitizers(tmp_path):
-    """This file again, in a child pytest, with the library built with -fsanitize=address,undefined."""
+    """This file and tests/test_native_numtext.py again, in a child pytest, with the library built with
+    -fsanitize=address,undefined."""
     if os.environ.get(LIBRARY_ENV):
         pytest.skip("already the sanitizer run")
     if shutil.which("gcc") is None:
@@ -473,8 +474,9 @@ def test_native_loop_under_sanitizers(tmp_path):
     )
     proc = subprocess.run(
         # --capture=sys: a sanitizer report written to fd 2 as the child dies must reach this pipe
-        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--capture=sys", str(Path(__file__))],
-        capture_output=True, text=True, env=env, cwd=REPO, check=False, timeout=600,
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--capture=sys", str(Path(__file__)),
+         str(REPO / "tests" / "test_native_numtext.py")],  # numtext.c's own tests, in the same library
+        capture_output=True, text=True, env=env, cwd=REPO, check=False, timeout=900,
     )
     output = proc.stdout + proc.stderr
     markers = [m for m in SANITIZER_MARKERS if m in output]
@@ -527,14 +529,22 @@ def test_number_text_reads_back_bit_for_bit(lib):
 
 
 _DIGITS_CHECK = r"""
+#include <stdio.h>
 #include "%s"
 int main(void) {
-    char fast[8], slow[8];
+    char slow[8];
     for (uint32_t v = 0; v < 100000000u; v++) {
         uint32_t w = v;
         for (int i = 7; i >= 0; i--) { slow[i] = (char)('0' + w %% 10u); w /= 10u; }
-        digits8(v, fast);
-        if (memcmp(fast, slow, 8) != 0) { printf("%%u\n", v); return 1; }
+        uint64_t word = digit_word(v), a, b;
+        digits16(v, 99999999u - v, &a, &b);
+        uint32_t u = 99999999u - v;
+        char other[8];
+        for (int i = 7; i >= 0; i--) { other[i] = (char)('0' + u %% 10u); u /= 10u; }
+        if (memcmp(&word, slow, 8) != 0 || memcmp(&a, slow, 8) != 0 || memcmp(&b, other, 8) != 0) {
+            printf("%%u\n", v);
+            return 1;
+        }
     }
     return 0;
 }
@@ -542,8 +552,9 @@ int main(void) {
 
 
 def test_number_text_digits_of_every_eight_digit_number(tmp_path):
-    """numtext.c's digit pairs by fixed-point multiplication (digits8) against division by ten, for
-    every one of the 10^8 values it is given (numtext.c itself included into a small C program)."""
+    """numtext.c's digits by fixed-point multiplication (digit_word, and digits16 two numbers at a
+    time) against division by ten, for every one of the 10^8 values they are given (numtext.c
+    itself included into a small C program)."""
     source = tmp_path / "digits.c"
     source.write_text(_DIGITS_CHECK % (REPO / "kcengine" / "native" / "numtext.c"), encoding="utf-8")
     program = tmp_path / "digits"

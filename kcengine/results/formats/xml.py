@@ -26,9 +26,9 @@ Layout (format version 1)::
       <log><line>...</line></log>
     </kcrigResult>
 
-Numbers are written as in CSV (:mod:`kcengine.native`'s C number text: the fewest of 15-17 digits
-that read back to the same double; ``-0``, ``nan``, ``inf``, ``-inf``; Python's ``repr`` where the C
-library cannot be built), so a round trip is bit-exact.
+Numbers are written as in CSV (:mod:`kcengine.native`'s C number text: the digits of Python's
+shortest ``repr``; ``-0``, ``nan``, ``inf``, ``-inf``; ``repr`` itself where the C library cannot be
+built), so a round trip is bit-exact.
 """
 
 from __future__ import annotations
@@ -107,8 +107,9 @@ def _write_samples(f: BinaryIO, tree: ET.ElementTree, columns: list[np.ndarray],
     if len(pieces) != len(columns) + 1:  # cannot happen: checked text holds no placeholder
         raise ValueError(f"write_xml: {len(pieces) - 1} number places for {len(columns)} columns")
     f.write(pieces[0])
+    buffer = native.column_buffer(lib, max((values.size for values in columns), default=0), VALUES_PER_LINE)
     for values, piece in zip(columns, pieces[1:], strict=True):
-        for chunk in native.format_column(lib, values, VALUES_PER_LINE):
+        for chunk in native.format_column(lib, values, VALUES_PER_LINE, buffer=buffer):  # one buffer for all
             f.write(chunk)
         f.write(piece)
 
