@@ -282,6 +282,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
         raise KcrigError("--geometry: the write-back records the default channels; run without --write-back")
     if args.write_back or args.into is not None:
         return _run_write_back(args)
+    if args.report or args.summary:
+        raise KcrigError(f"{'--report' if args.report else '--summary'}: works with --write-back (the workbook's "
+                         "run); for result files use 'kcrig report RESULTS... -o report.pdf'")
     if _job_count(args) > 1 and not args.geometry:
         from .run.processes import start_server
 
@@ -334,13 +337,16 @@ def _run_write_back(args: argparse.Namespace) -> int:
         if not args.quiet:
             print(f"kcrig: {line}", file=sys.stderr, flush=True)
 
-    report = run_workbook(args.workbook, into=args.into, tests=args.tests, jobs=args.jobs, progress=shown)
+    report = run_workbook(args.workbook, into=args.into, tests=args.tests, jobs=args.jobs, progress=shown,
+                          report=args.report)
     for test in report.tests:
         detail = f"-> {test.result_file}" if test.status == "ok" else test.message
         print(f"{test.test_no:>6}  {test.status:<6}  {detail}")
     if report.note:
         print(f"kcrig run: {report.note}", file=sys.stderr)
     print(f"results written into {report.path}")
+    if report.report is not None:
+        print(f"report written to {report.report}")
     if args.summary:
         print_summary(report.summary)
     return 1 if report.failed else 0
@@ -634,6 +640,10 @@ def build_parser() -> argparse.ArgumentParser:
                       help="with --write-back: write into this copy and leave the workbook as it is")
     back.add_argument("--summary", action="store_true",
                       help="with --write-back: print the K&C summary written to the Summary sheet (per axle)")
+    back.add_argument("--report", action="store_true",
+                      help="with --write-back: also write the printed PDF report of the tests run (the Settings "
+                           "sheet's Report file, else '<workbook> report.pdf' beside the workbook written); rows "
+                           "naming a measurement are drawn beside it and their metrics compared")
     run.set_defaults(func=_cmd_run)
     met = sub.add_parser("metrics", help="print the K&C metrics of result files (csv, xml, mat or mf4) as one table")
     met.add_argument("results", type=Path, nargs="+", help="result files (one row group per test)")

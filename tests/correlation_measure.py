@@ -83,3 +83,33 @@ def measure(
     measured = KCResult(raw.time + clock_start, data, raw.channels, offsets, vehicle_name="measured on the rig")
     shift = clock_start + raw.phases[test.phase][0] - simulated.phases[test.phase][0]
     return Measured(measured, shift, raw)
+
+
+def write_spmm(made: Measured, folder: Path, stem: str = "bounce_spmm") -> dict[str, Path]:
+    """``made`` (kcrig channels) as a physical rig's files under the SPMM map's names: a CSV with a
+    names and a units row (values in kcrig's units, the map's sign and offset undone), and a MATLAB
+    file (values in the map's units, which the file does not carry)."""
+    import scipy.io
+
+    from kcengine.correlation import conversion, spmm_channel_map
+
+    result = made.result
+    have = {ch.name for ch in result.channels}
+    names, units, columns, mat = ["Time"], ["s"], [result.time], {"Time": result.time}
+    for entry in spmm_channel_map():
+        if entry.role != "channel" or entry.channel.name not in have:
+            continue
+        value = result.get_channel(entry.channel.name) / entry.sign  # kcrig = sign * (measured - offset)
+        names.append(entry.measured_name)
+        units.append(entry.channel.unit)
+        columns.append(value + entry.offset)
+        if entry.measured_unit:
+            scale, shift = conversion(entry.channel.unit, entry.measured_unit)
+            mat[entry.measured_name] = value * scale + shift + entry.offset
+    csv = folder / f"{stem}.csv"
+    with csv.open("w", encoding="utf-8") as f:
+        f.write(",".join(names) + "\n" + ",".join(units) + "\n")
+        np.savetxt(f, np.column_stack(columns), delimiter=",", fmt="%.7g")  # as a rig's export: 7 digits
+    mat_path = folder / f"{stem}.mat"
+    scipy.io.savemat(mat_path, mat)
+    return {"csv": csv, "mat": mat_path}

@@ -236,16 +236,47 @@ def test_a_lock_left_by_a_dead_process_is_taken_over_and_a_live_one_refuses(tmp_
         pass
 
 
-def test_an_unknown_button_and_the_later_buttons_answer_with_a_message(xw, monkeypatch):
-    payload, book = _caller(xw, monkeypatch, _example_sheets())
+def test_an_unknown_button_and_compare_without_rows_answer_with_a_message(xw, monkeypatch):
+    sheets = _example_sheets()
+    payload, book = _caller(xw, monkeypatch, sheets)
     entry.on_button("kcNoSuchButton")
+    entry.on_button("kcCompare")  # nothing selected
+    row = _row_of(sheets, "4.1")
+    payload2, book2 = _caller(xw, monkeypatch, sheets, selection=f"A{row}")
+    entry.on_button("kcCompare")  # a row without a measurement
+    (unknown, _, mode), (nothing, _, _) = ActionPlayer(payload).play(book.json()["actions"]).alerts
+    (bare, _, _), = ActionPlayer(payload2).play(book2.json()["actions"]).alerts
+    assert "kcNoSuchButton" in unknown and mode == "critical"
+    assert "Select the test rows to compare" in nothing
+    assert f"rows {row}." in bare and "Measurement cell is blank" in bare
+
+
+def test_compare_and_report_run_the_selected_row_with_its_measurement(xw, monkeypatch, tmp_path):
+    require_built(FMU_PATH, ".venv/bin/python fmu/build.py")
+    from kcengine import CreateKCTest, VirtualKCTestRig
+    from kcengine.results import files
+
+    with VirtualKCTestRig(FMU_PATH) as rig:  # the car itself, measured: every metric within its band
+        measured = files.save(rig.run(CreateKCTest("7.1")), tmp_path / "steer_measured.csv")
+    sheets = _example_sheets()
+    _settings(sheets, **{"Result folder": str(tmp_path / "results"), "Jobs": 1, "FMU": str(FMU_PATH),
+                         "Report file": str(tmp_path / "report.pdf")})
+    row = _row_of(sheets, "7.1")
+    sheets[TESTS_SHEET][row - 1][_column_of(sheets, "Measurement") - 1] = str(measured)
+    opened = []
+    monkeypatch.setattr(entry, "_open_file", opened.append)
+    payload, book = _caller(xw, monkeypatch, sheets, selection=f"A{row}")
     entry.on_button("kcCompare")
+    played = ActionPlayer(payload).play(book.json()["actions"])
+    assert played.alerts == []
+    assert "T7.1 compare" in played.names() and "Compare" in played.names()
+    flags = [v for (r, c), v in played.sheet("Compare").cells.items() if c == 10 and r > 3]
+    assert flags and "OUT" not in flags
+    payload, book = _caller(xw, monkeypatch, sheets, selection=f"A{row}")
     entry.on_button("kcReport")
     played = ActionPlayer(payload).play(book.json()["actions"])
-    (unknown, _, mode), (compare, _, _), (report, _, _) = played.alerts
-    assert "kcNoSuchButton" in unknown and mode == "critical"
-    assert "issue 11" in compare and "Compare with measurement" in compare
-    assert "issue 11" in report
+    assert played.alerts == [] and opened == [tmp_path / "report.pdf"]
+    assert (tmp_path / "report.pdf").read_bytes().startswith(b"%PDF")
 
 
 def test_settings_makes_the_sheet_when_missing_and_goes_there(xw, monkeypatch):

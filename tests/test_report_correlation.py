@@ -16,7 +16,7 @@ from kcengine import CreateKCTest, VirtualKCTestRig
 from kcengine.correlation.compare import compare
 from kcengine.results import files as resultfiles
 from tests.conftest import FMU_PATH, require_built
-from tests.correlation_measure import measure, vehicle_file
+from tests.correlation_measure import measure, vehicle_file, write_spmm
 
 ROOT = Path(__file__).resolve().parents[1]
 pytestmark = pytest.mark.skipif(shutil.which("pdftotext") is None, reason="poppler-utils not installed")
@@ -77,37 +77,6 @@ def test_a_measurement_of_no_test_in_the_results_is_refused(files) -> None:
     assert not (folder / "x.pdf").exists()
 
 
-def _spmm_files(made, folder: Path) -> dict[str, Path]:
-    """``made`` (kcrig channels) as a physical rig's files under the SPMM map's names: a CSV with a
-    names and a units row (values in kcrig's units, the map's sign and offset undone), and a MATLAB
-    file (values in the map's units, which the file does not carry)."""
-    import numpy as np
-    import scipy.io
-
-    from kcengine.correlation import conversion, spmm_channel_map
-
-    result = made.result
-    have = {ch.name for ch in result.channels}
-    names, units, columns, mat = ["Time"], ["s"], [result.time], {"Time": result.time}
-    for entry in spmm_channel_map():
-        if entry.role != "channel" or entry.channel.name not in have:
-            continue
-        value = result.get_channel(entry.channel.name) / entry.sign  # kcrig = sign * (measured - offset)
-        names.append(entry.measured_name)
-        units.append(entry.channel.unit)
-        columns.append(value + entry.offset)
-        if entry.measured_unit:
-            scale, shift = conversion(entry.channel.unit, entry.measured_unit)
-            mat[entry.measured_name] = value * scale + shift + entry.offset
-    csv = folder / "bounce_spmm.csv"
-    with csv.open("w", encoding="utf-8") as f:
-        f.write(",".join(names) + "\n" + ",".join(units) + "\n")
-        np.savetxt(f, np.column_stack(columns), delimiter=",", fmt="%.7g")  # as a rig's export: 7 digits
-    mat_path = folder / "bounce_spmm.mat"
-    scipy.io.savemat(mat_path, mat)
-    return {"csv": csv, "mat": mat_path}
-
-
 @pytest.mark.parametrize("fmt", ["csv", "mat"])
 def test_an_spmm_file_of_the_perturbed_car_is_imported_and_flags_the_perturbation(fmt, tmp_path) -> None:
     """Import and comparison together: the tie rod moved 3 mm, written as a rig's SPMM-named file (7
@@ -121,7 +90,7 @@ def test_an_spmm_file_of_the_perturbed_car_is_imported_and_flags_the_perturbatio
         simulated = rig.run(test)
     with VirtualKCTestRig(fmu, vehicle=vehicle_file(tmp_path, "measured", _tie_rod_up)) as rig:
         made = measure(rig, test, simulated, toe_offset_deg=0.03, seed=4)
-    path = _spmm_files(made, tmp_path)[fmt]
+    path = write_spmm(made, tmp_path)[fmt]
     measurement = read_measurement(path)
     assert not measurement.unmapped
     comparison = compare(measurement.result, simulated, test)

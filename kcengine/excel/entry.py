@@ -34,16 +34,12 @@ from kcengine.writeback.plan import BookUpdate, Cells, SheetSpec
 if TYPE_CHECKING:
     import xlwings as xw
 
+    from kcengine.writeback.flow import WritebackReport
+
 __all__ = ["BUTTONS", "TITLE", "log_line", "on_button"]
 
 TITLE = "K&C Rig"
 """The title of every message box (the ribbon tab's name)."""
-
-
-NOT_YET = (
-    "{what} comes with the correlation of simulated and measured K&C results (issue 11), "
-    "which is not part of this version yet. Nothing was changed."
-)
 
 
 def _caller() -> xw.Book:
@@ -59,19 +55,20 @@ def _alert(book: xw.Book, text: str, *, critical: bool = False) -> None:
 # -- the buttons -------------------------------------------------------------------------------
 
 
-def _run(book: xw.Book, *, use_selection: bool) -> None:
+def _run(book: xw.Book, *, use_selection: bool, report: bool = False) -> WritebackReport:
     from kcengine.writeback.flow import run_book
 
     with BookLock(book.fullname, book.name):
-        report = run_book(XlwingsBook(book), use_selection=use_selection)
-    if report.failed:
-        lines = [f"Test {t.test_no}: {t.message}" for t in report.failed]
+        outcome = run_book(XlwingsBook(book), use_selection=use_selection, report=report)
+    if outcome.failed:
+        lines = [f"Test {t.test_no}: {t.message}" for t in outcome.failed]
         _alert(
             book,
-            f"{len(report.failed)} of {len(report.tests)} tests failed (see their rows and the {LOG_SHEET} sheet):\n"
+            f"{len(outcome.failed)} of {len(outcome.tests)} tests failed (see their rows and the {LOG_SHEET} sheet):\n"
             + "\n".join(lines),
             critical=True,
         )
+    return outcome
 
 
 def run_selected() -> None:
@@ -129,14 +126,56 @@ def _open_file(path: Path) -> None:
         subprocess.run(["xdg-open", str(path)], check=False)  # noqa: S603, S607
 
 
+def _selected_tests(book: xw.Book) -> tuple[XlwingsBook, Any, list[int]]:
+    """The adapter, the Tests table and the test rows the user has selected on the Tests sheet."""
+    from kcengine.spec.layout import TESTS_SHEET
+    from kcengine.writeback.tests_table import TestsTable
+
+    adapter = XlwingsBook(book)
+    if TESTS_SHEET not in adapter.sheet_names():
+        raise KcrigError(f"workbook '{book.name}' has no '{TESTS_SHEET}' sheet to take test rows from")
+    table = TestsTable(adapter.read_values(TESTS_SHEET), book.name)
+    rows = set(table.sheet.numbers.values())
+    return adapter, table, [r for r in adapter.selected_rows(TESTS_SHEET) if r in rows]
+
+
 def compare() -> None:
-    """Compare with measurement: filled in by the correlation feature (issue 11); a message until then."""
-    _alert(_caller(), NOT_YET.format(what="Compare with measurement"))
+    """Compare with measurement: run the selected test rows and compare each with the file its
+    Measurement cell names (its 'T<no> compare' sheet, the Compare sheet); rows without one are
+    refused before anything runs."""
+    book = _caller()
+    _, table, rows = _selected_tests(book)
+    if not rows:
+        _alert(book, "Select the test rows to compare on the Tests sheet (their Measurement cells name the "
+                     "measured files), then click Compare with measurement.")
+        return
+    bare = [r for r in rows if table.value(r, "measurement") in (None, "")]
+    if bare:
+        _alert(book, "These selected rows name no measurement (their Measurement cell is blank): rows "
+                     + ", ".join(str(r) for r in bare) + ". Fill them in, or select only rows that have one.")
+        return
+    from kcengine.writeback.compare_sheets import COMPARE_SHEET
+
+    adapter = XlwingsBook(book)
+    outcome = _run(book, use_selection=True)
+    if COMPARE_SHEET in adapter.sheet_names():
+        book.sheets[COMPARE_SHEET].activate()
+    done = sum(1 for t in outcome.tests if t.status == "ok")
+    adapter.status(f"kcrig: {done} of {len(outcome.tests)} tests compared (sheet {COMPARE_SHEET})")
 
 
 def report() -> None:
-    """The PDF report: filled in by the correlation feature (issue 11); a message until then."""
-    _alert(_caller(), NOT_YET.format(what="The report"))
+    """The PDF report: run the selected test rows (none selected: the Run column's, else all) and
+    write the printed report of them (Settings: Report file, else '<book> report.pdf' beside the
+    book), measured curves beside the simulated ones where a row names a measurement; then open it."""
+    book = _caller()
+    adapter, _, rows = _selected_tests(book)
+    outcome = _run(book, use_selection=bool(rows), report=True)
+    if outcome.report is None:
+        _alert(book, f"No report was written: see the {LOG_SHEET} sheet.", critical=True)
+        return
+    adapter.status(f"kcrig: report written to {outcome.report}")
+    _open_file(outcome.report)
 
 
 def settings() -> None:

@@ -51,6 +51,16 @@ from ..spec.kctest import KCTest
 from ..spec.layout import TESTS_SHEET, TestSpecError
 from .channel_sheet import CHANNEL_MARK, HEADER, channel_sheet, sheet_name
 from .charts import CHARTS_MARK, chart_sheet, chart_sheet_name, draws_loops, loop_picture
+from .compare_sheets import (
+    COMPARE_MARK,
+    COMPARE_SHEET,
+    COMPARE_TITLE,
+    CompareRow,
+    compare_sheet,
+    compare_sheet_name,
+    read_compare,
+)
+from .correlation import Compared, CorrelationSetup, compare_test, correlation_setup, measurement_of
 from .file_writer import ResultWriter
 from .log import LOG_HEADER, LOG_SHEET, LogLine, log_sheet, read_log
 from .pictures import PictureProcess
@@ -107,6 +117,8 @@ class WritebackReport:
     note: str = ""
     summary: tuple[SummaryRow, ...] = ()
     """The Summary sheet's rows as written: the K&C metrics of every test in the book, per axle."""
+    report: Path | None = None
+    """The PDF report written (asked for with ``report=True``), else None."""
 
     @property
     def failed(self) -> list[TestReport]:
@@ -131,6 +143,18 @@ class _Run:
     """The file the results go into when it is not the book's own (``--into``)."""
     pictures: PictureProcess | None = None
     """Where the loops pictures are drawn when not in this process."""
+    measurements: dict[str, tuple[Path, str]] = field(default_factory=dict)
+    """Test number -> (its measurement file, the file as its row's Measurement cell names it)."""
+    correlation: CorrelationSetup | None = None
+    compared: list[CompareRow] = field(default_factory=list)
+    """The Compare sheet's rows: earlier tests' kept, this run's replacing a test's."""
+    report_wanted: bool = False
+    report_path: Path | None = None
+    """Where the PDF report goes when one is asked for."""
+    report_tests: dict[str, object] = field(default_factory=dict)
+    """Test number -> its part of the report (:class:`kcengine.report.ReportTest`), as tests finish."""
+    pictured: tuple[Path | None, Path | None, KCTest] | None = None
+    """(FMU, vehicle, test) of the run whose set-up the report's cover draws (the first group's first test)."""
     files: ResultFiles = field(default_factory=ResultFiles)
     """The result files, written under temporary names until the book is committed."""
     own_folder: bool = False
@@ -201,6 +225,9 @@ class _Sheets:
     summary: list[SummaryRow]
     ran_at: _dt.datetime
     samples: int
+    compared: Compared | None = None
+    compare_problem: str = ""
+    """Why the comparison with the row's measurement failed ('' when it did not, or there is none)."""
 
 
 def _sheets_of(run: _Run, test: KCTest, result: KCResult) -> _Sheets:
@@ -221,8 +248,29 @@ def _sheets_of(run: _Run, test: KCTest, result: KCResult) -> _Sheets:
     except (KcrigError, ValueError, KeyError) as exc:  # a metric that cannot be had is logged, the data stays
         records = []
         run.log(f"test {test.test_no}: no metrics ({_one_line(exc)})", "warning")
+    compared, problem = _compare(run, test, result, ran_at)
+    if run.report_path is not None:  # what the report needs, now: the result is not kept
+        from ..report.content import compared_test, report_test
+
+        run.report_tests[test.test_no] = (
+            compared_test(compared.comparison, test, measurement={"source": str(compared.source),
+                                                                  "sha256": compared.sha256})
+            if compared is not None else report_test(result, test))
     return _Sheets(channel, charts, rows_of(test.test_no, records, result.vehicle_name, ran_at), ran_at,
-                   len(result.time))
+                   len(result.time), compared, problem)
+
+
+def _compare(run: _Run, test: KCTest, result: KCResult, at: _dt.datetime) -> tuple[Compared | None, str]:
+    """The comparison of a test whose row names a measurement (None, '' for one that names none);
+    (None, why) when the measurement cannot be read or compared: its row fails, its results stay."""
+    wanted = run.measurements.get(test.test_no)
+    if wanted is None or run.correlation is None:
+        return None, ""
+    path, shown = wanted
+    try:
+        return compare_test(run.correlation, test, result, path, shown, at), ""
+    except (KcrigError, ValueError, OSError) as exc:
+        return None, f"it ran, but its comparison with {shown} failed: {_one_line(exc)}"
 
 
 def _finished(run: _Run, test: KCTest, row: int, made: _Sheets, path: Path) -> None:
@@ -231,13 +279,25 @@ def _finished(run: _Run, test: KCTest, row: int, made: _Sheets, path: Path) -> N
     path = run.files.final(path)  # written under a temporary name until the book is committed
     charts = made.charts()
     sheets = (made.channel,) if charts is None else (made.channel, charts)
+    if made.compared is not None:
+        sheets += (made.compared.sheet,)
     run.summary = [r for r in run.summary if r.test != test.test_no]
     run.summary += made.summary
+    run.compared = [r for r in run.compared if r.test != test.test_no]
+    if made.compared is not None:
+        run.compared += made.compared.rows
+    # A comparison that failed fails the row (the user asked for it), the run's own sheets stay.
+    status = "failed" if made.compare_problem else "ok"
     update = BookUpdate(sheets=sheets).merged(
-        status_cells(run.table, row, "ok", made.ran_at, path, folder=run.out_folder))
+        status_cells(run.table, row, status, made.ran_at, path, made.compare_problem, run.out_folder))
     run.apply(update)
-    run.reports.append(TestReport(test.test_no, row, "ok", "", tuple(s.name for s in sheets), path))
-    run.log(f"test {test.test_no} {test.name}: ok, {made.samples} samples -> {path}")
+    run.reports.append(TestReport(test.test_no, row, status, made.compare_problem, tuple(s.name for s in sheets),
+                                  path))
+    if made.compare_problem:
+        run.log(f"test {test.test_no}: failed: {made.compare_problem}", "error")
+    else:
+        done = f", compared with {run.measurements[test.test_no][1]}" if made.compared is not None else ""
+        run.log(f"test {test.test_no} {test.name}: ok, {made.samples} samples -> {path}{done}")
 
 
 def _rebased_paths(run: _Run, settings_rows: list[list[object]] | None) -> BookUpdate:
@@ -254,6 +314,8 @@ def _failed(run: _Run, test_no: str, row: int, message: str) -> None:
     # An earlier run's metrics of this test would read as this run's: the Summary drops them (its
     # channel sheets stay, the row's status says the last run failed).
     run.summary = [r for r in run.summary if r.test != test_no]
+    run.compared = [r for r in run.compared if r.test != test_no]
+    run.report_tests.pop(test_no, None)
     run.apply(status_cells(run.table, row, "failed", _now(), None, message, run.out_folder))
     run.reports.append(TestReport(test_no, row, "failed", message))
     run.log(f"test {test_no}: failed: {message}", "error")
@@ -353,7 +415,8 @@ def _run_group(run: _Run, items: list[tuple[KCTest, int, Path]], fmu: Path | Non
 _PICTURE_PROCESS_FROM = 4
 """The loops pictures from which a run draws them in a process of their own (:mod:`.pictures`)."""
 
-_OWN_SHEETS = {SUMMARY_SHEET: (SUMMARY_TITLE,), METRICS_SHEET: METRICS_HEADER, LOG_SHEET: LOG_HEADER}
+_OWN_SHEETS = {SUMMARY_SHEET: (SUMMARY_TITLE,), METRICS_SHEET: METRICS_HEADER, LOG_SHEET: LOG_HEADER,
+               COMPARE_SHEET: (COMPARE_TITLE,)}
 """The sheets the flow rewrites whole, by the first cells that tell it wrote them."""
 
 
@@ -390,7 +453,7 @@ def _written_by_kcrig(book: BookAdapter, sheet: str, marks: dict[str, str], test
     marks (a book written before kcrig marked its sheets) counts when its first cells are those kcrig
     writes: column A of rows 2-5 of a channel sheet, or the title of the test's charts sheet in A1."""
     if sheet in marks:
-        return marks[sheet] in (CHANNEL_MARK, CHARTS_MARK)
+        return marks[sheet] in (CHANNEL_MARK, CHARTS_MARK, COMPARE_MARK)
     rows = book.read_values(sheet, rows=5)
     column_a = tuple(r[0] if r else None for r in rows[1:5])
     title = rows[0][0] if rows and rows[0] else None
@@ -402,7 +465,7 @@ def _sheet_problem(book: BookAdapter, names: list[str], marks: dict[str, str], t
     """Why this test's sheets cannot be written ('' if they can): a name longer than Excel allows, a
     sheet of the user's with the same name in another case (it would be taken for kcrig's), or a
     sheet of that name that kcrig did not write (the user's own, kept)."""
-    for name in (sheet_name(test_no), chart_sheet_name(test_no)):
+    for name in (sheet_name(test_no), chart_sheet_name(test_no), compare_sheet_name(test_no)):
         if len(name) > _SHEET_NAME_MAX:
             return (f"its sheet name '{name}' has {len(name)} characters, more than Excel's {_SHEET_NAME_MAX}; "
                     "use a shorter test number")
@@ -418,14 +481,18 @@ def _sheet_problem(book: BookAdapter, names: list[str], marks: dict[str, str], t
 
 
 def _stale_charts(run: _Run, names: list[str]) -> BookUpdate:
-    """The charts sheets of tests that ran and drew none this time (e.g. their type changed): removed,
-    so that no chart of an earlier run stands beside this run's data."""
+    """The charts sheets of tests that ran and drew none this time (e.g. their type changed), and the
+    compare sheets of tests that ran without a measurement this time: removed, so that no chart of an
+    earlier run stands beside this run's data."""
     gone = []
     for report in run.reports:
-        name = chart_sheet_name(report.test_no)
-        if report.status == "ok" and name not in report.sheets and _existing(names, name) is not None:
-            gone.append(name)
-            run.log(f"test {report.test_no}: no charts this time; the old sheet '{name}' removed")
+        if not report.sheets:  # failed before its sheets were made: they stay as the last run left them
+            continue
+        for name, what in ((chart_sheet_name(report.test_no), "no charts"),
+                           (compare_sheet_name(report.test_no), "no measurement")):
+            if name not in report.sheets and _existing(names, name) is not None:
+                gone.append(name)
+                run.log(f"test {report.test_no}: {what} this time; the old sheet '{name}' removed")
     return BookUpdate(removed=tuple(gone))
 
 
@@ -446,14 +513,16 @@ def _run(
     jobs: int | None,
     progress: Callable[[str], None] | None,
     written: Path | None = None,
+    report: bool = False,
 ) -> _Run:
-    """Everything but the commit; ``written``: the file the results go into when not the book's own."""
+    """Everything but the commit; ``written``: the file the results go into when not the book's own;
+    ``report``: gather what the PDF report needs as tests finish."""
     names = book.sheet_names()
     if TESTS_SHEET not in names:
         raise TestSpecError(None, None, None, f"a sheet named '{TESTS_SHEET}'",
                             "sheets " + ", ".join(repr(s) for s in names), workbook=book.name)
     table = TestsTable(book.read_values(TESTS_SHEET), book.name)
-    run = _Run(book, table, progress, written=written)
+    run = _Run(book, table, progress, written=written, report_wanted=report)
     try:
         return _run_rows(run, names, tests, use_selection, jobs)
     except BaseException:
@@ -477,7 +546,13 @@ def _run_rows(run: _Run, names: list[str], tests: Sequence[str] | None, use_sele
     own = _own_sheets(book, names)
     marks = book.sheet_marks()
     run.summary = read_summary(own.get(SUMMARY_SHEET))
+    run.compared = read_compare(own.get(COMPARE_SHEET))
     run.earlier = read_log(own.get(LOG_SHEET))
+    if run.report_wanted:
+        run.report_path = settings.report or _default_report(run)
+        if run.report_path is None:
+            run.log("no report: the workbook has not been saved, so it has no folder; name a Report file "
+                    "on the Settings sheet", "warning")
 
     groups: dict[Path | None, list[tuple[KCTest, int, Path]]] = {}
     layout = tests_sheet_layout(table)
@@ -490,6 +565,14 @@ def _run_rows(run: _Run, names: list[str], tests: Sequence[str] | None, use_sele
             bad.append((number, row, _one_line(exc)))
             continue
         problem = _sheet_problem(book, names, marks, test.test_no)
+        if not problem:
+            try:
+                measurement = measurement_of(table, row, book.folder)
+            except ValueError as exc:
+                problem = _one_line(exc)
+            else:
+                if measurement is not None:
+                    run.measurements[test.test_no] = (measurement, str(table.value(row, "measurement")).strip())
         if problem:
             bad.append((number, row, problem))
             continue
@@ -501,6 +584,10 @@ def _run_rows(run: _Run, names: list[str], tests: Sequence[str] | None, use_sele
         groups.setdefault(vehicle, []).append((test, row, path))
         layout = layout.merged(status_cells(table, row, "running", folder=run.out_folder))
     run.apply(layout.merged(_rebased_paths(run, settings_rows)))
+    if run.measurements:
+        run.correlation = correlation_setup(book, names, settings.channel_map)
+        for line in run.correlation.said:
+            run.log(line)
     for number, row, message in bad:
         _failed(run, number, row, message)
     # The pictures get a process of their own when the run leaves a CPU free for it (a serial run
@@ -520,6 +607,9 @@ def _run_rows(run: _Run, names: list[str], tests: Sequence[str] | None, use_sele
                 run.log(f"vehicle {vehicle or '(the FMU example)'}: tests {', '.join(t.test_no for t, _, _ in items)}")
             _run_group(run, items, settings.fmu, vehicle, jobs if jobs is not None else settings.jobs)
         run.pictures = None
+    if run.report_path is not None and groups:
+        vehicle, items = next(iter(groups.items()))
+        run.pictured = (settings.fmu, vehicle, items[0][0])
     run.apply(_stale_charts(run, names))
     _place_files(run)
     order = {number: k for k, (number, _) in enumerate(chosen)}
@@ -527,14 +617,61 @@ def _run_rows(run: _Run, names: list[str], tests: Sequence[str] | None, use_sele
     failed = sum(r.status != "ok" for r in run.reports)
     run.log(f"{len(run.reports) - failed} of {len(run.reports)} tests ok" + (f", {failed} failed" if failed else ""),
             "error" if failed else "info")
-    run.apply(BookUpdate(sheets=(summary_sheet(run.summary), metrics_sheet(), log_sheet([*run.earlier, *run.lines]))))
+    sheets = [summary_sheet(run.summary), metrics_sheet()]
+    if run.compared or COMPARE_SHEET in own:
+        sheets.append(compare_sheet(run.compared))
+    run.apply(BookUpdate(sheets=(*sheets, log_sheet([*run.earlier, *run.lines]))))
     return run
 
 
-def _report(run: _Run, path: Path | None, note: str = "") -> WritebackReport:
+def _default_report(run: _Run) -> Path | None:
+    """The report's default path: ``<book> report.pdf`` beside the workbook written (None for a book
+    never saved: the Settings sheet must then name one)."""
+    if run.out_folder is None:
+        return None
+    stem = run.written.stem if run.written is not None else Path(run.book.name).stem
+    return run.out_folder / f"{stem} report.pdf"
+
+
+def _with_car(run: _Run, first: object) -> object:
+    """The report's first test with the car on the rig for the cover: the run's first test run once
+    more, recording its geometry (the write-back's runs record the default channels), its set-up drawn."""
+    from dataclasses import replace as _replace
+
+    from ..report.content import report_test
+    from ..run.rig import VirtualKCTestRig
+
+    if run.pictured is None or getattr(first, "car", None) is not None:
+        return first
+    fmu, vehicle, test = run.pictured
+    with VirtualKCTestRig(fmu, vehicle=vehicle, geometry=True) as rig:
+        drawn = report_test(rig.run(test), test)
+    return _replace(first, car=drawn.car, car_caption=drawn.car_caption)  # type: ignore[type-var]
+
+
+def _write_report(run: _Run) -> Path | None:
+    """The PDF report of the tests that ran, in row order, when one was asked for; written after the
+    book, so that it shows what the book holds."""
+    if run.report_path is None or not run.report_tests:
+        return None
+    from ..report.pdf import write_report
+
+    order = [r.test_no for r in run.reports if r.test_no in run.report_tests]
+    tests = [run.report_tests[n] for n in order]
+    try:
+        tests[0] = _with_car(run, tests[0])
+        path = write_report(tests, run.report_path)  # type: ignore[arg-type]
+    except (KcrigError, OSError, ValueError) as exc:  # the book is written: say so, keep it
+        run.log(f"no report: {_one_line(exc)}", "error")
+        return None
+    run.log(f"report: {len(order)} tests -> {path}")
+    return path
+
+
+def _report(run: _Run, path: Path | None, note: str = "", report: Path | None = None) -> WritebackReport:
     return WritebackReport(run.book.name, tuple(run.reports), path,
                            tuple(f"{x.time:%Y-%m-%d %H:%M:%S} {x.level}: {x.message}" for x in run.lines), note,
-                           tuple(run.summary))
+                           tuple(run.summary), report)
 
 
 def run_book(
@@ -544,17 +681,20 @@ def run_book(
     use_selection: bool = False,
     jobs: int | None = None,
     progress: Callable[[str], None] | None = None,
+    report: bool = False,
 ) -> WritebackReport:
     """Run the chosen test rows of ``book`` and write their results into it.
 
     Rows: ``tests`` (test numbers), else with ``use_selection`` the rows selected in the book, else
     those marked in the Run column, else all. ``jobs``: worker processes (default: the Settings
-    sheet's Jobs, else auto). ``progress`` gets each log line as it happens. Errors of the run as a
-    whole (:class:`~kcengine.errors.KcrigError`) are raised after :meth:`~BookAdapter.abandon`.
+    sheet's Jobs, else auto). ``progress`` gets each log line as it happens. ``report``: also write the
+    printed PDF report of the tests run (the Settings sheet's Report file, else ``<book> report.pdf``
+    beside it), after the book. Errors of the run as a whole (:class:`~kcengine.errors.KcrigError`)
+    are raised after :meth:`~BookAdapter.abandon`.
     """
     run: _Run | None = None
     try:
-        run = _run(book, tests, use_selection, jobs, progress)
+        run = _run(book, tests, use_selection, jobs, progress, report=report)
         path = book.commit()
     except BaseException:
         book.abandon()
@@ -564,7 +704,7 @@ def run_book(
     finally:
         book.status("")
     run.files.keep()
-    return _report(run, path)
+    return _report(run, path, report=_write_report(run))
 
 
 def _files_for_copy(run: _Run, copy: Path) -> BookUpdate:
@@ -604,9 +744,10 @@ def run_workbook(
     tests: Sequence[str] | None = None,
     jobs: int | None = None,
     progress: Callable[[str], None] | None = None,
+    report: bool = False,
 ) -> WritebackReport:
     """:func:`run_book` on the ``.xlsx`` file ``path`` (headless); the results into ``into`` if given,
-    the original then left as it is.
+    the original then left as it is; ``report`` as for :func:`run_book`.
 
     The file written is locked for the run: a second run into it while this one goes raises
     :class:`WritebackBusyError`. A file that is locked otherwise (open in Excel or LibreOffice,
@@ -633,7 +774,7 @@ def run_workbook(
         else:
             book, written, note = XlsxBook(source, into=target), target, ""
         try:
-            run = _run(book, tests, False, jobs, progress, written)
+            run = _run(book, tests, False, jobs, progress, written, report)
         except BaseException:
             book.abandon()
             raise
@@ -668,4 +809,4 @@ def run_workbook(
             run.files.restore()
             raise
         run.files.keep()
-        return _report(run, out, note)
+        return _report(run, out, note, _write_report(run))

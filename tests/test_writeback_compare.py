@@ -1,0 +1,116 @@
+"""The workbook round trip of a correlation: a Tests row names a measurement (a rig's SPMM-named CSV
+of a perturbed car, made by the rig itself); the write-back compares, writes the test's compare sheet
+and the Compare sheet, and the PDF report; read back with openpyxl and lxml (not the writer's code)."""
+
+from __future__ import annotations
+
+import shutil
+import zipfile
+
+import pytest
+from lxml import etree
+from openpyxl import load_workbook
+
+from kcengine import CreateKCTest, VirtualKCTestRig
+from kcengine.correlation import compare, read_measurement
+from kcengine.spec import default_workbook
+from kcengine.writeback.flow import run_workbook
+from tests.conftest import FMU_PATH, require_built
+from tests.correlation_measure import measure, vehicle_file, write_spmm
+from tests.test_writeback_workbook import _edit
+
+C = "{http://schemas.openxmlformats.org/drawingml/2006/chart}"
+
+
+def _tie_rod_up(data) -> None:
+    data["front"]["hardpoints"]["tierod_inner"][2] += 3.0
+
+
+@pytest.fixture(scope="module")
+def compared(tmp_path_factory):
+    fmu = require_built(FMU_PATH, ".venv/bin/python fmu/build.py")
+    folder = tmp_path_factory.mktemp("cmp")
+    test = CreateKCTest("4.1")
+    with VirtualKCTestRig(fmu) as rig:
+        simulated = rig.run(test)
+    with VirtualKCTestRig(fmu, vehicle=vehicle_file(folder, "measured", _tie_rod_up)) as rig:
+        made = measure(rig, test, simulated, seed=7)
+    (folder / "rig").mkdir()
+    measurement = write_spmm(made, folder / "rig", "bounce_4_1")["csv"]
+    book = folder / "book.xlsx"
+    shutil.copyfile(default_workbook(), book)
+    _edit(book, {("measurement", "4.1"): "rig/bounce_4_1.csv", ("measurement", "1.1"): "rig/nothing_here.csv"})
+    report = run_workbook(book, tests=["4.1", "1.1", "7.1"], jobs=1, report=True)
+    expected = compare(read_measurement(measurement).result, simulated, test)
+    return book, report, expected
+
+
+def test_the_compared_row_gets_its_compare_sheet_and_the_compare_sheet(compared) -> None:
+    book, report, expected = compared
+    by_test = {t.test_no: t for t in report.tests}
+    assert by_test["4.1"].status == "ok" and "T4.1 compare" in by_test["4.1"].sheets
+    assert by_test["7.1"].status == "ok" and "T7.1 compare" not in by_test["7.1"].sheets
+    wb = load_workbook(book)
+    ws = wb["T4.1 compare"]
+    rows = list(ws.iter_rows(min_row=5, max_col=9, values_only=True))
+    table = {(r[0], r[1]): r for r in rows[: len(expected.metrics)]}
+    for m in expected.metrics:
+        r = table[(m.metric, m.location)]
+        assert r[8] == m.flag
+        if m.flag in ("ok", "OUT"):
+            assert r[3] == pytest.approx(m.measured, rel=1e-12) and r[4] == pytest.approx(m.simulated, rel=1e-12)
+    flagged = {(m.metric, m.location) for m in expected.out_of_band}
+    assert flagged and ("bump steer", "FL") in flagged
+    summary = wb["Compare"]
+    assert summary["A1"].value == "K&C correlation: measured against simulated"
+    listed = [r for r in summary.iter_rows(min_row=4, values_only=True) if r[0] is not None]
+    assert {(r[1], r[2]) for r in listed if r[9] == "OUT"} == flagged
+    assert all(r[0] == "4.1" and r[10] == "rig/bounce_4_1.csv" for r in listed)
+    assert summary["A4"].hyperlink is not None and "T4.1 compare" in summary["A4"].hyperlink.location
+
+
+def test_the_overlay_charts_draw_both_sides_from_cells(compared) -> None:
+    book, _, _ = compared
+    wb = load_workbook(book, read_only=True)
+    names = wb.sheetnames
+    with zipfile.ZipFile(book) as z:
+        charts = [n for n in z.namelist() if n.startswith("xl/charts/chart")]
+        refs = [[f.text for f in etree.fromstring(z.read(n)).iter(f"{C}f")] for n in charts]
+    overlays = [r for r in refs if any("'T4.1 compare'!" in f for f in r)]
+    assert len(overlays) == 8  # the bounce test's standard plots
+    for formulas in overlays:
+        assert any(f.startswith("'T4.1'!") for f in formulas)  # the simulated side from the channel sheet
+    assert names.index("T4.1 compare") > names.index("T4.1")
+
+
+def test_a_measurement_cell_naming_no_file_fails_its_row_only(compared) -> None:
+    from openpyxl.utils import get_column_letter
+
+    book, report, _ = compared
+    row = next(t for t in report.tests if t.test_no == "1.1")
+    header = [c.value for c in load_workbook(book, read_only=True)["Tests"][1]]
+    cell = f"Tests!{get_column_letter(header.index('Measurement') + 1)}{row.row}"
+    assert row.status == "failed"
+    assert row.message.startswith(f"cell {cell}: expected an existing measurement file, got 'rig/nothing_here.csv'")
+
+
+def test_the_report_is_a_correlation_report(compared) -> None:
+    import subprocess
+
+    book, report, _ = compared
+    assert report.report == book.parent / "book report.pdf"
+    text = subprocess.run(["pdftotext", str(report.report), "-"], capture_output=True, text=True, check=True).stdout
+    assert "K&C correlation report" in text and "bounce_4_1.csv" in text and "OUT" in text
+
+
+def test_a_run_without_the_measurement_takes_the_compare_sheet_away(compared, tmp_path) -> None:
+    book, _, _ = compared
+    again = tmp_path / "again.xlsx"
+    shutil.copyfile(book, again)
+    _edit(again, {("measurement", "4.1"): None})
+    report = run_workbook(again, tests=["4.1"], jobs=1)
+    assert report.tests[0].status == "ok"
+    wb = load_workbook(again, read_only=True)
+    assert "T4.1 compare" not in wb.sheetnames
+    listed = [r for r in wb["Compare"].iter_rows(min_row=4, values_only=True) if r[0] is not None]
+    assert listed == []
