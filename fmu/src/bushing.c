@@ -34,11 +34,11 @@ static const double *axes_i(KcElement *e, const KcBody *bi)
  * its angle, with its sine and cosine. With the same axes in both bodies (F_i = F_j = F: a bushing built with both
  * bodies at design, as kc_add_bushing builds them), (R_i F)^T R_j F = F^T M F with M = R_i^T R_j, and the log of
  * that is F^T log(M) (F a rotation: the axes are right-handed), one 3 x 3 product instead of two. */
-static double deflection(KcElement *e, const KcBody *bi, const KcBody *bj, double A[9], double xj[3],
+static double deflection(KcElement *e, const KcBody *bi, const KcBody *bj, const double **axes, double xj[3],
                          double d[3], double psi[3], double *s, double *c)
 {
     double xi[3], dx[3], M[9], th;
-    memcpy(A, axes_i(e, bi), sizeof(double) * 9);
+    const double *A = *axes = axes_i(e, bi);
     kc_body_point(bi, e->ri, xi);
     kc_body_point(bj, e->rj, xj);
     v3_sub(dx, xj, xi);
@@ -147,8 +147,9 @@ static void axis_loads(const KcElement *e, const KcCurve *curves, const double q
 void kc_bushing_eval(KcElement *e, const KcBody *bi, const KcBody *bj, const KcCurve *curves, double w[12],
                      int want_results)
 {
-    double A[9], xj[3], d[3], fb[3], F[3], psi[3], tau[3], mt[3], m[3], sa, ca;
-    double th = deflection(e, bi, bj, A, xj, d, psi, &sa, &ca);
+    const double *A;
+    double xj[3], d[3], fb[3], F[3], psi[3], tau[3], mt[3], m[3], sa, ca;
+    double th = deflection(e, bi, bj, &A, xj, d, psi, &sa, &ca);
     double damp = (e->tau > 0.0 && e->step > 0.0) ? e->tau / e->step : 0.0;
     double q[6] = {d[0], d[1], d[2], psi[0], psi[1], psi[2]}, load[6];
     axis_loads(e, curves, q, damp, load);

@@ -8,6 +8,14 @@
 #include <string.h>
 
 #define KC_PI 3.14159265358979323846
+/* On the functions of every step that call many small ones (the residual's loop over the elements and their
+ * evaluations, the pose update, the commit, the outputs): every call inside is inlined into them (GCC, Clang), so
+ * that an element's evaluation costs no call frame, argument spills and register saves of its own. */
+#if defined(__GNUC__)
+#define KC_FLATTEN __attribute__((flatten))
+#else
+#define KC_FLATTEN
+#endif
 #define KC_LU_MAX 256 /* largest system lu_pack holds (KC_MAX_DOF at most: solver.h checks) */
 
 /* Row-major 3x3 matrices: m[3*i + j]. */

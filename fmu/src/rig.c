@@ -252,7 +252,7 @@ static void steering_axis(const KcVehicleModel *vm, const double Rv[9], int c, c
     out[4] = slide;
 }
 
-void kc_rig_outputs(const KcRig *rig, KcVehicleModel *vm, KcValues *v)
+KC_FLATTEN void kc_rig_outputs(const KcRig *rig, KcVehicleModel *vm, KcValues *v)
 {
     /* The elements' results are those of the residual at this state (the solve's last evaluation). */
     double *r = v->real;

@@ -231,15 +231,41 @@ static void control_tangent(KcSystem *s, double *A, int ld)
     }
 }
 
-void kc_sys_residual(KcSystem *s, double *r)
+/* Where a body's wrench goes in the residual (kc_sys_residual): the first of its six unknowns when they are
+ * numbered together (a free body: the wrench is its generalised force, added as it is), -1 when it has no unknowns
+ * (ground, a held table: nothing is added), -2 otherwise (scatter, coordinate by coordinate). */
+static int residual_slot(const KcBody *b)
+{
+    if (b->kind == KC_BODY_FREE && b->dof[0] >= 0 && b->dof[5] == b->dof[0] + 5) return b->dof[0];
+    for (int k = 0; k < 6; k++)
+        if (b->dof[k] >= 0) return -2;
+    return -1;
+}
+
+static inline void add_wrench(const KcBody *b, int slot, const double w[6], double *r)
+{
+    if (slot >= 0) {
+        double *restrict q = &r[slot];
+        for (int k = 0; k < 6; k++) q[k] += w[k];
+    } else if (slot == -2) {
+        scatter(b, w, r);
+    }
+}
+
+KC_FLATTEN void kc_sys_residual(KcSystem *s, double *r)
 {
     double w[12], g[5];
+    int slot[KC_MAX_BODIES]; /* each body's, looked up once per evaluation instead of once per element */
+    for (int b = 0; b < s->nbody; b++) slot[b] = residual_slot(&s->body[b]);
     for (int i = 0; i < s->ndof; i++) r[i] = 0.0;
     for (int e = 0; e < s->nel; e++) {
         KcElement *el = &s->el[e];
+        int si = slot[el->bi], sj = el->bj >= 0 ? slot[el->bj] : -1;
+        /* A load on a body without unknowns (gravity on a held table) adds nothing and keeps no results. */
+        if (si == -1 && (el->kind == KC_EL_POINTLOAD || el->kind == KC_EL_HUBLOAD)) continue;
         kc_element_eval(el, s, w, g, 1); /* results too: the last residual is the accepted state's */
-        scatter(&s->body[el->bi], &w[0], r);
-        if (el->bj >= 0) scatter(&s->body[el->bj], &w[6], r);
+        add_wrench(&s->body[el->bi], si, &w[0], r);
+        if (sj != -1) add_wrench(&s->body[el->bj], sj, &w[6], r);
         for (int k = 0; k < el->rows; k++) r[el->row0 + k] = KC_CONSTRAINT_SCALE * g[k];
     }
     control_rows(s, r);
@@ -305,7 +331,7 @@ void kc_sys_tangent(KcSystem *s, double *A, int ld)
     control_tangent(s, A, ld);
 }
 
-void kc_sys_apply(KcSystem *s, const double *dx, double scale)
+KC_FLATTEN void kc_sys_apply(KcSystem *s, const double *dx, double scale)
 {
     for (int b = 0; b < s->nbody; b++) {
         KcBody *body = &s->body[b];
@@ -369,7 +395,7 @@ void kc_sys_restore_history(KcSystem *s, const KcSysHistory *h)
     }
 }
 
-void kc_sys_commit(KcSystem *s)
+KC_FLATTEN void kc_sys_commit(KcSystem *s)
 {
     /* Products of rotations drift from orthonormal by round-off; once per accepted step is enough. */
     for (int b = 0; b < s->nbody; b++)
