@@ -24,6 +24,9 @@ typedef struct KcBody {
 } KcBody;
 
 int kc_body_ncoord(const KcBody *b);
+/* Whether any coordinate of b is an unknown (numbered): a free body's six come together, the table's first three
+ * are its only ones; the ground and a held table have none, and no equation reads the loads on them. */
+static inline int kc_body_has_unknowns(const KcBody *b) { return b->dof[0] >= 0 || b->dof[1] >= 0 || b->dof[2] >= 0; }
 /* Table pose from q: rotation Ry(pitch) Rx(roll) about the rig centre, then bounce along z. */
 void kc_body_table_pose(KcBody *b);
 /* Moves coordinate k by delta. */

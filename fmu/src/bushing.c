@@ -43,7 +43,8 @@ static double deflection(KcElement *e, const KcBody *bi, const KcBody *bj, const
     kc_body_point(bj, e->rj, xj);
     v3_sub(dx, xj, xi);
     m3_tmul_vec(d, A, dx);
-    if (m3_same_bits(e->frame_i, e->frame_j)) {
+    if (!e->frames) e->frames = m3_same_bits(e->frame_i, e->frame_j) ? 1 : 2; /* the frames stay as built */
+    if (e->frames == 1) {
         double w[3];
         m3_tmul(M, bi->R, bj->R);
         th = m3_log_sc(w, M, s, c);
@@ -155,14 +156,17 @@ void kc_bushing_eval(KcElement *e, const KcBody *bi, const KcBody *bj, const KcC
     axis_loads(e, curves, q, damp, load);
     for (int k = 0; k < 3; k++) fb[k] = -load[k];
     m3_mul_vec(F, A, fb); /* on j */
+    /* Most bushings hold a part (body j) to the body (i), which a held table leaves without unknowns: then the
+     * side of i is not formed (kc_element_eval). */
+    const int on_i = kc_body_has_unknowns(bi);
     kc_wrench_add(&w[6], bj->p, xj, F);
     v3_scale(F, F, -1.0);
-    kc_wrench_add(&w[0], bi->p, xj, F); /* the axes turn with body i: its force acts at x_j */
+    if (on_i) kc_wrench_add(&w[0], bi->p, xj, F); /* the axes turn with body i: its force acts at x_j */
     for (int k = 0; k < 3; k++) tau[k] = load[3 + k];
     inv_left_jacobian_t(psi, th, sa, ca, tau, mt);
     m3_mul_vec(m, A, mt);
     v3_axpy(&w[9], -1.0, m);
-    v3_axpy(&w[3], 1.0, m);
+    if (on_i) v3_axpy(&w[3], 1.0, m);
     if (want_results)
         for (int k = 0; k < 6; k++) e->q_eval[k] = q[k]; /* its results: the outputs and the commit read these */
 }

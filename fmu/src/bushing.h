@@ -11,7 +11,8 @@
  * linear axis and the integral of its table for an axis with a force-deflection table (curve.h). The
  * wrench is the exact gradient (the rotation through the inverse left Jacobian of SO(3)), so the
  * bushing is conservative and the compliance matrix it gives is symmetric, also for large rotations
- * about a soft axis and on the nonlinear part of a table. curves: the system's tables (KcElement.curve). */
+ * about a soft axis and on the nonlinear part of a table. curves: the system's tables (KcElement.curve). The
+ * wrench on body i is added only when it has unknowns (kc_body_has_unknowns; else no equation reads it). */
 void kc_bushing_eval(KcElement *e, const KcBody *bi, const KcBody *bj, const KcCurve *curves, double w[12],
                      int want_results);
 /* Damping (tau > 0): each axis adds its local rate * tau * (deflection - deflection at the last accepted

@@ -67,6 +67,8 @@ typedef struct KcElement {
     double frame_i[9];   /* bushing axes (columns) in body i axes: x = the bushing's axis */
     double frame_j[9];   /* the same axes in body j axes at design (zero deflection there) */
     int curve[6];        /* force-deflection table per axis: 1 + index into the system's curves; 0 = rate[k] */
+    int frames;          /* frame_i and frame_j compared (a memo, kept by the first evaluation): 0 not yet, 1 the
+                          * same bit for bit, 2 not (an element whose frames change afterwards sets it back to 0) */
     double tau;          /* damping time constant (s): damping = local rate * tau on every axis */
     double step;         /* current communication step (s); 0 = static (no damping) */
     double hist[6];      /* deflection (d, psi) at the last accepted step */
@@ -96,7 +98,8 @@ typedef struct KcElement {
 
 /* Wrench of element e on body i (w[0..5]: force, moment about p_i) and body j (w[6..11]).
  * For joints the wrench is that of the multipliers in e->lambda, and g (when not null)
- * receives the e->rows constraint values. */
+ * receives the e->rows constraint values. A bushing leaves its wrench on body i zero when that body has no
+ * unknowns (kc_body_has_unknowns: the ground, a held table), which no equation reads. */
 void kc_element_eval(KcElement *e, const struct KcSystem *s, double w[12], double *g, int want_results);
 
 /* Number of constraint rows of an element kind. */

@@ -10,6 +10,9 @@
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "linalg.h"
 
@@ -94,6 +97,55 @@ static int slow(double rn, double rn_new, double tol)
 #define KC_SMOOTH_D1 1.55
 #define KC_SMOOTH_D2 (-0.1)
 #define KC_SMOOTH_D3 (-0.45)
+
+/* Takes this solve's increment d = step_dx + c - corr (c: the correction in dx when have_c, else 0) as the latest
+ * of the predictor's (prev_dx, shifting the older ones) and the correction as corr, and sums how well each
+ * prediction would have foreseen d: e[0] the second order, e[1] the third, e[2] the smoothed one. The sums run in
+ * two lanes, the even and the odd unknowns, added at the end: two at a time with SSE2 where it is there, else the
+ * same operations one at a time (the same bits either way, no fused multiply-add); a loop of every step. */
+static void record_increment(KcSolver *sv, int n, int have_c, double e[3])
+{
+    double lane[3][2] = {{0.0, 0.0}, {0.0, 0.0}, {0.0, 0.0}};
+    int i = 0;
+#if defined(__SSE2__)
+    const __m128d keep = have_c ? _mm_castsi128_pd(_mm_set1_epi32(-1)) : _mm_setzero_pd(), two = _mm_set1_pd(2.0);
+    const __m128d k1 = _mm_set1_pd(KC_SMOOTH_D1), k2 = _mm_set1_pd(KC_SMOOTH_D2), k3 = _mm_set1_pd(KC_SMOOTH_D3);
+    __m128d s2 = _mm_setzero_pd(), s3 = _mm_setzero_pd(), ss = _mm_setzero_pd();
+    for (; i + 2 <= n; i += 2) {
+        __m128d c = _mm_and_pd(keep, _mm_loadu_pd(&sv->dx[i]));
+        __m128d d = _mm_sub_pd(_mm_add_pd(_mm_loadu_pd(&sv->step_dx[i]), c), _mm_loadu_pd(&sv->corr[i]));
+        __m128d d1 = _mm_loadu_pd(&sv->prev_dx[i]), d2 = _mm_loadu_pd(&sv->prev2_dx[i]), d3 = _mm_loadu_pd(&sv->prev3_dx[i]);
+        __m128d p2 = _mm_add_pd(_mm_sub_pd(d, _mm_mul_pd(two, d1)), d2);
+        __m128d p3 = _mm_sub_pd(p2, _mm_add_pd(_mm_sub_pd(d1, _mm_mul_pd(two, d2)), d3));
+        __m128d ps = _mm_sub_pd(d, _mm_add_pd(_mm_add_pd(_mm_mul_pd(k1, d1), _mm_mul_pd(k2, d2)), _mm_mul_pd(k3, d3)));
+        s2 = _mm_add_pd(s2, _mm_mul_pd(p2, p2));
+        s3 = _mm_add_pd(s3, _mm_mul_pd(p3, p3));
+        ss = _mm_add_pd(ss, _mm_mul_pd(ps, ps));
+        _mm_storeu_pd(&sv->prev3_dx[i], d2);
+        _mm_storeu_pd(&sv->prev2_dx[i], d1);
+        _mm_storeu_pd(&sv->prev_dx[i], d);
+        _mm_storeu_pd(&sv->corr[i], c);
+    }
+    _mm_storeu_pd(lane[0], s2);
+    _mm_storeu_pd(lane[1], s3);
+    _mm_storeu_pd(lane[2], ss);
+#endif
+    for (; i < n; i++) {
+        double c = have_c ? sv->dx[i] : 0.0;
+        double d = sv->step_dx[i] + c - sv->corr[i];
+        double p2 = d - 2.0 * sv->prev_dx[i] + sv->prev2_dx[i];
+        double p3 = p2 - (sv->prev_dx[i] - 2.0 * sv->prev2_dx[i] + sv->prev3_dx[i]);
+        double ps = d - (KC_SMOOTH_D1 * sv->prev_dx[i] + KC_SMOOTH_D2 * sv->prev2_dx[i] + KC_SMOOTH_D3 * sv->prev3_dx[i]);
+        lane[0][i & 1] += p2 * p2;
+        lane[1][i & 1] += p3 * p3;
+        lane[2][i & 1] += ps * ps;
+        sv->prev3_dx[i] = sv->prev2_dx[i];
+        sv->prev2_dx[i] = sv->prev_dx[i];
+        sv->prev_dx[i] = d;
+        sv->corr[i] = c;
+    }
+    for (int k = 0; k < 3; k++) e[k] = lane[k][0] + lane[k][1];
+}
 
 /* Element contributing most to unknown i (for the failure message). */
 static int worst_element(KcSystem *s, int i)
@@ -285,22 +337,9 @@ int kc_solve(KcSystem *s, KcSolver *sv, KcSolverWork *work, const KcSolverOption
      * times smaller, so the next step more often starts within the tolerance and needs no iteration. */
     for (int i = 0; i < n; i++) sv->dx[i] = -sv->r[i];
     if (sv->lu_valid) solve(sv, sv->dx);
-    double e2 = 0.0, e3 = 0.0, es = 0.0;
-    for (int i = 0; i < n; i++) {
-        double c = sv->lu_valid ? sv->dx[i] : 0.0;
-        double d = sv->step_dx[i] + c - sv->corr[i];
-        /* How well the second- and third-order and the smoothed predictions would have foreseen this increment. */
-        double p2 = d - 2.0 * sv->prev_dx[i] + sv->prev2_dx[i];
-        double p3 = p2 - (sv->prev_dx[i] - 2.0 * sv->prev2_dx[i] + sv->prev3_dx[i]);
-        double ps = d - (KC_SMOOTH_D1 * sv->prev_dx[i] + KC_SMOOTH_D2 * sv->prev2_dx[i] + KC_SMOOTH_D3 * sv->prev3_dx[i]);
-        e2 += p2 * p2;
-        e3 += p3 * p3;
-        es += ps * ps;
-        sv->prev3_dx[i] = sv->prev2_dx[i];
-        sv->prev2_dx[i] = sv->prev_dx[i];
-        sv->prev_dx[i] = d;
-        sv->corr[i] = c;
-    }
+    double e[3];
+    record_increment(sv, n, sv->lu_valid, e);
+    double e2 = e[0], e3 = e[1], es = e[2];
     /* Third order pays on smooth compliant sweeps (its truncation error is h times smaller); where the
      * increments carry more noise than curvature it amplifies the noise instead, and the smoothed prediction
      * amplifies it least: take the one that foresaw the last increment best. */

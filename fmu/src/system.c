@@ -261,8 +261,14 @@ KC_FLATTEN void kc_sys_residual(KcSystem *s, double *r)
     for (int e = 0; e < s->nel; e++) {
         KcElement *el = &s->el[e];
         int si = slot[el->bi], sj = el->bj >= 0 ? slot[el->bj] : -1;
-        /* A load on a body without unknowns (gravity on a held table) adds nothing and keeps no results. */
-        if (si == -1 && (el->kind == KC_EL_POINTLOAD || el->kind == KC_EL_HUBLOAD)) continue;
+        /* A load keeps no results, and adds nothing when its body has no unknowns (gravity on a held table) or it is
+         * zero (a hub clamp's outside a compliance test). Tested here, not in a helper: a call here keeps GCC from
+         * flattening the loop (KC_FLATTEN), which costs 5 % of a step. */
+        if (el->kind == KC_EL_POINTLOAD || el->kind == KC_EL_HUBLOAD) {
+            int zero = el->ai[0] == 0.0 && el->ai[1] == 0.0 && el->ai[2] == 0.0;
+            if (el->kind == KC_EL_HUBLOAD) zero = zero && el->off[0] == 0.0 && el->off[1] == 0.0 && el->off[2] == 0.0;
+            if (si == -1 || zero) continue;
+        }
         kc_element_eval(el, s, w, g, 1); /* results too: the last residual is the accepted state's */
         add_wrench(&s->body[el->bi], si, &w[0], r);
         if (sj != -1) add_wrench(&s->body[el->bj], sj, &w[6], r);
