@@ -262,8 +262,8 @@ KC_FLATTEN void kc_sys_residual(KcSystem *s, double *r)
         KcElement *el = &s->el[e];
         int si = slot[el->bi], sj = el->bj >= 0 ? slot[el->bj] : -1;
         /* A load keeps no results, and adds nothing when its body has no unknowns (gravity on a held table) or it is
-         * zero (a hub clamp's outside a compliance test). Tested here, not in a helper: a call here keeps GCC from
-         * flattening the loop (KC_FLATTEN), which costs 5 % of a step. */
+         * zero (a hub clamp's outside a compliance test). Tested here, not in a helper: with one, GCC 12 did not
+         * flatten this loop (KC_FLATTEN), 6 % more instructions a step (callgrind). */
         if (el->kind == KC_EL_POINTLOAD || el->kind == KC_EL_HUBLOAD) {
             int zero = el->ai[0] == 0.0 && el->ai[1] == 0.0 && el->ai[2] == 0.0;
             if (el->kind == KC_EL_HUBLOAD) zero = zero && el->off[0] == 0.0 && el->off[1] == 0.0 && el->off[2] == 0.0;
