@@ -68,13 +68,6 @@ static void blend_inputs(KcModel *m, const double *target, int i, int n)
     }
 }
 
-/* Gathers the Real inputs into a compact array (entry q: variable kc_real_inputs[q]); the step's
- * bookkeeping reads no other entry. */
-static void gather_inputs(double *to, const double *from)
-{
-    for (int q = 0; q < KC_N_REAL_INPUTS; q++) to[q] = from[kc_real_inputs[q]];
-}
-
 /* Whether the Real inputs change over this solver step (`step`, each input's change) as they changed over
  * the previous one scaled by the step ratio q: the predictor extrapolates the motion of the previous steps,
  * which foresees this one only then. After a jump of an input (a step in the schedule) the next step, held,
@@ -273,13 +266,18 @@ int kc_model_do_step(KcModel *m, double t_end, const KcLog *log)
         undo.target = target;
     }
     KcSolverOptions opt = solver_options(m);
-    double start[KC_N_REAL_INPUTS]; /* the Real inputs at the start of the sub-step (gathered) */
+    /* The Real inputs at the start of the sub-step: the last communication point's, then (a split step) the last
+     * sub-step's, kept at their own entries of a full-size array (only the inputs' entries are read). */
+    const double *start = m->prev_real;
+    double sub_start[KC_N_REAL];
     double input_step[KC_N_REAL_INPUTS]; /* their change */
-    gather_inputs(start, m->prev_real);
     for (int i = 1; i <= n; i++) {
         double hs = h / n;
         if (n > 1) blend_inputs(m, target, i, n);
-        for (int q = 0; q < KC_N_REAL_INPUTS; q++) input_step[q] = m->v.real[kc_real_inputs[q]] - start[q];
+        for (int q = 0; q < KC_N_REAL_INPUTS; q++) {
+            int k = kc_real_inputs[q];
+            input_step[q] = m->v.real[k] - start[k];
+        }
         if (kc_rig_read_inputs(&m->rig, &m->veh, &m->v)) {
             char when[64];
             snprintf(when, sizeof when, "t = %.6g s: table modes changed", m->time + i * hs);
@@ -315,7 +313,10 @@ int kc_model_do_step(KcModel *m, double t_end, const KcLog *log)
         kc_sys_commit(&m->veh.sys);
         m->last_step = hs;
         memcpy(m->last_input_step, input_step, sizeof m->last_input_step);
-        if (i < n) gather_inputs(start, m->v.real);
+        if (i < n) {
+            for (int q = 0; q < KC_N_REAL_INPUTS; q++) sub_start[kc_real_inputs[q]] = m->v.real[kc_real_inputs[q]];
+            start = sub_start;
+        }
         event = 0;
     }
     if (n > 1) memcpy(m->v.real, target, sizeof target);
