@@ -103,10 +103,12 @@ void kc_bushing_commit(KcElement *e)
 void kc_bushing_deflection(const KcElement *e, const KcBody *bi, double d_world[3], double *torsion,
                            double *conical)
 {
-    double A[9];
-    const double *q = e->q_eval;
-    if (m3_same_bits(e->memo_R, bi->R)) memcpy(A, e->axes_i, sizeof A); /* the residual's */
-    else m3_mul(A, bi->R, e->frame_i);
+    double own[9];
+    const double *q = e->q_eval, *A = e->axes_i; /* the residual's, while body i is where it was */
+    if (!m3_same_bits(e->memo_R, bi->R)) {
+        m3_mul(own, bi->R, e->frame_i);
+        A = own;
+    }
     m3_mul_vec(d_world, A, q);
     *torsion = q[3];
     *conical = sqrt(q[4] * q[4] + q[5] * q[5]);
