@@ -15,15 +15,25 @@ shared and noisy, so absolute times wander while the ratios hold):
 With ``--baseline OLD.fmu`` (a full-vehicle FMU built from an earlier commit) the old build runs in the same
 alternation and its step and real-time factor are printed beside the new ones (before / after).
 
-Usage: python benchmarks/bench_fmu.py [--repeats N] [--baseline OLD.fmu]
+With ``--callgrind`` it counts instead the instructions inside fmi2DoStep over the three standard 45 s sweeps
+of the compliant car (bounce, roll, steer; ``valgrind --tool=callgrind``, deterministic where times are not),
+of this build and of the baseline when given: each FMU's binary driven by fmu/tests/step_driver.c compiled
+against the FMU's own sources/ (its variables and GUID).
+
+Usage: python benchmarks/bench_fmu.py [--repeats N] [--baseline OLD.fmu] [--callgrind]
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
+import re
+import shutil
+import subprocess
 import sys
+import tempfile
 import time
+import zipfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -50,16 +60,71 @@ def time_run(rig: VirtualKCTestRig, schedule, clock: LoopClock) -> tuple[float, 
     return wall, clock.seconds / clock.steps if clock.steps else float("nan")
 
 
+STEP_DRIVER = ROOT / "fmu" / "tests" / "step_driver.c"
+SWEEPS = ("bounce", "roll", "steer")
+
+
+def count_instructions(fmu: Path, work: Path) -> dict[str, tuple[int, int]]:
+    """Instructions inside fmi2DoStep and solver iterations of each standard sweep: {sweep: (instructions,
+    iterations)}. Extracts the FMU into ``work``, builds the step driver against its sources/ and runs it under
+    callgrind; raises RuntimeError naming the step that failed."""
+    import fmpy
+
+    with zipfile.ZipFile(fmu) as z:
+        z.extractall(work)
+    binary = work / "binaries" / "linux64" / "VirtualKCRig.so"
+    driver = work / "step_driver"
+    c_code = Path(fmpy.__file__).parent / "c-code"
+    build = subprocess.run(["gcc", "-O2", "-std=c99", f"-I{work / 'sources'}", f"-I{c_code}", str(STEP_DRIVER),
+                            "-o", str(driver), "-ldl", "-lm"], capture_output=True, text=True, check=False)
+    if build.returncode != 0:
+        raise RuntimeError(f"{fmu.name}: building the step driver failed:\n{build.stderr}")
+    counts = {}
+    for sweep in SWEEPS:
+        run = subprocess.run(["valgrind", "--tool=callgrind", "--toggle-collect=fmi2DoStep",
+                              f"--callgrind-out-file={work / ('callgrind.' + sweep)}", str(driver), str(binary),
+                              (work / "resources").as_uri(), sweep], capture_output=True, text=True, check=False)
+        collected = re.search(r"Collected : (\d+)", run.stderr)
+        iterations = re.search(r"iterations (\d+)", run.stdout)
+        if run.returncode != 0 or not collected or not iterations:
+            raise RuntimeError(f"{fmu.name}, {sweep}: the step driver under callgrind failed:\n{run.stderr[-2000:]}")
+        counts[sweep] = (int(collected.group(1)), int(iterations.group(1)))
+    return counts
+
+
+def callgrind_report(baseline: Path | None) -> int:
+    """Prints the instruction counts of this build (and of the baseline beside them)."""
+    if shutil.which("valgrind") is None or shutil.which("gcc") is None:
+        print("--callgrind needs valgrind and gcc on PATH", file=sys.stderr)
+        return 1
+    fmus = {"this build": FULL} | ({"baseline": baseline} if baseline else {})
+    with tempfile.TemporaryDirectory() as tmp:
+        counts = {name: count_instructions(fmu, Path(tmp) / str(k)) for k, (name, fmu) in enumerate(fmus.items())}
+    print("instructions inside fmi2DoStep, 45 s sweeps at 100 Hz of the compliant car (callgrind):")
+    for sweep in SWEEPS:
+        ins, its = counts["this build"][sweep]
+        line = f"  {sweep:<7}: {ins / 1e6:8.2f} M  ({its} iterations)"
+        if baseline:
+            old, old_its = counts["baseline"][sweep]
+            line += f"   baseline {old / 1e6:8.2f} M ({old_its} iterations): {old / ins:.3f} x fewer"
+        print(line)
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeats", type=int, default=7, help="runs of each FMU (best is kept)")
     ap.add_argument("--baseline", type=Path, default=None,
                     help="a full-vehicle FMU of an earlier build, run in the same alternation (before / after)")
+    ap.add_argument("--callgrind", action="store_true",
+                    help="count the instructions of the model's step under callgrind instead of timing")
     args = ap.parse_args(argv)
     for p in (FULL, EMPTY) + ((args.baseline,) if args.baseline else ()):
         if not p.exists():
             print(f"missing {p}: run python fmu/build.py --variant all", file=sys.stderr)
             return 1
+    if args.callgrind:
+        return callgrind_report(args.baseline)
 
     schedule = bounce_schedule(amplitude_m=0.05, period_s=45.0, cycles=1, sample_rate=100.0)
     steps = schedule.n_samples - 1
