@@ -34,16 +34,17 @@ static const double *axes_i(KcElement *e, const KcBody *bi)
  * its angle, with its sine and cosine. With the same axes in both bodies (F_i = F_j = F: a bushing built with both
  * bodies at design, as kc_add_bushing builds them), (R_i F)^T R_j F = F^T M F with M = R_i^T R_j, and the log of
  * that is F^T log(M) (F a rotation: the axes are right-handed), one 3 x 3 product instead of two. */
-static double deflection(KcElement *e, const KcBody *bi, const KcBody *bj, double A[9], double xj[3],
+static double deflection(KcElement *e, const KcBody *bi, const KcBody *bj, const double **axes, double xj[3],
                          double d[3], double psi[3], double *s, double *c)
 {
     double xi[3], dx[3], M[9], th;
-    memcpy(A, axes_i(e, bi), sizeof(double) * 9);
+    const double *A = *axes = axes_i(e, bi);
     kc_body_point(bi, e->ri, xi);
     kc_body_point(bj, e->rj, xj);
     v3_sub(dx, xj, xi);
     m3_tmul_vec(d, A, dx);
-    if (m3_same_bits(e->frame_i, e->frame_j)) {
+    if (!e->frames) e->frames = m3_same_bits(e->frame_i, e->frame_j) ? 1 : 2; /* the frames stay as built */
+    if (e->frames == 1) {
         double w[3];
         m3_tmul(M, bi->R, bj->R);
         th = m3_log_sc(w, M, s, c);
@@ -102,10 +103,12 @@ void kc_bushing_commit(KcElement *e)
 void kc_bushing_deflection(const KcElement *e, const KcBody *bi, double d_world[3], double *torsion,
                            double *conical)
 {
-    double A[9];
-    const double *q = e->q_eval;
-    if (m3_same_bits(e->memo_R, bi->R)) memcpy(A, e->axes_i, sizeof A); /* the residual's */
-    else m3_mul(A, bi->R, e->frame_i);
+    double own[9];
+    const double *q = e->q_eval, *A = e->axes_i; /* the residual's, while body i is where it was */
+    if (!m3_same_bits(e->memo_R, bi->R)) {
+        m3_mul(own, bi->R, e->frame_i);
+        A = own;
+    }
     m3_mul_vec(d_world, A, q);
     *torsion = q[3];
     *conical = sqrt(q[4] * q[4] + q[5] * q[5]);
@@ -147,21 +150,25 @@ static void axis_loads(const KcElement *e, const KcCurve *curves, const double q
 void kc_bushing_eval(KcElement *e, const KcBody *bi, const KcBody *bj, const KcCurve *curves, double w[12],
                      int want_results)
 {
-    double A[9], xj[3], d[3], fb[3], F[3], psi[3], tau[3], mt[3], m[3], sa, ca;
-    double th = deflection(e, bi, bj, A, xj, d, psi, &sa, &ca);
+    const double *A;
+    double xj[3], d[3], fb[3], F[3], psi[3], tau[3], mt[3], m[3], sa, ca;
+    double th = deflection(e, bi, bj, &A, xj, d, psi, &sa, &ca);
     double damp = (e->tau > 0.0 && e->step > 0.0) ? e->tau / e->step : 0.0;
     double q[6] = {d[0], d[1], d[2], psi[0], psi[1], psi[2]}, load[6];
     axis_loads(e, curves, q, damp, load);
     for (int k = 0; k < 3; k++) fb[k] = -load[k];
     m3_mul_vec(F, A, fb); /* on j */
+    /* Most bushings hold a part (body j) to the body (i), which a held table leaves without unknowns: then the
+     * side of i is not formed (kc_element_eval). */
+    const int on_i = kc_body_has_unknowns(bi);
     kc_wrench_add(&w[6], bj->p, xj, F);
     v3_scale(F, F, -1.0);
-    kc_wrench_add(&w[0], bi->p, xj, F); /* the axes turn with body i: its force acts at x_j */
+    if (on_i) kc_wrench_add(&w[0], bi->p, xj, F); /* the axes turn with body i: its force acts at x_j */
     for (int k = 0; k < 3; k++) tau[k] = load[3 + k];
     inv_left_jacobian_t(psi, th, sa, ca, tau, mt);
     m3_mul_vec(m, A, mt);
     v3_axpy(&w[9], -1.0, m);
-    v3_axpy(&w[3], 1.0, m);
+    if (on_i) v3_axpy(&w[3], 1.0, m);
     if (want_results)
         for (int k = 0; k < 6; k++) e->q_eval[k] = q[k]; /* its results: the outputs and the commit read these */
 }
