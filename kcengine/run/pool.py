@@ -61,7 +61,7 @@ from concurrent.futures import (
 from dataclasses import dataclass
 from multiprocessing import util as _mp_util
 from pathlib import Path
-from typing import NoReturn, Self
+from typing import NoReturn, Protocol, Self
 
 import numpy as np
 
@@ -142,6 +142,8 @@ class TestOutcome:
     setup_reused: bool = False
     error: BaseException | None = None
     worker: int = 0
+    extra: object = None
+    """What the ``save`` job of :meth:`RigPool.run` gave beside the file (None without one)."""
 
     @property
     def ok(self) -> bool:
@@ -161,6 +163,13 @@ class TestOutcome:
 # ---------------------------------------------------------------------------------------------- worker side
 _RIGS: dict[RigConfig, VirtualKCTestRig] = {}  # the rigs of this worker process, by config
 _BUSY = False  # a test is running in this worker (SIGTERM then unwinds it instead of exiting)
+
+
+class SaveJob(Protocol):
+    """What a worker calls to write a test's result file (and more) instead of saving it itself."""
+
+    def write(self, result: KCResult, test: KCTest, path: Path | None, index: int) -> tuple[Path | None, object]:
+        ...
 
 
 class _Stopped(BaseException):
@@ -295,10 +304,11 @@ def _ship(result: KCResult, prefix: str | None) -> KCResult | _Shipped:
 
 
 def _run_one(
-    config: RigConfig, index: int, test: KCTest, path: str | None, keep_result: bool, shared: str | None = None
+    config: RigConfig, index: int, test: KCTest, path: str | None, keep_result: bool, shared: str | None = None,
+    save: SaveJob | None = None,
 ) -> tuple[TestOutcome, list[tuple[str, int, str]]]:
     """Run one test in a worker; (its outcome, the log records it made). ``shared``: the prefix of the
-    files its result's samples go back in (:func:`_ship`; None: pickled)."""
+    files its result's samples go back in (:func:`_ship`; None: pickled); ``save``: see :meth:`RigPool.run`."""
     global _BUSY
     try:
         rig = _rig(config)  # an error here is the pool's, not the test's: raised in the parent
@@ -308,14 +318,16 @@ def _run_one(
     try:
         _BUSY = True
         result = run_test(rig, test)
-        written = None
-        if path is not None:
+        written, extra = None, None
+        if save is not None:
+            written, extra = save.write(result, test, None if path is None else Path(path), index)
+        elif path is not None:
             from ..results import files
 
             written = files.save(result, path)
         outcome = TestOutcome(
             index, test.test_no, test.name, len(result.time), written, _ship(result, shared) if keep_result else None,
-            bool(result.metadata.get("setup_reused")), None, os.getpid(),
+            bool(result.metadata.get("setup_reused")), None, os.getpid(), extra,
         )
     except (KcrigError, OSError) as exc:
         outcome = TestOutcome(index, test.test_no, test.name, error=exc, worker=os.getpid())
@@ -480,11 +492,14 @@ class RigPool:
         tests: Iterable[KCTest],
         paths: Sequence[str | os.PathLike[str] | None] | None = None,
         keep_results: bool = True,
+        save: SaveJob | None = None,
     ) -> Iterator[TestOutcome]:
         """Run ``tests``, yielding each :class:`TestOutcome` as it finishes (completion order; its
         ``index`` is its place in ``tests``). ``paths``: where each test's result file is written by
         its worker (the format by the suffix, as :func:`kcengine.results.files.save`; None: no file).
         ``keep_results=False`` leaves ``result`` None (only the file is wanted), saving its transfer.
+        ``save``: a picklable job whose ``write(result, test, path, index)`` the worker calls instead of
+        saving the file itself; it returns (the file written, something more: the outcome's ``extra``).
 
         An error of the pool (a worker that cannot open the FMU, or died) stops the batch and is raised;
         so is an interruption (the workers are stopped first).
@@ -501,7 +516,7 @@ class RigPool:
             if index is not None:
                 path = None if paths is None or paths[index] is None else str(paths[index])
                 future = self._executor.submit(
-                    _run_one, self.config, index, tests[index], path, keep_results, self._shared
+                    _run_one, self.config, index, tests[index], path, keep_results, self._shared, save
                 )
                 running[future] = index
 
@@ -541,6 +556,7 @@ def run_tests(
     keep_results: bool = True,
     progress: Callable[[TestOutcome, int, int], object] | None = None,
     executor: Executor | None = None,
+    save: SaveJob | None = None,
 ) -> list[TestOutcome]:
     """Run independent tests in ``jobs`` worker processes (a :class:`RigPool`); the outcomes in the
     order of ``tests``. ``progress(outcome, done, total)`` is called as each test finishes. A failed
@@ -548,7 +564,7 @@ def run_tests(
     tests = list(tests)
     outcomes: list[TestOutcome | None] = [None] * len(tests)
     with RigPool(jobs, fmu_path, vehicle, parameters, max_substeps, executor) as pool:
-        for k, outcome in enumerate(pool.run(tests, paths, keep_results), 1):
+        for k, outcome in enumerate(pool.run(tests, paths, keep_results, save), 1):
             outcomes[outcome.index] = outcome
             if progress is not None:
                 progress(outcome, k, len(tests))

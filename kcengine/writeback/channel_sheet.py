@@ -28,12 +28,14 @@ from ..spec.kctest import KCTest
 from ..spec.layout import CORNERS, EXCITATIONS
 from .plan import Cells, Numbers, PageSetup, SheetSpec
 
-__all__ = ["FIRST_DATA_ROW", "ChannelColumns", "channel_columns", "channel_sheet", "sheet_name"]
+__all__ = ["FIRST_DATA_ROW", "TIME_FORMAT", "VALUE_FORMAT", "ChannelColumns", "channel_columns", "channel_sheet", "sheet_name"]
 
 TITLE_ROW = 1
 NUMBER_ROW, NAME_ROW, UNIT_ROW, OFFSET_ROW = 2, 3, 4, 5
 FIRST_DATA_ROW = 6
 _INPUT_UNITS = {"force": "N", "moment": "N.m"}
+TIME_FORMAT, VALUE_FORMAT = "0.000", "0.0000"
+"""How the time and the channels' values show (the cells hold every digit)."""
 
 
 def sheet_name(test_no: str) -> str:
@@ -103,8 +105,8 @@ def channel_sheet(result: KCResult, test: KCTest, ran_at: _dt.datetime) -> Sheet
             Cells(TITLE_ROW, 1, [[title]], styles=["title"]),
             Cells(NUMBER_ROW, 1, [numbers, names, units], styles=["header", "header", "unit"]),
             Cells(OFFSET_ROW, 1, [offsets], styles=["note"], number_format="0.000"),
-            Numbers(FIRST_DATA_ROW, 1, np.asarray(result.time, dtype=float)[:, None], number_format="0.000"),
-            Numbers(FIRST_DATA_ROW, 2, data, number_format="0.0000"),
+            Numbers(FIRST_DATA_ROW, 1, np.asarray(result.time, dtype=float)[:, None], number_format=TIME_FORMAT),
+            Numbers(FIRST_DATA_ROW, 2, data, number_format=VALUE_FORMAT),
         ),
         freeze=(FIRST_DATA_ROW, 2),
         column_widths={**widths, 1: 13.0},

@@ -44,9 +44,9 @@ from ..paths import writable_folder
 from ..results.result import KCResult
 from ..spec.kctest import KCTest
 from ..spec.layout import FIRST_ROW, TESTS_SHEET, TestSpecError
-from .channel_sheet import channel_sheet, sheet_name
+from .channel_sheet import TIME_FORMAT, VALUE_FORMAT, channel_sheet, sheet_name
 from .charts import chart_sheet, chart_sheet_name, draws_loops, loop_picture
-from .file_writer import ResultWriter
+from .file_writer import ResultWriter, SheetAhead, Written
 from .log import LOG_HEADER, LOG_SHEET, LogLine, log_sheet, read_log
 from .pictures import PictureProcess
 from .plan import BookAdapter, BookUpdate, CellUpdate, SheetSpec
@@ -65,6 +65,7 @@ from .summary import (
     summary_sheet,
 )
 from .tests_table import TestsTable
+from .xlsx.ahead import RenderedRows
 
 if TYPE_CHECKING:
     from ..run.pool import TestOutcome
@@ -260,10 +261,10 @@ class _OneBehind:
 
     def __init__(self, run: _Run, items: list[tuple[KCTest, int, Path]], done: set[int]) -> None:
         self.run, self.items, self.done = run, items, done
-        self.held: tuple[int, Future[Path] | Path, _Sheets] | None = None
+        self.held: tuple[int, Future[Written] | Written, _Sheets] | None = None
 
-    def hold(self, k: int, written: Future[Path] | Path, made: _Sheets) -> None:
-        """Settle the test held, hold test ``k``."""
+    def hold(self, k: int, written: Future[Written] | Written, made: _Sheets) -> None:
+        """Settle the test held, hold test ``k`` (its file, and its channel rows if rendered ahead)."""
         self.settle()
         self.held = (k, written, made)
 
@@ -275,7 +276,10 @@ class _OneBehind:
         self.held = None
         test, row, _ = self.items[k]
         try:
-            _finished(self.run, test, row, made, written.result() if isinstance(written, Future) else written)
+            path, rendered = written.result() if isinstance(written, Future) else written
+            if rendered is not None:
+                self.run.book.add_rendered(made.channel.name, rendered)  # type: ignore[attr-defined]
+            _finished(self.run, test, row, made, path or self.items[k][2])
         except Exception as exc:  # a writer's error of any kind (e.g. ValueError from a format) fails this row only
             _failed(self.run, test.test_no, row, _one_line(exc))
         self.done.add(k)
@@ -288,6 +292,15 @@ class _OneBehind:
         self.done.add(k)
 
 
+def _sheet_ahead(run: _Run, items: list[tuple[KCTest, int, Path]]) -> SheetAhead | None:
+    """The job that renders a group's channel rows ahead of the commit (:mod:`.file_writer`), when the
+    book takes them (an ``.xlsx`` file: :meth:`~.xlsx.XlsxBook.render_ahead`); its spool files are
+    named after the group's first row, so that groups do not share names."""
+    render_ahead = getattr(run.book, "render_ahead", None)
+    target = render_ahead((TIME_FORMAT, VALUE_FORMAT)) if render_ahead is not None and items else None
+    return None if target is None else SheetAhead(target, str(items[0][1]))
+
+
 def _run_group(run: _Run, items: list[tuple[KCTest, int, Path]], fmu: Path | None, vehicle: Path | None,
                jobs: int | None) -> None:
     """Run tests that share a vehicle: in this process for one job, else in a pool of workers."""
@@ -296,12 +309,13 @@ def _run_group(run: _Run, items: list[tuple[KCTest, int, Path]], fmu: Path | Non
     n = min(jobs or default_jobs(), len(items))
     done: set[int] = set()
     behind = _OneBehind(run, items, done)
+    ahead = _sheet_ahead(run, items)
     try:
         if n <= 1:
             from ..run.rig import VirtualKCTestRig, run_test
 
             # A test's file is written while its sheets are made and the next test runs.
-            with VirtualKCTestRig(fmu, vehicle=vehicle) as rig, ResultWriter() as writer:
+            with VirtualKCTestRig(fmu, vehicle=vehicle) as rig, ResultWriter(ahead) as writer:
                 for k, (test, _, path) in enumerate(items):
                     run.log(f"[{k + 1}/{len(items)}] running test {test.test_no} {test.name}")
                     try:
@@ -309,7 +323,7 @@ def _run_group(run: _Run, items: list[tuple[KCTest, int, Path]], fmu: Path | Non
                     except (KcrigError, OSError) as exc:
                         behind.fail(k, _one_line(exc))
                         continue
-                    written = writer.submit(result, path)
+                    written = writer.submit(result, path, test, k)
                     behind.hold(k, written, _sheets_of(run, test, result))
                 behind.settle()
             return
@@ -327,13 +341,14 @@ def _run_group(run: _Run, items: list[tuple[KCTest, int, Path]], fmu: Path | Non
                 taken.append(k)
                 test, _, path = items[k]
                 if ready.ok:
-                    behind.hold(k, ready.path or path, _sheets_of(run, test, ready.result))
+                    rendered = ready.extra if isinstance(ready.extra, RenderedRows) else None
+                    behind.hold(k, (ready.path or path, rendered), _sheets_of(run, test, ready.result))
                 else:
                     behind.fail(k, ready.message)
 
         run.log(f"running {len(items)} tests in {n} worker processes")
         run_tests([t for t, _, _ in items], n, fmu_path=fmu, vehicle=vehicle, paths=[p for _, _, p in items],
-                  keep_results=True, progress=arrived)
+                  keep_results=True, progress=arrived, save=ahead)
         behind.settle()
     except (KcrigError, OSError) as exc:  # the rig or pool could not start (a bad FMU or vehicle file)
         behind.settle()

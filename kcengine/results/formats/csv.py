@@ -21,7 +21,8 @@ import csv
 import io
 import json
 import os
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
+from contextvars import ContextVar
 from pathlib import Path
 from typing import Any
 
@@ -31,7 +32,7 @@ from ...channels import CHANNELS
 from ..result import KCResult
 from .common import atomic_path
 
-__all__ = ["read_csv", "write_csv"]
+__all__ = ["DATA_ROWS", "read_csv", "write_csv"]
 
 CSV_FORMAT = "1"
 
@@ -65,9 +66,23 @@ def write_csv(result: KCResult, path: str | os.PathLike[str]) -> Path:
     return path
 
 
+DataRows = Callable[[np.ndarray, np.ndarray], "Iterator[bytes | memoryview] | None"]
+DATA_ROWS: ContextVar[DataRows | None] = ContextVar("kcrig_csv_data_rows", default=None)
+"""Who writes the data lines of the files written in this context, when set: a caller that renders
+the same numbers elsewhere too (the write-back's sheet rows: kcengine/writeback/file_writer.py) formats
+each once for both. It is given (time, data) and returns the lines as :func:`write_csv` writes them
+(its tests check that against this writer), or None to leave them to the writer here."""
+
+
 def _data_rows(time: np.ndarray, data: np.ndarray) -> Iterator[bytes | memoryview]:
     """The data lines, exact (see :func:`write_csv`), in chunks of bytes."""
     from ... import native
+
+    other = DATA_ROWS.get()
+    lines = other(time, data) if other is not None else None
+    if lines is not None:
+        yield from lines
+        return
 
     lib = native.load()
     if lib is not None:

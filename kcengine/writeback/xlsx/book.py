@@ -9,11 +9,13 @@ temporary file is deleted and the target stays byte-identical.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
+import secrets
 import tempfile
 import zipfile
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -21,6 +23,8 @@ from lxml import etree
 
 from ...errors import WorkbookFileError, WorkbookLockedError
 from ..plan import BookUpdate, CellValue
+from . import native_rows
+from .ahead import AheadTarget, RenderedRows
 from .package import DEFAULT_LEVEL, Package
 from .read import date_styles, read_values, shared_strings
 from .render import Renderer, UpdateError
@@ -68,6 +72,9 @@ class XlsxBook:
         self.threads = threads if threads is not None else min(8, os.cpu_count() or 1)
         self._pending = BookUpdate()
         self.last_status = ""
+        self._rendered: dict[str, RenderedRows] = {}
+        self._first_formats: list[str] = []
+        self._spool_prefix = f".~{(self.into or self.path).stem}.{secrets.token_hex(4)}.rows."
         if not self.path.is_file():
             raise WorkbookFileError(str(self.path), "", "an existing .xlsx or .xlsm file", "no such file")
         with self._package():
@@ -159,7 +166,8 @@ class XlsxBook:
             raise WorkbookLockedError(str(target), f"no file can be made in its folder ({exc.strerror})") from None
         try:
             with os.fdopen(fd, "wb") as out, self._package() as package:
-                renderer = Renderer(package, all_refs=self.all_refs)
+                renderer = Renderer(package, all_refs=self.all_refs, rendered=self._rendered,
+                                    first_formats=self._first_formats)
                 try:
                     renderer.update(self._pending)
                 except UpdateError as exc:
@@ -180,12 +188,49 @@ class XlsxBook:
             if os.path.exists(tmp):
                 os.unlink(tmp)
             raise
+        finally:
+            self._drop_rendered()
         self._pending = BookUpdate()
         return target
 
     def abandon(self) -> None:
         """Drop what was gathered; nothing was written, so the file is as it was."""
         self._pending = BookUpdate()
+        self._drop_rendered()
+
+    # ------------------------------------------------------------------------- rows rendered ahead
+    def render_ahead(self, number_formats: Sequence[str]) -> AheadTarget | None:
+        """Where the rows of this book's sheets may be rendered and deflated ahead of :meth:`commit`
+        (:mod:`.ahead`), their cells in ``number_formats`` getting the cell formats (xf) the commit
+        gives them: registered now, added first at the commit. None when this book does not take rows
+        rendered ahead (``all_refs``, or no C sheet-row writer)."""
+        if self.all_refs or native_rows.load() is None:
+            return None
+        for fmt in number_formats:
+            if fmt not in self._first_formats:
+                self._first_formats.append(fmt)
+        with self._package() as package:
+            styles = Renderer(package, first_formats=self._first_formats).styles
+            xfs = {fmt: styles.xf("", fmt) for fmt in self._first_formats}
+        return AheadTarget(xfs, self.target.parent, self._spool_prefix, self.level)
+
+    def add_rendered(self, sheet: str, rows: RenderedRows) -> None:
+        """Rows of ``sheet`` rendered ahead (in a file of :meth:`render_ahead`'s spool): the commit copies
+        them where they are what it would render, and removes the file at the end either way."""
+        self._rendered[sheet] = rows
+
+    def _drop_rendered(self) -> None:
+        """Remove every spool file of :meth:`render_ahead` (also of rows that never came back: a test
+        stopped, a failed one)."""
+        self._rendered = {}
+        folder = self.target.parent
+        try:
+            leftovers = [p for p in folder.iterdir() if p.name.startswith(self._spool_prefix)]
+        except OSError:
+            return
+        for p in leftovers:
+            with contextlib.suppress(OSError):
+                p.unlink()
 
 
 def _fsync_folder(folder: Path) -> None:

@@ -23,7 +23,7 @@ _log = logging.getLogger("kcengine.writeback.xlsx")
 NATIVE = Path(__file__).resolve().parents[2] / "native"
 SOURCES = (NATIVE / "sheetxml.c", NATIVE / "numtext.c")
 LIBRARY = NATIVE / "libkcsheetxml.so"
-ABI = 3  # KC_SHEETXML_ABI in sheetxml.c
+ABI = 4  # KC_SHEETXML_ABI in sheetxml.c
 
 
 class SheetXmlBuildError(KcrigError, RuntimeError):
@@ -48,6 +48,14 @@ def load_library(path: Path = LIBRARY) -> ctypes.CDLL:
         lib.kc_sheet_rows.restype = c_size_t
         lib.kc_sheet_rows.argtypes = [c_void_p, c_size_t, c_size_t, c_size_t, c_size_t, c_void_p, c_int,
                                       c_void_p, c_void_p, c_size_t]
+        lib.kc_clear_upper.restype = None
+        lib.kc_clear_upper.argtypes = []
+        lib.kc_sheetcsv_row_max.restype = c_size_t
+        lib.kc_sheetcsv_row_max.argtypes = [c_size_t]
+        lib.kc_sheet_csv_rows.restype = c_size_t
+        lib.kc_sheet_csv_rows.argtypes = [c_void_p, c_size_t, c_size_t, c_size_t, c_size_t, c_void_p, c_int,
+                                          c_void_p, c_void_p, c_size_t, c_size_t, c_void_p, c_size_t,
+                                          ctypes.POINTER(c_size_t)]
     except AttributeError as exc:
         raise SheetXmlBuildError(f"{path}: {exc}; rebuild it with tools/build_native.py") from None
     return lib
@@ -86,14 +94,14 @@ def load() -> ctypes.CDLL | None:
 _BUFFERS = threading.local()
 
 
-def _buffer(size: int) -> np.ndarray:
-    """This thread's text buffer, at least ``size`` bytes: a sheet's segments reuse it, so that its pages
+def _buffer(size: int, which: str = "buffer") -> np.ndarray:
+    """This thread's text buffer (``which``: the sheet's, or the CSV's), at least ``size`` bytes: a sheet's segments reuse it, so that its pages
     are touched once (a fresh buffer per segment would fault them in again each time). A thread fills
     one segment at a time: the caller consumes each chunk before asking for the next."""
-    buffer = getattr(_BUFFERS, "buffer", None)
+    buffer = getattr(_BUFFERS, which, None)
     if buffer is None or buffer.size < size:
         buffer = np.empty(size, dtype=np.uint8)
-        _BUFFERS.buffer = buffer
+        setattr(_BUFFERS, which, buffer)
     return buffer[:size]
 
 
@@ -119,3 +127,28 @@ def rows(lib: ctypes.CDLL, data: np.ndarray, row0: int, col0: int, xf: np.ndarra
         if written == ctypes.c_size_t(-1).value:
             raise ValueError("sheet rows: the text buffer is too small")  # cannot happen: sized above
         yield memoryview(buffer)[:written]
+
+
+def rows_and_csv(lib: ctypes.CDLL, data: np.ndarray, row0: int, col0: int, xf: np.ndarray, csv_cols: int,
+                 chunk_cells: int) -> Iterator[tuple[memoryview, memoryview]]:
+    """:func:`rows` and, from the same number text, the CSV lines of ``data``'s first ``csv_cols``
+    columns (each number formatted once for both): pairs (sheet XML, CSV) of views of two reused
+    buffers, valid until the next pair is asked for."""
+    n, m = data.shape
+    xf = np.ascontiguousarray(xf, dtype=np.uint32)
+    if xf.shape != (m,) or not 0 <= csv_cols <= m:
+        raise ValueError(f"sheet rows: one cell format per column and at most {m} CSV columns, "
+                         f"got {xf.shape} and {csv_cols}")
+    step = max(1, chunk_cells // max(1, m))
+    buffer = _buffer(step * int(lib.kc_sheetxml_row_max(m)))
+    csv = _buffer(step * int(lib.kc_sheetcsv_row_max(csv_cols)), "csv")
+    previous = np.zeros(2 * m, dtype=np.uintp)
+    csv_written = c_size_t(0)
+    for start in range(0, n, step):
+        count = min(step, n - start)
+        written = lib.kc_sheet_csv_rows(data.ctypes.data + start * data.strides[0], count, m, row0 + start, col0,
+                                        xf.ctypes.data, 0, previous.ctypes.data, buffer.ctypes.data, buffer.size,
+                                        csv_cols, csv.ctypes.data, csv.size, ctypes.byref(csv_written))
+        if written == ctypes.c_size_t(-1).value:
+            raise ValueError("sheet rows: the text buffer is too small")  # cannot happen: sized above
+        yield memoryview(buffer)[:written], memoryview(csv)[:csv_written.value]

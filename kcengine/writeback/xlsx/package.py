@@ -19,7 +19,7 @@ from typing import BinaryIO
 
 from lxml import etree
 
-from .zipcopy import ZipCopier, crc32_combine, deflate_chunks
+from .zipcopy import Deflated, ZipCopier, crc32_combine, deflate_chunks
 
 CT_NS = "http://schemas.openxmlformats.org/package/2006/content-types"
 PKG_REL_NS = "http://schemas.openxmlformats.org/package/2006/relationships"
@@ -122,7 +122,8 @@ class Package:
     def set_stream(self, name: str, segments: Sequence[Producer], content_type: str | None = None) -> None:
         """Write a part whose bytes the ``segments`` yield, one after the other, when the package is
         written: a big sheet is generated and compressed segment by segment, side by side in the
-        threads, never whole in memory. A chunk may be a view of a buffer that the next one reuses."""
+        threads, never whole in memory. A chunk may be a view of a buffer that the next one reuses.
+        A segment that is a :class:`~.zipcopy.Deflated` was compressed beforehand: its data is copied."""
         self.set(name, b"", content_type)
         self._streams[name] = tuple(segments)
 
@@ -258,6 +259,13 @@ class Package:
         def pack(produce: Producer, final: bool) -> tuple[bytes, int, int]:
             return deflate_chunks(_until(stop, produce()), level, final=final)
 
+        def start(produce: Producer, final: bool) -> Future[tuple[bytes | Deflated, int, int]]:
+            if isinstance(produce, Deflated):  # deflated ahead: copied from its file as it is
+                done: Future[tuple[bytes | Deflated, int, int]] = Future()
+                done.set_result((produce, produce.crc, produce.size))
+                return done
+            return pool.submit(pack, produce, final)
+
         writer = ZipCopier(out)
         pool = ThreadPoolExecutor(max_workers=max(1, threads))
         # every segment of every new part, in archive order: generated and compressed in the threads,
@@ -267,17 +275,19 @@ class Package:
         tasks = []
         for n in new:
             segments = self._streams.get(n) or (partial(iter, (self._changed[n],)),)
+            if isinstance(segments[-1], Deflated):  # it ends on a sync flush: an empty last block closes the stream
+                segments = (*segments, partial(iter, (b"",)))
             counts[n] = len(segments)
             tasks += [(seg, k == len(segments) - 1) for k, seg in enumerate(segments)]
         pending = iter(tasks)
-        window: deque[Future[tuple[bytes, int, int]]] = deque()
+        window: deque[Future[tuple[bytes | Deflated, int, int]]] = deque()
 
         def refill() -> None:
             while len(window) < _AHEAD * max(1, threads):
                 task = next(pending, None)
                 if task is None:
                     return
-                window.append(pool.submit(pack, *task))
+                window.append(start(*task))
 
         try:
             refill()
@@ -297,6 +307,7 @@ class Package:
                     writer.copy(self.archive, self._infos[name])
         except BaseException:
             stop.set()  # the parts being generated stop at their next chunk
+            writer.release()
             raise
         finally:
             pool.shutdown(wait=True, cancel_futures=True)

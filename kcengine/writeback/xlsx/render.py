@@ -7,9 +7,11 @@ from __future__ import annotations
 import logging
 import re
 from collections import defaultdict
+from collections.abc import Mapping, Sequence
 
 from ...errors import KcrigError
 from ..plan import BookUpdate, SheetSpec
+from .ahead import RenderedRows
 from .edit import SheetEditor, edit_sheet
 from .package import CT_WORKSHEET, MAIN_NS, REL_CALC_CHAIN, REL_DRAWING, REL_WORKSHEET, Package, serialize
 from .sheet_xml import worksheet_xml
@@ -65,11 +67,18 @@ def _drop_calc_chain(package: Package, workbook_part: str, sheet_id: int) -> Non
 class Renderer:
     """Renders updates into one package; :meth:`finish` writes the workbook and styles parts."""
 
-    def __init__(self, package: Package, *, all_refs: bool = False) -> None:
+    def __init__(self, package: Package, *, all_refs: bool = False, rendered: Mapping[str, RenderedRows] | None = None,
+                 first_formats: Sequence[str] = ()) -> None:
+        """``rendered``: sheet name -> its rows rendered ahead (:mod:`.ahead`); ``first_formats``: number
+        formats whose cell formats are added first, in this order (so that they get the indices the
+        rows rendered ahead were given: :meth:`XlsxBook.render_ahead`)."""
         self.package = package
         self.all_refs = all_refs
+        self.rendered = rendered or {}
         self.workbook = WorkbookPart(package)
         self.styles = Styles(package, self.workbook.part)
+        for fmt in first_formats:
+            self.styles.xf("", fmt)
 
     def _replace(self, entry: SheetEntry) -> None:
         rel = next((r for r in self.package.rels(self.workbook.part) if r.part == entry.part), None)
@@ -114,7 +123,8 @@ class Renderer:
             entry = self.workbook.add_sheet(spec.name)
         rid = self._drawing(spec, entry.part)
         self.package.set_stream(entry.part, worksheet_xml(spec, self.styles, date1904=self.workbook.date1904,
-                                                          drawing_rid=rid, all_refs=self.all_refs), CT_WORKSHEET)
+                                                          drawing_rid=rid, all_refs=self.all_refs,
+                                                          rendered=self.rendered.get(spec.name)), CT_WORKSHEET)
         page = spec.page
         self.workbook.set_print_titles(entry, page.title_rows if page else None, page.title_cols if page else None)
         return entry

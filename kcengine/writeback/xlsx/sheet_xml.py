@@ -18,11 +18,13 @@ from lxml import etree
 
 from ..plan import Cells, Numbers, SheetSpec
 from . import rows_text
+from .ahead import RenderedRows, joined
 from .cell_text import encode, excel_serial
 from .package import MAIN_NS, REL_NS
 from .sheet_setup import cols_element, el, page_elements, pane_elements, row_breaks_element, update_sheet_pr
 from .styles import DATE_FORMAT, Styles
 from .workbook_xml import column_letter
+from .zipcopy import Deflated
 
 _M = f"{{{MAIN_NS}}}"
 _MAX_ROWS = 1048576
@@ -102,14 +104,21 @@ SEGMENT_CELLS = 1 << 18
 
 
 def _segments(units: list[tuple[int, Producer]]) -> list[Producer]:
-    """Consecutive units (cells, producer) grouped into segments of about :data:`SEGMENT_CELLS` cells."""
-    groups: list[list[Producer]] = []
+    """Consecutive units (cells, producer) grouped into segments of about :data:`SEGMENT_CELLS` cells; a
+    unit deflated ahead (:class:`~.zipcopy.Deflated`) is a segment of its own."""
+    groups: list[list[Producer] | Deflated] = []
     weight = SEGMENT_CELLS
     for cells, unit in units:
+        if isinstance(unit, Deflated):
+            groups.append(unit)
+            weight = SEGMENT_CELLS
+            continue
         if weight + cells > SEGMENT_CELLS:
             groups.append([])
             weight = 0
-        groups[-1].append(unit)
+        group = groups[-1]
+        assert isinstance(group, list)
+        group.append(unit)
         weight += cells
 
     def chain(group: list[Producer]) -> Producer:
@@ -118,29 +127,21 @@ def _segments(units: list[tuple[int, Producer]]) -> list[Producer]:
                 yield from unit()
         return produce
 
-    return [chain(g) for g in groups]
+    return [g if isinstance(g, Deflated) else chain(g) for g in groups]
 
 
-def _table_rows(covering: list[tuple[int, int, np.ndarray, int]], a: int, b: int, lo: int, width: int,
-                all_refs: bool) -> Iterator[bytes | memoryview]:
-    """Rows a .. b-1 of the Numbers blocks ``covering`` them, as one table from column ``lo`` (a block
-    alone as it is; blocks side by side joined, a column none of them fills empty, a later block over
-    an earlier one)."""
-    if len(covering) == 1:
-        r0, c0, data, xf = covering[0]
-        return rows_text.number_rows(data[a - r0:b - r0], a, c0, xf, all_refs=all_refs)
-    table = np.full((b - a, width), np.nan)
-    xfs = np.zeros(width, dtype=np.uint32)
-    for r0, c0, data, xf in covering:
-        table[:, c0 - lo:c0 - lo + data.shape[1]] = data[a - r0:b - r0]
-        xfs[c0 - lo:c0 - lo + data.shape[1]] = xf
+def _table_rows(covering: list[tuple[int, int, np.ndarray, int]], a: int, b: int, all_refs: bool
+                ) -> Iterator[bytes | memoryview]:
+    """Rows a .. b-1 of the Numbers blocks ``covering`` them, as one table (:func:`.ahead.joined`)."""
+    lo, table, xfs = joined(covering, a, b)
     return rows_text.number_rows(table, a, lo, xfs, all_refs=all_refs)
 
 
-def sheet_rows(spec: SheetSpec, styles: Styles, date1904: bool = False, *, all_refs: bool = False
-               ) -> tuple[list[Producer], str]:
+def sheet_rows(spec: SheetSpec, styles: Styles, date1904: bool = False, *, all_refs: bool = False,
+               rendered: RenderedRows | None = None) -> tuple[list[Producer], str]:
     """The ``<row>`` elements of ``spec`` in order, as segments that each yield their chunks (checked
-    and styled now, generated when called), and the used range ("A1:FT4516")."""
+    and styled now, generated when called), and the used range ("A1:FT4516"). ``rendered``: rows
+    rendered ahead (:mod:`.ahead`), taken in place of the rows they match."""
     small: dict[int, dict[int, str]] = {}
     numbers: list[tuple[int, int, np.ndarray, int]] = []  # first row, first col, data, xf
     for k, block in enumerate(spec.blocks):
@@ -171,10 +172,12 @@ def sheet_rows(spec: SheetSpec, styles: Styles, date1904: bool = False, *, all_r
         if covering and a not in small:  # Numbers blocks alone (side by side, as time beside channels)
             lo = min(c0 for _, c0, _, _ in covering)
             width = max(c0 + d.shape[1] for _, c0, d, _ in covering) - lo
+            if rendered is not None and not all_refs and rendered.matches(covering, a, b) and rendered.exists():
+                units.append(((b - a) * width, rendered.rows))
+                continue
             step = max(1, SEGMENT_CELLS // width)
             for s in range(a, b, step):
-                units.append((min(step, b - s) * width, partial(_table_rows, covering, s, min(s + step, b), lo, width,
-                                                               all_refs)))
+                units.append((min(step, b - s) * width, partial(_table_rows, covering, s, min(s + step, b), all_refs)))
             continue
         text = []
         for r in range(a, b):  # rows shared by blocks: cell by cell, now
@@ -203,11 +206,12 @@ def _hyperlinks(spec: SheetSpec) -> etree._Element | None:
 
 
 def worksheet_xml(spec: SheetSpec, styles: Styles, *, date1904: bool = False, drawing_rid: str | None = None,
-                  all_refs: bool = False) -> list[Producer]:
+                  all_refs: bool = False, rendered: RenderedRows | None = None) -> list[Producer]:
     """The worksheet part of ``spec`` (its drawing relationship ``drawing_rid`` if it has one) as
     segments, each yielding its chunks when called: everything is checked and every style added now;
-    the rows are generated when the segments are called, in any order or side by side."""
-    rows, used = sheet_rows(spec, styles, date1904, all_refs=all_refs)
+    the rows are generated when the segments are called, in any order or side by side. ``rendered``:
+    its rows rendered ahead, if any (:func:`sheet_rows`)."""
+    rows, used = sheet_rows(spec, styles, date1904, all_refs=all_refs, rendered=rendered)
     root = etree.Element(_M + "worksheet", nsmap={None: MAIN_NS, "r": REL_NS})
     if spec.tab_color or spec.page is not None:
         root.append(update_sheet_pr(None, tab_color=spec.tab_color,

@@ -12,7 +12,9 @@ import os
 import struct
 import zipfile
 import zlib
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
 from typing import BinaryIO
 
 try:  # ISA-L's deflate (python-isal, installed with asammdf): 3-4x zlib's speed at level 1, as small
@@ -55,6 +57,60 @@ FAST_DEFLATE = _fast_zlib is not None
 """Whether new members are deflated by ISA-L (levels 0-3) rather than zlib (levels 0-9)."""
 
 
+class Deflater:
+    """Raw deflate data of the chunks given to :meth:`add`, into ``sink`` piece by piece; :meth:`end`
+    gives (compressed bytes, CRC-32, size). ``final`` False ends on a sync flush (see
+    :func:`deflate_chunks`)."""
+
+    def __init__(self, level: int, sink: Callable[[bytes], object], *, final: bool = True) -> None:
+        self._lib = _fast_zlib if _fast_zlib is not None else zlib
+        self._c = self._lib.compressobj(min(level, 3) if self._lib is _fast_zlib else level, self._lib.DEFLATED, -15)
+        self._sink, self._final = sink, final
+        self._clear = _clear_upper()
+        self.crc = self.size = self.length = 0
+
+    def add(self, chunk: bytes | memoryview) -> None:
+        self.crc = self._lib.crc32(chunk, self.crc)
+        self.size += len(chunk)
+        piece = self._c.compress(chunk)
+        self._clear()  # before the next chunk is made (its number text is SSE arithmetic)
+        self.length += len(piece)
+        self._sink(piece)
+
+    def end(self) -> tuple[int, int, int]:
+        piece = self._c.flush() if self._final else self._c.flush(self._lib.Z_SYNC_FLUSH)
+        self._clear()
+        self.length += len(piece)
+        self._sink(piece)
+        return self.length, self.crc & 0xFFFFFFFF, self.size
+
+
+def _deflate(chunks: Iterable[bytes | memoryview], level: int, final: bool, sink: Callable[[bytes], object]
+             ) -> tuple[int, int, int]:
+    """Deflate ``chunks`` into ``sink`` (raw deflate data, piece by piece): (compressed bytes, CRC-32, size)."""
+    deflater = Deflater(level, sink, final=final)
+    for chunk in chunks:
+        deflater.add(chunk)
+    return deflater.end()
+
+
+def _clear_upper() -> Callable[[], object]:
+    """What to call after an ISA-L call: it leaves the AVX registers' upper halves dirty, and every
+    legacy-SSE instruction of the thread after it (the C number text, an FMU's arithmetic, Python's
+    floats) then runs ~3.5x slower until they are cleared (kcengine/native/sheetxml.c's
+    ``kc_clear_upper``; nothing to do without ISA-L or without the C library)."""
+    if _fast_zlib is None:
+        return _nothing
+    from . import native_rows
+
+    lib = native_rows.load()
+    return _nothing if lib is None else lib.kc_clear_upper
+
+
+def _nothing() -> None:
+    return None
+
+
 def deflate_chunks(chunks: Iterable[bytes | memoryview], level: int, *, final: bool = True
                    ) -> tuple[bytes, int, int]:
     """The chunks' bytes as raw deflate data (what a zip member holds): (data, CRC-32, size).
@@ -65,23 +121,50 @@ def deflate_chunks(chunks: Iterable[bytes | memoryview], level: int, *, final: b
     fast level of either library; ISA-L takes levels up to 3 (higher ones are 3). Each chunk is used
     before the next is asked for (a chunk may be a view of a reused buffer).
     """
-    lib = _fast_zlib if _fast_zlib is not None else zlib
-    c = lib.compressobj(min(level, 3) if lib is _fast_zlib else level, lib.DEFLATED, -15)
-    out = []
-    crc = 0
-    size = 0
-    for chunk in chunks:
-        crc = lib.crc32(chunk, crc)
-        size += len(chunk)
-        out.append(c.compress(chunk))
-    out.append(c.flush() if final else c.flush(lib.Z_SYNC_FLUSH))
-    return b"".join(out), crc & 0xFFFFFFFF, size
+    out: list[bytes] = []
+    _, crc, size = _deflate(chunks, level, final, out.append)
+    return b"".join(out), crc, size
+
+
+def crc32(data: bytes | memoryview, start: int = 0) -> int:
+    """CRC-32 of ``data`` (ISA-L's where it is there: ~10 GB/s)."""
+    value = (_fast_zlib or zlib).crc32(data, start) & 0xFFFFFFFF
+    _clear_upper()()
+    return value
+
+
+@dataclass(frozen=True)
+class Deflated:
+    """A segment of a member deflated beforehand: ``length`` bytes of raw deflate data at ``offset`` of
+    the file ``path`` (ended by a sync flush, or the stream's end), inflating to ``size`` bytes whose
+    CRC-32 is ``crc``. Called, it yields those bytes inflated (to read the part back)."""
+
+    path: Path
+    offset: int
+    length: int
+    crc: int
+    size: int
+
+    def __call__(self) -> Iterator[bytes]:
+        inflate = zlib.decompressobj(-15)
+        with open(self.path, "rb") as f:
+            f.seek(self.offset)
+            left = self.length
+            while left:
+                block = f.read(min(left, _COPY_CHUNK))
+                if not block:
+                    raise zipfile.BadZipFile(f"{self.path}: the deflated segment is truncated")
+                left -= len(block)
+                yield inflate.decompress(block)
+        yield inflate.flush()
 
 
 def crc32_combine(crc1: int, crc2: int, len2: int) -> int:
     """The CRC-32 of A + B from A's, B's and B's length."""
     if _fast_zlib is not None:
-        return _fast_zlib.crc32_combine(crc1, crc2, len2) & 0xFFFFFFFF
+        value = _fast_zlib.crc32_combine(crc1, crc2, len2) & 0xFFFFFFFF
+        _clear_upper()()
+        return value
     zeros = bytes(len2)  # the CRC is affine in its start value: shift A's over B's length of zeros
     return (zlib.crc32(zeros, crc1) ^ zlib.crc32(zeros, 0) ^ crc2) & 0xFFFFFFFF
 
@@ -95,6 +178,7 @@ class ZipCopier:
         self._names: set[bytes] = set()
         self._pos = 0
         self._run: tuple[BinaryIO, int, int] | None = None  # (file, start, length) still to copy
+        self._spools: dict[Path, BinaryIO] = {}  # the files of Deflated pieces, open until close()
 
     def _write(self, data: bytes | memoryview) -> None:
         self._flush_run()
@@ -194,23 +278,40 @@ class ZipCopier:
         compressed, crc, size = deflate_chunks([data], level)
         self.add_deflated(name, compressed, crc, size, date_time=date_time)
 
-    def add_deflated(self, name: str, compressed: bytes | memoryview | Sequence[bytes], crc: int, size: int, *,
-                     date_time: tuple[int, int, int, int, int, int] = (1980, 1, 1, 0, 0, 0)) -> None:
-        """Add a member already deflated: a raw deflate stream (or its pieces in order) of ``size``
-        bytes whose CRC-32 is ``crc``."""
+    def add_deflated(self, name: str, compressed: bytes | memoryview | Sequence[bytes | Deflated], crc: int,
+                     size: int, *, date_time: tuple[int, int, int, int, int, int] = (1980, 1, 1, 0, 0, 0)) -> None:
+        """Add a member already deflated: a raw deflate stream (or its pieces in order; a
+        :class:`Deflated` piece copied from its file, by the kernel where it can) of ``size`` bytes
+        whose CRC-32 is ``crc``."""
         pieces = [compressed] if isinstance(compressed, (bytes, bytearray, memoryview)) else list(compressed)
         raw = name.encode("utf-8")
         flags = 0x800 if not name.isascii() else 0
-        entry = _Entry(raw, crc & 0xFFFFFFFF, sum(len(p) for p in pieces), size, zipfile.ZIP_DEFLATED, flags,
-                       date_time, self._pos, 0o600 << 16)
+        entry = _Entry(raw, crc & 0xFFFFFFFF, sum(p.length if isinstance(p, Deflated) else len(p) for p in pieces),
+                       size, zipfile.ZIP_DEFLATED, flags, date_time, self._pos, 0o600 << 16)
         self._add(entry)
         self._local_header(entry)
         for piece in pieces:
-            self._write(piece)
+            if isinstance(piece, Deflated):
+                fp = self._spools.get(piece.path)
+                if fp is None:
+                    fp = self._spools[piece.path] = open(piece.path, "rb")  # noqa: SIM115 -- closed by release()
+                fp.seek(0, os.SEEK_END)
+                if fp.tell() < piece.offset + piece.length:
+                    raise zipfile.BadZipFile(f"{piece.path}: the deflated segment is truncated")
+                self._copy_range(fp, piece.offset, piece.length)
+            else:
+                self._write(piece)
+
+    def release(self) -> None:
+        """Close the files of the Deflated pieces (after :meth:`close`, or when the write is given up)."""
+        spools, self._spools = self._spools, {}
+        for fp in spools.values():
+            fp.close()
 
     def close(self) -> None:
         """Write the central directory (and the zip64 end records when needed)."""
         self._flush_run()
+        self.release()
         start = self._pos
         for e in self._entries:
             date, time = _dos_time(e.date_time)
