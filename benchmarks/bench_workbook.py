@@ -13,7 +13,9 @@ End to end (children, alternating, best of N):
 
 In this process (the suite's results loaded once), best of N:
 
-- the commit alone: the suite's channel and charts sheets (made by the write-back's own
+- each test's job rendering its channel rows ahead (:mod:`kcengine.writeback.xlsx.ahead`) beside its
+  CSV file (one number text for both), then the commit that copies them: what a write-back does;
+- the commit alone, every row rendered there (a book adapter that takes no rows ahead): the suite's channel and charts sheets (made by the write-back's own
   :func:`~kcengine.writeback.channel_sheet.channel_sheet` and :func:`~kcengine.writeback.charts.chart_sheet`)
   into a copy of the book, one commit; beside it the same with the channel cells in General (no
   number format on every cell: what the 4 decimals cost);
@@ -23,7 +25,7 @@ In this process (the suite's results loaded once), best of N:
   Result format default is chosen by this;
 - a loop picture (:func:`~kcengine.writeback.charts.picture_of`): CPU per picture.
 
-Usage: python benchmarks/bench_workbook.py [--repeats N] [--results DIR] [--no-cli]
+Usage: python benchmarks/bench_workbook.py [--repeats N] [--results DIR] [--no-cli] [--against CHECKOUT]
 """
 
 from __future__ import annotations
@@ -67,16 +69,17 @@ def _cpu_s(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def timed_child(argv: Sequence[str], interval_s: float = 0.01) -> tuple[float, float]:
-    """(wall, CPU) seconds of the child ``argv`` run to its end. CPU: the child's and every process
-    below it (pool workers, the picture process, the forkserver that forks them: not children the
-    child waits for, so its rusage misses them), each sampled from /proc every ``interval_s`` until
-    it ends (a process's last interval is missed). Raises RuntimeError with the child's stderr when
-    it fails."""
+def timed_child(argv: Sequence[str], interval_s: float = 0.01, root: Path = ROOT) -> tuple[float, float]:
+    """(wall, CPU) seconds of the child ``argv`` run to its end, in the checkout ``root``. CPU: the
+    child's and every process below it (pool workers, the picture process, the forkserver that forks
+    them: not children the child waits for, so its rusage misses them), each sampled from /proc every
+    ``interval_s`` until it ends (a process's last interval is missed). Raises RuntimeError with the
+    child's stderr when it fails."""
     seen: dict[int, float] = {}
+    env = {**child_env(), "PYTHONPATH": str(root)}
     with tempfile.TemporaryFile() as err:
         started = time.perf_counter()
-        proc = subprocess.Popen(list(argv), cwd=ROOT, env=child_env(), stdout=subprocess.DEVNULL, stderr=err)
+        proc = subprocess.Popen(list(argv), cwd=root, env=env, stdout=subprocess.DEVNULL, stderr=err)
         while proc.poll() is None:
             for pid in _descendants(proc.pid):
                 seen[pid] = max(seen.get(pid, 0.0), _cpu_s(pid))
@@ -92,40 +95,49 @@ def best(runs: list[tuple[float, float]]) -> tuple[float, float]:
     return min(w for w, _ in runs), min(c for _, c in runs)
 
 
-def end_to_end(tmp: Path, repeats: int) -> None:
-    """The CLI, CSV run against write-back, both with the default jobs and with --jobs 1."""
-    plain_dir, into = tmp / "plain", tmp / "run.xlsx"
-
-    def plain(*extra: str) -> tuple[float, float]:
-        shutil.rmtree(plain_dir, ignore_errors=True)
-        return timed_child(kcrig_command("run", str(WORKBOOK), "--out", str(plain_dir), "--quiet", *extra))
-
-    def write_back(*extra: str) -> tuple[float, float]:
-        into.unlink(missing_ok=True)
-        shutil.rmtree(tmp / "run results", ignore_errors=True)
-        return timed_child(kcrig_command("run", str(WORKBOOK), "--write-back", "--into", str(into), "--quiet", *extra))
-
-    runs: dict[str, list[tuple[float, float]]] = {"plain": [], "back": [], "plain1": [], "back1": []}
+def end_to_end(tmp: Path, repeats: int, against: Path | None = None) -> None:
+    """The CLI, CSV run against write-back, both with the default jobs and with --jobs 1; with
+    ``against`` (another checkout, e.g. the commit before a change, built) its runs alternate with
+    this tree's and both are printed."""
+    trees = {"this tree": ROOT} if against is None else {"this tree": ROOT, f"against {against}": against}
+    runs: dict[tuple[str, str], list[tuple[float, float]]] = {}
+    sizes: dict[str, tuple[float, float]] = {}
     for _ in range(repeats):  # alternating: a load on the machine hits all alike
-        runs["plain"].append(plain())
-        runs["back"].append(write_back())
-        runs["plain1"].append(plain("--jobs", "1"))
-        runs["back1"].append(write_back("--jobs", "1"))
-    plain_s, plain_cpu = best(runs["plain"])
-    back_s, back_cpu = best(runs["back"])
-    plain1_s, plain1_cpu = best(runs["plain1"])
-    back1_s, back1_cpu = best(runs["back1"])
-    print(f"the standard suite through the CLI, best of {repeats} (workbook written "
-          f"{into.stat().st_size / 1e6:.0f} MB, CSV files {sum(p.stat().st_size for p in plain_dir.iterdir()) / 1e6:.0f} MB; "
-          "CPU: every process of the run):")
-    print(f"  {'kcrig run (CSV files)':<38}: {plain_s:10.4g} s    (CPU {plain_cpu:.3g} s; "
-          f"--jobs 1: {plain1_s:.3g} s, CPU {plain1_cpu:.3g} s)")
-    print(figure("kcrig run --write-back --into", back_s, "s", TARGET_SUITE_FACTOR * plain_s,
-                 note=f"(2 x the CSV run; {back_s / plain_s:.2f} x)"))
-    print(figure("  its CPU", back_cpu, "s", TARGET_SUITE_FACTOR * plain_cpu,
-                 note=f"(2 x the CSV run's; {back_cpu / plain_cpu:.2f} x)"))
-    print(figure("  --jobs 1, CPU", back1_cpu, "s", TARGET_SUITE_FACTOR * plain1_cpu,
-                 note=f"(2 x the CSV run's; {back1_cpu / plain1_cpu:.2f} x; wall {back1_s:.3g} s)"))
+        for label, root in trees.items():
+            plain_dir, into = tmp / "plain", tmp / "run.xlsx"
+            book = str(root / WORKBOOK.relative_to(ROOT))
+
+            def plain(*extra: str, root: Path = root, plain_dir: Path = plain_dir, book: str = book
+                      ) -> tuple[float, float]:
+                shutil.rmtree(plain_dir, ignore_errors=True)
+                return timed_child(kcrig_command("run", book, "--out", str(plain_dir), "--quiet", *extra), root=root)
+
+            def write_back(*extra: str, root: Path = root, into: Path = into, book: str = book) -> tuple[float, float]:
+                into.unlink(missing_ok=True)
+                shutil.rmtree(tmp / "run results", ignore_errors=True)
+                return timed_child(kcrig_command("run", book, "--write-back", "--into", str(into), "--quiet", *extra),
+                                   root=root)
+
+            runs.setdefault((label, "plain"), []).append(plain())
+            runs.setdefault((label, "back"), []).append(write_back())
+            runs.setdefault((label, "plain1"), []).append(plain("--jobs", "1"))
+            runs.setdefault((label, "back1"), []).append(write_back("--jobs", "1"))
+            sizes[label] = (into.stat().st_size / 1e6, sum(p.stat().st_size for p in plain_dir.iterdir()) / 1e6)
+    for label in trees:
+        plain_s, plain_cpu = best(runs[(label, "plain")])
+        back_s, back_cpu = best(runs[(label, "back")])
+        plain1_s, plain1_cpu = best(runs[(label, "plain1")])
+        back1_s, back1_cpu = best(runs[(label, "back1")])
+        print(f"{label}: the standard suite through the CLI, best of {repeats} (workbook written "
+              f"{sizes[label][0]:.0f} MB, CSV files {sizes[label][1]:.0f} MB; CPU: every process of the run):")
+        print(f"  {'kcrig run (CSV files)':<38}: {plain_s:10.4g} s    (CPU {plain_cpu:.3g} s; "
+              f"--jobs 1: {plain1_s:.3g} s, CPU {plain1_cpu:.3g} s)")
+        print(figure("kcrig run --write-back --into", back_s, "s", TARGET_SUITE_FACTOR * plain_s,
+                     note=f"(2 x the CSV run; {back_s / plain_s:.2f} x)"))
+        print(figure("  its CPU", back_cpu, "s", TARGET_SUITE_FACTOR * plain_cpu,
+                     note=f"(2 x the CSV run's; {back_cpu / plain_cpu:.2f} x)"))
+        print(figure("  --jobs 1, CPU", back1_cpu, "s", TARGET_SUITE_FACTOR * plain1_cpu,
+                     note=f"(2 x the CSV run's; {back1_cpu / plain1_cpu:.2f} x; wall {back1_s:.3g} s)"))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -133,19 +145,23 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--results", type=Path, default=None, help="a folder of the suite's .mat results (else run)")
     ap.add_argument("--no-cli", action="store_true", help="leave out the end-to-end runs of the CLI")
+    ap.add_argument("--against", type=Path, default=None,
+                    help="another checkout (built) whose CLI runs alternate with this tree's, e.g. the commit "
+                         "before a change: git archive REV | tar -x -C DIR, then build it")
     args = ap.parse_args(argv)
 
     from kcengine.results.files import load, save
     from kcengine.spec.workbook import read_tests
-    from kcengine.writeback.channel_sheet import channel_sheet
+    from kcengine.writeback.channel_sheet import TIME_FORMAT, VALUE_FORMAT, channel_sheet, sheet_name
     from kcengine.writeback.charts import chart_sheet, picture_of
+    from kcengine.writeback.file_writer import SheetAhead
     from kcengine.writeback.plan import BookUpdate, CellUpdate, Numbers
     from kcengine.writeback.xlsx import XlsxBook
 
     with tempfile.TemporaryDirectory(prefix="kcrig-bench-workbook-") as tmp_name:
         tmp = Path(tmp_name)
         if not args.no_cli:
-            end_to_end(tmp, args.repeats)
+            end_to_end(tmp, args.repeats, args.against.resolve() if args.against else None)
 
         folder = args.results
         if folder is None:
@@ -187,6 +203,38 @@ def main(argv: list[str] | None = None) -> int:
               f"{(tmp / 'suite.xlsx').stat().st_size / 1e6:.0f} MB)")
         print(f"  {'  the channel cells in General':<38}: {g_s:10.4g} s    (CPU {g_cpu:.3g} s: "
               f"{100 * (g_cpu / s_cpu - 1):+.0f} % CPU)")
+
+        # each test's job rendering its channel rows ahead beside its CSV file, then the commit copying them
+        def ahead_then_commit() -> tuple[tuple[float, float], tuple[float, float]]:
+            path, out = tmp / "suite.xlsx", tmp / "ahead"
+            shutil.copy(WORKBOOK, path)
+            shutil.rmtree(out, ignore_errors=True)
+            out.mkdir()
+            book = XlsxBook(path)
+            target = book.render_ahead((TIME_FORMAT, VALUE_FORMAT))
+            assert target is not None, "no C sheet-row writer: nothing is rendered ahead"
+            job = SheetAhead(target)
+
+            def jobs() -> None:
+                for k, (test, result) in enumerate(runs):
+                    rendered = job.write(result, test, out / f"test_{test.test_no}.csv", k)[1]
+                    if rendered is not None:
+                        book.add_rendered(sheet_name(test.test_no), rendered)
+
+            ahead = timed(jobs)
+            return ahead, timed(commit_ahead(book))
+
+        def commit_ahead(book: XlsxBook) -> Callable[[], object]:
+            def action() -> object:
+                book.apply(BookUpdate(sheets=sheets))
+                return book.commit()
+            return action
+
+        both = [ahead_then_commit() for _ in range(args.repeats)]
+        (j_s, j_cpu), (a_s, a_cpu) = best([b[0] for b in both]), best([b[1] for b in both])
+        print(f"  {'rows rendered ahead + CSV files (jobs)':<38}: {j_s:10.4g} s    (CPU {j_cpu:.3g} s, in the "
+              "workers or the writer thread as the results arrive)")
+        print(f"  {'  then the commit':<38}: {a_s:10.4g} s    (CPU {a_cpu:.3g} s: copies the rows)")
 
         # one more test into a book holding 20
         base = tmp / "twenty.xlsx"
