@@ -245,3 +245,25 @@ def test_a_writers_error_in_the_shared_number_text_fails_its_row_only(tmp_path, 
     assert not (tmp_path / "book results" / "test_6.1.csv").exists()
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".~")]
     assert files.load(tmp_path / "book results" / "test_7.1.csv").data.shape[0] > 0
+
+
+def test_a_loop_picture_is_the_canvas_pixel_for_pixel_as_matplotlibs_own_png(rig):
+    import io
+
+    from PIL import Image
+
+    from kcengine.run.rig import run_test
+    from kcengine.writeback import charts
+
+    test = read_tests(default_workbook())["4.1"]
+    picture = charts.loop_picture(run_test(rig, test), test)
+    assert picture is not None
+    png = charts.draw_loops(picture)
+    figure = charts._FIGURES[len(picture.panels)]
+    theirs = io.BytesIO()
+    figure.figure.savefig(theirs, format="png", dpi=figure.DPI)  # matplotlib's writer, through PIL
+    ours_image, theirs_image = Image.open(io.BytesIO(png)), Image.open(theirs)
+    assert ours_image.size == theirs_image.size == (1000, 420)
+    assert ours_image.info.get("dpi") == pytest.approx((100, 100), abs=0.01)
+    assert np.array_equal(np.asarray(ours_image), np.asarray(theirs_image))
+    assert len(np.unique(np.asarray(ours_image).reshape(-1, 4), axis=0)) > 50  # lines and text, not a blank

@@ -22,8 +22,9 @@ two colours; the bounce test's picture the wheel-load loops (pad Fz against whee
 
 from __future__ import annotations
 
-import io
+import struct
 import threading
+import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -35,7 +36,8 @@ from ..spec.layout import CORNERS, EXCITATIONS
 from .channel_sheet import ChannelColumns, channel_columns, sheet_name
 from .plan import Cells, Chart, PageSetup, Picture, Series, SheetSpec
 
-__all__ = ["LoopPicture", "chart_sheet", "chart_sheet_name", "charts_of", "draw_loops", "draws_loops", "loop_picture", "picture_of"]
+__all__ = ["LoopPicture", "chart_sheet", "chart_sheet_name", "charts_of", "draw_loops", "draws_loops", "loop_picture", "picture_of",
+           "png_rgba"]
 
 AXLES = {"F": ("Front", ("FL", "FR")), "R": ("Rear", ("RL", "RR"))}
 _GEOMETRY = (("toe", "toe [deg]"), ("camber", "camber [deg]"), ("wheel centre x", "wheel-centre x [mm]"),
@@ -175,9 +177,11 @@ class _LoopFigure:
     WIDTH_PX, HEIGHT_PX, DPI = 1000, 420, 100
 
     def __init__(self, n: int) -> None:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
 
         self.figure = Figure(figsize=(self.WIDTH_PX / self.DPI, self.HEIGHT_PX / self.DPI), dpi=self.DPI)
+        self.canvas = FigureCanvasAgg(self.figure)
         self.axes = [self.figure.add_subplot(1, n, k + 1) for k in range(n)]
         for ax in self.axes:
             ax.grid(True, lw=0.3)
@@ -205,10 +209,28 @@ class _LoopFigure:
             if ax.lines:
                 ax.legend(fontsize=7, loc="upper right")  # "best" searches every point: dear with thousands
         self.figure.suptitle(picture.caption, fontsize=10)
-        buffer = io.BytesIO()
-        # zlib level 6 costs a third of the time of level 1's picture
-        self.figure.savefig(buffer, format="png", dpi=self.DPI, pil_kwargs={"compress_level": 1})
-        return buffer.getvalue()
+        self.canvas.draw()
+        return png_rgba(np.asarray(self.canvas.buffer_rgba()), self.DPI)
+
+
+def png_rgba(rgba: np.ndarray, dpi: float) -> bytes:
+    """A PNG of the pixels ``rgba`` (height x width x 4, uint8), at ``dpi``: the canvas as it is, without
+    matplotlib's round trip through PIL (a third of a picture's time at zlib level 1); deflated by
+    ISA-L at its level 1 where it is there (kcengine.writeback.xlsx.zipcopy), zlib's level 1 else."""
+    from .xlsx.zipcopy import zlib_stream
+
+    height, width, _ = rgba.shape
+    rows = np.empty((height, 1 + 4 * width), dtype=np.uint8)
+    rows[:, 0] = 0  # filter type None: the rows as they are
+    rows[:, 1:] = rgba.reshape(height, 4 * width)
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+
+    per_metre = round(dpi / 0.0254)
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 6, 0, 0, 0))
+            + chunk(b"pHYs", struct.pack(">IIB", per_metre, per_metre, 1))
+            + chunk(b"IDAT", zlib_stream(memoryview(rows).cast("B"), 1)) + chunk(b"IEND", b""))
 
 
 _FIGURES: dict[int, _LoopFigure] = {}

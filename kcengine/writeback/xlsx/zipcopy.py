@@ -126,6 +126,16 @@ def deflate_chunks(chunks: Iterable[bytes | memoryview], level: int, *, final: b
     return b"".join(out), crc, size
 
 
+def zlib_stream(data: bytes | memoryview, level: int) -> bytes:
+    """``data`` as a zlib stream (header, deflate data, Adler-32: what a PNG's IDAT holds), by ISA-L
+    where it is there."""
+    if _fast_zlib is None:
+        return zlib.compress(data, level)
+    out = _fast_zlib.compress(data, min(level, 3))
+    _clear_upper()()
+    return out
+
+
 def crc32(data: bytes | memoryview, start: int = 0) -> int:
     """CRC-32 of ``data`` (ISA-L's where it is there: ~10 GB/s)."""
     value = (_fast_zlib or zlib).crc32(data, start) & 0xFFFFFFFF
