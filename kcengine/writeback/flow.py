@@ -37,8 +37,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from openpyxl.utils import get_column_letter
-
 from ..errors import KcrigError
 from ..paths import writable_folder
 from ..results.result import KCResult
@@ -66,6 +64,7 @@ from .summary import (
 )
 from .tests_table import TestsTable
 from .xlsx.ahead import RenderedRows
+from .xlsx.workbook_xml import column_letter  # not openpyxl's: its import alone costs ~0.15 s of every run
 
 if TYPE_CHECKING:
     from ..run.pool import TestOutcome
@@ -170,7 +169,7 @@ def _row_vehicle(run: _Run, row: int, settings: Settings) -> Path | None:
     raw = run.table.value(row, "vehicle")
     if raw is None or (isinstance(raw, str) and not raw.strip()):
         return settings.vehicle
-    cell = f"{TESTS_SHEET}!{get_column_letter(run.table.columns['vehicle'])}{row}"
+    cell = f"{TESTS_SHEET}!{column_letter(run.table.columns['vehicle'])}{row}"
     try:
         path = resolve_path(str(raw), run.book.folder, f"the Vehicle cell {cell}")
     except ValueError as exc:
