@@ -267,3 +267,64 @@ def test_a_loop_picture_is_the_canvas_pixel_for_pixel_as_matplotlibs_own_png(rig
     assert ours_image.info.get("dpi") == pytest.approx((100, 100), abs=0.01)
     assert np.array_equal(np.asarray(ours_image), np.asarray(theirs_image))
     assert len(np.unique(np.asarray(ours_image).reshape(-1, 4), axis=0)) > 50  # lines and text, not a blank
+
+
+_HARNESS = r"""
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+size_t kc_sheetxml_row_max(size_t cols);
+size_t kc_sheetcsv_row_max(size_t cols);
+size_t kc_numtext_max(void);
+void kc_clear_upper(void);
+size_t kc_sheet_rows(const double *, size_t, size_t, size_t, size_t, const uint32_t *, int, size_t *, char *, size_t);
+size_t kc_sheet_csv_rows(const double *, size_t, size_t, size_t, size_t, const uint32_t *, int, size_t *, char *,
+                         size_t, size_t, char *, size_t, size_t *);
+size_t kc_format_rows(const double *, const double *, size_t, size_t, char, char, size_t *, char *, size_t);
+int main(void) {
+    enum { ROWS = 40, COLS = 5, CSV = 4 };
+    double t[ROWS * COLS], csvt[ROWS * (CSV - 1)], first[ROWS];
+    const double special[] = {NAN, INFINITY, -INFINITY, -0.0, 0.0, 5e-324, 1.7976931348623157e308, 0.1, -2.5e-7};
+    for (int i = 0; i < ROWS * COLS; i++) t[i] = (i % 7 == 0) ? special[(i / 7) % 9] : (i % 3 ? 1.5 : i * 1.25e-3);
+    for (int i = 0; i < ROWS; i++) {
+        first[i] = t[i * COLS];
+        for (int j = 1; j < CSV; j++) csvt[i * (CSV - 1) + j - 1] = t[i * COLS + j];
+    }
+    uint32_t xf[COLS] = {2, 3, 0, 3, 3};
+    size_t cap = ROWS * kc_sheetxml_row_max(COLS), ccap = ROWS * kc_sheetcsv_row_max(CSV);
+    char *a = malloc(cap), *b = malloc(cap), *c = malloc(ccap), *d = malloc(ROWS * CSV * kc_numtext_max());
+    size_t prev[2 * COLS], prev2[2 * COLS], csv_n = 0;
+    size_t na = kc_sheet_rows(t, ROWS, COLS, 6, 2, xf, 0, prev, a, cap);
+    size_t nb = kc_sheet_csv_rows(t, ROWS, COLS, 6, 2, xf, 0, prev2, b, cap, CSV, c, ccap, &csv_n);
+    size_t nd = kc_format_rows(first, csvt, ROWS, CSV - 1, ',', '\n', NULL, d, ROWS * CSV * kc_numtext_max());
+    kc_clear_upper();
+    if (kc_sheet_csv_rows(t, ROWS, COLS, 6, 2, xf, 0, prev2, b, cap - 1, CSV, c, ccap, &csv_n) != (size_t)-1) return 3;
+    if (kc_sheet_csv_rows(t, ROWS, COLS, 6, 2, xf, 0, prev2, b, cap, COLS + 1, c, ccap, &csv_n) != (size_t)-1) return 4;
+    kc_sheet_csv_rows(t, ROWS, COLS, 6, 2, xf, 0, prev2, b, cap, CSV, c, ccap, &csv_n);
+    int ok = na == nb && memcmp(a, b, na) == 0 && csv_n == nd && memcmp(c, d, nd) == 0;
+    printf("%s %zu %zu\n", ok ? "same" : "differ", nb, csv_n);
+    free(a); free(b); free(c); free(d);
+    return ok ? 0 : 1;
+}
+"""
+
+
+def test_the_shared_number_text_in_c_is_clean_under_asan_and_ubsan(tmp_path):
+    import subprocess
+
+    gcc = shutil.which("gcc")
+    if gcc is None:
+        pytest.fail("gcc is missing: the C sheet-row writer cannot be checked")
+    source = Path(native_rows.__file__).resolve().parents[2] / "native"
+    harness = tmp_path / "harness.c"
+    harness.write_text(_HARNESS)
+    exe = tmp_path / "harness"
+    flags = ["-O1", "-g", "-Wall", "-Wextra", "-Werror", "-fno-omit-frame-pointer", "-fsanitize=address,undefined",
+             "-fno-sanitize-recover=all"]
+    subprocess.run([gcc, *flags, str(harness), str(source / "sheetxml.c"), str(source / "numtext.c"), "-lm", "-o",
+                    str(exe)], check=True, capture_output=True)
+    run = subprocess.run([str(exe)], capture_output=True, text=True)
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert run.stdout.startswith("same ") and "Sanitizer" not in run.stderr and "runtime error" not in run.stderr

@@ -14,9 +14,10 @@ real FMU (in this process, or in worker processes through :func:`kcengine.run.po
 each test's result file, and applies per test its channel sheet (:mod:`.channel_sheet`), its charts
 sheet (:mod:`.charts`) and its row's run columns (:mod:`.status`); at the end the Summary and Metrics
 sheets (:mod:`.summary`) and the Log sheet (:mod:`.log`), then commits. Off the flow's own thread: a
-serial run's result files are written in a thread (:mod:`.file_writer`), a run of several loops
-pictures draws them in a process of its own (:mod:`.pictures`); a test's row is marked when both are
-in, one test behind, so that the next test runs meanwhile. A test that fails gets
+test's result file and, for an ``.xlsx`` book, its channel rows rendered and compressed ahead of the
+commit (:mod:`.file_writer`) are made in a thread in a serial run, by the test's pool worker otherwise;
+a run of several loops pictures draws them in a process of its own (:mod:`.pictures`); a test's row
+is marked when both are in, one test behind, so that the next test runs meanwhile. A test that fails gets
 ``failed`` and its message on its row and the others go on. Everything the sheets show comes from
 the test's :class:`~kcengine.results.result.KCResult` and :class:`~kcengine.spec.kctest.KCTest`:
 nothing re-reads the workbook, vehicle file or FMU after the run. An error of the run itself

@@ -24,7 +24,7 @@ import numpy as np
 
 from ..plan import Numbers
 from . import native_rows
-from .zipcopy import Deflated, Deflater
+from .zipcopy import Deflated, Deflater, crc32
 
 __all__ = ["AheadTarget", "RenderedRows", "RowsAhead", "block_key", "joined"]
 
@@ -37,8 +37,6 @@ _CHUNK_CELLS = 1 << 18
 
 def block_key(row: int, col: int, data: np.ndarray, xf: int) -> BlockKey:
     """The :data:`BlockKey` of a block's (C-contiguous float64, 2-D) ``data`` at (row, col)."""
-    from .zipcopy import crc32
-
     return (row, col, data.shape[0], data.shape[1], xf, crc32(memoryview(data).cast("B")))
 
 
