@@ -206,12 +206,14 @@ class XlsxBook:
         rendered ahead (``all_refs``, or no C sheet-row writer)."""
         if self.all_refs or native_rows.load() is None:
             return None
-        for fmt in number_formats:
-            if fmt not in self._first_formats:
-                self._first_formats.append(fmt)
-        with self._package() as package:
-            styles = Renderer(package, first_formats=self._first_formats).styles
-            xfs = {fmt: styles.xf("", fmt) for fmt in self._first_formats}
+        formats = [*self._first_formats, *(f for f in number_formats if f not in self._first_formats)]
+        try:
+            with self._package() as package:
+                styles = Renderer(package, first_formats=formats).styles
+                xfs = {fmt: styles.xf("", fmt) for fmt in formats}
+        except (KeyError, ValueError, etree.XMLSyntaxError):  # a styles part it cannot take: the commit says so
+            return None
+        self._first_formats = formats
         return AheadTarget(xfs, self.target.parent, self._spool_prefix, self.level)
 
     def add_rendered(self, sheet: str, rows: RenderedRows) -> None:
