@@ -138,6 +138,8 @@ def test_the_channel_sheets_rendered_ahead_hold_every_sample_of_the_csv_file(sui
         assert np.array_equal(table[:, 0].view(np.uint64), result.time.view(np.uint64))
         channels = table[:, 1:1 + len(result.channels)]
         assert np.array_equal(channels.view(np.uint64), result.data.view(np.uint64))
+        first = next(wb[f"T{t.test_no}"].iter_rows(min_row=FIRST_DATA_ROW, max_row=FIRST_DATA_ROW))
+        assert [c.number_format for c in first] == [TIME_FORMAT] + [VALUE_FORMAT] * (len(first) - 1)
     assert table.shape[1] == len(result.channels) + 1  # 7.1 has no inputs
     rows = list(wb["T2.5"].iter_rows(min_row=2, max_row=2, values_only=True))[0]
     assert "input" in rows  # 2.5's hub loads beside its channels, rendered ahead with them
