@@ -28,8 +28,8 @@ from ..results.result import KCResult
 from ..spec.kctest import KCTest
 from .plan import Cells, Numbers, PageSetup, SheetSpec
 
-__all__ = ["CHANNEL_MARK", "FIRST_DATA_ROW", "HEADER", "ChannelColumns", "channel_columns", "channel_sheet",
-           "sheet_name"]
+__all__ = ["CHANNEL_MARK", "FIRST_DATA_ROW", "HEADER", "TIME_FORMAT", "VALUE_FORMAT", "ChannelColumns",
+           "channel_columns", "channel_sheet", "sheet_name"]
 
 TITLE_ROW = 1
 NUMBER_ROW, NAME_ROW, UNIT_ROW, OFFSET_ROW = 2, 3, 4, 5
@@ -38,6 +38,8 @@ CHANNEL_MARK = "kcrig channel sheet"
 """The mark (:attr:`~kcengine.writeback.plan.SheetSpec.mark`) a channel sheet is written with."""
 HEADER = ("Channel no", "time", "s", "Set-up offset")
 """Column A of rows 2-5 of every channel sheet (what tells a channel sheet written before marks)."""
+TIME_FORMAT, VALUE_FORMAT = "0.000", "0.0000"
+"""How the time and the channels' values show (the cells hold every digit)."""
 
 
 def sheet_name(test_no: str) -> str:
@@ -93,8 +95,8 @@ def channel_sheet(result: KCResult, test: KCTest, ran_at: _dt.datetime) -> Sheet
             Cells(TITLE_ROW, 1, [[title]], styles=["title"]),
             Cells(NUMBER_ROW, 1, [numbers, names, units], styles=["header", "header", "unit"]),
             Cells(OFFSET_ROW, 1, [offsets], styles=["note"], number_format="0.000"),
-            Numbers(FIRST_DATA_ROW, 1, np.asarray(result.time, dtype=float)[:, None], number_format="0.000"),
-            Numbers(FIRST_DATA_ROW, 2, data, number_format="0.0000"),
+            Numbers(FIRST_DATA_ROW, 1, np.asarray(result.time, dtype=float)[:, None], number_format=TIME_FORMAT),
+            Numbers(FIRST_DATA_ROW, 2, data, number_format=VALUE_FORMAT),
         ),
         freeze=(FIRST_DATA_ROW, 2),
         column_widths={**widths, 1: 13.0},

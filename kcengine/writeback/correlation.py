@@ -18,12 +18,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from openpyxl.utils import get_column_letter
-
 from ..spec.layout import TESTS_SHEET
 from .compare_sheets import CompareRow, compare_rows, test_compare_sheet
 from .plan import BookAdapter, SheetSpec
 from .settings import resolve_path
+from .xlsx.workbook_xml import column_letter  # not openpyxl's: its import alone costs ~0.15 s
 
 if TYPE_CHECKING:
     from ..correlation.channel_map import ChannelMap
@@ -75,7 +74,7 @@ def measurement_of(table: TestsTable, row: int, folder: Path | None) -> Path | N
     raw = table.value(row, "measurement")
     if raw is None or (isinstance(raw, str) and not raw.strip()):
         return None
-    cell = f"{TESTS_SHEET}!{get_column_letter(table.columns['measurement'])}{row}"
+    cell = f"{TESTS_SHEET}!{column_letter(table.columns['measurement'])}{row}"
     try:
         path = resolve_path(str(raw), folder, f"the Measurement cell {cell}")
     except ValueError as exc:

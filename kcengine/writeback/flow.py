@@ -14,9 +14,10 @@ real FMU (in this process, or in worker processes through :func:`kcengine.run.po
 each test's result file, and applies per test its channel sheet (:mod:`.channel_sheet`), its charts
 sheet (:mod:`.charts`) and its row's run columns (:mod:`.status`); at the end the Summary and Metrics
 sheets (:mod:`.summary`) and the Log sheet (:mod:`.log`), then commits. Off the flow's own thread: a
-serial run's result files are written in a thread (:mod:`.file_writer`), a run of several loops
-pictures draws them in a process of its own (:mod:`.pictures`); a test's row is marked when both are
-in, one test behind, so that the next test runs meanwhile. A test that fails gets
+test's result file and, for an ``.xlsx`` book, its channel rows rendered and compressed ahead of the
+commit (:mod:`.file_writer`) are made in a thread in a serial run, by the test's pool worker otherwise;
+a run of several loops pictures draws them in a process of its own (:mod:`.pictures`); a test's row
+is marked when both are in, one test behind, so that the next test runs meanwhile. A test that fails gets
 ``failed`` and its message on its row and the others go on. Everything the sheets show comes from
 the test's :class:`~kcengine.results.result.KCResult` and :class:`~kcengine.spec.kctest.KCTest`:
 nothing re-reads the workbook, vehicle file or FMU after the run. An error of the run itself
@@ -42,14 +43,12 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from openpyxl.utils import get_column_letter
-
 from ..errors import KcrigError
 from ..paths import writable_folder
 from ..results.result import KCResult
 from ..spec.kctest import KCTest
 from ..spec.layout import TESTS_SHEET, TestSpecError
-from .channel_sheet import CHANNEL_MARK, HEADER, channel_sheet, sheet_name
+from .channel_sheet import CHANNEL_MARK, HEADER, TIME_FORMAT, VALUE_FORMAT, channel_sheet, sheet_name
 from .charts import CHARTS_MARK, chart_sheet, chart_sheet_name, draws_loops, loop_picture
 from .compare_sheets import (
     COMPARE_MARK,
@@ -61,7 +60,7 @@ from .compare_sheets import (
     read_compare,
 )
 from .correlation import Compared, CorrelationSetup, compare_test, correlation_setup, measurement_of
-from .file_writer import ResultWriter
+from .file_writer import ResultWriter, SheetAhead, Written
 from .log import LOG_HEADER, LOG_SHEET, LogLine, log_sheet, read_log
 from .pictures import PictureProcess
 from .plan import BookAdapter, BookUpdate, CellUpdate, SheetSpec
@@ -82,6 +81,8 @@ from .summary import (
 )
 from .target import WritebackBusyError, into_copy, locked_copy_name, new_copy, path_cells, take_lock
 from .tests_table import TestsTable
+from .xlsx.ahead import RenderedRows
+from .xlsx.workbook_xml import column_letter  # not openpyxl's: its import alone costs ~0.15 s of every run
 
 if TYPE_CHECKING:
     from ..run.pool import TestOutcome
@@ -205,7 +206,7 @@ def _row_vehicle(run: _Run, row: int, settings: Settings) -> Path | None:
     raw = run.table.value(row, "vehicle")
     if raw is None or (isinstance(raw, str) and not raw.strip()):
         return settings.vehicle
-    cell = f"{TESTS_SHEET}!{get_column_letter(run.table.columns['vehicle'])}{row}"
+    cell = f"{TESTS_SHEET}!{column_letter(run.table.columns['vehicle'])}{row}"
     try:
         path = resolve_path(str(raw), run.book.folder, f"the Vehicle cell {cell}")
     except ValueError as exc:
@@ -329,10 +330,10 @@ class _OneBehind:
 
     def __init__(self, run: _Run, items: list[tuple[KCTest, int, Path]], done: set[int]) -> None:
         self.run, self.items, self.done = run, items, done
-        self.held: tuple[int, Future[Path] | Path, _Sheets] | None = None
+        self.held: tuple[int, Future[Written] | Written, _Sheets] | None = None
 
-    def hold(self, k: int, written: Future[Path] | Path, made: _Sheets) -> None:
-        """Settle the test held, hold test ``k``."""
+    def hold(self, k: int, written: Future[Written] | Written, made: _Sheets) -> None:
+        """Settle the test held, hold test ``k`` (its file, and its channel rows if rendered ahead)."""
         self.settle()
         self.held = (k, written, made)
 
@@ -344,7 +345,10 @@ class _OneBehind:
         self.held = None
         test, row, _ = self.items[k]
         try:
-            _finished(self.run, test, row, made, written.result() if isinstance(written, Future) else written)
+            path, rendered = written.result() if isinstance(written, Future) else written
+            if rendered is not None:
+                self.run.book.add_rendered(made.channel.name, rendered)  # type: ignore[attr-defined]
+            _finished(self.run, test, row, made, path or self.items[k][2])
         except Exception as exc:  # a writer's error of any kind (e.g. ValueError from a format) fails this row only
             _failed(self.run, test.test_no, row, _one_line(exc))
         self.done.add(k)
@@ -357,6 +361,15 @@ class _OneBehind:
         self.done.add(k)
 
 
+def _sheet_ahead(run: _Run, items: list[tuple[KCTest, int, Path]]) -> SheetAhead | None:
+    """The job that renders a group's channel rows ahead of the commit (:mod:`.file_writer`), when the
+    book takes them (an ``.xlsx`` file: :meth:`~.xlsx.XlsxBook.render_ahead`); its spool files are
+    named after the group's first row, so that groups do not share names."""
+    render_ahead = getattr(run.book, "render_ahead", None)
+    target = render_ahead((TIME_FORMAT, VALUE_FORMAT)) if render_ahead is not None and items else None
+    return None if target is None else SheetAhead(target, str(items[0][1]))
+
+
 def _run_group(run: _Run, items: list[tuple[KCTest, int, Path]], fmu: Path | None, vehicle: Path | None,
                jobs: int | None) -> None:
     """Run tests that share a vehicle: in this process for one job, else in a pool of workers."""
@@ -365,12 +378,13 @@ def _run_group(run: _Run, items: list[tuple[KCTest, int, Path]], fmu: Path | Non
     n = min(jobs or default_jobs(), len(items))
     done: set[int] = set()
     behind = _OneBehind(run, items, done)
+    ahead = _sheet_ahead(run, items)
     try:
         if n <= 1:
             from ..run.rig import VirtualKCTestRig, run_test
 
             # A test's file is written while its sheets are made and the next test runs.
-            with VirtualKCTestRig(fmu, vehicle=vehicle) as rig, ResultWriter() as writer:
+            with VirtualKCTestRig(fmu, vehicle=vehicle) as rig, ResultWriter(ahead) as writer:
                 for k, (test, _, path) in enumerate(items):
                     run.log(f"[{k + 1}/{len(items)}] running test {test.test_no} {test.name}")
                     try:
@@ -378,7 +392,7 @@ def _run_group(run: _Run, items: list[tuple[KCTest, int, Path]], fmu: Path | Non
                     except (KcrigError, OSError) as exc:
                         behind.fail(k, _one_line(exc))
                         continue
-                    written = writer.submit(result, path)
+                    written = writer.submit(result, path, test, k)
                     behind.hold(k, written, _sheets_of(run, test, result))
                 behind.settle()
             return
@@ -396,13 +410,14 @@ def _run_group(run: _Run, items: list[tuple[KCTest, int, Path]], fmu: Path | Non
                 taken.append(k)
                 test, _, path = items[k]
                 if ready.ok:
-                    behind.hold(k, ready.path or path, _sheets_of(run, test, ready.result))
+                    rendered = ready.extra if isinstance(ready.extra, RenderedRows) else None
+                    behind.hold(k, (ready.path or path, rendered), _sheets_of(run, test, ready.result))
                 else:
                     behind.fail(k, ready.message)
 
         run.log(f"running {len(items)} tests in {n} worker processes")
         run_tests([t for t, _, _ in items], n, fmu_path=fmu, vehicle=vehicle, paths=[p for _, _, p in items],
-                  keep_results=True, progress=arrived)
+                  keep_results=True, progress=arrived, save=ahead)
         behind.settle()
     except (KcrigError, OSError) as exc:  # the rig or pool could not start (a bad FMU or vehicle file)
         behind.settle()
