@@ -40,13 +40,19 @@ def test_the_main_job_writes_a_copy_and_prints_its_summary(tmp_path):
     assert command.startswith(".venv/bin/kcrig run workbooks/KC_TestSpec.xlsx --write-back --into ")
     before = BOOK.read_bytes()
     into = tmp_path / "KC_TestSpec_results.xlsx"
+    flags = command.split()[6:-1]  # after "--into out/KC_TestSpec_results.xlsx", before "$@"
+    assert flags == ["--summary", "--report"]
     proc = subprocess.run(
-        [sys.executable, "-m", "kcengine", "run", str(BOOK), "--write-back", "--into", str(into), "--summary",
+        [sys.executable, "-m", "kcengine", "run", str(BOOK), "--write-back", "--into", str(into), *flags,
          "--tests", "4.1", "7.1", "--quiet"],
         cwd=REPO, capture_output=True, text=True, timeout=300,
     )
     assert proc.returncode == 0, proc.stderr
     assert BOOK.read_bytes() == before  # the example workbook is left as it is
+    report = tmp_path / "KC_TestSpec_results report.pdf"
+    assert f"report written to {report}" in proc.stdout
+    pages = subprocess.run(["pdftotext", str(report), "-"], capture_output=True, text=True, check=True).stdout
+    assert "The car on the rig" in pages and "Test 4.1: " in pages and "Test 7.1: " in pages
     printed = _printed_rows(proc.stdout)
     assert printed, proc.stdout
 
