@@ -204,25 +204,23 @@ def _read(path: Path, mdf: Any, cls: type[KCResult]) -> KCResult:
         for ch in channels
         if ch.number in offsets_text
     }
-    columns = []
-    time = None
-    for position in positions:
-        signal = mdf.get(group=index, index=position, raw=True)
-        columns.append(np.asarray(signal.samples, dtype=np.float64))
-        if time is None:
-            time = np.asarray(signal.timestamps, dtype=np.float64)
-    if time is None:
+    if not positions:
         raise ResultFileError(path, f"at least one channel in group {CHANNEL_GROUP!r}", "none")
-    values = np.column_stack(columns)
+    # One select for the group: asammdf reads its records once (a get per channel reads them per
+    # channel: 1.2 s against 60 ms for a 45 s test's 175 channels).
+    signals = mdf.select([(None, index, position) for position in positions], raw=True)
+    time = np.asarray(signals[0].timestamps, dtype=np.float64)
+    values = np.column_stack([np.asarray(sig.samples, dtype=np.float64) for sig in signals])
 
     inputs: dict[str, np.ndarray] = {}
     if INPUT_GROUP in groups:
         k = groups[INPUT_GROUP]
-        for position, channel in enumerate(mdf.groups[k].channels):
-            if position != mdf.masters_db.get(k):
-                inputs[channel.name] = np.asarray(
-                    mdf.get(group=k, index=position, raw=True).samples, dtype=np.float64
-                )
+        named = [(position, channel.name) for position, channel in enumerate(mdf.groups[k].channels)
+                 if position != mdf.masters_db.get(k)]
+        if named:
+            picked = mdf.select([(None, k, position) for position, _ in named], raw=True)
+            inputs = {name: np.asarray(sig.samples, dtype=np.float64)
+                      for (_, name), sig in zip(named, picked, strict=True)}
 
     phases: dict[str, tuple[float, float]] = {}
     for item in record.get("phases", []):
