@@ -489,13 +489,14 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     from .correlation.compare import compare
     from .correlation.measurement import read_measurement
     from .correlation.tolerance import read_bands
+    from .measurement_sampling import sampling_of
 
     for option in ("out", "channels_out"):
         if getattr(args, option) is not None:
             writable_file(getattr(args, option), "--" + option.replace("_", "-"))
     simulated = _lazy("resultfiles").load(args.result)
-    measured = read_measurement(args.measurement, args.map).result
     test = _compared_test(args, simulated)
+    measured = read_measurement(args.measurement, args.map, **sampling_of(args, test)).result
     bands = read_bands(args.tolerances) if args.tolerances is not None else None
     result = compare(measured, simulated, test, bands=bands)
     print(f"test {test.test_no} {test.name}: {result.alignment.describe()}")
@@ -530,6 +531,9 @@ def _add_compare_parser(sub: Any) -> None:
                      help="the measurement: a kcrig result file, or a rig's file read with --map")
     cmp.add_argument("result", type=Path, help="the simulated kcrig result file (csv, xml, mat or mf4) of the test")
     cmp.add_argument("--map", type=Path, default=None, help="channel map of the measurement (its channels to kcrig's)")
+    from .measurement_sampling import add_sampling_options
+
+    add_sampling_options(cmp)
     cmp.add_argument("--test", default=None, help="test number (default: the test the result carries)")
     cmp.add_argument("--workbook", type=Path, default=None,
                      help="test-spec workbook the test is read from (default: the test the result carries, "

@@ -21,6 +21,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "kcengine"
 RANKS: dict[str, int] = {
     "errors": 0,
     "paths": 1,
+    "measurement_sampling": 1,  # the sampling options of a measurement file (CLI parser, no numpy)
     "variables": 1,
     "channels": 1,
     "native": 1,

@@ -99,3 +99,37 @@ def test_an_spmm_file_of_the_perturbed_car_is_imported_and_flags_the_perturbatio
     expected = {*((m, c) for m in ("bump steer", "recession", "side-view angle, drive") for c in ("FL", "FR")),
                 ("anti-lift (drive)", "F")}
     assert flagged == expected
+
+
+def test_two_results_of_one_test_and_a_measurement_of_it_are_refused(files, tmp_path) -> None:
+    folder, measured, _ = files
+    twin = tmp_path / "twin"
+    twin.mkdir()
+    shutil.copyfile(folder / "sim" / "test_4.1.csv", twin / "test_4.1.csv")
+    done = subprocess.run([sys.executable, "-m", "kcengine", "report", str(folder / "sim" / "test_4.1.csv"),
+                           str(twin / "test_4.1.csv"), "--measurement", f"4.1={measured}", "-o", str(tmp_path / "r.pdf")],
+                          capture_output=True, text=True, cwd=ROOT)
+    assert done.returncode == 1 and "2 of the results are test 4.1" in done.stderr
+    assert not (tmp_path / "r.pdf").exists()
+
+
+def test_compare_reads_a_file_sampled_per_loop_without_a_time_channel(tmp_path) -> None:
+    """An SPMM export without a time channel, 1024 samples a loop: --samples-per-loop says so, the loop
+    lasting the test's cycle time."""
+    fmu = require_built(FMU_PATH, ".venv/bin/python fmu/build.py")
+    test = CreateKCTest("4.1")
+    with VirtualKCTestRig(fmu, vehicle=vehicle_file(tmp_path, "example")) as rig:
+        simulated = rig.run(test)
+        made = measure(rig, test, simulated, seed=2, noise=0.0)  # sampled per loop: 1024 a loop
+    sim_file = resultfiles.save(simulated, tmp_path / "test_4.1.csv")
+    csv = write_spmm(made, tmp_path)["csv"]
+    lines = csv.read_text().splitlines()
+    rows = [line.split(",")[1:] for line in lines]  # the Time column dropped
+    (tmp_path / "notime.csv").write_text("\n".join(",".join(r) for r in rows) + "\n")
+    refused = subprocess.run([sys.executable, "-m", "kcengine", "compare", str(tmp_path / "notime.csv"), str(sim_file)],
+                             capture_output=True, text=True, cwd=ROOT)
+    assert refused.returncode == 1 and "samples_per_loop" in refused.stderr
+    done = subprocess.run([sys.executable, "-m", "kcengine", "compare", str(tmp_path / "notime.csv"), str(sim_file),
+                           "--samples-per-loop", "1024"], capture_output=True, text=True, cwd=ROOT)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "every metric within its band" in done.stdout

@@ -114,3 +114,33 @@ def test_a_run_without_the_measurement_takes_the_compare_sheet_away(compared, tm
     assert "T4.1 compare" not in wb.sheetnames
     listed = [r for r in wb["Compare"].iter_rows(min_row=4, values_only=True) if r[0] is not None]
     assert listed == []
+
+
+def test_a_comparison_that_fails_fails_its_row_and_the_report_says_so(compared, tmp_path) -> None:
+    import subprocess
+
+    from kcengine.results import files
+
+    book, _, _ = compared
+    again = tmp_path / "again.xlsx"
+    shutil.copyfile(book, again)
+    with VirtualKCTestRig(require_built(FMU_PATH, ".venv/bin/python fmu/build.py")) as rig:
+        other = files.save(rig.run(CreateKCTest("7.1")), tmp_path / "steering.csv")  # another test's cycle
+    _edit(again, {("measurement", "4.1"): str(other)})
+    report = run_workbook(again, tests=["4.1"], jobs=1, report=True)
+    row = report.tests[0]
+    assert row.status == "failed" and row.message.startswith(f"it ran, but its comparison with {other} failed: ")
+    assert "T4.1" in row.sheets  # the run's own sheets stay
+    assert any("its comparison failed this time; the old sheet 'T4.1 compare' removed" in line for line in report.log)
+    assert "T4.1 compare" not in load_workbook(again, read_only=True).sheetnames
+    text = subprocess.run(["pdftotext", str(report.report), "-"], capture_output=True, text=True, check=True).stdout
+    assert "NOT COMPARED: it ran, but its comparison" in text
+
+
+def test_a_copy_in_another_folder_names_the_measurement_from_there(compared, tmp_path) -> None:
+    book, _, _ = compared
+    into = tmp_path / "elsewhere" / "copy.xlsx"
+    report = run_workbook(book, into=into, tests=["4.1"], jobs=1)
+    assert report.tests[0].status == "ok"
+    again = run_workbook(into, tests=["4.1"], jobs=1)  # the copy runs again as it is, comparing
+    assert again.tests[0].status == "ok" and "T4.1 compare" in again.tests[0].sheets

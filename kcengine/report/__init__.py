@@ -21,4 +21,6 @@ def __getattr__(name: str) -> Any:
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
     from importlib import import_module
 
-    return getattr(import_module(f".{_WHERE.get(name, 'content')}", __name__), name)
+    value = getattr(import_module(f".{_WHERE.get(name, 'content')}", __name__), name)
+    globals()[name] = value  # over a submodule of the same name (compare), which the import bound here
+    return value

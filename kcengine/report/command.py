@@ -81,26 +81,35 @@ def _cmd_report(args: argparse.Namespace) -> int:
         line.finish()
     numbers = [str(r.metadata.get("test_no", "")) for r in results]
     wanted = _measurement_args(args.measurement, numbers)
-    compared: dict[str, ReportTest] = {}
+    compared: dict[int, ReportTest] = {}
     if wanted:
         from ..correlation.compare import compare
         from ..correlation.measurement import read_measurement
         from ..correlation.tolerance import read_bands
+        from ..measurement_sampling import sampling_of
 
         bands = read_bands(args.tolerances) if args.tolerances is not None else None
         for named, path in wanted:
-            measurement = read_measurement(path, args.map)
+            if named is not None and numbers.count(named) == 1:  # its test known: its loops' duration too
+                sampling = sampling_of(args, KCTest.from_result(results[numbers.index(named)]))
+            else:
+                sampling = sampling_of(args, None) if args.sample_rate is not None else {}
+            measurement = read_measurement(path, args.map, **sampling)
             test_no = named if named is not None else str(measurement.result.metadata.get("test_no", ""))
             if test_no not in numbers:
                 raise KcrigError(f"--measurement {path}: the file names no test of the results; give it as "
                                  f"TEST={path} (tests: {', '.join(numbers)})")
-            result = results[numbers.index(test_no)]
+            at = [k for k, no in enumerate(numbers) if no == test_no]
+            if len(at) > 1:  # two cars' results of one test: which one the measurement is of is not ours to guess
+                raise KcrigError(f"--measurement {path}: {len(at)} of the results are test {test_no} ("
+                                 + ", ".join(str(paths[k]) for k in at) + "); report one of them at a time")
+            result = results[at[0]]
             test = KCTest.from_result(result)
             comparison = compare(measurement.result, result, test, bands=bands)
-            compared[test_no] = compared_test(comparison, test, measurement={"source": str(path),
-                                                                             "sha256": measurement.sha256})
+            compared[at[0]] = compared_test(comparison, test, measurement={"source": str(path),
+                                                                           "sha256": measurement.sha256})
             print(f"test {test_no}: {len(comparison.out_of_band)} metric(s) out of band")
-    tests = [compared[no] if no in compared else report_test(r) for no, r in zip(numbers, results, strict=True)]
+    tests = [compared[k] if k in compared else report_test(r) for k, r in enumerate(results)]
     if args.picture is not None:
         pictured = report_test(load(args.picture))
         if pictured.car is None:
@@ -132,6 +141,9 @@ def add_report_parser(sub: argparse._SubParsersAction) -> None:
                           "set-up, drawn on the cover (default: the first of RESULTS that has its geometry)")
     rep.add_argument("--map", type=Path, default=None,
                      help="channel map of the measurements (default: workbooks/channel_map_spmm.csv)")
+    from ..measurement_sampling import add_sampling_options
+
+    add_sampling_options(rep)
     rep.add_argument("--tolerances", type=Path, default=None,
                      help="tolerance bands: a CSV or a workbook with a Tolerances sheet, over the defaults")
     rep.set_defaults(func=_cmd_report)

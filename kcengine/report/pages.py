@@ -265,6 +265,9 @@ def overlay_page(t: ReportTest) -> Page:
         if t.measurement is not None:
             sub += f"; measured: {t.measurement.get('source', '')} (dashed grey)"
         frame.text(fig, _MARGIN, frame.body_top + 11, _clip(sub, 120), fontsize=7.5, color="0.3")
+        failed = next((n for n in t.notes if n.startswith("NOT COMPARED")), None)
+        if failed is not None:  # asked for, not had: said where the reader looks for the measured lines
+            frame.text(fig, _MARGIN, frame.body_top + 15, _clip(failed, 130), fontsize=7.5, color="#C00000")
         for box, drawn in zip(overlay_boxes(frame, len(t.plots)), t.plots, strict=True):
             ax = fig.add_axes(box)
             ax.grid(True, lw=0.3)

@@ -253,10 +253,14 @@ def _sheets_of(run: _Run, test: KCTest, result: KCResult) -> _Sheets:
     if run.report_path is not None:  # what the report needs, now: the result is not kept
         from ..report.content import compared_test, report_test
 
-        run.report_tests[test.test_no] = (
-            compared_test(compared.comparison, test, measurement={"source": str(compared.source),
-                                                                  "sha256": compared.sha256})
-            if compared is not None else report_test(result, test))
+        if compared is not None:
+            entry = compared_test(compared.comparison, test, measurement={"source": str(compared.source),
+                                                                          "sha256": compared.sha256})
+        else:
+            entry = report_test(result, test)
+            if problem:  # the report says so: a correlation report must not pass a test off as uncompared
+                entry = replace(entry, notes=(f"NOT COMPARED: {problem}", *entry.notes))
+        run.report_tests[test.test_no] = entry
     return _Sheets(channel, charts, rows_of(test.test_no, records, result.vehicle_name, ran_at), ran_at,
                    len(result.time), compared, problem)
 
@@ -503,8 +507,10 @@ def _stale_charts(run: _Run, names: list[str]) -> BookUpdate:
     for report in run.reports:
         if not report.sheets:  # failed before its sheets were made: they stay as the last run left them
             continue
+        compared = "its comparison failed" if report.test_no in run.measurements else "no measurement"
         for name, what in ((chart_sheet_name(report.test_no), "no charts"),
-                           (compare_sheet_name(report.test_no), "no measurement")):
+                           (compare_sheet_name(report.test_no), compared)):
+            # An old compare sheet's charts would draw this run's channel sheet against an old measurement.
             if name not in report.sheets and _existing(names, name) is not None:
                 gone.append(name)
                 run.log(f"test {report.test_no}: {what} this time; the old sheet '{name}' removed")

@@ -162,11 +162,12 @@ def new_copy(wanted: Path, locks: ExitStack) -> Path:
 def path_cells(table: TestsTable, settings_rows: list[list[object]] | None, old: Path | None,
                new: Path | None) -> list[CellUpdate]:
     """The relative path cells of a book in ``old`` rewritten for a copy in ``new`` (the Settings sheet's
-    vehicle, FMU and result folder, each test row's Vehicle cell)."""
+    paths, each test row's Vehicle and Measurement cells)."""
     cells = [CellUpdate(SETTINGS_SHEET, row, 2, path) for row, value in settings_path_rows(settings_rows)
              if (path := rebased(value, old, new)) is not None]
-    if "vehicle" in table.columns and "vehicle" not in table.added:
-        col = table.columns["vehicle"]
-        cells += [CellUpdate(TESTS_SHEET, row, col, path) for row in range(FIRST_ROW, len(table.rows) + 1)
-                  if (path := rebased(table.value(row, "vehicle"), old, new)) is not None]
+    for key in ("vehicle", "measurement"):
+        if key in table.columns and key not in table.added:
+            col = table.columns[key]
+            cells += [CellUpdate(TESTS_SHEET, row, col, path) for row in range(FIRST_ROW, len(table.rows) + 1)
+                      if (path := rebased(table.value(row, key), old, new)) is not None]
     return cells
