@@ -144,3 +144,19 @@ def test_a_copy_in_another_folder_names_the_measurement_from_there(compared, tmp
     assert report.tests[0].status == "ok"
     again = run_workbook(into, tests=["4.1"], jobs=1)  # the copy runs again as it is, comparing
     assert again.tests[0].status == "ok" and "T4.1 compare" in again.tests[0].sheets
+
+
+def test_a_run_with_its_report_puts_the_car_on_the_rig_into_the_book(compared) -> None:
+    import io
+
+    import numpy as np
+    from PIL import Image
+
+    book, _, _ = compared
+    wb = load_workbook(book)
+    ws = wb["Car on rig"]
+    assert ws["A1"].value == "The car on the rig" and "sample" in ws["A2"].value
+    (image,) = ws._images
+    picture = Image.open(io.BytesIO(image._data())).convert("RGB")
+    pixels = np.asarray(picture).reshape(-1, 3)
+    assert picture.size[0] > 400 and np.mean(np.any(pixels < 200, axis=1)) > 0.01  # lines drawn, not blank

@@ -154,8 +154,8 @@ class _Run:
     """Where the PDF report goes when one is asked for."""
     report_tests: dict[str, object] = field(default_factory=dict)
     """Test number -> its part of the report (:class:`kcengine.report.ReportTest`), as tests finish."""
-    pictured: tuple[Path | None, Path | None, KCTest] | None = None
-    """(FMU, vehicle, test) of the run whose set-up the report's cover draws (the first group's first test)."""
+    car: tuple[object, str] | None = None
+    """The car on the rig at the set-up of the run's first test (geometry, caption), for the report's cover."""
     files: ResultFiles = field(default_factory=ResultFiles)
     """The result files, written under temporary names until the book is committed."""
     own_folder: bool = False
@@ -434,8 +434,10 @@ def _run_group(run: _Run, items: list[tuple[KCTest, int, Path]], fmu: Path | Non
 _PICTURE_PROCESS_FROM = 4
 """The loops pictures from which a run draws them in a process of their own (:mod:`.pictures`)."""
 
+CAR_SHEET = "Car on rig"
+CAR_TITLE = "The car on the rig"
 _OWN_SHEETS = {SUMMARY_SHEET: (SUMMARY_TITLE,), METRICS_SHEET: METRICS_HEADER, LOG_SHEET: LOG_HEADER,
-               COMPARE_SHEET: (COMPARE_TITLE,)}
+               COMPARE_SHEET: (COMPARE_TITLE,), CAR_SHEET: (CAR_TITLE,)}
 """The sheets the flow rewrites whole, by the first cells that tell it wrote them."""
 
 
@@ -630,7 +632,9 @@ def _run_rows(run: _Run, names: list[str], tests: Sequence[str] | None, use_sele
         run.pictures = None
     if run.report_path is not None and groups:
         vehicle, items = next(iter(groups.items()))
-        run.pictured = (settings.fmu, vehicle, items[0][0])
+        car = _car_sheet(run, settings.fmu, vehicle, items[0][0])
+        if car is not None:
+            run.apply(BookUpdate(sheets=(car,)))
     run.apply(_stale_charts(run, names))
     _place_files(run)
     order = {number: k for k, (number, _) in enumerate(chosen)}
@@ -654,20 +658,46 @@ def _default_report(run: _Run) -> Path | None:
     return run.out_folder / f"{stem} report.pdf"
 
 
-def _with_car(run: _Run, first: object) -> object:
-    """The report's first test with the car on the rig for the cover: the run's first test run once
-    more, recording its geometry (the write-back's runs record the default channels), its set-up drawn."""
-    from dataclasses import replace as _replace
+def _car_sheet(run: _Run, fmu: Path | None, vehicle: Path | None, test: KCTest) -> SheetSpec | None:
+    """The car on the rig for the report's cover and the book's "Car on rig" sheet: the run's first
+    test run once more recording its geometry (the write-back's runs record the default channels),
+    its set-up drawn (front, side, top and 3-D views). None, and a Log line, when that run fails."""
+    import struct
 
-    from ..report.content import report_test
     from ..run.rig import VirtualKCTestRig
+    from ..view.draw import caption_of
+    from ..view.files import picture_png
+    from ..view.geometry import car_geometry
+    from .plan import Cells, PageSetup, Picture
 
-    if run.pictured is None or getattr(first, "car", None) is not None:
+    try:
+        with VirtualKCTestRig(fmu, vehicle=vehicle, geometry=True) as rig:
+            result = rig.run(test)
+        geometry = car_geometry(result)
+        png = picture_png(result)
+    except (KcrigError, OSError) as exc:
+        run.log(f"no picture of the car on the rig: {_one_line(exc)}", "warning")
+        return None
+    caption = caption_of(result, geometry, 1.0)
+    run.car = (geometry, caption)
+    width, height = struct.unpack(">II", png[16:24])  # the PNG's IHDR
+    return SheetSpec(
+        name=CAR_SHEET,
+        blocks=(Cells(1, 1, [[CAR_TITLE]], styles=["title"]),
+                Cells(2, 1, [[f"{caption}: front, side, top and 3-D views (hardpoints where the vehicle file puts "
+                              "them, moved by each body's pose at the set-up)"]], styles=["note"])),
+        pictures=(Picture(png, 4, 1, width, height, f"The car on the rig: {caption}"),),
+        page=PageSetup(landscape=True, fit_width=1, fit_height=1, header_text=CAR_TITLE),
+        tab_color="A5A5A5",
+    )
+
+
+def _with_car(run: _Run, first: object) -> object:
+    """The report's first test with the car on the rig (:func:`_car_sheet`) for the cover."""
+    if run.car is None or getattr(first, "car", None) is not None:
         return first
-    fmu, vehicle, test = run.pictured
-    with VirtualKCTestRig(fmu, vehicle=vehicle, geometry=True) as rig:
-        drawn = report_test(rig.run(test), test)
-    return _replace(first, car=drawn.car, car_caption=drawn.car_caption)  # type: ignore[type-var]
+    geometry, caption = run.car
+    return replace(first, car=geometry, car_caption=caption)  # type: ignore[type-var]
 
 
 def _write_report(run: _Run) -> Path | None:
