@@ -87,8 +87,9 @@ def measure(
 
 def write_spmm(made: Measured, folder: Path, stem: str = "bounce_spmm") -> dict[str, Path]:
     """``made`` (kcrig channels) as a physical rig's files under the SPMM map's names: a CSV with a
-    names and a units row (values in kcrig's units, the map's sign and offset undone), and a MATLAB
-    file (values in the map's units, which the file does not carry)."""
+    names and a units row (values in kcrig's units, the map's sign and offset undone), a MATLAB file
+    (values in the map's units, which the file does not carry) and an MDF4 file (units with each
+    channel, its time the master channel)."""
     import scipy.io
 
     from kcengine.correlation import conversion, spmm_channel_map
@@ -112,4 +113,12 @@ def write_spmm(made: Measured, folder: Path, stem: str = "bounce_spmm") -> dict[
         np.savetxt(f, np.column_stack(columns), delimiter=",", fmt="%.7g")  # as a rig's export: 7 digits
     mat_path = folder / f"{stem}.mat"
     scipy.io.savemat(mat_path, mat)
-    return {"csv": csv, "mat": mat_path}
+    from asammdf import MDF, Signal
+
+    mdf = MDF(version="4.10")
+    mdf.append([Signal(np.asarray(c, dtype=float), result.time, name=n, unit=u)
+                for n, u, c in zip(names[1:], units[1:], columns[1:], strict=True)])
+    mf4 = folder / f"{stem}.mf4"
+    mdf.save(mf4, overwrite=True)
+    mdf.close()
+    return {"csv": csv, "mat": mat_path, "mf4": mf4}

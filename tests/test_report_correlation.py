@@ -77,7 +77,7 @@ def test_a_measurement_of_no_test_in_the_results_is_refused(files) -> None:
     assert not (folder / "x.pdf").exists()
 
 
-@pytest.mark.parametrize("fmt", ["csv", "mat"])
+@pytest.mark.parametrize("fmt", ["csv", "mat", "mf4"])
 def test_an_spmm_file_of_the_perturbed_car_is_imported_and_flags_the_perturbation(fmt, tmp_path) -> None:
     """Import and comparison together: the tie rod moved 3 mm, written as a rig's SPMM-named file (7
     digits, noise, a toe sensor zero, its own clock), read with the shipped map: the flags are the
