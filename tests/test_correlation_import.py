@@ -191,6 +191,19 @@ def test_a_semicolon_csv_with_decimal_commas(tmp_path):
     np.testing.assert_array_equal(m.result.get_channel("FL toe"), [0.125, -0.15])
 
 
+def test_decimal_commas_found_beyond_a_first_row_of_whole_numbers(tmp_path):
+    """``0;0;0`` at t = 0 has no comma: a later row's cells say that the comma is the decimal mark."""
+    path = tmp_path / "m.csv"
+    path.write_text("# rig 3, 1,5 bar\nTime;FrontLHwheeltoeindeg;FrontLHwheelForceZN\ns;deg;N\n0;0;3500\n"
+                    "0,5;1,25;3500,5\n1;-0,5;3501\n", encoding="utf-8")
+    m = read_measurement(path)
+    np.testing.assert_array_equal(m.result.time, [0.0, 0.5, 1.0])
+    np.testing.assert_array_equal(m.result.get_channel("FL toe"), [0.0, 1.25, -0.5])
+    np.testing.assert_array_equal(m.result.get_channel("FL Fz"), [3500.0, 3500.5, 3501.0])
+    path.write_text("# 1,5 bar\nTime;FrontLHwheeltoeindeg\ns;deg\n0;0\n0.5;1.25\n", encoding="utf-8")
+    np.testing.assert_array_equal(read_measurement(path).result.get_channel("FL toe"), [0.0, 1.25])  # a comment's comma
+
+
 def test_an_offset_is_in_the_maps_unit_when_the_file_has_another(tmp_path):
     cmap = _write_map(tmp_path / "map.csv", [("t", "s", "time", 1.0, 0.0), ("Z", "mm", "FL wheel centre z", -1.0, 5.0)])
     path = tmp_path / "m.csv"

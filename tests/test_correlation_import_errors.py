@@ -72,13 +72,25 @@ def test_a_bad_number_names_row_and_column(tmp_path):
 
 
 def test_trailing_delimiters_are_not_channels(tmp_path):
-    for text in ("Time,FrontLHwheeltoeindeg,\ns,deg,\n0,0.1,\n1,0.2,\n", "Time,FrontLHwheeltoeindeg\ns,deg\n0,0.1,\n1,0.2,9\n"):
-        m = read_measurement(_csv(tmp_path, text))  # cells beyond the last name belong to no channel
+    for text in ("Time,FrontLHwheeltoeindeg,\ns,deg,\n0,0.1,\n1,0.2,\n", "Time,FrontLHwheeltoeindeg\ns,deg\n0,0.1,\n1,0.2,,\n"):
+        m = read_measurement(_csv(tmp_path, text))  # empty cells beyond the last name belong to no channel
         np.testing.assert_array_equal(m.result.get_channel("FL toe"), [0.1, 0.2])
         assert m.unmapped == ()
     path = _csv(tmp_path, "Time,,FrontLHwheeltoeindeg\ns,,deg\n0,1,0.1\n1,2,0.2\n")
     with pytest.raises(MeasurementFileError, match="row 1, column 2: expected a channel name"):
         read_measurement(path)
+
+
+@pytest.mark.parametrize(("rows", "line", "got"), [
+    ("0,0.1,2\n# a pause\n\n1,0.2\n2,0.3,4\n", 6, "2"),                      # a truncated row: not NaN
+    ("0,0.1,2\n1,0.2,3,9\n2,0.3,4\n", 4, "4 with a value beyond the last name"),  # not dropped
+    ("0,0.1,2\n1,0.2,3, 9 ,\n", 4, "5 with a value beyond the last name"),
+])
+def test_a_row_of_another_width_is_named(tmp_path, rows, line, got):
+    path = _csv(tmp_path, "Time,FrontLHwheeltoeindeg,FrontLHwheelForceZN\ns,deg,N\n" + rows)
+    with pytest.raises(MeasurementFileError) as info:
+        read_measurement(path)
+    assert (info.value.where, info.value.expected, info.value.got) == (f"row {line}", "3 cells (one per name)", got)
 
 
 def test_two_file_channels_for_one_kcrig_channel(tmp_path):

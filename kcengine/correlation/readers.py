@@ -5,9 +5,10 @@ none), and the samples of the channels ``wanted`` asks for (the others are only 
 with hundreds of channels costs what the mapped ones cost).
 
 - CSV: optional comment lines (``#``), a names row, a units row, then one row per sample; comma,
-  semicolon or tab separated (the names row decides; with semicolons a comma is a decimal mark, as
-  Excel writes CSV where the comma is one). A unit cell may be blank or bracketed (``[mm]``).
-  Cells after the last name (a trailing delimiter) belong to no channel and are not read.
+  semicolon or tab separated (the names row decides; with semicolons a comma in any data cell makes
+  the comma the decimal mark, as Excel writes CSV where the comma is one). A unit cell may be blank or
+  bracketed (``[mm]``). Empty cells after the last name (a trailing delimiter) belong to no channel and
+  are not read; a row with fewer cells than names, or a value beyond the last name, is refused (row named).
 - MATLAB .mat v4/v5/v7 (scipy.io): one variable per channel, a vector, or a struct as SPMM exports
   write it (first field the samples, a second scalar field the channel's set-up value). Scalars,
   texts and matrices are not channels. v7.3 (HDF5) needs h5py, which kcrig does not install: a clear
@@ -20,6 +21,7 @@ from __future__ import annotations
 
 import csv
 import io
+import re
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -194,8 +196,9 @@ def _csv_data(
     # there a comma can be nothing else.
     options: dict[str, Any] = dict(
         sep=sep, header=None, names=range(width), usecols=columns, comment="#", skip_blank_lines=True, engine="c",
-        low_memory=False, decimal="," if sep == ";" and b"," in _first_row(body) else ".",
+        low_memory=False, decimal="," if sep == ";" and b"," in _COMMENT_LINES.sub(b"", body) else ".",
     )
+    _check_row_widths(path, body, sep, width, skipped)
     try:
         frame = pd.read_csv(io.BytesIO(body), dtype=np.float64, **options)
         table = frame.to_numpy(dtype=np.float64)  # one block: the columns are views of it
@@ -219,9 +222,59 @@ def _csv_data(
     raise MeasurementFileError(path, "data rows", "numbers", "rows pandas cannot read as numbers")
 
 
-def _first_row(body: bytes) -> bytes:
-    """The first data row."""
-    return next((line for _, line, _ in _rows(body)), b"")
+_COMMENT_LINES = re.compile(rb"(?m)^[ \t]*#.*$")
+"""Comment lines, taken out before the decimal comma is looked for (any data cell's comma decides it:
+a first row of whole numbers, ``0;0;0`` at t = 0, has none)."""
+
+_BLANK = np.zeros(256, dtype=bool)
+_BLANK[[ord(" "), ord("\t"), ord("\r"), ord("\n")]] = True
+
+
+def _check_row_widths(path: Path, body: bytes, sep: str, width: int, skipped: int) -> None:
+    """Every data row has a cell per name: a shorter row is refused (its missing cells are not NaN),
+    and so is a row with a value beyond the last name (empty cells there, a trailing delimiter, are
+    let through). Counted on the bytes (numpy), so a large file costs a few passes over its text."""
+    a = np.frombuffer(body, dtype=np.uint8)
+    if not a.size:
+        return
+    newlines = np.flatnonzero(a == 10)
+    starts = np.concatenate(([0], newlines + 1))
+    ends = np.concatenate((newlines, [a.size]))
+    keep = starts < ends
+    starts, ends = starts[keep], ends[keep]
+    is_sep = a == ord(sep)
+    content = ~(_BLANK[a] | is_sep)
+    filled = _per_line(content | is_sep, starts, ends) > 0  # not a blank line
+    # Comment lines: '#' first (or after blanks, looked at one by one: rare).
+    comment = a[starts] == ord("#")
+    for k in np.flatnonzero(filled & _BLANK[a[starts]]):
+        comment[k] = body[starts[k] : ends[k]].lstrip().startswith(b"#")
+    rows = np.flatnonzero(filled & ~comment)
+    if not rows.size:
+        return
+    starts, ends = starts[rows], ends[rows]
+    cells = _per_line(is_sep, starts, ends) + 1
+    short = np.flatnonzero(cells < width)
+    extra = np.flatnonzero(cells > width)
+    if extra.size:
+        # The position of each such row's width-th separator: values after it belong to no name.
+        positions = np.flatnonzero(is_sep)
+        before = np.searchsorted(positions, starts[extra])
+        cut = positions[before + width - 1]
+        beyond = _per_line(content, cut, ends[extra])
+        extra = extra[beyond > 0]
+    bad = np.union1d(short, extra)
+    if bad.size:
+        k = int(bad[0])
+        line = int(np.searchsorted(newlines, starts[k], side="right")) + 1 + skipped
+        raise MeasurementFileError(path, f"row {line}", f"{width} cells (one per name)",
+                                   f"{int(cells[k])}" + (" with a value beyond the last name" if cells[k] > width else ""))
+
+
+def _per_line(mask: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    """The count of ``mask`` in each [start, end) (one cumulative sum)."""
+    total = np.concatenate(([0], np.cumsum(mask, dtype=np.int64)))
+    return total[ends] - total[starts]
 
 
 def _data_line(body: bytes, data_row: int) -> int:
