@@ -121,7 +121,8 @@ def test_what_the_measurement_lacks_comes_from_the_simulation_and_is_said(rig):
     bare = KCResult(m.time, m.data, m.channels)
     a = align(bare, simulated, test)
     text = a.describe()
-    assert "wheelbase and track for the measured metrics from the simulation's set-up" in text
+    assert "wheel-centre positions at set-up (wheelbase, track, heights) for the measured metrics from the " \
+           "simulation's set-up" in text
     assert "masses and CoG height for the measured metrics from the simulated vehicle" in text
     wheelbase = a.measured.metadata["setup_values"]["wc_x"]
     assert wheelbase["FL"] == pytest.approx(simulated.setup_offset("FL wheel centre x") / 1000.0)

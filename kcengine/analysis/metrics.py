@@ -432,17 +432,48 @@ def _slope_or_nan(result: ResultLike, x: np.ndarray, channel: str, mask: np.ndar
     return linear_gradient(x, y, window).slope
 
 
-def _contact_m(result: ResultLike, corner: str, axis: str) -> np.ndarray:
-    """Contact-point x or y of a corner in m, ground axes; without the contact-point channel, the
-    wheel-centre position in vehicle axes (channel plus its set-up value), i.e. the contact point taken
-    below the wheel centre (see :func:`roll_metrics`)."""
+def _contact_mm(result: ResultLike, corner: str, axis: str) -> np.ndarray:
+    """Contact-point x or y of a corner in mm, ground axes: the channel, else (a measurement through a
+    channel map has none) the wheel's lowest point from the wheel centre in vehicle axes, the channel
+    plus its set-up value (:func:`_setup_value`), y less the camber lever, outward * R * sin(camber) with R
+    the tyre's unloaded radius of the vehicle data the result carries (the FMU's contact point is the
+    wheel's lowest point at that radius: this gives its channel to round-off), else the wheel-centre
+    height at set-up (the lever is left out without camber or R). Raises
+    :class:`~kcengine.errors.ChannelError` naming what is missing when neither can be had."""
     try:
-        return result.get_channel(f"{corner} contact point {axis}") / 1000.0
+        return np.asarray(result.get_channel(f"{corner} contact point {axis}"), dtype=float)
     except ChannelError:
-        wc = result.get_channel(f"{corner} wheel centre {axis}") + result.get_channel(
-            f"{corner} wheel centre {axis} setup"
-        )
-        return wc / 1000.0
+        pass
+    centre = f"{corner} wheel centre {axis}"
+    setup = _setup_value(result, centre)
+    try:
+        wc = np.asarray(result.get_channel(centre), dtype=float)
+    except ChannelError:
+        wc = None
+    if wc is None or not math.isfinite(setup):
+        raise ChannelError(f"{corner} contact point {axis}", (
+            f"{centre} (with its set-up value: a set-up offset, or the metadata setup_values)"
+            + (" is not recorded" if wc is None else ": the result has no set-up value of it"),
+        ))
+    position = wc + setup
+    if axis == "y":
+        axle = "front" if corner.startswith("F") else "rear"
+        radius = _vehicle_number(_vehicle_data(result), f"{axle}.tyre.unloaded_radius_mm")
+        if not math.isfinite(radius):
+            radius = _setup_value(result, f"{corner} wheel centre z")
+        try:
+            camber = np.radians(np.asarray(result.get_channel(f"{corner} camber"), dtype=float))
+        except ChannelError:
+            camber = None
+        if camber is not None and math.isfinite(radius):
+            outward = 1.0 if corner.endswith("L") else -1.0
+            position = position - outward * radius * np.sin(camber)
+    return position
+
+
+def _contact_m(result: ResultLike, corner: str, axis: str) -> np.ndarray:
+    """:func:`_contact_mm` in m."""
+    return _contact_mm(result, corner, axis) / 1000.0
 
 
 def _contact_y_m(result: ResultLike, corner: str) -> np.ndarray:
@@ -527,13 +558,39 @@ def _fit_or_nan(result: ResultLike, x: np.ndarray, channel: str, mask: np.ndarra
         return _NAN_GRADIENT
 
 
+_SETUP_KEYS = {"wheel centre x": ("wc_x", 1000.0), "wheel centre y": ("wc_y", 1000.0),
+               "wheel centre z": ("wc_z", 1000.0), "Fz": ("fz", 1.0)}
+"""Channel (without its corner) -> its key in the metadata ``setup_values`` (those of a run's set-up,
+:class:`~kcengine.spec.kctest.SetupValues`: positions in m, loads in N) and the factor to the channel's unit."""
+
+
 def _setup_value(result: ResultLike, channel: str) -> float:
+    """A corner channel's set-up value in its unit: the result's set-up offset, else its set-up value
+    channel (``<channel> setup``, the last finite sample), else its metadata ``setup_values`` (a run's, or what :func:`kcengine.correlation.align.align` gives a measurement); NaN
+    when neither has it."""
     getter = getattr(result, "setup_offset", None)
     try:
         value = getter(channel) if getter is not None else None
     except ChannelError:
         value = None
-    return math.nan if value is None else float(value)
+    if value is not None and math.isfinite(value):
+        return float(value)
+    try:  # the set-up value channel (23-26 of a corner), as a rig run records it
+        recorded = np.asarray(result.get_channel(f"{channel} setup"), dtype=float)
+    except ChannelError:
+        recorded = np.empty(0)
+    recorded = recorded[np.isfinite(recorded)]
+    if recorded.size:
+        return float(recorded[-1])
+    corner, _, rest = channel.partition(" ")
+    key = _SETUP_KEYS.get(rest)
+    values = (getattr(result, "metadata", {}) or {}).get("setup_values") or {}
+    if key is None or not isinstance(values.get(key[0]), Mapping):
+        return math.nan
+    try:
+        return float(values[key[0]].get(corner, math.nan)) * key[1]
+    except (TypeError, ValueError):
+        return math.nan
 
 
 def _ride_frequency(ride_rate_n_per_mm: float, fz_setup: float, m_unsprung: float) -> float:
@@ -565,7 +622,10 @@ def _corner_geometry(
         values["bump caster"] = _fit_or_nan(result, travel, f"{c} caster", mask, window).slope * 1000.0
         for name in ("caster", "KPI", "scrub radius", "trail"):  # at set-up: the fit's value at zero travel
             values[name] = _fit_or_nan(result, travel, f"{c} {name}", mask, window).intercept
-    cp_y = _fit_or_nan(result, travel, f"{c} contact point y", mask, window)
+    try:
+        cp_y = linear_gradient(travel, _contact_mm(result, c, "y")[mask], window)
+    except ChannelError:
+        cp_y = _NAN_GRADIENT
     outward = 1.0 if c.endswith("L") else -1.0
     values["_roll centre"] = outward * cp_y.slope * abs(cp_y.intercept)  # mm; averaged per axle, not a row
     return values
@@ -647,9 +707,9 @@ def _suspension_roll_stiffness(result: ResultLike, corners: tuple[str, ...], mas
     left, right = corners
     try:
         travel = {c: np.asarray(result.get_channel(f"{c} wheel travel"))[mask] for c in corners}
-        track = result.setup_offset(f"{left} wheel centre y") - result.setup_offset(f"{right} wheel centre y")
-    except (ChannelError, AttributeError, TypeError):
+    except ChannelError:
         return math.nan
+    track = _setup_value(result, f"{left} wheel centre y") - _setup_value(result, f"{right} wheel centre y")
     if not (track and math.isfinite(track)):
         return math.nan
     roll = np.degrees((travel[right] - travel[left]) / track)
@@ -667,8 +727,8 @@ def roll_metrics(
     Per axle, the pads' roll moment about the ground x axis is that of their vertical loads, sum of y * Fz,
     plus their moments, sum of Mx (pad loads on the tyres; Fy acts in the ground plane and adds nothing
     about the ground x axis), with y the contact-point y in ground axes (channel ``<corner> contact point
-    y``; if the result lacks it, the wheel-centre y in vehicle axes, ``<corner> wheel centre y`` plus
-    ``<corner> wheel centre y setup``, i.e. the contact point taken below the wheel centre). Roll
+    y``; if the result lacks it, as a measurement through a channel map does, the wheel's lowest point
+    formed from the wheel centre and camber, :func:`_contact_mm`). Roll
     stiffness = -d(both)/d(table roll), tyre lean roll stiffness = -d(sum of Mx)/d(table roll), suspension
     roll stiffness = -d(sum of y * Fz)/d(suspension roll), each over ``window_deg``, using only the samples
     of ``phase`` (see :data:`METRICS`).
@@ -913,17 +973,7 @@ def _setup_geometry(result: ResultLike) -> tuple[float, float]:
     """(wheelbase, front track) in m at set-up: from the wheel-centre set-up offsets, else from the
     metadata ``setup_values``; NaN when neither is there."""
     def offset(c: str, axis: str) -> float:
-        getter = getattr(result, "setup_offset", None)
-        value = None
-        if getter is not None:
-            try:
-                value = getter(f"{c} wheel centre {axis}")
-            except ChannelError:
-                value = None
-        if value is not None and math.isfinite(value):
-            return float(value) / 1000.0
-        sv = (getattr(result, "metadata", {}) or {}).get("setup_values") or {}
-        return float(sv.get(f"wc_{axis}", {}).get(c, math.nan))
+        return _setup_value(result, f"{c} wheel centre {axis}") / 1000.0
 
     x = {c: offset(c, "x") for c in CORNERS}
     y = {c: offset(c, "y") for c in ("FL", "FR")}
@@ -987,9 +1037,14 @@ def _inverse(slope: float) -> float:
 
 def _fit_channel(result: ResultLike, x: np.ndarray, channel: str, mask: np.ndarray,
                  window: tuple[float, float]) -> Gradient:
-    """:func:`_fit` of a channel against x, NaN when the result does not record the channel."""
+    """:func:`_fit` of a channel against x, NaN when the result does not record the channel (a contact
+    point: nor the wheel centre it is formed from, :func:`_contact_mm`)."""
+    corner, _, rest = channel.partition(" ")
     try:
-        y = result.get_channel(channel)[mask]
+        if rest in ("contact point x", "contact point y"):
+            y = _contact_mm(result, corner, rest[-1])[mask]
+        else:
+            y = result.get_channel(channel)[mask]
     except ChannelError:
         return _NAN_GRADIENT
     return _fit(x, y, window)

@@ -296,9 +296,9 @@ def _check_period(entries: list[float], period: float, test: KCTest) -> None:
 
 
 def _view(result: KCResult, phases: Mapping[str, tuple[float, float]], metadata: Mapping[str, Any],
-          inputs: Mapping[str, np.ndarray] | None = None) -> KCResult:
-    """The same samples with other phases and metadata (no copy of the data)."""
-    return KCResult(result.time, result.data, result.channels, result.setup_offsets, phases,
+          inputs: Mapping[str, np.ndarray] | None = None, setup_offsets: Mapping[str, float] | None = None) -> KCResult:
+    """The same samples with other phases and metadata (no copy of the data), and set-up offsets added."""
+    return KCResult(result.time, result.data, result.channels, {**result.setup_offsets, **(setup_offsets or {})}, phases,
                     result.vehicle_name, metadata, result.log,
                     inputs if inputs is not None else result.inputs, result.schedule)
 
@@ -337,7 +337,8 @@ def align(measured: KCResult, simulated: KCResult, test: KCTest) -> Alignment:
     phases_m = {name: (a + shift, b + shift) for name, (a, b) in simulated.phases.items() if name != phase}
     phases_m[phase] = (window[0] + shift, window[1] + shift)
     inputs = _hub_inputs(measured, simulated, shift, notes)
-    measured_view = _view(measured, phases_m, metadata, inputs)
+    loads = _setup_loads(measured, simulated, shift, (t0 + shift, t0 + shift), notes)
+    measured_view = _view(measured, phases_m, metadata, inputs, loads)
     phases_s = dict(simulated.phases)
     phases_s[phase] = window
     simulated_view = _view(simulated, phases_s, simulated.metadata)
@@ -376,11 +377,54 @@ def _measured_metadata(measured: KCResult, simulated: KCResult, test: KCTest, no
     if "vehicle_data" not in metadata and simulated.vehicle_data is not None:
         metadata["vehicle_data"] = simulated.vehicle_data
         notes.append("masses and CoG height for the measured metrics from the simulated vehicle")
-    if "setup_values" not in metadata and not _has_wheel_centres(measured):
-        metadata["setup_values"] = {f"wc_{axis}": {c: _offset_m(simulated, f"{c} wheel centre {axis}") for c in CORNERS}
-                                    for axis in ("x", "y")}
-        notes.append("wheelbase and track for the measured metrics from the simulation's set-up")
+    if not _has_wheel_centres(measured):
+        # The measured view's own set-up values first (a file's setup_values, its offsets), then the simulation's.
+        given = dict(metadata.get("setup_values") or {})
+        filled = False
+        for axis in ("x", "y", "z"):
+            key = f"wc_{axis}"
+            values = dict(given.get(key) or {})
+            for c in CORNERS:
+                if not math.isfinite(_offset_m(measured, f"{c} wheel centre {axis}")) and \
+                        not math.isfinite(float(values.get(c, math.nan))):
+                    values[c] = _offset_m(simulated, f"{c} wheel centre {axis}")
+                    filled = True
+            given[key] = values
+        metadata["setup_values"] = given
+        if filled:
+            notes.append("wheel-centre positions at set-up (wheelbase, track, heights) for the measured metrics "
+                         "from the simulation's set-up")
     return metadata
+
+
+def _setup_loads(measured: KCResult, simulated: KCResult, shift: float, start: tuple[float, float],
+                 notes: list[str]) -> dict[str, float]:
+    """The set-up offsets of the measured pad Fz a mapped file lacks (it gives the load absolute, not its
+    value at set-up): the median of the measured load over the simulation's hold before the sweep (moved
+    by the shift), else its value at the aligned start of the sweep."""
+    t = measured.time
+    hold = simulated.phases.get("hold")
+    lo, hi = (hold[0] + shift, hold[1] + shift) if hold is not None else start
+    within = (t >= lo - 1e-9) & (t <= hi + 1e-9)
+    loads: dict[str, float] = {}
+    for c in CORNERS:
+        name = f"{c} Fz"
+        try:
+            have = measured.setup_offset(name)
+            fz = np.asarray(measured.get_channel(name), dtype=float)
+        except ChannelError:
+            continue
+        if have is not None and math.isfinite(have):
+            continue
+        picked = fz[within & np.isfinite(fz)]
+        value = float(np.median(picked)) if picked.size else float(np.interp(start[1], t, fz))
+        if math.isfinite(value):
+            loads[name] = value
+    if loads:
+        notes.append("set-up pad Fz of the measurement: its own load " + (
+            f"over the hold before the sweep ({lo:.6g}..{hi:.6g} s in its time)" if hold is not None
+            else f"at the aligned start of the sweep ({start[1]:.6g} s in its time)"))
+    return loads
 
 
 def _offset_m(result: KCResult, channel: str) -> float:
@@ -392,9 +436,9 @@ def _offset_m(result: KCResult, channel: str) -> float:
 
 
 def _has_wheel_centres(result: KCResult) -> bool:
-    """True when the result holds the wheel-centre x and y set-up offsets of every corner (the metrics'
-    wheelbase and track)."""
-    return all(math.isfinite(_offset_m(result, f"{c} wheel centre {axis}")) for c in CORNERS for axis in ("x", "y"))
+    """True when the result holds the wheel-centre set-up offsets of every corner (the metrics' wheelbase,
+    track and wheel-centre heights)."""
+    return all(math.isfinite(_offset_m(result, f"{c} wheel centre {axis}")) for c in CORNERS for axis in ("x", "y", "z"))
 
 
 def _hub_inputs(measured: KCResult, simulated: KCResult, shift: float, notes: list[str]) -> Mapping[str, np.ndarray]:

@@ -40,6 +40,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..analysis.metrics import linear_gradient, suite_metrics
+from ..errors import ChannelError, KcrigError
 from ..results.result import KCResult
 from ..spec.kctest import KCTest
 from .align import Alignment, align
@@ -212,9 +213,18 @@ def _flag(measured: float, simulated: float, band: Band | None) -> tuple[float, 
     return allowed, ("ok" if abs(simulated - measured) <= allowed else "OUT")
 
 
+def _side_metrics(side: str, result: KCResult, test: str) -> pd.DataFrame:
+    """One side's metrics table; a channel a metric cannot do without is named with the side and its file."""
+    try:
+        return suite_metrics({test: result})
+    except ChannelError as exc:
+        source = result.metadata.get("measurement_file") or f"vehicle {result.vehicle_name!r}, no file"
+        raise KcrigError(f"test {test}: the {side} result ({source}) lacks a channel its metrics need: {exc}") from None
+
+
 def _metric_rows(alignment: Alignment, test: str, bands: Bands) -> tuple[MetricComparison, ...]:
-    tables = {name: suite_metrics({test: r}) for name, r in (("measured", alignment.measured),
-                                                              ("simulated", alignment.simulated))}
+    tables = {name: _side_metrics(name, r, test) for name, r in (("measured", alignment.measured),
+                                                                  ("simulated", alignment.simulated))}
     keyed = {name: {(row.metric, row.location): row for row in t.itertuples(index=False)}
              for name, t in tables.items()}
     order = list(keyed["simulated"]) + [k for k in keyed["measured"] if k not in keyed["simulated"]]
