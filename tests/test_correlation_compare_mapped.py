@@ -15,9 +15,11 @@ import pytest
 
 from kcengine import CreateKCTest, KCResult, VirtualKCTestRig
 from kcengine.analysis.metrics import bounce_metrics, lateral_compliance_metrics
+from kcengine.analysis.plot_set import quantity
 from kcengine.correlation import read_measurement, spmm_map_path
 from kcengine.correlation.compare import compare
 from kcengine.errors import KcrigError
+from kcengine.report.content import compared_test
 from tests.conftest import FMU_PATH, require_built
 from tests.correlation_measure import measure, write_spmm
 
@@ -96,3 +98,22 @@ def test_a_channel_the_metrics_cannot_do_without_names_the_side_and_file(runs, t
         compare(measured.result, simulated, test)
     text = str(info.value)
     assert "measured result" in text and str(path) in text and "wheel centre y" in text
+
+
+def test_a_traction_tests_overlays_have_measured_lines(tmp_path):
+    """2.5 (hub Fx): the rig records no hub load; the measured view carries the commanded one (the
+    simulation's schedule at its samples, moved by the shift), which the plots take as their x."""
+    test = CreateKCTest("2.5")
+    with VirtualKCTestRig(require_built(FMU_PATH, ".venv/bin/python fmu/build.py")) as rig:
+        simulated = rig.run(test)
+        made = measure(rig, test, simulated, seed=1)
+    c = compare(read_measurement(write_spmm(made, tmp_path, "m_2.5")["csv"]).result, simulated, test)
+    view = c.alignment.measured
+    assert view.schedule is None
+    schedule = simulated.schedule
+    expected = np.interp(view.time - c.alignment.shift, schedule.times, schedule.real_values(["FL.hub_Fx"], [0.0])[:, 0])
+    np.testing.assert_allclose(quantity(view, test, "FL hub Fx"), expected)
+    assert np.ptp(expected) > 1000.0  # N: the sweep is in it
+    assert quantity(view, test, "FL hub Fy") is None
+    report = compared_test(c, test)
+    assert report.plots and all(len(d.measured) == len(d.lines) > 0 for d in report.plots)

@@ -3,7 +3,7 @@
 (:mod:`kcengine.report`).
 
 A plot names its quantities, not where they are: ``time``, a channel name of the channel table, or a
-hub load a hub-excited test sweeps (``FL hub Fy``, from the result's schedule: :func:`hub_inputs`).
+hub load a hub-excited test sweeps (``FL hub Fy``, from the result's schedule, :func:`hub_inputs`, else its recorded inputs).
 :func:`quantity` gives the samples of a name for a result.
 
 =====================  ===========================================================================
@@ -145,7 +145,9 @@ def hub_inputs(result: KCResult, test: KCTest) -> list[tuple[str, str, np.ndarra
 
 def quantity(result: KCResult, test: KCTest, name: str) -> np.ndarray | None:
     """The samples of quantity ``name`` in ``result`` (``time``, a channel, a hub input), None when the
-    result has no such quantity."""
+    result has no such quantity. A hub input comes from the result's schedule (:func:`hub_inputs`), else
+    from its recorded ``inputs`` (a run's record, or the measured view of a comparison, which the
+    alignment gives the commanded hub load at its own samples)."""
     if name == "time":
         return np.asarray(result.time)
     if name in {ch.name for ch in result.channels}:
@@ -153,4 +155,17 @@ def quantity(result: KCResult, test: KCTest, name: str) -> np.ndarray | None:
     for hub_name, _, values in hub_inputs(result, test):
         if hub_name == name:
             return values
-    return None
+    return _recorded_hub_input(result, test, name)
+
+
+def _recorded_hub_input(result: KCResult, test: KCTest, name: str) -> np.ndarray | None:
+    """A hub input (``FL hub Fx``) of a hub-excited test from the result's ``inputs`` (``FL.hub_Fx``), one
+    value per sample; None when it has none."""
+    exc = EXCITATIONS[test.excitation]
+    corner, _, rest = name.partition(" ")
+    if not exc.name.startswith("hub_") or corner not in CORNERS or rest != f"hub {exc.name.split('_', 1)[1]}":
+        return None
+    values = (result.inputs or {}).get(exc.fmu_input.format(c=corner))
+    if values is None or np.shape(values) != np.shape(result.time):
+        return None
+    return np.asarray(values, dtype=float)
