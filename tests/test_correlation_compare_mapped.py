@@ -117,3 +117,24 @@ def test_a_traction_tests_overlays_have_measured_lines(tmp_path):
     assert quantity(view, test, "FL hub Fy") is None
     report = compared_test(c, test)
     assert report.plots and all(len(d.measured) == len(d.lines) > 0 for d in report.plots)
+
+
+@pytest.mark.parametrize("no", ["1.1", "4.1"])
+def test_a_per_loop_file_without_time_is_compared(runs, tmp_path, no):
+    """A rig file of its loops alone, 1024 samples each, no time column: read with samples_per_loop and
+    loop_time, it is aligned (its t = 0 is the sweep's start), both loops counted, nothing flagged."""
+    test, simulated, made, path = runs[no]
+    lines = path.read_text(encoding="utf-8").splitlines()
+    start = made.raw.phases[test.phase][0] + (made.result.time[0] - made.raw.time[0])  # the sweep, in its clock
+    first = int(np.searchsorted(made.result.time, start - 1e-9))
+    rows = lines[:2] + lines[2 + first : 2 + first + 2 * 1024]
+    per_loop = tmp_path / f"loops_{no}.csv"
+    per_loop.write_text("\n".join(",".join(row.split(",")[1:]) for row in rows) + "\n", encoding="utf-8")
+    measured = read_measurement(per_loop, samples_per_loop=1024, loop_time=test.cycle_time)
+    assert measured.loops == 2 and measured.result.time[0] == 0.0
+    c = compare(measured.result, simulated, test)
+    step = test.cycle_time / 1024
+    assert c.alignment.shift == pytest.approx(-simulated.phases[test.phase][0], abs=0.5 * step)
+    assert c.alignment.cycles_measured == 2
+    assert c.out_of_band == ()
+    assert {m.metric for m in c.metrics if m.flag == "n/a" and math.isfinite(m.simulated)} <= NOT_MAPPED

@@ -349,8 +349,9 @@ def align(measured: KCResult, simulated: KCResult, test: KCTest) -> Alignment:
 def _measured_cycles(t: np.ndarray, x: np.ndarray, start: float, period: float, level: tuple[float, float, int],
                      test: KCTest) -> int:
     """The whole cycles the measurement holds from ``start`` (its time): by its peaks, and no more than
-    its samples last (a cycle whose last sample falls a fraction of a sample short of its end, a
-    sub-sample shift, is whole). Raises when it starts too late or holds none."""
+    its samples last (a cycle is whole when its last sample comes within a sample and a half of its end:
+    sampled per loop, a loop's last sample is one step before the next loop's first, and the shift is
+    known to a fraction of a sample). Raises when it starts too late or holds none."""
     step = 1.0 / _rate(t)
     if t[0] > start + 0.5 * step:
         raise KcrigError(
@@ -359,7 +360,7 @@ def _measured_cycles(t: np.ndarray, x: np.ndarray, start: float, period: float, 
         )
     after = t >= start - 1e-9
     by_peaks = len(_peaks(t[after], x[after], *level))
-    by_time = int(math.floor((t[-1] - start + step) / period + 1e-6))
+    by_time = int(math.floor((t[-1] - start + 1.5 * step) / period + 1e-6))
     cycles = min(by_peaks, by_time)
     if cycles < 1:
         raise KcrigError(
