@@ -5,9 +5,11 @@ parser imports it)."""
 
 from __future__ import annotations
 
+import re
+from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["add_sampling_options", "sampling_of"]
+__all__ = ["Sampling", "add_sampling_options", "parse_sampling", "sampling_of"]
 
 
 def add_sampling_options(parser: Any) -> None:
@@ -31,3 +33,28 @@ def sampling_of(options: Any, test: Any) -> dict[str, Any]:
     if per_loop is not None:
         return {"samples_per_loop": int(per_loop), "loop_time": float(test.cycle_time)}
     return {}
+
+
+@dataclass(frozen=True)
+class Sampling:
+    """A measurement's sampling as a workbook's Settings cell gives it (the fields of the options)."""
+
+    sample_rate: float | None = None
+    samples_per_loop: int | None = None
+
+
+def parse_sampling(text: object) -> Sampling:
+    """``"100 Hz"`` or ``"1024 per loop"`` (a Settings cell) as a :class:`Sampling`; ValueError saying
+    what is expected otherwise."""
+    words = " ".join(str(text).split()).lower()
+    found = re.fullmatch(r"([0-9]*\.?[0-9]+(?:e[+-]?[0-9]+)?)\s*(hz|per loop)", words)
+    if found is None:
+        raise ValueError("a sample rate ('100 Hz') or samples per loop ('1024 per loop')")
+    number = float(found.group(1))
+    if found.group(2) == "hz":
+        if not number > 0:
+            raise ValueError("a sample rate above 0 Hz")
+        return Sampling(sample_rate=number)
+    if number < 2 or number != int(number):
+        raise ValueError("a whole number of samples per loop, at least 2")
+    return Sampling(samples_per_loop=int(number))

@@ -160,3 +160,33 @@ def test_a_run_with_its_report_puts_the_car_on_the_rig_into_the_book(compared) -
     picture = Image.open(io.BytesIO(image._data())).convert("RGB")
     pixels = np.asarray(picture).reshape(-1, 3)
     assert picture.size[0] > 400 and np.mean(np.any(pixels < 200, axis=1)) > 0.01  # lines drawn, not blank
+
+
+def _set_setting(path, name: str, value) -> None:
+    wb = load_workbook(path)
+    ws = wb["Settings"]
+    row = next(r for r in range(1, ws.max_row + 1) if ws.cell(row=r, column=1).value == name)
+    ws.cell(row=row, column=2).value = value
+    wb.save(path)
+
+
+def test_a_measurement_without_a_time_channel_takes_the_settings_sampling(tmp_path) -> None:
+    from kcengine.writeback.settings import SettingsError
+
+    fmu = require_built(FMU_PATH, ".venv/bin/python fmu/build.py")
+    test = CreateKCTest("4.1")
+    with VirtualKCTestRig(fmu) as rig:
+        made = measure(rig, test, rig.run(test), seed=5)  # sampled per loop: 1024 a loop
+    rows = [line.split(",")[1:] for line in write_spmm(made, tmp_path)["csv"].read_text().splitlines()]
+    (tmp_path / "notime.csv").write_text("\n".join(",".join(r) for r in rows) + "\n")
+    book = tmp_path / "book.xlsx"
+    shutil.copyfile(default_workbook(), book)
+    _edit(book, {("measurement", "4.1"): "notime.csv"})
+    refused = run_workbook(book, tests=["4.1"], jobs=1)
+    assert refused.tests[0].status == "failed" and "samples_per_loop" in refused.tests[0].message
+    _set_setting(book, "Measurement sampling", "1024 per loop")
+    done = run_workbook(book, tests=["4.1"], jobs=1)
+    assert done.tests[0].status == "ok" and "T4.1 compare" in done.tests[0].sheets
+    _set_setting(book, "Measurement sampling", "fast")
+    with pytest.raises(SettingsError, match=r"Settings.*expected a sample rate \('100 Hz'\) or samples per loop"):
+        run_workbook(book, tests=["4.1"], jobs=1)

@@ -339,7 +339,7 @@ def test_settings_relative_paths_defaults_and_a_bad_cell(tmp_path):
             ["Jobs", 2]]
     settings = read_settings(rows, tmp_path, "book.xlsx")
     assert settings.vehicle == car and settings.result_format == "mat" and settings.jobs == 2
-    assert settings.defaults_used == ("FMU", "Result folder", "Channel map", "Report file")
+    assert settings.defaults_used == ("FMU", "Result folder", "Channel map", "Measurement sampling", "Report file")
     with pytest.raises(SettingsError) as info:
         read_settings([rows[0], ["FMU", "build/missing.fmu"]], tmp_path, "book.xlsx")
     err = info.value

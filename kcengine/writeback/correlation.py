@@ -42,9 +42,12 @@ class CorrelationSetup:
     channel_map: ChannelMap
     bands: Bands
     said: tuple[str, ...]
+    sampling: object = None
+    """The Settings sheet's Measurement sampling (:class:`kcengine.measurement_sampling.Sampling`), or None."""
 
 
-def correlation_setup(book: BookAdapter, names: Sequence[str], map_file: Path | None) -> CorrelationSetup:
+def correlation_setup(book: BookAdapter, names: Sequence[str], map_file: Path | None,
+                      sampling: object = None) -> CorrelationSetup:
     """The channel map and tolerance bands of ``book`` (see the module docstring)."""
     from ..correlation.channel_map import MAP_SHEET, load_channel_map, parse_channel_map, spmm_channel_map
     from ..correlation.tolerance import SHEET as TOLERANCES_SHEET
@@ -65,7 +68,9 @@ def correlation_setup(book: BookAdapter, names: Sequence[str], map_file: Path | 
     else:
         bands = default_bands()
         said.append("tolerance bands: kcrig's defaults (kcengine/data/tolerances.csv)")
-    return CorrelationSetup(channel_map, bands, tuple(said))
+    if sampling is not None:
+        said.append(f"measurements without a time channel: {sampling}")
+    return CorrelationSetup(channel_map, bands, tuple(said), sampling)
 
 
 def measurement_of(table: TestsTable, row: int, folder: Path | None) -> Path | None:
@@ -103,9 +108,10 @@ def compare_test(setup: CorrelationSetup, test: KCTest, result: KCResult, measur
     (each names the file, channel or cell at fault)."""
     from ..correlation.compare import compare
     from ..correlation.measurement import read_measurement
+    from ..measurement_sampling import sampling_of
     from .channel_sheet import channel_columns
 
-    measured = read_measurement(measurement, setup.channel_map)
+    measured = read_measurement(measurement, setup.channel_map, **sampling_of(setup.sampling, test))
     comparison = compare(measured.result, result, test, bands=setup.bands)
     sheet = test_compare_sheet(comparison, test, channel_columns(result, test), shown)
     return Compared(sheet, compare_rows(comparison, shown, at), comparison, measurement, measured.sha256)

@@ -608,7 +608,7 @@ def _run_rows(run: _Run, names: list[str], tests: Sequence[str] | None, use_sele
         layout = layout.merged(status_cells(table, row, "running", folder=run.out_folder))
     run.apply(layout.merged(_rebased_paths(run, settings_rows)))
     if run.measurements:
-        run.correlation = correlation_setup(book, names, settings.channel_map)
+        run.correlation = correlation_setup(book, names, settings.channel_map, settings.measurement_sampling)
         for line in run.correlation.said:
             run.log(line)
     for number, row, message in bad:

@@ -52,6 +52,9 @@ SETTINGS: tuple[Setting, ...] = (
             "Channel map of the measurements (a .csv, or a workbook with a 'Channel map' sheet): their names, "
             "units and signs to kcrig's channels. Blank: this workbook's 'Channel map' sheet when it has one, "
             "else kcrig's map for SPMM-style names (workbooks/channel_map_spmm.csv)."),
+    Setting("measurement_sampling", "Measurement sampling", "",
+            "For measurement files without a time channel: their sampling, '100 Hz' or '1024 per loop' (a loop "
+            "lasts the test's cycle time). Blank: the files' own time channel."),
     Setting("report", "Report file", "<workbook name> report.pdf",
             "The printed PDF report the Report button (and kcrig run --write-back --report) writes, relative "
             "to this workbook's folder or absolute. Blank: named after the workbook written, beside it."),
@@ -75,6 +78,8 @@ class Settings:
     result_folder: Path | None = None
     result_format: str = "csv"
     channel_map: Path | None = None
+    measurement_sampling: object = None
+    """A :class:`kcengine.measurement_sampling.Sampling`, or None: the files' own time channel."""
     report: Path | None = None
     jobs: int | None = None
     defaults_used: tuple[str, ...] = field(default=())
@@ -152,6 +157,10 @@ def _parse(setting: Setting, raw: CellValue, folder: Path | None) -> object:
         if not path.is_file():
             raise ValueError(f"an existing file for {setting.name} ({path} does not exist)")
         return path
+    if setting.key == "measurement_sampling":
+        from ..measurement_sampling import parse_sampling
+
+        return parse_sampling(raw)
     if setting.key == "report":
         if not isinstance(raw, str) or not raw.strip().lower().endswith(".pdf"):
             raise ValueError("a file name ending in .pdf for Report file")
