@@ -21,6 +21,7 @@ from kcengine.plan.standard import bounce_schedule
 from kcengine.results import files as resultfiles
 from kcengine.results.files import ResultFileError
 from kcengine.results.formats import csv as csv_format
+from kcengine.results.formats import mat as mat_format
 from kcengine.results.formats import mdf_blocks
 from kcengine.results.formats import xml as xml_format
 from kcengine.results.formats.common import software_version
@@ -371,7 +372,7 @@ def _failing(monkeypatch, fmt: str, error: BaseException | None = None) -> None:
         monkeypatch.setattr(ET.ElementTree, "write", lambda self, f, **kw: partial(f))
         monkeypatch.setattr(xml_format, "_write_samples", lambda f, *a, **kw: partial(f))
     elif fmt == "mat":
-        monkeypatch.setattr(scipy.io, "savemat", partial)
+        monkeypatch.setattr(mat_format, "write_variables", lambda f, *a: partial(f))
     elif fmt == "mf4":
         monkeypatch.setattr(mdf_blocks, "_write_records", lambda f, *a: partial(f))
     else:

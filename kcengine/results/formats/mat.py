@@ -1,4 +1,5 @@
-"""MATLAB result files (.mat, v5, through scipy.io): :func:`write_mat` and :func:`read_mat`.
+"""MATLAB result files (.mat, v5): :func:`write_mat` (:mod:`.mat_elements`) and :func:`read_mat`
+(``scipy.io.loadmat``).
 
 Variables (layout in docs/result-files.md; every vector is a column, n = samples)::
 
@@ -36,6 +37,7 @@ from .common import (
     header_fields,
     to_json,
 )
+from .mat_elements import MatElementError, write_variables
 
 if TYPE_CHECKING:
     from ..result import KCResult
@@ -109,14 +111,16 @@ def _variables(result: KCResult, path: Path) -> dict[str, Any]:
 def write_mat(result: KCResult, path: str | os.PathLike[str]) -> Path:
     """Write ``result`` as a MATLAB v5 .mat file, atomically; returns the path.
 
-    Uncompressed: zlib made the file a third smaller and cost six times the simulation of the test.
+    The bytes ``scipy.io.savemat`` writes for the variables (:mod:`.mat_elements`, a third of its
+    time). Uncompressed: zlib made the file a third smaller and cost six times the simulation.
     """
-    from scipy.io import savemat
-
     path = Path(path)
     variables = _variables(result, path)
     with atomic_path(path) as tmp, tmp.open("wb") as f:
-        savemat(f, variables, do_compression=False, oned_as="column", long_field_names=True)
+        try:
+            write_variables(f, variables)
+        except MatElementError as exc:
+            raise ResultFileError(path, f"{exc.expected} in {exc.what}", exc.got) from None
     return path
 
 
