@@ -15,6 +15,8 @@ builds it ahead of time (``scripts/bootstrap.sh`` does).
 ``numtext.c`` writes rows of doubles as text that reads back bit for bit (:func:`format_rows`, the
 CSV result file) and a table's column as lines of numbers (:func:`format_column`, the XML one):
 Python's ``repr`` digits (Schubfach), ~50 times the speed of ``np.savetxt`` (~20 ns a value).
+``columntext.c`` writes the XML file's columns with the document text between them to a file
+descriptor in one call (:func:`write_columns`).
 """
 
 from __future__ import annotations
@@ -55,6 +57,7 @@ __all__ = [
     "column_buffer",
     "format_column",
     "format_rows",
+    "write_columns",
     "scale_runs",
     "function_addresses",
     "load",
@@ -66,7 +69,7 @@ _log = logging.getLogger("kcengine.native")
 
 HERE = Path(__file__).resolve().parent
 SOURCE = HERE / "steploop.c"
-SOURCES = (SOURCE, HERE / "numtext.c")
+SOURCES = (SOURCE, HERE / "numtext.c", HERE / "columntext.c")
 """Compiled together into :data:`LIBRARY`."""
 LIBRARY = HERE / "libkcsteploop.so"
 CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror")
@@ -245,6 +248,11 @@ def _declare(lib: ctypes.CDLL, path: str | os.PathLike[str]) -> ctypes.CDLL:
     lib.kc_format_column.argtypes = [c_void_p, c_size_t, c_size_t, c_size_t, ctypes.c_char, ctypes.c_char,
                                      c_void_p, c_size_t]
     lib.kc_format_column.restype = c_size_t
+    lib.kc_columns_buffer_min.argtypes = [c_size_t]
+    lib.kc_columns_buffer_min.restype = c_size_t
+    lib.kc_write_columns.argtypes = [c_int, c_void_p, c_void_p, c_void_p, c_size_t, ctypes.c_char_p, c_void_p, c_size_t,
+                                     ctypes.c_char, ctypes.c_char, c_void_p, c_size_t]
+    lib.kc_write_columns.restype = c_int
     return lib
 
 
@@ -522,3 +530,46 @@ def format_column(
         if start:
             yield memoryview(end)
         yield view[:written]
+
+
+_COLUMNS_BUFFER_BYTES = 1 << 18
+"""Text buffer of :func:`write_columns`: written when full (large writes; it stays in the cache)."""
+
+
+def _strided_column(values: np.ndarray) -> np.ndarray:
+    """``values`` as float64 with a positive stride of whole values (a copy only where it is not)."""
+    values = np.asarray(values)
+    if values.dtype != np.float64 or values.ndim != 1 or values.strides[0] <= 0 or values.strides[0] % 8:
+        values = np.ascontiguousarray(values, dtype=np.float64)
+    return values
+
+
+def write_columns(
+    lib: ctypes.CDLL, fd: int, pieces: Sequence[bytes], columns: Sequence[np.ndarray], per_line: int,
+    separator: str = " ", line_end: str = "\n",
+) -> None:
+    """Write ``pieces[0]``, the text of ``columns[0]``, ``pieces[1]``, ..., ``pieces[-1]`` to the file
+    descriptor ``fd`` (at its position; flush a Python file object first), in C: each column's n
+    float64 values (1-D; a table's column is read in place) as :func:`format_column` writes them. ``len(pieces) == len(columns) + 1``.
+    Raises OSError when a write fails (what was written stays)."""
+    if len(pieces) != len(columns) + 1 or per_line < 1:
+        raise ValueError(f"write_columns: {len(pieces)} pieces for {len(columns)} columns, per_line {per_line}")
+    if len(separator) != 1 or len(line_end) != 1 or not (separator + line_end).isascii():
+        raise ValueError(f"write_columns: one ASCII character each, got {separator!r} and {line_end!r}")
+    data = [_strided_column(values) for values in columns]
+    if any(values.ndim != 1 for values in data):
+        raise ValueError(f"write_columns: 1-D columns, got {[v.shape for v in data]}")
+    addresses = np.array([values.ctypes.data for values in data] or [0], dtype=np.uintp)
+    counts = np.array([values.size for values in data] or [0], dtype=np.uintp)
+    strides = np.array([values.strides[0] // values.itemsize if values.size else 1 for values in data] or [0],
+                       dtype=np.uintp)
+    ends = np.cumsum([len(piece) for piece in pieces], dtype=np.uintp)
+    buffer = np.empty(max(_COLUMNS_BUFFER_BYTES, int(lib.kc_columns_buffer_min(per_line))), dtype=np.uint8)
+    status = lib.kc_write_columns(fd, addresses.ctypes.data, counts.ctypes.data, strides.ctypes.data, len(data),
+                                  b"".join(pieces),
+                                  ends.ctypes.data, per_line, separator.encode(), line_end.encode(),
+                                  buffer.ctypes.data, buffer.size)
+    if status < 0:
+        raise ValueError("write_columns: the text buffer is too small")  # cannot happen: sized above
+    if status:
+        raise OSError(status, os.strerror(status))

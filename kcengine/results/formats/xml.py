@@ -96,22 +96,20 @@ def _numbers(values: np.ndarray) -> str:
 
 
 def _write_samples(f: BinaryIO, tree: ET.ElementTree, columns: list[np.ndarray], lib: Any) -> None:
-    """The serialized ``tree`` into ``f`` with each placeholder text (:data:`_PLACE`, in document
-    order) replaced by the numbers of its column, ``VALUES_PER_LINE`` a line, in the C number text of
-    :mod:`kcengine.native` (as in CSV): streamed from the columns, without a string per channel."""
+    """The serialized ``tree`` and the final line end into ``f`` with each placeholder text
+    (:data:`_PLACE`, in document order) replaced by the numbers of its column, ``VALUES_PER_LINE`` a
+    line, in the C number text of :mod:`kcengine.native` (as in CSV): the pieces of the document and
+    the columns' text written by one C call (:func:`kcengine.native.write_columns`)."""
     from ... import native
 
     text = io.BytesIO()
     tree.write(text, encoding="utf-8", xml_declaration=True)
+    text.write(b"\n")
     pieces = text.getvalue().split(_PLACE.encode())
     if len(pieces) != len(columns) + 1:  # cannot happen: checked text holds no placeholder
         raise ValueError(f"write_xml: {len(pieces) - 1} number places for {len(columns)} columns")
-    f.write(pieces[0])
-    buffer = native.column_buffer(lib, max((values.size for values in columns), default=0), VALUES_PER_LINE)
-    for values, piece in zip(columns, pieces[1:], strict=True):
-        for chunk in native.format_column(lib, values, VALUES_PER_LINE, buffer=buffer):  # one buffer for all
-            f.write(chunk)
-        f.write(piece)
+    f.flush()  # the C call writes to the file descriptor
+    native.write_columns(lib, f.fileno(), pieces, columns, VALUES_PER_LINE)
 
 
 def _tree(result: KCResult, path: Path, columns: list[np.ndarray] | None) -> ET.ElementTree:
@@ -169,9 +167,7 @@ def _tree(result: KCResult, path: Path, columns: list[np.ndarray] | None) -> ET.
 
     data = sub(root, "data", samples=str(len(result)))
     numbers(sub(data, "time", unit="s"), result.time)
-    # the channels' samples in rows (one transposing copy): read in order, not one value a cache line
-    by_channel = np.ascontiguousarray(result.data.T) if columns is not None else result.data.T
-    for ch, values in zip(result.channels, by_channel, strict=True):  # data's columns: channel order
+    for ch, values in zip(result.channels, result.data.T, strict=True):  # data's columns: channel order
         numbers(sub(data, "values", channel=str(ch.number)), values)
 
     if result.inputs:
@@ -198,9 +194,9 @@ def write_xml(result: KCResult, path: str | os.PathLike[str]) -> Path:
     with atomic_path(path) as tmp, tmp.open("wb") as f:
         if columns is None:
             tree.write(f, encoding="utf-8", xml_declaration=True)
+            f.write(b"\n")
         else:
             _write_samples(f, tree, columns, lib)
-        f.write(b"\n")
     return path
 
 
