@@ -75,10 +75,10 @@ def _array_head(mclass: int, rows: int, cols: int, name: bytes) -> bytes:
 
 
 class _Writer:
-    """The variables' elements as a list of parts (bytes, or the samples' buffers as they are)."""
+    """The variables' elements as a list of parts: bytes, and the arrays of samples as they are."""
 
     def __init__(self) -> None:
-        self.parts: list[bytes | memoryview] = []
+        self.parts: list[bytes | np.ndarray] = []
 
     def matrix(self, name: bytes, value: Any, what: str) -> int:
         """Add the miMATRIX element of ``value``; returns its size in bytes, its tag included."""
@@ -119,7 +119,7 @@ class _Writer:
         if size <= 4:
             return self._add(head + _small(mdtype, raw.tobytes(order="F")))
         self._add(head + struct.pack("<II", mdtype, size))
-        self._add(memoryview(raw.ravel(order="F")).cast("B"))  # a copy only of a table's column
+        self.parts.append(raw)  # put in column order as it is written (a table's column: in place)
         return len(head) + 8 + size + self._add(bytes(-size % 8))
 
     def _char(self, name: bytes, text: str, what: str) -> int:
@@ -155,10 +155,26 @@ class _Writer:
 def write_variables(f: BinaryIO, variables: Mapping[str, Any]) -> None:
     """The whole MAT-file into ``f`` (opened for writing at its start): the header, then each variable
     (names of ASCII letters, digits and ``_``, as MATLAB takes them) in order. Everything is put
-    together before the first byte is written: a :class:`MatElementError` leaves ``f`` empty."""
+    together before the first byte is written (the samples are referred to, not copied): a
+    :class:`MatElementError` leaves ``f`` empty."""
     writer = _Writer()
     for name, value in variables.items():
         writer.matrix(name.encode("ascii"), value, name)
-    f.write(_header())
+    arrays = [part for part in writer.parts if isinstance(part, np.ndarray)]
+    scratch = np.empty(max((a.size for a in arrays if a.dtype == np.float64), default=0), dtype="<f8")
+    pending = [_header()]
     for part in writer.parts:
-        f.write(part)
+        if not isinstance(part, np.ndarray):
+            pending.append(part)
+            continue
+        f.write(b"".join(pending))  # the elements' heads between two arrays, in one write
+        pending.clear()
+        if part.flags.f_contiguous:
+            f.write(memoryview(part.ravel(order="F")).cast("B"))
+        elif part.dtype == np.float64:  # a table's column (or columns) through one buffer, kept in the cache
+            flat = scratch[: part.size]
+            np.copyto(flat.reshape(part.shape, order="F"), part)
+            f.write(memoryview(flat).cast("B"))
+        else:
+            f.write(part.tobytes(order="F"))
+    f.write(b"".join(pending))
