@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Build kcengine's C step loop: kcengine/native/steploop.c and numtext.c -> kcengine/native/libkcsteploop.so,
+"""Build kcengine's C step loop: kcengine/native/steploop.c, numtext.c and columntext.c -> kcengine/native/libkcsteploop.so,
 and the workbook writer's sheet rows: sheetxml.c and numtext.c -> kcengine/native/libkcsheetxml.so.
 
 Usage::
