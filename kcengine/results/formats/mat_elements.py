@@ -5,8 +5,9 @@ numpy array, a dtype lookup and two seeks for every text cell of the channel tab
 header field); the file kcrig writes holds only a few kinds of value, so their elements are put
 together here and the samples go from the columns to the file as they are. The bytes are those
 ``savemat(f, variables, do_compression=False, oned_as="column", long_field_names=True)`` writes
-(little-endian, as scipy on this machine), the header's creation time aside; scipy's
-``loadmat`` and MATLAB read them (tests compare the two writers byte for byte).
+(little-endian, as scipy writes on a little-endian machine), the header's creation time aside, so
+what read savemat's files (MATLAB, Octave, ``loadmat``) reads these (tests compare the two writers
+byte for byte and through ``loadmat``; MATLAB itself is not run here).
 
 Layout (MAT-file level 5: every element a tag ``mdtype, byte_count`` (two uint32) and its data
 padded to 8 bytes, or, for 4 bytes of data or fewer, ``byte_count << 16 | mdtype`` and the data
