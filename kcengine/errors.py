@@ -19,6 +19,7 @@ __all__ = [
     "PlanError",
     "ScheduleError",
     "VehicleFileError",
+    "WorkbookChangedError",
     "WorkbookFileError",
     "WorkbookLockedError",
 ]
@@ -215,6 +216,25 @@ class WorkbookLockedError(KcrigError, PermissionError):
     def _format(self) -> str:
         return (f"workbook '{self.path}' cannot be written: {self.reason}; close it in Excel (or make it "
                 "writable) and run again, or write the results into another file")
+
+    def __str__(self) -> str:
+        return self._format()
+
+
+class WorkbookChangedError(KcrigError):
+    """A workbook saved by someone else while a write-back ran on it: its rows may have moved, and the
+    run's status and result cells are by row, so nothing was written (the result files stay as the
+    book names them). Field: ``path``."""
+
+    _fields = ("path",)
+
+    def __init__(self, path: str) -> None:
+        self.path = str(path)
+        super().__init__(self._format())
+
+    def _format(self) -> str:
+        return (f"workbook '{self.path}' was saved by someone else while kcrig ran on it (its test rows may have "
+                "moved); nothing was written into it: run again")
 
     def __str__(self) -> str:
         return self._format()

@@ -719,6 +719,15 @@ def _write_report(run: _Run) -> Path | None:
     return path
 
 
+def _settle_files(run: _Run, book: object) -> None:
+    """After an error or interrupt at the commit: the result files put back as they were, unless the
+    new book is in place already (an interrupt after it), when the files must stay with it."""
+    if getattr(book, "committed", False):
+        run.files.keep()
+    else:
+        run.files.restore()
+
+
 def _report(run: _Run, path: Path | None, note: str = "", report: Path | None = None) -> WritebackReport:
     return WritebackReport(run.book.name, tuple(run.reports), path,
                            tuple(f"{x.time:%Y-%m-%d %H:%M:%S} {x.level}: {x.message}" for x in run.lines), note,
@@ -750,7 +759,7 @@ def run_book(
     except BaseException:
         book.abandon()
         if run is not None:
-            run.files.restore()
+            _settle_files(run, book)
         raise
     finally:
         book.status("")
@@ -853,11 +862,11 @@ def run_workbook(
                 out = other.commit()
             except BaseException:
                 other.abandon()
-                run.files.restore()
+                _settle_files(run, other)
                 raise
         except BaseException:
             book.abandon()
-            run.files.restore()
+            _settle_files(run, book)
             raise
         run.files.keep()
         return _report(run, out, note, _write_report(run))

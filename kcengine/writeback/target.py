@@ -64,6 +64,15 @@ def _free(path: Path, locks: ExitStack) -> bool:
     return True
 
 
+def _held(path: Path) -> ExitStack | None:
+    """``path``'s lock in a stack of its own (None when another run holds it): kept by the caller only
+    for the copy it takes, so that a copy looked at and passed over is free for other runs."""
+    mine = ExitStack()
+    if _free(path, mine):
+        return mine
+    return None
+
+
 def locked_copy_name(path: Path, k: int = 1) -> Path:
     """Where the results go when ``path`` is locked: ``<stem> (kcrig results).xlsx`` beside it; when that
     copy is open too, the ``k``-th: ``<stem> (kcrig results k).xlsx``."""
@@ -135,17 +144,21 @@ def into_copy(source: Path, wanted: Path, reason: str, locks: ExitStack) -> tupl
         if why:
             passed.append(f"{copy.name}: {why}")
             continue
-        if not _free(copy, locks):
+        mine = _held(copy)
+        if mine is None:
             passed.append(f"{copy.name}: another kcrig run is writing it")
             continue
         head = f"{wanted.name} cannot be written ({reason})"
         skipped = f" ({'; '.join(passed)})" if passed else ""
         if not exists:
+            locks.enter_context(mine.pop_all())
             return (XlsxBook(source, into=copy), copy,
                     f"{head}; the results were written to a copy of it, {copy}{skipped}")
         book = XlsxBook(copy)
         if runs_as(book, XlsxBook(source)):
+            locks.enter_context(mine.pop_all())
             return book, None, f"{head}; the results were added to its copy {copy}, beside its earlier runs{skipped}"
+        mine.close()  # passed over: another run may take it
         passed.append(f"{copy.name}: made from an earlier version of {source.name}, kept as it is")
     raise WorkbookLockedError(str(wanted), f"{reason}, and no copy beside it can take the results ({'; '.join(passed)})")
 

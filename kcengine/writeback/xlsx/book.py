@@ -13,6 +13,7 @@ import contextlib
 import logging
 import os
 import secrets
+import stat
 import tempfile
 import zipfile
 from collections.abc import Callable, Iterator, Sequence
@@ -21,7 +22,7 @@ from pathlib import Path
 
 from lxml import etree
 
-from ...errors import WorkbookFileError, WorkbookLockedError
+from ...errors import WorkbookChangedError, WorkbookFileError, WorkbookLockedError
 from ..plan import BookUpdate, CellValue
 from . import native_rows
 from .ahead import AheadTarget, RenderedRows
@@ -77,6 +78,10 @@ class XlsxBook:
         self._spool_prefix = f".~{(self.into or self.path).stem}.{secrets.token_hex(4)}.rows."
         if not self.path.is_file():
             raise WorkbookFileError(str(self.path), "", "an existing .xlsx or .xlsm file", "no such file")
+        self.committed = False
+        """Whether :meth:`commit` has put the new file in place (what follows it cannot undo that)."""
+        self._stamp = _stamp(self.path)
+        """The book as the run reads it (size, modification time): a book saved meanwhile is not written."""
         with self._package():
             pass  # a file that is not a workbook fails here, not at the end of a run
 
@@ -163,9 +168,14 @@ class XlsxBook:
         ``check`` is called between the parts written (a hook for progress or a test).
         """
         target = self.target
+        self.committed = False
         reason = lock_reason(target)
         if reason:
             raise WorkbookLockedError(str(target), reason)
+        if _stamp(self.path) != self._stamp:
+            # Saved by someone else during the run: its rows may have moved, and the cells this run
+            # marks are by row; nothing is written (the run is cheap to repeat, a wrong row is not).
+            raise WorkbookChangedError(str(self.path))
         try:
             fd, tmp = tempfile.mkstemp(prefix=f".~{target.stem}.", suffix=".tmp", dir=target.parent)
         except PermissionError as exc:
@@ -182,20 +192,25 @@ class XlsxBook:
                 package.write(out, level=self.level, threads=self.threads, check=check)
                 out.flush()
                 os.fsync(out.fileno())
-            mode = (target if target.exists() else self.path).stat().st_mode & 0o777
+            # A new file (a copy) may be written by its owner, even of a read-only book (else every
+            # later run would find the copy read-only and make yet another one).
+            mode = target.stat().st_mode & 0o777 if target.exists() else (self.path.stat().st_mode & 0o777) | stat.S_IWUSR
             os.chmod(tmp, mode)
             try:
                 os.replace(tmp, target)
             except PermissionError as exc:
                 raise WorkbookLockedError(str(target), f"it cannot be replaced ({exc.strerror}); "
                                           "Excel may have it open") from None
-            _fsync_folder(target.parent)
+            self.committed = True
+            with contextlib.suppress(OSError):
+                _fsync_folder(target.parent)
         except BaseException:
-            if os.path.exists(tmp):
+            if not self.committed and os.path.exists(tmp):
                 os.unlink(tmp)
             raise
         finally:
-            self._drop_rendered()
+            with contextlib.suppress(OSError):
+                self._drop_rendered()
         self._pending = BookUpdate()
         return target
 
@@ -253,3 +268,9 @@ def _fsync_folder(folder: Path) -> None:
         pass
     finally:
         os.close(fd)
+
+
+def _stamp(path: Path) -> tuple[int, int]:
+    """What tells a file saved since: its size and modification time (ns)."""
+    info = path.stat()
+    return info.st_size, info.st_mtime_ns
