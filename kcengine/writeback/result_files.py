@@ -13,6 +13,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+from kcengine.errors import KcrigError
+
 __all__ = ["ResultFiles", "result_file_paths"]
 
 
@@ -60,39 +62,40 @@ class ResultFiles:
                 temporary.unlink(missing_ok=True)
                 problems.append((final, f"its result file {final} is not a file (a folder?); move it away"))
                 continue
-            aside = final.with_name(f".~kcrig.{final.name}.old") if final.exists() else None
+            placed = (final, _aside(final) if final.exists() else None)
+            # registered before either file moves: an interrupt between the two moves leaves the old
+            # file aside, and restore() must know where it is
+            self._placed.append(placed)
             try:
-                if aside is not None:
-                    os.replace(final, aside)
-                try:
-                    os.replace(temporary, final)
-                except OSError:
-                    if aside is not None:
-                        os.replace(aside, final)
-                    raise
+                if placed[1] is not None:
+                    os.replace(final, placed[1])
+                os.replace(temporary, final)
             except OSError as exc:
                 temporary.unlink(missing_ok=True)
                 problems.append((final, f"its result file {final} could not be replaced ({exc.strerror or exc})"))
-                continue
-            self._placed.append((final, aside))
+                _put_back(placed)  # an OSError of this rollback leaves it registered, for restore()
+                self._placed.remove(placed)
         return problems
 
     def move(self, folder: Path) -> dict[Path, Path]:
         """The files put in place moved into ``folder`` (a copy's own result folder) and the files they
         had replaced put back; returns final path -> where it went. The files of that name in
         ``folder`` are kept aside in turn, so that :meth:`restore` and :meth:`keep` still hold."""
-        moved, placed = {}, []
-        for final, aside in self._placed:
+        moved = {}
+        for placed in list(self._placed):
+            final, aside = placed
             new = folder / final.name
-            kept = new.with_name(f".~kcrig.{new.name}.old") if new.is_file() else None
-            if kept is not None:
-                os.replace(new, kept)
+            # the new place registered before anything moves, the old one dropped only once its file is
+            # back: whenever an interrupt comes, each file is where one of the entries says
+            there = (new, _aside(new) if new.is_file() else None)
+            self._placed.append(there)
+            if there[1] is not None:
+                os.replace(new, there[1])
             os.replace(final, new)
             if aside is not None:
                 os.replace(aside, final)
+            self._placed.remove(placed)
             moved[final] = new
-            placed.append((new, kept))
-        self._placed = placed
         return moved
 
     def keep(self) -> None:
@@ -104,12 +107,42 @@ class ResultFiles:
         self._final.clear()
 
     def restore(self) -> None:
-        """The run was abandoned: the files it wrote are deleted, those it replaced put back."""
+        """The run was abandoned: the files it wrote are deleted, those it replaced put back. Each file is
+        tried: one that cannot be put back raises :class:`~kcengine.errors.KcrigError` naming it and where
+        it is, once the others are back."""
         for temporary in self._final:
             temporary.unlink(missing_ok=True)
-        for final, aside in reversed(self._placed):
-            final.unlink(missing_ok=True)
-            if aside is not None:
-                os.replace(aside, final)
+        failed = []
+        for placed in reversed(self._placed):
+            try:
+                _put_back(placed)
+            except OSError as exc:
+                failed.append(f"{placed[0]} (kept as {placed[1]}: {exc.strerror or exc})")
         self._placed.clear()
         self._final.clear()
+        if failed:
+            raise KcrigError("the run was abandoned but these result files of the previous run could not be "
+                             "put back: " + "; ".join(failed))
+
+
+def _aside(final: Path) -> Path:
+    """Where the file at ``final`` is kept while the run's own stands in its place: a name not taken
+    (one left by a run that was killed is never overwritten, nor taken for this run's), so that an
+    aside that exists is this run's."""
+    aside, k = final.with_name(f".~kcrig.{final.name}.old"), 1
+    while aside.exists():
+        k += 1
+        aside = final.with_name(f".~kcrig.{final.name}.{k}.old")
+    return aside
+
+
+def _put_back(placed: tuple[Path, Path | None]) -> None:
+    """Undo one (final path, aside) of :attr:`ResultFiles._placed`, from the files as they are: the
+    entry is registered before its files move, so an aside not there yet means the old file has not
+    moved (or is back already) and ``final`` still holds it."""
+    final, aside = placed
+    if aside is None:  # there was no old file: whatever is at final is the run's
+        final.unlink(missing_ok=True)
+    elif aside.exists():
+        final.unlink(missing_ok=True)
+        os.replace(aside, final)
