@@ -1,19 +1,29 @@
-"""One run per book at a time: a lock file that names the process holding it.
+"""One run per book at a time: a lock file, held with an operating-system lock, that names the process
+holding it.
 
 A second click on the Excel add-in's "Run" while a run is going finds the lock and is refused
 (:mod:`kcengine.excel.entry`); so does a headless ``kcrig run BOOK.xlsx --write-back`` of the same
 file (:func:`kcengine.writeback.target.take_lock` takes this lock, keyed by the file's full path), and
 the other way round. It lives with the write-back, below the Excel add-in, so that both can take
-it. The lock is released in ``finally``; a lock left behind by a process that died (Excel killed, Python crashed) names a
-process that no longer exists and is taken over (as is one older than a day, whose process id
-may since have gone to another process). Lock files live in the temporary folder, one per
-book (keyed by the book's full name), so a book in a read-only folder or never saved has one too.
+it.
+
+The lock is the operating system's (``fcntl.flock`` on POSIX, ``msvcrt.locking`` on Windows) on the
+lock file, held while the run goes: two processes can never both hold it, and a process that dies
+(Excel killed, Python crashed) lets go of it with its last breath, so a lock file left behind is
+simply taken. The process id written in the file is only for the message of a run refused. Lock files
+live in the user's own folder of the temporary folder (:func:`lock_folder`, private to the user), one
+per book (keyed by the book's full name), so a book in a read-only folder or never saved has one too;
+the add-in and a headless run of one book, run by one user, take the same one.
 """
 
 from __future__ import annotations
 
+import contextlib
+import getpass
 import hashlib
 import os
+import re
+import stat
 import sys
 import tempfile
 import time
@@ -22,110 +32,175 @@ from types import TracebackType
 
 from kcengine.errors import KcrigError
 
-__all__ = ["BookBusyError", "BookLock", "lock_path"]
+__all__ = ["BookBusyError", "BookLock", "LockFolderError", "lock_folder", "lock_path"]
 
-_FRESH_S = 5.0
-"""A lock file without a pid younger than this is being written, not left behind."""
-_ANCIENT_S = 24 * 3600.0
-"""A lock file older than this is left behind even if its pid is alive (a reused process id)."""
+_WINDOWS_LOCK_AT = 1 << 30
+"""Windows locks a byte range, which other processes then cannot read: the lock is on one byte far past
+the process id, so that a run refused can still read whose run it is."""
 
 
 class BookBusyError(KcrigError):
-    """A run of this book is already going (fields: ``book``, ``pid`` of the process running it)."""
+    """A run of this book is already going (fields: ``book``, ``pid`` of the process running it, -1
+    when it has not written it yet)."""
 
     _fields = ("book", "pid")
 
     def __init__(self, book: str, pid: int) -> None:
         self.book = book
         self.pid = pid
+        who = f"process {pid}" if pid > 0 else "a process that has just started"
+        super().__init__(f"A run of {book} is already going ({who}). Wait until it has finished, then click again.")
+
+
+class LockFolderError(KcrigError, PermissionError):
+    """kcrig's lock folder cannot be used (fields: ``folder``, ``reason``)."""
+
+    _fields = ("folder", "reason")
+
+    def __init__(self, folder: str, reason: str) -> None:
+        self.folder = folder
+        self.reason = reason
         super().__init__(
-            f"A run of {book} is already going (process {pid}). Wait until it has finished, "
-            "then click again."
+            f"kcrig's lock folder {folder} cannot be used: {reason}. It holds the lock files that keep two runs "
+            "off one workbook; remove or rename what is there, or set the temporary folder (TMPDIR, TEMP) "
+            "to another folder."
         )
+
+
+def _user() -> str:
+    """The user, for the lock folder's name: the user id on POSIX, else the login name."""
+    if hasattr(os, "getuid"):
+        return str(os.getuid())
+    try:
+        name = getpass.getuser()
+    except (OSError, KeyError, ImportError):  # no login name anywhere: Windows' temp folder is the user's own
+        name = "user"
+    return re.sub(r"[^\w.-]", "_", name)
+
+
+def lock_folder() -> Path:
+    """The folder of the current user's lock files: one per user, so that no other user's folder (made
+    with the permissions of whoever ran kcrig first) is in the way."""
+    return Path(tempfile.gettempdir()) / f"kcrig-locks-{_user()}"
 
 
 def lock_path(book_fullname: str) -> Path:
     """The lock file of the book whose full name (path, or name if unsaved) is ``book_fullname``."""
     digest = hashlib.sha1(book_fullname.casefold().encode("utf-8")).hexdigest()[:16]
-    return Path(tempfile.gettempdir()) / "kcrig-locks" / f"{digest}.lock"
+    return lock_folder() / f"{digest}.lock"
 
 
-def _process_alive(pid: int) -> bool:
-    if pid <= 0:
-        return False
-    if sys.platform == "win32":
-        import ctypes
-
-        # os.kill(pid, 0) would terminate the process on Windows; ask for its exit code instead
-        kernel32 = ctypes.windll.kernel32  # type: ignore[attr-defined]
-        handle = kernel32.OpenProcess(0x1000, False, pid)  # PROCESS_QUERY_LIMITED_INFORMATION
-        if not handle:
-            return False
-        try:
-            code = ctypes.c_ulong()
-            ok = kernel32.GetExitCodeProcess(handle, ctypes.byref(code))
-            return bool(ok) and code.value == 259  # STILL_ACTIVE
-        finally:
-            kernel32.CloseHandle(handle)
+def _ready(folder: Path) -> None:
+    """``folder`` made (readable by the user alone) or checked: a folder of the user's own, not a link."""
     try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
+        folder.mkdir(mode=0o700, exist_ok=True)
+    except FileExistsError:
+        raise LockFolderError(str(folder), "a file of that name is there, not a folder") from None
+    except OSError as exc:
+        raise LockFolderError(str(folder), exc.strerror or str(exc)) from None
+    if os.name != "posix":
+        return
+    try:
+        info = folder.lstat()
+        if not stat.S_ISDIR(info.st_mode):
+            raise LockFolderError(str(folder), "it is a link, not a folder")
+        if info.st_uid != os.getuid():
+            raise LockFolderError(str(folder), f"it belongs to another user (user id {info.st_uid})")
+        if stat.S_IMODE(info.st_mode) & 0o077:  # made by hand, or by an earlier kcrig: made private
+            os.chmod(folder, 0o700)
+    except OSError as exc:
+        raise LockFolderError(str(folder), exc.strerror or str(exc)) from None
+
+
+def _try_lock(fd: int) -> bool:
+    """Take the operating system's lock on the open file ``fd`` without waiting; False if another open
+    of the file (this process's or another's) holds it."""
+    if sys.platform == "win32":
+        import msvcrt
+
+        os.lseek(fd, _WINDOWS_LOCK_AT, os.SEEK_SET)
+        try:
+            msvcrt.locking(fd, msvcrt.LK_NBLCK, 1)
+        except OSError:
+            return False
+        return True
+    import fcntl
+
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
         return False
-    except PermissionError:
-        return True  # exists, owned by someone else
     return True
 
 
+def _same_file(fd: int, path: Path) -> bool:
+    """Whether ``path`` still names the file open as ``fd`` (not removed by the run that held it)."""
+    try:
+        now = path.stat()
+    except FileNotFoundError:
+        return False
+    held = os.fstat(fd)
+    return (held.st_dev, held.st_ino) == (now.st_dev, now.st_ino)
+
+
 class BookLock:
-    """``with BookLock(fullname, name):`` holds the book's lock, or raises :class:`BookBusyError`."""
+    """``with BookLock(fullname, name):`` holds the book's lock, or raises :class:`BookBusyError`
+    (:class:`LockFolderError` when the lock folder cannot be used)."""
 
     def __init__(self, book_fullname: str, book_name: str) -> None:
         self.path = lock_path(book_fullname)
         self.book_name = book_name
-        self._held = False
+        self._fd: int | None = None
 
     def __enter__(self) -> BookLock:
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        for _ in range(2):  # a second try after removing a dead process's lock
+        _ready(self.path.parent)
+        for _ in range(100):  # another try only when the run holding it released it meanwhile
             try:
-                fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
-            except FileExistsError:
-                holder = self._holder()
-                if holder is not None and _process_alive(holder) and not self._ancient():
-                    raise BookBusyError(self.book_name, holder) from None
-                if holder is None and self._fresh():
-                    # created a moment ago by a run that has not written its pid yet
-                    raise BookBusyError(self.book_name, -1) from None
-                self.path.unlink(missing_ok=True)
-                continue
-            with os.fdopen(fd, "w") as file:
-                file.write(f"{os.getpid()}\n")
-            self._held = True
-            return self
-        raise BookBusyError(self.book_name, self._holder() or -1)
+                fd = os.open(self.path, os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0), 0o600)
+            except OSError as exc:
+                raise LockFolderError(str(self.path.parent), f"its lock file {self.path.name} cannot be opened "
+                                      f"({exc.strerror or exc})") from None
+            try:
+                held = _try_lock(fd)
+                # a run that ends removes its lock file while it holds it: the file this one locked
+                # may since have been removed, and another run may hold the one now at that name
+                if held and _same_file(fd, self.path):
+                    pid = f"{os.getpid()}\n".encode()
+                    os.lseek(fd, 0, os.SEEK_SET)
+                    os.write(fd, pid)  # over the old id, then cut: never read as a mix of two
+                    os.ftruncate(fd, len(pid))
+                    self._fd = fd
+                    return self
+            except BaseException:
+                os.close(fd)
+                raise
+            os.close(fd)
+            if not held:
+                raise BookBusyError(self.book_name, self._holder())
+        raise BookBusyError(self.book_name, self._holder())
 
-    def _ancient(self) -> bool:
-        """Older than any run: its process id has been taken by another process since."""
-        try:
-            return time.time() - self.path.stat().st_mtime > _ANCIENT_S
-        except OSError:
-            return False
-
-    def _fresh(self) -> bool:
-        try:
-            return time.time() - self.path.stat().st_mtime < _FRESH_S
-        except OSError:
-            return False
-
-    def _holder(self) -> int | None:
-        try:
-            return int(self.path.read_text().split()[0])
-        except (OSError, ValueError, IndexError):
-            return None  # unreadable or half written: treated as left behind
+    def _holder(self) -> int:
+        """The process id in the lock file (-1 if not there yet): a run that has just taken the lock is
+        given a moment to write it."""
+        for _ in range(20):
+            try:
+                return int(self.path.read_text().split()[0])
+            except (OSError, ValueError, IndexError):
+                time.sleep(0.01)
+        return -1
 
     def __exit__(
         self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
     ) -> None:
-        if self._held:
-            self.path.unlink(missing_ok=True)
-            self._held = False
+        fd, self._fd = self._fd, None
+        if fd is None:
+            return
+        if sys.platform == "win32":  # an open file cannot be removed; once closed, another run may hold it
+            os.close(fd)
+            with contextlib.suppress(OSError):
+                self.path.unlink()
+            return
+        try:
+            self.path.unlink(missing_ok=True)  # while still held: the next run makes a new one
+        finally:
+            os.close(fd)
