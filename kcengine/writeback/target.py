@@ -45,8 +45,8 @@ class WritebackBusyError(KcrigError):
 def take_lock(path: Path, locks: ExitStack) -> None:
     """Hold kcrig's lock of the workbook file ``path`` until ``locks`` closes, else
     :class:`WritebackBusyError`. The lock is the one the Excel add-in takes
-    (:class:`kcengine.writeback.lock.BookLock`, keyed by the book's full path): a lock file naming the
-    process, taken over when that process has gone. A second run is refused, not queued: it would run on the book as it was before the first
+    (:class:`kcengine.writeback.lock.BookLock`, keyed by the book's full path): the operating system's
+    lock on a file naming the process, released when that process ends. A second run is refused, not queued: it would run on the book as it was before the first
     run's results, and the engineer who started it is there to run it again."""
     from .lock import BookBusyError, BookLock
 
