@@ -190,3 +190,20 @@ def test_a_measurement_without_a_time_channel_takes_the_settings_sampling(tmp_pa
     _set_setting(book, "Measurement sampling", "fast")
     with pytest.raises(SettingsError, match=r"Settings.*expected a sample rate \('100 Hz'\) or samples per loop"):
         run_workbook(book, tests=["4.1"], jobs=1)
+
+
+def test_a_row_on_the_books_tolerances_sheet_sets_that_metrics_band(compared, tmp_path) -> None:
+    """The example book's Tolerances sheet (a header, no rows: the defaults) takes a row: bump steer at
+    FL with a band wide enough for the 3 mm tie rod is no longer flagged there; FR still is."""
+    book, _, _ = compared
+    again = book.with_name("tolerances.xlsx")  # beside it: its Measurement cell names rig/ from there
+    shutil.copyfile(book, again)
+    wb = load_workbook(again)
+    wb["Tolerances"].append(["bump steer", "FL", 50.0, None, "a wide band for this test"])
+    wb.save(again)
+    report = run_workbook(again, tests=["4.1"], jobs=1)
+    assert report.tests[0].status == "ok", report.tests[0].message
+    rows = [r for r in load_workbook(again, read_only=True)["Compare"].iter_rows(min_row=4, values_only=True)
+            if r[0] == "4.1" and r[1] == "bump steer"]
+    flags = {r[2]: r[9] for r in rows}
+    assert flags["FL"] == "ok" and flags["FR"] == "OUT"

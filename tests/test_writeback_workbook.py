@@ -90,7 +90,7 @@ def test_into_leaves_the_original_byte_identical(book):
 def test_the_written_book_reads_back_as_the_result_files(book):
     _, _, written, report = book
     wb = load_workbook(written, read_only=True, data_only=True)
-    assert wb.sheetnames == ["Tests", "Settings", "Columns", "Amplitude codes",
+    assert wb.sheetnames == ["Tests", "Settings", "Tolerances", "Columns", "Amplitude codes",
                              *[s for n in TESTS for s in (f"T{n}", f"T{n} charts")], "Summary", "Metrics", "Log"]
     for t in report.tests:
         ws = wb[f"T{t.test_no}"]

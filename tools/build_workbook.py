@@ -10,7 +10,8 @@ Sheets: "Tests" (one row per test, every column filled in, units in the header b
 data validation on the cells: lists for modes, switches and choices, ranges for numbers; after the
 test columns the run columns of run_columns.csv: Run, Vehicle, and Status, Ran at, Result file,
 Message that `kcrig run BOOK --write-back` fills in), "Settings" (vehicle file, FMU, result folder
-and format, jobs: kcengine.writeback.settings), "Columns" (what each column means) and "Amplitude
+and format, jobs: kcengine.writeback.settings), "Tolerances" (the tolerance bands of the comparisons with
+measurements: a header and no rows, kcrig's defaults apply), "Columns" (what each column means) and "Amplitude
 codes". The Tests sheet prints landscape, one page wide, its header row and the columns from the
 test number to the name on every page. The file is written atomically (a temporary file in the
 same folder, then os.replace).
@@ -40,6 +41,7 @@ from openpyxl.utils import get_column_letter  # noqa: E402
 from openpyxl.worksheet.datavalidation import DataValidation  # noqa: E402
 
 from kcengine import spec as ts  # noqa: E402
+from kcengine.correlation.tolerance import SHEET as TOLERANCES_SHEET  # noqa: E402
 from kcengine.writeback.settings import SETTINGS, SETTINGS_SHEET  # noqa: E402
 
 WORKBOOK = ROOT / "workbooks" / "KC_TestSpec.xlsx"
@@ -148,6 +150,7 @@ def make_workbook(tests: list[ts.KCTest]) -> Workbook:
             dv.add(f"{letter}{ts.FIRST_ROW}:{letter}{last}")
 
     _settings_sheet(wb.create_sheet(SETTINGS_SHEET))
+    _tolerances_sheet(wb.create_sheet(TOLERANCES_SHEET))
 
     wc = wb.create_sheet(ts.COLUMNS_SHEET)
     _header(
@@ -250,6 +253,19 @@ def _settings_sheet(ws) -> None:
     ws.page_setup.fitToWidth = 1
     ws.page_setup.fitToHeight = 0
     ws.sheet_properties.pageSetUpPr.fitToPage = True
+
+
+def _tolerances_sheet(ws) -> None:
+    """The Tolerances sheet: its header and no rows (kcrig's defaults apply); a row the user adds sets the
+    band of a metric for this book's comparisons (kcengine.correlation.tolerance)."""
+    _header(ws, ["metric", "location", "abs", "rel", "why"], [40, 10, 10, 10, 70])
+    ws["G1"] = ("Tolerance bands of the comparisons with measurements: a row here (metric as on the Metrics sheet, "
+                "or its name without the load case, or *; location FL/FR/RL/RR, F/R, total, or blank for all; abs "
+                "in the metric's unit; rel a fraction of the measured value, 0.10 = 10 %) replaces kcrig's default "
+                "for that metric and location (kcengine/data/tolerances.csv; docs/correlation-compare.md). A metric "
+                "is within its band when |simulated - measured| <= max(abs, rel x |measured|).")
+    ws["G1"].alignment = _WRAP_TOP
+    ws.column_dimensions["G"].width = 90
 
 
 def write_atomically(wb: Workbook, out: Path) -> Path:
