@@ -95,7 +95,7 @@ def test_workbook_write_is_atomic(tmp_path):
 
 def test_workbook_layout_units_and_data_validation():
     wb = load_workbook(WORKBOOK)
-    assert wb.sheetnames == [ts.TESTS_SHEET, "Settings", ts.COLUMNS_SHEET, ts.CODES_SHEET]
+    assert wb.sheetnames == [ts.TESTS_SHEET, "Settings", "Tolerances", ts.COLUMNS_SHEET, ts.CODES_SHEET]
     ws = wb[ts.TESTS_SHEET]
     headers = [c.value for c in ws[ts.HEADER_ROW]]
     assert headers[:6] == [
