@@ -140,7 +140,7 @@ def cover_page(tests: Sequence[ReportTest], *, heading: str, date: str, version:
             draw_geometry(_region(fig, frame, _MARGIN, bottom + 5.0, w - 2 * _MARGIN, _CAR_HEIGHT - 5.0), car.car)
         frame.text(fig, _MARGIN, y, f"Tests ({len(tests)})", fontsize=11, weight="bold")
         y += 6
-        per_column = max(1, int((bottom - y) / 4.0))
+        per_column = max(1, int((bottom - 5.0 - y) / 4.0))  # clear of the picture's heading
         col_w = (w - 2 * _MARGIN) / 2
         for k, t in enumerate(tests):
             col, row = divmod(k, per_column)
@@ -153,7 +153,7 @@ def cover_page(tests: Sequence[ReportTest], *, heading: str, date: str, version:
     return Page("cover", draw)
 
 
-_CAR_HEIGHT = 120.0
+_CAR_HEIGHT = 112.0
 """mm of the cover the car-on-rig picture takes."""
 
 
