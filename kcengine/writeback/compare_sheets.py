@@ -20,7 +20,6 @@ styled ``failed``; each test number links to its compare sheet.
 from __future__ import annotations
 
 import datetime as _dt
-import math
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -32,6 +31,7 @@ from ..correlation.compare import Comparison
 from ..spec.kctest import KCTest
 from .channel_sheet import ChannelColumns, sheet_name
 from .plan import Cells, CellValue, Chart, Link, Numbers, PageSetup, Series, SheetSpec
+from .summary import finite_number
 
 __all__ = ["COMPARE_HEADER", "COMPARE_MARK", "COMPARE_SHEET", "COMPARE_TITLE", "CompareRow", "compare_rows",
            "compare_sheet", "compare_sheet_name", "read_compare", "test_compare_sheet"]
@@ -74,18 +74,10 @@ class CompareRow:
     compared_at: _dt.datetime | str | None
 
 
-def _num(value: object) -> float | None:
-    try:
-        number = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        return None
-    return number if math.isfinite(number) else None
-
-
 def compare_rows(comparison: Comparison, measurement: str, at: _dt.datetime) -> list[CompareRow]:
     """The Compare sheet's rows of one comparison; ``measurement``: the file as the row names it."""
-    return [CompareRow(m.test, m.metric, m.location, m.unit, _num(m.measured), _num(m.simulated), _num(m.delta),
-                       _num(m.delta_pct), m.band.describe(m.unit) if m.band is not None else "", m.flag,
+    return [CompareRow(m.test, m.metric, m.location, m.unit, finite_number(m.measured), finite_number(m.simulated), finite_number(m.delta),
+                       finite_number(m.delta_pct), m.band.describe(m.unit) if m.band is not None else "", m.flag,
                        measurement, at)
             for m in comparison.metrics]
 
@@ -99,8 +91,8 @@ def read_compare(rows: Sequence[Sequence[CellValue]] | None) -> list[CompareRow]
         cells = list(row) + [None] * (len(COMPARE_HEADER) - len(row))
         if cells[0] is None or cells[1] is None:
             continue
-        out.append(CompareRow(str(cells[0]), str(cells[1]), str(cells[2] or ""), str(cells[3] or ""), _num(cells[4]),
-                              _num(cells[5]), _num(cells[6]), _num(cells[7]), str(cells[8] or ""),
+        out.append(CompareRow(str(cells[0]), str(cells[1]), str(cells[2] or ""), str(cells[3] or ""), finite_number(cells[4]),
+                              finite_number(cells[5]), finite_number(cells[6]), finite_number(cells[7]), str(cells[8] or ""),
                               str(cells[9] or ""), str(cells[10] or ""), cells[11]))  # type: ignore[arg-type]
     return out
 
@@ -191,13 +183,13 @@ def test_compare_sheet(comparison: Comparison, test: KCTest, simulated: ChannelC
     ``simulated``: where the test's channel sheet holds each quantity (:func:`channel_columns`)."""
     alignment = comparison.alignment
     title = f"Test {test.test_no}: {test.name}: measured ({measurement}) against simulated"
-    metric_rows = [[m.metric, m.location, m.unit, _num(m.measured), _num(m.simulated), _num(m.delta),
-                    _num(m.delta_pct), m.band.describe(m.unit) if m.band is not None else "", m.flag]
+    metric_rows = [[m.metric, m.location, m.unit, finite_number(m.measured), finite_number(m.simulated), finite_number(m.delta),
+                    finite_number(m.delta_pct), m.band.describe(m.unit) if m.band is not None else "", m.flag]
                    for m in comparison.metrics]
     metric_styles = [["failed" if m.flag == "OUT" else ""] * len(_METRIC_HEADER) for m in comparison.metrics]
-    channel_rows = [[c.channel, c.unit, _num(c.rms_error), _num(c.max_error), _num(c.gradient_measured),
-                     _num(c.gradient_simulated), c.gradient_unit, _num(c.hysteresis_measured),
-                     _num(c.hysteresis_simulated)] for c in comparison.channels]
+    channel_rows = [[c.channel, c.unit, finite_number(c.rms_error), finite_number(c.max_error), finite_number(c.gradient_measured),
+                     finite_number(c.gradient_simulated), c.gradient_unit, finite_number(c.hysteresis_measured),
+                     finite_number(c.hysteresis_simulated)] for c in comparison.channels]
     r = 4
     blocks: list[Cells | Numbers] = [
         Cells(1, 1, [[title]], styles=["title"]),

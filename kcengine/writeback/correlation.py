@@ -18,11 +18,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ..spec.layout import TESTS_SHEET
 from .compare_sheets import CompareRow, compare_rows, test_compare_sheet
 from .plan import BookAdapter, SheetSpec
-from .settings import resolve_path
-from .xlsx.workbook_xml import column_letter  # not openpyxl's: its import alone costs ~0.15 s
 
 if TYPE_CHECKING:
     from ..correlation.channel_map import ChannelMap
@@ -76,17 +73,7 @@ def correlation_setup(book: BookAdapter, names: Sequence[str], map_file: Path | 
 def measurement_of(table: TestsTable, row: int, folder: Path | None) -> Path | None:
     """The row's Measurement cell as a path (None when blank); ValueError naming the cell when it
     names no file."""
-    raw = table.value(row, "measurement")
-    if raw is None or (isinstance(raw, str) and not raw.strip()):
-        return None
-    cell = f"{TESTS_SHEET}!{column_letter(table.columns['measurement'])}{row}"
-    try:
-        path = resolve_path(str(raw), folder, f"the Measurement cell {cell}")
-    except ValueError as exc:
-        raise ValueError(f"cell {cell}: expected {exc}, got {raw!r}") from None
-    if not path.is_file():
-        raise ValueError(f"cell {cell}: expected an existing measurement file, got {raw!r} ({path} does not exist)")
-    return path
+    return table.file(row, "measurement", folder, "measurement file")
 
 
 @dataclass(frozen=True)

@@ -66,7 +66,7 @@ from .pictures import PictureProcess
 from .plan import BookAdapter, BookUpdate, CellUpdate, SheetSpec
 from .result_files import ResultFiles, result_file_paths
 from .selection import choose_rows
-from .settings import SETTINGS_SHEET, Settings, read_settings, resolve_path
+from .settings import SETTINGS_SHEET, Settings, read_settings
 from .status import status_cells, tests_sheet_layout
 from .summary import (
     METRICS_HEADER,
@@ -82,7 +82,6 @@ from .summary import (
 from .target import WritebackBusyError, into_copy, locked_copy_name, new_copy, path_cells, take_lock
 from .tests_table import TestsTable
 from .xlsx.ahead import RenderedRows
-from .xlsx.workbook_xml import column_letter  # not openpyxl's: its import alone costs ~0.15 s of every run
 
 if TYPE_CHECKING:
     from ..run.pool import TestOutcome
@@ -203,17 +202,8 @@ def _result_folder(settings: Settings, run: _Run) -> Path:
 
 def _row_vehicle(run: _Run, row: int, settings: Settings) -> Path | None:
     """The row's Vehicle cell as a path (ValueError naming the cell when it is no file), else the setting's."""
-    raw = run.table.value(row, "vehicle")
-    if raw is None or (isinstance(raw, str) and not raw.strip()):
-        return settings.vehicle
-    cell = f"{TESTS_SHEET}!{column_letter(run.table.columns['vehicle'])}{row}"
-    try:
-        path = resolve_path(str(raw), run.book.folder, f"the Vehicle cell {cell}")
-    except ValueError as exc:
-        raise ValueError(f"cell {cell}: expected {exc}, got {raw!r}") from None
-    if not path.is_file():
-        raise ValueError(f"cell {cell}: expected an existing vehicle file, got {raw!r} ({path} does not exist)")
-    return path
+    path = run.table.file(row, "vehicle", run.book.folder, "vehicle file")
+    return settings.vehicle if path is None else path
 
 
 @dataclass(frozen=True)

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 from ..analysis.metrics import METRICS
 from .plan import Cells, CellValue, Link, PageSetup, SheetSpec
 
-__all__ = ["METRICS_HEADER", "METRICS_SHEET", "SUMMARY_SHEET", "SUMMARY_TITLE", "SummaryRow", "metrics_sheet", "read_summary", "rows_of", "summary_sheet"]
+__all__ = ["METRICS_HEADER", "METRICS_SHEET", "SUMMARY_SHEET", "SUMMARY_TITLE", "SummaryRow", "finite_number", "metrics_sheet", "read_summary", "rows_of", "summary_sheet"]
 
 SUMMARY_SHEET = "Summary"
 METRICS_SHEET = "Metrics"
@@ -58,7 +58,8 @@ class SummaryRow:
     ran_at: _dt.datetime | str | None
 
 
-def _num(value: object) -> float | None:
+def finite_number(value: object) -> float | None:
+    """A cell's value as a finite number, None for anything else (blank, text, NaN, inf)."""
     try:
         number = float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError):
@@ -73,7 +74,7 @@ def rows_of(test: str, metrics: Iterable[Mapping[str, object]], vehicle: str, ra
     units: dict[str, str] = {}
     for record in metrics:
         name = str(record["metric"])
-        values.setdefault(name, {})[str(record["location"])] = _num(record["value"])
+        values.setdefault(name, {})[str(record["location"])] = finite_number(record["value"])
         units[name] = str(record["unit"])
     out = []
     for axle, (_, left, right) in _PARTS.items():
@@ -101,8 +102,8 @@ def read_summary(rows: Sequence[Sequence[CellValue]] | None) -> list[SummaryRow]
             continue
         if axle is None or first is None or first == "Metric" or cells[6] is None:
             continue
-        out.append(SummaryRow(axle, str(first), str(cells[1] or ""), _num(cells[2]), _num(cells[3]), _num(cells[4]),
-                              _num(cells[5]), str(cells[6]), str(cells[7] or ""), cells[8]))  # type: ignore[arg-type]
+        out.append(SummaryRow(axle, str(first), str(cells[1] or ""), finite_number(cells[2]), finite_number(cells[3]), finite_number(cells[4]),
+                              finite_number(cells[5]), str(cells[6]), str(cells[7] or ""), cells[8]))  # type: ignore[arg-type]
     return out
 
 

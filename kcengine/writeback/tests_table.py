@@ -10,10 +10,13 @@ write-back and finds them there the next time.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from pathlib import Path
 
 from ..spec.layout import HEADER_ROW, RUN_COLUMNS, TESTS_SHEET, TestSpecError
 from ..spec.workbook import TestsSheet
 from .plan import CellValue
+from .settings import resolve_path
+from .xlsx.workbook_xml import column_letter  # not openpyxl's: its import alone costs ~0.15 s
 
 __all__ = ["TestsTable"]
 
@@ -66,6 +69,22 @@ class TestsTable:
             return None
         values = self.rows[row - 1]
         return values[col - 1] if col - 1 < len(values) else None
+
+    def file(self, row: int, key: str, folder: Path | None, what: str) -> Path | None:
+        """The file the cell of run column ``key`` on ``row`` names (relative to ``folder``, the book's),
+        None when blank; ValueError naming the cell when it names no existing file (``what``: e.g.
+        "vehicle file")."""
+        raw = self.value(row, key)
+        if raw is None or (isinstance(raw, str) and not raw.strip()):
+            return None
+        cell = f"{TESTS_SHEET}!{column_letter(self.columns[key])}{row}"
+        try:
+            path = resolve_path(str(raw), folder, f"the {RUN_COLUMNS[key].header} cell {cell}")
+        except ValueError as exc:
+            raise ValueError(f"cell {cell}: expected {exc}, got {raw!r}") from None
+        if not path.is_file():
+            raise ValueError(f"cell {cell}: expected an existing {what}, got {raw!r} ({path} does not exist)")
+        return path
 
     @property
     def last_column(self) -> int:
