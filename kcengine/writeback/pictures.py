@@ -69,4 +69,6 @@ class PictureProcess:
 
     def __exit__(self, kind: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None) -> None:
         if self._pool is not None:
-            self._pool.shutdown(wait=kind is None, cancel_futures=True)
+            # Wait even after an error: a picture is ~60 ms, and a process left sending one (~150 kB) when
+            # it ends leaves the executor's reader half-way through it, which hangs the interpreter's exit.
+            self._pool.shutdown(wait=True, cancel_futures=True)
