@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import multiprocessing
+import threading
+import time
 from pathlib import Path
 
 import pytest
@@ -24,6 +27,36 @@ def rig():
 
     with VirtualKCTestRig(require_built(FMU_PATH, ".venv/bin/python fmu/build.py")) as r:
         yield r
+
+
+_LEFT_GRACE_S = 10.0
+"""How long a test's worker processes and process-pool threads have to end after it."""
+
+
+def _pool_threads() -> set[threading.Thread]:
+    """The live reader threads of process-pool executors (concurrent.futures' manager threads)."""
+    return {t for t in threading.enumerate() if type(t).__name__ == "_ExecutorManagerThread" and t.is_alive()}
+
+
+@pytest.fixture(autouse=True)
+def _no_pool_left_running():
+    """Fails a test that leaves a process pool behind: its worker processes or its executor's reader
+    thread still running after it. One left waiting for the rest of a result from a worker that ended
+    half-way through sending it hung the interpreter's exit after a full run (twice) before the pool's
+    stop was mended; this names the test instead."""
+    threads = _pool_threads()
+    children = {p.pid for p in multiprocessing.active_children()}
+    yield
+    deadline = time.monotonic() + _LEFT_GRACE_S
+    while True:
+        left_threads = _pool_threads() - threads
+        left_children = [p for p in multiprocessing.active_children() if p.pid not in children]
+        if not left_threads and not left_children:
+            return
+        if time.monotonic() > deadline:
+            pytest.fail(f"the test left {len(left_children)} worker process(es) and {len(left_threads)} process-pool "
+                        f"reader thread(s) running {_LEFT_GRACE_S:.0f} s after it", pytrace=False)
+        time.sleep(0.05)
 
 
 _EXIT_STATUS: list[int] = []

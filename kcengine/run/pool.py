@@ -60,7 +60,10 @@ from concurrent.futures import (
 )
 from dataclasses import dataclass
 from multiprocessing import util as _mp_util
+from multiprocessing.connection import Connection
+from multiprocessing.queues import SimpleQueue
 from pathlib import Path
+from types import FrameType
 from typing import NoReturn, Protocol, Self
 
 import numpy as np
@@ -207,10 +210,34 @@ def _exit_worker() -> NoReturn:
     os._exit(0)
 
 
-def _on_sigterm(signum: int, frame: object) -> None:
+_SENDING = frozenset(f.__code__ for f in (SimpleQueue.put, Connection.send_bytes, Connection._send_bytes,
+                                          Connection._send))
+"""The functions a worker is in while it sends a result to the parent (header, then payload)."""
+
+_RESEND_CHECK_S = 0.005
+"""How soon a worker stopped while sending a result looks again whether it is done."""
+
+
+def _sending(frame: FrameType | None) -> bool:
+    """Whether the interrupted code is sending something to the parent (a frame of :data:`_SENDING`)."""
+    while frame is not None:
+        if frame.f_code in _SENDING:
+            return True
+        frame = frame.f_back
+    return False
+
+
+def _on_sigterm(signum: int, frame: FrameType | None) -> None:
     if _BUSY:
         signal.signal(signal.SIGTERM, signal.SIG_IGN)  # a second one must not cut the unwinding short
         raise _Stopped  # caught where the task began, which then ends the process (_exit_worker)
+    if _sending(frame):
+        # Ending half-way through a result would leave the parent's reader waiting for the rest for
+        # ever (the pipe stays open: the parent holds its write end too), and the parent's exit with
+        # it: the stop waits until the result is out (an alarm looks again).
+        signal.signal(signal.SIGALRM, _on_sigterm)
+        signal.setitimer(signal.ITIMER_REAL, _RESEND_CHECK_S)
+        return
     _exit_worker()  # idle, waiting for work: nothing to unwind
 
 
@@ -229,9 +256,14 @@ def _rig(config: RigConfig) -> VirtualKCTestRig:
     return rig
 
 
-def _init_worker(config: RigConfig) -> None:
+def _init_worker(config: RigConfig, text_cpus: int = 1) -> None:
     """Initializer of the pool's own processes: Ctrl-C is the parent's to handle; open the rig now,
-    while the parent is still reading the workbook (an error is raised again by the first test)."""
+    while the parent is still reading the workbook (an error is raised again by the first test).
+    ``text_cpus``: the CPUs a result file's text may use here (1 when the pool has a process per CPU:
+    :mod:`kcengine.native.two_halves`)."""
+    from ..native import two_halves
+
+    two_halves.set_text_cpus(text_cpus)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _on_sigterm)
     try:
@@ -420,7 +452,8 @@ class RigPool:
         self.config = RigConfig.make(fmu_path, vehicle, parameters, max_substeps)
         self._own = executor is None
         self._executor: Executor = executor or ProcessPoolExecutor(
-            jobs, mp_context=worker_context(), initializer=_init_worker, initargs=(self.config,)
+            jobs, mp_context=worker_context(), initializer=_init_worker,
+            initargs=(self.config, max(1, default_jobs() // jobs))
         )
         self._closed = False
         # the files results come back in (own processes only: a foreign executor's may be elsewhere)
@@ -468,6 +501,9 @@ class RigPool:
         executor = self._executor
         assert isinstance(executor, ProcessPoolExecutor)
         processes = list((getattr(executor, "_processes", None) or {}).values())
+        # a first shutdown(wait=False) forgets the executor's reader thread: joined here, so that the
+        # pool is gone when close returns (and no thread of it is left for the interpreter's exit)
+        reader = getattr(executor, "_executor_manager_thread", None)
         in_main = threading.current_thread() is threading.main_thread()
         previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if in_main else None  # a 2nd Ctrl-C: no half clean-up
         try:
@@ -483,6 +519,8 @@ class RigPool:
                     process.join()
             if stop:
                 executor.shutdown(wait=True)
+            if reader is not None:
+                reader.join(_STOP_TIMEOUT_S)
         finally:
             if in_main:
                 signal.signal(signal.SIGINT, previous)
