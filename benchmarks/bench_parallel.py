@@ -7,6 +7,11 @@ time of all their processes (the pool's workers included) and the speed-up again
 
 Each run is a fresh ``python -m kcengine run`` subprocess writing into a temporary folder.
 
+Then the pool on simulation alone (``run_tests`` from Python, ``keep_results=False``, no files), the
+suite three times over, against one rig running the same tests in turn in this process, both timed
+from the opening of their rigs (the pool's start-up included): the speed-up the pool itself gives a
+batch of variants, where the serial run keeps one CPU busy.
+
 Usage: python benchmarks/bench_parallel.py [--jobs N] [--repeats N] [--format csv|xml|mat|mf4]
 """
 
@@ -43,6 +48,42 @@ def _run(tests: list[str], jobs: int, fmt: str) -> TreeUsage:
     return usage
 
 
+def _simulation_only(tests: list[str], jobs: int, repeats: int) -> None:
+    """The pool against one rig on the same tests, simulation only (see the module docstring)."""
+    import time
+
+    from kcengine import VirtualKCTestRig
+    from kcengine.run.pool import run_tests
+    from kcengine.run.rig import run_test
+    from kcengine.spec import create_tests
+
+    batch = create_tests(tests, WORKBOOK) * 3
+
+    def serial() -> None:
+        with VirtualKCTestRig() as rig:
+            for test in batch:
+                run_test(rig, test)
+
+    def pooled() -> None:
+        outcomes = run_tests(batch, jobs=jobs, keep_results=False)
+        failed = [o.message for o in outcomes if not o.ok]
+        if failed:
+            raise SystemExit(f"run_tests: {failed[0]}")
+
+    best = {"serial": float("inf"), "pool": float("inf")}
+    for _ in range(repeats):
+        for name, action in (("serial", serial), ("pool", pooled)):
+            start = time.perf_counter()
+            action()
+            best[name] = min(best[name], time.perf_counter() - start)
+    speedup = best["serial"] / best["pool"]
+    print(f"simulation only, the suite 3 times ({len(batch)} tests), best of {repeats}, load average "
+          f"{os.getloadavg()[0]:.1f}:")
+    print(f"  one rig, in turn       : {best['serial']:8.2f} s")
+    print(f"  run_tests, {jobs} workers   : {best['pool']:8.2f} s   (pool start-up included)")
+    print(f"  speed-up               : {speedup:8.2f} x   (goal {GOAL} x: ratio {speedup / GOAL:.2f})")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--jobs", type=int, default=2, help="worker processes of the parallel run (default 2)")
@@ -67,6 +108,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"  {label:<22}: {usage.wall:8.2f} s wall, {usage.cpu:6.2f} s CPU (all processes), "
               f"{usage.cpu / usage.wall:4.2f} CPUs busy")
     print(f"  speed-up               : {speedup:8.2f} x   (goal {GOAL} x: ratio {speedup / GOAL:.2f})")
+    _simulation_only(tests, args.jobs, args.repeats)
     return 0
 
 
