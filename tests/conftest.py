@@ -75,6 +75,9 @@ def pytest_unconfigure(config):  # noqa: ANN001, ANN201
     manager thread waits for the rest) would otherwise hang the interpreter's exit for good; the
     results are all in by now."""
     if _EXIT_STATUS and os.environ.get("KCRIG_TEST_HARD_EXIT", "1") == "1":
+        left = [t.name for t in threading.enumerate() if t is not threading.main_thread() and not t.daemon]
+        if left:  # what the interpreter's exit would wait for: named, so that a new leak is seen
+            print(f"conftest: leaving with {len(left)} thread(s) still running: {', '.join(left)}", file=sys.stderr)
         sys.stdout.flush()
         sys.stderr.flush()
         os._exit(_EXIT_STATUS[-1])
