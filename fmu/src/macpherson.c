@@ -5,6 +5,7 @@
 #include <stdio.h>
 
 #include "linalg.h"
+#include "lower_arm.h"
 
 #define HP(name) v->front_hardpoints_##name
 #define KEY(name) "front.hardpoints." #name
@@ -12,6 +13,9 @@
 
 static int check_geometry(KcBuildContext *c, const KcVehicleParams *v)
 {
+    int two_link = kc_lower_arm_is_two_link(v);
+    if (!two_link && kc_check_given(c, HP(lca_outer), KEY(lca_outer), "when 'front.lower_arm' is 'a_arm' (its default)"))
+        return -1;
     const double *left[] = {HP(lca_front), HP(lca_rear), HP(lca_outer), HP(strut_top), HP(strut_lower),
                             HP(spring_lower_seat), HP(tierod_inner), HP(tierod_outer), HP(wheel_center),
                             HP(arb_pivot), HP(arb_arm_end), HP(droplink_upper)};
@@ -19,7 +23,7 @@ static int check_geometry(KcBuildContext *c, const KcVehicleParams *v)
                           KEY(spring_lower_seat), KEY(tierod_inner), KEY(tierod_outer), KEY(wheel_center),
                           KEY(arb_pivot), KEY(arb_arm_end), KEY(droplink_upper)};
     for (size_t i = 0; i < sizeof(left) / sizeof(left[0]); i++)
-        if (kc_check_left(c, left[i], keys[i])) return -1;
+        if (!(two_link && left[i] == HP(lca_outer)) && kc_check_left(c, left[i], keys[i])) return -1;
     if (kc_check_distinct(c, HP(lca_front), KEY(lca_front), HP(lca_rear), KEY(lca_rear), 0.01,
                           "the lower control arm pivot axis")) return -1;
     if (kc_check_distinct(c, HP(strut_top), KEY(strut_top), HP(strut_lower), KEY(strut_lower), 0.01,
@@ -36,7 +40,9 @@ static int check_geometry(KcBuildContext *c, const KcVehicleParams *v)
     v3_normalize(axis, axis);
     v3_sub(rel, HP(lca_outer), HP(lca_front));
     v3_cross(perp, axis, rel);
-    if (v3_norm(perp) < 0.02) {
+    if (two_link) {
+        if (kc_two_link_check(c, v)) return -1;
+    } else if (v3_norm(perp) < 0.02) {
         snprintf(c->err, c->errlen,
                  "key '%s': the ball joint is %.1f mm from the lower control arm pivot axis (expected at least "
                  "20 mm): the linkage cannot be assembled", KEY(lca_outer), v3_norm(perp) * 1e3);
@@ -88,12 +94,15 @@ static int build_corner(KcBuildContext *c, const KcVehicleParams *v, int side, i
     kc_mirror(du, HP(droplink_upper), side);
     kc_mirror(ae, HP(arb_arm_end), side);
 
+    int two_link = kc_lower_arm_is_two_link(v), lca = -1;
     for (int i = 0; i < 3; i++) ref[i] = (lf[i] + lr[i] + lo[i]) / 3.0;
-    snprintf(nm, sizeof nm, "lca%s", sfx);
-    int lca = kc_add_body(c, nm, ref);
+    if (!two_link) {
+        snprintf(nm, sizeof nm, "lca%s", sfx);
+        if ((lca = kc_add_body(c, nm, ref)) < 0) return -1;
+    }
     snprintf(nm, sizeof nm, "upright%s", sfx);
     int up = kc_add_body(c, nm, wc);
-    if (lca < 0 || up < 0) return -1;
+    if (up < 0) return -1;
 
     double strut_dir[3], lca_axis[3];
     v3_sub(strut_dir, st, sl);
@@ -105,7 +114,10 @@ static int build_corner(KcBuildContext *c, const KcVehicleParams *v, int side, i
     int bf = kc_is_compliant(c, &front_spec);
     int br = kc_is_compliant(c, &rear_spec);
     corner->bushing[0] = corner->bushing[1] = -1;
-    if (!bf && !br) {
+    corner->lower_links = 0;
+    if (two_link) {
+        ok |= kc_two_link_build(c, v, side, up, corner) < 0;
+    } else if (!bf && !br) {
         snprintf(nm, sizeof nm, "lca_pivots%s", sfx); ok |= kc_add_revolute(c, nm, c->chassis, lca, lf, lca_axis) < 0;
     } else {
         snprintf(nm, sizeof nm, "lca_front_bushing%s", sfx);
@@ -118,7 +130,9 @@ static int build_corner(KcBuildContext *c, const KcVehicleParams *v, int side, i
         ok |= idx < 0;
         if (br) corner->bushing[1] = idx;
     }
-    snprintf(nm, sizeof nm, "lca_ball_joint%s", sfx); ok |= kc_add_ball(c, nm, lca, up, lo) < 0;
+    if (!two_link) {
+        snprintf(nm, sizeof nm, "lca_ball_joint%s", sfx); ok |= kc_add_ball(c, nm, lca, up, lo) < 0;
+    }
     snprintf(nm, sizeof nm, "strut_top_mount%s", sfx);
     if (kc_is_compliant_rate(c, v->front_bushings_top_mount_radial))
         corner->top_mount = kc_add_inline_spring(c, nm, up, c->chassis, sl, strut_dir, st,
@@ -130,7 +144,7 @@ static int build_corner(KcBuildContext *c, const KcVehicleParams *v, int side, i
         snprintf(nm, sizeof nm, "top_mount_conical%s", sfx);
         ok |= kc_add_tilt_spring(c, nm, up, c->chassis, strut_dir, v->front_bushings_top_mount_conical) < 0;
     }
-    kc_local(c, up, lo, corner->ball_local);
+    if (!two_link) kc_local(c, up, lo, corner->ball_local);
     if (v->front_strut_friction > 0.0) {
         snprintf(nm, sizeof nm, "strut_friction%s", sfx);
         ok |= kc_add_friction(c, nm, up, c->chassis, sl, strut_dir, st, v->front_strut_friction,
@@ -161,8 +175,10 @@ static int build_corner(KcBuildContext *c, const KcVehicleParams *v, int side, i
     ok |= *drop_link < 0;
     snprintf(nm, sizeof nm, "weight_upright%s", sfx);
     ok |= kc_add_weight(c, nm, up, wc, v->front_unsprung_mass) < 0;
-    snprintf(nm, sizeof nm, "weight_lca%s", sfx);
-    ok |= kc_add_weight(c, nm, lca, ref, v->front_lca_mass) < 0;
+    if (!two_link) {
+        snprintf(nm, sizeof nm, "weight_lca%s", sfx);
+        ok |= kc_add_weight(c, nm, lca, ref, v->front_lca_mass) < 0;
+    }
     if (ok || corner->spring < 0 || corner->tyre < 0) return -1;
     corner->side = side;
     corner->carrier = up;

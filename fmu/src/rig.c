@@ -217,8 +217,8 @@ void kc_rig_store_references(KcRig *rig, KcVehicleModel *vm, int lock)
 }
 
 /* Steering axis and strut of a MacPherson corner: out = caster, KPI (rad, vehicle axes), scrub radius,
- * trail (m, ground plane, wheel axes) and damper length (m); a: the corner's outward axle (world). The axis runs from the lower ball joint to the
- * top mount; with a compliant mount the body's mount point sits off the strut axis, so its point on the
+ * trail (m, ground plane, wheel axes) and damper length (m); a: the corner's outward axle (world). The axis runs from the lower ball joint
+ * (of a two-link lower arm: the virtual one, where the axis meets both link lines) to the top mount; with a compliant mount the body's mount point sits off the strut axis, so its point on the
  * upright's strut axis is used (the upright turns about that line, not about a point on the body). */
 static void steering_axis(const KcVehicleModel *vm, const double Rv[9], int c, const double a[3], double out[5])
 {
@@ -233,7 +233,7 @@ static void steering_axis(const KcVehicleModel *vm, const double Rv[9], int c, c
     double slide = v3_dot(d, dir); /* strut_lower to the top mount along the strut: the damper length */
     v3_copy(top, lower);
     v3_axpy(top, slide, dir);
-    kc_body_point(up, cn->ball_local, ball);
+    kc_corner_axis_lower_point(&vm->sys, cn, top, ball);
     v3_sub(d, top, ball);
     v3_normalize(sw, d);
     m3_tmul_vec(s, Rv, sw);

@@ -232,6 +232,15 @@ static int check_vehicle(const Check *c, const KcVehicleModel *vm)
                 return -1;
             }
         }
+        if (index_in(c, cn->lower_links, 0, 2, "corner[%d].lower_links", k)) {
+            return -1;
+        }
+        for (int j = 0; j < cn->lower_links; j++) {
+            snprintf(field, sizeof field, "corner[%d].lower_link[%d]", k, j);
+            if (two_body_element(c, s, cn->lower_link[j], field)) {
+                return -1;
+            }
+        }
     }
     const KcSteering *st = &vm->steering;
     if (index_in(c, st->rack, 0, s->nbody - 1, "steering.rack") || two_body_element(c, s, st->housing, "steering.housing")

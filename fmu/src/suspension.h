@@ -23,6 +23,10 @@ typedef struct KcCorner {
     int top_mount;
     int bushing[2];      /* body bushings the outputs report (front: LCA front, rear; twist beam: pivot); -1 none */
     double ball_local[3];
+    /* A lower arm of separate links (MacPherson two-link): their count (0: an A-arm or none, the lower ball
+     * joint is ball_local) and, per link, the element holding its outer end on the carrier (lower_arm.h). */
+    int lower_links;
+    int lower_link[2];
 } KcCorner;
 
 typedef struct KcBuildContext {
@@ -105,6 +109,11 @@ int kc_add_body(KcBuildContext *c, const char *name, const double ref[3]);
 
 /* Outward axle from static toe (+ in) and camber (+ top out): (sin t cos c, side cos t cos c, -sin c). */
 void kc_axle_from_toe_camber(double out[3], double toe, double camber, int side);
+
+/* The lower point of the corner's steering axis (world), given its upper point `top` on the strut axis: the
+ * lower ball joint of an A-arm, or, for separate lower links, the point where the line from `top` meets
+ * both link lines (the instantaneous axis of the carrier: lower_arm.c). */
+void kc_corner_axis_lower_point(const KcSystem *s, const KcCorner *cn, const double top[3], double out[3]);
 
 /* Geometry checks that name the vehicle-file keys involved; return -1 and set err on failure. */
 int kc_check_distinct(KcBuildContext *c, const double a[3], const char *key_a, const double b[3],

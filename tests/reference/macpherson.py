@@ -54,6 +54,8 @@ from scipy.optimize import least_squares
 
 __all__ = [
     "BODY_POINTS",
+    "TWO_LINK_BODY_POINTS",
+    "TWO_LINK_UPRIGHT_POINTS",
     "UPRIGHT_POINTS",
     "ackermann_percent",
     "axle_angles",
@@ -63,6 +65,10 @@ __all__ = [
     "solve_corner",
     "steer_pair",
     "sweep",
+    "two_link_hardpoints",
+    "two_link_steering_axis",
+    "two_link_sweep",
+    "solve_two_link_corner",
 ]
 
 MM = 1.0e-3
@@ -77,6 +83,16 @@ UPRIGHT_POINTS = (
     "droplink_upper",
 )
 BODY_POINTS = ("lca_front", "lca_rear", "strut_top", "tierod_inner")
+TWO_LINK_UPRIGHT_POINTS = (
+    "front_link_outer",
+    "rear_link_outer",
+    "wheel_center",
+    "tierod_outer",
+    "strut_lower",
+    "spring_lower_seat",
+    "droplink_upper",
+)
+TWO_LINK_BODY_POINTS = BODY_POINTS
 _SIDES = ("left", "right")
 _MAX_RESIDUAL_M = 1.0e-12
 _TOL = 1.0e-15
@@ -103,12 +119,16 @@ def _front(vehicle: dict[str, Any]) -> dict[str, Any]:
 
 def corner_hardpoints(vehicle: dict[str, Any], side: str = "left") -> dict[str, np.ndarray]:
     """Front hardpoints of one corner in m, design frame; the right side is the mirror (y -> -y)."""
+    return _hardpoints(vehicle, UPRIGHT_POINTS + BODY_POINTS, side)
+
+
+def _hardpoints(vehicle: dict[str, Any], names: Sequence[str], side: str) -> dict[str, np.ndarray]:
     _check_side(side)
     hardpoints = _front(vehicle).get("hardpoints")
     if not isinstance(hardpoints, dict):
         raise KeyError("front.hardpoints: missing or not an object")
     points: dict[str, np.ndarray] = {}
-    for name in UPRIGHT_POINTS + BODY_POINTS:
+    for name in names:
         key = f"front.hardpoints.{name}"
         if name not in hardpoints:
             raise KeyError(f"{key}: missing")
@@ -433,3 +453,170 @@ def constraint_residuals(vehicle: dict[str, Any], solution: dict[str, Any]) -> n
     out.append(float(pts["wheel_center"][2] - p0["wheel_center"][2] - float(solution["wheel_travel"])))
     out.append(dist(pts["tierod_inner"], tierod_inner))
     return np.array(out)
+
+
+# ----------------------------------------------------------------------------------------------
+# two-link lower arm (front.lower_arm = two_link)
+# ----------------------------------------------------------------------------------------------
+def two_link_hardpoints(vehicle: dict[str, Any], side: str = "left") -> dict[str, np.ndarray]:
+    """Hardpoints of one corner of a two-link front in m, design frame (right side mirrored)."""
+    lower_arm = _front(vehicle).get("lower_arm", "a_arm")
+    if lower_arm != "two_link":
+        raise ValueError(f"front.lower_arm: expected 'two_link', got {lower_arm!r}")
+    return _hardpoints(vehicle, TWO_LINK_UPRIGHT_POINTS + TWO_LINK_BODY_POINTS, side)
+
+
+class _TwoLinkCorner:
+    """One corner of a two-link front: the upright alone, six coordinates, six scalar constraints.
+
+    Coordinates ``q = (d, r)``: a design point ``X`` of the upright is at ``W + d + R(r) (X - W)``, ``W``
+    the design wheel centre. Constraints: the two link lengths (front link ``lca_front`` to
+    ``front_link_outer``, rear link ``lca_rear`` to ``rear_link_outer``), ``strut_top`` on the strut axis
+    (two), the tie-rod length, and the driving condition: the wheel-centre z (``hold="travel"``) or the
+    strut length from ``strut_lower`` to ``strut_top`` along the axis (``hold="strut"``).
+    """
+
+    def __init__(self, vehicle: dict[str, Any], side: str) -> None:
+        self.side = side
+        self.p0 = two_link_hardpoints(vehicle, side)
+        p = self.p0
+        self.w0 = p["wheel_center"]
+        self.links = [
+            (p[inner], outer, float(np.linalg.norm(p[outer] - p[inner])))
+            for inner, outer in (("lca_front", "front_link_outer"), ("lca_rear", "rear_link_outer"))
+        ]
+        self.strut_top = p["strut_top"]
+        self.strut_dir0 = _unit(p["strut_top"] - p["strut_lower"], "strut_top - strut_lower (strut axis)")
+        helper = np.array([1.0, 0.0, 0.0]) if abs(self.strut_dir0[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+        self.e1 = _unit(np.cross(self.strut_dir0, helper), "strut normal")
+        self.e2 = np.cross(self.strut_dir0, self.e1)
+        self.tierod_inner0 = p["tierod_inner"]
+        self.tierod_length = float(np.linalg.norm(p["tierod_outer"] - p["tierod_inner"]))
+        self.axle0 = design_axle(vehicle, side)
+
+    def at(self, q: np.ndarray, name: str) -> np.ndarray:
+        """Position of upright point ``name`` for the coordinates q."""
+        return self.w0 + q[:3] + _rotvec_matrix(np.asarray(q[3:6], dtype=float)) @ (self.p0[name] - self.w0)
+
+    def residual(self, q: np.ndarray, value: float, rack: float, hold: str = "travel") -> np.ndarray:
+        rot = _rotvec_matrix(np.asarray(q[3:6], dtype=float))
+        out = [float(np.linalg.norm(self.at(q, outer) - inner)) - length for inner, outer, length in self.links]
+        rel = self.strut_top - self.at(q, "strut_lower")
+        out += [float((rot @ self.e1) @ rel), float((rot @ self.e2) @ rel)]
+        tierod_inner = self.tierod_inner0 + np.array([0.0, rack, 0.0])
+        out.append(float(np.linalg.norm(self.at(q, "tierod_outer") - tierod_inner)) - self.tierod_length)
+        if hold == "travel":
+            out.append(float(self.at(q, "wheel_center")[2] - (self.w0[2] + value)))
+        else:
+            out.append(float((rot @ self.strut_dir0) @ rel) - value)
+        return np.array(out)
+
+    def solve(self, value: float, rack: float, guess: np.ndarray | None, hold: str = "travel") -> np.ndarray:
+        x0 = np.zeros(6) if guess is None else np.asarray(guess, dtype=float).copy()
+        if float(np.max(np.abs(self.residual(x0, value, rack, hold)))) == 0.0:
+            return x0
+        sol = least_squares(self.residual, x0, args=(value, rack, hold), method="lm", jac="3-point",
+                            xtol=_TOL, ftol=_TOL, gtol=_TOL, max_nfev=4000)
+        worst = float(np.max(np.abs(self.residual(sol.x, value, rack, hold))))
+        if not np.isfinite(worst) or worst > _MAX_RESIDUAL_M:
+            raise RuntimeError(
+                f"two-link MacPherson {self.side} corner: no assembly at {hold} {value * 1e3:.3f} mm, rack "
+                f"{rack * 1e3:.3f} mm (largest constraint residual {worst:.3e} m, expected < "
+                f"{_MAX_RESIDUAL_M:.0e} m; {sol.message})"
+            )
+        return np.asarray(sol.x)
+
+    def result(self, q: np.ndarray, travel: float, rack: float) -> dict[str, Any]:
+        rot = _rotvec_matrix(np.asarray(q[3:6], dtype=float))
+        axle = rot @ self.axle0
+        toe, camber, steer = axle_angles(axle, self.side)
+        return {
+            "side": self.side,
+            "wheel_travel": float(travel),
+            "rack": float(rack),
+            "wheel_center": self.at(q, "wheel_center"),
+            "axle": axle,
+            "toe": toe,
+            "camber": camber,
+            "steer": steer,
+            "points": {name: self.at(q, name) for name in TWO_LINK_UPRIGHT_POINTS},
+            "coordinates": np.asarray(q, dtype=float).copy(),
+            "max_residual": float(np.max(np.abs(self.residual(q, travel, rack)))),
+        }
+
+
+def solve_two_link_corner(
+    vehicle: dict[str, Any], wheel_travel_m: float, rack_m: float = 0.0, side: str = "left",
+    *, guess: np.ndarray | None = None,
+) -> dict[str, Any]:
+    """Assemble one corner of a two-link front at a wheel travel (m, + bump) and rack displacement (m).
+
+    Returns (SI, design frame) ``wheel_center``, ``axle``, ``toe``, ``camber``, ``steer`` as
+    :func:`solve_corner`, the upright ``points``, ``coordinates`` (6: pass as ``guess``) and
+    ``max_residual``.
+    """
+    corner = _TwoLinkCorner(vehicle, side)
+    q = corner.solve(float(wheel_travel_m), float(rack_m), guess)
+    return corner.result(q, float(wheel_travel_m), float(rack_m))
+
+
+def two_link_sweep(
+    vehicle: dict[str, Any], travels: Sequence[float] | np.ndarray, rack: float = 0.0, side: str = "left",
+) -> dict[str, np.ndarray]:
+    """:func:`sweep` for a two-link front: ``wheel_travel``, ``wheel_center`` (N, 3), ``axle`` (N, 3),
+    ``toe``, ``camber``, ``steer``, ``max_residual``, each solve warm-started from its neighbour."""
+    h = np.asarray(travels, dtype=float).ravel()
+    corner = _TwoLinkCorner(vehicle, side)
+    order = np.argsort(h, kind="stable")
+    start = int(np.argmin(np.abs(h[order])))
+    results: list[dict[str, Any]] = [{}] * h.size
+    for branch in (order[start:], order[:start][::-1]):
+        q = np.zeros(6)
+        for i in branch:
+            q = corner.solve(float(h[i]), float(rack), q)
+            results[i] = corner.result(q, float(h[i]), float(rack))
+    out: dict[str, np.ndarray] = {"wheel_travel": h.copy()}
+    for key in ("wheel_center", "axle"):
+        out[key] = np.array([r[key] for r in results]).reshape(h.size, 3)
+    for key in ("toe", "camber", "steer", "max_residual"):
+        out[key] = np.array([r[key] for r in results], dtype=float)
+    return out
+
+
+def two_link_steering_axis(
+    vehicle: dict[str, Any], wheel_travel_m: float = 0.0, rack_m: float = 0.0, side: str = "left",
+    step_m: float = 1.0e-5,
+) -> dict[str, Any]:
+    """The instantaneous steering axis of a two-link corner, from the motion itself.
+
+    The upright is assembled at the wheel travel and rack given; then, with the strut length held
+    instead of the wheel-centre height, the rack is moved by +-``step_m`` and the upright's rotation
+    and the wheel centre's motion between the two solves (central differences) give the axis: its
+    direction is that of the rotation, its point the foot of the perpendicular from the wheel centre.
+    Returns ``direction`` (unit, z up), ``point`` (m), and ``caster`` (+ top rearward) and ``kpi``
+    (+ top inboard) in rad, design frame.
+    """
+    corner = _TwoLinkCorner(vehicle, side)
+    q0 = corner.solve(float(wheel_travel_m), float(rack_m), None)
+    rot0 = _rotvec_matrix(q0[3:6])
+    slide = float((rot0 @ corner.strut_dir0) @ (corner.strut_top - corner.at(q0, "strut_lower")))
+    qp = corner.solve(slide, rack_m + step_m, q0, hold="strut")
+    qm = corner.solve(slide, rack_m - step_m, q0, hold="strut")
+    d_rot = _rotvec_matrix(qp[3:6]) @ _rotvec_matrix(qm[3:6]).T
+    # rotation vector of d_rot (small angle: the skew part is exact to third order in the angle)
+    angle = math.acos(max(-1.0, min(1.0, 0.5 * (float(np.trace(d_rot)) - 1.0))))
+    w = np.array([d_rot[2, 1] - d_rot[1, 2], d_rot[0, 2] - d_rot[2, 0], d_rot[1, 0] - d_rot[0, 1]])
+    w *= angle / (2.0 * math.sin(angle)) if angle > 0.0 else 0.5
+    v = corner.at(qp, "wheel_center") - corner.at(qm, "wheel_center")
+    x = 0.5 * (corner.at(qp, "wheel_center") + corner.at(qm, "wheel_center"))
+    point = x + np.cross(w, v) / float(w @ w)
+    direction = w / float(np.linalg.norm(w))
+    if direction[2] < 0.0:
+        direction = -direction
+    outward = 1.0 if side == "left" else -1.0
+    return {
+        "direction": direction,
+        "point": point,
+        "caster": math.atan2(-direction[0], direction[2]),
+        "kpi": math.atan2(-outward * direction[1], direction[2]),
+    }
