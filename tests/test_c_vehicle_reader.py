@@ -409,7 +409,7 @@ def _cases(base: dict[str, Any]) -> Iterator[tuple[dict[str, Any], str]]:
                 _set(doc, row.key, value)
                 yield doc, f"key '{row.key}': expected {_expect_number(row)}, got {json.dumps(value)}"
             else:
-                vec = list(_get(base, row.key))
+                vec = [0.0, 0.0, 0.0] if _absent(base, row.key) else list(_get(base, row.key))
                 vec[1] = value
                 _set(doc, row.key, vec)
                 yield doc, (f"key '{row.key}', component 2 (y): expected {_expect_number(row)}, "
@@ -465,8 +465,9 @@ def test_si_values_of_every_key(build: Build, tmp_path: Path, source: str) -> No
         if row.type == "curve":  # optional: not in the example vehicle; see test_curve_tables_in_si
             assert (kind, values) == ("curve", ["0"]), row.key
             continue
-        if not row.required and _absent(doc, row.key):  # an optional number left out is 0
-            assert (kind, [float(v) for v in values]) == ("number", [0.0]), row.key
+        if not row.required and _absent(doc, row.key):  # an optional key left out is 0 (an enum: its first value)
+            left_out = {"enum": [0.0], "vec3": [0.0, 0.0, 0.0]}.get(kind, [0.0])
+            assert (kind, [float(v) for v in values]) == (row.type.split(":")[0], left_out), row.key
             continue
         value = _get(doc, row.key)
         if row.type == "string":

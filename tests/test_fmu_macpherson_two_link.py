@@ -19,7 +19,7 @@ from fmpy.fmi1 import FMICallException
 
 from tests.fmu_harness import ROOT, VEHICLE, FmuRun, temp_vehicle
 from tests.reference import macpherson
-from tests.test_fmu_compliance import compliance_matrix
+from tests.test_fmu_compliance import NO_DAMPING, _loop_area, compliance_matrix
 
 DEG = math.pi / 180.0
 TWO_LINK = ROOT / "vehicles" / "compact_car_two_link.json"
@@ -270,3 +270,61 @@ def test_ideal_link_bushings_without_rates_make_distance_links():
         assert run.get("FL.lca_rear_bushing_dx") == 0.0 and run.get("FL.lca_front_bushing_dx") != 0.0
         total = sum(run.get(f"{c}.Fz") for c in ("FL", "FR", "RL", "RR"))
         assert total == pytest.approx(json.loads(TWO_LINK.read_text())["mass"]["total_kg"] * 9.80665, rel=1e-6)
+
+
+def _reference_coincident() -> tuple[dict, dict]:
+    a_arm = json.loads(VEHICLE.read_text())
+    two = json.loads(VEHICLE.read_text())
+    hp = two["front"]["hardpoints"]
+    hp["front_link_outer"] = hp["rear_link_outer"] = hp.pop("lca_outer")
+    two["front"]["lower_arm"] = "two_link"
+    return a_arm, two
+
+
+@pytest.mark.parametrize("side", ["left", "right"])
+def test_reference_two_link_solve_with_coincident_links_is_the_a_arm_solve(side):
+    """The reference's two formulations (A-arm angle plus upright rotation; upright pose alone) agree."""
+    a_arm, two = _reference_coincident()
+    travels = np.linspace(-0.08, 0.08, 17)
+    for rack in (0.0, 0.03, -0.03):
+        ref_a, ref_two = macpherson.sweep(a_arm, travels, rack, side), macpherson.two_link_sweep(two, travels, rack, side)
+        for q in ("toe", "camber"):
+            np.testing.assert_allclose(ref_two[q], ref_a[q], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(ref_two["wheel_center"], ref_a["wheel_center"], rtol=0, atol=1e-12)
+
+
+def test_reference_steering_axis_of_coincident_links_runs_through_the_ball_joint():
+    """With both links meeting at the A-arm's ball joint the axis the upright turns about is the line
+    from that joint to the top mount, by hand from the hardpoints (design position, rack centred)."""
+    a_arm, two = _reference_coincident()
+    axis = macpherson.two_link_steering_axis(two)
+    hp = {k: np.asarray(v) * 1e-3 for k, v in a_arm["front"]["hardpoints"].items()}
+    d = hp["strut_top"] - hp["lca_outer"]
+    assert axis["caster"] == pytest.approx(math.atan2(-d[0], d[2]), abs=1e-9)
+    assert axis["kpi"] == pytest.approx(math.atan2(-d[1], d[2]), abs=1e-9)
+    off = np.cross(axis["point"] - hp["lca_outer"], axis["direction"])
+    assert np.linalg.norm(off) < 1e-9
+
+
+def _two_link_bounce_loop(extra: dict, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Two bounce cycles of n steps of the undamped two-link car; the second cycle's FL pad load
+    against wheel travel (as test_fmu_compliance's loops of the A-arm car)."""
+    with FmuRun(vehicle_file=_two_link_file(NO_DAMPING | extra)) as run:
+        run.setup()
+        z = -0.03 * np.sin(2 * math.pi * np.arange(1, 2 * n + 1) / n)
+        rec = run.sweep("table_z", z, ["FL.Fz", "FL.wheel_travel"])
+    half = slice(n, 2 * n + 1)
+    return rec["FL.wheel_travel"][half], rec["FL.Fz"][half]
+
+
+def test_link_bushing_friction_makes_a_rate_independent_loop():
+    """Dahl friction in the links' inner bushings (each link swings on its own in bounce): a loop that
+    does not grow with the rate (a 4x faster cycle gives the same area), and none without friction."""
+    friction = {f"front.bushings.{b}.{k}": v for b in ("lca_front", "lca_rear")
+                for k, v in (("rotational_friction_Nm", 5.0), ("rotational_friction_rate_Nm_per_deg", 20.0))}
+    x0, f0 = _two_link_bounce_loop({}, 200)
+    scale = np.ptp(f0) * np.ptp(x0)
+    slow, fast = _loop_area(*_two_link_bounce_loop(friction, 800)), _loop_area(*_two_link_bounce_loop(friction, 200))
+    assert abs(_loop_area(x0, f0)) < 1e-6 * scale
+    assert slow > 1e-3 * scale, (slow, scale)
+    assert fast == pytest.approx(slow, rel=0.02)

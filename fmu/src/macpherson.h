@@ -15,8 +15,8 @@ typedef struct KcSteering {
     int stop_contact;            /* the rack's travel stop it was on at the last communication point: +1, -1, 0 */
 } KcSteering;
 
-/* Builds the front axle: per side a lower control arm (revolute to the body through its two
- * pivots, ball joint to the upright), an upright whose strut axis passes through the top mount,
+/* Builds the front axle: per side a lower arm (front.lower_arm: an A-arm, revolute to the body through
+ * its two pivots or on their bushings, ball joint to the upright; or two links, lower_arm.h), an upright whose strut axis passes through the top mount,
  * a tie rod from the rack (whose travel is prescribed along the body's y axis), coil spring with
  * bump and rebound stops on the strut, tyre; the anti-roll bar (two halves in their body bushings,
  * twisting against each other by a torsion spring and otherwise one rigid piece, drop links to the

@@ -1,0 +1,84 @@
+"""The compliant two-link car (vehicles/compact_car_two_link.json) through the engine: its compliance
+matrix (Maxwell-Betti, positive definite, mirrored), the lateral and braking compliance tests against
+that matrix (the tests sweep large loads over a loop and fit the gradient, the matrix takes small steps
+at set-up: two ways to the same tangent), and the standard bounce, roll and steering tests giving the
+metrics that every template has."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from kcengine import CreateKCTest, VirtualKCTestRig
+from kcengine.analysis.compliance import compliance_matrix
+from kcengine.analysis.metrics import standard_metrics
+from tests.conftest import require_built
+from tests.fmu_harness import FMU_PATH, ROOT
+
+TWO_LINK = ROOT / "vehicles" / "compact_car_two_link.json"
+PADS_HELD_IN_X = {f"{c}.pad_x_mode": 1 for c in ("FL", "FR", "RL", "RR")}
+
+
+@pytest.fixture(scope="module")
+def rig():
+    require_built(FMU_PATH, ".venv/bin/python fmu/build.py")
+    with VirtualKCTestRig(FMU_PATH, vehicle=TWO_LINK, parameters={"solver_tolerance": 1e-9}) as r:
+        yield r
+
+
+def _metric(result, name: str, corner: str) -> float:
+    frame = standard_metrics(result)
+    return float(frame[(frame["metric"] == name) & (frame["location"] == corner)]["value"].iloc[0])
+
+
+def test_front_matrix_is_symmetric_mirrored_and_positive(rig):
+    cm = compliance_matrix(rig, "F")
+    assert cm.asymmetry < 1e-6
+    c = cm.si()
+    assert np.all(np.linalg.eigvalsh(0.5 * (c + c.T)) > 0)
+    m = np.diag([1, -1, 1, -1, 1, -1])
+    np.testing.assert_allclose(c[6:, 6:], m @ c[:6, :6] @ m, atol=1e-6 * np.abs(c).max())
+
+
+@pytest.fixture(scope="module")
+def patch(rig):
+    """Contact-patch matrices: pads held in x (as the lateral test has them), and free (braking)."""
+    return {held: compliance_matrix(rig, "F", at="contact patch", inputs=PADS_HELD_IN_X if held else None)
+            .derived().set_index(["corner", "response", "load"]) for held in (True, False)}
+
+
+@pytest.mark.parametrize(("test_no", "metric", "response", "load"), [
+    ("1.1", "lateral force toe (in phase)", "toe", "Fy"),
+    ("1.1", "lateral force camber (in phase)", "camber", "Fy"),
+    ("2.1", "braking force toe (in phase)", "toe", "Fx"),
+])
+def test_compliance_tests_match_the_matrix(rig, patch, test_no, metric, response, load):
+    result = rig.run(CreateKCTest(test_no).replace(power_assist=False))
+    for corner in ("FL", "FR"):
+        value = patch[load == "Fy"].loc[(corner, response, load), "in phase"]
+        assert abs(value) > 1e-3
+        assert _metric(result, metric, corner) == pytest.approx(value, rel=0.05), corner
+
+
+@pytest.mark.parametrize(("test_no", "metrics"), [
+    ("4.1", ("bump steer", "bump camber", "wheel rate", "bump caster", "caster", "KPI")),
+    ("5.1", ("roll stiffness", "roll camber", "roll steer")),
+    ("7.1", ("steering ratio", "Ackermann")),
+])
+def test_standard_tests_give_the_metrics(rig, test_no, metrics):
+    frame = standard_metrics(rig.run(CreateKCTest(test_no)))
+    for name in metrics:
+        rows = frame[(frame["metric"] == name) & frame["location"].isin(("FL", "FR", "F"))]
+        assert len(rows) > 0, (name, sorted(set(frame["metric"])))
+        values = rows["value"].to_numpy(dtype=float)
+        assert np.all(np.isfinite(values)) and np.any(values != 0.0), (name, rows)
+    if test_no == "4.1":
+        fl, fr = _metric_pair(frame, "bump steer")
+        assert fl == pytest.approx(fr, rel=1e-3) and math.isfinite(fl)
+
+
+def _metric_pair(frame, name: str) -> tuple[float, float]:
+    rows = frame[frame["metric"] == name].set_index("location")["value"]
+    return float(rows["FL"]), float(rows["FR"])
