@@ -82,3 +82,26 @@ def test_standard_tests_give_the_metrics(rig, test_no, metrics):
 def _metric_pair(frame, name: str) -> tuple[float, float]:
     rows = frame[frame["metric"] == name].set_index("location")["value"]
     return float(rows["FL"]), float(rows["FR"])
+
+
+@pytest.mark.parametrize("kinematic", [False, True])
+def test_every_workbook_test_runs_and_reports_what_the_a_arm_car_reports(kinematic):
+    """Every test of the workbook (every rig mode it uses) on the two-link car: the same metrics at the
+    same locations as on the A-arm car, finite where the A-arm car's are (a test that does not load a
+    corner leaves that metric NaN on both), and not all equal to the A-arm's."""
+    from kcengine.spec.workbook import _Sheet
+
+    numbers = list(_Sheet(None).numbers)
+    frames = {}
+    for car in ("a_arm", "two_link"):
+        with VirtualKCTestRig(FMU_PATH, vehicle=TWO_LINK if car == "two_link" else None,
+                              parameters={"kinematic": kinematic}) as rig:
+            frames[car] = [standard_metrics(rig.run(CreateKCTest(n))) for n in numbers]
+    differ = 0
+    for n, a, b in zip(numbers, frames["a_arm"], frames["two_link"], strict=True):
+        assert list(zip(a["metric"], a["location"])) == list(zip(b["metric"], b["location"])), n
+        va, vb = a["value"].to_numpy(dtype=float), b["value"].to_numpy(dtype=float)
+        np.testing.assert_array_equal(np.isfinite(va), np.isfinite(vb), err_msg=n)
+        finite = np.isfinite(va)
+        differ += int(np.any(np.abs(va[finite] - vb[finite]) > 1e-6 * np.abs(va[finite]).max(initial=1.0)))
+    assert differ > len(numbers) // 2
