@@ -34,19 +34,21 @@ static int check_geometry(KcBuildContext *c, const KcVehicleParams *v)
                           "the coil spring")) return -1;
     if (kc_check_distinct(c, HP(arb_arm_end), KEY(arb_arm_end), HP(droplink_upper), KEY(droplink_upper), 0.001,
                           "the drop link")) return -1;
-    /* The ball joint must lie off the pivot axis, or the arm cannot hold the upright. */
-    double axis[3], rel[3], perp[3];
-    v3_sub(axis, HP(lca_rear), HP(lca_front));
-    v3_normalize(axis, axis);
-    v3_sub(rel, HP(lca_outer), HP(lca_front));
-    v3_cross(perp, axis, rel);
     if (two_link) {
         if (kc_two_link_check(c, v)) return -1;
-    } else if (v3_norm(perp) < 0.02) {
-        snprintf(c->err, c->errlen,
-                 "key '%s': the ball joint is %.1f mm from the lower control arm pivot axis (expected at least "
-                 "20 mm): the linkage cannot be assembled", KEY(lca_outer), v3_norm(perp) * 1e3);
-        return -1;
+    } else {
+        /* The ball joint must lie off the pivot axis, or the arm cannot hold the upright. */
+        double axis[3], rel[3], perp[3];
+        v3_sub(axis, HP(lca_rear), HP(lca_front));
+        v3_normalize(axis, axis);
+        v3_sub(rel, HP(lca_outer), HP(lca_front));
+        v3_cross(perp, axis, rel);
+        if (v3_norm(perp) < 0.02) {
+            snprintf(c->err, c->errlen,
+                     "key '%s': the ball joint is %.1f mm from the lower control arm pivot axis (expected at least "
+                     "20 mm): the linkage cannot be assembled", KEY(lca_outer), v3_norm(perp) * 1e3);
+            return -1;
+        }
     }
     /* The bar arm end must lie off the bar axis (parallel to y). */
     double arm = hypot(HP(arb_arm_end)[0] - HP(arb_pivot)[0], HP(arb_arm_end)[2] - HP(arb_pivot)[2]);

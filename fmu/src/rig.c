@@ -217,8 +217,9 @@ void kc_rig_store_references(KcRig *rig, KcVehicleModel *vm, int lock)
 }
 
 /* Steering axis and strut of a MacPherson corner: out = caster, KPI (rad, vehicle axes), scrub radius,
- * trail (m, ground plane, wheel axes) and damper length (m); a: the corner's outward axle (world). The axis runs from the lower ball joint
- * (of a two-link lower arm: the virtual one, where the axis meets both link lines) to the top mount; with a compliant mount the body's mount point sits off the strut axis, so its point on the
+ * trail (m, ground plane, wheel axes) and damper length (m); a: the corner's outward axle (world). The axis runs from the lower ball joint to the
+ * top mount (of a two-link lower arm from the virtual joint, where the axis meets both link lines:
+ * kc_corner_axis_lower_point); with a compliant mount the body's mount point sits off the strut axis, so its point on the
  * upright's strut axis is used (the upright turns about that line, not about a point on the body). */
 static void steering_axis(const KcVehicleModel *vm, const double Rv[9], int c, const double a[3], double out[5])
 {
