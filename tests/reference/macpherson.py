@@ -41,6 +41,14 @@ Angles measured from the outward axle ``a`` (unit, in vehicle axes):
 - camber (+ = top outward): ``-asin(a_z)`` on both sides.
 
 These invert the construction above exactly: at design, toe and camber are those of the file.
+
+Two-link lower arm (``front.lower_arm`` = ``two_link``; ``solve_two_link_corner``, ``two_link_sweep``,
+``two_link_steering_axis``): coded apart from the A-arm solve, the upright alone in six coordinates (its
+translation and rotation vector about the design wheel centre) held by six scalar constraints: the front
+link ``|front_link_outer - lca_front|`` and rear link ``|rear_link_outer - lca_rear|`` lengths, the strut
+line through ``strut_top`` (two), the tie-rod length and the wheel-centre z. The steering axis is taken
+from the motion: the rotation and wheel-centre displacement between two solves at rack +-10 um with the
+strut length held.
 """
 
 from __future__ import annotations
