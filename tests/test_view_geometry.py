@@ -250,3 +250,31 @@ def test_bad_requests_name_what_was_expected(bounce, tmp_path):
         car_geometry(plain)
     again = pickle.loads(pickle.dumps(info.value))  # as from a worker process
     assert isinstance(again, ValueError) and str(again) == str(info.value) and again.expected == info.value.expected
+
+
+TWO_LINK_CAR = FMU_PATH.parents[2] / "vehicles" / "compact_car_two_link.json"
+
+
+def test_two_link_lower_arm_is_drawn_as_two_links_that_keep_their_lengths():
+    """The two-link front (front.lower_arm = two_link) is drawn as two links from the body to the
+    upright; on the kinematic car each is a distance joint, so through a bounce with steer each drawn
+    link keeps the length between its two hardpoints in the vehicle file (the poses of the body and
+    upright the FMU gives, applied to the file's points), while the upright moves."""
+    with VirtualKCTestRig(require_built(FMU_PATH, ".venv/bin/python fmu/build.py"), vehicle=TWO_LINK_CAR,
+                          parameters={"kinematic": True}) as rig:
+        result = rig.run(bounce_schedule(amplitude_m=0.04, period_s=4.0, sample_rate=10.0), geometry=True)
+    front = result.vehicle_data["front"]
+    assert front["lower_arm"] == "two_link"
+    geometry = car_geometry(result)
+    names = {p.name for p in geometry.parts}
+    assert {"FL front lower link", "FL rear lower link", "FR front lower link", "FR rear lower link"} <= names
+    assert "FL LCA" not in names
+    hp = front["hardpoints"]
+    pairs = [(f"{c}.{inner}@body", f"{c}.{outer}@upright_{c}") for c in ("FL", "FR")
+             for inner, outer in (("lca_front", "front_link_outer"), ("lca_rear", "rear_link_outer"))]
+    design = [np.linalg.norm(np.subtract(hp[inner], hp[outer]))
+              for _ in ("FL", "FR") for inner, outer in (("lca_front", "front_link_outer"), ("lca_rear", "rear_link_outer"))]
+    lengths = _lengths(result, pairs)
+    np.testing.assert_allclose(lengths, np.broadcast_to(design, lengths.shape), rtol=0, atol=1e-5)
+    wc = np.array([car_geometry(result, k).wheel_centres["FL"] for k in range(len(result))])
+    assert np.ptp(wc[:, 2]) > 30.0  # the wheel went through the bounce

@@ -44,6 +44,15 @@ _FRONT_POINTS = {  # left-side hardpoint -> the bodies it belongs to ({c}: the c
     "arb_arm_end": ("arb_half_{c}",),
     "droplink_upper": ("upright_{c}",),
 }
+_TWO_LINK_POINTS = {  # the two-link lower arm (front.lower_arm = two_link): each link from the body to the upright
+    **{k: v for k, v in _FRONT_POINTS.items() if k not in ("lca_front", "lca_rear", "lca_outer")},
+    "lca_front": ("body",),
+    "lca_rear": ("body",),
+    "front_link_outer": ("upright_{c}",),
+    "rear_link_outer": ("upright_{c}",),
+}
+"""A link's inner end is drawn where the body carries its bushing (its deflection, below a millimetre,
+is not drawn); the links have no pose outputs of their own."""
 _REAR_POINTS = {
     "pivot": ("body", "trailing_arm_{c}"),
     "spring_upper": ("body",),
@@ -181,6 +190,12 @@ class _Poses:
         return rotation_matrix(np.radians(row[3:])), row[:3].copy()
 
 
+def _two_link(data: Mapping[str, Any]) -> bool:
+    """Whether the front lower arm is two links (``front.lower_arm``; absent: the A-arm)."""
+    front = data.get("front") if isinstance(data, Mapping) else None
+    return isinstance(front, Mapping) and front.get("lower_arm") == "two_link"
+
+
 def _channel_names(result: KCResult) -> set[str]:
     return {ch.fmu_variable for ch in result.channels}
 
@@ -224,8 +239,9 @@ class _Scene:
         # vehicle axes at the design position (vehicle axes at set-up = ground axes)
         self.points: dict[str, np.ndarray] = {}
         self.local: dict[str, np.ndarray] = {}
+        self.two_link = _two_link(data)
         for corner, (axle, side) in _CORNERS.items():
-            table = _FRONT_POINTS if axle == "front" else _REAR_POINTS
+            table = (_TWO_LINK_POINTS if self.two_link else _FRONT_POINTS) if axle == "front" else _REAR_POINTS
             for name, bodies in table.items():
                 x = _vec(data, f"{axle}.hardpoints.{name}") * np.array([1.0, side, 1.0])
                 for body in bodies:
@@ -267,9 +283,16 @@ class _Scene:
 
         for c in ("FL", "FR"):
             lca, up, arb = f"lca_{c}", f"upright_{c}", f"arb_half_{c}"
-            line("link", f"{c} LCA", f"{c}.lca_front@{lca}", f"{c}.lca_outer@{lca}", f"{c}.lca_rear@{lca}")
-            line("link", f"{c} upright", f"{c}.lca_outer@{up}", f"{c}.wheel_center@{up}", f"{c}.strut_lower@{up}",
-                 f"{c}.tierod_outer@{up}", f"{c}.lca_outer@{up}")
+            if self.two_link:
+                line("link", f"{c} front lower link", f"{c}.lca_front@body", f"{c}.front_link_outer@{up}")
+                line("link", f"{c} rear lower link", f"{c}.lca_rear@body", f"{c}.rear_link_outer@{up}")
+                line("link", f"{c} upright", f"{c}.front_link_outer@{up}", f"{c}.wheel_center@{up}",
+                     f"{c}.strut_lower@{up}", f"{c}.tierod_outer@{up}", f"{c}.rear_link_outer@{up}",
+                     f"{c}.front_link_outer@{up}")
+            else:
+                line("link", f"{c} LCA", f"{c}.lca_front@{lca}", f"{c}.lca_outer@{lca}", f"{c}.lca_rear@{lca}")
+                line("link", f"{c} upright", f"{c}.lca_outer@{up}", f"{c}.wheel_center@{up}", f"{c}.strut_lower@{up}",
+                     f"{c}.tierod_outer@{up}", f"{c}.lca_outer@{up}")
             line("link", f"{c} tie rod", f"{c}.tierod_inner@rack", f"{c}.tierod_outer@{up}")
             line("link", f"{c} drop link", f"{c}.arb_arm_end@{arb}", f"{c}.droplink_upper@{up}")
             line("bar", f"{c} anti-roll bar arm", f"{c}.arb_pivot@{arb}", f"{c}.arb_arm_end@{arb}")
