@@ -85,6 +85,10 @@ class SchemaKey:
     required: bool
     description: str
     choices: tuple[str, ...] = ()
+    when_key: str | None = None
+    """Required only when this enum key has one of :attr:`when_values` (an absent enum key has its first
+    value), and to be absent otherwise: a key of one template or variant (``required`` = ``when KEY=A|B``)."""
+    when_values: tuple[str, ...] = ()
 
 
 def _num(text: str) -> float | None:
@@ -110,16 +114,29 @@ def parse_schema(text: str, source: str = "vehicle_schema.csv") -> dict[str, Sch
             raise ValueError(f"{source}: key {key!r}: unknown unit {unit!r}")
         if key in out:
             raise ValueError(f"{source}: key {key!r} listed twice")
+        required_text = (row.get("required") or "").strip()
+        when_key, when_values = None, ()
+        if required_text.startswith("when "):
+            name, _, values = required_text[len("when "):].partition("=")
+            when_key, when_values = name.strip(), tuple(v.strip() for v in values.split("|"))
         out[key] = SchemaKey(
             key=key,
             type=type_,
             unit=unit,
             min=_num(row.get("min") or ""),
             max=_num(row.get("max") or ""),
-            required=(row.get("required") or "").strip().lower() in ("yes", "true", "1"),
+            required=when_key is not None or required_text.lower() in ("yes", "true", "1"),
             description=(row.get("description") or "").strip(),
             choices=choices,
+            when_key=when_key,
+            when_values=when_values,
         )
+    for spec in out.values():
+        chooser = out.get(spec.when_key) if spec.when_key is not None else None
+        if spec.when_key is not None and (chooser is None or chooser.type != "enum"
+                                          or not set(spec.when_values) <= set(chooser.choices)):
+            raise ValueError(f"{source}: key {spec.key!r}: 'when {spec.when_key}=...' needs that enum key "
+                             "with those values")
     return out
 
 
@@ -392,17 +409,44 @@ class _Checker:
                     raise self.fail(full, f"an object (holding keys such as '{example}')", _type_name(value))
                 self.members(value, full)
 
+    def chooser_value(self, data: dict, spec: SchemaKey) -> str | None:
+        """The value of the enum key a conditional key depends on (its first value when absent); None
+        when it is not one of its values (its own read reports that)."""
+        assert spec.when_key is not None
+        chooser = self.schema[spec.when_key]
+        value = _lookup(data, spec.when_key)
+        value = chooser.choices[0] if value is _ABSENT else value
+        return value if isinstance(value, str) and value in chooser.choices else None
+
+    def applies(self, data: dict, spec: SchemaKey) -> bool | None:
+        """Whether a key applies to this file (always, unless conditional: see :attr:`SchemaKey.when_key`)."""
+        if spec.when_key is None:
+            return True
+        value = self.chooser_value(data, spec)
+        return None if value is None else value in spec.when_values
+
     def missing(self, data: dict) -> None:
-        missing = [k for k, spec in self.schema.items() if spec.required and _lookup(data, k) is _ABSENT]
+        for spec in self.schema.values():  # a key of another template or variant: refused by name
+            if spec.when_key is not None and self.applies(data, spec) is False and _lookup(data, spec.key) is not _ABSENT:
+                value = self.chooser_value(data, spec)
+                raise self.fail(
+                    spec.key, f"no such key when '{spec.when_key}' is '{value}'", "the key",
+                    f"key '{spec.key}': not used when '{spec.when_key}' is '{value}' (it belongs to "
+                    f"'{spec.when_key}' = {'|'.join(spec.when_values)}); remove it",
+                )
+        missing = [k for k, spec in self.schema.items()
+                   if spec.required and _lookup(data, k) is _ABSENT and self.applies(data, spec) is True]
         if missing:
             spec = self.schema[missing[0]]
             what = f"{spec.description}: {_describe_kind(spec)}"
+            condition = (f", required when '{spec.when_key}' is '{self.chooser_value(data, spec)}'"
+                         if spec.when_key is not None else "")
             more = f", and {len(missing) - 1} more required keys are missing" if len(missing) > 1 else ""
             raise self.fail(
                 spec.key,
                 _describe_kind(spec),
                 "nothing (the key is missing)",
-                f"missing key '{spec.key}' ({what}){more}",
+                f"missing key '{spec.key}' ({what}){condition}{more}",
             )
 
     def read(self, data: dict) -> None:
@@ -414,6 +458,8 @@ class _Checker:
                 self.values[key] = self.si[key] = ()
             elif spec.type == "number":  # an optional number left out is 0 (C: the zeroed struct)
                 self.values[key] = self.si[key] = 0.0
+            elif spec.type == "enum" and spec.choices:  # an optional choice left out is its first value (C: 0)
+                self.values[key] = self.si[key] = spec.choices[0]
 
     def read_key(self, spec: SchemaKey, value: Any) -> None:
         key = spec.key

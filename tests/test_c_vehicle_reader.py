@@ -65,6 +65,7 @@ class Row:
     max: float | None
     required: bool
     description: str
+    when: tuple[str, tuple[str, ...]] | None = None  # required "when KEY=A|B": the chooser and its values
 
     @property
     def enum_values(self) -> list[str]:
@@ -79,10 +80,38 @@ def schema_rows(path: Path = SCHEMA_CSV) -> list[Row]:
     reader = csv.DictReader([line for _, line in numbered])
     rows = []
     for (number, _), rec in zip(numbered[1:], reader, strict=True):
+        when = None
+        if rec["required"].startswith("when "):
+            chooser, _, values = rec["required"][len("when "):].partition("=")
+            when = (chooser, tuple(values.split("|")))
         rows.append(Row(number, rec["key"], rec["type"], rec["unit"],
                         float(rec["min"]) if rec["min"] else None, float(rec["max"]) if rec["max"] else None,
-                        rec["required"] == "yes", rec["description"]))
+                        rec["required"] != "no", rec["description"], when))
     return rows
+
+
+EXAMPLES = (COMPACT_CAR, COMPACT_CAR.parent / "compact_car_two_link.json")
+"""The example vehicles: between them every variant a conditional key belongs to."""
+
+
+def applies(row: Row, doc: dict[str, Any]) -> bool:
+    """Whether ``row`` belongs to the variant of ``doc`` (always, unless it is conditional): the chooser's
+    value, its first when absent, is one of the row's."""
+    if row.when is None:
+        return True
+    chooser, values = row.when
+    choices = next(r for r in schema_rows() if r.key == chooser).enum_values
+    value = choices[0] if _absent(doc, chooser) else _get(doc, chooser)
+    return value in values
+
+
+def base_for(row: Row) -> dict[str, Any]:
+    """An example vehicle of the variant ``row`` belongs to."""
+    for path in EXAMPLES:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+        if applies(row, doc):
+            return doc
+    raise AssertionError(f"no example vehicle uses key {row.key!r} ({row.when})")
 
 
 def expected_field(key: str) -> str:
@@ -236,7 +265,11 @@ def test_generator_fails_on_unknown_unit_with_the_row_number(tmp_path: Path) -> 
         ("mass.total_kg,number,kg,1,2,yes,Again", "duplicate key 'mass.total_kg'"),
         ("x.a_mm,number,mm,5,1,yes,Bounds", "min 5 is greater than max 1"),
         ("x.a_mm,number,mm,low,1,yes,Bounds", "min must be a number or empty, got 'low'"),
-        ("x.a_mm,number,mm,,,maybe,Required", "required must be 'yes' or 'no'"),
+        ("x.a_mm,number,mm,,,maybe,Required", "required must be 'yes', 'no' or 'when KEY=VALUE|VALUE...'"),
+        ("x.a_mm,number,mm,,,when x.none=a,Required", "'when x.none=...' needs an enum key 'x.none'"),
+        ("x.a_mm,number,mm,,,when front.lower_arm=three_link,Required",
+         "'three_link' is not a value of 'front.lower_arm' (a_arm|two_link)"),
+        ("x.a_mm,number,mm,,,when name=a,Required", "'when name=...' needs an enum key 'name'"),
         ("mass.total_deg,number,deg,,,yes,Collides", "gives the field name 'mass_total'"),
         ("mass.total_kg.x,number,kg,,,yes,Inside", "lies inside key 'mass.total_kg'"),
         ("x.rate_N_per_mm,number,mm,,,yes,Suffix", "ends in '_N_per_mm' but the unit is 'mm'"),
@@ -369,57 +402,72 @@ def check_paths(build: Build, tmp_path: Path, paths: Sequence[Path]) -> list[str
     return out
 
 
-def _cases(base: dict[str, Any]) -> Iterator[tuple[dict[str, Any], str]]:
-    """(document, expected message) for every key of the schema and every error kind."""
+def _cases_of(row: Row, base: dict[str, Any]) -> Iterator[tuple[dict[str, Any], str]]:
+    """(document, expected message) for one key of the schema and every error kind."""
     rows = schema_rows()
-    for row in rows:
-        # missing
-        if row.required:
-            doc = copy.deepcopy(base)
-            _delete(doc, row.key)
-            yield doc, f"missing key '{row.key}' ({row.description}: {_expect_kind(row)})"
-        # unknown sibling, one edit away from the key
+    if row.when is not None:  # a key of one variant: tried on an example of it, and refused on another
+        chooser, values = row.when
+        other = next((json.loads(p.read_text(encoding="utf-8")) for p in EXAMPLES
+                      if not applies(row, json.loads(p.read_text(encoding="utf-8")))), None)
+        if other is not None:
+            choices = next(r for r in rows if r.key == chooser).enum_values
+            value = choices[0] if _absent(other, chooser) else _get(other, chooser)
+            _set(other, row.key, [0.0, 1.0, 0.0] if row.type == "vec3" else 1)
+            yield other, (f"key '{row.key}': not used when '{chooser}' is '{value}' (it belongs to "
+                          f"'{chooser}' = {'|'.join(values)}); remove it")
+        base = base_for(row)
+    # missing
+    if row.required:
         doc = copy.deepcopy(base)
-        _set(doc, row.key + "x", 1)
-        yield doc, f"unknown key '{row.key}x' (did you mean '{row.key}'?)"
-        # wrong types
-        for value, got in (({"a": 1}, "an object"), (True, "a boolean"), (None, "null")):
-            doc = copy.deepcopy(base)
+        _delete(doc, row.key)
+        condition = ""
+        if row.when is not None:
+            chooser = row.when[0]
+            default = next(r for r in rows if r.key == chooser).enum_values[0]
+            condition = f", required when '{chooser}' is '{default if _absent(base, chooser) else _get(base, chooser)}'"
+        yield doc, f"missing key '{row.key}' ({row.description}: {_expect_kind(row)}){condition}"
+    # unknown sibling, one edit away from the key
+    doc = copy.deepcopy(base)
+    _set(doc, row.key + "x", 1)
+    yield doc, f"unknown key '{row.key}x' (did you mean '{row.key}'?)"
+    # wrong types
+    for value, got in (({"a": 1}, "an object"), (True, "a boolean"), (None, "null")):
+        doc = copy.deepcopy(base)
+        _set(doc, row.key, value)
+        yield doc, _expect_wrong_type(row, got)
+    doc = copy.deepcopy(base)
+    if row.type == "string" or row.enum_values:
+        _set(doc, row.key, 5)
+        yield doc, _expect_wrong_type(row, "a number")
+    else:
+        _set(doc, row.key, "5")
+        yield doc, _expect_wrong_type(row, "a string")
+    # enum value not in the list
+    if row.enum_values:
+        doc = copy.deepcopy(base)
+        _set(doc, row.key, row.enum_values[0] + "X")
+        yield doc, f"key '{row.key}': expected {_expect_kind(row)}, got '{row.enum_values[0]}X'"
+    # out of range, below and above
+    for bound, direction in ((row.min, -1), (row.max, 1)):
+        if bound is None or row.type not in ("number", "vec3"):
+            continue
+        value = _outside(bound, direction)
+        doc = copy.deepcopy(base)
+        if row.type == "number":
             _set(doc, row.key, value)
-            yield doc, _expect_wrong_type(row, got)
-        doc = copy.deepcopy(base)
-        if row.type == "string" or row.enum_values:
-            _set(doc, row.key, 5)
-            yield doc, _expect_wrong_type(row, "a number")
+            yield doc, f"key '{row.key}': expected {_expect_number(row)}, got {json.dumps(value)}"
         else:
-            _set(doc, row.key, "5")
-            yield doc, _expect_wrong_type(row, "a string")
-        # enum value not in the list
-        if row.enum_values:
-            doc = copy.deepcopy(base)
-            _set(doc, row.key, row.enum_values[0] + "X")
-            yield doc, f"key '{row.key}': expected {_expect_kind(row)}, got '{row.enum_values[0]}X'"
-        # out of range, below and above
-        for bound, direction in ((row.min, -1), (row.max, 1)):
-            if bound is None or row.type not in ("number", "vec3"):
-                continue
-            value = _outside(bound, direction)
-            doc = copy.deepcopy(base)
-            if row.type == "number":
-                _set(doc, row.key, value)
-                yield doc, f"key '{row.key}': expected {_expect_number(row)}, got {json.dumps(value)}"
-            else:
-                vec = [0.0, 0.0, 0.0] if _absent(base, row.key) else list(_get(base, row.key))
-                vec[1] = value
-                _set(doc, row.key, vec)
-                yield doc, (f"key '{row.key}', component 2 (y): expected {_expect_number(row)}, "
-                            f"got {json.dumps(value)}")
+            vec = [0.0, 0.0, 0.0] if _absent(base, row.key) else list(_get(base, row.key))
+            vec[1] = value
+            _set(doc, row.key, vec)
+            yield doc, (f"key '{row.key}', component 2 (y): expected {_expect_number(row)}, "
+                        f"got {json.dumps(value)}")
 
 
 def test_every_key_and_error_kind(build: Build, tmp_path: Path) -> None:
     """Missing, unknown, wrong type, bad enum value and out of range, for every key of the schema."""
     base = json.loads(COMPACT_CAR.read_text(encoding="utf-8"))
-    cases = list(_cases(base))
+    cases = [case for row in schema_rows() for case in _cases_of(row, base)]
     assert len(cases) > 5 * len(schema_rows())
     results = _check_files(build, tmp_path, [doc for doc, _ in cases])
     wrong = [f"  expected: {expect}\n  got:      {got}"
@@ -431,7 +479,7 @@ def _at_bounds(base: dict[str, Any], which: str) -> dict[str, Any]:
     doc = copy.deepcopy(base)
     for row in schema_rows():
         bound = row.min if which == "min" else row.max
-        if bound is None:
+        if bound is None or not applies(row, doc):
             continue
         if row.type == "number":
             _set(doc, row.key, bound)
@@ -465,7 +513,7 @@ def test_si_values_of_every_key(build: Build, tmp_path: Path, source: str) -> No
         if row.type == "curve":  # optional: not in the example vehicle; see test_curve_tables_in_si
             assert (kind, values) == ("curve", ["0"]), row.key
             continue
-        if not row.required and _absent(doc, row.key):  # an optional key left out is 0 (an enum: its first value)
+        if (not row.required or not applies(row, doc)) and _absent(doc, row.key):  # left out: 0 (an enum: its first value)
             left_out = {"enum": [0.0], "vec3": [0.0, 0.0, 0.0]}.get(kind, [0.0])
             assert (kind, [float(v) for v in values]) == (row.type.split(":")[0], left_out), row.key
             continue

@@ -50,7 +50,11 @@ def test_example_loads_with_si_values():
     assert vehicle["front.hardpoints.wheel_center"] == pytest.approx((0.0, 0.74, 0.3))
     assert vehicle.values["front.hardpoints.wheel_center"] == (0.0, 740.0, 300.0)
     assert vehicle["front.template"] == "MacPhersonStrut"
-    assert set(vehicle.si) == set(vehicle_schema())
+    # every key of the schema but the other variant's (the two-link lower arm's points)
+    others = {k for k, spec in vehicle_schema().items() if spec.when_key is not None
+              and "a_arm" not in spec.when_values}
+    assert others == {"front.hardpoints.front_link_outer", "front.hardpoints.rear_link_outer"}
+    assert set(vehicle.si) == set(vehicle_schema()) - others
     assert vehicle.raw["mass"]["total_kg"] == 1250.0
 
 

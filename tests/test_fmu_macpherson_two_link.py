@@ -243,7 +243,12 @@ def _two_link_file(modify: dict, drop: tuple[str, ...] = ()) -> Path:
 
 @pytest.mark.parametrize(("modify", "drop", "expected"), [
     ({}, ("front.hardpoints.rear_link_outer",),
-     "key 'front.hardpoints.rear_link_outer': required when 'front.lower_arm' is 'two_link'"),
+     "missing key 'front.hardpoints.rear_link_outer' (Two-link lower arm: rear link outer ball joint (link to upright); "
+     "its body end is lca_rear: an array of 3 numbers in mm), required when "
+     "'front.lower_arm' is 'two_link'"),
+    ({"front.hardpoints.lca_outer": [0.0, 700.0, 160.0]}, (),
+     "key 'front.hardpoints.lca_outer': not used when 'front.lower_arm' is 'two_link' (it belongs to "
+     "'front.lower_arm' = a_arm); remove it"),
     ({"front.hardpoints.front_link_outer": [20.0, -695.0, 158.0]}, (), "front.hardpoints.front_link_outer"),
     ({"front.hardpoints.front_link_outer": [20.0, 380.0, 232.0]}, (), "the front link has length"),
     # Both links along one line: nothing holds the upright's lower end across it.
@@ -259,7 +264,10 @@ def test_bad_two_link_files_name_the_key(modify, drop, expected):
 
 def test_a_arm_needs_its_ball_joint():
     message = _init_error(temp_vehicle(drop=["front.hardpoints.lca_outer"]))
-    assert "key 'front.hardpoints.lca_outer': required when 'front.lower_arm' is 'a_arm'" in message, message
+    assert "missing key 'front.hardpoints.lca_outer' (" in message and "required when 'front.lower_arm' is 'a_arm'" in message, message
+    message = _init_error(temp_vehicle(modify={"front.hardpoints.front_link_outer": [0.0, 700.0, 160.0]}))
+    assert ("key 'front.hardpoints.front_link_outer': not used when 'front.lower_arm' is 'a_arm' (it belongs to "
+            "'front.lower_arm' = two_link); remove it") in message, message
 
 
 def test_ideal_link_bushings_without_rates_make_distance_links():

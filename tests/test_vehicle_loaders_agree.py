@@ -216,3 +216,39 @@ def test_rack_mounts_with_a_table_or_all_rates_zero_load_and_settle(build: Build
         with FmuRun(tmp_path / f"car_{i:02d}.json") as run:
             run.setup()
             assert abs(run.get("solver.residual")) < 1e-3
+
+
+TWO_LINK_CAR = COMPACT_CAR.parent / "compact_car_two_link.json"
+
+
+def test_keys_of_another_variant_are_refused_and_its_own_required_by_both_loaders(build: Build, tmp_path: Path) -> None:
+    """A key whose schema row says 'when front.lower_arm=...' is required for that variant and refused for
+    the other, in the same words by both loaders; an absent chooser counts as its first value (a_arm)."""
+    two_link = json.loads(TWO_LINK_CAR.read_text(encoding="utf-8"))
+    assert two_link["front"]["lower_arm"] == "two_link" and "lca_outer" not in two_link["front"]["hardpoints"]
+    a_arm_with_link = _doc(front__hardpoints__front_link_outer=[0.0, 700.0, 160.0])
+    a_arm_without_outer = copy.deepcopy(BASE)
+    del a_arm_without_outer["front"]["hardpoints"]["lca_outer"]
+    two_link_with_outer = copy.deepcopy(two_link)
+    two_link_with_outer["front"]["hardpoints"]["lca_outer"] = [0.0, 700.0, 160.0]
+    two_link_without_rear = copy.deepcopy(two_link)
+    del two_link_without_rear["front"]["hardpoints"]["rear_link_outer"]
+    explicit_a_arm = _doc(front__lower_arm="a_arm")
+    results = _both(build, tmp_path, [_encoded(d) for d in (two_link, explicit_a_arm, a_arm_with_link,
+                                                             a_arm_without_outer, two_link_with_outer,
+                                                             two_link_without_rear)])
+    for c_text, py_text in results:
+        assert c_text == py_text, (c_text, py_text)
+    texts = [c for c, _ in results]
+    assert texts[:2] == ["OK", "OK"]
+    assert texts[2] == ("key 'front.hardpoints.front_link_outer': not used when 'front.lower_arm' is 'a_arm' "
+                        "(it belongs to 'front.lower_arm' = two_link); remove it")
+    assert texts[3].startswith("missing key 'front.hardpoints.lca_outer' (")
+    assert texts[3].endswith(", required when 'front.lower_arm' is 'a_arm'")
+    assert texts[4] == ("key 'front.hardpoints.lca_outer': not used when 'front.lower_arm' is 'two_link' "
+                        "(it belongs to 'front.lower_arm' = a_arm); remove it")
+    assert texts[5].startswith("missing key 'front.hardpoints.rear_link_outer' (")
+    assert texts[5].endswith(", required when 'front.lower_arm' is 'two_link'")
+    with pytest.raises(VehicleFileError) as info:
+        load_vehicle(tmp_path / "car_02.json")
+    assert info.value.key == "front.hardpoints.front_link_outer"

@@ -83,6 +83,12 @@ def rows() -> list[dict[str, str]]:
 
 
 def allowed(row: dict[str, str]) -> str:
+    required = row["required"].strip()
+    if required.startswith("when "):  # a key of one template or variant: required there, refused elsewhere
+        name, _, values = required[len("when "):].partition("=")
+        choice = " or ".join(f"`{v.strip()}`" for v in values.split("|"))
+        row = {**row, "required": "yes"}
+        return f"only when `{name.strip()}` is {choice} (required then); " + allowed(row)
     if row["type"].startswith("enum:"):
         return " or ".join(f"`{v}`" for v in row["type"][5:].split("|"))
     lo, hi = row["min"].strip(), row["max"].strip()

@@ -8,7 +8,6 @@
 
 #define HP(name) v->front_hardpoints_##name
 #define KEY(name) "front.hardpoints." #name
-#define TWO_LINK "when 'front.lower_arm' is 'two_link'"
 
 /* One link of the vehicle file: its body end, its end on the upright and its inner bushing. */
 typedef struct Link {
@@ -31,14 +30,6 @@ int kc_lower_arm_is_two_link(const KcVehicleParams *v)
     return v->front_lower_arm == KC_FRONT_LOWER_ARM_TWO_LINK;
 }
 
-int kc_check_given(KcBuildContext *c, const double p[3], const char *key, const char *when)
-{
-    if (p[0] != 0.0 || p[1] != 0.0 || p[2] != 0.0) return 0;
-    snprintf(c->err, c->errlen, "key '%s': required %s, but missing (or at the origin, which is no hardpoint)",
-             key, when);
-    return -1;
-}
-
 static int has_rate(const KcBushingSpec *b, int k)
 {
     return b->rate[k] > 0.0 || (b->curve[k] != NULL && b->curve[k]->n > 0);
@@ -54,7 +45,7 @@ int kc_two_link_check(KcBuildContext *c, const KcVehicleParams *v)
     for (int k = 0; k < 2; k++) {
         char what[32];
         snprintf(what, sizeof what, "the %s link", link[k].name);
-        if (kc_check_given(c, link[k].outer, link[k].outer_key, TWO_LINK) || kc_check_left(c, link[k].outer, link[k].outer_key)
+        if (kc_check_left(c, link[k].outer, link[k].outer_key)
             || kc_check_distinct(c, link[k].inner, link[k].inner_key, link[k].outer, link[k].outer_key, 0.01, what))
             return -1;
         v3_sub(u[k], link[k].outer, link[k].inner);

@@ -8,10 +8,6 @@
 /* Whether the vehicle's front lower arm is the two-link one (front.lower_arm). */
 int kc_lower_arm_is_two_link(const KcVehicleParams *v);
 
-/* A point a vehicle file must give, of which the reader cannot tell absence from zeros: refuses the
- * origin (no hardpoint of a corner lies there), naming the key and `when` it is required. */
-int kc_check_given(KcBuildContext *c, const double p[3], const char *key, const char *when);
-
 /* Checks the two links' hardpoints (given, on the left side, of length, at an angle to each other) and,
  * on a compliant car, that each inner bushing holds its link from spinning about its own line. */
 int kc_two_link_check(KcBuildContext *c, const KcVehicleParams *v);

@@ -14,8 +14,6 @@
 static int check_geometry(KcBuildContext *c, const KcVehicleParams *v)
 {
     int two_link = kc_lower_arm_is_two_link(v);
-    if (!two_link && kc_check_given(c, HP(lca_outer), KEY(lca_outer), "when 'front.lower_arm' is 'a_arm' (its default)"))
-        return -1;
     const double *left[] = {HP(lca_front), HP(lca_rear), HP(lca_outer), HP(strut_top), HP(strut_lower),
                             HP(spring_lower_seat), HP(tierod_inner), HP(tierod_outer), HP(wheel_center),
                             HP(arb_pivot), HP(arb_arm_end), HP(droplink_upper)};

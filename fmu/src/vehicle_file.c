@@ -56,6 +56,24 @@ static int has_unit(const KcVehicleKey *k)
 }
 
 /* "'A', 'B', 'C'" from "A|B|C". */
+/* The index of the value s (len bytes) among the enum key's values, or -1. */
+static int enum_index(const KcVehicleKey *k, const char *s, size_t len)
+{
+    const char *e = k->enum_values;
+    int index = 0;
+    for (;;) {
+        size_t elen = strcspn(e, "|");
+        if (elen == len && memcmp(e, s, len) == 0) {
+            return index;
+        }
+        if (e[elen] == '\0') {
+            return -1;
+        }
+        e += elen + 1;
+        index++;
+    }
+}
+
 static void enum_list(const KcVehicleKey *k, char *buf, size_t n)
 {
     const char *v = k->enum_values;
@@ -487,24 +505,16 @@ static int read_key(const Reader *r, const KcVehicleKey *k, const KcJsonNode *v,
         memcpy(field, s, len + 1);
         return 0;
     case KC_VEHICLE_ENUM: {
-        const char *e = k->enum_values;
-        int index = 0;
+        int index;
         enum_list(k, list, sizeof list);
         s = kc_json_string(r->doc, v, &len);
         if (s == NULL) {
             return report(r, "key '%s': expected one of %s, got %s", k->key, list, kc_json_type_name(v->type));
         }
-        for (;;) {
-            size_t elen = strcspn(e, "|");
-            if (elen == len && memcmp(e, s, len) == 0) {
-                memcpy(field, &index, sizeof index);
-                return 0;
-            }
-            if (e[elen] == '\0') {
-                break;
-            }
-            e += elen + 1;
-            index++;
+        index = enum_index(k, s, len);
+        if (index >= 0) {
+            memcpy(field, &index, sizeof index);
+            return 0;
         }
         kc_json_printable(got, sizeof got, s, len, KC_VEHICLE_SHOW_MAX);
         return report(r, "key '%s': expected one of %s, got '%s'", k->key, list, got);
@@ -521,6 +531,67 @@ static int read_key(const Reader *r, const KcVehicleKey *k, const KcJsonNode *v,
     return report(r, "key '%s': unsupported schema type %d", k->key, (int)k->type);
 }
 
+/* The value of the enum key k in the file as its text ("" when absent: its first value then), and its
+ * index; -1 when the value is not one of the key's (its own read reports that). */
+static int enum_value(const Reader *r, const KcVehicleKey *k, char *buf, size_t n)
+{
+    const KcJsonNode *v = lookup(r->doc, k->key);
+    size_t len = 0;
+    const char *s;
+    int index;
+    if (v == NULL) {
+        len = strcspn(k->enum_values, "|");
+        snprintf(buf, n, "%.*s", (int)len, k->enum_values);
+        return 0;
+    }
+    s = kc_json_string(r->doc, v, &len);
+    index = s == NULL ? -1 : enum_index(k, s, len);
+    if (index >= 0) {
+        snprintf(buf, n, "%.*s", (int)len, s);
+    }
+    return index;
+}
+
+/* A conditional key (when_key >= 0) applies: 1 when its chooser's value has its bit in when_mask, 0 when
+ * not, -1 when the chooser's value is not valid (reported when it is read); 1 for every other key. The
+ * chooser's value text goes to value. */
+static int applies(const Reader *r, const KcVehicleKey *k, char *value, size_t n)
+{
+    int index;
+    if (k->when_key < 0) {
+        return 1;
+    }
+    index = enum_value(r, &kc_vehicle_keys[k->when_key], value, n);
+    if (index < 0) {
+        return -1;
+    }
+    return (int)((k->when_mask >> index) & 1ul);
+}
+
+/* The values of the chooser for which the conditional key k applies, "a|b" (the text of the schema). */
+static void when_values(const KcVehicleKey *k, char *buf, size_t n)
+{
+    const char *e = kc_vehicle_keys[k->when_key].enum_values;
+    size_t used = 0;
+    int index = 0;
+    buf[0] = '\0';
+    for (;;) {
+        size_t elen = strcspn(e, "|");
+        if ((k->when_mask >> index) & 1ul) {
+            int w = snprintf(buf + used, n - used, "%s%.*s", used ? "|" : "", (int)elen, e);
+            if (w < 0 || (size_t)w >= n - used) {
+                return;
+            }
+            used += (size_t)w;
+        }
+        if (e[elen] == '\0') {
+            return;
+        }
+        e += elen + 1;
+        index++;
+    }
+}
+
 static int read_vehicle(const Reader *r, KcVehicleParams *p)
 {
     const KcJsonNode *root = kc_json_root(r->doc);
@@ -534,8 +605,20 @@ static int read_vehicle(const Reader *r, KcVehicleParams *p)
     if (check_members(r, root, path, 0) != 0) {
         return -1;
     }
+    for (i = 0; i < KC_VEHICLE_N_KEYS; i++) { /* a key of another template or variant: refused by name */
+        const KcVehicleKey *k = &kc_vehicle_keys[i];
+        char value[64];
+        char wanted[256];
+        if (k->when_key >= 0 && applies(r, k, value, sizeof value) == 0 && lookup(r->doc, k->key) != NULL) {
+            when_values(k, wanted, sizeof wanted);
+            return report(r, "key '%s': not used when '%s' is '%s' (it belongs to '%s' = %s); remove it",
+                          k->key, kc_vehicle_keys[k->when_key].key, value, kc_vehicle_keys[k->when_key].key, wanted);
+        }
+    }
     for (i = 0; i < KC_VEHICLE_N_KEYS; i++) {
-        if (kc_vehicle_keys[i].required && lookup(r->doc, kc_vehicle_keys[i].key) == NULL) {
+        char value[64];
+        if (kc_vehicle_keys[i].required && lookup(r->doc, kc_vehicle_keys[i].key) == NULL
+            && applies(r, &kc_vehicle_keys[i], value, sizeof value) == 1) {
             if (missing == 0) {
                 first = i;
             }
@@ -545,12 +628,19 @@ static int read_vehicle(const Reader *r, KcVehicleParams *p)
     if (missing > 0) {
         const KcVehicleKey *k = &kc_vehicle_keys[first];
         char what[320];
+        char condition[160] = "";
         describe_kind(k, what, sizeof what);
-        if (missing == 1) {
-            return report(r, "missing key '%s' (%s: %s)", k->key, k->description, what);
+        if (k->when_key >= 0) {
+            char value[64];
+            applies(r, k, value, sizeof value);
+            snprintf(condition, sizeof condition, ", required when '%s' is '%s'", kc_vehicle_keys[k->when_key].key,
+                     value);
         }
-        return report(r, "missing key '%s' (%s: %s), and %lu more required keys are missing", k->key,
-                      k->description, what, (unsigned long)(missing - 1));
+        if (missing == 1) {
+            return report(r, "missing key '%s' (%s: %s)%s", k->key, k->description, what, condition);
+        }
+        return report(r, "missing key '%s' (%s: %s)%s, and %lu more required keys are missing", k->key,
+                      k->description, what, condition, (unsigned long)(missing - 1));
     }
     memset(p, 0, sizeof *p);
     for (i = 0; i < KC_VEHICLE_N_KEYS; i++) {

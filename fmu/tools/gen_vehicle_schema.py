@@ -116,6 +116,8 @@ class SchemaKey:
     max: float | None
     required: bool
     description: str
+    when_key: str | None = None  # required only when this enum key has one of when_values; unused otherwise
+    when_values: tuple[str, ...] = ()
 
     @property
     def field(self) -> str:
@@ -225,12 +227,28 @@ def _check_row(path: Path, line: int, row: dict[str, str]) -> SchemaKey:
     if lo is not None and hi is not None and lo > hi:
         raise SchemaError(path, line, f"key '{key}': min {lo:g} is greater than max {hi:g}")
     required_text = row["required"]
-    if required_text not in ("yes", "no"):
-        raise SchemaError(path, line, f"key '{key}': required must be 'yes' or 'no', got '{required_text}'")
+    when = parse_when(required_text)
+    if required_text not in ("yes", "no") and when is None:
+        raise SchemaError(path, line, f"key '{key}': required must be 'yes', 'no' or 'when KEY=VALUE|VALUE...', "
+                                      f"got '{required_text}'")
     description = row["description"]
     if description == "":
         raise SchemaError(path, line, f"key '{key}': empty description")
-    return SchemaKey(line, key, kind, enum_values, unit, lo, hi, required_text == "yes", description)
+    return SchemaKey(line, key, kind, enum_values, unit, lo, hi, required_text != "no", description,
+                     *(when or (None, ())))
+
+
+def parse_when(text: str) -> tuple[str, tuple[str, ...]] | None:
+    """The condition of a ``required`` cell ``when KEY=V1|V2``: (KEY, (V1, V2)); None for any other text.
+    Such a key is required when the enum key KEY has one of the values (an absent enum key has its
+    first value), and must be absent otherwise (it belongs to another template or variant)."""
+    if not text.startswith("when "):
+        return None
+    name, sep, values = text[len("when "):].partition("=")
+    parts = tuple(v.strip() for v in values.split("|"))
+    if not sep or not name.strip() or not all(parts):
+        return None
+    return name.strip(), parts
 
 
 def load_schema(path: Path = DEFAULT_SCHEMA_CSV) -> list[SchemaKey]:
@@ -289,6 +307,21 @@ def _check_table(path: Path, keys: Sequence[SchemaKey]) -> None:
             if count_macro in seen_macros:
                 raise SchemaError(path, k.line, f"key '{k.key}': constant {count_macro} is made twice")
             seen_macros[count_macro] = k
+    by_key = {k.key: k for k in keys}
+    for k in keys:
+        if k.when_key is None:
+            continue
+        chooser = by_key.get(k.when_key)
+        if chooser is None or chooser.kind != "enum":
+            raise SchemaError(path, k.line, f"key '{k.key}': 'when {k.when_key}=...' needs an enum key "
+                                            f"'{k.when_key}' in the schema")
+        if chooser.required or chooser.when_key is not None:
+            raise SchemaError(path, k.line, f"key '{k.key}': the chooser '{k.when_key}' must be an optional key "
+                                            "(its first value is the default) and not itself conditional")
+        bad = [v for v in k.when_values if v not in chooser.enum_values]
+        if bad:
+            raise SchemaError(path, k.line, f"key '{k.key}': '{bad[0]}' is not a value of '{k.when_key}' "
+                                            f"({'|'.join(chooser.enum_values)})")
     for k in keys:
         for other in keys:
             if other.key.startswith(k.key + "."):
@@ -395,7 +428,11 @@ def render_header(keys: Sequence[SchemaKey], schema_path: Path = DEFAULT_SCHEMA_
         "    double force_to_si;      /* a curve's stored forces = file forces * force_to_si (else 1) */\n"
         "    double min;              /* allowed range in file units; -HUGE_VAL when open */\n"
         "    double max;              /* +HUGE_VAL when open */\n"
-        "    int required;            /* 1: the key must be present */\n"
+        "    int required;            /* 1: the key must be present (when its condition holds) */\n"
+        "    int when_key;            /* -1, or the index of the enum key the key depends on: then it is\n"
+        "                                required when that key's value index has its bit in when_mask\n"
+        "                                (an absent enum key: index 0), and must be absent otherwise */\n"
+        "    unsigned long when_mask;\n"
         "    const char *enum_values; /* allowed values \"A|B\" of an enum key, \"\" otherwise */\n"
         "    const char *description;\n"
         "    size_t offset;           /* offsetof(KcVehicleParams, field) */\n"
@@ -413,13 +450,19 @@ def render_source(keys: Sequence[SchemaKey], schema_path: Path = DEFAULT_SCHEMA_
     out: list[str] = [_banner(schema_path)]
     out.append("#include \"kc_vehicle_schema.h\"\n\n#include <math.h>\n#include <stddef.h>\n\n")
     out.append("const KcVehicleKey kc_vehicle_keys[KC_VEHICLE_N_KEYS] = {\n")
+    index = {k.key: i for i, k in enumerate(keys)}
     for k in keys:
         unit, force_unit = k.factors
+        when_index, mask = -1, 0
+        if k.when_key is not None:
+            chooser = keys[index[k.when_key]]
+            when_index = index[k.when_key]
+            mask = sum(1 << chooser.enum_values.index(v) for v in k.when_values)
         lines = [
             ", ".join([c_string(k.key), c_string(k.field), C_TYPES[k.kind]]),
             ", ".join([c_string(k.unit), c_string(k.si_unit), unit.c_factor, force_unit.c_factor,
                        _c_double(k.min, "-HUGE_VAL"),
-                       _c_double(k.max, "HUGE_VAL"), "1" if k.required else "0",
+                       _c_double(k.max, "HUGE_VAL"), "1" if k.required else "0", str(when_index), f"{mask}ul",
                        c_string("|".join(k.enum_values))]),
             c_string(k.description),
             f"offsetof(KcVehicleParams, {k.field})",

@@ -263,7 +263,9 @@ static void test_errors(T *t, const char *base)
     CHECK(t, edit_fails_with(base, "\"name\": \"kcrig example compact car\",", "",
                              "missing key 'name' (Vehicle name shown in results and reports: a string)", 0));
     for (i = 0; i < KC_VEHICLE_N_KEYS; i++) {
-        required += kc_vehicle_keys[i].required ? 1 : 0;
+        /* a conditional key counts when it belongs to the default variant (its chooser absent: index 0) */
+        required += kc_vehicle_keys[i].required && (kc_vehicle_keys[i].when_key < 0 || (kc_vehicle_keys[i].when_mask & 1ul))
+                    ? 1 : 0;
     }
     snprintf(msg, sizeof msg, "missing key 'name' (Vehicle name shown in results and reports: a string), and %lu "
              "more required keys are missing", (unsigned long)(required - 1));
