@@ -146,7 +146,8 @@ def make_variant(name: str, sanitize: bool) -> Variant:
         fmu_name = MODEL_IDENTIFIER + suffix
     elif name == "empty":
         shim = [SRC_DIR / "fmi2_shim.c"]
-        shim_headers = [p for p in (SRC_DIR / "fmi2_shim.h", SRC_DIR / "model_api.h") if p.is_file()]
+        shim_headers = [p for p in (SRC_DIR / "fmi2_shim.h", SRC_DIR / "model_api.h", SRC_DIR / "kc_memory.h")
+                        if p.is_file()]
         sources = sorted(EMPTY_DIR.glob("*.c")) + shim + _generated(".c", ["kc_variables"])
         headers = sorted(EMPTY_DIR.glob("*.h")) + shim_headers + _generated(".h", ["kc_variables"])
         include_dirs = (EMPTY_DIR, SRC_DIR, GEN_DIR)

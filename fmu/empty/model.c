@@ -4,13 +4,22 @@
  */
 #include "model.h"
 
-size_t kc_model_size(void) {
+size_t kc_model_size(const KcModel *m) {
+    (void)m;
     return sizeof(KcModel);
 }
 
 size_t kc_model_state_size(const KcModel *m) {
     (void)m;
     return sizeof(KcModel);
+}
+
+void kc_model_attach(KcModel *m) {
+    (void)m; /* no pointers */
+}
+
+void kc_model_detach(KcModel *copy) {
+    (void)copy;
 }
 
 void kc_model_reset(KcModel *m) {
@@ -21,8 +30,10 @@ KcValues *kc_model_values(KcModel *m) {
     return &m->v;
 }
 
-int kc_model_initialize(KcModel *m, double t_start, const char *resource_dir, const KcLog *log) {
+int kc_model_initialize(KcModel **m, double t_start, const char *resource_dir, const KcLog *log,
+                        const KcMemory *mem) {
     (void)m;
+    (void)mem;
     (void)t_start;
     (void)resource_dir;
     (void)log;

@@ -4,7 +4,7 @@
 #include <math.h>
 #include <string.h>
 
-#include "joint.h"
+#include "element_common.h"
 #include "linalg.h"
 
 /* out = J_l^{-T}(psi) v: (I + 1/2 [psi]x + beta [psi]x^2) v; th, s, c: angle of psi, its sine, cosine. */

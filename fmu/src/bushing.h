@@ -3,7 +3,7 @@
 #define KC_BUSHING_H
 
 #include "curve.h"
-#include "element.h"
+#include "element_common.h"
 
 /* 6-DOF bushing between point ri of body i and point rj of body j (the same point at design).
  * Translation d = A^T (x_j - x_i) and rotation psi = log(A^T R_j F_j) in the bushing axes A = R_i F_i;

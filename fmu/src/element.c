@@ -1,4 +1,4 @@
-/* element.c -- dispatch of element wrenches, and the point load (gravity). */
+/* element.c -- the dispatcher: element wrenches, constraint rows and commits by kind, and the point load (gravity). */
 #include "element.h"
 
 #include "system.h"
@@ -9,16 +9,6 @@
 #include "tyre.h"
 #include "bushing.h"
 #include "steering.h"
-
-/* Adds force F applied at world point x to the wrench slot w (force, moment about p). */
-void kc_wrench_add(double w[6], const double p[3], const double x[3], const double F[3])
-{
-    double r[3], m[3];
-    v3_sub(r, x, p);
-    v3_cross(m, r, F);
-    v3_axpy(&w[0], 1.0, F);
-    v3_axpy(&w[3], 1.0, m);
-}
 
 int kc_element_rows(int kind)
 {
@@ -84,19 +74,3 @@ void kc_element_commit(KcElement *e)
     if (e->kind == KC_EL_BUSHING && kc_bushing_keeps_history(e)) kc_bushing_commit(e);
 }
 
-double kc_stop_force(double d, double k, double w)
-{
-    if (d <= 0.0) return 0.0;
-    if (d < w) return 0.5 * k * d * d / w;
-    return k * (d - 0.5 * w);
-}
-
-double kc_element_slide(const KcElement *e, const KcBody *bi, const KcBody *bj, double a[3], double xj[3])
-{
-    double xi[3], d[3];
-    kc_body_point(bi, e->ri, xi);
-    kc_body_point(bj, e->rj, xj);
-    m3_mul_vec(a, bi->R, e->ai);
-    v3_sub(d, xj, xi);
-    return v3_dot(d, a);
-}

@@ -56,7 +56,9 @@ typedef struct KcInstance {
     double stop_time;
     int stop_time_defined;
     KcLog log; /* handed to the model; ctx points back to this instance */
-    KcModel *model; /* kc_model_size() bytes, plain data */
+    KcMemory mem;   /* the host's allocateMemory and freeMemory: every block of the instance comes from them */
+    KcModel *model; /* one block of `capacity` bytes, at least kc_model_size(model) (a reset model keeps its block) */
+    size_t capacity;
 } KcInstance;
 
 /* FMU state in memory: this header, then the model bytes at STATE_MODEL_OFFSET. */
@@ -68,7 +70,7 @@ typedef struct KcSavedState {
     double start_time;
     double stop_time;
     int stop_time_defined;
-    size_t capacity;   /* room for the model: kc_model_size() */
+    size_t capacity;   /* room for model bytes after the header */
     size_t model_size; /* bytes of the model it holds: kc_model_state_size, at most capacity */
 } KcSavedState;
 #define STATE_MODEL_OFFSET ((sizeof(KcSavedState) + 15u) & ~(size_t)15u)
@@ -505,9 +507,10 @@ static void free_instance(KcInstance *inst) {
     if (!inst) {
         return;
     }
-    free(inst->model);
-    free(inst->instance_name);
-    free(inst);
+    KcMemory mem = inst->mem;
+    mem.release(inst->model);
+    mem.release(inst->instance_name);
+    mem.release(inst);
 }
 
 /* ---------------------------------------------------------------------------------------------- */
@@ -570,6 +573,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     fmi2CallbackLogger logger;
     fmi2ComponentEnvironment env;
     char resource_dir[KC_PATH_CAPACITY];
+    KcMemory mem;
     size_t n;
     int k;
     (void)visible;
@@ -610,24 +614,39 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
             resource_dir[--n] = '\0';
         }
     }
-    if (kc_model_size() < sizeof(KcValues)) {
+    if (kc_model_size(NULL) < sizeof(KcValues)) {
         log_raw(logger, env, instanceName, fmi2Error,
-                "fmi2Instantiate: kc_model_size() = %lu: expected at least sizeof(KcValues) = %lu",
-                (unsigned long)kc_model_size(), (unsigned long)sizeof(KcValues));
+                "fmi2Instantiate: kc_model_size(NULL) = %lu: expected at least sizeof(KcValues) = %lu",
+                (unsigned long)kc_model_size(NULL), (unsigned long)sizeof(KcValues));
         return NULL;
     }
-    inst = (KcInstance *)calloc(1, sizeof *inst);
+    /* FMI 2.0 requires both; a host that passes neither gets the C library's. */
+    if (!functions->allocateMemory || !functions->freeMemory) {
+        if (functions->allocateMemory || functions->freeMemory) {
+            log_raw(logger, env, instanceName, fmi2Error,
+                    "fmi2Instantiate: expected both allocateMemory and freeMemory in the callback functions, got one");
+            return NULL;
+        }
+        mem.alloc = calloc;
+        mem.release = free;
+    } else {
+        mem.alloc = functions->allocateMemory;
+        mem.release = functions->freeMemory;
+    }
+    inst = (KcInstance *)mem.alloc(1, sizeof *inst);
     if (inst) {
+        inst->mem = mem;
         n = strlen(instanceName);
-        inst->instance_name = (char *)malloc(n + 1);
-        inst->model = (KcModel *)calloc(1, kc_model_size());
+        inst->instance_name = (char *)mem.alloc(n + 1, 1);
+        inst->capacity = kc_model_size(NULL);
+        inst->model = (KcModel *)mem.alloc(1, inst->capacity);
         if (inst->instance_name) {
             memcpy(inst->instance_name, instanceName, n + 1);
         }
     }
     if (!inst || !inst->instance_name || !inst->model) {
         log_raw(logger, env, instanceName, fmi2Error, "fmi2Instantiate: out of memory (model of %lu bytes)",
-                (unsigned long)kc_model_size());
+                (unsigned long)kc_model_size(NULL));
         free_instance(inst);
         return NULL;
     }
@@ -697,12 +716,17 @@ done:
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     KcInstance *inst = (KcInstance *)c;
     fmi2Status status = fmi2OK;
+    KcModel *before;
     int rc;
     if (!inst) {
         return fmi2Error;
     }
     CHECK(check_phase(inst, PHASE_INITIALIZATION_MODE, "fmi2ExitInitializationMode"));
-    rc = kc_model_initialize(inst->model, inst->start_time, inst->resource_dir, &inst->log);
+    before = inst->model;
+    rc = kc_model_initialize(&inst->model, inst->start_time, inst->resource_dir, &inst->log, &inst->mem);
+    if (inst->model != before) {
+        inst->capacity = kc_model_size(inst->model); /* sized from the vehicle it loaded */
+    }
     if (rc != KC_OK && rc != KC_WARNING) {
         shim_log(inst, fmi2Error,
                  "fmi2ExitInitializationMode: model initialization at t = %g failed (model status %d); "
@@ -957,7 +981,7 @@ static fmi2Status check_state(const KcInstance *inst, const char *fn, const KcSa
         shim_log(inst, fmi2Error, "%s: expected an FMU state, got NULL", fn);
         return fmi2Error;
     }
-    if (s->magic != STATE_MAGIC || s->capacity != kc_model_size() || s->model_size > s->capacity) {
+    if (s->magic != STATE_MAGIC || s->model_size > s->capacity) {
         shim_log(inst, fmi2Error, "%s: the FMU state was not created by fmi2GetFMUstate of %s (or was freed)", fn,
                  KC_MODEL_IDENTIFIER);
         return fmi2Error;
@@ -1020,9 +1044,12 @@ static fmi2Status check_restorable(const KcInstance *inst, const char *fn, KcSav
     } else if (!isfinite(s->time) || !isfinite(s->start_time) || !isfinite(s->stop_time)) {
         snprintf(msg, sizeof msg, "time %g, start time %g, stop time %g: expected finite numbers", s->time,
                  s->start_time, s->stop_time);
+    } else if (s->model_size < kc_model_size(NULL)) {
+        snprintf(msg, sizeof msg, "%lu model bytes: expected at least the %lu of a model before initialisation",
+                 (unsigned long)s->model_size, (unsigned long)kc_model_size(NULL));
     } else if (s->model_size != kc_model_state_size((const KcModel *)state_model(s))) {
-        /* The bytes held must be those the model's own counts say its state has (the used factors); check_state
-         * has bounded model_size by the room, so these counts are read inside it. */
+        /* The bytes held must be those the model's own counts say its state has (its arrays, the used factors);
+         * the header is inside model_size, so these counts are read inside it. */
         snprintf(msg, sizeof msg, "%lu model bytes: expected %lu, what its own counts make its state",
                  (unsigned long)s->model_size, (unsigned long)kc_model_state_size((const KcModel *)state_model(s)));
     } else if (check_values(kc_model_values((KcModel *)state_model(s)), msg, sizeof msg) == 0
@@ -1033,47 +1060,57 @@ static fmi2Status check_restorable(const KcInstance *inst, const char *fn, KcSav
     return fmi2Error;
 }
 
-/* Room for a whole model, so that any state fits when one is overwritten, and a damaged model_size up to
- * kc_model_size() stays inside it; only the model_size bytes in use are written and read (the pages of the
- * rest are never touched). Zeroed (calloc) where the bytes come from the host. */
-static KcSavedState *new_state(int zeroed) {
-    size_t bytes = STATE_MODEL_OFFSET + kc_model_size();
-    KcSavedState *s = (KcSavedState *)(zeroed ? calloc(1, bytes) : malloc(bytes));
+/* A state with room for `bytes` model bytes (only these are written and read), from the host's allocator
+ * (zeroed). */
+static KcSavedState *new_state(const KcInstance *inst, size_t bytes) {
+    KcSavedState *s = (KcSavedState *)inst->mem.alloc(1, STATE_MODEL_OFFSET + bytes);
     if (s) {
-        memset(s, 0, STATE_MODEL_OFFSET);
         s->magic = STATE_MAGIC;
-        s->capacity = kc_model_size();
+        s->capacity = bytes;
     }
     return s;
+}
+
+static void free_state(const KcInstance *inst, KcSavedState *s) {
+    s->magic = 0;
+    inst->mem.release(s);
 }
 
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
     KcInstance *inst = (KcInstance *)c;
     fmi2Status status = fmi2OK;
     KcSavedState *s;
+    size_t bytes;
     if (!inst) {
         return fmi2Error;
     }
     CHECK(check_phase(inst, PHASES_ANY & ~(unsigned)PHASE_ERROR, "fmi2GetFMUstate"));
     CHECK(check_pointer(inst, "fmi2GetFMUstate", "FMUstate", FMUstate));
+    bytes = kc_model_state_size(inst->model);
     s = (KcSavedState *)*FMUstate;
     if (s) {
         CHECK(check_state(inst, "fmi2GetFMUstate", s)); /* overwrite a state obtained before */
-    } else {
-        s = new_state(0);
-        if (!s) {
+    }
+    if (!s || s->capacity < bytes) { /* a state of a smaller model: one with room replaces it */
+        KcSavedState *grown = new_state(inst, bytes);
+        if (!grown) {
             shim_log(inst, fmi2Error, "fmi2GetFMUstate: out of memory (state of %lu bytes)",
-                     (unsigned long)(STATE_MODEL_OFFSET + kc_model_size()));
+                     (unsigned long)(STATE_MODEL_OFFSET + bytes));
             CHECK(fmi2Error);
         }
+        if (s) {
+            free_state(inst, s);
+        }
+        s = grown;
     }
     s->phase = inst->phase;
     s->time = inst->time;
     s->start_time = inst->start_time;
     s->stop_time = inst->stop_time;
     s->stop_time_defined = inst->stop_time_defined;
-    s->model_size = kc_model_state_size(inst->model);
+    s->model_size = bytes;
     memcpy(state_model(s), inst->model, s->model_size);
+    kc_model_detach((KcModel *)state_model(s));
     *FMUstate = s;
 done:
     return finish(inst, status);
@@ -1083,12 +1120,25 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
     KcInstance *inst = (KcInstance *)c;
     fmi2Status status = fmi2OK;
     KcSavedState *s = (KcSavedState *)FMUstate;
+    size_t need;
     if (!inst) {
         return fmi2Error;
     }
     CHECK(check_state(inst, "fmi2SetFMUstate", s));
     CHECK(check_restorable(inst, "fmi2SetFMUstate", s));
+    need = kc_model_size((const KcModel *)state_model(s));
+    if (need > inst->capacity) { /* a state of a larger model (another vehicle): a block of its size */
+        KcModel *grown = (KcModel *)inst->mem.alloc(1, need);
+        if (!grown) {
+            shim_log(inst, fmi2Error, "fmi2SetFMUstate: out of memory (a model of %lu bytes)", (unsigned long)need);
+            CHECK(fmi2Error);
+        }
+        inst->mem.release(inst->model);
+        inst->model = grown;
+        inst->capacity = need;
+    }
     memcpy(inst->model, state_model(s), s->model_size);
+    kc_model_attach(inst->model);
     inst->phase = s->phase;
     inst->time = s->time;
     inst->start_time = s->start_time;
@@ -1111,8 +1161,7 @@ fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
         goto done;
     }
     CHECK(check_state(inst, "fmi2FreeFMUstate", s));
-    s->magic = 0;
-    free(s);
+    free_state(inst, s);
     *FMUstate = NULL;
 done:
     return finish(inst, status);
@@ -1201,10 +1250,9 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
         CHECK(fmi2Error);
     }
     memcpy(&model_size, in + SER_OFF_MODEL_SIZE, sizeof model_size);
-    if (model_size < (uint64_t)sizeof(KcValues) || model_size > (uint64_t)kc_model_size()
-        || (uint64_t)size != SER_HEADER_LEN + model_size) {
-        shim_log(inst, fmi2Error, "fmi2DeSerializeFMUstate: expected a model of %lu to %lu bytes after the %d-byte "
-                 "header, got %lu in %lu bytes", (unsigned long)sizeof(KcValues), (unsigned long)kc_model_size(),
+    if (model_size < (uint64_t)kc_model_size(NULL) || (uint64_t)size != SER_HEADER_LEN + model_size) {
+        shim_log(inst, fmi2Error, "fmi2DeSerializeFMUstate: expected a model of at least %lu bytes after the %d-byte "
+                 "header, filling the rest, got %lu in %lu bytes", (unsigned long)kc_model_size(NULL),
                  SER_HEADER_LEN, (unsigned long)model_size, (unsigned long)size);
         CHECK(fmi2Error);
     }
@@ -1219,7 +1267,7 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
     if (s) {
         CHECK(check_state(inst, "fmi2DeSerializeFMUstate", s));
     }
-    fresh = new_state(1);
+    fresh = new_state(inst, (size_t)model_size);
     if (!fresh) {
         shim_log(inst, fmi2Error, "fmi2DeSerializeFMUstate: out of memory");
         CHECK(fmi2Error);
@@ -1232,15 +1280,26 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
     fresh->model_size = (size_t)model_size;
     memcpy(state_model(fresh), in + SER_HEADER_LEN, fresh->model_size);
     CHECK(check_restorable(inst, "fmi2DeSerializeFMUstate", fresh));
-    if (s) { /* overwrite the state the host passed in */
-        memcpy(s, fresh, STATE_MODEL_OFFSET + fresh->model_size);
-    } else {
+    if (s && s->capacity >= fresh->model_size) { /* overwrite the state the host passed in */
+        memcpy(state_model(s), state_model(fresh), fresh->model_size);
+        s->phase = fresh->phase;
+        s->time = fresh->time;
+        s->start_time = fresh->start_time;
+        s->stop_time = fresh->stop_time;
+        s->stop_time_defined = fresh->stop_time_defined;
+        s->model_size = fresh->model_size;
+    } else { /* new, or too small for it: the fresh one replaces it */
+        if (s) {
+            free_state(inst, s);
+        }
         s = fresh;
         fresh = NULL;
     }
     *FMUstate = s;
 done:
-    free(fresh);
+    if (fresh) {
+        free_state(inst, fresh);
+    }
     return finish(inst, status);
 }
 

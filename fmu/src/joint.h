@@ -2,10 +2,7 @@
 #ifndef KC_JOINT_H
 #define KC_JOINT_H
 
-#include "element.h"
-
-/* Adds force F applied at world point x to the wrench slot w (force, moment about p). */
-void kc_wrench_add(double w[6], const double p[3], const double x[3], const double F[3]);
+#include "element_common.h"
 
 /* Each joint writes its constraint values into g and the wrench G^T lambda (the reaction loads
  * of the multipliers in e->lambda) on both bodies into w. */

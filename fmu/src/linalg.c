@@ -237,7 +237,7 @@ static int uf_root(int *parent, int i)
 
 int lu_blocks(const double *a, int n, int ld, KcBlockInverse *bl)
 {
-    int parent[KC_LU_MAX], block_of_root[KC_LU_MAX], fill[KC_LU_MAX];
+    int parent[n > 0 ? n : 1], block_of_root[n > 0 ? n : 1], fill[n > 0 ? n : 1];
     for (int i = 0; i < n; i++) parent[i] = i;
     for (int i = 0; i < n; i++)
         for (int j = 0; j < n; j++) {
@@ -419,7 +419,7 @@ __attribute__((target("avx"))) static void solve_block_avx(const double *v, cons
 
 void lu_solve_blocks_path(const KcBlockInverse *bl, const double *values, double *b, int wide)
 {
-    double x[KC_LU_MAX + KC_BLOCK_PAD];
+    double x[bl->n + KC_BLOCK_PAD]; /* the largest block's padded row */
     for (int k = 0; k < bl->nblock; k++) {
         const int s = bl->start[k], len = bl->start[k + 1] - s, st = lu_block_stride(len);
         const int *idx = &bl->order[s];

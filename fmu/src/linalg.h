@@ -16,7 +16,6 @@
 #else
 #define KC_FLATTEN
 #endif
-#define KC_LU_MAX 256 /* largest system lu_pack holds (KC_MAX_DOF at most: solver.h checks) */
 
 /* Row-major 3x3 matrices: m[3*i + j]. */
 /* Small vector kernels, inline: they sit in every element's inner loop. */
@@ -193,14 +192,10 @@ int lu_factor_path(double *a, int n, int ld, int *piv, double scale, int wide);
 typedef struct KcPackedLU {
     int n;
     int used;                              /* entries of v the factors fill: v[0 .. used - 1] */
-    int lptr[KC_LU_MAX], llen[KC_LU_MAX], uptr[KC_LU_MAX], ustart[KC_LU_MAX];
-    double inv_diag[KC_LU_MAX];
-    double v[KC_LU_MAX * KC_LU_MAX];       /* last member: a copy of the factors need hold only v[0 .. used - 1] */
+    int *lptr, *llen, *uptr, *ustart;      /* n entries each (the caller gives them room) */
+    double *inv_diag;
+    double *v;                             /* room for the envelope: n (n - 1) values at most */
 } KcPackedLU;
-/* Bytes of a KcPackedLU up to its values: with v[0 .. used - 1] all that the factors are. */
-#define KC_PACKED_LU_HEAD offsetof(KcPackedLU, v)
-typedef char kc_packed_values_last[(offsetof(KcPackedLU, v) + sizeof(double) * KC_LU_MAX * KC_LU_MAX
-                                    == sizeof(KcPackedLU)) ? 1 : -1];
 void lu_pack(const double *lu, int n, int ld, KcPackedLU *pk);
 /* Solves A x = b in place (b becomes x) with the row pivots of lu_factor and the packed factors. */
 void lu_solve_packed(const KcPackedLU *pk, const int *piv, double *b);
@@ -214,9 +209,9 @@ void lu_solve_packed(const KcPackedLU *pk, const int *piv, double *b);
 typedef struct KcBlockInverse {
     int n;                                 /* size of the matrix */
     int nblock;                            /* 0: not built (solve with the packed factors) */
-    int order[KC_LU_MAX];                  /* unknowns by block: block k is order[start[k] .. start[k + 1] - 1] */
-    int start[KC_LU_MAX + 1];
-    int vptr[KC_LU_MAX];                   /* block k's inverse at values[vptr[k]], stride-padded rows */
+    int *order;                            /* unknowns by block: block k is order[start[k] .. start[k + 1] - 1] */
+    int *start;                            /* n + 1 entries */
+    int *vptr;                             /* block k's inverse at values[vptr[k]], stride-padded rows */
 } KcBlockInverse;
 /* Rows of block k apart in the values: its size rounded up to a multiple of KC_BLOCK_PAD. */
 static inline int lu_block_stride(int len) { return (len + KC_BLOCK_PAD - 1) / KC_BLOCK_PAD * KC_BLOCK_PAD; }

@@ -12,13 +12,47 @@
 #include "linalg.h"
 #include "vehicle_file.h"
 
-size_t kc_model_size(void) { return sizeof(KcModel); }
+/* The layout of m's block from its counts; 0, or -1 when m has no arrays yet (or damaged counts). */
+static int layout_of(const KcModel *m, KcStorageLayout *lay)
+{
+    const KcStorageRoom *r = &m->room;
+    if (r->nbody == 0 && r->nel == 0 && r->ncurve == 0 && r->ndof == 0) return -1;
+    char msg[160];
+    return kc_storage_layout(r, KC_MODEL_HEADER, lay, msg, sizeof msg);
+}
+
+static int no_room(const KcModel *m)
+{
+    const KcStorageRoom *r = &m->room;
+    return r->nbody == 0 && r->nel == 0 && r->ncurve == 0 && r->ndof == 0;
+}
+
+size_t kc_model_size(const KcModel *m)
+{
+    KcStorageLayout lay;
+    if (!m || no_room(m)) return KC_MODEL_HEADER;
+    return layout_of(m, &lay) == 0 ? lay.total : 0;
+}
 
 size_t kc_model_state_size(const KcModel *m)
 {
     /* Before initialisation the solver holds nothing (kc_model_initialize clears it). */
-    return offsetof(KcModel, solver) + (m->initialized ? kc_solver_state_size(&m->solver) : KC_SOLVER_HEAD);
+    KcStorageLayout lay;
+    if (no_room(m)) return KC_MODEL_HEADER;
+    if (layout_of(m, &lay) != 0) return 0;
+    size_t used = kc_solver_used_values(&m->solver);
+    if (used > lay.value_room) used = lay.value_room;
+    return lay.values + used * sizeof(double);
 }
+
+void kc_model_attach(KcModel *m)
+{
+    KcStorageLayout lay;
+    if (layout_of(m, &lay) == 0) kc_storage_attach((unsigned char *)m, &lay, &m->room, &m->veh.sys, &m->solver, &m->work);
+    else kc_storage_detach(&m->veh.sys, &m->solver, &m->work);
+}
+
+void kc_model_detach(KcModel *copy) { kc_storage_detach(&copy->veh.sys, &copy->solver, &copy->work); }
 
 KcValues *kc_model_values(KcModel *m) { return &m->v; }
 
@@ -98,16 +132,45 @@ static int inputs_change_smoothly(const KcModel *m, const double *step, double q
     return !rough;
 }
 
-/* Numbers the unknowns for the table modes in m->rig; refuses, naming the limit, a model that needs
- * more than the storage holds (nothing is changed then). */
+/* Numbers the unknowns for the table modes in m->rig. The storage has room for every table mode (sized with the
+ * table's three coordinates free), so this fails only on a model whose counts were damaged: refused, naming them. */
 static int number_unknowns(KcModel *m, const KcLog *log, const char *when)
 {
     KcSystem *s = &m->veh.sys;
     int mask = kc_rig_free_mask(&m->rig);
     if (kc_sys_number_dofs(s, m->veh.chassis, mask) == 0) return KC_OK;
-    kc_log(log, KC_ERROR, "%s: the model needs %d unknowns, more than the limit KC_MAX_DOF = %d the FMU was built "
-           "with (fmu/src/system.h)", when, kc_sys_count_dofs(s, m->veh.chassis, mask), KC_MAX_DOF);
+    kc_log(log, KC_ERROR, "%s: the model needs %d unknowns, more than the %d its storage was sized for", when,
+           kc_sys_count_dofs(s, m->veh.chassis, mask), s->dof_room);
     return KC_ERROR;
+}
+
+/* Sizes the model's block from the vehicle just assembled in m->veh (its tables grown from mem): a block of the
+ * header and the arrays, the header copied, the tables moved in, the old block released. *mp is the new one. */
+static int size_storage(KcModel **mp, const KcLog *log, const KcMemory *mem, const char *path)
+{
+    KcModel *m = *mp;
+    KcStorageRoom room = kc_storage_room_of(&m->veh.sys, m->veh.chassis);
+    KcStorageLayout lay;
+    char msg[256];
+    if (kc_storage_layout(&room, KC_MODEL_HEADER, &lay, msg, sizeof msg)) {
+        kc_log(log, KC_ERROR, "vehicle file '%s': %s", path, msg);
+        kc_sys_release_growing(&m->veh.sys);
+        return KC_ERROR;
+    }
+    KcModel *n = (KcModel *)mem->alloc(1, lay.total);
+    if (!n) {
+        kc_log(log, KC_ERROR, "vehicle file '%s': out of memory: the model of %d bodies, %d elements and up to %d "
+               "unknowns needs %lu bytes", path, room.nbody, room.nel, room.ndof, (unsigned long)lay.total);
+        kc_sys_release_growing(&m->veh.sys);
+        return KC_ERROR;
+    }
+    memcpy(n, m, sizeof *m);
+    n->room = room;
+    kc_storage_attach((unsigned char *)n, &lay, &room, &n->veh.sys, &n->solver, &n->work);
+    kc_storage_take(&n->veh.sys, &m->veh.sys);
+    mem->release(m);
+    *mp = n;
+    return KC_OK;
 }
 
 static void write_outputs(KcModel *m)
@@ -148,18 +211,30 @@ static int resolve_vehicle_path(const KcModel *m, const char *resource_dir, char
     return 0;
 }
 
-int kc_model_initialize(KcModel *m, double t_start, const char *resource_dir, const KcLog *log)
+int kc_model_initialize(KcModel **mp, double t_start, const char *resource_dir, const KcLog *log, const KcMemory *mem)
 {
+    KcModel *m = *mp;
     char path[KC_STRING_CAPACITY + 64], err[1024];
+    m->initialized = 0;
     if (resolve_vehicle_path(m, resource_dir, path, sizeof path, log)) return KC_ERROR;
     if (kc_vehicle_load_file(path, &m->params, err, sizeof err) != 0) {
         kc_log(log, KC_ERROR, "%s", err);
         return KC_ERROR;
     }
-    if (kc_vehicle_build(&m->veh, &m->params, m->v.boolean[VR_KINEMATIC], err, sizeof err) != 0) {
+    /* The vehicle is assembled into growing tables, then moved into a block sized from it. Until then the
+     * model has no arrays (room zero), so that a failure here leaves it as one before initialisation. */
+    memset(&m->room, 0, sizeof m->room);
+    kc_storage_detach(&m->veh.sys, &m->solver, &m->work);
+    if (kc_vehicle_build(&m->veh, &m->params, m->v.boolean[VR_KINEMATIC], mem, err, sizeof err) != 0) {
         kc_log(log, KC_ERROR, "vehicle file '%s': %s", path, err);
+        memset(&m->veh, 0, sizeof m->veh);
         return KC_ERROR;
     }
+    if (size_storage(mp, log, mem, path) != KC_OK) {
+        memset(&m->veh, 0, sizeof m->veh);
+        return KC_ERROR;
+    }
+    m = *mp;
     memset(&m->rig, 0, sizeof m->rig);
     kc_solver_clear(&m->solver);
     m->veh.sys.table = m->veh.chassis;
@@ -204,7 +279,7 @@ int kc_model_initialize(KcModel *m, double t_start, const char *resource_dir, co
 /* What a step may have changed before it failed, to put back (model_api.h: a failed step leaves the
  * model as it was). */
 typedef struct StepUndo {
-    KcSysSnapshot sys;         /* poses and multipliers */
+    KcSysSnapshot *sys;        /* poses and multipliers (in the model's scratch) */
     KcRig rig;                 /* table modes, references, controller state */
     KcSysHistory *history;     /* committed element history: saved only for a step split in sub-steps */
     double last_step;
@@ -215,7 +290,7 @@ typedef struct StepUndo {
 static void undo_step(KcModel *m, const StepUndo *u)
 {
     if (u->target) memcpy(m->v.real, u->target, sizeof m->v.real);
-    kc_sys_restore(&m->veh.sys, &u->sys);
+    kc_sys_restore(&m->veh.sys, u->sys);
     if (u->history) kc_sys_restore_history(&m->veh.sys, u->history);
     m->last_step = u->last_step;
     memcpy(m->last_input_step, u->last_input_step, sizeof m->last_input_step);
@@ -237,7 +312,8 @@ int kc_model_do_step(KcModel *m, double t_end, const KcLog *log)
     undo.last_step = m->last_step;
     memcpy(undo.last_input_step, m->last_input_step, sizeof undo.last_input_step);
     undo.target = NULL;
-    kc_sys_snapshot(&m->veh.sys, &undo.sys);
+    undo.sys = &m->work.undo;
+    kc_sys_snapshot(&m->veh.sys, undo.sys);
 
     /* Set-up: references come from the equilibrium at the start of the step in which
      * coord_system_set rises, so the same step may already switch the table modes. */
@@ -259,10 +335,9 @@ int kc_model_do_step(KcModel *m, double t_end, const KcLog *log)
         return KC_ERROR;
     }
     /* Sub-steps commit history as they go: a failure in a later one must undo the earlier ones. */
-    KcSysHistory history_store; /* about 18 kB of stack; filled only for a split step */
     double target[KC_N_REAL]; /* a split step's end inputs, while the sub-steps blend towards them */
     if (n > 1) {
-        undo.history = &history_store;
+        undo.history = &m->work.history;
         kc_sys_save_history(&m->veh.sys, undo.history);
         memcpy(target, m->v.real, sizeof target);
         undo.target = target;
@@ -301,7 +376,7 @@ int kc_model_do_step(KcModel *m, double t_end, const KcLog *log)
         }
 
         char err[512];
-        int rc = kc_solve(&m->veh.sys, &m->solver, &m->work, &opt, &undo.sys, err, sizeof err);
+        int rc = kc_solve(&m->veh.sys, &m->solver, &m->work, &opt, undo.sys, err, sizeof err);
         if (rc != 0) {
             undo_step(m, &undo);
             /* Recoverable (fmi2Discard): the model is back at the last good step and the importer may

@@ -1,4 +1,5 @@
-/* model.h -- the kcrig model instance: plain data only, so an FMU state is a copy. */
+/* model.h -- the kcrig model instance: one block, this header and then its arrays (model_storage.h), plain
+ * data but for pointers into the block that kc_model_attach re-fixes, so that an FMU state is a copy. */
 #ifndef KC_MODEL_H
 #define KC_MODEL_H
 
@@ -6,6 +7,7 @@
 
 #include "kc_vehicle_schema.h"
 #include "model_api.h"
+#include "model_storage.h"
 #include "rig.h"
 #include "solver.h"
 #include "vehicle_model.h"
@@ -24,10 +26,12 @@ struct KcModel {
                                                * the previous solver step: the predictor extrapolates only a
                                                * smooth change */
     int initialized;
-    KcSolver solver;          /* last of the state: of its factors a state holds the used part
-                               * (kc_model_state_size) */
+    KcStorageRoom room;       /* what the block's arrays after this header are sized for (zero: none yet) */
+    KcSolver solver;
     KcSolverWork work;        /* scratch of a solve, not state: never saved, restored or reset */
 };
-typedef char kc_model_solver_last[(offsetof(KcModel, solver) + sizeof(KcSolver) <= offsetof(KcModel, work)) ? 1 : -1];
+
+/* Where the arrays start: the header rounded up to a cache line (model_storage.h gives their layout). */
+#define KC_MODEL_HEADER ((sizeof(KcModel) + 63u) & ~(size_t)63u)
 
 #endif

@@ -3,14 +3,16 @@
  *
  * The model never sees FMI types. The shim owns the instance, the call-sequence
  * state machine, the logger and every fmi2* entry point; the model implements
- * the kc_model_* hooks below. All model state lives in one plain struct
- * (KcModel, defined by the model's model.h) without pointers, so saving and
- * restoring the FMU state is a memcpy.
+ * the kc_model_* hooks below. All model state lives in one block of memory
+ * (KcModel, defined by the model's model.h, and whatever arrays follow it), so
+ * saving and restoring the FMU state is one memcpy of a size the model gives;
+ * pointers inside the block are re-fixed by kc_model_attach after a copy.
  */
 #ifndef KC_MODEL_API_H
 #define KC_MODEL_API_H
 
 #include <stddef.h>
+#include "kc_memory.h"
 #include "kc_variables.h" /* generated from fmu/variables.csv */
 
 #define KC_STRING_CAPACITY 4096
@@ -49,14 +51,22 @@ int kc_uri_to_path(const char *uri, char *out, size_t outlen);
 
 typedef struct KcModel KcModel; /* plain data; first member is `KcValues v` */
 
-/* Size of KcModel in bytes (the shim allocates and copies it). */
-size_t kc_model_size(void);
+/* Bytes of m's block: what it was sized for (m null, or a model not yet initialised: the size the shim
+ * allocates at instantiation, at least sizeof(KcValues)). A damaged m's counts give 0. */
+size_t kc_model_size(const KcModel *m);
 
 /* Bytes at the start of m that are its state: what fmi2GetFMUstate saves, fmi2SetFMUstate restores and
- * fmi2Reset zeroes (the rest is scratch or unused room of tables, never read before it is written). At
- * least sizeof(KcValues), at most kc_model_size(); depends on m (the used part of a table), and bounds a
- * damaged m's count it reads, so it never exceeds kc_model_size(). */
+ * fmi2Reset zeroes (the rest is scratch, never read before it is written). At least kc_model_size(NULL),
+ * at most kc_model_size(m); depends on m (its counts, the used part of a table); 0 for a damaged m whose
+ * counts give no layout. */
 size_t kc_model_state_size(const KcModel *m);
+
+/* After a copy of a state into m (a block of at least kc_model_size(m) bytes): re-fixes the pointers
+ * inside m from its counts. */
+void kc_model_attach(KcModel *m);
+/* In a copy that is only kept (an FMU state): nulls those pointers, so that a state's bytes do not depend
+ * on where its instance lives. */
+void kc_model_detach(KcModel *copy);
 
 /* Called after the shim has written start values into m->v and zeroed the rest of its state
  * (kc_model_state_size bytes; at instantiation all of m). */
@@ -65,9 +75,11 @@ void kc_model_reset(KcModel *m);
 /* Values of the variables, for the shim's get/set. */
 KcValues *kc_model_values(KcModel *m);
 
-/* fmi2ExitInitializationMode: load the vehicle (parameters in m->v, resource_dir is a plain path
- * of the FMU's resources folder or "" when unknown) and solve the initial equilibrium at t_start. */
-int kc_model_initialize(KcModel *m, double t_start, const char *resource_dir, const KcLog *log);
+/* fmi2ExitInitializationMode: load the vehicle (parameters in (*m)->v, resource_dir is a plain path
+ * of the FMU's resources folder or "" when unknown) and solve the initial equilibrium at t_start. The
+ * storage is sized from the assembled vehicle: *m is replaced by a block of kc_model_size(*m) bytes from
+ * mem (the old one released to mem). Out of memory is KC_ERROR with a message. */
+int kc_model_initialize(KcModel **m, double t_start, const char *resource_dir, const KcLog *log, const KcMemory *mem);
 
 /* fmi2SetFMUstate, fmi2DeSerializeFMUstate: checks a model state about to be restored (plain bytes from
  * the host) beyond its variable values, which the shim checks: every index, count and switch within

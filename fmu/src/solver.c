@@ -44,28 +44,48 @@ static double step_limit(const KcSystem *s, const double *dx)
     return scale;
 }
 
-size_t kc_solver_state_size(const KcSolver *sv)
+size_t kc_solver_used_values(const KcSolver *sv)
 {
     /* Factors that are not valid are never read (a solve refactors first): their values need no copy. */
     size_t used = sv->lu_valid && sv->packed.used > 0 ? (size_t)sv->packed.used : 0;
-    if (used > (size_t)KC_LU_MAX * KC_LU_MAX) used = (size_t)KC_LU_MAX * KC_LU_MAX; /* a damaged count */
-    return KC_SOLVER_HEAD + used * sizeof(double);
+    size_t room = sv->value_room > 0 ? (size_t)sv->value_room : 0;
+    return used > room ? room : used;
 }
 
-void kc_solver_clear(KcSolver *sv) { memset(sv, 0, KC_SOLVER_HEAD); }
+void kc_solver_clear(KcSolver *sv)
+{
+    KcSolver t = *sv;
+    memset(sv, 0, sizeof *sv);
+    sv->room = t.room;
+    sv->value_room = t.value_room;
+    int *ints[] = {sv->piv = t.piv, sv->packed.lptr = t.packed.lptr, sv->packed.llen = t.packed.llen,
+                   sv->packed.uptr = t.packed.uptr, sv->packed.ustart = t.packed.ustart,
+                   sv->blocks.order = t.blocks.order, sv->blocks.vptr = t.blocks.vptr};
+    double *reals[] = {sv->r = t.r, sv->dx = t.dx, sv->step_dx = t.step_dx, sv->prev_dx = t.prev_dx,
+                       sv->prev2_dx = t.prev2_dx, sv->prev3_dx = t.prev3_dx, sv->corr = t.corr,
+                       sv->packed.inv_diag = t.packed.inv_diag};
+    sv->blocks.start = t.blocks.start;
+    sv->packed.v = t.packed.v;
+    const size_t room = sv->room > 0 ? (size_t)sv->room : 0;
+    for (size_t k = 0; k < sizeof ints / sizeof ints[0]; k++)
+        if (ints[k]) memset(ints[k], 0, sizeof(int) * room);
+    for (size_t k = 0; k < sizeof reals / sizeof reals[0]; k++)
+        if (reals[k]) memset(reals[k], 0, sizeof(double) * room);
+    if (sv->blocks.start) memset(sv->blocks.start, 0, sizeof(int) * (room + 1));
+}
 
 void kc_solver_invalidate(KcSolver *sv)
 {
     sv->lu_valid = 0;
     sv->have_prev = 0;
     sv->predicted = 0;
-    memset(sv->corr, 0, sizeof sv->corr);
+    memset(sv->corr, 0, sizeof(double) * (size_t)sv->room);
 }
 
 void kc_solver_forget_motion(KcSolver *sv)
 {
     sv->have_prev = 0;
-    memset(sv->corr, 0, sizeof sv->corr);
+    memset(sv->corr, 0, sizeof(double) * (size_t)sv->room);
 }
 
 /* Whether a stale tangent that just took the residual from rn to rn_new (< rn) would still need more than
@@ -187,8 +207,7 @@ static void describe(KcSystem *s, int i, double value, const char *what, char *m
 static int blocks_fit(const double *a, int n, KcBlockInverse *bl)
 {
     bl->nblock = 0;
-    /* the scratch holds the tangent, its copy and the largest block's factors */
-    if (3 * n * n + KC_BLOCK_PAD * n > KC_MAX_DOF * KC_MAX_DOF) return 0;
+    /* (the scratch holds the tangent, its copy and the largest block's factors: model_storage.c sizes it so) */
     (void)lu_blocks(a, n, n, bl);
     double work = 0.0;
     for (int k = 0; k < bl->nblock; k++) {
@@ -209,7 +228,7 @@ static void build_inverse(KcSolver *sv, KcSolverWork *work, int n, double scale,
         int len = sv->blocks.start[k + 1] - sv->blocks.start[k];
         values += len * lu_block_stride(len);
     }
-    if (!fit || values > 2 * pk->used || pk->used + values > KC_LU_MAX * KC_LU_MAX) { sv->blocks.nblock = 0; return; }
+    if (!fit || values > 2 * pk->used || pk->used + values > sv->value_room) { sv->blocks.nblock = 0; return; }
     const double *copy = &work->lu[n * n];
     if (lu_invert_blocks(copy, n, scale, &sv->blocks, &pk->v[pk->used], &work->lu[2 * n * n], work->ipiv) >= 0) {
         sv->blocks.nblock = 0; /* a pivot the whole matrix passed (it has the same ones): the factors serve */
@@ -230,9 +249,9 @@ int kc_solve(KcSystem *s, KcSolver *sv, KcSolverWork *work, const KcSolverOption
              size_t msglen)
 {
     const int n = s->ndof;
-    KcSysSnapshot own, before;
+    KcSysSnapshot *own = &work->own, *before = &work->before;
     const KcSysSnapshot *start = restore_to;
-    if (!start) { kc_sys_snapshot(s, &own); start = &own; }
+    if (!start) { kc_sys_snapshot(s, own); start = own; }
     if (sv->n != n) { sv->n = n; kc_solver_invalidate(sv); }
     if (!sv->predicted) for (int i = 0; i < n; i++) sv->step_dx[i] = 0.0;
     sv->predicted = 0;
@@ -257,7 +276,7 @@ int kc_solve(KcSystem *s, KcSolver *sv, KcSolverWork *work, const KcSolverOption
         }
         if (!sv->lu_valid) {
             double *lu = work->lu;
-            kc_sys_tangent(s, lu, n); /* packed n x n: rows n apart, not KC_MAX_DOF */
+            kc_sys_tangent(s, lu, n); /* packed n x n: rows n apart */
             double scale = lu_max_abs(lu, n, n); /* one pass serves the round-off bound and the pivot test */
             sv->round_off = DBL_EPSILON * scale * 1.0 /* m */;
             int fit = blocks_fit(lu, n, &sv->blocks);
@@ -277,7 +296,7 @@ int kc_solve(KcSystem *s, KcSolver *sv, KcSolverWork *work, const KcSolverOption
         }
         for (int i = 0; i < n; i++) sv->dx[i] = -sv->r[i];
         solve(sv, sv->dx);
-        if (fresh) kc_sys_snapshot(s, &before); /* only a fresh step may backtrack; a stale one undoes by -dx */
+        if (fresh) kc_sys_snapshot(s, before); /* only a fresh step may backtrack; a stale one undoes by -dx */
         double lam = step_limit(s, sv->dx);
         kc_sys_apply(s, sv->dx, lam);
         it++;
@@ -291,7 +310,7 @@ int kc_solve(KcSystem *s, KcSolver *sv, KcSolverWork *work, const KcSolverOption
              * leaves second-order joint residuals that the next step removes); only a non-finite
              * residual makes it back off. */
             while (!isfinite(rn_new) && lam > 1e-6) {
-                kc_sys_restore(s, &before);
+                kc_sys_restore(s, before);
                 lam *= 0.25;
                 kc_sys_apply(s, sv->dx, lam);
                 kc_sys_residual(s, sv->r);
@@ -303,7 +322,7 @@ int kc_solve(KcSystem *s, KcSolver *sv, KcSolverWork *work, const KcSolverOption
             if (it > 2) {
                 int tries = 0;
                 while (!(rn_new < rn) && tries < 6) {
-                    kc_sys_restore(s, &before);
+                    kc_sys_restore(s, before);
                     lam *= 0.5;
                     kc_sys_apply(s, sv->dx, lam);
                     kc_sys_residual(s, sv->r);

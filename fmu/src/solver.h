@@ -7,15 +7,15 @@
 #include "linalg.h"
 #include "system.h"
 
-/* The packed factors must hold the largest system. */
-typedef char kc_lu_holds_the_system[(KC_MAX_DOF <= KC_LU_MAX) ? 1 : -1];
-
 /* Scratch of a solve, read only within the kc_solve that writes it: not part of the solver's state (an
- * FMU state leaves it out; it is most of the bytes). */
+ * FMU state leaves it out; it is most of the bytes). Sized from the model's unknowns (model_storage.h). */
 typedef struct KcSolverWork {
-    double lu[KC_MAX_DOF * KC_MAX_DOF];   /* tangent, then its factors (dense, rows ndof apart); after them a
-                                           * copy of the tangent and a block's factors (kc_solve's blocks) */
-    int ipiv[KC_MAX_DOF];
+    double *lu;                            /* tangent, then its factors (dense, rows ndof apart); after them a copy of
+                                            * the tangent and a block's factors (kc_solve's blocks): 3 n^2 + 4 n */
+    int *ipiv;
+    KcSysSnapshot own, before;             /* kc_solve's start and a fresh step's start */
+    KcSysSnapshot undo;                    /* the model's: a step's start (kc_model_do_step) */
+    KcSysHistory history;                  /* the model's: committed history before a split step */
 } KcSolverWork;
 
 /* The predictor's third kind beside the second- and third-order polynomials (kc_solver_predict). */
@@ -23,16 +23,17 @@ typedef struct KcSolverWork {
 
 typedef struct KcSolver {
     int n;                                 /* size the factorisation belongs to */
+    int room;                              /* length of the vectors below (the most unknowns of the model) */
     int lu_valid;                          /* factors still usable (modified Newton) */
-    int piv[KC_MAX_DOF];
-    double r[KC_MAX_DOF];
-    double dx[KC_MAX_DOF];
-    double step_dx[KC_MAX_DOF];            /* sum of the increments of the last solve (predictor) */
-    double prev_dx[KC_MAX_DOF];
-    double prev2_dx[KC_MAX_DOF];           /* the increment before that (second-order predictor) */
-    double prev3_dx[KC_MAX_DOF];           /* and the one before (third-order predictor) */
+    int *piv;
+    double *r;
+    double *dx;
+    double *step_dx;                       /* sum of the increments of the last solve (predictor) */
+    double *prev_dx;
+    double *prev2_dx;                      /* the increment before that (second-order predictor) */
+    double *prev3_dx;                      /* and the one before (third-order predictor) */
     int order;                             /* of the next prediction: 2, 3 or KC_PREDICT_SMOOTH */
-    double corr[KC_MAX_DOF];               /* Newton correction of the last accepted state's residual */
+    double *corr;                          /* Newton correction of the last accepted state's residual */
     int have_prev;                         /* previous increments known: 0 .. 3 */
     int predicted;                         /* step_dx already holds the predictor's move */
     /* statistics */
@@ -42,15 +43,14 @@ typedef struct KcSolver {
     long total_iterations, factorisations, solves;
     KcBlockInverse blocks;                 /* the tangent's decoupled blocks, inverted (nblock 0: not built; the
                                             * values follow the factors' in packed.v, within packed.used) */
-    KcPackedLU packed;                     /* the factors, packed for the solves; last member (see below) */
+    KcPackedLU packed;                     /* the factors, packed for the solves */
+    long value_room;                       /* length of packed.v */
 } KcSolver;
 
-/* Bytes of a KcSolver that hold its state: the members before the packed factors' values, and of these
- * values the used ones while the factors are valid (a copy of the solver need hold no more). */
-#define KC_SOLVER_HEAD (offsetof(KcSolver, packed) + KC_PACKED_LU_HEAD)
-typedef char kc_solver_packed_last[(offsetof(KcSolver, packed) + sizeof(KcPackedLU) == sizeof(KcSolver)) ? 1 : -1];
-size_t kc_solver_state_size(const KcSolver *sv);
-/* A solver with nothing known (no factors, no predictor, zero counters); the unused values are left. */
+/* Values of packed.v a state holds: the used ones while the factors are valid (a copy of the solver need
+ * hold no more; the storage puts packed.v last of the state), bounded by its room (a damaged count). */
+size_t kc_solver_used_values(const KcSolver *sv);
+/* A solver with nothing known (no factors, no predictor, zero counters, zero vectors); its tables stay. */
 void kc_solver_clear(KcSolver *sv);
 
 typedef struct KcSolverOptions {

@@ -3,7 +3,7 @@
 
 #include <math.h>
 
-#include "joint.h"
+#include "element_common.h"
 #include "linalg.h"
 
 static double stop_tension(const KcElement *e, double L)

@@ -9,6 +9,10 @@
  * restore. Doubles are not checked beyond the clock: a damaged pose or rate gives a wrong or failed
  * solve, never an access out of bounds.
  *
+ * The arrays lie after the header at offsets computed from its counts (model_storage.h); the walk reads them
+ * there through views of the header's structures attached to the state's bytes (its own pointers are
+ * null or stale), after checking that the counts give a layout and fit in the room they were sized for.
+ *
  * When a structure of the model gains an index or a count, its check belongs here. Element kinds that
  * act on one body only (bj = -1) are listed in one_body_kind(); every other kind reads body bj.
  */
@@ -16,6 +20,7 @@
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
+#include <stdint.h>
 #include <string.h>
 
 #include "model.h"
@@ -134,7 +139,7 @@ static int check_elements(const Check *c, const KcSystem *s)
         nj++;
     }
     if (s->njoint != nj) return fail(c, "njoint = %d: expected %d (the elements with constraint rows)", s->njoint, nj);
-    /* A snapshot keeps every multiplier in one array of KC_MAX_DOF. */
+    /* A snapshot keeps every multiplier in one array of the unknowns. */
     return rows > s->ndof ? fail(c, "elements: %d constraint rows: expected at most the %d unknowns", rows, s->ndof)
                           : 0;
 }
@@ -165,9 +170,9 @@ static int check_unknowns(const Check *c, const KcSystem *s)
 
 static int check_system(const Check *c, const KcSystem *s)
 {
-    if (index_in(c, s->nbody, 1, KC_MAX_BODIES, "nbody") || index_in(c, s->nel, 0, KC_MAX_ELEMENTS, "nel")
-        || index_in(c, s->ndof, 0, KC_MAX_DOF, "ndof") || index_in(c, s->nbdof, 0, s->ndof, "nbdof")
-        || index_in(c, s->ncurve, 0, KC_MAX_CURVES, "ncurve") || index_in(c, s->table, 0, s->nbody - 1, "table")) {
+    if (index_in(c, s->nbody, 1, s->body_room, "nbody") || index_in(c, s->nel, 0, s->el_room, "nel")
+        || index_in(c, s->ndof, 0, s->dof_room, "ndof") || index_in(c, s->nbdof, 0, s->ndof, "nbdof")
+        || index_in(c, s->ncurve, 0, s->curve_room, "ncurve") || index_in(c, s->table, 0, s->nbody - 1, "table")) {
         return -1;
     }
     for (int i = 0; i < s->ncurve; i++) {
@@ -272,10 +277,10 @@ static int check_solver(const Check *c, const KcSolver *sv)
     /* The packed values a state holds are v[0 .. used - 1] (kc_solver_state_size): every column must lie
      * within them. */
     const int cap = pk->used;
-    if (index_in(c, pk->used, 0, KC_LU_MAX * KC_LU_MAX, "solver.packed.used")
-        || index_in(c, sv->n, 0, KC_MAX_DOF, "solver.n") || flag(c, sv->lu_valid, "solver.lu_valid")
+    if (index_in(c, pk->used, 0, (int)(sv->value_room < INT_MAX ? sv->value_room : INT_MAX), "solver.packed.used")
+        || index_in(c, sv->n, 0, sv->room, "solver.n") || flag(c, sv->lu_valid, "solver.lu_valid")
         || index_in(c, sv->have_prev, 0, 3, "solver.have_prev") || flag(c, sv->predicted, "solver.predicted")
-        || index_in(c, sv->order, 0, KC_PREDICT_SMOOTH, "solver.order") || index_in(c, pk->n, 0, KC_MAX_DOF, "solver.packed.n")) {
+        || index_in(c, sv->order, 0, KC_PREDICT_SMOOTH, "solver.order") || index_in(c, pk->n, 0, sv->room, "solver.packed.n")) {
         return -1;
     }
     /* Counters only grow; half their range leaves room for any run without a signed overflow. */
@@ -326,9 +331,27 @@ int kc_model_check_state(const KcModel *m, char *msg, size_t len)
                         m->prev_real[i]);
         }
     }
+    /* The counts must give a layout (kc_model_state_size has then matched the bytes held to it); an
+     * initialised model has its arrays. */
+    const KcStorageRoom *r = &m->room;
+    int none = r->nbody == 0 && r->nel == 0 && r->ncurve == 0 && r->ndof == 0;
+    KcStorageLayout lay;
+    char why[160];
+    if (!none && kc_storage_layout(r, KC_MODEL_HEADER, &lay, why, sizeof why)) {
+        return fail(&c, "room: %s", why);
+    }
     /* Before initialisation nothing below is read: fmi2ExitInitializationMode builds it anew. */
     if (!m->initialized) {
         return 0;
     }
-    return (check_vehicle(&c, &m->veh) || check_solver(&c, &m->solver) || check_rig(&c, &m->rig)) ? -1 : 0;
+    if (none) {
+        return fail(&c, "room: no arrays (0 bodies, elements, tables and unknowns): expected those of an initialised "
+                    "model");
+    }
+    /* Views of the header's structures on the state's own bytes (read only). */
+    KcVehicleModel veh = m->veh;
+    KcSolver sv = m->solver;
+    KcSolverWork work;
+    kc_storage_attach((unsigned char *)(uintptr_t)m, &lay, r, &veh.sys, &sv, &work);
+    return (check_vehicle(&c, &veh) || check_solver(&c, &sv) || check_rig(&c, &m->rig)) ? -1 : 0;
 }

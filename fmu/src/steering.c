@@ -3,7 +3,7 @@
 
 #include <math.h>
 
-#include "joint.h"
+#include "element_common.h"
 #include "linalg.h"
 
 int kc_rack_drive_rows(const KcElement *e)

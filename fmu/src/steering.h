@@ -19,7 +19,7 @@
 #ifndef KC_STEERING_H
 #define KC_STEERING_H
 
-#include "element.h"
+#include "element_common.h"
 
 /* Rows the drive needs in its current mode: 1 for a rigid column or a locked rack, else 0. */
 int kc_rack_drive_rows(const KcElement *e);

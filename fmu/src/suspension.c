@@ -26,7 +26,9 @@ void kc_local(const KcBuildContext *c, int b, const double x[3], double out[3])
 static int add(KcBuildContext *c, KcElement *e)
 {
     int idx = kc_sys_add_element(c->sys, e);
-    if (idx < 0) snprintf(c->err, c->errlen, "model too large: more than %d elements", KC_MAX_ELEMENTS);
+    if (idx < 0)
+        snprintf(c->err, c->errlen, "element '%s': no room for it (out of memory after %d elements)", e->name,
+                 c->sys->nel);
     return idx;
 }
 
@@ -168,7 +170,8 @@ int kc_add_weight(KcBuildContext *c, const char *name, int b, const double x[3],
 int kc_add_body(KcBuildContext *c, const char *name, const double ref[3])
 {
     int b = kc_sys_add_body(c->sys, name, KC_BODY_FREE, ref);
-    if (b < 0) snprintf(c->err, c->errlen, "model too large: more than %d bodies", KC_MAX_BODIES);
+    if (b < 0)
+        snprintf(c->err, c->errlen, "body '%s': no room for it (out of memory after %d bodies)", name, c->sys->nbody);
     return b;
 }
 
@@ -227,13 +230,37 @@ static int curve_ref(KcBuildContext *c, const KcVehicleCurve *curve)
     KcSystem *s = c->sys;
     for (int k = 0; k < s->ncurve; k++)
         if (c->curve_src[k] == curve) return k + 1;
-    if (s->ncurve >= KC_MAX_CURVES || curve->n < 2 || curve->n > KC_CURVE_CAP) {
-        snprintf(c->err, c->errlen, "model too large: more than %d force-deflection tables", KC_MAX_CURVES);
+    if (curve->n < 2 || curve->n > KC_CURVE_CAP) {
+        snprintf(c->err, c->errlen, "a force-deflection table of %d points: expected 2..%d", curve->n, KC_CURVE_CAP);
         return -1;
     }
-    kc_curve_init(&s->curve[s->ncurve], curve->x, curve->f, curve->n);
-    c->curve_src[s->ncurve] = curve;
-    return ++s->ncurve;
+    if (s->ncurve >= c->curve_src_room) { /* the sources grow with the system's tables, from the same allocator */
+        int room = c->curve_src_room < 16 ? 16 : 2 * c->curve_src_room;
+        const KcVehicleCurve **t = s->grow ? (const KcVehicleCurve **)s->grow->alloc((size_t)room, sizeof *t) : NULL;
+        if (!t) {
+            snprintf(c->err, c->errlen, "force-deflection tables: no room (out of memory after %d tables)", s->ncurve);
+            return -1;
+        }
+        if (c->curve_src) {
+            memcpy(t, c->curve_src, sizeof *t * (size_t)c->curve_src_room);
+            s->grow->release((void *)c->curve_src);
+        }
+        c->curve_src = t;
+        c->curve_src_room = room;
+    }
+    if (kc_sys_add_curve(s, curve->x, curve->f, curve->n) < 0) {
+        snprintf(c->err, c->errlen, "force-deflection tables: no room (out of memory after %d tables)", s->ncurve);
+        return -1;
+    }
+    c->curve_src[s->ncurve - 1] = curve;
+    return s->ncurve;
+}
+
+void kc_build_context_release(KcBuildContext *c)
+{
+    if (c->curve_src && c->sys->grow) c->sys->grow->release((void *)c->curve_src);
+    c->curve_src = NULL;
+    c->curve_src_room = 0;
 }
 
 int kc_add_bushing(KcBuildContext *c, const char *name, int bi, int bj, const double x[3], const double axis[3],

@@ -32,8 +32,13 @@ typedef struct KcBuildContext {
     int kinematic;       /* 1: every compliant connection is built as its ideal joint */
     char *err;
     size_t errlen;
-    const KcVehicleCurve *curve_src[KC_MAX_CURVES]; /* vehicle tables already copied into sys->curve */
+    const KcVehicleCurve **curve_src; /* vehicle tables already copied into sys->curve (grown through sys->grow, as
+                                       * the system's tables; kc_build_context_release frees it) */
+    int curve_src_room;
 } KcBuildContext;
+
+/* Frees what the context holds (curve_src) once the assembly is over. */
+void kc_build_context_release(KcBuildContext *c);
 
 /* Mirror a left-side design point: y -> side * y. */
 void kc_mirror(double out[3], const double left[3], int side);

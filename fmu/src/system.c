@@ -10,9 +10,30 @@
 
 #include "linalg.h"
 
+/* Room for at least `need` entries of `size` bytes in *table (of *room), growing it through s->grow (doubling,
+ * from 16); 0, or -1 when it is full and cannot grow. */
+static int room_for(KcSystem *s, void **table, int *room, int need, size_t size)
+{
+    if (need <= *room) return 0;
+    if (!s->grow) return -1;
+    int grown = *room < 16 ? 16 : 2 * *room;
+    if (grown < need || grown > (1 << 24)) return -1; /* a count an int index and the layout hold */
+    void *t = s->grow->alloc((size_t)grown, size);
+    if (!t) return -1;
+    if (*table) {
+        memcpy(t, *table, size * (size_t)*room);
+        s->grow->release(*table);
+    }
+    *table = t;
+    *room = grown;
+    return 0;
+}
+
 int kc_sys_add_body(KcSystem *s, const char *name, int kind, const double p[3])
 {
-    if (s->nbody >= KC_MAX_BODIES) return -1;
+    void *t = s->body;
+    if (room_for(s, &t, &s->body_room, s->nbody + 1, sizeof(KcBody))) return -1;
+    s->body = (KcBody *)t;
     KcBody *b = &s->body[s->nbody];
     memset(b, 0, sizeof(*b));
     strncpy(b->name, name, KC_NAME_LEN - 1);
@@ -26,10 +47,38 @@ int kc_sys_add_body(KcSystem *s, const char *name, int kind, const double p[3])
 
 int kc_sys_add_element(KcSystem *s, const KcElement *e)
 {
-    if (s->nel >= KC_MAX_ELEMENTS) return -1;
+    void *t = s->el;
+    if (room_for(s, &t, &s->el_room, s->nel + 1, sizeof(KcElement))) return -1;
+    s->el = (KcElement *)t;
     s->el[s->nel] = *e;
     s->el[s->nel].rows = kc_element_rows(e->kind);
     return s->nel++;
+}
+
+int kc_sys_add_curve(KcSystem *s, const double *x, const double *f, int n)
+{
+    void *t = s->curve;
+    if (n < 2 || n > KC_CURVE_CAP || room_for(s, &t, &s->curve_room, s->ncurve + 1, sizeof(KcCurve))) return -1;
+    s->curve = (KcCurve *)t;
+    kc_curve_init(&s->curve[s->ncurve], x, f, n);
+    return s->ncurve++;
+}
+
+void kc_sys_release_growing(KcSystem *s)
+{
+    if (!s->grow) return;
+    s->grow->release(s->body);
+    s->grow->release(s->el);
+    s->grow->release(s->curve);
+    s->body = NULL;
+    s->el = NULL;
+    s->curve = NULL;
+    s->body_room = s->el_room = s->curve_room = 0;
+}
+
+size_t kc_sys_order_work_ints(int nbody, int nel)
+{
+    return 8 * (size_t)nbody + 2 * (size_t)nel + 8;
 }
 
 static int coord_is_free(const KcBody *body, int b, int k, int table_body, int table_free_mask)
@@ -51,37 +100,63 @@ int kc_sys_count_dofs(const KcSystem *s, int table_body, int table_free_mask)
  * bodies that elements connect, so that the equilibrium matrix is banded (a corner next to the bar and
  * the rack it couples to, not the couplers first and the corners far below them) and the envelope of its
  * LU factors, which every solve runs through, stays narrow. Returns the number of bodies ordered. */
-static int body_order(const KcSystem *s, int table_body, int table_free_mask, int order[KC_MAX_BODIES])
+/* Order in which the bodies with unknowns are numbered: reverse Cuthill-McKee on the graph of the
+ * bodies that elements connect, so that the equilibrium matrix is banded (a corner next to the bar and
+ * the rack it couples to, not the couplers first and the corners far below them) and the envelope of its
+ * LU factors, which every solve runs through, stays narrow. Ties go to the body of least index. The graph
+ * is held as neighbour lists in s->order_work (no fixed number of bodies). Returns the number of bodies
+ * ordered. */
+static int body_order(const KcSystem *s, int table_body, int table_free_mask, int *order)
 {
-    unsigned char adj[KC_MAX_BODIES][KC_MAX_BODIES];
-    int deg[KC_MAX_BODIES], has[KC_MAX_BODIES], seen[KC_MAX_BODIES], cm[KC_MAX_BODIES], n = 0, nodes = 0;
-    memset(adj, 0, sizeof adj);
-    for (int b = 0; b < s->nbody; b++) {
+    const int nb = s->nbody;
+    int *w = s->order_work;
+    int *has = w, *deg = w + nb, *seen = w + 2 * nb, *cm = w + 3 * nb, *fill = w + 4 * nb, *ptr = w + 5 * nb;
+    int *adj = ptr + nb + 1; /* 2 nel entries at most */
+    int n = 0, nodes = 0;
+    for (int b = 0; b < nb; b++) {
         has[b] = 0;
         for (int k = 0; k < kc_body_ncoord(&s->body[b]); k++)
             has[b] |= coord_is_free(&s->body[b], b, k, table_body, table_free_mask);
         nodes += has[b];
-        deg[b] = 0;
         seen[b] = !has[b];
+        fill[b] = 0;
     }
     for (int e = 0; e < s->nel; e++) {
         int i = s->el[e].bi, j = s->el[e].bj;
-        if (i < 0 || j < 0 || i == j || !has[i] || !has[j] || adj[i][j]) continue;
-        adj[i][j] = adj[j][i] = 1;
-        deg[i]++;
-        deg[j]++;
+        if (i < 0 || j < 0 || i == j || !has[i] || !has[j]) continue;
+        fill[i]++;
+        fill[j]++;
+    }
+    ptr[0] = 0;
+    for (int b = 0; b < nb; b++) { ptr[b + 1] = ptr[b] + fill[b]; fill[b] = ptr[b]; }
+    for (int e = 0; e < s->nel; e++) {
+        int i = s->el[e].bi, j = s->el[e].bj;
+        if (i < 0 || j < 0 || i == j || !has[i] || !has[j]) continue;
+        adj[fill[i]++] = j;
+        adj[fill[j]++] = i;
+    }
+    for (int b = 0; b < nb; b++) { /* each list sorted, without repeats: its length is the degree */
+        int *l = &adj[ptr[b]], len = ptr[b + 1] - ptr[b], u = 0;
+        for (int x = 1; x < len; x++)
+            for (int y = x; y > 0 && l[y - 1] > l[y]; y--) { int t = l[y]; l[y] = l[y - 1]; l[y - 1] = t; }
+        for (int x = 0; x < len; x++)
+            if (u == 0 || l[x] != l[u - 1]) l[u++] = l[x];
+        deg[b] = u;
     }
     while (n < nodes) {
         int start = -1; /* each connected part from a body of least degree */
-        for (int b = 0; b < s->nbody; b++)
+        for (int b = 0; b < nb; b++)
             if (!seen[b] && (start < 0 || deg[b] < deg[start])) start = b;
         seen[start] = 1;
         cm[n++] = start;
         for (int head = n - 1; head < n; head++) {
+            const int *l = &adj[ptr[cm[head]]], len = deg[cm[head]];
             for (;;) { /* the unseen neighbours of cm[head], by increasing degree */
                 int next = -1;
-                for (int b = 0; b < s->nbody; b++)
-                    if (!seen[b] && adj[cm[head]][b] && (next < 0 || deg[b] < deg[next])) next = b;
+                for (int x = 0; x < len; x++) {
+                    int b = l[x];
+                    if (!seen[b] && (next < 0 || deg[b] < deg[next])) next = b; /* l ascending: ties to the least */
+                }
                 if (next < 0) break;
                 seen[next] = 1;
                 cm[n++] = next;
@@ -95,11 +170,12 @@ static int body_order(const KcSystem *s, int table_body, int table_free_mask, in
 int kc_sys_number_dofs(KcSystem *s, int table_body, int table_free_mask)
 {
     /* Counted first, so that a model too large is refused before any index is written. */
-    if (kc_sys_count_dofs(s, table_body, table_free_mask) > KC_MAX_DOF) return -1;
+    if (!s->order_work || kc_sys_count_dofs(s, table_body, table_free_mask) > s->dof_room) return -1;
     /* Each joint's multipliers follow the coordinates of the later of its two bodies in the order, so
      * that the equilibrium matrix stays banded and its LU factors sparse (corners couple only through
      * the body, the bar, the rack and the beam). */
-    int n = 0, nb = 0, order[KC_MAX_BODIES], rank[KC_MAX_BODIES];
+    int n = 0, nb = 0, *order = s->order_work + 6 * s->nbody + 1 + 2 * s->nel;
+    int *rank = order + s->nbody; /* both past body_order's scratch (kc_sys_order_work_ints) */
     int nordered = body_order(s, table_body, table_free_mask, order);
     for (int b = 0; b < s->nbody; b++) rank[b] = -1; /* bodies without unknowns come first */
     for (int k = 0; k < nordered; k++) rank[order[k]] = k;
@@ -255,7 +331,7 @@ static inline void add_wrench(const KcBody *b, int slot, const double w[6], doub
 KC_FLATTEN void kc_sys_residual(KcSystem *s, double *r)
 {
     double w[12], g[5];
-    int slot[KC_MAX_BODIES]; /* each body's, looked up once per evaluation instead of once per element */
+    int slot[s->nbody > 0 ? s->nbody : 1]; /* each body's, looked up once per evaluation instead of once per element */
     for (int b = 0; b < s->nbody; b++) slot[b] = residual_slot(&s->body[b]);
     for (int i = 0; i < s->ndof; i++) r[i] = 0.0;
     for (int e = 0; e < s->nel; e++) {

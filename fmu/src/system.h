@@ -5,44 +5,42 @@
 #include "body.h"
 #include "curve.h"
 #include "element.h"
+#include "kc_memory.h"
 #include "table_control.h"
-
-/* Capacities of the plain-data model (an FMU state is a copy of it). The example vehicle uses 10
- * bodies, about 60 elements and up to 107 unknowns (kinematic, table released); the room above is
- * for templates with more links. Every limit is checked with an error that names it. KC_MAX_DOF may
- * be set at compile time (a test builds the model with a small one to reach the checks). */
-#define KC_MAX_BODIES 32
-#define KC_MAX_ELEMENTS 160
-#ifndef KC_MAX_DOF
-#define KC_MAX_DOF 256
-#endif
-#define KC_MAX_CURVES 24 /* force-deflection tables in use (bushing axes of the vehicle file) */
 
 /* Constraint rows are scaled by this factor (and multipliers by its inverse) so that the
  * equilibrium matrix has entries of one size: a residual of 1e-4 on a constraint row is 1e-9 m. */
 #define KC_CONSTRAINT_SCALE 1e5
 
+/* The system's tables have no fixed size. While a vehicle is assembled they grow through `grow`
+ * (kc_sys_add_body, kc_sys_add_element, kc_sys_add_curve); the model then moves them into its one block of
+ * storage, sized from the counts (model_storage.h), and `grow` is null: the tables are full at their counts.
+ * The pointers are re-fixed after every copy of that block (kc_storage_attach). */
 typedef struct KcSystem {
-    KcBody body[KC_MAX_BODIES];
-    KcElement el[KC_MAX_ELEMENTS];
-    int nbody, nel;
+    KcBody *body;
+    KcElement *el;
+    KcCurve *curve;            /* tables the bushings refer to (KcElement.curve) */
+    int *dof_body;             /* which body and coordinate each unknown is (multipliers: -1, element) */
+    int *dof_coord;
+    int *joint;                /* the elements with constraint rows, by index (kc_sys_number_dofs): the loops
+                                * over the multipliers visit these, not every element */
+    int *order_work;           /* scratch of kc_sys_number_dofs (kc_sys_order_work_ints), not state */
+    int nbody, nel, ncurve;
     int ndof;                  /* all unknowns: body coordinates, then multipliers */
     int nbdof;                 /* body coordinates among them */
-    int dof_body[KC_MAX_DOF];  /* which body and coordinate each unknown is (multipliers: -1, element) */
-    int dof_coord[KC_MAX_DOF];
-    int njoint;                /* the elements with constraint rows, by index (kc_sys_number_dofs): the loops */
-    int joint[KC_MAX_ELEMENTS]; /* over the multipliers visit these, not every element */
+    int njoint;
+    int body_room, el_room, curve_room, dof_room; /* lengths of the tables (dof_body, dof_coord: dof_room) */
+    const KcMemory *grow;      /* while assembling: what the tables grow from; null once built */
     double fd_step;            /* finite-difference step for the tangent (m and rad) */
-    KcCurve curve[KC_MAX_CURVES];  /* tables the bushings refer to (KcElement.curve) */
-    int ncurve;
     int table;                 /* the table body (controlled DOFs take their equation from ctrl) */
     KcControl ctrl;
 } KcSystem;
 
-/* What a Newton step changes: body poses and multipliers (for undoing a step). */
+/* What a Newton step changes: body poses and multipliers (for undoing a step); its tables hold the
+ * system's bodies and unknowns (model_storage.h gives them room). */
 typedef struct KcSysSnapshot {
-    KcBody body[KC_MAX_BODIES];
-    double lambda[KC_MAX_DOF];
+    KcBody *body;
+    double *lambda;
 } KcSysSnapshot;
 
 /* After an accepted step: elements with history (friction) commit their state, from the results of
@@ -56,24 +54,30 @@ void kc_sys_snapshot(const KcSystem *s, KcSysSnapshot *snap);
 /* What kc_sys_commit changes: the elements' committed history (bushing deflections and friction,
  * strut friction), for undoing a step taken in several committed sub-steps. */
 typedef struct KcSysHistory {
-    double hist[KC_MAX_ELEMENTS][6];
-    double fric_n[KC_MAX_ELEMENTS][6];
-    double slide_n[KC_MAX_ELEMENTS];
-    double force_n[KC_MAX_ELEMENTS];
+    double (*hist)[6];         /* per element */
+    double (*fric_n)[6];
+    double *slide_n;
+    double *force_n;
 } KcSysHistory;
 void kc_sys_save_history(const KcSystem *s, KcSysHistory *h);
 void kc_sys_restore_history(KcSystem *s, const KcSysHistory *h);
 void kc_sys_restore(KcSystem *s, const KcSysSnapshot *snap);
 
-/* Adds a body / element; returns its index or -1 when the table is full. */
+/* Adds a body / element / force-deflection table; returns its index or -1 when its table is full and
+ * cannot grow (a built system, or out of memory). */
 int kc_sys_add_body(KcSystem *s, const char *name, int kind, const double p[3]);
 int kc_sys_add_element(KcSystem *s, const KcElement *e);
+int kc_sys_add_curve(KcSystem *s, const double *x, const double *f, int n);
+/* Frees the tables a growing system holds (after a failed assembly, or once they are moved). */
+void kc_sys_release_growing(KcSystem *s);
+/* Ints of scratch kc_sys_number_dofs needs for nbody bodies and nel elements. */
+size_t kc_sys_order_work_ints(int nbody, int nel);
 
 /* Unknowns the numbering below would give: body coordinates (free bodies all six; the table those
  * of its coordinates whose bit is set in table_free_mask: bit 0 bounce, 1 roll, 2 pitch), then each
  * joint's multipliers. */
 int kc_sys_count_dofs(const KcSystem *s, int table_body, int table_free_mask);
-/* Numbers the unknowns. Returns -1 and changes nothing when there would be more than KC_MAX_DOF. */
+/* Numbers the unknowns. Returns -1 and changes nothing when there would be more than dof_room. */
 int kc_sys_number_dofs(KcSystem *s, int table_body, int table_free_mask);
 /* Name of unknown i for messages ("upright_FL force z", "tie_rod_FL constraint 1"). */
 void kc_sys_dof_name(const KcSystem *s, int i, char *out, unsigned long len);

@@ -3,7 +3,7 @@
 
 #include <math.h>
 
-#include "joint.h"
+#include "element_common.h"
 #include "linalg.h"
 
 double kc_tyre_yaw(const double a_out[3], int side)

@@ -12,7 +12,7 @@
 #ifndef KC_TYRE_H
 #define KC_TYRE_H
 
-#include "element.h"
+#include "element_common.h"
 
 void kc_tyre_eval(KcElement *e, const KcBody *bi, double w[12], int want_results);
 

@@ -9,11 +9,9 @@
 #include "steering.h"
 #include "twistbeam.h"
 
-int kc_vehicle_build(KcVehicleModel *vm, const KcVehicleParams *p, int kinematic, char *err, size_t errlen)
+static int build(KcVehicleModel *vm, KcBuildContext *cx, const KcVehicleParams *p, char *err, size_t errlen)
 {
-    memset(vm, 0, sizeof(*vm));
     KcSystem *s = &vm->sys;
-    s->fd_step = 1e-6;
 
     if (p->front_template != KC_FRONT_TEMPLATE_MACPHERSONSTRUT || p->rear_template != KC_REAR_TEMPLATE_TWISTBEAM) {
         snprintf(err, errlen, "keys 'front.template'/'rear.template': unsupported suspension template");
@@ -21,11 +19,12 @@ int kc_vehicle_build(KcVehicleModel *vm, const KcVehicleParams *p, int kinematic
     }
     /* Rig centre: midway between the axles, on the centre line, at ground height. */
     double centre[3] = {0.5 * (p->front_hardpoints_wheel_center[0] + p->rear_hardpoints_wheel_center[0]), 0.0, 0.0};
-    vm->chassis = kc_sys_add_body(s, "body", KC_BODY_TABLE, centre);
-    KcBuildContext c = {.sys = s, .chassis = vm->chassis, .gravity = KC_GRAVITY, .kinematic = kinematic,
-                        .err = err, .errlen = errlen};
-    if (kc_macpherson_build(&c, p, &vm->corner[KC_FL], &vm->steering)) return -1;
-    if (kc_twistbeam_build(&c, p, &vm->corner[KC_RL])) return -1;
+    vm->chassis = kc_add_body(cx, "body", centre);
+    if (vm->chassis < 0) return -1;
+    s->body[vm->chassis].kind = KC_BODY_TABLE;
+    cx->chassis = vm->chassis;
+    if (kc_macpherson_build(cx, p, &vm->corner[KC_FL], &vm->steering)) return -1;
+    if (kc_twistbeam_build(cx, p, &vm->corner[KC_RL])) return -1;
 
     /* Sprung mass and its centre of gravity follow from the whole-vehicle values. */
     double m_unsprung = 0.0, moment[3] = {0.0, 0.0, 0.0};
@@ -46,8 +45,21 @@ int kc_vehicle_build(KcVehicleModel *vm, const KcVehicleParams *p, int kinematic
     }
     double cog[3] = {p->mass_cog_x, p->mass_cog_y, p->mass_cog_z};
     for (int i = 0; i < 3; i++) vm->sprung_cog[i] = (p->mass_total * cog[i] - moment[i]) / vm->sprung_mass;
-    if (kc_add_weight(&c, "weight_body", vm->chassis, vm->sprung_cog, vm->sprung_mass) < 0) return -1;
+    if (kc_add_weight(cx, "weight_body", vm->chassis, vm->sprung_cog, vm->sprung_mass) < 0) return -1;
     return 0;
+}
+
+int kc_vehicle_build(KcVehicleModel *vm, const KcVehicleParams *p, int kinematic, const KcMemory *mem, char *err,
+                     size_t errlen)
+{
+    memset(vm, 0, sizeof(*vm));
+    vm->sys.fd_step = 1e-6;
+    vm->sys.grow = mem;
+    KcBuildContext c = {.sys = &vm->sys, .gravity = KC_GRAVITY, .kinematic = kinematic, .err = err, .errlen = errlen};
+    int rc = build(vm, &c, p, err, errlen);
+    kc_build_context_release(&c);
+    if (rc) kc_sys_release_growing(&vm->sys);
+    return rc;
 }
 
 int kc_vehicle_stop_news(KcVehicleModel *vm, char *msg, size_t len)

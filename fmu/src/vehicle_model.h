@@ -23,9 +23,11 @@ typedef struct KcVehicleModel {
     double sprung_cog[3];      /* design frame (m) */
 } KcVehicleModel;
 
-/* Builds the vehicle from validated parameters; checks the geometry and the mass split.
- * Returns 0, or -1 with a message naming the vehicle-file keys involved. */
-int kc_vehicle_build(KcVehicleModel *vm, const KcVehicleParams *p, int kinematic, char *err, size_t errlen);
+/* Builds the vehicle from validated parameters; checks the geometry and the mass split. The system's
+ * tables grow from `mem` (vm->sys.grow); the caller moves them into the model's storage. Returns 0, or -1
+ * with a message naming the vehicle-file keys involved (then nothing is left allocated). */
+int kc_vehicle_build(KcVehicleModel *vm, const KcVehicleParams *p, int kinematic, const KcMemory *mem, char *err,
+                     size_t errlen);
 
 /* At an accepted communication point: whether the rack has come onto one of its travel stops since the
  * last one (once per contact; leaving the stop re-arms it). Returns 1 with a message for the log, else 0. */
