@@ -1,11 +1,11 @@
 """The equilibrium solver: its kernels against known answers, every accepted step's residual
-re-measured, non-convergence as a recoverable fmi2Discard that the engine retries, and capacity.
+re-measured, and non-convergence as a recoverable fmi2Discard that the engine retries (capacity: the storage is
+sized from the model, tests/test_fmu_capacity.py).
 
 The C programs in tests/c are built from fmu/src with -fsanitize=address,undefined and must run
 without a sanitizer report: test_lu.c (the dense LU), test_newton_linkage.c (Newton on a four-bar
 linkage against its closed form), test_rotation_series.c (the rotation helpers' series against their
-closed forms), test_solver_residual.c (every accepted step of the model
-re-evaluated) and test_capacity.c (the model built with a small KC_MAX_DOF).
+closed forms) and test_solver_residual.c (every accepted step of the model re-evaluated).
 """
 
 from __future__ import annotations
@@ -120,23 +120,6 @@ def test_every_accepted_step_has_a_measured_residual_below_the_tolerance(
     line = res.stdout.strip().splitlines()[-1]
     assert res.returncode == 0, res.stdout[-2000:]
     assert re.search(r"above tolerance 0,.*misreported 0$", line), line
-
-
-def test_a_model_larger_than_the_storage_is_refused_naming_the_limit(tmp_path):
-    """The model built with KC_MAX_DOF = the unknowns of the kinematic example with the table held:
-    releasing the table needs 3 more, at initialisation or in a step. Both are refused with an error
-    naming the limit; the refused step leaves the model as it was (before: the renumbering's failure
-    was ignored and the solver wrote through indices of -1)."""
-    log: list[str] = []
-    held = {"table_z_mode": 1, "table_roll_mode": 1, "table_pitch_mode": 1}
-    with FmuRun(parameters={"kinematic": True}, inputs=held, log=log):
-        pass
-    settled = [m for m in log if "settled:" in m]
-    n = int(re.search(r"settled: (\d+) unknowns", settled[-1]).group(1))
-    exe = _build(tmp_path, "test_capacity.c", f"-DKC_MAX_DOF={n}")
-    res = _run(exe, _vehicle(tmp_path / "res", json.loads(VEHICLE.read_text())))
-    assert res.returncode == 0 and "capacity: ok" in res.stdout, res.stdout
-    assert f"needs {n + 3} unknowns, more than the limit KC_MAX_DOF = {n}" in res.stdout
 
 
 def _roll_jump(rate: float, roll: float) -> Schedule:

@@ -74,10 +74,13 @@ static int flood_fill(const double *a, int n, int *comp)
     return nc;
 }
 
-static KcBlockInverse bl;
-static double values[KC_LU_MAX * KC_LU_MAX];
-static double scratch[KC_LU_MAX * (KC_LU_MAX + 8)];
-static int ipiv[KC_LU_MAX];
+/* The test's own tables, for matrices of up to MAXN unknowns (the example vehicle has 107 at most). */
+#define MAXN 256
+static int bl_order[MAXN], bl_start[MAXN + 1], bl_vptr[MAXN], blb_vptr[MAXN];
+static KcBlockInverse bl = {0, 0, bl_order, bl_start, bl_vptr};
+static double values[MAXN * MAXN];
+static double scratch[MAXN * (MAXN + 8)];
+static int ipiv[MAXN];
 
 /* Largest |x - x_ref| / max |x_ref| over a few right-hand sides, solving with the blocks in bl. */
 static double block_error(const double *a, int n)
@@ -102,7 +105,7 @@ static double block_error(const double *a, int n)
 /* The AVX builds of the factorisation, the block inverses and the block solve (where the processor has AVX) against
  * the plain ones on the tangent a: the same to the bit (element-wise updates and the same lanes and order of the
  * sums, no fused multiply-adds). Leaves bl's inverses in values as lu_invert_blocks made them. */
-static double lu_a[KC_MAX_DOF * KC_MAX_DOF], lu_b[KC_MAX_DOF * KC_MAX_DOF], values_b[KC_LU_MAX * KC_LU_MAX];
+static double lu_a[MAXN * MAXN], lu_b[MAXN * MAXN], values_b[MAXN * MAXN];
 static void same_paths(const double *a, int n, const char *what)
 {
     if (!lu_have_avx()) {
@@ -111,7 +114,7 @@ static void same_paths(const double *a, int n, const char *what)
     }
     char msg[200];
     const double scale = lu_max_abs(a, n, n);
-    int piv_a[KC_MAX_DOF], piv_b[KC_MAX_DOF];
+    int piv_a[MAXN], piv_b[MAXN];
     memcpy(lu_a, a, sizeof(double) * (size_t)n * (size_t)n);
     memcpy(lu_b, a, sizeof(double) * (size_t)n * (size_t)n);
     int ra = lu_factor_path(lu_a, n, n, piv_a, scale, 0), rb = lu_factor_path(lu_b, n, n, piv_b, scale, 1);
@@ -119,6 +122,7 @@ static void same_paths(const double *a, int n, const char *what)
     check(ra == rb && memcmp(piv_a, piv_b, sizeof(int) * (size_t)n) == 0
           && memcmp(lu_a, lu_b, sizeof(double) * (size_t)n * (size_t)n) == 0, msg);
     KcBlockInverse blb = bl;
+    blb.vptr = blb_vptr;
     ra = lu_invert_blocks_path(a, n, scale, &bl, values, scratch, ipiv, 0);
     rb = lu_invert_blocks_path(a, n, scale, &blb, values_b, scratch, ipiv, 1);
     int used = 0;
@@ -191,7 +195,7 @@ static int body_named(const KcSystem *s, const char *name)
     return -1;
 }
 
-static double tangent[KC_MAX_DOF * KC_MAX_DOF];
+static double tangent[MAXN * MAXN];
 
 /* Checks the blocks of the model's tangent now; returns their number. */
 static int check_tangent(KcModel *m, const char *what)
@@ -201,16 +205,16 @@ static int check_tangent(KcModel *m, const char *what)
     char msg[200];
     kc_sys_tangent(s, tangent, n);
     int values_needed = lu_blocks(tangent, n, n, &bl);
-    int comp[KC_MAX_DOF], nc = flood_fill(tangent, n, comp), same = nc == bl.nblock;
+    int comp[MAXN], nc = flood_fill(tangent, n, comp), same = nc == bl.nblock;
     for (int k = 0; k < bl.nblock && same; k++)
         for (int i = bl.start[k]; i < bl.start[k + 1]; i++) same &= comp[bl.order[i]] == comp[bl.order[bl.start[k]]];
     snprintf(msg, sizeof msg, "%s: %d blocks, the flood fill's %d components", what, bl.nblock, nc);
     check(same, msg);
-    int seen[KC_MAX_DOF] = {0}, perm = 1;
+    int seen[MAXN] = {0}, perm = 1;
     for (int i = 0; i < n; i++) perm &= bl.order[i] >= 0 && bl.order[i] < n && !seen[bl.order[i]]++;
     snprintf(msg, sizeof msg, "%s: the blocks hold every unknown once", what);
     check(perm, msg);
-    check(values_needed <= KC_LU_MAX * KC_LU_MAX, "values fit");
+    check(values_needed <= MAXN * MAXN, "values fit");
     check(lu_invert_blocks(tangent, n, lu_max_abs(tangent, n, n), &bl, values, scratch, ipiv) == -1, "blocks invert");
     double err = block_error(tangent, n);
     snprintf(msg, sizeof msg, "%s: block solve against the dense reference, relative error %.3g", what, err);
@@ -229,7 +233,7 @@ static void wrong_blocks(KcModel *m)
     const int n = s->ndof;
     const int fl[2] = {body_named(s, "lca_FL"), body_named(s, "upright_FL")};
     const int fr[2] = {body_named(s, "lca_FR"), body_named(s, "upright_FR")};
-    int side[KC_MAX_DOF], group_of_body[KC_MAX_BODIES];
+    int side[MAXN], group_of_body[MAXN];
     for (int b = 0; b < s->nbody; b++) group_of_body[b] = 0;
     for (int k = 0; k < 2; k++) { group_of_body[fl[k]] = 1; group_of_body[fr[k]] = 2; }
     for (int i = 0; i < n; i++) {
@@ -257,10 +261,10 @@ static void wrong_blocks(KcModel *m)
 
 static KcModel *settled(const char *resources, int kinematic, KcLog *log)
 {
-    KcModel *m = (KcModel *)calloc(1, kc_model_size());
+    KcModel *m = new_model();
     KcValues *v = start_values(m);
     v->boolean[VR_KINEMATIC] = kinematic;
-    if (kc_model_initialize(m, 0.0, resources, log) != KC_OK) {
+    if (kc_model_initialize(&m, 0.0, resources, log, &test_memory) != KC_OK) {
         printf("FAILED: initialisation: %s\n", last);
         free(m);
         return NULL;
@@ -287,6 +291,7 @@ static void vehicle(const char *resources, int kinematic)
     KcModel *m = settled(resources, kinematic, &log);
     if (!m) { failed++; return; }
     KcSystem *s = &m->veh.sys;
+    check(s->dof_room <= MAXN, "the example vehicle fits the test's tables");
     KcValues *v = kc_model_values(m);
     char what[80];
     double t = 0.0;

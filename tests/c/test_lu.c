@@ -3,7 +3,7 @@
  * - a 3 x 3 matrix whose partial pivoting swaps no rows: the factors L and U worked out by hand;
  * - a matrix with a zero leading pivot (a row swap is needed): the solution of a system with a
  *   known answer, through lu_pack and lu_solve_packed;
- * - banded, arrow and dense matrices up to KC_LU_MAX with known solutions x (b = A x computed
+ * - banded, arrow and dense matrices up to MAXN (256, beyond the example vehicle's 107 unknowns) with known solutions x (b = A x computed
  *   here), which exercise the packed envelopes;
  * - singular matrices: the index of the column whose pivot vanishes, exactly.
  * Prints one line per failed check and "lu: N checks, 0 failed" at the end; returns 0 when none failed. */
@@ -25,7 +25,10 @@ static void check(int ok, const char *what)
     }
 }
 
-static KcPackedLU packed;
+#define MAXN 256
+static int lptr[MAXN], llen[MAXN], uptr[MAXN], ustart[MAXN];
+static double inv_diag[MAXN], packed_values[MAXN * MAXN];
+static KcPackedLU packed = {0, 0, lptr, llen, uptr, ustart, inv_diag, packed_values};
 
 /* Solves A x = b for a matrix whose solution x_true is known; returns the largest error of x. */
 static double solve_error(const double *a_in, int n, const double *x_true)
@@ -78,9 +81,9 @@ static void known_solution_with_swaps(void)
 
 static void structured(void)
 {
-    static double a[KC_LU_MAX * KC_LU_MAX];
-    static double x[KC_LU_MAX];
-    const int sizes[4] = {1, 7, 65, KC_LU_MAX};
+    static double a[MAXN * MAXN];
+    static double x[MAXN];
+    const int sizes[4] = {1, 7, 65, MAXN};
     for (int s = 0; s < 4; s++) {
         int n = sizes[s];
         for (int i = 0; i < n; i++) x[i] = sin(1.0 + i) + 0.1 * i;

@@ -23,6 +23,7 @@
 #include <string.h>
 
 #include "linalg.h"
+#include "model_storage.h"
 #include "solver.h"
 #include "system.h"
 
@@ -57,14 +58,19 @@ typedef struct Linkage {
     KcSystem sys;
     KcSolver solver;
     KcSolverWork work;
+    void *block; /* the storage of sys, solver and work (model_storage.h) */
     int rocker, coupler, pivot;
     double tip_local[3];
 } Linkage;
 
+static const KcMemory memory = {calloc, free};
+
 static void build(Linkage *L, double phi0, int with_coupler)
 {
+    free(L->block);
     memset(L, 0, sizeof *L);
     KcSystem *s = &L->sys;
+    s->grow = &memory; /* assembled into growing tables, then moved into storage sized from them */
     const double origin[3] = {0.0, 0.0, 0.0};
     int ground = kc_sys_add_body(s, "ground", KC_BODY_FIXED, origin);
     L->rocker = kc_sys_add_body(s, "rocker", KC_BODY_FREE, O4);
@@ -102,6 +108,9 @@ static void build(Linkage *L, double phi0, int with_coupler)
     v3_set(e.ai, 0.0, 0.0, -LOAD);
     kc_sys_add_element(s, &e);
     s->fd_step = 1e-7;
+    char msg[200];
+    L->block = kc_storage_create(s, &L->solver, &L->work, -1, &memory, msg, sizeof msg);
+    if (!L->block) { printf("storage: %s\n", msg); exit(2); }
     if (kc_sys_number_dofs(s, -1, 0) != 0) { printf("numbering failed\n"); exit(2); }
 }
 
@@ -138,7 +147,7 @@ static void check_at(Linkage *L, double phi, const char *when)
     snprintf(what, sizeof what, "%s: pivot force balances coupler and load", when);
     check(pivot_err < 1e-7, what, pivot_err);
     /* The reported residual is the one at this state, and within the tolerance. */
-    double r[KC_MAX_DOF], rn = 0.0;
+    double r[16], rn = 0.0; /* a linkage of 6 coordinates and 6 multipliers */
     kc_sys_residual(s, r);
     for (int i = 0; i < s->ndof; i++) rn = fmax(rn, fabs(r[i]));
     snprintf(what, sizeof what, "%s: reported residual is the measured one", when);
@@ -202,6 +211,7 @@ int main(void)
     check(strstr(msg, "singular") != NULL && strstr(msg, "rocker moment y") != NULL,
           "no coupler: the message names the rocker's rotation about y", 0);
     if (rc >= 0 || !strstr(msg, "rocker moment y")) printf("  message: %s\n", msg);
+    free(L.block);
     printf("linkage: %d checks, %d failed\n", checks, failed);
     return failed == 0 ? 0 : 1;
 }

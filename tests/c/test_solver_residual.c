@@ -22,14 +22,16 @@
 int main(int argc, char **argv)
 {
     if (argc != 5) return 2;
-    KcModel *m = (KcModel *)calloc(1, kc_model_size());
-    static double r[KC_MAX_DOF];
+    KcModel *m = new_model();
     if (!m) return 2;
     KcValues *v = start_values(m);
     snprintf(v->string[VR_VEHICLE_FILE], KC_STRING_CAPACITY, "%s", argv[2]);
     v->boolean[VR_KINEMATIC] = atoi(argv[4]) != 0;
     KcLog log = {emit, NULL};
-    if (kc_model_initialize(m, 0.0, argv[1], &log) != KC_OK) { printf("init failed: %s\n", last); return 1; }
+    if (kc_model_initialize(&m, 0.0, argv[1], &log, &test_memory) != KC_OK) { printf("init failed: %s\n", last); return 1; }
+    v = kc_model_values(m);
+    double *r = (double *)calloc((size_t)m->veh.sys.dof_room, sizeof(double));
+    if (!r) return 2;
     const char *scenario = argv[3];
     const int steps = strcmp(scenario, "handwheel") == 0 ? 120 : 1200;
     const double h = 0.01, tol = v->real[VR_SOLVER_TOLERANCE];
@@ -57,6 +59,7 @@ int main(int argc, char **argv)
     }
     printf("accepted %d of %d steps, above tolerance %d, worst %.3g (tolerance %.3g), misreported %d\n", accepted,
            steps, above, worst, tol, misreported);
+    free(r);
     free(m);
     return above == 0 && misreported == 0 && accepted == steps ? 0 : 1;
 }

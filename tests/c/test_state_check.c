@@ -7,7 +7,7 @@
  * Settles the example vehicle, sets up, steps with the table bouncing and the handwheel turning, and
  * serializes the state. Then:
  *   1. named damages (an element's body index 100000, a corner's hub element 100000, counts past their
- *      tables, a multiplier row past the unknowns, pivots, switches, variable values, the clock, an
+ *      tables, the counts the arrays are laid out by (model_storage.h), a multiplier row past the unknowns, pivots, switches, variable values, the clock, an
  *      unterminated name or string, the header): each is refused by fmi2DeSerializeFMUstate with
  *      fmi2Error and a message, and the same damage in an in-memory state by fmi2SetFMUstate;
  *   2. CASES random damages (bytes, hostile integers anywhere and where the state holds small integers,
@@ -93,10 +93,13 @@ typedef struct Damage {
 } Damage;
 
 #define AT(field) offsetof(KcModel, field)
+/* Offset into the model bytes of a place in its arrays (model: the attached copy of those bytes). */
+#define IN(place) ((size_t)((const unsigned char *)&(place) - (const unsigned char *)model))
 
 /* The damage applied to the in-memory state fmi2GetFMUstate made: found by its model bytes. */
-static void set_state_refuses(const Damage *d, const KcModel *model)
+static void set_state_refuses(const Damage *d)
 {
+    const unsigned char *model = pristine + header; /* the undamaged model bytes */
     fmi2FMUstate s = NULL;
     unsigned char *base, *m = NULL;
     if (fmi2GetFMUstate(c, &s) != fmi2OK) { expect(0, "fmi2GetFMUstate"); return; }
@@ -129,40 +132,45 @@ static void named_damages(const KcModel *model)
     const KcPackedLU *pk = &model->solver.packed;
     expect(model->solver.lu_valid == 1 && pk->used > 0, "the state holds valid factors");
     const int last = pk->n - 1, last_len = last - pk->ustart[last];
+    const KcSolver *sv = &model->solver;
     Damage list[] = {
-        {"element bi = 100000", AT(veh.sys.el[0].bi), 0, 100000, 0},
-        {"element bj = -1 on a two-body element", AT(veh.sys.el[two].bj), 0, -1, 0},
-        {"element bj = 16", AT(veh.sys.el[two].bj), 0, 16, 0},
+        {"element bi = 100000", IN(s->el[0].bi), 0, 100000, 0},
+        {"element bj = -1 on a two-body element", IN(s->el[two].bj), 0, -1, 0},
+        {"element bj = 16", IN(s->el[two].bj), 0, 16, 0},
         {"corner hub = 100000", AT(veh.corner[0].hub), 0, 100000, 0},
         {"corner tyre = 96", AT(veh.corner[2].tyre), 0, 96, 0},
         {"corner carrier = -1", AT(veh.corner[1].carrier), 0, -1, 0},
         {"corner bushing = 95 (past nel)", AT(veh.corner[0].bushing[0]), 0, 95, 0},
         {"steering drive = -1", AT(veh.steering.drive), 0, -1, 0},
         {"steering tie rod = 100000", AT(veh.steering.tie_rod[1]), 0, 100000, 0},
-        {"nel = KC_MAX_ELEMENTS + 1", AT(veh.sys.nel), 0, KC_MAX_ELEMENTS + 1, 0},
+        {"nel = its room + 1", AT(veh.sys.nel), 0, s->el_room + 1, 0},
         {"nbody = 0", AT(veh.sys.nbody), 0, 0, 0},
-        {"nbody = KC_MAX_BODIES + 1", AT(veh.sys.nbody), 0, KC_MAX_BODIES + 1, 0},
-        {"ndof = KC_MAX_DOF + 1", AT(veh.sys.ndof), 0, KC_MAX_DOF + 1, 0},
+        {"nbody = its room + 1", AT(veh.sys.nbody), 0, s->body_room + 1, 0},
+        {"ndof = its room + 1", AT(veh.sys.ndof), 0, s->dof_room + 1, 0},
         {"ndof = -3", AT(veh.sys.ndof), 0, -3, 0},
-        {"ncurve = 25", AT(veh.sys.ncurve), 0, 25, 0},
+        {"ncurve = its room + 1", AT(veh.sys.ncurve), 0, s->curve_room + 1, 0},
+        {"room.nbody = -1", AT(room.nbody), 0, -1, 0},
+        {"room.nel = nel - 1 (the arrays elsewhere)", AT(room.nel), 0, s->nel - 1, 0},
+        {"room.ndof = 2^30", AT(room.ndof), 0, 1 << 30, 0},
+        {"room.ndof = 0 (no arrays, initialised)", AT(room.ndof), 0, 0, 0},
         {"table = 16", AT(veh.sys.table), 0, 16, 0},
-        {"joint rows = 6", AT(veh.sys.el[joint].rows), 0, 6, 0},
-        {"joint row0 = 1000", AT(veh.sys.el[joint].row0), 0, 1000, 0},
-        {"joint row0 = -1", AT(veh.sys.el[joint].row0), 0, -1, 0},
+        {"joint rows = 6", IN(s->el[joint].rows), 0, 6, 0},
+        {"joint row0 = 1000", IN(s->el[joint].row0), 0, 1000, 0},
+        {"joint row0 = -1", IN(s->el[joint].row0), 0, -1, 0},
         {"njoint = 100000", AT(veh.sys.njoint), 0, 100000, 0},
         {"njoint = 0 (a joint missing from the list)", AT(veh.sys.njoint), 0, 0, 0},
-        {"joint list entry = 100000", AT(veh.sys.joint[0]), 0, 100000, 0},
-        {"joint list entry = -1", AT(veh.sys.joint[0]), 0, -1, 0},
-        {"element curve = 99", AT(veh.sys.el[two].curve[2]), 0, 99, 0},
-        {"body dof = 500", AT(veh.sys.body[1].dof[0]), 0, 500, 0},
-        {"dof_body = 16", AT(veh.sys.dof_body[0]), 0, 16, 0},
-        {"dof_coord = 7", AT(veh.sys.dof_coord[0]), 0, 7, 0},
+        {"joint list entry = 100000", IN(s->joint[0]), 0, 100000, 0},
+        {"joint list entry = -1", IN(s->joint[0]), 0, -1, 0},
+        {"element curve = 99", IN(s->el[two].curve[2]), 0, 99, 0},
+        {"body dof = 500", IN(s->body[1].dof[0]), 0, 500, 0},
+        {"dof_body = 16", IN(s->dof_body[0]), 0, 16, 0},
+        {"dof_coord = 7", IN(s->dof_coord[0]), 0, 7, 0},
         {"ctrl tyre = -5", AT(veh.sys.ctrl.tyre[3]), 0, -5, 0},
         {"chassis = 100", AT(veh.chassis), 0, 100, 0},
-        {"solver n = KC_MAX_DOF + 1", AT(solver.n), 0, KC_MAX_DOF + 1, 0},
-        {"solver packed n = KC_MAX_DOF + 1", AT(solver.packed.n), 0, KC_MAX_DOF + 1, 0},
-        {"solver pivot = 999", AT(solver.piv[0]), 0, 999, 0},
-        {"solver packed lptr = -5", AT(solver.packed.lptr[1]), 0, -5, 0},
+        {"solver n = its room + 1", AT(solver.n), 0, sv->room + 1, 0},
+        {"solver packed n = its room + 1", AT(solver.packed.n), 0, sv->room + 1, 0},
+        {"solver pivot = 999", IN(sv->piv[0]), 0, 999, 0},
+        {"solver packed lptr = -5", IN(sv->packed.lptr[1]), 0, -5, 0},
         /* The state holds the used packed values only: a count other than the bytes held, or a column past
          * them, would read values the state does not have. */
         {"solver packed used = 100000", AT(solver.packed.used), 0, 100000, 0},
@@ -170,7 +178,7 @@ static void named_damages(const KcModel *model)
         {"solver packed used one less than held", AT(solver.packed.used), 0, pk->used - 1, 0},
         {"solver packed used = -1", AT(solver.packed.used), 0, -1, 0},
         {"solver lu_valid = 0 (its factors held)", AT(solver.lu_valid), 0, 0, 0},
-        {"solver packed column past the values held", AT(solver.packed.uptr[0]) + sizeof(int) * (size_t)last, 0,
+        {"solver packed column past the values held", IN(sv->packed.uptr[last]), 0,
          pk->used - last_len + 1, 0},
         {"solver solves < 0", AT(solver.solves) + (sizeof(long) - sizeof(int)), 0, -1, 0}, /* the high word */
         {"rig mode = 7", AT(rig.mode[0]), 0, 7, 0},
@@ -181,8 +189,8 @@ static void named_damages(const KcModel *model)
         {"prev_real input NaN", AT(prev_real[VR_TABLE_Z]), 1, 0, 0},
         {"model time NaN", AT(time), 1, 0, 0},
         {"string without NUL", AT(v.string[0]), 2, 0, KC_STRING_CAPACITY},
-        {"body name without NUL", AT(veh.sys.body[0].name), 2, 0, KC_NAME_LEN},
-        {"element name without NUL", AT(veh.sys.el[1].name), 2, 0, KC_NAME_LEN},
+        {"body name without NUL", IN(s->body[0].name), 2, 0, KC_NAME_LEN},
+        {"element name without NUL", IN(s->el[1].name), 2, 0, KC_NAME_LEN},
     };
     unsigned char *blob = malloc(size);
     for (size_t i = 0; i < sizeof list / sizeof list[0]; i++) {
@@ -203,7 +211,7 @@ static void named_damages(const KcModel *model)
         if (i < 3) printf("message: %s\n", last_error);
         if (st) fmi2FreeFMUstate(c, &st);
         recover();
-        set_state_refuses(d, model);
+        set_state_refuses(d);
     }
     /* The header: phase, stop-time flag, times. */
     static const struct { size_t off; int kind; int value; const char *what; } head[] = {
@@ -319,15 +327,21 @@ int main(int argc, char **argv)
     if (ok && size >= 56) memcpy(&held, pristine + 48, sizeof held); /* the header's model size */
     model_bytes = (size_t)held;
     header = size - model_bytes;
-    expect(model_bytes > sizeof(KcValues) && model_bytes < kc_model_size() / 2,
+    KcModel *head = calloc(1, kc_model_size(NULL)); /* the header, aligned: the block's size from its counts */
+    if (!head || model_bytes < kc_model_size(NULL)) { printf("FAIL: the model's header\n"); return 1; }
+    memcpy(head, pristine + header, kc_model_size(NULL));
+    KcModel *model = calloc(1, kc_model_size(head)); /* an aligned copy of the whole block, attached */
+    free(head);
+    if (!model) { printf("FAIL: a copy of the model\n"); return 1; }
+    memcpy(model, pristine + header, model_bytes);
+    kc_model_attach(model);
+    expect(model_bytes > sizeof(KcValues) && model_bytes < kc_model_size(model) / 2,
            "the serialized state leaves the solver's scratch and unused factor room out");
     ok = ok && fmi2DeSerializeFMUstate(c, (const fmi2Byte *)pristine, size, &good) == fmi2OK;
     if (!ok) { printf("FAIL: state: %s\n", last_error); return 1; }
     recover();
     expect(fmi2DoStep(c, t, 0.01, fmi2False) == fmi2OK, "the undamaged state steps");
     recover();
-    KcModel *model = calloc(1, kc_model_size()); /* aligned copy of the model bytes */
-    memcpy(model, pristine + header, model_bytes);
     expect(model->initialized == 1 && model->veh.sys.nel > 0, "the state holds the settled model");
 
     named_damages(model);

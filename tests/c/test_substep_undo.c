@@ -17,12 +17,14 @@
 int main(int argc, char **argv)
 {
     if (argc != 2) return 2;
-    KcModel *m = (KcModel *)calloc(1, kc_model_size());
-    KcModel *before = (KcModel *)calloc(1, kc_model_size());
-    if (!m || !before) return 2;
+    KcModel *m = new_model();
+    if (!m) return 2;
     KcValues *v = start_values(m);
     KcLog log = {emit, NULL};
-    if (kc_model_initialize(m, 0.0, argv[1], &log) != KC_OK) { printf("init failed: %s\n", last); return 1; }
+    if (kc_model_initialize(&m, 0.0, argv[1], &log, &test_memory) != KC_OK) { printf("init failed: %s\n", last); return 1; }
+    v = kc_model_values(m);
+    KcModel *before = (KcModel *)calloc(1, kc_model_size(m));
+    if (!before) return 2;
     /* Roll with constant axle load (bounce and pitch controlled by the PI), 50 ms steps = 5 sub-steps. */
     static const double matrix[4][3] = {{1, 0, -1}, {1, 0, -1}, {1, 0, 1}, {1, 0, 1}};
     for (int c = 0; c < 4; c++) {
@@ -40,7 +42,8 @@ int main(int argc, char **argv)
     double t = 0.0, h = 0.1, failed_at = 0.0;
     int rc = KC_OK, s, substep = 0;
     for (s = 1; s <= 100 && rc == KC_OK; s++) {
-        memcpy(before, m, kc_model_size());
+        memcpy(before, m, kc_model_size(m));
+        kc_model_attach(before);
         v->integer[VR_SOLVER_MAX_ITERATIONS] = s > 5 ? 1 : 100;
         v->real[VR_TABLE_ROLL] = 0.004 * s;
         rc = kc_model_do_step(m, t + h, &log);
@@ -56,7 +59,7 @@ int main(int argc, char **argv)
     if (rc == KC_OK || substep == 0) { printf("undo: no step failed\n"); free(m); free(before); return 1; }
     printf("step %d from t = %g s failed in sub-step %d: %s\n", s - 1, t, substep, last);
     if (substep < 2) { printf("undo: the first sub-step failed, nothing was committed to undo\n"); free(m); free(before); return 1; }
-    int same = memcmp(&m->veh.sys.body, &before->veh.sys.body, sizeof m->veh.sys.body) == 0
+    int same = memcmp(m->veh.sys.body, before->veh.sys.body, sizeof(KcBody) * (size_t)m->veh.sys.nbody) == 0
                && m->last_step == before->last_step && m->time == before->time;
     for (int e = 0; e < m->veh.sys.nel; e++) {
         const KcElement *a = &m->veh.sys.el[e], *b = &before->veh.sys.el[e];
