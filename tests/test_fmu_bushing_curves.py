@@ -231,8 +231,8 @@ def test_a_radial_table_is_the_same_in_every_radial_direction(tmp_path: Path) ->
     out = tmp_path / "test_bushing_law"
     src = REPO / "fmu" / "src"
     sources = [REPO / "tests" / "c" / "test_bushing_law.c"] + [src / n for n in (
-        "bushing.c", "curve.c", "linalg.c", "element.c", "joint.c", "spring.c", "tyre.c", "steering.c", "body.c",
-        "system.c", "table_control.c")]
+        "bushing.c", "curve.c", "linalg.c", "element.c", "element_common.c", "joint.c", "spring.c", "tyre.c",
+        "steering.c", "body.c", "system.c", "table_control.c")]
     cmd = [gcc, *CFLAGS, f"-I{src}", f"-I{REPO / 'fmu' / 'build' / 'gen'}", *map(str, sources), "-o", str(out), "-lm"]
     build = subprocess.run(cmd, capture_output=True, text=True, timeout=300, check=False)
     assert build.returncode == 0, build.stderr

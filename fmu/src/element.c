@@ -25,7 +25,12 @@ int kc_element_rows(int kind)
 
 void kc_element_eval(KcElement *e, const KcSystem *s, double w[12], double *g, int want_results)
 {
-    const KcBody *bodies = s->body;
+    kc_element_eval_on(e, s->body, s->curve, w, g, want_results);
+}
+
+void kc_element_eval_on(KcElement *e, const KcBody *bodies, const KcCurve *curves, double w[12], double *g,
+                        int want_results)
+{
     double gdummy[5];
     if (!g) g = gdummy;
     for (int i = 0; i < 12; i++) w[i] = 0.0;
@@ -50,7 +55,7 @@ void kc_element_eval(KcElement *e, const KcSystem *s, double w[12], double *g, i
         if (want_results) v3_copy(e->f_i, &w[0]);
         break;
     case KC_EL_TYRE: kc_tyre_eval(e, bi, w, want_results); break;
-    case KC_EL_BUSHING: kc_bushing_eval(e, bi, bj, s->curve, w, want_results); break;
+    case KC_EL_BUSHING: kc_bushing_eval(e, bi, bj, curves, w, want_results); break;
     case KC_EL_INLINE_SPRING: kc_inline_spring_eval(e, bi, bj, w, want_results); break;
     case KC_EL_FRICTION: kc_friction_eval(e, bi, bj, w, want_results); break;
     case KC_EL_PRISMATIC: kc_joint_prismatic(e, bi, bj, w, g); break;

@@ -3,6 +3,7 @@
 #ifndef KC_ELEMENT_H
 #define KC_ELEMENT_H
 
+#include "curve.h"
 #include "element_common.h"
 
 struct KcSystem;
@@ -12,6 +13,10 @@ struct KcSystem;
  * receives the e->rows constraint values. A bushing leaves its wrench on body i zero when that body has no
  * unknowns (kc_body_has_unknowns: the ground, a held table), which no equation reads. */
 void kc_element_eval(KcElement *e, const struct KcSystem *s, double w[12], double *g, int want_results);
+/* The same on the system's bodies and force-deflection tables given (a loop over the elements reads their
+ * addresses once). */
+void kc_element_eval_on(KcElement *e, const KcBody *bodies, const KcCurve *curves, double w[12], double *g,
+                        int want_results);
 
 /* Number of constraint rows of an element kind. */
 int kc_element_rows(int kind);

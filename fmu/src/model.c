@@ -12,19 +12,18 @@
 #include "linalg.h"
 #include "vehicle_file.h"
 
-/* The layout of m's block from its counts; 0, or -1 when m has no arrays yet (or damaged counts). */
-static int layout_of(const KcModel *m, KcStorageLayout *lay)
-{
-    const KcStorageRoom *r = &m->room;
-    if (r->nbody == 0 && r->nel == 0 && r->ncurve == 0 && r->ndof == 0) return -1;
-    char msg[160];
-    return kc_storage_layout(r, KC_MODEL_HEADER, lay, msg, sizeof msg);
-}
-
+/* Whether m has no arrays yet (a model before initialisation: its counts all zero). */
 static int no_room(const KcModel *m)
 {
     const KcStorageRoom *r = &m->room;
     return r->nbody == 0 && r->nel == 0 && r->ncurve == 0 && r->ndof == 0;
+}
+
+/* The layout of m's block from its counts; 0, or -1 when m has no arrays yet or its counts give none. */
+static int layout_of(const KcModel *m, KcStorageLayout *lay)
+{
+    char msg[160];
+    return no_room(m) ? -1 : kc_storage_layout(&m->room, KC_MODEL_HEADER, lay, msg, sizeof msg);
 }
 
 size_t kc_model_size(const KcModel *m)

@@ -126,43 +126,47 @@ static int slow(double rn, double rn_new, double tol)
 static void record_increment(KcSolver *sv, int n, int have_c, double e[3])
 {
     double lane[3][2] = {{0.0, 0.0}, {0.0, 0.0}, {0.0, 0.0}};
+    /* The vectors' addresses once (the SSE2 stores may alias anything, the solver's pointers too). */
+    const double *const dx = sv->dx, *const step_dx = sv->step_dx;
+    double *const corr = sv->corr, *const prev_dx = sv->prev_dx, *const prev2_dx = sv->prev2_dx;
+    double *const prev3_dx = sv->prev3_dx;
     int i = 0;
 #if defined(__SSE2__)
     const __m128d keep = have_c ? _mm_castsi128_pd(_mm_set1_epi32(-1)) : _mm_setzero_pd(), two = _mm_set1_pd(2.0);
     const __m128d k1 = _mm_set1_pd(KC_SMOOTH_D1), k2 = _mm_set1_pd(KC_SMOOTH_D2), k3 = _mm_set1_pd(KC_SMOOTH_D3);
     __m128d s2 = _mm_setzero_pd(), s3 = _mm_setzero_pd(), ss = _mm_setzero_pd();
     for (; i + 2 <= n; i += 2) {
-        __m128d c = _mm_and_pd(keep, _mm_loadu_pd(&sv->dx[i]));
-        __m128d d = _mm_sub_pd(_mm_add_pd(_mm_loadu_pd(&sv->step_dx[i]), c), _mm_loadu_pd(&sv->corr[i]));
-        __m128d d1 = _mm_loadu_pd(&sv->prev_dx[i]), d2 = _mm_loadu_pd(&sv->prev2_dx[i]), d3 = _mm_loadu_pd(&sv->prev3_dx[i]);
+        __m128d c = _mm_and_pd(keep, _mm_loadu_pd(&dx[i]));
+        __m128d d = _mm_sub_pd(_mm_add_pd(_mm_loadu_pd(&step_dx[i]), c), _mm_loadu_pd(&corr[i]));
+        __m128d d1 = _mm_loadu_pd(&prev_dx[i]), d2 = _mm_loadu_pd(&prev2_dx[i]), d3 = _mm_loadu_pd(&prev3_dx[i]);
         __m128d p2 = _mm_add_pd(_mm_sub_pd(d, _mm_mul_pd(two, d1)), d2);
         __m128d p3 = _mm_sub_pd(p2, _mm_add_pd(_mm_sub_pd(d1, _mm_mul_pd(two, d2)), d3));
         __m128d ps = _mm_sub_pd(d, _mm_add_pd(_mm_add_pd(_mm_mul_pd(k1, d1), _mm_mul_pd(k2, d2)), _mm_mul_pd(k3, d3)));
         s2 = _mm_add_pd(s2, _mm_mul_pd(p2, p2));
         s3 = _mm_add_pd(s3, _mm_mul_pd(p3, p3));
         ss = _mm_add_pd(ss, _mm_mul_pd(ps, ps));
-        _mm_storeu_pd(&sv->prev3_dx[i], d2);
-        _mm_storeu_pd(&sv->prev2_dx[i], d1);
-        _mm_storeu_pd(&sv->prev_dx[i], d);
-        _mm_storeu_pd(&sv->corr[i], c);
+        _mm_storeu_pd(&prev3_dx[i], d2);
+        _mm_storeu_pd(&prev2_dx[i], d1);
+        _mm_storeu_pd(&prev_dx[i], d);
+        _mm_storeu_pd(&corr[i], c);
     }
     _mm_storeu_pd(lane[0], s2);
     _mm_storeu_pd(lane[1], s3);
     _mm_storeu_pd(lane[2], ss);
 #endif
     for (; i < n; i++) {
-        double c = have_c ? sv->dx[i] : 0.0;
-        double d = sv->step_dx[i] + c - sv->corr[i];
-        double p2 = d - 2.0 * sv->prev_dx[i] + sv->prev2_dx[i];
-        double p3 = p2 - (sv->prev_dx[i] - 2.0 * sv->prev2_dx[i] + sv->prev3_dx[i]);
-        double ps = d - (KC_SMOOTH_D1 * sv->prev_dx[i] + KC_SMOOTH_D2 * sv->prev2_dx[i] + KC_SMOOTH_D3 * sv->prev3_dx[i]);
+        double c = have_c ? dx[i] : 0.0;
+        double d = step_dx[i] + c - corr[i];
+        double p2 = d - 2.0 * prev_dx[i] + prev2_dx[i];
+        double p3 = p2 - (prev_dx[i] - 2.0 * prev2_dx[i] + prev3_dx[i]);
+        double ps = d - (KC_SMOOTH_D1 * prev_dx[i] + KC_SMOOTH_D2 * prev2_dx[i] + KC_SMOOTH_D3 * prev3_dx[i]);
         lane[0][i & 1] += p2 * p2;
         lane[1][i & 1] += p3 * p3;
         lane[2][i & 1] += ps * ps;
-        sv->prev3_dx[i] = sv->prev2_dx[i];
-        sv->prev2_dx[i] = sv->prev_dx[i];
-        sv->prev_dx[i] = d;
-        sv->corr[i] = c;
+        prev3_dx[i] = prev2_dx[i];
+        prev2_dx[i] = prev_dx[i];
+        prev_dx[i] = d;
+        corr[i] = c;
     }
     for (int k = 0; k < 3; k++) e[k] = lane[k][0] + lane[k][1];
 }

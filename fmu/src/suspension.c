@@ -234,21 +234,10 @@ static int curve_ref(KcBuildContext *c, const KcVehicleCurve *curve)
         snprintf(c->err, c->errlen, "a force-deflection table of %d points: expected 2..%d", curve->n, KC_CURVE_CAP);
         return -1;
     }
-    if (s->ncurve >= c->curve_src_room) { /* the sources grow with the system's tables, from the same allocator */
-        int room = c->curve_src_room < 16 ? 16 : 2 * c->curve_src_room;
-        const KcVehicleCurve **t = s->grow ? (const KcVehicleCurve **)s->grow->alloc((size_t)room, sizeof *t) : NULL;
-        if (!t) {
-            snprintf(c->err, c->errlen, "force-deflection tables: no room (out of memory after %d tables)", s->ncurve);
-            return -1;
-        }
-        if (c->curve_src) {
-            memcpy(t, c->curve_src, sizeof *t * (size_t)c->curve_src_room);
-            s->grow->release((void *)c->curve_src);
-        }
-        c->curve_src = t;
-        c->curve_src_room = room;
-    }
-    if (kc_sys_add_curve(s, curve->x, curve->f, curve->n) < 0) {
+    void *src = (void *)c->curve_src; /* the sources grow with the system's tables, from the same allocator */
+    int grown = kc_sys_grow(s, &src, &c->curve_src_room, s->ncurve + 1, sizeof *c->curve_src) == 0;
+    if (grown) c->curve_src = (const KcVehicleCurve **)src;
+    if (!grown || kc_sys_add_curve(s, curve->x, curve->f, curve->n) < 0) {
         snprintf(c->err, c->errlen, "force-deflection tables: no room (out of memory after %d tables)", s->ncurve);
         return -1;
     }

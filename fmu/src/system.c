@@ -10,9 +10,7 @@
 
 #include "linalg.h"
 
-/* Room for at least `need` entries of `size` bytes in *table (of *room), growing it through s->grow (doubling,
- * from 16); 0, or -1 when it is full and cannot grow. */
-static int room_for(KcSystem *s, void **table, int *room, int need, size_t size)
+int kc_sys_grow(const KcSystem *s, void **table, int *room, int need, size_t size)
 {
     if (need <= *room) return 0;
     if (!s->grow) return -1;
@@ -32,7 +30,7 @@ static int room_for(KcSystem *s, void **table, int *room, int need, size_t size)
 int kc_sys_add_body(KcSystem *s, const char *name, int kind, const double p[3])
 {
     void *t = s->body;
-    if (room_for(s, &t, &s->body_room, s->nbody + 1, sizeof(KcBody))) return -1;
+    if (kc_sys_grow(s, &t, &s->body_room, s->nbody + 1, sizeof(KcBody))) return -1;
     s->body = (KcBody *)t;
     KcBody *b = &s->body[s->nbody];
     memset(b, 0, sizeof(*b));
@@ -48,7 +46,7 @@ int kc_sys_add_body(KcSystem *s, const char *name, int kind, const double p[3])
 int kc_sys_add_element(KcSystem *s, const KcElement *e)
 {
     void *t = s->el;
-    if (room_for(s, &t, &s->el_room, s->nel + 1, sizeof(KcElement))) return -1;
+    if (kc_sys_grow(s, &t, &s->el_room, s->nel + 1, sizeof(KcElement))) return -1;
     s->el = (KcElement *)t;
     s->el[s->nel] = *e;
     s->el[s->nel].rows = kc_element_rows(e->kind);
@@ -58,7 +56,7 @@ int kc_sys_add_element(KcSystem *s, const KcElement *e)
 int kc_sys_add_curve(KcSystem *s, const double *x, const double *f, int n)
 {
     void *t = s->curve;
-    if (n < 2 || n > KC_CURVE_CAP || room_for(s, &t, &s->curve_room, s->ncurve + 1, sizeof(KcCurve))) return -1;
+    if (n < 2 || n > KC_CURVE_CAP || kc_sys_grow(s, &t, &s->curve_room, s->ncurve + 1, sizeof(KcCurve))) return -1;
     s->curve = (KcCurve *)t;
     kc_curve_init(&s->curve[s->ncurve], x, f, n);
     return s->ncurve++;
@@ -331,11 +329,19 @@ static inline void add_wrench(const KcBody *b, int slot, const double w[6], doub
 KC_FLATTEN void kc_sys_residual(KcSystem *s, double *r)
 {
     double w[12], g[5];
-    int slot[s->nbody > 0 ? s->nbody : 1]; /* each body's, looked up once per evaluation instead of once per element */
-    for (int b = 0; b < s->nbody; b++) slot[b] = residual_slot(&s->body[b]);
+    /* The tables' addresses once: the loop's stores (an element's results, a memo copied bytewise) may alias a
+     * pointer member of s for the compiler, which would load them again for every element. */
+    KcBody *const body = s->body;
+    KcElement *const els = s->el;
+    const KcCurve *const curves = s->curve;
+    const int nel = s->nel;
+    /* Each body's slot, looked up once per evaluation instead of once per element; in the numbering's scratch,
+     * which holds more than one int per body and is not in use during an evaluation. */
+    int *const slot = s->order_work;
+    for (int b = 0; b < s->nbody; b++) slot[b] = residual_slot(&body[b]);
     for (int i = 0; i < s->ndof; i++) r[i] = 0.0;
-    for (int e = 0; e < s->nel; e++) {
-        KcElement *el = &s->el[e];
+    for (int e = 0; e < nel; e++) {
+        KcElement *el = &els[e];
         int si = slot[el->bi], sj = el->bj >= 0 ? slot[el->bj] : -1;
         /* A load keeps no results, and adds nothing when its body has no unknowns (gravity on a held table) or it is
          * zero (a hub clamp's outside a compliance test). Tested here, not in a helper: with one, GCC 12 did not
@@ -345,9 +351,9 @@ KC_FLATTEN void kc_sys_residual(KcSystem *s, double *r)
             if (el->kind == KC_EL_HUBLOAD) zero = zero && el->off[0] == 0.0 && el->off[1] == 0.0 && el->off[2] == 0.0;
             if (si == -1 || zero) continue;
         }
-        kc_element_eval(el, s, w, g, 1); /* results too: the last residual is the accepted state's */
-        add_wrench(&s->body[el->bi], si, &w[0], r);
-        if (sj != -1) add_wrench(&s->body[el->bj], sj, &w[6], r);
+        kc_element_eval_on(el, body, curves, w, g, 1); /* results too: the last residual is the accepted state's */
+        add_wrench(&body[el->bi], si, &w[0], r);
+        if (sj != -1) add_wrench(&body[el->bj], sj, &w[6], r);
         for (int k = 0; k < el->rows; k++) r[el->row0 + k] = KC_CONSTRAINT_SCALE * g[k];
     }
     control_rows(s, r);
@@ -444,17 +450,23 @@ KC_FLATTEN void kc_sys_apply(KcSystem *s, const double *dx, double scale)
 void kc_sys_snapshot(const KcSystem *s, KcSysSnapshot *snap)
 {
     memcpy(snap->body, s->body, sizeof(KcBody) * (size_t)s->nbody);
+    const KcElement *const el = s->el; /* the addresses once: the stores below may alias them for the compiler */
+    const int *const joint = s->joint;
+    double *const lambda = snap->lambda;
     int n = 0;
     for (int q = 0; q < s->njoint; q++)
-        for (int k = 0; k < s->el[s->joint[q]].rows; k++) snap->lambda[n++] = s->el[s->joint[q]].lambda[k];
+        for (int k = 0; k < el[joint[q]].rows; k++) lambda[n++] = el[joint[q]].lambda[k];
 }
 
 void kc_sys_restore(KcSystem *s, const KcSysSnapshot *snap)
 {
     memcpy(s->body, snap->body, sizeof(KcBody) * (size_t)s->nbody);
+    KcElement *const el = s->el;
+    const int *const joint = s->joint;
+    const double *const lambda = snap->lambda;
     int n = 0;
     for (int q = 0; q < s->njoint; q++)
-        for (int k = 0; k < s->el[s->joint[q]].rows; k++) s->el[s->joint[q]].lambda[k] = snap->lambda[n++];
+        for (int k = 0; k < el[joint[q]].rows; k++) el[joint[q]].lambda[k] = lambda[n++];
 }
 
 void kc_sys_save_history(const KcSystem *s, KcSysHistory *h)

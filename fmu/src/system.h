@@ -68,6 +68,10 @@ void kc_sys_restore(KcSystem *s, const KcSysSnapshot *snap);
 int kc_sys_add_body(KcSystem *s, const char *name, int kind, const double p[3]);
 int kc_sys_add_element(KcSystem *s, const KcElement *e);
 int kc_sys_add_curve(KcSystem *s, const double *x, const double *f, int n);
+/* Room for at least `need` entries of `size` bytes in *table (of *room entries), growing it through s->grow
+ * (doubling, from 16; what it held copied): 0, or -1 when it is full and cannot grow (a built system, out of
+ * memory). For the system's tables, and for a builder's tables that grow with them. */
+int kc_sys_grow(const KcSystem *s, void **table, int *room, int need, size_t size);
 /* Frees the tables a growing system holds (after a failed assembly, or once they are moved). */
 void kc_sys_release_growing(KcSystem *s);
 /* Ints of scratch kc_sys_number_dofs needs for nbody bodies and nel elements. */
