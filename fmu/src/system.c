@@ -10,9 +10,28 @@
 
 #include "linalg.h"
 
+int kc_sys_grow(const KcSystem *s, void **table, int *room, int need, size_t size)
+{
+    if (need <= *room) return 0;
+    if (!s->grow) return -1;
+    int grown = *room < 16 ? 16 : 2 * *room;
+    if (grown < need || grown > (1 << 24)) return -1; /* a count an int index and the layout hold */
+    void *t = s->grow->alloc((size_t)grown, size);
+    if (!t) return -1;
+    if (*table) {
+        memcpy(t, *table, size * (size_t)*room);
+        s->grow->release(*table);
+    }
+    *table = t;
+    *room = grown;
+    return 0;
+}
+
 int kc_sys_add_body(KcSystem *s, const char *name, int kind, const double p[3])
 {
-    if (s->nbody >= KC_MAX_BODIES) return -1;
+    void *t = s->body;
+    if (kc_sys_grow(s, &t, &s->body_room, s->nbody + 1, sizeof(KcBody))) return -1;
+    s->body = (KcBody *)t;
     KcBody *b = &s->body[s->nbody];
     memset(b, 0, sizeof(*b));
     strncpy(b->name, name, KC_NAME_LEN - 1);
@@ -26,10 +45,38 @@ int kc_sys_add_body(KcSystem *s, const char *name, int kind, const double p[3])
 
 int kc_sys_add_element(KcSystem *s, const KcElement *e)
 {
-    if (s->nel >= KC_MAX_ELEMENTS) return -1;
+    void *t = s->el;
+    if (kc_sys_grow(s, &t, &s->el_room, s->nel + 1, sizeof(KcElement))) return -1;
+    s->el = (KcElement *)t;
     s->el[s->nel] = *e;
     s->el[s->nel].rows = kc_element_rows(e->kind);
     return s->nel++;
+}
+
+int kc_sys_add_curve(KcSystem *s, const double *x, const double *f, int n)
+{
+    void *t = s->curve;
+    if (n < 2 || n > KC_CURVE_CAP || kc_sys_grow(s, &t, &s->curve_room, s->ncurve + 1, sizeof(KcCurve))) return -1;
+    s->curve = (KcCurve *)t;
+    kc_curve_init(&s->curve[s->ncurve], x, f, n);
+    return s->ncurve++;
+}
+
+void kc_sys_release_growing(KcSystem *s)
+{
+    if (!s->grow) return;
+    s->grow->release(s->body);
+    s->grow->release(s->el);
+    s->grow->release(s->curve);
+    s->body = NULL;
+    s->el = NULL;
+    s->curve = NULL;
+    s->body_room = s->el_room = s->curve_room = 0;
+}
+
+size_t kc_sys_order_work_ints(int nbody, int nel)
+{
+    return 8 * (size_t)nbody + 2 * (size_t)nel + 8;
 }
 
 static int coord_is_free(const KcBody *body, int b, int k, int table_body, int table_free_mask)
@@ -51,37 +98,63 @@ int kc_sys_count_dofs(const KcSystem *s, int table_body, int table_free_mask)
  * bodies that elements connect, so that the equilibrium matrix is banded (a corner next to the bar and
  * the rack it couples to, not the couplers first and the corners far below them) and the envelope of its
  * LU factors, which every solve runs through, stays narrow. Returns the number of bodies ordered. */
-static int body_order(const KcSystem *s, int table_body, int table_free_mask, int order[KC_MAX_BODIES])
+/* Order in which the bodies with unknowns are numbered: reverse Cuthill-McKee on the graph of the
+ * bodies that elements connect, so that the equilibrium matrix is banded (a corner next to the bar and
+ * the rack it couples to, not the couplers first and the corners far below them) and the envelope of its
+ * LU factors, which every solve runs through, stays narrow. Ties go to the body of least index. The graph
+ * is held as neighbour lists in s->order_work (no fixed number of bodies). Returns the number of bodies
+ * ordered. */
+static int body_order(const KcSystem *s, int table_body, int table_free_mask, int *order)
 {
-    unsigned char adj[KC_MAX_BODIES][KC_MAX_BODIES];
-    int deg[KC_MAX_BODIES], has[KC_MAX_BODIES], seen[KC_MAX_BODIES], cm[KC_MAX_BODIES], n = 0, nodes = 0;
-    memset(adj, 0, sizeof adj);
-    for (int b = 0; b < s->nbody; b++) {
+    const int nb = s->nbody;
+    int *w = s->order_work;
+    int *has = w, *deg = w + nb, *seen = w + 2 * nb, *cm = w + 3 * nb, *fill = w + 4 * nb, *ptr = w + 5 * nb;
+    int *adj = ptr + nb + 1; /* 2 nel entries at most */
+    int n = 0, nodes = 0;
+    for (int b = 0; b < nb; b++) {
         has[b] = 0;
         for (int k = 0; k < kc_body_ncoord(&s->body[b]); k++)
             has[b] |= coord_is_free(&s->body[b], b, k, table_body, table_free_mask);
         nodes += has[b];
-        deg[b] = 0;
         seen[b] = !has[b];
+        fill[b] = 0;
     }
     for (int e = 0; e < s->nel; e++) {
         int i = s->el[e].bi, j = s->el[e].bj;
-        if (i < 0 || j < 0 || i == j || !has[i] || !has[j] || adj[i][j]) continue;
-        adj[i][j] = adj[j][i] = 1;
-        deg[i]++;
-        deg[j]++;
+        if (i < 0 || j < 0 || i == j || !has[i] || !has[j]) continue;
+        fill[i]++;
+        fill[j]++;
+    }
+    ptr[0] = 0;
+    for (int b = 0; b < nb; b++) { ptr[b + 1] = ptr[b] + fill[b]; fill[b] = ptr[b]; }
+    for (int e = 0; e < s->nel; e++) {
+        int i = s->el[e].bi, j = s->el[e].bj;
+        if (i < 0 || j < 0 || i == j || !has[i] || !has[j]) continue;
+        adj[fill[i]++] = j;
+        adj[fill[j]++] = i;
+    }
+    for (int b = 0; b < nb; b++) { /* each list sorted, without repeats: its length is the degree */
+        int *l = &adj[ptr[b]], len = ptr[b + 1] - ptr[b], u = 0;
+        for (int x = 1; x < len; x++)
+            for (int y = x; y > 0 && l[y - 1] > l[y]; y--) { int t = l[y]; l[y] = l[y - 1]; l[y - 1] = t; }
+        for (int x = 0; x < len; x++)
+            if (u == 0 || l[x] != l[u - 1]) l[u++] = l[x];
+        deg[b] = u;
     }
     while (n < nodes) {
         int start = -1; /* each connected part from a body of least degree */
-        for (int b = 0; b < s->nbody; b++)
+        for (int b = 0; b < nb; b++)
             if (!seen[b] && (start < 0 || deg[b] < deg[start])) start = b;
         seen[start] = 1;
         cm[n++] = start;
         for (int head = n - 1; head < n; head++) {
+            const int *l = &adj[ptr[cm[head]]], len = deg[cm[head]];
             for (;;) { /* the unseen neighbours of cm[head], by increasing degree */
                 int next = -1;
-                for (int b = 0; b < s->nbody; b++)
-                    if (!seen[b] && adj[cm[head]][b] && (next < 0 || deg[b] < deg[next])) next = b;
+                for (int x = 0; x < len; x++) {
+                    int b = l[x];
+                    if (!seen[b] && (next < 0 || deg[b] < deg[next])) next = b; /* l ascending: ties to the least */
+                }
                 if (next < 0) break;
                 seen[next] = 1;
                 cm[n++] = next;
@@ -95,11 +168,12 @@ static int body_order(const KcSystem *s, int table_body, int table_free_mask, in
 int kc_sys_number_dofs(KcSystem *s, int table_body, int table_free_mask)
 {
     /* Counted first, so that a model too large is refused before any index is written. */
-    if (kc_sys_count_dofs(s, table_body, table_free_mask) > KC_MAX_DOF) return -1;
+    if (!s->order_work || kc_sys_count_dofs(s, table_body, table_free_mask) > s->dof_room) return -1;
     /* Each joint's multipliers follow the coordinates of the later of its two bodies in the order, so
      * that the equilibrium matrix stays banded and its LU factors sparse (corners couple only through
      * the body, the bar, the rack and the beam). */
-    int n = 0, nb = 0, order[KC_MAX_BODIES], rank[KC_MAX_BODIES];
+    int n = 0, nb = 0, *order = s->order_work + 6 * s->nbody + 1 + 2 * s->nel;
+    int *rank = order + s->nbody; /* both past body_order's scratch (kc_sys_order_work_ints) */
     int nordered = body_order(s, table_body, table_free_mask, order);
     for (int b = 0; b < s->nbody; b++) rank[b] = -1; /* bodies without unknowns come first */
     for (int k = 0; k < nordered; k++) rank[order[k]] = k;
@@ -255,11 +329,19 @@ static inline void add_wrench(const KcBody *b, int slot, const double w[6], doub
 KC_FLATTEN void kc_sys_residual(KcSystem *s, double *r)
 {
     double w[12], g[5];
-    int slot[KC_MAX_BODIES]; /* each body's, looked up once per evaluation instead of once per element */
-    for (int b = 0; b < s->nbody; b++) slot[b] = residual_slot(&s->body[b]);
+    /* The tables' addresses once: the loop's stores (an element's results, a memo copied bytewise) may alias a
+     * pointer member of s for the compiler, which would load them again for every element. */
+    KcBody *const body = s->body;
+    KcElement *const els = s->el;
+    const KcCurve *const curves = s->curve;
+    const int nel = s->nel;
+    /* Each body's slot, looked up once per evaluation instead of once per element; in the numbering's scratch,
+     * which holds more than one int per body and is not in use during an evaluation. */
+    int *const slot = s->order_work;
+    for (int b = 0; b < s->nbody; b++) slot[b] = residual_slot(&body[b]);
     for (int i = 0; i < s->ndof; i++) r[i] = 0.0;
-    for (int e = 0; e < s->nel; e++) {
-        KcElement *el = &s->el[e];
+    for (int e = 0; e < nel; e++) {
+        KcElement *el = &els[e];
         int si = slot[el->bi], sj = el->bj >= 0 ? slot[el->bj] : -1;
         /* A load keeps no results, and adds nothing when its body has no unknowns (gravity on a held table) or it is
          * zero (a hub clamp's outside a compliance test). Tested here, not in a helper: with one, GCC 12 did not
@@ -269,9 +351,9 @@ KC_FLATTEN void kc_sys_residual(KcSystem *s, double *r)
             if (el->kind == KC_EL_HUBLOAD) zero = zero && el->off[0] == 0.0 && el->off[1] == 0.0 && el->off[2] == 0.0;
             if (si == -1 || zero) continue;
         }
-        kc_element_eval(el, s, w, g, 1); /* results too: the last residual is the accepted state's */
-        add_wrench(&s->body[el->bi], si, &w[0], r);
-        if (sj != -1) add_wrench(&s->body[el->bj], sj, &w[6], r);
+        kc_element_eval_on(el, body, curves, w, g, 1); /* results too: the last residual is the accepted state's */
+        add_wrench(&body[el->bi], si, &w[0], r);
+        if (sj != -1) add_wrench(&body[el->bj], sj, &w[6], r);
         for (int k = 0; k < el->rows; k++) r[el->row0 + k] = KC_CONSTRAINT_SCALE * g[k];
     }
     control_rows(s, r);
@@ -368,17 +450,23 @@ KC_FLATTEN void kc_sys_apply(KcSystem *s, const double *dx, double scale)
 void kc_sys_snapshot(const KcSystem *s, KcSysSnapshot *snap)
 {
     memcpy(snap->body, s->body, sizeof(KcBody) * (size_t)s->nbody);
+    const KcElement *const el = s->el; /* the addresses once: the stores below may alias them for the compiler */
+    const int *const joint = s->joint;
+    double *const lambda = snap->lambda;
     int n = 0;
     for (int q = 0; q < s->njoint; q++)
-        for (int k = 0; k < s->el[s->joint[q]].rows; k++) snap->lambda[n++] = s->el[s->joint[q]].lambda[k];
+        for (int k = 0; k < el[joint[q]].rows; k++) lambda[n++] = el[joint[q]].lambda[k];
 }
 
 void kc_sys_restore(KcSystem *s, const KcSysSnapshot *snap)
 {
     memcpy(s->body, snap->body, sizeof(KcBody) * (size_t)s->nbody);
+    KcElement *const el = s->el;
+    const int *const joint = s->joint;
+    const double *const lambda = snap->lambda;
     int n = 0;
     for (int q = 0; q < s->njoint; q++)
-        for (int k = 0; k < s->el[s->joint[q]].rows; k++) s->el[s->joint[q]].lambda[k] = snap->lambda[n++];
+        for (int k = 0; k < el[joint[q]].rows; k++) el[joint[q]].lambda[k] = lambda[n++];
 }
 
 void kc_sys_save_history(const KcSystem *s, KcSysHistory *h)
