@@ -410,11 +410,13 @@ class _Checker:
                 self.members(value, full)
 
     def chooser_value(self, data: dict, spec: SchemaKey) -> str | None:
-        """The value of the enum key a conditional key depends on (its first value when absent); None
-        when it is not one of its values (its own read reports that)."""
+        """The value of the enum key a conditional key depends on (an optional one's first value when
+        absent); None when it is not one of its values or a required one is absent (reported elsewhere)."""
         assert spec.when_key is not None
         chooser = self.schema[spec.when_key]
         value = _lookup(data, spec.when_key)
+        if value is _ABSENT and chooser.required:
+            return None  # reported missing
         value = chooser.choices[0] if value is _ABSENT else value
         return value if isinstance(value, str) and value in chooser.choices else None
 

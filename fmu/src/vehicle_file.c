@@ -531,8 +531,8 @@ static int read_key(const Reader *r, const KcVehicleKey *k, const KcJsonNode *v,
     return report(r, "key '%s': unsupported schema type %d", k->key, (int)k->type);
 }
 
-/* The value of the enum key k in the file as its text ("" when absent: its first value then), and its
- * index; -1 when the value is not one of the key's (its own read reports that). */
+/* The value of the enum key k in the file as its text (when absent, an optional key's first value), and
+ * its index; -1 when the value is not one of the key's or a required key is absent (reported elsewhere). */
 static int enum_value(const Reader *r, const KcVehicleKey *k, char *buf, size_t n)
 {
     const KcJsonNode *v = lookup(r->doc, k->key);
@@ -540,6 +540,9 @@ static int enum_value(const Reader *r, const KcVehicleKey *k, char *buf, size_t 
     const char *s;
     int index;
     if (v == NULL) {
+        if (k->required) {
+            return -1; /* reported missing */
+        }
         len = strcspn(k->enum_values, "|");
         snprintf(buf, n, "%.*s", (int)len, k->enum_values);
         return 0;

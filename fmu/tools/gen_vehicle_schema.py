@@ -240,8 +240,9 @@ def _check_row(path: Path, line: int, row: dict[str, str]) -> SchemaKey:
 
 def parse_when(text: str) -> tuple[str, tuple[str, ...]] | None:
     """The condition of a ``required`` cell ``when KEY=V1|V2``: (KEY, (V1, V2)); None for any other text.
-    Such a key is required when the enum key KEY has one of the values (an absent enum key has its
-    first value), and must be absent otherwise (it belongs to another template or variant)."""
+    Such a key is required when the enum key KEY has one of the values (an absent optional enum key has
+    its first value; an absent required one decides nothing: it is reported missing), and must be absent
+    otherwise (it belongs to another template or variant)."""
     if not text.startswith("when "):
         return None
     name, sep, values = text[len("when "):].partition("=")
@@ -315,9 +316,11 @@ def _check_table(path: Path, keys: Sequence[SchemaKey]) -> None:
         if chooser is None or chooser.kind != "enum":
             raise SchemaError(path, k.line, f"key '{k.key}': 'when {k.when_key}=...' needs an enum key "
                                             f"'{k.when_key}' in the schema")
-        if chooser.required or chooser.when_key is not None:
-            raise SchemaError(path, k.line, f"key '{k.key}': the chooser '{k.when_key}' must be an optional key "
-                                            "(its first value is the default) and not itself conditional")
+        if chooser.when_key is not None:
+            raise SchemaError(path, k.line, f"key '{k.key}': the chooser '{k.when_key}' must not itself be "
+                                            "conditional")
+        if len(chooser.enum_values) > 32:
+            raise SchemaError(path, k.line, f"key '{k.key}': the chooser '{k.when_key}' has more than 32 values")
         bad = [v for v in k.when_values if v not in chooser.enum_values]
         if bad:
             raise SchemaError(path, k.line, f"key '{k.key}': '{bad[0]}' is not a value of '{k.when_key}' "
