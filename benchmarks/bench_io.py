@@ -127,21 +127,13 @@ def writing(repeats: int, tmp: Path) -> None:
         simulate_cpu = best_of(repeats, lambda: rig.run(test), time.process_time)
     for fmt in WRITE_FORMATS:
         save(result, tmp / f"warm.{fmt}")  # imports (asammdf, scipy.io) outside the timing
-    from kcengine.native import two_halves
-
     written = {fmt: float("inf") for fmt in WRITE_FORMATS}
     written_cpu = dict(written)
-    one_cpu = {fmt: float("inf") for fmt in ("csv", "xml")}  # the text on one CPU, side by side
     for _ in range(repeats):
         for fmt in WRITE_FORMATS:
             for clock, best in ((time.perf_counter, written), (time.process_time, written_cpu)):
                 (tmp / f"r.{fmt}").unlink(missing_ok=True)  # a new file, as kcrig run writes (freeing the old: ~15 ms)
                 best[fmt] = min(best[fmt], best_of(1, lambda f=fmt: save(result, tmp / f"r.{f}"), clock))
-        two_halves.set_text_cpus(1)
-        for fmt in one_cpu:
-            (tmp / f"one.{fmt}").unlink(missing_ok=True)
-            one_cpu[fmt] = min(one_cpu[fmt], best_of(1, lambda f=fmt: save(result, tmp / f"one.{f}")))
-        two_halves.set_text_cpus(None)
     print(f"writing test 4.1 ({len(result)} samples x {len(result.channels)} channels, real FMU), best of {repeats}; "
           f"simulating it took {simulate * 1e3:.0f} ms ({simulate_cpu * 1e3:.0f} ms CPU):")
     for fmt in WRITE_FORMATS:
@@ -150,10 +142,6 @@ def writing(repeats: int, tmp: Path) -> None:
         print(figure(f"write {fmt.upper()}", written[fmt] * 1e3, "ms", simulate * 1e3,
                      note=f"{size:.1f} MB; CPU {written_cpu[fmt] * 1e3:.1f} ms, ratio {cpu_ratio:.2f} to the "
                           "simulation's CPU (target: the simulation's time)"))
-    cpus = two_halves.text_cpus()
-    for fmt, best in one_cpu.items():
-        print(f"  {fmt.upper()} text on one CPU: {best * 1e3:.2f} ms; on {cpus} (two halves side by side): "
-              f"{written[fmt] * 1e3:.2f} ms, {best / written[fmt]:.2f} x")
     number_text(repeats, result)
 
 

@@ -48,3 +48,27 @@ def test_a_worker_stopped_mid_send_finishes_the_message_then_ends():
         if child.poll() is None:
             child.kill()
             child.wait()
+
+
+def test_a_stopped_worker_whose_result_nobody_reads_ends_after_the_grace():
+    """When the parent no longer reads (its pool broke as another worker ended), the worker does not
+    wait for ever to finish sending: it ends after the grace (pool._SEND_GRACE_S), and nobody waits
+    for the rest of its message."""
+    from kcengine.run import pool
+
+    r, w = os.pipe()
+    child = subprocess.Popen([sys.executable, "-c", _SENDER, str(w), str(SIZE)], pass_fds=(w,),
+                             stdout=subprocess.PIPE, text=True)
+    os.close(w)
+    try:
+        assert child.stdout.readline().strip() == "ready"
+        time.sleep(0.5)  # blocked in write(): the pipe is full and nobody reads it
+        start = time.monotonic()
+        child.send_signal(signal.SIGTERM)
+        assert child.wait(timeout=pool._SEND_GRACE_S + 10) == 0
+        assert time.monotonic() - start >= pool._SEND_GRACE_S - 0.2  # it did wait for its message first
+    finally:
+        os.close(r)
+        if child.poll() is None:
+            child.kill()
+            child.wait()

@@ -92,9 +92,17 @@ static int check_bodies(const Check *c, const KcSystem *s)
             || index_in(c, body->kind, KC_BODY_FIXED, KC_BODY_TABLE, "body[%d].kind", b)) {
             return -1;
         }
+        const int ncoord = kc_body_ncoord(body);
         for (int k = 0; k < 6; k++) {
-            if (index_in(c, body->dof[k], -1, s->ndof - 1, "body[%d].dof[%d]", b, k)) {
+            /* a coordinate the body does not have (the table's beyond its 3) is never an unknown: the moves
+             * of a tangent would write past the body's coordinates */
+            if (index_in(c, body->dof[k], -1, k < ncoord ? s->ndof - 1 : -1, "body[%d].dof[%d]", b, k)) {
                 return -1;
+            }
+            const int d = body->dof[k];
+            if (d >= 0 && (s->dof_body[d] != b || s->dof_coord[d] != k)) {
+                return fail(c, "body[%d].dof[%d] = %d: unknown %d is dof_body %d, dof_coord %d", b, k, d, d,
+                            s->dof_body[d], s->dof_coord[d]);
             }
         }
     }
@@ -153,7 +161,7 @@ static int check_unknowns(const Check *c, const KcSystem *s)
             return -1;
         }
         if (b >= 0) {
-            if (index_in(c, s->dof_coord[i], 0, 5, "dof_coord[%d]", i)) {
+            if (index_in(c, s->dof_coord[i], 0, kc_body_ncoord(&s->body[b]) - 1, "dof_coord[%d]", i)) {
                 return -1;
             }
             if (s->body[b].dof[s->dof_coord[i]] != i) {
@@ -273,7 +281,10 @@ static int check_blocks(const Check *c, const KcBlockInverse *bl, const KcPacked
     for (int k = 0; k < bl->nblock; k++) {
         if (index_in(c, bl->start[k + 1], bl->start[k] + 1, pk->n, "solver.blocks.start[%d]", k + 1)) return -1;
         int len = bl->start[k + 1] - bl->start[k];
-        if (index_in(c, bl->vptr[k], 0, pk->used - len * lu_block_stride(len), "solver.blocks.vptr[%d]", k)) return -1;
+        long long values = (long long)len * lu_block_stride(len); /* in long long: a damaged n must not overflow */
+        if (values > pk->used) return fail(c, "solver.blocks: block %d of %d rows needs %lld values, %d held", k, len,
+                                           values, pk->used);
+        if (index_in(c, bl->vptr[k], 0, pk->used - (int)values, "solver.blocks.vptr[%d]", k)) return -1;
     }
     for (int i = 0; i < pk->n; i++)
         if (index_in(c, bl->order[i], 0, pk->n - 1, "solver.blocks.order[%d]", i)) return -1;

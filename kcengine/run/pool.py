@@ -48,6 +48,7 @@ import secrets
 import signal
 import tempfile
 import threading
+import time
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import (
     FIRST_COMPLETED,
@@ -215,7 +216,14 @@ _SENDING = frozenset(f.__code__ for f in (SimpleQueue.put, Connection.send_bytes
 """The functions a worker is in while it sends a result to the parent (header, then payload)."""
 
 _RESEND_CHECK_S = 0.005
-"""How soon a worker stopped while sending a result looks again whether it is done."""
+"""How often a worker stopped while sending a result looks again whether it is done (a repeating alarm:
+one that fires just before the worker blocks again, in a read or a sleep, does not wake it; the next does)."""
+
+_SEND_GRACE_S = 2.0
+"""How long a stopped worker waits for its result to be out: longer, and the parent no longer reads (its
+pool broke when another worker ended), so ending half-way hangs nobody."""
+
+_STOP_DEFERRED: list[float] = []  # when the stop was first deferred in this worker (monotonic s)
 
 
 def _sending(frame: FrameType | None) -> bool:
@@ -234,10 +242,13 @@ def _on_sigterm(signum: int, frame: FrameType | None) -> None:
     if _sending(frame):
         # Ending half-way through a result would leave the parent's reader waiting for the rest for
         # ever (the pipe stays open: the parent holds its write end too), and the parent's exit with
-        # it: the stop waits until the result is out (an alarm looks again).
-        signal.signal(signal.SIGALRM, _on_sigterm)
-        signal.setitimer(signal.ITIMER_REAL, _RESEND_CHECK_S)
-        return
+        # it: the stop waits until the result is out (an alarm looks again), for a while.
+        if not _STOP_DEFERRED:
+            _STOP_DEFERRED.append(time.monotonic())
+        if time.monotonic() - _STOP_DEFERRED[0] < _SEND_GRACE_S:
+            signal.signal(signal.SIGALRM, _on_sigterm)
+            signal.setitimer(signal.ITIMER_REAL, _RESEND_CHECK_S, _RESEND_CHECK_S)
+            return
     _exit_worker()  # idle, waiting for work: nothing to unwind
 
 
@@ -256,14 +267,9 @@ def _rig(config: RigConfig) -> VirtualKCTestRig:
     return rig
 
 
-def _init_worker(config: RigConfig, text_cpus: int = 1) -> None:
+def _init_worker(config: RigConfig) -> None:
     """Initializer of the pool's own processes: Ctrl-C is the parent's to handle; open the rig now,
-    while the parent is still reading the workbook (an error is raised again by the first test).
-    ``text_cpus``: the CPUs a result file's text may use here (1 when the pool has a process per CPU:
-    :mod:`kcengine.native.two_halves`)."""
-    from ..native import two_halves
-
-    two_halves.set_text_cpus(text_cpus)
+    while the parent is still reading the workbook (an error is raised again by the first test)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _on_sigterm)
     try:
@@ -452,8 +458,7 @@ class RigPool:
         self.config = RigConfig.make(fmu_path, vehicle, parameters, max_substeps)
         self._own = executor is None
         self._executor: Executor = executor or ProcessPoolExecutor(
-            jobs, mp_context=worker_context(), initializer=_init_worker,
-            initargs=(self.config, max(1, default_jobs() // jobs))
+            jobs, mp_context=worker_context(), initializer=_init_worker, initargs=(self.config,)
         )
         self._closed = False
         # the files results come back in (own processes only: a foreign executor's may be elsewhere)

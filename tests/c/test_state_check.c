@@ -163,6 +163,11 @@ static void named_damages(const KcModel *model)
         {"joint list entry = -1", IN(s->joint[0]), 0, -1, 0},
         {"element curve = 99", IN(s->el[two].curve[2]), 0, 99, 0},
         {"body dof = 500", IN(s->body[1].dof[0]), 0, 500, 0},
+        /* the table has 3 coordinates: a 4th numbered would have the tangent move past them (found by a
+         * fuzzer: kc_body_move wrote q[3]) */
+        {"table body dof[3] = 0", IN(s->body[s->table].dof[3]), 0, 0, 0},
+        /* a body numbering an unknown that names another body or coordinate */
+        {"body dof of another unknown", IN(s->body[1].dof[0]), 0, s->body[1].dof[0] >= 0 ? (s->body[1].dof[0] + 1) % s->ndof : 0, 0},
         {"dof_body = 16", IN(s->dof_body[0]), 0, 16, 0},
         {"dof_coord = 7", IN(s->dof_coord[0]), 0, 7, 0},
         {"ctrl tyre = -5", AT(veh.sys.ctrl.tyre[3]), 0, -5, 0},

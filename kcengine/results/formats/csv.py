@@ -24,7 +24,7 @@ import os
 from collections.abc import Callable, Iterator
 from contextvars import ContextVar
 from pathlib import Path
-from typing import Any, BinaryIO
+from typing import Any
 
 import numpy as np
 
@@ -61,28 +61,9 @@ def write_csv(result: KCResult, path: str | os.PathLike[str]) -> Path:
     writer.writerow(["s", *(ch.unit for ch in result.channels)])
     with atomic_path(path) as tmp, tmp.open("wb") as f:
         f.write(head.getvalue().encode("utf-8"))
-        _write_data_rows(f, result.time, result.data)
+        for chunk in _data_rows(result.time, result.data):
+            f.write(chunk)
     return path
-
-
-def _write_data_rows(f: BinaryIO, time: np.ndarray, data: np.ndarray) -> None:
-    """The data lines into ``f``: made in two halves side by side when the table is large and a CPU
-    is free for it (:mod:`kcengine.native.two_halves`; the same bytes), else in one pass."""
-    from ...native import two_halves
-
-    if DATA_ROWS.get() is None and data.ndim == 2 and two_halves.halves_wanted(data.size) and _native() is not None:
-        h = len(time) // 2
-        two_halves.write_in_two_halves(
-            f, lambda out: two_halves.write_chunks(out, _data_rows(time[:h], data[:h])),
-            lambda out: two_halves.write_chunks(out, _data_rows(time[h:], data[h:])))
-        return
-    two_halves.write_chunks(f, _data_rows(time, data))
-
-
-def _native() -> Any:
-    from ... import native
-
-    return native.load()
 
 
 DataRows = Callable[[np.ndarray, np.ndarray], "Iterator[bytes | memoryview] | None"]

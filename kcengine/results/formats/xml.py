@@ -109,15 +109,6 @@ def _write_samples(f: BinaryIO, tree: ET.ElementTree, columns: list[np.ndarray],
     if len(pieces) != len(columns) + 1:  # cannot happen: checked text holds no placeholder
         raise ValueError(f"write_xml: {len(pieces) - 1} number places for {len(columns)} columns")
     f.flush()  # the C call writes to the file descriptor
-    from ...native import two_halves
-
-    if len(columns) >= 2 and two_halves.halves_wanted(sum(c.size for c in columns)):
-        k = len(columns) // 2  # the first half's text ends before the piece after its last column
-
-        two_halves.write_in_two_halves(
-            f, lambda out: native.write_columns(lib, out.fileno(), [*pieces[:k], b""], columns[:k], VALUES_PER_LINE),
-            lambda out: native.write_columns(lib, out.fileno(), pieces[k:], columns[k:], VALUES_PER_LINE))
-        return
     native.write_columns(lib, f.fileno(), pieces, columns, VALUES_PER_LINE)
 
 
