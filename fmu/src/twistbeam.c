@@ -1,13 +1,31 @@
-/* twistbeam.c -- twist-beam rear axle template. */
+/* twistbeam.c -- twist-beam rear axle template.
+ *
+ * Two trailing arms, each on the body through its pivot bushing, joined at the shear centre of the
+ * beam's cross-section (on the centre line). The beam is stiff in shear and tension next to the
+ * bushings, so the join is an ideal ball; it twists about y at the shear centre (its torsional rate)
+ * and bends about x and z (its bending rates), three torsion springs between the arms. In opposite
+ * travel each arm therefore turns about the line through its pivot and the shear centre; in
+ * parallel travel both turn as one about the pivot axis.
+ *
+ * Kinematic (ideal pivots): the pivots are balls and the beam is rigid in bending, which one distance
+ * row between two mirror points of the arms makes (the only relative rotation the balls leave besides
+ * the twist is the bending about the side-view line from the pivot axis to the shear centre: the row
+ * is at a lever arm of the half pivot track from it). Ball pivots and ball join with a revolute would
+ * be redundant (mirror symmetry makes one row dependent); this set is not. The twist stays a spring. */
 #include "twistbeam.h"
 
+#include <math.h>
 #include <stdio.h>
 
 #include "linalg.h"
 
 #define HP(name) v->rear_hardpoints_##name
 #define KEY(name) "rear.hardpoints." #name
-#define BU(rate) v->rear_bushings_pivot_##rate
+#define TB(name) v->rear_twist_beam_##name
+
+/* The shear centre (on the centre line) must stand off the pivot axis in the side view: on the axis the
+ * arms' joint there would not locate them (rows dependent) and the beam would be two trailing arms. */
+#define SHEAR_CENTRE_OFFSET_MIN 0.02
 
 static int check_geometry(KcBuildContext *c, const KcVehicleParams *v)
 {
@@ -25,7 +43,40 @@ static int check_geometry(KcBuildContext *c, const KcVehicleParams *v)
                  v->rear_bump_stop_length * 1e3, v->rear_rebound_stop_length * 1e3);
         return -1;
     }
+    double dx = TB(shear_centre_x) - HP(pivot)[0], dz = TB(shear_centre_z) - HP(pivot)[2];
+    if (dx * dx + dz * dz < SHEAR_CENTRE_OFFSET_MIN * SHEAR_CENTRE_OFFSET_MIN) {
+        snprintf(c->err, c->errlen, "keys 'rear.twist_beam.shear_centre_x_mm' (%.1f) and "
+                 "'rear.twist_beam.shear_centre_z_mm' (%.1f): expected the shear centre at least %.0f mm from "
+                 "the pivot axis (pivot x %.1f, z %.1f) in the side view",
+                 TB(shear_centre_x) * 1e3, TB(shear_centre_z) * 1e3, SHEAR_CENTRE_OFFSET_MIN * 1e3,
+                 HP(pivot)[0] * 1e3, HP(pivot)[2] * 1e3);
+        return -1;
+    }
     return 0;
+}
+
+/* The beam between the arms (arm[0] left, arm[1] right): ball at the shear centre, twist spring about y,
+ * and the bending springs, or the kinematic car's bending row. */
+static int add_beam(KcBuildContext *c, const KcVehicleParams *v, const int arm[2])
+{
+    double sc[3] = {TB(shear_centre_x), 0.0, TB(shear_centre_z)};
+    double xaxis[3] = {1.0, 0.0, 0.0}, yaxis[3] = {0.0, 1.0, 0.0}, zaxis[3] = {0.0, 0.0, 1.0};
+    if (kc_add_ball(c, "beam_shear_centre_R", arm[0], arm[1], sc) < 0) return -1;
+    if (kc_add_torsion(c, "twist_beam_R", arm[0], arm[1], yaxis, TB(torsional_rate)) < 0) return -1;
+    if (!c->kinematic) {
+        if (kc_add_torsion(c, "beam_bending_x_R", arm[0], arm[1], xaxis, TB(vertical_bending_rate)) < 0) return -1;
+        return kc_add_torsion(c, "beam_bending_z_R", arm[0], arm[1], zaxis, TB(horizontal_bending_rate)) < 0 ? -1 : 0;
+    }
+    /* The bending left free by the balls turns each arm about its own pivot-to-shear-centre line, the two
+     * the same way: the arms rotate against each other about u, the side-view direction from the pivot axis
+     * to the shear centre. Two mirror points a lever h off the shear centre, perpendicular to u in the side
+     * view, then move apart by h per radian of it, while parallel travel (a rigid turn) and the twist
+     * (mirror points moving as mirror images, to first order) keep their distance. */
+    double dx = sc[0] - HP(pivot)[0], dz = sc[2] - HP(pivot)[2], rho = sqrt(dx * dx + dz * dz);
+    double h = HP(pivot)[1];
+    double ql[3] = {sc[0] - h * dz / rho, h, sc[2] + h * dx / rho};
+    double qr[3] = {ql[0], -h, ql[2]};
+    return kc_add_distance(c, "beam_bending_R", arm[0], arm[1], ql, qr) < 0 ? -1 : 0;
 }
 
 int kc_twistbeam_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner corners[2])
@@ -54,7 +105,7 @@ int kc_twistbeam_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner cor
             corner->bushing[0] = kc_add_bushing(c, nm, c->chassis, arm[k], pv, yaxis, &spec);
             bad |= corner->bushing[0] < 0;
         } else {
-            bad |= kc_add_revolute(c, nm, c->chassis, arm[k], pv, yaxis) < 0;
+            bad |= kc_add_ball(c, nm, c->chassis, arm[k], pv) < 0; /* the beam's join sets the arm's axis */
         }
         snprintf(nm, sizeof nm, "coil_spring%s", sfx);
         KcStop bump = {v->rear_bump_stop_length, v->rear_bump_stop_rate, v->rear_bump_stop_progression};
@@ -75,8 +126,5 @@ int kc_twistbeam_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner cor
         corner->top_mount = -1; /* a trailing arm has no steering axis */
         v3_copy(corner->wc_design, wc);
     }
-    double yaxis[3] = {0.0, 1.0, 0.0};
-    if (kc_add_torsion(c, "twist_beam_R", arm[0], arm[1], yaxis, v->rear_twist_beam_torsional_rate) < 0)
-        return -1;
-    return 0;
+    return add_beam(c, v, arm);
 }
