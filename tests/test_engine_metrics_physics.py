@@ -18,7 +18,7 @@ from kcengine.analysis.compliance import compliance_matrix
 from kcengine.analysis.metrics import bounce_metrics, roll_metrics, standard_metrics
 from kcengine.plan.standard import bounce_schedule, roll_schedule
 from tests.fmu_harness import VEHICLE, temp_vehicle
-from tests.reference import macpherson
+from tests.reference import macpherson, twistbeam
 from tests.test_fmu_statics import _front_rates, _rear_rates, _series, _spring_wheel_rate
 
 V = json.loads(VEHICLE.read_text())
@@ -43,7 +43,7 @@ def test_wheel_rate_equals_the_spring_rate_along_the_kinematics(bounce):
     spring = V["front"]["spring"]
     k_front = _spring_wheel_rate(spring["rate_N_per_mm"] * 1e3, spring["free_length_mm"] * 1e-3, lengths, h)
     assert _value(metrics, "wheel rate", "FL") == pytest.approx(k_front / 1e3, rel=0.03)
-    k_rear, _ = _rear_rates(V)
+    k_rear, _ = _rear_rates(V, "parallel")
     assert _value(metrics, "wheel rate", "RL") == pytest.approx(k_rear / 1e3, rel=0.03)
 
 
@@ -317,7 +317,7 @@ def test_ride_frequency_is_sqrt_k_over_m(bounce):
     lengths = tuple(macpherson.solve_corner(V, travel0 + z, side="left")["spring_length"] for z in (-HALF, 0.0, HALF))
     spring = V["front"]["spring"]
     k_front = _spring_wheel_rate(spring["rate_N_per_mm"] * 1e3, spring["free_length_mm"] * 1e-3, lengths, HALF)
-    k_rear, _ = _rear_rates(V)
+    k_rear, _ = _rear_rates(V, "parallel")
     for corner, k, key, unsprung in (
         ("FL", k_front, "front", V["front"]["unsprung_mass_kg"] + 0.5 * V["front"]["lca_mass_kg"]),
         ("RL", k_rear, "rear", V["rear"]["unsprung_mass_kg"]),
@@ -375,8 +375,11 @@ def test_force_roll_centre_equals_the_kinematic_one_with_rigid_tyres():
     front = _value(kinematic, "kinematic roll centre height", "F")
     assert front > 100.0  # the example's MacPherson front: a high roll centre (long front-view swing arm)
     assert _value(force, "force roll centre height", "F") == pytest.approx(front, rel=0.02)
+    # Twist beam: the roll moves the contact points on another path than bounce (each arm turns about the
+    # line through its pivot and the beam's shear centre), so the swing-arm construction goes on that path
+    # (tests/reference/twistbeam.py), not on the bounce metric's (about the ground: the pivot axis).
     assert _value(force, "force roll centre height", "R") == pytest.approx(
-        _value(kinematic, "kinematic roll centre height", "R"), abs=2.0)  # twist beam: about the ground
+        1e3 * twistbeam.roll_centre_height(V), rel=0.02)
 
 
 def test_force_roll_centre_with_compliant_tyres_is_lowered_by_the_tyre_share():

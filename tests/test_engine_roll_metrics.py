@@ -14,7 +14,7 @@ from kcengine import VirtualKCTestRig
 from kcengine.analysis.metrics import METRICS, roll_metrics
 from kcengine.plan.standard import roll_schedule
 from tests.fmu_harness import VEHICLE
-from tests.reference import macpherson
+from tests.reference import macpherson, twistbeam
 from tests.test_fmu_statics import _front_rates, _rear_rates, _series
 
 V = json.loads(VEHICLE.read_text())
@@ -52,12 +52,13 @@ def _suspension_share(result, axle: str) -> float:
 def test_tyre_lean_roll_stiffness_is_the_lean_springs_through_the_wheels_lean(roll):
     """Each wheel leans against its pad by the body's roll less its camber change relative to the body,
     so the pads' Mx gives 2 k_lean (1 + gamma' h s), gamma' = d(camber)/d(travel) (reference kinematics;
-    0 at the twist beam, whose arms turn about the pivot axis), h the half track of the wheel centres and
+    at the twist beam in opposite travel, each arm turning about the line through its pivot and the beam's
+    shear centre), h the half track of the wheel centres and
     s the suspension's share of the roll. The issue found 54 of 760 N.m/deg front in the roll stiffness."""
     result, metrics = roll
     h = 1e-3
     cam = [macpherson.solve_corner(V, z, side="left")["camber"] for z in (-h, h)]
-    gamma = {"F": (cam[1] - cam[0]) / (2 * h), "R": 0.0}
+    gamma = {"F": (cam[1] - cam[0]) / (2 * h), "R": twistbeam.gradients(V, "opposite")["camber"]}
     for axle in ("F", "R"):
         _, wc = _half_tracks(result, axle)
         k_lean = V[KEY[axle]]["tyre"]["lean_rate_Nm_per_deg"]
@@ -67,17 +68,44 @@ def test_tyre_lean_roll_stiffness_is_the_lean_springs_through_the_wheels_lean(ro
         _value(metrics, "tyre lean roll stiffness", "F") + _value(metrics, "tyre lean roll stiffness", "R"))
 
 
+def _roll_centre(axle: str) -> float:
+    """m: the swing-arm roll centre on the contact point's path in opposite travel (the reference
+    kinematics; the lowest point of the unloaded wheel circle)."""
+    if axle == "R":
+        return twistbeam.roll_centre_height(V)
+    h, radius = 1e-4, V["front"]["tyre"]["unloaded_radius_mm"] * 1e-3
+
+    def contact(z: float) -> np.ndarray:
+        sol = macpherson.solve_corner(V, z, side="left")
+        a, up = sol["axle"], np.array([0.0, 0.0, 1.0])
+        down = up - np.dot(up, a) * a
+        return sol["wheel_center"] - radius * down / np.linalg.norm(down)
+
+    return float((contact(h)[1] - contact(-h)[1]) / (2 * h) * abs(contact(0.0)[1]))
+
+
 def test_suspension_roll_stiffness_is_springs_and_bar_alone(roll):
     """2 h_cp h_wc (k_spring + k_bar) per axle, the per-wheel anti-phase rates from the hardpoints and the
-    reference kinematics: no tyre in it, neither its give nor its lean. The rear (roll centre at the ground)
-    matches to 1 %; the front's 226 mm roll centre adds the static load's lever as the contact points
-    shift and the pad load's lean in body axes, 3 % here. With the pads' Mx in it (as 'roll stiffness
-    without tyres' had) the rear is 14 % and the front 10 % above."""
+    reference kinematics: no tyre in it, neither its give nor its lean. With the roll centre h_rc above
+    the ground two more terms (virtual work on the roll with the pad loads level, the body rolled by
+    phi = psi / s): the axle load W acts in body axes with a lateral part W phi on the contact points'
+    path (dy/dz = h_rc / h_cp), and those points shift by it under W, together W h_rc (1/s + h_wc/h_cp);
+    the tyres' lean moments (2 k_lean (phi + gamma' z)) work on the wheels' camber change gamma',
+    2 k_lean gamma' h_cp (1/s + gamma' h_wc). Both axles to 2 % (measured 0.9 % front, 1.5 % rear). With
+    the pads' Mx in the metric (as 'roll stiffness without tyres' had) the rear was 14 % and the front
+    10 % above."""
     result, metrics = roll
-    for axle, rates, tol in (("F", _front_rates(V), 0.05), ("R", _rear_rates(V), 0.02)):
+    h = 1e-3
+    cam = [macpherson.solve_corner(V, z, side="left")["camber"] for z in (-h, h)]
+    gamma = {"F": (cam[1] - cam[0]) / (2 * h), "R": twistbeam.gradients(V, "opposite")["camber"]}
+    for axle, rates in (("F", _front_rates(V)), ("R", _rear_rates(V))):
         cp, wc = _half_tracks(result, axle)
-        expected = 2.0 * cp * wc * sum(rates) * DEG
-        assert _value(metrics, "suspension roll stiffness", axle) == pytest.approx(expected, rel=tol), axle
+        share = _suspension_share(result, axle)
+        load = result.setup_offset(f"{axle}L Fz") + result.setup_offset(f"{axle}R Fz")
+        k_lean = V[KEY[axle]]["tyre"]["lean_rate_Nm_per_deg"] / DEG
+        expected = (2.0 * cp * wc * sum(rates) + load * _roll_centre(axle) * (1.0 / share + wc / cp)
+                    + 2.0 * k_lean * gamma[axle] * cp * (1.0 / share + gamma[axle] * wc)) * DEG
+        assert _value(metrics, "suspension roll stiffness", axle) == pytest.approx(expected, rel=0.02), axle
 
 
 def test_roll_stiffness_is_suspension_in_series_with_tyres_plus_their_lean(roll):

@@ -62,7 +62,8 @@ def test_handwheel_step_of_20_rad_ends_on_the_rack_stop(assist):
     force = _stop_force(out)
     assert force > 1e5  # the column wound up against the stop: a load the stop has to carry
     assert out["steering.rack_travel"] == pytest.approx(-(TRAVEL + _stop_depth(force)), abs=1e-7)
-    assert out["steering.assist_force"] <= STEER["assist_max_force_N"]
+    # The bent-over law tends to its limit from below; this far past it rounding may land one ulp above.
+    assert out["steering.assist_force"] <= STEER["assist_max_force_N"] * (1.0 + 1e-12)
     for corner in ("FL", "FR"):
         assert abs(out[f"{corner}.wheel_travel"]) < 0.005
     # At the lock the wheels steer as the reference kinematics say at that rack travel (the compliant

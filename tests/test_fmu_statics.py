@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from tests.fmu_harness import VEHICLE, FmuRun, corner_names, temp_vehicle
-from tests.reference import macpherson
+from tests.reference import macpherson, twistbeam
 
 G = 9.80665
 DEG = math.pi / 180.0
@@ -116,24 +116,20 @@ def _front_rates(v: dict) -> tuple[float, float]:
     return k_spring, 2.0 * k_bar * g**2
 
 
-def _rear_rates(v: dict) -> tuple[float, float]:
-    """The same for the twist beam: each arm turns about the pivot axis (y), the beam twists."""
-    hp = {k: np.array(p) * 1e-3 for k, p in v["rear"]["hardpoints"].items()}
-    ey = np.array([0.0, 1.0, 0.0])
-
-    def rot(p: np.ndarray, a: float) -> np.ndarray:
-        r = p - hp["pivot"]
-        c, s = math.cos(a), math.sin(a)
-        return hp["pivot"] + np.array([c * r[0] + s * r[2], r[1], -s * r[0] + c * r[2]])
-
-    dz_da = np.cross(ey, hp["wheel_center"] - hp["pivot"])[2]  # wheel z per arm rotation about y
+def _rear_rates(v: dict, mode: str = "opposite") -> tuple[float, float]:
+    """The same for the twist beam (tests/reference/twistbeam.py): in opposite travel (roll) each arm turns
+    about the line through its pivot and the beam's shear centre and the beam twists by g per wheel travel
+    (its energy k (g z)^2 / 2 shared by the two wheels); in parallel travel (bounce) both arms turn about
+    the pivot axis and the beam does not twist."""
     h = 1e-3
-    angles = [z / dz_da for z in (-h, 0.0, h)]
-    lengths = tuple(float(np.linalg.norm(hp["spring_upper"] - rot(hp["spring_lower"], a))) for a in angles)
+    upper = twistbeam.hardpoints(v)["spring_upper"]
+    lengths = tuple(float(np.linalg.norm(twistbeam.pose(v, z, mode)["spring_lower"] - upper)) for z in (-h, 0.0, h))
     spring = v["rear"]["spring"]
     k_spring = _spring_wheel_rate(spring["rate_N_per_mm"] * 1e3, spring["free_length_mm"] * 1e-3, lengths, h)
+    if mode == "parallel":
+        return k_spring, 0.0
     k_beam = v["rear"]["twist_beam"]["torsional_rate_Nm_per_deg"] / DEG
-    return k_spring, 2.0 * k_beam / dz_da**2
+    return k_spring, 0.5 * k_beam * twistbeam.gradients(v, "opposite")["twist"] ** 2
 
 
 def _roll_stiffness(vehicle_path, ax: str, phi: float = 0.25 * DEG) -> tuple[float, float]:

@@ -5,6 +5,7 @@ the compliant car, with the shear centre above and below the pivot axis; paralle
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 
@@ -33,12 +34,11 @@ def _value(frame, metric: str, location: str) -> float:
     return float(frame[(frame["metric"] == metric) & (frame["location"] == location)]["value"].iloc[0])
 
 
-@pytest.fixture(scope="module", params=[(k, s) for k in ("kinematic", "compliant") for s in SHEAR_CENTRES],
-                ids=lambda p: f"{p[0]}-{p[1]}")
-def roll(request):
-    """A +-1 deg roll test of the car, its roll metrics, the vehicle dict and the rear axle's parallel and
-    opposite wheel travel per table roll (m/deg, fitted from the run's own wheel travels)."""
-    car, centre = request.param
+@functools.cache
+def _roll(car: str, centre: str):
+    """A +-1 deg roll test of the car with the shear centre ``centre``: its roll metrics, the vehicle dict
+    and the rear axle's parallel and opposite wheel travel per table roll (m/deg, fitted from the run's own
+    wheel travels)."""
     path, vehicle = _vehicle(SHEAR_CENTRES[centre])
     with VirtualKCTestRig(vehicle=path, parameters={"kinematic": car == "kinematic"}) as rig:
         result = rig.run(roll_schedule(amplitude_rad=math.radians(1.0), period_s=4.0))
@@ -47,20 +47,23 @@ def roll(request):
     z = {s: result.get_channel(f"R{s} wheel travel")[mask] * 1e-3 for s in "LR"}
     d_par = float(np.polyfit(table, 0.5 * (z["L"] + z["R"]), 1)[0])
     d_opp = float(np.polyfit(table, 0.5 * (z["L"] - z["R"]), 1)[0])
-    return car, centre, roll_metrics(result), vehicle, d_par, d_opp
+    return roll_metrics(result), vehicle, d_par, d_opp
 
 
+CARS = ("kinematic", "compliant")
 # Kinematic: the FMU's arms follow the closed form but for the set-up offsets (the car settles a few mm
 # from design and pitches): 0.1 % in camber, 0.001 deg/deg in steer. Compliant: the pivot bushings give
 # under the roll's load changes and move the arms' turning axes (measured 1.8 % in camber, 3 % in steer).
 TOLERANCE = {"kinematic": (0.005, 0.002), "compliant": (0.03, 0.006)}  # camber relative, steer deg/deg
 
 
-def test_roll_camber_and_roll_steer_follow_the_pivot_to_shear_centre_axis(roll):
+@pytest.mark.parametrize("centre", SHEAR_CENTRES)
+@pytest.mark.parametrize("car", CARS)
+def test_roll_camber_and_roll_steer_follow_the_pivot_to_shear_centre_axis(car, centre):
     """Each wheel's roll camber and roll steer (camber and toe in body axes per table roll) equal the
     closed form's opposite-travel gradients times the run's opposite travel per roll (plus the parallel
     part, about the pivot axis, which the held bounce keeps near zero)."""
-    car, centre, metrics, vehicle, d_par, d_opp = roll
+    metrics, vehicle, d_par, d_opp = _roll(car, centre)
     cam_tol, steer_tol = TOLERANCE[car]
     for corner, side in CORNERS:
         ref = twistbeam.roll_gradients(vehicle, side, d_par, d_opp)
@@ -68,26 +71,24 @@ def test_roll_camber_and_roll_steer_follow_the_pivot_to_shear_centre_axis(roll):
         assert _value(metrics, "roll steer", corner) == pytest.approx(math.degrees(ref["toe"]), abs=steer_tol)
 
 
-def test_roll_steer_changes_sign_with_the_shear_centre_height(roll):
+@pytest.mark.parametrize("centre,sign", [("above", -1.0), ("below", 1.0)])
+@pytest.mark.parametrize("car", CARS)
+def test_roll_steer_changes_sign_with_the_shear_centre_height(car, centre, sign):
     """Above the pivot axis the bumped wheel toes in (the left wheel rebounds as the body rolls left side
     up, so it toes out: roll steer < 0 on RL), below it toes out: the sign is the shear centre's, not the
     static toe's or camber's."""
-    car, centre, metrics, *_ = roll
-    if centre == "example":
-        pytest.skip("the sign test uses the shear centre 60 mm above and below the pivot axis")
-    sign = -1.0 if centre == "above" else 1.0
+    metrics = _roll(car, centre)[0]
     assert sign * _value(metrics, "roll steer", "RL") > 0.05
     assert sign * _value(metrics, "roll steer", "RR") < -0.05
 
 
-def test_roll_camber_of_the_example_car_is_about_seventy_percent_of_body_roll(roll):
+@pytest.mark.parametrize("car", CARS)
+def test_roll_camber_of_the_example_car_is_about_seventy_percent_of_body_roll(car):
     """The wheel's lean to the ground is the body's roll less the camber change relative to the body:
     1 - roll camber (RL, + top outward as the body rolls left side up). Trailing arms give 100 %, a rigid
     axle 0 %; a twist beam with its cross member at about a third of the arm behind the pivots about
     70 %. On the left wheel rising in rebound the camber turns positive relative to the body."""
-    car, centre, metrics, *_ = roll
-    if centre != "example":
-        pytest.skip("the example car's value")
+    metrics = _roll(car, "example")[0]
     for corner, sign in (("RL", 1.0), ("RR", -1.0)):
         ground = 1.0 - sign * _value(metrics, "roll camber", corner)
         assert 0.6 < ground < 0.8, (corner, ground)

@@ -2,19 +2,19 @@
  *
  * Two trailing arms, each on the body through its pivot bushing, joined at the shear centre of the
  * beam's cross-section (on the centre line). The beam is stiff in shear and tension next to the
- * bushings, so the join is an ideal ball; it twists about y at the shear centre (its torsional rate)
- * and bends about x and z (its bending rates), three torsion springs between the arms. In opposite
+ * bushings, so the join is an ideal ball; there it twists about y (its torsional rate) and bends about
+ * x and z (its bending rates), three torsion springs between the arms. In opposite
  * travel each arm therefore turns about the line through its pivot and the shear centre; in
  * parallel travel both turn as one about the pivot axis.
  *
- * Kinematic (ideal pivots): the pivots are balls and the beam is rigid in bending, which one distance
- * row between two mirror points of the arms makes (the only relative rotation the balls leave besides
- * the twist is the bending about the side-view line from the pivot axis to the shear centre: the row
- * is at a lever arm of the half pivot track from it). Ball pivots and ball join with a revolute would
- * be redundant (mirror symmetry makes one row dependent); this set is not. The twist stays a spring. */
+ * Kinematic (ideal pivots): the pivots are balls and the beam is rigid in bending: its axis (y through
+ * the shear centre) stays one straight line in both arms, a cylindrical joint made of two inline joints
+ * (a point of each arm on the other's axis, half the pivot track apart). The arms may slide along that
+ * axis (the second-order give a real axle takes in its pivot bushings' axial rates); a ball there with
+ * ball pivots would make one row redundant (a lateral force at the shear centre against the pivots and
+ * a bending couple balance each other). The twist stays a spring. */
 #include "twistbeam.h"
 
-#include <math.h>
 #include <stdio.h>
 
 #include "linalg.h"
@@ -55,28 +55,24 @@ static int check_geometry(KcBuildContext *c, const KcVehicleParams *v)
     return 0;
 }
 
-/* The beam between the arms (arm[0] left, arm[1] right): ball at the shear centre, twist spring about y,
- * and the bending springs, or the kinematic car's bending row. */
+/* The beam between the arms (arm[0] left, arm[1] right): its twist spring about y at the shear centre;
+ * compliant, a ball there and the two bending springs; kinematic, the cylindrical joint along its axis. */
 static int add_beam(KcBuildContext *c, const KcVehicleParams *v, const int arm[2])
 {
     double sc[3] = {TB(shear_centre_x), 0.0, TB(shear_centre_z)};
     double xaxis[3] = {1.0, 0.0, 0.0}, yaxis[3] = {0.0, 1.0, 0.0}, zaxis[3] = {0.0, 0.0, 1.0};
-    if (kc_add_ball(c, "beam_shear_centre_R", arm[0], arm[1], sc) < 0) return -1;
     if (kc_add_torsion(c, "twist_beam_R", arm[0], arm[1], yaxis, TB(torsional_rate)) < 0) return -1;
     if (!c->kinematic) {
+        if (kc_add_ball(c, "beam_shear_centre_R", arm[0], arm[1], sc) < 0) return -1;
         if (kc_add_torsion(c, "beam_bending_x_R", arm[0], arm[1], xaxis, TB(vertical_bending_rate)) < 0) return -1;
         return kc_add_torsion(c, "beam_bending_z_R", arm[0], arm[1], zaxis, TB(horizontal_bending_rate)) < 0 ? -1 : 0;
     }
-    /* The bending left free by the balls turns each arm about its own pivot-to-shear-centre line, the two
-     * the same way: the arms rotate against each other about u, the side-view direction from the pivot axis
-     * to the shear centre. Two mirror points a lever h off the shear centre, perpendicular to u in the side
-     * view, then move apart by h per radian of it, while parallel travel (a rigid turn) and the twist
-     * (mirror points moving as mirror images, to first order) keep their distance. */
-    double dx = sc[0] - HP(pivot)[0], dz = sc[2] - HP(pivot)[2], rho = sqrt(dx * dx + dz * dz);
-    double h = HP(pivot)[1];
-    double ql[3] = {sc[0] - h * dz / rho, h, sc[2] + h * dx / rho};
-    double qr[3] = {ql[0], -h, ql[2]};
-    return kc_add_distance(c, "beam_bending_R", arm[0], arm[1], ql, qr) < 0 ? -1 : 0;
+    /* Two points half the pivot track apart on the axis, each of one arm on the other arm's axis: both axes then
+     * pass through both points, so they are one line (mirror-symmetric as a pair). */
+    double half = 0.5 * HP(pivot)[1];
+    double on_left[3] = {sc[0], half, sc[2]}, on_right[3] = {sc[0], -half, sc[2]};
+    if (kc_add_inline(c, "beam_axis_RL", arm[1], arm[0], sc, yaxis, on_right) < 0) return -1;
+    return kc_add_inline(c, "beam_axis_RR", arm[0], arm[1], sc, yaxis, on_left) < 0 ? -1 : 0;
 }
 
 int kc_twistbeam_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner corners[2])

@@ -128,3 +128,21 @@ def roll_gradients(vehicle: dict[str, Any], side: str, d_parallel: float, d_oppo
     par, opp = gradients(vehicle, "parallel", side), gradients(vehicle, "opposite", side)
     own = d_opposite * _sign(side)  # the side's own share of the opposite travel
     return {q: par[q] * d_parallel + opp[q] * own for q in ("toe", "camber")}
+
+
+def contact_point(vehicle: dict[str, Any], travel: float, mode: str, side: str = "left",
+                  radius: float | None = None) -> np.ndarray:
+    """The wheel's lowest point (m, body frame) at ``travel`` in ``mode``: the wheel centre less ``radius``
+    (default the file's unloaded radius) along the wheel plane's steepest downward direction."""
+    p = pose(vehicle, travel, mode, side)
+    r = vehicle["rear"]["tyre"]["unloaded_radius_mm"] * 1e-3 if radius is None else radius
+    a, up = p["axle"], np.array([0.0, 0.0, 1.0])
+    in_plane = up - np.dot(up, a) * a
+    return p["wheel_center"] - r * in_plane / np.linalg.norm(in_plane)
+
+
+def roll_centre_height(vehicle: dict[str, Any], radius: float | None = None, h: float = 1e-4) -> float:
+    """Roll-centre height (m above the design ground) by the swing-arm construction on the contact point's
+    path in opposite travel: d(contact-point y, outward)/dz times its |y| (left side; the right mirrors)."""
+    hi, lo, mid = (contact_point(vehicle, z, "opposite", "left", radius) for z in (h, -h, 0.0))
+    return float((hi[1] - lo[1]) / (2 * h) * abs(mid[1]))
