@@ -1,11 +1,10 @@
 /* twistbeam.c -- twist-beam rear axle template.
  *
  * Two trailing arms, each on the body through its pivot bushing, joined at the shear centre of the
- * beam's cross-section (on the centre line). The beam is stiff in shear and tension next to the
- * bushings, so the join is an ideal ball; there it twists about y (its torsional rate) and bends about
- * x and z (its bending rates), three torsion springs between the arms. In opposite
- * travel each arm therefore turns about the line through its pivot and the shear centre; in
- * parallel travel both turn as one about the pivot axis.
+ * beam's cross-section (on the centre line) by a bushing: the beam's axial and shear rates (far above
+ * the pivot bushings'), its twist about y (its torsional rate), and its bending about x and z (two
+ * torsion springs). In opposite travel each arm therefore turns about the line through its pivot and
+ * the shear centre; in parallel travel both turn as one about the pivot axis.
  *
  * Kinematic (ideal pivots): the pivots are balls and the beam is rigid in bending: its axis (y through
  * the shear centre) stays one straight line in both arms, a cylindrical joint made of two inline joints
@@ -55,18 +54,31 @@ static int check_geometry(KcBuildContext *c, const KcVehicleParams *v)
     return 0;
 }
 
-/* The beam between the arms (arm[0] left, arm[1] right): its twist spring about y at the shear centre;
- * compliant, a ball there and the two bending springs; kinematic, the cylindrical joint along its axis. */
+/* The beam between the arms (arm[0] left, arm[1] right). Compliant: a bushing at the shear centre with the
+ * beam's axial and shear rates and its twist about y, and its two bending springs; kinematic: its twist
+ * spring and the cylindrical joint along its axis. */
 static int add_beam(KcBuildContext *c, const KcVehicleParams *v, const int arm[2])
 {
     double sc[3] = {TB(shear_centre_x), 0.0, TB(shear_centre_z)};
     double xaxis[3] = {1.0, 0.0, 0.0}, yaxis[3] = {0.0, 1.0, 0.0}, zaxis[3] = {0.0, 0.0, 1.0};
-    if (kc_add_torsion(c, "twist_beam_R", arm[0], arm[1], yaxis, TB(torsional_rate)) < 0) return -1;
     if (!c->kinematic) {
-        if (kc_add_ball(c, "beam_shear_centre_R", arm[0], arm[1], sc) < 0) return -1;
-        if (kc_add_torsion(c, "beam_bending_x_R", arm[0], arm[1], xaxis, TB(vertical_bending_rate)) < 0) return -1;
-        return kc_add_torsion(c, "beam_bending_z_R", arm[0], arm[1], zaxis, TB(horizontal_bending_rate)) < 0 ? -1 : 0;
+        /* Finite translation rates, not a ball: loads passed through an ideal joint would move no wheel, and
+         * the axle's compliance matrix would lose three directions (only semi-definite). Each spring is a
+         * pair of halves, one in either arm's axes, so the beam stays mirror-symmetric when the arms have
+         * turned against each other (one element measures its deflection in its first body's axes). */
+        static const char *const name[2][3] = {{"twist_beam_RL", "beam_bending_x_RL", "beam_bending_z_RL"},
+                                               {"twist_beam_RR", "beam_bending_x_RR", "beam_bending_z_RR"}};
+        for (int k = 0; k < 2; k++) {
+            int bi = arm[k], bj = arm[1 - k];
+            KcBushingSpec beam = {{0.5 * TB(axial_rate), 0.5 * TB(shear_rate), 0.5 * TB(torsional_rate), 0.0},
+                                  {NULL, NULL, NULL, NULL}, 0.0, {0.0, 0.0}, {0.0, 0.0}, "rear.twist_beam"};
+            if (kc_add_bushing(c, name[k][0], bi, bj, sc, yaxis, &beam) < 0) return -1;
+            if (kc_add_torsion(c, name[k][1], bi, bj, xaxis, 0.5 * TB(vertical_bending_rate)) < 0) return -1;
+            if (kc_add_torsion(c, name[k][2], bi, bj, zaxis, 0.5 * TB(horizontal_bending_rate)) < 0) return -1;
+        }
+        return 0;
     }
+    if (kc_add_torsion(c, "twist_beam_R", arm[0], arm[1], yaxis, TB(torsional_rate)) < 0) return -1;
     /* Two points half the pivot track apart on the axis, each of one arm on the other arm's axis: both axes then
      * pass through both points, so they are one line (mirror-symmetric as a pair). */
     double half = 0.5 * HP(pivot)[1];
