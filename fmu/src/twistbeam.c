@@ -79,8 +79,8 @@ static int add_beam(KcBuildContext *c, const KcVehicleParams *v, const int arm[2
         return 0;
     }
     if (kc_add_torsion(c, "twist_beam_R", arm[0], arm[1], yaxis, TB(torsional_rate)) < 0) return -1;
-    /* Two points half the pivot track apart on the axis, each of one arm on the other arm's axis: both axes then
-     * pass through both points, so they are one line (mirror-symmetric as a pair). */
+    /* Two points half the pivot track apart on the axis, each of one arm on the other arm's axis: both
+     * axes then pass through both points, so they are one line (mirror-symmetric as a pair). */
     double half = 0.5 * HP(pivot)[1];
     double on_left[3] = {sc[0], half, sc[2]}, on_right[3] = {sc[0], -half, sc[2]};
     if (kc_add_inline(c, "beam_axis_RL", arm[1], arm[0], sc, yaxis, on_right) < 0) return -1;
