@@ -63,18 +63,23 @@ static int add_beam(KcBuildContext *c, const KcVehicleParams *v, const int arm[2
     double xaxis[3] = {1.0, 0.0, 0.0}, yaxis[3] = {0.0, 1.0, 0.0}, zaxis[3] = {0.0, 0.0, 1.0};
     if (!c->kinematic) {
         /* Finite translation rates, not a ball: loads passed through an ideal joint would move no wheel, and
-         * the axle's compliance matrix would lose three directions (only semi-definite). Each spring is a
-         * pair of halves, one in either arm's axes, so the beam stays mirror-symmetric when the arms have
-         * turned against each other (one element measures its deflection in its first body's axes). */
-        static const char *const name[2][3] = {{"twist_beam_RL", "beam_bending_x_RL", "beam_bending_z_RL"},
-                                               {"twist_beam_RR", "beam_bending_x_RR", "beam_bending_z_RR"}};
+         * the axle's compliance matrix would lose three directions (only semi-definite). The bushing's conical
+         * rate takes the lower bending rate about both x and z, a torsion spring the rest about the stiffer
+         * axis (the same energy as one spring per axis, in fewer elements). Each is a pair of halves, one in
+         * either arm's axes, so the beam stays mirror-symmetric when the arms have turned against each other
+         * (one element measures its deflection in its first body's axes). */
+        double vert = TB(vertical_bending_rate), horiz = TB(horizontal_bending_rate);
+        double conical = vert < horiz ? vert : horiz, rest = vert < horiz ? horiz - vert : vert - horiz;
+        const double *rest_axis = vert < horiz ? zaxis : xaxis;
+        static const char *const name[2][2] = {{"twist_beam_RL", "beam_bending_RL"},
+                                               {"twist_beam_RR", "beam_bending_RR"}};
         for (int k = 0; k < 2; k++) {
             int bi = arm[k], bj = arm[1 - k];
-            KcBushingSpec beam = {{0.5 * TB(axial_rate), 0.5 * TB(shear_rate), 0.5 * TB(torsional_rate), 0.0},
-                                  {NULL, NULL, NULL, NULL}, 0.0, {0.0, 0.0}, {0.0, 0.0}, "rear.twist_beam"};
+            double rate[4] = {0.5 * TB(axial_rate), 0.5 * TB(shear_rate), 0.5 * TB(torsional_rate), 0.5 * conical};
+            KcBushingSpec beam = {{rate[0], rate[1], rate[2], rate[3]}, {NULL, NULL, NULL, NULL}, 0.0, {0.0, 0.0},
+                                  {0.0, 0.0}, "rear.twist_beam"};
             if (kc_add_bushing(c, name[k][0], bi, bj, sc, yaxis, &beam) < 0) return -1;
-            if (kc_add_torsion(c, name[k][1], bi, bj, xaxis, 0.5 * TB(vertical_bending_rate)) < 0) return -1;
-            if (kc_add_torsion(c, name[k][2], bi, bj, zaxis, 0.5 * TB(horizontal_bending_rate)) < 0) return -1;
+            if (rest > 0.0 && kc_add_torsion(c, name[k][1], bi, bj, rest_axis, 0.5 * rest) < 0) return -1;
         }
         return 0;
     }
