@@ -157,11 +157,11 @@ def corner_names(quantity: str) -> list[str]:
     return [f"{c}.{quantity}" for c in CORNERS]
 
 
-def temp_vehicle(modify: Mapping[str, object] | None = None, drop: Iterable[str] = ()) -> Path:
-    """A copy of the example vehicle with dotted keys replaced or removed, in a temp dir."""
+def temp_vehicle(modify: Mapping[str, object] | None = None, drop: Iterable[str] = (), base: Path = VEHICLE) -> Path:
+    """A copy of the example vehicle (or of `base`) with dotted keys replaced or removed, in a temp dir."""
     import json
 
-    data = json.loads(VEHICLE.read_text())
+    data = json.loads(base.read_text())
     for key, value in (modify or {}).items():
         node = data
         parts = key.split(".")

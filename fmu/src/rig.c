@@ -216,25 +216,12 @@ void kc_rig_store_references(KcRig *rig, KcVehicleModel *vm, int lock)
     }
 }
 
-/* Steering axis and strut of a MacPherson corner: out = caster, KPI (rad, vehicle axes), scrub radius,
- * trail (m, ground plane, wheel axes) and damper length (m); a: the corner's outward axle (world). The axis runs from the lower ball joint to the
- * top mount (of a two-link lower arm from the virtual joint, where the axis meets both link lines:
- * kc_corner_axis_lower_point); with a compliant mount the body's mount point sits off the strut axis, so its point on the
- * upright's strut axis is used (the upright turns about that line, not about a point on the body). */
-static void steering_axis(const KcVehicleModel *vm, const double Rv[9], int c, const double a[3], double out[5])
+/* Steering axis outputs of a corner whose axis runs from `ball` up to `top` (world): out = caster, KPI (rad,
+ * vehicle axes), scrub radius, trail (m, ground plane, wheel axes); a: the corner's outward axle (world). */
+static void axis_outputs(const KcVehicleModel *vm, const double Rv[9], const KcCorner *cn, const double a[3],
+                         const double top[3], const double ball[3], double out[4])
 {
-    const KcCorner *cn = &vm->corner[c];
-    const KcElement *tm = &vm->sys.el[cn->top_mount];
-    const KcBody *up = &vm->sys.body[tm->bi], *body = &vm->sys.body[tm->bj];
-    double lower[3], dir[3], mount[3], d[3], top[3], ball[3], sw[3], s[3];
-    kc_body_point(up, tm->ri, lower);
-    m3_mul_vec(dir, up->R, tm->ai);
-    kc_body_point(body, tm->rj, mount);
-    v3_sub(d, mount, lower);
-    double slide = v3_dot(d, dir); /* strut_lower to the top mount along the strut: the damper length */
-    v3_copy(top, lower);
-    v3_axpy(top, slide, dir);
-    kc_corner_axis_lower_point(&vm->sys, cn, top, ball);
+    double d[3], sw[3], s[3];
     v3_sub(d, top, ball);
     v3_normalize(sw, d);
     m3_tmul_vec(s, Rv, sw);
@@ -250,7 +237,42 @@ static void steering_axis(const KcVehicleModel *vm, const double Rv[9], int c, c
     v3_normalize(f, f);
     out[2] = -side * (-f[1] * r[0] + f[0] * r[1]); /* inboard component: -side * ((z x f) . r) */
     out[3] = f[0] * r[0] + f[1] * r[1];
+}
+
+/* Steering axis and strut of a MacPherson corner: out = caster, KPI, scrub radius, trail (axis_outputs) and
+ * damper length (m). The axis runs from the lower ball joint to the
+ * top mount (of a two-link lower arm from the virtual joint, where the axis meets both link lines:
+ * kc_corner_axis_lower_point); with a compliant mount the body's mount point sits off the strut axis, so its point on the
+ * upright's strut axis is used (the upright turns about that line, not about a point on the body). */
+static void steering_axis(const KcVehicleModel *vm, const double Rv[9], int c, const double a[3], double out[5])
+{
+    const KcCorner *cn = &vm->corner[c];
+    const KcElement *tm = &vm->sys.el[cn->top_mount];
+    const KcBody *up = &vm->sys.body[tm->bi], *body = &vm->sys.body[tm->bj];
+    double lower[3], dir[3], mount[3], d[3], top[3], ball[3];
+    kc_body_point(up, tm->ri, lower);
+    m3_mul_vec(dir, up->R, tm->ai);
+    kc_body_point(body, tm->rj, mount);
+    v3_sub(d, mount, lower);
+    double slide = v3_dot(d, dir); /* strut_lower to the top mount along the strut: the damper length */
+    v3_copy(top, lower);
+    v3_axpy(top, slide, dir);
+    kc_corner_axis_lower_point(&vm->sys, cn, top, ball);
+    axis_outputs(vm, Rv, cn, a, top, ball, out);
     out[4] = slide;
+}
+
+/* Steering axis of a double wishbone corner: the line through its two ball joints on the upright; the damper
+ * is the coilover, its length the spring element's. */
+static void ball_joint_axis(const KcVehicleModel *vm, const double Rv[9], int c, const double a[3], double out[5])
+{
+    const KcCorner *cn = &vm->corner[c];
+    const KcBody *up = &vm->sys.body[cn->carrier];
+    double top[3], ball[3];
+    kc_body_point(up, cn->upper_local, top);
+    kc_body_point(up, cn->ball_local, ball);
+    axis_outputs(vm, Rv, cn, a, top, ball, out);
+    out[4] = vm->sys.el[cn->spring].length;
 }
 
 KC_FLATTEN void kc_rig_outputs(const KcRig *rig, KcVehicleModel *vm, KcValues *v)
@@ -350,6 +372,7 @@ KC_FLATTEN void kc_rig_outputs(const KcRig *rig, KcVehicleModel *vm, KcValues *v
         for (int c = 0; c < 2; c++) {
             double g[5] = {0.0, 0.0, 0.0, 0.0, 0.0};
             if (vm->corner[c].top_mount >= 0) steering_axis(vm, Rv, c, axle[c], g);
+            else if (vm->corner[c].axis_upper) ball_joint_axis(vm, Rv, c, axle[c], g);
             for (int k = 0; k < 5; k++) r[vr[c][k]] = g[k];
         }
     }

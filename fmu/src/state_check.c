@@ -237,7 +237,8 @@ static int check_vehicle(const Check *c, const KcVehicleModel *vm)
                 return -1;
             }
         }
-        if (index_in(c, cn->lower_links, 0, 2, "corner[%d].lower_links", k)) {
+        if (index_in(c, cn->lower_links, 0, 2, "corner[%d].lower_links", k)
+            || index_in(c, cn->axis_upper, 0, 1, "corner[%d].axis_upper", k)) {
             return -1;
         }
         for (int j = 0; j < cn->lower_links; j++) {

@@ -27,6 +27,11 @@ typedef struct KcCorner {
      * joint is ball_local) and, per link, the element holding its outer end on the carrier (lower_arm.h). */
     int lower_links;
     int lower_link[2];
+    /* A steering axis through two ball joints on the carrier (double wishbone, top_mount = -1): 1, and the
+     * upper ball joint in the carrier's axes (the lower one is ball_local); the damper is then the spring
+     * element's line (a coilover). 0 elsewhere. */
+    int axis_upper;
+    double upper_local[3];
 } KcCorner;
 
 typedef struct KcBuildContext {

@@ -5,6 +5,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "double_wishbone.h"
 #include "linalg.h"
 #include "steering.h"
 #include "twistbeam.h"
@@ -13,8 +14,8 @@ static int build(KcVehicleModel *vm, KcBuildContext *cx, const KcVehicleParams *
 {
     KcSystem *s = &vm->sys;
 
-    if (p->front_template != KC_FRONT_TEMPLATE_MACPHERSONSTRUT || p->rear_template != KC_REAR_TEMPLATE_TWISTBEAM) {
-        snprintf(err, errlen, "keys 'front.template'/'rear.template': unsupported suspension template");
+    if (p->rear_template != KC_REAR_TEMPLATE_TWISTBEAM) {
+        snprintf(err, errlen, "key 'rear.template': unsupported suspension template");
         return -1;
     }
     /* Rig centre: midway between the axles, on the centre line, at ground height. */
@@ -23,7 +24,17 @@ static int build(KcVehicleModel *vm, KcBuildContext *cx, const KcVehicleParams *
     if (vm->chassis < 0) return -1;
     s->body[vm->chassis].kind = KC_BODY_TABLE;
     cx->chassis = vm->chassis;
-    if (kc_macpherson_build(cx, p, &vm->corner[KC_FL], &vm->steering)) return -1;
+    switch (p->front_template) {
+    case KC_FRONT_TEMPLATE_MACPHERSONSTRUT:
+        if (kc_macpherson_build(cx, p, &vm->corner[KC_FL], &vm->steering)) return -1;
+        break;
+    case KC_FRONT_TEMPLATE_DOUBLEWISHBONE:
+        if (kc_double_wishbone_build(cx, p, &vm->corner[KC_FL], &vm->steering)) return -1;
+        break;
+    default:
+        snprintf(err, errlen, "key 'front.template': unsupported suspension template");
+        return -1;
+    }
     if (kc_twistbeam_build(cx, p, &vm->corner[KC_RL])) return -1;
 
     /* Sprung mass and its centre of gravity follow from the whole-vehicle values. */
