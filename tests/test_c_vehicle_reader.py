@@ -90,7 +90,7 @@ def schema_rows(path: Path = SCHEMA_CSV) -> list[Row]:
     return rows
 
 
-EXAMPLES = (COMPACT_CAR, COMPACT_CAR.parent / "compact_car_two_link.json")
+EXAMPLES = (COMPACT_CAR, COMPACT_CAR.parent / "compact_car_two_link.json", COMPACT_CAR.parent / "sedan_dw_front.json")
 """The example vehicles: between them every variant a conditional key belongs to."""
 
 
@@ -303,10 +303,11 @@ def _get(doc: dict[str, Any], key: str) -> Any:
 
 
 def _set(doc: dict[str, Any], key: str, value: Any) -> None:
+    """Sets a dotted key, making the groups it lies in when absent (a key of a group the example has not)."""
     parts = key.split(".")
     node = doc
     for part in parts[:-1]:
-        node = node[part]
+        node = node.setdefault(part, {})
     node[parts[-1]] = value
 
 

@@ -138,7 +138,7 @@ BAD_VEHICLES = {
     "type": lambda d: d["mass"].update(total_kg="1250"),
     "vec3 length": lambda d: d["front"]["hardpoints"].update(lca_front=[1.0, 2.0]),
     "vec3 component": lambda d: d["front"]["hardpoints"].update(lca_front=[1.0, "a", 3.0]),
-    "enum": lambda d: d["front"].update(template="DoubleWishbone"),
+    "enum": lambda d: d["front"].update(template="MultiLink"),
     "group": lambda d: d["front"].update(spring=28.0),
     "string": lambda d: d.update(name=5),
 }

@@ -50,11 +50,14 @@ def test_example_loads_with_si_values():
     assert vehicle["front.hardpoints.wheel_center"] == pytest.approx((0.0, 0.74, 0.3))
     assert vehicle.values["front.hardpoints.wheel_center"] == (0.0, 740.0, 300.0)
     assert vehicle["front.template"] == "MacPhersonStrut"
-    # every key of the schema but the other variant's (the two-link lower arm's points)
+    # every key of the schema but the other variants' (the two-link lower arm's points, the double wishbone's)
     others = {k for k, spec in vehicle_schema().items() if spec.when_key is not None
-              and "a_arm" not in spec.when_values}
-    assert others == {"front.hardpoints.front_link_outer", "front.hardpoints.rear_link_outer"}
-    assert set(vehicle.si) == set(vehicle_schema()) - others
+              and not {"a_arm", "MacPhersonStrut"} & set(spec.when_values)}
+    double_wishbone = {k for k, spec in vehicle_schema().items() if spec.when_values == ("DoubleWishbone",)}
+    assert "front.hardpoints.uca_outer" in double_wishbone
+    assert others == {"front.hardpoints.front_link_outer", "front.hardpoints.rear_link_outer"} | double_wishbone
+    # (an other variant's number or choice left out reads as 0 or its first value, as in C; a point is not read)
+    assert set(vehicle.si) == set(vehicle_schema()) - {k for k in others if vehicle_schema()[k].type == "vec3"}
     assert vehicle.raw["mass"]["total_kg"] == 1250.0
 
 
@@ -117,10 +120,10 @@ def test_out_of_range_gives_range_and_unit(tmp_path):
 
 
 def test_enum(tmp_path):
-    error = error_for(tmp_path, lambda d: d["front"].update(template="DoubleWishbone"))
+    error = error_for(tmp_path, lambda d: d["front"].update(template="MultiLink"))
     assert error.key == "front.template"
     assert str(error).endswith(
-        "key 'front.template': expected one of 'MacPhersonStrut', got 'DoubleWishbone'"
+        "key 'front.template': expected one of 'MacPhersonStrut', 'DoubleWishbone', got 'MultiLink'"
     )
 
 

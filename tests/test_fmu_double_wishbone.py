@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fmpy.fmi1 import FMICallException
 
 from tests.fmu_harness import ROOT, FmuRun, temp_vehicle
 from tests.reference import double_wishbone
@@ -152,3 +153,37 @@ def test_coilover_on_the_upper_arm_carries_the_load(vehicle):
     rec = _sweeps(path)
     assert np.ptp(rec["bounce.FL.spring_length"]) > 0.02
     np.testing.assert_array_equal(rec["bounce.FL.damper_length"], rec["bounce.FL.spring_length"])
+
+
+def _init_error(path: Path) -> str:
+    log: list[str] = []
+    with pytest.raises(FMICallException):
+        FmuRun(vehicle_file=path, log=log)
+    return "\n".join(log)
+
+
+@pytest.mark.parametrize(("modify", "drop", "expected"), [
+    # a MacPherson key the schema cannot refuse (optional): the template does
+    ({"front.bushings.top_mount_axial_N_per_mm": 2000.0}, [],
+     "key 'front.bushings.top_mount_axial_N_per_mm': a MacPhersonStrut key, not allowed for front.template DoubleWishbone"),
+    # a MacPherson key the schema refuses by name, in the reader
+    ({"front.hardpoints.strut_top": [-40.0, 560.0, 880.0]}, [],
+     "key 'front.hardpoints.strut_top': not used when 'front.template' is 'DoubleWishbone'"),
+    # the double wishbone's lower arm is an A-arm
+    ({"front.lower_arm": "two_link", "front.hardpoints.front_link_outer": [0.0, 770.0, 110.0],
+      "front.hardpoints.rear_link_outer": [-40.0, 770.0, 110.0]}, ["front.hardpoints.lca_outer"], "key 'front.lower_arm'"),
+    # the upper ball joint on the upper arm's own pivot axis
+    ({"front.hardpoints.uca_outer": [-175.0, 490.0, 537.5]}, [], "key 'front.hardpoints.uca_outer'"),
+    # coincident upper pivots
+    ({"front.hardpoints.uca_rear": [-100.0, 470.0, 535.0]}, [], "front.hardpoints.uca_rear"),
+    # the tie rod's outer joint on the steering axis: nothing holds the upright's steer
+    ({"front.hardpoints.tierod_outer": [-20.0, 732.5, 322.5]}, [], "key 'front.hardpoints.tierod_outer'"),
+    # the coilover's arm mount on that arm's pivot axis
+    ({"front.coilover_arm": "upper_arm", "front.hardpoints.spring_lower": [-175.0, 490.0, 537.5]}, [],
+     "key 'front.hardpoints.spring_lower'"),
+    # a double wishbone key missing
+    ({}, ["front.uca_mass_kg"], "missing key 'front.uca_mass_kg'"),
+])
+def test_bad_double_wishbone_file_names_the_key(modify, drop, expected):
+    message = _init_error(temp_vehicle(modify, drop, base=SEDAN))
+    assert expected in message, message

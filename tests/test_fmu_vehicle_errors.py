@@ -24,7 +24,7 @@ def _init_error(path) -> str:
         ({"front.spring.rate_N_per_mm": "stiff"}, [], "front.spring.rate_N_per_mm"),
         ({"front.spring.rate_N_per_mm": -5.0}, [], "front.spring.rate_N_per_mm"),
         ({"rear.tyre.vertical_rate_N_per_mm": 0.0}, [], "rear.tyre.vertical_rate_N_per_mm"),
-        ({"front.template": "DoubleWishbone"}, [], "front.template"),
+        ({"front.template": "MultiLink"}, [], "front.template"),
         ({"front.hardpoints.lca_front": [1.0, 2.0]}, [], "front.hardpoints.lca_front"),
         # Zero-length link: the tie rod's two ends coincide.
         ({"front.hardpoints.tierod_outer": [-140.0, 370.0, 341.0]}, [], "tie rod"),

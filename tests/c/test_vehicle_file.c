@@ -259,12 +259,14 @@ static void test_errors(T *t, const char *base)
                              "missing key 'front.hardpoints.lca_front' (Lower control arm front inner pivot (body): "
                              "an array of 3 numbers in mm)", 0));
     CHECK(t, edit_fails_with(base, "\"template\": \"MacPhersonStrut\",", "",
-                             "missing key 'front.template' (Front suspension template: one of 'MacPhersonStrut')", 0));
+                             "missing key 'front.template' (Front suspension template: one of 'MacPhersonStrut', 'DoubleWishbone')", 0));
     CHECK(t, edit_fails_with(base, "\"name\": \"kcrig example compact car\",", "",
                              "missing key 'name' (Vehicle name shown in results and reports: a string)", 0));
     for (i = 0; i < KC_VEHICLE_N_KEYS; i++) {
-        /* a conditional key counts when it belongs to the default variant (its chooser absent: index 0) */
-        required += kc_vehicle_keys[i].required && (kc_vehicle_keys[i].when_key < 0 || (kc_vehicle_keys[i].when_mask & 1ul))
+        /* a conditional key counts when it belongs to the default variant (an optional chooser absent: index
+         * 0); an absent required chooser (front.template) decides nothing, so its keys are not counted */
+        const KcVehicleKey *k = &kc_vehicle_keys[i];
+        required += k->required && (k->when_key < 0 || (!kc_vehicle_keys[k->when_key].required && (k->when_mask & 1ul)))
                     ? 1 : 0;
     }
     snprintf(msg, sizeof msg, "missing key 'name' (Vehicle name shown in results and reports: a string), and %lu "
@@ -403,14 +405,14 @@ static void test_errors(T *t, const char *base)
                              "Infinity)", 0));
 
     /* enums */
-    CHECK(t, edit_fails_with(base, "\"MacPhersonStrut\"", "\"DoubleWishbone\"",
-                             "key 'front.template': expected one of 'MacPhersonStrut', got 'DoubleWishbone'", 0));
+    CHECK(t, edit_fails_with(base, "\"MacPhersonStrut\"", "\"MultiLink\"",
+                             "key 'front.template': expected one of 'MacPhersonStrut', 'DoubleWishbone', got 'MultiLink'", 0));
     CHECK(t, edit_fails_with(base, "\"MacPhersonStrut\"", "\"macphersonstrut\"",
-                             "key 'front.template': expected one of 'MacPhersonStrut', got 'macphersonstrut'", 0));
+                             "key 'front.template': expected one of 'MacPhersonStrut', 'DoubleWishbone', got 'macphersonstrut'", 0));
     CHECK(t, edit_fails_with(base, "\"MacPhersonStrut\"", "\"MacPhersonStrut \"",
-                             "key 'front.template': expected one of 'MacPhersonStrut', got 'MacPhersonStrut '", 0));
+                             "key 'front.template': expected one of 'MacPhersonStrut', 'DoubleWishbone', got 'MacPhersonStrut '", 0));
     CHECK(t, edit_fails_with(base, "\"MacPhersonStrut\"", "0",
-                             "key 'front.template': expected one of 'MacPhersonStrut', got a number", 0));
+                             "key 'front.template': expected one of 'MacPhersonStrut', 'DoubleWishbone', got a number", 0));
     CHECK(t, edit_fails_with(base, "\"TwistBeam\"", "\"Twist\\nBeam\"",
                              "key 'rear.template': expected one of 'TwistBeam', got 'Twist\\nBeam'", 0));
 

@@ -1,0 +1,93 @@
+"""The compliant double wishbone sedan (vehicles/sedan_dw_front.json) through the engine: its compliance
+matrix (Maxwell-Betti, positive definite, mirrored), the lateral and braking compliance tests against that
+matrix (large loads over a loop against small steps at set-up), and the standard tests' metrics in the
+ranges published for passenger cars (shared kc-reference section 4: front bump steer -2 to -10 deg/m,
+aligning torque compliance 0.5 to 1.5 deg/kN.m)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from kcengine import CreateKCTest, VirtualKCTestRig
+from kcengine.analysis.compliance import compliance_matrix
+from kcengine.analysis.metrics import standard_metrics
+from tests.conftest import require_built
+from tests.fmu_harness import FMU_PATH, ROOT
+
+SEDAN = ROOT / "vehicles" / "sedan_dw_front.json"
+PADS_HELD_IN_X = {f"{c}.pad_x_mode": 1 for c in ("FL", "FR", "RL", "RR")}
+
+
+@pytest.fixture(scope="module")
+def rig():
+    require_built(FMU_PATH, ".venv/bin/python fmu/build.py")
+    with VirtualKCTestRig(FMU_PATH, vehicle=SEDAN, parameters={"solver_tolerance": 1e-9}) as r:
+        yield r
+
+
+def _metric(frame, name: str, corner: str) -> float:
+    return float(frame[(frame["metric"] == name) & (frame["location"] == corner)]["value"].iloc[0])
+
+
+@pytest.mark.parametrize("axle", ["F", "R"])
+def test_matrix_is_symmetric_mirrored_and_positive(rig, axle):
+    cm = compliance_matrix(rig, axle)
+    assert cm.asymmetry < 1e-6
+    c = cm.si()
+    assert np.all(np.linalg.eigvalsh(0.5 * (c + c.T)) > 0)
+    m = np.diag([1, -1, 1, -1, 1, -1])
+    np.testing.assert_allclose(c[6:, 6:], m @ c[:6, :6] @ m, atol=1e-6 * np.abs(c).max())
+
+
+@pytest.fixture(scope="module")
+def patch(rig):
+    """Contact-patch matrices: pads held in x (as the lateral test has them), and free (braking)."""
+    return {held: compliance_matrix(rig, "F", at="contact patch", inputs=PADS_HELD_IN_X if held else None)
+            .derived().set_index(["corner", "response", "load"]) for held in (True, False)}
+
+
+@pytest.mark.parametrize(("test_no", "metric", "response", "load"), [
+    ("1.1", "lateral force toe (in phase)", "toe", "Fy"),
+    ("1.1", "lateral force camber (in phase)", "camber", "Fy"),
+    ("2.1", "braking force toe (in phase)", "toe", "Fx"),
+])
+def test_compliance_tests_match_the_matrix(rig, patch, test_no, metric, response, load):
+    frame = standard_metrics(rig.run(CreateKCTest(test_no).replace(power_assist=False)))
+    for corner in ("FL", "FR"):
+        value = patch[load == "Fy"].loc[(corner, response, load), "in phase"]
+        assert abs(value) > 1e-3
+        assert _metric(frame, metric, corner) == pytest.approx(value, rel=0.05), corner
+
+
+@pytest.mark.parametrize(("test_no", "metrics"), [
+    ("4.1", ("bump steer", "bump camber", "wheel rate", "bump caster", "caster", "KPI")),
+    ("5.1", ("roll stiffness", "roll camber", "roll steer")),
+    ("7.1", ("steering ratio", "Ackermann")),
+])
+def test_standard_tests_give_the_metrics(rig, test_no, metrics):
+    frame = standard_metrics(rig.run(CreateKCTest(test_no)))
+    for name in metrics:
+        rows = frame[(frame["metric"] == name) & frame["location"].isin(("FL", "FR", "F"))]
+        assert len(rows) > 0, (name, sorted(set(frame["metric"])))
+        values = rows["value"].to_numpy(dtype=float)
+        assert np.all(np.isfinite(values)) and np.any(values != 0.0), (name, rows)
+
+
+def test_front_bump_steer_in_the_published_range(rig):
+    frame = standard_metrics(rig.run(CreateKCTest("4.1")))
+    rows = frame[(frame["metric"] == "bump steer") & frame["location"].isin(("FL", "FR"))]
+    print(rows[["location", "value", "unit"]].to_string())
+    for _, row in rows.iterrows():
+        per_m = row["value"] * {"deg/m": 1.0, "deg/mm": 1e3}[row["unit"]]
+        assert -10.0 <= per_m <= -2.0, row
+
+
+def test_aligning_torque_compliance_in_the_published_range(rig):
+    frame = standard_metrics(rig.run(CreateKCTest("3.1")))  # power assist on, as cars are tested
+    rows = frame[frame["metric"].str.startswith("aligning torque toe") & frame["location"].isin(("FL", "FR"))]
+    print(rows[["metric", "location", "value", "unit"]].to_string())
+    assert len(rows) > 0, sorted(set(frame["metric"]))
+    for _, row in rows.iterrows():
+        per_knm = abs(row["value"]) * {"deg/kN.m": 1.0, "deg/kNm": 1.0, "deg/N.m": 1e3, "deg/100 N.m": 10.0}[row["unit"]]
+        assert 0.5 <= per_knm <= 1.5, row
