@@ -19,6 +19,7 @@ from fmpy.fmi1 import FMICallException
 
 from tests.fmu_harness import ROOT, FmuRun, temp_vehicle
 from tests.reference import double_wishbone
+from tests.test_fmu_model_behaviour import run_model_cycles, sanitized_fmu
 
 DEG = math.pi / 180.0
 SEDAN = ROOT / "vehicles" / "sedan_dw_front.json"
@@ -187,3 +188,18 @@ def _init_error(path: Path) -> str:
 def test_bad_double_wishbone_file_names_the_key(modify, drop, expected):
     message = _init_error(temp_vehicle(modify, drop, base=SEDAN))
     assert expected in message, message
+
+
+@pytest.fixture(scope="module")
+def asan_build(tmp_path_factory) -> Path:
+    return sanitized_fmu(tmp_path_factory)
+
+
+def test_cycles_under_sanitizers(asan_build, tmp_path):
+    """tests/c/model_cycles.c on the double wishbone: 100 cycles of instantiate, settle (or refuse a bad
+    sedan), set-up, steps through bounce, roll and steering, state replay and free, every tenth on the
+    compliant sedan with force-deflection tables on every upper-arm bushing axis; AddressSanitizer and UBSan."""
+    bad = temp_vehicle({"front.hardpoints.uca_rear": [-100.0, 470.0, 535.0]}, base=SEDAN)
+    tables = {f"front.bushings.{b}.{axis}_curve": [[0, 0], [0.5, 400], [1, 1200], [3, 9000]]
+              for b in ("uca_front", "uca_rear") for axis in ("axial", "radial", "torsional", "conical")}
+    run_model_cycles(asan_build, tmp_path, bad, 100, temp_vehicle(tables, base=SEDAN))

@@ -74,16 +74,21 @@ def test_standard_tests_give_the_metrics(rig, test_no, metrics):
         assert np.all(np.isfinite(values)) and np.any(values != 0.0), (name, rows)
 
 
-def test_front_bump_steer_in_the_published_range(rig):
+def test_bump_steer_in_the_published_ranges(rig):
+    """Front -2 to -10 deg/m, rear 0 to +4 deg/m."""
     frame = standard_metrics(rig.run(CreateKCTest("4.1")))
-    rows = frame[(frame["metric"] == "bump steer") & frame["location"].isin(("FL", "FR"))]
+    rows = frame[frame["metric"] == "bump steer"]
     print(rows[["location", "value", "unit"]].to_string())
+    assert sorted(rows["location"]) == ["FL", "FR", "RL", "RR"]
     for _, row in rows.iterrows():
         per_m = row["value"] * {"deg/m": 1.0, "deg/mm": 1e3}[row["unit"]]
-        assert -10.0 <= per_m <= -2.0, row
+        low, high = (-10.0, -2.0) if row["location"].startswith("F") else (0.0, 4.0)
+        assert low <= per_m <= high, row
 
 
 def test_aligning_torque_compliance_in_the_published_range(rig):
+    """The steered front, in phase, power assist on (the twist-beam rear, 0.25 deg/kN.m, is the compact car's
+    beam scaled, as stiff in yaw as that car's)."""
     frame = standard_metrics(rig.run(CreateKCTest("3.1")))  # power assist on, as cars are tested
     rows = frame[frame["metric"].str.startswith("aligning torque toe") & frame["location"].isin(("FL", "FR"))]
     print(rows[["metric", "location", "value", "unit"]].to_string())
@@ -91,3 +96,20 @@ def test_aligning_torque_compliance_in_the_published_range(rig):
     for _, row in rows.iterrows():
         per_knm = abs(row["value"]) * {"deg/kN.m": 1.0, "deg/kNm": 1.0, "deg/N.m": 1e3, "deg/100 N.m": 10.0}[row["unit"]]
         assert 0.5 <= per_knm <= 1.5, row
+
+
+@pytest.mark.parametrize("kinematic", [False, True])
+def test_every_workbook_test_runs_and_reports_what_the_macpherson_car_reports(kinematic):
+    """Every test of the workbook (every rig mode it uses) on the sedan: the same metrics at the same
+    locations as on the MacPherson compact car, finite where that car's are."""
+    from kcengine.spec.workbook import _Sheet
+
+    numbers = list(_Sheet(None).numbers)
+    frames = {}
+    for car, path in (("macpherson", None), ("double_wishbone", SEDAN)):
+        with VirtualKCTestRig(FMU_PATH, vehicle=path, parameters={"kinematic": kinematic}) as rig:
+            frames[car] = [standard_metrics(rig.run(CreateKCTest(n))) for n in numbers]
+    for n, a, b in zip(numbers, frames["macpherson"], frames["double_wishbone"], strict=True):
+        assert list(zip(a["metric"], a["location"])) == list(zip(b["metric"], b["location"])), n
+        va, vb = a["value"].to_numpy(dtype=float), b["value"].to_numpy(dtype=float)
+        np.testing.assert_array_equal(np.isfinite(va), np.isfinite(vb), err_msg=n)

@@ -158,8 +158,8 @@ def test_state_leaves_the_solver_scratch_out_and_reset_and_restore_rerun_bit_for
     assert first == after_reset == elsewhere
 
 
-@pytest.fixture(scope="module")
-def asan_build(tmp_path_factory) -> Path:
+def sanitized_fmu(tmp_path_factory) -> Path:
+    """The full FMU built with AddressSanitizer and UBSan, extracted: its folder."""
     subprocess.run([sys.executable, str(ROOT / "fmu" / "build.py"), "--variant", "full", "--sanitize"], check=True,
                    capture_output=True)
     d = tmp_path_factory.mktemp("asan full")
@@ -167,12 +167,30 @@ def asan_build(tmp_path_factory) -> Path:
     return d
 
 
-def test_model_cycles_under_sanitizers(asan_build, tmp_path):
-    """1000 cycles: instantiate, settle (or refuse a bad vehicle file, or load one with force-deflection
-    tables), set-up, 60 steps, state replay, free."""
+@pytest.fixture(scope="module")
+def asan_build(tmp_path_factory) -> Path:
+    return sanitized_fmu(tmp_path_factory)
+
+
+def run_model_cycles(asan_dir: Path, tmp_path: Path, bad: Path, cycles: int, other: Path) -> None:
+    """tests/c/model_cycles.c on the sanitized FMU in asan_dir: `cycles` cycles (a refused `bad` vehicle file
+    among them, every tenth on `other`), clean under AddressSanitizer and UBSan."""
     exe = tmp_path / "model_cycles"
     subprocess.run(["gcc", *SAN_FLAGS, f"-I{GEN}", f"-I{_c_code()}", str(ROOT / "tests" / "c" / "model_cycles.c"),
                     "-ldl", "-lm", "-o", str(exe)], check=True)
+    env = dict(os.environ, ASAN_OPTIONS="detect_leaks=1:halt_on_error=1", UBSAN_OPTIONS="print_stacktrace=1")
+    env.pop("LD_PRELOAD", None)
+    res = subprocess.run([str(exe), str(asan_dir / "binaries" / "linux64" / "VirtualKCRig.so"),
+                          (asan_dir / "resources").as_uri(), str(bad), str(cycles), str(other)],
+                         capture_output=True, text=True, env=env, timeout=900)
+    assert res.returncode == 0, res.stdout + res.stderr[-3000:]
+    assert f"{cycles} passed, 0 failed" in res.stdout
+    assert "AddressSanitizer" not in res.stderr and "runtime error" not in res.stderr
+
+
+def test_model_cycles_under_sanitizers(asan_build, tmp_path):
+    """1000 cycles: instantiate, settle (or refuse a bad vehicle file, or load one with force-deflection
+    tables), set-up, 60 steps, state replay, free."""
     bad = temp_vehicle({"front.spring.rate_N_per_mm": -1.0})
     # Every tenth cycle another vehicle: force-deflection tables on every axis of every bushing.
     tables = {f"{b}.{axis}_curve": [[0, 0], [0.5, 400], [1, 1200], [3, 9000]]
@@ -180,14 +198,7 @@ def test_model_cycles_under_sanitizers(asan_build, tmp_path):
                         "rear.bushings.pivot", "front.bushings.rack_mounts")
               for axis in ("axial", "radial", "torsional", "conical") if not (b.endswith("rack_mounts") and axis == "axial")}
     other = temp_vehicle(tables)
-    env = dict(os.environ, ASAN_OPTIONS="detect_leaks=1:halt_on_error=1", UBSAN_OPTIONS="print_stacktrace=1")
-    env.pop("LD_PRELOAD", None)
-    res = subprocess.run([str(exe), str(asan_build / "binaries" / "linux64" / "VirtualKCRig.so"),
-                          (asan_build / "resources").as_uri(), str(bad), "1000", str(other)],
-                         capture_output=True, text=True, env=env, timeout=900)
-    assert res.returncode == 0, res.stdout + res.stderr[-3000:]
-    assert "1000 passed, 0 failed" in res.stdout
-    assert "AddressSanitizer" not in res.stderr and "runtime error" not in res.stderr
+    run_model_cycles(asan_build, tmp_path, bad, 1000, other)
 
 
 def test_a_split_step_that_fails_part_way_leaves_the_model_as_it_was(tmp_path):
