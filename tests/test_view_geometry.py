@@ -278,3 +278,55 @@ def test_two_link_lower_arm_is_drawn_as_two_links_that_keep_their_lengths():
     np.testing.assert_allclose(lengths, np.broadcast_to(design, lengths.shape), rtol=0, atol=1e-5)
     wc = np.array([car_geometry(result, k).wheel_centres["FL"] for k in range(len(result))])
     assert np.ptp(wc[:, 2]) > 30.0  # the wheel went through the bounce
+
+
+SEDAN = FMU_PATH.parents[2] / "vehicles" / "sedan_dw_front.json"
+
+
+@pytest.mark.parametrize("coilover_arm", ["lower_arm", "upper_arm"])
+def test_double_wishbone_is_drawn_with_both_arms_and_its_coilover_on_the_right_arm(tmp_path, coilover_arm):
+    """The double-wishbone front: both arms and the coilover drawn; on the kinematic car each arm is rigid
+    on ideal pivots, so the upper arm's pivot-to-ball-joint lengths (the body's and the upright's poses
+    applied to the file's points) stay the file's through a bounce; the drawn coilover's length is the
+    damper-length channel at every sample, on whichever arm it sits (the upper arm's pose fitted)."""
+    import json
+
+    doc = json.loads(SEDAN.read_text(encoding="utf-8"))
+    if coilover_arm == "upper_arm":  # as the FMU's own test of the upper-arm coilover places it
+        doc["front"].update(coilover_arm="upper_arm")
+        doc["front"]["hardpoints"].update(spring_lower=[-80.0, 620.0, 540.0], spring_upper=[-80.0, 560.0, 760.0])
+        doc["front"]["spring"].update(free_length_mm=330.0, rate_N_per_mm=200.0)
+        doc["front"]["bump_stop"]["length_mm"] = 150.0
+        doc["front"]["rebound_stop"]["length_mm"] = 300.0
+    vehicle = tmp_path / "sedan.json"
+    vehicle.write_text(json.dumps(doc), encoding="utf-8")
+    with VirtualKCTestRig(require_built(FMU_PATH, ".venv/bin/python fmu/build.py"), vehicle=vehicle,
+                          parameters={"kinematic": True}) as rig:
+        result = rig.run(bounce_schedule(amplitude_m=0.04, period_s=4.0, sample_rate=10.0), geometry=True)
+    names = {p.name for p in car_geometry(result).parts}
+    assert {"FL LCA", "FL UCA", "FR UCA", "FL spring", "FL damper"} <= names
+    hp = doc["front"]["hardpoints"]
+    pairs = [(f"{c}.{inner}@body", f"{c}.uca_outer@upright_{c}") for c in ("FL", "FR") for inner in ("uca_front", "uca_rear")]
+    design = [np.linalg.norm(np.subtract(hp[inner], hp["uca_outer"])) for _ in ("FL", "FR")
+              for inner in ("uca_front", "uca_rear")]
+    lengths = _lengths(result, pairs)
+    np.testing.assert_allclose(lengths, np.broadcast_to(design, lengths.shape), rtol=0, atol=1e-5)
+    seat = "lca" if coilover_arm == "lower_arm" else "uca"
+    damper = result.get_channel("FL damper length")
+    drawn = _lengths(result, [("FL.spring_upper@body", f"FL.spring_lower@{seat}_FL")])[:, 0]
+    assert np.ptp(drawn) > 10.0  # the coilover works
+    np.testing.assert_allclose(drawn, damper, rtol=0, atol=1e-4)
+
+
+def test_twist_beam_is_drawn_through_its_shear_centre(bounce):
+    """The picture's twist beam crosses each arm at the file's shear centre (moved with that arm)."""
+    beam = next(p for p in car_geometry(bounce, 0).parts if p.name == "twist beam")
+    data = bounce.vehicle_data["rear"]
+    tb, piv = data["twist_beam"], data["hardpoints"]["pivot"]
+    geometry = car_geometry(bounce, 0)
+    for end, (c, side) in zip(beam.points, (("RL", 1.0), ("RR", -1.0)), strict=True):
+        design = np.array([tb["shear_centre_x_mm"], side * piv[1], tb["shear_centre_z_mm"]])
+        pivot_now = geometry.ground(f"{c}.pivot@trailing_arm_{c}")
+        # rigid on its arm: as far from the arm's pivot as in the file
+        assert np.linalg.norm(end - pivot_now) == pytest.approx(np.linalg.norm(design - np.multiply(piv, [1, side, 1])),
+                                                                abs=1e-9)

@@ -53,6 +53,23 @@ _TWO_LINK_POINTS = {  # the two-link lower arm (front.lower_arm = two_link): eac
 }
 """A link's inner end is drawn where the body carries its bushing (its deflection, below a millimetre,
 is not drawn); the links have no pose outputs of their own."""
+_DOUBLE_WISHBONE_POINTS = {  # front.template = DoubleWishbone; the upper arm has no pose output: its points
+    # are drawn on the body (pivots) and the upright (ball joint), and a coilover seat on it is placed by
+    # the arm's pose fitted to those three points
+    "lca_front": ("body", "lca_{c}"),
+    "lca_rear": ("body", "lca_{c}"),
+    "lca_outer": ("lca_{c}", "upright_{c}"),
+    "uca_front": ("body",),
+    "uca_rear": ("body",),
+    "uca_outer": ("upright_{c}",),
+    "spring_upper": ("body",),
+    "tierod_inner": ("rack",),
+    "tierod_outer": ("upright_{c}",),
+    "wheel_center": ("upright_{c}",),
+    "arb_pivot": ("body", "arb_half_{c}"),
+    "arb_arm_end": ("arb_half_{c}",),
+    "droplink_upper": ("lca_{c}",),
+}
 _REAR_POINTS = {
     "pivot": ("body", "trailing_arm_{c}"),
     "spring_upper": ("body",),
@@ -63,8 +80,8 @@ _CORNERS = {"FL": ("front", 1), "FR": ("front", -1), "RL": ("rear", 1), "RR": ("
 _CARRIER = {"FL": "upright_FL", "FR": "upright_FR", "RL": "trailing_arm_RL", "RR": "trailing_arm_RR"}
 
 _TWIST_BEAM_SHARE = 0.4
-"""Where the picture's twist-beam cross member joins each arm: this share of the way from the pivot to
-the wheel centre (the vehicle file has no point for it; the beam is drawn, not modelled, there)."""
+"""Where the picture's twist-beam cross member joins each arm when the file gives no shear centre: this
+share of the way from the pivot to the wheel centre."""
 
 _WHEEL_SEGMENTS = 48
 
@@ -190,10 +207,34 @@ class _Poses:
         return rotation_matrix(np.radians(row[3:])), row[:3].copy()
 
 
-def _two_link(data: Mapping[str, Any]) -> bool:
-    """Whether the front lower arm is two links (``front.lower_arm``; absent: the A-arm)."""
+def _front_kind(data: Mapping[str, Any]) -> str:
+    """What the front is drawn as: ``double_wishbone``, ``two_link`` (a MacPherson on two lower links,
+    ``front.lower_arm``) or ``macpherson``."""
     front = data.get("front") if isinstance(data, Mapping) else None
-    return isinstance(front, Mapping) and front.get("lower_arm") == "two_link"
+    if not isinstance(front, Mapping):
+        return "macpherson"
+    if front.get("template") == "DoubleWishbone":
+        return "double_wishbone"
+    return "two_link" if front.get("lower_arm") == "two_link" else "macpherson"
+
+
+def _shear_centre(data: Mapping[str, Any], pivot: np.ndarray) -> np.ndarray | None:
+    """Where the twist beam crosses an arm: at the beam's shear centre (``rear.twist_beam.shear_centre_*``),
+    in line with the arm's pivot across the car; None for a file without it."""
+    beam = data.get("rear", {}).get("twist_beam", {}) if isinstance(data, Mapping) else {}
+    x, z = beam.get("shear_centre_x_mm"), beam.get("shear_centre_z_mm")
+    if not (isinstance(x, int | float) and isinstance(z, int | float)):
+        return None
+    return np.array([float(x), pivot[1], float(z)])
+
+
+def _fitted_pose(design: np.ndarray, now: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The rigid motion (R, t) taking the design points (n x 3) nearest to where they are now (Kabsch)."""
+    a, b = design.mean(axis=0), now.mean(axis=0)
+    u, _, vt = np.linalg.svd((design - a).T @ (now - b))
+    d = np.sign(np.linalg.det(vt.T @ u.T))
+    R = vt.T @ np.diag([1.0, 1.0, d]) @ u.T
+    return R, b - R @ a
 
 
 def _channel_names(result: KCResult) -> set[str]:
@@ -239,9 +280,11 @@ class _Scene:
         # vehicle axes at the design position (vehicle axes at set-up = ground axes)
         self.points: dict[str, np.ndarray] = {}
         self.local: dict[str, np.ndarray] = {}
-        self.two_link = _two_link(data)
+        self.front = _front_kind(data)
+        front_points = {"two_link": _TWO_LINK_POINTS, "double_wishbone": _DOUBLE_WISHBONE_POINTS}.get(
+            self.front, _FRONT_POINTS)
         for corner, (axle, side) in _CORNERS.items():
-            table = (_TWO_LINK_POINTS if self.two_link else _FRONT_POINTS) if axle == "front" else _REAR_POINTS
+            table = front_points if axle == "front" else _REAR_POINTS
             for name, bodies in table.items():
                 x = _vec(data, f"{axle}.hardpoints.{name}") * np.array([1.0, side, 1.0])
                 for body in bodies:
@@ -249,6 +292,22 @@ class _Scene:
                     key = f"{corner}.{name}@{b}"
                     self.local[key] = x
                     self.points[key] = self._move(b, x)
+            if axle == "front" and self.front == "double_wishbone":
+                self._coilover_seat(data, corner, side)
+
+    def _coilover_seat(self, data: Mapping[str, Any], c: str, side: int) -> None:
+        """The double wishbone's lower coilover seat, on the arm ``front.coilover_arm`` names."""
+        x = _vec(data, "front.hardpoints.spring_lower") * np.array([1.0, side, 1.0])
+        arm = data["front"].get("coilover_arm", "lower_arm")
+        if arm == "upper_arm":  # no pose output: the arm's pose from its three points
+            names = (f"{c}.uca_front@body", f"{c}.uca_rear@body", f"{c}.uca_outer@upright_{c}")
+            R, t = _fitted_pose(np.array([self.local[n] for n in names]), np.array([self.points[n] for n in names]))
+            key = f"{c}.spring_lower@uca_{c}"
+            self.points[key] = R @ x + t
+        else:
+            key = f"{c}.spring_lower@lca_{c}"
+            self.points[key] = self._move(f"lca_{c}", x)
+        self.local[key] = x
 
     def _move(self, body: str, x: np.ndarray) -> np.ndarray:
         """Design point(s) x (3 or n x 3) of ``body`` in vehicle axes."""
@@ -283,7 +342,21 @@ class _Scene:
 
         for c in ("FL", "FR"):
             lca, up, arb = f"lca_{c}", f"upright_{c}", f"arb_half_{c}"
-            if self.two_link:
+            if self.front == "double_wishbone":
+                line("link", f"{c} LCA", f"{c}.lca_front@{lca}", f"{c}.lca_outer@{lca}", f"{c}.lca_rear@{lca}")
+                line("link", f"{c} UCA", f"{c}.uca_front@body", f"{c}.uca_outer@{up}", f"{c}.uca_rear@body")
+                line("link", f"{c} upright", f"{c}.lca_outer@{up}", f"{c}.wheel_center@{up}", f"{c}.uca_outer@{up}",
+                     f"{c}.tierod_outer@{up}", f"{c}.lca_outer@{up}")
+                line("link", f"{c} tie rod", f"{c}.tierod_inner@rack", f"{c}.tierod_outer@{up}")
+                line("link", f"{c} drop link", f"{c}.arb_arm_end@{arb}", f"{c}.droplink_upper@{lca}")
+                line("bar", f"{c} anti-roll bar arm", f"{c}.arb_pivot@{arb}", f"{c}.arb_arm_end@{arb}")
+                seat = next(k for k in P if k.startswith(f"{c}.spring_lower@"))
+                line("strut", f"{c} damper", seat, f"{c}.spring_upper@body")
+                out.append(Part("spring", f"{c} spring", self._ground(_coil(P[f"{c}.spring_upper@body"], P[seat], 60.0))))
+                for name in ("lca_front", "lca_rear", "uca_front", "uca_rear", "arb_pivot", "spring_upper"):
+                    out.append(Part("bushing", f"{c} {name} bushing", self._ground(P[f"{c}.{name}@body"][None, :])))
+                continue
+            if self.front == "two_link":
                 line("link", f"{c} front lower link", f"{c}.lca_front@body", f"{c}.front_link_outer@{up}")
                 line("link", f"{c} rear lower link", f"{c}.lca_rear@body", f"{c}.rear_link_outer@{up}")
                 line("link", f"{c} upright", f"{c}.front_link_outer@{up}", f"{c}.wheel_center@{up}",
@@ -313,7 +386,9 @@ class _Scene:
         beam = []
         for c in ("RL", "RR"):
             piv, wc = self.local[f"{c}.pivot@trailing_arm_{c}"], self.local[f"{c}.wheel_center@trailing_arm_{c}"]
-            beam.append(self._move(f"trailing_arm_{c}", piv + _TWIST_BEAM_SHARE * (wc - piv)))
+            centre = _shear_centre(self.data, piv)
+            beam.append(self._move(f"trailing_arm_{c}", piv + _TWIST_BEAM_SHARE * (wc - piv) if centre is None
+                                   else centre))
         out.append(Part("bar", "twist beam", self._ground(np.array(beam))))
         for c, (axle, side) in _CORNERS.items():
             out.append(Part("wheel", f"{c} wheel", self._ground(self._wheel(c, axle, side))))
