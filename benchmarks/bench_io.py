@@ -127,13 +127,21 @@ def writing(repeats: int, tmp: Path) -> None:
         simulate_cpu = best_of(repeats, lambda: rig.run(test), time.process_time)
     for fmt in WRITE_FORMATS:
         save(result, tmp / f"warm.{fmt}")  # imports (asammdf, scipy.io) outside the timing
+    from kcengine.native import text_on_two_cpus
+
     written = {fmt: float("inf") for fmt in WRITE_FORMATS}
     written_cpu = dict(written)
+    one_cpu = {"csv": float("inf"), "xml": float("inf")}  # the text on one CPU, side by side
     for _ in range(repeats):
         for fmt in WRITE_FORMATS:
             for clock, best in ((time.perf_counter, written), (time.process_time, written_cpu)):
                 (tmp / f"r.{fmt}").unlink(missing_ok=True)  # a new file, as kcrig run writes (freeing the old: ~15 ms)
                 best[fmt] = min(best[fmt], best_of(1, lambda f=fmt: save(result, tmp / f"r.{f}"), clock))
+        text_on_two_cpus.set_text_cpus(1)
+        for fmt in one_cpu:
+            (tmp / f"one.{fmt}").unlink(missing_ok=True)
+            one_cpu[fmt] = min(one_cpu[fmt], best_of(1, lambda f=fmt: save(result, tmp / f"one.{f}")))
+        text_on_two_cpus.set_text_cpus(None)
     print(f"writing test 4.1 ({len(result)} samples x {len(result.channels)} channels, real FMU), best of {repeats}; "
           f"simulating it took {simulate * 1e3:.0f} ms ({simulate_cpu * 1e3:.0f} ms CPU):")
     for fmt in WRITE_FORMATS:
@@ -142,6 +150,9 @@ def writing(repeats: int, tmp: Path) -> None:
         print(figure(f"write {fmt.upper()}", written[fmt] * 1e3, "ms", simulate * 1e3,
                      note=f"{size:.1f} MB; CPU {written_cpu[fmt] * 1e3:.1f} ms, ratio {cpu_ratio:.2f} to the "
                           "simulation's CPU (target: the simulation's time)"))
+    for fmt, best in one_cpu.items():
+        print(f"  {fmt.upper()} with its text on one CPU: {best * 1e3:.2f} ms; on {text_on_two_cpus.text_cpus()} "
+              f"(kcengine/native/text_on_two_cpus.py): {written[fmt] * 1e3:.2f} ms, {best / written[fmt]:.2f} x")
     number_text(repeats, result)
 
 

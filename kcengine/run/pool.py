@@ -267,9 +267,14 @@ def _rig(config: RigConfig) -> VirtualKCTestRig:
     return rig
 
 
-def _init_worker(config: RigConfig) -> None:
+def _init_worker(config: RigConfig, text_cpus: int = 1) -> None:
     """Initializer of the pool's own processes: Ctrl-C is the parent's to handle; open the rig now,
-    while the parent is still reading the workbook (an error is raised again by the first test)."""
+    while the parent is still reading the workbook (an error is raised again by the first test).
+    ``text_cpus``: the CPUs a result file's text may use here (one when the pool has a process per CPU:
+    :mod:`kcengine.native.text_on_two_cpus`)."""
+    from ..native import text_on_two_cpus
+
+    text_on_two_cpus.set_text_cpus(text_cpus)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _on_sigterm)
     try:
@@ -458,7 +463,8 @@ class RigPool:
         self.config = RigConfig.make(fmu_path, vehicle, parameters, max_substeps)
         self._own = executor is None
         self._executor: Executor = executor or ProcessPoolExecutor(
-            jobs, mp_context=worker_context(), initializer=_init_worker, initargs=(self.config,)
+            jobs, mp_context=worker_context(), initializer=_init_worker,
+            initargs=(self.config, max(1, default_jobs() // jobs))
         )
         self._closed = False
         # the files results come back in (own processes only: a foreign executor's may be elsewhere)

@@ -86,7 +86,12 @@ def _data_rows(time: np.ndarray, data: np.ndarray) -> Iterator[bytes | memoryvie
 
     lib = native.load()
     if lib is not None:
-        yield from native.format_rows(lib, time, data)
+        from ...native import text_on_two_cpus
+
+        if data.ndim == 2 and text_on_two_cpus.wanted(data.size):
+            yield from text_on_two_cpus.format_text_on_two_cpus(lib, time, np.ascontiguousarray(data))
+        else:
+            yield from native.format_rows(lib, time, data)
         return
     table = np.column_stack([time, data]) if data.size else time[:, None]
     for start in range(0, table.shape[0], 1024):

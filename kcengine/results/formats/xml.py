@@ -109,7 +109,12 @@ def _write_samples(f: BinaryIO, tree: ET.ElementTree, columns: list[np.ndarray],
     if len(pieces) != len(columns) + 1:  # cannot happen: checked text holds no placeholder
         raise ValueError(f"write_xml: {len(pieces) - 1} number places for {len(columns)} columns")
     f.flush()  # the C call writes to the file descriptor
-    native.write_columns(lib, f.fileno(), pieces, columns, VALUES_PER_LINE)
+    from ...native import text_on_two_cpus
+
+    if len(columns) >= 2 and text_on_two_cpus.wanted(sum(c.size for c in columns)):
+        text_on_two_cpus.write_columns_on_two_cpus(lib, f.fileno(), pieces, columns, VALUES_PER_LINE)
+    else:
+        native.write_columns(lib, f.fileno(), pieces, columns, VALUES_PER_LINE)
 
 
 def _tree(result: KCResult, path: Path, columns: list[np.ndarray] | None) -> ET.ElementTree:
