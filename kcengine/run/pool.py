@@ -200,10 +200,19 @@ def _close_rigs() -> None:
     pool's own shutdown sends them to every worker when one ends)."""
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        _quiet_alarm()
     while _RIGS:
         _, rig = _RIGS.popitem()
         with contextlib.suppress(Exception):
             rig.close()
+
+
+def _quiet_alarm() -> None:
+    """No more alarms of a stop deferred while a result was sent: one firing in the middle of a clean-up
+    (an unwinding test, the rigs' closing) would stop the process from its handler, the clean-up cut short
+    (an extracted FMU half removed)."""
+    signal.setitimer(signal.ITIMER_REAL, 0)
+    signal.signal(signal.SIGALRM, signal.SIG_IGN)
 
 
 def _exit_worker() -> NoReturn:
@@ -238,6 +247,7 @@ def _sending(frame: FrameType | None) -> bool:
 def _on_sigterm(signum: int, frame: FrameType | None) -> None:
     if _BUSY:
         signal.signal(signal.SIGTERM, signal.SIG_IGN)  # a second one must not cut the unwinding short
+        _quiet_alarm()
         raise _Stopped  # caught where the task began, which then ends the process (_exit_worker)
     if _sending(frame):
         # Ending half-way through a result would leave the parent's reader waiting for the rest for
