@@ -12,13 +12,17 @@ import numpy as np
 import pytest
 
 from kcengine import CreateKCTest, VirtualKCTestRig
-from kcengine.analysis.compliance import compliance_matrix
 from kcengine.analysis.metrics import standard_metrics
+from tests.compliance_checks import (
+    COMPLIANCE_TESTS,
+    assert_matrix_symmetric_mirrored_positive,
+    assert_test_matches_matrix,
+    contact_patch_matrices,
+)
 from tests.conftest import require_built
 from tests.fmu_harness import FMU_PATH, ROOT
 
 TWO_LINK = ROOT / "vehicles" / "compact_car_two_link.json"
-PADS_HELD_IN_X = {f"{c}.pad_x_mode": 1 for c in ("FL", "FR", "RL", "RR")}
 
 
 @pytest.fixture(scope="module")
@@ -28,38 +32,19 @@ def rig():
         yield r
 
 
-def _metric(result, name: str, corner: str) -> float:
-    frame = standard_metrics(result)
-    return float(frame[(frame["metric"] == name) & (frame["location"] == corner)]["value"].iloc[0])
-
-
 def test_front_matrix_is_symmetric_mirrored_and_positive(rig):
-    cm = compliance_matrix(rig, "F")
-    assert cm.asymmetry < 1e-6
-    c = cm.si()
-    assert np.all(np.linalg.eigvalsh(0.5 * (c + c.T)) > 0)
-    m = np.diag([1, -1, 1, -1, 1, -1])
-    np.testing.assert_allclose(c[6:, 6:], m @ c[:6, :6] @ m, atol=1e-6 * np.abs(c).max())
+    assert_matrix_symmetric_mirrored_positive(rig, "F")
 
 
 @pytest.fixture(scope="module")
 def patch(rig):
     """Contact-patch matrices: pads held in x (as the lateral test has them), and free (braking)."""
-    return {held: compliance_matrix(rig, "F", at="contact patch", inputs=PADS_HELD_IN_X if held else None)
-            .derived().set_index(["corner", "response", "load"]) for held in (True, False)}
+    return contact_patch_matrices(rig)
 
 
-@pytest.mark.parametrize(("test_no", "metric", "response", "load"), [
-    ("1.1", "lateral force toe (in phase)", "toe", "Fy"),
-    ("1.1", "lateral force camber (in phase)", "camber", "Fy"),
-    ("2.1", "braking force toe (in phase)", "toe", "Fx"),
-])
-def test_compliance_tests_match_the_matrix(rig, patch, test_no, metric, response, load):
-    result = rig.run(CreateKCTest(test_no).replace(power_assist=False))
-    for corner in ("FL", "FR"):
-        value = patch[load == "Fy"].loc[(corner, response, load), "in phase"]
-        assert abs(value) > 1e-3
-        assert _metric(result, metric, corner) == pytest.approx(value, rel=0.05), corner
+@pytest.mark.parametrize(("test_no", "name", "response", "load"), COMPLIANCE_TESTS)
+def test_compliance_tests_match_the_matrix(rig, patch, test_no, name, response, load):
+    assert_test_matches_matrix(rig, patch, test_no, name, response, load)
 
 
 @pytest.mark.parametrize(("test_no", "metrics"), [

@@ -140,19 +140,10 @@ static int build_corner(KcBuildContext *c, const KcVehicleParams *v, int side, i
     /* The coilover is a two-force member between its end mounts: their axial give acts in series with the
      * spring; the stops act on the same line (the spring's length), as the strut's. */
     snprintf(nm, sizeof nm, "coilover%s", sfx);
-    KcStop bump = {v->front_bump_stop_length, v->front_bump_stop_rate, v->front_bump_stop_progression};
-    KcStop rebound = {v->front_rebound_stop_length, v->front_rebound_stop_rate, v->front_rebound_stop_progression};
-    double k_spring = v->front_spring_rate, k_mounts = v->front_bushings_coilover_mounts_axial;
-    if (kc_is_compliant_rate(c, k_mounts)) k_spring = k_spring * k_mounts / (k_spring + k_mounts);
     int spring_arm = v->front_coilover_arm == KC_FRONT_COILOVER_ARM_UPPER_ARM ? uca : lca;
-    corner->spring = kc_add_spring(c, nm, c->chassis, spring_arm, su, sl, k_spring, v->front_spring_free_length,
-                                   &bump, &rebound);
-    kc_axle_from_toe_camber(corner->axle_local, v->front_wheel_toe, v->front_wheel_camber, side);
-    snprintf(nm, sizeof nm, "tyre%s", sfx);
-    double rates[6] = {v->front_tyre_longitudinal_rate, v->front_tyre_lateral_rate, v->front_tyre_vertical_rate,
-                       v->front_tyre_lean_rate, 0.0, v->front_tyre_yaw_rate};
-    corner->tyre = kc_add_tyre(c, nm, up, side, wc, corner->axle_local, v->front_tyre_unloaded_radius, rates);
-    corner->hub = corner->tyre + 1;
+    corner->spring = kc_add_front_spring(c, v, nm, c->chassis, spring_arm, su, sl,
+                                         v->front_bushings_coilover_mounts_axial);
+    kc_add_front_wheel(c, v, sfx, up, wc, side, corner);
     snprintf(nm, sizeof nm, "drop_link%s", sfx);
     *drop_link = kc_add_distance(c, nm, arb_half, lca, ae, du);
     ok |= *drop_link < 0;

@@ -141,3 +141,26 @@ int kc_add_a_arm_pivots(KcBuildContext *c, const char *arm_name, const char *sfx
     if (br) bushing[1] = idx;
     return ok ? -1 : 0;
 }
+
+int kc_add_front_spring(KcBuildContext *c, const KcVehicleParams *v, const char *name, int bi, int bj,
+                        const double top[3], const double low[3], double k_mount)
+{
+    KcStop bump = {v->front_bump_stop_length, v->front_bump_stop_rate, v->front_bump_stop_progression};
+    KcStop rebound = {v->front_rebound_stop_length, v->front_rebound_stop_rate, v->front_rebound_stop_progression};
+    double k_spring = v->front_spring_rate;
+    if (kc_is_compliant_rate(c, k_mount)) k_spring = k_spring * k_mount / (k_spring + k_mount);
+    return kc_add_spring(c, name, bi, bj, top, low, k_spring, v->front_spring_free_length, &bump, &rebound);
+}
+
+int kc_add_front_wheel(KcBuildContext *c, const KcVehicleParams *v, const char *sfx, int up, const double wc[3],
+                       int side, KcCorner *corner)
+{
+    char nm[KC_NAME_LEN];
+    kc_axle_from_toe_camber(corner->axle_local, v->front_wheel_toe, v->front_wheel_camber, side);
+    snprintf(nm, sizeof nm, "tyre%s", sfx);
+    double rates[6] = {v->front_tyre_longitudinal_rate, v->front_tyre_lateral_rate, v->front_tyre_vertical_rate,
+                       v->front_tyre_lean_rate, 0.0, v->front_tyre_yaw_rate};
+    corner->tyre = kc_add_tyre(c, nm, up, side, wc, corner->axle_local, v->front_tyre_unloaded_radius, rates);
+    corner->hub = corner->tyre + 1;
+    return corner->tyre < 0 ? -1 : 0;
+}

@@ -30,4 +30,15 @@ int kc_add_a_arm_pivots(KcBuildContext *c, const char *arm_name, const char *sfx
                         const double rear[3], const KcBushingSpec *front_spec, const KcBushingSpec *rear_spec,
                         int bushing[2]);
 
+/* The corner's coil spring `name` from `top` on body bi to `low` on body bj, with the front bump and
+ * rebound stops on its line; a compliant mount of axial rate k_mount (0: rigid) in series with the coil.
+ * Returns its element index or -1. */
+int kc_add_front_spring(KcBuildContext *c, const KcVehicleParams *v, const char *name, int bi, int bj,
+                        const double top[3], const double low[3], double k_mount);
+
+/* The corner's wheel on the upright `up` (centre wc, the corner's side): its axle from the front toe and
+ * camber, the stand-still tyre and its hub clamp (corner->axle_local, ->tyre, ->hub). Returns 0 or -1. */
+int kc_add_front_wheel(KcBuildContext *c, const KcVehicleParams *v, const char *sfx, int up, const double wc[3],
+                       int side, KcCorner *corner);
+
 #endif

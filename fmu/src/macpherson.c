@@ -112,19 +112,9 @@ static int build_corner(KcBuildContext *c, const KcVehicleParams *v, int side, i
     *tie_rod = kc_add_tie_rod(c, v, sfx, rack, up, ti, to);
     ok |= *tie_rod < 0;
     snprintf(nm, sizeof nm, "coil_spring%s", sfx);
-    KcStop bump = {v->front_bump_stop_length, v->front_bump_stop_rate, v->front_bump_stop_progression};
-    KcStop rebound = {v->front_rebound_stop_length, v->front_rebound_stop_rate, v->front_rebound_stop_progression};
     /* A single-path top mount: the spring seats on it, so its axial rate acts in series with the coil. */
-    double k_spring = v->front_spring_rate, k_axial = v->front_bushings_top_mount_axial;
-    if (kc_is_compliant_rate(c, k_axial)) k_spring = k_spring * k_axial / (k_spring + k_axial);
-    corner->spring = kc_add_spring(c, nm, c->chassis, up, st, ss, k_spring, v->front_spring_free_length,
-                                   &bump, &rebound);
-    kc_axle_from_toe_camber(corner->axle_local, v->front_wheel_toe, v->front_wheel_camber, side);
-    snprintf(nm, sizeof nm, "tyre%s", sfx);
-    double rates[6] = {v->front_tyre_longitudinal_rate, v->front_tyre_lateral_rate, v->front_tyre_vertical_rate,
-                       v->front_tyre_lean_rate, 0.0, v->front_tyre_yaw_rate};
-    corner->tyre = kc_add_tyre(c, nm, up, side, wc, corner->axle_local, v->front_tyre_unloaded_radius, rates);
-    corner->hub = corner->tyre + 1;
+    corner->spring = kc_add_front_spring(c, v, nm, c->chassis, up, st, ss, v->front_bushings_top_mount_axial);
+    kc_add_front_wheel(c, v, sfx, up, wc, side, corner);
     snprintf(nm, sizeof nm, "drop_link%s", sfx);
     *drop_link = kc_add_distance(c, nm, arb_half, up, ae, du);
     ok |= *drop_link < 0;
