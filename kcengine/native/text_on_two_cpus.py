@@ -18,11 +18,12 @@ from __future__ import annotations
 import ctypes
 import os
 import threading
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 
 import numpy as np
 
-__all__ = ["MIN_VALUES", "SEGMENT_BYTES", "format_text_on_two_cpus", "set_text_cpus", "text_cpus", "wanted"]
+__all__ = ["MIN_VALUES", "SEGMENT_BYTES", "format_rows_on_two_cpus", "set_text_cpus", "text_cpus", "wanted",
+           "write_columns_on_two_cpus"]
 
 MIN_VALUES = 200_000
 """Values a table needs before its text is split (below it a thread's start costs more than it saves)."""
@@ -44,10 +45,9 @@ def text_cpus() -> int:
         return _CPUS[0]
     if os.environ.get("KCRIG_TEXT_CPUS", "").isdigit():
         return max(1, int(os.environ["KCRIG_TEXT_CPUS"]))
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # not on Linux
-        return os.cpu_count() or 1
+    from ..run.processes import default_jobs  # importable without numpy or FMPy
+
+    return default_jobs()
 
 
 def wanted(values: int) -> bool:
@@ -55,60 +55,58 @@ def wanted(values: int) -> bool:
     return values >= MIN_VALUES and text_cpus() >= 2
 
 
-def _make(lib: ctypes.CDLL, first_column: np.ndarray, table: np.ndarray, made: list[bytes],
-          failed: list[BaseException]) -> None:
-    """The helper's segment: its text into ``made`` (copies), or its error into ``failed``."""
-    from . import format_rows
-
+def _collect(second: Callable[[int, int], Iterable[bytes]], b: int, c: int, made: list[bytes],
+             failed: list[BaseException]) -> None:
+    """The helper: the bytes of segment b .. c - 1 into ``made``, or its error into ``failed``."""
     try:
-        made.extend(bytes(chunk) for chunk in format_rows(lib, first_column, table))
+        made.extend(second(b, c))
     except BaseException as exc:  # noqa: BLE001 -- raised again in the caller's thread, in order
         failed.append(exc)
 
 
-def format_text_on_two_cpus(lib: ctypes.CDLL, first_column: np.ndarray, table: np.ndarray
+def _segment_pairs(count: int, segment: int, second: Callable[[int, int], Iterable[bytes]]
+                   ) -> Iterator[tuple[int, int, Callable[[], list[bytes]]]]:
+    """For each pair of segments of ``count`` items: (a, b, take). The caller makes items a .. b - 1
+    itself while a helper thread makes the next segment's bytes by ``second(b, c)``; ``take()`` waits for
+    them (its error raised here, in order)."""
+    for a in range(0, count, 2 * segment):
+        b, made, failed = min(a + segment, count), [], []
+        c = min(b + segment, count)
+        helper = None
+        if b < c:
+            helper = threading.Thread(target=_collect, args=(second, b, c, made, failed), name="kcrig-text",
+                                      daemon=True)
+            helper.start()
+
+        def take(helper: threading.Thread | None = helper, made: list[bytes] = made,
+                 failed: list[BaseException] = failed) -> list[bytes]:
+            if helper is not None:
+                helper.join()
+            if failed:
+                raise failed[0]
+            return made
+
+        try:
+            yield a, b, take
+        finally:
+            if helper is not None:
+                helper.join()
+
+
+def format_rows_on_two_cpus(lib: ctypes.CDLL, first_column: np.ndarray, table: np.ndarray
                             ) -> Iterator[bytes | memoryview]:
     """The text of :func:`kcengine.native.format_rows` (CSV rows of ``first_column[i], table[i]``), the
     same bytes in the same order, made in segment pairs on two CPUs. Each chunk is valid until the next
     one is asked for. An error of the helper is raised here, in order."""
     from . import format_rows
 
-    rows, cols = table.shape
-    segment = max(1, SEGMENT_BYTES // max(1, (cols + 1) * 20))  # ~20 bytes a value
-    starts = list(range(0, rows, segment))
-    for k in range(0, len(starts), 2):
-        a = starts[k]
-        b = starts[k + 1] if k + 1 < len(starts) else rows
-        made: list[bytes] = []
-        failed: list[BaseException] = []
-        helper = None
-        if b < rows:
-            c = min(b + segment, rows)
-            helper = threading.Thread(target=_make, args=(lib, first_column[b:c], table[b:c], made, failed),
-                                      name="kcrig-rows-text", daemon=True)
-            helper.start()
-        try:
-            yield from format_rows(lib, first_column[a:b], table[a:b])
-        finally:
-            if helper is not None:
-                helper.join()
-        if failed:
-            raise failed[0]
-        yield from made
+    def rows(b: int, c: int) -> Iterator[bytes]:
+        return (bytes(chunk) for chunk in format_rows(lib, first_column[b:c], table[b:c]))
 
-
-def _make_columns(lib: ctypes.CDLL, pieces: Sequence[bytes], columns: Sequence[np.ndarray], per_line: int,
-                  made: list[bytes], failed: list[BaseException]) -> None:
-    """The helper's columns: piece, column text, piece, ... into ``made``, or its error into ``failed``."""
-    from . import column_buffer, format_column
-
-    try:
-        buffer = column_buffer(lib, max((c.size for c in columns), default=1), per_line)
-        for piece, column in zip(pieces, columns, strict=True):
-            made.append(piece)
-            made.extend(bytes(chunk) for chunk in format_column(lib, column, per_line, buffer=buffer))
-    except BaseException as exc:  # noqa: BLE001 -- raised again in the caller's thread, in order
-        failed.append(exc)
+    segment = max(1, SEGMENT_BYTES // max(1, (table.shape[1] + 1) * 20))  # ~20 bytes a value
+    for a, b, take in _segment_pairs(table.shape[0], segment, rows):
+        yield from format_rows(lib, first_column[a:b], table[a:b])
+        yield from take()
 
 
 def _write_all(fd: int, parts: Sequence[bytes]) -> None:
@@ -122,28 +120,18 @@ def write_columns_on_two_cpus(lib: ctypes.CDLL, fd: int, pieces: Sequence[bytes]
                               per_line: int) -> None:
     """What :func:`kcengine.native.write_columns` writes to ``fd`` (``pieces[0]``, column 0's text,
     ``pieces[1]``, ...), the same bytes, made in pairs of column segments on two CPUs."""
-    from . import write_columns
+    from . import column_buffer, format_column, write_columns
 
-    per_column = max(1, max((c.size for c in columns), default=1) * 20)  # ~20 bytes a value
-    segment = max(1, SEGMENT_BYTES // per_column)
-    starts = list(range(0, len(columns), segment))
-    for k in range(0, len(starts), 2):
-        a = starts[k]
-        b = starts[k + 1] if k + 1 < len(starts) else len(columns)
-        made: list[bytes] = []
-        failed: list[BaseException] = []
-        helper = None
-        if b < len(columns):
-            c = min(b + segment, len(columns))
-            helper = threading.Thread(target=_make_columns, args=(lib, pieces[b:c], columns[b:c], per_line, made,
-                                                                  failed), name="kcrig-columns-text", daemon=True)
-            helper.start()
-        try:
-            write_columns(lib, fd, [*pieces[a:b], b""], columns[a:b], per_line)
-        finally:
-            if helper is not None:
-                helper.join()
-        if failed:
-            raise failed[0]
-        _write_all(fd, made)
+    longest = max((c.size for c in columns), default=1)
+
+    def text(b: int, c: int) -> Iterator[bytes]:
+        buffer = column_buffer(lib, longest, per_line)
+        for piece, column in zip(pieces[b:c], columns[b:c], strict=True):
+            yield piece
+            yield from (bytes(chunk) for chunk in format_column(lib, column, per_line, buffer=buffer))
+
+    segment = max(1, SEGMENT_BYTES // max(1, longest * 20))  # ~20 bytes a value
+    for a, b, take in _segment_pairs(len(columns), segment, text):
+        write_columns(lib, fd, [*pieces[a:b], b""], columns[a:b], per_line)
+        _write_all(fd, take())
     _write_all(fd, [pieces[-1]])

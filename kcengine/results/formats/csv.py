@@ -89,7 +89,7 @@ def _data_rows(time: np.ndarray, data: np.ndarray) -> Iterator[bytes | memoryvie
         from ...native import text_on_two_cpus
 
         if data.ndim == 2 and text_on_two_cpus.wanted(data.size):
-            yield from text_on_two_cpus.format_text_on_two_cpus(lib, time, np.ascontiguousarray(data))
+            yield from text_on_two_cpus.format_rows_on_two_cpus(lib, time, np.ascontiguousarray(data))
         else:
             yield from native.format_rows(lib, time, data)
         return
