@@ -45,9 +45,10 @@ def text_cpus() -> int:
         return _CPUS[0]
     if os.environ.get("KCRIG_TEXT_CPUS", "").isdigit():
         return max(1, int(os.environ["KCRIG_TEXT_CPUS"]))
-    from ..run.processes import default_jobs  # importable without numpy or FMPy
-
-    return default_jobs()
+    try:  # as kcengine.run.processes.default_jobs counts them: that stage lies above this one
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
 
 
 def wanted(values: int) -> bool:
