@@ -715,6 +715,36 @@ def _raise_terminated(signum: int, frame: object) -> None:
     raise Terminated
 
 
+_SIGNAL_AGAIN_S = 0.01
+"""How long after a swallowed Ctrl-C or SIGTERM it is raised again (:func:`_stop_lost_in_a_callback`)."""
+
+
+def _stop_lost_in_a_callback(previous: Callable[[Any], object]) -> Callable[[Any], object]:
+    """A ``sys.unraisablehook`` that gives back a Ctrl-C or SIGTERM Python swallowed.
+
+    Python runs a signal's handler wherever the main thread is; when that is a callback whose
+    exceptions it only prints ("Exception ignored in ..."): a weakref callback, e.g. importlib's
+    module-lock clean-up during one of kcrig's lazy imports (seen: a Ctrl-C lost so, and the run went on
+    to write the workbook), a ``__del__``, a ctypes callback, the interrupt would be lost. The hook
+    raises the signal again a moment later from a thread of its own, so that the handler runs once the
+    main thread is out of the callback; every other unraisable goes to ``previous``."""
+
+    def hook(unraisable: Any) -> None:
+        kind = unraisable.exc_type
+        if kind is None or not issubclass(kind, (KeyboardInterrupt, Terminated)):
+            previous(unraisable)
+            return
+        signum = signal.SIGINT if issubclass(kind, KeyboardInterrupt) else signal.SIGTERM
+        if signum == signal.SIGTERM:
+            signal.signal(signal.SIGTERM, _raise_terminated)  # the handler ignored SIGTERM before it raised
+        # a moment later: raised at once, it could reach the main thread while still in this hook
+        again = threading.Timer(_SIGNAL_AGAIN_S, signal.raise_signal, (signum,))
+        again.daemon = True
+        again.start()
+
+    return hook
+
+
 def _os_error(exc: OSError) -> str:
     name = exc.filename if exc.filename is not None else ""
     return f"{name}: {exc.strerror}" if name and exc.strerror else str(exc)
@@ -729,6 +759,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     handler = _setup_logging()
     in_main_thread = threading.current_thread() is threading.main_thread()  # where signals are handled
     previous = signal.signal(signal.SIGTERM, _raise_terminated) if in_main_thread else None
+    unraisable = sys.unraisablehook
+    sys.unraisablehook = _stop_lost_in_a_callback(unraisable)
     terminated = False
     try:
         return int(args.func(args))
@@ -753,4 +785,5 @@ def main(argv: Sequence[str] | None = None) -> int:
         # otherwise kill the process (status -15 instead of 143) after the message was printed.
         if in_main_thread and not terminated:
             signal.signal(signal.SIGTERM, signal.SIG_DFL if previous is None else previous)
+        sys.unraisablehook = unraisable
         logging.getLogger("kcengine").removeHandler(handler)

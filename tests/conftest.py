@@ -3,11 +3,19 @@
 from __future__ import annotations
 
 import multiprocessing
+import signal
 import threading
 import time
 from pathlib import Path
 
 import pytest
+
+
+def default_sigint() -> None:
+    """``preexec_fn`` of a kcrig subprocess a test sends Ctrl-C to: Ctrl-C handled as Python's default,
+    whatever this run inherited (a shell or CI runner may start it with SIGINT ignored, which a child
+    inherits, and Python then installs no KeyboardInterrupt handler)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def require_built(path: Path, how: str) -> Path:

@@ -15,7 +15,7 @@ from kcengine import CHANNELS
 from kcengine.cli import main
 from kcengine.results.formats.csv import read_csv
 from kcengine.results.formats.xml import read_xml
-from tests.conftest import FMU_PATH, require_built
+from tests.conftest import FMU_PATH, default_sigint, require_built
 
 REPO = Path(__file__).resolve().parents[1]
 EMPTY_FMU = REPO / "fmu" / "build" / "VirtualKCRigEmpty.fmu"
@@ -263,10 +263,6 @@ def _cli_env(tmp_path: Path) -> dict[str, str]:
     return {**os.environ, "PYTHONPATH": str(REPO), "TMPDIR": str(tmpdir)}
 
 
-def _default_sigint() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_DFL)  # a shell may start background jobs with SIGINT ignored
-
-
 @pytest.mark.parametrize(("signum", "code", "word"), [(signal.SIGINT, 130, "interrupted"),
                                                       (signal.SIGTERM, 143, "terminated")],
                          ids=["Ctrl-C", "SIGTERM"])
@@ -290,7 +286,7 @@ def test_a_signal_while_a_result_file_is_written_leaves_no_temporary_file(tmp_pa
     argv = ["run", str(WORKBOOK), "--tests", "4.1"] if command == "run" else ["demo", "--period", "1"]
     run = subprocess.run(
         [sys.executable, "-c", script, *argv, "--out", str(out), "--fmu", str(require_built(EMPTY_FMU, BUILD))],
-        cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300, preexec_fn=_default_sigint,
+        cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300, preexec_fn=default_sigint,
     )
     assert run.returncode == code, run.stderr
     lines = run.stderr.splitlines()
@@ -310,7 +306,7 @@ def test_a_signal_during_a_long_run_stops_it_cleanly(tmp_path, signum, code, wor
     proc = subprocess.Popen(
         [sys.executable, "-m", "kcengine", "run", str(WORKBOOK), "--tests", *tests, "--out", str(out),
          "--fmu", str(require_built(FMU_PATH, BUILD)), "--progress", "--jobs", "1"],
-        cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, preexec_fn=_default_sigint,
+        cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, preexec_fn=default_sigint,
     )
     seen = b""
     deadline = time.monotonic() + 120
@@ -339,6 +335,39 @@ def test_a_signal_during_a_long_run_stops_it_cleanly(tmp_path, signum, code, wor
     assert len(read_csv(out / "test_4.1.csv").time) == 6021  # the finished file is whole
     assert stdout.decode().count(" samples -> ") == len(written)
     assert list(Path(env["TMPDIR"]).iterdir()) == []
+
+
+@pytest.mark.parametrize(("signum", "code", "word"), [(signal.SIGINT, 130, "interrupted"),
+                                                      (signal.SIGTERM, 143, "terminated")],
+                         ids=["Ctrl-C", "SIGTERM"])
+def test_a_signal_whose_exception_python_swallows_still_stops_the_run(tmp_path, signum, code, word):
+    """The signal's handler runs inside a weakref callback, where Python only prints its exception (as
+    importlib's module-lock clean-up during a lazy import, seen losing a Ctrl-C): the run still stops,
+    with its one line and status, and writes no result file."""
+    out = tmp_path / "out"
+    script = (
+        "import os, signal, sys, weakref, kcengine.run.rig as r\n"
+        "class Held: pass\n"
+        "def swallowed(_):\n"
+        f"    os.kill(os.getpid(), {int(signum)})\n"  # its handler runs here: the exception is 'ignored'
+        "run = r.VirtualKCTestRig.run\n"
+        "def signalled_run(self, *args, **kwargs):\n"  # in the main thread, before the test simulates
+        "    held = Held(); ref = weakref.ref(held, swallowed); del held\n"  # the callback runs at the del
+        "    return run(self, *args, **kwargs)\n"
+        "r.VirtualKCTestRig.run = signalled_run\n"
+        "from kcengine.cli import main\n"
+        "sys.exit(main(sys.argv[1:]))\n"
+    )
+    env = _cli_env(tmp_path)
+    run = subprocess.run(
+        [sys.executable, "-c", script, "run", str(WORKBOOK), "--tests", "4.1", "--out", str(out),
+         "--fmu", str(require_built(FMU_PATH, BUILD))],
+        cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300, preexec_fn=default_sigint,
+    )
+    assert run.returncode == code, run.stderr
+    lines = run.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"kcrig run: {word}"), run.stderr
+    assert not out.exists() or list(out.iterdir()) == []
 
 
 @pytest.mark.parametrize("command", [["list"], ["run", "--tests", "4.1"]])

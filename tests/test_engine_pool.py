@@ -25,7 +25,7 @@ from kcengine.cli import main
 from kcengine.results.formats.csv import read_csv
 from kcengine.run.pool import RigPool, run_tests
 from kcengine.spec import layout
-from tests.conftest import FMU_PATH, require_built
+from tests.conftest import FMU_PATH, default_sigint, require_built
 
 REPO = Path(__file__).resolve().parents[1]
 WORKBOOK = REPO / "workbooks" / "KC_TestSpec.xlsx"
@@ -198,6 +198,7 @@ def test_a_signal_stops_the_workers_and_leaves_no_files(tmp_path, signum, code, 
         [sys.executable, "-m", "kcengine", "run", str(book), "--tests", *tests, "--out", str(out),
          "--fmu", str(FMU_PATH), "--jobs", "2"],
         cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True,
+        preexec_fn=default_sigint,
     )
     try:
         first = proc.stdout.readline()  # a test is done: the others are running or waiting

@@ -5,6 +5,7 @@ real FMU, the book read back with openpyxl, the files with pandas, the pictures 
 
 from __future__ import annotations
 
+import contextlib
 import io
 import os
 import signal
@@ -26,7 +27,7 @@ from kcengine.spec.workbook import read_tests
 from kcengine.writeback import charts
 from kcengine.writeback.flow import run_workbook
 from kcengine.writeback.pictures import PictureProcess
-from tests.conftest import FMU_PATH, require_built
+from tests.conftest import FMU_PATH, default_sigint, require_built
 from tests.test_writeback_workbook import _copy
 
 
@@ -122,6 +123,53 @@ def test_the_picture_process_draws_what_this_process_draws_and_a_broken_one_is_r
         assert PictureProcess.png(pictures[0], again) == here[0]  # drawn here instead
         with pytest.raises(BrokenProcessPool):
             again.result()
+
+
+_INTERRUPTED_START = """
+import multiprocessing, os, signal, sys
+from concurrent.futures import ProcessPoolExecutor
+import numpy as np
+from kcengine.writeback.charts import LoopPicture
+from kcengine.writeback.pictures import PictureProcess
+spawn = ProcessPoolExecutor._adjust_process_count
+def interrupted(self):
+    spawn(self)  # the picture process has started; the executor's manager thread not yet
+    os.kill(os.getpid(), signal.{signal})
+ProcessPoolExecutor._adjust_process_count = interrupted
+signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))  # as kcrig's own: raised where the main thread is
+picture = LoopPicture("1.1", "lateral", (("Fy", "toe", (("FL", np.arange(3.0), np.arange(3.0)),)),))
+try:
+    with PictureProcess() as process:
+        process.submit(picture)
+        print("not stopped")
+except (KeyboardInterrupt, SystemExit) as exc:
+    print("stopped", type(exc).__name__, len(multiprocessing.active_children()))
+"""
+
+
+@pytest.mark.parametrize("signum", ["SIGINT", "SIGTERM"])
+def test_a_signal_while_the_picture_process_starts_stops_the_run_and_leaves_no_process(signum):
+    """Ctrl-C (or SIGTERM) just after the executor started its process, before its manager thread: the
+    signal still stops the caller, and leaving the PictureProcess stops the process. Without that, the
+    process waits for work for ever, holding the caller's output open (seen: `kcrig` ended, its pipe
+    did not)."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    proc = subprocess.Popen([sys.executable, "-c", _INTERRUPTED_START.replace("{signal}", signum)], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=default_sigint)
+    try:
+        out, err = proc.communicate(timeout=60)  # an orphaned process keeps the pipes open: a timeout
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)  # the whole group: an orphaned process too
+        proc.wait()
+    name = "KeyboardInterrupt" if signum == "SIGINT" else "SystemExit"
+    assert out.split() == ["stopped", name, "0"], err
+    assert "Traceback" not in err, err
 
 
 def test_a_run_with_the_picture_process_writes_every_loops_picture(tmp_path, monkeypatch):

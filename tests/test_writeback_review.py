@@ -26,7 +26,7 @@ from kcengine.writeback import flow
 from kcengine.writeback.flow import WritebackBusyError, locked_copy_name, run_workbook
 from kcengine.writeback.lock import BookLock, lock_path
 from kcengine.writeback.xlsx import XlsxBook
-from tests.conftest import FMU_PATH, require_built
+from tests.conftest import FMU_PATH, default_sigint, require_built
 from tests.test_writeback_workbook import _copy, _edit
 
 CT = "{http://schemas.openxmlformats.org/package/2006/content-types}"
@@ -344,7 +344,8 @@ def test_two_headless_runs_of_one_book_the_second_refused_the_first_interrupted_
     before = _digest(path)
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
     first = subprocess.Popen([sys.executable, "-m", "kcengine", "run", str(path), "--write-back", "--jobs", "1"],
-                             env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                             env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             preexec_fn=default_sigint)
     try:
         lock = lock_path(str(path.resolve()))
         results = tmp_path / "book results"
@@ -356,10 +357,10 @@ def test_two_headless_runs_of_one_book_the_second_refused_the_first_interrupted_
         with pytest.raises(WritebackBusyError, match=f"process {first.pid}"):
             run_workbook(path, tests=["0"], jobs=1)
         first.send_signal(signal.SIGINT)  # Ctrl-C
-        first.communicate(timeout=120)
+        _, err = first.communicate(timeout=120)
     finally:
         if first.poll() is None:
             first.kill()
-            first.communicate()
-    assert first.returncode != 0
+            _, err = first.communicate()
+    assert first.returncode == 130, err
     assert _digest(path) == before and list(results.iterdir()) == [] and not lock.exists()

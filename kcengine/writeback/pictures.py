@@ -11,6 +11,10 @@ never loses a picture to this.
 
 from __future__ import annotations
 
+import contextlib
+import signal
+import threading
+from collections.abc import Iterator
 from concurrent.futures import Future, ProcessPoolExecutor
 from types import TracebackType
 
@@ -22,13 +26,40 @@ __all__ = ["PictureProcess"]
 def _warm() -> None:
     """Import matplotlib in the picture process before the first picture is asked for. Ctrl-C is
     the flow's to handle (it stops this process), so the process ignores it, as the pool's workers do."""
-    import signal
-
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     import matplotlib
 
     matplotlib.use("Agg", force=False)
     import matplotlib.figure  # noqa: F401
+
+
+_STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
+
+
+@contextlib.contextmanager
+def _stop_signals_deferred() -> Iterator[None]:
+    """Ctrl-C and SIGTERM noted, and raised again on leaving, while the executor starts its process.
+
+    An interrupt inside ``ProcessPoolExecutor.submit`` between starting the process and starting the
+    executor's manager thread leaves a process no shutdown reaches: it waits for work for ever, holding
+    the run's stdout and stderr open, or, unpickled after the run ended, prints a traceback there.
+    Deferred at the Python level, not with a signal mask: Python runs its handlers in the main thread
+    whichever thread the kernel chose, so masking the main thread alone would not keep them out."""
+    if threading.current_thread() is not threading.main_thread():  # handlers can only be set there
+        yield
+        return
+    caught: list[int] = []
+    previous = {s: signal.getsignal(s) for s in _STOP_SIGNALS}
+    previous = {s: h for s, h in previous.items() if h is not None}  # None: a handler Python did not set
+    for signum in previous:
+        signal.signal(signum, lambda signum, frame: caught.append(signum))
+    try:
+        yield
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+        for signum in caught:
+            signal.raise_signal(signum)  # to the handler just put back: KeyboardInterrupt here, typically
 
 
 class PictureProcess:
@@ -50,7 +81,8 @@ class PictureProcess:
         try:
             self.start()
             assert self._pool is not None
-            return self._pool.submit(draw_loops, picture)
+            with _stop_signals_deferred():
+                return self._pool.submit(draw_loops, picture)
         except Exception as exc:  # noqa: BLE001 -- a pool that broke or could not start: png() draws it here
             failed: Future[bytes] = Future()
             failed.set_exception(exc)
