@@ -44,7 +44,6 @@ import contextlib
 import logging
 import math
 import os
-import signal
 import sys
 import threading
 import time
@@ -52,7 +51,9 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from . import interrupts
 from .errors import KcrigError
+from .interrupts import Terminated
 from .paths import writable_folder
 from .progress import ProgressLine, wants_progress
 
@@ -305,6 +306,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     try:
         with _lazy("VirtualKCTestRig")(args.fmu, vehicle=args.vehicle, geometry=args.geometry) as rig:
             for k, test in enumerate(tests, 1):
+                interrupts.check()
                 label = f"[{k}/{len(tests)}] {test.test_no} {test.name}"
                 line.start(label)
                 result = rig.run(test, progress=line.update)
@@ -312,6 +314,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
                 report(writer.finish())  # the previous test's file, written while this test ran
                 path = out / f"test_{test.test_no}.{args.format}"
                 writer.submit(result, path, f"{label}: {len(result.time)} samples -> {path}")
+            interrupts.check()
             report(writer.finish())
     finally:
         report(writer.close())
@@ -389,6 +392,7 @@ def _run_jobs(args: argparse.Namespace) -> int:
         try:
             line.start(f"[0/{len(tests)}] tests done")
             for k, outcome in enumerate(pool.run(tests, paths, keep_results=False), 1):
+                interrupts.check()
                 label = f"[{k}/{len(tests)}] {outcome.test_no} {outcome.name}"
                 line.finish()
                 if outcome.ok:
@@ -705,46 +709,6 @@ def _setup_logging() -> logging.Handler:
     return handler
 
 
-class Terminated(BaseException):
-    """SIGTERM, raised where the main thread is (like KeyboardInterrupt for SIGINT), so that every
-    ``with`` and ``finally`` on the way out runs; not an Exception, so no handler swallows it."""
-
-
-def _raise_terminated(signum: int, frame: object) -> None:
-    signal.signal(signal.SIGTERM, signal.SIG_IGN)  # a second SIGTERM must not cut the clean-up short
-    raise Terminated
-
-
-_SIGNAL_AGAIN_S = 0.01
-"""How long after a swallowed Ctrl-C or SIGTERM it is raised again (:func:`_stop_lost_in_a_callback`)."""
-
-
-def _stop_lost_in_a_callback(previous: Callable[[Any], object]) -> Callable[[Any], object]:
-    """A ``sys.unraisablehook`` that gives back a Ctrl-C or SIGTERM Python swallowed.
-
-    Python runs a signal's handler wherever the main thread is; when that is a callback whose
-    exceptions it only prints ("Exception ignored in ..."): a weakref callback, e.g. importlib's
-    module-lock clean-up during one of kcrig's lazy imports (seen: a Ctrl-C lost so, and the run went on
-    to write the workbook), a ``__del__``, a ctypes callback, the interrupt would be lost. The hook
-    raises the signal again a moment later from a thread of its own, so that the handler runs once the
-    main thread is out of the callback; every other unraisable goes to ``previous``."""
-
-    def hook(unraisable: Any) -> None:
-        kind = unraisable.exc_type
-        if kind is None or not issubclass(kind, (KeyboardInterrupt, Terminated)):
-            previous(unraisable)
-            return
-        signum = signal.SIGINT if issubclass(kind, KeyboardInterrupt) else signal.SIGTERM
-        if signum == signal.SIGTERM:
-            signal.signal(signal.SIGTERM, _raise_terminated)  # the handler ignored SIGTERM before it raised
-        # a moment later: raised at once, it could reach the main thread while still in this hook
-        again = threading.Timer(_SIGNAL_AGAIN_S, signal.raise_signal, (signum,))
-        again.daemon = True
-        again.start()
-
-    return hook
-
-
 def _os_error(exc: OSError) -> str:
     name = exc.filename if exc.filename is not None else ""
     return f"{name}: {exc.strerror}" if name and exc.strerror else str(exc)
@@ -757,10 +721,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     service manager's repeated SIGTERM must not turn that into death by signal)."""
     args = build_parser().parse_args(argv)
     handler = _setup_logging()
-    in_main_thread = threading.current_thread() is threading.main_thread()  # where signals are handled
-    previous = signal.signal(signal.SIGTERM, _raise_terminated) if in_main_thread else None
-    unraisable = sys.unraisablehook
-    sys.unraisablehook = _stop_lost_in_a_callback(unraisable)
+    previous = interrupts.install()  # Ctrl-C and SIGTERM noted, so that one Python loses still stops the run
     terminated = False
     try:
         return int(args.func(args))
@@ -783,7 +744,5 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         # After a SIGTERM it stays ignored: a second one while the interpreter shuts down would
         # otherwise kill the process (status -15 instead of 143) after the message was printed.
-        if in_main_thread and not terminated:
-            signal.signal(signal.SIGTERM, signal.SIG_DFL if previous is None else previous)
-        sys.unraisablehook = unraisable
+        interrupts.restore(previous, keep_sigterm_ignored=terminated)
         logging.getLogger("kcengine").removeHandler(handler)

@@ -341,9 +341,10 @@ def test_a_signal_during_a_long_run_stops_it_cleanly(tmp_path, signum, code, wor
                                                       (signal.SIGTERM, 143, "terminated")],
                          ids=["Ctrl-C", "SIGTERM"])
 def test_a_signal_whose_exception_python_swallows_still_stops_the_run(tmp_path, signum, code, word):
-    """The signal's handler runs inside a weakref callback, where Python only prints its exception (as
-    importlib's module-lock clean-up during a lazy import, seen losing a Ctrl-C): the run still stops,
-    with its one line and status, and writes no result file."""
+    """The signal's handler runs inside a weakref callback, where Python discards its exception (as a C
+    extension clearing it during ``import pandas`` was seen to lose a Ctrl-C) during the first of two
+    tests: the run still stops before the second, with its one line and status; the finished test's
+    file is whole, as after any signal between tests."""
     out = tmp_path / "out"
     script = (
         "import os, signal, sys, weakref, kcengine.run.rig as r\n"
@@ -360,14 +361,15 @@ def test_a_signal_whose_exception_python_swallows_still_stops_the_run(tmp_path, 
     )
     env = _cli_env(tmp_path)
     run = subprocess.run(
-        [sys.executable, "-c", script, "run", str(WORKBOOK), "--tests", "4.1", "--out", str(out),
+        [sys.executable, "-c", script, "run", str(WORKBOOK), "--tests", "4.1", "6.1", "--jobs", "1", "--out", str(out),
          "--fmu", str(require_built(FMU_PATH, BUILD))],
         cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300, preexec_fn=default_sigint,
     )
     assert run.returncode == code, run.stderr
     lines = run.stderr.splitlines()
     assert len(lines) == 1 and lines[0].startswith(f"kcrig run: {word}"), run.stderr
-    assert not out.exists() or list(out.iterdir()) == []
+    assert sorted(p.name for p in out.iterdir()) == ["test_4.1.csv"] and _temporary_files(out) == []
+    assert len(read_csv(out / "test_4.1.csv").time) == 6021
 
 
 @pytest.mark.parametrize("command", [["list"], ["run", "--tests", "4.1"]])

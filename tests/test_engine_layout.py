@@ -20,6 +20,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "kcengine"
 # its own. Modules not listed take the rank of their longest listed prefix.
 RANKS: dict[str, int] = {
     "errors": 0,
+    "interrupts": 0,  # Ctrl-C and SIGTERM noted and raised again between tests (no imports of kcengine)
     "paths": 1,
     "measurement_sampling": 1,  # the sampling options of a measurement file (CLI parser, no numpy)
     "variables": 1,
@@ -35,6 +36,7 @@ RANKS: dict[str, int] = {
     "fmi_io": 8,
     "run": 8,
     "analysis": 9,
+    "design": 10,  # design parameters, variants, DOE: uses analysis, run, vehicle
     "correlation": 10,  # measurement import and comparison with the simulation: uses analysis, results, spec
     "progress": 10,
     "report": 11,  # the printed report: uses analysis, correlation, results, spec

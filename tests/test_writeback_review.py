@@ -333,6 +333,34 @@ def test_a_lock_left_by_a_process_that_ended_is_taken_over(tmp_path):
     assert [t.status for t in report.tests] == ["ok"] and not lock.exists()
 
 
+def test_a_ctrl_c_python_loses_during_a_write_back_still_leaves_the_book_as_it_was(tmp_path):
+    """The Ctrl-C's handler runs inside a weakref callback, whose exception Python only prints (as a
+    C extension clearing it during ``import pandas`` was seen to lose one, the book then written): the
+    run notes the signal, stops before the next test or the commit, and the book is byte-identical."""
+    path = _copy(tmp_path)
+    before = _digest(path)
+    script = (
+        "import os, signal, sys, weakref, kcengine.run.rig as r\n"
+        "class Held: pass\n"
+        "def swallowed(_):\n"
+        "    os.kill(os.getpid(), signal.SIGINT)\n"  # its handler runs here: the exception is 'ignored'
+        "run_test = r.run_test\n"
+        "def signalled_run(*args, **kwargs):\n"  # the flow imports run_test when it runs its tests
+        "    held = Held(); ref = weakref.ref(held, swallowed); del held\n"
+        "    return run_test(*args, **kwargs)\n"
+        "r.run_test = signalled_run\n"
+        "from kcengine.cli import main\n"
+        "sys.exit(main(sys.argv[1:]))\n"
+    )
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    run = subprocess.run([sys.executable, "-c", script, "run", str(path), "--write-back", "--tests", "4.1", "--jobs", "1"],
+                         env=env, capture_output=True, text=True, timeout=300, preexec_fn=default_sigint)
+    assert run.returncode == 130, run.stderr
+    assert run.stderr.splitlines()[-1].startswith("kcrig run: interrupted"), run.stderr
+    results = tmp_path / "book results"
+    assert _digest(path) == before and (not results.exists() or list(results.iterdir()) == [])
+
+
 def test_two_headless_runs_of_one_book_the_second_refused_the_first_interrupted_leaves_it_as_it_was(tmp_path):
     import shutil
     import signal

@@ -43,6 +43,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from .. import interrupts
 from ..errors import KcrigError
 from ..paths import writable_folder
 from ..results.result import KCResult
@@ -380,6 +381,7 @@ def _run_group(run: _Run, items: list[tuple[KCTest, int, Path]], fmu: Path | Non
             # A test's file is written while its sheets are made and the next test runs.
             with VirtualKCTestRig(fmu, vehicle=vehicle) as rig, ResultWriter(ahead) as writer:
                 for k, (test, _, path) in enumerate(items):
+                    interrupts.check()
                     run.log(f"[{k + 1}/{len(items)}] running test {test.test_no} {test.name}")
                     try:
                         result = run_test(rig, test)
@@ -397,6 +399,7 @@ def _run_group(run: _Run, items: list[tuple[KCTest, int, Path]], fmu: Path | Non
         def arrived(outcome: TestOutcome, finished: int, total: int) -> None:
             # Taken in row order (a test finishing early waits for those above it), so that the sheets
             # are in the order of the rows whichever worker is quicker.
+            interrupts.check()
             waiting[outcome.index] = outcome
             while len(taken) in waiting:
                 k = len(taken)
@@ -745,6 +748,7 @@ def run_book(
     run: _Run | None = None
     try:
         run = _run(book, tests, use_selection, jobs, progress, report=report)
+        interrupts.check()  # a Ctrl-C Python lost during the run: the book is not written
         path = book.commit()
     except BaseException:
         book.abandon()
@@ -832,6 +836,7 @@ def run_workbook(
             if note:
                 run.log(note, "warning")
                 book.apply(BookUpdate(sheets=(log_sheet([*run.earlier, *run.lines]),)))
+            interrupts.check()  # a Ctrl-C Python lost during the run: the book is not written
             out = book.commit()
         except WorkbookLockedError as exc:
             # Locked since the run began (opened in Excel meanwhile): a new copy of what this run read.
@@ -849,6 +854,7 @@ def run_workbook(
                     other.apply(update)
                 other.apply(_files_for_copy(run, copy))
                 other.apply(BookUpdate(sheets=(log_sheet([*run.earlier, *run.lines]),)))
+                interrupts.check()
                 out = other.commit()
             except BaseException:
                 other.abandon()
