@@ -358,18 +358,22 @@ def _ship(result: KCResult, prefix: str | None) -> KCResult | _Shipped:
 
 def _run_one(
     config: RigConfig, index: int, test: KCTest, path: str | None, keep_result: bool, shared: str | None = None,
-    save: SaveJob | None = None,
+    save: SaveJob | None = None, vehicle: Vehicle | None = None,
 ) -> tuple[TestOutcome, list[tuple[str, int, str]]]:
     """Run one test in a worker; (its outcome, the log records it made). ``shared``: the prefix of the
-    files its result's samples go back in (:func:`_ship`; None: pickled); ``save``: see :meth:`RigPool.run`."""
+    files its result's samples go back in (:func:`_ship`; None: pickled); ``save``: see :meth:`RigPool.run`;
+    ``vehicle``: this test's car instead of the pool's (a variant; checked in the parent)."""
     global _BUSY
     try:
         rig = _rig(config)  # an error here is the pool's, not the test's: raised in the parent
     except _Stopped:
         _exit_worker()
     _CAPTURE.records = []
+    pool_vehicle = rig.vehicle
     try:
         _BUSY = True
+        if vehicle is not None:
+            rig.vehicle = vehicle
         result = run_test(rig, test)
         written, extra = None, None
         if save is not None:
@@ -388,6 +392,7 @@ def _run_one(
         _exit_worker()
     finally:
         _BUSY = False
+        rig.vehicle = pool_vehicle
     return outcome, _CAPTURE.records
 
 
@@ -552,6 +557,7 @@ class RigPool:
         paths: Sequence[str | os.PathLike[str] | None] | None = None,
         keep_results: bool = True,
         save: SaveJob | None = None,
+        vehicles: Sequence[Vehicle | None] | None = None,
     ) -> Iterator[TestOutcome]:
         """Run ``tests``, yielding each :class:`TestOutcome` as it finishes (completion order; its
         ``index`` is its place in ``tests``). ``paths``: where each test's result file is written by
@@ -568,6 +574,8 @@ class RigPool:
         tests = list(tests)
         if paths is not None and len(paths) != len(tests):
             raise KcrigError(f"RigPool.run: expected {len(tests)} paths, one per test, got {len(paths)}")
+        if vehicles is not None and len(vehicles) != len(tests):
+            raise KcrigError(f"RigPool.run: expected {len(tests)} vehicles, one per test, got {len(vehicles)}")
         dispatch = _Dispatch(tests)
         running: dict[Future, int] = {}
 
@@ -575,7 +583,8 @@ class RigPool:
             if index is not None:
                 path = None if paths is None or paths[index] is None else str(paths[index])
                 future = self._executor.submit(
-                    _run_one, self.config, index, tests[index], path, keep_results, self._shared, save
+                    _run_one, self.config, index, tests[index], path, keep_results, self._shared, save,
+                    None if vehicles is None else vehicles[index],
                 )
                 running[future] = index
 
@@ -616,14 +625,16 @@ def run_tests(
     progress: Callable[[TestOutcome, int, int], object] | None = None,
     executor: Executor | None = None,
     save: SaveJob | None = None,
+    vehicles: Sequence[Vehicle | None] | None = None,
 ) -> list[TestOutcome]:
     """Run independent tests in ``jobs`` worker processes (a :class:`RigPool`); the outcomes in the
     order of ``tests``. ``progress(outcome, done, total)`` is called as each test finishes. A failed
-    test is an outcome with its error (``outcome.ok`` false); the others still run."""
+    test is an outcome with its error (``outcome.ok`` false); the others still run. ``vehicles``: a
+    car per test (None: ``vehicle``), e.g. the variants of a design."""
     tests = list(tests)
     outcomes: list[TestOutcome | None] = [None] * len(tests)
     with RigPool(jobs, fmu_path, vehicle, parameters, max_substeps, executor) as pool:
-        for k, outcome in enumerate(pool.run(tests, paths, keep_results, save), 1):
+        for k, outcome in enumerate(pool.run(tests, paths, keep_results, save, vehicles), 1):
             outcomes[outcome.index] = outcome
             if progress is not None:
                 progress(outcome, k, len(tests))

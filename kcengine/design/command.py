@@ -1,0 +1,108 @@
+"""``kcrig doe``: a design of experiments from the command line (parser and command).
+
+    kcrig doe BOOK.xlsx --tests 4.1 5.1 --vehicle car.json \\
+        --param front.spring.rate_N_per_mm=20:36 --param front.hardpoints.tierod_outer.z=290:310 \\
+        --lhs 32 --jobs 2 -o doe.csv
+
+The design is one of ``--factorial LEVELS``, ``--lhs N``, ``--sobol N`` over the ``--param`` ranges, or
+``--table FILE.csv`` (a column per key, a row per variant). The table of metrics per variant
+(:meth:`kcengine.design.DesignRun.table`) goes to the CSV file; stdout gets one line per failed variant
+and a last line with the counts. Exit status 1 when a variant failed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from .parameters import DesignParameter
+
+# Nothing heavy at import: the CLI adds this parser for every command, ``kcrig --help`` included.
+__all__ = ["add_doe_parser", "parse_param"]
+
+
+def parse_param(text: str) -> DesignParameter:
+    """``--param KEY=LOWER:UPPER[:log]`` as a :class:`DesignParameter` (bounds in the key's file unit)."""
+    from .parameters import DesignParameter
+
+    key, sep, rest = text.partition("=")
+    parts = rest.split(":")
+    if not sep or not key or len(parts) not in (2, 3) or (len(parts) == 3 and parts[2] not in ("linear", "log")):
+        raise argparse.ArgumentTypeError(f"expected KEY=LOWER:UPPER or KEY=LOWER:UPPER:log, got {text!r}")
+    try:
+        lower, upper = float(parts[0]), float(parts[1])
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{key}: expected numbers for LOWER:UPPER, got {rest!r}") from None
+    return DesignParameter(key, lower, upper, parts[2] if len(parts) == 3 else "linear")  # type: ignore[arg-type]
+
+
+def add_doe_parser(sub: Any, jobs_type: Any) -> None:
+    """The ``doe`` subcommand on the CLI's subparsers; ``jobs_type``: the CLI's ``--jobs`` parser."""
+    doe = sub.add_parser(
+        "doe", help="run a design of experiments over vehicle-file values; a table of K&C metrics per variant",
+        description="Vary numeric vehicle-file values (--param KEY=LOWER:UPPER[:log], bounds in the key's file "
+                    "unit; a point's coordinate as KEY.x/.y/.z) over a full factorial, Latin hypercube or Sobol "
+                    "design, or a table of variants; run the chosen tests on every variant and write the K&C "
+                    "metrics per variant as CSV. The vehicle file is not changed.")
+    doe.add_argument("workbook", type=Path, help="test-spec workbook (.xlsx)")
+    doe.add_argument("--tests", nargs="+", required=True, help="test numbers, e.g. 4.1 5.1")
+    doe.add_argument("--vehicle", type=Path, required=True, help="the base vehicle file")
+    doe.add_argument("--param", type=parse_param, action="append", default=[], metavar="KEY=LOWER:UPPER[:log]",
+                     help="a design parameter (repeat for more)")
+    kind = doe.add_mutually_exclusive_group(required=True)
+    kind.add_argument("--factorial", type=int, metavar="LEVELS", help="full factorial, LEVELS values a parameter")
+    kind.add_argument("--lhs", type=int, metavar="N", help="Latin hypercube of N variants")
+    kind.add_argument("--sobol", type=int, metavar="N", help="scrambled Sobol sequence of N variants (a power of 2)")
+    kind.add_argument("--table", type=Path, metavar="FILE.csv", help="the variants: a column per key, a row each")
+    doe.add_argument("--seed", type=int, default=0, help="seed of --lhs and --sobol (default: 0)")
+    doe.add_argument("--fmu", type=Path, default=None, help="FMU file (default: fmu/build/VirtualKCRig.fmu)")
+    doe.add_argument("-j", "--jobs", type=jobs_type, default=1, metavar="N|auto",
+                     help="worker processes (default: 1, this process; auto: the usable CPUs)")
+    doe.add_argument("-o", "--out", type=Path, default=Path("doe.csv"), help="the table's CSV file (default: doe.csv)")
+    doe.set_defaults(func=_cmd_doe)
+
+
+def _design(args: argparse.Namespace) -> Any:
+    from . import doe
+    from .parameters import DesignParameterError
+
+    if args.table is not None:
+        import pandas as pd
+
+        if args.param:
+            raise DesignParameterError("--table: the table's columns are the parameters; give no --param with it")
+        try:
+            frame = pd.read_csv(args.table)
+        except (OSError, ValueError) as exc:
+            raise DesignParameterError(f"--table {args.table}: expected a CSV file with a column per key, "
+                                       f"a row per variant ({exc})") from None
+        return doe.table_design(frame, where=f"--table {args.table}")
+    if not args.param:
+        raise DesignParameterError("expected at least one --param KEY=LOWER:UPPER")
+    if args.factorial is not None:
+        return doe.full_factorial(args.param, args.factorial)
+    if args.lhs is not None:
+        return doe.latin_hypercube(args.param, args.lhs, seed=args.seed)
+    return doe.sobol(args.param, args.sobol, seed=args.seed)
+
+
+def _cmd_doe(args: argparse.Namespace) -> int:
+    from ..spec import create_tests
+    from .doe import run_design
+
+    design = _design(args)
+    tests = create_tests(args.tests, workbook=args.workbook)
+    start = time.perf_counter()
+    run = run_design(design, tests, args.vehicle, fmu_path=args.fmu, jobs=args.jobs)
+    path = run.to_csv(args.out)
+    for variant, test, message in run.failures:
+        changes = ", ".join(f"{k} = {v:g}" for k, v in design.changes(variant - 1).items())
+        print(f"kcrig doe: variant {variant} ({changes}), test {test}: {message.splitlines()[0]}", file=sys.stderr)
+    failed = len({v for v, _, _ in run.failures})
+    print(f"{design.kind} design: {len(design)} variants x {len(tests)} tests in "
+          f"{time.perf_counter() - start:.1f} s, {failed} failed -> {path}")
+    return 1 if failed else 0
