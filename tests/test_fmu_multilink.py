@@ -129,3 +129,33 @@ def test_parallelogram_keeps_toe_and_camber_and_follows_the_arcs():
         np.testing.assert_allclose(rec[f"{corner}.camber"], 0.0, rtol=0, atol=1e-9 * DEG)
         np.testing.assert_allclose(rec[f"{corner}.design_wc_x"], wc0[0] + tx, rtol=0, atol=1e-9)
         np.testing.assert_allclose(rec[f"{corner}.design_wc_y"], sign * (wc0[1] + ty), rtol=0, atol=1e-9)
+
+
+def test_car_picture_keeps_the_links_rigid_and_the_wheels_on_their_channels():
+    """kcengine.view.geometry on a bounce of the kinematic multi-link sedan: every link drawn from its body
+    point to its upright point keeps its design length (the upright's pose channels against the link
+    lengths of the vehicle file), the wheel centres are on their channels, and the spring drawn on the
+    trailing link has the spring channel's length."""
+    from kcengine import VirtualKCTestRig
+    from kcengine.plan.standard import bounce_schedule
+    from kcengine.view import car_geometry
+
+    with VirtualKCTestRig(vehicle=SEDAN, parameters={"kinematic": True}, geometry=True) as rig:
+        result = rig.run(bounce_schedule(amplitude_m=0.05, period_s=4.0, sample_rate=25.0), geometry=True)
+    vehicle = json.loads(SEDAN.read_text())
+    hp = vehicle["rear"]["multilink"]["hardpoints"]
+    n = len(result.time)
+    for k in range(result.metadata["setup_sample"], n, max(1, n // 12)):
+        g = car_geometry(result, k)
+        for c in ("RL", "RR"):
+            for link in multilink.LINKS:
+                design = np.linalg.norm(np.subtract(hp[f"{link}_upright"], hp[f"{link}_body"]))
+                now = np.linalg.norm(g.hardpoints[f"{c}.{link}_upright@trailing_arm_{c}"] - g.hardpoints[f"{c}.{link}_body@body"])
+                assert now == pytest.approx(design, abs=1e-6), (c, link, k)
+            channels = [result.get_channel(f"{c} wheel centre {q}")[k] + result.setup_offsets[f"{c} wheel centre {q}"]
+                        for q in "xyz"]
+            np.testing.assert_allclose(g.wheel_centres[c], channels, rtol=0, atol=1e-9)
+            spring = np.linalg.norm(g.hardpoints[f"{c}.spring_upper@body"] - g.hardpoints[f"{c}.spring_lower@trailing_arm_{c}"])
+            assert spring == pytest.approx(result.get_channel(f"{c} spring length")[k], abs=0.5)
+    names = {p.name for p in g.parts}
+    assert {"RL toe link", "RR lower front link", "RL upright", "RL spring"} <= names

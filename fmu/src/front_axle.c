@@ -33,12 +33,7 @@ int kc_front_arb_check(KcBuildContext *c, const KcVehicleParams *v)
                  KEY(droplink_upper), fabs(v3_dot(link, t)) * 1e3);
         return -1;
     }
-    if (v->front_bump_stop_length >= v->front_rebound_stop_length) {
-        snprintf(c->err, c->errlen, "keys 'front.bump_stop.length_mm' (%.1f) and 'front.rebound_stop.length_mm' "
-                 "(%.1f): expected the bump stop length below the rebound stop length",
-                 v->front_bump_stop_length * 1e3, v->front_rebound_stop_length * 1e3);
-        return -1;
-    }
+    if (kc_check_stop_lengths(c, "front", v->front_bump_stop_length, v->front_rebound_stop_length)) return -1;
     return 0;
 }
 

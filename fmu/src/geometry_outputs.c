@@ -6,7 +6,9 @@
 #include "linalg.h"
 
 /* The bodies by the names the templates give them, each with the first of its six outputs (x, y, z, rx,
- * ry, rz: consecutive value references, as their rows in variables.csv are). */
+ * ry, rz: consecutive value references, as their rows in variables.csv are). The rear carriers' outputs are
+ * named for the twist beam's trailing arms; a rear that has no body of that name (the multi-link's upright)
+ * gives its corner's carrier there. */
 static const struct {
     const char *name;
     int vr;
@@ -44,9 +46,13 @@ void kc_geometry_outputs(const KcRig *rig, const KcVehicleModel *vm, KcValues *v
     for (size_t k = 0; k < sizeof posed / sizeof posed[0]; k++) {
         double t[3] = {0.0, 0.0, 0.0}, R[9];
         m3_identity(R);
-        for (int b = 0; b < s->nbody; b++) {
-            const KcBody *body = &s->body[b];
-            if (strcmp(body->name, posed[k].name) != 0) continue;
+        int found = -1;
+        for (int b = 0; b < s->nbody && found < 0; b++)
+            if (strcmp(s->body[b].name, posed[k].name) == 0) found = b;
+        if (found < 0 && posed[k].vr == VR_POSE_TRAILING_ARM_RL_X) found = vm->corner[KC_RL].carrier;
+        if (found < 0 && posed[k].vr == VR_POSE_TRAILING_ARM_RR_X) found = vm->corner[KC_RR].carrier;
+        if (found >= 0) {
+            const KcBody *body = &s->body[found];
             /* Bodies are built at identity orientation with their reference point at `centre` (design
              * frame), so a design point x sits at R_b (x - centre) + p_b in the rig frame. */
             double Rc[3], w[3];
@@ -55,7 +61,6 @@ void kc_geometry_outputs(const KcRig *rig, const KcVehicleModel *vm, KcValues *v
             v3_sub(w, body->p, Rc);
             v3_sub(w, w, origin);
             m3_tmul_vec(t, Rv, w);
-            break;
         }
         put(r, posed[k].vr, t, R);
     }

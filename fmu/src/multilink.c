@@ -21,6 +21,7 @@
 
 #include "front_axle.h"
 #include "linalg.h"
+#include "rear_axle.h"
 
 #define ML(name) v->rear_multilink_##name
 #define NLINK 5
@@ -170,12 +171,7 @@ static int check_geometry(KcBuildContext *c, const KcVehicleParams *v, const Lin
     if (kc_check_distinct(c, v->rear_hardpoints_spring_upper, keys[1], v->rear_hardpoints_spring_lower, keys[2], 0.01,
                           "the coil spring"))
         return -1;
-    if (v->rear_bump_stop_length >= v->rear_rebound_stop_length) {
-        snprintf(c->err, c->errlen, "keys 'rear.bump_stop.length_mm' (%.1f) and 'rear.rebound_stop.length_mm' "
-                 "(%.1f): expected the bump stop length below the rebound stop length",
-                 v->rear_bump_stop_length * 1e3, v->rear_rebound_stop_length * 1e3);
-        return -1;
-    }
+    if (kc_check_stop_lengths(c, "rear", v->rear_bump_stop_length, v->rear_rebound_stop_length)) return -1;
     double g = locating_measure(link, v->rear_hardpoints_wheel_center);
     if (g < 1e-8) {
         snprintf(c->err, c->errlen, "keys 'rear.multilink.hardpoints.*': the five link lines do not locate the "
@@ -368,18 +364,10 @@ static int build_corner(KcBuildContext *c, const KcVehicleParams *v, const Link 
     kc_mirror(su, v->rear_hardpoints_spring_upper, side);
     kc_mirror(sl, v->rear_hardpoints_spring_lower, side);
     snprintf(nm, sizeof nm, "coil_spring%s", sfx);
-    KcStop bump = {v->rear_bump_stop_length, v->rear_bump_stop_rate, v->rear_bump_stop_progression};
-    KcStop rebound = {v->rear_rebound_stop_length, v->rear_rebound_stop_rate, v->rear_rebound_stop_progression};
-    corner->spring = kc_add_spring(c, nm, c->chassis, part[ML(spring_on)], su, sl, v->rear_spring_rate,
-                                   v->rear_spring_free_length, &bump, &rebound);
-    kc_axle_from_toe_camber(corner->axle_local, v->rear_wheel_toe, v->rear_wheel_camber, side);
-    snprintf(nm, sizeof nm, "tyre%s", sfx);
-    double rates[6] = {v->rear_tyre_longitudinal_rate, v->rear_tyre_lateral_rate, v->rear_tyre_vertical_rate,
-                       v->rear_tyre_lean_rate, 0.0, v->rear_tyre_yaw_rate};
-    corner->tyre = kc_add_tyre(c, nm, up, side, wc, corner->axle_local, v->rear_tyre_unloaded_radius, rates);
-    corner->hub = corner->tyre + 1;
+    corner->spring = kc_add_rear_spring(c, v, nm, c->chassis, part[ML(spring_on)], su, sl);
+    int bad = kc_add_rear_wheel(c, v, sfx, up, wc, side, corner);
     snprintf(nm, sizeof nm, "weight_upright%s", sfx);
-    int bad = kc_add_weight(c, nm, up, wc, v->rear_unsprung_mass) < 0;
+    bad |= kc_add_weight(c, nm, up, wc, v->rear_unsprung_mass) < 0;
     if (bad || corner->spring < 0 || corner->tyre < 0) return -1;
     corner->side = side;
     corner->carrier = up;

@@ -192,6 +192,14 @@ int kc_check_distinct(KcBuildContext *c, const double a[3], const char *key_a, c
     return -1;
 }
 
+int kc_check_stop_lengths(KcBuildContext *c, const char *axle, double bump, double rebound)
+{
+    if (bump < rebound) return 0;
+    snprintf(c->err, c->errlen, "keys '%s.bump_stop.length_mm' (%.1f) and '%s.rebound_stop.length_mm' (%.1f): "
+             "expected the bump stop length below the rebound stop length", axle, bump * 1e3, axle, rebound * 1e3);
+    return -1;
+}
+
 int kc_check_left(KcBuildContext *c, const double p[3], const char *key)
 {
     if (p[1] > 0.0) return 0;

@@ -129,5 +129,7 @@ void kc_corner_axis_lower_point(const KcSystem *s, const KcCorner *cn, const dou
 int kc_check_distinct(KcBuildContext *c, const double a[3], const char *key_a, const double b[3],
                       const char *key_b, double min_dist, const char *what);
 int kc_check_left(KcBuildContext *c, const double p[3], const char *key);
+/* The axle's ("front", "rear") bump stop length below its rebound stop length. */
+int kc_check_stop_lengths(KcBuildContext *c, const char *axle, double bump, double rebound);
 
 #endif

@@ -17,6 +17,7 @@
 #include <stdio.h>
 
 #include "linalg.h"
+#include "rear_axle.h"
 
 #define HP(name) v->rear_hardpoints_##name
 #define KEY(name) "rear.hardpoints." #name
@@ -36,12 +37,7 @@ static int check_geometry(KcBuildContext *c, const KcVehicleParams *v)
                           "the trailing arm")) return -1;
     if (kc_check_distinct(c, HP(spring_upper), KEY(spring_upper), HP(spring_lower), KEY(spring_lower), 0.01,
                           "the coil spring")) return -1;
-    if (v->rear_bump_stop_length >= v->rear_rebound_stop_length) {
-        snprintf(c->err, c->errlen, "keys 'rear.bump_stop.length_mm' (%.1f) and 'rear.rebound_stop.length_mm' "
-                 "(%.1f): expected the bump stop length below the rebound stop length",
-                 v->rear_bump_stop_length * 1e3, v->rear_rebound_stop_length * 1e3);
-        return -1;
-    }
+    if (kc_check_stop_lengths(c, "rear", v->rear_bump_stop_length, v->rear_rebound_stop_length)) return -1;
     double dx = TB(shear_centre_x) - HP(pivot)[0], dz = TB(shear_centre_z) - HP(pivot)[2];
     if (dx * dx + dz * dz < SHEAR_CENTRE_OFFSET_MIN * SHEAR_CENTRE_OFFSET_MIN) {
         snprintf(c->err, c->errlen, "keys 'rear.twist_beam.shear_centre_x_mm' (%.1f) and "
@@ -121,16 +117,8 @@ int kc_twistbeam_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner cor
             bad |= kc_add_ball(c, nm, c->chassis, arm[k], pv) < 0; /* the beam's join sets the arm's axis */
         }
         snprintf(nm, sizeof nm, "coil_spring%s", sfx);
-        KcStop bump = {v->rear_bump_stop_length, v->rear_bump_stop_rate, v->rear_bump_stop_progression};
-        KcStop rebound = {v->rear_rebound_stop_length, v->rear_rebound_stop_rate, v->rear_rebound_stop_progression};
-        corner->spring = kc_add_spring(c, nm, c->chassis, arm[k], su, sl, v->rear_spring_rate, v->rear_spring_free_length,
-                                       &bump, &rebound);
-        kc_axle_from_toe_camber(corner->axle_local, v->rear_wheel_toe, v->rear_wheel_camber, side);
-        snprintf(nm, sizeof nm, "tyre%s", sfx);
-        double rates[6] = {v->rear_tyre_longitudinal_rate, v->rear_tyre_lateral_rate, v->rear_tyre_vertical_rate,
-                           v->rear_tyre_lean_rate, 0.0, v->rear_tyre_yaw_rate};
-        corner->tyre = kc_add_tyre(c, nm, arm[k], side, wc, corner->axle_local, v->rear_tyre_unloaded_radius, rates);
-        corner->hub = corner->tyre + 1;
+        corner->spring = kc_add_rear_spring(c, v, nm, c->chassis, arm[k], su, sl);
+        bad |= kc_add_rear_wheel(c, v, sfx, arm[k], wc, side, corner);
         snprintf(nm, sizeof nm, "weight_arm%s", sfx);
         bad |= kc_add_weight(c, nm, arm[k], wc, v->rear_unsprung_mass) < 0;
         if (bad || corner->spring < 0 || corner->tyre < 0) return -1;

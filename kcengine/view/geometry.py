@@ -76,8 +76,15 @@ _REAR_POINTS = {
     "spring_lower": ("trailing_arm_{c}",),
     "wheel_center": ("trailing_arm_{c}",),
 }
+_MULTILINK_LINKS = ("lower_front", "lower_rear", "upper_front", "upper_rear", "toe_link")
+"""The multi-link rear's links (``rear.template`` = ``MultiLink``): each drawn from its body point to its
+upright point (``rear.multilink.hardpoints.<link>_body``, ``_upright``); the links have no pose outputs, so
+a seat on one (the spring's, the drop link's) moves with the link's turn about its body point (the least
+rotation from its design direction to its current one), or with an A-arm's pose fitted to its three points."""
 _CORNERS = {"FL": ("front", 1), "FR": ("front", -1), "RL": ("rear", 1), "RR": ("rear", -1)}
 _CARRIER = {"FL": "upright_FL", "FR": "upright_FR", "RL": "trailing_arm_RL", "RR": "trailing_arm_RR"}
+"""The wheel carrier's pose channels per corner: the rear's are named for the twist beam's trailing arms and
+carry the multi-link's upright."""
 
 _TWIST_BEAM_SHARE = 0.4
 """Where the picture's twist-beam cross member joins each arm when the file gives no shear centre: this
@@ -283,7 +290,12 @@ class _Scene:
         self.front = _front_kind(data)
         front_points = {"two_link": _TWO_LINK_POINTS, "double_wishbone": _DOUBLE_WISHBONE_POINTS}.get(
             self.front, _FRONT_POINTS)
+        self.rear = "multilink" if isinstance(data.get("rear"), Mapping) and data["rear"].get("template") == "MultiLink" \
+            else "twist_beam"
         for corner, (axle, side) in _CORNERS.items():
+            if axle == "rear" and self.rear == "multilink":
+                self._multilink_points(data, corner, side)
+                continue
             table = front_points if axle == "front" else _REAR_POINTS
             for name, bodies in table.items():
                 x = _vec(data, f"{axle}.hardpoints.{name}") * np.array([1.0, side, 1.0])
@@ -308,6 +320,57 @@ class _Scene:
             key = f"{c}.spring_lower@lca_{c}"
             self.points[key] = self._move(f"lca_{c}", x)
         self.local[key] = x
+
+    def _put(self, key: str, x: np.ndarray, now: np.ndarray) -> None:
+        self.local[key], self.points[key] = x, now
+
+    def _multilink_points(self, data: Mapping[str, Any], c: str, side: int) -> None:
+        """The multi-link corner's points: each link's ends on the body and the upright, the wheel centre, the
+        spring's seats and the drop link's lower joint on the parts that carry them."""
+        up, mirror = _CARRIER[c], np.array([1.0, side, 1.0])
+        hp = "rear.multilink.hardpoints."
+        for k in _MULTILINK_LINKS:
+            b, u = _vec(data, f"{hp}{k}_body") * mirror, _vec(data, f"{hp}{k}_upright") * mirror
+            self._put(f"{c}.{k}_body@body", b, self._move("body", b))
+            self._put(f"{c}.{k}_upright@{up}", u, self._move(up, u))
+        for name in ("wheel_center", "spring_lower"):
+            x = _vec(data, f"rear.hardpoints.{name}") * mirror
+            self._put(f"{c}.{name}@{up}", x, self._move(up, x))
+        x = _vec(data, "rear.hardpoints.spring_upper") * mirror
+        self._put(f"{c}.spring_upper@body", x, self._move("body", x))
+        for name in ("arb_pivot", "arb_arm_end"):  # the rear bar halves have no pose outputs: drawn on the body
+            x = _vec(data, f"{hp}{name}") * mirror
+            self._put(f"{c}.{name}@body", x, self._move("body", x))
+        x = _vec(data, f"{hp}droplink_lower") * mirror
+        self._put(f"{c}.droplink_lower@{up}", x, self._move(up, x))
+        ml = data["rear"].get("multilink", {})
+        for seat, on in (("spring_lower", ml.get("spring_on", "lower_front")),
+                         ("droplink_lower", ml.get("droplink_on", "lower_front"))):
+            if on in _MULTILINK_LINKS:
+                key = f"{c}.{seat}@{up}"
+                self.points[key] = self._on_link(c, on, self.local[key])
+
+    def _on_link(self, c: str, link: str, x: np.ndarray) -> np.ndarray:
+        """Where a design point x carried by ``link`` of corner c is now."""
+        up = _CARRIER[c]
+        shared = [k for k in _MULTILINK_LINKS if k != link
+                  and np.linalg.norm(self.local[f"{c}.{k}_upright@{up}"] - self.local[f"{c}.{link}_upright@{up}"]) < 1.0]
+        names = [f"{c}.{link}_body@body", f"{c}.{link}_upright@{up}"] + [f"{c}.{k}_body@body" for k in shared]
+        design = np.array([self.local[n] for n in names])
+        now = np.array([self.points[n] for n in names])
+        if shared:  # an A-arm: its pose from its three points
+            R, t = _fitted_pose(design, now)
+            return R @ x + t
+        a, b = design[1] - design[0], now[1] - now[0]
+        a, b = a / np.linalg.norm(a), b / np.linalg.norm(b)
+        axis, cos = np.cross(a, b), float(np.dot(a, b))
+        sin = float(np.linalg.norm(axis))
+        R = np.eye(3)
+        if sin > 1e-15:
+            n = axis / sin
+            K = np.array([[0.0, -n[2], n[1]], [n[2], 0.0, -n[0]], [-n[1], n[0], 0.0]])
+            R = np.eye(3) + sin * K + (1.0 - cos) * K @ K
+        return now[0] + R @ (x - design[0])
 
     def _move(self, body: str, x: np.ndarray) -> np.ndarray:
         """Design point(s) x (3 or n x 3) of ``body`` in vehicle axes."""
@@ -376,6 +439,12 @@ class _Scene:
                 out.append(Part("bushing", f"{c} {name} bushing", self._ground(P[f"{c}.{name}@body"][None, :])))
         line("bar", "anti-roll bar", "FL.arb_pivot@arb_half_FL", "FR.arb_pivot@arb_half_FR")
         line("link", "steering rack", "FL.tierod_inner@rack", "FR.tierod_inner@rack")
+        if self.rear == "multilink":
+            out += self._multilink_parts()
+            for c, (axle, side) in _CORNERS.items():
+                out.append(Part("wheel", f"{c} wheel", self._ground(self._wheel(c, axle, side))))
+            out += self._body_and_table()
+            return tuple(out)
         for c in ("RL", "RR"):
             arm = f"trailing_arm_{c}"
             line("link", f"{c} trailing arm", f"{c}.pivot@{arm}", f"{c}.spring_lower@{arm}", f"{c}.wheel_center@{arm}",
@@ -394,6 +463,28 @@ class _Scene:
             out.append(Part("wheel", f"{c} wheel", self._ground(self._wheel(c, axle, side))))
         out += self._body_and_table()
         return tuple(out)
+
+    def _multilink_parts(self) -> list[Part]:
+        out: list[Part] = []
+        P = self.points
+        for c in ("RL", "RR"):
+            up = _CARRIER[c]
+            for k in _MULTILINK_LINKS:
+                name = k.replace("_", " ")
+                out.append(Part("link", f"{c} {name}{'' if k == 'toe_link' else ' link'}",
+                                self._ground(np.array([P[f"{c}.{k}_body@body"], P[f"{c}.{k}_upright@{up}"]]))))
+                out.append(Part("bushing", f"{c} {k} bushing", self._ground(P[f"{c}.{k}_body@body"][None, :])))
+            ring = [P[f"{c}.{k}_upright@{up}"] for k in _MULTILINK_LINKS] + [P[f"{c}.wheel_center@{up}"]]
+            out.append(Part("link", f"{c} upright", self._ground(np.array(ring + ring[:1]))))
+            out.append(Part("spring", f"{c} spring", self._ground(_coil(P[f"{c}.spring_upper@body"],
+                                                                        P[f"{c}.spring_lower@{up}"], 60.0))))
+            out.append(Part("link", f"{c} drop link", self._ground(np.array([P[f"{c}.arb_arm_end@body"],
+                                                                             P[f"{c}.droplink_lower@{up}"]]))))
+            out.append(Part("bar", f"{c} anti-roll bar arm", self._ground(np.array([P[f"{c}.arb_pivot@body"],
+                                                                                    P[f"{c}.arb_arm_end@body"]]))))
+        out.append(Part("bar", "rear anti-roll bar", self._ground(np.array([P["RL.arb_pivot@body"],
+                                                                            P["RR.arb_pivot@body"]]))))
+        return out
 
     def _wheel(self, corner: str, axle: str, side: int) -> np.ndarray:
         """The tyre's outline: a circle of the unloaded radius about the wheel centre, normal to the axle
