@@ -102,3 +102,27 @@ def test_rear_bump_steer_and_metrics_in_the_published_range(rig):
     roll = standard_metrics(rig.run(CreateKCTest("5.1")))
     rows = roll[(roll["metric"].isin(("roll camber", "roll steer"))) & roll["location"].isin(("RL", "RR"))]
     assert len(rows) == 4 and np.all(np.isfinite(rows["value"].to_numpy(dtype=float)))
+
+
+def test_rear_pivot_bushing_channels_report_the_trailing_link_body_bushing():
+    """The rig's rear 'pivot bushing' channels carry the lower front (trailing) link's body bushing: under a
+    braking force at the contact patch the link's force along its length is radial in that bushing, so its
+    deflection grows with the force on the compliant car (in the link's direction to within its bolt
+    geometry) and stays zero on the kinematic car (ideal joints, no bushing)."""
+    import json
+
+    hp = json.loads(SEDAN.read_text())["rear"]["multilink"]["hardpoints"]
+    link = np.subtract(hp["lower_front_upright"], hp["lower_front_body"])
+    link /= np.linalg.norm(link)
+    moved = {}
+    for kinematic in (False, True):
+        with VirtualKCTestRig(FMU_PATH, vehicle=SEDAN, parameters={"kinematic": kinematic}) as r:
+            result = r.run(CreateKCTest("2.1"))
+        d = np.column_stack([result.get_channel(f"RL pivot bushing {q}") for q in "xyz"])
+        fx = result.get_channel("RL Fx")
+        moved[kinematic] = (d, fx)
+    d, fx = moved[False]
+    slope = np.array([np.polyfit(fx, d[:, q], 1)[0] for q in range(3)])  # mm per N
+    assert np.linalg.norm(slope) > 1e-5
+    assert abs(np.dot(slope / np.linalg.norm(slope), link)) > 0.99
+    assert np.all(moved[True][0] == 0.0)
