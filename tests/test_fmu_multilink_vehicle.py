@@ -78,6 +78,8 @@ HP = "rear.multilink.hardpoints."
      "key 'rear.multilink.bushings.toe_link_body.conical_Nm_per_deg': 0"),
     # the bar's arm on its own axis
     ({HP + "arb_arm_end": [-2920.0, 600.0, 330.0]}, f"key '{HP}arb_arm_end': the anti-roll bar arm is 0.0 mm"),
+    # the drop link along the bar arm: it cannot turn the bar
+    ({HP + "droplink_lower": [-2620.0, 600.0, 330.0]}, "the drop link passes 0.0 mm from the anti-roll bar axis"),
 ])
 def test_bad_multilink_file_names_the_key(tmp_path, modify, expected):
     doc = json.loads(SEDAN.read_text(encoding="utf-8"))

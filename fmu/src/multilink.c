@@ -153,7 +153,8 @@ static int check_geometry(KcBuildContext *c, const KcVehicleParams *v, const Lin
     if (refuse_twistbeam_keys(c, v)) return -1;
     for (int k = 0; k < NLINK; k++) {
         if (kc_check_left(c, link[k].body, link[k].key[0]) || kc_check_left(c, link[k].upright, link[k].key[1])
-            || kc_check_distinct(c, link[k].body, link[k].key[0], link[k].upright, link[k].key[1], 0.05, role[k]))
+            || kc_check_distinct(c, link[k].body, link[k].key[0], link[k].upright, link[k].key[1], 0.05,
+                                 "the link"))
             return -1;
         int j = partner[k];
         if (j > k && kc_check_distinct(c, link[k].body, link[k].key[0], link[j].body, link[j].key[0], 0.01,
@@ -189,6 +190,18 @@ static int check_geometry(KcBuildContext *c, const KcVehicleParams *v, const Lin
         if (kc_check_distinct(c, ML(hardpoints_arb_arm_end), keys[4], ML(hardpoints_droplink_lower), keys[5], 0.001,
                               "the drop link"))
             return -1;
+        /* The drop link turns the bar only if its line passes the bar axis (parallel to y) at a distance. */
+        double dl[3], r[3], ey[3] = {0.0, 1.0, 0.0}, t[3];
+        v3_sub(dl, ML(hardpoints_droplink_lower), ML(hardpoints_arb_arm_end));
+        v3_normalize(dl, dl);
+        v3_sub(r, ML(hardpoints_arb_arm_end), ML(hardpoints_arb_pivot));
+        v3_cross(t, ey, r);
+        if (fabs(v3_dot(dl, t)) < 0.005) {
+            snprintf(c->err, c->errlen, "keys '%s', '%s' and '%s': the drop link passes %.1f mm from the anti-roll "
+                     "bar axis (expected at least 5 mm): the bar cannot be assembled", keys[3], keys[4], keys[5],
+                     fabs(v3_dot(dl, t)) * 1e3);
+            return -1;
+        }
     }
     return 0;
 }
