@@ -12,27 +12,9 @@
 
 int kc_front_arb_check(KcBuildContext *c, const KcVehicleParams *v)
 {
-    if (kc_check_distinct(c, HP(arb_arm_end), KEY(arb_arm_end), HP(droplink_upper), KEY(droplink_upper), 0.001,
-                          "the drop link")) return -1;
-    /* The bar arm end must lie off the bar axis (parallel to y). */
-    double arm = hypot(HP(arb_arm_end)[0] - HP(arb_pivot)[0], HP(arb_arm_end)[2] - HP(arb_pivot)[2]);
-    if (v->front_anti_roll_bar_torsional_rate > 0.0 && arm < 0.01) {
-        snprintf(c->err, c->errlen, "key '%s': the anti-roll bar arm is %.1f mm long about the bar axis "
-                 "(expected at least 10 mm)", KEY(arb_arm_end), arm * 1e3);
+    if (kc_check_anti_roll_bar(c, v->front_anti_roll_bar_torsional_rate, HP(arb_pivot), HP(arb_arm_end),
+                               HP(droplink_upper), KEY(arb_pivot), KEY(arb_arm_end), KEY(droplink_upper)))
         return -1;
-    }
-    /* The drop link must be able to turn the bar: its line must pass the bar axis at a distance. */
-    double link[3], r[3], ey[3] = {0.0, 1.0, 0.0}, t[3];
-    v3_sub(link, HP(droplink_upper), HP(arb_arm_end));
-    v3_normalize(link, link);
-    v3_sub(r, HP(arb_arm_end), HP(arb_pivot));
-    v3_cross(t, ey, r);
-    if (fabs(v3_dot(link, t)) < 0.005) {
-        snprintf(c->err, c->errlen, "keys '%s', '%s' and '%s': the drop link passes %.1f mm from the anti-roll bar "
-                 "axis (expected at least 5 mm): the bar cannot be assembled", KEY(arb_pivot), KEY(arb_arm_end),
-                 KEY(droplink_upper), fabs(v3_dot(link, t)) * 1e3);
-        return -1;
-    }
     if (kc_check_stop_lengths(c, "front", v->front_bump_stop_length, v->front_rebound_stop_length)) return -1;
     return 0;
 }

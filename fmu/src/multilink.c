@@ -179,30 +179,11 @@ static int check_geometry(KcBuildContext *c, const KcVehicleParams *v, const Lin
                  "upright (their lines are dependent: Gram measure %.3g, expected at least 1e-8)", g);
         return -1;
     }
-    if (ML(anti_roll_bar_torsional_rate) > 0.0) {
-        double arm = hypot(ML(hardpoints_arb_arm_end)[0] - ML(hardpoints_arb_pivot)[0],
-                           ML(hardpoints_arb_arm_end)[2] - ML(hardpoints_arb_pivot)[2]);
-        if (arm < 0.01) {
-            snprintf(c->err, c->errlen, "key '%s': the anti-roll bar arm is %.1f mm long about the bar axis "
-                     "(expected at least 10 mm)", keys[4], arm * 1e3);
-            return -1;
-        }
-        if (kc_check_distinct(c, ML(hardpoints_arb_arm_end), keys[4], ML(hardpoints_droplink_lower), keys[5], 0.001,
-                              "the drop link"))
-            return -1;
-        /* The drop link turns the bar only if its line passes the bar axis (parallel to y) at a distance. */
-        double dl[3], r[3], ey[3] = {0.0, 1.0, 0.0}, t[3];
-        v3_sub(dl, ML(hardpoints_droplink_lower), ML(hardpoints_arb_arm_end));
-        v3_normalize(dl, dl);
-        v3_sub(r, ML(hardpoints_arb_arm_end), ML(hardpoints_arb_pivot));
-        v3_cross(t, ey, r);
-        if (fabs(v3_dot(dl, t)) < 0.005) {
-            snprintf(c->err, c->errlen, "keys '%s', '%s' and '%s': the drop link passes %.1f mm from the anti-roll "
-                     "bar axis (expected at least 5 mm): the bar cannot be assembled", keys[3], keys[4], keys[5],
-                     fabs(v3_dot(dl, t)) * 1e3);
-            return -1;
-        }
-    }
+    /* No bar (rate 0): its points are not used. */
+    if (ML(anti_roll_bar_torsional_rate) > 0.0
+        && kc_check_anti_roll_bar(c, ML(anti_roll_bar_torsional_rate), ML(hardpoints_arb_pivot),
+                                  ML(hardpoints_arb_arm_end), ML(hardpoints_droplink_lower), keys[3], keys[4], keys[5]))
+        return -1;
     return 0;
 }
 

@@ -200,6 +200,32 @@ int kc_check_stop_lengths(KcBuildContext *c, const char *axle, double bump, doub
     return -1;
 }
 
+int kc_check_anti_roll_bar(KcBuildContext *c, double rate, const double pivot[3], const double arm_end[3],
+                           const double link_end[3], const char *key_pivot, const char *key_arm, const char *key_link)
+{
+    if (kc_check_distinct(c, arm_end, key_arm, link_end, key_link, 0.001, "the drop link")) return -1;
+    /* The bar arm end must lie off the bar axis (parallel to y). */
+    double arm = hypot(arm_end[0] - pivot[0], arm_end[2] - pivot[2]);
+    if (rate > 0.0 && arm < 0.01) {
+        snprintf(c->err, c->errlen, "key '%s': the anti-roll bar arm is %.1f mm long about the bar axis "
+                 "(expected at least 10 mm)", key_arm, arm * 1e3);
+        return -1;
+    }
+    /* The drop link must be able to turn the bar: its line must pass the bar axis at a distance. */
+    double link[3], r[3], ey[3] = {0.0, 1.0, 0.0}, t[3];
+    v3_sub(link, link_end, arm_end);
+    v3_normalize(link, link);
+    v3_sub(r, arm_end, pivot);
+    v3_cross(t, ey, r);
+    if (fabs(v3_dot(link, t)) < 0.005) {
+        snprintf(c->err, c->errlen, "keys '%s', '%s' and '%s': the drop link passes %.1f mm from the anti-roll bar "
+                 "axis (expected at least 5 mm): the bar cannot be assembled", key_pivot, key_arm, key_link,
+                 fabs(v3_dot(link, t)) * 1e3);
+        return -1;
+    }
+    return 0;
+}
+
 int kc_check_left(KcBuildContext *c, const double p[3], const char *key)
 {
     if (p[1] > 0.0) return 0;

@@ -129,6 +129,11 @@ void kc_corner_axis_lower_point(const KcSystem *s, const KcCorner *cn, const dou
 int kc_check_distinct(KcBuildContext *c, const double a[3], const char *key_a, const double b[3],
                       const char *key_b, double min_dist, const char *what);
 int kc_check_left(KcBuildContext *c, const double p[3], const char *key);
+/* An anti-roll bar about the line through `pivot` parallel to y: its drop link (arm_end to link_end) of some
+ * length, its arm (pivot to arm_end) at least 10 mm off the axis when the bar has a rate, the drop link's
+ * line at least 5 mm from the axis (else it cannot turn the bar). */
+int kc_check_anti_roll_bar(KcBuildContext *c, double rate, const double pivot[3], const double arm_end[3],
+                           const double link_end[3], const char *key_pivot, const char *key_arm, const char *key_link);
 /* The axle's ("front", "rear") bump stop length below its rebound stop length. */
 int kc_check_stop_lengths(KcBuildContext *c, const char *axle, double bump, double rebound);
 
