@@ -126,3 +126,29 @@ def test_rear_pivot_bushing_channels_report_the_trailing_link_body_bushing():
     assert np.linalg.norm(slope) > 1e-5
     assert abs(np.dot(slope / np.linalg.norm(slope), link)) > 0.99
     assert np.all(moved[True][0] == 0.0)
+
+
+def _bushing(radial: float, axial: float, torsional: float, conical: float) -> dict[str, float]:
+    return dict(zip(RATES, (radial, axial, torsional, conical), strict=True))
+
+
+# Other ways the build goes: the A-arm's upright joint as its two links' bushings in parallel; the spring
+# and the drop link on the upright, with a link on ideal joints at both ends (a distance joint on the
+# compliant car).
+VARIANTS = {
+    "A-arm on two upright bushings": {
+        **{f"rear.multilink.bushings.upper_{e}_upright.{r}": v for e in ("front", "rear")
+           for r, v in _bushing(9000.0, 2000.0, 3.0, 60.0).items()}},
+    "spring and drop link on the upright, an ideal toe link": {
+        "rear.multilink.spring_on": "upright", "rear.multilink.droplink_on": "upright",
+        "rear.hardpoints.spring_lower": [-2700.0, 700.0, 250.0], "rear.hardpoints.spring_upper": [-2700.0, 640.0, 520.0],
+        "rear.spring.free_length_mm": 330.0, "rear.bump_stop.length_mm": 150.0, "rear.rebound_stop.length_mm": 320.0,
+        **{f"rear.multilink.bushings.toe_link_{e}.{r}": 0.0 for e in ("body", "upright") for r in RATES}},
+}
+
+
+@pytest.mark.parametrize("variant", list(VARIANTS))
+def test_other_builds_give_a_positive_definite_mirrored_matrix(variant):
+    path = temp_vehicle(VARIANTS[variant], base=SEDAN)
+    with VirtualKCTestRig(FMU_PATH, vehicle=path, parameters={"solver_tolerance": 1e-9}) as r:
+        assert_matrix_symmetric_mirrored_positive(r, "R")
