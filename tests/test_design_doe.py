@@ -107,3 +107,19 @@ def test_kcrig_doe_refuses_a_bad_design_naming_it(tmp_path, capsys, argv, words)
     captured = capsys.readouterr()
     assert code in (1, 2) and words in captured.err, captured.err
     assert not (tmp_path / "x.csv").exists()
+
+
+def test_a_doe_on_a_two_worker_local_dask_cluster_equals_the_serial_run(bounce):
+    """The issue's test: the same design on a LocalCluster of two worker processes gives exactly the
+    serial table, and a variant that cannot settle fails there too while the others run."""
+    radius = "front.tyre.unloaded_radius_mm"
+    design = table_design([{radius: 316.0, SPRING: 24.0}, {radius: 250.0, SPRING: 24.0},
+                           {radius: 318.0, SPRING: 30.0}, {radius: 314.0, SPRING: 34.0}])
+    serial = run_design(design, [bounce], CAR, fmu_path=FMU_PATH, jobs=1)
+    seen = []
+    on_dask = run_design(design, [bounce], CAR, fmu_path=FMU_PATH, jobs=2, dask=True,
+                         progress=lambda d, n: seen.append((d, n)))
+    pd.testing.assert_frame_equal(serial.table().drop(columns="failed"), on_dask.table().drop(columns="failed"),
+                                  check_exact=True)
+    assert [v for v, _, _ in on_dask.failures] == [2] and "equilibrium" in on_dask.failures[0][2]
+    assert seen[-1] == (4, 4)

@@ -1,5 +1,6 @@
 """Design studies on the virtual rig: design parameters and variants of a vehicle (:mod:`.parameters`),
-designs of experiments run on the rig with a table of K&C metrics per variant (:mod:`.doe`), and the
+designs of experiments run on the rig with a table of K&C metrics per variant (:mod:`.doe`; on Dask:
+:mod:`.dask_runs`), sensitivity (:mod:`.sensitivity`), and the
 ``kcrig doe`` command (:mod:`.command`). The names below are imported on first use (PEP 562), so that
 the CLI's parser can import the command's module without numpy."""
 
@@ -13,6 +14,8 @@ _WHERE = {
     "run_design": ".doe", "sobol": ".doe", "table_design": ".doe",
     "DesignParameter": ".parameters", "DesignParameterError": ".parameters", "check_parameters": ".parameters",
     "parameter_value": ".parameters", "vehicle_with": ".parameters",
+    "one_at_a_time": ".sensitivity", "regression_indices": ".sensitivity", "saltelli": ".sensitivity",
+    "sobol_indices": ".sensitivity", "tornado": ".sensitivity", "tornado_figure": ".sensitivity",
 }
 
 __all__ = sorted(_WHERE)

@@ -62,6 +62,11 @@ def add_doe_parser(sub: Any, jobs_type: Any) -> None:
     doe.add_argument("--fmu", type=Path, default=None, help="FMU file (default: fmu/build/VirtualKCRig.fmu)")
     doe.add_argument("-j", "--jobs", type=jobs_type, default=1, metavar="N|auto",
                      help="worker processes (default: 1, this process; auto: the usable CPUs)")
+    spread = doe.add_mutually_exclusive_group()
+    spread.add_argument("--dask", action="store_true",
+                        help="run on Dask: a LocalCluster of --jobs worker processes on this machine")
+    spread.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                        help="run on the Dask cluster of this scheduler (the FMU at the same path on its workers)")
     doe.add_argument("-o", "--out", type=Path, default=Path("doe.csv"), help="the table's CSV file (default: doe.csv)")
     doe.set_defaults(func=_cmd_doe)
 
@@ -97,7 +102,8 @@ def _cmd_doe(args: argparse.Namespace) -> int:
     design = _design(args)
     tests = create_tests(args.tests, workbook=args.workbook)
     start = time.perf_counter()
-    run = run_design(design, tests, args.vehicle, fmu_path=args.fmu, jobs=args.jobs)
+    run = run_design(design, tests, args.vehicle, fmu_path=args.fmu, jobs=args.jobs, dask=args.dask,
+                     scheduler=args.scheduler)
     path = run.to_csv(args.out)
     for variant, test, message in run.failures:
         changes = ", ".join(f"{k} = {v:g}" for k, v in design.changes(variant - 1).items())

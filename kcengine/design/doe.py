@@ -213,10 +213,14 @@ def run_design(
     fmu_path: str | os.PathLike[str] | None = None,
     jobs: int | None = 1,
     progress: Callable[[int, int], object] | None = None,
+    dask: bool = False,
+    scheduler: str | None = None,
 ) -> DesignRun:
     """Run every variant of ``design`` (changes to ``vehicle``) through ``tests``; ``jobs`` worker
     processes (1: this process; None: one per CPU). ``progress(done, total)`` after each test run.
-    A variant whose car the vehicle-file check refuses fails with that message; the others run."""
+    With ``dask`` (or a ``scheduler`` address, ``tcp://host:8786``) the runs go to Dask instead
+    (:mod:`.dask_runs`; without an address a LocalCluster of ``jobs`` workers). A variant whose car the
+    vehicle-file check refuses, or whose test fails, is reported with that message; the others run."""
     import pandas as pd
 
     from ..errors import VehicleFileError
@@ -238,7 +242,17 @@ def run_design(
                 failures.extend((i + 1, t.test_no, str(exc)) for t in tests)
         tasks = [(i, t) for i, car in enumerate(cars) if car is not None for t in tests]
         total = len(tasks)
-        if jobs == 1:
+        if dask or scheduler is not None:
+            from .dask_runs import run_on_dask
+
+            done = run_on_dask([(t, cars[i]) for i, t in tasks], fmu_path, scheduler=scheduler,  # type: ignore[misc]
+                               workers=jobs, progress=progress)
+            for (i, test), (ok, got) in zip(tasks, done, strict=True):
+                if ok:
+                    rows.extend((i + 1, test.test_no, *row) for row in got)
+                else:
+                    failures.append((i + 1, test.test_no, got))
+        elif jobs == 1:
             _run_here(tasks, cars, fmu_path, rows, failures, progress)
         else:
             from ..run.pool import run_tests
