@@ -242,6 +242,7 @@ int kc_model_initialize(KcModel **mp, double t_start, const char *resource_dir, 
     for (int c = 0; c < KC_NCORNER; c++) {
         ctrl->tyre[c] = m->veh.corner[c].tyre;
         ctrl->carrier[c] = m->veh.corner[c].carrier;
+        v3_copy(ctrl->wc_local[c], m->veh.corner[c].wc_local);
     }
     m->rig.lever[0] = m->rig.lever[1] = m->rig.lever[2] = 1.0;
     m->rig.ctrl_kind = m->v.integer[VR_CTRL_KIND];

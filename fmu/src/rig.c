@@ -164,8 +164,9 @@ static void vehicle_axes(const KcRig *rig, const KcVehicleModel *vm, double orig
 static void wheel_centre_v(const KcVehicleModel *vm, const double origin[3], const double Rv[9], int c,
                            double out[3])
 {
-    double d[3];
-    v3_sub(d, vm->sys.body[vm->corner[c].carrier].p, origin); /* carriers' reference point is the wheel centre */
+    double x[3], d[3];
+    kc_body_point(&vm->sys.body[vm->corner[c].carrier], vm->corner[c].wc_local, x);
+    v3_sub(d, x, origin);
     m3_tmul_vec(out, Rv, d);
 }
 

@@ -17,6 +17,8 @@ typedef struct KcCorner {
     int spring, tyre, hub; /* element indices (the spring element carries the bump and rebound stops) */
     double axle_local[3];/* outward axle in the carrier's axes */
     double wc_design[3]; /* wheel centre, design frame */
+    double wc_local[3];  /* wheel centre in the carrier's axes: 0 where the carrier's reference point is the wheel
+                          * centre (upright, trailing arm), the spindle's place on the body of a solid axle */
     /* Steering axis (MacPherson): the top mount element (its line is the strut axis of the carrier, its
      * point the mount on the body) and the lower ball joint in the carrier's axes; top_mount = -1 where
      * the corner has no steering axis (twist beam). */

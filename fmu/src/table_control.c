@@ -7,11 +7,12 @@
 double kc_control_wheel_z(const KcControl *c, const KcSystem *s, int k)
 {
     const KcBody *t = &s->body[c->chassis];
-    double o[3], d[3], rv[9], lt[9], x[3];
+    double o[3], d[3], rv[9], lt[9], x[3], wc[3];
     kc_body_point(t, c->origin_body, o);
     m3_transpose(lt, c->R_lock);
     m3_mul(rv, t->R, lt);
-    v3_sub(d, s->body[c->carrier[k]].p, o);
+    kc_body_point(&s->body[c->carrier[k]], c->wc_local[k], wc);
+    v3_sub(d, wc, o);
     m3_tmul_vec(x, rv, d);
     return x[2];
 }

@@ -27,6 +27,7 @@ typedef struct KcControl {
     double force_scale, travel_scale;
     int tyre[KC_CTRL_CORNERS];          /* element indices */
     int carrier[KC_CTRL_CORNERS];       /* body indices */
+    double wc_local[KC_CTRL_CORNERS][3]; /* each wheel centre in its carrier's axes (KcCorner.wc_local) */
     int chassis;
     double origin_body[3];              /* vehicle axes (rig.h): origin in body axes, body attitude at lock */
     double R_lock[9];

@@ -7,6 +7,7 @@
 
 #include "double_wishbone.h"
 #include "linalg.h"
+#include "solid_axle.h"
 #include "steering.h"
 #include "twistbeam.h"
 
@@ -14,10 +15,6 @@ static int build(KcVehicleModel *vm, KcBuildContext *cx, const KcVehicleParams *
 {
     KcSystem *s = &vm->sys;
 
-    if (p->rear_template != KC_REAR_TEMPLATE_TWISTBEAM) {
-        snprintf(err, errlen, "key 'rear.template': unsupported suspension template");
-        return -1;
-    }
     /* Rig centre: midway between the axles, on the centre line, at ground height. */
     double centre[3] = {0.5 * (p->front_hardpoints_wheel_center[0] + p->rear_hardpoints_wheel_center[0]), 0.0, 0.0};
     vm->chassis = kc_add_body(cx, "body", centre);
@@ -35,7 +32,17 @@ static int build(KcVehicleModel *vm, KcBuildContext *cx, const KcVehicleParams *
         snprintf(err, errlen, "key 'front.template': unsupported suspension template");
         return -1;
     }
-    if (kc_twistbeam_build(cx, p, &vm->corner[KC_RL])) return -1;
+    switch (p->rear_template) {
+    case KC_REAR_TEMPLATE_TWISTBEAM:
+        if (kc_twistbeam_build(cx, p, &vm->corner[KC_RL])) return -1;
+        break;
+    case KC_REAR_TEMPLATE_SOLIDAXLE:
+        if (kc_solid_axle_build(cx, p, &vm->corner[KC_RL])) return -1;
+        break;
+    default:
+        snprintf(err, errlen, "key 'rear.template': unsupported suspension template");
+        return -1;
+    }
 
     /* Sprung mass and its centre of gravity follow from the whole-vehicle values. */
     double m_unsprung = 0.0, moment[3] = {0.0, 0.0, 0.0};

@@ -1,0 +1,223 @@
+/* solid_axle.c -- solid-axle rear template: a rigid axle on four links, with a Panhard rod or triangulated.
+ *
+ * One body, the axle, carries both wheels; the corners read their wheel centres off it (KcCorner.wc_local).
+ * Four links hold it to the body: two lower trailing links and two upper links. Each is a rod with a bushing
+ * at each end on the compliant car, a distance joint (ball at both ends, no spin of its own) where its
+ * bushing has no rate and on the kinematic car. Sideways the axle is held either by a Panhard rod (body on
+ * one side, axle on the other) or by links angled in plan view (the triangulated four-link).
+ *
+ * Degrees of freedom of the ideal axle: each link is one distance constraint, so four links leave it two
+ * (bounce and roll; the triangulated layout's angled links take the lateral motion out with them). A Panhard
+ * rod is a fifth: one degree of freedom is left and the axle cannot roll against the body (the left and right
+ * links would have to turn it about different axes). On the real car the link bushings give there; with ideal
+ * joints the roll binds, so a kinematic car with a Panhard rod is refused (build error naming the keys), not
+ * solved with a silently stiff roll. */
+#include "solid_axle.h"
+
+#include <math.h>
+#include <stdio.h>
+
+#include "linalg.h"
+
+#define HP(name) v->rear_hardpoints_##name
+#define SA(name) v->rear_solid_axle_##name
+#define KEY(name) "rear.solid_axle." #name
+
+/* Plan-view angle the triangulated layout needs of its angled links (sin of 5 deg): below it the lateral
+ * stiffness of the ideal axle is that of a near-singular joint set. */
+#define PLAN_ANGLE_MIN 0.087
+#define LINK_LENGTH_MIN 0.05
+#define PANHARD_LENGTH_MIN 0.2
+
+static KcBushingSpec link_spec(double radial, double axial, double torsional, double conical, double damping,
+                               const char *key)
+{
+    return (KcBushingSpec){{axial, radial, torsional, conical}, {NULL, NULL, NULL, NULL}, damping, {0.0, 0.0},
+                           {0.0, 0.0}, key};
+}
+
+#define LINK_SPEC(which)                                                                                       \
+    link_spec(SA(bushings_##which##_radial), SA(bushings_##which##_axial), SA(bushings_##which##_torsional),   \
+              SA(bushings_##which##_conical), SA(bushings_##which##_damping_time), "rear.solid_axle.bushings." #which)
+
+/* sin of the angle of the link from body to axle against the vehicle x axis in plan view. */
+static double plan_angle(const double body[3], const double axle[3])
+{
+    double dx = axle[0] - body[0], dy = axle[1] - body[1];
+    double n = hypot(dx, dy);
+    return n > 0.0 ? fabs(dy) / n : 0.0;
+}
+
+static int check_arb(KcBuildContext *c, const KcVehicleParams *v)
+{
+    if (kc_check_distinct(c, SA(arb_arm_end), KEY(arb_arm_end), SA(droplink_axle), KEY(droplink_axle), 0.001,
+                          "the drop link")) return -1;
+    double arm = hypot(SA(arb_arm_end)[0] - SA(arb_pivot)[0], SA(arb_arm_end)[2] - SA(arb_pivot)[2]);
+    if (arm < 0.01) {
+        snprintf(c->err, c->errlen, "key '%s': the anti-roll bar arm is %.1f mm long about the bar axis "
+                 "(expected at least 10 mm)", KEY(arb_arm_end), arm * 1e3);
+        return -1;
+    }
+    /* The drop link must turn the bar: its line passes the bar axis (parallel to y) at a distance. */
+    double link[3], r[3], ey[3] = {0.0, 1.0, 0.0}, t[3];
+    v3_sub(link, SA(droplink_axle), SA(arb_arm_end));
+    v3_normalize(link, link);
+    v3_sub(r, SA(arb_arm_end), SA(arb_pivot));
+    v3_cross(t, ey, r);
+    if (fabs(v3_dot(link, t)) < 0.005) {
+        snprintf(c->err, c->errlen, "keys '%s', '%s' and '%s': the drop link passes %.1f mm from the anti-roll bar "
+                 "axis (expected at least 5 mm): the bar cannot be assembled", KEY(arb_pivot), KEY(arb_arm_end),
+                 KEY(droplink_axle), fabs(v3_dot(link, t)) * 1e3);
+        return -1;
+    }
+    return 0;
+}
+
+static int check_geometry(KcBuildContext *c, const KcVehicleParams *v)
+{
+    const double *left[] = {HP(wheel_center), HP(spring_upper), HP(spring_lower), SA(lower_link_body),
+                            SA(lower_link_axle), SA(upper_link_body), SA(upper_link_axle), SA(arb_pivot),
+                            SA(arb_arm_end), SA(droplink_axle)};
+    const char *keys[] = {"rear.hardpoints.wheel_center", "rear.hardpoints.spring_upper", "rear.hardpoints.spring_lower",
+                          KEY(lower_link_body), KEY(lower_link_axle), KEY(upper_link_body), KEY(upper_link_axle),
+                          KEY(arb_pivot), KEY(arb_arm_end), KEY(droplink_axle)};
+    for (size_t i = 0; i < sizeof(left) / sizeof(left[0]); i++)
+        if (kc_check_left(c, left[i], keys[i])) return -1;
+    if (kc_check_distinct(c, SA(lower_link_body), KEY(lower_link_body), SA(lower_link_axle), KEY(lower_link_axle),
+                          LINK_LENGTH_MIN, "the lower link")
+        || kc_check_distinct(c, SA(upper_link_body), KEY(upper_link_body), SA(upper_link_axle), KEY(upper_link_axle),
+                             LINK_LENGTH_MIN, "the upper link")
+        || kc_check_distinct(c, HP(spring_upper), "rear.hardpoints.spring_upper", HP(spring_lower),
+                             "rear.hardpoints.spring_lower", 0.01, "the coil spring")) return -1;
+    if (v->rear_bump_stop_length >= v->rear_rebound_stop_length) {
+        snprintf(c->err, c->errlen, "keys 'rear.bump_stop.length_mm' (%.1f) and 'rear.rebound_stop.length_mm' "
+                 "(%.1f): expected the bump stop length below the rebound stop length",
+                 v->rear_bump_stop_length * 1e3, v->rear_rebound_stop_length * 1e3);
+        return -1;
+    }
+    if (SA(anti_roll_bar_torsional_rate) > 0.0 && check_arb(c, v)) return -1;
+    if (SA(lateral) == KC_REAR_SOLID_AXLE_LATERAL_NONE) {
+        double lo = plan_angle(SA(lower_link_body), SA(lower_link_axle));
+        double up = plan_angle(SA(upper_link_body), SA(upper_link_axle));
+        if (lo < PLAN_ANGLE_MIN && up < PLAN_ANGLE_MIN) {
+            snprintf(c->err, c->errlen, "keys 'rear.solid_axle.lateral' (None), '%s', '%s', '%s' and '%s': nothing "
+                     "locates the axle sideways: the lower links are %.1f deg and the upper links %.1f deg from the x "
+                     "axis in plan view (expected one pair at least %.0f deg, a triangulated four-link, or lateral "
+                     "Panhard)", KEY(lower_link_body), KEY(lower_link_axle), KEY(upper_link_body), KEY(upper_link_axle),
+                     asin(lo) * 180.0 / KC_PI, asin(up) * 180.0 / KC_PI, asin(PLAN_ANGLE_MIN) * 180.0 / KC_PI);
+            return -1;
+        }
+        return 0;
+    }
+    if (c->kinematic) {
+        snprintf(c->err, c->errlen, "key 'rear.solid_axle.lateral' (Panhard) on the kinematic car: with ideal joints "
+                 "four links and a Panhard rod leave the rigid axle one degree of freedom, so it cannot roll (on the "
+                 "real car the link bushings give); run the car compliant, or use lateral None with the upper or "
+                 "lower links angled in plan view (triangulated)");
+        return -1;
+    }
+    const double *pb = SA(panhard_body), *pa = SA(panhard_axle);
+    if (pb[1] * pa[1] >= 0.0 || fabs(pb[1]) < 0.05 || fabs(pa[1]) < 0.05) {
+        snprintf(c->err, c->errlen, "keys '%s' (y = %.1f mm) and '%s' (y = %.1f mm): expected the Panhard rod's ends "
+                 "on opposite sides of the car, each at least 50 mm off the centre line", KEY(panhard_body),
+                 pb[1] * 1e3, KEY(panhard_axle), pa[1] * 1e3);
+        return -1;
+    }
+    return kc_check_distinct(c, pb, KEY(panhard_body), pa, KEY(panhard_axle), PANHARD_LENGTH_MIN, "the Panhard rod");
+}
+
+/* A rod from xb on the body to xa on the axle: a body with a bushing at each end (axis along `axis`), or a
+ * distance joint where the bushing is ideal. Names <name>_body_bushing<sfx>, <name>_axle_bushing<sfx>, the
+ * rod body <name><sfx>; a distance joint <name><sfx>. */
+static int add_link(KcBuildContext *c, const char *name, const char *sfx, int axle, const double xb[3],
+                    const double xa[3], const double axis[3], const KcBushingSpec *spec)
+{
+    char nm[KC_NAME_LEN];
+    snprintf(nm, sizeof nm, "%s%s", name, sfx);
+    if (!kc_is_compliant(c, spec)) return kc_add_distance(c, nm, c->chassis, axle, xb, xa) < 0 ? -1 : 0;
+    double mid[3];
+    v3_add(mid, xb, xa);
+    v3_scale(mid, mid, 0.5);
+    int rod = kc_add_body(c, nm, mid);
+    if (rod < 0) return -1;
+    snprintf(nm, sizeof nm, "%s_body_bushing%s", name, sfx);
+    if (kc_add_bushing(c, nm, c->chassis, rod, xb, axis, spec) < 0) return -1;
+    snprintf(nm, sizeof nm, "%s_axle_bushing%s", name, sfx);
+    return kc_add_bushing(c, nm, rod, axle, xa, axis, spec) < 0 ? -1 : 0;
+}
+
+/* The bar's halves turn on the body about the bar axis (ideal revolutes: the file gives no bar bushings) and
+ * twist against each other at the bar's rate; a drop link (distance joint) from each arm end to the axle. */
+static int add_anti_roll_bar(KcBuildContext *c, const KcVehicleParams *v, int axle)
+{
+    double yaxis[3] = {0.0, 1.0, 0.0};
+    int half[2];
+    for (int k = 0; k < 2; k++) {
+        int side = k == 0 ? 1 : -1;
+        const char *sfx = side > 0 ? "_RL" : "_RR";
+        char nm[KC_NAME_LEN];
+        double piv[3], end[3], low[3];
+        kc_mirror(piv, SA(arb_pivot), side);
+        kc_mirror(end, SA(arb_arm_end), side);
+        kc_mirror(low, SA(droplink_axle), side);
+        snprintf(nm, sizeof nm, "arb_half%s", sfx);
+        half[k] = kc_add_body(c, nm, piv);
+        if (half[k] < 0) return -1;
+        snprintf(nm, sizeof nm, "arb_mount%s", sfx);
+        if (kc_add_revolute(c, nm, c->chassis, half[k], piv, yaxis) < 0) return -1;
+        snprintf(nm, sizeof nm, "drop_link%s", sfx);
+        if (kc_add_distance(c, nm, half[k], axle, end, low) < 0) return -1;
+    }
+    return kc_add_torsion(c, "anti_roll_bar_R", half[0], half[1], yaxis, SA(anti_roll_bar_torsional_rate)) < 0 ? -1 : 0;
+}
+
+int kc_solid_axle_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner corners[2])
+{
+    if (check_geometry(c, v)) return -1;
+    double centre[3] = {HP(wheel_center)[0], 0.0, HP(wheel_center)[2]};
+    int axle = kc_add_body(c, "solid_axle", centre);
+    if (axle < 0 || kc_add_weight(c, "weight_solid_axle", axle, centre, SA(axle_mass)) < 0) return -1;
+    double yaxis[3] = {0.0, 1.0, 0.0}, xaxis[3] = {1.0, 0.0, 0.0};
+    KcBushingSpec lower = LINK_SPEC(lower_link), upper = LINK_SPEC(upper_link);
+    for (int k = 0; k < 2; k++) {
+        int side = k == 0 ? 1 : -1;
+        const char *sfx = side > 0 ? "_RL" : "_RR";
+        KcCorner *corner = &corners[k];
+        char nm[KC_NAME_LEN];
+        double wc[3], su[3], sl[3], lb[3], la[3], ub[3], ua[3];
+        kc_mirror(wc, HP(wheel_center), side);
+        kc_mirror(su, HP(spring_upper), side);
+        kc_mirror(sl, HP(spring_lower), side);
+        kc_mirror(lb, SA(lower_link_body), side);
+        kc_mirror(la, SA(lower_link_axle), side);
+        kc_mirror(ub, SA(upper_link_body), side);
+        kc_mirror(ua, SA(upper_link_axle), side);
+        if (add_link(c, "lower_link", sfx, axle, lb, la, yaxis, &lower)
+            || add_link(c, "upper_link", sfx, axle, ub, ua, yaxis, &upper)) return -1;
+        snprintf(nm, sizeof nm, "coil_spring%s", sfx);
+        KcStop bump = {v->rear_bump_stop_length, v->rear_bump_stop_rate, v->rear_bump_stop_progression};
+        KcStop rebound = {v->rear_rebound_stop_length, v->rear_rebound_stop_rate, v->rear_rebound_stop_progression};
+        corner->spring = kc_add_spring(c, nm, c->chassis, axle, su, sl, v->rear_spring_rate, v->rear_spring_free_length,
+                                       &bump, &rebound);
+        kc_axle_from_toe_camber(corner->axle_local, v->rear_wheel_toe, v->rear_wheel_camber, side);
+        snprintf(nm, sizeof nm, "tyre%s", sfx);
+        double rates[6] = {v->rear_tyre_longitudinal_rate, v->rear_tyre_lateral_rate, v->rear_tyre_vertical_rate,
+                           v->rear_tyre_lean_rate, 0.0, v->rear_tyre_yaw_rate};
+        corner->tyre = kc_add_tyre(c, nm, axle, side, wc, corner->axle_local, v->rear_tyre_unloaded_radius, rates);
+        corner->hub = corner->tyre + 1;
+        snprintf(nm, sizeof nm, "weight_wheel%s", sfx);
+        if (corner->spring < 0 || corner->tyre < 0 || kc_add_weight(c, nm, axle, wc, v->rear_unsprung_mass) < 0)
+            return -1;
+        corner->side = side;
+        corner->carrier = axle;
+        kc_local(c, axle, wc, corner->wc_local);
+        v3_copy(corner->wc_design, wc);
+        corner->top_mount = -1; /* not steered */
+        corner->bushing[0] = corner->bushing[1] = -1; /* link bushing deflections: no channels (yet) */
+    }
+    if (SA(lateral) == KC_REAR_SOLID_AXLE_LATERAL_PANHARD) {
+        KcBushingSpec panhard = LINK_SPEC(panhard);
+        if (add_link(c, "panhard_rod", "_R", axle, SA(panhard_body), SA(panhard_axle), xaxis, &panhard)) return -1;
+    }
+    return SA(anti_roll_bar_torsional_rate) > 0.0 ? add_anti_roll_bar(c, v, axle) : 0;
+}
