@@ -90,7 +90,8 @@ def schema_rows(path: Path = SCHEMA_CSV) -> list[Row]:
     return rows
 
 
-EXAMPLES = (COMPACT_CAR, COMPACT_CAR.parent / "compact_car_two_link.json", COMPACT_CAR.parent / "sedan_dw_front.json")
+EXAMPLES = (COMPACT_CAR, COMPACT_CAR.parent / "compact_car_two_link.json", COMPACT_CAR.parent / "sedan_dw_front.json",
+            COMPACT_CAR.parent / "pickup_solid_axle.json", COMPACT_CAR.parent / "pickup_solid_axle_panhard.json")
 """The example vehicles: between them every variant a conditional key belongs to."""
 
 

@@ -52,10 +52,13 @@ def test_example_loads_with_si_values():
     assert vehicle["front.template"] == "MacPhersonStrut"
     # every key of the schema but the other variants' (the two-link lower arm's points, the double wishbone's)
     others = {k for k, spec in vehicle_schema().items() if spec.when_key is not None
-              and not {"a_arm", "MacPhersonStrut"} & set(spec.when_values)}
+              and not {"a_arm", "MacPhersonStrut", "TwistBeam"} & set(spec.when_values)}
     double_wishbone = {k for k, spec in vehicle_schema().items() if spec.when_values == ("DoubleWishbone",)}
     assert "front.hardpoints.uca_outer" in double_wishbone
-    assert others == {"front.hardpoints.front_link_outer", "front.hardpoints.rear_link_outer"} | double_wishbone
+    solid_axle = {k for k, spec in vehicle_schema().items() if spec.when_values in (("SolidAxle",), ("Panhard",))}
+    assert "rear.solid_axle.lower_link_axle" in solid_axle and "rear.solid_axle.panhard_axle" in solid_axle
+    assert others == ({"front.hardpoints.front_link_outer", "front.hardpoints.rear_link_outer"} | double_wishbone
+                      | solid_axle)
     # (an other variant's number or choice left out reads as 0 or its first value, as in C; a point is not read)
     assert set(vehicle.si) == set(vehicle_schema()) - {k for k in others if vehicle_schema()[k].type == "vec3"}
     assert vehicle.raw["mass"]["total_kg"] == 1250.0
@@ -72,7 +75,9 @@ def test_missing_key(tmp_path):
 def test_several_missing_keys_reports_the_first_and_the_count(tmp_path):
     error = error_for(tmp_path, lambda d: d.pop("rear"))
     assert error.key == "rear.template"
-    n_rear = sum(1 for key, spec in vehicle_schema().items() if key.startswith("rear.") and spec.required)
+    # the keys of one rear template are left out: their chooser is the missing key
+    n_rear = sum(1 for key, spec in vehicle_schema().items()
+                 if key.startswith("rear.") and spec.required and spec.when_key is None)
     assert f"and {n_rear - 1} more required keys are missing" in str(error)
 
 

@@ -76,6 +76,19 @@ _REAR_POINTS = {
     "spring_lower": ("trailing_arm_{c}",),
     "wheel_center": ("trailing_arm_{c}",),
 }
+_SOLID_AXLE_POINTS = {  # rear.template = SolidAxle: the axle's pose is both rear carriers' (geometry_outputs.c);
+    # a path with a dot is under rear., the rest under rear.hardpoints.; the links have no pose outputs (drawn
+    # from the body's point to the axle's, their bushings' deflections not drawn), nor the bar's halves
+    "spring_upper": ("body",),
+    "spring_lower": ("trailing_arm_{c}",),
+    "wheel_center": ("trailing_arm_{c}",),
+    "solid_axle.lower_link_body": ("body",),
+    "solid_axle.lower_link_axle": ("trailing_arm_{c}",),
+    "solid_axle.upper_link_body": ("body",),
+    "solid_axle.upper_link_axle": ("trailing_arm_{c}",),
+    "solid_axle.arb_pivot": ("body",),
+    "solid_axle.droplink_axle": ("trailing_arm_{c}",),
+}
 _CORNERS = {"FL": ("front", 1), "FR": ("front", -1), "RL": ("rear", 1), "RR": ("rear", -1)}
 _CARRIER = {"FL": "upright_FL", "FR": "upright_FR", "RL": "trailing_arm_RL", "RR": "trailing_arm_RR"}
 
@@ -283,10 +296,13 @@ class _Scene:
         self.front = _front_kind(data)
         front_points = {"two_link": _TWO_LINK_POINTS, "double_wishbone": _DOUBLE_WISHBONE_POINTS}.get(
             self.front, _FRONT_POINTS)
+        self.solid_axle = isinstance(data.get("rear"), Mapping) and data["rear"].get("template") == "SolidAxle"
+        rear_points = _SOLID_AXLE_POINTS if self.solid_axle else _REAR_POINTS
         for corner, (axle, side) in _CORNERS.items():
-            table = front_points if axle == "front" else _REAR_POINTS
-            for name, bodies in table.items():
-                x = _vec(data, f"{axle}.hardpoints.{name}") * np.array([1.0, side, 1.0])
+            table = front_points if axle == "front" else rear_points
+            for path, bodies in table.items():
+                name = path.rsplit(".", 1)[-1]
+                x = _vec(data, f"{axle}.{path}" if "." in path else f"{axle}.hardpoints.{path}") * np.array([1.0, side, 1.0])
                 for body in bodies:
                     b = body.format(c=corner)
                     key = f"{corner}.{name}@{b}"
@@ -376,6 +392,35 @@ class _Scene:
                 out.append(Part("bushing", f"{c} {name} bushing", self._ground(P[f"{c}.{name}@body"][None, :])))
         line("bar", "anti-roll bar", "FL.arb_pivot@arb_half_FL", "FR.arb_pivot@arb_half_FR")
         line("link", "steering rack", "FL.tierod_inner@rack", "FR.tierod_inner@rack")
+        (self._solid_axle if self.solid_axle else self._twist_beam)(out, line)
+        for c, (axle, side) in _CORNERS.items():
+            out.append(Part("wheel", f"{c} wheel", self._ground(self._wheel(c, axle, side))))
+        out += self._body_and_table()
+        return tuple(out)
+
+    def _solid_axle(self, out: list[Part], line: Any) -> None:
+        """The axle tube between the wheel centres, the four links, the springs, the Panhard rod (its ends as
+        placed in the file, the body's and the axle's) and the bar across the body, onto ``out``."""
+        P, ax = self.points, "trailing_arm_{c}"
+        line("bar", "rear axle", "RL.wheel_center@trailing_arm_RL", "RR.wheel_center@trailing_arm_RR")
+        for c in ("RL", "RR"):
+            a = ax.format(c=c)
+            line("link", f"{c} lower link", f"{c}.lower_link_body@body", f"{c}.lower_link_axle@{a}")
+            line("link", f"{c} upper link", f"{c}.upper_link_body@body", f"{c}.upper_link_axle@{a}")
+            out.append(Part("spring", f"{c} spring", self._ground(_coil(P[f"{c}.spring_upper@body"],
+                                                                        P[f"{c}.spring_lower@{a}"], 60.0))))
+            for name in ("lower_link_body", "upper_link_body"):
+                out.append(Part("bushing", f"{c} {name} bushing", self._ground(P[f"{c}.{name}@body"][None, :])))
+        line("bar", "rear anti-roll bar", "RL.arb_pivot@body", "RR.arb_pivot@body")
+        sa = self.data["rear"]["solid_axle"]
+        if sa.get("lateral") == "Panhard":
+            ends = np.array([self._move("body", _vec(self.data, "rear.solid_axle.panhard_body")),
+                             self._move("trailing_arm_RL", _vec(self.data, "rear.solid_axle.panhard_axle"))])
+            out.append(Part("link", "Panhard rod", self._ground(ends)))
+
+    def _twist_beam(self, out: list[Part], line: Any) -> None:
+        """The trailing arms, their springs and pivot bushings, and the beam between them, onto ``out``."""
+        P = self.points
         for c in ("RL", "RR"):
             arm = f"trailing_arm_{c}"
             line("link", f"{c} trailing arm", f"{c}.pivot@{arm}", f"{c}.spring_lower@{arm}", f"{c}.wheel_center@{arm}",
@@ -390,10 +435,6 @@ class _Scene:
             beam.append(self._move(f"trailing_arm_{c}", piv + _TWIST_BEAM_SHARE * (wc - piv) if centre is None
                                    else centre))
         out.append(Part("bar", "twist beam", self._ground(np.array(beam))))
-        for c, (axle, side) in _CORNERS.items():
-            out.append(Part("wheel", f"{c} wheel", self._ground(self._wheel(c, axle, side))))
-        out += self._body_and_table()
-        return tuple(out)
 
     def _wheel(self, corner: str, axle: str, side: int) -> np.ndarray:
         """The tyre's outline: a circle of the unloaded radius about the wheel centre, normal to the axle

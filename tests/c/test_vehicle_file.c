@@ -414,7 +414,7 @@ static void test_errors(T *t, const char *base)
     CHECK(t, edit_fails_with(base, "\"MacPhersonStrut\"", "0",
                              "key 'front.template': expected one of 'MacPhersonStrut', 'DoubleWishbone', got a number", 0));
     CHECK(t, edit_fails_with(base, "\"TwistBeam\"", "\"Twist\\nBeam\"",
-                             "key 'rear.template': expected one of 'TwistBeam', got 'Twist\\nBeam'", 0));
+                             "key 'rear.template': expected one of 'TwistBeam', 'SolidAxle', got 'Twist\\nBeam'", 0));
 
     /* strings */
     {
