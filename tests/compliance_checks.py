@@ -38,16 +38,19 @@ def assert_matrix_symmetric_mirrored_positive(rig, axle: str) -> None:
     np.testing.assert_allclose(c[6:, 6:], m @ c[:6, :6] @ m, atol=1e-6 * np.abs(c).max())
 
 
-def contact_patch_matrices(rig) -> dict[bool, object]:
-    """The front's contact-patch matrices, pads held in x (True: as the lateral test) and free (False)."""
-    return {held: compliance_matrix(rig, "F", at="contact patch", inputs=PADS_HELD_IN_X if held else None)
+def contact_patch_matrices(rig, axle: str = "F") -> dict[bool, object]:
+    """The axle's contact-patch matrices, pads held in x (True: as the lateral test) and free (False)."""
+    return {held: compliance_matrix(rig, axle, at="contact patch", inputs=PADS_HELD_IN_X if held else None)
             .derived().set_index(["corner", "response", "load"]) for held in (True, False)}
 
 
-def assert_test_matches_matrix(rig, patch, test_no: str, name: str, response: str, load: str) -> None:
-    """The test's in-phase compliance metric at both front corners within 5 % of the matrix's."""
+def assert_test_matches_matrix(rig, patch, test_no: str, name: str, response: str, load: str, axle: str = "F",
+                               phase: str = "in phase") -> None:
+    """The test's compliance metric (``phase``: in or anti phase) at both corners of the axle within 5 % of
+    the matrix's (anti phase: the right corner's metric is per its own load, the negative one)."""
     frame = standard_metrics(rig.run(CreateKCTest(test_no).replace(power_assist=False)))
-    for corner in ("FL", "FR"):
-        value = patch[load == "Fy"].loc[(corner, response, load), "in phase"]
+    for corner in (f"{axle}L", f"{axle}R"):
+        sign = -1.0 if phase == "anti phase" and corner.endswith("R") else 1.0
+        value = sign * patch[load == "Fy"].loc[(corner, response, load), phase]
         assert abs(value) > 1e-3
         assert metric(frame, name, corner) == pytest.approx(value, rel=0.05), corner

@@ -24,6 +24,7 @@ from kcengine.errors import VehicleFileError
 from kcengine.vehicle import load_vehicle
 from tests.fmu_harness import ROOT, FmuRun, temp_vehicle
 from tests.reference.solid_axle import SolidAxle
+from tests.test_fmu_model_behaviour import run_model_cycles, sanitized_fmu
 
 DEG = math.pi / 180.0
 PICKUP = ROOT / "vehicles" / "pickup_solid_axle.json"
@@ -182,3 +183,17 @@ BUILD_ERRORS = [
 def test_bad_solid_axle_geometry_names_the_keys(modify, base, kinematic, expected):
     message = _init_error(temp_vehicle(modify, base=base), kinematic=kinematic)
     assert expected in message, message
+
+
+@pytest.fixture(scope="module")
+def asan_build(tmp_path_factory) -> Path:
+    return sanitized_fmu(tmp_path_factory)
+
+
+def test_cycles_under_sanitizers(asan_build, tmp_path):
+    """tests/c/model_cycles.c with the pickups: 30 cycles of instantiate, settle (every tenth a refused pickup
+    with nothing to locate its axle sideways), set-up, steps through bounce, roll and steering, state replay
+    and free, three of them on the Panhard pickup (link and rod bodies in their bushings); AddressSanitizer
+    and UBSan."""
+    bad = temp_vehicle({"rear.solid_axle.lower_link_body": [-2650.0, 526.1, 265.0]}, base=PICKUP)
+    run_model_cycles(asan_build, tmp_path, bad, 30, PANHARD)
