@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
+from scipy.spatial.transform import Rotation
 
 from kcengine.errors import VehicleFileError
 from kcengine.vehicle import load_vehicle
@@ -197,3 +198,41 @@ def test_cycles_under_sanitizers(asan_build, tmp_path):
     and UBSan."""
     bad = temp_vehicle({"rear.solid_axle.lower_link_body": [-2650.0, 526.1, 265.0]}, base=PICKUP)
     run_model_cycles(asan_build, tmp_path, bad, 30, PANHARD)
+
+
+def test_panhard_rod_gives_the_lateral_shift_of_its_arc():
+    """Parallel travel of the compliant Panhard car with its links parallel in plan view (the rod alone
+    locates the axle sideways) and a rod stiff in its bushings: the rod's axle end stays on the circle about
+    its body end, so the axle shifts sideways by the arc's closed form, y = y_body + sqrt(L^2 - dx^2 - dz^2),
+    from where the rest of the axle's pose (the FMU's wheel centres and rotation) puts the end's x and z (to
+    1 um, 0.1 % of the shift: the stiff rod's give under the springs' and bushings' side loads)."""
+    stiff = {f"rear.solid_axle.bushings.panhard.{k}": 1e6 for k in ("radial_N_per_mm", "axial_N_per_mm")}
+    parallel = {"rear.solid_axle.lower_link_body": [-2650.0, 526.1, 265.0],
+                "rear.solid_axle.upper_link_body": [-2745.0, 416.5, 460.0]}
+    # the rod's axle end on the line through the wheel centres, where the axle's wind-up (its pitch, which no
+    # output gives against design) does not move it
+    rod = {"rear.solid_axle.panhard_axle": [-3100.0, 534.9, 310.0],
+           "rear.solid_axle.panhard_body": [-3100.0, -534.9, 350.0]}
+    path = temp_vehicle({**parallel, **rod, **stiff}, base=PANHARD)
+    vehicle = json.loads(path.read_text())
+    sa, hp = vehicle["rear"]["solid_axle"], vehicle["rear"]["hardpoints"]
+    body_end, axle_end = np.array(sa["panhard_body"]) * 1e-3, np.array(sa["panhard_axle"]) * 1e-3
+    wc_left = np.array(hp["wheel_center"]) * 1e-3
+    names = [f"RL.{q}" for q in ("wc_x", "wc_y", "wc_z")] + [f"RL.rot_{a}" for a in "xyz"]
+    with FmuRun(vehicle_file=path, parameters={"solver_tolerance": 1e-10},
+                inputs={"table_z_mode": 1, "table_roll_mode": 1, "table_pitch_mode": 1}) as run:
+        run.setup()
+        base = np.array([run.get(f"RL.{q}_setup") for q in ("wc_x", "wc_y", "wc_z")])
+        origin = np.array([run.get("setup.origin_x"), run.get("setup.origin_y"), 0.0])
+        rec = run.sweep("table_z", TABLE_Z[::2], names)
+    wl = np.column_stack([rec[f"RL.{q}"] for q in ("wc_x", "wc_y", "wc_z")]) + base + origin
+    turn = Rotation.from_rotvec(np.column_stack([rec[f"RL.rot_{a}"] for a in "xyz"]))
+    end = wl + turn.apply(axle_end - wc_left)  # the rod's axle end, carried with the axle from set-up
+    d = end - body_end
+    # its length at set-up (the first sample, table at 0): the settled axle sits a few micrometres off design
+    length = np.linalg.norm(d[0])
+    assert length == pytest.approx(np.linalg.norm(axle_end - body_end), abs=1e-4)
+    expected_y = body_end[1] + np.sqrt(length**2 - d[:, 0] ** 2 - d[:, 2] ** 2)
+    np.testing.assert_allclose(end[:, 1], expected_y, rtol=0, atol=1e-6)
+    assert np.ptp(end[:, 1]) > 1e-3  # the arc moves the axle millimetres sideways
+    assert np.ptp(end[:, 2]) > 0.1
