@@ -205,7 +205,7 @@ def test_panhard_rod_gives_the_lateral_shift_of_its_arc():
     locates the axle sideways) and a rod stiff in its bushings: the rod's axle end stays on the circle about
     its body end, so the axle shifts sideways by the arc's closed form, y = y_body + sqrt(L^2 - dx^2 - dz^2),
     from where the rest of the axle's pose (the FMU's wheel centres and rotation) puts the end's x and z (to
-    1 um, 0.1 % of the shift: the stiff rod's give under the springs' and bushings' side loads)."""
+    1 um of a 4 mm shift: the stiff rod's give under the springs' and bushings' side loads)."""
     stiff = {f"rear.solid_axle.bushings.panhard.{k}": 1e6 for k in ("radial_N_per_mm", "axial_N_per_mm")}
     parallel = {"rear.solid_axle.lower_link_body": [-2650.0, 526.1, 265.0],
                 "rear.solid_axle.upper_link_body": [-2745.0, 416.5, 460.0]}
