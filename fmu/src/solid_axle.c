@@ -146,12 +146,15 @@ static int add_link(KcBuildContext *c, const char *name, const char *sfx, int ax
     return kc_add_bushing(c, nm, rod, axle, xa, axis, spec) < 0 ? -1 : 0;
 }
 
-/* The bar's halves turn on the body about the bar axis (ideal revolutes: the file gives no bar bushings) and
- * twist against each other at the bar's rate; a drop link (distance joint) from each arm end to the axle. */
+/* The bar's halves, each in its body bushing about the bar axis (or on an ideal revolute), twist against each
+ * other at the bar's rate; a drop link (distance joint) from each arm end to the axle. On bushings a revolute
+ * at the bar centre keeps the bar one piece (stiff in bending, as front_axle.c's bar); on ideal revolutes each
+ * half's joint to the body already does. */
 static int add_anti_roll_bar(KcBuildContext *c, const KcVehicleParams *v, int axle)
 {
     double yaxis[3] = {0.0, 1.0, 0.0};
-    int half[2];
+    KcBushingSpec mount = LINK_SPEC(arb);
+    int compliant = kc_is_compliant(c, &mount), half[2];
     for (int k = 0; k < 2; k++) {
         int side = k == 0 ? 1 : -1;
         const char *sfx = side > 0 ? "_RL" : "_RR";
@@ -163,10 +166,15 @@ static int add_anti_roll_bar(KcBuildContext *c, const KcVehicleParams *v, int ax
         snprintf(nm, sizeof nm, "arb_half%s", sfx);
         half[k] = kc_add_body(c, nm, piv);
         if (half[k] < 0) return -1;
-        snprintf(nm, sizeof nm, "arb_mount%s", sfx);
-        if (kc_add_revolute(c, nm, c->chassis, half[k], piv, yaxis) < 0) return -1;
+        snprintf(nm, sizeof nm, "arb_bushing%s", sfx);
+        int idx = compliant ? kc_add_bushing(c, nm, c->chassis, half[k], piv, yaxis, &mount)
+                            : kc_add_revolute(c, nm, c->chassis, half[k], piv, yaxis);
         snprintf(nm, sizeof nm, "drop_link%s", sfx);
-        if (kc_add_distance(c, nm, half[k], axle, end, low) < 0) return -1;
+        if (idx < 0 || kc_add_distance(c, nm, half[k], axle, end, low) < 0) return -1;
+    }
+    if (compliant) {
+        double centre[3] = {SA(arb_pivot)[0], 0.0, SA(arb_pivot)[2]};
+        if (kc_add_revolute(c, "anti_roll_bar_R_centre", half[0], half[1], centre, yaxis) < 0) return -1;
     }
     return kc_add_torsion(c, "anti_roll_bar_R", half[0], half[1], yaxis, SA(anti_roll_bar_torsional_rate)) < 0 ? -1 : 0;
 }
