@@ -29,16 +29,18 @@
 #define LINK_LENGTH_MIN 0.05
 #define PANHARD_LENGTH_MIN 0.2
 
-static KcBushingSpec link_spec(double radial, double axial, double torsional, double conical, double damping,
-                               const char *key)
+/* A bushing of rear.solid_axle.bushings (linear rates only: the schema gives these no tables or friction). */
+static KcBushingSpec bushing_spec(double radial, double axial, double torsional, double conical, double damping,
+                                  const char *key)
 {
     return (KcBushingSpec){{axial, radial, torsional, conical}, {NULL, NULL, NULL, NULL}, damping, {0.0, 0.0},
                            {0.0, 0.0}, key};
 }
 
-#define LINK_SPEC(which)                                                                                       \
-    link_spec(SA(bushings_##which##_radial), SA(bushings_##which##_axial), SA(bushings_##which##_torsional),   \
-              SA(bushings_##which##_conical), SA(bushings_##which##_damping_time), "rear.solid_axle.bushings." #which)
+#define SA_BUSHING(which)                                                                                     \
+    bushing_spec(SA(bushings_##which##_radial), SA(bushings_##which##_axial), SA(bushings_##which##_torsional), \
+                 SA(bushings_##which##_conical), SA(bushings_##which##_damping_time),                          \
+                 "rear.solid_axle.bushings." #which)
 
 /* sin of the angle of the link from body to axle against the vehicle x axis in plan view. */
 static double plan_angle(const double body[3], const double axle[3])
@@ -153,7 +155,7 @@ static int add_link(KcBuildContext *c, const char *name, const char *sfx, int ax
 static int add_anti_roll_bar(KcBuildContext *c, const KcVehicleParams *v, int axle)
 {
     double yaxis[3] = {0.0, 1.0, 0.0};
-    KcBushingSpec mount = LINK_SPEC(arb);
+    KcBushingSpec mount = SA_BUSHING(arb);
     int compliant = kc_is_compliant(c, &mount), half[2];
     for (int k = 0; k < 2; k++) {
         int side = k == 0 ? 1 : -1;
@@ -186,7 +188,7 @@ int kc_solid_axle_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner co
     int axle = kc_add_body(c, "solid_axle", centre);
     if (axle < 0 || kc_add_weight(c, "weight_solid_axle", axle, centre, SA(axle_mass)) < 0) return -1;
     double yaxis[3] = {0.0, 1.0, 0.0}, xaxis[3] = {1.0, 0.0, 0.0};
-    KcBushingSpec lower = LINK_SPEC(lower_link), upper = LINK_SPEC(upper_link);
+    KcBushingSpec lower = SA_BUSHING(lower_link), upper = SA_BUSHING(upper_link);
     for (int k = 0; k < 2; k++) {
         int side = k == 0 ? 1 : -1;
         const char *sfx = side > 0 ? "_RL" : "_RR";
@@ -224,7 +226,7 @@ int kc_solid_axle_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner co
         corner->bushing[0] = corner->bushing[1] = -1; /* link bushing deflections: no channels (yet) */
     }
     if (SA(lateral) == KC_REAR_SOLID_AXLE_LATERAL_PANHARD) {
-        KcBushingSpec panhard = LINK_SPEC(panhard);
+        KcBushingSpec panhard = SA_BUSHING(panhard);
         if (add_link(c, "panhard_rod", "_R", axle, SA(panhard_body), SA(panhard_axle), xaxis, &panhard)) return -1;
     }
     return SA(anti_roll_bar_torsional_rate) > 0.0 ? add_anti_roll_bar(c, v, axle) : 0;
