@@ -191,3 +191,22 @@ def ideal_front() -> dict[str, float]:
         for r in ("radial_N_per_mm", "axial_N_per_mm", "torsional_Nm_per_deg", "conical_Nm_per_deg"):
             mod[f"front.bushings.{b}.{r}"] = 0.0
     return mod
+
+
+def kinematic_table_sweep(vehicle_file: Path, name: str, values: np.ndarray, outputs: Iterable[str],
+                          corners: Iterable[str] = ("RL", "RR")) -> dict[str, np.ndarray]:
+    """A table sweep (``name``: ``table_z``, ``table_roll``, ...) of the kinematic car held at set-up: the
+    ``corners``' ``outputs`` (``"<corner>.<output>"``), and their wheel centres also in the body's (design)
+    frame, ``<corner>.design_wc_*`` (the vehicle axes are locked to the body at set-up)."""
+    corners = list(corners)
+    names = [f"{c}.{q}" for c in corners for q in outputs]
+    with FmuRun(vehicle_file=vehicle_file, parameters={"kinematic": True, "solver_tolerance": 1e-10},
+                inputs={"table_z_mode": 1, "table_roll_mode": 1, "table_pitch_mode": 1}) as run:
+        run.setup()
+        base = {f"{c}.{q}": run.get(f"{c}.{q}_setup") for c in corners for q in ("wc_x", "wc_y", "wc_z")}
+        origin = {"wc_x": run.get("setup.origin_x"), "wc_y": run.get("setup.origin_y"), "wc_z": 0.0}
+        rec = run.sweep(name, values, names)
+    for c in corners:
+        for q in ("wc_x", "wc_y", "wc_z"):
+            rec[f"{c}.design_{q}"] = rec[f"{c}.{q}"] + base[f"{c}.{q}"] + origin[q]
+    return rec

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.fmu_harness import ROOT, FmuRun, temp_vehicle
+from tests.fmu_harness import ROOT, kinematic_table_sweep, temp_vehicle
 from tests.reference import multilink
 
 DEG = math.pi / 180.0
@@ -31,17 +31,7 @@ SIDES = (("left", "RL"), ("right", "RR"))
 def _bounce(path: Path) -> dict[str, np.ndarray]:
     """A bounce sweep (table z) of the kinematic car held at design: the rear corners' outputs, their wheel
     centres also in the design frame (``design_wc_*``)."""
-    names = [f"{c}.{q}" for c in ("RL", "RR") for q in OUTS]
-    with FmuRun(vehicle_file=path, parameters={"kinematic": True, "solver_tolerance": 1e-10},
-                inputs={"table_z_mode": 1, "table_roll_mode": 1, "table_pitch_mode": 1}) as run:
-        run.setup()
-        base = {f"{c}.{q}": run.get(f"{c}.{q}_setup") for c in ("RL", "RR") for q in ("wc_x", "wc_y", "wc_z")}
-        origin = {"wc_x": run.get("setup.origin_x"), "wc_y": run.get("setup.origin_y"), "wc_z": 0.0}
-        rec = run.sweep("table_z", TABLE, names)
-    for c in ("RL", "RR"):
-        for q in ("wc_x", "wc_y", "wc_z"):
-            rec[f"{c}.design_{q}"] = rec[f"{c}.{q}"] + base[f"{c}.{q}"] + origin[q]
-    return rec
+    return kinematic_table_sweep(path, "table_z", TABLE, OUTS)
 
 
 @pytest.fixture(scope="module")

@@ -376,40 +376,6 @@ static int build_corner(KcBuildContext *c, const KcVehicleParams *v, const Link 
     return 0;
 }
 
-/* The bar: halves pivoting on the body about the bar axis (parallel to y through arb_pivot), the torsion
- * spring between them, and drop links to the parts rear.multilink.droplink_on names. */
-static int add_anti_roll_bar(KcBuildContext *c, const KcVehicleParams *v, const int part[2][NLINK + 1])
-{
-    double yaxis[3] = {0.0, 1.0, 0.0};
-    KcBushingSpec spec = LINK_BUSHING(v->rear_multilink_bushings_arb, "rear.multilink.bushings.arb");
-    int compliant = kc_is_compliant(c, &spec), half[2];
-    for (int k = 0; k < 2; k++) {
-        int side = k == 0 ? 1 : -1;
-        const char *sfx = side > 0 ? "_RL" : "_RR";
-        char nm[KC_NAME_LEN];
-        double piv[3], ae[3], dl[3];
-        kc_mirror(piv, ML(hardpoints_arb_pivot), side);
-        kc_mirror(ae, ML(hardpoints_arb_arm_end), side);
-        kc_mirror(dl, ML(hardpoints_droplink_lower), side);
-        snprintf(nm, sizeof nm, "arb_half%s", sfx);
-        half[k] = kc_add_body(c, nm, piv);
-        if (half[k] < 0) return -1;
-        snprintf(nm, sizeof nm, "arb_bushing%s", sfx);
-        int idx = compliant ? kc_add_bushing(c, nm, c->chassis, half[k], piv, yaxis, &spec)
-                            : kc_add_revolute(c, nm, c->chassis, half[k], piv, yaxis);
-        snprintf(nm, sizeof nm, "drop_link%s", sfx);
-        if (idx < 0 || kc_add_distance(c, nm, half[k], part[k][ML(droplink_on)], ae, dl) < 0) return -1;
-    }
-    if (kc_add_torsion(c, "anti_roll_bar_R", half[0], half[1], yaxis, ML(anti_roll_bar_torsional_rate)) < 0) return -1;
-    /* One piece, stiff in bending (see the front's bar, front_axle.c): a revolute at its centre on compliant
-     * bushings; on ideal ones each half's revolute already does it. */
-    if (compliant) {
-        double centre[3] = {ML(hardpoints_arb_pivot)[0], 0.0, ML(hardpoints_arb_pivot)[2]};
-        if (kc_add_revolute(c, "anti_roll_bar_R_centre", half[0], half[1], centre, yaxis) < 0) return -1;
-    }
-    return 0;
-}
-
 int kc_multilink_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner corners[2])
 {
     Link link[NLINK];
@@ -418,6 +384,12 @@ int kc_multilink_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner cor
     if (find_partners(c, link, partner) || check_geometry(c, v, link, partner)) return -1;
     for (int k = 0; k < 2; k++)
         if (build_corner(c, v, link, partner, k == 0 ? 1 : -1, &corners[k], part[k])) return -1;
-    if (ML(anti_roll_bar_torsional_rate) > 0.0 && add_anti_roll_bar(c, v, part)) return -1;
+    if (ML(anti_roll_bar_torsional_rate) > 0.0) { /* drop links to the parts rear.multilink.droplink_on names */
+        KcBushingSpec arb = LINK_BUSHING(v->rear_multilink_bushings_arb, "rear.multilink.bushings.arb");
+        int to[2] = {part[0][ML(droplink_on)], part[1][ML(droplink_on)]};
+        if (kc_add_rear_anti_roll_bar(c, ML(hardpoints_arb_pivot), ML(hardpoints_arb_arm_end),
+                                      ML(hardpoints_droplink_lower), to, &arb, ML(anti_roll_bar_torsional_rate)))
+            return -1;
+    }
     return 0;
 }

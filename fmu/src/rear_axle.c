@@ -23,3 +23,33 @@ int kc_add_rear_wheel(KcBuildContext *c, const KcVehicleParams *v, const char *s
     corner->hub = corner->tyre + 1;
     return corner->tyre < 0 ? -1 : 0;
 }
+
+int kc_add_rear_anti_roll_bar(KcBuildContext *c, const double pivot[3], const double arm_end[3],
+                              const double drop_lower[3], const int to[2], const KcBushingSpec *mount, double rate)
+{
+    double yaxis[3] = {0.0, 1.0, 0.0};
+    int compliant = kc_is_compliant(c, mount), half[2];
+    for (int k = 0; k < 2; k++) {
+        int side = k == 0 ? 1 : -1;
+        const char *sfx = side > 0 ? "_RL" : "_RR";
+        char nm[KC_NAME_LEN];
+        double piv[3], ae[3], dl[3];
+        kc_mirror(piv, pivot, side);
+        kc_mirror(ae, arm_end, side);
+        kc_mirror(dl, drop_lower, side);
+        snprintf(nm, sizeof nm, "arb_half%s", sfx);
+        half[k] = kc_add_body(c, nm, piv);
+        if (half[k] < 0) return -1;
+        snprintf(nm, sizeof nm, "arb_bushing%s", sfx);
+        int idx = compliant ? kc_add_bushing(c, nm, c->chassis, half[k], piv, yaxis, mount)
+                            : kc_add_revolute(c, nm, c->chassis, half[k], piv, yaxis);
+        snprintf(nm, sizeof nm, "drop_link%s", sfx);
+        if (idx < 0 || kc_add_distance(c, nm, half[k], to[k], ae, dl) < 0) return -1;
+    }
+    if (kc_add_torsion(c, "anti_roll_bar_R", half[0], half[1], yaxis, rate) < 0) return -1;
+    if (compliant) {
+        double centre[3] = {pivot[0], 0.0, pivot[2]};
+        if (kc_add_revolute(c, "anti_roll_bar_R_centre", half[0], half[1], centre, yaxis) < 0) return -1;
+    }
+    return 0;
+}

@@ -8,6 +8,7 @@
 #include "double_wishbone.h"
 #include "linalg.h"
 #include "multilink.h"
+#include "solid_axle.h"
 #include "steering.h"
 #include "twistbeam.h"
 
@@ -38,6 +39,9 @@ static int build(KcVehicleModel *vm, KcBuildContext *cx, const KcVehicleParams *
         break;
     case KC_REAR_TEMPLATE_MULTILINK:
         if (kc_multilink_build(cx, p, &vm->corner[KC_RL])) return -1;
+        break;
+    case KC_REAR_TEMPLATE_SOLIDAXLE:
+        if (kc_solid_axle_build(cx, p, &vm->corner[KC_RL])) return -1;
         break;
     default:
         snprintf(err, errlen, "key 'rear.template': unsupported suspension template");
