@@ -123,3 +123,42 @@ def test_a_doe_on_a_two_worker_local_dask_cluster_equals_the_serial_run(bounce):
                                   check_exact=True)
     assert [v for v, _, _ in on_dask.failures] == [2] and "equilibrium" in on_dask.failures[0][2]
     assert seen[-1] == (4, 4)
+
+
+def test_a_design_with_a_key_of_another_template_is_refused_before_any_run(bounce):
+    design = full_factorial([DesignParameter("front.hardpoints.uca_front.z", 480.0, 500.0)], 2)
+    with pytest.raises(Exception, match="a key of front.template = DoubleWishbone"):
+        run_design(design, [bounce], CAR, fmu_path=FMU_PATH)
+
+
+def test_a_ctrl_c_python_loses_still_stops_kcrig_doe(tmp_path):
+    """As for kcrig run (tests/test_engine_cli.py): the signal's exception discarded in a weakref callback
+    during the first variant's test; the DOE stops before the next one and writes no table."""
+    import os
+    import subprocess
+    import sys
+
+    from tests.conftest import default_sigint
+
+    require_built(FMU_PATH, ".venv/bin/python fmu/build.py")
+    script = (
+        "import os, signal, sys, weakref, kcengine.run.rig as r\n"
+        "class Held: pass\n"
+        "def swallowed(_):\n"
+        "    os.kill(os.getpid(), signal.SIGINT)\n"
+        "run_test = r.run_test\n"
+        "def signalled(*args, **kwargs):\n"
+        "    held = Held(); ref = weakref.ref(held, swallowed); del held\n"
+        "    return run_test(*args, **kwargs)\n"
+        "r.run_test = signalled\n"
+        "from kcengine.cli import main\n"
+        "sys.exit(main(sys.argv[1:]))\n"
+    )
+    out = tmp_path / "doe.csv"
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    run = subprocess.run([sys.executable, "-c", script, "doe", str(default_workbook()), "--tests", "4.1",
+                          "--vehicle", str(CAR), "--fmu", str(FMU_PATH), "--param", f"{SPRING}=20:36",
+                          "--factorial", "3", "-o", str(out)],
+                         env=env, capture_output=True, text=True, timeout=300, preexec_fn=default_sigint)
+    assert run.returncode == 130, run.stderr
+    assert run.stderr.splitlines()[-1].startswith("kcrig doe: interrupted") and not out.exists()

@@ -97,12 +97,14 @@ def test_a_parameter_given_twice_and_a_key_of_another_template_are_refused(tmp_p
     with pytest.raises(DesignParameterError, match="given twice"):
         check_parameters([DesignParameter(ARB, 1, 2), DesignParameter(ARB, 3, 4)])
     dw_only = "front.hardpoints.uca_front.z"
-    with pytest.raises(DesignParameterError, match="no point 'front.hardpoints.uca_front'"):
+    with pytest.raises(DesignParameterError, match="a key of front.template = DoubleWishbone"):
         vehicle_with(load_vehicle(CAR), {dw_only: 500.0}, tmp_path)  # a double-wishbone point on a MacPherson car
     dw_number = next(k for k, spec in vehicle_schema().items()
                      if spec.type == "number" and spec.when_values == ("DoubleWishbone",))
-    with pytest.raises(VehicleFileError, match=dw_number.rsplit(".", 1)[-1]):
-        vehicle_with(load_vehicle(CAR), {dw_number: 1.0}, tmp_path)  # refused by the vehicle-file check
+    with pytest.raises(DesignParameterError, match=f"'{dw_number}': a key of front.template = DoubleWishbone"):
+        vehicle_with(load_vehicle(CAR), {dw_number: 1.0}, tmp_path)
+    with pytest.raises(VehicleFileError, match="front.bushings.lca_front.friction_rate_N_per_mm"):  # the check.s rule
+        vehicle_with(load_vehicle(CAR), {"front.bushings.lca_front.friction_N": 50.0}, tmp_path)  # no stick rate
     with pytest.raises(DesignParameterError, match="has no value"):
         parameter_value(load_vehicle(CAR), dw_only)
 
@@ -149,3 +151,29 @@ def test_a_table_of_variants_and_its_errors():
         table_design([{ARB: 12.0, TIE_ROD_Z: 300.0}, {ARB: 13.0}])
     with pytest.raises(DesignParameterError, match="no such vehicle-file key"):
         table_design([{"front.nothing": 1.0}])
+
+
+def test_a_variant_of_a_car_with_a_long_source_keeps_within_the_files_string(tmp_path):
+    """The sedans' sources fill most of a vehicle file's 1023-byte string: the variant's names its changes
+    first and cuts the base's, so that the check (C and Python: STRING_CAPACITY) takes it."""
+    from kcengine.vehicle import STRING_CAPACITY
+
+    base = load_vehicle(REPO / "vehicles" / "sedan_multilink.json")
+    assert len(base.source.encode()) > 900
+    variant = vehicle_with(base, {"rear.spring.rate_N_per_mm": 61.5, TIE_ROD_Z: 301.0}, tmp_path)
+    assert variant.source.startswith("variant: rear.spring.rate_N_per_mm = 61.5 N/mm, ")
+    assert len(variant.source.encode()) <= STRING_CAPACITY - 1 and variant.source.endswith("...")
+    assert variant.values["rear.spring.rate_N_per_mm"] == 61.5
+
+
+def test_a_key_of_another_template_is_refused_naming_the_chooser(tmp_path):
+    from kcengine.design import check_applies
+
+    with pytest.raises(DesignParameterError, match="a key of front.template = DoubleWishbone; the vehicle "
+                                                   "'kcrig example compact car' has front.template = 'MacPhersonStrut'"):
+        check_applies(load_vehicle(CAR), "front.hardpoints.uca_front.z")
+
+
+def test_a_table_column_of_one_value_at_the_schemas_limit_is_taken():
+    design = table_design([{"rear.wheel.toe_deg": 5.0, ARB: 12.0}, {"rear.wheel.toe_deg": 5.0, ARB: 14.0}])
+    assert design.values[:, 0].tolist() == [5.0, 5.0] and design.parameters[0].upper == 5.0

@@ -76,6 +76,15 @@ HP = "rear.multilink.hardpoints."
     ({"rear.multilink.bushings.toe_link_body.conical_Nm_per_deg": 0.0,
       "rear.multilink.bushings.toe_link_upright.conical_Nm_per_deg": 0.0},
      "key 'rear.multilink.bushings.toe_link_body.conical_Nm_per_deg': 0"),
+    # a link in two bushings neither of which holds it along their axis (across the link), or along it
+    ({"rear.multilink.bushings.toe_link_body.axial_N_per_mm": 0.0,
+      "rear.multilink.bushings.toe_link_upright.axial_N_per_mm": 0.0},
+     "keys 'rear.multilink.bushings.toe_link_body.axial_N_per_mm' and "
+     "'rear.multilink.bushings.toe_link_upright.axial_N_per_mm': both 0"),
+    ({"rear.multilink.bushings.lower_rear_body.radial_N_per_mm": 0.0,
+      "rear.multilink.bushings.lower_rear_upright.radial_N_per_mm": 0.0},
+     "keys 'rear.multilink.bushings.lower_rear_body.radial_N_per_mm' and "
+     "'rear.multilink.bushings.lower_rear_upright.radial_N_per_mm': both 0"),
     # the bar's arm on its own axis
     ({HP + "arb_arm_end": [-2920.0, 600.0, 330.0]}, f"key '{HP}arb_arm_end': the anti-roll bar arm is 0.0 mm"),
     # the drop link along the bar arm: it cannot turn the bar

@@ -132,12 +132,8 @@ int kc_add_front_spring(KcBuildContext *c, const KcVehicleParams *v, const char 
 int kc_add_front_wheel(KcBuildContext *c, const KcVehicleParams *v, const char *sfx, int up, const double wc[3],
                        int side, KcCorner *corner)
 {
-    char nm[KC_NAME_LEN];
-    kc_axle_from_toe_camber(corner->axle_local, v->front_wheel_toe, v->front_wheel_camber, side);
-    snprintf(nm, sizeof nm, "tyre%s", sfx);
     double rates[6] = {v->front_tyre_longitudinal_rate, v->front_tyre_lateral_rate, v->front_tyre_vertical_rate,
                        v->front_tyre_lean_rate, 0.0, v->front_tyre_yaw_rate};
-    corner->tyre = kc_add_tyre(c, nm, up, side, wc, corner->axle_local, v->front_tyre_unloaded_radius, rates);
-    corner->hub = corner->tyre + 1;
-    return corner->tyre < 0 ? -1 : 0;
+    return kc_add_wheel(c, sfx, up, wc, side, v->front_wheel_toe, v->front_wheel_camber, v->front_tyre_unloaded_radius,
+                        rates, corner);
 }

@@ -201,6 +201,15 @@ static void eye_axis(double out[3], const double a[3], const double b[3])
 /* A link body's spin about its own length must be held: by a compliant end's conical rate, or the lock. */
 static int check_spin_held(KcBuildContext *c, const Link *l, const int compliant[2])
 {
+    /* A link in two bushings: along the bushings' axis (across the link) and radially (along it) only they
+     * hold it, so each direction needs a rate at one end at least. */
+    static const char *const direction[2] = {"axial_N_per_mm", "radial_N_per_mm"};
+    for (int r = 0; r < 2 && compliant[0] && compliant[1]; r++)
+        if (l->spec[0].rate[r] <= 0.0 && l->spec[1].rate[r] <= 0.0) {
+            snprintf(c->err, c->errlen, "keys '%s.%s' and '%s.%s': both 0: expected > 0 at one end at least "
+                     "(nothing else holds the link there)", l->bkey[0], direction[r], l->bkey[1], direction[r]);
+            return -1;
+        }
     for (int e = 0; e < 2; e++)
         if (compliant[e] && l->spec[e].rate[3] <= 0.0) {
             snprintf(c->err, c->errlen, "key '%s.conical_Nm_per_deg': 0, with the bushing's other rates not: "

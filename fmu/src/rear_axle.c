@@ -14,14 +14,10 @@ int kc_add_rear_spring(KcBuildContext *c, const KcVehicleParams *v, const char *
 int kc_add_rear_wheel(KcBuildContext *c, const KcVehicleParams *v, const char *sfx, int carrier, const double wc[3],
                       int side, KcCorner *corner)
 {
-    char nm[KC_NAME_LEN];
-    kc_axle_from_toe_camber(corner->axle_local, v->rear_wheel_toe, v->rear_wheel_camber, side);
-    snprintf(nm, sizeof nm, "tyre%s", sfx);
     double rates[6] = {v->rear_tyre_longitudinal_rate, v->rear_tyre_lateral_rate, v->rear_tyre_vertical_rate,
                        v->rear_tyre_lean_rate, 0.0, v->rear_tyre_yaw_rate};
-    corner->tyre = kc_add_tyre(c, nm, carrier, side, wc, corner->axle_local, v->rear_tyre_unloaded_radius, rates);
-    corner->hub = corner->tyre + 1;
-    return corner->tyre < 0 ? -1 : 0;
+    return kc_add_wheel(c, sfx, carrier, wc, side, v->rear_wheel_toe, v->rear_wheel_camber, v->rear_tyre_unloaded_radius,
+                        rates, corner);
 }
 
 int kc_add_rear_anti_roll_bar(KcBuildContext *c, const double pivot[3], const double arm_end[3],

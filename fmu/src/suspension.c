@@ -400,3 +400,14 @@ int kc_add_rack_drive(KcBuildContext *c, const char *name, int chassis, int rack
     e.input[2] = 1.0;
     return add(c, &e);
 }
+
+int kc_add_wheel(KcBuildContext *c, const char *sfx, int carrier, const double wc[3], int side, double toe,
+                 double camber, double radius, const double rates[6], KcCorner *corner)
+{
+    char nm[KC_NAME_LEN];
+    kc_axle_from_toe_camber(corner->axle_local, toe, camber, side);
+    snprintf(nm, sizeof nm, "tyre%s", sfx);
+    corner->tyre = kc_add_tyre(c, nm, carrier, side, wc, corner->axle_local, radius, rates);
+    corner->hub = corner->tyre + 1;
+    return corner->tyre < 0 ? -1 : 0;
+}

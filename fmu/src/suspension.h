@@ -121,6 +121,11 @@ int kc_add_body(KcBuildContext *c, const char *name, const double ref[3]);
 
 /* Outward axle from static toe (+ in) and camber (+ top out): (sin t cos c, side cos t cos c, -sin c). */
 void kc_axle_from_toe_camber(double out[3], double toe, double camber, int side);
+/* A corner's wheel on `carrier` (centre wc, the corner's side): its axle from `toe` and `camber` (rad) into
+ * corner->axle_local, the stand-still tyre of unloaded `radius` and `rates` (kc_add_tyre's) with its hub
+ * clamp (corner->tyre, ->hub; tyre element "tyre<sfx>"). Returns 0 or -1. */
+int kc_add_wheel(KcBuildContext *c, const char *sfx, int carrier, const double wc[3], int side, double toe,
+                 double camber, double radius, const double rates[6], KcCorner *corner);
 
 /* The lower point of the corner's steering axis (world), given its upper point `top` on the strut axis: the
  * lower ball joint of an A-arm, or, for separate lower links, the point where the line from `top` meets

@@ -12,7 +12,7 @@ from typing import Any
 _WHERE = {
     "Design": ".doe", "DesignRun": ".doe", "full_factorial": ".doe", "latin_hypercube": ".doe",
     "run_design": ".doe", "sobol": ".doe", "table_design": ".doe",
-    "DesignParameter": ".parameters", "DesignParameterError": ".parameters", "check_parameters": ".parameters",
+    "DesignParameter": ".parameters", "DesignParameterError": ".parameters", "check_parameters": ".parameters", "check_applies": ".parameters",
     "parameter_value": ".parameters", "vehicle_with": ".parameters",
     "one_at_a_time": ".sensitivity", "regression_indices": ".sensitivity", "saltelli": ".sensitivity",
     "sobol_indices": ".sensitivity", "tornado": ".sensitivity", "tornado_figure": ".sensitivity",

@@ -22,6 +22,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+from .. import interrupts
 from ..errors import KcrigError
 from ..spec.kctest import KCTest
 from ..vehicle import Vehicle, load_vehicle
@@ -117,6 +118,7 @@ def run_on_dask(
             futures[future] = k
         results: list[tuple[bool, Any]] = [(False, "not run")] * len(tasks)
         for done, future in enumerate(as_completed(futures), 1):
+            interrupts.check()  # a Ctrl-C Python lost: the cluster's work is cancelled on the way out
             try:
                 results[futures[future]] = future.result()
             except Exception as exc:  # noqa: BLE001 -- a worker that died: this task fails, the others go on

@@ -24,9 +24,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .. import interrupts
 from ..errors import KcrigError
 from ..vehicle import Vehicle, load_vehicle
-from .parameters import DesignParameter, DesignParameterError, check_parameters, vehicle_with
+from .parameters import DesignParameter, DesignParameterError, check_applies, check_parameters, vehicle_with
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -138,13 +139,20 @@ def table_design(rows: Sequence[Mapping[str, float]] | pd.DataFrame, where: str 
         if missing.size:
             raise DesignParameterError(f"{where}: column '{key}', variant {missing[0] + 1}: expected a finite "
                                        "number (a variant changes every key of the table)")
+    from ..vehicle import vehicle_schema
+
     lows, highs = values.min(axis=0), values.max(axis=0)
     parameters = []
     for key, lo, hi in zip(columns, lows, highs, strict=True):
-        span = hi - lo if hi > lo else max(abs(lo), 1.0) * 1e-12  # one value: a range around it
-        parameters.append(DesignParameter(key, float(lo), float(lo + span)))
+        lower, upper = float(lo), float(hi)
+        if upper <= lower:  # one value: a tiny range from it, on the side the schema's range leaves
+            span = max(abs(lower), 1.0) * 1e-12
+            spec = vehicle_schema().get(key)
+            at_max = spec is not None and spec.max is not None and lower + span > spec.max
+            lower, upper = (lower - span, lower) if at_max else (lower, lower + span)
+        parameters.append(DesignParameter(key, lower, upper))
     check_parameters(parameters)
-    unit = (values - lows) / np.array([p.upper - p.lower for p in parameters])
+    unit = (values - np.array([p.lower for p in parameters])) / np.array([p.upper - p.lower for p in parameters])
     return Design(tuple(parameters), values, unit, "table")
 
 
@@ -229,6 +237,8 @@ def run_design(
     tests = list(tests)
     if not tests:
         raise KcrigError("run_design: expected at least one test, got none")
+    for key in design.keys:  # a key of another template fails every variant: said once, before any runs
+        check_applies(base, key)
     rows: list[tuple[int, str, str, str, float, str]] = []
     failures: list[tuple[int, str, str]] = []
     folder = tempfile.mkdtemp(prefix="kcrig-variants-")
@@ -258,6 +268,7 @@ def run_design(
             from ..run.pool import run_tests
 
             def arrived(outcome: Any, done: int, count: int) -> None:
+                interrupts.check()
                 if progress is not None:
                     progress(done, count)
 
@@ -285,6 +296,7 @@ def _run_here(tasks: list[tuple[int, KCTest]], cars: list[Vehicle | None], fmu_p
 
     with VirtualKCTestRig(fmu_path) as rig:
         for done, (i, test) in enumerate(tasks, 1):
+            interrupts.check()  # a Ctrl-C Python lost during the last test
             rig.vehicle = cars[i]
             try:
                 result = run_test(rig, test)

@@ -25,9 +25,10 @@ from pathlib import Path
 from typing import Any, Literal
 
 from ..errors import KcrigError
-from ..vehicle import SchemaKey, Vehicle, _edit_distance, load_vehicle, vehicle_schema
+from ..vehicle import STRING_CAPACITY, SchemaKey, Vehicle, _edit_distance, load_vehicle, vehicle_schema
 
-__all__ = ["DesignParameter", "DesignParameterError", "check_parameters", "parameter_value", "vehicle_with"]
+__all__ = ["DesignParameter", "DesignParameterError", "check_applies", "check_parameters", "parameter_value",
+           "vehicle_with"]
 
 _AXES = {"x": 0, "y": 1, "z": 2}
 
@@ -150,15 +151,39 @@ def parameter_value(vehicle: Vehicle, key: str) -> float:
     return float(value[axis]) if axis is not None else float(value)
 
 
+def check_applies(base: Vehicle, key: str) -> None:
+    """Refuse ``key`` when it is a key of another template or variant than ``base`` has (e.g. a
+    double-wishbone point on a MacPherson car), naming the chooser and its value in ``base``."""
+    spec, _ = _schema_key(key)
+    if spec.when_key is None:
+        return
+    chooser = vehicle_schema()[spec.when_key]
+    value = base.values.get(spec.when_key, chooser.choices[0] if chooser.choices else None)
+    if value not in spec.when_values:
+        raise DesignParameterError(f"design parameter '{key}': a key of {spec.when_key} = {'|'.join(spec.when_values)}; "
+                                   f"the vehicle {base.name!r} has {spec.when_key} = {value!r}")
+
+
+def _variant_source(source: str, said: list[str]) -> str:
+    """The variant's ``source``: what changed, then the base's source, cut to what a vehicle file's
+    string holds (the changes themselves are the design's, in full)."""
+    text = f"variant: {', '.join(said)}; of: {source}"
+    raw = text.encode("utf-8")
+    if len(raw) <= STRING_CAPACITY - 1:
+        return text
+    return raw[: STRING_CAPACITY - 4].decode("utf-8", "ignore") + "..."
+
+
 def vehicle_with(base: Vehicle, changes: Mapping[str, float], folder: str | os.PathLike[str]) -> Vehicle:
     """The variant of ``base`` with ``changes`` (key -> value in the key's file unit), checked as a
     vehicle file is, in a file of ``folder`` named by its content (the same variant twice: one file).
     A key the base leaves out (an optional one) is added; one of another template is refused by the
-    check, naming it. The variant's ``source`` says what changed."""
+    check, naming it. The variant's ``source`` says what changed (:func:`_variant_source`)."""
     data = copy.deepcopy(dict(base.raw))
     said = []
     for key, value in changes.items():
         spec, axis = _schema_key(key)
+        check_applies(base, key)
         value = float(value)
         _in_range(key, spec, value, "value")
         node, last = _node(data, spec.key, create=True)
@@ -174,7 +199,7 @@ def vehicle_with(base: Vehicle, changes: Mapping[str, float], folder: str | os.P
             node[last] = point
         said.append(f"{key} = {value!r} {spec.unit}")
     if said:
-        data["source"] = f"{base.source}; variant: {', '.join(said)}"
+        data["source"] = _variant_source(base.source, said)
     text = json.dumps(data, indent=1, allow_nan=False)
     name = hashlib.sha256(text.encode()).hexdigest()[:16]
     path = Path(folder) / f"variant-{name}.json"
