@@ -1,6 +1,7 @@
 """Design studies on the virtual rig: design parameters and variants of a vehicle (:mod:`.parameters`),
 designs of experiments run on the rig with a table of K&C metrics per variant (:mod:`.doe`; on Dask:
-:mod:`.dask_runs`), sensitivity (:mod:`.sensitivity`), and the
+:mod:`.dask_runs`), sensitivity (:mod:`.sensitivity`), fitting parameters to measurements or targets (:mod:`.tuning`),
+and the
 ``kcrig doe`` command (:mod:`.command`). The names below are imported on first use (PEP 562), so that
 the CLI's parser can import the command's module without numpy."""
 
@@ -16,6 +17,8 @@ _WHERE = {
     "parameter_value": ".parameters", "vehicle_with": ".parameters",
     "one_at_a_time": ".sensitivity", "regression_indices": ".sensitivity", "saltelli": ".sensitivity",
     "sobol_indices": ".sensitivity", "tornado": ".sensitivity", "tornado_figure": ".sensitivity",
+    "ChannelFit": ".tuning", "MetricTarget": ".tuning", "TuneResult": ".tuning", "identifiability": ".tuning",
+    "tune": ".tuning",
 }
 
 __all__ = sorted(_WHERE)
