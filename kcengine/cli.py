@@ -669,9 +669,13 @@ def build_parser() -> argparse.ArgumentParser:
     channels.add_argument("--csv", action="store_true", help="print as CSV")
     channels.set_defaults(func=_cmd_channels)
     _add_compare_parser(sub)
-    from .design.command import add_doe_parser  # no numpy or scipy: those come with the command's run
+    from .design.command import (  # no numpy or scipy here: they come with the run
+        add_doe_parser,
+        add_tune_parser,
+    )
 
     add_doe_parser(sub, _jobs)
+    add_tune_parser(sub, _jobs)
     # kcrig addin build|install: the Excel add-in's commands live with the add-in (kcengine/addin).
     from .addin.commands import add_addin_parser
 

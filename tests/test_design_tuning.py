@@ -121,3 +121,36 @@ def test_identifiability_names_a_pair_that_acts_only_through_its_sum():
     assert len(named) == 2 and any(n.startswith("+1.000 front.anti_roll_bar") for n in named)
     s, named = identifiability(np.column_stack([a, c, a + c]), params)
     assert len(named) == 1 and named[0].count("front.") == 3  # a + c - (a + c): all three
+
+
+def test_a_measurement_that_starts_later_is_lined_up_and_fitted(synthetic):
+    """A rig's file starts when the rig did: the measurement's clock 3.7 s ahead of the simulation's.
+    ``aligned`` finds the shift from the test's excitation, and the fit still recovers the values."""
+    from kcengine.design import aligned
+
+    base, tests, measured = synthetic
+    late = {no: KCResult(r.time + 3.7, r.data, r.channels, metadata=dict(r.metadata), phases=dict(r.phases))
+            for no, r in measured.items()}
+    with VirtualKCTestRig(FMU_PATH, vehicle=base) as rig:
+        fits = [aligned(f, run_test(rig, f.test)) for f in _fits(tests, late)]
+    assert [f.shift for f in fits] == pytest.approx([3.7, 3.7], abs=0.02)
+    found = tune(PARAMS, base, fits=fits, start={k: v * 1.01 for k, v in HIDDEN.items()}, fmu_path=FMU_PATH, jobs=2)
+    for p in PARAMS:
+        assert found.values[p.key] == pytest.approx(HIDDEN[p.key], rel=0.01), (p.key, found.table())
+
+
+def test_kcrig_tune_fits_a_result_file_and_writes_the_tuned_car(synthetic, tmp_path, capsys):
+    from kcengine.cli import main
+
+    base, tests, measured = synthetic
+    bounce = tmp_path / "bounce.csv"
+    measured["4.1"].save(bounce)
+    out = tmp_path / "tuned.json"
+    code = main(["tune", str(default_workbook()), "--vehicle", str(base.path), "--fmu", str(FMU_PATH),
+                 "--param", "front.hardpoints.tierod_outer.z=290:310", "--fit", f"4.1={bounce}",
+                 "--channels", "FL toe", "FR toe", "-o", str(out)])
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    tuned = load_vehicle(out)
+    assert tuned.values["front.hardpoints.tierod_outer"][2] == pytest.approx(304.0, rel=0.01)
+    assert "front.hardpoints.tierod_outer.z" in captured.out and "runs of the car" in captured.err

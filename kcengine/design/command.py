@@ -1,4 +1,4 @@
-"""``kcrig doe``: a design of experiments from the command line (parser and command).
+"""``kcrig doe`` and ``kcrig tune``: a design of experiments and a fit from the command line.
 
     kcrig doe BOOK.xlsx --tests 4.1 5.1 --vehicle car.json \\
         --param front.spring.rate_N_per_mm=20:36 --param front.hardpoints.tierod_outer.z=290:310 \\
@@ -22,7 +22,7 @@ if TYPE_CHECKING:
     from .parameters import DesignParameter
 
 # Nothing heavy at import: the CLI adds this parser for every command, ``kcrig --help`` included.
-__all__ = ["add_doe_parser", "parse_param"]
+__all__ = ["add_doe_parser", "add_tune_parser", "parse_param"]
 
 
 def parse_param(text: str) -> DesignParameter:
@@ -112,3 +112,111 @@ def _cmd_doe(args: argparse.Namespace) -> int:
     print(f"{design.kind} design: {len(design)} variants x {len(tests)} tests in "
           f"{time.perf_counter() - start:.1f} s, {failed} failed -> {path}")
     return 1 if failed else 0
+
+
+def add_tune_parser(sub: Any, jobs_type: Any) -> None:
+    """The ``tune`` subcommand on the CLI's subparsers; ``jobs_type``: the CLI's ``--jobs`` parser."""
+    tune = sub.add_parser(
+        "tune", help="fit vehicle-file values to measured channels or target K&C metrics; write the tuned car",
+        description="Fit the --param values of the vehicle to the measured channels of --fit TEST=FILE "
+                    "(a rig's file read with --map, or a kcrig result file; lined up with the simulation by "
+                    "the test's excitation) and to the target metrics of --targets (CSV: test, metric, location, "
+                    "value, tolerance). Prints the fitted values with 95 %% intervals, what the data cannot pin "
+                    "down and the residuals; writes the tuned vehicle file (-o). The base file is not changed.")
+    tune.add_argument("workbook", type=Path, help="test-spec workbook (.xlsx): the tests named by --fit and --targets")
+    tune.add_argument("--vehicle", type=Path, required=True, help="the base vehicle file")
+    tune.add_argument("--param", type=parse_param, action="append", default=[], metavar="KEY=LOWER:UPPER[:log]",
+                      help="a parameter to fit (repeat for more); it starts at the vehicle's value")
+    tune.add_argument("--fit", action="append", default=[], metavar="TEST=FILE",
+                      help="a measurement of a test (repeat for more tests)")
+    tune.add_argument("--channels", nargs="+", default=None, metavar="NAME",
+                      help="the channels --fit compares, e.g. 'FL toe' 'FL camber' (default: FL and FR toe and camber)")
+    tune.add_argument("--map", type=Path, default=None, help="channel map of the rig's files (default: SPMM names)")
+    tune.add_argument("--targets", type=Path, default=None, metavar="FILE.csv",
+                      help="target metrics: columns test, metric, location, value, tolerance")
+    tune.add_argument("--fmu", type=Path, default=None, help="FMU file (default: fmu/build/VirtualKCRig.fmu)")
+    tune.add_argument("-j", "--jobs", type=jobs_type, default=1, metavar="N|auto",
+                      help="worker processes for the Jacobian's variants (default: 1)")
+    tune.add_argument("-o", "--out", type=Path, required=True, help="the tuned vehicle file to write")
+    tune.set_defaults(func=_cmd_tune)
+
+
+def _targets(path: Path, tests: dict[str, Any]) -> list[Any]:
+    import pandas as pd
+
+    from .parameters import DesignParameterError
+    from .tuning import MetricTarget
+
+    try:
+        frame = pd.read_csv(path, dtype={"test": str})
+    except (OSError, ValueError) as exc:
+        raise DesignParameterError(f"--targets {path}: expected a CSV file ({exc})") from None
+    need = ["test", "metric", "location", "value", "tolerance"]
+    missing = [c for c in need if c not in frame.columns]
+    if missing:
+        raise DesignParameterError(f"--targets {path}: expected columns {', '.join(need)}; missing {', '.join(missing)}")
+    out = []
+    for k, row in enumerate(frame.itertuples(index=False), 2):
+        if row.test not in tests:
+            raise DesignParameterError(f"--targets {path}, row {k}: test {row.test!r} is not in the workbook")
+        try:
+            out.append(MetricTarget(tests[row.test], str(row.metric), str(row.location), float(row.value),
+                                    float(row.tolerance)))
+        except (TypeError, ValueError):
+            raise DesignParameterError(f"--targets {path}, row {k}: expected numbers for value and tolerance") from None
+    return out
+
+
+def _cmd_tune(args: argparse.Namespace) -> int:
+    from ..correlation.measurement import read_measurement
+    from ..run.rig import VirtualKCTestRig, run_test
+    from ..spec import create_tests
+    from ..vehicle import load_vehicle
+    from .parameters import DesignParameterError
+    from .tuning import ChannelFit, aligned, tune
+
+    if not args.param:
+        raise DesignParameterError("expected at least one --param KEY=LOWER:UPPER")
+    pairs = []
+    for text in args.fit:
+        test_no, sep, file = text.partition("=")
+        if not sep or not test_no or not file:
+            raise DesignParameterError(f"--fit: expected TEST=FILE, got {text!r}")
+        pairs.append((test_no, Path(file)))
+    names = sorted({no for no, _ in pairs} | set(_target_tests(args.targets)))
+    if not names:
+        raise DesignParameterError("expected --fit TEST=FILE or --targets FILE.csv: nothing to fit to")
+    tests = dict(zip(names, create_tests(names, workbook=args.workbook), strict=True))
+    base = load_vehicle(args.vehicle)
+    channels = tuple(args.channels or ("FL toe", "FR toe", "FL camber", "FR camber"))
+    fits = []
+    with VirtualKCTestRig(args.fmu, vehicle=base) as rig:
+        for test_no, file in pairs:
+            measurement = read_measurement(file, args.map)
+            fit = ChannelFit(tests[test_no], measurement.result, channels)
+            fits.append(aligned(fit, run_test(rig, tests[test_no])))
+    targets = _targets(args.targets, tests) if args.targets is not None else []
+
+    def shown(evaluations: int, cost: float) -> None:
+        print(f"kcrig tune: {evaluations} runs of the car, cost {cost:.6g}", file=sys.stderr, flush=True)
+
+    found = tune(args.param, base, fits=fits, targets=targets, fmu_path=args.fmu, jobs=args.jobs, progress=shown)
+    print(found.table().to_string(index=False))
+    for line in found.unidentifiable:
+        print(f"not pinned down by the data: {line}")
+    print(found.residuals.to_string(index=False))
+    path = found.save_vehicle(args.out)
+    print(f"{found.message}; {found.evaluations} runs; tuned vehicle -> {path}")
+    return 0
+
+
+def _target_tests(path: Path | None) -> list[str]:
+    """The test numbers a targets file names (read again, checked, by :func:`_targets`)."""
+    if path is None:
+        return []
+    import pandas as pd
+
+    try:
+        return sorted({str(t) for t in pd.read_csv(path, dtype={"test": str}).get("test", [])})
+    except (OSError, ValueError):
+        return []

@@ -44,7 +44,7 @@ if TYPE_CHECKING:
     from ..results.result import KCResult
     from ..spec.kctest import KCTest
 
-__all__ = ["ChannelFit", "MetricTarget", "TuneResult", "identifiability", "tune"]
+__all__ = ["ChannelFit", "MetricTarget", "TuneResult", "aligned", "identifiability", "tune"]
 
 UNIDENTIFIABLE = 1e-3
 """A direction of the parameters (on their [0, 1] ranges) whose singular value is below this share of the
@@ -57,7 +57,10 @@ _STEP = 1e-3  # forward-difference step, as a share of each parameter's range
 class ChannelFit:
     """The measured ``channels`` of ``test`` the fit matches (names as the result's, e.g. ``"FL toe"``);
     each residual divided by the channel's ``scales`` entry (its unit), else by the measured channel's
-    range; ``weight`` multiplies them all; ``every``: use every n-th measured sample."""
+    range; ``weight`` multiplies them all; ``every``: use every n-th measured sample. ``shift``: measured
+    time - simulated time (s), and ``window``: the simulated span compared (None: all), as
+    :func:`kcengine.correlation.align.align` finds them (:func:`aligned`); a synthetic measurement of
+    the same test needs neither."""
 
     test: KCTest
     measurement: KCResult
@@ -65,6 +68,20 @@ class ChannelFit:
     scales: Mapping[str, float] | None = None
     weight: float = 1.0
     every: int = 1
+    shift: float = 0.0
+    window: tuple[float, float] | None = None
+
+
+def aligned(fit: ChannelFit, simulated: KCResult) -> ChannelFit:
+    """``fit`` with the shift and window that line its measurement up with ``simulated`` (a run of the
+    same test, e.g. on the base car) by the test's excitation (:func:`kcengine.correlation.align.align`:
+    a rig's file starts when the rig started, not when the simulation did)."""
+    import dataclasses
+
+    from ..correlation.align import align
+
+    found = align(fit.measurement, simulated, fit.test)
+    return dataclasses.replace(fit, shift=found.shift, window=found.window)
 
 
 @dataclass(frozen=True)
@@ -182,13 +199,14 @@ class _Problem:
                 raise DesignParameterError(f"channel fit of test {f.test.test_no}: expected every >= 1 and "
                                            f"weight > 0, got {f.every} and {f.weight}")
             names = {c.name for c in f.measurement.channels}
-            t = np.asarray(f.measurement.time, dtype=float)[:: f.every]
+            t = np.asarray(f.measurement.time, dtype=float)[:: f.every] - f.shift  # in simulated time
+            inside = np.ones(t.size, bool) if f.window is None else (t >= f.window[0]) & (t <= f.window[1])
             for name in f.channels:
                 if name not in names:
                     raise DesignParameterError(f"channel fit of test {f.test.test_no}: the measurement has no "
                                                f"channel '{name}'")
                 y = np.asarray(f.measurement.get_channel(name), dtype=float)[:: f.every]
-                keep = np.isfinite(y)
+                keep = np.isfinite(y) & inside
                 scale = (f.scales or {}).get(name)
                 if scale is None:
                     scale = float(np.ptp(y[keep])) if keep.any() else 0.0
