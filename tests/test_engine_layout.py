@@ -37,6 +37,7 @@ RANKS: dict[str, int] = {
     "run": 8,
     "analysis": 9,
     "design": 10,  # design parameters, variants, DOE: uses analysis, run, vehicle
+    "design.command": 12,  # kcrig doe / tune: the DOE sheet's round trip is the write-back's
     "correlation": 10,  # measurement import and comparison with the simulation: uses analysis, results, spec
     "progress": 10,
     "report": 11,  # the printed report: uses analysis, correlation, results, spec

@@ -49,8 +49,8 @@ def add_doe_parser(sub: Any, jobs_type: Any) -> None:
                     "design, or a table of variants; run the chosen tests on every variant and write the K&C "
                     "metrics per variant as CSV. The vehicle file is not changed.")
     doe.add_argument("workbook", type=Path, help="test-spec workbook (.xlsx)")
-    doe.add_argument("--tests", nargs="+", required=True, help="test numbers, e.g. 4.1 5.1")
-    doe.add_argument("--vehicle", type=Path, required=True, help="the base vehicle file")
+    doe.add_argument("--tests", nargs="+", default=None, help="test numbers, e.g. 4.1 5.1")
+    doe.add_argument("--vehicle", type=Path, default=None, help="the base vehicle file")
     doe.add_argument("--param", type=parse_param, action="append", default=[], metavar="KEY=LOWER:UPPER[:log]",
                      help="a design parameter (repeat for more)")
     kind = doe.add_mutually_exclusive_group(required=True)
@@ -58,6 +58,11 @@ def add_doe_parser(sub: Any, jobs_type: Any) -> None:
     kind.add_argument("--lhs", type=int, metavar="N", help="Latin hypercube of N variants")
     kind.add_argument("--sobol", type=int, metavar="N", help="scrambled Sobol sequence of N variants (a power of 2)")
     kind.add_argument("--table", type=Path, metavar="FILE.csv", help="the variants: a column per key, a row each")
+    kind.add_argument("--sheet", action="store_true",
+                      help="the workbook's DOE sheet defines the design, tests and car; the results go into its "
+                           "'DOE results' sheet (or into --into's copy)")
+    doe.add_argument("--into", type=Path, default=None, metavar="OTHER.xlsx",
+                     help="with --sheet: write the results into this copy and leave the workbook as it is")
     doe.add_argument("--seed", type=int, default=0, help="seed of --lhs and --sobol (default: 0)")
     doe.add_argument("--fmu", type=Path, default=None, help="FMU file (default: fmu/build/VirtualKCRig.fmu)")
     doe.add_argument("-j", "--jobs", type=jobs_type, default=1, metavar="N|auto",
@@ -98,19 +103,39 @@ def _design(args: argparse.Namespace) -> Any:
 def _cmd_doe(args: argparse.Namespace) -> int:
     from ..spec import create_tests
     from .doe import run_design
+    from .parameters import DesignParameterError
 
+    if args.sheet:
+        if args.param or args.tests or args.vehicle:
+            raise DesignParameterError("--sheet: the DOE sheet names the parameters, tests and car; give no --param, "
+                                       "--tests or --vehicle with it")
+        from ..writeback.doe_sheet import run_doe_sheet
+
+        start = time.perf_counter()
+        run, written = run_doe_sheet(args.workbook, into=args.into, jobs=args.jobs, dask=args.dask,
+                                     scheduler=args.scheduler)
+        return _said(run, time.perf_counter() - start, written)
+    if args.into is not None:
+        raise DesignParameterError("--into: only with --sheet (the results then go into the copy's DOE results sheet)")
+    if not args.tests or args.vehicle is None:
+        raise DesignParameterError("expected --tests and --vehicle (or --sheet: the workbook's DOE sheet names them)")
     design = _design(args)
     tests = create_tests(args.tests, workbook=args.workbook)
     start = time.perf_counter()
     run = run_design(design, tests, args.vehicle, fmu_path=args.fmu, jobs=args.jobs, dask=args.dask,
                      scheduler=args.scheduler)
-    path = run.to_csv(args.out)
+    return _said(run, time.perf_counter() - start, run.to_csv(args.out))
+
+
+def _said(run: Any, seconds: float, path: Path) -> int:
+    """A line per failed variant on stderr (its changes and message), the counts and the file on stdout;
+    the exit status (1 when a variant failed)."""
     for variant, test, message in run.failures:
-        changes = ", ".join(f"{k} = {v:g}" for k, v in design.changes(variant - 1).items())
+        changes = ", ".join(f"{k} = {v:g}" for k, v in run.design.changes(variant - 1).items())
         print(f"kcrig doe: variant {variant} ({changes}), test {test}: {message.splitlines()[0]}", file=sys.stderr)
     failed = len({v for v, _, _ in run.failures})
-    print(f"{design.kind} design: {len(design)} variants x {len(tests)} tests in "
-          f"{time.perf_counter() - start:.1f} s, {failed} failed -> {path}")
+    print(f"{run.design.kind} design: {len(run.design)} variants x {len(run.tests)} tests in "
+          f"{seconds:.1f} s, {failed} failed -> {path}")
     return 1 if failed else 0
 
 

@@ -1,0 +1,251 @@
+"""The workbook's DOE sheet: the design of experiments it defines, and the ``DOE results`` sheet written back.
+
+The DOE sheet (``DOE``) holds settings as label / value rows in columns A and B, then a table:
+
+=============  =================================================================================
+Design         ``full factorial``, ``Latin hypercube``, ``Sobol`` or ``table``
+Variants       the number of variants (Latin hypercube; Sobol: a power of two)
+Levels         values a parameter (full factorial)
+Seed           of the Latin hypercube or Sobol design (blank: 0)
+Tests          the test numbers run on each variant, e.g. ``4.1 5.1``
+Vehicle file   the base car (blank: the Settings sheet's; a path relative to the book allowed)
+=============  =================================================================================
+
+then a header row ``Key | Lower | Upper | Scale`` with one design parameter a row below it (the scale
+``linear`` or ``log``, blank: linear), or, for a ``table`` design, a header row ``Variant | <key> | <key>
+...`` with a row of values per variant. The run's table (:meth:`kcengine.design.DesignRun.table`) is
+written into the ``DOE results`` sheet of the same book (or of ``into``), as the write-back writes its
+sheets: to a temporary file replaced on success, the book locked for the run, everything else in it kept.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable, Sequence
+from contextlib import ExitStack
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..design.doe import Design, DesignRun, full_factorial, latin_hypercube, run_design, sobol, table_design
+from ..design.parameters import DesignParameter, DesignParameterError
+from ..spec.layout import TestSpecError
+from .plan import BookUpdate, Cells, CellValue, PageSetup, SheetSpec
+from .settings import SETTINGS_SHEET, read_settings, resolve_path
+
+__all__ = ["DOE_RESULTS_SHEET", "DOE_SHEET", "DoeSheet", "doe_results_sheet", "read_doe_sheet", "run_doe_sheet"]
+
+DOE_SHEET = "DOE"
+DOE_RESULTS_SHEET = "DOE results"
+_KINDS = {"full factorial": "factorial", "factorial": "factorial", "latin hypercube": "lhs", "lhs": "lhs",
+          "sobol": "sobol", "table": "table"}
+_LABELS = ("design", "variants", "levels", "seed", "tests", "vehicle file")
+
+
+@dataclass(frozen=True)
+class DoeSheet:
+    """The DOE sheet read: the design, the tests' numbers, the base vehicle (None: the Settings sheet's)."""
+
+    design: Design
+    tests: tuple[str, ...]
+    vehicle: Path | None
+
+
+def _norm(value: CellValue) -> str:
+    return " ".join(str(value).split()).lower() if value is not None else ""
+
+
+def _cell(rows: Sequence[Sequence[CellValue]], r: int, c: int) -> CellValue:
+    row = rows[r] if r < len(rows) else ()
+    return row[c] if c < len(row) else None
+
+
+def read_doe_sheet(rows: Sequence[Sequence[CellValue]], book: str, folder: Path | None) -> DoeSheet:
+    """The design the DOE sheet's values define; :class:`~kcengine.spec.layout.TestSpecError` naming the
+    cell when one cannot be used."""
+
+    def fail(r: int, col: str, expected: str, got: CellValue) -> TestSpecError:
+        return TestSpecError(DOE_SHEET, r + 1, col, expected, repr(got), workbook=book, cell=f"{col}{r + 1}")
+
+    found: dict[str, tuple[int, CellValue]] = {}
+    header = None
+    for r in range(len(rows)):
+        label = _norm(_cell(rows, r, 0))
+        if label in _LABELS:
+            found[label] = (r, _cell(rows, r, 1))
+        elif label in ("key", "variant") and header is None:
+            header = r
+    kind_row, kind_raw = found.get("design", (None, None))
+    if kind_row is None:
+        raise TestSpecError(DOE_SHEET, None, "A", "a row 'Design' (full factorial, Latin hypercube, Sobol or table)",
+                            "none", workbook=book)
+    kind = _KINDS.get(_norm(kind_raw))
+    if kind is None:
+        raise fail(kind_row, "B", "full factorial, Latin hypercube, Sobol or table", kind_raw)
+    tests_row, tests_raw = found.get("tests", (None, None))
+    tests = tuple(str(tests_raw).replace(",", " ").split()) if tests_raw not in (None, "") else ()
+    if not tests:
+        raise TestSpecError(DOE_SHEET, None if tests_row is None else tests_row + 1, "B",
+                            "a row 'Tests' with the test numbers, e.g. 4.1 5.1", repr(tests_raw), workbook=book,
+                            cell=None if tests_row is None else f"B{tests_row + 1}")
+    tests = tuple(t[:-2] if t.endswith(".0") and t.count(".") == 2 else t for t in tests)
+    vehicle = None
+    vehicle_row, vehicle_raw = found.get("vehicle file", (None, None))
+    if vehicle_row is not None and vehicle_raw not in (None, ""):
+        try:
+            vehicle = resolve_path(str(vehicle_raw), folder, "vehicle file")
+        except ValueError as exc:
+            raise fail(vehicle_row, "B", "a vehicle file path", vehicle_raw) from exc
+
+    def whole(label: str, default: int | None, at_least: int) -> int:
+        r, raw = found.get(label, (None, None))
+        if raw in (None, ""):
+            if default is None:
+                raise TestSpecError(DOE_SHEET, None if r is None else r + 1, "B",
+                                    f"a row '{label.capitalize()}' with a whole number >= {at_least}", "none",
+                                    workbook=book)
+            return default
+        if isinstance(raw, bool) or not isinstance(raw, (int, float)) or raw != int(raw) or raw < at_least:
+            raise fail(r, "B", f"a whole number >= {at_least}", raw)  # type: ignore[arg-type]
+        return int(raw)
+
+    if header is None:
+        what = "'Variant | <key> | ...'" if kind == "table" else "'Key | Lower | Upper | Scale'"
+        raise TestSpecError(DOE_SHEET, None, "A", f"a header row {what} above the table", "none", workbook=book)
+    try:
+        if kind == "table":
+            design = _table(rows, header, fail)
+        else:
+            parameters = _parameters(rows, header, fail)
+            seed = whole("seed", 0, 0)
+            if kind == "factorial":
+                design = full_factorial(parameters, whole("levels", None, 2))
+            elif kind == "lhs":
+                design = latin_hypercube(parameters, whole("variants", None, 1), seed=seed)
+            else:
+                design = sobol(parameters, whole("variants", None, 1), seed=seed)
+    except DesignParameterError as exc:
+        raise TestSpecError(DOE_SHEET, None, None, "a design the parameters allow", str(exc), workbook=book) from None
+    return DoeSheet(design, tests, vehicle)
+
+
+def _parameters(rows: Sequence[Sequence[CellValue]], header: int, fail: Callable[..., TestSpecError]
+                ) -> list[DesignParameter]:
+    """The 'Key | Lower | Upper | Scale' table below ``header``, to the first blank row."""
+    out = []
+    for r in range(header + 1, len(rows)):
+        key = _cell(rows, r, 0)
+        if key in (None, "") or (isinstance(key, str) and not key.strip()):
+            break
+        bounds = []
+        for c, col in ((1, "B"), (2, "C")):
+            value = _cell(rows, r, c)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise fail(r, col, f"the {'lower' if c == 1 else 'upper'} bound of {key}, a number", value)
+            bounds.append(float(value))
+        scale = _norm(_cell(rows, r, 3)) or "linear"
+        if scale not in ("linear", "log"):
+            raise fail(r, "D", "linear or log (blank: linear)", _cell(rows, r, 3))
+        out.append(DesignParameter(str(key).strip(), bounds[0], bounds[1], scale))  # type: ignore[arg-type]
+    if not out:
+        raise fail(header + 1, "A", "a design parameter's key below the header (e.g. front.spring.rate_N_per_mm)",
+                   None)
+    return out
+
+
+def _table(rows: Sequence[Sequence[CellValue]], header: int, fail: Callable[..., TestSpecError]) -> Design:
+    """The 'Variant | <key> | ...' table below ``header``, to the first blank row."""
+    keys = []
+    for c in range(1, len(rows[header])):
+        key = _cell(rows, header, c)
+        if key in (None, ""):
+            break
+        keys.append(str(key).strip())
+    if not keys:
+        raise fail(header, "B", "a vehicle-file key in each column after 'Variant'", None)
+    variants = []
+    for r in range(header + 1, len(rows)):
+        if all(_cell(rows, r, c) in (None, "") for c in range(len(keys) + 1)):
+            break
+        row = {}
+        for c, key in enumerate(keys, 1):
+            value = _cell(rows, r, c)
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise fail(r, chr(ord("A") + c), f"a number for {key}", value)
+            row[key] = float(value)
+        variants.append(row)
+    return table_design(variants, where=f"sheet '{DOE_SHEET}'")
+
+
+def doe_results_sheet(run: DesignRun, source: str) -> SheetSpec:
+    """The ``DOE results`` sheet: a title, what ran (design, tests, base car), then a row per variant:
+    its parameters (unit in the header), each metric (``"<test> <metric> <location> [<unit>]"``) and the
+    failure's message."""
+    table = run.table()
+    header = ["Variant", *[f"{p.key} [{p.unit()}]" for p in run.design.parameters],
+              *[c for c in table.columns if c not in run.design.keys and c != "failed"], "Failed"]
+    body: list[list[CellValue]] = []
+    for variant, row in table.iterrows():
+        values: list[CellValue] = [int(variant)]
+        for column in table.columns:
+            if column == "failed":
+                continue
+            x = float(row[column])
+            values.append(x if math.isfinite(x) else None)
+        values.append(str(row["failed"]) or None)
+        body.append(values)
+    note = (f"{run.design.kind} design, {len(run.design)} variants of {run.base.name} ({Path(run.base.path).name}); "
+            f"tests {', '.join(run.tests)}; {len({v for v, _, _ in run.failures})} failed; from sheet {source}")
+    return SheetSpec(
+        name=DOE_RESULTS_SHEET,
+        blocks=(Cells(1, 1, [["Design of experiments: results"]], styles=["title"]),
+                Cells(2, 1, [[note]], styles=["note"]),
+                Cells(4, 1, [header], styles=["header"]),
+                Cells(5, 1, body, number_format="0.0000")),
+        freeze=(5, 2), column_widths={1: 9}, default_width=16,
+        page=PageSetup(landscape=True, fit_width=1, fit_height=0, title_rows=(4, 4), title_cols=(1, 1)),
+        mark="kcrig DOE results",
+    )
+
+
+def run_doe_sheet(
+    path: str | os.PathLike[str],
+    *,
+    into: str | os.PathLike[str] | None = None,
+    jobs: int | None = 1,
+    dask: bool = False,
+    scheduler: str | None = None,
+    progress: Callable[[int, int], object] | None = None,
+) -> tuple[DesignRun, Path]:
+    """Run the design the DOE sheet of the book at ``path`` defines and write its ``DOE results`` sheet
+    into the book (or into ``into``, the book left as it is); (the run, the file written)."""
+    from ..spec import create_tests
+    from .target import take_lock
+    from .xlsx import XlsxBook
+
+    source = Path(path)
+    target = Path(into) if into is not None else source
+    with ExitStack() as locks:
+        take_lock(target, locks)
+        book = XlsxBook(source, into=None if into is None else target)
+        try:
+            names = book.sheet_names()
+            if DOE_SHEET not in names:
+                raise TestSpecError(DOE_SHEET, None, None, f"a sheet named '{DOE_SHEET}'",
+                                    "sheets " + ", ".join(repr(s) for s in names), workbook=book.name)
+            sheet = read_doe_sheet(book.read_values(DOE_SHEET), book.name, book.folder)
+            settings = read_settings(book.read_values(SETTINGS_SHEET) if SETTINGS_SHEET in names else None,
+                                     book.folder, book.name)
+            vehicle = sheet.vehicle or settings.vehicle
+            if vehicle is None:
+                raise TestSpecError(DOE_SHEET, None, "B", "a 'Vehicle file' row, or the Settings sheet's Vehicle file "
+                                    "(the base car the variants change)", "none", workbook=book.name)
+            tests = create_tests(list(sheet.tests), workbook=source)
+            run = run_design(sheet.design, tests, vehicle, fmu_path=settings.fmu, jobs=jobs, dask=dask,
+                             scheduler=scheduler, progress=progress)
+            book.apply(BookUpdate(sheets=(doe_results_sheet(run, DOE_SHEET),)))
+            written = book.commit()
+        except BaseException:
+            book.abandon()
+            raise
+    return run, written
