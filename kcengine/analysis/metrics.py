@@ -31,6 +31,7 @@ that some branch covers. The result is the slope and the intercept at ``x0``.
 from __future__ import annotations
 
 import math
+import threading
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
@@ -352,6 +353,36 @@ class Gradient(NamedTuple):
 _NAN_GRADIENT = Gradient(math.nan, math.nan, 0)
 
 
+_PLANS = threading.local()
+_PLANS_KEPT = 8
+
+
+def _branch_plan(x: np.ndarray, grid: np.ndarray) -> list[tuple]:
+    """:func:`linear_gradient`'s work on x alone, per branch of x: (start, stop, direction, the indices of
+    its distinct x values in branch order, those values, the grid points they cover). A test's metrics
+    fit a dozen channels against each corner's travel, so the plan of the last few x (by content: the same
+    samples give the same plan, whatever array holds them) is kept and reused, per thread."""
+    kept = getattr(_PLANS, "plans", None)
+    if kept is None:
+        kept = _PLANS.plans = {}
+    key = (x.tobytes(), grid.tobytes())
+    plan = kept.get(key)
+    if plan is None:
+        plan = []
+        for start, stop, direction in branches(x):
+            bx = x[start : stop + 1]
+            if direction < 0:
+                bx = bx[::-1]
+            bx, unique = np.unique(bx, return_index=True)  # flat steps: keep the first sample at each x
+            if bx.size < 2:
+                continue
+            plan.append((start, stop, direction, unique, bx, (grid >= bx[0]) & (grid <= bx[-1])))
+        if len(kept) >= _PLANS_KEPT:
+            kept.pop(next(iter(kept)))
+        kept[key] = plan
+    return plan
+
+
 def linear_gradient(
     x: Sequence[float] | np.ndarray,
     y: Sequence[float] | np.ndarray,
@@ -378,16 +409,11 @@ def linear_gradient(
     grid = np.linspace(lo, hi, n_grid)
     sums = {1: np.zeros(n_grid), -1: np.zeros(n_grid)}
     counts = {1: np.zeros(n_grid), -1: np.zeros(n_grid)}
-    for start, stop, direction in branches(x):
-        bx, by = x[start : stop + 1], y[start : stop + 1]
+    for start, stop, direction, unique, bx, covered in _branch_plan(x, grid):
+        by = y[start : stop + 1]
         if direction < 0:
-            bx, by = bx[::-1], by[::-1]
-        bx, unique = np.unique(bx, return_index=True)  # flat steps: keep the first sample at each x
-        by = by[unique]
-        if bx.size < 2:
-            continue
-        covered = (grid >= bx[0]) & (grid <= bx[-1])
-        sums[direction][covered] += np.interp(grid[covered], bx, by)
+            by = by[::-1]
+        sums[direction][covered] += np.interp(grid[covered], bx, by[unique])
         counts[direction][covered] += 1
     with np.errstate(invalid="ignore", divide="ignore"):
         up = sums[1] / counts[1]
