@@ -73,14 +73,16 @@ def test_kcrig_doe_writes_the_table_and_names_a_failed_variant(bounce, tmp_path,
     out = tmp_path / "doe.csv"
     code = main(["doe", workbook, "--tests", "4.1", "--vehicle", str(CAR), "--fmu", str(FMU_PATH),
                  "--param", f"{SPRING}=20:36", "--param", f"{TIE_ROD_Z}=290:310", "--lhs", "3", "--seed", "5",
-                 "-o", str(out)])
+                 "-o", str(out), "--progress"])
     assert code == 0
     same = latin_hypercube([DesignParameter(SPRING, 20, 36), DesignParameter(TIE_ROD_Z, 290, 310)], 3, seed=5)
     design = run_design(same, [bounce], CAR, fmu_path=FMU_PATH)
     back = pd.read_csv(out, index_col="variant", keep_default_na=False, na_values=["nan"])
     numbers = design.table().drop(columns="failed")
     assert np.array_equal(back[numbers.columns].to_numpy(float), numbers.to_numpy(float), equal_nan=True)
-    assert "Latin hypercube design: 3 variants x 1 tests" in capsys.readouterr().out
+    captured = capsys.readouterr()
+    assert "Latin hypercube design: 3 variants x 1 tests" in captured.out
+    assert "variants: test runs [" in captured.err and "100%" in captured.err  # the progress line
     table = tmp_path / "variants.csv"
     table.write_text("front.tyre.unloaded_radius_mm\n316\n250\n")
     assert main(["doe", workbook, "--tests", "4.1", "--vehicle", str(CAR), "--fmu", str(FMU_PATH),

@@ -73,7 +73,24 @@ def add_doe_parser(sub: Any, jobs_type: Any) -> None:
     spread.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
                         help="run on the Dask cluster of this scheduler (the FMU at the same path on its workers)")
     doe.add_argument("-o", "--out", type=Path, default=Path("doe.csv"), help="the table's CSV file (default: doe.csv)")
+    _progress_options(doe)
     doe.set_defaults(func=_cmd_doe)
+
+
+def _progress_options(parser: Any) -> None:
+    shown = parser.add_mutually_exclusive_group()
+    shown.add_argument("-q", "--quiet", action="store_true", help="no progress line on stderr")
+    shown.add_argument("--progress", action="store_true", help="progress line on stderr even when it is not a terminal")
+
+
+def _progress_line(args: argparse.Namespace, label: str) -> Any:
+    """The command's progress line on stderr (a terminal only, unless --progress; never with --quiet),
+    counting test runs."""
+    from ..progress import ProgressLine, wants_progress
+
+    line = ProgressLine(sys.stderr, enabled=wants_progress(sys.stderr, args.quiet, args.progress), unit="")
+    line.start(label)
+    return line
 
 
 def _design(args: argparse.Namespace) -> Any:
@@ -112,8 +129,12 @@ def _cmd_doe(args: argparse.Namespace) -> int:
         from ..writeback.doe_sheet import run_doe_sheet
 
         start = time.perf_counter()
-        run, written = run_doe_sheet(args.workbook, into=args.into, jobs=args.jobs, dask=args.dask,
-                                     scheduler=args.scheduler)
+        line = _progress_line(args, "DOE sheet: test runs")
+        try:
+            run, written = run_doe_sheet(args.workbook, into=args.into, jobs=args.jobs, dask=args.dask,
+                                         scheduler=args.scheduler, progress=line.update)
+        finally:
+            line.finish()
         return _said(run, time.perf_counter() - start, written)
     if args.into is not None:
         raise DesignParameterError("--into: only with --sheet (the results then go into the copy's DOE results sheet)")
@@ -122,8 +143,12 @@ def _cmd_doe(args: argparse.Namespace) -> int:
     design = _design(args)
     tests = create_tests(args.tests, workbook=args.workbook)
     start = time.perf_counter()
-    run = run_design(design, tests, args.vehicle, fmu_path=args.fmu, jobs=args.jobs, dask=args.dask,
-                     scheduler=args.scheduler)
+    line = _progress_line(args, f"{design.kind} design, {len(design)} variants: test runs")
+    try:
+        run = run_design(design, tests, args.vehicle, fmu_path=args.fmu, jobs=args.jobs, dask=args.dask,
+                         scheduler=args.scheduler, progress=line.update)
+    finally:
+        line.finish()
     return _said(run, time.perf_counter() - start, run.to_csv(args.out))
 
 
