@@ -119,15 +119,20 @@ def test_a_bad_tune_sheet_is_named_and_leaves_the_book_as_it_was(tmp_path, measu
     assert not (tmp_path / "tuned.json").exists()
 
 
-def test_into_a_copy_leaves_the_book_as_it_was(tmp_path, measured):
+def test_kcrig_tune_sheet_into_a_copy_leaves_the_book_as_it_was(tmp_path, measured, capsys):
+    from kcengine.cli import main
+
     shutil.copy(measured, tmp_path / measured.name)
     rows = _rows(measured)
     rows[6] = [TIE_ROD_Z, 290, 310]  # scale blank: linear
-    rows.extend([[], ["Test", "Metric", "Location", "Value", "Tolerance"]])
+    rows.extend([[], ["Test", "Metric", "Location", "Value", "Tolerance"]])  # an empty target table
     path = _book(tmp_path, rows)
     digest = hashlib.sha256(path.read_bytes()).hexdigest()
     copy = tmp_path / "copy.xlsx"
-    found, written, _ = run_tune_sheet(path, into=copy)
-    assert written == copy and hashlib.sha256(path.read_bytes()).hexdigest() == digest
-    assert TUNE_RESULTS_SHEET in load_workbook(copy).sheetnames
-    assert found.values[TIE_ROD_Z] == pytest.approx(HIDDEN, rel=0.01)
+    assert main(["tune", str(path), "--sheet", "--into", str(copy)]) == 0
+    assert hashlib.sha256(path.read_bytes()).hexdigest() == digest
+    assert f"results -> {copy}" in capsys.readouterr().out
+    fitted = next(r for r in load_workbook(copy)[TUNE_RESULTS_SHEET].iter_rows(values_only=True) if r[0] == TIE_ROD_Z)
+    assert fitted[3] == pytest.approx(HIDDEN, rel=0.01)
+    assert main(["tune", str(path), "--sheet", "--vehicle", str(CAR)]) == 1  # the sheet names it: refused
+    assert "give no --param" in capsys.readouterr().err

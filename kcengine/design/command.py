@@ -149,7 +149,7 @@ def add_tune_parser(sub: Any, jobs_type: Any) -> None:
                     "value, tolerance). Prints the fitted values with 95 %% intervals, what the data cannot pin "
                     "down and the residuals; writes the tuned vehicle file (-o). The base file is not changed.")
     tune.add_argument("workbook", type=Path, help="test-spec workbook (.xlsx): the tests named by --fit and --targets")
-    tune.add_argument("--vehicle", type=Path, required=True, help="the base vehicle file")
+    tune.add_argument("--vehicle", type=Path, default=None, help="the base vehicle file (required without --sheet)")
     tune.add_argument("--param", type=parse_param, action="append", default=[], metavar="KEY=LOWER:UPPER[:log]",
                       help="a parameter to fit (repeat for more); it starts at the vehicle's value")
     tune.add_argument("--fit", action="append", default=[], metavar="TEST=FILE",
@@ -162,7 +162,13 @@ def add_tune_parser(sub: Any, jobs_type: Any) -> None:
     tune.add_argument("--fmu", type=Path, default=None, help="FMU file (default: fmu/build/VirtualKCRig.fmu)")
     tune.add_argument("-j", "--jobs", type=jobs_type, default=1, metavar="N|auto",
                       help="worker processes for the Jacobian's variants (default: 1)")
-    tune.add_argument("-o", "--out", type=Path, required=True, help="the tuned vehicle file to write")
+    tune.add_argument("-o", "--out", type=Path, default=None,
+                      help="the tuned vehicle file to write (required without --sheet)")
+    tune.add_argument("--sheet", action="store_true",
+                      help="fit as the workbook's Tune sheet says (parameters, measurements, targets, the car and "
+                           "the tuned file) and write its 'Tune results' sheet into the workbook")
+    tune.add_argument("--into", type=Path, default=None, metavar="COPY.xlsx",
+                      help="with --sheet: write the results into this copy, the workbook left as it is")
     tune.set_defaults(func=_cmd_tune)
 
 
@@ -200,6 +206,22 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     from .parameters import DesignParameterError
     from .tuning import ChannelFit, aligned, tune
 
+    if getattr(args, "sheet", False):
+        if args.param or args.fit or args.targets or args.vehicle or args.out:
+            raise DesignParameterError("--sheet: the Tune sheet names the parameters, measurements, targets, car and "
+                                       "output file; give no --param, --fit, --targets, --vehicle or -o with it")
+        from ..writeback.tune_sheet import run_tune_sheet
+
+        def stepped(evaluations: int, cost: float) -> None:
+            print(f"kcrig tune: {evaluations} runs of the car, cost {cost:.6g}", file=sys.stderr, flush=True)
+
+        found, written, car = run_tune_sheet(args.workbook, into=args.into, progress=stepped)
+        print(found.table().to_string(index=False))
+        print(f"{found.message}; {found.evaluations} runs; tuned vehicle -> {car}; results -> {written}")
+        return 0
+    if args.into is not None or args.vehicle is None or args.out is None:
+        raise DesignParameterError("expected --vehicle and -o (or --sheet: the workbook's Tune sheet names them); "
+                                   "--into only with --sheet")
     if not args.param:
         raise DesignParameterError("expected at least one --param KEY=LOWER:UPPER")
     pairs = []
