@@ -30,6 +30,16 @@
                   screentip="Report"
                   supertip="Writes the PDF report of the tests run in this workbook."/>
         </group>
+        <group id="kcStudyGroup" label="Design studies">
+          <button id="kcDoe" label="DOE" size="large" imageMso="PivotTableInsert"
+                  onAction="KcOnAction" keytip="D"
+                  screentip="DOE"
+                  supertip="Runs the design of experiments the DOE sheet defines and writes a row per variant (its parameters and K&amp;C metrics) into the DOE results sheet."/>
+          <button id="kcTune" label="Tune" size="large" imageMso="GoalSeek"
+                  onAction="KcOnAction" keytip="U"
+                  screentip="Tune"
+                  supertip="Fits the Tune sheet's parameters to its measurements and target metrics, writes the tuned vehicle file and the Tune results sheet; the base vehicle file stays as it is."/>
+        </group>
         <group id="kcSetupGroup" label="Set-up">
           <button id="kcSettings" label="Settings" size="large" imageMso="PropertySheet"
                   onAction="KcOnAction" keytip="T"

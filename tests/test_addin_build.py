@@ -31,9 +31,10 @@ TEMPLATE = Path(xlwings.__file__).resolve().parent / "quickstart_addin_ribbon.xl
 CUSTOM_ADDIN_BAS = Path(xlwings.__file__).resolve().parent / "xlwings_custom_addin.bas"
 
 # The ribbon's control ids, as the interface between the add-in and kcengine.excel.entry fixes them.
-INTERFACE_IDS = ["kcRunSelected", "kcRunAll", "kcOpenResult", "kcCompare", "kcReport", "kcSettings"]
-# The buttons issue 10 asks for, in its order.
-LABELS = ["Run selected rows", "Run all", "Open result", "Compare with measurement", "Report", "Settings"]
+INTERFACE_IDS = ["kcRunSelected", "kcRunAll", "kcOpenResult", "kcCompare", "kcReport", "kcDoe", "kcTune", "kcSettings"]
+# The buttons issue 10 asks for, in its order, with issue 13's design studies before Settings.
+LABELS = ["Run selected rows", "Run all", "Open result", "Compare with measurement", "Report", "DOE", "Tune",
+          "Settings"]
 
 WIN_PYTHON = r"C:\Users\eng\kcrig\.venv\Scripts\python.exe"
 MAC_PYTHON = "/Users/eng/kcrig/.venv/bin/python"

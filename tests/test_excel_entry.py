@@ -80,7 +80,8 @@ def _no_stale_lock():
 
 
 def test_every_ribbon_id_has_an_entry_point():
-    assert set(entry.BUTTONS) == {"kcRunSelected", "kcRunAll", "kcOpenResult", "kcCompare", "kcReport", "kcSettings"}
+    assert set(entry.BUTTONS) == {"kcRunSelected", "kcRunAll", "kcOpenResult", "kcCompare", "kcReport", "kcDoe",
+                                 "kcTune", "kcSettings"}
     assert all(callable(f) for f in entry.BUTTONS.values())
 
 
@@ -318,3 +319,118 @@ def test_the_package_never_imports_xlwings_pro_nor_sets_a_key():
         text = path.read_text()
         assert "xlwings.pro" not in text and "from xlwings import pro" not in text, path
         assert "LICENSE_KEY" not in text, path
+
+
+# -- the design studies' buttons (issue 13) -----------------------------------------------------
+
+CAR = ROOT / "vehicles" / "compact_car.json"
+SPRING, TIE_ROD_Z = "front.spring.rate_N_per_mm", "front.hardpoints.tierod_outer.z"
+
+
+def _statuses(monkeypatch) -> list[str]:
+    """What the status bar is told (the remote engine has none to read back)."""
+    said: list[str] = []
+    status = entry.XlwingsBook.status
+
+    def told(self, text):
+        said.append(text)
+        status(self, text)
+
+    monkeypatch.setattr(entry.XlwingsBook, "status", told)
+    return said
+
+
+def test_the_doe_button_runs_the_doe_sheet_into_the_calling_book(xw, monkeypatch, tmp_path):
+    require_built(FMU_PATH, ".venv/bin/python fmu/build.py")
+    from kcengine.design import DesignParameter, full_factorial, run_design
+    from kcengine.spec.workbook import read_tests
+    from kcengine.writeback.doe_sheet import DOE_RESULTS_SHEET
+
+    sheets = _example_sheets()
+    _settings(sheets, **{"Jobs": 1, "FMU": str(FMU_PATH)})
+    sheets["DOE"] = [["Design", "full factorial"], ["Levels", 2], ["Tests", "4.1"], ["Vehicle file", str(CAR)], [],
+                     ["Key", "Lower", "Upper", "Scale"], [SPRING, 22, 34, None]]
+    said = _statuses(monkeypatch)
+    payload, book = _caller(xw, monkeypatch, sheets)
+
+    entry.on_button("kcDoe")
+
+    played = ActionPlayer(payload).play(book.json()["actions"])
+    assert played.alerts == []
+    assert played.names()[played.active] == DOE_RESULTS_SHEET
+    assert "kcrig DOE: 1 of 2 runs" in said and "kcrig DOE: 2 of 2 runs" in said
+    expected = run_design(full_factorial([DesignParameter(SPRING, 22, 34)], 2), [read_tests(EXAMPLE)["4.1"]], CAR,
+                          fmu_path=FMU_PATH).table()
+    results = played.sheet(DOE_RESULTS_SHEET)
+    header = [results.cells.get((4, c)) for c in range(1, 1 + max(c for r, c in results.cells if r == 4))]
+    assert header[:2] == ["Variant", f"{SPRING} [N/mm]"] and header[-1] == "Failed"
+    column = header.index("4.1 wheel rate FL [N/mm]") + 1
+    got = [results.cells[(5 + k, column)] for k in range(2)]
+    assert got == list(expected["4.1 wheel rate FL [N/mm]"])  # bit for bit
+    assert [results.cells[(5 + k, 2)] for k in range(2)] == [22.0, 34.0]
+    assert played.sheet("DOE").grid() == ActionPlayer(payload).sheet("DOE").grid()  # the user's sheet kept
+    assert not lock_path(BOOK_NAME).exists()
+
+
+def _measured_bounce(tmp_path: Path, hidden: float) -> Path:
+    """The bounce (4.1) of the car with the tie rod's outer point at ``hidden`` mm: a synthetic measurement."""
+    from kcengine import CreateKCTest, VirtualKCTestRig
+    from kcengine.design import vehicle_with
+    from kcengine.vehicle import load_vehicle
+
+    truth = vehicle_with(load_vehicle(CAR), {TIE_ROD_Z: hidden}, tmp_path)
+    with VirtualKCTestRig(FMU_PATH, vehicle=truth) as rig:
+        return rig.run(CreateKCTest("4.1")).save(tmp_path / "bounce_measured.csv")
+
+
+def test_the_tune_button_fits_the_tune_sheet_and_writes_the_tuned_car(xw, monkeypatch, tmp_path):
+    require_built(FMU_PATH, ".venv/bin/python fmu/build.py")
+    from kcengine.vehicle import load_vehicle
+    from kcengine.writeback.tune_sheet import TUNE_RESULTS_SHEET
+
+    measured = _measured_bounce(tmp_path, 303.0)
+    out = tmp_path / "tuned.json"
+    sheets = _example_sheets()
+    _settings(sheets, **{"Vehicle file": str(CAR), "FMU": str(FMU_PATH)})
+    sheets["Tune"] = [["Output vehicle file", str(out)], [], ["Key", "Lower", "Upper"], [TIE_ROD_Z, 290, 310], [],
+                      ["Test", "Measurement", "Channels"], ["4.1", str(measured), "FL toe"]]
+    said = _statuses(monkeypatch)
+    payload, book = _caller(xw, monkeypatch, sheets)
+
+    entry.on_button("kcTune")
+
+    played = ActionPlayer(payload).play(book.json()["actions"])
+    assert played.alerts == []
+    assert played.names()[played.active] == TUNE_RESULTS_SHEET
+    assert any(s.startswith("kcrig tune: ") and "runs of the car, cost" in s for s in said)
+    results = played.sheet(TUNE_RESULTS_SHEET)
+    assert (results.cells[(5, 1)], results.cells[(5, 2)], results.cells[(5, 3)]) == (TIE_ROD_Z, "mm", 300.0)
+    assert abs(results.cells[(5, 4)] - 303.0) < 0.01 * 303.0
+    assert abs(load_vehicle(out).raw["front"]["hardpoints"]["tierod_outer"][2] - 303.0) < 0.01 * 303.0
+    assert not lock_path(BOOK_NAME).exists()
+
+
+@pytest.mark.parametrize(("button", "sheet", "words"), [
+    ("kcTune", [["Output vehicle file", None], ["Key", "Lower", "Upper"], [TIE_ROD_Z, 290, 310]],
+     ("Tune", "B1", "Output vehicle file")),
+    ("kcTune", [["Output vehicle file", "/tmp/x.json"], ["Key", "Lower", "Upper", "Scale"], [TIE_ROD_Z, 290, 310, "cube"]],
+     ("Tune", "D3", "linear or log")),
+    ("kcDoe", [["Design", "Monte Carlo"], ["Tests", "4.1"]], ("DOE", "B1", "Latin hypercube")),
+    ("kcDoe", [["Design", "full factorial"], ["Levels", 2], ["Tests", "9.9"], ["Vehicle file", str(CAR)],
+               ["Key", "Lower", "Upper"], [SPRING, 22, 34]], ("DOE", "9.9", "test numbers of the Tests sheet")),
+])
+def test_a_bad_study_sheet_is_told_in_a_message_naming_the_cell(xw, monkeypatch, button, sheet, words):
+    sheets = _example_sheets()
+    name = "Tune" if button == "kcTune" else "DOE"
+    sheets[name] = sheet
+    payload, book = _caller(xw, monkeypatch, sheets)
+
+    entry.on_button(button)  # must not raise
+
+    played = ActionPlayer(payload).play(book.json()["actions"])
+    ((prompt, title, mode),) = played.alerts
+    assert title == entry.TITLE and mode == "critical" and all(w in prompt for w in words), prompt
+    assert not any(n.endswith("results") for n in played.names())
+    for kept in (name, TESTS_SHEET):
+        assert played.sheet(kept).grid() == ActionPlayer(payload).sheet(kept).grid()
+    assert LOG_SHEET in played.names() and not lock_path(BOOK_NAME).exists()

@@ -200,6 +200,62 @@ def settings() -> None:
     sheet.range("B2").select()
 
 
+def _in_book(book: xw.Book, work: Callable[[XlwingsBook], Any]) -> tuple[XlwingsBook, Any]:
+    """``work(adapter)`` on the calling book, which it may change, with the book locked as a run locks
+    it; committed when it returns, put back as it was when it raises (the error goes on to the message box)."""
+    adapter = XlwingsBook(book)
+    with BookLock(book.fullname, book.name):
+        try:
+            done = work(adapter)
+            adapter.commit()
+        except BaseException:
+            adapter.abandon()
+            raise
+    return adapter, done
+
+
+def _show(book: xw.Book, name: str) -> None:
+    sheet = book.sheets[name]
+    sheet.activate()
+    sheet.range("A1").select()
+
+
+def doe() -> None:
+    """DOE: run the design the DOE sheet defines on the real rig and write the ``DOE results`` sheet
+    (a row per variant: its parameters and metrics); the status bar counts the runs."""
+    from kcengine.excel.studies import doe_in_book
+    from kcengine.writeback.doe_sheet import DOE_RESULTS_SHEET
+
+    book = _caller()
+    adapter, run = _in_book(book, doe_in_book)
+    _show(book, DOE_RESULTS_SHEET)
+    failed = sorted({v for v, _, _ in run.failures})
+    adapter.status(f"kcrig: {len(run.design)} variants run, {len(failed)} failed (sheet {DOE_RESULTS_SHEET})")
+    if failed:
+        lines = [f"Variant {v}, test {test}: {message.splitlines()[0]}" for v, test, message in run.failures]
+        _alert(book, f"{len(failed)} of {len(run.design)} variants failed (their rows of the {DOE_RESULTS_SHEET} "
+                     "sheet say so; the others ran):\n" + "\n".join(lines[:10]), critical=True)
+
+
+def tune() -> None:
+    """Tune: fit the Tune sheet's parameters to its measurements and targets, write the tuned car to its
+    Output vehicle file and the ``Tune results`` sheet; the status bar shows the runs and the cost."""
+    from kcengine.writeback.tune_sheet import TUNE_RESULTS_SHEET, tune_book
+
+    def fitted(adapter: XlwingsBook) -> tuple[Any, Path]:
+        found, sheet = tune_book(adapter)
+        # The car before the commit: a car that cannot be written leaves the book as it was.
+        return found, found.save_vehicle(sheet.output)
+
+    book = _caller()
+    adapter, (found, car) = _in_book(book, fitted)
+    _show(book, TUNE_RESULTS_SHEET)
+    adapter.status(f"kcrig: tuned in {found.evaluations} runs; tuned car written to {car}")
+    if found.unidentifiable:
+        _alert(book, "The data cannot pin down:\n" + "\n".join(found.unidentifiable)
+               + f"\n\n(see the {TUNE_RESULTS_SHEET} sheet; the tuned car is written to {car})")
+
+
 BUTTONS: dict[str, Callable[[], None]] = {
     "kcRunSelected": run_selected,
     "kcRunAll": run_all,
@@ -207,6 +263,8 @@ BUTTONS: dict[str, Callable[[], None]] = {
     "kcCompare": compare,
     "kcReport": report,
     "kcSettings": settings,
+    "kcDoe": doe,
+    "kcTune": tune,
 }
 """The ribbon's control ids and the function each button runs."""
 
