@@ -426,7 +426,8 @@ class TestsSheet(_Sheet):
         super().__init__(name, rows)
 
 
-def _normalise_test_no(test_no: str | float | int) -> str:
+def normalise_test_no(test_no: str | float | int) -> str:
+    """A test number as text, from a cell that may hold it as a number (4.1 read as a float: "4.1")."""
     if isinstance(test_no, bool):
         return repr(test_no)
     if isinstance(test_no, (int, float)):
@@ -446,7 +447,7 @@ def CreateKCTest(test_no: str | float | int, workbook: str | os.PathLike[str] | 
 
 def _sheet_test(sheet: _Sheet, test_no: str | float | int) -> KCTest:
     """Test ``test_no`` of a sheet read before (:func:`CreateKCTest`)."""
-    number = _normalise_test_no(test_no)
+    number = normalise_test_no(test_no)
     if number not in sheet.numbers:
         valid = list(sheet.numbers)
         raise TestSpecError(

@@ -30,10 +30,12 @@ from pathlib import Path
 from ..design.doe import Design, DesignRun, full_factorial, latin_hypercube, run_design, sobol, table_design
 from ..design.parameters import DesignParameter, DesignParameterError
 from ..spec.layout import TestSpecError
+from ..spec.workbook import normalise_test_no
 from .plan import BookUpdate, Cells, CellValue, PageSetup, SheetSpec
 from .settings import SETTINGS_SHEET, read_settings, resolve_path
 
-__all__ = ["DOE_RESULTS_SHEET", "DOE_SHEET", "DoeSheet", "doe_results_sheet", "read_doe_sheet", "run_doe_sheet"]
+__all__ = ["DOE_RESULTS_SHEET", "DOE_SHEET", "DoeSheet", "cell_at", "doe_results_sheet", "label_of", "parameter_table",
+           "read_doe_sheet", "run_doe_sheet"]
 
 DOE_SHEET = "DOE"
 DOE_RESULTS_SHEET = "DOE results"
@@ -51,11 +53,12 @@ class DoeSheet:
     vehicle: Path | None
 
 
-def _norm(value: CellValue) -> str:
+def label_of(value: CellValue) -> str:
+    """A label cell's text, spaces collapsed, lower case ('' for an empty cell)."""
     return " ".join(str(value).split()).lower() if value is not None else ""
 
 
-def _cell(rows: Sequence[Sequence[CellValue]], r: int, c: int) -> CellValue:
+def cell_at(rows: Sequence[Sequence[CellValue]], r: int, c: int) -> CellValue:
     row = rows[r] if r < len(rows) else ()
     return row[c] if c < len(row) else None
 
@@ -70,25 +73,26 @@ def read_doe_sheet(rows: Sequence[Sequence[CellValue]], book: str, folder: Path 
     found: dict[str, tuple[int, CellValue]] = {}
     header = None
     for r in range(len(rows)):
-        label = _norm(_cell(rows, r, 0))
+        label = label_of(cell_at(rows, r, 0))
         if label in _LABELS:
-            found[label] = (r, _cell(rows, r, 1))
+            found[label] = (r, cell_at(rows, r, 1))
         elif label in ("key", "variant") and header is None:
             header = r
     kind_row, kind_raw = found.get("design", (None, None))
     if kind_row is None:
         raise TestSpecError(DOE_SHEET, None, "A", "a row 'Design' (full factorial, Latin hypercube, Sobol or table)",
                             "none", workbook=book)
-    kind = _KINDS.get(_norm(kind_raw))
+    kind = _KINDS.get(label_of(kind_raw))
     if kind is None:
         raise fail(kind_row, "B", "full factorial, Latin hypercube, Sobol or table", kind_raw)
     tests_row, tests_raw = found.get("tests", (None, None))
+    if isinstance(tests_raw, (int, float)) and not isinstance(tests_raw, bool):  # one test typed as a number
+        tests_raw = normalise_test_no(tests_raw)
     tests = tuple(str(tests_raw).replace(",", " ").split()) if tests_raw not in (None, "") else ()
     if not tests:
         raise TestSpecError(DOE_SHEET, None if tests_row is None else tests_row + 1, "B",
                             "a row 'Tests' with the test numbers, e.g. 4.1 5.1", repr(tests_raw), workbook=book,
                             cell=None if tests_row is None else f"B{tests_row + 1}")
-    tests = tuple(t[:-2] if t.endswith(".0") and t.count(".") == 2 else t for t in tests)
     vehicle = None
     vehicle_row, vehicle_raw = found.get("vehicle file", (None, None))
     if vehicle_row is not None and vehicle_raw not in (None, ""):
@@ -116,7 +120,7 @@ def read_doe_sheet(rows: Sequence[Sequence[CellValue]], book: str, folder: Path 
         if kind == "table":
             design = _table(rows, header, fail)
         else:
-            parameters = _parameters(rows, header, fail)
+            parameters = parameter_table(rows, header, fail)
             seed = whole("seed", 0, 0)
             if kind == "factorial":
                 design = full_factorial(parameters, whole("levels", None, 2))
@@ -129,23 +133,23 @@ def read_doe_sheet(rows: Sequence[Sequence[CellValue]], book: str, folder: Path 
     return DoeSheet(design, tests, vehicle)
 
 
-def _parameters(rows: Sequence[Sequence[CellValue]], header: int, fail: Callable[..., TestSpecError]
+def parameter_table(rows: Sequence[Sequence[CellValue]], header: int, fail: Callable[..., TestSpecError]
                 ) -> list[DesignParameter]:
     """The 'Key | Lower | Upper | Scale' table below ``header``, to the first blank row."""
     out = []
     for r in range(header + 1, len(rows)):
-        key = _cell(rows, r, 0)
+        key = cell_at(rows, r, 0)
         if key in (None, "") or (isinstance(key, str) and not key.strip()):
             break
         bounds = []
         for c, col in ((1, "B"), (2, "C")):
-            value = _cell(rows, r, c)
+            value = cell_at(rows, r, c)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise fail(r, col, f"the {'lower' if c == 1 else 'upper'} bound of {key}, a number", value)
             bounds.append(float(value))
-        scale = _norm(_cell(rows, r, 3)) or "linear"
+        scale = label_of(cell_at(rows, r, 3)) or "linear"
         if scale not in ("linear", "log"):
-            raise fail(r, "D", "linear or log (blank: linear)", _cell(rows, r, 3))
+            raise fail(r, "D", "linear or log (blank: linear)", cell_at(rows, r, 3))
         out.append(DesignParameter(str(key).strip(), bounds[0], bounds[1], scale))  # type: ignore[arg-type]
     if not out:
         raise fail(header + 1, "A", "a design parameter's key below the header (e.g. front.spring.rate_N_per_mm)",
@@ -157,7 +161,7 @@ def _table(rows: Sequence[Sequence[CellValue]], header: int, fail: Callable[...,
     """The 'Variant | <key> | ...' table below ``header``, to the first blank row."""
     keys = []
     for c in range(1, len(rows[header])):
-        key = _cell(rows, header, c)
+        key = cell_at(rows, header, c)
         if key in (None, ""):
             break
         keys.append(str(key).strip())
@@ -165,11 +169,11 @@ def _table(rows: Sequence[Sequence[CellValue]], header: int, fail: Callable[...,
         raise fail(header, "B", "a vehicle-file key in each column after 'Variant'", None)
     variants = []
     for r in range(header + 1, len(rows)):
-        if all(_cell(rows, r, c) in (None, "") for c in range(len(keys) + 1)):
+        if all(cell_at(rows, r, c) in (None, "") for c in range(len(keys) + 1)):
             break
         row = {}
         for c, key in enumerate(keys, 1):
-            value = _cell(rows, r, c)
+            value = cell_at(rows, r, c)
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise fail(r, chr(ord("A") + c), f"a number for {key}", value)
             row[key] = float(value)

@@ -37,8 +37,8 @@ from typing import TYPE_CHECKING
 
 from ..design.parameters import DesignParameter, DesignParameterError
 from ..spec.layout import TESTS_SHEET, TestSpecError
-from ..spec.workbook import _normalise_test_no
-from .doe_sheet import _cell, _norm, _parameters
+from ..spec.workbook import normalise_test_no
+from .doe_sheet import cell_at, label_of, parameter_table
 from .plan import BookAdapter, BookUpdate, Cells, CellValue, PageSetup, SheetSpec
 from .settings import SETTINGS_SHEET, read_settings, resolve_path
 
@@ -100,10 +100,10 @@ def read_tune_sheet(rows: Sequence[Sequence[CellValue]], book: str, folder: Path
     found: dict[str, tuple[int, CellValue]] = {}
     params_at = fits_at = targets_at = None
     for r in range(len(rows)):
-        label = _norm(_cell(rows, r, 0))
-        second = _norm(_cell(rows, r, 1))
+        label = label_of(cell_at(rows, r, 0))
+        second = label_of(cell_at(rows, r, 1))
         if label in _LABELS:
-            found.setdefault(label, (r, _cell(rows, r, 1)))
+            found.setdefault(label, (r, cell_at(rows, r, 1)))
         elif label == "key" and params_at is None:
             params_at = r
         elif label == "test" and second == "measurement" and fits_at is None:
@@ -136,12 +136,12 @@ def read_tune_sheet(rows: Sequence[Sequence[CellValue]], book: str, folder: Path
     if params_at is None:
         raise TestSpecError(TUNE_SHEET, None, "A", "a header row 'Key | Lower | Upper | Scale' above the parameters",
                             "none", workbook=book)
-    parameters = _parameters(rows, params_at, fail)
+    parameters = parameter_table(rows, params_at, fail)
     known = set(test_numbers)
 
     def test_of(r: int) -> str:
-        raw = _cell(rows, r, 0)
-        number = _normalise_test_no(raw) if raw is not None else ""
+        raw = cell_at(rows, r, 0)
+        number = normalise_test_no(raw) if raw is not None else ""
         if number not in known:
             raise TestSpecError(TUNE_SHEET, r + 1, "A", "one of the test numbers of the Tests sheet: "
                                 + ", ".join(test_numbers), repr(raw), workbook=book, cell=f"A{r + 1}",
@@ -151,7 +151,7 @@ def read_tune_sheet(rows: Sequence[Sequence[CellValue]], book: str, folder: Path
     fits = []
     for r in _table_rows(rows, fits_at, 3):
         test = test_of(r)
-        raw = _cell(rows, r, 1)
+        raw = cell_at(rows, r, 1)
         if raw in (None, "") or (isinstance(raw, str) and not raw.strip()):
             raise fail(r, "B", "the measured file of the test", raw)
         try:
@@ -160,22 +160,22 @@ def read_tune_sheet(rows: Sequence[Sequence[CellValue]], book: str, folder: Path
             raise fail(r, "B", "a measurement file path", raw) from exc
         if not file.is_file():
             raise fail(r, "B", f"an existing measurement file ({file} is not one)", raw)
-        channels = tuple(c.strip() for c in str(_cell(rows, r, 2) or "").split(",") if c.strip())
+        channels = tuple(c.strip() for c in str(cell_at(rows, r, 2) or "").split(",") if c.strip())
         if not channels:
-            raise fail(r, "C", "the channels fitted, a comma list (e.g. FL toe, FL camber)", _cell(rows, r, 2))
+            raise fail(r, "C", "the channels fitted, a comma list (e.g. FL toe, FL camber)", cell_at(rows, r, 2))
         fits.append(FitRow(test, file, channels, r + 1))
     targets = []
     for r in _table_rows(rows, targets_at, 5):
         test = test_of(r)
-        metric, location = (str(_cell(rows, r, c) or "").strip() for c in (1, 2))
+        metric, location = (str(cell_at(rows, r, c) or "").strip() for c in (1, 2))
         if not metric:
-            raise fail(r, "B", "a K&C metric's name (e.g. bump steer)", _cell(rows, r, 1))
+            raise fail(r, "B", "a K&C metric's name (e.g. bump steer)", cell_at(rows, r, 1))
         if not location:
-            raise fail(r, "C", "the metric's location (e.g. FL, front)", _cell(rows, r, 2))
+            raise fail(r, "C", "the metric's location (e.g. FL, front)", cell_at(rows, r, 2))
         numbers = []
         for c, col, what, blank in ((3, "D", "the value wanted, a number", None),
                                     (4, "E", "a tolerance > 0 (blank: 1)", 1.0)):
-            value = _cell(rows, r, c)
+            value = cell_at(rows, r, c)
             if value in (None, "") and blank is not None:
                 value = blank
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
@@ -197,7 +197,7 @@ def _table_rows(rows: Sequence[Sequence[CellValue]], header: int | None, width: 
         return []
     out = []
     for r in range(header + 1, len(rows)):
-        if all(_cell(rows, r, c) in (None, "") for c in range(width)):
+        if all(cell_at(rows, r, c) in (None, "") for c in range(width)):
             break
         out.append(r)
     return out
