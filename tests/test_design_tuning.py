@@ -154,3 +154,47 @@ def test_kcrig_tune_fits_a_result_file_and_writes_the_tuned_car(synthetic, tmp_p
     tuned = load_vehicle(out)
     assert tuned.values["front.hardpoints.tierod_outer"][2] == pytest.approx(304.0, rel=0.01)
     assert "front.hardpoints.tierod_outer.z" in captured.out and "runs of the car" in captured.err
+
+
+def test_the_tuned_car_never_replaces_a_file_that_is_not_a_vehicle_file(synthetic, tmp_path):
+    """The review's case: a Tune sheet naming the workbook (or a measurement, or the base) as its output
+    file. check_output refuses it before any run, and save_vehicle again at the end."""
+    from kcengine.design import check_output
+
+    base, tests, measured = synthetic
+    book = tmp_path / "book.xlsx"
+    book.write_bytes(b"PK\x03\x04 a workbook")
+    for path, words in ((book, "expected a .json file"), (Path(base.path), "base vehicle's own file"),
+                        (tmp_path / "no folder" / "car.json", "does not exist")):
+        with pytest.raises(Exception, match=words):
+            check_output(path, base)
+    notes = tmp_path / "notes.json"
+    notes.write_text('{"my": "notes"}')
+    with pytest.raises(Exception, match="not a vehicle file; refusing to replace it"):
+        check_output(notes, base)
+    measurement = tmp_path / "bounce.json"
+    with pytest.raises(Exception, match="a file the run reads or writes"):
+        check_output(measurement, base, protect=[measurement])
+    earlier = vehicle_with(base, {"front.spring.rate_N_per_mm": 30.0}, tmp_path)  # a tuned car of an earlier fit
+    check_output(earlier.path, base)
+    assert notes.read_text() == '{"my": "notes"}' and book.read_bytes() == b"PK\x03\x04 a workbook"
+
+
+def test_as_many_targets_as_parameters_give_an_interval_in_their_tolerances(synthetic):
+    """One target, one parameter: no residual degrees of freedom, so the interval is how far the
+    parameter moves the metric by its tolerance (s = 1), not a zero width from an exact fit."""
+    base, tests, _ = synthetic
+    spring = "front.spring.rate_N_per_mm"
+    with VirtualKCTestRig(FMU_PATH, vehicle=base) as rig:
+        from kcengine.analysis.metrics import standard_metrics
+
+        frame = standard_metrics(run_test(rig, tests["4.1"]))
+    rate = float(frame[(frame.metric == "wheel rate") & (frame.location == "FL")].value.iloc[0])
+    found = tune([DesignParameter(spring, 20.0, 40.0)], base,
+                 targets=[MetricTarget(tests["4.1"], "wheel rate", "FL", rate * 1.1, tolerance=0.1)], fmu_path=FMU_PATH)
+    lower, upper = found.interval[spring]
+    # d(wheel rate)/d(spring rate) is about MR^2 (~0.9): +-1.96 tolerances of wheel rate ~ +-0.2 N/mm of spring
+    assert 0.05 < (upper - lower) / 2 < 1.0, found.table()
+    with pytest.raises(Exception, match="no K&C metric 'wheel rates'"):
+        tune([DesignParameter(spring, 20.0, 40.0)], base,
+             targets=[MetricTarget(tests["4.1"], "wheel rates", "FL", 20.0)], fmu_path=FMU_PATH)

@@ -105,3 +105,33 @@ def test_kcrig_doe_sheet_into_a_copy_leaves_the_book_as_it_was(tmp_path, capsys)
     assert f"-> {copy}" in capsys.readouterr().out
     assert main(["doe", str(path), "--sheet", "--tests", "4.1"]) == 1  # the sheet names them: refused
     assert "give no --param, --tests or --vehicle" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("change", "cell", "words"), [
+    ((2, ["Variants", 10**9]), "B3", "at most 100000"),
+    ((1, ["Design", "Sobol"]), "B3", "power of two"),  # Variants 3
+    ((9, [SPRING, 20, 36]), "A10", "each key once"),
+    ((9, [TIE_ROD_Z, 310, 290]), "A10", "lower < upper"),
+])
+def test_a_design_the_cells_do_not_allow_names_the_cell(tmp_path, change, cell, words):
+    rows = [list(r) for r in LHS]
+    k, row = change
+    rows[k] = row
+    path = _book(tmp_path, rows)
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    with pytest.raises(TestSpecError) as info:
+        run_doe_sheet(path)
+    assert info.value.cell == cell and words in str(info.value), str(info.value)
+    assert hashlib.sha256(path.read_bytes()).hexdigest() == digest
+
+
+def test_a_table_cell_past_column_z_is_named_by_its_letters(tmp_path):
+    keys = [f"front.hardpoints.lca_outer.{a}" for a in "xyz"]
+    header = ["Variant", *keys, *[f"k{j}" for j in range(30)]]
+    rows = [["Design", "table"], ["Tests", "4.1"], ["Vehicle file", str(CAR)], header,
+            [1, 0.0, 700.0, 160.0, *([1.0] * 26), "text", 1.0, 1.0, 1.0]]
+    from kcengine.writeback.doe_sheet import read_doe_sheet
+
+    with pytest.raises(TestSpecError) as info:
+        read_doe_sheet(rows, "book.xlsx", tmp_path)
+    assert info.value.cell == "AE5", str(info.value)  # A the variant, B-D the point, E-AD 26 numbers, then the text

@@ -101,6 +101,8 @@ def _bad(rows: list[list], k: int, row: list) -> list[list]:
 @pytest.mark.parametrize(("change", "words"), [
     ((2, ["Output vehicle file", None]), ("B3", "Output vehicle file")),
     ((2, ["Output vehicle file", str(CAR)]), ("B3", "other than the base car's")),
+    ((2, ["Output vehicle file", "book.xlsx"]), ("B3", "expected a .json file")),  # the book itself (review)
+    ((2, ["Output vehicle file", "bounce_measured.csv"]), ("B3", "expected a .json file")),
     ((3, ["Jobs", 0]), ("B4", "whole number >= 1")),
     ((6, [TIE_ROD_Z, 290, 310, "cubic"]), ("D7", "linear or log")),
     ((9, ["9.9", "bounce_measured.csv", "FL toe"]), ("A10", "test numbers of the Tests sheet")),

@@ -17,7 +17,7 @@ _WHERE = {
     "parameter_value": ".parameters", "vehicle_with": ".parameters",
     "one_at_a_time": ".sensitivity", "regression_indices": ".sensitivity", "saltelli": ".sensitivity",
     "sobol_indices": ".sensitivity", "tornado": ".sensitivity", "tornado_figure": ".sensitivity",
-    "ChannelFit": ".tuning", "MetricTarget": ".tuning", "TuneResult": ".tuning", "identifiability": ".tuning", "aligned": ".tuning",
+    "ChannelFit": ".tuning", "MetricTarget": ".tuning", "TuneResult": ".tuning", "identifiability": ".tuning", "aligned": ".tuning", "check_output": ".tuning",
     "tune": ".tuning",
 }
 

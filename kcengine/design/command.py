@@ -229,7 +229,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     from ..spec import create_tests
     from ..vehicle import load_vehicle
     from .parameters import DesignParameterError
-    from .tuning import ChannelFit, aligned, tune
+    from .tuning import ChannelFit, aligned, check_output, tune
 
     if getattr(args, "sheet", False):
         if args.param or args.fit or args.targets or args.vehicle or args.out:
@@ -260,6 +260,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
         raise DesignParameterError("expected --fit TEST=FILE or --targets FILE.csv: nothing to fit to")
     tests = dict(zip(names, create_tests(names, workbook=args.workbook), strict=True))
     base = load_vehicle(args.vehicle)
+    check_output(args.out, base, [args.workbook, *(file for _, file in pairs), *([args.targets] if args.targets else [])])
     channels = tuple(args.channels or ("FL toe", "FR toe", "FL camber", "FR camber"))
     fits = []
     with VirtualKCTestRig(args.fmu, vehicle=base) as rig:
@@ -277,7 +278,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     for line in found.unidentifiable:
         print(f"not pinned down by the data: {line}")
     print(found.residuals.to_string(index=False))
-    path = found.save_vehicle(args.out)
+    path = found.save_vehicle(args.out, protect=[args.workbook, *(file for _, file in pairs)])
     print(f"{found.message}; {found.evaluations} runs; tuned vehicle -> {path}")
     return 0
 

@@ -69,6 +69,15 @@ class Design:
                             index=pd.RangeIndex(1, len(self) + 1, name="variant"))
 
 
+MAX_VARIANTS = 100_000
+"""The most variants a design may have (a thousand of a bounce test take a minute; more is a typing slip)."""
+
+
+def _at_most(n: int, kind: str) -> None:
+    if n > MAX_VARIANTS:
+        raise DesignParameterError(f"{kind} design: {n} variants; expected at most {MAX_VARIANTS}")
+
+
 def _from_unit(parameters: Sequence[DesignParameter], unit: np.ndarray, kind: str) -> Design:
     parameters = tuple(check_parameters(parameters))
     if not parameters:
@@ -85,6 +94,7 @@ def full_factorial(parameters: Sequence[DesignParameter], levels: int | Sequence
     if len(counts) != len(parameters) or any(int(n) != n or n < 2 for n in counts):
         raise DesignParameterError(f"full factorial design: expected levels >= 2, one count or one per "
                                    f"parameter ({len(parameters)}), got {levels!r}")
+    _at_most(int(np.prod([float(n) for n in counts])), "full factorial")
     axes = [np.linspace(0.0, 1.0, int(n)) for n in counts]
     unit = np.array(list(itertools.product(*axes)), dtype=float)
     return _from_unit(parameters, unit, "full factorial")
@@ -93,6 +103,7 @@ def full_factorial(parameters: Sequence[DesignParameter], levels: int | Sequence
 def _count(n: int, kind: str) -> int:
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
         raise DesignParameterError(f"{kind} design: expected a number of variants >= 1, got {n!r}")
+    _at_most(int(n), kind)
     return int(n)
 
 

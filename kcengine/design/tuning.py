@@ -44,7 +44,7 @@ if TYPE_CHECKING:
     from ..results.result import KCResult
     from ..spec.kctest import KCTest
 
-__all__ = ["ChannelFit", "MetricTarget", "TuneResult", "aligned", "identifiability", "tune"]
+__all__ = ["ChannelFit", "MetricTarget", "TuneResult", "aligned", "check_output", "identifiability", "tune"]
 
 UNIDENTIFIABLE = 1e-3
 """A direction of the parameters (on their [0, 1] ranges) whose singular value is below this share of the
@@ -130,15 +130,15 @@ class TuneResult:
                               "lower 95%": self.interval[p.key][0], "upper 95%": self.interval[p.key][1]}
                              for p in self.parameters])
 
-    def save_vehicle(self, path: str | os.PathLike[str]) -> Path:
-        """Write the tuned vehicle file to ``path`` (atomically; the base's file is left as it is) and
-        check it as any vehicle file; returns the path."""
+    def save_vehicle(self, path: str | os.PathLike[str], protect: Sequence[str | os.PathLike[str]] = ()) -> Path:
+        """Write the tuned vehicle file to ``path`` (atomically; checked as any vehicle file) and return
+        it. ``path`` must end in ``.json`` and may replace only a vehicle file (a tuned car of an
+        earlier fit), never the base's file nor one of ``protect`` (the workbook, its copy, the
+        measurements): :func:`check_output` says why not, before anything is written."""
         import json
 
         path = Path(path)
-        if path.resolve() == Path(self.base.path).resolve():
-            raise KcrigError(f"save_vehicle: {path} is the base vehicle's own file; give another name (the "
-                             "original stays as it is)")
+        check_output(path, self.base, protect)
         tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
         try:
             tmp.write_text(json.dumps(self.tuned_data, indent=2, allow_nan=False) + "\n", encoding="utf-8")
@@ -148,6 +148,30 @@ class TuneResult:
             if tmp.exists():
                 tmp.unlink()
         return path
+
+
+def check_output(path: str | os.PathLike[str], base: Vehicle, protect: Sequence[str | os.PathLike[str]] = ()) -> None:
+    """Refuse a tuned car's file ``path`` that is not a ``.json`` file in an existing folder, is the base
+    car's file or one of ``protect``, or exists and is not a vehicle file (replacing it would lose a
+    user's file): :class:`~kcengine.errors.KcrigError` saying which. Call it before the fit's runs."""
+    path = Path(path)
+    if path.suffix.lower() != ".json":
+        raise KcrigError(f"tuned vehicle file {path}: expected a .json file (a vehicle file), got {path.suffix or 'no suffix'!r}")
+    if not path.parent.is_dir():
+        raise KcrigError(f"tuned vehicle file {path}: its folder {path.parent} does not exist")
+    if path.is_dir():
+        raise KcrigError(f"tuned vehicle file {path}: is a folder")
+    guarded = [Path(base.path), *(Path(p) for p in protect)]
+    for other in guarded:
+        if path.resolve() == other.resolve() or (path.exists() and other.exists() and os.path.samefile(path, other)):
+            what = "the base vehicle's own file" if other == guarded[0] else "a file the run reads or writes"
+            raise KcrigError(f"tuned vehicle file {path}: is {what}; give another name (the original stays as it is)")
+    if path.exists():
+        try:
+            load_vehicle(path)
+        except KcrigError:
+            raise KcrigError(f"tuned vehicle file {path}: exists and is not a vehicle file; refusing to replace it "
+                             "(give a new name)") from None
 
 
 def identifiability(jacobian: np.ndarray, parameters: Sequence[DesignParameter],
@@ -215,7 +239,14 @@ class _Problem:
                                                f"scale > 0 (give scales[{name!r}]: the measured channel is flat)")
                 self._measured.append((f.test.test_no, name, t[keep], y[keep], f.weight / scale))
                 self.labels.extend([(f.test.test_no, name)] * int(keep.sum()))
+        from ..analysis.metrics import METRICS
+
         for target in self.targets:
+            if target.metric not in METRICS:
+                near = [m for m in METRICS if target.metric.lower() in m.lower()][:3]
+                raise DesignParameterError(f"target of test {target.test.test_no}: no K&C metric {target.metric!r}"
+                                           + (f" (did you mean {', '.join(repr(m) for m in near)}?)" if near else
+                                              " (docs/metrics.md lists them)"))
             if not (target.tolerance > 0 and math.isfinite(target.value)):
                 raise DesignParameterError(f"target {target.metric} {target.location} of test {target.test.test_no}: "
                                            "expected a finite value and a tolerance > 0")
@@ -234,10 +265,18 @@ class _Problem:
             parts = []
             for test_no, name, t, y, factor in self._measured:
                 sim_t, channels, _ = got[test_no]
+                if t.size and (t[0] < sim_t[0] or t[-1] > sim_t[-1]):
+                    raise KcrigError(f"tune: the measurement of test {test_no} reaches past the simulation "
+                                     f"({t[0]:.3f} .. {t[-1]:.3f} s against {sim_t[0]:.3f} .. {sim_t[-1]:.3f} s "
+                                     "in simulated time): line it up with aligned(), or give its window")
                 parts.append(factor * (np.interp(t, sim_t, channels[name]) - y))
             for target in self.targets:
                 _, _, metrics = got[target.test.test_no]
                 value = metrics.get((target.metric, target.location), math.nan)
+                if not math.isfinite(value):
+                    raise KcrigError(f"tune: target {target.metric!r} at {target.location!r} of test "
+                                     f"{target.test.test_no}: the test gives no value there (locations: FL, FR, RL, "
+                                     "RR, F, R or total, as the metric has them)")
                 parts.append(np.array([(value - target.value) / target.tolerance]))
             vector = np.concatenate(parts) if parts else np.zeros(0)
             if not np.all(np.isfinite(vector)):
@@ -355,6 +394,8 @@ def tune(
                 value = parameter_value(base, p.key)
             except DesignParameterError:
                 value = p.from_unit(0.5)
+        if not math.isfinite(float(value)):
+            raise DesignParameterError(f"tune: start value of '{p.key}': expected a finite number, got {value!r}")
         first[p.key] = min(p.upper, max(p.lower, float(value)))
     z0 = np.array([_to_unit(p, first[p.key]) for p in parameters])
     folder = tempfile.mkdtemp(prefix="kcrig-tune-")
@@ -388,13 +429,16 @@ def tune(
         shutil.rmtree(folder, ignore_errors=True)
     values = problem.values(z)
     m, n = r.size, len(parameters)
-    dof = max(1, m - n)
-    s2 = float(r @ r) / dof
+    # s²: the residuals' variance where they outnumber the parameters; else (targets only, as many as
+    # the parameters) 1: the residuals are in their tolerances, so the interval is how far a parameter
+    # moves its metrics by their tolerance.
+    dof = m - n
+    s2 = float(r @ r) / dof if dof > 0 else 1.0
     cov_z = s2 * np.linalg.pinv(jz.T @ jz)
     dxdz = np.array([_dx_dz(p, values[p.key]) for p in parameters])
     cov = cov_z * np.outer(dxdz, dxdz)
     sigma = np.sqrt(np.clip(np.diag(cov), 0.0, None))
-    quantile = float(student.ppf(0.975, dof))
+    quantile = float(student.ppf(0.975, dof)) if dof > 0 else 1.959963984540054  # the normal's
     with np.errstate(invalid="ignore", divide="ignore"):
         correlation = cov / np.outer(sigma, sigma)
     singular, named = identifiability(jz, parameters)

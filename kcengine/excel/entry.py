@@ -240,12 +240,12 @@ def doe() -> None:
 def tune() -> None:
     """Tune: fit the Tune sheet's parameters to its measurements and targets, write the tuned car to its
     Output vehicle file and the ``Tune results`` sheet; the status bar shows the runs and the cost."""
-    from kcengine.writeback.tune_sheet import TUNE_RESULTS_SHEET, tune_book
+    from kcengine.writeback.tune_sheet import TUNE_RESULTS_SHEET, book_files, protected_files, tune_book
 
     def fitted(adapter: XlwingsBook) -> tuple[Any, Path]:
         found, sheet = tune_book(adapter)
         # The car before the commit: a car that cannot be written leaves the book as it was.
-        return found, found.save_vehicle(sheet.output)
+        return found, found.save_vehicle(sheet.output, protect=protected_files(sheet, *book_files(adapter)))
 
     book = _caller()
     adapter, (found, car) = _in_book(book, fitted)

@@ -27,8 +27,10 @@ from contextlib import ExitStack
 from dataclasses import dataclass
 from pathlib import Path
 
+from openpyxl.utils import get_column_letter
+
 from ..design.doe import Design, DesignRun, full_factorial, latin_hypercube, run_design, sobol, table_design
-from ..design.parameters import DesignParameter, DesignParameterError
+from ..design.parameters import DesignParameter, DesignParameterError, check_parameters
 from ..spec.layout import TestSpecError
 from ..spec.workbook import normalise_test_no
 from .plan import BookUpdate, Cells, CellValue, PageSetup, SheetSpec
@@ -116,20 +118,21 @@ def read_doe_sheet(rows: Sequence[Sequence[CellValue]], book: str, folder: Path 
     if header is None:
         what = "'Variant | <key> | ...'" if kind == "table" else "'Key | Lower | Upper | Scale'"
         raise TestSpecError(DOE_SHEET, None, "A", f"a header row {what} above the table", "none", workbook=book)
+    if kind == "table":
+        return DoeSheet(_table(rows, header, fail), tests, vehicle)
+    parameters = parameter_table(rows, header, fail)
+    seed = whole("seed", 0, 0)
+    count = "levels" if kind == "factorial" else "variants"
+    n = whole(count, None, 2 if kind == "factorial" else 1)
     try:
-        if kind == "table":
-            design = _table(rows, header, fail)
+        if kind == "factorial":
+            design = full_factorial(parameters, n)
+        elif kind == "lhs":
+            design = latin_hypercube(parameters, n, seed=seed)
         else:
-            parameters = parameter_table(rows, header, fail)
-            seed = whole("seed", 0, 0)
-            if kind == "factorial":
-                design = full_factorial(parameters, whole("levels", None, 2))
-            elif kind == "lhs":
-                design = latin_hypercube(parameters, whole("variants", None, 1), seed=seed)
-            else:
-                design = sobol(parameters, whole("variants", None, 1), seed=seed)
-    except DesignParameterError as exc:
-        raise TestSpecError(DOE_SHEET, None, None, "a design the parameters allow", str(exc), workbook=book) from None
+            design = sobol(parameters, n, seed=seed)
+    except DesignParameterError as exc:  # the count (the parameters were checked row by row)
+        raise fail(found[count][0], "B", str(exc), n) from None
     return DoeSheet(design, tests, vehicle)
 
 
@@ -150,7 +153,14 @@ def parameter_table(rows: Sequence[Sequence[CellValue]], header: int, fail: Call
         scale = label_of(cell_at(rows, r, 3)) or "linear"
         if scale not in ("linear", "log"):
             raise fail(r, "D", "linear or log (blank: linear)", cell_at(rows, r, 3))
-        out.append(DesignParameter(str(key).strip(), bounds[0], bounds[1], scale))  # type: ignore[arg-type]
+        parameter = DesignParameter(str(key).strip(), bounds[0], bounds[1], scale)  # type: ignore[arg-type]
+        if any(p.key == parameter.key for p in out):
+            raise fail(r, "A", "each key once", key)
+        try:
+            check_parameters([parameter])
+        except DesignParameterError as exc:
+            raise fail(r, "A", str(exc), key) from None
+        out.append(parameter)
     if not out:
         raise fail(header + 1, "A", "a design parameter's key below the header (e.g. front.spring.rate_N_per_mm)",
                    None)
@@ -175,10 +185,13 @@ def _table(rows: Sequence[Sequence[CellValue]], header: int, fail: Callable[...,
         for c, key in enumerate(keys, 1):
             value = cell_at(rows, r, c)
             if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise fail(r, chr(ord("A") + c), f"a number for {key}", value)
+                raise fail(r, get_column_letter(c + 1), f"a number for {key}", value)
             row[key] = float(value)
         variants.append(row)
-    return table_design(variants, where=f"sheet '{DOE_SHEET}'")
+    try:
+        return table_design(variants, where=f"sheet '{DOE_SHEET}'")
+    except DesignParameterError as exc:
+        raise fail(header, "B", str(exc), None) from None
 
 
 def doe_results_sheet(run: DesignRun, source: str) -> SheetSpec:

@@ -36,6 +36,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..design.parameters import DesignParameter, DesignParameterError
+from ..design.tuning import check_output
+from ..errors import KcrigError
 from ..spec.layout import TESTS_SHEET, TestSpecError
 from ..spec.workbook import normalise_test_no
 from .doe_sheet import cell_at, label_of, parameter_table
@@ -272,9 +274,12 @@ def tune_book(book: BookAdapter, *, progress: Callable[[int, float], object] | N
         raise TestSpecError(TUNE_SHEET, sheet.output_row, "B", "an Output vehicle file other than the base car's "
                             "(the original stays as it is)", repr(str(sheet.output)), workbook=book.name,
                             cell=f"B{sheet.output_row}")
-    if not sheet.output.parent.is_dir():
-        raise TestSpecError(TUNE_SHEET, sheet.output_row, "B", "an Output vehicle file in an existing folder",
-                            repr(str(sheet.output)), workbook=book.name, cell=f"B{sheet.output_row}")
+    try:
+        check_output(sheet.output, load_vehicle(vehicle), protected_files(sheet, *book_files(book)))
+    except KcrigError as exc:
+        raise TestSpecError(TUNE_SHEET, sheet.output_row, "B", "an Output vehicle file the fit may write (a new "
+                            ".json file, or a tuned car of an earlier fit)", str(exc), workbook=book.name,
+                            cell=f"B{sheet.output_row}") from None
     tests = {no: tests_sheet.test(tests_sheet.numbers[no]) for no in
              dict.fromkeys([f.test for f in sheet.fits] + [t.test for t in sheet.targets])}
     base = load_vehicle(vehicle)
@@ -311,6 +316,20 @@ def tune_book(book: BookAdapter, *, progress: Callable[[int, float], object] | N
     return found, sheet
 
 
+def book_files(book: BookAdapter) -> list[Path]:
+    """The files of ``book`` a run reads or writes: the book (by its folder and name, as an open Excel
+    book is known) and, for a file written into another, both."""
+    files = [Path(p) for p in (getattr(book, "path", None), getattr(book, "into", None)) if p is not None]
+    if book.folder is not None:
+        files.append(book.folder / book.name)
+    return files
+
+
+def protected_files(sheet: TuneSheet, *books: Path) -> list[Path]:
+    """The files a tuned car may never replace: the books the run reads and writes, the measurements."""
+    return [*books, *(f.measurement for f in sheet.fits)]
+
+
 def run_tune_sheet(
     path: str | os.PathLike[str],
     into: str | os.PathLike[str] | None = None,
@@ -331,7 +350,7 @@ def run_tune_sheet(
             found, sheet = tune_book(book, progress=progress)
             # The car first: it is what the fit is for, and a new file of its own; the book's sheet
             # reports where it went.
-            car = found.save_vehicle(sheet.output)
+            car = found.save_vehicle(sheet.output, protect=protected_files(sheet, source, target))
             written = book.commit()
         except BaseException:
             book.abandon()
