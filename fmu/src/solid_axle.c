@@ -1,17 +1,25 @@
-/* solid_axle.c -- solid-axle rear template: a rigid axle on four links, with a Panhard rod or triangulated.
+/* solid_axle.c -- solid-axle rear template: a rigid axle on four links, with a Panhard rod, a Watt's linkage
+ * or triangulated.
  *
  * One body, the axle, carries both wheels; the corners read their wheel centres off it (KcCorner.wc_local).
  * Four links hold it to the body: two lower trailing links and two upper links. Each is a rod with a bushing
  * at each end on the compliant car, a distance joint (ball at both ends, no spin of its own) where its
- * bushing has no rate and on the kinematic car. Sideways the axle is held either by a Panhard rod (body on
- * one side, axle on the other) or by links angled in plan view (the triangulated four-link).
+ * bushing has no rate and on the kinematic car. Sideways the axle is held by a Panhard rod (body on one side,
+ * axle on the other), by a Watt's linkage or by links angled in plan view (the triangulated four-link).
+ *
+ * The Watt's linkage is the axle-mounted one (the common layout on rigid rear axles, the crank on the
+ * differential housing): a crank turning on the axle about the x axis (an ideal revolute: the bearing),
+ * and two rods, from its upper end to the body on one side and from its lower end to the body on the other.
+ * Its pivot, and with it the axle, moves to first order on a straight vertical line in bounce, where a
+ * Panhard rod's axle end follows the rod's arc.
  *
  * Degrees of freedom of the ideal axle: each link is one distance constraint, so four links leave it two
  * (bounce and roll; the triangulated layout's angled links take the lateral motion out with them). A Panhard
  * rod is a fifth: one degree of freedom is left and the axle cannot roll against the body (the left and right
- * links would have to turn it about different axes). On the real car the link bushings give there; with ideal
- * joints the roll binds, so a kinematic car with a Panhard rod is refused (build error naming the keys), not
- * solved with a silently stiff roll. */
+ * links would have to turn it about different axes). A Watt's linkage is the same count: its crank adds one
+ * (its turn on the axle) and its rods take two. On the real car the link bushings give there; with ideal
+ * joints the roll binds, so a kinematic car with a Panhard rod or a Watt's linkage is refused (build error
+ * naming the keys), not solved with a silently stiff roll. */
 #include "solid_axle.h"
 
 #include <math.h>
@@ -29,6 +37,9 @@
 #define PLAN_ANGLE_MIN 0.087
 #define LINK_LENGTH_MIN 0.05
 #define PANHARD_LENGTH_MIN 0.2
+#define WATT_ROD_LENGTH_MIN 0.2
+#define WATT_CRANK_MIN 0.02
+#define SIDE_OFFSET_MIN 0.05
 
 /* A bushing of rear.solid_axle.bushings (linear rates only: the schema gives these no tables or friction). */
 static KcBushingSpec bushing_spec(double radial, double axial, double torsional, double conical, double damping,
@@ -76,6 +87,54 @@ static int check_arb(KcBuildContext *c, const KcVehicleParams *v)
     return 0;
 }
 
+/* Two points as placed on opposite sides of the car, each off the centre line. */
+static int check_opposite(KcBuildContext *c, const double a[3], const char *key_a, const double b[3],
+                          const char *key_b, const char *what)
+{
+    if (a[1] * b[1] >= 0.0 || fabs(a[1]) < SIDE_OFFSET_MIN || fabs(b[1]) < SIDE_OFFSET_MIN) {
+        snprintf(c->err, c->errlen, "keys '%s' (y = %.1f mm) and '%s' (y = %.1f mm): expected %s on opposite "
+                 "sides of the car, each at least %.0f mm off the centre line", key_a, a[1] * 1e3, key_b,
+                 b[1] * 1e3, what, SIDE_OFFSET_MIN * 1e3);
+        return -1;
+    }
+    return 0;
+}
+
+static int check_panhard(KcBuildContext *c, const KcVehicleParams *v)
+{
+    const double *pb = SA(panhard_body), *pa = SA(panhard_axle);
+    if (check_opposite(c, pb, KEY(panhard_body), pa, KEY(panhard_axle), "the Panhard rod's ends")) return -1;
+    return kc_check_distinct(c, pb, KEY(panhard_body), pa, KEY(panhard_axle), PANHARD_LENGTH_MIN, "the Panhard rod");
+}
+
+/* The crank's ends above and below its pivot, apart in the y-z plane (the plane it turns in), and the rods
+ * to opposite sides: otherwise the crank does not turn as the axle moves sideways, and nothing holds it. */
+static int check_watt(KcBuildContext *c, const KcVehicleParams *v)
+{
+    const double *p = SA(watt_pivot), *uc = SA(watt_upper_crank), *lc = SA(watt_lower_crank);
+    const double *ub = SA(watt_upper_body), *lb = SA(watt_lower_body);
+    if (uc[2] - p[2] < WATT_CRANK_MIN || p[2] - lc[2] < WATT_CRANK_MIN) {
+        snprintf(c->err, c->errlen, "keys '%s' (z = %.1f mm), '%s' (z = %.1f mm) and '%s' (z = %.1f mm): expected "
+                 "the Watt's crank's upper end at least %.0f mm above its pivot and its lower end as far below",
+                 KEY(watt_upper_crank), uc[2] * 1e3, KEY(watt_pivot), p[2] * 1e3, KEY(watt_lower_crank),
+                 lc[2] * 1e3, WATT_CRANK_MIN * 1e3);
+        return -1;
+    }
+    if (check_opposite(c, ub, KEY(watt_upper_body), lb, KEY(watt_lower_body), "the Watt's rods' body joints"))
+        return -1;
+    /* each rod runs from the crank towards its own side */
+    if ((ub[1] - uc[1]) * ub[1] <= 0.0 || (lb[1] - lc[1]) * lb[1] <= 0.0) {
+        snprintf(c->err, c->errlen, "keys '%s', '%s', '%s' and '%s': expected each Watt's rod to run outward from "
+                 "the crank to its body joint (the upper one to its side, the lower one to the other)",
+                 KEY(watt_upper_crank), KEY(watt_upper_body), KEY(watt_lower_crank), KEY(watt_lower_body));
+        return -1;
+    }
+    return kc_check_distinct(c, ub, KEY(watt_upper_body), uc, KEY(watt_upper_crank), WATT_ROD_LENGTH_MIN,
+                             "the Watt's upper rod")
+           || kc_check_distinct(c, lb, KEY(watt_lower_body), lc, KEY(watt_lower_crank), WATT_ROD_LENGTH_MIN,
+                                "the Watt's lower rod") ? -1 : 0;
+}
+
 static int check_geometry(KcBuildContext *c, const KcVehicleParams *v)
 {
     const double *left[] = {HP(wheel_center), HP(spring_upper), HP(spring_lower), SA(lower_link_body),
@@ -112,21 +171,16 @@ static int check_geometry(KcBuildContext *c, const KcVehicleParams *v)
         }
         return 0;
     }
+    int watt = SA(lateral) == KC_REAR_SOLID_AXLE_LATERAL_WATT;
     if (c->kinematic) {
-        snprintf(c->err, c->errlen, "key 'rear.solid_axle.lateral' (Panhard) on the kinematic car: with ideal joints "
-                 "four links and a Panhard rod leave the rigid axle one degree of freedom, so it cannot roll (on the "
+        const char *what = watt ? "Watt" : "Panhard";
+        snprintf(c->err, c->errlen, "key 'rear.solid_axle.lateral' (%s) on the kinematic car: with ideal joints "
+                 "four links and a %s leave the rigid axle one degree of freedom, so it cannot roll (on the "
                  "real car the link bushings give); run the car compliant, or use lateral None with the upper or "
-                 "lower links angled in plan view (triangulated)");
+                 "lower links angled in plan view (triangulated)", what, watt ? "Watt's linkage" : "Panhard rod");
         return -1;
     }
-    const double *pb = SA(panhard_body), *pa = SA(panhard_axle);
-    if (pb[1] * pa[1] >= 0.0 || fabs(pb[1]) < 0.05 || fabs(pa[1]) < 0.05) {
-        snprintf(c->err, c->errlen, "keys '%s' (y = %.1f mm) and '%s' (y = %.1f mm): expected the Panhard rod's ends "
-                 "on opposite sides of the car, each at least 50 mm off the centre line", KEY(panhard_body),
-                 pb[1] * 1e3, KEY(panhard_axle), pa[1] * 1e3);
-        return -1;
-    }
-    return kc_check_distinct(c, pb, KEY(panhard_body), pa, KEY(panhard_axle), PANHARD_LENGTH_MIN, "the Panhard rod");
+    return watt ? check_watt(c, v) : check_panhard(c, v);
 }
 
 /* A rod from xb on the body to xa on the axle: a body with a bushing at each end (axis along `axis`), or a
@@ -147,6 +201,18 @@ static int add_link(KcBuildContext *c, const char *name, const char *sfx, int ax
     if (kc_add_bushing(c, nm, c->chassis, rod, xb, axis, spec) < 0) return -1;
     snprintf(nm, sizeof nm, "%s_axle_bushing%s", name, sfx);
     return kc_add_bushing(c, nm, rod, axle, xa, axis, spec) < 0 ? -1 : 0;
+}
+
+/* The Watt's linkage: the crank on the axle in its revolute about x, a rod from each crank end to the body. */
+static int add_watt(KcBuildContext *c, const KcVehicleParams *v, int axle)
+{
+    double xaxis[3] = {1.0, 0.0, 0.0};
+    int crank = kc_add_body(c, "watt_crank_R", SA(watt_pivot));
+    if (crank < 0 || kc_add_revolute(c, "watt_pivot_R", axle, crank, SA(watt_pivot), xaxis) < 0) return -1;
+    KcBushingSpec rod = SA_BUSHING(watt_rod);
+    return add_link(c, "watt_upper_rod", "_R", crank, SA(watt_upper_body), SA(watt_upper_crank), xaxis, &rod)
+           || add_link(c, "watt_lower_rod", "_R", crank, SA(watt_lower_body), SA(watt_lower_crank), xaxis, &rod)
+               ? -1 : 0;
 }
 
 int kc_solid_axle_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner corners[2])
@@ -187,6 +253,8 @@ int kc_solid_axle_build(KcBuildContext *c, const KcVehicleParams *v, KcCorner co
     if (SA(lateral) == KC_REAR_SOLID_AXLE_LATERAL_PANHARD) {
         KcBushingSpec panhard = SA_BUSHING(panhard);
         if (add_link(c, "panhard_rod", "_R", axle, SA(panhard_body), SA(panhard_axle), xaxis, &panhard)) return -1;
+    } else if (SA(lateral) == KC_REAR_SOLID_AXLE_LATERAL_WATT && add_watt(c, v, axle)) {
+        return -1;
     }
     if (SA(anti_roll_bar_torsional_rate) <= 0.0) return 0;
     KcBushingSpec arb = SA_BUSHING(arb);

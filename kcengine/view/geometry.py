@@ -466,7 +466,8 @@ class _Scene:
 
     def _solid_axle(self, out: list[Part], line: Any) -> None:
         """The axle tube between the wheel centres, the four links, the springs, the Panhard rod (its ends as
-        placed in the file, the body's and the axle's) and the bar across the body, onto ``out``."""
+        placed in the file, the body's and the axle's) or the Watt's linkage, and the bar across the body,
+        onto ``out``."""
         P, ax = self.points, "trailing_arm_{c}"
         line("bar", "rear axle", "RL.wheel_center@trailing_arm_RL", "RR.wheel_center@trailing_arm_RR")
         for c in ("RL", "RR"):
@@ -483,6 +484,36 @@ class _Scene:
             ends = np.array([self._move("body", _vec(self.data, "rear.solid_axle.panhard_body")),
                              self._move("trailing_arm_RL", _vec(self.data, "rear.solid_axle.panhard_axle"))])
             out.append(Part("link", "Panhard rod", self._ground(ends)))
+        elif sa.get("lateral") == "Watt":
+            out += self._watt_parts()
+
+    def _watt_parts(self) -> list[Part]:
+        """The Watt's linkage: its crank on the axle and the two rods to the body. The crank's turn on the
+        axle has no channel; it is the one that gives the upper rod its file length (closed form), which the
+        lower rod then meets within its bushings' give."""
+        key = "rear.solid_axle.watt_{}"
+        pivot = _vec(self.data, key.format("pivot"))
+        crank = {e: _vec(self.data, key.format(f"{e}_crank")) - pivot for e in ("upper", "lower")}
+        body = {e: self._move("body", _vec(self.data, key.format(f"{e}_body"))) for e in ("upper", "lower")}
+        R, _ = self.poses["trailing_arm_RL"]
+        at = self._move("trailing_arm_RL", pivot)
+        ex = np.array([1.0, 0.0, 0.0])
+
+        def end(c: np.ndarray, phi: float) -> np.ndarray:
+            # c turned by phi about the crank's axis (x on the axle): Rodrigues, then the axle's pose
+            par = ex * c[0]
+            return at + R @ (par + math.cos(phi) * (c - par) + math.sin(phi) * np.cross(ex, c))
+
+        c, b = crank["upper"], body["upper"]
+        length = np.linalg.norm(_vec(self.data, key.format("upper_crank")) - _vec(self.data, key.format("upper_body")))
+        par = ex * c[0]
+        a, p, q = at + R @ par - b, R @ (c - par), R @ np.cross(ex, c)
+        A, B, D = 2.0 * a @ p, 2.0 * a @ q, length**2 - a @ a - p @ p
+        base, spread = math.atan2(B, A), math.acos(max(-1.0, min(1.0, D / math.hypot(A, B))))
+        phi = min((base - spread, base + spread), key=lambda x: abs(math.remainder(x, 2.0 * math.pi)))
+        ends = {e: end(crank[e], phi) for e in ("upper", "lower")}
+        return [Part("link", "Watt's crank", self._ground(np.array([ends["upper"], at, ends["lower"]]))),
+                *(Part("link", f"Watt's {e} rod", self._ground(np.array([body[e], ends[e]]))) for e in ("upper", "lower"))]
 
     def _twist_beam(self, out: list[Part], line: Any) -> None:
         """The trailing arms, their springs and pivot bushings, and the beam between them, onto ``out``."""

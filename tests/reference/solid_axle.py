@@ -83,3 +83,37 @@ class SolidAxle:
             out["roll"].append(math.atan2(d[2], d[1]))
             out["yaw"].append(math.atan2(-d[0], d[1]))
         return {k: np.asarray(v) for k, v in out.items()}
+
+
+class WattLinkage:
+    """The axle-mounted Watt's linkage of a vehicle file (``rear.solid_axle.lateral`` = ``Watt``), as a
+    linkage alone: the crank turns on its pivot about the axle's x axis, and each rod (crank end to body
+    joint, ``watt_upper_*``, ``watt_lower_*``, as placed) keeps its design length. Given where the axle puts
+    the pivot fore-aft and vertically and how the axle is turned, the rods set the pivot's lateral place and
+    the crank's angle (two equations, two unknowns). In metres and radians, in the body's frame."""
+
+    def __init__(self, vehicle: Mapping) -> None:
+        sa = vehicle["rear"]["solid_axle"]
+        self.pivot = np.asarray(sa["watt_pivot"], dtype=float) * 1e-3
+        self.crank = [np.asarray(sa[f"watt_{e}_crank"], dtype=float) * 1e-3 - self.pivot for e in ("upper", "lower")]
+        self.body = [np.asarray(sa[f"watt_{e}_body"], dtype=float) * 1e-3 for e in ("upper", "lower")]
+        self.length = [float(np.linalg.norm(self.pivot + c - b)) for c, b in zip(self.crank, self.body, strict=True)]
+
+    def _ends(self, pivot: np.ndarray, turn: Rotation, angle: float) -> list[np.ndarray]:
+        crank = turn * Rotation.from_rotvec([angle, 0.0, 0.0])
+        return [pivot + crank.apply(c) for c in self.crank]
+
+    def place(self, x: float, z: float, rotvec=(0.0, 0.0, 0.0)) -> tuple[float, float]:
+        """The pivot's y (m) and the crank's angle on the axle (rad, about x) with the pivot at this x and z
+        (m) and the axle turned by ``rotvec`` (rotation vector from design)."""
+        turn = Rotation.from_rotvec(rotvec)
+
+        def residual(u: np.ndarray) -> np.ndarray:
+            ends = self._ends(np.array([x, u[0], z]), turn, u[1])
+            return np.array([np.linalg.norm(e - b) - n for e, b, n in zip(ends, self.body, self.length, strict=True)])
+
+        sol = least_squares(residual, [self.pivot[1], 0.0], method="lm", xtol=1e-15, ftol=1e-15, gtol=1e-15)
+        if np.max(np.abs(sol.fun)) > 1e-12:
+            raise ValueError(f"no Watt's linkage pose with its pivot at x {x}, z {z} m: residual "
+                             f"{np.max(np.abs(sol.fun)):.3g}")
+        return float(sol.x[0]), float(sol.x[1])
