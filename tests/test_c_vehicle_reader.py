@@ -92,7 +92,7 @@ def schema_rows(path: Path = SCHEMA_CSV) -> list[Row]:
 
 EXAMPLES = (COMPACT_CAR, COMPACT_CAR.parent / "compact_car_two_link.json", COMPACT_CAR.parent / "sedan_dw_front.json",
             COMPACT_CAR.parent / "sedan_multilink.json", COMPACT_CAR.parent / "pickup_solid_axle.json",
-            COMPACT_CAR.parent / "pickup_solid_axle_panhard.json")
+            COMPACT_CAR.parent / "pickup_solid_axle_panhard.json", COMPACT_CAR.parent / "pickup_solid_axle_watt.json")
 """The example vehicles: between them every variant a conditional key belongs to."""
 
 

@@ -58,8 +58,9 @@ def test_example_loads_with_si_values():
     multilink = {k for k, spec in vehicle_schema().items() if spec.when_values == ("MultiLink",)}
     assert "front.hardpoints.uca_outer" in double_wishbone
     assert "rear.multilink.hardpoints.toe_link_body" in multilink
-    solid_axle = {k for k, spec in vehicle_schema().items() if spec.when_values in (("SolidAxle",), ("Panhard",))}
-    assert "rear.solid_axle.lower_link_axle" in solid_axle and "rear.solid_axle.panhard_axle" in solid_axle
+    solid_axle = {k for k, spec in vehicle_schema().items()
+                  if spec.when_values in (("SolidAxle",), ("Panhard",), ("Watt",))}
+    assert {"rear.solid_axle.lower_link_axle", "rear.solid_axle.panhard_axle", "rear.solid_axle.watt_pivot"} <= solid_axle
     assert others == ({"front.hardpoints.front_link_outer", "front.hardpoints.rear_link_outer"} | double_wishbone
                       | multilink | solid_axle)
     # (an other variant's number or choice left out reads as 0 or its first value, as in C; a point is not read)
