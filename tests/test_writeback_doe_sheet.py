@@ -72,6 +72,19 @@ def test_running_it_again_replaces_the_results_sheet(tmp_path):
     assert load_workbook(path).sheetnames.count(DOE_RESULTS_SHEET) == 1
 
 
+def _refused(tmp_path: Path, change: tuple[int, list]) -> TestSpecError:
+    """The error of running the example DOE sheet with row ``change[0]`` replaced; the book byte-identical."""
+    rows = [list(r) for r in LHS]
+    k, row = change
+    rows[k] = row
+    path = _book(tmp_path, rows)
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    with pytest.raises(TestSpecError) as info:
+        run_doe_sheet(path)
+    assert hashlib.sha256(path.read_bytes()).hexdigest() == digest
+    return info.value
+
+
 @pytest.mark.parametrize(("change", "words"), [
     ((1, ["Design", "Monte Carlo"]), ("B2", "full factorial, Latin hypercube, Sobol or table")),
     ((4, ["Tests", None]), ("B5", "a row 'Tests'")),
@@ -80,16 +93,8 @@ def test_running_it_again_replaces_the_results_sheet(tmp_path):
     ((9, ["front.tierod.z", 290, 310]), ("no such vehicle-file key",)),
 ])
 def test_a_bad_doe_sheet_is_named_and_leaves_the_book_as_it_was(tmp_path, change, words):
-    rows = [list(r) for r in LHS]
-    k, row = change
-    rows[k] = row
-    path = _book(tmp_path, rows)
-    digest = hashlib.sha256(path.read_bytes()).hexdigest()
-    with pytest.raises(TestSpecError) as info:
-        run_doe_sheet(path)
-    text = str(info.value)
+    text = str(_refused(tmp_path, change))
     assert all(w in text for w in words) and "DOE" in text, text
-    assert hashlib.sha256(path.read_bytes()).hexdigest() == digest
 
 
 def test_kcrig_doe_sheet_into_a_copy_leaves_the_book_as_it_was(tmp_path, capsys):
@@ -114,15 +119,8 @@ def test_kcrig_doe_sheet_into_a_copy_leaves_the_book_as_it_was(tmp_path, capsys)
     ((9, [TIE_ROD_Z, 310, 290]), "A10", "lower < upper"),
 ])
 def test_a_design_the_cells_do_not_allow_names_the_cell(tmp_path, change, cell, words):
-    rows = [list(r) for r in LHS]
-    k, row = change
-    rows[k] = row
-    path = _book(tmp_path, rows)
-    digest = hashlib.sha256(path.read_bytes()).hexdigest()
-    with pytest.raises(TestSpecError) as info:
-        run_doe_sheet(path)
-    assert info.value.cell == cell and words in str(info.value), str(info.value)
-    assert hashlib.sha256(path.read_bytes()).hexdigest() == digest
+    error = _refused(tmp_path, change)
+    assert error.cell == cell and words in str(error), str(error)
 
 
 def test_a_table_cell_past_column_z_is_named_by_its_letters(tmp_path):
