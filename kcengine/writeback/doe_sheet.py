@@ -23,7 +23,6 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Callable, Sequence
-from contextlib import ExitStack
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -33,11 +32,11 @@ from ..design.doe import Design, DesignRun, full_factorial, latin_hypercube, run
 from ..design.parameters import DesignParameter, DesignParameterError, check_parameters
 from ..spec.layout import TestSpecError
 from ..spec.workbook import normalise_test_no
-from .plan import BookUpdate, Cells, CellValue, PageSetup, SheetSpec
+from .plan import BookAdapter, BookUpdate, Cells, CellValue, PageSetup, SheetSpec
 from .settings import SETTINGS_SHEET, read_settings, resolve_path
 
 __all__ = ["DOE_RESULTS_SHEET", "DOE_SHEET", "DoeSheet", "cell_at", "doe_results_sheet", "label_of", "parameter_table",
-           "read_doe_sheet", "run_doe_sheet"]
+           "doe_book", "read_doe_sheet", "run_doe_sheet"]
 
 DOE_SHEET = "DOE"
 DOE_RESULTS_SHEET = "DOE results"
@@ -225,6 +224,45 @@ def doe_results_sheet(run: DesignRun, source: str) -> SheetSpec:
     )
 
 
+def doe_book(
+    book: BookAdapter,
+    *,
+    jobs: int | None = None,
+    dask: bool = False,
+    scheduler: str | None = None,
+    progress: Callable[[int, int], object] | None = None,
+) -> DesignRun:
+    """Run the design the DOE sheet of ``book`` (a file's or Excel's) defines, its tests from the book's
+    Tests sheet, and apply its ``DOE results`` sheet to ``book`` (the caller commits). ``jobs``: worker
+    processes (None: the Settings sheet's Jobs, else one, this process)."""
+    from ..spec.layout import TESTS_SHEET
+    from ..spec.workbook import TestsSheet
+
+    names = book.sheet_names()
+    for needed in (DOE_SHEET, TESTS_SHEET):
+        if needed not in names:
+            raise TestSpecError(needed, None, None, f"a sheet named '{needed}'",
+                                "sheets " + ", ".join(repr(s) for s in names), workbook=book.name)
+    sheet = read_doe_sheet(book.read_values(DOE_SHEET), book.name, book.folder)
+    settings = read_settings(book.read_values(SETTINGS_SHEET) if SETTINGS_SHEET in names else None,
+                             book.folder, book.name)
+    vehicle = sheet.vehicle or settings.vehicle
+    if vehicle is None:
+        raise TestSpecError(DOE_SHEET, None, "B", "a 'Vehicle file' row, or the Settings sheet's Vehicle file "
+                            "(the base car the variants change)", "none", workbook=book.name)
+    tests_sheet = TestsSheet(book.read_values(TESTS_SHEET), book.name)
+    unknown = [no for no in sheet.tests if no not in tests_sheet.numbers]
+    if unknown:
+        raise TestSpecError(DOE_SHEET, None, "B", "test numbers of the Tests sheet: " + ", ".join(tests_sheet.numbers),
+                            ", ".join(unknown), workbook=book.name, choices=tuple(tests_sheet.numbers))
+    tests = [tests_sheet.test(tests_sheet.numbers[no]) for no in sheet.tests]
+    run = run_design(sheet.design, tests, vehicle, fmu_path=settings.fmu,
+                     jobs=jobs if jobs is not None else settings.jobs or 1, dask=dask, scheduler=scheduler,
+                     progress=progress)
+    book.apply(BookUpdate(sheets=(doe_results_sheet(run, DOE_SHEET),)))
+    return run
+
+
 def run_doe_sheet(
     path: str | os.PathLike[str],
     *,
@@ -234,35 +272,10 @@ def run_doe_sheet(
     scheduler: str | None = None,
     progress: Callable[[int, int], object] | None = None,
 ) -> tuple[DesignRun, Path]:
-    """Run the design the DOE sheet of the book at ``path`` defines and write its ``DOE results`` sheet
-    into the book (or into ``into``, the book left as it is); (the run, the file written)."""
-    from ..spec import create_tests
-    from .target import take_lock
-    from .xlsx import XlsxBook
+    """:func:`doe_book` on the book at ``path``, its ``DOE results`` sheet written into the book (or into
+    ``into``, the book left as it is); (the run, the file written)."""
+    from .target import locked_book
 
-    source = Path(path)
-    target = Path(into) if into is not None else source
-    with ExitStack() as locks:
-        take_lock(target, locks)
-        book = XlsxBook(source, into=None if into is None else target)
-        try:
-            names = book.sheet_names()
-            if DOE_SHEET not in names:
-                raise TestSpecError(DOE_SHEET, None, None, f"a sheet named '{DOE_SHEET}'",
-                                    "sheets " + ", ".join(repr(s) for s in names), workbook=book.name)
-            sheet = read_doe_sheet(book.read_values(DOE_SHEET), book.name, book.folder)
-            settings = read_settings(book.read_values(SETTINGS_SHEET) if SETTINGS_SHEET in names else None,
-                                     book.folder, book.name)
-            vehicle = sheet.vehicle or settings.vehicle
-            if vehicle is None:
-                raise TestSpecError(DOE_SHEET, None, "B", "a 'Vehicle file' row, or the Settings sheet's Vehicle file "
-                                    "(the base car the variants change)", "none", workbook=book.name)
-            tests = create_tests(list(sheet.tests), workbook=source)
-            run = run_design(sheet.design, tests, vehicle, fmu_path=settings.fmu, jobs=jobs, dask=dask,
-                             scheduler=scheduler, progress=progress)
-            book.apply(BookUpdate(sheets=(doe_results_sheet(run, DOE_SHEET),)))
-            written = book.commit()
-        except BaseException:
-            book.abandon()
-            raise
-    return run, written
+    with locked_book(path, into) as book:
+        run = doe_book(book, jobs=jobs, dask=dask, scheduler=scheduler, progress=progress)
+        return run, book.commit()

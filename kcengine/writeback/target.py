@@ -11,8 +11,9 @@ would be lost.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from contextlib import ExitStack
+import os
+from collections.abc import Iterator, Sequence
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -26,7 +27,7 @@ if TYPE_CHECKING:
     from .xlsx import XlsxBook
 
 __all__ = ["COPIES_MAX", "WritebackBusyError", "into_copy", "locked_copy_name", "new_copy", "path_cells", "runs_as",
-           "take_lock"]
+           "locked_book", "take_lock"]
 
 
 class WritebackBusyError(KcrigError):
@@ -184,3 +185,22 @@ def path_cells(table: TestsTable, settings_rows: list[list[object]] | None, old:
             cells += [CellUpdate(TESTS_SHEET, row, col, path) for row in range(FIRST_ROW, len(table.rows) + 1)
                       if (path := rebased(table.value(row, key), old, new)) is not None]
     return cells
+
+
+@contextmanager
+def locked_book(path: str | os.PathLike[str], into: str | os.PathLike[str] | None = None) -> Iterator[XlsxBook]:
+    """The ``.xlsx`` book at ``path`` opened for writing (into ``into`` when given, ``path`` then left as
+    it is), with the lock of the file written held (:func:`take_lock`); an error inside abandons it.
+    The caller commits."""
+    from .xlsx import XlsxBook
+
+    source = Path(path)
+    target = Path(into) if into is not None else source
+    with ExitStack() as locks:
+        take_lock(target, locks)
+        book = XlsxBook(source, into=None if into is None else target)
+        try:
+            yield book
+        except BaseException:
+            book.abandon()
+            raise

@@ -30,7 +30,6 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Callable, Sequence
-from contextlib import ExitStack
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -338,21 +337,13 @@ def run_tune_sheet(
     """Run the fit the Tune sheet of the book at ``path`` defines, write the tuned car to its Output
     vehicle file and the ``Tune results`` sheet into the book (or into ``into``, the book left as it
     is); (the fit, the book written, the tuned vehicle file)."""
-    from .target import take_lock
-    from .xlsx import XlsxBook
+    from .target import locked_book
 
     source = Path(path)
     target = Path(into) if into is not None else source
-    with ExitStack() as locks:
-        take_lock(target, locks)
-        book = XlsxBook(source, into=None if into is None else target)
-        try:
-            found, sheet = tune_book(book, progress=progress)
-            # The car first: it is what the fit is for, and a new file of its own; the book's sheet
-            # reports where it went.
-            car = found.save_vehicle(sheet.output, protect=protected_files(sheet, source, target))
-            written = book.commit()
-        except BaseException:
-            book.abandon()
-            raise
-    return found, written, car
+    with locked_book(source, into) as book:
+        found, sheet = tune_book(book, progress=progress)
+        # The car first: it is what the fit is for, and a new file of its own; the book's sheet
+        # reports where it went.
+        car = found.save_vehicle(sheet.output, protect=protected_files(sheet, source, target))
+        return found, book.commit(), car
