@@ -217,9 +217,12 @@ def doe_results_sheet(run: DesignRun, source: str) -> SheetSpec:
         blocks=(Cells(1, 1, [["Design of experiments: results"]], styles=["title"]),
                 Cells(2, 1, [[note]], styles=["note"]),
                 Cells(4, 1, [header], styles=["header"]),
-                Cells(5, 1, body, number_format="0.0000")),
-        freeze=(5, 2), column_widths={1: 9}, default_width=16,
-        page=PageSetup(landscape=True, fit_width=1, fit_height=0, title_rows=(4, 4), title_cols=(1, 1)),
+                Cells(5, 1, [row[:1] for row in body], number_format="0"),  # the variant's number, whole
+                Cells(5, 2, [row[1:] for row in body], number_format="0.0000")),
+        freeze=(5, 2), column_widths={1: 9}, default_width=24,
+        # a column per metric (~180 for a bounce test): printed at full size over as many pages as it takes,
+        # the header row and the variant column on each, not shrunk to one unreadable page width
+        page=PageSetup(landscape=True, fit_width=0, fit_height=0, title_rows=(4, 4), title_cols=(1, 1)),
         mark="kcrig DOE results",
     )
 
